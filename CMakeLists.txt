@@ -1,0 +1,95 @@
+cmake_minimum_required(VERSION 3.25)
+project(spraypath VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Spray-painting robot paths from 3D scans of unknown workpieces")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+set(SPRAYPATH_TOP_LEVEL OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(SPRAYPATH_TOP_LEVEL ON)
+endif()
+option(SPRAYPATH_BUILD_TESTS "Build the GoogleTest suite" ${SPRAYPATH_TOP_LEVEL})
+option(SPRAYPATH_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${SPRAYPATH_TOP_LEVEL})
+option(SPRAYPATH_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
+option(SPRAYPATH_SANITIZE "Build everything with AddressSanitizer + UBSan" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nanoflann REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_library(LZF_LIBRARY NAMES lzf REQUIRED)
+find_path(LZF_INCLUDE_DIR NAMES liblzf/lzf.h REQUIRED)
+
+# Warnings and sanitizers as an interface target, never as global flags.
+add_library(spraypath_build_flags INTERFACE)
+target_compile_options(spraypath_build_flags INTERFACE -Wall -Wextra -Wpedantic)
+if(SPRAYPATH_SANITIZE)
+  target_compile_options(spraypath_build_flags INTERFACE
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(spraypath_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_library(spraypath
+  src/point_cloud.cpp
+  src/io.cpp
+  src/io_ply.cpp
+  src/io_pcd.cpp
+  src/io_text.cpp
+  src/kdtree.cpp
+  src/scan.cpp
+  src/synth.cpp
+  src/preprocess.cpp)
+add_library(spraypath::spraypath ALIAS spraypath)
+target_include_directories(spraypath PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(spraypath PRIVATE ${LZF_INCLUDE_DIR})
+target_compile_features(spraypath PUBLIC cxx_std_20)
+target_link_libraries(spraypath
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+  PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
+          $<BUILD_INTERFACE:spraypath_build_flags> fmt::fmt ${LZF_LIBRARY})
+set_target_properties(spraypath PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_executable(spraypath_cli apps/main.cpp)
+set_target_properties(spraypath_cli PROPERTIES OUTPUT_NAME spraypath)
+target_link_libraries(spraypath_cli PRIVATE spraypath fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
+                                            spraypath_build_flags)
+
+install(TARGETS spraypath EXPORT spraypathTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS spraypath_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/spraypath DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT spraypathTargets NAMESPACE spraypath::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spraypath)
+configure_package_config_file(cmake/spraypathConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/spraypathConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spraypath)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/spraypathConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/spraypathConfig.cmake ${PROJECT_BINARY_DIR}/spraypathConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spraypath)
+
+if(SPRAYPATH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SPRAYPATH_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+if(SPRAYPATH_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

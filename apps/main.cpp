@@ -1,0 +1,344 @@
+// spraypath command-line tool: subcommands info, assemble, synth, preprocess.
+// Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure.
+#include <fmt/format.h>
+#include <omp.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
+#include "spraypath/preprocess.hpp"
+#include "spraypath/scan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void usageError(const std::string& m) { throw sp::Error(sp::ErrorKind::usage, m); }
+
+std::vector<double> parseList(const std::string& text, std::size_t expected, const char* what) {
+  std::vector<double> v;
+  std::string item;
+  std::stringstream ss(text);
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      usageError(fmt::format("{}: '{}' is not a number", what, item));
+    }
+  }
+  if (v.size() != expected) usageError(fmt::format("{}: expected {} comma-separated numbers, got {}", what, expected, v.size()));
+  return v;
+}
+
+void printStages(const std::vector<sp::StageReport>& stages) {
+  fmt::print("{:<12} {:>10} {:>10} {:>10}  {}\n", "stage", "ms", "in", "out", "note");
+  double total = 0;
+  for (const auto& s : stages) {
+    fmt::print("{:<12} {:>10.2f} {:>10} {:>10}  {}\n", s.name, s.ms, s.in, s.out, s.note);
+    total += s.ms;
+  }
+  fmt::print("{:<12} {:>10.2f}\n", "total", total);
+}
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// ---- info ----------------------------------------------------------------------------------
+struct InfoArgs {
+  std::string input;
+  std::string units = "mm";
+};
+void runInfo(const InfoArgs& a) {
+  const auto r = sp::readFile(a.input, {sp::parseUnits(a.units)});
+  const sp::Aabb box = sp::boundingBox(r.cloud.points);
+  fmt::print("file        {}\n", a.input);
+  fmt::print("format      {} ({})\n", sp::toString(r.format), sp::toString(r.encoding));
+  fmt::print("points      {}", r.cloud.size());
+  if (r.dropped_non_finite) fmt::print(" ({} non-finite dropped of {})", r.dropped_non_finite, r.declared_points);
+  fmt::print("\n");
+  if (r.height > 1) fmt::print("organised   {} × {}\n", r.width, r.height);
+  if (!r.faces.empty() || r.dropped_faces) fmt::print("faces       {}\n", r.faces.size());
+  fmt::print("normals     {}\n", r.cloud.hasNormals() ? "yes" : "no");
+  fmt::print("units       {} in the file (assumed{}); shown in mm\n", sp::toString(r.units),
+             a.units == "mm" ? "; use --input-units m for metres" : "");
+  if (box.empty()) {
+    fmt::print("bbox        (empty)\n");
+  } else {
+    fmt::print("bbox min    {:.3f} {:.3f} {:.3f}\n", box.min.x(), box.min.y(), box.min.z());
+    fmt::print("bbox max    {:.3f} {:.3f} {:.3f}\n", box.max.x(), box.max.y(), box.max.z());
+    fmt::print("extent      {:.3f} × {:.3f} × {:.3f} mm\n", box.extent().x(), box.extent().y(), box.extent().z());
+  }
+}
+
+// ---- assemble --------------------------------------------------------------------------------
+struct AssembleArgs {
+  std::string input, output;
+  sp::ScanOptions scan;
+  std::string extrinsic;
+};
+void runAssemble(AssembleArgs a) {
+  if (!a.extrinsic.empty()) {
+    std::string text = a.extrinsic;
+    if (fs::exists(text)) text = sp::readAll(text);
+    for (char& c : text)
+      if (c == '\n' || c == ' ' || c == '\t' || c == ';' || c == '\r') c = ',';
+    std::string compact;
+    for (std::size_t i = 0; i < text.size(); ++i)
+      if (!(text[i] == ',' && (compact.empty() || compact.back() == ','))) compact += text[i];
+    while (!compact.empty() && compact.back() == ',') compact.pop_back();
+    const auto v = parseList(compact, 16, "--extrinsic");
+    Eigen::Matrix4d T;
+    for (int i = 0; i < 16; ++i) T(i / 4, i % 4) = v[static_cast<std::size_t>(i)];
+    a.scan.extrinsic = T;
+  }
+  a.scan.validate();
+  const auto t0 = Clock::now();
+  const sp::ProfileData data = sp::readProfiles(a.input);
+  const double t_read = msSince(t0);
+  const auto t1 = Clock::now();
+  const sp::AssembleResult r = sp::assemble(data.samples, a.scan);
+  const double t_asm = msSince(t1);
+  if (r.cloud.empty())
+    throw sp::Error(sp::ErrorKind::bad_input,
+                    fmt::format("{}: no valid samples ({} samples, {} no return, {} out of range, {} garbled lines)",
+                                a.input, r.samples, r.no_return, r.out_of_range, data.garbled_lines));
+  const auto t2 = Clock::now();
+  sp::writeCloud(a.output, r.cloud);
+  printStages({{"read", t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
+                data.garbled_lines ? fmt::format("{} garbled lines skipped (first: line {})", data.garbled_lines,
+                                                 data.first_garbled_line)
+                                   : ""},
+               {"assemble", t_asm, r.samples, r.cloud.size(),
+                fmt::format("{} no return, {} out of range; frames {}..{}, {} mm/frame", r.no_return, r.out_of_range,
+                            r.first_frame, r.last_frame, a.scan.framePitch())},
+               {"write", msSince(t2), r.cloud.size(), r.cloud.size(), a.output}});
+}
+
+// ---- synth -----------------------------------------------------------------------------------
+struct SynthArgs {
+  std::string part, output, profiles, truth, offset;
+  sp::ScannerOptions scanner;
+  double pitch = 1.0;
+  double speed = 100;
+  double rate = 0;
+  double mesh_units_scale = 1;
+  std::string mesh_units = "mm";
+};
+void writeTruth(const fs::path& dir, const sp::PartModel& part, const sp::SynthScan& s, const SynthArgs& a) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw sp::Error(sp::ErrorKind::output, fmt::format("{}: cannot create the truth folder ({})", dir.string(), ec.message()));
+  nlohmann::json j;
+  j["schema"] = "spraypath.synth-truth/1";
+  j["units"] = "mm";
+  j["frame"] = "base";
+  j["part"] = part.name;
+  j["size_mm"] = {part.length_mm, part.width_mm};
+  j["thickness_mm"] = part.thickness_mm;
+  j["yaw_deg"] = a.scanner.yaw_deg;
+  const Eigen::Vector3d t = s.part_to_base.translation();
+  j["offset_mm"] = {t.x(), t.y()};
+  Eigen::Matrix4d M = s.part_to_base.matrix();
+  j["part_to_base"] = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) j["part_to_base"].push_back({M(r, 0), M(r, 1), M(r, 2), M(r, 3)});
+  j["scanner"] = {{"sensor_height_mm", a.scanner.sensor_height_mm}, {"x_pitch_mm", a.scanner.x_pitch_mm},
+                  {"frame_pitch_mm", a.scanner.frame_pitch_mm}, {"speed_mm_s", a.speed},
+                  {"rate_hz", a.speed / a.scanner.frame_pitch_mm}, {"noise_mm", a.scanner.noise_mm},
+                  {"dropouts", a.scanner.dropouts}, {"outliers", a.scanner.outliers},
+                  {"background", a.scanner.background}, {"seed", a.scanner.seed}};
+  j["counts"] = {{"points", s.cloud.size()}, {"part", s.part_points}, {"belt", s.belt_points},
+                 {"outlier", s.outlier_points}, {"dropped", s.dropped}};
+  j["labels"] = {{"file", "labels.txt"}, {"values", {{"0", "part"}, {"1", "belt"}, {"2", "outlier"}}}};
+  j["rims"] = nlohmann::json::array();
+  for (const auto& rim : s.rims) {
+    nlohmann::json c = nlohmann::json::array();
+    for (const auto& p : rim) c.push_back({p.x(), p.y(), p.z()});
+    j["rims"].push_back(c);
+  }
+  sp::writeFileAtomic(dir / "part.json", j.dump() + "\n");
+  std::string labels;
+  labels.reserve(s.cloud.size() * 2);
+  for (auto l : s.cloud.labels) labels += static_cast<char>('0' + l), labels += '\n';
+  sp::writeFileAtomic(dir / "labels.txt", labels);
+  sp::Mesh mesh = sp::tessellate(part, 5.0);
+  for (auto& v : mesh.vertices) v = (s.part_to_base * v.cast<double>()).cast<float>();
+  sp::writeMesh(dir / "mesh.ply", mesh);
+}
+void runSynth(SynthArgs a) {
+  const auto t0 = Clock::now();
+  sp::PartModel part;
+  const auto names = sp::partNames();
+  if (std::find(names.begin(), names.end(), a.part) != names.end()) {
+    part = sp::makePart(a.part);
+  } else if (fs::exists(a.part)) {
+    const auto r = sp::readFile(a.part, {sp::parseUnits(a.mesh_units)});
+    part = sp::meshPart(r.mesh(), fs::path(a.part).filename().string());
+  } else {
+    part = sp::makePart(a.part);  // throws with the list of known parts
+  }
+  if (!a.offset.empty()) {
+    const auto v = parseList(a.offset, 2, "--offset");
+    a.scanner.offset = Eigen::Vector2d(v[0], v[1]);
+  }
+  a.scanner.x_pitch_mm = a.pitch;
+  a.scanner.frame_pitch_mm = a.rate > 0 ? a.speed / a.rate : a.pitch;
+  const sp::SynthScan s = sp::synthesize(part, a.scanner);
+  const double t_scan = msSince(t0);
+  const auto t1 = Clock::now();
+  if (s.cloud.empty()) throw sp::Error(sp::ErrorKind::usage, "the simulated scan saw nothing: check --offset");
+  sp::PointCloud out = s.cloud;
+  out.labels.clear();  // a scan file carries geometry only; labels go to the truth folder
+  sp::writeCloud(a.output, out);
+  if (!a.profiles.empty()) sp::writeFileAtomic(a.profiles, sp::encodeProfiles(s.profiles));
+  if (!a.truth.empty()) writeTruth(a.truth, part, s, a);
+  printStages({{"scan", t_scan, s.profiles.size(), s.cloud.size(),
+                fmt::format("{}: {} part, {} belt, {} outliers, {} dropped", part.name, s.part_points, s.belt_points,
+                            s.outlier_points, s.dropped)},
+               {"write", msSince(t1), s.cloud.size(), s.cloud.size(), a.output}});
+  fmt::print("assemble the profiles with: --sensor-height {} --speed {} --rate {}\n", a.scanner.sensor_height_mm,
+             a.speed, a.speed / a.scanner.frame_pitch_mm);
+}
+
+// ---- preprocess ------------------------------------------------------------------------------
+struct PreprocessArgs {
+  std::string input, output, units = "mm", background = "none", crop;
+  sp::PreprocessOptions options;
+  bool no_sor = false;
+};
+void runPreprocess(PreprocessArgs a) {
+  if (a.background == "none") a.options.background.mode = sp::BackgroundMode::none;
+  else if (a.background == "auto") a.options.background.mode = sp::BackgroundMode::automatic;
+  else {
+    a.options.background.mode = sp::BackgroundMode::height;
+    a.options.background.height_mm = parseList(a.background, 1, "--background (auto, none or a height in mm)")[0];
+  }
+  if (!a.crop.empty()) {
+    const auto v = parseList(a.crop, 6, "--crop (xmin,ymin,zmin,xmax,ymax,zmax)");
+    a.options.crop = sp::Aabb{Eigen::Vector3f(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])),
+                              Eigen::Vector3f(static_cast<float>(v[3]), static_cast<float>(v[4]), static_cast<float>(v[5]))};
+  }
+  a.options.sor = !a.no_sor;
+  a.options.validate();
+  if (!sp::formatFromExtension(a.output))
+    usageError(fmt::format("{}: cannot tell the output format from the extension; use .ply, .pcd or .xyz", a.output));
+  auto t0 = Clock::now();
+  const auto in = sp::readFile(a.input, {sp::parseUnits(a.units)});
+  std::vector<sp::StageReport> stages{{"read", msSince(t0), in.declared_points, in.cloud.size(),
+                                       in.dropped_non_finite ? fmt::format("{} non-finite dropped", in.dropped_non_finite)
+                                                             : std::string(sp::toString(in.format))}};
+  sp::PreprocessResult r = sp::preprocess(in.cloud, a.options);
+  stages.insert(stages.end(), r.stages.begin(), r.stages.end());
+  t0 = Clock::now();
+  sp::writeCloud(a.output, r.cloud);
+  stages.push_back({"write", msSince(t0), r.cloud.size(), r.cloud.size(), a.output});
+  printStages(stages);
+  for (const auto& w : r.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"spraypath: spray-painting robot paths from 3D scans of unknown workpieces"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "spraypath 0.1.0");
+  int threads = 0;
+  app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+
+  InfoArgs info;
+  auto* c_info = app.add_subcommand("info", "print format, point count, bounding box and units of a cloud or mesh");
+  c_info->add_option("file", info.input, "PLY, PCD, XYZ/CSV/TXT, STL or OBJ file")->required();
+  c_info->add_option("--input-units", info.units, "units of the file: mm or m")->check(CLI::IsMember({"mm", "m"}));
+
+  AssembleArgs as;
+  auto* c_asm = app.add_subcommand("assemble", "line-laser profiles (CSV frame,x,z) to a cloud (paper eq. 1-2)");
+  c_asm->add_option("profiles", as.input, "profile CSV: frame,x,z with z the range down from the sensor")->required();
+  c_asm->add_option("-o,--output", as.output, "output cloud (.ply, .pcd, .xyz)")->required();
+  c_asm->add_option("--sensor-height", as.scan.sensor_height_mm, "h: sensor above the belt, mm")->default_val(600);
+  c_asm->add_option("--speed", as.scan.speed_mm_s, "v: conveyor speed, mm/s")->default_val(100);
+  c_asm->add_option("--rate", as.scan.rate_hz, "f: frame rate, Hz")->default_val(100);
+  c_asm->add_option("--pitch", as.scan.pitch_mm_per_frame, "encoder pitch, mm per frame (replaces v/f)");
+  c_asm->add_option("--extrinsic", as.extrinsic, "4x4 sensor-to-base matrix, 16 numbers row-major or a file");
+  c_asm->add_option("--min-range", as.scan.min_range_mm, "ranges below this are invalid, mm");
+  c_asm->add_option("--max-range", as.scan.max_range_mm, "ranges above this are invalid, mm (0: none)");
+
+  SynthArgs sy;
+  auto* c_syn = app.add_subcommand("synth", "simulate a line-laser scan of a synthetic part or a mesh");
+  c_syn->add_option("part", sy.part, "door, holes, curved, raised, saddle, lshape, or a mesh file (PLY/STL/OBJ)")->required();
+  c_syn->add_option("-o,--output", sy.output, "scanned cloud (.ply, .pcd, .xyz)")->required();
+  c_syn->add_option("--yaw", sy.scanner.yaw_deg, "part rotation on the belt, degrees");
+  c_syn->add_option("--offset", sy.offset, "part centre X,Y on the belt, mm");
+  c_syn->add_option("--pitch", sy.pitch, "sample spacing across and along the belt, mm")->default_val(1.0);
+  c_syn->add_option("--speed", sy.speed, "conveyor speed, mm/s")->default_val(100);
+  c_syn->add_option("--rate", sy.rate, "frame rate, Hz (default: speed / pitch)");
+  c_syn->add_option("--sensor-height", sy.scanner.sensor_height_mm, "sensor above the belt, mm")->default_val(600);
+  c_syn->add_option("--noise", sy.scanner.noise_mm, "Gaussian range noise sigma, mm");
+  c_syn->add_option("--outliers", sy.scanner.outliers, "fraction of samples that are outliers");
+  c_syn->add_option("--dropouts", sy.scanner.dropouts, "fraction of samples with no return");
+  c_syn->add_flag("--background", sy.scanner.background, "also return the belt around the part");
+  c_syn->add_option("--margin", sy.scanner.margin_mm, "belt margin scanned around the part, mm")->default_val(30);
+  c_syn->add_option("--seed", sy.scanner.seed, "random seed")->default_val(1);
+  c_syn->add_option("--mesh-units", sy.mesh_units, "units of a mesh file: mm or m")->check(CLI::IsMember({"mm", "m"}));
+  c_syn->add_option("--profiles", sy.profiles, "also write the raw profiles as CSV (frame,x,z)");
+  c_syn->add_option("--truth", sy.truth, "folder for ground truth: part.json (rims, placement), labels.txt, mesh.ply");
+
+  PreprocessArgs pp;
+  auto* c_pre = app.add_subcommand("preprocess", "clean a scan: background, crop, voxel grid, outlier removal");
+  c_pre->add_option("input", pp.input, "input cloud")->required();
+  c_pre->add_option("-o,--output", pp.output, "output cloud (.ply, .pcd, .xyz)")->required();
+  c_pre->add_option("--input-units", pp.units, "units of the input: mm or m")->check(CLI::IsMember({"mm", "m"}));
+  c_pre->add_option("--background", pp.background, "belt removal: auto (RANSAC), none, or a plane height in mm")
+      ->default_val("none");
+  c_pre->add_option("--background-tolerance", pp.options.background.tolerance_mm, "points this close above the plane are belt, mm")
+      ->default_val(3.0);
+  c_pre->add_option("--crop", pp.crop, "crop box xmin,ymin,zmin,xmax,ymax,zmax, mm");
+  c_pre->add_option("--voxel", pp.options.voxel_mm, "voxel edge for downsampling, mm (0: off)")->default_val(0);
+  c_pre->add_option("--sor-k", pp.options.sor_options.k, "statistical outlier removal: neighbours")->default_val(16);
+  c_pre->add_option("--sor-std", pp.options.sor_options.std_ratio, "statistical outlier removal: std ratio")->default_val(2.0);
+  c_pre->add_flag("--no-sor", pp.no_sor, "skip statistical outlier removal");
+  c_pre->add_option("--radius", pp.options.radius.radius_mm, "radius outlier removal radius, mm (0: off)")->default_val(0);
+  c_pre->add_option("--radius-min", pp.options.radius.min_neighbors, "radius outlier removal: neighbours needed")->default_val(4);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string msg = e.what();
+    for (char& c : msg)
+      if (c == '\n') c = ' ';
+    fmt::print(stderr, "spraypath: error: {} (see spraypath --help)\n", msg);
+    return 2;
+  }
+  try {
+    if (threads > 0) omp_set_num_threads(threads);
+    if (c_info->parsed()) runInfo(info);
+    else if (c_asm->parsed()) runAssemble(as);
+    else if (c_syn->parsed()) runSynth(sy);
+    else if (c_pre->parsed()) runPreprocess(pp);
+  } catch (const sp::Error& e) {
+    fmt::print(stderr, "spraypath: error: {}\n", e.what());
+    return e.exitCode();
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "spraypath: error: out of memory\n");
+    return 3;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "spraypath: internal error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

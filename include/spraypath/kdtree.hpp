@@ -1,0 +1,44 @@
+#pragma once
+/// \file kdtree.hpp
+/// A 3-D k-d tree over a point array (nanoflann behind a private implementation). Built once per
+/// cloud and shared by every stage that needs neighbours. Queries are const and thread-safe.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
+
+namespace spraypath {
+
+/// Nearest-neighbour index over `points` (mm). The tree keeps a reference to `points`: the vector
+/// must outlive the tree and not change while it is used. Build O(n log n).
+class KdTree {
+ public:
+  explicit KdTree(const std::vector<Eigen::Vector3f>& points);
+  ~KdTree();
+  KdTree(const KdTree&) = delete;
+  KdTree& operator=(const KdTree&) = delete;
+  KdTree(KdTree&&) noexcept;
+  KdTree& operator=(KdTree&&) noexcept;
+
+  /// The k nearest points to `query` (the query itself included when it is in the cloud), nearest
+  /// first. Writes up to k indices and squared distances; returns how many. O(log n + k).
+  std::size_t knn(const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices, float* squared_distances) const;
+
+  /// Every point within `radius` mm of `query` as (index, squared distance), nearest first when
+  /// `sorted`. Clears `out` first; returns out.size().
+  std::size_t radius(const Eigen::Vector3f& query, float radius, std::vector<std::pair<std::uint32_t, float>>& out,
+                     bool sorted = true) const;
+
+  /// Number of indexed points.
+  [[nodiscard]] std::size_t size() const noexcept;
+  /// The indexed points.
+  [[nodiscard]] const std::vector<Eigen::Vector3f>& points() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace spraypath

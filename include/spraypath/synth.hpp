@@ -1,0 +1,100 @@
+#pragma once
+/// \file synth.hpp
+/// Synthetic parts with known geometry and a line-laser scanner simulator, so tests and demos
+/// need no hardware. A part is described in its local frame (u along its length, v across, z up,
+/// resting on the belt at z = 0, centred on u = v = 0) and placed on the belt at a yaw and offset.
+/// The simulated sensor looks straight down (eq. 1) and the belt moves along +y (eq. 2).
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "spraypath/point_cloud.hpp"
+#include "spraypath/scan.hpp"
+
+namespace spraypath {
+
+/// Where a vertical ray at (u, v) meets the part's top surface.
+struct SurfaceHit {
+  double z = 0;                                   ///< height above the belt, mm
+  Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()};  ///< unit outward normal (towards the sensor)
+};
+
+/// A part with known geometry, in its local frame (mm).
+struct PartModel {
+  std::string name;            ///< "door", "holes", ... or the mesh file's name
+  double length_mm = 0;        ///< extent along u of the bounding rectangle (centred on 0)
+  double width_mm = 0;         ///< extent along v
+  double thickness_mm = 20;    ///< slab thickness under the top surface (for the truth mesh)
+  /// Top surface seen from above at (u, v): nullopt outside the part (or inside a hole).
+  std::function<std::optional<SurfaceHit>(double u, double v)> surface;
+  /// Height of the top surface's analytic continuation at (u, v), ignoring holes and the outline
+  /// (used to lift rims onto the surface); unset for mesh parts.
+  std::function<double(double u, double v)> height;
+  /// Closed rim contours of the top surface in (u, v): [0] the outer one, then the holes.
+  std::vector<std::vector<Eigen::Vector2d>> rims;
+  /// Local xy extent: [min u, max u] × [min v, max v].
+  Eigen::Vector2d min_uv{0, 0}, max_uv{0, 0};
+};
+
+/// Names of the built-in parts: door, holes, curved, raised, saddle, lshape.
+[[nodiscard]] std::vector<std::string> partNames();
+
+/// A built-in parametric part (see partNames(); dimensions in README). Throws Error(usage) for an
+/// unknown name, listing the known ones.
+///  - door: flat 600 × 500 × 20 mm (the paper's cabinet door)
+///  - holes: the door with a Ø150 mm circular and a 140 × 120 mm rectangular through-hole
+///  - curved: 600 × 500 panel bent about the v axis, radius 800 mm (58 mm rise)
+///  - raised: frame-and-panel door: 80 mm flat frame at 20 mm, 40 mm bevels up to a 32 mm centre
+///  - saddle: 500 × 450 chair back, z = 60 + u²/2000 − v²/1600
+///  - lshape: 600 × 500 with the 300 × 250 quadrant (u > 0, v > 0) removed
+[[nodiscard]] PartModel makePart(std::string_view name);
+
+/// A part from a user mesh: centred in x and y, lowest vertex on the belt; the top surface is
+/// found by casting vertical rays (uniform-grid accelerated). Rims are not known (empty).
+/// Throws Error(bad_input) for a mesh without faces.
+[[nodiscard]] PartModel meshPart(const Mesh& mesh, std::string name);
+
+/// A closed, watertight triangle mesh of the part (top surface sampled every `step_mm`, rims
+/// followed by marching squares, side walls, bottom at top − thickness), in the local frame.
+[[nodiscard]] Mesh tessellate(const PartModel& part, double step_mm = 5.0);
+
+/// Scanner and placement settings for the simulator.
+struct ScannerOptions {
+  double yaw_deg = 0;                 ///< rotation of the part about z on the belt, degrees
+  std::optional<Eigen::Vector2d> offset;  ///< part centre on the belt (x, y), mm; default: x = 0 and
+                                          ///< the part's near edge at y = margin
+  double sensor_height_mm = 600;      ///< sensor above the belt, mm, > part height
+  double x_pitch_mm = 1.0;            ///< sample spacing along the laser line, mm, > 0
+  double frame_pitch_mm = 1.0;        ///< belt travel per frame (v / f), mm, > 0
+  double noise_mm = 0;                ///< Gaussian range noise σ, mm, >= 0
+  double dropouts = 0;                ///< fraction of samples with no return, [0, 1)
+  double outliers = 0;                ///< fraction of samples displaced 3–150 mm in range, [0, 1)
+  bool background = false;            ///< return the belt (z = 0) around the part
+  double margin_mm = 30;              ///< scanned belt margin around the part, mm, >= 0
+  std::uint64_t seed = 1;             ///< random seed; same seed, same scan
+  void validate() const;              ///< throws Error(usage)
+};
+
+/// A simulated scan with its ground truth, all in the base frame.
+struct SynthScan {
+  PointCloud cloud;                        ///< valid samples, labels set (PointLabel)
+  std::vector<ProfileSample> profiles;     ///< what the sensor sent (no-return samples as NaN)
+  ScanOptions scan;                        ///< settings that reassemble `profiles` into `cloud`
+  Eigen::Isometry3d part_to_base{Eigen::Isometry3d::Identity()};  ///< local part frame → base
+  std::vector<std::vector<Eigen::Vector3d>> rims;  ///< true rims on the top surface, closed, base frame
+  std::size_t part_points = 0, belt_points = 0, outlier_points = 0, dropped = 0;
+};
+
+/// Scans a part (paper II). Deterministic for a given seed; parallel over frames. O(samples).
+[[nodiscard]] SynthScan synthesize(const PartModel& part, const ScannerOptions& options = {});
+
+/// True surface at base-frame (x, y) of a placed part (nullopt off the part), normal in base frame.
+[[nodiscard]] std::optional<SurfaceHit> surfaceAt(const PartModel& part, const Eigen::Isometry3d& part_to_base,
+                                                  double x, double y);
+
+}  // namespace spraypath

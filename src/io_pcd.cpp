@@ -1,0 +1,295 @@
+// PCD v0.7 reader and writer: ascii, binary, binary_compressed (LZF).
+#include <fmt/format.h>
+#include <liblzf/lzf.h>
+
+#include "io_internal.hpp"
+
+namespace spraypath::detail {
+namespace {
+
+struct Field {
+  std::string name;
+  std::size_t size = 4;
+  char type = 'F';
+  std::size_t count = 1;
+  std::size_t offset = 0;  // within an AoS record
+};
+
+double loadField(const char* p, const Field& f) {
+  switch (f.type) {
+    case 'F': return f.size == 8 ? load<double>(p, !kHostLittle) : load<float>(p, !kHostLittle);
+    case 'I':
+      switch (f.size) {
+        case 1: return load<std::int8_t>(p, false);
+        case 2: return load<std::int16_t>(p, !kHostLittle);
+        case 4: return load<std::int32_t>(p, !kHostLittle);
+        default: return static_cast<double>(load<std::int64_t>(p, !kHostLittle));
+      }
+    default:
+      switch (f.size) {
+        case 1: return load<std::uint8_t>(p, false);
+        case 2: return load<std::uint16_t>(p, !kHostLittle);
+        case 4: return load<std::uint32_t>(p, !kHostLittle);
+        default: return static_cast<double>(load<std::uint64_t>(p, !kHostLittle));
+      }
+  }
+}
+
+}  // namespace
+
+ReadResult readPcd(std::string_view bytes, std::string_view name) {
+  LineReader lines(bytes);
+  std::string_view line;
+  std::vector<std::string_view> tok;
+  std::vector<Field> fields;
+  std::vector<std::size_t> sizes, counts;
+  std::vector<char> types;
+  std::size_t width = 0, height = 1, points = 0;
+  bool have_points = false, have_width = false;
+  std::optional<Encoding> encoding;
+  while (lines.next(line)) {
+    splitTokens(line, tok);
+    if (tok.empty() || tok[0].front() == '#') continue;
+    const auto where = [&] { return fmt::format("header line {}", lines.line()); };
+    const std::string_view key = tok[0];
+    if (key == "VERSION") continue;
+    if (key == "FIELDS" || key == "COLUMNS") {
+      fields.clear();
+      for (std::size_t i = 1; i < tok.size(); ++i) fields.push_back(Field{std::string(tok[i])});
+    } else if (key == "SIZE") {
+      sizes.clear();
+      for (std::size_t i = 1; i < tok.size(); ++i) {
+        std::size_t s;
+        if (!parseInt(tok[i], s) || (s != 1 && s != 2 && s != 4 && s != 8))
+          badInput(name, fmt::format("{}: SIZE must be 1, 2, 4 or 8, found '{}'", where(), tok[i]));
+        sizes.push_back(s);
+      }
+    } else if (key == "TYPE") {
+      types.clear();
+      for (std::size_t i = 1; i < tok.size(); ++i) {
+        if (tok[i].size() != 1 || (tok[i][0] != 'F' && tok[i][0] != 'I' && tok[i][0] != 'U'))
+          badInput(name, fmt::format("{}: TYPE must be F, I or U, found '{}'", where(), tok[i]));
+        types.push_back(tok[i][0]);
+      }
+    } else if (key == "COUNT") {
+      counts.clear();
+      for (std::size_t i = 1; i < tok.size(); ++i) {
+        std::size_t c;
+        if (!parseInt(tok[i], c) || c == 0 || c > 1u << 20)
+          badInput(name, fmt::format("{}: invalid COUNT '{}'", where(), tok[i]));
+        counts.push_back(c);
+      }
+    } else if (key == "WIDTH") {
+      if (tok.size() != 2 || !parseInt(tok[1], width)) badInput(name, where() + ": invalid WIDTH");
+      have_width = true;
+    } else if (key == "HEIGHT") {
+      if (tok.size() != 2 || !parseInt(tok[1], height)) badInput(name, where() + ": invalid HEIGHT");
+    } else if (key == "VIEWPOINT") {
+      continue;
+    } else if (key == "POINTS") {
+      if (tok.size() != 2 || !parseInt(tok[1], points)) badInput(name, where() + ": invalid POINTS");
+      have_points = true;
+    } else if (key == "DATA") {
+      if (tok.size() != 2) badInput(name, where() + ": expected 'DATA ascii|binary|binary_compressed'");
+      if (tok[1] == "ascii") encoding = Encoding::ascii;
+      else if (tok[1] == "binary") encoding = Encoding::binary;
+      else if (tok[1] == "binary_compressed") encoding = Encoding::binary_compressed;
+      else badInput(name, fmt::format("{}: unknown DATA '{}': expected ascii, binary or binary_compressed", where(), tok[1]));
+      break;
+    } else {
+      badInput(name, fmt::format("{}: unknown header keyword '{}'", where(), key));
+    }
+  }
+  if (!encoding) badInput(name, "truncated header: no DATA line");
+  if (fields.empty()) badInput(name, "the header has no FIELDS line");
+  if (counts.empty()) counts.assign(fields.size(), 1);
+  if (sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size())
+    badInput(name, fmt::format("header: FIELDS lists {} fields but SIZE has {}, TYPE {} and COUNT {}", fields.size(),
+                               sizes.size(), types.size(), counts.size()));
+  if (!have_width && !have_points) badInput(name, "header: neither WIDTH nor POINTS is given");
+  if (!have_points) points = width * height;
+  if (!have_width) width = points, height = 1;
+  if (width * height != points)
+    badInput(name, fmt::format("header: WIDTH × HEIGHT = {} × {} disagrees with POINTS {}", width, height, points));
+  std::size_t record = 0;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    fields[i].size = sizes[i];
+    fields[i].type = types[i];
+    fields[i].count = counts[i];
+    if (types[i] == 'F' && sizes[i] != 4 && sizes[i] != 8)
+      badInput(name, fmt::format("header: float field '{}' has SIZE {}; expected 4 or 8", fields[i].name, sizes[i]));
+    fields[i].offset = record;
+    record += sizes[i] * counts[i];
+  }
+  auto find = [&](std::string_view n) -> int {
+    for (std::size_t i = 0; i < fields.size(); ++i)
+      if (fields[i].name == n) return static_cast<int>(i);
+    return -1;
+  };
+  const int ix = find("x"), iy = find("y"), iz = find("z");
+  if (ix < 0 || iy < 0 || iz < 0) badInput(name, "header: FIELDS has no x, y and z");
+  const int inx = find("normal_x"), iny = find("normal_y"), inz = find("normal_z");
+  const bool normals = inx >= 0 && iny >= 0 && inz >= 0;
+  const int ilabel = find("label");
+  if (points > bytes.size()) badInput(name, fmt::format("header declares {} points but the file has only {} bytes",
+                                                        points, bytes.size()));
+
+  ReadResult r;
+  r.format = FileFormat::pcd;
+  r.encoding = *encoding;
+  r.declared_points = points;
+  r.width = static_cast<std::uint32_t>(width);
+  r.height = static_cast<std::uint32_t>(height);
+  r.cloud.points.resize(points);
+  if (normals) r.cloud.normals.resize(points);
+  if (ilabel >= 0) r.cloud.labels.resize(points);
+
+  if (*encoding == Encoding::ascii) {
+    std::size_t total_values = 0;
+    std::vector<std::size_t> first(fields.size());
+    for (std::size_t i = 0; i < fields.size(); ++i) first[i] = total_values, total_values += fields[i].count;
+    std::vector<double> v(total_values);
+    std::size_t p = 0;
+    while (p < points && lines.next(line)) {
+      splitTokens(line, tok);
+      if (tok.empty()) continue;
+      if (tok.size() != total_values)
+        badInput(name, fmt::format("line {}: expected {} values, found {}", lines.line(), total_values, tok.size()));
+      for (std::size_t k = 0; k < total_values; ++k)
+        if (!parseDouble(tok[k], v[k]))
+          badInput(name, fmt::format("line {}: expected a number, found '{}'", lines.line(), tok[k]));
+      r.cloud.points[p] = Eigen::Vector3d(v[first[ix]], v[first[iy]], v[first[iz]]).cast<float>();
+      if (normals) r.cloud.normals[p] = Eigen::Vector3d(v[first[inx]], v[first[iny]], v[first[inz]]).cast<float>();
+      if (ilabel >= 0) r.cloud.labels[p] = static_cast<std::uint8_t>(v[first[ilabel]]);
+      ++p;
+    }
+    if (p < points) badInput(name, fmt::format("truncated: the header declares {} points but the file has {}", points, p));
+    while (lines.next(line))
+      if (!trim(line).empty())
+        badInput(name, fmt::format("line {}: more points than the header's POINTS {}", lines.line(), points));
+    return r;
+  }
+
+  std::size_t data_pos = lines.offset();
+  std::string decompressed;
+  const char* data = nullptr;
+  const bool soa = *encoding == Encoding::binary_compressed;
+  if (soa) {
+    if (data_pos + 8 > bytes.size()) badInput(name, "truncated: no compressed-size words after the header");
+    const auto csize = load<std::uint32_t>(bytes.data() + data_pos, !kHostLittle);
+    const auto usize = load<std::uint32_t>(bytes.data() + data_pos + 4, !kHostLittle);
+    data_pos += 8;
+    if (usize != points * record)
+      badInput(name, fmt::format("uncompressed size {} disagrees with POINTS × record size = {} × {}", usize, points,
+                                 record));
+    if (csize > bytes.size() - data_pos)
+      badInput(name, fmt::format("truncated: compressed data of {} bytes, only {} follow the header", csize,
+                                 bytes.size() - data_pos));
+    decompressed.resize(usize);
+    if (usize > 0) {
+      const unsigned got = lzf_decompress(bytes.data() + data_pos, csize, decompressed.data(), usize);
+      if (got != usize)
+        badInput(name, fmt::format("corrupt compressed data at byte offset {}: LZF gave {} of {} bytes", data_pos, got,
+                                   usize));
+    }
+    data = decompressed.data();
+  } else {
+    if (bytes.size() - data_pos < points * record)
+      badInput(name, fmt::format("truncated: {} points of {} bytes need {} bytes but only {} follow the header "
+                                 "(byte offset {})",
+                                 points, record, points * record, bytes.size() - data_pos, data_pos));
+    data = bytes.data() + data_pos;
+  }
+  // Address of field f of point i, in AoS (binary) or SoA (binary_compressed) layout.
+  auto at = [&](int f, std::size_t i) -> const char* {
+    const Field& fd = fields[static_cast<std::size_t>(f)];
+    return soa ? data + fd.offset * points + i * fd.size * fd.count : data + i * record + fd.offset;
+  };
+  const bool fast = !soa && fields[ix].type == 'F' && fields[ix].size == 4 && fields[iy].type == 'F' &&
+                    fields[iy].size == 4 && fields[iz].type == 'F' && fields[iz].size == 4;
+  for (std::size_t i = 0; i < points; ++i) {
+    if (fast) {
+      const char* rec = data + i * record;
+      r.cloud.points[i] = {load<float>(rec + fields[ix].offset, !kHostLittle),
+                           load<float>(rec + fields[iy].offset, !kHostLittle),
+                           load<float>(rec + fields[iz].offset, !kHostLittle)};
+    } else {
+      r.cloud.points[i] = Eigen::Vector3d(loadField(at(ix, i), fields[ix]), loadField(at(iy, i), fields[iy]),
+                                          loadField(at(iz, i), fields[iz]))
+                              .cast<float>();
+    }
+    if (normals)
+      r.cloud.normals[i] = Eigen::Vector3d(loadField(at(inx, i), fields[inx]), loadField(at(iny, i), fields[iny]),
+                                           loadField(at(inz, i), fields[inz]))
+                               .cast<float>();
+    if (ilabel >= 0) r.cloud.labels[i] = static_cast<std::uint8_t>(loadField(at(ilabel, i), fields[ilabel]));
+  }
+  return r;
+}
+
+std::string writePcd(const PointCloud& cloud, Encoding encoding, float scale) {
+  const std::size_t n = cloud.size();
+  struct Out {
+    std::string name;
+    int kind;  // 0 point, 1 normal, 2 label, 3+ scalar
+    int comp;
+    char type;
+    std::size_t size;
+  };
+  std::vector<Out> fields{{"x", 0, 0, 'F', 4}, {"y", 0, 1, 'F', 4}, {"z", 0, 2, 'F', 4}};
+  if (cloud.hasNormals())
+    for (int k = 0; k < 3; ++k) fields.push_back({std::string("normal_") + "xyz"[k], 1, k, 'F', 4});
+  if (cloud.hasLabels()) fields.push_back({"label", 2, 0, 'U', 1});
+  for (std::size_t s = 0; s < cloud.scalars.size(); ++s)
+    fields.push_back({cloud.scalars[s].name, 3 + static_cast<int>(s), 0, 'F', 4});
+  std::string out = "# .PCD v0.7 - Point Cloud Data file format (written by spraypath)\nVERSION 0.7\nFIELDS";
+  for (const auto& f : fields) out += " " + f.name;
+  out += "\nSIZE";
+  for (const auto& f : fields) out += fmt::format(" {}", f.size);
+  out += "\nTYPE";
+  for (const auto& f : fields) out += fmt::format(" {}", f.type);
+  out += "\nCOUNT";
+  for (std::size_t i = 0; i < fields.size(); ++i) out += " 1";
+  out += fmt::format("\nWIDTH {}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {}\nDATA {}\n", n, n, toString(encoding));
+  auto value = [&](const Out& f, std::size_t i) -> float {
+    switch (f.kind) {
+      case 0: return cloud.points[i][f.comp] * scale;
+      case 1: return cloud.normals[i][f.comp];
+      case 2: return cloud.labels[i];
+      default: return cloud.scalars[static_cast<std::size_t>(f.kind - 3)].values[i];
+    }
+  };
+  auto put = [&](std::string& dst, const Out& f, std::size_t i) {
+    if (f.kind == 2) store<std::uint8_t>(dst, cloud.labels[i], false);
+    else store<float>(dst, value(f, i), !kHostLittle);
+  };
+  if (encoding == Encoding::ascii) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t k = 0; k < fields.size(); ++k) {
+        if (k) out += ' ';
+        if (fields[k].kind == 2) out += fmt::format("{}", cloud.labels[i]);
+        else appendNumber(out, value(fields[k], i));
+      }
+      out += '\n';
+    }
+    return out;
+  }
+  if (encoding == Encoding::binary) {
+    for (std::size_t i = 0; i < n; ++i)
+      for (const auto& f : fields) put(out, f, i);
+    return out;
+  }
+  std::string soa;
+  for (const auto& f : fields)
+    for (std::size_t i = 0; i < n; ++i) put(soa, f, i);
+  std::string packed(soa.size() + soa.size() / 16 + 64, '\0');
+  unsigned csize = soa.empty() ? 0 : lzf_compress(soa.data(), static_cast<unsigned>(soa.size()), packed.data(),
+                                                  static_cast<unsigned>(packed.size()));
+  if (csize == 0 && !soa.empty()) throw Error(ErrorKind::output, "LZF compression failed");
+  store<std::uint32_t>(out, csize, !kHostLittle);
+  store<std::uint32_t>(out, static_cast<std::uint32_t>(soa.size()), !kHostLittle);
+  out.append(packed.data(), csize);
+  return out;
+}
+
+}  // namespace spraypath::detail
