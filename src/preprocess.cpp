@@ -122,6 +122,15 @@ BackgroundResult removeBackground(const PointCloud& cloud, const BackgroundOptio
     if (auto refined = fitPlane(pts, in)) best = refined;
   }
   keepAbove(*best);
+  // A plane with (almost) nothing above it is the part's own top face, not a belt under a part.
+  if (static_cast<double>(r.kept.size()) < std::max(50.0, 0.005 * static_cast<double>(n))) {
+    r.kept.resize(n);
+    std::iota(r.kept.begin(), r.kept.end(), 0u);
+    r.plane.reset();
+    r.inliers = 0;
+    r.note = "the dominant plane has nothing above it (it is the part, not a belt); nothing removed";
+    return r;
+  }
   const double tilt = std::acos(std::clamp(best->normal.z(), -1.0, 1.0)) * 180 / 3.14159265358979323846;
   r.note = fmt::format("plane n = ({:.4f}, {:.4f}, {:.4f}), d = {:.2f} mm, tilt {:.2f}°", best->normal.x(),
                        best->normal.y(), best->normal.z(), best->offset, tilt);

@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(spraypath_tests
+  test_io.cpp
+  test_kdtree.cpp
+  test_scan.cpp
+  test_synth.cpp
+  test_preprocess.cpp
+  test_cli.cpp)
+target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main spraypath_build_flags)
+target_compile_definitions(spraypath_tests PRIVATE
+  SPRAYPATH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  SPRAYPATH_SAMPLES="${PROJECT_SOURCE_DIR}/samples"
+  SPRAYPATH_CLI="$<TARGET_FILE:spraypath_cli>")
+add_dependencies(spraypath_tests spraypath_cli)
+gtest_discover_tests(spraypath_tests DISCOVERY_TIMEOUT 60)
+
+# A consumer project finds the installed package with find_package(spraypath) and links it.
+option(SPRAYPATH_TEST_CONSUMER "Test install() + find_package(spraypath) with a tiny consumer" ON)
+if(SPRAYPATH_TEST_CONSUMER AND NOT SPRAYPATH_SANITIZE)
+  add_test(NAME consumer_find_package
+    COMMAND ${CMAKE_COMMAND}
+      -DBUILD_DIR=${PROJECT_BINARY_DIR}
+      -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+endif()

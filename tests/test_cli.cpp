@@ -1,0 +1,149 @@
+// The command line as a user runs it: exit codes, one-line errors, no partial output files, and
+// the foundation acceptance run (synth → preprocess --background auto) checked with truth labels.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "spraypath/io.hpp"
+
+namespace sp = spraypath;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int code;
+  std::string out, err;
+};
+
+fs::path scratch() {
+  const fs::path d = fs::path(::testing::TempDir()) / "spraypath_cli";
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+CliRun run(const std::string& args) {
+  const fs::path d = scratch();
+  const std::string cmd = std::string(SPRAYPATH_CLI) + " " + args + " >" + (d / "out.txt").string() + " 2>" +
+                          (d / "err.txt").string() + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  CliRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(d / "out.txt"), slurp(d / "err.txt")};
+  return r;
+}
+
+std::size_t lines(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+void expectFailure(const std::string& args, int code, const std::string& needle) {
+  SCOPED_TRACE(args);
+  const CliRun r = run(args);
+  EXPECT_EQ(r.code, code) << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  EXPECT_EQ(r.err.rfind("spraypath: error: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+}
+
+}  // namespace
+
+TEST(Cli, UsageErrorsExitWith2) {
+  expectFailure("", 2, "subcommand");
+  expectFailure("info", 2, "file");
+  expectFailure("synth teapot -o " + (scratch() / "t.ply").string(), 2, "unknown part 'teapot'");
+  const fs::path cloud = scratch() / "small.xyz";
+  sp::writeFileAtomic(cloud, "0 0 0\n1 0 0\n0 1 0\n1 1 0\n");
+  expectFailure("preprocess " + cloud.string() + " -o " + (scratch() / "x.ply").string() + " --bogus x", 2, "bogus");
+  expectFailure("preprocess " + cloud.string() + " -o " + (scratch() / "x.weird").string(), 2, "extension");
+  expectFailure("preprocess " + cloud.string() + " -o " + (scratch() / "x.ply").string() + " --crop 1,2,3", 2, "--crop");
+  expectFailure("preprocess " + cloud.string() + " -o " + (scratch() / "x.ply").string() + " --voxel -1", 2, "voxel");
+  expectFailure("info " + cloud.string() + " --input-units km", 2, "input-units");
+  EXPECT_FALSE(fs::exists(scratch() / "x.ply"));
+}
+
+TEST(Cli, BadInputExitsWith3AndWritesNothing) {
+  const fs::path d = scratch();
+  const fs::path truncated = d / "truncated.ply";
+  sp::PointCloud c;
+  for (int i = 0; i < 100; ++i) c.points.emplace_back(i, i, i);
+  const std::string ply = sp::encodeCloud(c, sp::FileFormat::ply, sp::Encoding::binary_little_endian);
+  sp::writeFileAtomic(truncated, ply.substr(0, ply.size() - 100));
+  const fs::path out = d / "never.ply";
+  fs::remove(out);
+  expectFailure("info " + truncated.string(), 3, truncated.string());
+  expectFailure("preprocess " + truncated.string() + " -o " + out.string(), 3, "truncated");
+  expectFailure("preprocess /no/such/file.ply -o " + out.string(), 3, "/no/such/file.ply");
+  const fs::path nan = d / "nan.xyz";
+  sp::writeFileAtomic(nan, "nan nan nan\ninf 0 0\n");
+  expectFailure("preprocess " + nan.string() + " -o " + out.string(), 3, "empty");
+  const fs::path good = d / "good.ply";
+  sp::writeFileAtomic(good, ply);
+  expectFailure("preprocess " + good.string() + " -o " + out.string() + " --crop 500,500,500,600,600,600", 3,
+                "no points left after the crop stage");
+  const fs::path garbled = d / "garbled.csv";
+  sp::writeFileAtomic(garbled, "frame,x,z\nthis is not,a,profile\n");
+  expectFailure("assemble " + garbled.string() + " -o " + out.string(), 3, "no valid samples");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, OutputFailureExitsWith4) {
+  const fs::path good = scratch() / "good4.xyz";
+  sp::writeFileAtomic(good, "0 0 0\n1 0 0\n0 1 0\n1 1 0\n");
+  expectFailure("preprocess " + good.string() + " --no-sor -o /nonexistent/folder/out.ply", 4, "/nonexistent/folder");
+  fs::create_directories(scratch() / "adir.ply");
+  expectFailure("preprocess " + good.string() + " --no-sor -o " + (scratch() / "adir.ply").string(), 4, "directory");
+}
+
+TEST(Cli, InfoReportsFormatCountsAndUnits) {
+  const CliRun r = run("info " + std::string(SPRAYPATH_SHARED_DATA) + "/roscon_ring_with_holes_scan.ply --input-units m");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("ply (binary_little_endian)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("points      19190"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("normals     yes"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("units       m"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("-899.500"), std::string::npos) << r.out;  // bbox in mm
+}
+
+TEST(Cli, SynthPreprocessAcceptanceWithTruthLabels) {
+  const fs::path d = scratch() / "acceptance";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string scan = (d / "d.ply").string(), clean = (d / "c.ply").string(), truth = (d / "t").string();
+  CliRun r = run("synth door --yaw 30 --noise 0.1 --background -o " + scan + " --truth " + truth + "/ --profiles " +
+              (d / "p.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run("preprocess " + scan + " -o " + clean + " --background auto");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("background"), std::string::npos);
+  const auto raw = sp::readFile(scan).cloud;
+  const std::string labels = slurp(fs::path(truth) / "labels.txt");
+  ASSERT_EQ(lines(labels), raw.size());
+  std::map<std::array<float, 3>, char> label_of;
+  std::size_t total[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    label_of[{raw.points[i].x(), raw.points[i].y(), raw.points[i].z()}] = labels[2 * i];
+    ++total[labels[2 * i] - '0'];
+  }
+  std::size_t kept[3] = {0, 0, 0};
+  for (const auto& p : sp::readFile(clean).cloud.points) ++kept[label_of.at({p.x(), p.y(), p.z()}) - '0'];
+  EXPECT_GE(1.0 - static_cast<double>(kept[1]) / total[1], 0.99) << "belt points removed";
+  EXPECT_LE(1.0 - static_cast<double>(kept[0]) / total[0], 0.01) << "part points removed";
+  // The profiles reassemble into the same cloud.
+  r = run("assemble " + (d / "p.csv").string() + " --sensor-height 600 --speed 100 --rate 100 -o " + (d / "a.ply").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto assembled = sp::readFile(d / "a.ply").cloud;
+  ASSERT_EQ(assembled.size(), raw.size());
+  float worst = 0;
+  for (std::size_t i = 0; i < raw.size(); ++i) worst = std::max(worst, (assembled.points[i] - raw.points[i]).norm());
+  EXPECT_LE(worst, 1e-3f);
+  EXPECT_TRUE(fs::exists(fs::path(truth) / "mesh.ply"));
+  EXPECT_TRUE(fs::exists(fs::path(truth) / "part.json"));
+}

@@ -1,0 +1,72 @@
+// KdTree against brute force on random clouds, duplicates and empty input.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "spraypath/kdtree.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+std::vector<Eigen::Vector3f> randomPoints(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-100.f, 100.f);
+  std::vector<Eigen::Vector3f> p(n);
+  for (auto& x : p) x = {u(rng), u(rng), u(rng) * 0.1f};
+  return p;
+}
+}  // namespace
+
+TEST(KdTree, KnnMatchesBruteForce) {
+  const auto pts = randomPoints(3000, 1);
+  const sp::KdTree tree(pts);
+  const auto queries = randomPoints(200, 2);
+  const std::size_t k = 12;
+  std::vector<std::uint32_t> idx(k);
+  std::vector<float> d2(k);
+  for (const auto& q : queries) {
+    ASSERT_EQ(tree.knn(q, k, idx.data(), d2.data()), k);
+    std::vector<float> all;
+    for (const auto& p : pts) all.push_back((p - q).squaredNorm());
+    std::sort(all.begin(), all.end());
+    for (std::size_t j = 0; j < k; ++j) {
+      EXPECT_NEAR(d2[j], all[j], 1e-3f);
+      EXPECT_NEAR((pts[idx[j]] - q).squaredNorm(), d2[j], 1e-3f);
+    }
+  }
+}
+
+TEST(KdTree, RadiusMatchesBruteForce) {
+  const auto pts = randomPoints(3000, 3);
+  const sp::KdTree tree(pts);
+  std::vector<std::pair<std::uint32_t, float>> hits;
+  for (const auto& q : randomPoints(100, 4)) {
+    tree.radius(q, 15.f, hits);
+    std::vector<std::uint32_t> got, want;
+    for (auto& h : hits) got.push_back(h.first);
+    for (std::uint32_t i = 0; i < pts.size(); ++i)
+      if ((pts[i] - q).squaredNorm() <= 225.f) want.push_back(i);
+    std::sort(got.begin(), got.end());
+    EXPECT_EQ(got, want);
+    EXPECT_TRUE(std::is_sorted(hits.begin(), hits.end(), [](auto& a, auto& b) { return a.second < b.second; }));
+  }
+}
+
+TEST(KdTree, DuplicatesAndEmptyClouds) {
+  std::vector<Eigen::Vector3f> dup(50, Eigen::Vector3f(1, 2, 3));
+  const sp::KdTree tree(dup);
+  std::uint32_t idx[5];
+  float d2[5];
+  EXPECT_EQ(tree.knn({1, 2, 3}, 5, idx, d2), 5u);
+  EXPECT_EQ(d2[4], 0.f);
+  std::vector<Eigen::Vector3f> none;
+  const sp::KdTree empty(none);
+  EXPECT_EQ(empty.knn({0, 0, 0}, 3, idx, d2), 0u);
+  std::vector<std::pair<std::uint32_t, float>> hits;
+  EXPECT_EQ(empty.radius({0, 0, 0}, 1.f, hits), 0u);
+  // Fewer points than k.
+  std::vector<Eigen::Vector3f> two{{0, 0, 0}, {1, 0, 0}};
+  const sp::KdTree small(two);
+  EXPECT_EQ(small.knn({0, 0, 0}, 5, idx, d2), 2u);
+}

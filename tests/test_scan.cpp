@@ -1,0 +1,103 @@
+// Scan assembly (paper eq. 1-2) against hand-computed points and the simulator's own cloud.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "spraypath/error.hpp"
+#include "spraypath/scan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+
+TEST(Assemble, Equation1And2) {
+  sp::ScanOptions o;
+  o.sensor_height_mm = 500;
+  o.speed_mm_s = 200;
+  o.rate_hz = 50;  // 4 mm per frame
+  const std::vector<sp::ProfileSample> s{{0, -10, 480}, {3, 25.5, 450}, {10, 0, 500}};
+  const auto r = sp::assemble(s, o);
+  ASSERT_EQ(r.cloud.size(), 3u);
+  EXPECT_EQ(r.cloud.points[0], Eigen::Vector3f(-10, 0, 20));
+  EXPECT_EQ(r.cloud.points[1], Eigen::Vector3f(25.5f, 12, 50));
+  EXPECT_EQ(r.cloud.points[2], Eigen::Vector3f(0, 40, 0));
+  EXPECT_EQ(r.first_frame, 0);
+  EXPECT_EQ(r.last_frame, 10);
+}
+
+TEST(Assemble, EncoderPitchReplacesSpeedOverRate) {
+  sp::ScanOptions o;
+  o.pitch_mm_per_frame = 0.5;
+  const auto r = sp::assemble({{8, 0, 100}}, o);
+  EXPECT_FLOAT_EQ(r.cloud.points[0].y(), 4.0f);
+}
+
+TEST(Assemble, InvalidSamplesAreSkippedAndCounted) {
+  sp::ScanOptions o;
+  o.min_range_mm = 100;
+  o.max_range_mm = 550;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto r = sp::assemble({{0, 0, nan}, {0, 1, 0}, {0, 2, -5}, {0, 3, 50}, {0, 4, 580}, {0, 5, 300}}, o);
+  EXPECT_EQ(r.cloud.size(), 1u);
+  EXPECT_EQ(r.no_return, 3u);
+  EXPECT_EQ(r.out_of_range, 2u);
+}
+
+TEST(Assemble, FullExtrinsicTiltedSensor) {
+  // Sensor 700 mm up, looking down, tilted 20° about x, shifted 50 mm along x.
+  const double a = 20 * M_PI / 180;
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                            Eigen::Vector3d(1, -1, -1).asDiagonal();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(50, 0, 700);
+  sp::ScanOptions o;
+  o.extrinsic = T;
+  o.pitch_mm_per_frame = 2;
+  const auto r = sp::assemble({{5, 10, 400}}, o);
+  const Eigen::Vector3d expect = T.topLeftCorner<3, 3>() * Eigen::Vector3d(10, 0, 400) + Eigen::Vector3d(50, 10, 700);
+  EXPECT_LT((r.cloud.points[0].cast<double>() - expect).norm(), 1e-3);
+  // Default transform equals eq. 1 with the height measured down from the sensor.
+  o.extrinsic.reset();
+  o.sensor_height_mm = 700;
+  EXPECT_NEAR(sp::assemble({{0, 10, 400}}, o).cloud.points[0].z(), 300.f, 1e-4f);
+}
+
+TEST(Assemble, RejectsBadOptions) {
+  sp::ScanOptions o;
+  o.rate_hz = 0;
+  EXPECT_THROW((void)sp::assemble({}, o), sp::Error);
+  o = {};
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T(0, 0) = 2;  // not a rotation
+  o.extrinsic = T;
+  EXPECT_THROW((void)sp::assemble({}, o), sp::Error);
+}
+
+TEST(Profiles, ParsesHeadersSeparatorsNoReturnsAndGarbledLines) {
+  const auto d = sp::parseProfiles("frame,x,z\n0,1.5,300\n0,2.5,nan\n0;3.5;301\nbroken line\n1\t1.5\t299\n1,2,\n1,x,3\n");
+  ASSERT_EQ(d.samples.size(), 5u);
+  EXPECT_EQ(d.samples[2].x, 3.5);
+  EXPECT_TRUE(std::isnan(d.samples[1].z));
+  EXPECT_TRUE(std::isnan(d.samples[4].z));  // empty z: no return
+  EXPECT_EQ(d.garbled_lines, 2u);
+  EXPECT_EQ(d.first_garbled_line, 5u);
+}
+
+TEST(Assemble, SimulatorProfilesReassembleToTheSimulatorCloud) {
+  sp::ScannerOptions so;
+  so.yaw_deg = 23;
+  so.noise_mm = 0.1;
+  so.background = true;
+  so.dropouts = 0.02;
+  so.outliers = 0.005;
+  so.x_pitch_mm = so.frame_pitch_mm = 2.0;
+  const auto s = sp::synthesize(sp::makePart("holes"), so);
+  // Through the CSV text, as the command line does.
+  const auto parsed = sp::parseProfiles(sp::encodeProfiles(s.profiles));
+  EXPECT_EQ(parsed.garbled_lines, 0u);
+  const auto r = sp::assemble(parsed.samples, s.scan);
+  ASSERT_EQ(r.cloud.size(), s.cloud.size());
+  EXPECT_EQ(r.no_return, s.dropped);
+  float worst = 0;
+  for (std::size_t i = 0; i < r.cloud.size(); ++i) worst = std::max(worst, (r.cloud.points[i] - s.cloud.points[i]).norm());
+  EXPECT_LE(worst, 1e-3f);
+}

@@ -1,0 +1,180 @@
+// Synthetic parts and the scanner simulator against their analytic geometry.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include "spraypath/error.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+sp::ScannerOptions coarse(double pitch = 2.0) {
+  sp::ScannerOptions o;
+  o.x_pitch_mm = o.frame_pitch_mm = pitch;
+  return o;
+}
+
+double signedVolume(const sp::Mesh& m) {
+  double v = 0;
+  for (const auto& f : m.faces)
+    v += m.vertices[f[0]].cast<double>().dot(m.vertices[f[1]].cast<double>().cross(m.vertices[f[2]].cast<double>())) / 6;
+  return v;
+}
+}  // namespace
+
+TEST(Synth, FlatDoorGridIsExact) {
+  const auto s = sp::synthesize(sp::makePart("door"), coarse());
+  EXPECT_EQ(s.cloud.size(), 301u * 251u);  // samples every 2 mm over 600 × 500 mm, rims included
+  EXPECT_EQ(s.part_points, s.cloud.size());
+  for (const auto& p : s.cloud.points) ASSERT_NEAR(p.z(), 20.f, 1e-4f);
+  const sp::Aabb box = sp::boundingBox(s.cloud.points);
+  EXPECT_NEAR(box.extent().x(), 600.f, 1e-3f);
+  EXPECT_NEAR(box.extent().y(), 500.f, 1e-3f);
+  EXPECT_NEAR(box.min.y(), 30.f, 1e-3f);  // near edge at the default margin
+}
+
+TEST(Synth, YawAndOffsetPlaceThePart) {
+  auto o = coarse();
+  o.yaw_deg = 37;
+  o.offset = Eigen::Vector2d(100, 600);
+  const auto part = sp::makePart("lshape");
+  const auto s = sp::synthesize(part, o);
+  ASSERT_GT(s.cloud.size(), 50000u);
+  const Eigen::Isometry3d inv = s.part_to_base.inverse();
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : s.cloud.points) {
+    const Eigen::Vector3d l = inv * p.cast<double>();
+    ASSERT_LE(std::abs(l.x()), 300.001);
+    ASSERT_LE(std::abs(l.y()), 250.001);
+    ASSERT_FALSE(l.x() > 1e-6 && l.y() > 1e-6) << "point in the removed quadrant";
+    mean += p.cast<double>();
+  }
+  mean /= static_cast<double>(s.cloud.size());
+  // L-shape centroid in the local frame is (-50, -41.67); rotate it and add the offset.
+  const Eigen::Vector2d c = Eigen::Rotation2Dd(37 * std::numbers::pi / 180) * Eigen::Vector2d(-50, -125.0 / 3) +
+                            Eigen::Vector2d(100, 600);
+  EXPECT_NEAR(mean.x(), c.x(), 1.0);
+  EXPECT_NEAR(mean.y(), c.y(), 1.0);
+}
+
+TEST(Synth, HolesAreEmptyAndRimsAreKnown) {
+  const auto s = sp::synthesize(sp::makePart("holes"), coarse());
+  ASSERT_EQ(s.rims.size(), 3u);
+  for (const auto& p : s.cloud.points) {
+    const double u = p.x(), v = p.y() - 280;  // yaw 0: base = local + (0, 280)
+    ASSERT_GE(std::hypot(u + 150, v), 75 - 1e-3);
+    ASSERT_FALSE(u > 80 + 1e-3 && u < 220 - 1e-3 && std::abs(v) < 60 - 1e-3);
+  }
+  // The circular rim lies on the circle, on the top surface.
+  for (const auto& p : s.rims[1]) {
+    EXPECT_NEAR(std::hypot(p.x() + 150, p.y() - 280), 75, 1e-6);
+    EXPECT_NEAR(p.z(), 20, 1e-9);
+  }
+}
+
+TEST(Synth, CurvedRaisedAndSaddleFollowTheirFormulas) {
+  {
+    const auto s = sp::synthesize(sp::makePart("curved"), coarse(4));
+    const double R = 800, ze = std::sqrt(R * R - 300 * 300);
+    for (const auto& p : s.cloud.points) ASSERT_NEAR(p.z(), 20 + std::sqrt(R * R - p.x() * p.x()) - ze, 1e-3);
+  }
+  {
+    const auto part = sp::makePart("saddle");
+    const auto hit = part.surface(100, 50);
+    ASSERT_TRUE(hit);
+    EXPECT_NEAR(hit->z, 60 + 5 - 50.0 * 50 / 1600, 1e-9);
+    const Eigen::Vector3d n = Eigen::Vector3d(-0.1, 50.0 / 800, 1).normalized();
+    EXPECT_LT((hit->normal - n).norm(), 1e-12);
+  }
+  {
+    const auto part = sp::makePart("raised");
+    EXPECT_NEAR(part.surface(0, 0)->z, 32, 1e-12);
+    EXPECT_NEAR(part.surface(290, 0)->z, 20, 1e-12);
+    EXPECT_NEAR(part.surface(0, 250 - 100)->z, 26, 1e-12);  // half way up the bevel
+    EXPECT_NEAR(std::acos(part.surface(0, 150)->normal.z()) * 180 / std::numbers::pi, std::atan(0.3) * 180 / std::numbers::pi, 1e-9);
+  }
+}
+
+TEST(Synth, NoiseLabelsAndDeterminism) {
+  auto o = coarse();
+  o.noise_mm = 0.1;
+  o.background = true;
+  o.outliers = 0.01;
+  o.seed = 42;
+  const auto a = sp::synthesize(sp::makePart("door"), o);
+  const auto b = sp::synthesize(sp::makePart("door"), o);
+  EXPECT_EQ(a.cloud.points, b.cloud.points);
+  o.seed = 43;
+  EXPECT_NE(sp::synthesize(sp::makePart("door"), o).cloud.points, a.cloud.points);
+  double sum2 = 0;
+  std::size_t n = 0, belt = 0;
+  for (std::size_t i = 0; i < a.cloud.size(); ++i) {
+    const auto l = static_cast<sp::PointLabel>(a.cloud.labels[i]);
+    if (l == sp::PointLabel::part) sum2 += std::pow(a.cloud.points[i].z() - 20.0, 2), ++n;
+    if (l == sp::PointLabel::belt) {
+      ++belt;
+      EXPECT_LT(std::abs(a.cloud.points[i].z()), 1.0f);
+    }
+    if (l == sp::PointLabel::outlier) {
+      const auto& p = a.cloud.points[i];
+      const auto truth = sp::surfaceAt(sp::makePart("door"), a.part_to_base, p.x(), p.y());
+      EXPECT_GT(std::abs(p.z() - (truth ? truth->z : 0.0)), 2.0);
+    }
+  }
+  EXPECT_NEAR(std::sqrt(sum2 / n), 0.1, 0.005);
+  EXPECT_EQ(belt, a.belt_points);
+  EXPECT_NEAR(static_cast<double>(a.outlier_points) / a.cloud.size(), 0.01, 0.002);
+}
+
+TEST(Synth, TessellationIsWatertightWithTheRightVolume) {
+  for (const char* name : {"door", "holes", "lshape", "curved"}) {
+    SCOPED_TRACE(name);
+    const auto part = sp::makePart(name);
+    const sp::Mesh m = sp::tessellate(part, 5.0);
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+    for (const auto& f : m.faces)
+      for (int k = 0; k < 3; ++k) ++directed[{f[k], f[(k + 1) % 3]}];
+    for (const auto& [e, count] : directed) {
+      ASSERT_EQ(count, 1) << "edge used twice in the same direction";
+      ASSERT_EQ(directed.count({e.second, e.first}), 1u) << "open edge";
+    }
+    const double area = std::string(name) == "holes" ? 600 * 500 - std::numbers::pi * 75 * 75 - 140 * 120
+                        : std::string(name) == "lshape" ? 600 * 500 - 300 * 250
+                                                        : 600 * 500;
+    EXPECT_NEAR(signedVolume(m), area * 20, area * 20 * 0.002);
+  }
+}
+
+TEST(Synth, MeshScanMatchesTheAnalyticScan) {
+  auto o = coarse(3);
+  o.yaw_deg = 37;
+  for (const char* name : {"door", "curved"}) {
+    SCOPED_TRACE(name);
+    const auto part = sp::makePart(name);
+    const auto analytic = sp::synthesize(part, o);
+    const auto meshed = sp::synthesize(sp::meshPart(sp::tessellate(part, 2.0), name), o);
+    // The mesh part is re-centred on its bounding box, which is the part's own: same placement.
+    ASSERT_NEAR(static_cast<double>(meshed.cloud.size()), static_cast<double>(analytic.cloud.size()),
+                0.002 * analytic.cloud.size());
+    std::size_t checked = 0;
+    for (const auto& p : meshed.cloud.points) {
+      const auto h = sp::surfaceAt(part, analytic.part_to_base, p.x(), p.y());
+      if (!h) continue;
+      ASSERT_NEAR(p.z(), h->z, 0.01);
+      ++checked;
+    }
+    EXPECT_GT(checked, meshed.cloud.size() * 99 / 100);
+  }
+}
+
+TEST(Synth, RejectsUnknownPartsAndBadOptions) {
+  EXPECT_THROW((void)sp::makePart("teapot"), sp::Error);
+  auto o = coarse();
+  o.x_pitch_mm = 0;
+  EXPECT_THROW((void)sp::synthesize(sp::makePart("door"), o), sp::Error);
+  EXPECT_THROW((void)sp::meshPart(sp::Mesh{}, "empty"), sp::Error);
+}
