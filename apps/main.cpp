@@ -50,6 +50,18 @@ void printStages(const std::vector<sp::StageReport>& stages) {
   fmt::print("{:<12} {:>10.2f}\n", "total", total);
 }
 
+sp::WriteOptions outputOptions(const std::string& encoding, const std::string& units) {
+  sp::WriteOptions o;
+  o.units = sp::parseUnits(units);
+  if (encoding.empty()) return o;
+  if (encoding == "ascii") o.encoding = sp::Encoding::ascii;
+  else if (encoding == "binary") o.encoding = sp::Encoding::binary;
+  else if (encoding == "binary_big_endian") o.encoding = sp::Encoding::binary_big_endian;
+  else if (encoding == "binary_compressed") o.encoding = sp::Encoding::binary_compressed;
+  else usageError(fmt::format("unknown --encoding '{}'", encoding));
+  return o;
+}
+
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -82,7 +94,7 @@ void runInfo(const InfoArgs& a) {
 
 // ---- assemble --------------------------------------------------------------------------------
 struct AssembleArgs {
-  std::string input, output;
+  std::string input, output, encoding, output_units = "mm";
   sp::ScanOptions scan;
   std::string extrinsic;
 };
@@ -113,7 +125,7 @@ void runAssemble(AssembleArgs a) {
                     fmt::format("{}: no valid samples ({} samples, {} no return, {} out of range, {} garbled lines)",
                                 a.input, r.samples, r.no_return, r.out_of_range, data.garbled_lines));
   const auto t2 = Clock::now();
-  sp::writeCloud(a.output, r.cloud);
+  sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
   printStages({{"read", t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
                 data.garbled_lines ? fmt::format("{} garbled lines skipped (first: line {})", data.garbled_lines,
                                                  data.first_garbled_line)
@@ -126,7 +138,7 @@ void runAssemble(AssembleArgs a) {
 
 // ---- synth -----------------------------------------------------------------------------------
 struct SynthArgs {
-  std::string part, output, profiles, truth, offset;
+  std::string part, output, profiles, truth, offset, encoding, output_units = "mm";
   sp::ScannerOptions scanner;
   double pitch = 1.0;
   double speed = 100;
@@ -199,7 +211,7 @@ void runSynth(SynthArgs a) {
   if (s.cloud.empty()) throw sp::Error(sp::ErrorKind::usage, "the simulated scan saw nothing: check --offset");
   sp::PointCloud out = s.cloud;
   out.labels.clear();  // a scan file carries geometry only; labels go to the truth folder
-  sp::writeCloud(a.output, out);
+  sp::writeCloud(a.output, out, outputOptions(a.encoding, a.output_units));
   if (!a.profiles.empty()) sp::writeFileAtomic(a.profiles, sp::encodeProfiles(s.profiles));
   if (!a.truth.empty()) writeTruth(a.truth, part, s, a);
   printStages({{"scan", t_scan, s.profiles.size(), s.cloud.size(),
@@ -212,7 +224,7 @@ void runSynth(SynthArgs a) {
 
 // ---- preprocess ------------------------------------------------------------------------------
 struct PreprocessArgs {
-  std::string input, output, units = "mm", background = "none", crop;
+  std::string input, output, units = "mm", background = "none", crop, encoding, output_units = "mm";
   sp::PreprocessOptions options;
   bool no_sor = false;
 };
@@ -240,7 +252,7 @@ void runPreprocess(PreprocessArgs a) {
   sp::PreprocessResult r = sp::preprocess(in.cloud, a.options);
   stages.insert(stages.end(), r.stages.begin(), r.stages.end());
   t0 = Clock::now();
-  sp::writeCloud(a.output, r.cloud);
+  sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
   stages.push_back({"write", msSince(t0), r.cloud.size(), r.cloud.size(), a.output});
   printStages(stages);
   for (const auto& w : r.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
@@ -309,6 +321,16 @@ int main(int argc, char** argv) {
   c_pre->add_option("--radius", pp.options.radius.radius_mm, "radius outlier removal radius, mm (0: off)")->default_val(0);
   c_pre->add_option("--radius-min", pp.options.radius.min_neighbors, "radius outlier removal: neighbours needed")->default_val(4);
 
+  for (auto [cmd, enc, units] : std::initializer_list<std::tuple<CLI::App*, std::string*, std::string*>>{
+           {c_asm, &as.encoding, &as.output_units}, {c_syn, &sy.encoding, &sy.output_units},
+           {c_pre, &pp.encoding, &pp.output_units}}) {
+    cmd->add_option("--encoding", *enc,
+                    "output encoding: ascii, binary (PLY little endian, PCD binary), binary_big_endian (PLY), "
+                    "binary_compressed (PCD); default binary")
+        ->check(CLI::IsMember({"ascii", "binary", "binary_big_endian", "binary_compressed"}));
+    cmd->add_option("--output-units", *units, "units of the written coordinates: mm or m")
+        ->check(CLI::IsMember({"mm", "m"}));
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,6 +1,7 @@
 #pragma once
 // Shared helpers of the format readers and writers (not installed).
 
+#include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -44,7 +45,7 @@ class LineReader {
     return true;
   }
   [[nodiscard]] std::size_t line() const { return line_; }
-  [[nodiscard]] std::size_t offset() const { return pos_; }
+  [[nodiscard]] std::size_t offset() const { return std::min(pos_, text_.size()); }
 
  private:
   std::string_view text_;

@@ -165,6 +165,7 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
     if (tok.empty()) continue;
     const auto where = [&] { return fmt::format("header line {}", lines.line()); };
     if (tok[0] == "end_header") {
+      if (tok.size() != 1) badInput(name, where() + ": unexpected text after 'end_header'");
       ended = true;
       break;
     }

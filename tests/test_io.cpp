@@ -334,6 +334,11 @@ TEST(BadInput, EachProblemIsReportedWithTheFileName) {
       {"pcd missing DATA", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nPOINTS 1\n", "DATA"},
       {"pcd size count mismatch", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "SIZE"},
       {"pcd ascii short row", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nPOINTS 2\nDATA ascii\n1 2 3\n4 5\n", "expected 3 values"},
+      // Found by fuzzing: a header whose last line has no newline must not read past the end.
+      {"pcd DATA without newline", "FIELDS x y z\nSIZE 1 4 4\nTYPE I F F\nPOINTS 2\nDATA binary", "truncated"},
+      {"ply end_header without newline", "ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty float x\n"
+                                         "property int32 y\nproperty uint8 z\nend_header", "truncated"},
+      {"ply text after end_header", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header 1 2\n", "end_header"},
       {"xyz garbage row", "1 2 3\n4 5 six\n", "line 2"},
       {"obj bad face", "v 0 0 0\nf 1 2 3\n", "does not exist"},
       {"stl ascii truncated", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n", "endsolid"},

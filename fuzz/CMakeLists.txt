@@ -1,0 +1,17 @@
+# libFuzzer targets, one per reader. clang only; not part of CI.
+#   CXX=clang++ cmake -B build/fuzz -DSPRAYPATH_BUILD_FUZZERS=ON -DSPRAYPATH_BUILD_TESTS=OFF \
+#         -DSPRAYPATH_BUILD_BENCHMARKS=OFF && cmake --build build/fuzz
+#   ./build/fuzz/fuzz/fuzz_ply -max_total_time=60 corpus_dir
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "SPRAYPATH_BUILD_FUZZERS needs clang (CXX=clang++)")
+endif()
+target_compile_options(spraypath PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+target_link_options(spraypath INTERFACE -fsanitize=address,undefined)
+foreach(reader ply pcd xyz stl obj profiles detect)
+  add_executable(fuzz_${reader} fuzz_readers.cpp)
+  target_compile_definitions(fuzz_${reader} PRIVATE FUZZ_READER_${reader})
+  target_include_directories(fuzz_${reader} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${reader} PRIVATE spraypath fmt::fmt)
+endforeach()

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Benchmarks: Google Benchmark (medians of 5) and end-to-end command timings (median of 5 runs).
+# Usage: bash scripts/bench.sh   (builds the release preset first)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cmake --preset release >/dev/null
+cmake --build --preset release -j"$(nproc)" >/dev/null
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
+./build/release/bench/spraypath_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
+  2>/dev/null | grep -E '_median|^Benchmark'
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+B=./build/release/spraypath
+median() { sort -n | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
+timeit() {  # prints the median wall time in ms of 5 runs of "$@"
+  for _ in 1 2 3 4 5; do
+    s=$(date +%s%N); "$@" >/dev/null; e=$(date +%s%N); echo $(((e - s) / 1000000))
+  done | median
+}
+for pitch in 1 0.5; do
+  $B synth door --yaw 30 --noise 0.1 --background --pitch "$pitch" -o "$tmp/door_$pitch.ply" >/dev/null
+  n=$($B info "$tmp/door_$pitch.ply" | awk '/^points/ {print $2}')
+  echo "e2e preprocess --background auto, door at $pitch mm pitch ($n points): $(timeit $B preprocess "$tmp/door_$pitch.ply" -o "$tmp/clean.ply" --background auto) ms"
+  echo "e2e synth door, $pitch mm pitch: $(timeit $B synth door --yaw 30 --noise 0.1 --background --pitch "$pitch" -o "$tmp/s.ply") ms"
+done

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Quick start: install what is missing, build the release tool, and run the main job on the
+# bundled sample scan (a 600 × 500 mm cabinet door on the belt, scanned at 2 mm pitch).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+cmake --preset release >/dev/null
+cmake --build --preset release -j"$(nproc)"
+mkdir -p out
+./build/release/spraypath info samples/door_scan.ply
+./build/release/spraypath preprocess samples/door_scan.ply -o out/door_clean.ply --background auto
+echo "quickstart: cleaned cloud written to out/door_clean.ply"
