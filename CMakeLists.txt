@@ -49,7 +49,14 @@ add_library(spraypath
   src/kdtree.cpp
   src/scan.cpp
   src/synth.cpp
-  src/preprocess.cpp)
+  src/preprocess.cpp
+  src/frame.cpp
+  src/slicing.cpp
+  src/normals.cpp
+  src/spline.cpp
+  src/path.cpp
+  src/plan.cpp
+  src/toolpath_io.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

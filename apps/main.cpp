@@ -15,6 +15,7 @@
 #include "spraypath/preprocess.hpp"
 #include "spraypath/scan.hpp"
 #include "spraypath/synth.hpp"
+#include "spraypath/toolpath_io.hpp"
 
 namespace sp = spraypath;
 namespace fs = std::filesystem;
@@ -258,6 +259,104 @@ void runPreprocess(PreprocessArgs a) {
   for (const auto& w : r.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
 }
 
+// ---- plan -------------------------------------------------------------------------------------
+struct PlanArgs {
+  std::string input, output, csv, config, units = "mm";
+  std::string pass_direction, background, slice_band;
+  double interval = 0, standoff = 0, gun_speed = 0, spray_radius = 0, margin = 0, voxel = 0, knots = 0, step = 0,
+         smoothing = 0;
+  int normal_k = 0;
+  bool sor = false, quiet = false, print_config = false;
+  CLI::App* cmd = nullptr;
+  [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
+};
+
+sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
+  sp::PlanOptions o;
+  if (!a.config.empty()) {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(sp::readAll(a.config));
+    } catch (const nlohmann::json::parse_error& e) {
+      throw sp::Error(sp::ErrorKind::usage, fmt::format("{}: not valid JSON ({})", a.config, e.what()));
+    }
+    if (j.is_object() && j.contains("input_units")) {
+      if (!j["input_units"].is_string()) usageError(fmt::format("{}: 'input_units' must be \"mm\" or \"m\"", a.config));
+      units = j["input_units"].get<std::string>();
+      (void)sp::parseUnits(units);
+      j.erase("input_units");
+    }
+    try {
+      o = sp::planOptionsFromJson(j.dump(), o);
+    } catch (const sp::Error& e) {
+      throw sp::Error(sp::ErrorKind::usage, fmt::format("{}: {}", a.config, e.what()));
+    }
+  }
+  if (a.given("--input-units")) units = a.units;
+  if (a.given("--path-interval")) o.slice.interval_mm = a.interval;
+  if (a.given("--standoff")) o.pose.standoff_mm = a.standoff;
+  if (a.given("--gun-speed")) o.gun_speed_mm_s = a.gun_speed;
+  if (a.given("--spray-radius")) o.spray_radius_mm = a.spray_radius;
+  if (a.given("--margin")) o.margin_mm = a.margin;
+  if (a.given("--voxel")) o.preprocess.voxel_mm = a.voxel;
+  if (a.given("--sor")) o.preprocess.sor = a.sor;
+  if (a.given("--knot-spacing")) o.spline.knot_spacing_mm = a.knots;
+  if (a.given("--step")) o.spline.step_mm = a.step;
+  if (a.given("--normal-smoothing")) o.pose.normal_smoothing_mm = a.smoothing;
+  if (a.given("--normal-k")) o.normals.k = a.normal_k;
+  if (a.given("--slice-band")) o.slice.band = a.slice_band == "paper" ? sp::BandMode::paper : sp::BandMode::adaptive;
+  if (a.given("--pass-direction")) {
+    if (a.pass_direction == "paper") o.frame.direction = sp::PassDirection::paper;
+    else if (a.pass_direction == "long") o.frame.direction = sp::PassDirection::longest;
+    else {
+      o.frame.direction = sp::PassDirection::angle;
+      o.frame.angle_deg = parseList(a.pass_direction, 1, "--pass-direction (paper, long or degrees)")[0];
+    }
+  }
+  if (a.given("--background")) {
+    auto& bg = o.preprocess.background;
+    if (a.background == "none") bg.mode = sp::BackgroundMode::none;
+    else if (a.background == "auto") bg.mode = sp::BackgroundMode::automatic;
+    else {
+      bg.mode = sp::BackgroundMode::height;
+      bg.height_mm = parseList(a.background, 1, "--background (auto, none or a height in mm)")[0];
+    }
+  }
+  o.validate();
+  return o;
+}
+
+void runPlan(const PlanArgs& a) {
+  std::string units = "mm";
+  const sp::PlanOptions o = planOptions(a, units);
+  if (a.print_config) {
+    auto j = nlohmann::json::parse(sp::planOptionsToJson(o));
+    j["input_units"] = units;
+    fmt::print("{}\n", j.dump(2));
+    return;
+  }
+  if (a.input.empty()) usageError("plan needs an INPUT cloud (or --print-config)");
+  std::string output = a.output;
+  if (output.empty()) output = (fs::path(a.input).parent_path() / fs::path(a.input).stem()).string() + ".toolpath.json";
+  auto t0 = Clock::now();
+  const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
+  const double t_read = msSince(t0);
+  sp::PlanResult r = sp::plan(in.cloud, o);
+  r.path.stages.insert(r.path.stages.begin(),
+                       {"read", t_read, in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))});
+  t0 = Clock::now();
+  const std::string doc = sp::toolPathToJson(r, o, {a.input, in.cloud.size(), units});
+  sp::writeFileAtomic(output, doc);
+  if (!a.csv.empty()) sp::writeFileAtomic(a.csv, sp::toolPathToCsv(r.path));
+  r.path.stages.push_back({"write", msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
+  if (!a.quiet) {
+    printStages(r.path.stages);
+    fmt::print("{} passes, {} waypoints, {} slice points; interval {:.3f} mm; tool path: {}{}\n", r.path.passes.size(),
+               r.path.waypointCount(), r.slice_points, r.interval_used_mm, output, a.csv.empty() ? "" : ", csv: " + a.csv);
+  }
+  for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -321,6 +420,32 @@ int main(int argc, char** argv) {
   c_pre->add_option("--radius", pp.options.radius.radius_mm, "radius outlier removal radius, mm (0: off)")->default_val(0);
   c_pre->add_option("--radius-min", pp.options.radius.min_neighbors, "radius outlier removal: neighbours needed")->default_val(4);
 
+  PlanArgs pl;
+  auto* c_plan = app.add_subcommand("plan", "plan surface raster passes for a scan and write the tool path JSON");
+  pl.cmd = c_plan;
+  c_plan->add_option("input", pl.input, "input cloud (PLY, PCD, XYZ, ...)");
+  c_plan->add_option("-o,--output", pl.output, "tool path JSON (default: INPUT stem + .toolpath.json)");
+  c_plan->add_option("--csv", pl.csv, "also write one CSV row per waypoint");
+  c_plan->add_option("--config", pl.config, "JSON file of options (see --print-config); flags override it");
+  c_plan->add_flag("--print-config", pl.print_config, "print the effective options as JSON and exit");
+  c_plan->add_option("--input-units", pl.units, "units of the input: mm or m")->check(CLI::IsMember({"mm", "m"}));
+  c_plan->add_option("--path-interval", pl.interval, "largest distance between passes, mm (default 133.125)");
+  c_plan->add_option("--standoff", pl.standoff, "gun to surface distance, mm (default 110)");
+  c_plan->add_option("--gun-speed", pl.gun_speed, "gun speed, mm/s (default 300)");
+  c_plan->add_option("--spray-radius", pl.spray_radius, "spray footprint radius, mm (default 125)");
+  c_plan->add_option("--margin", pl.margin, "overspray margin past the edge, mm (default: the spray radius)");
+  c_plan->add_option("--pass-direction", pl.pass_direction, "paper (across the longest extent), long, or degrees in base xy");
+  c_plan->add_option("--background", pl.background, "belt removal before planning: auto, none or a height in mm");
+  c_plan->add_option("--voxel", pl.voxel, "voxel downsampling before planning, mm (0: off)");
+  c_plan->add_flag("--sor,!--no-sor", pl.sor, "statistical outlier removal before planning (default off)");
+  c_plan->add_option("--slice-band", pl.slice_band, "band around each plane: adaptive (default) or paper (a/2)")
+      ->check(CLI::IsMember({"adaptive", "paper"}));
+  c_plan->add_option("--knot-spacing", pl.knots, "B-spline knot spacing, mm (default 25)");
+  c_plan->add_option("--step", pl.step, "waypoint spacing along the passes, mm (default 5)");
+  c_plan->add_option("--normal-k", pl.normal_k, "neighbours for normals from the original cloud (default 30)");
+  c_plan->add_option("--normal-smoothing", pl.smoothing, "sigma of the spray-axis smoothing along a pass, mm (default 15)");
+  c_plan->add_flag("-q,--quiet", pl.quiet, "print nothing but warnings and errors");
+
   for (auto [cmd, enc, units] : std::initializer_list<std::tuple<CLI::App*, std::string*, std::string*>>{
            {c_asm, &as.encoding, &as.output_units}, {c_syn, &sy.encoding, &sy.output_units},
            {c_pre, &pp.encoding, &pp.output_units}}) {
@@ -352,6 +477,7 @@ int main(int argc, char** argv) {
     else if (c_asm->parsed()) runAssemble(as);
     else if (c_syn->parsed()) runSynth(sy);
     else if (c_pre->parsed()) runPreprocess(pp);
+    else if (c_plan->parsed()) runPlan(pl);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

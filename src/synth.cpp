@@ -309,7 +309,9 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
     lo = lo.cwiseMin(R * c);
     hi = hi.cwiseMax(R * c);
   }
-  const Vec2 offset = o.offset.value_or(Vec2(0, o.margin_mm - lo.y()));
+  // Default placement: half a pitch off the sample grid, so that no rim lies exactly on a row of
+  // samples (rounding would then keep some of that row and drop the rest, an artefact no real scan has).
+  const Vec2 offset = o.offset.value_or(Vec2(o.x_pitch_mm / 2, o.margin_mm + o.frame_pitch_mm / 2 - lo.y()));
   s.part_to_base = Eigen::Translation3d(offset.x(), offset.y(), 0) * Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
   lo += offset;
   hi += offset;

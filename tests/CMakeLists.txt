@@ -7,6 +7,7 @@ add_executable(spraypath_tests
   test_scan.cpp
   test_synth.cpp
   test_preprocess.cpp
+  test_plan.cpp
   test_cli.cpp)
 target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main spraypath_build_flags)
 target_compile_definitions(spraypath_tests PRIVATE

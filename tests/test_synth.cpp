@@ -28,13 +28,14 @@ double signedVolume(const sp::Mesh& m) {
 
 TEST(Synth, FlatDoorGridIsExact) {
   const auto s = sp::synthesize(sp::makePart("door"), coarse());
-  EXPECT_EQ(s.cloud.size(), 301u * 251u);  // samples every 2 mm over 600 × 500 mm, rims included
+  // Default placement is half a pitch off the grid: 300 × 250 samples every 2 mm, none on a rim.
+  EXPECT_EQ(s.cloud.size(), 300u * 250u);
   EXPECT_EQ(s.part_points, s.cloud.size());
   for (const auto& p : s.cloud.points) ASSERT_NEAR(p.z(), 20.f, 1e-4f);
   const sp::Aabb box = sp::boundingBox(s.cloud.points);
-  EXPECT_NEAR(box.extent().x(), 600.f, 1e-3f);
-  EXPECT_NEAR(box.extent().y(), 500.f, 1e-3f);
-  EXPECT_NEAR(box.min.y(), 30.f, 1e-3f);  // near edge at the default margin
+  EXPECT_NEAR(box.extent().x(), 598.f, 1e-3f);
+  EXPECT_NEAR(box.extent().y(), 498.f, 1e-3f);
+  EXPECT_NEAR(box.min.y(), 32.f, 1e-3f);  // near edge at margin + pitch/2 = 31 mm, first row at 32
 }
 
 TEST(Synth, YawAndOffsetPlaceThePart) {
@@ -65,13 +66,13 @@ TEST(Synth, HolesAreEmptyAndRimsAreKnown) {
   const auto s = sp::synthesize(sp::makePart("holes"), coarse());
   ASSERT_EQ(s.rims.size(), 3u);
   for (const auto& p : s.cloud.points) {
-    const double u = p.x(), v = p.y() - 280;  // yaw 0: base = local + (0, 280)
+    const double u = p.x() - 1, v = p.y() - 281;  // yaw 0: base = local + (1, 281)
     ASSERT_GE(std::hypot(u + 150, v), 75 - 1e-3);
     ASSERT_FALSE(u > 80 + 1e-3 && u < 220 - 1e-3 && std::abs(v) < 60 - 1e-3);
   }
   // The circular rim lies on the circle, on the top surface.
   for (const auto& p : s.rims[1]) {
-    EXPECT_NEAR(std::hypot(p.x() + 150, p.y() - 280), 75, 1e-6);
+    EXPECT_NEAR(std::hypot(p.x() - 1 + 150, p.y() - 281), 75, 1e-6);
     EXPECT_NEAR(p.z(), 20, 1e-9);
   }
 }
@@ -80,7 +81,10 @@ TEST(Synth, CurvedRaisedAndSaddleFollowTheirFormulas) {
   {
     const auto s = sp::synthesize(sp::makePart("curved"), coarse(4));
     const double R = 800, ze = std::sqrt(R * R - 300 * 300);
-    for (const auto& p : s.cloud.points) ASSERT_NEAR(p.z(), 20 + std::sqrt(R * R - p.x() * p.x()) - ze, 1e-3);
+    for (const auto& p : s.cloud.points) {
+      const double u = p.x() - 2;  // default offset: half a pitch
+      ASSERT_NEAR(p.z(), 20 + std::sqrt(R * R - u * u) - ze, 1e-3);
+    }
   }
   {
     const auto part = sp::makePart("saddle");

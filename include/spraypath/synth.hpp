@@ -66,8 +66,8 @@ struct PartModel {
 /// Scanner and placement settings for the simulator.
 struct ScannerOptions {
   double yaw_deg = 0;                 ///< rotation of the part about z on the belt, degrees
-  std::optional<Eigen::Vector2d> offset;  ///< part centre on the belt (x, y), mm; default: x = 0 and
-                                          ///< the part's near edge at y = margin
+  std::optional<Eigen::Vector2d> offset;  ///< part centre on the belt (x, y), mm; default: x = pitch/2
+                                          ///< and the part's near edge at y = margin + pitch/2
   double sensor_height_mm = 600;      ///< sensor above the belt, mm, > part height
   double x_pitch_mm = 1.0;            ///< sample spacing along the laser line, mm, > 0
   double frame_pitch_mm = 1.0;        ///< belt travel per frame (v / f), mm, > 0

@@ -1,0 +1,39 @@
+#pragma once
+/// \file normals.hpp
+/// Surface normals by PCA of nearest neighbours in the ORIGINAL (preprocessed) cloud, at any query
+/// point (paper III.E: slice points are too sparse to fit planes to each other).
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "spraypath/kdtree.hpp"
+
+namespace spraypath {
+
+/// Options of normal estimation.
+struct NormalOptions {
+  int k = 150;                ///< neighbours in the original cloud, [3, 512]
+  double radius_factor = 7.0; ///< neighbours farther than this × point spacing are ignored (6 or more are always kept), > 0
+  void validate() const;  ///< throws Error(usage)
+};
+
+/// The local surface at a query point.
+struct SurfaceEstimate {
+  Eigen::Vector3d point{Eigen::Vector3d::Zero()};   ///< the query projected on the fitted plane, mm
+  Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()}; ///< unit, smallest-eigenvalue eigenvector, outward
+  double rms_mm = 0;                                ///< RMS distance of the neighbours to the plane
+};
+
+/// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours within
+/// radius_factor × spacing_mm (spacing 0: no radius limit), the
+/// normal oriented so that normal · outward > 0, and the query projected on the plane through the
+/// neighbours' centroid (keeps smoothed paths on the surface). Parallel; O(q (log n + k)).
+[[nodiscard]] std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries,
+                                                           const Eigen::Vector3d& outward, double spacing_mm,
+                                                           const NormalOptions& options = {});
+
+/// Median distance from a point to its nearest neighbour, over up to `samples` evenly spread
+/// points of the tree (mm). 0 for fewer than 2 points. O(samples log n).
+[[nodiscard]] double medianSpacing(const KdTree& tree, std::size_t samples = 2000);
+
+}  // namespace spraypath

@@ -1,0 +1,73 @@
+#pragma once
+/// \file path.hpp
+/// The tool path (DESIGN.md's `spraypath.toolpath/1`) and the gun-pose stage (paper III.E): the
+/// spray axis from normals smoothed along the pass, the gun at the standoff on the outward side,
+/// the tool frame (z = spray direction, x = direction of travel), overspray margins.
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "spraypath/point_cloud.hpp"
+
+namespace spraypath {
+
+/// One gun pose.
+struct Waypoint {
+  Eigen::Vector3d position{Eigen::Vector3d::Zero()};       ///< gun tip, mm, base frame
+  Eigen::Vector3d surface_point{Eigen::Vector3d::Zero()};  ///< where the gun axis meets the part (or its tangent extension)
+  Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()};        ///< measured outward surface normal, unit
+  Eigen::Quaterniond orientation{Eigen::Quaterniond::Identity()};  ///< tool frame → base frame, unit
+  bool spray = true;    ///< gun on for the segment that starts here
+  bool on_part = true;  ///< false on overspray margins beyond the part's edge
+  /// Spray direction (tool +z), from the gun towards the surface.
+  [[nodiscard]] Eigen::Vector3d sprayDirection() const { return orientation * Eigen::Vector3d::UnitZ(); }
+};
+
+enum class PassKind { surface, edge };
+
+/// One continuous pass, waypoints in execution order.
+struct Pass {
+  PassKind kind = PassKind::surface;
+  bool closed = false;
+  std::vector<Waypoint> waypoints;
+};
+
+/// A planned path: passes in execution order plus the per-stage timings (the paper's Table I).
+struct ToolPath {
+  std::vector<Pass> passes;
+  std::vector<StageReport> stages;
+  std::vector<std::string> warnings;
+  [[nodiscard]] std::size_t waypointCount() const {
+    std::size_t n = 0;
+    for (const auto& p : passes) n += p.waypoints.size();
+    return n;
+  }
+};
+
+/// Ordered samples of a curve on the surface with measured normals (base frame).
+struct SurfaceCurve {
+  std::vector<Eigen::Vector3d> points;   ///< on the surface, mm, in travel order
+  std::vector<Eigen::Vector3d> normals;  ///< unit, outward, one per point
+};
+
+/// Options of the gun-pose stage.
+struct PoseOptions {
+  double standoff_mm = 110;           ///< gun tip to surface along the spray axis, mm, > 0 (Table I)
+  double normal_smoothing_mm = 15;    ///< σ of the Gaussian smoothing of normals along the pass, mm, >= 0 (0: off)
+  double margin_mm = 125;             ///< overspray margin past the part's edge, mm, >= 0
+  double gap_margin_share = 0.4;      ///< at an interior gap of width g the margin is at most this × g, [0, 0.5)
+  void validate() const;              ///< throws Error(usage)
+};
+
+/// Builds one pass from its segments (in order): smoothed spray axis, gun positions at the
+/// standoff, tool orientation continuous along the pass (quaternion signs kept consistent), a
+/// margin waypoint before and after each segment along its end tangent (gun on into the part,
+/// off after it: across gaps the gun is off). Segments with fewer than 2 points are skipped.
+[[nodiscard]] Pass gunPass(const std::vector<SurfaceCurve>& segments, PassKind kind, const PoseOptions& options = {});
+
+/// Makes quaternion signs continuous along the passes (q and −q are the same rotation; robot
+/// controllers interpolate better without sign jumps).
+void makeQuaternionsContinuous(ToolPath& path);
+
+}  // namespace spraypath

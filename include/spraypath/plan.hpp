@@ -1,0 +1,55 @@
+#pragma once
+/// \file plan.hpp
+/// The planner: the composition of the stages (preprocess → pose → slice → order → curve fitting
+/// → normals from the original cloud → gun pose), with a stage table like the paper's Table I.
+
+#include <string>
+
+#include "spraypath/frame.hpp"
+#include "spraypath/normals.hpp"
+#include "spraypath/path.hpp"
+#include "spraypath/preprocess.hpp"
+#include "spraypath/slicing.hpp"
+#include "spraypath/spline.hpp"
+
+namespace spraypath {
+
+/// Everything that shapes a path. Defaults are the paper's Table I where it gives one.
+struct PlanOptions {
+  /// Preprocessing inside `plan` (background none, no outlier removal by default: a cloud from
+  /// `spraypath preprocess` or a clean scan is planned as it is).
+  PreprocessOptions preprocess = [] {
+    PreprocessOptions p;
+    p.sor = false;
+    return p;
+  }();
+  FrameOptions frame;      ///< pass direction (paper by default)
+  SliceOptions slice;      ///< path interval 133.125 mm
+  SplineOptions spline;    ///< knots every 25 mm, resampled every 5 mm
+  NormalOptions normals;   ///< k = 30
+  PoseOptions pose;        ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
+  double margin_mm = -1;   ///< overspray margin past the edge, mm; < 0: the spray radius
+  double gun_speed_mm_s = 300;   ///< gun speed along the passes, mm/s, > 0
+  double spray_radius_mm = 125;  ///< spray footprint radius at the standoff, mm, > 0
+  void validate() const;         ///< throws Error(usage)
+  /// The margin actually used, mm.
+  [[nodiscard]] double effectiveMargin() const { return margin_mm < 0 ? spray_radius_mm : margin_mm; }
+};
+
+/// A plan and what the stages saw.
+struct PlanResult {
+  ToolPath path;
+  PartFrame frame;
+  std::size_t input_points = 0;         ///< points given to the planner
+  std::size_t planned_points = 0;       ///< points after preprocessing
+  double point_spacing_mm = 0;          ///< median nearest-neighbour distance
+  double interval_used_mm = 0;          ///< a′
+  std::size_t slice_points = 0;         ///< ordered slice points (the paper's "points 850")
+};
+
+/// Plans the surface raster passes for a cloud (mm, base frame). Throws Error(bad_input) with a
+/// reason when nothing can be planned (empty cloud, no slice meets the surface); every pass it
+/// could not make is a warning in the result, never silent. Deterministic; parallel inside stages.
+[[nodiscard]] PlanResult plan(const PointCloud& cloud, const PlanOptions& options = {});
+
+}  // namespace spraypath

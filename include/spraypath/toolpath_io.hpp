@@ -1,0 +1,49 @@
+#pragma once
+/// \file toolpath_io.hpp
+/// The `spraypath.toolpath/1` JSON file of DESIGN.md, a CSV with one row per waypoint, and the
+/// planner options as a flat JSON object (the `parameters` block and `--config` files).
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "spraypath/plan.hpp"
+
+namespace spraypath {
+
+/// Where a plan came from, for the file's `source` block.
+struct ToolPathSource {
+  std::string file;         ///< input file name as given
+  std::size_t points = 0;   ///< points read
+  std::string units = "mm"; ///< units of the input file
+};
+
+/// The planner options as a flat JSON object (every option that shapes a path), keys as in the
+/// README's configuration table.
+[[nodiscard]] std::string planOptionsToJson(const PlanOptions& options);
+
+/// Applies a flat JSON object of options on top of `base`. Throws Error(usage) naming an unknown
+/// key or a value of the wrong type or range.
+[[nodiscard]] PlanOptions planOptionsFromJson(std::string_view json, const PlanOptions& base = {});
+
+/// Serialises a plan as `spraypath.toolpath/1` JSON.
+[[nodiscard]] std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, const ToolPathSource& source);
+
+/// One CSV row per waypoint: pass, index, kind, x, y, z, surface x/y/z, normal, quaternion w x y z,
+/// spray, on_part.
+[[nodiscard]] std::string toolPathToCsv(const ToolPath& path);
+
+/// A tool-path file read back.
+struct ToolPathDocument {
+  ToolPath path;
+  PlanOptions options;      ///< from `parameters` (keys it does not know are ignored)
+  ToolPathSource source;
+};
+
+/// Reads a `spraypath.toolpath/1` file. Throws Error(bad_input) naming the file and the problem.
+[[nodiscard]] ToolPathDocument readToolPath(const std::filesystem::path& file);
+
+/// Parses `spraypath.toolpath/1` JSON text (`name` for messages).
+[[nodiscard]] ToolPathDocument parseToolPath(std::string_view json, std::string_view name);
+
+}  // namespace spraypath

@@ -1,0 +1,144 @@
+#include "spraypath/plan.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+
+#include "spraypath/error.hpp"
+#include "spraypath/kdtree.hpp"
+
+namespace spraypath {
+
+void PlanOptions::validate() const {
+  preprocess.validate();
+  frame.validate();
+  slice.validate();
+  spline.validate();
+  normals.validate();
+  PoseOptions p = pose;
+  p.margin_mm = effectiveMargin();
+  p.validate();
+  if (!(gun_speed_mm_s > 0) || !std::isfinite(gun_speed_mm_s))
+    throw Error(ErrorKind::usage, fmt::format("gun speed must be > 0 mm/s, got {}", gun_speed_mm_s));
+  if (!(spray_radius_mm > 0) || !std::isfinite(spray_radius_mm))
+    throw Error(ErrorKind::usage, fmt::format("spray radius must be > 0 mm, got {}", spray_radius_mm));
+  if (!std::isfinite(margin_mm)) throw Error(ErrorKind::usage, "margin must be finite");
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+}  // namespace
+
+PlanResult plan(const PointCloud& input, const PlanOptions& o) {
+  o.validate();
+  PlanResult r;
+  r.input_points = input.size();
+  auto& stages = r.path.stages;
+  // Preprocessing (only the stages that are switched on).
+  const bool any_pre = o.preprocess.background.mode != BackgroundMode::none || o.preprocess.crop ||
+                       o.preprocess.voxel_mm > 0 || o.preprocess.sor || o.preprocess.radius.radius_mm > 0;
+  PreprocessResult pre;
+  if (any_pre) {
+    pre = preprocess(input, o.preprocess);
+    stages.insert(stages.end(), pre.stages.begin(), pre.stages.end());
+    r.path.warnings.insert(r.path.warnings.end(), pre.warnings.begin(), pre.warnings.end());
+  } else if (input.empty()) {
+    throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to plan");
+  }
+  const PointCloud& cloud = any_pre ? pre.cloud : input;
+  r.planned_points = cloud.size();
+
+  auto t0 = Clock::now();
+  const FrameResult fr = alignCloud(cloud, o.frame);
+  r.frame = fr.frame;
+  stages.push_back({"pose adjustment", msSince(t0), cloud.size(), cloud.size(),
+                    fmt::format("extent {:.1f} × {:.1f} × {:.1f} mm{}", fr.aligned_box.extent().x(),
+                                fr.aligned_box.extent().y(), fr.aligned_box.extent().z(),
+                                fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
+  if (fr.frame.in_plane_ambiguous)
+    r.path.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
+
+  t0 = Clock::now();
+  const KdTree tree(cloud.points);  // built once: spacing and normals share it
+  r.point_spacing_mm = medianSpacing(tree);
+  stages.push_back({"k-d index", msSince(t0), cloud.size(), cloud.size(), fmt::format("spacing {:.3f} mm", r.point_spacing_mm)});
+
+  t0 = Clock::now();
+  const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, o.slice);
+  r.interval_used_mm = sr.interval_used_mm;
+  stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
+                    fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes,
+                                sr.interval_used_mm, o.slice.interval_mm, sr.band_half_mm)});
+
+  t0 = Clock::now();
+  const OrderResult ord = orderSlices(sr, r.point_spacing_mm, o.slice);
+  r.slice_points = ord.points;
+  std::size_t segments = 0;
+  for (const auto& s : ord.slices) segments += s.segments.size();
+  stages.push_back({"sorting of data", msSince(t0), sr.pairs, ord.points,
+                    fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
+  if (ord.empty_planes)
+    r.path.warnings.push_back(fmt::format("{} slicing plane(s) met no surface", ord.empty_planes));
+  if (ord.dropped_segments)
+    r.path.warnings.push_back(fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments,
+                                          o.slice.min_segment_points));
+  if (ord.slices.empty())
+    throw Error(ErrorKind::bad_input,
+                fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
+                            "cloud without faces or with too few points cannot be sliced",
+                            cloud.size(), r.point_spacing_mm));
+
+  // Curve fitting per segment, in the base frame.
+  t0 = Clock::now();
+  std::vector<std::vector<ResampledCurve>> curves(ord.slices.size());
+  std::size_t resampled = 0;
+  for (std::size_t i = 0; i < ord.slices.size(); ++i)
+    for (const auto& seg : ord.slices[i].segments) {
+      std::vector<Eigen::Vector3d> base(seg.size());
+      for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
+      ResampledCurve c = fitAndResample(base, o.spline);
+      if (c.points.size() < 2) {
+        r.path.warnings.push_back(fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1));
+        continue;
+      }
+      resampled += c.points.size();
+      curves[i].push_back(std::move(c));
+    }
+  stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
+                    fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
+
+  // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
+  t0 = Clock::now();
+  std::vector<Eigen::Vector3d> queries;
+  queries.reserve(resampled);
+  for (const auto& pass : curves)
+    for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
+  const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, fr.frame.axes.col(2), r.point_spacing_mm, o.normals);
+  stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(), fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * r.point_spacing_mm)});
+
+  t0 = Clock::now();
+  PoseOptions pose = o.pose;
+  pose.margin_mm = o.effectiveMargin();
+  std::size_t at = 0;
+  for (const auto& pass : curves) {
+    std::vector<SurfaceCurve> segs;
+    for (const auto& c : pass) {
+      SurfaceCurve sc;
+      for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
+        sc.points.push_back(est[at].point);
+        sc.normals.push_back(est[at].normal);
+      }
+      segs.push_back(std::move(sc));
+    }
+    Pass p = gunPass(segs, PassKind::surface, pose);
+    if (!p.waypoints.empty()) r.path.passes.push_back(std::move(p));
+  }
+  makeQuaternionsContinuous(r.path);
+  stages.push_back({"spray gun surface path", msSince(t0), resampled, r.path.waypointCount(),
+                    fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
+                                pose.normal_smoothing_mm, pose.margin_mm)});
+  return r;
+}
+
+}  // namespace spraypath

@@ -1,0 +1,187 @@
+#include "spraypath/slicing.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "spraypath/error.hpp"
+#include "spraypath/kdtree.hpp"
+
+namespace spraypath {
+
+void SliceOptions::validate() const {
+  auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
+  if (!(interval_mm > 0) || !std::isfinite(interval_mm)) bad(fmt::format("path interval must be > 0 mm, got {}", interval_mm));
+  if (!(band_factor >= 1 && band_factor <= 100)) bad(fmt::format("band factor must be in [1, 100], got {}", band_factor));
+  if (!(gap_factor > 1) || !std::isfinite(gap_factor)) bad(fmt::format("gap factor must be > 1, got {}", gap_factor));
+  if (min_segment_points < 2) bad("min_segment_points must be >= 2");
+  if (!(pair_factor >= 1) || !std::isfinite(pair_factor)) bad(fmt::format("pair factor must be >= 1, got {}", pair_factor));
+}
+
+namespace {
+
+// Plane positions: evenly spaced by chord, or by arc length of the mean surface profile n(s).
+std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, double spacing, const SliceOptions& o,
+                                   double& interval_used, double& length) {
+  float smin = std::numeric_limits<float>::max(), smax = std::numeric_limits<float>::lowest();
+  for (const auto& p : pts) smin = std::min(smin, p.x()), smax = std::max(smax, p.x());
+  const double chord = static_cast<double>(smax) - smin;
+  std::vector<double> s_at, arc_at;  // monotone table s ↦ arc length
+  if (o.arc_length_spacing && chord > 0) {
+    const double w = std::max(2.0 * spacing, chord / 4096.0);
+    const auto bins = static_cast<std::size_t>(std::ceil(chord / w)) + 1;
+    std::vector<double> sum(bins, 0.0);
+    std::vector<std::size_t> cnt(bins, 0);
+    for (const auto& p : pts) {
+      const auto b = std::min(bins - 1, static_cast<std::size_t>((p.x() - smin) / w));
+      sum[b] += p.z();
+      ++cnt[b];
+    }
+    double arc = 0;
+    double prev_s = 0, prev_n = 0;
+    bool have = false;
+    for (std::size_t b = 0; b < bins; ++b) {
+      if (!cnt[b]) continue;  // a hole across the whole width: bridged by a straight chord
+      const double s = smin + (static_cast<double>(b) + 0.5) * w, n = sum[b] / static_cast<double>(cnt[b]);
+      if (have) arc += std::hypot(s - prev_s, n - prev_n);
+      else s_at.push_back(smin), arc_at.push_back(0), arc += s - smin;
+      s_at.push_back(s);
+      arc_at.push_back(arc);
+      prev_s = s, prev_n = n, have = true;
+    }
+    arc += smax - prev_s;
+    s_at.push_back(smax);
+    arc_at.push_back(arc);
+    length = arc;
+  } else {
+    length = chord;
+  }
+  const auto n = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(length / o.interval_mm - 1e-9)));
+  interval_used = length / static_cast<double>(n);
+  std::vector<double> planes;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double target = (0.5 + static_cast<double>(j)) * interval_used;
+    if (s_at.empty()) {
+      planes.push_back(smin + target);
+      continue;
+    }
+    const auto it = std::lower_bound(arc_at.begin(), arc_at.end(), target);
+    const std::size_t hi = std::clamp<std::size_t>(static_cast<std::size_t>(it - arc_at.begin()), 1, arc_at.size() - 1);
+    const double f = (target - arc_at[hi - 1]) / std::max(1e-12, arc_at[hi] - arc_at[hi - 1]);
+    planes.push_back(s_at[hi - 1] + f * (s_at[hi] - s_at[hi - 1]));
+  }
+  return planes;
+}
+
+}  // namespace
+
+SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, const SliceOptions& o) {
+  o.validate();
+  if (!(spacing > 0)) throw Error(ErrorKind::bad_input, "point spacing is zero: the cloud has no distinct neighbours");
+  SliceResult r;
+  const std::vector<double> planes = planePositions(pts, spacing, o, r.interval_used_mm, r.surface_length_mm);
+  r.planes = planes.size();
+  r.band_half_mm = o.band == BandMode::paper ? r.interval_used_mm / 2
+                                             : std::min(r.interval_used_mm / 2, o.band_factor * spacing);
+  const double d = r.band_half_mm;
+  r.cuts.resize(planes.size());
+  std::vector<std::size_t> band_count(planes.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t j = 0; j < planes.size(); ++j) {
+    const double sj = planes[j];
+    std::vector<Eigen::Vector3f> left, right;
+    for (const auto& p : pts) {
+      const double ds = p.x() - sj;
+      if (std::abs(ds) > d) continue;
+      (ds < 0 ? left : right).push_back(p);  // a point exactly on the plane counts as right
+    }
+    band_count[j] = left.size() + right.size();
+    r.cuts[j].s = sj;
+    if (left.empty() || right.empty()) continue;
+    // Mutual nearest pairs; matched points leave the band and the rest are matched again (the
+    // paper removes queried points from the band), a few rounds, pairs no longer than max_pair.
+    auto& cut = r.cuts[j].points;
+    const double max_pair2 = std::pow(o.pair_factor * spacing, 2);
+    for (int round = 0; round < 4 && !left.empty() && !right.empty(); ++round) {
+      const KdTree tl(left), tr(right);
+      std::vector<std::uint32_t> nr(left.size()), nl(right.size());
+      std::uint32_t idx = 0;
+      float d2 = 0;
+      for (std::size_t i = 0; i < left.size(); ++i) {
+        tr.knn(left[i], 1, &idx, &d2);
+        nr[i] = idx;
+      }
+      for (std::size_t i = 0; i < right.size(); ++i) {
+        tl.knn(right[i], 1, &idx, &d2);
+        nl[i] = idx;
+      }
+      std::vector<char> used_l(left.size(), 0), used_r(right.size(), 0);
+      std::size_t found = 0;
+      for (std::size_t i = 0; i < left.size(); ++i) {
+        if (nl[nr[i]] != i) continue;  // not mutual
+        const Eigen::Vector3d l = left[i].cast<double>(), rr = right[nr[i]].cast<double>();
+        if ((l - rr).squaredNorm() > max_pair2) continue;  // would bridge a gap in the surface
+        const double t = (sj - rr.x()) / (l.x() - rr.x());  // eq. 9: the segment r → l meets s = s_j
+        Eigen::Vector3d p = rr + t * (l - rr);
+        p.x() = sj;  // eq. 10
+        cut.push_back(p);
+        used_l[i] = used_r[nr[i]] = 1;
+        ++found;
+      }
+      if (found == 0) break;
+      auto compact = [](std::vector<Eigen::Vector3f>& v, const std::vector<char>& used) {
+        std::size_t k = 0;
+        for (std::size_t i = 0; i < v.size(); ++i)
+          if (!used[i]) v[k++] = v[i];
+        v.resize(k);
+      };
+      compact(left, used_l);
+      compact(right, used_r);
+    }
+  }
+  for (std::size_t j = 0; j < planes.size(); ++j) r.band_points += band_count[j], r.pairs += r.cuts[j].points.size();
+  return r;
+}
+
+OrderResult orderSlices(const SliceResult& in, double spacing, const SliceOptions& o) {
+  o.validate();
+  OrderResult r;
+  const double gap = o.gap_factor * spacing;
+  bool reverse = false;
+  for (const PlaneCut& c : in.cuts) {
+    std::vector<Eigen::Vector3d> cut = c.points;
+    std::sort(cut.begin(), cut.end(), [](const auto& a, const auto& b) { return a.y() < b.y(); });
+    Slice slice;
+    slice.s = c.s;
+    std::vector<Eigen::Vector3d> seg;
+    auto flush = [&] {
+      if (seg.size() >= o.min_segment_points) {
+        r.points += seg.size();
+        slice.segments.push_back(std::move(seg));
+      } else if (!seg.empty()) {
+        ++r.dropped_segments;
+      }
+      seg.clear();
+    };
+    for (const auto& p : cut) {
+      if (!seg.empty() && (p - seg.back()).norm() > gap) flush();
+      if (seg.empty() || (p - seg.back()).squaredNorm() > 1e-12) seg.push_back(p);  // drop exact duplicates
+    }
+    flush();
+    if (slice.segments.empty()) {
+      ++r.empty_planes;
+      continue;
+    }
+    if (reverse) {  // DIR alternation: every second pass runs backwards
+      std::reverse(slice.segments.begin(), slice.segments.end());
+      for (auto& s : slice.segments) std::reverse(s.begin(), s.end());
+      slice.reversed = true;
+    }
+    reverse = !reverse;
+    r.slices.push_back(std::move(slice));
+  }
+  return r;
+}
+
+}  // namespace spraypath

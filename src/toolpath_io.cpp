@@ -1,0 +1,251 @@
+#include "spraypath/toolpath_io.hpp"
+
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
+
+namespace spraypath {
+namespace {
+
+using json = nlohmann::json;
+
+json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+std::string_view passKindName(PassKind k) { return k == PassKind::edge ? "edge" : "surface"; }
+
+}  // namespace
+
+std::string planOptionsToJson(const PlanOptions& o) {
+  json j;
+  j["path_interval_mm"] = o.slice.interval_mm;
+  j["standoff_mm"] = o.pose.standoff_mm;
+  j["gun_speed_mm_s"] = o.gun_speed_mm_s;
+  j["spray_radius_mm"] = o.spray_radius_mm;
+  j["margin_mm"] = o.margin_mm;
+  switch (o.frame.direction) {
+    case PassDirection::paper: j["pass_direction"] = "paper"; break;
+    case PassDirection::longest: j["pass_direction"] = "long"; break;
+    case PassDirection::angle: j["pass_direction"] = o.frame.angle_deg; break;
+  }
+  const auto& bg = o.preprocess.background;
+  if (bg.mode == BackgroundMode::none) j["background"] = "none";
+  else if (bg.mode == BackgroundMode::automatic) j["background"] = "auto";
+  else j["background"] = bg.height_mm;
+  j["background_tolerance_mm"] = bg.tolerance_mm;
+  j["crop"] = o.preprocess.crop ? json::array({o.preprocess.crop->min.x(), o.preprocess.crop->min.y(),
+                                               o.preprocess.crop->min.z(), o.preprocess.crop->max.x(),
+                                               o.preprocess.crop->max.y(), o.preprocess.crop->max.z()})
+                                : json(nullptr);
+  j["voxel_mm"] = o.preprocess.voxel_mm;
+  j["sor"] = o.preprocess.sor;
+  j["sor_k"] = o.preprocess.sor_options.k;
+  j["sor_std"] = o.preprocess.sor_options.std_ratio;
+  j["radius_mm"] = o.preprocess.radius.radius_mm;
+  j["radius_min_neighbors"] = o.preprocess.radius.min_neighbors;
+  j["slice_band"] = o.slice.band == BandMode::paper ? "paper" : "adaptive";
+  j["band_factor"] = o.slice.band_factor;
+  j["gap_factor"] = o.slice.gap_factor;
+  j["pair_factor"] = o.slice.pair_factor;
+  j["arc_length_spacing"] = o.slice.arc_length_spacing;
+  j["min_segment_points"] = o.slice.min_segment_points;
+  j["knot_spacing_mm"] = o.spline.knot_spacing_mm;
+  j["step_mm"] = o.spline.step_mm;
+  j["normal_k"] = o.normals.k;
+  j["normal_radius_factor"] = o.normals.radius_factor;
+  j["normal_smoothing_mm"] = o.pose.normal_smoothing_mm;
+  j["gap_margin_share"] = o.pose.gap_margin_share;
+  return j.dump(2);
+}
+
+PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw Error(ErrorKind::usage, fmt::format("configuration is not valid JSON: {}", e.what()));
+  }
+  if (!j.is_object()) throw Error(ErrorKind::usage, "configuration must be a JSON object of options");
+  PlanOptions o = base;
+  for (const auto& [key, v] : j.items()) {
+    auto num = [&]() -> double {
+      if (!v.is_number()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be a number", key));
+      return v.get<double>();
+    };
+    auto integer = [&]() -> int {
+      if (!v.is_number_integer()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be an integer", key));
+      return v.get<int>();
+    };
+    auto boolean = [&]() -> bool {
+      if (!v.is_boolean()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be true or false", key));
+      return v.get<bool>();
+    };
+    if (key == "path_interval_mm") o.slice.interval_mm = num();
+    else if (key == "standoff_mm") o.pose.standoff_mm = num();
+    else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();
+    else if (key == "spray_radius_mm") o.spray_radius_mm = num();
+    else if (key == "margin_mm") o.margin_mm = num();
+    else if (key == "pass_direction") {
+      if (v.is_number()) o.frame.direction = PassDirection::angle, o.frame.angle_deg = v.get<double>();
+      else if (v == "paper") o.frame.direction = PassDirection::paper;
+      else if (v == "long") o.frame.direction = PassDirection::longest;
+      else throw Error(ErrorKind::usage, "configuration: 'pass_direction' must be \"paper\", \"long\" or degrees");
+    } else if (key == "background") {
+      auto& bg = o.preprocess.background;
+      if (v.is_number()) bg.mode = BackgroundMode::height, bg.height_mm = v.get<double>();
+      else if (v == "none") bg.mode = BackgroundMode::none;
+      else if (v == "auto") bg.mode = BackgroundMode::automatic;
+      else throw Error(ErrorKind::usage, "configuration: 'background' must be \"none\", \"auto\" or a height in mm");
+    } else if (key == "background_tolerance_mm") o.preprocess.background.tolerance_mm = num();
+    else if (key == "crop") {
+      if (v.is_null()) o.preprocess.crop.reset();
+      else if (v.is_array() && v.size() == 6 && std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); }))
+        o.preprocess.crop = Aabb{Eigen::Vector3f(v[0].get<float>(), v[1].get<float>(), v[2].get<float>()),
+                                 Eigen::Vector3f(v[3].get<float>(), v[4].get<float>(), v[5].get<float>())};
+      else throw Error(ErrorKind::usage, "configuration: 'crop' must be null or [xmin, ymin, zmin, xmax, ymax, zmax]");
+    } else if (key == "voxel_mm") o.preprocess.voxel_mm = num();
+    else if (key == "sor") o.preprocess.sor = boolean();
+    else if (key == "sor_k") o.preprocess.sor_options.k = integer();
+    else if (key == "sor_std") o.preprocess.sor_options.std_ratio = num();
+    else if (key == "radius_mm") o.preprocess.radius.radius_mm = num();
+    else if (key == "radius_min_neighbors") o.preprocess.radius.min_neighbors = integer();
+    else if (key == "slice_band") {
+      if (v == "paper") o.slice.band = BandMode::paper;
+      else if (v == "adaptive") o.slice.band = BandMode::adaptive;
+      else throw Error(ErrorKind::usage, "configuration: 'slice_band' must be \"paper\" or \"adaptive\"");
+    } else if (key == "band_factor") o.slice.band_factor = num();
+    else if (key == "gap_factor") o.slice.gap_factor = num();
+    else if (key == "pair_factor") o.slice.pair_factor = num();
+    else if (key == "arc_length_spacing") o.slice.arc_length_spacing = boolean();
+    else if (key == "min_segment_points") {
+      const int n = integer();
+      if (n < 2) throw Error(ErrorKind::usage, "configuration: 'min_segment_points' must be >= 2");
+      o.slice.min_segment_points = static_cast<std::size_t>(n);
+    } else if (key == "knot_spacing_mm") o.spline.knot_spacing_mm = num();
+    else if (key == "step_mm") o.spline.step_mm = num();
+    else if (key == "normal_k") o.normals.k = integer();
+    else if (key == "normal_radius_factor") o.normals.radius_factor = num();
+    else if (key == "normal_smoothing_mm") o.pose.normal_smoothing_mm = num();
+    else if (key == "gap_margin_share") o.pose.gap_margin_share = num();
+    else throw Error(ErrorKind::usage, fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", key));
+  }
+  o.validate();
+  return o;
+}
+
+std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, const ToolPathSource& source) {
+  json j;
+  j["schema"] = "spraypath.toolpath/1";
+  j["units"] = "mm";
+  j["frame"] = "base";
+  j["source"] = {{"file", source.file}, {"points", source.points}, {"units", source.units}};
+  j["parameters"] = json::parse(planOptionsToJson(options));
+  j["parameters"]["margin_used_mm"] = options.effectiveMargin();
+  j["parameters"]["path_interval_used_mm"] = plan.interval_used_mm;
+  j["parameters"]["point_spacing_mm"] = plan.point_spacing_mm;
+  j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
+                     {"slicing_axis", vec(plan.frame.axes.col(0))},
+                     {"pass_axis", vec(plan.frame.axes.col(1))},
+                     {"normal_axis", vec(plan.frame.axes.col(2))}};
+  json passes = json::array();
+  for (const Pass& p : plan.path.passes) {
+    json wps = json::array();
+    for (const Waypoint& w : p.waypoints)
+      wps.push_back({{"position", vec(w.position)},
+                     {"surface_point", vec(w.surface_point)},
+                     {"normal", vec(w.normal)},
+                     {"orientation", {w.orientation.w(), w.orientation.x(), w.orientation.y(), w.orientation.z()}},
+                     {"spray", w.spray},
+                     {"on_part", w.on_part}});
+    passes.push_back({{"kind", passKindName(p.kind)}, {"closed", p.closed}, {"waypoints", std::move(wps)}});
+  }
+  j["passes"] = std::move(passes);
+  json stages = json::array();
+  for (const auto& s : plan.path.stages) {
+    json st = {{"name", s.name}, {"ms", s.ms}, {"in", s.in}, {"out", s.out}};
+    if (!s.note.empty()) st["note"] = s.note;
+    stages.push_back(std::move(st));
+  }
+  j["stages"] = std::move(stages);
+  j["warnings"] = plan.path.warnings;
+  return j.dump(1) + "\n";
+}
+
+std::string toolPathToCsv(const ToolPath& path) {
+  std::string out =
+      "pass,index,kind,x,y,z,surface_x,surface_y,surface_z,normal_x,normal_y,normal_z,qw,qx,qy,qz,spray,on_part\n";
+  for (std::size_t p = 0; p < path.passes.size(); ++p) {
+    const Pass& pass = path.passes[p];
+    for (std::size_t i = 0; i < pass.waypoints.size(); ++i) {
+      const Waypoint& w = pass.waypoints[i];
+      out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{},{}\n",
+                         p, i, passKindName(pass.kind), w.position.x(), w.position.y(), w.position.z(),
+                         w.surface_point.x(), w.surface_point.y(), w.surface_point.z(), w.normal.x(), w.normal.y(),
+                         w.normal.z(), w.orientation.w(), w.orientation.x(), w.orientation.y(), w.orientation.z(),
+                         w.spray ? 1 : 0, w.on_part ? 1 : 0);
+    }
+  }
+  return out;
+}
+
+ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
+  auto bad = [&](const std::string& m) -> void { throw Error(ErrorKind::bad_input, fmt::format("{}: {}", name, m)); };
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    bad(fmt::format("not valid JSON ({})", e.what()));
+  }
+  if (!j.is_object() || j.value("schema", "") != "spraypath.toolpath/1") bad("not a spraypath.toolpath/1 file (schema key)");
+  ToolPathDocument d;
+  try {
+    if (j.contains("source")) {
+      d.source.file = j["source"].value("file", "");
+      d.source.points = j["source"].value("points", std::size_t{0});
+      d.source.units = j["source"].value("units", "mm");
+    }
+    if (j.contains("parameters")) {
+      json known = json::parse(planOptionsToJson(PlanOptions{}));
+      json given = json::object();
+      for (const auto& [k, v] : j["parameters"].items())
+        if (known.contains(k)) given[k] = v;
+      d.options = planOptionsFromJson(given.dump());
+    }
+    auto v3 = [](const json& a) { return Eigen::Vector3d(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()); };
+    for (const auto& p : j.at("passes")) {
+      Pass pass;
+      pass.kind = p.value("kind", "surface") == "edge" ? PassKind::edge : PassKind::surface;
+      pass.closed = p.value("closed", false);
+      for (const auto& w : p.at("waypoints")) {
+        Waypoint wp;
+        wp.position = v3(w.at("position"));
+        wp.surface_point = v3(w.at("surface_point"));
+        wp.normal = v3(w.at("normal"));
+        const auto& q = w.at("orientation");
+        wp.orientation = Eigen::Quaterniond(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(),
+                                            q.at(3).get<double>());
+        wp.spray = w.value("spray", true);
+        wp.on_part = w.value("on_part", true);
+        pass.waypoints.push_back(wp);
+      }
+      d.path.passes.push_back(std::move(pass));
+    }
+    if (j.contains("stages"))
+      for (const auto& s : j["stages"])
+        d.path.stages.push_back({s.value("name", ""), s.value("ms", 0.0), s.value("in", std::size_t{0}),
+                                 s.value("out", std::size_t{0}), s.value("note", "")});
+    if (j.contains("warnings"))
+      for (const auto& w : j["warnings"]) d.path.warnings.push_back(w.get<std::string>());
+  } catch (const json::exception& e) {
+    bad(fmt::format("malformed tool path ({})", e.what()));
+  } catch (const Error& e) {
+    bad(fmt::format("invalid parameters ({})", e.what()));
+  }
+  return d;
+}
+
+ToolPathDocument readToolPath(const std::filesystem::path& file) { return parseToolPath(readAll(file), file.string()); }
+
+}  // namespace spraypath

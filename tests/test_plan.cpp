@@ -1,0 +1,292 @@
+// The surface planner on synthetic parts with known geometry (σ = 0.1 mm noise, 1 mm pitch,
+// random yaw): surface accuracy, normals, pass spacing, holes, yaw invariance, gun poses.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <random>
+
+#include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+
+double deg(double rad) { return rad * 180 / std::numbers::pi; }
+double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return deg(std::atan2(a.cross(b).norm(), a.dot(b)));
+}
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+struct Scene {
+  sp::PartModel part;
+  sp::SynthScan scan;
+  sp::PlanResult plan;
+};
+
+Scene planPart(const std::string& name, double yaw, const sp::PlanOptions& o = {}, std::uint64_t seed = 11) {
+  Scene s{sp::makePart(name), {}, {}};
+  sp::ScannerOptions so;
+  so.yaw_deg = yaw;
+  so.noise_mm = 0.1;
+  so.seed = seed;
+  s.scan = sp::synthesize(s.part, so);
+  s.plan = sp::plan(s.scan.cloud, o);
+  return s;
+}
+
+// Perpendicular distance of a base-frame point to the true top surface (analytic continuation).
+double surfaceDistance(const Scene& s, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d l = s.scan.part_to_base.inverse() * p;
+  const double h = s.part.height(l.x(), l.y());
+  const auto hit = s.part.surface(std::clamp(l.x(), s.part.min_uv.x(), s.part.max_uv.x()),
+                                  std::clamp(l.y(), s.part.min_uv.y(), s.part.max_uv.y()));
+  const double nz = hit ? hit->normal.z() : 1.0;
+  return std::abs(l.z() - h) * nz;
+}
+
+// True normal at the point (nearest point of the footprint), base frame.
+std::optional<Eigen::Vector3d> trueNormal(const Scene& s, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d l = s.scan.part_to_base.inverse() * p;
+  const auto hit = s.part.surface(l.x(), l.y());
+  if (!hit) return std::nullopt;
+  return s.scan.part_to_base.linear() * hit->normal;
+}
+
+// Distance from the true rim, in the part's plane (for excluding rim neighbourhoods).
+double rimDistance(const Scene& s, const Eigen::Vector3d& p) {
+  double best = 1e300;
+  for (const auto& rim : s.scan.rims)
+    for (std::size_t i = 0; i < rim.size(); ++i) {
+      const Eigen::Vector2d a = rim[i].head<2>(), b = rim[(i + 1) % rim.size()].head<2>(), q = p.head<2>();
+      const double t = std::clamp((q - a).dot(b - a) / std::max(1e-12, (b - a).squaredNorm()), 0.0, 1.0);
+      best = std::min(best, (a + t * (b - a) - q).norm());
+    }
+  return best;
+}
+
+const char* kAllParts[] = {"door", "holes", "curved", "raised", "saddle", "lshape"};
+bool isFlat(const std::string& n) { return n == "door" || n == "holes" || n == "lshape"; }
+double randomYaw(const std::string& name) {
+  std::mt19937 rng(static_cast<unsigned>(std::hash<std::string>{}(name)));
+  return std::uniform_real_distribution<double>(0, 360)(rng);
+}
+
+}  // namespace
+
+class PlanPart : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(PlanPart, SurfacePointsNormalsAndGunPosesMeetTheAcceptanceFigures) {
+  const std::string name = GetParam();
+  const double yaw = randomYaw(name);
+  const Scene s = planPart(name, yaw);
+  const sp::PlanOptions o;
+  ASSERT_FALSE(s.plan.path.passes.empty());
+  std::vector<double> dist, nerr;
+  double worst_turn = 0, worst_axis = 0, worst_flat_axis = 0;
+  const Eigen::Quaterniond* prev = nullptr;
+  for (const auto& pass : s.plan.path.passes) {
+    prev = nullptr;
+    for (const auto& w : pass.waypoints) {
+      ASSERT_TRUE(w.position.allFinite() && w.surface_point.allFinite() && w.normal.allFinite());
+      ASSERT_TRUE(w.orientation.coeffs().allFinite());
+      ASSERT_NEAR(w.orientation.norm(), 1.0, 1e-9);
+      ASSERT_NEAR(w.normal.norm(), 1.0, 1e-9);
+      ASSERT_NEAR((w.position - w.surface_point).norm(), o.pose.standoff_mm, 0.1);
+      if (prev) worst_turn = std::max(worst_turn, deg(prev->angularDistance(w.orientation)));
+      prev = &w.orientation;
+      const double axis = angleDeg(w.sprayDirection(), -w.normal);
+      worst_axis = std::max(worst_axis, axis);
+      if (!w.on_part) continue;
+      dist.push_back(surfaceDistance(s, w.surface_point));
+      if (const auto n = trueNormal(s, w.surface_point)) nerr.push_back(angleDeg(*n, w.normal));
+      if (isFlat(name)) worst_flat_axis = std::max(worst_flat_axis, axis);
+      // The gun is on the outward side.
+      ASSERT_GT((w.position - w.surface_point).dot(w.normal), 0);
+    }
+  }
+  const double max_dist = *std::max_element(dist.begin(), dist.end());
+  RecordProperty("max_surface_mm", std::to_string(max_dist));
+  RecordProperty("p95_surface_mm", std::to_string(percentile(dist, 0.95)));
+  RecordProperty("p95_normal_deg", std::to_string(percentile(nerr, 0.95)));
+  EXPECT_LE(max_dist, 0.5) << name << " yaw " << yaw;
+  EXPECT_LE(percentile(dist, 0.95), 0.3) << name;
+  EXPECT_LE(percentile(nerr, 0.95), isFlat(name) ? 2.0 : 4.0) << name;
+  EXPECT_LT(worst_turn, 10.0) << name;
+  EXPECT_LE(worst_axis, 25.0) << name;
+  if (isFlat(name)) {
+    EXPECT_LE(worst_flat_axis, 1.0) << name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Parts, PlanPart, ::testing::ValuesIn(kAllParts),
+                         [](const ::testing::TestParamInfo<const char*>& i) { return std::string(i.param); });
+
+TEST(Plan, PassSpacingAndExtremesOnFlatAndCurvedParts) {
+  for (const char* name : {"door", "curved", "lshape"}) {
+    SCOPED_TRACE(name);
+    const Scene s = planPart(name, 20);
+    const double a = 133.125, a_used = s.plan.interval_used_mm;
+    EXPECT_LE(a_used, a);
+    // Mean position of each pass's on-part surface points along the slicing axis (aligned s).
+    const sp::PartFrame& f = s.plan.frame;
+    std::vector<Eigen::Vector3d> centre;
+    for (const auto& p : s.plan.path.passes) {
+      Eigen::Vector3d m = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (const auto& w : p.waypoints)
+        if (w.on_part) m += f.toAligned(w.surface_point), ++n;
+      centre.push_back(m / n);
+    }
+    std::sort(centre.begin(), centre.end(), [](auto& x, auto& y) { return x.x() < y.x(); });
+    // Neighbouring passes a′ apart, measured along the surface profile between them.
+    for (std::size_t i = 1; i < centre.size(); ++i) {
+      double along = 0;
+      if (std::string(name) == "curved") {
+        // Arc of the true cross-section between the two pass centres.
+        const double R = 800;
+        along = R * std::abs(std::asin(std::clamp(centre[i].x() / R, -1.0, 1.0)) -
+                             std::asin(std::clamp(centre[i - 1].x() / R, -1.0, 1.0)));
+      } else {
+        along = centre[i].x() - centre[i - 1].x();
+      }
+      EXPECT_NEAR(along, a_used, 0.02 * a_used) << "between passes " << i - 1 << " and " << i;
+    }
+    float lo = 1e30f, hi = -1e30f;
+    for (const auto& p : s.scan.cloud.points) {
+      const double x = f.toAligned(p.cast<double>()).x();
+      lo = std::min<float>(lo, static_cast<float>(x));
+      hi = std::max<float>(hi, static_cast<float>(x));
+    }
+    EXPECT_LE(centre.front().x() - lo, a / 2 + 1);
+    EXPECT_LE(hi - centre.back().x(), a / 2 + 1);
+  }
+}
+
+TEST(Plan, NoPassCrossesAHoleWithTheGunOn) {
+  // Passes along the long side cross both holes; the interval puts a pass through each.
+  sp::PlanOptions o;
+  o.frame.direction = sp::PassDirection::longest;
+  o.slice.interval_mm = 40;
+  const Scene s = planPart("holes", 0, o);
+  const Eigen::Isometry3d inv = s.scan.part_to_base.inverse();
+  std::size_t gaps = 0;
+  for (const auto& p : s.plan.path.passes)
+    for (std::size_t i = 0; i + 1 < p.waypoints.size(); ++i) {
+      const auto& w = p.waypoints[i];
+      if (!w.spray) {
+        ++gaps;
+        continue;
+      }
+      const Eigen::Vector3d a = inv * w.surface_point, b = inv * p.waypoints[i + 1].surface_point;
+      for (int k = 0; k <= 20; ++k) {
+        const Eigen::Vector3d q = a + (b - a) * (k / 20.0);
+        // The middle of each hole: never under a spraying segment.
+        ASSERT_GT(std::hypot(q.x() + 150, q.y()), 0.1 * 75) << "spraying across the circular hole";
+        ASSERT_FALSE(std::abs(q.x() - 150) < 0.1 * 70 && std::abs(q.y()) < 0.1 * 60) << "spraying across the rectangular hole";
+      }
+    }
+  EXPECT_GE(gaps, 2u);  // the gun goes off across each hole a pass crosses
+}
+
+TEST(Plan, SamePathAtAnyYaw) {
+  // Compare in the part's own frame: every on-part surface point of a rotated plan lies within
+  // 1 mm of the reference plan's passes.
+  auto localPasses = [](const Scene& s) {
+    std::vector<std::vector<Eigen::Vector3d>> out;
+    const Eigen::Isometry3d inv = s.scan.part_to_base.inverse();
+    for (const auto& p : s.plan.path.passes) {
+      out.emplace_back();
+      for (const auto& w : p.waypoints)
+        if (w.on_part) out.back().push_back(inv * w.surface_point);
+    }
+    return out;
+  };
+  for (const char* name : {"door", "lshape"}) {
+    SCOPED_TRACE(name);
+    const auto ref = localPasses(planPart(name, 0));
+    for (double yaw : {37.0, 90.0, 143.0}) {
+      const auto got = localPasses(planPart(name, yaw));
+      ASSERT_EQ(got.size(), ref.size()) << "yaw " << yaw;
+      double worst = 0;
+      Eigen::Vector3d worst_at = Eigen::Vector3d::Zero();
+      for (const auto& pass : got)
+        for (const auto& q : pass) {
+          double best = 1e300;
+          for (const auto& r : ref)
+            for (std::size_t i = 0; i + 1 < r.size(); ++i) {
+              const double t = std::clamp((q - r[i]).dot(r[i + 1] - r[i]) / (r[i + 1] - r[i]).squaredNorm(), 0.0, 1.0);
+              best = std::min(best, (r[i] + t * (r[i + 1] - r[i]) - q).norm());
+            }
+          if (best > worst) worst = best, worst_at = q;
+        }
+      EXPECT_LE(worst, 1.0) << "yaw " << yaw << " worst at " << worst_at.transpose();
+    }
+  }
+}
+
+TEST(Plan, MarginsAreOutsideThePartAndAbove) {
+  const Scene s = planPart("saddle", 15);
+  const Eigen::Isometry3d inv = s.scan.part_to_base.inverse();
+  std::size_t margins = 0;
+  for (const auto& p : s.plan.path.passes)
+    for (const auto& w : p.waypoints) {
+      if (w.on_part) continue;
+      ++margins;
+      const Eigen::Vector3d l = inv * w.surface_point;
+      const auto hit = s.part.surface(l.x(), l.y());
+      if (hit) {
+        EXPECT_GT(l.z(), hit->z - 0.5) << "margin waypoint below the part";
+      }
+      EXPECT_GT(rimDistance(s, w.surface_point), 0.5 * s.plan.path.passes.size() > 0 ? 50.0 : 0.0);
+    }
+  EXPECT_EQ(margins, 2 * s.plan.path.passes.size());
+}
+
+TEST(Plan, PassDirectionOptions) {
+  sp::PlanOptions o;
+  o.frame.direction = sp::PassDirection::longest;
+  const Scene s = planPart("door", 0, o);
+  // Passes along the 600 mm side: ⌈500 / 133.125⌉ = 4 passes.
+  EXPECT_EQ(s.plan.path.passes.size(), 4u);
+  const Scene paper = planPart("door", 0);
+  EXPECT_EQ(paper.plan.path.passes.size(), 5u);  // ⌈600 / 133.125⌉
+  o.frame.direction = sp::PassDirection::angle;
+  o.frame.angle_deg = 45;
+  const Scene diag = planPart("door", 0, o);
+  const auto& w = diag.plan.path.passes[0].waypoints;
+  const Eigen::Vector3d dir = (w[w.size() / 2 + 1].surface_point - w[w.size() / 2].surface_point).normalized();
+  EXPECT_NEAR(std::abs(dir.x()), std::sqrt(0.5), 0.02);
+  EXPECT_NEAR(std::abs(dir.y()), std::sqrt(0.5), 0.02);
+}
+
+TEST(Plan, EmptyAndDegenerateCloudsAreErrorsWithReasons) {
+  EXPECT_THROW((void)sp::plan(sp::PointCloud{}), sp::Error);
+  sp::PointCloud line;
+  for (int i = 0; i < 100; ++i) line.points.emplace_back(i, 0, 0);
+  EXPECT_THROW((void)sp::plan(line), sp::Error);
+}
+
+TEST(Plan, RunsOnTheRealSingleObjectScans) {
+  for (const char* file : {"noether_raw_mesh_curved_scan.ply", "roscon_ring_with_holes_scan.ply"}) {
+    SCOPED_TRACE(file);
+    const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / file, {sp::Units::m});
+    sp::PlanOptions o;
+    const auto r = sp::plan(in.cloud, o);
+    EXPECT_GE(r.path.passes.size(), 3u);
+    for (const auto& p : r.path.passes)
+      for (const auto& w : p.waypoints) {
+        ASSERT_TRUE(w.position.allFinite());
+        ASSERT_NEAR((w.position - w.surface_point).norm(), 110, 0.1);
+      }
+  }
+}
