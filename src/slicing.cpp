@@ -57,7 +57,8 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
   } else {
     length = chord;
   }
-  const auto n = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(length / o.interval_mm - 1e-9)));
+  // A relative slack of 1e-4 keeps scan noise on a part whose length is a multiple of a from adding a pass.
+  const auto n = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(length / o.interval_mm - 1e-4)));
   interval_used = length / static_cast<double>(n);
   std::vector<double> planes;
   for (std::size_t j = 0; j < n; ++j) {

@@ -7,9 +7,15 @@ add_executable(spraypath_tests
   test_scan.cpp
   test_synth.cpp
   test_preprocess.cpp
+  test_frame.cpp
+  test_slicing.cpp
+  test_spline.cpp
+  test_normals.cpp
+  test_path.cpp
   test_plan.cpp
+  test_toolpath_io.cpp
   test_cli.cpp)
-target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main spraypath_build_flags)
+target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main nlohmann_json::nlohmann_json spraypath_build_flags)
 target_compile_definitions(spraypath_tests PRIVATE
   SPRAYPATH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   SPRAYPATH_SAMPLES="${PROJECT_SOURCE_DIR}/samples"

@@ -1,0 +1,51 @@
+// Normals from the original cloud (III.E) against planes and spheres.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "spraypath/error.hpp"
+#include "spraypath/normals.hpp"
+
+namespace sp = spraypath;
+
+TEST(Normals, NoisyTiltedPlane) {
+  std::mt19937 rng(2);
+  std::normal_distribution<double> g(0, 0.1);
+  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -0.1, 1).normalized();
+  const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);
+  std::vector<Eigen::Vector3f> pts;
+  for (double a = -100; a <= 100; a += 1)
+    for (double b = -100; b <= 100; b += 1) pts.push_back((a * u + b * v + g(rng) * n).cast<float>());
+  const sp::KdTree tree(pts);
+  EXPECT_NEAR(sp::medianSpacing(tree), 1.0, 0.02);
+  const std::vector<Eigen::Vector3d> q{3 * n + Eigen::Vector3d(1, 2, 0), Eigen::Vector3d::Zero()};
+  const auto e = sp::estimateSurface(tree, q, Eigen::Vector3d::UnitZ(), 1.0);
+  for (const auto& s : e) {
+    EXPECT_LT(std::acos(std::min(1.0, s.normal.dot(n))) * 180 / std::numbers::pi, 0.5);
+    EXPECT_NEAR(s.point.dot(n), 0, 0.05);  // projected onto the plane
+    EXPECT_NEAR(s.rms_mm, 0.1, 0.03);
+  }
+  // Orientation follows the outward hint.
+  EXPECT_LT(sp::estimateSurface(tree, q, -Eigen::Vector3d::UnitZ(), 1.0)[0].normal.z(), 0);
+}
+
+TEST(Normals, SphereNormalsAreRadial) {
+  std::vector<Eigen::Vector3f> pts;
+  const double R = 200;
+  for (double th = 0.05; th < std::numbers::pi / 2; th += 0.005)
+    for (double ph = 0; ph < 2 * std::numbers::pi; ph += 0.005 / std::sin(th))
+      pts.push_back((R * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th))).cast<float>());
+  const sp::KdTree tree(pts);
+  std::vector<Eigen::Vector3d> q;
+  for (double th = 0.2; th < 1.4; th += 0.3) q.push_back(R * Eigen::Vector3d(std::sin(th), 0, std::cos(th)));
+  const auto e = sp::estimateSurface(tree, q, Eigen::Vector3d::UnitZ(), sp::medianSpacing(tree));
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    EXPECT_GT(e[i].normal.dot(q[i].normalized()), std::cos(0.5 * std::numbers::pi / 180));
+    // Projection on the fitted plane sits inside a sphere by about r²/(4R), r = 7 mm here: 0.06 mm.
+    EXPECT_NEAR(e[i].point.norm(), R, 0.1);
+  }
+  EXPECT_THROW((void)sp::estimateSurface(tree, q, Eigen::Vector3d::UnitZ(), 1.0, {.k = 2}), sp::Error);
+}

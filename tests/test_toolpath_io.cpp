@@ -1,0 +1,76 @@
+// The tool-path file: JSON round trip, DESIGN.md's keys, CSV, and options as JSON.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "spraypath/error.hpp"
+#include "spraypath/synth.hpp"
+#include "spraypath/toolpath_io.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+sp::PlanResult smallPlan(const sp::PlanOptions& o = {}) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  return sp::plan(sp::synthesize(sp::makePart("holes"), so).cloud, o);
+}
+}  // namespace
+
+TEST(ToolPathIo, JsonHasTheContractKeysAndReadsBack) {
+  const sp::PlanOptions o;
+  const auto plan = smallPlan(o);
+  const std::string text = sp::toolPathToJson(plan, o, {"scan.ply", 1234, "mm"});
+  const auto j = nlohmann::json::parse(text);
+  EXPECT_EQ(j["schema"], "spraypath.toolpath/1");
+  EXPECT_EQ(j["units"], "mm");
+  EXPECT_EQ(j["frame"], "base");
+  EXPECT_EQ(j["source"]["points"], 1234);
+  EXPECT_EQ(j["parameters"]["standoff_mm"], 110.0);
+  EXPECT_EQ(j["parameters"]["path_interval_mm"], 133.125);
+  for (const char* k : {"position", "surface_point", "normal", "orientation", "spray", "on_part"})
+    EXPECT_TRUE(j["passes"][0]["waypoints"][0].contains(k)) << k;
+  EXPECT_EQ(j["passes"][0]["kind"], "surface");
+  EXPECT_FALSE(j["stages"].empty());
+
+  const auto d = sp::parseToolPath(text, "x.json");
+  ASSERT_EQ(d.path.passes.size(), plan.path.passes.size());
+  for (std::size_t p = 0; p < d.path.passes.size(); ++p) {
+    ASSERT_EQ(d.path.passes[p].waypoints.size(), plan.path.passes[p].waypoints.size());
+    for (std::size_t i = 0; i < d.path.passes[p].waypoints.size(); ++i) {
+      const auto& a = d.path.passes[p].waypoints[i];
+      const auto& b = plan.path.passes[p].waypoints[i];
+      EXPECT_EQ(a.position, b.position);
+      EXPECT_EQ(a.orientation.coeffs(), b.orientation.coeffs());
+      EXPECT_EQ(a.spray, b.spray);
+      EXPECT_EQ(a.on_part, b.on_part);
+    }
+  }
+  EXPECT_EQ(d.options.pose.standoff_mm, 110.0);
+  EXPECT_EQ(d.source.file, "scan.ply");
+  EXPECT_THROW((void)sp::parseToolPath("{\"schema\": \"other\"}", "x.json"), sp::Error);
+  EXPECT_THROW((void)sp::parseToolPath("not json", "x.json"), sp::Error);
+}
+
+TEST(ToolPathIo, CsvHasOneRowPerWaypoint) {
+  const auto plan = smallPlan();
+  const std::string csv = sp::toolPathToCsv(plan.path);
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')), plan.path.waypointCount() + 1);
+}
+
+TEST(ToolPathIo, OptionsJsonRoundTripAndErrors) {
+  sp::PlanOptions o;
+  o.slice.interval_mm = 80;
+  o.frame.direction = sp::PassDirection::angle;
+  o.frame.angle_deg = 33;
+  o.preprocess.background.mode = sp::BackgroundMode::automatic;
+  o.preprocess.crop = sp::Aabb{{-1, -2, -3}, {4, 5, 6}};
+  const sp::PlanOptions back = sp::planOptionsFromJson(sp::planOptionsToJson(o));
+  EXPECT_EQ(sp::planOptionsToJson(back), sp::planOptionsToJson(o));
+  EXPECT_EQ(back.slice.interval_mm, 80);
+  EXPECT_EQ(back.frame.angle_deg, 33);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standof_mm": 100})"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": "far"})"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": -5})"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"([1, 2])"), sp::Error);
+}
