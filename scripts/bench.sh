@@ -18,6 +18,10 @@ timeit() {  # prints the median wall time in ms of 5 runs of "$@"
   done | median
 }
 for pitch in 1 0.5; do
+  $B synth door --yaw 30 --noise 0.1 --pitch "$pitch" -o "$tmp/part_$pitch.ply" >/dev/null
+  n=$($B info "$tmp/part_$pitch.ply" | awk '/^points/ {print $2}')
+  echo "e2e plan, door at $pitch mm pitch ($n points, file read to file written): $(timeit $B plan "$tmp/part_$pitch.ply" -q -o "$tmp/plan.json") ms"
+  $B plan "$tmp/part_$pitch.ply" -o "$tmp/plan.json" | grep -vE '^(stage|total|[0-9]+ passes)' | sed 's/^/  stages (one run): /'
   $B synth door --yaw 30 --noise 0.1 --background --pitch "$pitch" -o "$tmp/door_$pitch.ply" >/dev/null
   n=$($B info "$tmp/door_$pitch.ply" | awk '/^points/ {print $2}')
   echo "e2e preprocess --background auto, door at $pitch mm pitch ($n points): $(timeit $B preprocess "$tmp/door_$pitch.ply" -o "$tmp/clean.ply" --background auto) ms"

@@ -8,5 +8,5 @@ cmake --preset release >/dev/null
 cmake --build --preset release -j"$(nproc)"
 mkdir -p out
 ./build/release/spraypath info samples/door_scan.ply
-./build/release/spraypath preprocess samples/door_scan.ply -o out/door_clean.ply --background auto
-echo "quickstart: cleaned cloud written to out/door_clean.ply"
+./build/release/spraypath plan samples/door_scan.ply --background auto --sor -o out/door.toolpath.json --csv out/door.toolpath.csv
+echo "quickstart: tool path written to out/door.toolpath.json (one row per waypoint in out/door.toolpath.csv)"

@@ -50,7 +50,7 @@ FrameResult alignCloud(const PointCloud& cloud, const FrameOptions& o) {
     const double key = std::abs(v.x()) > 1e-9 ? v.x() : v.y();
     return key < 0 ? Eigen::Vector3d(-v) : v;
   };
-  Eigen::Vector3d e1, e2;
+  Eigen::Vector3d e1 = Eigen::Vector3d::UnitX(), e2 = Eigen::Vector3d::UnitY();
   switch (o.direction) {
     case PassDirection::paper:
       e1 = fixSign(major);

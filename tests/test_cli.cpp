@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "spraypath/io.hpp"
+#include "spraypath/toolpath_io.hpp"
 
 namespace sp = spraypath;
 namespace fs = std::filesystem;
@@ -146,4 +147,56 @@ TEST(Cli, SynthPreprocessAcceptanceWithTruthLabels) {
   EXPECT_LE(worst, 1e-3f);
   EXPECT_TRUE(fs::exists(fs::path(truth) / "mesh.ply"));
   EXPECT_TRUE(fs::exists(fs::path(truth) / "part.json"));
+}
+
+TEST(Cli, PlanWritesTheToolPathAndTheStageTable) {
+  const fs::path d = scratch() / "plan";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string out = (d / "door.json").string(), csv = (d / "door.csv").string();
+  CliRun r = run("plan " + std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply --background auto --sor -o " + out + " --csv " + csv);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* row : {"pose adjustment", "point cloud slice", "sorting of data", "slice point normal",
+                          "spray gun surface path", "surface curve fitting"})
+    EXPECT_NE(r.out.find(row), std::string::npos) << row;
+  const auto doc = sp::readToolPath(out);
+  EXPECT_EQ(doc.path.passes.size(), 5u);  // ⌈600 / 133.125⌉ passes across the door
+  EXPECT_NE(r.out.find("interval 120.0"), std::string::npos) << "a′ = 600 / 5 once belt and outliers are gone";
+  EXPECT_TRUE(fs::exists(csv));
+  // Quiet mode prints nothing.
+  r = run("plan " + std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply --background auto -q -o " + out);
+  EXPECT_EQ(r.code, 0);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+TEST(Cli, PlanConfigRoundTripAndOverrides) {
+  const fs::path d = scratch() / "config";
+  fs::create_directories(d);
+  CliRun r = run("plan --print-config --path-interval 90 --pass-direction long --input-units m");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const fs::path cfg = d / "cfg.json";
+  sp::writeFileAtomic(cfg, r.out);
+  // The printed configuration is accepted back and gives the same configuration.
+  CliRun again = run("plan --print-config --config " + cfg.string());
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, r.out);
+  EXPECT_NE(r.out.find("\"path_interval_mm\": 90.0"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"input_units\": \"m\""), std::string::npos) << r.out;
+  // Flags override the file.
+  CliRun over = run("plan --print-config --config " + cfg.string() + " --path-interval 70");
+  EXPECT_NE(over.out.find("\"path_interval_mm\": 70.0"), std::string::npos) << over.out;
+  sp::writeFileAtomic(d / "bad.json", "{\"standof_mm\": 100}");
+  expectFailure("plan x.ply --config " + (d / "bad.json").string(), 2, "unknown option 'standof_mm'");
+  expectFailure("plan x.ply --standoff -3", 2, "standoff");
+  expectFailure("plan --pass-direction sideways x.ply", 2, "pass-direction");
+  expectFailure("plan /no/such/scan.ply", 3, "/no/such/scan.ply");
+}
+
+TEST(Cli, PlanRunsOnTheRealScansInMetres) {
+  for (const char* file : {"noether_raw_mesh_curved_scan.ply", "roscon_ring_with_holes_scan.ply"}) {
+    const fs::path out = scratch() / (std::string(file) + ".json");
+    const CliRun r = run("plan " + std::string(SPRAYPATH_SHARED_DATA) + "/" + file + " --input-units m -q -o " + out.string());
+    EXPECT_EQ(r.code, 0) << file << ": " << r.err;
+    EXPECT_FALSE(sp::readToolPath(out).path.passes.empty()) << file;
+  }
 }
