@@ -63,6 +63,16 @@ sp::WriteOptions outputOptions(const std::string& encoding, const std::string& u
   return o;
 }
 
+// "auto", "none" or a plane height in mm, as --background takes it.
+void parseBackground(const std::string& text, sp::BackgroundOptions& bg) {
+  if (text == "none") bg.mode = sp::BackgroundMode::none;
+  else if (text == "auto") bg.mode = sp::BackgroundMode::automatic;
+  else {
+    bg.mode = sp::BackgroundMode::height;
+    bg.height_mm = parseList(text, 1, "--background (auto, none or a height in mm)")[0];
+  }
+}
+
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -230,12 +240,7 @@ struct PreprocessArgs {
   bool no_sor = false;
 };
 void runPreprocess(PreprocessArgs a) {
-  if (a.background == "none") a.options.background.mode = sp::BackgroundMode::none;
-  else if (a.background == "auto") a.options.background.mode = sp::BackgroundMode::automatic;
-  else {
-    a.options.background.mode = sp::BackgroundMode::height;
-    a.options.background.height_mm = parseList(a.background, 1, "--background (auto, none or a height in mm)")[0];
-  }
+  parseBackground(a.background, a.options.background);
   if (!a.crop.empty()) {
     const auto v = parseList(a.crop, 6, "--crop (xmin,ymin,zmin,xmax,ymax,zmax)");
     a.options.crop = sp::Aabb{Eigen::Vector3f(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])),
@@ -313,15 +318,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
       o.frame.angle_deg = parseList(a.pass_direction, 1, "--pass-direction (paper, long or degrees)")[0];
     }
   }
-  if (a.given("--background")) {
-    auto& bg = o.preprocess.background;
-    if (a.background == "none") bg.mode = sp::BackgroundMode::none;
-    else if (a.background == "auto") bg.mode = sp::BackgroundMode::automatic;
-    else {
-      bg.mode = sp::BackgroundMode::height;
-      bg.height_mm = parseList(a.background, 1, "--background (auto, none or a height in mm)")[0];
-    }
-  }
+  if (a.given("--background")) parseBackground(a.background, o.preprocess.background);
   o.validate();
   return o;
 }
@@ -362,6 +359,7 @@ void runPlan(const PlanArgs& a) {
 int main(int argc, char** argv) {
   CLI::App app{"spraypath: spray-painting robot paths from 3D scans of unknown workpieces"};
   app.require_subcommand(1);
+  app.fallthrough();  // --threads may also follow the subcommand
   app.set_version_flag("--version", "spraypath 0.1.0");
   int threads = 0;
   app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);

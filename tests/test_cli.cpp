@@ -21,8 +21,10 @@ struct CliRun {
   std::string out, err;
 };
 
+// One folder per test: ctest runs tests in parallel processes.
 fs::path scratch() {
-  const fs::path d = fs::path(::testing::TempDir()) / "spraypath_cli";
+  const fs::path d = fs::path(::testing::TempDir()) / "spraypath_cli" /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
   fs::create_directories(d);
   return d;
 }
