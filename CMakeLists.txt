@@ -56,6 +56,10 @@ add_library(spraypath
   src/spline.cpp
   src/path.cpp
   src/plan.cpp
+  src/boundary.cpp
+  src/clusters.cpp
+  src/contour.cpp
+  src/edges.cpp
   src/toolpath_io.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC

@@ -6,7 +6,6 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -154,7 +153,6 @@ struct SynthArgs {
   double pitch = 1.0;
   double speed = 100;
   double rate = 0;
-  double mesh_units_scale = 1;
   std::string mesh_units = "mm";
 };
 void writeTruth(const fs::path& dir, const sp::PartModel& part, const sp::SynthScan& s, const SynthArgs& a) {
@@ -267,7 +265,8 @@ void runPreprocess(PreprocessArgs a) {
 // ---- plan -------------------------------------------------------------------------------------
 struct PlanArgs {
   std::string input, output, csv, config, units = "mm";
-  std::string pass_direction, background, slice_band;
+  std::string pass_direction, background, slice_band, edges;
+  double edge_tilt = 0, edge_offset = 0;
   double interval = 0, standoff = 0, gun_speed = 0, spray_radius = 0, margin = 0, voxel = 0, knots = 0, step = 0,
          smoothing = 0;
   int normal_k = 0;
@@ -319,6 +318,13 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
     }
   }
   if (a.given("--background")) parseBackground(a.background, o.preprocess.background);
+  if (a.given("--edges")) {
+    const char* modes[] = {"after", "before", "off", "only"};
+    for (int m = 0; m < 4; ++m)
+      if (a.edges == modes[m]) o.edges.mode = static_cast<sp::EdgeMode>(m);
+  }
+  if (a.given("--edge-tilt")) o.edges.tilt_deg = a.edge_tilt;
+  if (a.given("--edge-offset")) o.edges.offset_mm = a.edge_offset;
   o.validate();
   return o;
 }
@@ -348,8 +354,11 @@ void runPlan(const PlanArgs& a) {
   r.path.stages.push_back({"write", msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
   if (!a.quiet) {
     printStages(r.path.stages);
-    fmt::print("{} passes, {} waypoints, {} slice points; interval {:.3f} mm; tool path: {}{}\n", r.path.passes.size(),
-               r.path.waypointCount(), r.slice_points, r.interval_used_mm, output, a.csv.empty() ? "" : ", csv: " + a.csv);
+    std::size_t edge = 0;
+    for (const auto& p : r.path.passes) edge += p.kind == sp::PassKind::edge;
+    fmt::print("{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm; tool path: {}{}\n",
+               r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points,
+               r.interval_used_mm, output, a.csv.empty() ? "" : ", csv: " + a.csv);
   }
   for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
 }
@@ -442,6 +451,10 @@ int main(int argc, char** argv) {
   c_plan->add_option("--step", pl.step, "waypoint spacing along the passes, mm (default 5)");
   c_plan->add_option("--normal-k", pl.normal_k, "neighbours for normals from the original cloud (default 30)");
   c_plan->add_option("--normal-smoothing", pl.smoothing, "sigma of the spray-axis smoothing along a pass, mm (default 15)");
+  c_plan->add_option("--edges", pl.edges, "edge patch passes: after (default), before, off or only the surface passes")
+      ->check(CLI::IsMember({"after", "before", "off", "only"}));
+  c_plan->add_option("--edge-tilt", pl.edge_tilt, "lean the gun outward over the rim by DEG (30-45 reaches the side faces)");
+  c_plan->add_option("--edge-offset", pl.edge_offset, "move the edge path outward (+) or inward (-) from the rim, mm");
   c_plan->add_flag("-q,--quiet", pl.quiet, "print nothing but warnings and errors");
 
   for (auto [cmd, enc, units] : std::initializer_list<std::tuple<CLI::App*, std::string*, std::string*>>{

@@ -51,3 +51,18 @@ static void BM_SliceDoor(benchmark::State& state) {
 
 BENCHMARK(BM_PlanDoor)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();  // 1: 1 mm pitch, 2: 0.5 mm
 BENCHMARK(BM_SliceDoor)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The edge stages alone (boundary detection, clustering, ordering, fitting, normals, gun path),
+// on the shared index the planner builds anyway.
+static void BM_EdgesDoor(benchmark::State& state) {
+  const auto& c = door(state.range(0) == 1 ? 1.0 : 0.5);
+  const auto fr = sp::alignCloud(c);
+  const sp::KdTree tree(c.points);
+  const double spacing = sp::medianSpacing(tree);
+  for (auto _ : state) {
+    auto r = sp::planEdges(c, tree, fr.frame, spacing, fr.frame.centroid, {}, {}, {}, {});
+    benchmark::DoNotOptimize(r.passes.data());
+  }
+  state.counters["points"] = static_cast<double>(c.size());
+}
+BENCHMARK(BM_EdgesDoor)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();  // 1: 1 mm pitch, 2: 0.5 mm

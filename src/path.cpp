@@ -104,6 +104,51 @@ Pass gunPass(const std::vector<SurfaceCurve>& segments, PassKind kind, const Pos
   return pass;
 }
 
+Pass gunLoop(const SurfaceCurve& loop, const std::vector<Eigen::Vector3d>& outward, double tilt_rad, bool on_part,
+             const PoseOptions& o) {
+  o.validate();
+  Pass pass;
+  pass.kind = PassKind::edge;
+  pass.closed = true;
+  const std::size_t n = loop.points.size();
+  if (n < 3 || loop.normals.size() != n || outward.size() != n) return pass;
+  // Gaussian smoothing of the normals around the loop (cyclic arc length).
+  std::vector<double> arc(n + 1, 0.0);
+  for (std::size_t i = 1; i <= n; ++i) arc[i] = arc[i - 1] + (loop.points[i % n] - loop.points[i - 1]).norm();
+  const double L = arc[n], sigma = o.normal_smoothing_mm;
+  std::vector<Eigen::Vector3d> axis(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (sigma <= 0) {
+      axis[i] = loop.normals[i];
+      continue;
+    }
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (std::size_t j = 0; j < n; ++j) {
+      double d = std::abs(arc[j] - arc[i]);
+      d = std::min(d, L - d);
+      if (d > 3 * sigma) continue;
+      sum += std::exp(-0.5 * (d / sigma) * (d / sigma)) * loop.normals[j];
+    }
+    axis[i] = sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : loop.normals[i];
+  }
+  Eigen::Vector3d last_x = Eigen::Vector3d::UnitX();
+  for (std::size_t k = 0; k <= n; ++k) {
+    const std::size_t i = k % n;
+    const Eigen::Vector3d travel = (loop.points[(i + 1) % n] - loop.points[(i + n - 1) % n]).normalized();
+    const Eigen::Vector3d spray = (std::cos(tilt_rad) * -axis[i] - std::sin(tilt_rad) * outward[i]).normalized();
+    Waypoint w;
+    w.surface_point = loop.points[i];
+    w.normal = loop.normals[i];
+    w.position = w.surface_point - o.standoff_mm * spray;
+    w.orientation = toolFrame(spray, travel, last_x);
+    last_x = w.orientation * Eigen::Vector3d::UnitX();
+    w.spray = k < n;
+    w.on_part = on_part;
+    pass.waypoints.push_back(w);
+  }
+  return pass;
+}
+
 void makeQuaternionsContinuous(ToolPath& path) {
   const Eigen::Quaterniond* prev = nullptr;
   for (auto& pass : path.passes)

@@ -23,6 +23,7 @@ void PlanOptions::validate() const {
   if (!(spray_radius_mm > 0) || !std::isfinite(spray_radius_mm))
     throw Error(ErrorKind::usage, fmt::format("spray radius must be > 0 mm, got {}", spray_radius_mm));
   if (!std::isfinite(margin_mm)) throw Error(ErrorKind::usage, "margin must be finite");
+  edges.validate();
 }
 
 namespace {
@@ -64,80 +65,106 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
   r.point_spacing_mm = medianSpacing(tree);
   stages.push_back({"k-d index", msSince(t0), cloud.size(), cloud.size(), fmt::format("spacing {:.3f} mm", r.point_spacing_mm)});
 
-  t0 = Clock::now();
-  const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, o.slice);
-  r.interval_used_mm = sr.interval_used_mm;
-  stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
-                    fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes,
-                                sr.interval_used_mm, o.slice.interval_mm, sr.band_half_mm)});
+  std::vector<Pass> surface_passes;
+  if (o.edges.mode != EdgeMode::only) {
+    r.path.passes.clear();
+    t0 = Clock::now();
+    const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, o.slice);
+    r.interval_used_mm = sr.interval_used_mm;
+    stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
+                      fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes,
+                                  sr.interval_used_mm, o.slice.interval_mm, sr.band_half_mm)});
 
-  t0 = Clock::now();
-  const OrderResult ord = orderSlices(sr, r.point_spacing_mm, o.slice);
-  r.slice_points = ord.points;
-  std::size_t segments = 0;
-  for (const auto& s : ord.slices) segments += s.segments.size();
-  stages.push_back({"sorting of data", msSince(t0), sr.pairs, ord.points,
-                    fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
-  if (ord.empty_planes)
-    r.path.warnings.push_back(fmt::format("{} slicing plane(s) met no surface", ord.empty_planes));
-  if (ord.dropped_segments)
-    r.path.warnings.push_back(fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments,
-                                          o.slice.min_segment_points));
-  if (ord.slices.empty())
-    throw Error(ErrorKind::bad_input,
-                fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
-                            "cloud without faces or with too few points cannot be sliced",
-                            cloud.size(), r.point_spacing_mm));
+    t0 = Clock::now();
+    const OrderResult ord = orderSlices(sr, r.point_spacing_mm, o.slice);
+    r.slice_points = ord.points;
+    std::size_t segments = 0;
+    for (const auto& s : ord.slices) segments += s.segments.size();
+    stages.push_back({"sorting of data", msSince(t0), sr.pairs, ord.points,
+                      fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
+    if (ord.empty_planes)
+      r.path.warnings.push_back(fmt::format("{} slicing plane(s) met no surface", ord.empty_planes));
+    if (ord.dropped_segments)
+      r.path.warnings.push_back(fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments,
+                                            o.slice.min_segment_points));
+    if (ord.slices.empty() && o.edges.mode == EdgeMode::off)
+      throw Error(ErrorKind::bad_input,
+                  fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
+                              "cloud without faces or with too few points cannot be sliced",
+                              cloud.size(), r.point_spacing_mm));
 
-  // Curve fitting per segment, in the base frame.
-  t0 = Clock::now();
-  std::vector<std::vector<ResampledCurve>> curves(ord.slices.size());
-  std::size_t resampled = 0;
-  for (std::size_t i = 0; i < ord.slices.size(); ++i)
-    for (const auto& seg : ord.slices[i].segments) {
-      std::vector<Eigen::Vector3d> base(seg.size());
-      for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
-      ResampledCurve c = fitAndResample(base, o.spline);
-      if (c.points.size() < 2) {
-        r.path.warnings.push_back(fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1));
-        continue;
+    // Curve fitting per segment, in the base frame.
+    t0 = Clock::now();
+    std::vector<std::vector<ResampledCurve>> curves(ord.slices.size());
+    std::size_t resampled = 0;
+    for (std::size_t i = 0; i < ord.slices.size(); ++i)
+      for (const auto& seg : ord.slices[i].segments) {
+        std::vector<Eigen::Vector3d> base(seg.size());
+        for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
+        ResampledCurve c = fitAndResample(base, o.spline);
+        if (c.points.size() < 2) {
+          r.path.warnings.push_back(fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1));
+          continue;
+        }
+        resampled += c.points.size();
+        curves[i].push_back(std::move(c));
       }
-      resampled += c.points.size();
-      curves[i].push_back(std::move(c));
-    }
-  stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
-                    fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
+    stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
+                      fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
 
-  // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
-  t0 = Clock::now();
-  std::vector<Eigen::Vector3d> queries;
-  queries.reserve(resampled);
-  for (const auto& pass : curves)
-    for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
-  const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, fr.frame.axes.col(2), r.point_spacing_mm, o.normals);
-  stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(), fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * r.point_spacing_mm)});
+    // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
+    t0 = Clock::now();
+    std::vector<Eigen::Vector3d> queries;
+    queries.reserve(resampled);
+    for (const auto& pass : curves)
+      for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
+    const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, fr.frame.axes.col(2), r.point_spacing_mm, o.normals);
+    stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(), fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * r.point_spacing_mm)});
 
-  t0 = Clock::now();
-  PoseOptions pose = o.pose;
-  pose.margin_mm = o.effectiveMargin();
-  std::size_t at = 0;
-  for (const auto& pass : curves) {
-    std::vector<SurfaceCurve> segs;
-    for (const auto& c : pass) {
-      SurfaceCurve sc;
-      for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
-        sc.points.push_back(est[at].point);
-        sc.normals.push_back(est[at].normal);
+    t0 = Clock::now();
+    PoseOptions pose = o.pose;
+    pose.margin_mm = o.effectiveMargin();
+    std::size_t at = 0;
+    for (const auto& pass : curves) {
+      std::vector<SurfaceCurve> segs;
+      for (const auto& c : pass) {
+        SurfaceCurve sc;
+        for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
+          sc.points.push_back(est[at].point);
+          sc.normals.push_back(est[at].normal);
+        }
+        segs.push_back(std::move(sc));
       }
-      segs.push_back(std::move(sc));
+      Pass p = gunPass(segs, PassKind::surface, pose);
+      if (!p.waypoints.empty()) r.path.passes.push_back(std::move(p));
     }
-    Pass p = gunPass(segs, PassKind::surface, pose);
-    if (!p.waypoints.empty()) r.path.passes.push_back(std::move(p));
+    stages.push_back({"spray gun surface path", msSince(t0), resampled, r.path.waypointCount(),
+                      fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
+                                  pose.normal_smoothing_mm, pose.margin_mm)});
+    surface_passes = std::move(r.path.passes);
+    r.path.passes.clear();
   }
+  std::vector<Pass> edge_passes;
+  if (o.edges.mode != EdgeMode::off) {
+    const Eigen::Vector3d start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
+                                                         : surface_passes.back().waypoints.back().position;
+    EdgeResult er = planEdges(cloud, tree, fr.frame, r.point_spacing_mm, start, o.spline, o.normals, o.pose, o.edges);
+    stages.insert(stages.end(), er.stages.begin(), er.stages.end());
+    r.path.warnings.insert(r.path.warnings.end(), er.warnings.begin(), er.warnings.end());
+    r.boundary_points = er.boundary_points;
+    r.contours = std::move(er.contours);
+    edge_passes = std::move(er.passes);
+  }
+  auto append = [&](std::vector<Pass>& v) {
+    for (auto& p : v) r.path.passes.push_back(std::move(p));
+  };
+  if (o.edges.mode == EdgeMode::before) append(edge_passes), append(surface_passes);
+  else append(surface_passes), append(edge_passes);
   makeQuaternionsContinuous(r.path);
-  stages.push_back({"spray gun surface path", msSince(t0), resampled, r.path.waypointCount(),
-                    fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
-                                pose.normal_smoothing_mm, pose.margin_mm)});
+  if (r.path.passes.empty())
+    throw Error(ErrorKind::bad_input,
+                fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
+                            "spacing {:.3f} mm)", cloud.size(), r.point_spacing_mm));
   return r;
 }
 

@@ -129,4 +129,67 @@ ResampledCurve fitAndResample(const std::vector<Eigen::Vector3d>& pts, const Spl
   return c;
 }
 
+ResampledCurve fitAndResampleClosed(const std::vector<Eigen::Vector3d>& pts, const SplineOptions& o) {
+  o.validate();
+  if (pts.size() < 3) return {};
+  std::vector<double> u(pts.size() + 1, 0.0);
+  for (std::size_t i = 1; i <= pts.size(); ++i) u[i] = u[i - 1] + (pts[i % pts.size()] - pts[i - 1]).norm();
+  const double L = u.back();
+  if (L < 1e-6) return {};
+  std::size_t distinct = 0;
+  for (std::size_t i = 1; i <= pts.size(); ++i) distinct += (u[i] - u[i - 1]) > 1e-9;
+  std::vector<Eigen::Vector3d> dense;
+  if (distinct < 8) {
+    dense = pts;
+  } else {
+    const int n = std::clamp(static_cast<int>(std::lround(L / o.knot_spacing_mm)), 4, std::max(4, static_cast<int>(distinct) / 2));
+    const double h = L / n;
+    // Uniform periodic cubic basis on span i: control points i..i+3 (mod n), local t in [0, 1).
+    auto basis = [](double t, double* b) {
+      const double t2 = t * t, t3 = t2 * t;
+      b[0] = (1 - 3 * t + 3 * t2 - t3) / 6;
+      b[1] = (4 - 6 * t2 + 3 * t3) / 6;
+      b[2] = (1 + 3 * t + 3 * t2 - 3 * t3) / 6;
+      b[3] = t3 / 6;
+    };
+    Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(n, n), AtP = Eigen::MatrixXd::Zero(n, 3);
+    double b[4];
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const double x = u[i] / h;
+      const int span = std::min(n - 1, static_cast<int>(x));
+      basis(x - span, b);
+      for (int a = 0; a < 4; ++a) {
+        const int ra = (span + a) % n;
+        AtP.row(ra) += b[a] * pts[i].transpose();
+        for (int c = 0; c < 4; ++c) AtA(ra, (span + c) % n) += b[a] * b[c];
+      }
+    }
+    AtA.diagonal().array() += 1e-9 * static_cast<double>(pts.size());
+    const Eigen::MatrixXd C = AtA.ldlt().solve(AtP);
+    const auto m = static_cast<std::size_t>(std::max(64.0, std::ceil(L / 0.25)));
+    for (std::size_t k = 0; k <= m; ++k) {
+      const double x = static_cast<double>(k) / static_cast<double>(m) * n;
+      const int span = std::min(n - 1, static_cast<int>(x));
+      basis(x - span, b);
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      for (int a = 0; a < 4; ++a) p += b[a] * C.row((span + a) % n).transpose();
+      dense.push_back(p);
+    }
+    dense.pop_back();  // equals the first sample
+  }
+  dense.push_back(dense.front());  // close the polyline for resampling
+  ResampledCurve c = resamplePolyline(dense, o.step_mm);
+  if (!c.points.empty()) {
+    c.points.pop_back();  // the closing sample repeats the first
+    c.tangents.pop_back();
+    const std::size_t k = c.points.size();
+    for (std::size_t i = 0; i < k; ++i) {  // central differences across the seam too
+      const Eigen::Vector3d t = c.points[(i + 1) % k] - c.points[(i + k - 1) % k];
+      if (t.norm() > 1e-12) c.tangents[i] = t.normalized();
+    }
+  }
+  c.control_points = distinct < 8 ? 0 : static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(L / o.knot_spacing_mm)), 4, std::max(4, static_cast<int>(distinct) / 2)));
+  return c;
+}
+
 }  // namespace spraypath

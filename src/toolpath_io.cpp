@@ -57,6 +57,16 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["normal_radius_factor"] = o.normals.radius_factor;
   j["normal_smoothing_mm"] = o.pose.normal_smoothing_mm;
   j["gap_margin_share"] = o.pose.gap_margin_share;
+  const char* modes[] = {"after", "before", "off", "only"};
+  j["edges"] = modes[static_cast<int>(o.edges.mode)];
+  j["edge_k"] = o.edges.boundary.k;
+  j["edge_angle_deg"] = o.edges.boundary.angle_threshold_rad * 180 / 3.14159265358979323846;
+  j["edge_cluster_factor"] = o.edges.cluster_factor;
+  j["edge_min_points"] = o.edges.min_cluster_points;
+  j["edge_min_length_mm"] = o.edges.min_length_mm;
+  j["edge_tilt_deg"] = o.edges.tilt_deg;
+  j["edge_knot_spacing_mm"] = o.edges.knot_spacing_mm;
+  j["edge_offset_mm"] = o.edges.offset_mm;
   return j.dump(2);
 }
 
@@ -129,6 +139,23 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
     else if (key == "normal_radius_factor") o.normals.radius_factor = num();
     else if (key == "normal_smoothing_mm") o.pose.normal_smoothing_mm = num();
     else if (key == "gap_margin_share") o.pose.gap_margin_share = num();
+    else if (key == "edges") {
+      if (v == "after") o.edges.mode = EdgeMode::after;
+      else if (v == "before") o.edges.mode = EdgeMode::before;
+      else if (v == "off") o.edges.mode = EdgeMode::off;
+      else if (v == "only") o.edges.mode = EdgeMode::only;
+      else throw Error(ErrorKind::usage, "configuration: 'edges' must be \"after\", \"before\", \"off\" or \"only\"");
+    } else if (key == "edge_k") o.edges.boundary.k = integer();
+    else if (key == "edge_angle_deg") o.edges.boundary.angle_threshold_rad = num() * 3.14159265358979323846 / 180;
+    else if (key == "edge_cluster_factor") o.edges.cluster_factor = num();
+    else if (key == "edge_min_points") {
+      const int n = integer();
+      if (n < 1) throw Error(ErrorKind::usage, "configuration: 'edge_min_points' must be >= 1");
+      o.edges.min_cluster_points = static_cast<std::size_t>(n);
+    } else if (key == "edge_min_length_mm") o.edges.min_length_mm = num();
+    else if (key == "edge_tilt_deg") o.edges.tilt_deg = num();
+    else if (key == "edge_knot_spacing_mm") o.edges.knot_spacing_mm = num();
+    else if (key == "edge_offset_mm") o.edges.offset_mm = num();
     else throw Error(ErrorKind::usage, fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", key));
   }
   o.validate();

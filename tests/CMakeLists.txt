@@ -13,6 +13,10 @@ add_executable(spraypath_tests
   test_normals.cpp
   test_path.cpp
   test_plan.cpp
+  test_boundary.cpp
+  test_clusters.cpp
+  test_contour.cpp
+  test_edges.cpp
   test_toolpath_io.cpp
   test_cli.cpp)
 target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main nlohmann_json::nlohmann_json spraypath_build_flags)

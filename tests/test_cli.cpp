@@ -159,10 +159,12 @@ TEST(Cli, PlanWritesTheToolPathAndTheStageTable) {
   CliRun r = run("plan " + std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply --background auto --sor -o " + out + " --csv " + csv);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* row : {"pose adjustment", "point cloud slice", "sorting of data", "slice point normal",
-                          "spray gun surface path", "surface curve fitting"})
+                          "spray gun surface path", "surface curve fitting", "edge point normal", "edge point sorting",
+                          "edge curve fitting", "boundary detection", "clustering"})
     EXPECT_NE(r.out.find(row), std::string::npos) << row;
   const auto doc = sp::readToolPath(out);
-  EXPECT_EQ(doc.path.passes.size(), 5u);  // ⌈600 / 133.125⌉ passes across the door
+  EXPECT_EQ(doc.path.passes.size(), 6u);  // ⌈600 / 133.125⌉ = 5 surface passes and the rim
+  EXPECT_EQ(doc.path.passes.back().kind, sp::PassKind::edge);
   EXPECT_NE(r.out.find("interval 120.0"), std::string::npos) << "a′ = 600 / 5 once belt and outliers are gone";
   EXPECT_TRUE(fs::exists(csv));
   // Quiet mode prints nothing.

@@ -95,6 +95,7 @@ TEST_P(PlanPart, SurfacePointsNormalsAndGunPosesMeetTheAcceptanceFigures) {
   double worst_turn = 0, worst_axis = 0, worst_flat_axis = 0;
   const Eigen::Quaterniond* prev = nullptr;
   for (const auto& pass : s.plan.path.passes) {
+    if (pass.kind != sp::PassKind::surface) continue;  // edge passes: test_edges.cpp
     prev = nullptr;
     for (const auto& w : pass.waypoints) {
       ASSERT_TRUE(w.position.allFinite() && w.surface_point.allFinite() && w.normal.allFinite());
@@ -141,6 +142,7 @@ TEST(Plan, PassSpacingAndExtremesOnFlatAndCurvedParts) {
     const sp::PartFrame& f = s.plan.frame;
     std::vector<Eigen::Vector3d> centre;
     for (const auto& p : s.plan.path.passes) {
+      if (p.kind != sp::PassKind::surface) continue;
       Eigen::Vector3d m = Eigen::Vector3d::Zero();
       int n = 0;
       for (const auto& w : p.waypoints)
@@ -177,6 +179,7 @@ TEST(Plan, NoPassCrossesAHoleWithTheGunOn) {
   sp::PlanOptions o;
   o.frame.direction = sp::PassDirection::longest;
   o.slice.interval_mm = 40;
+  o.edges.mode = sp::EdgeMode::off;
   const Scene s = planPart("holes", 0, o);
   const Eigen::Isometry3d inv = s.scan.part_to_base.inverse();
   std::size_t gaps = 0;
@@ -205,6 +208,7 @@ TEST(Plan, SamePathAtAnyYaw) {
     std::vector<std::vector<Eigen::Vector3d>> out;
     const Eigen::Isometry3d inv = s.scan.part_to_base.inverse();
     for (const auto& p : s.plan.path.passes) {
+      if (p.kind != sp::PassKind::surface) continue;
       out.emplace_back();
       for (const auto& w : p.waypoints)
         if (w.on_part) out.back().push_back(inv * w.surface_point);
@@ -249,16 +253,21 @@ TEST(Plan, MarginsAreOutsideThePartAndAbove) {
       }
       EXPECT_GT(rimDistance(s, w.surface_point), 0.5 * s.plan.path.passes.size() > 0 ? 50.0 : 0.0);
     }
-  EXPECT_EQ(margins, 2 * s.plan.path.passes.size());
+  std::size_t surface = 0;
+  for (const auto& p : s.plan.path.passes) surface += p.kind == sp::PassKind::surface;
+  EXPECT_EQ(margins, 2 * surface);
 }
 
 TEST(Plan, PassDirectionOptions) {
   sp::PlanOptions o;
+  o.edges.mode = sp::EdgeMode::off;
   o.frame.direction = sp::PassDirection::longest;
   const Scene s = planPart("door", 0, o);
   // Passes along the 600 mm side: ⌈500 / 133.125⌉ = 4 passes.
   EXPECT_EQ(s.plan.path.passes.size(), 4u);
-  const Scene paper = planPart("door", 0);
+  sp::PlanOptions paper_o;
+  paper_o.edges.mode = sp::EdgeMode::off;
+  const Scene paper = planPart("door", 0, paper_o);
   EXPECT_EQ(paper.plan.path.passes.size(), 5u);  // ⌈600 / 133.125⌉
   o.frame.direction = sp::PassDirection::angle;
   o.frame.angle_deg = 45;

@@ -61,3 +61,20 @@ TEST(Spline, DuplicatesNearDuplicatesAndTinyInputsAreSafe) {
   EXPECT_TRUE(sp::fitAndResample({{1, 1, 1}}).points.empty());
   EXPECT_THROW((void)sp::fitAndResample(pts, {.knot_spacing_mm = 0}), sp::Error);
 }
+
+TEST(Spline, ClosedLoopOnACircleWithoutASeam) {
+  std::vector<Eigen::Vector3d> pts;
+  const double R = 100;
+  for (int i = 0; i < 400; ++i) {
+    const double a = 2 * std::numbers::pi * i / 400;
+    pts.emplace_back(R * std::cos(a), R * std::sin(a), 5);
+  }
+  const auto c = sp::fitAndResampleClosed(pts);
+  EXPECT_NEAR(c.length_mm, 2 * std::numbers::pi * R, 0.5);
+  const double step = c.length_mm / static_cast<double>(c.points.size());
+  for (std::size_t i = 0; i < c.points.size(); ++i) {
+    EXPECT_NEAR(std::hypot(c.points[i].x(), c.points[i].y()), R, 0.05);
+    EXPECT_NEAR((c.points[(i + 1) % c.points.size()] - c.points[i]).norm(), step, 0.01);  // the seam too
+  }
+  EXPECT_TRUE(sp::fitAndResampleClosed({{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}).points.empty());
+}

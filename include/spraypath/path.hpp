@@ -66,6 +66,14 @@ struct PoseOptions {
 /// off after it: across gaps the gun is off). Segments with fewer than 2 points are skipped.
 [[nodiscard]] Pass gunPass(const std::vector<SurfaceCurve>& segments, PassKind kind, const PoseOptions& options = {});
 
+/// Builds a closed edge pass around `loop` (points in travel order, the last joining the first).
+/// `outward[i]` is the unit in-plane direction away from the material at point i. The spray axis
+/// is the normal smoothed around the loop, tilted outward by `tilt_rad` (the gun leans out over the
+/// rim and sprays back towards the side face); the first waypoint is repeated at the end with the
+/// gun off. Margins do not apply. `on_part` is false when `offset_mm` > 0 moved the path off the part.
+[[nodiscard]] Pass gunLoop(const SurfaceCurve& loop, const std::vector<Eigen::Vector3d>& outward, double tilt_rad,
+                           bool on_part, const PoseOptions& options = {});
+
 /// Makes quaternion signs continuous along the passes (q and −q are the same rotation; robot
 /// controllers interpolate better without sign jumps).
 void makeQuaternionsContinuous(ToolPath& path);

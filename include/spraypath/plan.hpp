@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "spraypath/edges.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/normals.hpp"
 #include "spraypath/path.hpp"
@@ -28,6 +29,7 @@ struct PlanOptions {
   SplineOptions spline;    ///< knots every 25 mm, resampled every 5 mm
   NormalOptions normals;   ///< k = 30
   PoseOptions pose;        ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
+  EdgeOptions edges;       ///< edge patch passes after the surface passes by default
   double margin_mm = -1;   ///< overspray margin past the edge, mm; < 0: the spray radius
   double gun_speed_mm_s = 300;   ///< gun speed along the passes, mm/s, > 0
   double spray_radius_mm = 125;  ///< spray footprint radius at the standoff, mm, > 0
@@ -45,9 +47,11 @@ struct PlanResult {
   double point_spacing_mm = 0;          ///< median nearest-neighbour distance
   double interval_used_mm = 0;          ///< a′
   std::size_t slice_points = 0;         ///< ordered slice points (the paper's "points 850")
+  std::size_t boundary_points = 0;      ///< edge points found
+  std::vector<EdgeContour> contours;    ///< the contours the edge passes follow
 };
 
-/// Plans the surface raster passes for a cloud (mm, base frame). Throws Error(bad_input) with a
+/// Plans the surface raster passes and the edge patch passes (per `edges.mode`) for a cloud (mm, base frame). Throws Error(bad_input) with a
 /// reason when nothing can be planned (empty cloud, no slice meets the surface); every pass it
 /// could not make is a warning in the result, never silent. Deterministic; parallel inside stages.
 [[nodiscard]] PlanResult plan(const PointCloud& cloud, const PlanOptions& options = {});

@@ -30,4 +30,10 @@ struct ResampledCurve {
 /// shorter than 1e-6 mm gives an empty curve. O(N + n³) with n control points.
 [[nodiscard]] ResampledCurve fitAndResample(const std::vector<Eigen::Vector3d>& points, const SplineOptions& options = {});
 
+/// The same for a closed loop (the last point joins the first): a periodic uniform cubic B-spline
+/// fitted by least squares, resampled at equal arc-length steps; the first sample is not repeated
+/// at the end. Fewer than 8 distinct points fall back to the closed polyline itself.
+[[nodiscard]] ResampledCurve fitAndResampleClosed(const std::vector<Eigen::Vector3d>& points,
+                                                  const SplineOptions& options = {});
+
 }  // namespace spraypath

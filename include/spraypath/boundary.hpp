@@ -1,0 +1,37 @@
+#pragma once
+/// \file boundary.hpp
+/// Edge extraction (paper III.C, eq. 11–13): a point is on the part's edge when the largest
+/// angular gap between its neighbours, projected on its tangent plane, exceeds a threshold.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "spraypath/kdtree.hpp"
+#include "spraypath/point_cloud.hpp"
+
+namespace spraypath {
+
+/// Options of boundary detection.
+struct BoundaryOptions {
+  int k = 20;                                 ///< neighbours per point (the paper's k), [4, 256]
+  double angle_threshold_rad = 1.5707963267948966;  ///< largest gap that still counts as interior, (0, 2π)
+  bool prefilter = true;  ///< test only points near an empty cell of a 2-D occupancy grid (same result, faster)
+  void validate() const;  ///< throws Error(usage)
+};
+
+/// Result of boundary detection.
+struct BoundaryResult {
+  std::vector<std::uint32_t> indices;  ///< boundary points (indices into the cloud), increasing
+  std::size_t tested = 0;              ///< points whose neighbourhood was examined
+};
+
+/// Detects boundary points (eq. 11–13): for each point its k nearest neighbours are projected on
+/// the tangent plane of their PCA normal, their angles atan2(v·d, u·d) sorted, and the gaps between
+/// consecutive angles, the wrap-around gap included, compared with the threshold. `tree` is the
+/// index over cloud.points; `up` the part's normal axis and `spacing_mm` its median point spacing
+/// (used by the prefilter grid). Parallel over points, thread-safe. O(m k log n) for m tested points.
+[[nodiscard]] BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const Eigen::Vector3d& up,
+                                            double spacing_mm, const BoundaryOptions& options = {});
+
+}  // namespace spraypath

@@ -1,0 +1,60 @@
+#pragma once
+/// \file edges.hpp
+/// Edge patch passes (paper III.C–III.E): boundary points → Euclidean clusters → ordered contours
+/// (outer rim and holes) → closed cubic B-splines → normals from the original cloud → gun poses.
+
+#include <string>
+#include <vector>
+
+#include "spraypath/boundary.hpp"
+#include "spraypath/clusters.hpp"
+#include "spraypath/contour.hpp"
+#include "spraypath/frame.hpp"
+#include "spraypath/normals.hpp"
+#include "spraypath/path.hpp"
+#include "spraypath/spline.hpp"
+
+namespace spraypath {
+
+/// Where the edge passes go relative to the surface passes.
+enum class EdgeMode { after, before, off, only };
+
+/// Options of edge planning.
+struct EdgeOptions {
+  EdgeMode mode = EdgeMode::after;
+  BoundaryOptions boundary;             ///< k = 20, threshold π/2
+  double cluster_factor = 3.0;          ///< clustering distance in point spacings, > 0
+  std::size_t min_cluster_points = 20;  ///< smaller clusters are noise, >= 1
+  double min_length_mm = 30;            ///< shorter contours are noise, mm, >= 0
+  ContourOptions contour;
+  double knot_spacing_mm = 10;          ///< B-spline knots along the contour, mm, > 0 (finer than the
+                                        ///< surface passes' so corners are followed)
+  double tilt_deg = 0;                  ///< gun leans outward over the rim by this, degrees, [0, 80]
+  double offset_mm = 0;                 ///< path moved outward (+) or inward (−) from the rim, mm
+  void validate() const;                ///< throws Error(usage)
+};
+
+/// One contour found on the part.
+struct EdgeContour {
+  Contour contour;          ///< ordered, base frame
+  bool outer = false;       ///< the outer rim (largest enclosed area); others are holes
+  std::size_t points = 0;   ///< boundary points in its cluster
+};
+
+/// Result of edge planning.
+struct EdgeResult {
+  std::vector<Pass> passes;            ///< one per contour, kind edge, closed when the contour is
+  std::vector<EdgeContour> contours;
+  std::size_t boundary_points = 0;
+  std::vector<StageReport> stages;     ///< boundary detection, clustering, edge point sorting, ...
+  std::vector<std::string> warnings;
+};
+
+/// Plans the edge passes of a cloud (mm, base frame) whose k-d index, aligned frame and median
+/// spacing are given. Passes are ordered greedily from `start` (each loop starts at its point
+/// nearest to the previous pass's end) to keep travel short.
+[[nodiscard]] EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing_mm,
+                                   const Eigen::Vector3d& start, const SplineOptions& spline,
+                                   const NormalOptions& normals, const PoseOptions& pose, const EdgeOptions& options = {});
+
+}  // namespace spraypath

@@ -1,0 +1,132 @@
+#include "spraypath/boundary.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <array>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+void BoundaryOptions::validate() const {
+  if (k < 4 || k > 256) throw Error(ErrorKind::usage, fmt::format("boundary k must be in [4, 256], got {}", k));
+  if (!(angle_threshold_rad > 0 && angle_threshold_rad < 2 * std::numbers::pi))
+    throw Error(ErrorKind::usage, fmt::format("boundary angle threshold must be in (0, 2π) rad, got {}", angle_threshold_rad));
+}
+
+namespace {
+
+// Points whose 2-D cell (in the plane ⟂ up, cell = 1.5 spacings) has an empty cell within two
+// cells: every boundary point is among them, while interior points of a dense scan are not.
+// A dense occupancy grid over the projected bounding box (at most 64 M cells; beyond that every
+// point is a candidate).
+std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vector3d& up, double spacing) {
+  const Eigen::Vector3d a = up.unitOrthogonal(), b = up.cross(a);
+  const double cell = std::max(spacing, 1e-6) * 1.5;
+  const std::size_t n = cloud.size();
+  std::vector<std::array<double, 2>> uv(n);
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = cloud.points[i].cast<double>();
+    uv[i] = {p.dot(a), p.dot(b)};
+    for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], uv[i][k]), hi[k] = std::max(hi[k], uv[i][k]);
+  }
+  std::vector<std::uint32_t> all(n);
+  for (std::size_t i = 0; i < n; ++i) all[i] = static_cast<std::uint32_t>(i);
+  if (n == 0) return all;
+  const double wx = (hi[0] - lo[0]) / cell + 5, wy = (hi[1] - lo[1]) / cell + 5;
+  if (wx * wy > 64e6) return all;
+  const auto W = static_cast<std::int64_t>(wx), H = static_cast<std::int64_t>(wy);
+  std::vector<std::uint8_t> occupied(static_cast<std::size_t>(W * H), 0);
+  std::vector<std::int64_t> at(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto x = static_cast<std::int64_t>((uv[i][0] - lo[0]) / cell) + 2;
+    const auto y = static_cast<std::int64_t>((uv[i][1] - lo[1]) / cell) + 2;
+    at[i] = y * W + x;
+    occupied[static_cast<std::size_t>(at[i])] = 1;
+  }
+  std::vector<std::uint8_t> near_empty(occupied.size(), 0);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t y = 2; y < H - 2; ++y)
+    for (std::int64_t x = 2; x < W - 2; ++x) {
+      if (!occupied[static_cast<std::size_t>(y * W + x)]) continue;
+      bool empty = false;
+      for (std::int64_t dy = -2; dy <= 2 && !empty; ++dy)
+        for (std::int64_t dx = -2; dx <= 2 && !empty; ++dx) empty = !occupied[static_cast<std::size_t>((y + dy) * W + x + dx)];
+      near_empty[static_cast<std::size_t>(y * W + x)] = empty;
+    }
+  std::vector<std::uint32_t> out;
+  for (std::size_t i = 0; i < n; ++i)
+    if (near_empty[static_cast<std::size_t>(at[i])]) out.push_back(static_cast<std::uint32_t>(i));
+  return out;
+}
+
+}  // namespace
+
+BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const Eigen::Vector3d& up, double spacing,
+                              const BoundaryOptions& o) {
+  o.validate();
+  BoundaryResult r;
+  std::vector<std::uint32_t> test;
+  if (o.prefilter && spacing > 0) {
+    test = candidates(cloud, up, spacing);
+  } else {
+    test.resize(cloud.size());
+    for (std::size_t i = 0; i < cloud.size(); ++i) test[i] = static_cast<std::uint32_t>(i);
+  }
+  r.tested = test.size();
+  std::vector<char> edge(test.size(), 0);
+  const auto k = static_cast<std::size_t>(o.k) + 1;
+  const auto& pts = tree.points();
+#pragma omp parallel
+  {
+    std::vector<std::uint32_t> idx(k);
+    std::vector<float> d2(k);
+    std::vector<double> ang;
+#pragma omp for schedule(static)
+    for (std::size_t t = 0; t < test.size(); ++t) {
+      const Eigen::Vector3f& p = cloud.points[test[t]];
+      const std::size_t got = tree.knn(p, k, idx.data(), d2.data());
+      if (got < 4) {
+        edge[t] = 1;  // isolated: nothing around it
+        continue;
+      }
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (std::size_t j = 0; j < got; ++j) mean += pts[idx[j]].cast<double>();
+      mean /= static_cast<double>(got);
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (std::size_t j = 0; j < got; ++j) {
+        const Eigen::Vector3d d = pts[idx[j]].cast<double>() - mean;
+        cov.noalias() += d * d.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+      es.computeDirect(cov);
+      const Eigen::Vector3d n = es.eigenvectors().col(0);
+      const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);  // eq. 11's (u, v) frame
+      ang.clear();
+      for (std::size_t j = 0; j < got; ++j) {
+        const Eigen::Vector3d d = pts[idx[j]].cast<double>() - p.cast<double>();
+        if (d.squaredNorm() < 1e-18) continue;  // the point itself (or a duplicate)
+        ang.push_back(std::atan2(v.dot(d), u.dot(d)));
+      }
+      if (ang.size() < 3) {
+        edge[t] = 1;
+        continue;
+      }
+      std::sort(ang.begin(), ang.end());
+      double gap = ang.front() - ang.back() + 2 * std::numbers::pi;  // eq. 13: the wrap-around gap
+      for (std::size_t j = 1; j < ang.size(); ++j) gap = std::max(gap, ang[j] - ang[j - 1]);  // eq. 12
+      edge[t] = gap > o.angle_threshold_rad;
+    }
+  }
+  for (std::size_t t = 0; t < test.size(); ++t)
+    if (edge[t]) r.indices.push_back(test[t]);
+  return r;
+}
+
+}  // namespace spraypath

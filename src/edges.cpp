@@ -1,0 +1,168 @@
+#include "spraypath/edges.hpp"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+void EdgeOptions::validate() const {
+  auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
+  boundary.validate();
+  contour.validate();
+  if (!(cluster_factor > 0) || !std::isfinite(cluster_factor)) bad(fmt::format("edge cluster factor must be > 0, got {}", cluster_factor));
+  if (min_cluster_points < 1) bad("edge min cluster points must be >= 1");
+  if (!(min_length_mm >= 0) || !std::isfinite(min_length_mm)) bad(fmt::format("edge min length must be >= 0 mm, got {}", min_length_mm));
+  if (!(tilt_deg >= 0 && tilt_deg <= 80)) bad(fmt::format("edge tilt must be in [0, 80] degrees, got {}", tilt_deg));
+  if (!std::isfinite(offset_mm)) bad("edge offset must be finite");
+  if (!(knot_spacing_mm > 0) || !std::isfinite(knot_spacing_mm)) bad(fmt::format("edge knot spacing must be > 0 mm, got {}", knot_spacing_mm));
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// Signed area of a closed polyline in the aligned (s, t) plane.
+double signedArea(const std::vector<Eigen::Vector3d>& p, const PartFrame& f) {
+  double a = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Eigen::Vector3d u = f.toAligned(p[i]), v = f.toAligned(p[(i + 1) % p.size()]);
+    a += u.x() * v.y() - v.x() * u.y();
+  }
+  return a / 2;
+}
+}  // namespace
+
+EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing,
+                     const Eigen::Vector3d& start, const SplineOptions& spline, const NormalOptions& normals,
+                     const PoseOptions& pose, const EdgeOptions& o) {
+  o.validate();
+  EdgeResult r;
+  const Eigen::Vector3d up = frame.axes.col(2);
+  auto t0 = Clock::now();
+  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary);
+  r.boundary_points = b.indices.size();
+  r.stages.push_back({"boundary detection", msSince(t0), b.tested, b.indices.size(),
+                      fmt::format("k = {}, gap > {:.1f}°", o.boundary.k, o.boundary.angle_threshold_rad * 180 / std::numbers::pi)});
+
+  t0 = Clock::now();
+  std::vector<Eigen::Vector3f> edge_pts(b.indices.size());
+  for (std::size_t i = 0; i < b.indices.size(); ++i) edge_pts[i] = cloud.points[b.indices[i]];
+  const ClusterResult cl = euclideanClusters(edge_pts, o.cluster_factor * spacing, o.min_cluster_points);
+  r.stages.push_back({"clustering", msSince(t0), edge_pts.size(), edge_pts.size() - cl.dropped_points,
+                      fmt::format("{} clusters, {} noise clusters dropped", cl.clusters.size(), cl.dropped_clusters)});
+
+  t0 = Clock::now();
+  std::vector<EdgeContour> contours;
+  for (const auto& c : cl.clusters) {
+    std::vector<Eigen::Vector3f> pts(c.size());
+    for (std::size_t i = 0; i < c.size(); ++i) pts[i] = edge_pts[c[i]];
+    EdgeContour ec{orderContour(pts, spacing, o.contour), false, c.size()};
+    if (ec.contour.length_mm < o.min_length_mm || ec.contour.points.size() < 3) continue;
+    contours.push_back(std::move(ec));
+  }
+  std::size_t outer = 0;
+  double best = -1;
+  for (std::size_t i = 0; i < contours.size(); ++i) {
+    const double a = contours[i].contour.closed ? std::abs(signedArea(contours[i].contour.points, frame)) : 0.0;
+    if (a > best) best = a, outer = i;
+  }
+  if (!contours.empty()) contours[outer].outer = true;
+  std::size_t ordered = 0;
+  for (const auto& c : contours) ordered += c.contour.points.size();
+  r.stages.push_back({"edge point sorting", msSince(t0), edge_pts.size(), ordered,
+                      fmt::format("{} contours ({} closed)", contours.size(),
+                                  std::count_if(contours.begin(), contours.end(), [](auto& c) { return c.contour.closed; }))});
+
+  // Curve fitting, then material-on-the-left orientation (outer counter-clockwise seen from above).
+  t0 = Clock::now();
+  std::vector<ResampledCurve> curves;
+  std::size_t resampled = 0;
+  SplineOptions fit = spline;
+  fit.knot_spacing_mm = o.knot_spacing_mm;
+  for (auto& c : contours) {
+    auto& p = c.contour.points;
+    if (c.contour.closed) {
+      const double a = signedArea(p, frame);
+      if ((c.outer && a < 0) || (!c.outer && a > 0)) std::reverse(p.begin(), p.end());
+    }
+    curves.push_back(c.contour.closed ? fitAndResampleClosed(p, fit) : fitAndResample(p, fit));
+    resampled += curves.back().points.size();
+  }
+  r.stages.push_back({"edge curve fitting", msSince(t0), ordered, resampled,
+                      fmt::format("cubic B-spline (closed for loops), knots {} mm, step {} mm", o.knot_spacing_mm, spline.step_mm)});
+
+  t0 = Clock::now();
+  std::vector<Eigen::Vector3d> queries;
+  for (const auto& c : curves) queries.insert(queries.end(), c.points.begin(), c.points.end());
+  const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, up, spacing, normals);
+  r.stages.push_back({"edge point normal", msSince(t0), queries.size(), est.size(), "PCA on the original cloud"});
+
+  t0 = Clock::now();
+  std::vector<Pass> passes;
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < curves.size(); ++i) {
+    const auto& c = curves[i];
+    SurfaceCurve sc;
+    std::vector<Eigen::Vector3d> outward;
+    for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
+      const Eigen::Vector3d n = est[at].normal;
+      Eigen::Vector3d m = c.tangents[k].cross(n);
+      m = m.norm() > 1e-9 ? Eigen::Vector3d(m.normalized()) : Eigen::Vector3d::Zero();
+      sc.points.push_back(est[at].point + o.offset_mm * m);
+      sc.normals.push_back(n);
+      outward.push_back(m);
+    }
+    if (contours[i].contour.closed) {
+      passes.push_back(gunLoop(sc, outward, o.tilt_deg * std::numbers::pi / 180, o.offset_mm <= 0, pose));
+    } else {
+      PoseOptions open = pose;
+      open.margin_mm = 0;
+      passes.push_back(gunPass({sc}, PassKind::edge, open));
+      r.warnings.push_back(fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
+                                       "gap in the rim): planned as an open pass without tilt",
+                                       contours[i].contour.length_mm));
+    }
+  }
+  // Greedy order from `start`; each loop begins at its point nearest to where the gun is.
+  Eigen::Vector3d here = start;
+  std::vector<char> done(passes.size(), 0);
+  for (std::size_t step = 0; step < passes.size(); ++step) {
+    std::size_t pick = 0, pick_wp = 0;
+    double bd = std::numeric_limits<double>::max();
+    for (std::size_t i = 0; i < passes.size(); ++i) {
+      if (done[i] || passes[i].waypoints.empty()) continue;
+      const std::size_t last = passes[i].closed ? passes[i].waypoints.size() - 1 : passes[i].waypoints.size();
+      for (std::size_t k = 0; k < last; k += passes[i].closed ? 1 : std::max<std::size_t>(1, last - 1)) {
+        const double d = (passes[i].waypoints[k].position - here).squaredNorm();
+        if (d < bd) bd = d, pick = i, pick_wp = k;
+      }
+    }
+    if (bd == std::numeric_limits<double>::max()) break;
+    done[pick] = 1;
+    Pass p = std::move(passes[pick]);
+    if (p.closed && pick_wp > 0) {
+      std::vector<Waypoint> w(p.waypoints.begin(), p.waypoints.end() - 1);
+      std::rotate(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(pick_wp), w.end());
+      w.push_back(w.front());
+      w.back().spray = false;
+      for (std::size_t k = 0; k + 1 < w.size(); ++k) w[k].spray = true;
+      p.waypoints = std::move(w);
+    }
+    here = p.waypoints.back().position;
+    r.passes.push_back(std::move(p));
+  }
+  std::size_t wps = 0;
+  for (const auto& p : r.passes) wps += p.waypoints.size();
+  r.stages.push_back({"spray gun edge path", msSince(t0), resampled, wps,
+                      fmt::format("tilt {}°, offset {} mm", o.tilt_deg, o.offset_mm)});
+  r.contours = std::move(contours);
+  if (r.passes.empty()) r.warnings.push_back("no edge contour found: no edge passes planned");
+  return r;
+}
+
+}  // namespace spraypath
