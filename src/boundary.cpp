@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -10,6 +9,7 @@
 #include <array>
 
 #include "spraypath/error.hpp"
+#include "spraypath/normals.hpp"
 
 namespace spraypath {
 
@@ -96,17 +96,7 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
         edge[t] = 1;  // isolated: nothing around it
         continue;
       }
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (std::size_t j = 0; j < got; ++j) mean += pts[idx[j]].cast<double>();
-      mean /= static_cast<double>(got);
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      for (std::size_t j = 0; j < got; ++j) {
-        const Eigen::Vector3d d = pts[idx[j]].cast<double>() - mean;
-        cov.noalias() += d * d.transpose();
-      }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-      es.computeDirect(cov);
-      const Eigen::Vector3d n = es.eigenvectors().col(0);
+      const Eigen::Vector3d n = fitLocalPlane(pts, idx.data(), got).normal;
       const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);  // eq. 11's (u, v) frame
       ang.clear();
       for (std::size_t j = 0; j < got; ++j) {

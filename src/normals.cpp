@@ -16,6 +16,23 @@ void NormalOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("normal radius factor must be > 0, got {}", radius_factor));
 }
 
+LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& pts, const std::uint32_t* idx, std::size_t got) {
+  LocalPlane l;
+  if (got == 0) return l;
+  for (std::size_t j = 0; j < got; ++j) l.centroid += pts[idx[j]].cast<double>();
+  l.centroid /= static_cast<double>(got);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::size_t j = 0; j < got; ++j) {
+    const Eigen::Vector3d d = pts[idx[j]].cast<double>() - l.centroid;
+    cov.noalias() += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(cov);
+  l.normal = es.eigenvectors().col(0).normalized();
+  l.smallest_eigenvalue = std::max(0.0, es.eigenvalues()(0));
+  return l;
+}
+
 std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries,
                                              const Eigen::Vector3d& outward, double spacing, const NormalOptions& o) {
   o.validate();
@@ -34,21 +51,11 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
       SurfaceEstimate& e = out[q];
       e.point = queries[q];
       if (got < 3) continue;
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (std::size_t j = 0; j < got; ++j) mean += pts[idx[j]].cast<double>();
-      mean /= static_cast<double>(got);
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      for (std::size_t j = 0; j < got; ++j) {
-        const Eigen::Vector3d d = pts[idx[j]].cast<double>() - mean;
-        cov.noalias() += d * d.transpose();
-      }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-      es.computeDirect(cov);
-      Eigen::Vector3d n = es.eigenvectors().col(0).normalized();
-      if (n.dot(outward) < 0) n = -n;
+      const LocalPlane plane = fitLocalPlane(pts, idx.data(), got);
+      const Eigen::Vector3d n = plane.normal.dot(outward) < 0 ? Eigen::Vector3d(-plane.normal) : plane.normal;
       e.normal = n;
-      e.point = queries[q] - n * n.dot(queries[q] - mean);
-      e.rms_mm = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / static_cast<double>(got));
+      e.point = queries[q] - n * n.dot(queries[q] - plane.centroid);
+      e.rms_mm = std::sqrt(plane.smallest_eigenvalue / static_cast<double>(got));
     }
   }
   return out;

@@ -11,6 +11,7 @@
 #include "spraypath/plan.hpp"
 #include "spraypath/spline.hpp"
 #include "spraypath/synth.hpp"
+#include "part_truth.hpp"
 
 namespace sp = spraypath;
 
@@ -30,23 +31,6 @@ Scene scanPart(const std::string& name, double yaw, double noise = 0.1, double d
   o.seed = seed;
   s.scan = sp::synthesize(s.part, o);
   return s;
-}
-
-// In-plane distance from p to the nearest true rim.
-double rimDistance(const Scene& s, const Eigen::Vector3d& p) {
-  double best = 1e300;
-  for (const auto& rim : s.scan.rims)
-    for (std::size_t i = 0; i < rim.size(); ++i) {
-      const Eigen::Vector2d a = rim[i].head<2>(), b = rim[(i + 1) % rim.size()].head<2>(), q = p.head<2>();
-      const double t = std::clamp((q - a).dot(b - a) / std::max(1e-12, (b - a).squaredNorm()), 0.0, 1.0);
-      best = std::min(best, (a + t * (b - a) - q).norm());
-    }
-  return best;
-}
-
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
 
 std::vector<const sp::Pass*> edgePasses(const sp::PlanResult& r) {
@@ -71,7 +55,7 @@ TEST_P(EdgePart, BoundaryPrecisionAndRecall) {
   std::size_t near = 0;
   std::vector<Eigen::Vector3f> found;
   for (auto i : b.indices) {
-    near += rimDistance(s, s.scan.cloud.points[i].cast<double>()) <= 3.0;
+    near += part_truth::rimDistance(s.scan, s.scan.cloud.points[i].cast<double>()) <= 3.0;
     found.push_back(s.scan.cloud.points[i]);
   }
   const sp::KdTree ft(found);
@@ -113,16 +97,16 @@ TEST(Edges, HolesPanelHasOneOuterAndTwoInnerClosedPasses) {
     EXPECT_EQ(p->waypoints.front().surface_point, p->waypoints.back().surface_point);
     EXPECT_FALSE(p->waypoints.back().spray);
     for (std::size_t i = 0; i < p->waypoints.size(); ++i) {
-      d.push_back(rimDistance(s, p->waypoints[i].surface_point));
+      d.push_back(part_truth::rimDistance(s.scan, p->waypoints[i].surface_point));
       if (i) {
         EXPECT_LE((p->waypoints[i].surface_point - p->waypoints[i - 1].surface_point).norm(), 3 * step);
       }
     }
   }
   RecordProperty("max_rim_mm", std::to_string(*std::max_element(d.begin(), d.end())));
-  RecordProperty("p95_rim_mm", std::to_string(percentile(d, 0.95)));
+  RecordProperty("p95_rim_mm", std::to_string(part_truth::percentile(d, 0.95)));
   EXPECT_LE(*std::max_element(d.begin(), d.end()), 2.0);
-  EXPECT_LE(percentile(d, 0.95), 1.5);
+  EXPECT_LE(part_truth::percentile(d, 0.95), 1.5);
 }
 
 TEST(Edges, LShapeOuterPassFollowsTheInnerCorner) {
@@ -135,13 +119,13 @@ TEST(Edges, LShapeOuterPassFollowsTheInnerCorner) {
   double to_corner = 1e300;
   const Eigen::Vector3d corner = s.scan.part_to_base * Eigen::Vector3d(0, 0, 20);
   for (const auto& w : edges[0]->waypoints) {
-    d.push_back(rimDistance(s, w.surface_point));
+    d.push_back(part_truth::rimDistance(s.scan, w.surface_point));
     to_corner = std::min(to_corner, (w.surface_point - corner).head<2>().norm());
   }
   RecordProperty("max_rim_mm", std::to_string(*std::max_element(d.begin(), d.end())));
   RecordProperty("corner_mm", std::to_string(to_corner));
   EXPECT_LE(*std::max_element(d.begin(), d.end()), 2.0);
-  EXPECT_LE(percentile(d, 0.95), 1.5);
+  EXPECT_LE(part_truth::percentile(d, 0.95), 1.5);
   EXPECT_LE(to_corner, 3.0);  // goes into the inner corner, no shortcut across the notch
 }
 
@@ -172,7 +156,7 @@ TEST(Edges, RobustOrderingAgainstThePapersGrowth) {
   for (std::size_t i = 1; i < paper.points.size(); ++i) paper_jump = std::max(paper_jump, (paper.points[i] - paper.points[i - 1]).norm());
   auto worstRim = [&](const std::vector<Eigen::Vector3d>& c) {
     double w = 0;
-    for (const auto& p : c) w = std::max(w, rimDistance(s, p));
+    for (const auto& p : c) w = std::max(w, part_truth::rimDistance(s.scan, p));
     return w;
   };
   RecordProperty("robust_polyline_length_ratio", std::to_string(robust.length_mm / perimeter));
@@ -200,14 +184,14 @@ TEST(Edges, TiltOffsetAndModes) {
   for (const auto& w : r.path.passes[0].waypoints) {
     const double tilt = std::acos(std::clamp(w.sprayDirection().dot(-w.normal), -1.0, 1.0)) * 180 / std::numbers::pi;
     EXPECT_NEAR(tilt, 40, 2.0);
-    off.push_back(rimDistance(s, w.surface_point));
+    off.push_back(part_truth::rimDistance(s.scan, w.surface_point));
     EXPECT_NEAR(off.back(), 10, 4.0);  // moved outward by the offset (corners are rounded)
     EXPECT_FALSE(w.on_part);
     // The gun leans out: its in-plane distance from the centre exceeds the surface point's.
     EXPECT_GT((w.position - centre).head<2>().norm(), (w.surface_point - centre).head<2>().norm() + 30)
         << w.surface_point.transpose() << " / " << w.position.transpose() << " / " << centre.transpose();
   }
-  EXPECT_NEAR(percentile(off, 0.5), 10, 1.0);
+  EXPECT_NEAR(part_truth::percentile(off, 0.5), 10, 1.0);
   o = {};
   o.edges.mode = sp::EdgeMode::before;
   const auto before = sp::plan(s.scan.cloud, o);

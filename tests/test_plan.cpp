@@ -12,6 +12,7 @@
 #include "spraypath/io.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
+#include "part_truth.hpp"
 
 namespace sp = spraypath;
 
@@ -21,12 +22,6 @@ double deg(double rad) { return rad * 180 / std::numbers::pi; }
 double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return deg(std::atan2(a.cross(b).norm(), a.dot(b)));
 }
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
-
 struct Scene {
   sp::PartModel part;
   sp::SynthScan scan;
@@ -60,18 +55,6 @@ std::optional<Eigen::Vector3d> trueNormal(const Scene& s, const Eigen::Vector3d&
   const auto hit = s.part.surface(l.x(), l.y());
   if (!hit) return std::nullopt;
   return s.scan.part_to_base.linear() * hit->normal;
-}
-
-// Distance from the true rim, in the part's plane (for excluding rim neighbourhoods).
-double rimDistance(const Scene& s, const Eigen::Vector3d& p) {
-  double best = 1e300;
-  for (const auto& rim : s.scan.rims)
-    for (std::size_t i = 0; i < rim.size(); ++i) {
-      const Eigen::Vector2d a = rim[i].head<2>(), b = rim[(i + 1) % rim.size()].head<2>(), q = p.head<2>();
-      const double t = std::clamp((q - a).dot(b - a) / std::max(1e-12, (b - a).squaredNorm()), 0.0, 1.0);
-      best = std::min(best, (a + t * (b - a) - q).norm());
-    }
-  return best;
 }
 
 const char* kAllParts[] = {"door", "holes", "curved", "raised", "saddle", "lshape"};
@@ -117,11 +100,11 @@ TEST_P(PlanPart, SurfacePointsNormalsAndGunPosesMeetTheAcceptanceFigures) {
   }
   const double max_dist = *std::max_element(dist.begin(), dist.end());
   RecordProperty("max_surface_mm", std::to_string(max_dist));
-  RecordProperty("p95_surface_mm", std::to_string(percentile(dist, 0.95)));
-  RecordProperty("p95_normal_deg", std::to_string(percentile(nerr, 0.95)));
+  RecordProperty("p95_surface_mm", std::to_string(part_truth::percentile(dist, 0.95)));
+  RecordProperty("p95_normal_deg", std::to_string(part_truth::percentile(nerr, 0.95)));
   EXPECT_LE(max_dist, 0.5) << name << " yaw " << yaw;
-  EXPECT_LE(percentile(dist, 0.95), 0.3) << name;
-  EXPECT_LE(percentile(nerr, 0.95), isFlat(name) ? 2.0 : 4.0) << name;
+  EXPECT_LE(part_truth::percentile(dist, 0.95), 0.3) << name;
+  EXPECT_LE(part_truth::percentile(nerr, 0.95), isFlat(name) ? 2.0 : 4.0) << name;
   EXPECT_LT(worst_turn, 10.0) << name;
   EXPECT_LE(worst_axis, 25.0) << name;
   if (isFlat(name)) {
@@ -251,7 +234,7 @@ TEST(Plan, MarginsAreOutsideThePartAndAbove) {
       if (hit) {
         EXPECT_GT(l.z(), hit->z - 0.5) << "margin waypoint below the part";
       }
-      EXPECT_GT(rimDistance(s, w.surface_point), 0.5 * s.plan.path.passes.size() > 0 ? 50.0 : 0.0);
+      EXPECT_GT(part_truth::rimDistance(s.scan, w.surface_point), 50.0);  // margins reach well past the rim
     }
   std::size_t surface = 0;
   for (const auto& p : s.plan.path.passes) surface += p.kind == sp::PassKind::surface;

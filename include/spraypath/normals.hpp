@@ -24,6 +24,17 @@ struct SurfaceEstimate {
   double rms_mm = 0;                                ///< RMS distance of the neighbours to the plane
 };
 
+/// A plane fitted to a neighbourhood by PCA.
+struct LocalPlane {
+  Eigen::Vector3d centroid{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()};  ///< smallest-eigenvalue eigenvector, sign arbitrary
+  double smallest_eigenvalue = 0;                    ///< of the (unnormalised) scatter matrix, mm²
+};
+
+/// PCA plane through points[indices[0..count)]. O(count).
+[[nodiscard]] LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& points, const std::uint32_t* indices,
+                                       std::size_t count);
+
 /// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours within
 /// radius_factor × spacing_mm (spacing 0: no radius limit), the
 /// normal oriented so that normal · outward > 0, and the query projected on the plane through the
