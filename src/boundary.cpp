@@ -17,6 +17,8 @@ void BoundaryOptions::validate() const {
   if (k < 4 || k > 256) throw Error(ErrorKind::usage, fmt::format("boundary k must be in [4, 256], got {}", k));
   if (!(angle_threshold_rad > 0 && angle_threshold_rad < 2 * std::numbers::pi))
     throw Error(ErrorKind::usage, fmt::format("boundary angle threshold must be in (0, 2π) rad, got {}", angle_threshold_rad));
+  if (!(radius_mm >= 0) || !std::isfinite(radius_mm))
+    throw Error(ErrorKind::usage, fmt::format("boundary radius must be >= 0 mm, got {}", radius_mm));
 }
 
 namespace {
@@ -88,10 +90,18 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
     std::vector<std::uint32_t> idx(k);
     std::vector<float> d2(k);
     std::vector<double> ang;
+    std::vector<std::pair<std::uint32_t, float>> hits;
 #pragma omp for schedule(static)
     for (std::size_t t = 0; t < test.size(); ++t) {
       const Eigen::Vector3f& p = cloud.points[test[t]];
-      const std::size_t got = tree.knn(p, k, idx.data(), d2.data());
+      std::size_t got = 0;
+      if (o.radius_mm > 0) {
+        tree.radius(p, static_cast<float>(o.radius_mm), hits, false);
+        idx.resize(std::max(idx.size(), hits.size()));
+        for (const auto& h : hits) idx[got++] = h.first;
+      } else {
+        got = tree.knn(p, k, idx.data(), d2.data());
+      }
       if (got < 4) {
         edge[t] = 1;  // isolated: nothing around it
         continue;

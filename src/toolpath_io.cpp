@@ -60,6 +60,7 @@ std::string planOptionsToJson(const PlanOptions& o) {
   const char* modes[] = {"after", "before", "off", "only"};
   j["edges"] = modes[static_cast<int>(o.edges.mode)];
   j["edge_k"] = o.edges.boundary.k;
+  j["edge_radius_mm"] = o.edges.boundary.radius_mm;
   j["edge_angle_deg"] = o.edges.boundary.angle_threshold_rad * 180 / 3.14159265358979323846;
   j["edge_cluster_factor"] = o.edges.cluster_factor;
   j["edge_min_points"] = o.edges.min_cluster_points;
@@ -146,6 +147,7 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       else if (v == "only") o.edges.mode = EdgeMode::only;
       else throw Error(ErrorKind::usage, "configuration: 'edges' must be \"after\", \"before\", \"off\" or \"only\"");
     } else if (key == "edge_k") o.edges.boundary.k = integer();
+    else if (key == "edge_radius_mm") o.edges.boundary.radius_mm = num();
     else if (key == "edge_angle_deg") o.edges.boundary.angle_threshold_rad = num() * 3.14159265358979323846 / 180;
     else if (key == "edge_cluster_factor") o.edges.cluster_factor = num();
     else if (key == "edge_min_points") {

@@ -26,6 +26,10 @@ TEST(Boundary, ExactlyTheOutermostRowsOfAGrid) {
       EXPECT_LT(r.tested, c.size() / 3);
     }
   }
+  sp::BoundaryOptions by_radius;
+  by_radius.radius_mm = 2.5;
+  const auto rr = sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, by_radius);
+  EXPECT_EQ(rr.indices.size(), 2u * (60 + 40) - 4);
   sp::BoundaryOptions bad;
   bad.k = 2;
   EXPECT_THROW((void)sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, bad), sp::Error);
