@@ -92,6 +92,7 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
                   fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
                               "cloud without faces or with too few points cannot be sliced",
                               cloud.size(), r.point_spacing_mm));
+    if (ord.slices.empty()) r.path.warnings.push_back("no slicing plane met the surface: no surface passes");
 
     // Curve fitting per segment, in the base frame.
     t0 = Clock::now();
