@@ -318,11 +318,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
     }
   }
   if (a.given("--background")) parseBackground(a.background, o.preprocess.background);
-  if (a.given("--edges")) {
-    const char* modes[] = {"after", "before", "off", "only"};
-    for (int m = 0; m < 4; ++m)
-      if (a.edges == modes[m]) o.edges.mode = static_cast<sp::EdgeMode>(m);
-  }
+  if (a.given("--edges")) o.edges.mode = sp::parseEdgeMode(a.edges).value();  // CLI11 checked the name
   if (a.given("--edge-tilt")) o.edges.tilt_deg = a.edge_tilt;
   if (a.given("--edge-offset")) o.edges.offset_mm = a.edge_offset;
   o.validate();

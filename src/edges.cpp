@@ -10,6 +10,18 @@
 
 namespace spraypath {
 
+namespace {
+constexpr std::string_view kEdgeModes[] = {"after", "before", "off", "only"};
+}
+
+std::string_view toString(EdgeMode mode) { return kEdgeModes[static_cast<int>(mode)]; }
+
+std::optional<EdgeMode> parseEdgeMode(std::string_view text) {
+  for (int m = 0; m < 4; ++m)
+    if (text == kEdgeModes[m]) return static_cast<EdgeMode>(m);
+  return std::nullopt;
+}
+
 void EdgeOptions::validate() const {
   auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
   boundary.validate();

@@ -67,7 +67,6 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
 
   std::vector<Pass> surface_passes;
   if (o.edges.mode != EdgeMode::only) {
-    r.path.passes.clear();
     t0 = Clock::now();
     const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, o.slice);
     r.interval_used_mm = sr.interval_used_mm;

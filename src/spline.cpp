@@ -139,10 +139,12 @@ ResampledCurve fitAndResampleClosed(const std::vector<Eigen::Vector3d>& pts, con
   std::size_t distinct = 0;
   for (std::size_t i = 1; i <= pts.size(); ++i) distinct += (u[i] - u[i - 1]) > 1e-9;
   std::vector<Eigen::Vector3d> dense;
-  if (distinct < 8) {
+  const int n = distinct < 8 ? 0
+                             : std::clamp(static_cast<int>(std::lround(L / o.knot_spacing_mm)), 4,
+                                          std::max(4, static_cast<int>(distinct) / 2));
+  if (n == 0) {
     dense = pts;
   } else {
-    const int n = std::clamp(static_cast<int>(std::lround(L / o.knot_spacing_mm)), 4, std::max(4, static_cast<int>(distinct) / 2));
     const double h = L / n;
     // Uniform periodic cubic basis on span i: control points i..i+3 (mod n), local t in [0, 1).
     auto basis = [](double t, double* b) {
@@ -188,7 +190,7 @@ ResampledCurve fitAndResampleClosed(const std::vector<Eigen::Vector3d>& pts, con
       if (t.norm() > 1e-12) c.tangents[i] = t.normalized();
     }
   }
-  c.control_points = distinct < 8 ? 0 : static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(L / o.knot_spacing_mm)), 4, std::max(4, static_cast<int>(distinct) / 2)));
+  c.control_points = static_cast<std::size_t>(n);
   return c;
 }
 

@@ -57,8 +57,7 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["normal_radius_factor"] = o.normals.radius_factor;
   j["normal_smoothing_mm"] = o.pose.normal_smoothing_mm;
   j["gap_margin_share"] = o.pose.gap_margin_share;
-  const char* modes[] = {"after", "before", "off", "only"};
-  j["edges"] = modes[static_cast<int>(o.edges.mode)];
+  j["edges"] = toString(o.edges.mode);
   j["edge_k"] = o.edges.boundary.k;
   j["edge_radius_mm"] = o.edges.boundary.radius_mm;
   j["edge_angle_deg"] = o.edges.boundary.angle_threshold_rad * 180 / 3.14159265358979323846;
@@ -141,11 +140,9 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
     else if (key == "normal_smoothing_mm") o.pose.normal_smoothing_mm = num();
     else if (key == "gap_margin_share") o.pose.gap_margin_share = num();
     else if (key == "edges") {
-      if (v == "after") o.edges.mode = EdgeMode::after;
-      else if (v == "before") o.edges.mode = EdgeMode::before;
-      else if (v == "off") o.edges.mode = EdgeMode::off;
-      else if (v == "only") o.edges.mode = EdgeMode::only;
-      else throw Error(ErrorKind::usage, "configuration: 'edges' must be \"after\", \"before\", \"off\" or \"only\"");
+      const auto mode = v.is_string() ? parseEdgeMode(v.get<std::string>()) : std::nullopt;
+      if (!mode) throw Error(ErrorKind::usage, "configuration: 'edges' must be \"after\", \"before\", \"off\" or \"only\"");
+      o.edges.mode = *mode;
     } else if (key == "edge_k") o.edges.boundary.k = integer();
     else if (key == "edge_radius_mm") o.edges.boundary.radius_mm = num();
     else if (key == "edge_angle_deg") o.edges.boundary.angle_threshold_rad = num() * 3.14159265358979323846 / 180;

@@ -2,6 +2,7 @@
 // trips of every format and encoding, hand-written files of each header variant, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -73,24 +74,17 @@ sp::ErrorKind kindOf(const std::string& bytes, const std::string& name, std::str
   return static_cast<sp::ErrorKind>(0);
 }
 
-std::string be32(float v) {
-  std::uint32_t u;
-  std::memcpy(&u, &v, 4);
-  std::string s(4, '\0');
-  for (int i = 0; i < 4; ++i) s[static_cast<std::size_t>(i)] = static_cast<char>((u >> (24 - 8 * i)) & 0xff);
-  return s;
-}
-std::string be64(double v) {
-  std::uint64_t u;
-  std::memcpy(&u, &v, 8);
-  std::string s(8, '\0');
-  for (int i = 0; i < 8; ++i) s[static_cast<std::size_t>(i)] = static_cast<char>((u >> (56 - 8 * i)) & 0xff);
-  return s;
-}
+// Bytes of v in little- and big-endian order (the test machines are little endian).
 template <typename T>
 std::string le(T v) {
   std::string s(sizeof(T), '\0');
   std::memcpy(s.data(), &v, sizeof(T));
+  return s;
+}
+template <typename T>
+std::string be(T v) {
+  std::string s = le(v);
+  std::reverse(s.begin(), s.end());
   return s;
 }
 
@@ -222,21 +216,16 @@ TEST(Ply, BigEndianDoublesIntegersAndSkippedElements) {
       "ply\nformat binary_big_endian 1.0\ncomment test\nelement camera 1\nproperty float fov\n"
       "property list uchar int ids\nelement vertex 2\nproperty double x\nproperty float y\nproperty int z\n"
       "property uchar red\nelement face 1\nproperty list uchar uint vertex_indices\nproperty short flag\nend_header\n";
-  std::string body = be32(1.5f) + std::string(1, '\2') + std::string("\0\0\0\1\0\0\0\2", 8);
-  auto be_int = [](std::int32_t v) {
-    std::string s(4, '\0');
-    for (int i = 0; i < 4; ++i) s[static_cast<std::size_t>(i)] = static_cast<char>((static_cast<std::uint32_t>(v) >> (24 - 8 * i)) & 0xff);
-    return s;
-  };
-  body += be64(1.25) + be32(-2.5f) + be_int(-7) + std::string(1, '\xff');
-  body += be64(3e3) + be32(4.0f) + be_int(12) + std::string(1, '\1');
-  body += std::string(1, '\3') + be_int(0) + be_int(1) + be_int(2) + std::string("\0\5", 2);
+  std::string body = be(1.5f) + std::string(1, '\2') + std::string("\0\0\0\1\0\0\0\2", 8);
+  body += be(1.25) + be(-2.5f) + be<std::int32_t>(-7) + std::string(1, '\xff');
+  body += be(3e3) + be(4.0f) + be<std::int32_t>(12) + std::string(1, '\1');
+  body += std::string(1, '\3') + be<std::int32_t>(0) + be<std::int32_t>(1) + be<std::int32_t>(2) + std::string("\0\5", 2);
   // A three-vertex face on a two-vertex cloud must be reported, not read out of bounds.
   std::string msg;
   EXPECT_EQ(kindOf(h + body, "be.ply", &msg), sp::ErrorKind::bad_input);
   EXPECT_NE(msg.find("vertex"), std::string::npos) << msg;
   // With valid indices it reads.
-  body.replace(body.size() - 2 - 12, 12, be_int(0) + be_int(1) + be_int(0));
+  body.replace(body.size() - 2 - 12, 12, be<std::int32_t>(0) + be<std::int32_t>(1) + be<std::int32_t>(0));
   const auto r = sp::readBuffer(h + body, "be.ply");
   ASSERT_EQ(r.cloud.size(), 2u);
   EXPECT_EQ(r.cloud.points[0], Eigen::Vector3f(1.25f, -2.5f, -7.f));

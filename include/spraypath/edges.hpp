@@ -3,7 +3,9 @@
 /// Edge patch passes (paper III.C–III.E): boundary points → Euclidean clusters → ordered contours
 /// (outer rim and holes) → closed cubic B-splines → normals from the original cloud → gun poses.
 
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "spraypath/boundary.hpp"
@@ -18,6 +20,11 @@ namespace spraypath {
 
 /// Where the edge passes go relative to the surface passes.
 enum class EdgeMode { after, before, off, only };
+
+/// "after", "before", "off" or "only".
+[[nodiscard]] std::string_view toString(EdgeMode mode);
+/// Parses toString()'s names; nullopt for anything else.
+[[nodiscard]] std::optional<EdgeMode> parseEdgeMode(std::string_view text);
 
 /// Options of edge planning.
 struct EdgeOptions {
