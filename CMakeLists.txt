@@ -60,7 +60,10 @@ add_library(spraypath
   src/clusters.cpp
   src/contour.cpp
   src/edges.cpp
-  src/toolpath_io.cpp)
+  src/toolpath_io.cpp
+  src/spray_model.cpp
+  src/spacing.cpp
+  src/coating.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

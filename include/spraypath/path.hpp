@@ -20,6 +20,7 @@ struct Waypoint {
   Eigen::Quaterniond orientation{Eigen::Quaterniond::Identity()};  ///< tool frame → base frame, unit
   bool spray = true;    ///< gun on for the segment that starts here
   bool on_part = true;  ///< false on overspray margins beyond the part's edge
+  double speed_mm_s = 0;  ///< gun speed on the segment that starts here, mm/s (0: the plan's gun speed)
   /// Spray direction (tool +z), from the gun towards the surface.
   [[nodiscard]] Eigen::Vector3d sprayDirection() const { return orientation * Eigen::Vector3d::UnitZ(); }
 };

@@ -1,0 +1,458 @@
+#include "spraypath/coating.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "spraypath/boundary.hpp"
+#include "spraypath/clusters.hpp"
+#include "spraypath/error.hpp"
+#include "spraypath/frame.hpp"
+#include "spraypath/normals.hpp"
+
+namespace spraypath {
+
+void CoatingOptions::validate() const {
+  auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
+  if (!(gun_speed_mm_s > 0) || !std::isfinite(gun_speed_mm_s)) bad(fmt::format("gun speed must be > 0 mm/s, got {}", gun_speed_mm_s));
+  if (!(standoff_mm > 0) || !std::isfinite(standoff_mm)) bad(fmt::format("standoff must be > 0 mm, got {}", standoff_mm));
+  if (!(step_mm >= 0) || !std::isfinite(step_mm)) bad(fmt::format("simulation step must be >= 0 mm, got {}", step_mm));
+  if (!std::isfinite(depth_mm)) bad("simulation depth must be finite");
+  if (!std::isfinite(interior_distance_mm)) bad("interior distance must be finite");
+  if (!(target_thickness_um >= 0) || !std::isfinite(target_thickness_um))
+    bad(fmt::format("target thickness must be >= 0 µm, got {}", target_thickness_um));
+  if (normal_k < 3 || normal_k > 256) bad(fmt::format("simulation normal k must be in [3, 256], got {}", normal_k));
+}
+
+CoatingFigures coatingFigures(const std::vector<float>& t, const std::vector<float>& area, const std::vector<std::uint8_t>& mask,
+                              double target_um) {
+  if (area.size() != t.size() || (!mask.empty() && mask.size() != t.size()))
+    throw Error(ErrorKind::usage, "coating figures need one area (and mask entry) per thickness value");
+  CoatingFigures f;
+  double sw = 0, swt = 0;
+  f.min_um = std::numeric_limits<double>::infinity();
+  f.max_um = -f.min_um;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (!mask.empty() && !mask[i]) continue;
+    ++f.points;
+    sw += area[i], swt += static_cast<double>(area[i]) * t[i];
+    f.min_um = std::min<double>(f.min_um, t[i]);
+    f.max_um = std::max<double>(f.max_um, t[i]);
+  }
+  if (f.points == 0) {
+    f.min_um = f.max_um = 0;
+    return f;
+  }
+  f.area_mm2 = sw;
+  f.mean_um = sw > 0 ? swt / sw : 0;
+  f.reference_um = target_um > 0 ? target_um : f.mean_um;
+  double var = 0, within = 0, below = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (!mask.empty() && !mask[i]) continue;
+    const double d = t[i] - f.mean_um;
+    var += area[i] * d * d;
+    if (std::abs(t[i] - f.reference_um) <= 0.1 * f.reference_um) within += area[i];
+    if (t[i] < 0.5 * f.reference_um) below += area[i];
+  }
+  if (sw > 0) {
+    f.std_um = std::sqrt(var / sw);
+    f.within_10pct = within / sw;
+    f.below_50pct = below / sw;
+  }
+  f.cv = f.mean_um > 0 ? f.std_um / f.mean_um : 0;
+  return f;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+/// One gun pose of the integration: position, tool axes, time weight.
+struct GunSample {
+  Eigen::Vector3f g, x, y, z;
+  float dt = 0;  // s
+};
+
+/// The footprint with its powers tabulated: (1 − t)^(e) for t in [0, 1], linear interpolation.
+class Footprint {
+ public:
+  explicit Footprint(const SprayModel& m) : m_(m) {
+    const double q = m.flowMm3PerS();
+    if (m.kind == SprayModelKind::beta) {
+      k_ = q * m.beta / (std::numbers::pi * m.radius_mm * m.radius_mm);
+      inv_a2_ = static_cast<float>(1 / (m.radius_mm * m.radius_mm));
+      fill(t1_, m.beta - 1);
+    } else {
+      k_ = q / (m.semi_axis_y_mm * m.semi_axis_x_mm * std::beta(0.5, m.beta1 + 0.5) * std::beta(0.5, m.beta2));
+      inv_a2_ = static_cast<float>(1 / (m.semi_axis_y_mm * m.semi_axis_y_mm));
+      inv_b2_ = static_cast<float>(1 / (m.semi_axis_x_mm * m.semi_axis_x_mm));
+      fill(t1_, m.beta1 - 1);
+      fill(t2_, m.beta2 - 1);
+    }
+  }
+  /// Rate at (x along travel, y across) on the standoff plane, mm/s.
+  [[nodiscard]] double operator()(float x, float y) const {
+    if (m_.kind == SprayModelKind::beta) {
+      const float s = (x * x + y * y) * inv_a2_;
+      return s >= 1 ? 0.0 : k_ * lookup(t1_, s);
+    }
+    const float s1 = y * y * inv_a2_;
+    if (s1 >= 1) return 0;
+    const float s2 = x * x * inv_b2_ / (1 - s1);
+    if (s2 >= 1) return 0;
+    return k_ * lookup(t1_, s1) * lookup(t2_, s2);
+  }
+
+ private:
+  static constexpr std::size_t kSize = 4096;
+  static void fill(std::vector<float>& t, double e) {
+    t.resize(kSize + 2);
+    for (std::size_t i = 0; i <= kSize; ++i) t[i] = static_cast<float>(std::pow(1 - static_cast<double>(i) / kSize, e));
+    t[kSize + 1] = t[kSize];
+  }
+  static float lookup(const std::vector<float>& t, float s) {
+    const float f = s * kSize;
+    const auto i = static_cast<std::size_t>(f);
+    const float w = f - static_cast<float>(i);
+    return t[i] + w * (t[i + 1] - t[i]);
+  }
+  SprayModel m_;
+  double k_ = 0;
+  float inv_a2_ = 0, inv_b2_ = 0;
+  std::vector<float> t1_, t2_;
+};
+
+/// Gun samples at the midpoints of step-long pieces of every spraying segment.
+std::vector<GunSample> sampleGun(const ToolPath& path, double step, double default_speed, double& spray_time) {
+  std::vector<GunSample> out;
+  spray_time = 0;
+  for (const Pass& p : path.passes)
+    for (std::size_t i = 0; i + 1 < p.waypoints.size(); ++i) {
+      const Waypoint& a = p.waypoints[i];
+      const Waypoint& b = p.waypoints[i + 1];
+      if (!a.spray) continue;
+      const double len = (b.position - a.position).norm();
+      if (!(len > 1e-9)) continue;
+      const double v = a.speed_mm_s > 0 ? a.speed_mm_s : default_speed;
+      const auto m = static_cast<std::size_t>(std::ceil(len / step));
+      const double dt = len / static_cast<double>(m) / v;
+      for (std::size_t k = 0; k < m; ++k) {
+        const double t = (static_cast<double>(k) + 0.5) / static_cast<double>(m);
+        const Eigen::Quaterniond q = a.orientation.slerp(t, b.orientation).normalized();
+        const Eigen::Matrix3d r = q.toRotationMatrix();
+        out.push_back({(a.position + t * (b.position - a.position)).cast<float>(), r.col(0).cast<float>(),
+                       r.col(1).cast<float>(), r.col(2).cast<float>(), static_cast<float>(dt)});
+      }
+      spray_time += len / v;
+    }
+  return out;
+}
+
+/// Points bucketed into cubic tiles (counting sort over a dense grid).
+struct Tiles {
+  std::vector<std::uint32_t> order;      // point indices grouped by tile
+  std::vector<std::size_t> begin;        // tile t holds order[begin[t] .. begin[t+1])
+  std::vector<Eigen::Vector3f> centre;   // per non-empty tile
+  float half_diagonal = 0;
+};
+
+Tiles makeTiles(const std::vector<Eigen::Vector3f>& pts, double size_hint) {
+  const Aabb box = boundingBox(pts);
+  const Eigen::Vector3d ext = (box.max - box.min).cast<double>();
+  // Tiles of the hinted size, larger when the box would need more than ~2 million of them.
+  const double tile = std::max(size_hint, std::cbrt(ext.x() * ext.y() * std::max(ext.z(), size_hint) / 2e6));
+  const auto cells = [&](double e) { return static_cast<std::size_t>(e / tile) + 1; };
+  const std::size_t nx = cells(ext.x()), ny = cells(ext.y()), nz = cells(ext.z());
+  auto key = [&](const Eigen::Vector3f& p) {
+    const auto ix = std::min(nx - 1, static_cast<std::size_t>((p.x() - box.min.x()) / tile));
+    const auto iy = std::min(ny - 1, static_cast<std::size_t>((p.y() - box.min.y()) / tile));
+    const auto iz = std::min(nz - 1, static_cast<std::size_t>((p.z() - box.min.z()) / tile));
+    return (iz * ny + iy) * nx + ix;
+  };
+  std::vector<std::uint32_t> count(nx * ny * nz + 1, 0);
+  std::vector<std::size_t> keys(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) ++count[keys[i] = key(pts[i])];
+  Tiles t;
+  t.half_diagonal = static_cast<float>(tile * std::sqrt(3.0) / 2);
+  std::vector<std::size_t> start(count.size(), 0);
+  std::size_t at = 0;
+  for (std::size_t c = 0; c + 1 < count.size(); ++c) {
+    start[c] = at;
+    if (count[c]) {
+      t.begin.push_back(at);
+      const std::size_t ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
+      t.centre.emplace_back(box.min.x() + static_cast<float>((static_cast<double>(ix) + 0.5) * tile),
+                            box.min.y() + static_cast<float>((static_cast<double>(iy) + 0.5) * tile),
+                            box.min.z() + static_cast<float>((static_cast<double>(iz) + 0.5) * tile));
+    }
+    at += count[c];
+  }
+  t.begin.push_back(at);
+  t.order.resize(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) t.order[start[keys[i]]++] = static_cast<std::uint32_t>(i);
+  return t;
+}
+
+/// Per-point surface area: points binned in cells of the part's plane; each point of a cell stands
+/// for cell area / count, where a cell with fewer than half the points of its fullest neighbour is
+/// taken as partly empty (a rim cell) and counts that half instead; divided by the cosine between
+/// the normal and the plane's normal (slopes steeper than 78° count as 78°).
+std::vector<float> pointAreas(const FrameResult& fr, const std::vector<Eigen::Vector3f>& normals, double spacing) {
+  const auto& a = fr.aligned;
+  const Aabb& box = fr.aligned_box;
+  const double ex = box.max.x() - box.min.x(), ey = box.max.y() - box.min.y();
+  const double c = std::max({4 * spacing, std::sqrt(ex * ey / 4e6), 1e-6});
+  const auto nx = static_cast<std::size_t>(ex / c) + 1, ny = static_cast<std::size_t>(ey / c) + 1;
+  std::vector<std::uint32_t> count(nx * ny, 0);
+  std::vector<std::size_t> cell(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto ix = std::min(nx - 1, static_cast<std::size_t>((a[i].x() - box.min.x()) / c));
+    const auto iy = std::min(ny - 1, static_cast<std::size_t>((a[i].y() - box.min.y()) / c));
+    ++count[cell[i] = iy * nx + ix];
+  }
+  std::vector<float> ref(count.size(), 0);
+  for (std::size_t iy = 0; iy < ny; ++iy)
+    for (std::size_t ix = 0; ix < nx; ++ix) {
+      std::uint32_t most = 0;
+      for (std::size_t jy = iy ? iy - 1 : 0; jy <= std::min(ny - 1, iy + 1); ++jy)
+        for (std::size_t jx = ix ? ix - 1 : 0; jx <= std::min(nx - 1, ix + 1); ++jx) most = std::max(most, count[jy * nx + jx]);
+      ref[iy * nx + ix] = std::max(static_cast<float>(count[iy * nx + ix]), 0.5f * static_cast<float>(most));
+    }
+  const Eigen::Vector3f up = fr.frame.axes.col(2).cast<float>();
+  std::vector<float> area(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    area[i] = static_cast<float>(c * c) / ref[cell[i]] / std::max(std::abs(normals[i].dot(up)), 0.2f);
+  return area;
+}
+
+constexpr double kFixed = 1e12;  // fixed-point units per mm of film (occlusion mode sums exactly)
+
+}  // namespace
+
+CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, double spacing, const ToolPath& path,
+                              const SprayModel& model, const CoatingOptions& o) {
+  model.validate();
+  o.validate();
+  if (cloud.empty()) throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to coat");
+  if (tree.size() != cloud.size() || !(spacing > 0))
+    throw Error(ErrorKind::usage, "simulateCoating needs the cloud's own k-d tree and its spacing > 0");
+  CoatingResult r;
+  const std::size_t n = cloud.size();
+  const double h = o.standoff_mm;
+  const double depth = o.depth_mm < 0 ? h / 2 : o.depth_mm;
+  const double step = o.step_mm > 0 ? o.step_mm : std::min(model.acrossRadius(), model.alongRadius()) / 25;
+  const double rmax = model.maxRadius();
+  r.interior_distance_mm = o.interior_distance_mm < 0 ? rmax / 2 : o.interior_distance_mm;
+
+  // Normals (the cloud's, or PCA) and the part frame.
+  auto t0 = Clock::now();
+  const FrameResult fr = alignCloud(cloud);
+  const Eigen::Vector3d up = fr.frame.axes.col(2);
+  std::vector<Eigen::Vector3f> normals;
+  std::string normal_note = "from the cloud";
+  if (cloud.hasNormals()) {
+    normals.reserve(n);
+    for (const auto& v : cloud.normals) {
+      const float len = v.norm();
+      normals.push_back(len > 0 ? Eigen::Vector3f(v / len) : up.cast<float>());
+    }
+  } else {
+    std::vector<Eigen::Vector3d> queries(n);
+    for (std::size_t i = 0; i < n; ++i) queries[i] = cloud.points[i].cast<double>();
+    NormalOptions no;
+    no.k = o.normal_k;
+    const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, up, spacing, no);
+    normals.resize(n);
+    for (std::size_t i = 0; i < n; ++i) normals[i] = est[i].normal.cast<float>();
+    normal_note = fmt::format("PCA of k = {}", o.normal_k);
+  }
+  r.area_mm2 = pointAreas(fr, normals, spacing);
+  r.stages.push_back({"coating normals and areas", msSince(t0), n, n, normal_note});
+
+  // The rim, and which points are interior.
+  t0 = Clock::now();
+  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing);
+  std::vector<Eigen::Vector3f> edge_pts;
+  for (auto i : b.indices) edge_pts.push_back(cloud.points[i]);
+  std::vector<Eigen::Vector3f> rim;
+  if (!edge_pts.empty())
+    for (const auto& c : euclideanClusters(edge_pts, 3 * spacing, 20).clusters)
+      for (auto i : c) rim.push_back(edge_pts[i]);
+  r.rim_points = rim.size();
+  r.interior.assign(n, 1);
+  const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
+  const std::size_t ntiles = tiles.centre.size();
+  if (rim.empty()) {
+    r.warnings.push_back("no rim found on the coated surface: every point counts as interior");
+  } else {
+    const KdTree rim_tree(rim);
+    const float dist = static_cast<float>(r.interior_distance_mm), hd = tiles.half_diagonal;
+#pragma omp parallel for schedule(dynamic, 16)
+    for (std::size_t t = 0; t < ntiles; ++t) {
+      std::uint32_t idx;
+      float d2;
+      rim_tree.knn(tiles.centre[t], 1, &idx, &d2);
+      const float dc = std::sqrt(d2);
+      if (dc - hd > dist) continue;  // the whole tile is interior
+      for (std::size_t k = tiles.begin[t]; k < tiles.begin[t + 1]; ++k) {
+        const std::uint32_t i = tiles.order[k];
+        if (dc + hd <= dist) {
+          r.interior[i] = 0;
+          continue;
+        }
+        rim_tree.knn(cloud.points[i], 1, &idx, &d2);
+        r.interior[i] = std::sqrt(d2) > dist ? 1 : 0;
+      }
+    }
+  }
+  r.stages.push_back({"coating rim", msSince(t0), b.tested, rim.size(),
+                      fmt::format("interior beyond {:.1f} mm of the rim", r.interior_distance_mm)});
+
+  // Thickness.
+  t0 = Clock::now();
+  const std::vector<GunSample> samples = sampleGun(path, step, o.gun_speed_mm_s, r.spray_time_s);
+  if (samples.empty())
+    throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: there is no film to simulate");
+  r.gun_samples = samples.size();
+  r.sprayed_volume_mm3 = model.flowMm3PerS() * r.spray_time_s;
+  const Footprint foot(model);
+  const float hf = static_cast<float>(h), h2 = hf * hf, dmax = static_cast<float>(h + depth);
+  // Every point that can get paint from a sample lies within rho of its aim point (gun + h·z):
+  // laterally within rmax·d/h at axial distance d ∈ (0, h + depth].
+  const double rho = std::max(h, std::hypot(rmax * (1 + depth / h), depth));
+  r.thickness_um.assign(n, 0.f);
+  std::size_t pairs = 0, occluded = 0;
+  if (!o.occlusion) {
+    std::vector<Eigen::Vector3f> aims(samples.size());
+    for (std::size_t s = 0; s < samples.size(); ++s) aims[s] = samples[s].g + hf * samples[s].z;
+    const KdTree aim_tree(aims);
+    const auto query = static_cast<float>(rho) + tiles.half_diagonal;
+#pragma omp parallel reduction(+ : pairs)
+    {
+      std::vector<std::pair<std::uint32_t, float>> found;
+      std::vector<std::uint32_t> cand;
+#pragma omp for schedule(dynamic, 4)
+      for (std::size_t t = 0; t < ntiles; ++t) {
+        aim_tree.radius(tiles.centre[t], query, found, false);
+        cand.clear();
+        for (const auto& f : found) cand.push_back(f.first);
+        std::sort(cand.begin(), cand.end());  // one fixed summation order
+        for (std::size_t k = tiles.begin[t]; k < tiles.begin[t + 1]; ++k) {
+          const std::uint32_t i = tiles.order[k];
+          const Eigen::Vector3f p = cloud.points[i], nrm = normals[i];
+          double acc = 0;
+          for (const std::uint32_t s : cand) {
+            const GunSample& g = samples[s];
+            const Eigen::Vector3f l = p - g.g;
+            const float d = l.dot(g.z);
+            if (d <= 1e-6f || d > dmax) continue;
+            const float facing = -l.dot(nrm);
+            if (facing <= 0) continue;
+            const float inv = hf / d;
+            const double q = foot(l.dot(g.x) * inv, l.dot(g.y) * inv);
+            if (q <= 0) continue;
+            acc += q * h2 * facing / (static_cast<double>(d) * d * d) * g.dt;
+            ++pairs;
+          }
+          r.thickness_um[i] = static_cast<float>(acc * 1000);
+        }
+      }
+    }
+  } else {
+    // Occlusion: per sample, a depth map over the standoff plane (cells of 2 spacings) keeps the
+    // nearest point along each ray; a point farther than the nearest by more than the surface's own
+    // depth spread within a cell is hidden. Sums in fixed point, so any thread order gives the same bits.
+    const KdTree tile_tree(tiles.centre);
+    const auto query = static_cast<float>(rho) + tiles.half_diagonal;
+    const double cell = std::max(2 * spacing, rmax / 1000);
+    const auto side = static_cast<std::size_t>(std::ceil(2 * rmax / cell)) + 1;
+    std::vector<std::int64_t> fixed(n, 0);
+#pragma omp parallel reduction(+ : pairs, occluded)
+    {
+      std::vector<std::pair<std::uint32_t, float>> found;
+      std::vector<float> nearest(side * side, std::numeric_limits<float>::infinity());
+      struct Hit {
+        std::uint32_t i, cell;
+        float d, facing, l2;
+        double q;
+      };
+      std::vector<Hit> hits;
+#pragma omp for schedule(dynamic, 4)
+      for (std::size_t s = 0; s < samples.size(); ++s) {
+        const GunSample& g = samples[s];
+        tile_tree.radius(g.g + hf * g.z, query, found, false);
+        hits.clear();
+        for (const auto& f : found)
+          for (std::size_t k = tiles.begin[f.first]; k < tiles.begin[f.first + 1]; ++k) {
+            const std::uint32_t i = tiles.order[k];
+            const Eigen::Vector3f l = cloud.points[i] - g.g;
+            const float d = l.dot(g.z);
+            if (d <= 1e-6f || d > dmax) continue;
+            const float inv = hf / d, x = l.dot(g.x) * inv, y = l.dot(g.y) * inv;
+            const double q = foot(x, y);
+            if (q <= 0) continue;
+            const auto cx = std::min(side - 1, static_cast<std::size_t>((x + rmax) / cell));
+            const auto cy = std::min(side - 1, static_cast<std::size_t>((y + rmax) / cell));
+            const auto c = static_cast<std::uint32_t>(cy * side + cx);
+            nearest[c] = std::min(nearest[c], d);
+            hits.push_back({i, c, d, -l.dot(normals[i]), l.squaredNorm(), q});
+          }
+        for (const Hit& hit : hits) {
+          if (hit.facing <= 0) continue;
+          const float cos_g = hit.facing / std::sqrt(hit.l2);
+          const float tan_g = std::min(4.f, std::sqrt(std::max(0.f, 1 - cos_g * cos_g)) / cos_g);
+          const float tol = static_cast<float>(spacing) * (3 + 2 * hit.d / hf * tan_g);
+          if (hit.d > nearest[hit.cell] + tol) {
+            ++occluded;
+            continue;
+          }
+          const double dep = hit.q * h2 * hit.facing / (static_cast<double>(hit.d) * hit.d * hit.d) * g.dt;
+          std::atomic_ref<std::int64_t>(fixed[hit.i]).fetch_add(std::llround(dep * kFixed), std::memory_order_relaxed);
+          ++pairs;
+        }
+        for (const Hit& hit : hits) nearest[hit.cell] = std::numeric_limits<float>::infinity();
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) r.thickness_um[i] = static_cast<float>(static_cast<double>(fixed[i]) / kFixed * 1000);
+  }
+  r.pairs = pairs;
+  r.occluded_pairs = occluded;
+  r.stages.push_back({"film thickness", msSince(t0), n, samples.size(),
+                      fmt::format("{} model, {} gun samples every {:.2f} mm, {} pairs{}", toString(model.kind),
+                                  samples.size(), step, pairs,
+                                  o.occlusion ? fmt::format(", {} occluded", occluded) : std::string())});
+
+  t0 = Clock::now();
+  r.surface = coatingFigures(r.thickness_um, r.area_mm2, {}, o.target_thickness_um);
+  r.interior_figures = coatingFigures(r.thickness_um, r.area_mm2, r.interior, o.target_thickness_um);
+  double bare = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    r.deposited_volume_mm3 += static_cast<double>(r.thickness_um[i]) * 1e-3 * r.area_mm2[i];
+    if (r.thickness_um[i] <= 0) bare += r.area_mm2[i];
+  }
+  if (r.surface.area_mm2 > 0 && bare / r.surface.area_mm2 > 0.01)
+    r.warnings.push_back(fmt::format("{:.1f} % of the surface gets no paint", 100 * bare / r.surface.area_mm2));
+  if (r.interior_figures.points == 0)
+    r.warnings.push_back(fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty",
+                                     r.interior_distance_mm));
+  r.stages.push_back({"coating figures", msSince(t0), n, r.interior_figures.points,
+                      fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %", r.surface.mean_um,
+                                  100 * r.surface.cv, 100 * r.interior_figures.cv)});
+  return r;
+}
+
+CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,
+                              const CoatingOptions& options) {
+  if (cloud.empty()) throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to coat");
+  const KdTree tree(cloud.points);
+  const double spacing = medianSpacing(tree);
+  if (!(spacing > 0)) throw Error(ErrorKind::bad_input, "the point cloud has no distinct neighbours (spacing 0): nothing to coat");
+  return simulateCoating(cloud, tree, spacing, path, model, options);
+}
+
+}  // namespace spraypath
