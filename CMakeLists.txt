@@ -28,6 +28,7 @@ find_package(OpenMP REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(PNG REQUIRED)
 find_library(LZF_LIBRARY NAMES lzf REQUIRED)
 find_path(LZF_INCLUDE_DIR NAMES liblzf/lzf.h REQUIRED)
 
@@ -63,7 +64,8 @@ add_library(spraypath
   src/toolpath_io.cpp
   src/spray_model.cpp
   src/spacing.cpp
-  src/coating.cpp)
+  src/coating.cpp
+  src/heatmap.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -73,7 +75,7 @@ target_compile_features(spraypath PUBLIC cxx_std_20)
 target_link_libraries(spraypath
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
-          $<BUILD_INTERFACE:spraypath_build_flags> fmt::fmt ${LZF_LIBRARY})
+          $<BUILD_INTERFACE:spraypath_build_flags> fmt::fmt PNG::PNG ${LZF_LIBRARY})
 set_target_properties(spraypath PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(spraypath_cli apps/main.cpp)

@@ -1,4 +1,4 @@
-// spraypath command-line tool: subcommands info, assemble, synth, preprocess.
+// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate.
 // Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure.
 #include <fmt/format.h>
 #include <omp.h>
@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "spraypath/error.hpp"
+#include "spraypath/heatmap.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/scan.hpp"
@@ -262,15 +263,86 @@ void runPreprocess(PreprocessArgs a) {
   for (const auto& w : r.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
 }
 
+// ---- spray model flags (plan and simulate) ------------------------------------------------------
+struct SprayArgs {
+  std::string model, axes;
+  double radius = 0, beta = 0, beta1 = 0, beta2 = 0, rate = 0;
+  CLI::App* cmd = nullptr;
+};
+
+void addSprayOptions(CLI::App* c, SprayArgs& s) {
+  s.cmd = c;
+  c->add_option("--model,--spray-model", s.model, "deposition footprint: beta (default) or double-beta")
+      ->check(CLI::IsMember({"beta", "double-beta"}));
+  c->add_option("--spray-radius", s.radius, "beta footprint radius R at the standoff, mm (default 125)");
+  c->add_option("--beta", s.beta, "beta footprint exponent, 1-20 (default 2.5)");
+  c->add_option("--spray-axes", s.axes, "double-beta semi-axes A,B: across and along the pass, mm (default 125,125)");
+  c->add_option("--beta1", s.beta1, "double-beta exponent across the pass (default 2.5)");
+  c->add_option("--beta2", s.beta2, "double-beta exponent along the pass (default 2.5)");
+  c->add_option("--deposition-rate", s.rate, "dry-film volume the gun lays down, ml/min (default 60)");
+}
+
+void applySprayArgs(const SprayArgs& s, sp::SprayModel& m) {
+  auto given = [&](const char* f) { return s.cmd->count(f) > 0; };
+  if (given("--model")) m.kind = sp::parseSprayModelKind(s.model).value();  // CLI11 checked the name
+  if (given("--spray-radius")) m.radius_mm = s.radius;
+  if (given("--beta")) m.beta = s.beta;
+  if (given("--spray-axes")) {
+    const auto v = parseList(s.axes, 2, "--spray-axes (A across, B along, mm)");
+    m.semi_axis_y_mm = v[0], m.semi_axis_x_mm = v[1];
+  }
+  if (given("--beta1")) m.beta1 = s.beta1;
+  if (given("--beta2")) m.beta2 = s.beta2;
+  if (given("--deposition-rate")) m.deposition_rate_ml_min = s.rate;
+  m.validate();
+}
+
+void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
+  fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", "film", "mean um", "std um", "CV %", "min um",
+             "max um", "+-10 %", "<50 %", "area mm2");
+  for (const auto& [name, f] : {std::pair<const char*, const sp::CoatingFigures&>{"surface", c.surface},
+                                {"interior", c.interior_figures}})
+    fmt::print("{:<10} {:>9.2f} {:>8.2f} {:>7.2f} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.1f} {:>12.0f}\n", name, f.mean_um,
+               f.std_um, 100 * f.cv, f.min_um, f.max_um, 100 * f.within_10pct, 100 * f.below_50pct, f.area_mm2);
+  fmt::print("{} footprint, {} ml/min; reference {:.2f} um; interior beyond {:.1f} mm of the rim; paint sprayed {:.2f} ml, "
+             "on the part {:.2f} ml ({:.1f} %), gun on {:.2f} s\n",
+             sp::toString(m.kind), m.deposition_rate_ml_min, c.surface.reference_um, c.interior_distance_mm,
+             c.sprayed_volume_mm3 / 1000, c.deposited_volume_mm3 / 1000,
+             c.sprayed_volume_mm3 > 0 ? 100 * c.deposited_volume_mm3 / c.sprayed_volume_mm3 : 0.0, c.spray_time_s);
+}
+
+// Writes the cloud with its `thickness` property (µm) and, when asked, the PNG map.
+void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c, const sp::ToolPath& path,
+                         const std::string& ply, const std::string& png, std::vector<sp::StageReport>& stages) {
+  const auto t0 = Clock::now();
+  if (!ply.empty()) {
+    sp::PointCloud out = cloud;
+    out.scalars.erase(std::remove_if(out.scalars.begin(), out.scalars.end(), [](const auto& f) { return f.name == "thickness"; }),
+                      out.scalars.end());
+    out.scalars.push_back({"thickness", c.thickness_um});
+    sp::writeCloud(ply, out);
+  }
+  if (!png.empty()) {
+    sp::HeatmapOptions h;
+    h.reference_um = c.surface.reference_um;
+    const std::vector<std::uint8_t> bytes = sp::encodePng(sp::renderHeatmap(cloud, c.thickness_um, path, h));
+    sp::writeFileAtomic(png, std::string(bytes.begin(), bytes.end()));
+  }
+  if (!ply.empty() || !png.empty())
+    stages.push_back({"write film", msSince(t0), cloud.size(), cloud.size(), ply.empty() ? png : png.empty() ? ply : ply + ", " + png});
+}
+
 // ---- plan -------------------------------------------------------------------------------------
 struct PlanArgs {
   std::string input, output, csv, config, units = "mm";
   std::string pass_direction, background, slice_band, edges;
-  double edge_tilt = 0, edge_offset = 0;
-  double interval = 0, standoff = 0, gun_speed = 0, spray_radius = 0, margin = 0, voxel = 0, knots = 0, step = 0,
-         smoothing = 0;
+  std::string interval, thickness_out, png;
+  std::string edge_offset;
+  double edge_tilt = 0, hole_offset = 0, tolerance = 0, target = 0;
+  double standoff = 0, gun_speed = 0, margin = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
   int normal_k = 0;
-  bool sor = false, quiet = false, print_config = false;
+  bool sor = false, quiet = false, print_config = false, simulate = false, occlusion = false;
+  SprayArgs spray;
   CLI::App* cmd = nullptr;
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
@@ -297,10 +369,18 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
     }
   }
   if (a.given("--input-units")) units = a.units;
-  if (a.given("--path-interval")) o.slice.interval_mm = a.interval;
+  if (a.given("--path-interval")) {
+    if (a.interval == "auto") o.auto_interval = true;
+    else o.auto_interval = false, o.slice.interval_mm = parseList(a.interval, 1, "--path-interval (mm or auto)")[0];
+  }
+  if (a.given("--uniformity-tolerance")) o.spacing.tolerance = a.tolerance;
+  if (a.given("--target-thickness")) o.target_thickness_um = a.target;
+  applySprayArgs(a.spray, o.spray);
+  if (a.given("--simulate")) o.simulate = a.simulate;
+  if (!a.thickness_out.empty() || !a.png.empty()) o.simulate = true;
+  if (a.given("--occlusion")) o.coating.occlusion = a.occlusion;
   if (a.given("--standoff")) o.pose.standoff_mm = a.standoff;
   if (a.given("--gun-speed")) o.gun_speed_mm_s = a.gun_speed;
-  if (a.given("--spray-radius")) o.spray_radius_mm = a.spray_radius;
   if (a.given("--margin")) o.margin_mm = a.margin;
   if (a.given("--voxel")) o.preprocess.voxel_mm = a.voxel;
   if (a.given("--sor")) o.preprocess.sor = a.sor;
@@ -320,7 +400,11 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--background")) parseBackground(a.background, o.preprocess.background);
   if (a.given("--edges")) o.edges.mode = sp::parseEdgeMode(a.edges).value();  // CLI11 checked the name
   if (a.given("--edge-tilt")) o.edges.tilt_deg = a.edge_tilt;
-  if (a.given("--edge-offset")) o.edges.offset_mm = a.edge_offset;
+  if (a.given("--edge-offset")) {
+    if (a.edge_offset == "auto") o.edges.offset_mm.reset();
+    else o.edges.offset_mm = parseList(a.edge_offset, 1, "--edge-offset (mm or auto)")[0];
+  }
+  if (a.given("--edge-hole-offset")) o.edges.hole_offset_mm = a.hole_offset;
   o.validate();
   return o;
 }
@@ -348,15 +432,78 @@ void runPlan(const PlanArgs& a) {
   sp::writeFileAtomic(output, doc);
   if (!a.csv.empty()) sp::writeFileAtomic(a.csv, sp::toolPathToCsv(r.path));
   r.path.stages.push_back({"write", msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
+  if (r.coating && (!a.thickness_out.empty() || !a.png.empty())) {
+    writeCoatingOutputs(r.coated_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
+  }
   if (!a.quiet) {
     printStages(r.path.stages);
+    if (r.coating) printCoating(*r.coating, o.spray);
     std::size_t edge = 0;
     for (const auto& p : r.path.passes) edge += p.kind == sp::PassKind::edge;
-    fmt::print("{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm; tool path: {}{}\n",
+    fmt::print("{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm, gun {:.1f} mm/s; "
+               "tool path: {}{}\n",
                r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points,
-               r.interval_used_mm, output, a.csv.empty() ? "" : ", csv: " + a.csv);
+               r.interval_used_mm, r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
   }
   for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+}
+
+// ---- simulate ---------------------------------------------------------------------------------
+struct SimulateArgs {
+  std::string input, toolpath, output, png, json, units = "mm";
+  double gun_speed = 0, standoff = 0, target = 0, step = 0, depth = 0, interior = 0;
+  bool occlusion = false, no_preprocess = false, quiet = false;
+  SprayArgs spray;
+  CLI::App* cmd = nullptr;
+  [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
+};
+
+void runSimulate(const SimulateArgs& a) {
+  std::vector<sp::StageReport> stages;
+  auto t0 = Clock::now();
+  const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
+  sp::PlanOptions o = doc.options;
+  applySprayArgs(a.spray, o.spray);
+  sp::CoatingOptions c = o.coating;
+  c.gun_speed_mm_s = a.given("--gun-speed") ? a.gun_speed : o.gun_speed_mm_s;
+  c.standoff_mm = a.given("--standoff") ? a.standoff : o.pose.standoff_mm;
+  c.target_thickness_um = a.given("--target-thickness") ? a.target : o.target_thickness_um;
+  if (a.given("--step")) c.step_mm = a.step;
+  if (a.given("--depth")) c.depth_mm = a.depth;
+  if (a.given("--interior-distance")) c.interior_distance_mm = a.interior;
+  if (a.given("--occlusion")) c.occlusion = a.occlusion;
+  c.validate();
+  sp::ToolPath path = doc.path;
+  if (a.given("--gun-speed"))
+    for (auto& p : path.passes)
+      for (auto& w : p.waypoints) w.speed_mm_s = 0;  // the given speed everywhere
+  const std::string units = a.given("--input-units") ? a.units : doc.source.units;
+  const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
+  stages.push_back({"read", msSince(t0), in.declared_points, in.cloud.size(), a.toolpath});
+  // The same preprocessing as the plan, so the film lies on the cloud the path was planned on.
+  const auto& pre = o.preprocess;
+  const bool any_pre = !a.no_preprocess && (pre.background.mode != sp::BackgroundMode::none || pre.crop ||
+                                            pre.voxel_mm > 0 || pre.sor || pre.radius.radius_mm > 0);
+  sp::PointCloud cloud;
+  std::vector<std::string> warnings;
+  if (any_pre) {
+    sp::PreprocessResult pr = sp::preprocess(in.cloud, pre);
+    stages.insert(stages.end(), pr.stages.begin(), pr.stages.end());
+    warnings = std::move(pr.warnings);
+    cloud = std::move(pr.cloud);
+  } else {
+    cloud = in.cloud;
+  }
+  const sp::CoatingResult r = sp::simulateCoating(cloud, path, o.spray, c);
+  stages.insert(stages.end(), r.stages.begin(), r.stages.end());
+  warnings.insert(warnings.end(), r.warnings.begin(), r.warnings.end());
+  writeCoatingOutputs(cloud, r, path, a.output, a.png, stages);
+  if (!a.json.empty()) sp::writeFileAtomic(a.json, sp::coatingToJson(r, o.spray) + "\n");
+  if (!a.quiet) {
+    printStages(stages);
+    printCoating(r, o.spray);
+  }
+  for (const auto& w : warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
 }
 
 }  // namespace
@@ -432,10 +579,18 @@ int main(int argc, char** argv) {
   c_plan->add_option("--config", pl.config, "JSON file of options (see --print-config); flags override it");
   c_plan->add_flag("--print-config", pl.print_config, "print the effective options as JSON and exit");
   c_plan->add_option("--input-units", pl.units, "units of the input: mm or m")->check(CLI::IsMember({"mm", "m"}));
-  c_plan->add_option("--path-interval", pl.interval, "largest distance between passes, mm (default 133.125)");
+  c_plan->add_option("--path-interval", pl.interval,
+                     "largest distance between passes, mm (default 133.125), or auto: the fewest passes whose film "
+                     "stays within --uniformity-tolerance for the spray model");
+  c_plan->add_option("--uniformity-tolerance", pl.tolerance, "largest raster CV for --path-interval auto (default 0.03)");
+  c_plan->add_option("--target-thickness", pl.target, "dry film to aim for, um: sets the gun speed from --deposition-rate");
   c_plan->add_option("--standoff", pl.standoff, "gun to surface distance, mm (default 110)");
   c_plan->add_option("--gun-speed", pl.gun_speed, "gun speed, mm/s (default 300)");
-  c_plan->add_option("--spray-radius", pl.spray_radius, "spray footprint radius, mm (default 125)");
+  addSprayOptions(c_plan, pl.spray);
+  c_plan->add_flag("--simulate", pl.simulate, "simulate the film on the planned cloud and report its uniformity");
+  c_plan->add_flag("--occlusion", pl.occlusion, "with --simulate: points hidden from the gun get no paint");
+  c_plan->add_option("--thickness", pl.thickness_out, "with --simulate: write the cloud with a thickness property (PLY, PCD)");
+  c_plan->add_option("--png", pl.png, "with --simulate: write a top-view heat map of the film (PNG)");
   c_plan->add_option("--margin", pl.margin, "overspray margin past the edge, mm (default: the spray radius)");
   c_plan->add_option("--pass-direction", pl.pass_direction, "paper (across the longest extent), long, or degrees in base xy");
   c_plan->add_option("--background", pl.background, "belt removal before planning: auto, none or a height in mm");
@@ -450,8 +605,32 @@ int main(int argc, char** argv) {
   c_plan->add_option("--edges", pl.edges, "edge patch passes: after (default), before, off or only the surface passes")
       ->check(CLI::IsMember({"after", "before", "off", "only"}));
   c_plan->add_option("--edge-tilt", pl.edge_tilt, "lean the gun outward over the rim by DEG (30-45 reaches the side faces)");
-  c_plan->add_option("--edge-offset", pl.edge_offset, "move the edge path outward (+) or inward (-) from the rim, mm");
+  c_plan->add_option("--edge-offset", pl.edge_offset,
+                     "move the outer edge path outward (+) or inward (-) from the rim, mm, or auto (default): half "
+                     "the spray footprint across the pass");
+  c_plan->add_option("--edge-hole-offset", pl.hole_offset, "move the edge paths round holes into the hole (+), mm (default 0)");
   c_plan->add_flag("-q,--quiet", pl.quiet, "print nothing but warnings and errors");
+
+  SimulateArgs sm;
+  auto* c_sim = app.add_subcommand("simulate", "predict the film thickness a tool path lays on a scan, with uniformity figures");
+  sm.cmd = c_sim;
+  c_sim->add_option("input", sm.input, "the scan the path was planned for (preprocessed as the plan was)")->required();
+  c_sim->add_option("toolpath", sm.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
+  c_sim->add_option("-o,--output", sm.output, "cloud with a per-point thickness property, um (.ply, .pcd)");
+  c_sim->add_option("--png", sm.png, "top-view heat map with colour bar and the path (PNG)");
+  c_sim->add_option("--json", sm.json, "figures as JSON");
+  addSprayOptions(c_sim, sm.spray);
+  c_sim->add_option("--gun-speed", sm.gun_speed, "gun speed everywhere, mm/s (default: the tool path's)");
+  c_sim->add_option("--standoff", sm.standoff, "nominal standoff of the footprint, mm (default: the tool path's)");
+  c_sim->add_option("--target-thickness", sm.target, "reference for the +-10 % and <50 % shares, um (default: the mean)");
+  c_sim->add_option("--step", sm.step, "gun sample step along the path, mm (default: footprint radius / 25)");
+  c_sim->add_option("--depth", sm.depth, "surface deeper than standoff + this gets no paint, mm (default: standoff / 2)");
+  c_sim->add_option("--interior-distance", sm.interior, "interior: farther than this from the rim, mm (default R / 2)");
+  c_sim->add_flag("--occlusion", sm.occlusion, "points hidden from the gun by the part get no paint");
+  c_sim->add_flag("--no-preprocess", sm.no_preprocess, "use INPUT as it is, without the tool path's preprocessing");
+  c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")
+      ->check(CLI::IsMember({"mm", "m"}));
+  c_sim->add_flag("-q,--quiet", sm.quiet, "print nothing but warnings and errors");
 
   for (auto [cmd, enc, units] : std::initializer_list<std::tuple<CLI::App*, std::string*, std::string*>>{
            {c_asm, &as.encoding, &as.output_units}, {c_syn, &sy.encoding, &sy.output_units},
@@ -485,6 +664,7 @@ int main(int argc, char** argv) {
     else if (c_syn->parsed()) runSynth(sy);
     else if (c_pre->parsed()) runPreprocess(pp);
     else if (c_plan->parsed()) runPlan(pl);
+    else if (c_sim->parsed()) runSimulate(sm);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages spraypath builds with, skipping those already present.
 set -euo pipefail
 packages=(cmake make g++ pkg-config libeigen3-dev libnanoflann-dev libcli11-dev nlohmann-json3-dev libfmt-dev
-          liblzf-dev libgtest-dev libgmock-dev libbenchmark-dev)
+          liblzf-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -262,14 +262,21 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
       normals.push_back(len > 0 ? Eigen::Vector3f(v / len) : up.cast<float>());
     }
   } else {
-    std::vector<Eigen::Vector3d> queries(n);
-    for (std::size_t i = 0; i < n; ++i) queries[i] = cloud.points[i].cast<double>();
+    // One PCA normal per cell of 3 spacings, at the centroid of its points, shared by them: the
+    // paint's incidence factor varies slowly, and this is ~9× cheaper than a normal per point.
+    const Tiles cells = makeTiles(cloud.points, 3 * spacing);
+    std::vector<Eigen::Vector3d> queries(cells.centre.size(), Eigen::Vector3d::Zero());
+    for (std::size_t c = 0; c < queries.size(); ++c) {
+      for (std::size_t k = cells.begin[c]; k < cells.begin[c + 1]; ++k) queries[c] += cloud.points[cells.order[k]].cast<double>();
+      queries[c] /= static_cast<double>(cells.begin[c + 1] - cells.begin[c]);
+    }
     NormalOptions no;
     no.k = o.normal_k;
     const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, up, spacing, no);
     normals.resize(n);
-    for (std::size_t i = 0; i < n; ++i) normals[i] = est[i].normal.cast<float>();
-    normal_note = fmt::format("PCA of k = {}", o.normal_k);
+    for (std::size_t c = 0; c < queries.size(); ++c)
+      for (std::size_t k = cells.begin[c]; k < cells.begin[c + 1]; ++k) normals[cells.order[k]] = est[c].normal.cast<float>();
+    normal_note = fmt::format("PCA of k = {} per {:.1f} mm cell ({} cells)", o.normal_k, 3 * spacing, queries.size());
   }
   r.area_mm2 = pointAreas(fr, normals, spacing);
   r.stages.push_back({"coating normals and areas", msSince(t0), n, n, normal_note});
@@ -331,23 +338,31 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
     std::vector<Eigen::Vector3f> aims(samples.size());
     for (std::size_t s = 0; s < samples.size(); ++s) aims[s] = samples[s].g + hf * samples[s].z;
     const KdTree aim_tree(aims);
-    const auto query = static_cast<float>(rho) + tiles.half_diagonal;
+    const float rt = tiles.half_diagonal, query = static_cast<float>(rho) + rt, reach = static_cast<float>(rmax / h);
 #pragma omp parallel reduction(+ : pairs)
     {
       std::vector<std::pair<std::uint32_t, float>> found;
-      std::vector<std::uint32_t> cand;
+      std::vector<std::uint32_t> idx;
+      std::vector<GunSample> cand;
 #pragma omp for schedule(dynamic, 4)
       for (std::size_t t = 0; t < ntiles; ++t) {
         aim_tree.radius(tiles.centre[t], query, found, false);
+        idx.clear();
+        for (const auto& f : found) {
+          // Keep the samples whose spray cone can reach the tile's bounding sphere.
+          const GunSample& g = samples[f.first];
+          const Eigen::Vector3f l = tiles.centre[t] - g.g;
+          const float d = l.dot(g.z), lateral = (l - d * g.z).norm();
+          if (d > -rt && d < dmax + rt && lateral <= reach * (std::max(d, 0.f) + rt) + rt) idx.push_back(f.first);
+        }
+        std::sort(idx.begin(), idx.end());  // one fixed summation order
         cand.clear();
-        for (const auto& f : found) cand.push_back(f.first);
-        std::sort(cand.begin(), cand.end());  // one fixed summation order
+        for (auto s : idx) cand.push_back(samples[s]);
         for (std::size_t k = tiles.begin[t]; k < tiles.begin[t + 1]; ++k) {
           const std::uint32_t i = tiles.order[k];
           const Eigen::Vector3f p = cloud.points[i], nrm = normals[i];
           double acc = 0;
-          for (const std::uint32_t s : cand) {
-            const GunSample& g = samples[s];
+          for (const GunSample& g : cand) {
             const Eigen::Vector3f l = p - g.g;
             const float d = l.dot(g.z);
             if (d <= 1e-6f || d > dmax) continue;

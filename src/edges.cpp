@@ -30,7 +30,7 @@ void EdgeOptions::validate() const {
   if (min_cluster_points < 1) bad("edge min cluster points must be >= 1");
   if (!(min_length_mm >= 0) || !std::isfinite(min_length_mm)) bad(fmt::format("edge min length must be >= 0 mm, got {}", min_length_mm));
   if (!(tilt_deg >= 0 && tilt_deg <= 80)) bad(fmt::format("edge tilt must be in [0, 80] degrees, got {}", tilt_deg));
-  if (!std::isfinite(offset_mm)) bad("edge offset must be finite");
+  if ((offset_mm && !std::isfinite(*offset_mm)) || !std::isfinite(hole_offset_mm)) bad("edge offsets must be finite");
   if (!(knot_spacing_mm > 0) || !std::isfinite(knot_spacing_mm)) bad(fmt::format("edge knot spacing must be > 0 mm, got {}", knot_spacing_mm));
 }
 
@@ -121,16 +121,17 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
     const auto& c = curves[i];
     SurfaceCurve sc;
     std::vector<Eigen::Vector3d> outward;
+    const double off = contours[i].outer ? o.offset_mm.value_or(0) : o.hole_offset_mm;
     for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
       const Eigen::Vector3d n = est[at].normal;
       Eigen::Vector3d m = c.tangents[k].cross(n);
       m = m.norm() > 1e-9 ? Eigen::Vector3d(m.normalized()) : Eigen::Vector3d::Zero();
-      sc.points.push_back(est[at].point + o.offset_mm * m);
+      sc.points.push_back(est[at].point + off * m);
       sc.normals.push_back(n);
       outward.push_back(m);
     }
     if (contours[i].contour.closed) {
-      passes.push_back(gunLoop(sc, outward, o.tilt_deg * std::numbers::pi / 180, o.offset_mm <= 0, pose));
+      passes.push_back(gunLoop(sc, outward, o.tilt_deg * std::numbers::pi / 180, off <= 0, pose));
     } else {
       PoseOptions open = pose;
       open.margin_mm = 0;
@@ -171,7 +172,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   std::size_t wps = 0;
   for (const auto& p : r.passes) wps += p.waypoints.size();
   r.stages.push_back({"spray gun edge path", msSince(t0), resampled, wps,
-                      fmt::format("tilt {}°, offset {} mm", o.tilt_deg, o.offset_mm)});
+                      fmt::format("tilt {}°, offset {} mm (holes {} mm)", o.tilt_deg, o.offset_mm.value_or(0), o.hole_offset_mm)});
   r.contours = std::move(contours);
   if (r.passes.empty()) r.warnings.push_back("no edge contour found: no edge passes planned");
   return r;

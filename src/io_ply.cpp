@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <optional>
 
 #include "io_internal.hpp"
@@ -236,6 +237,16 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
       r.cloud.points.resize(e.count);
       if (normals) r.cloud.normals.resize(e.count);
       if (ilabel >= 0) r.cloud.labels.resize(e.count);
+      // Every other scalar property (a simulated thickness, an intensity) is kept as a scalar field;
+      // colour channels are not (they are no measurement and would come back as floats).
+      std::vector<std::pair<int, std::size_t>> extra;  // property index, scalar field
+      for (std::size_t i = 0; i < e.properties.size(); ++i) {
+        const Property& p = e.properties[i];
+        static constexpr std::array<std::string_view, 11> known{"x", "y", "z", "nx", "ny", "nz", "label", "red", "green", "blue", "alpha"};
+        if (p.is_list || std::find(known.begin(), known.end(), p.name) != known.end()) continue;
+        extra.emplace_back(static_cast<int>(i), r.cloud.scalars.size());
+        r.cloud.scalars.push_back({p.name, std::vector<float>(e.count)});
+      }
       std::vector<double> values(e.properties.size());
       if (*encoding != Encoding::ascii && e.fixedSize()) {
         // Fast path: fixed-size binary records.
@@ -271,6 +282,8 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
                                      .cast<float>();
           if (ilabel >= 0)
             r.cloud.labels[v] = static_cast<std::uint8_t>(loadAs(rec + offset[ilabel], P[ilabel].type, swap));
+          for (const auto& [pi, f] : extra)
+            r.cloud.scalars[f].values[v] = static_cast<float>(loadAs(rec + offset[static_cast<std::size_t>(pi)], P[static_cast<std::size_t>(pi)].type, swap));
         }
         cur.advance(record * e.count);
         continue;
@@ -288,6 +301,7 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
         r.cloud.points[v] = Eigen::Vector3d(values[ix], values[iy], values[iz]).cast<float>();
         if (normals) r.cloud.normals[v] = Eigen::Vector3d(values[inx], values[iny], values[inz]).cast<float>();
         if (ilabel >= 0) r.cloud.labels[v] = static_cast<std::uint8_t>(values[ilabel]);
+        for (const auto& [pi, f] : extra) r.cloud.scalars[f].values[v] = static_cast<float>(values[static_cast<std::size_t>(pi)]);
       }
       continue;
     }

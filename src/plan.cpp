@@ -20,8 +20,11 @@ void PlanOptions::validate() const {
   p.validate();
   if (!(gun_speed_mm_s > 0) || !std::isfinite(gun_speed_mm_s))
     throw Error(ErrorKind::usage, fmt::format("gun speed must be > 0 mm/s, got {}", gun_speed_mm_s));
-  if (!(spray_radius_mm > 0) || !std::isfinite(spray_radius_mm))
-    throw Error(ErrorKind::usage, fmt::format("spray radius must be > 0 mm, got {}", spray_radius_mm));
+  spray.validate();
+  spacing.validate();
+  coating.validate();
+  if (!(target_thickness_um >= 0) || !std::isfinite(target_thickness_um))
+    throw Error(ErrorKind::usage, fmt::format("target thickness must be >= 0 µm, got {}", target_thickness_um));
   if (!std::isfinite(margin_mm)) throw Error(ErrorKind::usage, "margin must be finite");
   edges.validate();
 }
@@ -67,15 +70,26 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
 
   std::vector<Pass> surface_passes;
   if (o.edges.mode != EdgeMode::only) {
+    SliceOptions slice = o.slice;
+    if (o.auto_interval) {
+      t0 = Clock::now();
+      r.spacing = optimiseInterval(o.spray, o.spacing);
+      slice.interval_mm = r.spacing->interval_mm;
+      slice.admissible_intervals_mm = r.spacing->windows;
+      stages.push_back({"spray parameter optimisation", msSince(t0), r.spacing->curve.size(), r.spacing->windows.size(),
+                        fmt::format("interval <= {:.3f} mm (raster CV {:.2f} % <= {:.1f} %), {} admissible range(s)",
+                                    r.spacing->interval_mm, 100 * r.spacing->cv, 100 * o.spacing.tolerance,
+                                    r.spacing->windows.size())});
+    }
     t0 = Clock::now();
-    const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, o.slice);
+    const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, slice);
     r.interval_used_mm = sr.interval_used_mm;
     stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
                       fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes,
-                                  sr.interval_used_mm, o.slice.interval_mm, sr.band_half_mm)});
+                                  sr.interval_used_mm, slice.interval_mm, sr.band_half_mm)});
 
     t0 = Clock::now();
-    const OrderResult ord = orderSlices(sr, r.point_spacing_mm, o.slice);
+    const OrderResult ord = orderSlices(sr, r.point_spacing_mm, slice);
     r.slice_points = ord.points;
     std::size_t segments = 0;
     for (const auto& s : ord.slices) segments += s.segments.size();
@@ -148,7 +162,9 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
   if (o.edges.mode != EdgeMode::off) {
     const Eigen::Vector3d start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
                                                          : surface_passes.back().waypoints.back().position;
-    EdgeResult er = planEdges(cloud, tree, fr.frame, r.point_spacing_mm, start, o.spline, o.normals, o.pose, o.edges);
+    EdgeOptions eo = o.edges;
+    if (!eo.offset_mm) eo.offset_mm = o.spray.acrossRadius() / 2;
+    EdgeResult er = planEdges(cloud, tree, fr.frame, r.point_spacing_mm, start, o.spline, o.normals, o.pose, eo);
     stages.insert(stages.end(), er.stages.begin(), er.stages.end());
     r.path.warnings.insert(r.path.warnings.end(), er.warnings.begin(), er.warnings.end());
     r.boundary_points = er.boundary_points;
@@ -165,6 +181,37 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
     throw Error(ErrorKind::bad_input,
                 fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
                             "spacing {:.3f} mm)", cloud.size(), r.point_spacing_mm));
+
+  // Gun speed: as given, or for the target film on the raster actually planned.
+  r.gun_speed_mm_s = o.gun_speed_mm_s;
+  if (o.target_thickness_um > 0) {
+    if (r.interval_used_mm > 0) {
+      r.gun_speed_mm_s = gunSpeedForThickness(o.spray, r.interval_used_mm, o.target_thickness_um);
+      stages.push_back({"gun speed", 0.0, 0, 0,
+                        fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", r.gun_speed_mm_s,
+                                    o.target_thickness_um, o.spray.deposition_rate_ml_min, r.interval_used_mm)});
+      if (r.gun_speed_mm_s < 10 || r.gun_speed_mm_s > 2000)
+        r.path.warnings.push_back(fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
+                                              "deposition rate or the target thickness", o.target_thickness_um,
+                                              r.gun_speed_mm_s));
+    } else {
+      r.path.warnings.push_back(fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s",
+                                            o.gun_speed_mm_s));
+    }
+  }
+  for (auto& p : r.path.passes)
+    for (auto& w : p.waypoints) w.speed_mm_s = r.gun_speed_mm_s;
+
+  if (o.simulate) {
+    CoatingOptions c = o.coating;
+    c.gun_speed_mm_s = r.gun_speed_mm_s;
+    c.standoff_mm = o.pose.standoff_mm;
+    if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
+    r.coating = simulateCoating(cloud, tree, r.point_spacing_mm, r.path, o.spray, c);
+    r.coated_cloud = cloud;
+    stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
+    r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
+  }
   return r;
 }
 

@@ -7,6 +7,7 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/kdtree.hpp"
+#include "spraypath/spacing.hpp"
 
 namespace spraypath {
 
@@ -16,6 +17,8 @@ void SliceOptions::validate() const {
   if (!(band_factor >= 1 && band_factor <= 100)) bad(fmt::format("band factor must be in [1, 100], got {}", band_factor));
   if (!(gap_factor > 1) || !std::isfinite(gap_factor)) bad(fmt::format("gap factor must be > 1, got {}", gap_factor));
   if (min_segment_points < 2) bad("min_segment_points must be >= 2");
+  for (const auto& [lo, hi] : admissible_intervals_mm)
+    if (!(lo > 0 && hi >= lo) || !std::isfinite(hi)) bad(fmt::format("admissible interval [{}, {}] mm is not a range > 0", lo, hi));
   if (!(pair_factor >= 1) || !std::isfinite(pair_factor)) bad(fmt::format("pair factor must be >= 1, got {}", pair_factor));
 }
 
@@ -58,11 +61,25 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
     length = chord;
   }
   // A relative slack of 1e-4 keeps scan noise on a part whose length is a multiple of a from adding a pass.
-  const auto n = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(length / o.interval_mm - 1e-4)));
+  auto n = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(length / o.interval_mm - 1e-4)));
   interval_used = length / static_cast<double>(n);
+  double first = interval_used / 2;  // arc length from the start to the first plane
+  if (!o.admissible_intervals_mm.empty()) {
+    const double smallest = o.admissible_intervals_mm.front().first;
+    const auto cap = static_cast<std::size_t>(std::ceil(length / smallest)) + 1;
+    for (std::size_t m = 1; m <= cap; ++m) {
+      const double lo = length / static_cast<double>(m) * (1 - 1e-4);
+      const double s = smallestAdmissible(o.admissible_intervals_mm, lo);
+      if (s < 0) continue;
+      if (m > 1 && s * static_cast<double>(m - 1) >= length) continue;  // m − 1 planes would do
+      n = m, interval_used = s;
+      first = std::max(0.0, (length - static_cast<double>(m - 1) * s) / 2);
+      break;
+    }
+  }
   std::vector<double> planes;
   for (std::size_t j = 0; j < n; ++j) {
-    const double target = (0.5 + static_cast<double>(j)) * interval_used;
+    const double target = first + static_cast<double>(j) * interval_used;
     if (s_at.empty()) {
       planes.push_back(smin + target);
       continue;

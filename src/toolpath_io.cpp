@@ -20,10 +20,23 @@ std::string_view passKindName(PassKind k) { return k == PassKind::edge ? "edge" 
 
 std::string planOptionsToJson(const PlanOptions& o) {
   json j;
-  j["path_interval_mm"] = o.slice.interval_mm;
+  j["path_interval_mm"] = o.auto_interval ? json("auto") : json(o.slice.interval_mm);
+  j["uniformity_tolerance"] = o.spacing.tolerance;
   j["standoff_mm"] = o.pose.standoff_mm;
   j["gun_speed_mm_s"] = o.gun_speed_mm_s;
-  j["spray_radius_mm"] = o.spray_radius_mm;
+  j["target_thickness_um"] = o.target_thickness_um;
+  j["spray_model"] = toString(o.spray.kind);
+  j["spray_radius_mm"] = o.spray.radius_mm;
+  j["spray_beta"] = o.spray.beta;
+  j["spray_axes_mm"] = json::array({o.spray.semi_axis_y_mm, o.spray.semi_axis_x_mm});
+  j["spray_beta1"] = o.spray.beta1;
+  j["spray_beta2"] = o.spray.beta2;
+  j["deposition_rate_ml_min"] = o.spray.deposition_rate_ml_min;
+  j["simulate"] = o.simulate;
+  j["simulate_occlusion"] = o.coating.occlusion;
+  j["simulate_step_mm"] = o.coating.step_mm;
+  j["simulate_depth_mm"] = o.coating.depth_mm;
+  j["interior_distance_mm"] = o.coating.interior_distance_mm;
   j["margin_mm"] = o.margin_mm;
   switch (o.frame.direction) {
     case PassDirection::paper: j["pass_direction"] = "paper"; break;
@@ -66,7 +79,8 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["edge_min_length_mm"] = o.edges.min_length_mm;
   j["edge_tilt_deg"] = o.edges.tilt_deg;
   j["edge_knot_spacing_mm"] = o.edges.knot_spacing_mm;
-  j["edge_offset_mm"] = o.edges.offset_mm;
+  j["edge_offset_mm"] = o.edges.offset_mm ? json(*o.edges.offset_mm) : json("auto");
+  j["edge_hole_offset_mm"] = o.edges.hole_offset_mm;
   return j.dump(2);
 }
 
@@ -92,10 +106,31 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       if (!v.is_boolean()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be true or false", key));
       return v.get<bool>();
     };
-    if (key == "path_interval_mm") o.slice.interval_mm = num();
+    if (key == "path_interval_mm") {
+      if (v == "auto") o.auto_interval = true;
+      else o.auto_interval = false, o.slice.interval_mm = num();
+    } else if (key == "uniformity_tolerance") o.spacing.tolerance = num();
     else if (key == "standoff_mm") o.pose.standoff_mm = num();
     else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();
-    else if (key == "spray_radius_mm") o.spray_radius_mm = num();
+    else if (key == "target_thickness_um") o.target_thickness_um = num();
+    else if (key == "spray_model") {
+      const auto kind = v.is_string() ? parseSprayModelKind(v.get<std::string>()) : std::nullopt;
+      if (!kind) throw Error(ErrorKind::usage, "configuration: 'spray_model' must be \"beta\" or \"double-beta\"");
+      o.spray.kind = *kind;
+    } else if (key == "spray_radius_mm") o.spray.radius_mm = num();
+    else if (key == "spray_beta") o.spray.beta = num();
+    else if (key == "spray_axes_mm") {
+      if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+        throw Error(ErrorKind::usage, "configuration: 'spray_axes_mm' must be [a across, b along] in mm");
+      o.spray.semi_axis_y_mm = v[0].get<double>(), o.spray.semi_axis_x_mm = v[1].get<double>();
+    } else if (key == "spray_beta1") o.spray.beta1 = num();
+    else if (key == "spray_beta2") o.spray.beta2 = num();
+    else if (key == "deposition_rate_ml_min") o.spray.deposition_rate_ml_min = num();
+    else if (key == "simulate") o.simulate = boolean();
+    else if (key == "simulate_occlusion") o.coating.occlusion = boolean();
+    else if (key == "simulate_step_mm") o.coating.step_mm = num();
+    else if (key == "simulate_depth_mm") o.coating.depth_mm = num();
+    else if (key == "interior_distance_mm") o.coating.interior_distance_mm = num();
     else if (key == "margin_mm") o.margin_mm = num();
     else if (key == "pass_direction") {
       if (v.is_number()) o.frame.direction = PassDirection::angle, o.frame.angle_deg = v.get<double>();
@@ -154,7 +189,10 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
     } else if (key == "edge_min_length_mm") o.edges.min_length_mm = num();
     else if (key == "edge_tilt_deg") o.edges.tilt_deg = num();
     else if (key == "edge_knot_spacing_mm") o.edges.knot_spacing_mm = num();
-    else if (key == "edge_offset_mm") o.edges.offset_mm = num();
+    else if (key == "edge_offset_mm") {
+      if (v == "auto") o.edges.offset_mm.reset();
+      else o.edges.offset_mm = num();
+    } else if (key == "edge_hole_offset_mm") o.edges.hole_offset_mm = num();
     else throw Error(ErrorKind::usage, fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", key));
   }
   o.validate();
@@ -170,7 +208,19 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   j["parameters"] = json::parse(planOptionsToJson(options));
   j["parameters"]["margin_used_mm"] = options.effectiveMargin();
   j["parameters"]["path_interval_used_mm"] = plan.interval_used_mm;
+  j["parameters"]["gun_speed_used_mm_s"] = plan.gun_speed_mm_s;
   j["parameters"]["point_spacing_mm"] = plan.point_spacing_mm;
+  if (plan.spacing) {
+    const SpacingResult& sr = *plan.spacing;
+    json curve = json::array();
+    for (std::size_t i = 0; i < sr.curve.size(); i += 5) curve.push_back({sr.curve[i].interval_mm, sr.curve[i].cv});
+    json windows = json::array();
+    for (const auto& [lo, hi] : sr.windows) windows.push_back({lo, hi});
+    j["parameters"]["path_interval_max_mm"] = sr.interval_mm;
+    j["spacing"] = {{"interval_mm", sr.interval_mm}, {"cv", sr.cv}, {"tolerance", sr.tolerance},
+                    {"windows_mm", std::move(windows)}, {"cv_curve", std::move(curve)}};
+  }
+  if (plan.coating) j["coating"] = json::parse(coatingToJson(*plan.coating, options.spray));
   j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
                      {"slicing_axis", vec(plan.frame.axes.col(0))},
                      {"pass_axis", vec(plan.frame.axes.col(1))},
@@ -178,13 +228,15 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   json passes = json::array();
   for (const Pass& p : plan.path.passes) {
     json wps = json::array();
-    for (const Waypoint& w : p.waypoints)
+    for (const Waypoint& w : p.waypoints) {
       wps.push_back({{"position", vec(w.position)},
                      {"surface_point", vec(w.surface_point)},
                      {"normal", vec(w.normal)},
                      {"orientation", {w.orientation.w(), w.orientation.x(), w.orientation.y(), w.orientation.z()}},
                      {"spray", w.spray},
                      {"on_part", w.on_part}});
+      if (w.speed_mm_s > 0) wps.back()["speed_mm_s"] = w.speed_mm_s;
+    }
     passes.push_back({{"kind", passKindName(p.kind)}, {"closed", p.closed}, {"waypoints", std::move(wps)}});
   }
   j["passes"] = std::move(passes);
@@ -197,6 +249,30 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   j["stages"] = std::move(stages);
   j["warnings"] = plan.path.warnings;
   return j.dump(1) + "\n";
+}
+
+std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
+  auto figures = [](const CoatingFigures& f) {
+    return json{{"points", f.points},       {"area_mm2", f.area_mm2},       {"mean_um", f.mean_um},
+                {"std_um", f.std_um},       {"cv", f.cv},                   {"min_um", f.min_um},
+                {"max_um", f.max_um},       {"reference_um", f.reference_um}, {"within_10pct", f.within_10pct},
+                {"below_50pct", f.below_50pct}};
+  };
+  json j = {{"model", toString(model.kind)},
+            {"deposition_rate_ml_min", model.deposition_rate_ml_min},
+            {"surface", figures(c.surface)},
+            {"interior", figures(c.interior_figures)},
+            {"interior_distance_mm", c.interior_distance_mm},
+            {"deposited_volume_mm3", c.deposited_volume_mm3},
+            {"sprayed_volume_mm3", c.sprayed_volume_mm3},
+            {"transfer_share", c.sprayed_volume_mm3 > 0 ? c.deposited_volume_mm3 / c.sprayed_volume_mm3 : 0.0},
+            {"spray_time_s", c.spray_time_s},
+            {"gun_samples", c.gun_samples},
+            {"rim_points", c.rim_points},
+            {"occluded_pairs", c.occluded_pairs}};
+  if (model.kind == SprayModelKind::beta) j["radius_mm"] = model.radius_mm, j["beta"] = model.beta;
+  else j["axes_mm"] = {model.semi_axis_y_mm, model.semi_axis_x_mm}, j["beta1"] = model.beta1, j["beta2"] = model.beta2;
+  return j.dump(2);
 }
 
 std::string toolPathToCsv(const ToolPath& path) {
@@ -254,6 +330,7 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
                                             q.at(3).get<double>());
         wp.spray = w.value("spray", true);
         wp.on_part = w.value("on_part", true);
+        wp.speed_mm_s = w.value("speed_mm_s", 0.0);
         pass.waypoints.push_back(wp);
       }
       d.path.passes.push_back(std::move(pass));
@@ -269,6 +346,11 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
   } catch (const Error& e) {
     bad(fmt::format("invalid parameters ({})", e.what()));
   }
+  for (std::size_t p = 0; p < d.path.passes.size(); ++p)
+    for (std::size_t i = 0; i < d.path.passes[p].waypoints.size(); ++i) {
+      const double v = d.path.passes[p].waypoints[i].speed_mm_s;
+      if (!(v >= 0) || !std::isfinite(v)) bad(fmt::format("pass {} waypoint {}: speed_mm_s {} is not a speed >= 0", p, i, v));
+    }
   return d;
 }
 

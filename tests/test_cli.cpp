@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "spraypath/io.hpp"
@@ -203,4 +204,64 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
     EXPECT_EQ(r.code, 0) << file << ": " << r.err;
     EXPECT_FALSE(sp::readToolPath(out).path.passes.empty()) << file;
   }
+}
+
+TEST(Cli, SimulateWritesFiguresThicknessCloudAndHeatMap) {
+  const fs::path d = scratch();
+  const std::string scan = (d / "door.ply").string(), path = (d / "door.json").string();
+  ASSERT_EQ(run("synth door --pitch 2 --noise 0.1 --yaw 15 -o " + scan).code, 0);
+  CliRun r = run("plan " + scan + " --path-interval auto -q -o " + path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string ply = (d / "t.ply").string(), png = (d / "t.png").string(), js = (d / "f.json").string();
+  r = run("simulate " + scan + " " + path + " -o " + ply + " --png " + png + " --json " + js);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* row : {"coating normals and areas", "coating rim", "film thickness", "surface", "interior", "+-10 %"})
+    EXPECT_NE(r.out.find(row), std::string::npos) << row << "\n" << r.out;
+  // The cloud comes back with one thickness per point, µm.
+  const auto t = sp::readFile(ply);
+  ASSERT_EQ(t.cloud.scalars.size(), 1u);
+  EXPECT_EQ(t.cloud.scalars[0].name, "thickness");
+  EXPECT_EQ(t.cloud.scalars[0].values.size(), t.cloud.size());
+  const auto figures = nlohmann::json::parse(slurp(js));
+  const double mean = figures["surface"]["mean_um"].get<double>();
+  EXPECT_GT(mean, 10);
+  double sum = 0;
+  for (float v : t.cloud.scalars[0].values) sum += v;
+  EXPECT_NEAR(sum / static_cast<double>(t.cloud.size()), mean, 0.1 * mean);  // grid scan: areas nearly equal
+  EXPECT_LE(figures["interior"]["cv"].get<double>(), 0.05);
+  const std::string bytes = slurp(png);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  // A different model and speed change the film as the closed form says: half the speed, twice the film.
+  r = run("simulate " + scan + " " + path + " --gun-speed 150 --json " + js + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NEAR(nlohmann::json::parse(slurp(js))["surface"]["mean_um"].get<double>(), 2 * mean, 0.01 * mean);
+  r = run("simulate " + scan + " " + path + " --model double-beta --spray-axes 125,60 --beta1 2.5 --beta2 2 -q --json " + js);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(slurp(js))["model"], "double-beta");
+  expectFailure("simulate " + scan + " " + path + " --beta 0.5", 2, "beta");
+  expectFailure("simulate " + scan + " " + scan, 3, "not valid JSON");
+  expectFailure("simulate " + scan + " " + path + " --png /no/such/dir/x.png", 4, "/no/such/dir");
+}
+
+TEST(Cli, PlanWithAutomaticIntervalTargetThicknessAndSimulation) {
+  const fs::path d = scratch();
+  const std::string scan = (d / "door.ply").string(), path = (d / "door.json").string();
+  ASSERT_EQ(run("synth door --pitch 2 -o " + scan).code, 0);
+  const CliRun r = run("plan " + scan + " --path-interval auto --uniformity-tolerance 0.02 --target-thickness 30 "
+                       "--deposition-rate 50 --simulate --png " + (d / "m.png").string() + " -o " + path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* row : {"spray parameter optimisation", "gun speed", "film thickness", "interior"})
+    EXPECT_NE(r.out.find(row), std::string::npos) << row;
+  const auto j = nlohmann::json::parse(slurp(path));
+  EXPECT_EQ(j["parameters"]["path_interval_mm"], "auto");
+  EXPECT_EQ(j["spacing"]["tolerance"], 0.02);
+  const double a = j["parameters"]["path_interval_used_mm"].get<double>(), v = j["parameters"]["gun_speed_used_mm_s"].get<double>();
+  EXPECT_NEAR(v, 50 * 1000.0 / 60 / (0.030 * a), 1e-6);
+  EXPECT_NEAR(j["coating"]["interior"]["mean_um"].get<double>(), 30, 1.0);
+  EXPECT_TRUE(fs::exists(d / "m.png"));
+  const CliRun cfg = run("plan --print-config --path-interval auto --spray-model double-beta --edge-offset auto");
+  EXPECT_NE(cfg.out.find("\"path_interval_mm\": \"auto\""), std::string::npos) << cfg.out;
+  EXPECT_NE(cfg.out.find("\"spray_model\": \"double-beta\""), std::string::npos) << cfg.out;
+  expectFailure("plan " + scan + " --path-interval wide", 2, "--path-interval");
+  expectFailure("plan " + scan + " --uniformity-tolerance 2", 2, "tolerance");
 }

@@ -9,6 +9,8 @@
 #include "raster_truth.hpp"
 #include "spraypath/coating.hpp"
 #include "spraypath/error.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/synth.hpp"
 
 namespace sp = spraypath;
 using raster_truth::planeGrid;
@@ -309,4 +311,63 @@ TEST(Coating, Errors) {
   sp::CoatingOptions o;
   o.gun_speed_mm_s = 0;
   EXPECT_THROW((void)sp::simulateCoating(c, path, sp::SprayModel{}, o), sp::Error);
+}
+
+// ---- Acceptance on planned paths (synthetic parts, 2 mm scan pitch, noise 0.1 mm, yaw 20°) ----
+namespace {
+sp::PlanResult planAndCoat(const std::string& part, sp::PlanOptions o) {
+  sp::ScannerOptions so;
+  so.yaw_deg = 20, so.noise_mm = 0.1, so.x_pitch_mm = 2, so.frame_pitch_mm = 2, so.seed = 5;
+  const sp::SynthScan scan = sp::synthesize(sp::makePart(part), so);
+  o.simulate = true;
+  return sp::plan(scan.cloud, o);
+}
+}  // namespace
+
+TEST(CoatingAcceptance, FlatDoorWithAutomaticInterval) {
+  sp::PlanOptions o;
+  o.auto_interval = true;
+  o.edges.mode = sp::EdgeMode::off;
+  const sp::PlanResult raster = planAndCoat("door", o);
+  ASSERT_TRUE(raster.coating && raster.spacing);
+  const auto& in = raster.coating->interior_figures;
+  EXPECT_LE(in.cv, 0.05);
+  EXPECT_GE(in.within_10pct, 0.95);
+  // The planned interval is one the optimiser admits, and no fewer passes would do.
+  EXPECT_LE(sp::rasterCv(o.spray, raster.interval_used_mm), o.spacing.tolerance + 1e-6);
+  EXPECT_LE(raster.interval_used_mm, raster.spacing->interval_mm + 1e-9);
+
+  o.edges.mode = sp::EdgeMode::after;  // the default: edge passes on
+  const sp::PlanResult full = planAndCoat("door", o);
+  const auto& f = full.coating->surface;
+  EXPECT_GE(f.min_um, 0.7 * f.mean_um) << "min " << f.min_um << " mean " << f.mean_um;
+  EXPECT_LE(full.coating->interior_figures.cv, 0.05);
+  EXPECT_GE(full.coating->interior_figures.within_10pct, 0.95);
+  RecordProperty("door_interior_cv", std::to_string(in.cv));
+  RecordProperty("door_edges_min_over_mean", std::to_string(f.min_um / f.mean_um));
+}
+
+TEST(CoatingAcceptance, TargetThicknessSetsTheGunSpeed) {
+  sp::PlanOptions o;
+  o.auto_interval = true;
+  o.edges.mode = sp::EdgeMode::off;
+  o.target_thickness_um = 40;
+  o.spray.deposition_rate_ml_min = 45;
+  const sp::PlanResult r = planAndCoat("door", o);
+  EXPECT_NEAR(r.gun_speed_mm_s, 45 * 1000.0 / 60 / (0.040 * r.interval_used_mm), 1e-9);
+  for (const auto& p : r.path.passes)
+    for (const auto& w : p.waypoints) EXPECT_EQ(w.speed_mm_s, r.gun_speed_mm_s);
+  EXPECT_NEAR(r.coating->interior_figures.mean_um, 40, 0.03 * 40);  // the interior mean is the target
+  EXPECT_GE(r.coating->interior_figures.within_10pct, 0.95);
+}
+
+TEST(CoatingAcceptance, CurvedRaisedAndSaddleInteriorCv) {
+  for (const std::string part : {"curved", "raised", "saddle"}) {
+    const sp::PlanResult r = planAndCoat(part, sp::PlanOptions{});
+    ASSERT_TRUE(r.coating);
+    EXPECT_LE(r.coating->interior_figures.cv, 0.10) << part;
+    EXPECT_GT(r.coating->interior_figures.points, 1000u) << part;
+    EXPECT_GT(r.coating->deposited_volume_mm3, 0.3 * r.coating->sprayed_volume_mm3) << part;
+    RecordProperty(part + "_interior_cv", std::to_string(r.coating->interior_figures.cv));
+  }
 }

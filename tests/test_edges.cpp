@@ -84,7 +84,9 @@ INSTANTIATE_TEST_SUITE_P(Parts, EdgePart, ::testing::Values("door", "holes", "ls
 
 TEST(Edges, HolesPanelHasOneOuterAndTwoInnerClosedPasses) {
   const Scene s = scanPart("holes", 67);
-  const auto r = sp::plan(s.scan.cloud);
+  sp::PlanOptions on_rim;
+  on_rim.edges.offset_mm = 0;  // the path on the rim itself
+  const auto r = sp::plan(s.scan.cloud, on_rim);
   const auto edges = edgePasses(r);
   ASSERT_EQ(edges.size(), 3u);
   int outer = 0;
@@ -111,7 +113,9 @@ TEST(Edges, HolesPanelHasOneOuterAndTwoInnerClosedPasses) {
 
 TEST(Edges, LShapeOuterPassFollowsTheInnerCorner) {
   const Scene s = scanPart("lshape", 151);
-  const auto r = sp::plan(s.scan.cloud);
+  sp::PlanOptions on_rim;
+  on_rim.edges.offset_mm = 0;  // the path on the rim itself
+  const auto r = sp::plan(s.scan.cloud, on_rim);
   const auto edges = edgePasses(r);
   ASSERT_EQ(edges.size(), 1u);
   EXPECT_TRUE(edges[0]->closed);
@@ -131,7 +135,9 @@ TEST(Edges, LShapeOuterPassFollowsTheInnerCorner) {
 
 TEST(Edges, RaggedRimStillGivesOneClosedPassPerContour) {
   const Scene s = scanPart("holes", 31, 0.3, 0.02, 9);
-  const auto r = sp::plan(s.scan.cloud);
+  sp::PlanOptions on_rim;
+  on_rim.edges.offset_mm = 0;  // the path on the rim itself
+  const auto r = sp::plan(s.scan.cloud, on_rim);
   const auto edges = edgePasses(r);
   ASSERT_EQ(edges.size(), 3u);
   for (const auto* p : edges) EXPECT_TRUE(p->closed);

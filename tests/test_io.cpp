@@ -383,3 +383,24 @@ TEST(Write, MeshFormatsAndUnits) {
   }
   EXPECT_THROW(sp::writeMesh(dir / "m.pcd", m), sp::Error);
 }
+
+TEST(Ply, ScalarPropertiesRoundTripButColoursAreNotScalars) {
+  // A simulated film is written as a float `thickness` property and read back as a scalar field.
+  sp::PointCloud c;
+  c.points = {{0, 0, 0}, {1, 2, 3}, {-4, 5, 6}};
+  c.scalars.push_back({"thickness", {12.5f, 0.f, 33.25f}});
+  for (auto enc : {sp::Encoding::ascii, sp::Encoding::binary, sp::Encoding::binary_big_endian}) {
+    const auto r = sp::readBuffer(sp::encodeCloud(c, sp::FileFormat::ply, enc), "t.ply");
+    ASSERT_EQ(r.cloud.scalars.size(), 1u);
+    EXPECT_EQ(r.cloud.scalars[0].name, "thickness");
+    EXPECT_EQ(r.cloud.scalars[0].values, c.scalars[0].values);
+  }
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty ushort intensity\nend_header\n"
+      "0 0 0 255 0 0 100\n1 1 1 0 255 0 200\n";
+  const auto r = sp::readBuffer(text, "c.ply");
+  ASSERT_EQ(r.cloud.scalars.size(), 1u);
+  EXPECT_EQ(r.cloud.scalars[0].name, "intensity");
+  EXPECT_EQ(r.cloud.scalars[0].values, (std::vector<float>{100, 200}));
+}

@@ -227,14 +227,15 @@ TEST(Plan, MarginsAreOutsideThePartAndAbove) {
   std::size_t margins = 0;
   for (const auto& p : s.plan.path.passes)
     for (const auto& w : p.waypoints) {
-      if (w.on_part) continue;
+      if (w.on_part || p.kind != sp::PassKind::surface) continue;  // edge passes sit outside the rim by default
       ++margins;
       const Eigen::Vector3d l = inv * w.surface_point;
       const auto hit = s.part.surface(l.x(), l.y());
       if (hit) {
         EXPECT_GT(l.z(), hit->z - 0.5) << "margin waypoint below the part";
       }
-      EXPECT_GT(part_truth::rimDistance(s.scan, w.surface_point), 50.0);  // margins reach well past the rim
+      // The default margin is a quarter of the spray radius when edge passes paint the rim band.
+      EXPECT_NEAR(part_truth::rimDistance(s.scan, w.surface_point), sp::PlanOptions{}.spray.radius_mm / 4, 3.0);
     }
   std::size_t surface = 0;
   for (const auto& p : s.plan.path.passes) surface += p.kind == sp::PassKind::surface;
@@ -281,4 +282,16 @@ TEST(Plan, RunsOnTheRealSingleObjectScans) {
         ASSERT_NEAR((w.position - w.surface_point).norm(), 110, 0.1);
       }
   }
+}
+
+TEST(Plan, DefaultMarginIsTheSprayRadiusWithoutEdgePasses) {
+  sp::PlanOptions o;
+  EXPECT_DOUBLE_EQ(o.effectiveMargin(), o.spray.radius_mm / 4);  // edge passes paint the rim band
+  o.edges.mode = sp::EdgeMode::off;
+  EXPECT_DOUBLE_EQ(o.effectiveMargin(), o.spray.radius_mm);  // the raster alone must reach past the rim
+  o.spray.kind = sp::SprayModelKind::double_beta;
+  o.spray.semi_axis_x_mm = 70;
+  EXPECT_DOUBLE_EQ(o.effectiveMargin(), 70);  // the footprint's extent along the pass
+  o.margin_mm = 10;
+  EXPECT_DOUBLE_EQ(o.effectiveMargin(), 10);
 }

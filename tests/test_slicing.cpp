@@ -11,6 +11,11 @@
 namespace sp = spraypath;
 
 namespace {
+sp::SliceOptions withInterval(double a) {
+  sp::SliceOptions o;
+  o.interval_mm = a;
+  return o;
+}
 // Aligned grid: s in [0, L], t in [0, W], height n = f(s, t); optional hole.
 std::vector<Eigen::Vector3f> grid(double L, double W, double pitch, double noise = 0, bool hole = false) {
   std::mt19937 rng(3);
@@ -55,7 +60,7 @@ TEST(Slicing, IntersectionPointsLieOnTheSurfaceAndThePlane) {
   std::vector<Eigen::Vector3f> pts;
   for (double s = 0.37; s <= 300; s += 1.1)
     for (double t = 0; t <= 50; t += 1.1) pts.emplace_back(s, t, 0.3 * s);
-  const auto r = sp::sliceCloud(pts, 1.1, {.interval_mm = 100});
+  const auto r = sp::sliceCloud(pts, 1.1, withInterval(100));
   for (const auto& c : r.cuts)
     for (const auto& p : c.points) {
       EXPECT_DOUBLE_EQ(p.x(), c.s);
@@ -104,7 +109,7 @@ TEST(Slicing, ArcLengthSpacingOnACurvedProfile) {
   const double R = 400;
   for (double s = -200; s <= 200; s += 1)
     for (double t = 0; t <= 100; t += 1) pts.emplace_back(s, t, std::sqrt(R * R - s * s));
-  const auto r = sp::sliceCloud(pts, 1.0, {.interval_mm = 100});
+  const auto r = sp::sliceCloud(pts, 1.0, withInterval(100));
   const double arc = 2 * R * std::asin(200 / R);
   EXPECT_NEAR(r.surface_length_mm, arc, 1.0);
   for (std::size_t j = 1; j < r.cuts.size(); ++j) {
@@ -115,6 +120,6 @@ TEST(Slicing, ArcLengthSpacingOnACurvedProfile) {
 
 TEST(Slicing, BadOptions) {
   const auto pts = grid(10, 10, 1);
-  EXPECT_THROW((void)sp::sliceCloud(pts, 1.0, {.interval_mm = 0}), sp::Error);
+  EXPECT_THROW((void)sp::sliceCloud(pts, 1.0, withInterval(0)), sp::Error);
   EXPECT_THROW((void)sp::sliceCloud(pts, 0.0, {}), sp::Error);
 }

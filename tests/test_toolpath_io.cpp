@@ -74,3 +74,45 @@ TEST(ToolPathIo, OptionsJsonRoundTripAndErrors) {
   EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": -5})"), sp::Error);
   EXPECT_THROW((void)sp::planOptionsFromJson(R"([1, 2])"), sp::Error);
 }
+
+TEST(ToolPathIo, SprayOptionsSpeedsAndCoatingBlock) {
+  sp::PlanOptions o;
+  o.auto_interval = true;
+  o.spray.kind = sp::SprayModelKind::double_beta;
+  o.spray.semi_axis_y_mm = 110, o.spray.semi_axis_x_mm = 60, o.spray.beta1 = 3, o.spray.beta2 = 2;
+  o.target_thickness_um = 35;
+  o.simulate = true;
+  o.coating.occlusion = true;
+  o.edges.offset_mm.reset();
+  o.edges.hole_offset_mm = 12;
+  const sp::PlanOptions back = sp::planOptionsFromJson(sp::planOptionsToJson(o));
+  EXPECT_EQ(sp::planOptionsToJson(back), sp::planOptionsToJson(o));
+  EXPECT_TRUE(back.auto_interval);
+  EXPECT_EQ(back.spray.kind, sp::SprayModelKind::double_beta);
+  EXPECT_EQ(back.spray.semi_axis_x_mm, 60);
+  EXPECT_FALSE(back.edges.offset_mm.has_value());
+  EXPECT_EQ(back.edges.hole_offset_mm, 12);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"spray_model": "gauss"})"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"spray_axes_mm": [1]})"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"spray_beta": 0.2})"), sp::Error);
+
+  sp::PlanOptions run;
+  run.auto_interval = true;
+  run.target_thickness_um = 30;
+  run.simulate = true;
+  const auto plan = smallPlan(run);
+  const auto j = nlohmann::json::parse(sp::toolPathToJson(plan, run, {"scan.ply", 1, "mm"}));
+  EXPECT_EQ(j["parameters"]["path_interval_mm"], "auto");
+  EXPECT_NEAR(j["parameters"]["gun_speed_used_mm_s"].get<double>(), plan.gun_speed_mm_s, 1e-9);
+  EXPECT_NEAR(j["spacing"]["interval_mm"].get<double>(), plan.spacing->interval_mm, 1e-9);
+  EXPECT_FALSE(j["spacing"]["cv_curve"].empty());
+  EXPECT_NEAR(j["coating"]["interior"]["cv"].get<double>(), plan.coating->interior_figures.cv, 1e-12);
+  EXPECT_EQ(j["coating"]["model"], "beta");
+  EXPECT_NEAR(j["passes"][0]["waypoints"][0]["speed_mm_s"].get<double>(), plan.gun_speed_mm_s, 1e-9);
+  const auto d = sp::parseToolPath(j.dump(), "x.json");
+  EXPECT_EQ(d.path.passes[0].waypoints[0].speed_mm_s, plan.gun_speed_mm_s);
+  EXPECT_TRUE(d.options.auto_interval);
+  auto bad = j;
+  bad["passes"][0]["waypoints"][0]["speed_mm_s"] = -3;
+  EXPECT_THROW((void)sp::parseToolPath(bad.dump(), "x.json"), sp::Error);
+}

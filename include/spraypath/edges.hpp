@@ -37,7 +37,11 @@ struct EdgeOptions {
   double knot_spacing_mm = 10;          ///< B-spline knots along the contour, mm, > 0 (finer than the
                                         ///< surface passes' so corners are followed)
   double tilt_deg = 0;                  ///< gun leans outward over the rim by this, degrees, [0, 80]
-  double offset_mm = 0;                 ///< path moved outward (+) or inward (−) from the rim, mm
+  /// Outer rim: path moved outward (+) or inward (−) from the rim, mm. nullopt: 0 in planEdges;
+  /// plan() uses half the spray footprint's across radius, where the film simulation shows the
+  /// edge pass tops up the rim band without over-coating the interior (README, "Edge passes").
+  std::optional<double> offset_mm;
+  double hole_offset_mm = 0;            ///< the same for holes (+ into the hole), mm
   void validate() const;                ///< throws Error(usage)
 };
 

@@ -1,9 +1,13 @@
 #pragma once
 /// \file plan.hpp
 /// The planner: the composition of the stages (preprocess → pose → slice → order → curve fitting
-/// → normals from the original cloud → gun pose), with a stage table like the paper's Table I.
+/// → normals from the original cloud → gun pose → edge passes → optional film simulation), with a
+/// stage table like the paper's Table I.
 
+#include <optional>
 #include <string>
+
+#include "spraypath/coating.hpp"
 
 #include "spraypath/edges.hpp"
 #include "spraypath/frame.hpp"
@@ -11,6 +15,7 @@
 #include "spraypath/path.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/slicing.hpp"
+#include "spraypath/spacing.hpp"
 #include "spraypath/spline.hpp"
 
 namespace spraypath {
@@ -30,12 +35,23 @@ struct PlanOptions {
   NormalOptions normals;   ///< k = 30
   PoseOptions pose;        ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
   EdgeOptions edges;       ///< edge patch passes after the surface passes by default
-  double margin_mm = -1;   ///< overspray margin past the edge, mm; < 0: the spray radius
-  double gun_speed_mm_s = 300;   ///< gun speed along the passes, mm/s, > 0
-  double spray_radius_mm = 125;  ///< spray footprint radius at the standoff, mm, > 0
+  /// Overspray margin of the surface passes past the edge, mm; < 0: the spray footprint's extent
+  /// along the pass when there are no edge passes, a quarter of it when there are (the edge passes
+  /// paint the rim band; README, "Edge passes").
+  double margin_mm = -1;
+  double gun_speed_mm_s = 300;   ///< gun speed along the passes, mm/s, > 0 (replaced when target_thickness_um > 0)
+  SprayModel spray;              ///< deposition footprint at the standoff (beta, R = 125 mm, β = 2.5) and rate
+  bool auto_interval = false;    ///< choose the path interval from `spray`: fewest passes with raster CV <= spacing.tolerance
+  SpacingOptions spacing;        ///< the interval search (tolerance 3 %) for auto_interval
+  double target_thickness_um = 0;  ///< > 0: gun speed for this mean dry film, v = Q / (T·a′), µm
+  bool simulate = false;         ///< simulate the film on the planned cloud and report its figures
+  CoatingOptions coating;        ///< simulation options (gun speed, standoff and target are the plan's)
   void validate() const;         ///< throws Error(usage)
   /// The margin actually used, mm.
-  [[nodiscard]] double effectiveMargin() const { return margin_mm < 0 ? spray_radius_mm : margin_mm; }
+  [[nodiscard]] double effectiveMargin() const {
+    if (margin_mm >= 0) return margin_mm;
+    return edges.mode == EdgeMode::off ? spray.alongRadius() : spray.alongRadius() / 4;
+  }
 };
 
 /// A plan and what the stages saw.
@@ -46,6 +62,10 @@ struct PlanResult {
   std::size_t planned_points = 0;       ///< points after preprocessing
   double point_spacing_mm = 0;          ///< median nearest-neighbour distance
   double interval_used_mm = 0;          ///< a′
+  double gun_speed_mm_s = 0;            ///< gun speed written on every waypoint, mm/s
+  std::optional<SpacingResult> spacing; ///< the interval search, when auto_interval
+  std::optional<CoatingResult> coating; ///< the simulated film, when simulate
+  PointCloud coated_cloud;              ///< the cloud the film lies on (the input after preprocessing), when simulate
   std::size_t slice_points = 0;         ///< ordered slice points (the paper's "points 850")
   std::size_t boundary_points = 0;      ///< edge points found
   std::vector<EdgeContour> contours;    ///< the contours the edge passes follow

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 namespace spraypath {
@@ -25,6 +26,11 @@ struct SliceOptions {
   double pair_factor = 3.0;      ///< pairs farther apart than this × spacing are not joined across the plane, >= 1
   bool arc_length_spacing = true;  ///< space planes by arc length along the surface (else along the chord)
   std::size_t min_segment_points = 5;  ///< shorter segments are noise and dropped, >= 2
+  /// When not empty: the ranges [lo, hi] of intervals (mm, increasing) that keep the film uniform
+  /// (spacing.hpp). The plane count n is the smallest for which an admissible spacing s with
+  /// L/n <= s < L/(n−1) exists, s the smallest such (the ends as even as the windows allow), and the
+  /// planes sit (L − (n−1)s)/2 from each end. Empty: s = L/n with n = ⌈L/a⌉ (the paper's a′).
+  std::vector<std::pair<double, double>> admissible_intervals_mm;
   void validate() const;         ///< throws Error(usage)
 };
 
@@ -62,7 +68,7 @@ struct OrderResult {
 
 /// Slices an aligned cloud (see frame.hpp) whose median point spacing is `spacing_mm`.
 /// Planes at s_j = s_min + (0.5 + j)·a′, j = 0..n−1, n = ⌈L / a⌉, a′ = L / n, L the extent along s
-/// (by arc length when arc_length_spacing). In each band: a k-d tree per half, mutual nearest
+/// (by arc length when arc_length_spacing); or, with admissible intervals, as documented there. In each band: a k-d tree per half, mutual nearest
 /// pairs, intersection with the plane (eq. 9–10); matched points leave the band and the rest are
 /// matched again (up to 4 rounds, as the paper removes queried points). Parallel over planes.
 /// Throws Error(usage).

@@ -29,6 +29,10 @@ struct ToolPathSource {
 /// Serialises a plan as `spraypath.toolpath/1` JSON.
 [[nodiscard]] std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, const ToolPathSource& source);
 
+/// The simulated film's figures (surface and interior), volumes and model as a JSON object (the
+/// tool path's `coating` block and `spraypath simulate --json`).
+[[nodiscard]] std::string coatingToJson(const CoatingResult& coating, const SprayModel& model);
+
 /// One CSV row per waypoint: pass, index, kind, x, y, z, surface x/y/z, normal, quaternion w x y z,
 /// spray, on_part.
 [[nodiscard]] std::string toolPathToCsv(const ToolPath& path);
