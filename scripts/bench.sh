@@ -22,6 +22,9 @@ for pitch in 1 0.5; do
   n=$($B info "$tmp/part_$pitch.ply" | awk '/^points/ {print $2}')
   echo "e2e plan, door at $pitch mm pitch ($n points, file read to file written): $(timeit $B plan "$tmp/part_$pitch.ply" -q -o "$tmp/plan.json") ms"
   $B plan "$tmp/part_$pitch.ply" -o "$tmp/plan.json" | grep -vE '^(stage|total|[0-9]+ passes)' | sed 's/^/  stages (one run): /'
+  echo "e2e simulate, door at $pitch mm pitch, full path (tool path and scan read, film, figures): $(timeit $B simulate "$tmp/part_$pitch.ply" "$tmp/plan.json" -q) ms"
+  $B simulate "$tmp/part_$pitch.ply" "$tmp/plan.json" | grep -E '^(coating|film thickness|surface|interior)' | sed 's/^/  simulate (one run): /'
+  echo "e2e plan --path-interval auto --simulate, door at $pitch mm pitch: $(timeit $B plan "$tmp/part_$pitch.ply" --path-interval auto --simulate -q -o "$tmp/auto.json") ms"
   $B synth door --yaw 30 --noise 0.1 --background --pitch "$pitch" -o "$tmp/door_$pitch.ply" >/dev/null
   n=$($B info "$tmp/door_$pitch.ply" | awk '/^points/ {print $2}')
   echo "e2e preprocess --background auto, door at $pitch mm pitch ($n points): $(timeit $B preprocess "$tmp/door_$pitch.ply" -o "$tmp/clean.ply" --background auto) ms"

@@ -8,5 +8,7 @@ cmake --preset release >/dev/null
 cmake --build --preset release -j"$(nproc)"
 mkdir -p out
 ./build/release/spraypath info samples/door_scan.ply
-./build/release/spraypath plan samples/door_scan.ply --background auto --sor -o out/door.toolpath.json --csv out/door.toolpath.csv
-echo "quickstart: tool path written to out/door.toolpath.json (one row per waypoint in out/door.toolpath.csv)"
+./build/release/spraypath plan samples/door_scan.ply --background auto --sor --path-interval auto --simulate \
+  -o out/door.toolpath.json --csv out/door.toolpath.csv --png out/door_film.png --thickness out/door_film.ply
+echo "quickstart: tool path written to out/door.toolpath.json (one row per waypoint in out/door.toolpath.csv);"
+echo "quickstart: predicted film in out/door_film.png (top view) and out/door_film.ply (thickness property, um)"

@@ -255,6 +255,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   const Eigen::Vector3d up = fr.frame.axes.col(2);
   std::vector<Eigen::Vector3f> normals;
   std::string normal_note = "from the cloud";
+  r.on_surface.assign(n, 1);
   if (cloud.hasNormals()) {
     normals.reserve(n);
     for (const auto& v : cloud.normals) {
@@ -274,10 +275,24 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
     no.k = o.normal_k;
     const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, up, spacing, no);
     normals.resize(n);
-    for (std::size_t c = 0; c < queries.size(); ++c)
-      for (std::size_t k = cells.begin[c]; k < cells.begin[c + 1]; ++k) normals[cells.order[k]] = est[c].normal.cast<float>();
+    for (std::size_t c = 0; c < queries.size(); ++c) {
+      // A stray point that survived preprocessing: far off the plane its neighbours span, or alone
+      // (a surface cell holds ~9 points) with neighbours that span no plane at all.
+      const std::size_t count = cells.begin[c + 1] - cells.begin[c];
+      const bool lonely = count <= 2 && est[c].rms_mm > 0.5 * spacing;
+      for (std::size_t k = cells.begin[c]; k < cells.begin[c + 1]; ++k) {
+        const std::uint32_t i = cells.order[k];
+        normals[i] = est[c].normal.cast<float>();
+        const double off = std::abs(est[c].normal.dot(cloud.points[i].cast<double>() - est[c].point));
+        if (lonely || off > 4 * spacing) r.on_surface[i] = 0;
+      }
+    }
     normal_note = fmt::format("PCA of k = {} per {:.1f} mm cell ({} cells)", o.normal_k, 3 * spacing, queries.size());
   }
+  r.off_surface_points = static_cast<std::size_t>(std::count(r.on_surface.begin(), r.on_surface.end(), 0));
+  if (r.off_surface_points)
+    r.warnings.push_back(fmt::format("{} point(s) lie off the surface their neighbours span (outliers the preprocessing "
+                                     "kept): left out of the figures", r.off_surface_points));
   r.area_mm2 = pointAreas(fr, normals, spacing);
   r.stages.push_back({"coating normals and areas", msSince(t0), n, n, normal_note});
 
@@ -443,12 +458,14 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
                                   o.occlusion ? fmt::format(", {} occluded", occluded) : std::string())});
 
   t0 = Clock::now();
-  r.surface = coatingFigures(r.thickness_um, r.area_mm2, {}, o.target_thickness_um);
-  r.interior_figures = coatingFigures(r.thickness_um, r.area_mm2, r.interior, o.target_thickness_um);
+  std::vector<std::uint8_t> interior_on(n);
+  for (std::size_t i = 0; i < n; ++i) interior_on[i] = r.interior[i] && r.on_surface[i];
+  r.surface = coatingFigures(r.thickness_um, r.area_mm2, r.on_surface, o.target_thickness_um);
+  r.interior_figures = coatingFigures(r.thickness_um, r.area_mm2, interior_on, o.target_thickness_um);
   double bare = 0;
   for (std::size_t i = 0; i < n; ++i) {
     r.deposited_volume_mm3 += static_cast<double>(r.thickness_um[i]) * 1e-3 * r.area_mm2[i];
-    if (r.thickness_um[i] <= 0) bare += r.area_mm2[i];
+    if (r.thickness_um[i] <= 0 && r.on_surface[i]) bare += r.area_mm2[i];
   }
   if (r.surface.area_mm2 > 0 && bare / r.surface.area_mm2 > 0.01)
     r.warnings.push_back(fmt::format("{:.1f} % of the surface gets no paint", 100 * bare / r.surface.area_mm2));

@@ -269,6 +269,7 @@ std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
             {"spray_time_s", c.spray_time_s},
             {"gun_samples", c.gun_samples},
             {"rim_points", c.rim_points},
+            {"off_surface_points", c.off_surface_points},
             {"occluded_pairs", c.occluded_pairs}};
   if (model.kind == SprayModelKind::beta) j["radius_mm"] = model.radius_mm, j["beta"] = model.beta;
   else j["axes_mm"] = {model.semi_axis_y_mm, model.semi_axis_x_mm}, j["beta1"] = model.beta1, j["beta2"] = model.beta2;

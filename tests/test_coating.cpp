@@ -371,3 +371,18 @@ TEST(CoatingAcceptance, CurvedRaisedAndSaddleInteriorCv) {
     RecordProperty(part + "_interior_cv", std::to_string(r.coating->interior_figures.cv));
   }
 }
+
+TEST(Coating, StrayPointsAreLeftOutOfTheFigures) {
+  // A 2 mm grid with five points displaced 12 mm below or above it (range outliers SOR can miss).
+  sp::PointCloud c = planeGrid(-200, 200, -150, 150, 2, false);
+  const std::size_t n = c.size();
+  for (std::size_t k = 0; k < 5; ++k) c.points[n / 7 * (k + 1) + 3].z() += k % 2 ? 12.f : -12.f;
+  sp::ToolPath path;
+  for (int j = -2; j <= 2; ++j) path.passes.push_back(straightPass(-350, 350, j * 100.0, kH));
+  const sp::CoatingResult r = sp::simulateCoating(c, path, sp::SprayModel{}, options());
+  EXPECT_EQ(r.off_surface_points, 5u);
+  for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(r.on_surface[n / 7 * (k + 1) + 3], 0);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("5 point(s) lie off the surface"), std::string::npos);
+  EXPECT_EQ(r.surface.points, n - 5);
+}

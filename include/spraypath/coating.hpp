@@ -48,8 +48,10 @@ struct CoatingResult {
   std::vector<float> thickness_um;     ///< per cloud point, dry film, µm
   std::vector<float> area_mm2;         ///< per cloud point, the surface area it stands for
   std::vector<std::uint8_t> interior;  ///< per cloud point, 1 when farther than the interior distance from the rim
-  CoatingFigures surface;              ///< over every point
-  CoatingFigures interior_figures;     ///< over interior points
+  std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
+  CoatingFigures surface;              ///< over every point on the surface
+  CoatingFigures interior_figures;     ///< over interior points on the surface
+  std::size_t off_surface_points = 0;  ///< stray points left out of the figures (only checked when normals are estimated)
   double interior_distance_mm = 0;     ///< the distance used
   double deposited_volume_mm3 = 0;     ///< Σ thickness × area over the cloud
   double sprayed_volume_mm3 = 0;       ///< Q × spray time: what left the gun (the rest fell beside the part)
