@@ -591,7 +591,9 @@ int main(int argc, char** argv) {
   c_plan->add_flag("--occlusion", pl.occlusion, "with --simulate: points hidden from the gun get no paint");
   c_plan->add_option("--thickness", pl.thickness_out, "with --simulate: write the cloud with a thickness property (PLY, PCD)");
   c_plan->add_option("--png", pl.png, "with --simulate: write a top-view heat map of the film (PNG)");
-  c_plan->add_option("--margin", pl.margin, "overspray margin past the edge, mm (default: the spray radius)");
+  c_plan->add_option("--margin", pl.margin,
+                     "overspray margin of the surface passes past the edge, mm (default: the spray radius, a quarter "
+                     "of it with edge passes)");
   c_plan->add_option("--pass-direction", pl.pass_direction, "paper (across the longest extent), long, or degrees in base xy");
   c_plan->add_option("--background", pl.background, "belt removal before planning: auto, none or a height in mm");
   c_plan->add_option("--voxel", pl.voxel, "voxel downsampling before planning, mm (0: off)");
@@ -600,7 +602,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"adaptive", "paper"}));
   c_plan->add_option("--knot-spacing", pl.knots, "B-spline knot spacing, mm (default 25)");
   c_plan->add_option("--step", pl.step, "waypoint spacing along the passes, mm (default 5)");
-  c_plan->add_option("--normal-k", pl.normal_k, "neighbours for normals from the original cloud (default 30)");
+  c_plan->add_option("--normal-k", pl.normal_k, "neighbours for normals from the original cloud (default 150)");
   c_plan->add_option("--normal-smoothing", pl.smoothing, "sigma of the spray-axis smoothing along a pass, mm (default 15)");
   c_plan->add_option("--edges", pl.edges, "edge patch passes: after (default), before, off or only the surface passes")
       ->check(CLI::IsMember({"after", "before", "off", "only"}));

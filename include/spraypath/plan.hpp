@@ -32,7 +32,7 @@ struct PlanOptions {
   FrameOptions frame;      ///< pass direction (paper by default)
   SliceOptions slice;      ///< path interval 133.125 mm
   SplineOptions spline;    ///< knots every 25 mm, resampled every 5 mm
-  NormalOptions normals;   ///< k = 30
+  NormalOptions normals;   ///< k = 150 within 7 spacings
   PoseOptions pose;        ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
   EdgeOptions edges;       ///< edge patch passes after the surface passes by default
   /// Overspray margin of the surface passes past the edge, mm; < 0: the spray footprint's extent
