@@ -65,7 +65,8 @@ add_library(spraypath
   src/spray_model.cpp
   src/spacing.cpp
   src/coating.cpp
-  src/heatmap.cpp)
+  src/heatmap.cpp
+  src/export.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

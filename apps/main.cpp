@@ -1,4 +1,4 @@
-// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate.
+// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export.
 // Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure.
 #include <fmt/format.h>
 #include <omp.h>
@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "spraypath/error.hpp"
+#include "spraypath/export.hpp"
 #include "spraypath/heatmap.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/preprocess.hpp"
@@ -332,6 +333,87 @@ void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c
     stages.push_back({"write film", msSince(t0), cloud.size(), cloud.size(), ply.empty() ? png : png.empty() ? ply : ply + ", " + png});
 }
 
+// ---- robot program flags (export and plan --export) -------------------------------------------
+struct ExportArgs {
+  std::string format, work_frame, tool_frame, home, gun, name;
+  double speed = 0, travel = 0, zone = 0, clearance = 0;
+  std::size_t max_targets = 0;
+  CLI::App* cmd = nullptr;
+};
+
+void addExportOptions(CLI::App* c, ExportArgs& e, const char* format_flag) {
+  e.cmd = c;
+  c->add_option(format_flag, e.format, "robot program: rapid, krl, urscript, fanuc-ls, poses-yaml or csv")
+      ->check(CLI::IsMember({"rapid", "krl", "urscript", "fanuc-ls", "poses-yaml", "csv"}));
+  c->add_option("--work-frame", e.work_frame, "spraypath's base frame in the robot base: X,Y,Z,RX,RY,RZ (mm, degrees, R = Rz Ry Rx)");
+  c->add_option("--tool-frame", e.tool_frame, "gun tip in the robot flange frame: X,Y,Z,RX,RY,RZ (mm, degrees)");
+  c->add_option("--speed", e.speed, "spray speed, mm/s (default: the tool path's speeds)");
+  c->add_option("--travel-speed", e.travel, "approach, retract and moves between passes, mm/s (default 500)");
+  c->add_option("--zone", e.zone, "blending, mm (default 5; 0: exact stops)");
+  c->add_option("--gun-out", e.gun, "gun signal: RAPID name (default doGun), KRL $OUT / FANUC DO number (1), UR output (0)");
+  c->add_option("--clearance", e.clearance, "approach and retract distance back along the spray axis, mm (default 100)");
+  c->add_option("--home", e.home, "home pose in the work frame X,Y,Z,RX,RY,RZ (default: above the path, gun down)");
+  c->add_option("--name", e.name, "program name (default: the output file's stem)");
+  c->add_option("--max-targets", e.max_targets, "targets per KRL module / FANUC program before splitting (default 2000 / 1000)");
+}
+
+sp::Frame6 parseFrame(const std::string& text, const char* flag) {
+  const auto v = parseList(text, 6, flag);
+  return {v[0], v[1], v[2], v[3], v[4], v[5]};
+}
+
+// Writes the program: the main file at `output`, the others (KRL .dat, split modules) beside it.
+void writeProgram(const sp::ToolPath& path, double speed, const ExportArgs& e, const std::string& output,
+                  std::vector<sp::StageReport>& stages, bool quiet) {
+  const auto t0 = Clock::now();
+  auto given = [&](const char* f) { return e.cmd->count(f) > 0; };
+  sp::ExportOptions o;
+  o.format = sp::parseProgramFormat(e.format).value();  // CLI11 checked the name
+  if (given("--work-frame")) o.work_frame = parseFrame(e.work_frame, "--work-frame");
+  if (given("--tool-frame")) o.tool_frame = parseFrame(e.tool_frame, "--tool-frame");
+  if (given("--home")) o.home = parseFrame(e.home, "--home");
+  if (given("--speed")) o.speed_mm_s = e.speed;
+  if (given("--travel-speed")) o.travel_speed_mm_s = e.travel;
+  if (given("--zone")) o.zone_mm = e.zone;
+  if (given("--gun-out")) o.gun_output = e.gun;
+  if (given("--clearance")) o.clearance_mm = e.clearance;
+  if (given("--max-targets")) o.max_targets = e.max_targets;
+  if (given("--name")) {
+    o.name = e.name;
+  } else {  // the output's stem, made a valid name
+    std::string n;
+    for (char c : fs::path(output).stem().string()) n += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+    if (n.empty() || !std::isalpha(static_cast<unsigned char>(n[0]))) n = "sp_" + n;
+    o.name = n.substr(0, 20);
+  }
+  const sp::ExportResult r = sp::exportProgram(path, speed, o);
+  const fs::path dir = fs::path(output).parent_path();
+  for (std::size_t i = 0; i < r.files.size(); ++i)
+    sp::writeFileAtomic(i == 0 ? fs::path(output) : dir / r.files[i].name, r.files[i].text);
+  stages.push_back({"robot program", msSince(t0), path.waypointCount(), r.motions,
+                    fmt::format("{} ({} file(s), {} module(s), {} gun switches)", sp::toString(o.format), r.files.size(),
+                                r.modules, r.gun_switches)});
+  if (!quiet)
+    fmt::print("robot program ({}): {}{}\n", sp::toString(o.format), output,
+               r.files.size() > 1 ? fmt::format(" and {} more file(s) beside it", r.files.size() - 1) : "");
+}
+
+// ---- export -----------------------------------------------------------------------------------
+struct ExportCommandArgs {
+  std::string toolpath, output;
+  bool quiet = false;
+  ExportArgs e;
+};
+
+void runExport(const ExportCommandArgs& a) {
+  std::vector<sp::StageReport> stages;
+  const auto t0 = Clock::now();
+  const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
+  stages.push_back({"read", msSince(t0), doc.path.waypointCount(), doc.path.waypointCount(), a.toolpath});
+  writeProgram(doc.path, doc.options.gun_speed_mm_s, a.e, a.output, stages, a.quiet);
+  if (!a.quiet) printStages(stages);
+}
+
 // ---- plan -------------------------------------------------------------------------------------
 struct PlanArgs {
   std::string input, output, csv, config, units = "mm";
@@ -343,6 +425,8 @@ struct PlanArgs {
   int normal_k = 0;
   bool sor = false, quiet = false, print_config = false, simulate = false, occlusion = false;
   SprayArgs spray;
+  ExportArgs program;
+  std::string program_out;
   CLI::App* cmd = nullptr;
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
@@ -434,6 +518,10 @@ void runPlan(const PlanArgs& a) {
   r.path.stages.push_back({"write", msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
   if (r.coating && (!a.thickness_out.empty() || !a.png.empty())) {
     writeCoatingOutputs(r.coated_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
+  }
+  if (!a.program.format.empty() || !a.program_out.empty()) {
+    if (a.program.format.empty() || a.program_out.empty()) usageError("--export FORMAT and --program FILE go together");
+    writeProgram(r.path, r.gun_speed_mm_s, a.program, a.program_out, r.path.stages, a.quiet);
   }
   if (!a.quiet) {
     printStages(r.path.stages);
@@ -611,7 +699,17 @@ int main(int argc, char** argv) {
                      "move the outer edge path outward (+) or inward (-) from the rim, mm, or auto (default): half "
                      "the spray footprint across the pass");
   c_plan->add_option("--edge-hole-offset", pl.hole_offset, "move the edge paths round holes into the hole (+), mm (default 0)");
+  addExportOptions(c_plan, pl.program, "--export");
+  c_plan->add_option("--program", pl.program_out, "with --export: the robot program file");
   c_plan->add_flag("-q,--quiet", pl.quiet, "print nothing but warnings and errors");
+
+  ExportCommandArgs ex;
+  auto* c_exp = app.add_subcommand("export", "write a robot program (RAPID, KRL, URScript, FANUC LS, poses YAML, CSV) for a tool path");
+  c_exp->add_option("toolpath", ex.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
+  c_exp->add_option("-o,--output", ex.output, "the program file (others, such as KRL's .dat, are written beside it)")->required();
+  addExportOptions(c_exp, ex.e, "--format");
+  c_exp->get_option("--format")->required();
+  c_exp->add_flag("-q,--quiet", ex.quiet, "print nothing but warnings and errors");
 
   SimulateArgs sm;
   auto* c_sim = app.add_subcommand("simulate", "predict the film thickness a tool path lays on a scan, with uniformity figures");
@@ -667,6 +765,7 @@ int main(int argc, char** argv) {
     else if (c_pre->parsed()) runPreprocess(pp);
     else if (c_plan->parsed()) runPlan(pl);
     else if (c_sim->parsed()) runSimulate(sm);
+    else if (c_exp->parsed()) runExport(ex);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

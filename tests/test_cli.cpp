@@ -265,3 +265,32 @@ TEST(Cli, PlanWithAutomaticIntervalTargetThicknessAndSimulation) {
   expectFailure("plan " + scan + " --path-interval wide", 2, "--path-interval");
   expectFailure("plan " + scan + " --uniformity-tolerance 2", 2, "tolerance");
 }
+
+TEST(Cli, ExportWritesEveryProgramFormat) {
+  const fs::path d = scratch();
+  const std::string scan = (d / "door.ply").string(), path = (d / "door.json").string();
+  ASSERT_EQ(run("synth door --pitch 2 -o " + scan).code, 0);
+  ASSERT_EQ(run("plan " + scan + " -q -o " + path).code, 0);
+  const std::map<std::string, std::string> files{{"rapid", "door.mod"},  {"krl", "door.src"},         {"urscript", "door.script"},
+                                                 {"fanuc-ls", "DOOR.ls"}, {"poses-yaml", "door.yaml"}, {"csv", "door.csv"}};
+  for (const auto& [format, file] : files) {
+    const fs::path out = d / format / file;
+    fs::create_directories(out.parent_path());
+    const CliRun r = run("export " + path + " --format " + format + " --work-frame 1000,0,400,0,0,90 --zone 2 -o " + out.string());
+    ASSERT_EQ(r.code, 0) << format << ": " << r.err;
+    EXPECT_NE(r.out.find("robot program"), std::string::npos) << r.out;
+    EXPECT_GT(fs::file_size(out), 200u) << format;  // KRL and FANUC main programs call their modules
+  }
+  EXPECT_TRUE(fs::exists(d / "krl" / "door.dat"));
+  EXPECT_TRUE(fs::exists(d / "krl" / "door_1.src"));
+  EXPECT_TRUE(fs::exists(d / "fanuc-ls" / "DOOR_1.ls"));
+  EXPECT_NE(slurp(d / "rapid" / "door.mod").find("MODULE door"), std::string::npos);
+  // plan writes the program in the same run.
+  const CliRun p = run("plan " + scan + " -o " + path + " --export urscript --program " + (d / "plan.script").string());
+  ASSERT_EQ(p.code, 0) << p.err;
+  EXPECT_NE(slurp(d / "plan.script").find("def plan():"), std::string::npos);
+  expectFailure("export " + path + " --format gcode -o x.nc", 2, "--format");
+  expectFailure("export " + path + " --format krl --gun-out doGun -o " + (d / "x.src").string(), 2, "output number");
+  expectFailure("export " + path + " --format rapid --work-frame 1,2,3 -o x.mod", 2, "--work-frame");
+  expectFailure("plan " + scan + " --export rapid", 2, "--program");
+}

@@ -1,0 +1,88 @@
+#pragma once
+/// \file export.hpp
+/// Robot programs from a tool path: ABB RAPID, KUKA KRL (.src/.dat), Universal Robots URScript,
+/// FANUC LS, ROS-style pose YAML and a pose CSV. Every writer runs the same motion list: a joint
+/// move to home, per pass an approach at a clearance back along the spray axis, linear moves
+/// through the waypoints with the gun switched where the tool path's `spray` flag changes, a retract,
+/// and home again.
+
+#include <Eigen/Geometry>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "spraypath/path.hpp"
+
+namespace spraypath {
+
+/// Program languages.
+enum class ProgramFormat { rapid, krl, urscript, fanuc_ls, poses_yaml, csv };
+
+/// "rapid", "krl", "urscript", "fanuc-ls", "poses-yaml", "csv".
+[[nodiscard]] std::string_view toString(ProgramFormat format);
+/// Parses a name of toString(); nullopt for anything else.
+[[nodiscard]] std::optional<ProgramFormat> parseProgramFormat(std::string_view text);
+
+/// A rigid frame as X, Y, Z (mm) and RX, RY, RZ (degrees) with R = Rz(RZ)·Ry(RY)·Rx(RX): KUKA's
+/// A, B, C = RZ, RY, RX and FANUC's W, P, R = RX, RY, RZ describe the same rotation.
+struct Frame6 {
+  double x = 0, y = 0, z = 0;     ///< mm
+  double rx = 0, ry = 0, rz = 0;  ///< degrees
+  [[nodiscard]] Eigen::Isometry3d isometry() const;
+  /// The X, Y, Z, RX, RY, RZ of `pose` (RY in [−90°, 90°]; at ±90° RX is 0).
+  [[nodiscard]] static Frame6 fromIsometry(const Eigen::Isometry3d& pose);
+};
+
+/// Options of program export.
+struct ExportOptions {
+  ProgramFormat format = ProgramFormat::rapid;
+  Frame6 work_frame;               ///< spraypath's base frame in the robot's base frame (RAPID wobj, KRL $BASE, FANUC UFRAME)
+  Frame6 tool_frame;               ///< the gun tip (tool frame, z = spray) in the robot's flange frame (TCP)
+  double speed_mm_s = 0;           ///< spray speed, mm/s, >= 0 (0: each waypoint's speed, else the tool path's gun speed)
+  double travel_speed_mm_s = 500;  ///< approach, retract and moves between passes, mm/s, > 0
+  double zone_mm = 5;              ///< blending (RAPID zone, KRL C_DIS, UR blend radius; FANUC CNT100 when > 0, FINE at 0), mm, >= 0
+  std::string gun_output;          ///< gun signal: empty = doGun (RAPID), 1 ($OUT, DO[]), 0 (UR digital out)
+  double clearance_mm = 100;       ///< approach and retract distance back along the spray axis, mm, >= 0
+  std::optional<Frame6> home;      ///< home pose in the work frame; default: clearance + 300 mm above the path's centre, gun down
+  std::string name = "spraypath";  ///< program / module name ([A-Za-z][A-Za-z0-9_]*)
+  std::size_t max_targets = 0;     ///< targets per module (KRL, FANUC) before splitting; 0: the format's limit
+  void validate() const;           ///< throws Error(usage)
+};
+
+/// One motion of the program (what every writer writes, in order).
+struct Motion {
+  enum class Kind { joint, linear };
+  enum class Role { home, approach, path, retract };
+  Kind kind = Kind::linear;
+  Role role = Role::path;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< TCP in the work frame (spraypath base), mm
+  double speed_mm_s = 0;
+  bool gun = false;         ///< gun on during this motion
+  std::size_t pass = 0;     ///< pass index (home: the next pass)
+  std::size_t waypoint = 0; ///< waypoint index within the pass (path motions)
+};
+
+/// The motion list: home, then per pass approach → waypoints → retract, then home. The motion to
+/// waypoint i (i > 0) sprays when waypoint i − 1 does (`spray` is the segment that starts there).
+[[nodiscard]] std::vector<Motion> motionList(const ToolPath& path, double default_speed_mm_s, const ExportOptions& options);
+
+/// A written file: its name (the program name plus the format's extension) and its text.
+struct ProgramFile {
+  std::string name;
+  std::string text;
+};
+
+/// What export wrote.
+struct ExportResult {
+  std::vector<ProgramFile> files;   ///< main file first (KRL: .src then .dat; split modules after)
+  std::size_t motions = 0;          ///< motions in the program
+  std::size_t gun_switches = 0;     ///< gun on/off statements
+  std::size_t modules = 1;          ///< modules / sub-programs after splitting
+};
+
+/// Writes the program for `path` (default_speed_mm_s: the tool path's gun speed). Throws
+/// Error(usage) for bad options, Error(bad_input) for a path without waypoints. Deterministic.
+[[nodiscard]] ExportResult exportProgram(const ToolPath& path, double default_speed_mm_s, const ExportOptions& options = {});
+
+}  // namespace spraypath

@@ -1,0 +1,326 @@
+#pragma once
+// Readers for the robot programs spraypath writes, used only by the tests: each parses a file back
+// into the motions it commands (pose in spraypath's base frame, gun state, speed) and checks the
+// language's structure (blocks balanced, every target declared and used, speeds in range). They
+// share no code with the writers.
+#include <Eigen/Geometry>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace program_readers {
+
+struct Parsed {
+  char kind = 'L';  // 'J' joint, 'L' linear
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  bool gun = false;
+  double speed_mm_s = 0;
+  std::string target;
+};
+
+inline void require(bool ok, const std::string& what) {
+  if (!ok) throw std::runtime_error(what);
+}
+
+inline std::vector<std::string> linesOf(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string l;
+  while (std::getline(ss, l)) out.push_back(l);
+  return out;
+}
+
+inline double num(const std::string& s) { return std::stod(s); }
+constexpr double kDeg = std::numbers::pi / 180;
+
+// R = Rz(a)·Ry(b)·Rx(c), degrees (KUKA A, B, C; FANUC R, P, W).
+inline Eigen::Isometry3d zyx(double x, double y, double z, double a, double b, double c) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(x, y, z);
+  t.linear() = (Eigen::AngleAxisd(a * kDeg, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(b * kDeg, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(c * kDeg, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  return t;
+}
+
+inline Eigen::Isometry3d quatPose(double x, double y, double z, double w, double qx, double qy, double qz) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.translation() = Eigen::Vector3d(x, y, z);
+  t.linear() = Eigen::Quaterniond(w, qx, qy, qz).normalized().toRotationMatrix();
+  return t;
+}
+
+// ---- ABB RAPID -------------------------------------------------------------------------------
+inline std::vector<Parsed> readRapid(const std::string& text, std::size_t* declared_targets = nullptr) {
+  const auto lines = linesOf(text);
+  const std::string n = R"(([-+0-9.eE]+))";
+  const std::regex robtarget(R"(^\s*CONST robtarget (\w+):=\[\[)" + n + "," + n + "," + n + R"(\],\[)" + n + "," + n + "," + n +
+                             "," + n + R"(\],\[0,0,0,0\],\[9E\+09,9E\+09,9E\+09,9E\+09,9E\+09,9E\+09\]\];$)");
+  const std::regex speed(R"(^\s*CONST speeddata (\w+):=\[)" + n + R"(,500,5000,1000\];$)");
+  const std::regex move(R"(^\s*(MoveJ|MoveL|TriggL) (\w+),(\w+),(?:(tgGunOn|tgGunOff),)?(\w+),tSpray\\WObj:=wobjSpray;$)");
+  const std::regex proc(R"(^\s*PROC (\w+)\(\)$)");
+  const std::regex call(R"(^\s*(pass\d+);$)");
+  std::map<std::string, Eigen::Isometry3d> targets;
+  std::map<std::string, double> speeds;
+  std::map<std::string, std::vector<std::string>> procs;
+  std::string in_proc;
+  int modules = 0;
+  for (const auto& l : lines) {
+    require(l.size() <= 250, "RAPID line longer than 250 characters");
+    std::smatch m;
+    if (l.rfind("MODULE ", 0) == 0) ++modules;
+    else if (l == "ENDMODULE") --modules;
+    else if (std::regex_match(l, m, robtarget)) {
+      require(m[1].length() <= 32, "RAPID identifier longer than 32 characters");
+      require(!targets.count(m[1]), "robtarget declared twice: " + m[1].str());
+      targets[m[1]] = quatPose(num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]), num(m[7]), num(m[8]));
+    } else if (std::regex_match(l, m, speed)) {
+      speeds[m[1]] = num(m[2]);
+      require(num(m[2]) > 0 && num(m[2]) <= 7000, "RAPID TCP speed out of range");
+    } else if (std::regex_match(l, m, proc)) {
+      require(in_proc.empty(), "PROC inside PROC");
+      in_proc = m[1];
+      procs[in_proc];
+    } else if (l == "  ENDPROC") {
+      require(!in_proc.empty(), "ENDPROC without PROC");
+      in_proc.clear();
+    } else if (!in_proc.empty()) {
+      procs[in_proc].push_back(l);
+    }
+  }
+  require(modules == 0 && in_proc.empty(), "RAPID MODULE/PROC blocks not balanced");
+  require(procs.count("main"), "no PROC main");
+  std::vector<Parsed> out;
+  std::map<std::string, int> used;
+  bool gun = false;
+  std::vector<std::string> body;
+  for (const auto& l : procs["main"]) {
+    std::smatch m;
+    if (std::regex_match(l, m, call)) {
+      require(procs.count(m[1]), "call of an undeclared PROC " + m[1].str());
+      body.insert(body.end(), procs[m[1]].begin(), procs[m[1]].end());
+    } else {
+      body.push_back(l);
+    }
+  }
+  for (const auto& l : body) {
+    std::smatch m;
+    if (!std::regex_match(l, m, move)) continue;
+    require(targets.count(m[2]), "undeclared robtarget " + m[2].str());
+    require(speeds.count(m[3]), "undeclared speeddata " + m[3].str());
+    require(m[5] == "fine" || m[5] == "z50" || m[5] == "zSpray", "unknown zonedata " + m[5].str());
+    if (m[1] == "TriggL") {
+      require(m[4].matched, "TriggL without trigger");
+      gun = m[4] == "tgGunOn";
+    }
+    ++used[m[2]];
+    out.push_back({m[1] == "MoveJ" ? 'J' : 'L', targets[m[2]], gun, speeds[m[3]], m[2]});
+  }
+  for (const auto& [name, t] : targets) require(used.count(name), "robtarget declared but never used: " + name);
+  if (declared_targets) *declared_targets = targets.size();
+  return out;
+}
+
+// ---- KUKA KRL (.src/.dat files by name) ------------------------------------------------------
+inline std::vector<Parsed> readKrl(const std::map<std::string, std::string>& files, const std::string& main) {
+  const std::string n = R"(([-+0-9.eE]+))";
+  const std::regex pos(R"(^\s*DECL POS (\w+)=\{X )" + n + ",Y " + n + ",Z " + n + ",A " + n + ",B " + n + ",C " + n + R"(\}$)");
+  const std::regex motion(R"(^\s*(PTP|LIN) (\w+)( C_DIS| C_PTP)?$)");
+  const std::regex vel(R"(^\s*\$VEL\.CP=)" + n + "$");
+  const std::regex trig(R"(^\s*TRIGGER WHEN DISTANCE=0 DELAY=0 DO \$OUT\[(\d+)\]=(TRUE|FALSE)$)");
+  const std::regex call(R"(^\s*(\w+)\(\)$)");
+  std::map<std::string, Eigen::Isometry3d> points;
+  for (const auto& [name, text] : files) {
+    if (name.size() < 4 || name.substr(name.size() - 4) != ".dat") continue;
+    const auto lines = linesOf(text);
+    require(lines.size() >= 4 && lines[0] == "&ACCESS RVP" && lines[2].rfind("DEFDAT ", 0) == 0 && lines.back() == "ENDDAT",
+            "malformed .dat " + name);
+    for (const auto& l : lines) {
+      std::smatch m;
+      if (std::regex_match(l, m, pos)) {
+        require(m[1].length() <= 24, "KRL name longer than 24 characters");
+        points[m[1]] = zyx(num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]), num(m[7]));
+      }
+    }
+  }
+  std::vector<Parsed> out;
+  std::map<std::string, int> used;
+  bool gun = false, pending = false, pending_state = false;
+  double v = 0;
+  std::function<void(const std::string&)> run = [&](const std::string& file) {
+    require(files.count(file), "missing module " + file);
+    const auto lines = linesOf(files.at(file));
+    require(lines.size() >= 4 && lines[2].rfind("DEF ", 0) == 0 && lines.back() == "END", "malformed .src " + file);
+    for (std::size_t i = 3; i + 1 < lines.size(); ++i) {
+      const auto& l = lines[i];
+      std::smatch m;
+      if (std::regex_match(l, m, vel)) {
+        v = num(m[1]) * 1000;
+        require(v > 0 && v <= 3000, "$VEL.CP out of range");
+      } else if (std::regex_match(l, m, trig)) {
+        pending = true, pending_state = m[2] == "TRUE";
+      } else if (std::regex_match(l, m, motion)) {
+        require(points.count(m[2]), "undeclared position " + m[2].str());
+        if (pending) gun = pending_state, pending = false;
+        ++used[m[2]];
+        out.push_back({m[1] == "PTP" ? 'J' : 'L', points[m[2]], gun, v, m[2]});
+      } else if (std::regex_match(l, m, call) && l.find('$') == std::string::npos) {
+        run(m[1].str() + ".src");
+      }
+    }
+  };
+  run(main);
+  for (const auto& [name, p] : points) require(used.count(name), "position declared but never used: " + name);
+  return out;
+}
+
+// ---- FANUC LS (files by name) ------------------------------------------------------------------
+inline std::vector<Parsed> readFanuc(const std::map<std::string, std::string>& files, const std::string& main) {
+  const std::string n = R"(\s*([-+0-9.eE]+))";
+  const std::regex head(R"(^\s*\d+:(.*)$)");
+  const std::regex motion(R"(^(J|L) P\[(\d+)\] (\d+)(%|mm/sec) (FINE|CNT100)\s*;$)");
+  const std::regex dout(R"(^\s*DO\[(\d+)\]=(ON|OFF) ;$)");
+  const std::regex call(R"(^\s*CALL (\w+) ;$)");
+  const std::regex xyz(R"(^\s*X =)" + n + R"( mm,\s*Y =)" + n + R"( mm,\s*Z =)" + n + " mm,$");
+  const std::regex wpr(R"(^\s*W =)" + n + R"( deg,\s*P =)" + n + R"( deg,\s*R =)" + n + " deg$");
+  std::vector<Parsed> out;
+  bool gun = false;
+  std::function<void(const std::string&)> run = [&](const std::string& file) {
+    require(files.count(file), "missing program " + file);
+    const auto lines = linesOf(files.at(file));
+    std::size_t at_mn = 0, at_pos = 0;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      if (lines[i] == "/MN") at_mn = i;
+      if (lines[i] == "/POS") at_pos = i;
+    }
+    require(lines.front().rfind("/PROG  ", 0) == 0 && lines[1] == "/ATTR" && at_mn > 1 && at_pos > at_mn && lines.back() == "/END",
+            "sections /PROG /ATTR /MN /POS /END missing or out of order in " + file);
+    const std::string name = lines.front().substr(7);
+    require(file == name + ".ls" && name.size() <= 36, "program name and file differ: " + file);
+    std::map<int, Eigen::Isometry3d> positions;
+    for (std::size_t i = at_pos + 1; i + 1 < lines.size(); ++i) {
+      std::smatch a, b;
+      if (lines[i].rfind("P[", 0) == 0) {
+        const int k = std::stoi(lines[i].substr(2));
+        require(i + 5 < lines.size() && std::regex_match(lines[i + 3], a, xyz) && std::regex_match(lines[i + 4], b, wpr) &&
+                    lines[i + 5] == "};",
+                "malformed position P[" + std::to_string(k) + "] in " + file);
+        require(!positions.count(k), "position declared twice");
+        positions[k] = zyx(num(a[1]), num(a[2]), num(a[3]), num(b[3]), num(b[2]), num(b[1]));
+      }
+    }
+    std::map<int, int> used;
+    std::size_t count = 0;
+    for (std::size_t i = at_mn + 1; i < at_pos; ++i) {
+      std::smatch h, m;
+      require(std::regex_match(lines[i], h, head), "line without a number in /MN of " + file);
+      ++count;
+      const std::string body = h[1];
+      if (std::regex_match(body, m, motion)) {
+        const int k = std::stoi(m[2]);
+        require(positions.count(k), "P[" + std::to_string(k) + "] used but not in /POS");
+        ++used[k];
+        const double v = std::stod(m[3]);
+        require(m[1] == "J" ? (v > 0 && v <= 100) : (v >= 1 && v <= 2000), "speed out of range");
+        out.push_back({m[1] == "J" ? 'J' : 'L', positions[k], gun, m[1] == "J" ? 0 : v, file + ":" + m[2].str()});
+      } else if (std::regex_match(body, m, dout)) {
+        gun = m[2] == "ON";
+      } else if (std::regex_match(body, m, call)) {
+        run(m[1].str() + ".ls");
+      }
+    }
+    require(used.size() == positions.size(), "a /POS entry is never used in " + file);
+    bool counted = false;
+    for (const auto& l : lines)
+      if (l.rfind("LINE_COUNT", 0) == 0) counted = std::stoul(l.substr(l.find('=') + 1)) == count;
+    require(counted, "LINE_COUNT differs from the /MN lines in " + file);
+  };
+  run(main);
+  return out;
+}
+
+// ---- URScript (poses in the robot base: `work` is undone) --------------------------------------
+inline std::vector<Parsed> readUr(const std::string& text, const Eigen::Isometry3d& work) {
+  const std::string n = R"(([-+0-9.eE]+))";
+  const std::regex movej(R"(^  movej\(p\[)" + n + "," + n + "," + n + "," + n + "," + n + "," + n + R"(\], a=1\.4, v=1\.05\)$)");
+  const std::regex movel(R"(^  movel\(p\[)" + n + "," + n + "," + n + "," + n + "," + n + "," + n + R"(\], a=1\.2, v=)" + n +
+                         ", r=" + n + R"(\)$)");
+  const std::regex dout(R"(^  set_digital_out\((\d+), (True|False)\)$)");
+  const auto lines = linesOf(text);
+  require(lines.front().rfind("def ", 0) == 0 && lines[lines.size() - 2] == "end", "def/end not balanced");
+  std::vector<Parsed> out;
+  std::vector<double> blends;
+  bool gun = false;
+  auto pose = [&](const std::smatch& m) {
+    const Eigen::Vector3d rv(num(m[4]), num(m[5]), num(m[6]));
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.translation() = Eigen::Vector3d(num(m[1]), num(m[2]), num(m[3])) * 1000;
+    if (rv.norm() > 0) t.linear() = Eigen::AngleAxisd(rv.norm(), rv.normalized()).toRotationMatrix();
+    return work.inverse() * t;
+  };
+  for (const auto& l : lines) {
+    std::smatch m;
+    if (std::regex_match(l, m, movej)) out.push_back({'J', pose(m), gun, 0, ""}), blends.push_back(0);
+    else if (std::regex_match(l, m, movel)) {
+      require(num(m[7]) > 0 && num(m[7]) <= 3, "movel speed out of range");
+      out.push_back({'L', pose(m), gun, num(m[7]) * 1000, ""});
+      blends.push_back(num(m[8]) * 1000);
+    } else if (std::regex_match(l, m, dout)) gun = m[2] == "True";
+  }
+  // A blend radius may not exceed half of either adjacent move (the controller stops otherwise).
+  for (std::size_t k = 1; k + 1 < out.size(); ++k) {
+    const double before = (out[k].pose.translation() - out[k - 1].pose.translation()).norm();
+    const double after = (out[k + 1].pose.translation() - out[k].pose.translation()).norm();
+    require(blends[k] <= 0.5 * std::min(before, after) + 1e-6, "blend radius larger than half a move");
+  }
+  return out;
+}
+
+// ---- ROS-style YAML poses (robot base: `work` undone); the path motions only -------------------
+inline std::vector<Parsed> readYaml(const std::string& text, const Eigen::Isometry3d& work, std::size_t* passes = nullptr) {
+  const std::string n = R"(([-+0-9.eE]+))";
+  const std::regex pose(R"(^      - \{position: \[)" + n + ", " + n + ", " + n + R"(\], orientation: \[)" + n + ", " + n + ", " + n +
+                        ", " + n + R"(\], spray: (true|false), speed: )" + n + R"(\}$)");
+  std::vector<Parsed> out;
+  std::size_t count = 0;
+  bool prev_spray = false;
+  double prev_speed = 0;
+  for (const auto& l : linesOf(text)) {
+    std::smatch m;
+    if (l.rfind("  - index: ", 0) == 0) ++count, prev_spray = false, prev_speed = 0;
+    if (!std::regex_match(l, m, pose)) continue;
+    Eigen::Isometry3d t = quatPose(num(m[1]) * 1000, num(m[2]) * 1000, num(m[3]) * 1000, num(m[7]), num(m[4]), num(m[5]), num(m[6]));
+    out.push_back({'L', work.inverse() * t, prev_spray, prev_speed * 1000, ""});
+    prev_spray = m[8] == "true";
+    prev_speed = num(m[9]);
+  }
+  if (passes) *passes = count;
+  return out;
+}
+
+// ---- pose CSV (robot base) ---------------------------------------------------------------------
+inline std::vector<Parsed> readCsv(const std::string& text, const Eigen::Isometry3d& work) {
+  std::vector<Parsed> out;
+  const auto lines = linesOf(text);
+  require(lines.front() == "motion,kind,role,pass,waypoint,x_mm,y_mm,z_mm,qw,qx,qy,qz,a_deg,b_deg,c_deg,speed_mm_s,gun",
+          "CSV header");
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    std::vector<std::string> f;
+    std::stringstream ss(lines[i]);
+    std::string c;
+    while (std::getline(ss, c, ',')) f.push_back(c);
+    require(f.size() == 17, "CSV row with the wrong number of fields");
+    const Eigen::Isometry3d q = quatPose(num(f[5]), num(f[6]), num(f[7]), num(f[8]), num(f[9]), num(f[10]), num(f[11]));
+    const Eigen::Isometry3d e = zyx(num(f[5]), num(f[6]), num(f[7]), num(f[12]), num(f[13]), num(f[14]));
+    require((q.linear() - e.linear()).norm() < 1e-6, "CSV quaternion and A, B, C disagree");
+    out.push_back({f[1] == "joint" ? 'J' : 'L', work.inverse() * q, f[16] == "1", num(f[15]), f[2]});
+  }
+  return out;
+}
+
+}  // namespace program_readers

@@ -1,0 +1,213 @@
+// Robot programs: every format parsed back by an independent reader (tests/program_readers.hpp)
+// gives every pose of the tool path within 1e-6 mm and 1e-6 rad, the gun switched exactly where
+// the tool path's spray flags say, approach and retract at the clearance, and a well-formed program.
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "program_readers.hpp"
+#include "spraypath/error.hpp"
+#include "spraypath/export.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+namespace pr = program_readers;
+
+namespace {
+const sp::PlanResult& planned(const std::string& part, double pitch = 2) {
+  static std::map<std::pair<std::string, double>, sp::PlanResult> cache;
+  auto it = cache.find({part, pitch});
+  if (it == cache.end()) {
+    sp::ScannerOptions so;
+    so.yaw_deg = 25, so.noise_mm = 0.1, so.x_pitch_mm = so.frame_pitch_mm = pitch;
+    it = cache.emplace(std::make_pair(part, pitch), sp::plan(sp::synthesize(sp::makePart(part), so).cloud)).first;
+  }
+  return it->second;
+}
+
+// What the program must do, from the tool path alone.
+struct Expected {
+  char kind;
+  Eigen::Isometry3d pose;
+  bool gun;
+  double speed;
+  bool path;  // a waypoint (not home, approach or retract)
+};
+std::vector<Expected> expected(const sp::ToolPath& path, double default_speed, const sp::ExportOptions& o) {
+  auto pose = [](const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = q.toRotationMatrix();
+    t.translation() = p;
+    return t;
+  };
+  std::vector<Expected> e;
+  const Eigen::Isometry3d home = o.home->isometry();
+  e.push_back({'J', home, false, o.travel_speed_mm_s, false});
+  for (const auto& pass : path.passes) {
+    const auto& w = pass.waypoints;
+    e.push_back({'J', pose(w.front().position - o.clearance_mm * w.front().sprayDirection(), w.front().orientation), false,
+                 o.travel_speed_mm_s, false});
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      const double v = i == 0 ? o.travel_speed_mm_s : (w[i - 1].speed_mm_s > 0 ? w[i - 1].speed_mm_s : default_speed);
+      e.push_back({'L', pose(w[i].position, w[i].orientation), i > 0 && w[i - 1].spray, v, true});
+    }
+    e.push_back({'L', pose(w.back().position - o.clearance_mm * w.back().sprayDirection(), w.back().orientation), false,
+                 o.travel_speed_mm_s, false});
+  }
+  e.push_back({'J', home, false, o.travel_speed_mm_s, false});
+  return e;
+}
+
+sp::ExportOptions options(sp::ProgramFormat f) {
+  sp::ExportOptions o;
+  o.format = f;
+  o.work_frame = {1200, -350, 420, 3, -2, 90};
+  o.tool_frame = {0, 12, 210, 0, 30, 0};
+  o.home = sp::Frame6{0, 400, 900, 180, 0, 0};
+  o.clearance_mm = 80;
+  o.zone_mm = 3;
+  return o;
+}
+
+void expectSame(const std::vector<pr::Parsed>& got, const std::vector<Expected>& want, bool speeds, double speed_tol,
+                const std::string& what) {
+  ASSERT_EQ(got.size(), want.size()) << what;
+  std::size_t switches_got = 0, switches_want = 0;
+  for (std::size_t k = 0; k < got.size(); ++k) {
+    SCOPED_TRACE(what + " motion " + std::to_string(k));
+    EXPECT_EQ(got[k].kind, want[k].kind);
+    EXPECT_LE((got[k].pose.translation() - want[k].pose.translation()).cwiseAbs().maxCoeff(), 1e-6);
+    EXPECT_LE(Eigen::AngleAxisd(got[k].pose.linear().transpose() * want[k].pose.linear()).angle(), 1e-6);
+    EXPECT_EQ(got[k].gun, want[k].gun);
+    if (speeds && want[k].kind == 'L') {
+      EXPECT_NEAR(got[k].speed_mm_s, want[k].speed, speed_tol);
+    }
+    if (k) switches_got += got[k].gun != got[k - 1].gun, switches_want += want[k].gun != want[k - 1].gun;
+  }
+  EXPECT_EQ(switches_got, switches_want) << what;
+}
+
+std::map<std::string, std::string> byName(const sp::ExportResult& r) {
+  std::map<std::string, std::string> m;
+  for (const auto& f : r.files) m[f.name] = f.text;
+  return m;
+}
+}  // namespace
+
+class EveryFormat : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EveryFormat, RoundTripsEveryPoseAndGunSwitch) {
+  const auto& plan = planned(GetParam());
+  for (const auto f : {sp::ProgramFormat::rapid, sp::ProgramFormat::krl, sp::ProgramFormat::urscript,
+                       sp::ProgramFormat::fanuc_ls, sp::ProgramFormat::poses_yaml, sp::ProgramFormat::csv}) {
+    const std::string what = GetParam() + " " + std::string(sp::toString(f));
+    SCOPED_TRACE(what);
+    const sp::ExportOptions o = options(f);
+    const sp::ExportResult r = sp::exportProgram(plan.path, plan.gun_speed_mm_s, o);
+    const auto want = expected(plan.path, plan.gun_speed_mm_s, o);
+    const Eigen::Isometry3d work = o.work_frame.isometry();
+    std::vector<pr::Parsed> got;
+    try {
+      switch (f) {
+        case sp::ProgramFormat::rapid: got = pr::readRapid(r.files.at(0).text); break;
+        case sp::ProgramFormat::krl: got = pr::readKrl(byName(r), "spraypath.src"); break;
+        case sp::ProgramFormat::urscript: got = pr::readUr(r.files.at(0).text, work); break;
+        case sp::ProgramFormat::fanuc_ls: got = pr::readFanuc(byName(r), "SPRAYPATH.ls"); break;
+        case sp::ProgramFormat::poses_yaml: got = pr::readYaml(r.files.at(0).text, work); break;
+        case sp::ProgramFormat::csv: got = pr::readCsv(r.files.at(0).text, work); break;
+      }
+    } catch (const std::exception& e) {
+      FAIL() << what << ": " << e.what();
+    }
+    if (f == sp::ProgramFormat::poses_yaml) {  // the waypoints only, one array per pass
+      std::vector<Expected> path_only;
+      for (std::size_t k = 0; k < want.size(); ++k)
+        if (want[k].path) {
+          path_only.push_back(want[k]);
+          if (!want[k - 1].path) path_only.back().speed = 0;  // a pass's first pose: no move of the pass leads there
+        }
+      expectSame(got, path_only, true, 1e-6, what);
+      continue;
+    }
+    expectSame(got, want, true, f == sp::ProgramFormat::fanuc_ls ? 0.5 : 1e-6, what);
+    EXPECT_EQ(r.motions, want.size());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Parts, EveryFormat, ::testing::Values("door", "holes"));
+
+TEST(Export, LongProgramsAreSplitIntoModules) {
+  const auto& plan = planned("holes");
+  for (const auto f : {sp::ProgramFormat::krl, sp::ProgramFormat::fanuc_ls}) {
+    sp::ExportOptions o = options(f);
+    o.max_targets = 150;
+    const sp::ExportResult r = sp::exportProgram(plan.path, plan.gun_speed_mm_s, o);
+    EXPECT_GT(r.modules, 3u) << sp::toString(f);
+    const auto want = expected(plan.path, plan.gun_speed_mm_s, o);
+    const auto got = f == sp::ProgramFormat::krl ? pr::readKrl(byName(r), "spraypath.src") : pr::readFanuc(byName(r), "SPRAYPATH.ls");
+    expectSame(got, want, true, f == sp::ProgramFormat::fanuc_ls ? 0.5 : 1e-6, std::string(sp::toString(f)));
+  }
+}
+
+TEST(Export, RapidForA1200kPointDoorPlanIsWellFormed) {
+  const auto& plan = planned("door", 0.5);
+  sp::ExportOptions o = options(sp::ProgramFormat::rapid);
+  const sp::ExportResult r = sp::exportProgram(plan.path, plan.gun_speed_mm_s, o);
+  std::size_t targets = 0;
+  const auto got = pr::readRapid(r.files.at(0).text, &targets);
+  EXPECT_EQ(got.size(), expected(plan.path, plan.gun_speed_mm_s, o).size());
+  EXPECT_EQ(targets, got.size() - 1);  // home is one target for both home moves
+  RecordProperty("rapid_bytes", std::to_string(r.files.at(0).text.size()));
+}
+
+TEST(Export, DefaultHomeIsAboveThePathGunDown) {
+  const auto& plan = planned("door");
+  sp::ExportOptions o;
+  const auto m = sp::motionList(plan.path, plan.gun_speed_mm_s, o);
+  double top = -1e9;
+  for (const auto& p : plan.path.passes)
+    for (const auto& w : p.waypoints) top = std::max(top, w.position.z());
+  EXPECT_NEAR(m.front().pose.translation().z(), top + o.clearance_mm + 300, 1e-9);
+  EXPECT_LE((m.front().pose.linear() * Eigen::Vector3d::UnitZ() + Eigen::Vector3d::UnitZ()).norm(), 1e-12);
+  EXPECT_EQ(m.back().role, sp::Motion::Role::home);
+}
+
+TEST(Export, SpeedOverrideAndZeroZone) {
+  const auto& plan = planned("door");
+  sp::ExportOptions o = options(sp::ProgramFormat::krl);
+  o.speed_mm_s = 450;
+  o.zone_mm = 0;
+  const sp::ExportResult r = sp::exportProgram(plan.path, plan.gun_speed_mm_s, o);
+  for (const auto& p : pr::readKrl(byName(r), "spraypath.src"))
+    if (p.gun) {
+      EXPECT_NEAR(p.speed_mm_s, 450, 1e-9);
+    }
+  EXPECT_EQ(r.files[2].text.find("C_DIS"), std::string::npos);  // exact stops everywhere
+}
+
+TEST(Export, Frame6RoundTripAndGimbalLock) {
+  for (const sp::Frame6 f : {sp::Frame6{1, 2, 3, 10, 20, 30}, sp::Frame6{-5, 0, 7, -170, 80, 179}, sp::Frame6{0, 0, 0, 0, 90, 40}}) {
+    const Eigen::Isometry3d t = f.isometry();
+    const Eigen::Isometry3d back = sp::Frame6::fromIsometry(t).isometry();
+    EXPECT_LE((t.matrix() - back.matrix()).norm(), 1e-9);
+  }
+  EXPECT_NEAR(sp::Frame6::fromIsometry(sp::Frame6{0, 0, 0, 0, 90, 40}.isometry()).ry, 90, 1e-9);
+}
+
+TEST(Export, NamesAndErrors) {
+  EXPECT_EQ(sp::parseProgramFormat("fanuc-ls"), sp::ProgramFormat::fanuc_ls);
+  EXPECT_FALSE(sp::parseProgramFormat("gcode"));
+  const auto& plan = planned("door");
+  sp::ExportOptions o;
+  o.name = "9lives";
+  EXPECT_THROW((void)sp::exportProgram(plan.path, 300, o), sp::Error);
+  o = {};
+  o.format = sp::ProgramFormat::krl;
+  o.gun_output = "doGun";  // KRL needs an output number
+  EXPECT_THROW((void)sp::exportProgram(plan.path, 300, o), sp::Error);
+  o = {};
+  o.zone_mm = -1;
+  EXPECT_THROW((void)sp::exportProgram(plan.path, 300, o), sp::Error);
+  EXPECT_THROW((void)sp::exportProgram(sp::ToolPath{}, 300, sp::ExportOptions{}), sp::Error);
+}
