@@ -32,6 +32,28 @@ find_package(PNG REQUIRED)
 find_library(LZF_LIBRARY NAMES lzf REQUIRED)
 find_path(LZF_INCLUDE_DIR NAMES liblzf/lzf.h REQUIRED)
 
+# The HTML report bundles three.js from the npm package `three` (report/package-lock.json pins it);
+# scripts/setup.sh runs `npm ci` in report/, and so does configuring when node_modules is missing.
+set(SPRAYPATH_THREE_DIR ${PROJECT_SOURCE_DIR}/report/node_modules/three)
+if(NOT EXISTS ${SPRAYPATH_THREE_DIR}/build/three.module.min.js)
+  find_program(SPRAYPATH_NPM npm)
+  if(SPRAYPATH_NPM)
+    execute_process(COMMAND ${SPRAYPATH_NPM} ci --no-audit --no-fund WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/report)
+  endif()
+  if(NOT EXISTS ${SPRAYPATH_THREE_DIR}/build/three.module.min.js)
+    message(FATAL_ERROR "three.js for the HTML report is missing: run 'npm ci' in ${PROJECT_SOURCE_DIR}/report "
+                        "(bash scripts/setup.sh installs Node.js and does it)")
+  endif()
+endif()
+file(READ ${SPRAYPATH_THREE_DIR}/package.json SPRAYPATH_THREE_PACKAGE)
+string(JSON SPRAYPATH_THREE_VERSION GET "${SPRAYPATH_THREE_PACKAGE}" version)
+file(WRITE ${PROJECT_BINARY_DIR}/generated/three_version.txt "${SPRAYPATH_THREE_VERSION}")
+include(cmake/EmbedFiles.cmake)
+spraypath_embed(${PROJECT_BINARY_DIR}/generated/report_assets.cpp
+  reportPage ${PROJECT_SOURCE_DIR}/report/page.html
+  threeJs ${SPRAYPATH_THREE_DIR}/build/three.module.min.js
+  threeVersion ${PROJECT_BINARY_DIR}/generated/three_version.txt)
+
 # Warnings and sanitizers as an interface target, never as global flags.
 add_library(spraypath_build_flags INTERFACE)
 target_compile_options(spraypath_build_flags INTERFACE -Wall -Wextra -Wpedantic)
@@ -66,7 +88,9 @@ add_library(spraypath
   src/spacing.cpp
   src/coating.cpp
   src/heatmap.cpp
-  src/export.cpp)
+  src/export.cpp
+  src/report.cpp
+  ${PROJECT_BINARY_DIR}/generated/report_assets.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

@@ -1,4 +1,4 @@
-// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export.
+// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export, report.
 // Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure.
 #include <fmt/format.h>
 #include <omp.h>
@@ -12,6 +12,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/export.hpp"
 #include "spraypath/heatmap.hpp"
+#include "spraypath/report.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/scan.hpp"
@@ -414,6 +415,61 @@ void runExport(const ExportCommandArgs& a) {
   if (!a.quiet) printStages(stages);
 }
 
+// ---- report -------------------------------------------------------------------------------------
+void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
+                 const std::string& parameters, const std::string& coating, const std::string& source,
+                 std::size_t max_points, const std::string& output, std::vector<sp::StageReport>& stages) {
+  const auto t0 = Clock::now();
+  sp::ReportOptions ro;
+  if (max_points) ro.max_points = max_points;
+  ro.title = "spraypath: " + fs::path(source).filename().string();
+  const std::string html = sp::reportHtml(cloud, thickness, path, {parameters, coating, source}, ro);
+  sp::writeFileAtomic(output, html);
+  stages.push_back({"report", msSince(t0), cloud.size(), std::min(cloud.size(), ro.max_points),
+                    fmt::format("{} ({:.1f} MB)", output, static_cast<double>(html.size()) / 1e6)});
+}
+
+struct ReportArgs {
+  std::string input, toolpath, thickness, output, units = "mm";
+  std::size_t max_points = 0;
+  bool quiet = false;
+  CLI::App* cmd = nullptr;
+};
+
+void runReport(const ReportArgs& a) {
+  std::vector<sp::StageReport> stages;
+  auto t0 = Clock::now();
+  const std::string text = sp::readAll(a.toolpath);
+  const sp::ToolPathDocument doc = sp::parseToolPath(text, a.toolpath);
+  const auto j = nlohmann::json::parse(text);
+  const std::string parameters = j.contains("parameters") ? j["parameters"].dump() : "{}";
+  std::string coating = j.contains("coating") ? j["coating"].dump() : "";
+  sp::PointCloud cloud;
+  std::vector<float> thickness;
+  if (!a.thickness.empty()) {  // the coated cloud itself, with its thickness property
+    auto t = sp::readFile(a.thickness);
+    const auto f = std::find_if(t.cloud.scalars.begin(), t.cloud.scalars.end(), [](const auto& s) { return s.name == "thickness"; });
+    if (f == t.cloud.scalars.end())
+      throw sp::Error(sp::ErrorKind::bad_input, fmt::format("{}: no 'thickness' property (write it with spraypath simulate -o)", a.thickness));
+    thickness = f->values;
+    cloud = std::move(t.cloud);
+  } else {
+    const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
+    const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
+    const auto& pre = doc.options.preprocess;
+    const bool any_pre = pre.background.mode != sp::BackgroundMode::none || pre.crop || pre.voxel_mm > 0 || pre.sor ||
+                         pre.radius.radius_mm > 0;
+    cloud = any_pre ? sp::preprocess(in.cloud, pre).cloud : in.cloud;
+  }
+  sp::ToolPath path = doc.path;
+  stages.push_back({"read", msSince(t0), cloud.size(), cloud.size(), a.toolpath});
+  writeReport(cloud, thickness, path, parameters, coating, a.input, a.max_points, a.output, stages);
+  if (!a.quiet) {
+    printStages(stages);
+    fmt::print("report: {}\n", a.output);
+  }
+}
+
 // ---- plan -------------------------------------------------------------------------------------
 struct PlanArgs {
   std::string input, output, csv, config, units = "mm";
@@ -426,7 +482,7 @@ struct PlanArgs {
   bool sor = false, quiet = false, print_config = false, simulate = false, occlusion = false;
   SprayArgs spray;
   ExportArgs program;
-  std::string program_out;
+  std::string program_out, report;
   CLI::App* cmd = nullptr;
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
@@ -522,6 +578,11 @@ void runPlan(const PlanArgs& a) {
   if (!a.program.format.empty() || !a.program_out.empty()) {
     if (a.program.format.empty() || a.program_out.empty()) usageError("--export FORMAT and --program FILE go together");
     writeProgram(r.path, r.gun_speed_mm_s, a.program, a.program_out, r.path.stages, a.quiet);
+  }
+  if (!a.report.empty()) {
+    const auto j = nlohmann::json::parse(doc);
+    writeReport(r.coating ? r.coated_cloud : in.cloud, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path,
+                j["parameters"].dump(), r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
   }
   if (!a.quiet) {
     printStages(r.path.stages);
@@ -701,7 +762,19 @@ int main(int argc, char** argv) {
   c_plan->add_option("--edge-hole-offset", pl.hole_offset, "move the edge paths round holes into the hole (+), mm (default 0)");
   addExportOptions(c_plan, pl.program, "--export");
   c_plan->add_option("--program", pl.program_out, "with --export: the robot program file");
+  c_plan->add_option("--report", pl.report, "write the self-contained HTML report (3-D view, stages, figures)");
   c_plan->add_flag("-q,--quiet", pl.quiet, "print nothing but warnings and errors");
+
+  ReportArgs rp;
+  auto* c_rep = app.add_subcommand("report", "write a self-contained HTML report: 3-D view of scan and passes, stages, parameters, film");
+  rp.cmd = c_rep;
+  c_rep->add_option("input", rp.input, "the scan the path was planned for")->required();
+  c_rep->add_option("toolpath", rp.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
+  c_rep->add_option("-o,--output", rp.output, "the HTML file")->required();
+  c_rep->add_option("--thickness", rp.thickness, "cloud with a thickness property from spraypath simulate -o: colours the part");
+  c_rep->add_option("--max-points", rp.max_points, "points shown, after voxel decimation (default 200000)");
+  c_rep->add_option("--input-units", rp.units, "units of the input: mm or m (default: the tool path's)")->check(CLI::IsMember({"mm", "m"}));
+  c_rep->add_flag("-q,--quiet", rp.quiet, "print nothing but warnings and errors");
 
   ExportCommandArgs ex;
   auto* c_exp = app.add_subcommand("export", "write a robot program (RAPID, KRL, URScript, FANUC LS, poses YAML, CSV) for a tool path");
@@ -766,6 +839,7 @@ int main(int argc, char** argv) {
     else if (c_plan->parsed()) runPlan(pl);
     else if (c_sim->parsed()) runSimulate(sm);
     else if (c_exp->parsed()) runExport(ex);
+    else if (c_rep->parsed()) runReport(rp);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages spraypath builds with, skipping those already present.
+# Installs the Debian 12 packages spraypath builds with, skipping those already present, and
+# three.js for the HTML report from the npm registry (report/package-lock.json pins it).
+# --browser also installs Debian's chromium, which the report's browser test drives headless.
 set -euo pipefail
+cd "$(dirname "$0")/.."
 packages=(cmake make g++ pkg-config libeigen3-dev libnanoflann-dev libcli11-dev nlohmann-json3-dev libfmt-dev
           liblzf-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev)
+command -v npm >/dev/null || packages+=(nodejs npm)
+[ "${1:-}" = "--browser" ] && packages+=(chromium)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -14,4 +19,8 @@ if ((${#missing[@]})); then
   [ "$(id -u)" -eq 0 ] || SUDO=sudo
   $SUDO apt-get update -qq
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+if [ ! -f report/node_modules/three/build/three.module.min.js ]; then
+  echo "setup: npm ci (three.js for the report)"
+  (cd report && npm ci --no-audit --no-fund --loglevel=error)
 fi
