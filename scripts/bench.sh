@@ -25,6 +25,11 @@ for pitch in 1 0.5; do
   echo "e2e simulate, door at $pitch mm pitch, full path (tool path and scan read, film, figures): $(timeit $B simulate "$tmp/part_$pitch.ply" "$tmp/plan.json" -q) ms"
   $B simulate "$tmp/part_$pitch.ply" "$tmp/plan.json" | grep -E '^(coating|film thickness|surface|interior)' | sed 's/^/  simulate (one run): /'
   echo "e2e plan --path-interval auto --simulate, door at $pitch mm pitch: $(timeit $B plan "$tmp/part_$pitch.ply" --path-interval auto --simulate -q -o "$tmp/auto.json") ms"
+  for f in rapid krl urscript fanuc-ls poses-yaml csv; do
+    echo "e2e export --format $f, door at $pitch mm pitch: $(timeit $B export "$tmp/plan.json" --format $f -q -o "$tmp/prog_$f") ms"
+  done
+  $B simulate "$tmp/part_$pitch.ply" "$tmp/plan.json" -q -o "$tmp/film.ply"
+  echo "e2e report --thickness, door at $pitch mm pitch: $(timeit $B report "$tmp/part_$pitch.ply" "$tmp/plan.json" --thickness "$tmp/film.ply" -q -o "$tmp/report.html") ms, $(stat -c %s "$tmp/report.html") bytes"
   $B synth door --yaw 30 --noise 0.1 --background --pitch "$pitch" -o "$tmp/door_$pitch.ply" >/dev/null
   n=$($B info "$tmp/door_$pitch.ply" | awk '/^points/ {print $2}')
   echo "e2e preprocess --background auto, door at $pitch mm pitch ($n points): $(timeit $B preprocess "$tmp/door_$pitch.ply" -o "$tmp/clean.ply" --background auto) ms"

@@ -211,8 +211,7 @@ ExportResult writeRapid(const std::vector<Motion>& m, const ExportOptions& o) {
     if (mo.gun != on) {
       procs += fmt::format("    TriggL {},{},{},{},tSpray\\WObj:=wobjSpray;\n", target, v, mo.gun ? "tgGunOn" : "tgGunOff", zone);
       on = mo.gun;
-      ++r.gun_switches;
-    } else {
+          } else {
       procs += fmt::format("    {} {},{},{},tSpray\\WObj:=wobjSpray;\n", move, target, v, zone);
     }
   }
@@ -252,7 +251,7 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ExportOptions& o) {
   std::vector<ProgramFile> subs;
   std::string calls;
   for (std::size_t s = 0; s < parts.size(); ++s) {
-    const std::string name = parts.size() == 1 ? o.name + "_1" : fmt::format("{}_{}", o.name, s + 1);
+    const std::string name = fmt::format("{}_{}", o.name, s + 1);
     std::string src = header("DEF", name + "()"), dat = header("DEFDAT", name + " PUBLIC");
     for (std::size_t k = parts[s].first; k < parts[s].second; ++k) {
       const Motion& mo = m[k];
@@ -265,8 +264,7 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ExportOptions& o) {
       if (mo.gun != on) {
         src += fmt::format("  TRIGGER WHEN DISTANCE=0 DELAY=0 DO $OUT[{}]={}\n", out, mo.gun ? "TRUE" : "FALSE");
         on = mo.gun;
-        ++r.gun_switches;
-      }
+              }
       const bool last = k + 1 == parts[s].second;
       src += fmt::format("  {} {}{}\n", mo.kind == Motion::Kind::joint ? "PTP" : "LIN", target,
                          o.zone_mm > 0 && !last ? (mo.kind == Motion::Kind::joint ? " C_PTP" : " C_DIS") : "");
@@ -326,7 +324,7 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
   };
   bool on = false;
   std::vector<std::string> main_lines{"  UFRAME_NUM=1 ;", "  UTOOL_NUM=1 ;", fmt::format("  DO[{}]=OFF ;", out),
-                                      fmt::format("J P[1] 100% FINE    ;")};
+                                      "J P[1] 100% FINE    ;"};
   std::vector<ProgramFile> subs;
   const std::string base = upper(o.name);
   for (std::size_t s = 0; s < parts.size(); ++s) {
@@ -341,8 +339,7 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
       if (mo.gun != on) {
         lines.push_back(fmt::format("  DO[{}]={} ;", out, mo.gun ? "ON" : "OFF"));
         on = mo.gun;
-        ++r.gun_switches;
-      }
+              }
       const bool last = k + 1 == parts[s].second;
       if (mo.kind == Motion::Kind::joint) lines.push_back(fmt::format("J P[{}] 100% {}    ;", n, last ? "FINE" : term));
       else lines.push_back(fmt::format("L P[{}] {:.0f}mm/sec {}    ;", n, std::max(1.0, std::round(mo.speed_mm_s)), last ? "FINE" : term));
@@ -353,7 +350,6 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
   main_lines.push_back("J P[1] 100% FINE    ;");
   r.files.push_back({base + ".ls", program(base, main_lines, pos(1, m.front().pose), "spraypath")});
   for (auto& f : subs) r.files.push_back(std::move(f));
-  (void)m;
   return r;
 }
 
@@ -388,8 +384,7 @@ ExportResult writeUr(const std::vector<Motion>& m, const ExportOptions& o) {
     if (mo.gun != on) {
       s += fmt::format("  set_digital_out({}, {})\n", out, mo.gun ? "True" : "False");
       on = mo.gun;
-      ++r.gun_switches;
-    }
+          }
     double blend = 0;
     if (k + 1 < m.size() && k > 0 && o.zone_mm > 0 && mo.kind == Motion::Kind::linear && m[k + 1].kind == Motion::Kind::linear &&
         m[k + 1].gun == mo.gun) {
@@ -428,7 +423,6 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ExportOptions& o) {
       const bool spray = k + 1 < m.size() && m[k + 1].role == Motion::Role::path && m[k + 1].gun;
       const double v = k + 1 < m.size() && m[k + 1].role == Motion::Role::path ? m[k + 1].speed_mm_s : 0;
       s += fmt::format("      - {}, spray: {}, speed: {}}}\n", pose(mo.pose), spray ? "true" : "false", q9(v / 1000));
-      r.gun_switches += spray != mo.gun;
     }
     if (mo.role == Motion::Role::retract) s += "    retract: " + pose(mo.pose) + "}\n";
   }
@@ -442,7 +436,6 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
   r.motions = m.size();
   std::string s = "motion,kind,role,pass,waypoint,x_mm,y_mm,z_mm,qw,qx,qy,qz,a_deg,b_deg,c_deg,speed_mm_s,gun\n";
   static constexpr std::array<const char*, 4> roles{"home", "approach", "path", "retract"};
-  bool on = false;
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Motion& mo = m[k];
     const Eigen::Isometry3d b = w * mo.pose;
@@ -451,8 +444,6 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
     s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", k, mo.kind == Motion::Kind::joint ? "joint" : "linear",
                      roles[static_cast<std::size_t>(mo.role)], mo.pass, mo.waypoint, mm(f.x), mm(f.y), mm(f.z), q9(q.w()),
                      q9(q.x()), q9(q.y()), q9(q.z()), mm(f.rz), mm(f.ry), mm(f.rx), mm(mo.speed_mm_s), mo.gun ? 1 : 0);
-    r.gun_switches += mo.gun != on;
-    on = mo.gun;
   }
   r.files.push_back({o.name + ".csv", std::move(s)});
   return r;
@@ -462,15 +453,17 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
 
 ExportResult exportProgram(const ToolPath& path, double default_speed, const ExportOptions& o) {
   const std::vector<Motion> m = motionList(path, default_speed, o);
+  ExportResult r;
   switch (o.format) {
-    case ProgramFormat::rapid: return writeRapid(m, o);
-    case ProgramFormat::krl: return writeKrl(m, o);
-    case ProgramFormat::urscript: return writeUr(m, o);
-    case ProgramFormat::fanuc_ls: return writeFanuc(m, o);
-    case ProgramFormat::poses_yaml: return writeYaml(m, o);
-    case ProgramFormat::csv: return writeCsv(m, o);
+    case ProgramFormat::rapid: r = writeRapid(m, o); break;
+    case ProgramFormat::krl: r = writeKrl(m, o); break;
+    case ProgramFormat::urscript: r = writeUr(m, o); break;
+    case ProgramFormat::fanuc_ls: r = writeFanuc(m, o); break;
+    case ProgramFormat::poses_yaml: r = writeYaml(m, o); break;
+    case ProgramFormat::csv: r = writeCsv(m, o); break;
   }
-  throw Error(ErrorKind::usage, "unknown program format");
+  for (std::size_t k = 1; k < m.size(); ++k) r.gun_switches += m[k].gun != m[k - 1].gun;
+  return r;
 }
 
 }  // namespace spraypath

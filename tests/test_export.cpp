@@ -132,6 +132,9 @@ TEST_P(EveryFormat, RoundTripsEveryPoseAndGunSwitch) {
     }
     expectSame(got, want, true, f == sp::ProgramFormat::fanuc_ls ? 0.5 : 1e-6, what);
     EXPECT_EQ(r.motions, want.size());
+    std::size_t switches = 0;
+    for (std::size_t k = 1; k < want.size(); ++k) switches += want[k].gun != want[k - 1].gun;
+    EXPECT_EQ(r.gun_switches, switches);
   }
 }
 
