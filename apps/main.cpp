@@ -457,9 +457,7 @@ void runReport(const ReportArgs& a) {
     const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
     const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
     const auto& pre = doc.options.preprocess;
-    const bool any_pre = pre.background.mode != sp::BackgroundMode::none || pre.crop || pre.voxel_mm > 0 || pre.sor ||
-                         pre.radius.radius_mm > 0;
-    cloud = any_pre ? sp::preprocess(in.cloud, pre).cloud : in.cloud;
+    cloud = pre.enabled() ? sp::preprocess(in.cloud, pre).cloud : in.cloud;
   }
   sp::ToolPath path = doc.path;
   stages.push_back({"read", msSince(t0), cloud.size(), cloud.size(), a.toolpath});
@@ -581,7 +579,11 @@ void runPlan(const PlanArgs& a) {
   }
   if (!a.report.empty()) {
     const auto j = nlohmann::json::parse(doc);
-    writeReport(r.coating ? r.coated_cloud : in.cloud, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path,
+    // The cloud the path was planned on: the input after the plan's preprocessing.
+    const sp::PointCloud planned = r.coating                 ? r.coated_cloud
+                                   : o.preprocess.enabled() ? sp::preprocess(in.cloud, o.preprocess).cloud
+                                                            : in.cloud;
+    writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path,
                 j["parameters"].dump(), r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
   }
   if (!a.quiet) {
@@ -631,8 +633,7 @@ void runSimulate(const SimulateArgs& a) {
   stages.push_back({"read", msSince(t0), in.declared_points, in.cloud.size(), a.toolpath});
   // The same preprocessing as the plan, so the film lies on the cloud the path was planned on.
   const auto& pre = o.preprocess;
-  const bool any_pre = !a.no_preprocess && (pre.background.mode != sp::BackgroundMode::none || pre.crop ||
-                                            pre.voxel_mm > 0 || pre.sor || pre.radius.radius_mm > 0);
+  const bool any_pre = !a.no_preprocess && pre.enabled();
   sp::PointCloud cloud;
   std::vector<std::string> warnings;
   if (any_pre) {

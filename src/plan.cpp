@@ -40,8 +40,7 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
   r.input_points = input.size();
   auto& stages = r.path.stages;
   // Preprocessing (only the stages that are switched on).
-  const bool any_pre = o.preprocess.background.mode != BackgroundMode::none || o.preprocess.crop ||
-                       o.preprocess.voxel_mm > 0 || o.preprocess.sor || o.preprocess.radius.radius_mm > 0;
+  const bool any_pre = o.preprocess.enabled();
   PreprocessResult pre;
   if (any_pre) {
     pre = preprocess(input, o.preprocess);

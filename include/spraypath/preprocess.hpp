@@ -98,6 +98,10 @@ struct PreprocessOptions {
   SorOptions sor_options;        ///< k = 16, α = 2
   RadiusOptions radius;          ///< off by default
   void validate() const;         ///< throws Error(usage)
+  /// True when at least one stage is on (otherwise preprocessing leaves the cloud as it is).
+  [[nodiscard]] bool enabled() const {
+    return background.mode != BackgroundMode::none || crop || voxel_mm > 0 || sor || radius.radius_mm > 0;
+  }
 };
 
 /// Result of preprocessing.
