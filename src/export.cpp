@@ -227,7 +227,6 @@ ExportResult writeRapid(const std::vector<Motion>& m, const ExportOptions& o) {
   text += fmt::format("    SetDO {},0;\n", gun);
   text += calls + "  ENDPROC\n" + procs + "ENDMODULE\n";
   r.files.push_back({o.name + ".mod", std::move(text)});
-  r.motions = m.size();
   return r;
 }
 
@@ -240,7 +239,6 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ExportOptions& o) {
   const std::string out = o.gun_output.empty() ? "1" : o.gun_output;
   const std::size_t max = o.max_targets ? o.max_targets : 2000;
   ExportResult r;
-  r.motions = m.size();
   const auto parts = modules(m, max);
   r.modules = parts.size();
   auto header = [](const std::string& kind, const std::string& name) {
@@ -300,7 +298,6 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
   const std::string out = o.gun_output.empty() ? "1" : o.gun_output;
   const std::size_t max = o.max_targets ? o.max_targets : 1000;
   ExportResult r;
-  r.motions = m.size();
   const auto parts = modules(m, max);
   r.modules = parts.size();
   const std::string term = o.zone_mm > 0 ? "CNT100" : "FINE";
@@ -370,7 +367,6 @@ ExportResult writeUr(const std::vector<Motion>& m, const ExportOptions& o) {
   const std::string out = o.gun_output.empty() ? "0" : o.gun_output;
   const Eigen::Isometry3d w = o.work_frame.isometry();
   ExportResult r;
-  r.motions = m.size();
   Eigen::Vector3d rv = Eigen::Vector3d::Zero(), tool_rv = Eigen::Vector3d::Zero();
   std::string s = fmt::format("def {}():\n", o.name);
   s += fmt::format("  # spraypath robot program: {} motions; poses in the robot base frame (work frame applied), m and\n"
@@ -410,7 +406,6 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ExportOptions& o) {
                        q9(q.x()), q9(q.y()), q9(q.z()), q9(q.w()));
   };
   ExportResult r;
-  r.motions = m.size();
   std::string s = "# spraypath poses: metres, quaternions [x, y, z, w], robot base frame (work frame applied);\n"
                   "# tool_frame is the gun tip in the flange frame; spray: gun on for the segment that starts at the pose\n";
   s += fmt::format("program: {}\nframe_id: robot_base\nunits: m\n", o.name);
@@ -433,7 +428,6 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ExportOptions& o) {
 ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
   const Eigen::Isometry3d w = o.work_frame.isometry();
   ExportResult r;
-  r.motions = m.size();
   std::string s = "motion,kind,role,pass,waypoint,x_mm,y_mm,z_mm,qw,qx,qy,qz,a_deg,b_deg,c_deg,speed_mm_s,gun\n";
   static constexpr std::array<const char*, 4> roles{"home", "approach", "path", "retract"};
   for (std::size_t k = 0; k < m.size(); ++k) {
@@ -462,6 +456,7 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
     case ProgramFormat::poses_yaml: r = writeYaml(m, o); break;
     case ProgramFormat::csv: r = writeCsv(m, o); break;
   }
+  r.motions = m.size();
   for (std::size_t k = 1; k < m.size(); ++k) r.gun_switches += m[k].gun != m[k - 1].gun;
   return r;
 }
