@@ -90,6 +90,7 @@ add_library(spraypath
   src/heatmap.cpp
   src/export.cpp
   src/report.cpp
+  src/line.cpp
   ${PROJECT_BINARY_DIR}/generated/report_assets.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC

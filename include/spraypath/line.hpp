@@ -1,0 +1,100 @@
+#pragma once
+/// \file line.hpp
+/// Line mode, the streaming stage (paper I and V: mixed production on a conveyor): profiles arrive
+/// one frame at a time, are assembled into base-frame points (eq. 1–2, y from the frame counter or
+/// the encoder, never from the number of frames received), the belt is dropped, and part points are
+/// grouped into parts — separated by gaps along the belt and side by side across it — that are
+/// handed out as soon as the belt has moved past them.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "spraypath/point_cloud.hpp"
+#include "spraypath/scan.hpp"
+
+namespace spraypath {
+
+/// Options of part separation.
+struct LineOptions {
+  ScanOptions scan;                  ///< sensor geometry and belt travel per frame (scan.hpp)
+  double belt_height_mm = 0;         ///< the belt's height in the base frame, mm
+  double belt_tolerance_mm = 3;      ///< points up to this above the belt are belt, mm, > 0
+  double gap_mm = 20;                ///< a part is complete once the belt has moved this far past its last point, mm, > 0
+  double side_gap_mm = 20;           ///< part points closer than this across the belt belong to one part, mm, > 0
+  double max_length_mm = 3000;       ///< a part longer than this along the belt is cut here, with a warning, mm, > 0
+  std::size_t min_points = 200;      ///< parts with fewer points are debris: dropped and counted, >= 1
+  double edge_margin_mm = 3;         ///< a part this close to the scan's side edge is flagged, mm, >= 0
+  void validate() const;             ///< throws Error(usage)
+};
+
+/// One part found on the belt.
+struct LinePart {
+  std::uint64_t sequence = 0;             ///< 1, 2, … in completion order
+  PointCloud cloud;                       ///< its points, base frame, mm
+  std::int64_t first_frame = 0;           ///< frame counter of its first and last points
+  std::int64_t last_frame = 0;
+  Eigen::Vector2d min{0, 0}, max{0, 0};   ///< x, y extent, mm
+  bool touches_side = false;              ///< within edge_margin of the scan's side edge: may be cut off
+  bool split = false;                     ///< cut at max_length: the rest follows as the next part
+  bool continued = false;                 ///< the rest of a part cut at max_length
+  std::vector<std::string> warnings;      ///< for the event log
+};
+
+/// Counters of a stream.
+struct LineStats {
+  std::uint64_t frames = 0;            ///< frames pushed
+  std::uint64_t dropped_frames = 0;    ///< frames missing from the counter sequence
+  std::uint64_t frame_jumps = 0;       ///< places where the counter jumped
+  std::uint64_t stale_frames = 0;      ///< frames whose counter went backwards (ignored)
+  std::uint64_t samples = 0;           ///< samples seen
+  std::uint64_t no_return = 0;         ///< samples without a valid range
+  std::uint64_t belt_points = 0;       ///< points dropped as belt
+  std::uint64_t parts = 0;             ///< parts handed out
+  std::uint64_t debris = 0;            ///< groups dropped as smaller than min_points
+  std::uint64_t splits = 0;            ///< parts cut at max_length
+};
+
+/// Streaming part separation. Feed frames in arrival order with push(); each call returns the
+/// parts that became complete. Not thread-safe (one stream, one separator); deterministic: the same
+/// frames give the same parts. Memory holds only the parts still on the belt.
+class LineSeparator {
+ public:
+  explicit LineSeparator(const LineOptions& options);
+
+  /// One frame: its counter, its samples (x across the laser line, z the range down, sensor frame,
+  /// mm; NaN or <= 0: no return) and, when the line has one, the encoder position (mm of belt
+  /// travel, replacing counter × pitch). O(samples + open parts).
+  std::vector<LinePart> push(std::int64_t counter, const std::vector<Eigen::Vector2d>& samples,
+                             std::optional<double> encoder_mm = std::nullopt);
+
+  /// The end of the stream: every part still open is complete.
+  std::vector<LinePart> finish();
+
+  [[nodiscard]] const LineStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] std::size_t openParts() const noexcept { return open_.size(); }
+
+ private:
+  struct Open {
+    PointCloud cloud;
+    std::vector<std::int64_t> frames;  // per point
+    double x_lo = 0, x_hi = 0;         // across-belt extent of its latest frame
+    double y_first = 0, y_last = 0;
+    double x_min = 0, x_max = 0;
+    bool continued = false;
+  };
+  LinePart close(Open& part, bool split);
+
+  LineOptions o_;
+  Eigen::Matrix4d sensor_to_base_;
+  LineStats stats_;
+  std::vector<Open> open_;
+  std::optional<std::int64_t> last_counter_;
+  double fov_lo_ = 0, fov_hi_ = 0;
+  bool fov_seen_ = false;
+  std::uint64_t sequence_ = 0;
+};
+
+}  // namespace spraypath

@@ -1,0 +1,204 @@
+#include "spraypath/line.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+void LineOptions::validate() const {
+  scan.validate();
+  auto positive = [](double v, const char* what) {
+    if (!(v > 0) || !std::isfinite(v)) throw Error(ErrorKind::usage, fmt::format("line: {} must be > 0 mm, got {}", what, v));
+  };
+  positive(belt_tolerance_mm, "belt tolerance");
+  positive(gap_mm, "gap between parts");
+  positive(side_gap_mm, "side gap between parts");
+  positive(max_length_mm, "maximum part length");
+  if (!std::isfinite(belt_height_mm)) throw Error(ErrorKind::usage, "line: belt height must be finite");
+  if (min_points < 1) throw Error(ErrorKind::usage, "line: min_points must be >= 1");
+  if (!(edge_margin_mm >= 0) || !std::isfinite(edge_margin_mm))
+    throw Error(ErrorKind::usage, fmt::format("line: edge margin must be >= 0 mm, got {}", edge_margin_mm));
+}
+
+LineSeparator::LineSeparator(const LineOptions& options) : o_(options) {
+  o_.validate();
+  sensor_to_base_ = o_.scan.sensorToBase();
+}
+
+std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vector<Eigen::Vector2d>& samples,
+                                          std::optional<double> encoder_mm) {
+  ++stats_.frames;
+  if (last_counter_ && counter <= *last_counter_) {  // a repeated or late frame: positions would go back
+    ++stats_.stale_frames;
+    return {};
+  }
+  if (last_counter_ && counter > *last_counter_ + 1) {
+    stats_.dropped_frames += static_cast<std::uint64_t>(counter - *last_counter_ - 1);
+    ++stats_.frame_jumps;
+  }
+  last_counter_ = counter;
+  const double y = encoder_mm ? *encoder_mm : static_cast<double>(counter) * o_.scan.framePitch();
+
+  // Eq. 1–2 for every valid sample; the belt goes, part points stay (sorted across the belt).
+  std::vector<Eigen::Vector3f> pts;
+  const double max_range = o_.scan.max_range_mm > 0 ? o_.scan.max_range_mm : std::numeric_limits<double>::infinity();
+  for (const auto& s : samples) {
+    ++stats_.samples;
+    if (!std::isfinite(s.x()) || !std::isfinite(s.y()) || !(s.y() > 0) || s.y() < o_.scan.min_range_mm || s.y() > max_range) {
+      ++stats_.no_return;
+      continue;
+    }
+    const Eigen::Vector4d p = sensor_to_base_ * Eigen::Vector4d(s.x(), 0, s.y(), 1);
+    if (!fov_seen_) fov_lo_ = fov_hi_ = p.x(), fov_seen_ = true;
+    fov_lo_ = std::min(fov_lo_, p.x()), fov_hi_ = std::max(fov_hi_, p.x());
+    if (p.z() <= o_.belt_height_mm + o_.belt_tolerance_mm) {
+      ++stats_.belt_points;
+      continue;
+    }
+    pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y() + y), static_cast<float>(p.z()));
+  }
+  std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.x() < b.x(); });
+
+  // Runs of points across the belt, each matched to the open parts it overlaps (as they were
+  // before this frame); a run that meets two parts joins them.
+  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  for (std::size_t i = 0; i < pts.size();) {
+    std::size_t j = i + 1;
+    while (j < pts.size() && pts[j].x() - pts[j - 1].x() <= o_.side_gap_mm) ++j;
+    runs.emplace_back(i, j);
+    i = j;
+  }
+  const std::size_t before = open_.size();
+  std::vector<std::size_t> owner(before);
+  for (std::size_t k = 0; k < before; ++k) owner[k] = k;
+  auto root = [&](std::size_t k) {
+    while (owner[k] != k) k = owner[k];
+    return k;
+  };
+  std::vector<std::size_t> run_part(runs.size());
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const double a = pts[runs[r].first].x(), b = pts[runs[r].second - 1].x();
+    std::optional<std::size_t> hit;
+    for (std::size_t k = 0; k < before; ++k) {
+      if (a > open_[k].x_hi + o_.side_gap_mm || b < open_[k].x_lo - o_.side_gap_mm) continue;
+      const std::size_t rk = root(k);
+      if (!hit) hit = rk;
+      else if (rk != *hit) owner[std::max(rk, *hit)] = std::min(rk, *hit), hit = std::min(rk, *hit);
+    }
+    if (!hit) {
+      Open n;
+      n.y_first = y;
+      n.x_min = a, n.x_max = b;
+      open_.push_back(std::move(n));
+      owner.push_back(open_.size() - 1);
+      hit = open_.size() - 1;
+    }
+    run_part[r] = *hit;
+  }
+  // Joins (parts that turned out to be one), then this frame's points.
+  for (std::size_t k = before; k-- > 0;) {
+    const std::size_t rk = root(k);
+    if (rk == k) continue;
+    Open& into = open_[rk];
+    Open& from = open_[k];
+    into.cloud.points.insert(into.cloud.points.end(), from.cloud.points.begin(), from.cloud.points.end());
+    into.frames.insert(into.frames.end(), from.frames.begin(), from.frames.end());
+    into.y_first = std::min(into.y_first, from.y_first), into.y_last = std::max(into.y_last, from.y_last);
+    into.x_min = std::min(into.x_min, from.x_min), into.x_max = std::max(into.x_max, from.x_max);
+    into.x_lo = std::min(into.x_lo, from.x_lo), into.x_hi = std::max(into.x_hi, from.x_hi);
+    from.cloud.points.clear();
+    from.frames.clear();
+  }
+  std::vector<bool> touched(open_.size(), false);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const std::size_t k = root(run_part[r]);
+    Open& p = open_[k];
+    const double a = pts[runs[r].first].x(), b = pts[runs[r].second - 1].x();
+    if (!touched[k]) p.x_lo = a, p.x_hi = b, touched[k] = true;
+    p.x_lo = std::min(p.x_lo, a), p.x_hi = std::max(p.x_hi, b);
+    p.x_min = std::min(p.x_min, a), p.x_max = std::max(p.x_max, b);
+    p.y_last = y;
+    for (std::size_t i = runs[r].first; i < runs[r].second; ++i) p.cloud.points.push_back(pts[i]), p.frames.push_back(counter);
+  }
+  std::vector<Open> keep;
+  std::vector<LinePart> done;
+  for (std::size_t k = 0; k < open_.size(); ++k) {
+    if (root(k) != k) continue;  // joined into another
+    Open& p = open_[k];
+    if (y - p.y_last > o_.gap_mm) {
+      done.push_back(close(p, false));
+    } else if (p.y_last - p.y_first > o_.max_length_mm) {
+      done.push_back(close(p, true));
+      Open rest;
+      rest.continued = true;
+      rest.x_lo = p.x_lo, rest.x_hi = p.x_hi, rest.x_min = p.x_lo, rest.x_max = p.x_hi;
+      rest.y_first = rest.y_last = y;
+      keep.push_back(std::move(rest));
+    } else {
+      keep.push_back(std::move(p));
+    }
+  }
+  open_ = std::move(keep);
+  std::vector<LinePart> out;
+  for (auto& d : done)
+    if (d.cloud.size() >= o_.min_points) {
+      d.sequence = ++sequence_;
+      ++stats_.parts;
+      out.push_back(std::move(d));
+    } else {
+      ++stats_.debris;
+    }
+  return out;
+}
+
+std::vector<LinePart> LineSeparator::finish() {
+  std::vector<LinePart> out;
+  std::sort(open_.begin(), open_.end(), [](const Open& a, const Open& b) {
+    return a.y_first != b.y_first ? a.y_first < b.y_first : a.x_min < b.x_min;
+  });
+  for (auto& p : open_) {
+    LinePart d = close(p, false);
+    if (d.cloud.size() < o_.min_points) {
+      ++stats_.debris;
+      continue;
+    }
+    d.sequence = ++sequence_;
+    ++stats_.parts;
+    out.push_back(std::move(d));
+  }
+  open_.clear();
+  return out;
+}
+
+LinePart LineSeparator::close(Open& p, bool split) {
+  LinePart d;
+  d.cloud = std::move(p.cloud);
+  d.split = split;
+  d.continued = p.continued;
+  if (!p.frames.empty()) {
+    const auto [lo, hi] = std::minmax_element(p.frames.begin(), p.frames.end());
+    d.first_frame = *lo, d.last_frame = *hi;
+  }
+  if (!d.cloud.empty()) {
+    const Aabb box = boundingBox(d.cloud.points);
+    d.min = Eigen::Vector2d(box.min.x(), box.min.y());
+    d.max = Eigen::Vector2d(box.max.x(), box.max.y());
+  }
+  d.touches_side = fov_seen_ && (d.min.x() <= fov_lo_ + o_.edge_margin_mm || d.max.x() >= fov_hi_ - o_.edge_margin_mm);
+  if (d.touches_side)
+    d.warnings.push_back(fmt::format("the part reaches the scan's side edge (x {:.1f} to {:.1f} mm, scan {:.1f} to {:.1f} mm): "
+                                     "it may be cut off", d.min.x(), d.max.x(), fov_lo_, fov_hi_));
+  if (split) {
+    ++stats_.splits;
+    d.warnings.push_back(fmt::format("the part is longer than {} mm along the belt: cut here, the rest follows as the next part",
+                                     o_.max_length_mm));
+  }
+  if (d.continued) d.warnings.push_back("the rest of a part cut at the maximum length");
+  return d;
+}
+
+}  // namespace spraypath

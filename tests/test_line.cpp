@@ -1,0 +1,161 @@
+// Line mode's part separation against streams rasterised from known shapes: gaps along the belt,
+// parts side by side, a U that joins, dropped and repeated frames, over-long parts, the side edge,
+// debris, encoder positions.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "spraypath/error.hpp"
+#include "spraypath/line.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+constexpr double kH = 600;  // sensor height
+
+// A shape on the belt: inside(x, y) and its height.
+struct Shape {
+  std::function<bool(double, double)> inside;
+  double height = 20;
+};
+Shape box(double x0, double x1, double y0, double y1, double h = 20) {
+  return {[=](double x, double y) { return x >= x0 && x <= x1 && y >= y0 && y <= y1; }, h};
+}
+
+// Frame c sees y = c mm; samples every 1 mm across [-400, 400].
+std::vector<Eigen::Vector2d> frame(const std::vector<Shape>& shapes, double y) {
+  std::vector<Eigen::Vector2d> s;
+  for (int i = -400; i <= 400; ++i) {
+    double h = 0;
+    for (const auto& sh : shapes)
+      if (sh.inside(i, y)) h = std::max(h, sh.height);
+    s.emplace_back(i, kH - h);
+  }
+  return s;
+}
+std::size_t truthCount(const Shape& sh, std::int64_t frames) {
+  std::size_t n = 0;
+  for (std::int64_t c = 0; c < frames; ++c)
+    for (int i = -400; i <= 400; ++i) n += sh.inside(i, static_cast<double>(c));
+  return n;
+}
+sp::LineOptions options() {
+  sp::LineOptions o;
+  o.scan.sensor_height_mm = kH;
+  o.scan.pitch_mm_per_frame = 1;
+  o.gap_mm = 20;
+  o.side_gap_mm = 20;
+  return o;
+}
+struct Streamed {
+  std::vector<sp::LinePart> parts;
+  std::vector<std::int64_t> emitted_at;  // frame whose push returned each part
+  sp::LineStats stats;
+};
+Streamed stream(const std::vector<Shape>& shapes, std::int64_t frames, const sp::LineOptions& o,
+           const std::function<bool(std::int64_t)>& skip = {}) {
+  sp::LineSeparator sep(o);
+  Streamed r;
+  for (std::int64_t c = 0; c < frames; ++c) {
+    if (skip && skip(c)) continue;
+    for (auto& p : sep.push(c, frame(shapes, static_cast<double>(c)))) r.parts.push_back(std::move(p)), r.emitted_at.push_back(c);
+  }
+  for (auto& p : sep.finish()) r.parts.push_back(std::move(p)), r.emitted_at.push_back(frames);
+  r.stats = sep.stats();
+  EXPECT_EQ(sep.openParts(), 0u);
+  return r;
+}
+}  // namespace
+
+TEST(Line, SeparatesPartsAlongAndAcrossTheBelt) {
+  const std::vector<Shape> shapes{box(-300, 100, 10, 210), box(-200, 200, 260, 400),  // 50 mm apart along the belt
+                                  box(-350, -50, 450, 600), box(10, 350, 470, 620),   // side by side, 60 mm apart
+                                  {[](double x, double y) { return std::hypot(x - 0, y - 760) < 90; }, 35}};
+  const Streamed r = stream(shapes, 900, options());
+  ASSERT_EQ(r.parts.size(), 5u);
+  // Completion order follows the belt; each part holds exactly its shape's samples.
+  const std::vector<std::size_t> order{0, 1, 2, 3, 4};
+  for (std::size_t k = 0; k < r.parts.size(); ++k) {
+    const auto& p = r.parts[k];
+    EXPECT_EQ(p.sequence, k + 1);
+    EXPECT_EQ(p.cloud.size(), truthCount(shapes[order[k]], 900)) << k;
+    EXPECT_FALSE(p.touches_side || p.split) << k;
+  }
+  EXPECT_NEAR(r.parts[0].min.x(), -300, 1e-6);
+  EXPECT_NEAR(r.parts[0].max.y(), 210, 1e-6);
+  EXPECT_EQ(r.parts[0].first_frame, 10);
+  EXPECT_EQ(r.parts[0].last_frame, 210);
+  // Handed out as soon as the belt has moved the gap past the part: y_last + gap + 1 frame.
+  EXPECT_EQ(r.emitted_at[0], 210 + 21);
+  EXPECT_EQ(r.stats.parts, 5u);
+  EXPECT_EQ(r.stats.debris, 0u);
+}
+
+TEST(Line, AUShapedPartIsOnePart) {
+  // Two arms that meet only at the far end: two groups at first, joined when the base arrives.
+  const std::vector<Shape> shapes{{[](double x, double y) {
+    const bool arms = y >= 0 && y <= 300 && ((x >= -200 && x <= -100) || (x >= 100 && x <= 200));
+    const bool base = y > 300 && y <= 380 && x >= -200 && x <= 200;
+    return arms || base;
+  }, 20}};
+  const Streamed r = stream(shapes, 450, options());
+  ASSERT_EQ(r.parts.size(), 1u);
+  EXPECT_EQ(r.parts[0].cloud.size(), truthCount(shapes[0], 450));
+}
+
+TEST(Line, DroppedFramesKeepPositionsAndRepeatedFramesAreIgnored) {
+  const std::vector<Shape> shapes{box(-100, 100, 50, 250)};
+  const Streamed r = stream(shapes, 320, options(), [](std::int64_t c) { return c >= 120 && c < 130; });
+  ASSERT_EQ(r.parts.size(), 1u);
+  EXPECT_EQ(r.stats.dropped_frames, 10u);
+  EXPECT_EQ(r.stats.frame_jumps, 1u);
+  for (const auto& p : r.parts[0].cloud.points) {
+    EXPECT_TRUE(p.y() < 120 || p.y() >= 130) << p.y();  // y from the counter, not from frames received
+  }
+  sp::LineSeparator sep(options());
+  (void)sep.push(5, frame(shapes, 5));
+  EXPECT_TRUE(sep.push(5, frame(shapes, 5)).empty());
+  EXPECT_TRUE(sep.push(3, frame(shapes, 3)).empty());
+  EXPECT_EQ(sep.stats().stale_frames, 2u);
+}
+
+TEST(Line, OverLongPartsAreSplitWithAWarning) {
+  const std::vector<Shape> shapes{box(-100, 100, 0, 1199)};
+  sp::LineOptions o = options();
+  o.max_length_mm = 500;
+  const Streamed r = stream(shapes, 1300, o);
+  ASSERT_EQ(r.parts.size(), 3u);
+  std::size_t total = 0;
+  for (const auto& p : r.parts) total += p.cloud.size();
+  EXPECT_EQ(total, truthCount(shapes[0], 1300));  // nothing lost, nothing twice
+  EXPECT_TRUE(r.parts[0].split && r.parts[1].split && !r.parts[2].split);
+  EXPECT_TRUE(r.parts[1].continued && r.parts[2].continued);
+  EXPECT_FALSE(r.parts[0].warnings.empty());
+  EXPECT_EQ(r.stats.splits, 2u);
+}
+
+TEST(Line, SideEdgeDebrisAndBadSamples) {
+  const std::vector<Shape> shapes{box(-400, -250, 10, 200), box(0, 4, 300, 304)};  // at the edge; a 5 × 5 chip
+  const Streamed r = stream(shapes, 400, options());
+  ASSERT_EQ(r.parts.size(), 1u);
+  EXPECT_TRUE(r.parts[0].touches_side);
+  EXPECT_NE(r.parts[0].warnings.at(0).find("side edge"), std::string::npos);
+  EXPECT_EQ(r.stats.debris, 1u);
+  sp::LineSeparator sep(options());
+  (void)sep.push(0, {{0, std::nan("")}, {1, -5}, {2, kH}});
+  EXPECT_EQ(sep.stats().no_return, 2u);
+  EXPECT_EQ(sep.stats().belt_points, 1u);
+}
+
+TEST(Line, EncoderPositionsReplaceTheCounter) {
+  sp::LineSeparator sep(options());
+  const std::vector<Shape> shapes{box(-50, 50, 0, 1000)};
+  for (std::int64_t c = 0; c < 40; ++c) (void)sep.push(c, frame(shapes, 10), 2.5 * static_cast<double>(c));
+  const auto parts = sep.finish();
+  ASSERT_EQ(parts.size(), 1u);
+  EXPECT_NEAR(parts[0].max.y(), 2.5 * 39, 1e-4);
+  sp::LineOptions bad = options();
+  bad.gap_mm = 0;
+  EXPECT_THROW(sp::LineSeparator{bad}, sp::Error);
+}
