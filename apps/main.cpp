@@ -1,4 +1,4 @@
-// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export, report.
+// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export, report, synth-line.
 // Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure.
 #include <fmt/format.h>
 #include <omp.h>
@@ -332,6 +332,43 @@ void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c
   }
   if (!ply.empty() || !png.empty())
     stages.push_back({"write film", msSince(t0), cloud.size(), cloud.size(), ply.empty() ? png : png.empty() ? ply : ply + ", " + png});
+}
+
+// ---- synth-line -------------------------------------------------------------------------------
+struct SynthLineArgs {
+  std::string output, truth, names, dropped;
+  sp::LineStreamOptions o;
+};
+
+void runSynthLine(SynthLineArgs a) {
+  const auto t0 = Clock::now();
+  if (!a.names.empty()) {
+    std::stringstream ss(a.names);
+    for (std::string n; std::getline(ss, n, ',');) a.o.names.push_back(n);
+  }
+  if (!a.dropped.empty()) {  // FROM-TO,FROM-TO frame counter ranges, TO excluded
+    std::stringstream ss(a.dropped);
+    for (std::string r; std::getline(ss, r, ',');) {
+      const auto dash = r.find('-');
+      if (dash == std::string::npos) usageError(fmt::format("--drop-frames: '{}' is not FROM-TO", r));
+      const auto v = parseList(r.substr(0, dash) + "," + r.substr(dash + 1), 2, "--drop-frames");
+      a.o.dropped_frames.emplace_back(static_cast<std::int64_t>(v[0]), static_cast<std::int64_t>(v[1]));
+    }
+  }
+  const sp::LineStream s = sp::synthesizeLine(a.o);
+  sp::writeFileAtomic(a.output, sp::encodeProfiles(s.profiles));
+  if (!a.truth.empty()) {
+    nlohmann::json parts = nlohmann::json::array();
+    for (const auto& p : s.parts)
+      parts.push_back({{"name", p.name}, {"yaw_deg", p.yaw_deg},
+                       {"centre_mm", {p.part_to_base.translation().x(), p.part_to_base.translation().y()}},
+                       {"min_mm", {p.min.x(), p.min.y()}}, {"max_mm", {p.max.x(), p.max.y()}}});
+    const nlohmann::json j = {{"frames", s.frames}, {"pitch_mm", a.o.pitch_mm}, {"sensor_height_mm", a.o.sensor_height_mm},
+                              {"belt_width_mm", a.o.belt_width_mm}, {"parts", std::move(parts)}};
+    sp::writeFileAtomic(a.truth, j.dump(2) + "\n");
+  }
+  printStages({{"synth-line", msSince(t0), s.parts.size(), s.profiles.size(),
+                fmt::format("{} parts, {} frames, pitch {} mm", s.parts.size(), s.frames, a.o.pitch_mm)}});
 }
 
 // ---- robot program flags (export and plan --export) -------------------------------------------
@@ -766,6 +803,21 @@ int main(int argc, char** argv) {
   c_plan->add_option("--report", pl.report, "write the self-contained HTML report (3-D view, stages, figures)");
   c_plan->add_flag("-q,--quiet", pl.quiet, "print nothing but warnings and errors");
 
+  SynthLineArgs sl;
+  auto* c_sl = app.add_subcommand("synth-line", "simulate a line scan of many mixed synthetic parts (profile CSV + truth)");
+  c_sl->add_option("-o,--output", sl.output, "profile CSV (frame,x,z; frame counter c at y = c x pitch)")->required();
+  c_sl->add_option("--truth", sl.truth, "JSON: which part is where (name, yaw, centre, box)");
+  c_sl->add_option("--parts", sl.o.parts, "number of parts")->default_val(10);
+  c_sl->add_option("--names", sl.names, "part names cycled through, comma-separated (default: every built-in part)");
+  c_sl->add_option("--pitch", sl.o.pitch_mm, "sample spacing across and along the belt, mm")->default_val(1.0);
+  c_sl->add_option("--belt-width", sl.o.belt_width_mm, "scanned width, mm")->default_val(1800);
+  c_sl->add_option("--gap-min", sl.o.gap_min_mm, "smallest free belt between parts, mm")->default_val(60);
+  c_sl->add_option("--gap-max", sl.o.gap_max_mm, "largest free belt between parts, mm")->default_val(250);
+  c_sl->add_option("--side-by-side", sl.o.side_by_side, "share of parts placed beside the previous one")->default_val(0.2);
+  c_sl->add_option("--noise", sl.o.noise_mm, "range noise sigma, mm")->default_val(0.1);
+  c_sl->add_option("--drop-frames", sl.dropped, "frame counter ranges never sent, FROM-TO[,FROM-TO...]");
+  c_sl->add_option("--seed", sl.o.seed, "random seed")->default_val(1);
+
   ReportArgs rp;
   auto* c_rep = app.add_subcommand("report", "write a self-contained HTML report: 3-D view of scan and passes, stages, parameters, film");
   rp.cmd = c_rep;
@@ -841,6 +893,7 @@ int main(int argc, char** argv) {
     else if (c_sim->parsed()) runSimulate(sm);
     else if (c_exp->parsed()) runExport(ex);
     else if (c_rep->parsed()) runReport(rp);
+    else if (c_sl->parsed()) runSynthLine(sl);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

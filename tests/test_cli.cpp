@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "spraypath/io.hpp"
+#include "spraypath/scan.hpp"
 #include "spraypath/toolpath_io.hpp"
 
 namespace sp = spraypath;
@@ -293,4 +294,21 @@ TEST(Cli, ExportWritesEveryProgramFormat) {
   expectFailure("export " + path + " --format krl --gun-out doGun -o " + (d / "x.src").string(), 2, "output number");
   expectFailure("export " + path + " --format rapid --work-frame 1,2,3 -o x.mod", 2, "--work-frame");
   expectFailure("plan " + scan + " --export rapid", 2, "--program");
+}
+
+TEST(Cli, SynthLineWritesProfilesAndTruth) {
+  const fs::path d = scratch();
+  const CliRun r = run("synth-line --parts 3 --pitch 4 --names door,lshape --drop-frames 50-60 --seed 3 -o " +
+                       (d / "line.csv").string() + " --truth " + (d / "truth.json").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto truth = nlohmann::json::parse(slurp(d / "truth.json"));
+  ASSERT_EQ(truth["parts"].size(), 3u);
+  EXPECT_EQ(truth["parts"][1]["name"], "lshape");
+  const auto profiles = sp::readProfiles(d / "line.csv");
+  EXPECT_EQ(profiles.garbled_lines, 0u);
+  bool gap = true;
+  for (const auto& s : profiles.samples) gap &= s.frame < 50 || s.frame >= 60;
+  EXPECT_TRUE(gap) << "dropped frames were written";
+  expectFailure("synth-line --names door,teapot -o " + (d / "x.csv").string(), 2, "teapot");
+  expectFailure("synth-line --drop-frames 5 -o " + (d / "x.csv").string(), 2, "FROM-TO");
 }

@@ -8,6 +8,7 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/line.hpp"
+#include "spraypath/synth.hpp"
 
 namespace sp = spraypath;
 
@@ -158,4 +159,47 @@ TEST(Line, EncoderPositionsReplaceTheCounter) {
   sp::LineOptions bad = options();
   bad.gap_mm = 0;
   EXPECT_THROW(sp::LineSeparator{bad}, sp::Error);
+}
+
+TEST(Line, RecoversEveryPartOfAMixedSyntheticStream) {
+  sp::LineStreamOptions so;
+  so.parts = 10;
+  so.pitch_mm = 2;  // keeps the test quick; the separator does not care
+  so.side_by_side = 0.35;
+  so.seed = 4;
+  so.dropped_frames = {{300, 306}};
+  const sp::LineStream s = sp::synthesizeLine(so);
+  ASSERT_EQ(s.parts.size(), 10u);
+  std::size_t beside = 0;
+  for (std::size_t k = 1; k < s.parts.size(); ++k) beside += std::abs(s.parts[k].min.y() - s.parts[k - 1].min.y()) < 1e-6;
+  ASSERT_GE(beside, 1u) << "the seed must place two parts side by side";
+  sp::LineOptions o = options();
+  o.scan = s.scan;
+  o.side_gap_mm = 20;
+  o.gap_mm = 20;
+  sp::LineSeparator sep(o);
+  std::vector<sp::LinePart> parts;
+  std::vector<Eigen::Vector2d> frame_samples;
+  for (std::size_t i = 0; i < s.profiles.size();) {
+    const std::int64_t c = s.profiles[i].frame;
+    frame_samples.clear();
+    for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) frame_samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
+    for (auto& p : sep.push(c, frame_samples)) parts.push_back(std::move(p));
+  }
+  for (auto& p : sep.finish()) parts.push_back(std::move(p));
+  EXPECT_EQ(sep.stats().dropped_frames, 6u);
+  ASSERT_EQ(parts.size(), s.parts.size()) << "parts lost or merged";
+  // Each found part lies in exactly one true part's box, and each true part is found once.
+  std::vector<int> found(s.parts.size(), 0);
+  for (const auto& p : parts) {
+    int hits = 0;
+    for (std::size_t k = 0; k < s.parts.size(); ++k) {
+      const auto& t = s.parts[k];
+      if (p.min.x() >= t.min.x() - 2 && p.max.x() <= t.max.x() + 2 && p.min.y() >= t.min.y() - 2 && p.max.y() <= t.max.y() + 2)
+        ++hits, ++found[k];
+    }
+    EXPECT_EQ(hits, 1) << "part " << p.sequence;
+    EXPECT_FALSE(p.touches_side) << p.sequence;
+  }
+  for (std::size_t k = 0; k < found.size(); ++k) EXPECT_EQ(found[k], 1) << s.parts[k].name << " " << k;
 }

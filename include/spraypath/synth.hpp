@@ -93,6 +93,42 @@ struct SynthScan {
 /// Scans a part (paper II). Deterministic for a given seed; parallel over frames. O(samples).
 [[nodiscard]] SynthScan synthesize(const PartModel& part, const ScannerOptions& options = {});
 
+/// A stream of mixed synthetic parts passing the sensor one after another (line mode's test input).
+struct LineStreamOptions {
+  std::size_t parts = 10;                ///< parts on the belt, >= 1
+  std::vector<std::string> names;        ///< part names cycled through (empty: every built-in part)
+  double belt_width_mm = 1800;           ///< scanned width, x in [−w/2, w/2], mm, > 0
+  double pitch_mm = 1.0;                 ///< sample spacing across and along the belt, mm, > 0
+  double sensor_height_mm = 600;         ///< sensor above the belt, mm
+  double gap_min_mm = 60;                ///< free belt between consecutive parts, mm, > 0
+  double gap_max_mm = 250;               ///< mm, >= gap_min_mm
+  double side_by_side = 0.2;             ///< share of parts placed beside the previous one (60 mm apart) when they fit, [0, 1]
+  double noise_mm = 0.1;                 ///< range noise σ, mm, >= 0
+  std::vector<std::pair<std::int64_t, std::int64_t>> dropped_frames;  ///< counter ranges [from, to) never sent
+  std::uint64_t seed = 1;                ///< same seed, same stream
+  void validate() const;                 ///< throws Error(usage)
+};
+
+/// One part of a stream, where it lies (ground truth).
+struct PlacedPart {
+  std::string name;
+  double yaw_deg = 0;
+  Eigen::Isometry3d part_to_base{Eigen::Isometry3d::Identity()};
+  Eigen::Vector2d min{0, 0}, max{0, 0};  ///< xy bounding box on the belt, mm
+};
+
+/// A synthesised stream: profiles in frame order (counter c at y = c · pitch) and the truth.
+struct LineStream {
+  std::vector<ProfileSample> profiles;
+  ScanOptions scan;                      ///< settings that assemble the profiles (pitch, sensor height)
+  std::vector<PlacedPart> parts;         ///< in belt order
+  std::int64_t frames = 0;               ///< counter of the last frame + 1 (dropped ones included)
+};
+
+/// Places parts at random yaw, gap and across-belt position (some side by side) and scans them
+/// all in one pass of the sensor. Deterministic for a seed. O(frames × samples).
+[[nodiscard]] LineStream synthesizeLine(const LineStreamOptions& options = {});
+
 /// True surface at base-frame (x, y) of a placed part (nullopt off the part), normal in base frame.
 [[nodiscard]] std::optional<SurfaceHit> surfaceAt(const PartModel& part, const Eigen::Isometry3d& part_to_base,
                                                   double x, double y);
