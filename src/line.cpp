@@ -6,8 +6,83 @@
 #include <cmath>
 
 #include "spraypath/error.hpp"
+#include "io_internal.hpp"
 
 namespace spraypath {
+
+namespace {
+constexpr std::string_view kMagic = "SPF1";
+constexpr std::size_t kHeader = 24;
+constexpr std::uint32_t kMaxSamples = 1'000'000;
+}  // namespace
+
+std::string encodeFrame(const ProfileFrame& f) {
+  if (f.samples.size() > kMaxSamples) throw Error(ErrorKind::usage, "a binary frame holds at most 1,000,000 samples");
+  std::string out(kMagic);
+  const bool swap = !detail::kHostLittle;
+  detail::store(out, static_cast<std::int64_t>(f.counter), swap);
+  detail::store(out, f.encoder_mm ? *f.encoder_mm : std::numeric_limits<double>::quiet_NaN(), swap);
+  detail::store(out, static_cast<std::uint32_t>(f.samples.size()), swap);
+  for (const auto& s : f.samples) detail::store(out, static_cast<float>(s.x()), swap), detail::store(out, static_cast<float>(s.y()), swap);
+  return out;
+}
+
+std::vector<ProfileFrame> FrameDecoder::feed(std::string_view bytes) {
+  buffer_.append(bytes);
+  std::vector<ProfileFrame> out;
+  std::size_t at = 0;
+  if (format_ == Format::csv) {
+    for (std::size_t nl; (nl = buffer_.find('\n', at)) != std::string::npos; at = nl + 1) {
+      ProfileSample s;
+      const ProfileLine kind = parseProfileLine(std::string_view(buffer_).substr(at, nl - at), s);
+      if (kind == ProfileLine::garbled) garbled_ += first_line_ ? 0 : 1;  // a first non-numeric line is the header
+      if (kind != ProfileLine::blank) first_line_ = false;
+      if (kind != ProfileLine::sample) continue;
+      if (current_ && current_->counter != s.frame) out.push_back(std::move(*current_)), current_.reset();
+      if (!current_) current_ = ProfileFrame{s.frame, std::nullopt, {}};
+      current_->samples.emplace_back(s.x, s.z);
+    }
+  } else {
+    const bool swap = !detail::kHostLittle;
+    while (buffer_.size() - at >= kHeader) {
+      if (std::string_view(buffer_).substr(at, 4) != kMagic) {  // damaged: skip to the next magic
+        if (!resyncing_) ++garbled_, resyncing_ = true;
+        ++at;
+        continue;
+      }
+      const char* p = buffer_.data() + at + 4;
+      const auto n = detail::load<std::uint32_t>(p + 16, swap);
+      if (n > kMaxSamples) {
+        if (!resyncing_) ++garbled_, resyncing_ = true;
+        ++at;
+        continue;
+      }
+      if (buffer_.size() - at < kHeader + 8 * static_cast<std::size_t>(n)) break;  // wait for the rest
+      resyncing_ = false;
+      ProfileFrame f;
+      f.counter = detail::load<std::int64_t>(p, swap);
+      const double enc = detail::load<double>(p + 8, swap);
+      if (std::isfinite(enc)) f.encoder_mm = enc;
+      f.samples.reserve(n);
+      for (std::uint32_t i = 0; i < n; ++i) {
+        const char* q = buffer_.data() + at + kHeader + 8 * i;
+        f.samples.emplace_back(detail::load<float>(q, swap), detail::load<float>(q + 4, swap));
+      }
+      out.push_back(std::move(f));
+      at += kHeader + 8 * static_cast<std::size_t>(n);
+    }
+  }
+  buffer_.erase(0, at);
+  return out;
+}
+
+std::vector<ProfileFrame> FrameDecoder::finish() {
+  std::vector<ProfileFrame> out;
+  if (format_ == Format::csv && !buffer_.empty()) out = feed("\n");  // a last line without a newline
+  if (current_) out.push_back(std::move(*current_)), current_.reset();
+  if (!buffer_.empty()) ++garbled_, buffer_.clear();
+  return out;
+}
 
 void LineOptions::validate() const {
   scan.validate();

@@ -10,41 +10,41 @@
 
 namespace spraypath {
 
+ProfileLine parseProfileLine(std::string_view line, ProfileSample& s) {
+  line = detail::trim(line);
+  if (line.empty() || line.front() == '#') return ProfileLine::blank;
+  const std::string_view seps = line.find(',') != std::string_view::npos   ? ","
+                                : line.find(';') != std::string_view::npos ? ";"
+                                                                           : " \t";
+  thread_local std::vector<std::string_view> tok;
+  detail::splitTokens(line, tok, seps);
+  if (!(tok.size() >= 3 && detail::parseInt(tok[0], s.frame) && detail::parseDouble(tok[1], s.x) && std::isfinite(s.x)))
+    return ProfileLine::garbled;
+  if (tok[2].empty() || !detail::parseDouble(tok[2], s.z) || !std::isfinite(s.z)) {
+    double probe;
+    if (!tok[2].empty() && !detail::parseDouble(tok[2], probe)) return ProfileLine::garbled;  // not a number at all
+    s.z = std::numeric_limits<double>::quiet_NaN();
+  }
+  return ProfileLine::sample;
+}
+
 ProfileData parseProfiles(std::string_view text) {
   ProfileData out;
   detail::LineReader lines(text);
   std::string_view line;
-  std::vector<std::string_view> tok;
   bool first = true;
   out.samples.reserve(text.size() / 16);
   while (lines.next(line)) {
-    line = detail::trim(line);
-    if (line.empty() || line.front() == '#') continue;
-    const std::string_view seps = line.find(',') != std::string_view::npos   ? ","
-                                  : line.find(';') != std::string_view::npos ? ";"
-                                                                             : " \t";
-    detail::splitTokens(line, tok, seps);
     ProfileSample s;
-    const bool ok = tok.size() >= 3 && detail::parseInt(tok[0], s.frame) && detail::parseDouble(tok[1], s.x) &&
-                    std::isfinite(s.x);
-    if (ok) {
-      if (tok[2].empty() || !detail::parseDouble(tok[2], s.z) || !std::isfinite(s.z)) {
-        double probe;
-        if (!tok[2].empty() && !detail::parseDouble(tok[2], probe)) {
-          // Not a number at all: a garbled line.
-          ++out.garbled_lines;
-          if (!out.first_garbled_line) out.first_garbled_line = lines.line();
-          first = false;
-          continue;
-        }
-        s.z = std::numeric_limits<double>::quiet_NaN();
-      }
+    const ProfileLine kind = parseProfileLine(line, s);
+    if (kind == ProfileLine::blank) continue;
+    if (kind == ProfileLine::sample) {
       out.samples.push_back(s);
-    } else if (!first) {
+    } else if (!first) {  // a non-numeric first line is the header
       ++out.garbled_lines;
       if (!out.first_garbled_line) out.first_garbled_line = lines.line();
     }
-    first = false;  // a non-numeric first line is the header
+    first = false;
   }
   return out;
 }

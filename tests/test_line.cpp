@@ -203,3 +203,54 @@ TEST(Line, RecoversEveryPartOfAMixedSyntheticStream) {
   }
   for (std::size_t k = 0; k < found.size(); ++k) EXPECT_EQ(found[k], 1) << s.parts[k].name << " " << k;
 }
+
+TEST(FrameDecoder, BinaryFramesInAnyChunkingWithGarbageBetween) {
+  std::vector<sp::ProfileFrame> frames;
+  for (int c = 0; c < 20; ++c) {
+    sp::ProfileFrame f{c * 3, c % 2 ? std::optional<double>(0.5 * c) : std::nullopt, {}};
+    for (int i = 0; i < c; ++i) f.samples.emplace_back(i - 0.25, 600 - i * 0.5);
+    frames.push_back(f);
+  }
+  std::string stream;
+  for (int c = 0; c < 20; ++c) {
+    stream += sp::encodeFrame(frames[c]);
+    if (c == 7) stream += "garbage!SPF";  // damage between frames 7 and 8
+  }
+  for (std::size_t chunk : {1u, 7u, 64u, 100000u}) {
+    sp::FrameDecoder d(sp::FrameDecoder::Format::binary);
+    std::vector<sp::ProfileFrame> got;
+    for (std::size_t at = 0; at < stream.size(); at += chunk)
+      for (auto& f : d.feed(std::string_view(stream).substr(at, chunk))) got.push_back(std::move(f));
+    for (auto& f : d.finish()) got.push_back(std::move(f));
+    ASSERT_EQ(got.size(), frames.size()) << "chunk " << chunk;
+    EXPECT_EQ(d.garbled(), 1u);
+    for (std::size_t k = 0; k < got.size(); ++k) {
+      EXPECT_EQ(got[k].counter, frames[k].counter);
+      EXPECT_EQ(got[k].encoder_mm, frames[k].encoder_mm);
+      ASSERT_EQ(got[k].samples.size(), frames[k].samples.size());
+      for (std::size_t i = 0; i < got[k].samples.size(); ++i) EXPECT_EQ(got[k].samples[i], frames[k].samples[i]);
+    }
+  }
+  sp::FrameDecoder d(sp::FrameDecoder::Format::binary);
+  (void)d.feed(sp::encodeFrame(frames[5]).substr(0, 30));  // cut off mid-frame
+  EXPECT_TRUE(d.finish().empty());
+  EXPECT_EQ(d.garbled(), 1u);
+}
+
+TEST(FrameDecoder, CsvFramesEndWhereTheCounterChanges) {
+  const std::string text = "frame,x,z\n0,1,600\n0,2,599.5\n# comment\n1,1,nan\nnot a sample\n1,2,598\n2,1,597";
+  for (std::size_t chunk : {1u, 5u, 1000u}) {
+    sp::FrameDecoder d(sp::FrameDecoder::Format::csv);
+    std::vector<sp::ProfileFrame> got;
+    for (std::size_t at = 0; at < text.size(); at += chunk)
+      for (auto& f : d.feed(std::string_view(text).substr(at, chunk))) got.push_back(std::move(f));
+    ASSERT_EQ(got.size(), 1u) << "frame 1 ends with the first complete line of frame 2, which has no newline yet";
+    for (auto& f : d.finish()) got.push_back(std::move(f));
+    ASSERT_EQ(got.size(), 3u);
+    EXPECT_EQ(got[0].samples.size(), 2u);
+    EXPECT_TRUE(std::isnan(got[1].samples[0].y()));
+    EXPECT_EQ(got[1].samples.size(), 2u);
+    EXPECT_EQ(got[2].counter, 2);
+    EXPECT_EQ(d.garbled(), 1u) << "the header is not garbled, 'not a sample' is";
+  }
+}

@@ -10,12 +10,47 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "spraypath/point_cloud.hpp"
 #include "spraypath/scan.hpp"
 
 namespace spraypath {
+
+/// One profile as it arrives from the sensor.
+struct ProfileFrame {
+  std::int64_t counter = 0;              ///< the sensor's frame counter
+  std::optional<double> encoder_mm;      ///< belt position from an encoder, mm, when the line has one
+  std::vector<Eigen::Vector2d> samples;  ///< (x across the laser line, z range down), sensor frame, mm; NaN z: no return
+};
+
+/// The binary frame: "SPF1", int64 counter, float64 encoder position (NaN: none), uint32 sample
+/// count n (<= 1,000,000), then n × (float32 x, float32 z); all little endian. 24 + 8n bytes.
+[[nodiscard]] std::string encodeFrame(const ProfileFrame& frame);
+
+/// Incremental decoder of a frame stream in profile CSV (`frame,x,z` rows; a frame ends where the
+/// counter changes) or in binary frames; feed it bytes as they arrive, in chunks of any size.
+/// Garbled CSV lines and damaged binary frames are skipped and counted; binary decoding resyncs
+/// on the next "SPF1". Not thread-safe.
+class FrameDecoder {
+ public:
+  enum class Format { csv, binary };
+  explicit FrameDecoder(Format format) : format_(format) {}
+  /// The frames completed by `bytes`.
+  std::vector<ProfileFrame> feed(std::string_view bytes);
+  /// End of stream: the frame still open (CSV), and any trailing partial data counted as garbled.
+  std::vector<ProfileFrame> finish();
+  [[nodiscard]] std::size_t garbled() const noexcept { return garbled_; }  ///< lines or frames skipped
+
+ private:
+  Format format_;
+  std::string buffer_;
+  std::optional<ProfileFrame> current_;  // CSV: the frame being read
+  bool first_line_ = true;
+  bool resyncing_ = false;
+  std::size_t garbled_ = 0;
+};
 
 /// Options of part separation.
 struct LineOptions {

@@ -34,6 +34,13 @@ struct ProfileData {
 /// a no-return sample (kept, counted later). Lines that cannot be parsed are skipped and counted.
 [[nodiscard]] ProfileData parseProfiles(std::string_view text);
 
+/// What one profile CSV line holds.
+enum class ProfileLine { sample, blank, garbled };  ///< blank: empty or a '#' comment
+
+/// Parses one line `frame,x,z` (separators as parseProfiles); a missing or non-finite z is a
+/// no-return sample (NaN). Thread-safe.
+[[nodiscard]] ProfileLine parseProfileLine(std::string_view line, ProfileSample& sample);
+
 /// Reads and parses a profile CSV file. Throws Error(bad_input) if it cannot be read.
 [[nodiscard]] ProfileData readProfiles(const std::filesystem::path& path);
 
