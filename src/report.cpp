@@ -136,7 +136,7 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
   if (count) {
     ExportOptions eo;
     eo.clearance_mm = o.clearance_mm;
-    const std::vector<Motion> m = motionList(path, 300, eo);
+    const std::vector<Motion> m = motionList(path, 300, eo);  // only the poses are drawn: any speed will do
     for (std::size_t k = 1; k < m.size(); ++k) {
       if (m[k].role == Motion::Role::path && m[k - 1].role == Motion::Role::path) continue;
       for (const auto* t : {&m[k - 1], &m[k]})

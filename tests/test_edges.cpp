@@ -40,6 +40,12 @@ std::vector<const sp::Pass*> edgePasses(const sp::PlanResult& r) {
   return out;
 }
 
+// The plan with the outer edge pass on the rim itself (the default moves it outward for the film).
+sp::PlanResult planOnRim(const sp::PointCloud& cloud) {
+  sp::PlanOptions o;
+  o.edges.offset_mm = 0;
+  return sp::plan(cloud, o);
+}
 }  // namespace
 
 class EdgePart : public ::testing::TestWithParam<const char*> {};
@@ -84,9 +90,7 @@ INSTANTIATE_TEST_SUITE_P(Parts, EdgePart, ::testing::Values("door", "holes", "ls
 
 TEST(Edges, HolesPanelHasOneOuterAndTwoInnerClosedPasses) {
   const Scene s = scanPart("holes", 67);
-  sp::PlanOptions on_rim;
-  on_rim.edges.offset_mm = 0;  // the path on the rim itself
-  const auto r = sp::plan(s.scan.cloud, on_rim);
+  const auto r = planOnRim(s.scan.cloud);
   const auto edges = edgePasses(r);
   ASSERT_EQ(edges.size(), 3u);
   int outer = 0;
@@ -113,9 +117,7 @@ TEST(Edges, HolesPanelHasOneOuterAndTwoInnerClosedPasses) {
 
 TEST(Edges, LShapeOuterPassFollowsTheInnerCorner) {
   const Scene s = scanPart("lshape", 151);
-  sp::PlanOptions on_rim;
-  on_rim.edges.offset_mm = 0;  // the path on the rim itself
-  const auto r = sp::plan(s.scan.cloud, on_rim);
+  const auto r = planOnRim(s.scan.cloud);
   const auto edges = edgePasses(r);
   ASSERT_EQ(edges.size(), 1u);
   EXPECT_TRUE(edges[0]->closed);
@@ -135,9 +137,7 @@ TEST(Edges, LShapeOuterPassFollowsTheInnerCorner) {
 
 TEST(Edges, RaggedRimStillGivesOneClosedPassPerContour) {
   const Scene s = scanPart("holes", 31, 0.3, 0.02, 9);
-  sp::PlanOptions on_rim;
-  on_rim.edges.offset_mm = 0;  // the path on the rim itself
-  const auto r = sp::plan(s.scan.cloud, on_rim);
+  const auto r = planOnRim(s.scan.cloud);
   const auto edges = edgePasses(r);
   ASSERT_EQ(edges.size(), 3u);
   for (const auto* p : edges) EXPECT_TRUE(p->closed);
