@@ -1,5 +1,7 @@
-// KdTree against brute force on random clouds, duplicates and empty input.
+// KdTree against brute force on random clouds (small ones in one tree, large ones in parallel
+// blocks), duplicates and empty input.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <random>
@@ -69,4 +71,61 @@ TEST(KdTree, DuplicatesAndEmptyClouds) {
   std::vector<Eigen::Vector3f> two{{0, 0, 0}, {1, 0, 0}};
   const sp::KdTree small(two);
   EXPECT_EQ(small.knn({0, 0, 0}, 5, idx, d2), 2u);
+}
+
+// A large cloud is split into blocks built in parallel: queries anywhere, and right at the cuts,
+// still give exactly the brute-force answer.
+TEST(KdTree, BlockedTreeMatchesBruteForce) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(4);
+  const auto pts = randomPoints(200000, 5);
+  const sp::KdTree tree(pts);
+  omp_set_num_threads(threads);
+  auto queries = randomPoints(60, 6);
+  for (float x : {-0.01f, 0.f, 0.01f}) queries.emplace_back(x, 3.f, 0.f), queries.emplace_back(3.f, x, 0.f);
+  for (const std::size_t k : {1u, 20u, 150u}) {
+    std::vector<std::uint32_t> idx(k);
+    std::vector<float> d2(k);
+    for (const auto& q : queries) {
+      ASSERT_EQ(tree.knn(q, k, idx.data(), d2.data()), k);
+      std::vector<float> all;
+      for (const auto& p : pts) all.push_back((p - q).squaredNorm());
+      std::partial_sort(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(k), all.end());
+      for (std::size_t j = 0; j < k; ++j) {
+        ASSERT_NEAR(d2[j], all[j], 1e-3f) << "k " << k << " rank " << j;
+        ASSERT_NEAR((pts[idx[j]] - q).squaredNorm(), d2[j], 1e-3f);
+      }
+    }
+  }
+  std::vector<std::pair<std::uint32_t, float>> hits;
+  for (const auto& q : queries) {
+    tree.radius(q, 2.5f, hits);
+    std::vector<std::uint32_t> got, want;
+    for (auto& h : hits) got.push_back(h.first);
+    for (std::uint32_t i = 0; i < pts.size(); ++i)
+      if ((pts[i] - q).squaredNorm() < 6.25f) want.push_back(i);
+    std::sort(got.begin(), got.end());
+    EXPECT_EQ(got, want);
+  }
+  // Every point is indexed once: a radius that covers the cloud returns each index once.
+  tree.radius({0, 0, 0}, 1000.f, hits, false);
+  std::vector<std::uint32_t> all;
+  for (auto& h : hits) all.push_back(h.first);
+  std::sort(all.begin(), all.end());
+  ASSERT_EQ(all.size(), pts.size());
+  for (std::uint32_t i = 0; i < all.size(); ++i) ASSERT_EQ(all[i], i);
+}
+
+TEST(KdTree, LargeCloudOfEqualPoints) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(4);
+  const std::vector<Eigen::Vector3f> same(100000, Eigen::Vector3f(1, 2, 3));
+  const sp::KdTree tree(same);
+  omp_set_num_threads(threads);
+  std::uint32_t idx[3];
+  float d2[3];
+  ASSERT_EQ(tree.knn({1, 2, 4}, 3, idx, d2), 3u);
+  EXPECT_FLOAT_EQ(d2[2], 1.f);
+  std::vector<std::pair<std::uint32_t, float>> hits;
+  EXPECT_EQ(tree.radius({1, 2, 3}, 0.5f, hits), same.size());
 }
