@@ -106,6 +106,7 @@ LineSeparator::LineSeparator(const LineOptions& options) : o_(options) {
 
 std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vector<Eigen::Vector2d>& samples,
                                           std::optional<double> encoder_mm) {
+  events_.clear();
   ++stats_.frames;
   if (last_counter_ && counter <= *last_counter_) {  // a repeated or late frame: positions would go back
     ++stats_.stale_frames;
@@ -168,6 +169,8 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       Open n;
       n.y_first = y;
       n.x_min = a, n.x_max = b;
+      n.track = ++tracks_;
+      events_.push_back({LineEvent::Kind::started, n.track, 0, counter, y, a, b, 0});
       open_.push_back(std::move(n));
       owner.push_back(open_.size() - 1);
       hit = open_.size() - 1;
@@ -180,6 +183,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     if (rk == k) continue;
     Open& into = open_[rk];
     Open& from = open_[k];
+    events_.push_back({LineEvent::Kind::joined, from.track, into.track, counter, y, 0, 0, 0});
     into.cloud.points.insert(into.cloud.points.end(), from.cloud.points.begin(), from.cloud.points.end());
     into.frames.insert(into.frames.end(), from.frames.begin(), from.frames.end());
     into.y_first = std::min(into.y_first, from.y_first), into.y_last = std::max(into.y_last, from.y_last);
@@ -210,6 +214,8 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       done.push_back(close(p, true));
       Open rest;
       rest.continued = true;
+      rest.track = ++tracks_;
+      events_.push_back({LineEvent::Kind::started, rest.track, 0, counter, y, p.x_lo, p.x_hi, 0});
       rest.x_lo = p.x_lo, rest.x_hi = p.x_hi, rest.x_min = p.x_lo, rest.x_max = p.x_hi;
       rest.y_first = rest.y_last = y;
       keep.push_back(std::move(rest));
@@ -226,11 +232,13 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       out.push_back(std::move(d));
     } else {
       ++stats_.debris;
+      events_.push_back({LineEvent::Kind::debris, d.track, 0, counter, y, 0, 0, d.cloud.size()});
     }
   return out;
 }
 
 std::vector<LinePart> LineSeparator::finish() {
+  events_.clear();
   std::vector<LinePart> out;
   std::sort(open_.begin(), open_.end(), [](const Open& a, const Open& b) {
     return a.y_first != b.y_first ? a.y_first < b.y_first : a.x_min < b.x_min;
@@ -239,6 +247,7 @@ std::vector<LinePart> LineSeparator::finish() {
     LinePart d = close(p, false);
     if (d.cloud.size() < o_.min_points) {
       ++stats_.debris;
+      events_.push_back({LineEvent::Kind::debris, d.track, 0, d.last_frame, p.y_last, 0, 0, d.cloud.size()});
       continue;
     }
     d.sequence = ++sequence_;
@@ -249,8 +258,16 @@ std::vector<LinePart> LineSeparator::finish() {
   return out;
 }
 
+std::vector<std::pair<std::uint64_t, std::size_t>> LineSeparator::openTracks() const {
+  std::vector<std::pair<std::uint64_t, std::size_t>> out;
+  for (const auto& p : open_) out.emplace_back(p.track, p.cloud.size());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 LinePart LineSeparator::close(Open& p, bool split) {
   LinePart d;
+  d.track = p.track;
   d.cloud = std::move(p.cloud);
   d.split = split;
   d.continued = p.continued;

@@ -105,6 +105,50 @@ TEST(Line, AUShapedPartIsOnePart) {
   EXPECT_EQ(r.parts[0].cloud.size(), truthCount(shapes[0], 450));
 }
 
+// The track events of a U (two arms, joined at the base) and a speck of debris: every track that
+// starts ends once, as the completed part, joined into it, or as debris.
+TEST(Line, TrackEventsStartJoinAndDrop) {
+  const std::vector<Shape> shapes{{[](double x, double y) {
+    const bool arms = y >= 0 && y <= 300 && ((x >= -200 && x <= -100) || (x >= 100 && x <= 200));
+    const bool base = y > 300 && y <= 380 && x >= -200 && x <= 200;
+    return arms || base;
+  }, 20}, box(300, 305, 100, 104)};
+  sp::LineSeparator sep(options());
+  std::vector<sp::LineEvent> ev;
+  std::vector<sp::LinePart> parts;
+  for (std::int64_t c = 0; c < 450; ++c) {
+    for (auto& p : sep.push(c, frame(shapes, static_cast<double>(c)))) parts.push_back(std::move(p));
+    ev.insert(ev.end(), sep.events().begin(), sep.events().end());
+    if (c == 200) {
+      const auto open = sep.openTracks();
+      ASSERT_EQ(open.size(), 2u);  // the arms; the speck already ended
+      EXPECT_EQ(open[0].second, truthCount(box(-200, -100, 0, 200), 201));
+    }
+  }
+  ASSERT_EQ(parts.size(), 1u);
+  std::vector<std::uint64_t> started;
+  std::size_t joined = 0, debris = 0;
+  for (const auto& e : ev) {
+    if (e.kind == sp::LineEvent::Kind::started) {
+      started.push_back(e.track);
+      EXPECT_EQ(e.frame, e.x_lo_mm > 250 ? 100 : 0);
+    }
+    if (e.kind == sp::LineEvent::Kind::joined) {
+      ++joined;
+      EXPECT_EQ(e.into, parts[0].track);
+      EXPECT_EQ(e.frame, 301);
+    }
+    if (e.kind == sp::LineEvent::Kind::debris) {
+      ++debris;
+      EXPECT_EQ(e.points, 30u);
+    }
+  }
+  EXPECT_EQ(started.size(), 3u);
+  EXPECT_EQ(joined, 1u);
+  EXPECT_EQ(debris, 1u);
+  EXPECT_EQ(sep.openTracks().size(), 0u);
+}
+
 TEST(Line, DroppedFramesKeepPositionsAndRepeatedFramesAreIgnored) {
   const std::vector<Shape> shapes{box(-100, 100, 50, 250)};
   const Streamed r = stream(shapes, 320, options(), [](std::int64_t c) { return c >= 120 && c < 130; });

@@ -68,6 +68,7 @@ struct LineOptions {
 /// One part found on the belt.
 struct LinePart {
   std::uint64_t sequence = 0;             ///< 1, 2, … in completion order
+  std::uint64_t track = 0;                ///< the id its LineEvent::started carried
   PointCloud cloud;                       ///< its points, base frame, mm
   std::int64_t first_frame = 0;           ///< frame counter of its first and last points
   std::int64_t last_frame = 0;
@@ -76,6 +77,20 @@ struct LinePart {
   bool split = false;                     ///< cut at max_length: the rest follows as the next part
   bool continued = false;                 ///< the rest of a part cut at max_length
   std::vector<std::string> warnings;      ///< for the event log
+};
+
+/// What happened to the groups on the belt during one push() or finish(), for the event log. A
+/// group is a track from its first points on: it ends completed (a LinePart with its track id),
+/// joined into another track, or dropped as debris.
+struct LineEvent {
+  enum class Kind { started, joined, debris };
+  Kind kind = Kind::started;
+  std::uint64_t track = 0;      ///< 1, 2, … in the order tracks start
+  std::uint64_t into = 0;       ///< joined: the track it became part of
+  std::int64_t frame = 0;       ///< the frame counter it happened at
+  double y_mm = 0;              ///< belt position of that frame, mm
+  double x_lo_mm = 0, x_hi_mm = 0;  ///< started: across-belt extent of its first points, mm
+  std::size_t points = 0;       ///< debris: its points
 };
 
 /// Counters of a stream.
@@ -110,6 +125,10 @@ class LineSeparator {
 
   [[nodiscard]] const LineStats& stats() const noexcept { return stats_; }
   [[nodiscard]] std::size_t openParts() const noexcept { return open_.size(); }
+  /// What the last push() or finish() did to the tracks (replaced by every call).
+  [[nodiscard]] const std::vector<LineEvent>& events() const noexcept { return events_; }
+  /// The tracks still open: (track, points), oldest first — what a stop leaves unfinished.
+  [[nodiscard]] std::vector<std::pair<std::uint64_t, std::size_t>> openTracks() const;
 
  private:
   struct Open {
@@ -119,6 +138,7 @@ class LineSeparator {
     double y_first = 0, y_last = 0;
     double x_min = 0, x_max = 0;
     bool continued = false;
+    std::uint64_t track = 0;
   };
   LinePart close(Open& part, bool split);
 
@@ -130,6 +150,8 @@ class LineSeparator {
   double fov_lo_ = 0, fov_hi_ = 0;
   bool fov_seen_ = false;
   std::uint64_t sequence_ = 0;
+  std::uint64_t tracks_ = 0;
+  std::vector<LineEvent> events_;
 };
 
 }  // namespace spraypath
