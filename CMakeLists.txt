@@ -91,6 +91,8 @@ add_library(spraypath
   src/export.cpp
   src/report.cpp
   src/line.cpp
+  src/line_runner.cpp
+  src/line_source.cpp
   ${PROJECT_BINARY_DIR}/generated/report_assets.cpp)
 add_library(spraypath::spraypath ALIAS spraypath)
 target_include_directories(spraypath PUBLIC

@@ -1,19 +1,32 @@
-// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export, report, synth-line.
+// spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export, report, synth-line,
+// line, replay.
 // Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure.
 #include <fmt/format.h>
 #include <omp.h>
 
+#include <arpa/inet.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <pthread.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "spraypath/error.hpp"
 #include "spraypath/export.hpp"
 #include "spraypath/heatmap.hpp"
 #include "spraypath/report.hpp"
 #include "spraypath/io.hpp"
+#include "spraypath/line_runner.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/scan.hpp"
 #include "spraypath/synth.hpp"
@@ -336,9 +349,17 @@ void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c
 
 // ---- synth-line -------------------------------------------------------------------------------
 struct SynthLineArgs {
-  std::string output, truth, names, dropped;
+  std::string output, truth, names, dropped, format;
   sp::LineStreamOptions o;
 };
+
+// csv or binary: as given, else from the extension (.spf or .bin: binary).
+sp::FrameDecoder::Format streamFormat(const std::string& given, const std::string& file) {
+  if (given == "binary") return sp::FrameDecoder::Format::binary;
+  if (given == "csv") return sp::FrameDecoder::Format::csv;
+  const std::string ext = fs::path(file).extension().string();
+  return ext == ".spf" || ext == ".bin" ? sp::FrameDecoder::Format::binary : sp::FrameDecoder::Format::csv;
+}
 
 void runSynthLine(SynthLineArgs a) {
   const auto t0 = Clock::now();
@@ -355,20 +376,163 @@ void runSynthLine(SynthLineArgs a) {
       a.o.dropped_frames.emplace_back(static_cast<std::int64_t>(v[0]), static_cast<std::int64_t>(v[1]));
     }
   }
-  const sp::LineStream s = sp::synthesizeLine(a.o);
-  sp::writeFileAtomic(a.output, sp::encodeProfiles(s.profiles));
+  // Frame by frame into a temporary file beside the output, renamed at the end: a long stream
+  // (a 200-part soak is ~2.3 GB in binary) never sits in memory.
+  sp::LineGenerator g(a.o);
+  const bool binary = streamFormat(a.format, a.output) == sp::FrameDecoder::Format::binary;
+  const fs::path tmp = a.output + ".part";
+  std::size_t samples = 0;
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot write {}", tmp.string()));
+    if (!binary) out << "frame,x,z\n";
+    sp::ProfileFrame f;
+    std::vector<sp::ProfileSample> rows;
+    while (g.next(f.counter, f.samples)) {
+      samples += f.samples.size();
+      if (binary) {
+        out << sp::encodeFrame(f);
+      } else {
+        rows.clear();
+        for (const auto& s : f.samples) rows.push_back({f.counter, s.x(), s.y()});
+        std::string text = sp::encodeProfiles(rows);
+        text.erase(0, text.find('\n') + 1);  // its header: written once above
+        out << text;
+      }
+    }
+    out.flush();
+    if (!out) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot write {} (disk full?)", tmp.string()));
+  }
+  fs::rename(tmp, a.output);
   if (!a.truth.empty()) {
     nlohmann::json parts = nlohmann::json::array();
-    for (const auto& p : s.parts)
+    for (const auto& p : g.parts())
       parts.push_back({{"name", p.name}, {"yaw_deg", p.yaw_deg},
                        {"centre_mm", {p.part_to_base.translation().x(), p.part_to_base.translation().y()}},
                        {"min_mm", {p.min.x(), p.min.y()}}, {"max_mm", {p.max.x(), p.max.y()}}});
-    const nlohmann::json j = {{"frames", s.frames}, {"pitch_mm", a.o.pitch_mm}, {"sensor_height_mm", a.o.sensor_height_mm},
+    const nlohmann::json j = {{"frames", g.frames()}, {"pitch_mm", a.o.pitch_mm}, {"sensor_height_mm", a.o.sensor_height_mm},
                               {"belt_width_mm", a.o.belt_width_mm}, {"parts", std::move(parts)}};
     sp::writeFileAtomic(a.truth, j.dump(2) + "\n");
   }
-  printStages({{"synth-line", msSince(t0), s.parts.size(), s.profiles.size(),
-                fmt::format("{} parts, {} frames, pitch {} mm", s.parts.size(), s.frames, a.o.pitch_mm)}});
+  printStages({{"synth-line", msSince(t0), g.parts().size(), samples,
+                fmt::format("{} parts, {} frames, pitch {} mm, {}", g.parts().size(), g.frames(), a.o.pitch_mm,
+                            binary ? "binary frames" : "profile CSV")}});
+}
+
+// ---- line -------------------------------------------------------------------------------------
+struct LineArgs {
+  std::string config;
+  bool quiet = false;
+};
+
+// SIGINT and SIGTERM are blocked in every thread and taken by one waiting thread, which asks the
+// run to stop: the part in hand is finished, the log closed, and the exit code is 0.
+void runLineCommand(const LineArgs& a) {
+  const sp::LineConfig c = sp::parseLineConfig(sp::readAll(a.config), fs::path(a.config).parent_path());
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::stop_source stop;
+  std::jthread signals([&](std::stop_token done) {
+    const timespec wait{0, 200'000'000};
+    while (!done.stop_requested()) {
+      siginfo_t info;
+      const int sig = sigtimedwait(&set, &info, &wait);
+      if (sig == SIGINT || sig == SIGTERM) {
+        fmt::print(stderr, "spraypath: {}: finishing the parts in hand, then stopping\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+        stop.request_stop();
+      }
+    }
+  });
+  std::function<void(const std::string&)> echo;
+  if (!a.quiet && c.output.events != "-")
+    echo = [](const std::string& line) {
+      const auto j = nlohmann::json::parse(line);
+      const std::string ev = j["event"];
+      if (ev == "part_planned")
+        fmt::print("part {:>6}: {} passes, {} waypoints, plan {:.1f} ms, latency {:.1f} ms -> {}\n", j["part"].get<std::uint64_t>(),
+                   j["passes"].get<std::size_t>(), j["waypoints"].get<std::size_t>(), j["ms"].get<double>(),
+                   j["latency_ms"].get<double>(), j["folder"].get<std::string>());
+      else if (ev == "part_failed")
+        fmt::print(stderr, "spraypath: warning: part {} not planned: {}\n", j["part"].get<std::uint64_t>(), j["error"].get<std::string>());
+      else if (ev == "line_started")
+        fmt::print("line: {} ({}), parts into {}\n", j["source"].get<std::string>(), j["format"].get<std::string>(),
+                   j["folder"].get<std::string>());
+      else if (ev != "part_started" && ev != "part_completed" && ev != "parts_joined" && ev != "line_finished" &&
+               ev != "source_ended")
+        fmt::print("{}\n", line);  // faults and stops, as logged
+      std::fflush(stdout);
+    };
+  const sp::LineSummary s = sp::runLine(c, stop.get_token(), echo);
+  signals.request_stop();
+  if (!a.quiet)
+    fmt::print("{} parts planned, {} failed, {} unfinished; {} frames ({} dropped), {} garbled; log: {}\n", s.planned, s.failed,
+               s.unfinished, s.stats.frames, s.stats.dropped_frames, s.garbled,
+               (c.output.events.empty() ? c.output.folder / "events.jsonl" : c.output.events).string());
+}
+
+// ---- replay -----------------------------------------------------------------------------------
+struct ReplayArgs {
+  std::string input, to, format;
+  double rate = 500;
+  bool quiet = false;
+};
+
+// Plays a recorded stream to a TCP listener (a `spraypath line` with source.listen) frame by frame
+// at the frame rate, as a line sensor would: binary frames on the wire.
+void runReplay(const ReplayArgs& a) {
+  if (!(a.rate > 0)) usageError("--rate must be > 0 Hz");
+  const auto colon = a.to.rfind(':');
+  if (colon == std::string::npos) usageError(fmt::format("--to: '{}' is not HOST:PORT", a.to));
+  const std::string host = a.to.substr(0, colon);
+  const int port = static_cast<int>(parseList(a.to.substr(colon + 1), 1, "--to port")[0]);
+  std::ifstream in(a.input, std::ios::binary);
+  if (!in) throw sp::Error(sp::ErrorKind::bad_input, fmt::format("cannot open {}", a.input));
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* res = nullptr;
+  if (getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res) != 0 || !res)
+    usageError(fmt::format("--to: cannot resolve '{}'", host));
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {  // the listener may start after us: 10 s of tries
+    fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (connect(fd, res->ai_addr, res->ai_addrlen) != 0) close(fd), fd = -1, std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  freeaddrinfo(res);
+  if (fd < 0) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot connect to {}", a.to));
+  const int one = 1;
+  setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  sp::FrameDecoder dec(streamFormat(a.format, a.input));
+  std::optional<std::int64_t> first;
+  Clock::time_point start;
+  std::size_t sent = 0;
+  std::string chunk(1 << 20, '\0');
+  auto send = [&](std::vector<sp::ProfileFrame> frames) {
+    for (const auto& f : frames) {
+      if (!first) first = f.counter, start = Clock::now();
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(static_cast<double>(f.counter - *first) / a.rate)));
+      const std::string bytes = sp::encodeFrame(f);
+      for (std::size_t at = 0; at < bytes.size();) {
+        const ssize_t n = ::send(fd, bytes.data() + at, bytes.size() - at, MSG_NOSIGNAL);
+        if (n <= 0) throw sp::Error(sp::ErrorKind::output, fmt::format("{}: the listener closed the connection after {} frames", a.to, sent));
+        at += static_cast<std::size_t>(n);
+      }
+      ++sent;
+    }
+  };
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    send(dec.feed(std::string_view(chunk.data(), static_cast<std::size_t>(in.gcount()))));
+  }
+  send(dec.finish());
+  close(fd);
+  if (!a.quiet)
+    fmt::print("replayed {} frames to {} at {} Hz in {:.1f} s ({} garbled skipped)\n", sent, a.to, a.rate, msSince(start) / 1000,
+               dec.garbled());
 }
 
 // ---- robot program flags (export and plan --export) -------------------------------------------
@@ -817,6 +981,22 @@ int main(int argc, char** argv) {
   c_sl->add_option("--noise", sl.o.noise_mm, "range noise sigma, mm")->default_val(0.1);
   c_sl->add_option("--drop-frames", sl.dropped, "frame counter ranges never sent, FROM-TO[,FROM-TO...]");
   c_sl->add_option("--seed", sl.o.seed, "random seed")->default_val(1);
+  c_sl->add_option("--format", sl.format, "csv or binary frames (default: binary for .spf/.bin, else csv)")
+      ->check(CLI::IsMember({"csv", "binary"}));
+
+  LineArgs ln;
+  auto* c_line = app.add_subcommand("line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
+  c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")->required();
+  c_line->add_flag("-q,--quiet", ln.quiet, "print nothing but warnings and errors (the event log is still written)");
+
+  ReplayArgs rp_line;
+  auto* c_replay = app.add_subcommand("replay", "play a recorded profile stream to a TCP listener at the frame rate, like a line sensor");
+  c_replay->add_option("input", rp_line.input, "profile CSV or binary frames (.spf)")->required();
+  c_replay->add_option("--to", rp_line.to, "HOST:PORT of the listener (spraypath line with source.listen)")->required();
+  c_replay->add_option("--rate", rp_line.rate, "frames per second, by frame counter (default 500)");
+  c_replay->add_option("--format", rp_line.format, "csv or binary (default: binary for .spf/.bin, else csv)")
+      ->check(CLI::IsMember({"csv", "binary"}));
+  c_replay->add_flag("-q,--quiet", rp_line.quiet, "print nothing but errors");
 
   ReportArgs rp;
   auto* c_rep = app.add_subcommand("report", "write a self-contained HTML report: 3-D view of scan and passes, stages, parameters, film");
@@ -894,6 +1074,8 @@ int main(int argc, char** argv) {
     else if (c_exp->parsed()) runExport(ex);
     else if (c_rep->parsed()) runReport(rp);
     else if (c_sl->parsed()) runSynthLine(sl);
+    else if (c_line->parsed()) runLineCommand(ln);
+    else if (c_replay->parsed()) runReplay(rp_line);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

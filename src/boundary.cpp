@@ -28,32 +28,30 @@ namespace {
 // A dense occupancy grid over the projected bounding box (at most 64 M cells; beyond that every
 // point is a candidate).
 std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vector3d& up, double spacing) {
-  const Eigen::Vector3d a = up.unitOrthogonal(), b = up.cross(a);
+  const Eigen::Vector3f a = up.unitOrthogonal().cast<float>(), b = up.cross(up.unitOrthogonal()).cast<float>();
   const double cell = std::max(spacing, 1e-6) * 1.5;
   const std::size_t n = cloud.size();
-  std::vector<std::array<double, 2>> uv(n);
-  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d p = cloud.points[i].cast<double>();
-    uv[i] = {p.dot(a), p.dot(b)};
-    for (int k = 0; k < 2; ++k) lo[k] = std::min(lo[k], uv[i][k]), hi[k] = std::max(hi[k], uv[i][k]);
-  }
   std::vector<std::uint32_t> all(n);
   for (std::size_t i = 0; i < n; ++i) all[i] = static_cast<std::uint32_t>(i);
   if (n == 0) return all;
-  const double wx = (hi[0] - lo[0]) / cell + 5, wy = (hi[1] - lo[1]) / cell + 5;
+  float lo0 = 3e38f, lo1 = 3e38f, hi0 = -3e38f, hi1 = -3e38f;
+  for (const auto& p : cloud.points) {
+    const float u = p.dot(a), v = p.dot(b);
+    lo0 = std::min(lo0, u), hi0 = std::max(hi0, u), lo1 = std::min(lo1, v), hi1 = std::max(hi1, v);
+  }
+  const double wx = (hi0 - lo0) / cell + 5, wy = (hi1 - lo1) / cell + 5;
   if (wx * wy > 64e6) return all;
   const auto W = static_cast<std::int64_t>(wx), H = static_cast<std::int64_t>(wy);
   std::vector<std::uint8_t> occupied(static_cast<std::size_t>(W * H), 0);
-  std::vector<std::int64_t> at(n);
+  std::vector<std::uint32_t> at(n);  // each point's cell
   for (std::size_t i = 0; i < n; ++i) {
-    const auto x = static_cast<std::int64_t>((uv[i][0] - lo[0]) / cell) + 2;
-    const auto y = static_cast<std::int64_t>((uv[i][1] - lo[1]) / cell) + 2;
-    at[i] = y * W + x;
-    occupied[static_cast<std::size_t>(at[i])] = 1;
+    const auto x = static_cast<std::int64_t>((cloud.points[i].dot(a) - lo0) / cell) + 2;
+    const auto y = static_cast<std::int64_t>((cloud.points[i].dot(b) - lo1) / cell) + 2;
+    at[i] = static_cast<std::uint32_t>(y * W + x);
+    occupied[at[i]] = 1;
   }
   std::vector<std::uint8_t> near_empty(occupied.size(), 0);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 16)
   for (std::int64_t y = 2; y < H - 2; ++y)
     for (std::int64_t x = 2; x < W - 2; ++x) {
       if (!occupied[static_cast<std::size_t>(y * W + x)]) continue;
@@ -64,7 +62,7 @@ std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vect
     }
   std::vector<std::uint32_t> out;
   for (std::size_t i = 0; i < n; ++i)
-    if (near_empty[static_cast<std::size_t>(at[i])]) out.push_back(static_cast<std::uint32_t>(i));
+    if (near_empty[at[i]]) out.push_back(static_cast<std::uint32_t>(i));
   return out;
 }
 
@@ -91,7 +89,7 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
     std::vector<float> d2(k);
     std::vector<double> ang;
     std::vector<std::pair<std::uint32_t, float>> hits;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 64)  // dynamic: line mode shares the cores with ingestion
     for (std::size_t t = 0; t < test.size(); ++t) {
       const Eigen::Vector3f& p = cloud.points[test[t]];
       std::size_t got = 0;

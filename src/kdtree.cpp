@@ -10,53 +10,93 @@
 
 namespace spraypath {
 
-// nanoflann 1.4.3 (Debian 12) builds a tree on one thread, and that build is the largest single
-// stage of a plan (README, "Line mode"). So a large cloud is cut into 2^j spatial blocks (split at
-// the median of a sample along the widest axis, one std::partition pass each), one nanoflann tree
-// per block built in parallel, and a query visits the blocks nearest first, skipping any block
-// farther than the current k-th distance or the radius. Results are the same as one tree's.
+// nanoflann 1.4.3 (Debian 12) builds a tree on one thread, and that build was the largest single
+// stage of a plan (README, "Line mode"). So the index is a set of blocks, each its own nanoflann
+// tree over a copy of its points: a large cloud is cut into 2^j spatial blocks (split at the median
+// of a sample along the widest axis, one std::partition pass each) built in parallel, and line mode
+// hands in blocks it built while the part was scanned. A query visits the blocks nearest first and
+// skips any block farther than the current k-th distance or the radius: the answers are one tree's.
 namespace {
-struct Block {
+struct Points {
   std::vector<Eigen::Vector3f> pts;
-  std::vector<std::uint32_t> ids;  // index in the caller's array of pts[i]
-  Eigen::Vector3f lo{0, 0, 0}, hi{0, 0, 0};
   [[nodiscard]] std::size_t kdtree_get_point_count() const { return pts.size(); }
   [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t d) const { return pts[i][static_cast<Eigen::Index>(d)]; }
   template <class Box>
   bool kdtree_get_bbox(Box&) const {
     return false;
   }
-  [[nodiscard]] float distance2(const Eigen::Vector3f& q) const {
-    return (q - q.cwiseMax(lo).cwiseMin(hi)).squaredNorm();
-  }
 };
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Block>, Block, 3, std::uint32_t>;
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Points>, Points, 3, std::uint32_t>;
 
 // A result set that hands the caller's indices to nanoflann's own result sets.
 template <class Inner>
 struct Mapped {
   Inner& inner;
-  const std::uint32_t* ids;
+  const std::uint32_t* ids;  // nullptr: index = offset + local
+  std::uint32_t offset;
   [[nodiscard]] float worstDist() const { return inner.worstDist(); }
-  bool addPoint(float d, std::uint32_t i) { return inner.addPoint(d, ids[i]); }
+  bool addPoint(float d, std::uint32_t i) { return inner.addPoint(d, ids ? ids[i] : offset + i); }
   [[nodiscard]] bool full() const { return inner.full(); }
 };
 
 constexpr std::size_t kMinBlock = 40000;  // smaller clouds stay one tree
-constexpr std::size_t kMaxBlocks = 8;
+constexpr std::size_t kMaxSplit = 8;      // at most this many spatial blocks
 }  // namespace
+
+struct KdBlock::Impl {
+  Points data;                     // the tree's adaptor: must not move while `tree` lives (Impl is heap-held)
+  std::vector<std::uint32_t> ids;  // the caller's index of data.pts[i]; empty: begin + i
+  std::size_t begin = 0, end = 0;  // contiguous blocks: the range
+  Eigen::Vector3f lo{0, 0, 0}, hi{0, 0, 0};
+  std::unique_ptr<Tree> tree;
+
+  void build() {
+    if (!data.pts.empty()) {
+      lo = hi = data.pts[0];
+      for (const auto& p : data.pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    }
+    tree = std::make_unique<Tree>(3, data, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    tree->buildIndex();
+  }
+  [[nodiscard]] float distance2(const Eigen::Vector3f& q) const { return (q - q.cwiseMax(lo).cwiseMin(hi)).squaredNorm(); }
+  template <class Result>
+  void search(Result& found, const Eigen::Vector3f& q) const {
+    if (data.pts.empty()) return;
+    Mapped<Result> to{found, ids.empty() ? nullptr : ids.data(), static_cast<std::uint32_t>(begin)};
+    tree->findNeighbors(to, q.data(), nanoflann::SearchParams());
+  }
+};
+
+KdBlock::KdBlock(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end) : impl_(std::make_unique<Impl>()) {
+  end = std::min(end, points.size());
+  begin = std::min(begin, end);
+  impl_->begin = begin, impl_->end = end;
+  impl_->data.pts.assign(points.begin() + static_cast<std::ptrdiff_t>(begin), points.begin() + static_cast<std::ptrdiff_t>(end));
+  impl_->build();
+}
+KdBlock::KdBlock(std::unique_ptr<Impl> impl) noexcept : impl_(std::move(impl)) {}
+KdBlock::~KdBlock() = default;
+KdBlock::KdBlock(KdBlock&&) noexcept = default;
+KdBlock& KdBlock::operator=(KdBlock&&) noexcept = default;
+std::size_t KdBlock::begin() const noexcept { return impl_->begin; }
+std::size_t KdBlock::end() const noexcept { return impl_->end; }
+void KdBlock::shift(std::size_t offset) noexcept { impl_->begin += offset, impl_->end += offset; }
 
 struct KdTree::Impl {
   const std::vector<Eigen::Vector3f>* source;
-  std::vector<Block> blocks;
-  std::vector<std::unique_ptr<Tree>> trees;
+  std::vector<KdBlock> blocks;
 
+  // Spatial blocks over the whole cloud, built in parallel.
   explicit Impl(const std::vector<Eigen::Vector3f>& pts) : source(&pts) {
     const std::size_t n = pts.size();
     std::size_t want = 1;
-    while (want * 2 <= kMaxBlocks && want * 2 <= static_cast<std::size_t>(std::max(1, omp_get_max_threads())) &&
+    while (want * 2 <= kMaxSplit && want * 2 <= static_cast<std::size_t>(std::max(1, omp_get_max_threads())) &&
            n / (want * 2) >= kMinBlock)
       want *= 2;
+    if (want == 1) {
+      blocks.emplace_back(pts, 0, n);
+      return;
+    }
     // Cut [0, n) of `order` into `want` ranges, halving each range along its widest axis.
     std::vector<std::uint32_t> order(n);
     std::iota(order.begin(), order.end(), 0u);
@@ -81,36 +121,46 @@ struct KdTree::Impl {
       }
       ranges = std::move(next);
     }
-    blocks.resize(ranges.size());
-    trees.resize(ranges.size());
+    std::vector<std::unique_ptr<KdBlock::Impl>> built(ranges.size());
     const auto count = static_cast<std::ptrdiff_t>(ranges.size());
-#pragma omp parallel for schedule(static, 1) if (count > 1)
+#pragma omp parallel for schedule(static, 1)
     for (std::ptrdiff_t r = 0; r < count; ++r) {
       const auto [b, e] = ranges[static_cast<std::size_t>(r)];
-      Block& blk = blocks[static_cast<std::size_t>(r)];
-      blk.ids.assign(order.begin() + static_cast<std::ptrdiff_t>(b), order.begin() + static_cast<std::ptrdiff_t>(e));
-      if (count == 1) std::sort(blk.ids.begin(), blk.ids.end());  // one block: the caller's order
-      blk.pts.resize(blk.ids.size());
-      for (std::size_t i = 0; i < blk.ids.size(); ++i) blk.pts[i] = pts[blk.ids[i]];
-      if (!blk.pts.empty()) {
-        blk.lo = blk.hi = blk.pts[0];
-        for (const auto& p : blk.pts) blk.lo = blk.lo.cwiseMin(p), blk.hi = blk.hi.cwiseMax(p);
-      }
-      auto tree = std::make_unique<Tree>(3, blk, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-      tree->buildIndex();
-      trees[static_cast<std::size_t>(r)] = std::move(tree);
+      auto blk = std::make_unique<KdBlock::Impl>();
+      blk->ids.assign(order.begin() + static_cast<std::ptrdiff_t>(b), order.begin() + static_cast<std::ptrdiff_t>(e));
+      blk->data.pts.resize(blk->ids.size());
+      for (std::size_t i = 0; i < blk->ids.size(); ++i) blk->data.pts[i] = pts[blk->ids[i]];
+      blk->build();
+      built[static_cast<std::size_t>(r)] = std::move(blk);
     }
+    for (auto& b : built) blocks.push_back(KdBlock(std::move(b)));
   }
 
-  // The blocks by distance from q, nearest first (at most kMaxBlocks).
-  [[nodiscard]] std::size_t byDistance(const Eigen::Vector3f& q, std::array<std::pair<float, std::size_t>, kMaxBlocks>& out) const {
-    for (std::size_t i = 0; i < blocks.size(); ++i) out[i] = {blocks[i].distance2(q), i};
-    std::sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(blocks.size()));
-    return blocks.size();
+  // Given blocks, and blocks for the ranges they leave uncovered.
+  Impl(const std::vector<Eigen::Vector3f>& pts, std::vector<KdBlock> given) : source(&pts), blocks(std::move(given)) {
+    std::sort(blocks.begin(), blocks.end(), [](const KdBlock& a, const KdBlock& b) { return a.begin() < b.begin(); });
+    std::vector<std::pair<std::size_t, std::size_t>> gaps;
+    std::size_t at = 0;
+    for (const auto& b : blocks) {
+      if (b.begin() < at || b.end() > pts.size()) throw std::invalid_argument("KdTree: blocks overlap or lie outside the cloud");
+      if (b.begin() > at) gaps.emplace_back(at, b.begin());
+      at = b.end();
+    }
+    if (at < pts.size()) gaps.emplace_back(at, pts.size());
+    for (const auto& [b, e] : gaps) blocks.emplace_back(pts, b, e);
+  }
+
+  // The blocks by distance from q, nearest first.
+  void byDistance(const Eigen::Vector3f& q, std::vector<std::pair<float, std::size_t>>& out) const {
+    out.resize(blocks.size());
+    for (std::size_t i = 0; i < blocks.size(); ++i) out[i] = {blocks[i].impl_->distance2(q), i};
+    std::sort(out.begin(), out.end());
   }
 };
 
 KdTree::KdTree(const std::vector<Eigen::Vector3f>& points) : impl_(std::make_unique<Impl>(points)) {}
+KdTree::KdTree(const std::vector<Eigen::Vector3f>& points, std::vector<KdBlock> blocks)
+    : impl_(std::make_unique<Impl>(points, std::move(blocks))) {}
 KdTree::~KdTree() = default;
 KdTree::KdTree(KdTree&&) noexcept = default;
 KdTree& KdTree::operator=(KdTree&&) noexcept = default;
@@ -122,15 +172,16 @@ std::size_t KdTree::knn(const Eigen::Vector3f& query, std::size_t k, std::uint32
   k = std::min(k, n);
   nanoflann::KNNResultSet<float, std::uint32_t, std::size_t> found(k);
   found.init(indices, squared_distances);
-  std::array<std::pair<float, std::size_t>, kMaxBlocks> order{};
-  const std::size_t blocks = impl_->byDistance(query, order);
-  const nanoflann::SearchParams params;
-  for (std::size_t j = 0; j < blocks; ++j) {
-    if (found.full() && order[j].first > found.worstDist()) break;
-    const std::size_t b = order[j].second;
-    if (impl_->blocks[b].pts.empty()) continue;
-    Mapped<decltype(found)> to{found, impl_->blocks[b].ids.data()};
-    impl_->trees[b]->findNeighbors(to, query.data(), params);
+  const auto& blocks = impl_->blocks;
+  if (blocks.size() == 1) {
+    blocks[0].impl_->search(found, query);
+    return found.size();
+  }
+  std::vector<std::pair<float, std::size_t>> order;
+  impl_->byDistance(query, order);
+  for (const auto& [d2, b] : order) {
+    if (found.full() && d2 > found.worstDist()) break;
+    blocks[b].impl_->search(found, query);
   }
   return found.size();
 }
@@ -141,15 +192,8 @@ std::size_t KdTree::radius(const Eigen::Vector3f& query, float r, std::vector<st
   if (impl_->source->empty()) return 0;
   const float r2 = r * r;
   nanoflann::RadiusResultSet<float, std::uint32_t> found(r2, out);
-  std::array<std::pair<float, std::size_t>, kMaxBlocks> order{};
-  const std::size_t blocks = impl_->byDistance(query, order);
-  const nanoflann::SearchParams params;
-  for (std::size_t j = 0; j < blocks && order[j].first <= r2; ++j) {
-    const std::size_t b = order[j].second;
-    if (impl_->blocks[b].pts.empty()) continue;
-    Mapped<decltype(found)> to{found, impl_->blocks[b].ids.data()};
-    impl_->trees[b]->findNeighbors(to, query.data(), params);
-  }
+  for (const auto& b : impl_->blocks)
+    if (b.impl_->distance2(query) <= r2) b.impl_->search(found, query);
   if (sorted)
     std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second != b.second ? a.second < b.second : a.first < b.first; });
   return out.size();

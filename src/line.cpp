@@ -116,8 +116,11 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     stats_.dropped_frames += static_cast<std::uint64_t>(counter - *last_counter_ - 1);
     ++stats_.frame_jumps;
   }
-  last_counter_ = counter;
   const double y = encoder_mm ? *encoder_mm : static_cast<double>(counter) * o_.scan.framePitch();
+  // Belt seen since the last frame: frames lost in a jump were not seen, so they count as one.
+  const double step = last_counter_ && counter == *last_counter_ + 1 ? std::abs(y - last_y_) : o_.scan.framePitch();
+  last_counter_ = counter;
+  last_y_ = y;
 
   // Eq. 1–2 for every valid sample; the belt goes, part points stay (sorted across the belt).
   std::vector<Eigen::Vector3f> pts;
@@ -189,6 +192,9 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     into.y_first = std::min(into.y_first, from.y_first), into.y_last = std::max(into.y_last, from.y_last);
     into.x_min = std::min(into.x_min, from.x_min), into.x_max = std::max(into.x_max, from.x_max);
     into.x_lo = std::min(into.x_lo, from.x_lo), into.x_hi = std::max(into.x_hi, from.x_hi);
+    for (auto& b : from.blocks) b.shift(into.cloud.size() - from.cloud.size()), into.blocks.push_back(std::move(b));
+    into.indexed = into.cloud.size();  // the two unindexed tails are left for KdTree to index
+    from.blocks.clear();
     from.cloud.points.clear();
     from.frames.clear();
   }
@@ -201,14 +207,23 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     p.x_lo = std::min(p.x_lo, a), p.x_hi = std::max(p.x_hi, b);
     p.x_min = std::min(p.x_min, a), p.x_max = std::max(p.x_max, b);
     p.y_last = y;
+    p.quiet_mm = 0;
     for (std::size_t i = runs[r].first; i < runs[r].second; ++i) p.cloud.points.push_back(pts[i]), p.frames.push_back(counter);
   }
+  if (o_.index_block_points > 0)
+    for (std::size_t k = 0; k < open_.size(); ++k) {
+      Open& p = open_[k];
+      if (!touched[k] || p.cloud.size() - p.indexed < o_.index_block_points) continue;
+      p.blocks.emplace_back(p.cloud.points, p.indexed, p.cloud.size());
+      p.indexed = p.cloud.size();
+    }
   std::vector<Open> keep;
   std::vector<LinePart> done;
   for (std::size_t k = 0; k < open_.size(); ++k) {
     if (root(k) != k) continue;  // joined into another
     Open& p = open_[k];
-    if (y - p.y_last > o_.gap_mm) {
+    if (!touched[k]) p.quiet_mm += step;
+    if (p.quiet_mm > o_.gap_mm) {
       done.push_back(close(p, false));
     } else if (p.y_last - p.y_first > o_.max_length_mm) {
       done.push_back(close(p, true));
@@ -269,6 +284,7 @@ LinePart LineSeparator::close(Open& p, bool split) {
   LinePart d;
   d.track = p.track;
   d.cloud = std::move(p.cloud);
+  d.index_blocks = std::move(p.blocks);
   d.split = split;
   d.continued = p.continued;
   if (!p.frames.empty()) {

@@ -44,7 +44,7 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
   {
     std::vector<std::uint32_t> idx(k);
     std::vector<float> d2(k);
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 16)  // dynamic: line mode shares the cores with ingestion
     for (std::size_t q = 0; q < queries.size(); ++q) {
       std::size_t got = tree.knn(queries[q].cast<float>(), k, idx.data(), d2.data());
       while (got > 6 && d2[got - 1] > max_d2) --got;  // sorted nearest first

@@ -34,7 +34,9 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 }  // namespace
 
-PlanResult plan(const PointCloud& input, const PlanOptions& o) {
+namespace {
+PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCache& cache) {
+  const SpacingResult* cached_search = cache.interval_search;
   o.validate();
   PlanResult r;
   r.input_points = input.size();
@@ -63,22 +65,25 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
     r.path.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
 
   t0 = Clock::now();
-  const KdTree tree(cloud.points);  // built once: spacing and normals share it
+  const bool given_tree = cache.tree && !any_pre && &cache.tree->points() == &input.points;
+  std::optional<KdTree> own;
+  const KdTree& tree = given_tree ? *cache.tree : own.emplace(cloud.points);  // built once: spacing and normals share it
   r.point_spacing_mm = medianSpacing(tree);
-  stages.push_back({"k-d index", msSince(t0), cloud.size(), cloud.size(), fmt::format("spacing {:.3f} mm", r.point_spacing_mm)});
+  stages.push_back({"k-d index", msSince(t0), cloud.size(), cloud.size(),
+                    fmt::format("spacing {:.3f} mm{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "")});
 
   std::vector<Pass> surface_passes;
   if (o.edges.mode != EdgeMode::only) {
     SliceOptions slice = o.slice;
     if (o.auto_interval) {
       t0 = Clock::now();
-      r.spacing = optimiseInterval(o.spray, o.spacing);
+      r.spacing = cached_search ? *cached_search : optimiseInterval(o.spray, o.spacing);
       slice.interval_mm = r.spacing->interval_mm;
       slice.admissible_intervals_mm = r.spacing->windows;
       stages.push_back({"spray parameter optimisation", msSince(t0), r.spacing->curve.size(), r.spacing->windows.size(),
-                        fmt::format("interval <= {:.3f} mm (raster CV {:.2f} % <= {:.1f} %), {} admissible range(s)",
+                        fmt::format("interval <= {:.3f} mm (raster CV {:.2f} % <= {:.1f} %), {} admissible range(s){}",
                                     r.spacing->interval_mm, 100 * r.spacing->cv, 100 * o.spacing.tolerance,
-                                    r.spacing->windows.size())});
+                                    r.spacing->windows.size(), cached_search ? ", searched once for the line" : "")});
     }
     t0 = Clock::now();
     const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, slice);
@@ -212,6 +217,14 @@ PlanResult plan(const PointCloud& input, const PlanOptions& o) {
     r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
   }
   return r;
+}
+
+}  // namespace
+
+PlanResult plan(const PointCloud& cloud, const PlanOptions& options) { return planWith(cloud, options, {}); }
+
+PlanResult plan(const PointCloud& cloud, const PlanOptions& options, const PlanCache& cache) {
+  return planWith(cloud, options, cache);
 }
 
 }  // namespace spraypath

@@ -420,18 +420,17 @@ void LineStreamOptions::validate() const {
   for (const auto& n : names) (void)makePart(n);  // throws for an unknown name
 }
 
-LineStream synthesizeLine(const LineStreamOptions& o) {
+LineGenerator::LineGenerator(const LineStreamOptions& options) : o_(options), rng_(options.seed) {
+  const LineStreamOptions& o = o_;
   o.validate();
   const std::vector<std::string> names = o.names.empty() ? partNames() : o.names;
-  std::vector<PartModel> models;
-  for (const auto& n : names) models.push_back(makePart(n));
-  std::mt19937_64 rng(o.seed);
+  for (const auto& n : names) models_.push_back(makePart(n));
+  std::mt19937_64& rng = rng_;
   std::uniform_real_distribution<double> unit(0, 1);
-  LineStream out;
   const double half = o.belt_width_mm / 2, edge = 30, side_gap = 60;
   double y_cursor = 50;  // belt before the first part
   for (std::size_t k = 0; k < o.parts; ++k) {
-    const PartModel& m = models[k % models.size()];
+    const PartModel& m = models_[k % models_.size()];
     PlacedPart p;
     p.name = m.name;
     p.yaw_deg = 180 * unit(rng);
@@ -444,16 +443,16 @@ LineStream synthesizeLine(const LineStreamOptions& o) {
       throw Error(ErrorKind::usage, fmt::format("a {} at {:.0f}° needs {:.0f} mm of belt width", m.name, p.yaw_deg, size.x() + 2 * edge));
     Vec2 at;  // where the rotated box's low corner goes
     const bool want_beside = k > 0 && unit(rng) < o.side_by_side;
-    const PlacedPart* prev = k > 0 ? &out.parts.back() : nullptr;
+    const PlacedPart* prev = k > 0 ? &parts_.back() : nullptr;
     const bool right = prev && prev->max.x() + side_gap + size.x() < half - edge;
     const bool left = prev && prev->min.x() - side_gap - size.x() > -half + edge;
-    const bool beside_prev = k > 1 && out.parts[k - 2].min.y() == prev->min.y();  // no third part abreast
+    const bool beside_prev = k > 1 && parts_[k - 2].min.y() == prev->min.y();  // no third part abreast
     if (want_beside && !beside_prev && (right || left)) {
       at = Vec2(right ? prev->max.x() + side_gap : prev->min.x() - side_gap - size.x(), prev->min.y() - 0.5 * o.pitch_mm);
     } else {
       const double gap = o.gap_min_mm + (o.gap_max_mm - o.gap_min_mm) * unit(rng);
       double y0 = y_cursor;
-      for (const auto& q : out.parts) y0 = std::max(y0, q.max.y() + gap);
+      for (const auto& q : parts_) y0 = std::max(y0, q.max.y() + gap);
       at = Vec2(-half + edge + (o.belt_width_mm - 2 * edge - size.x()) * unit(rng), y0);
     }
     // Half a pitch off the sample grid, as synthesize() places a single part.
@@ -462,35 +461,58 @@ LineStream synthesizeLine(const LineStreamOptions& o) {
     p.part_to_base.linear() = Eigen::AngleAxisd(p.yaw_deg * std::numbers::pi / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     p.part_to_base.translation() = Eigen::Vector3d(centre.x(), centre.y(), 0);
     p.min = centre + lo, p.max = centre + hi;
-    out.parts.push_back(p);
+    parts_.push_back(p);
   }
   double y_end = 0;
-  for (const auto& q : out.parts) y_end = std::max(y_end, q.max.y());
-  out.scan.sensor_height_mm = o.sensor_height_mm;
-  out.scan.pitch_mm_per_frame = o.pitch_mm;
-  out.frames = static_cast<std::int64_t>(std::ceil((y_end + 100) / o.pitch_mm));
-  const auto across = static_cast<int>(std::floor(o.belt_width_mm / o.pitch_mm));
-  std::normal_distribution<double> noise(0, 1);
-  for (std::int64_t c = 0; c < out.frames; ++c) {
+  for (const auto& q : parts_) y_end = std::max(y_end, q.max.y());
+  scan_.sensor_height_mm = o.sensor_height_mm;
+  scan_.pitch_mm_per_frame = o.pitch_mm;
+  frames_ = static_cast<std::int64_t>(std::ceil((y_end + 100) / o.pitch_mm));
+}
+
+bool LineGenerator::next(std::int64_t& counter, std::vector<Eigen::Vector2d>& samples) {
+  const double half = o_.belt_width_mm / 2;
+  const auto across = static_cast<int>(std::floor(o_.belt_width_mm / o_.pitch_mm));
+  std::vector<std::size_t> here;
+  for (; at_ < frames_; ++at_) {
+    const std::int64_t c = at_;
     bool dropped = false;
-    for (const auto& [from, to] : o.dropped_frames) dropped |= c >= from && c < to;
-    const double y = static_cast<double>(c) * o.pitch_mm;
-    std::vector<std::size_t> here;
-    for (std::size_t k = 0; k < out.parts.size(); ++k)
-      if (y >= out.parts[k].min.y() && y <= out.parts[k].max.y()) here.push_back(k);
+    for (const auto& [from, to] : o_.dropped_frames) dropped |= c >= from && c < to;
+    const double y = static_cast<double>(c) * o_.pitch_mm;
+    here.clear();
+    for (std::size_t k = 0; k < parts_.size(); ++k)
+      if (y >= parts_[k].min.y() && y <= parts_[k].max.y()) here.push_back(k);
+    samples.clear();
     for (int i = 0; i <= across; ++i) {
-      const double x = -half + i * o.pitch_mm;
+      const double x = -half + i * o_.pitch_mm;
       double h = 0;
       for (auto k : here) {
-        const auto& q = out.parts[k];
+        const auto& q = parts_[k];
         if (x < q.min.x() || x > q.max.x()) continue;
-        const auto hit = surfaceAt(models[k % models.size()], q.part_to_base, x, y);
+        const auto hit = surfaceAt(models_[k % models_.size()], q.part_to_base, x, y);
         if (hit) h = std::max(h, hit->z);
       }
-      const double n = o.noise_mm > 0 ? o.noise_mm * noise(rng) : 0;  // drawn for dropped frames too: same noise either way
-      if (!dropped) out.profiles.push_back({c, x, o.sensor_height_mm - h + n});
+      const double n = o_.noise_mm > 0 ? o_.noise_mm * noise_(rng_) : 0;  // drawn for dropped frames too: same noise either way
+      if (!dropped) samples.emplace_back(x, o_.sensor_height_mm - h + n);
     }
+    if (dropped) continue;
+    counter = c;
+    ++at_;
+    return true;
   }
+  return false;
+}
+
+LineStream synthesizeLine(const LineStreamOptions& o) {
+  LineGenerator g(o);
+  LineStream out;
+  out.parts = g.parts();
+  out.scan = g.scan();
+  out.frames = g.frames();
+  std::int64_t c = 0;
+  std::vector<Eigen::Vector2d> samples;
+  while (g.next(c, samples))
+    for (const auto& s : samples) out.profiles.push_back({c, s.x(), s.y()});
   return out;
 }
 

@@ -25,6 +25,7 @@ add_executable(spraypath_tests
   test_export.cpp
   test_report.cpp
   test_line.cpp
+  test_line_runner.cpp
   test_cli.cpp)
 target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main nlohmann_json::nlohmann_json spraypath_build_flags)
 target_compile_definitions(spraypath_tests PRIVATE

@@ -129,3 +129,39 @@ TEST(KdTree, LargeCloudOfEqualPoints) {
   std::vector<std::pair<std::uint32_t, float>> hits;
   EXPECT_EQ(tree.radius({1, 2, 3}, 0.5f, hits), same.size());
 }
+
+// Blocks built over ranges of a growing cloud (one shifted as if its cloud had been appended to
+// another, a range left uncovered) give the same answers as one index over the whole cloud.
+TEST(KdTree, FromBlocksMatchesBruteForce) {
+  const auto pts = randomPoints(30000, 7);
+  std::vector<sp::KdBlock> blocks;
+  blocks.emplace_back(pts, 0, 8000);
+  blocks.emplace_back(pts, 8000, 15000);
+  const std::vector<Eigen::Vector3f> tail(pts.begin() + 20000, pts.end());
+  blocks.emplace_back(tail, 0, tail.size());
+  blocks.back().shift(20000);  // [20000, 30000); [15000, 20000) is left for the tree to index
+  EXPECT_EQ(blocks.back().begin(), 20000u);
+  const sp::KdTree tree(pts, std::move(blocks));
+  std::vector<std::uint32_t> idx(30);
+  std::vector<float> d2(30);
+  std::vector<std::pair<std::uint32_t, float>> hits;
+  for (const auto& q : randomPoints(100, 8)) {
+    ASSERT_EQ(tree.knn(q, 30, idx.data(), d2.data()), 30u);
+    std::vector<std::pair<float, std::uint32_t>> all;
+    for (std::uint32_t i = 0; i < pts.size(); ++i) all.emplace_back((pts[i] - q).squaredNorm(), i);
+    std::partial_sort(all.begin(), all.begin() + 30, all.end());
+    for (std::size_t j = 0; j < 30; ++j) {
+      EXPECT_NEAR(d2[j], all[j].first, 1e-3f);
+      EXPECT_NEAR((pts[idx[j]] - q).squaredNorm(), d2[j], 1e-3f);
+    }
+    tree.radius(q, 8.f, hits, false);
+    std::size_t want = 0;
+    for (const auto& [d, i] : all) want += d < 64.f;
+    EXPECT_EQ(hits.size(), want);
+    for (const auto& [i, d] : hits) EXPECT_NEAR((pts[i] - q).squaredNorm(), d, 1e-3f);
+  }
+  std::vector<sp::KdBlock> overlapping;
+  overlapping.emplace_back(pts, 0, 100);
+  overlapping.emplace_back(pts, 50, 200);
+  EXPECT_THROW(sp::KdTree(pts, std::move(overlapping)), std::invalid_argument);
+}

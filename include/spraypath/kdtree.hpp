@@ -11,11 +11,36 @@
 
 namespace spraypath {
 
+/// An index over one range [begin, end) of a cloud, built on its own: line mode builds these
+/// while a part is still being scanned, and the part's KdTree is put together from them.
+/// Movable, not copyable; keeps a copy of its points.
+class KdBlock {
+ public:
+  KdBlock(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end);
+  ~KdBlock();
+  KdBlock(KdBlock&&) noexcept;
+  KdBlock& operator=(KdBlock&&) noexcept;
+  [[nodiscard]] std::size_t begin() const noexcept;
+  [[nodiscard]] std::size_t end() const noexcept;
+  /// The range moved by `offset` (the cloud it indexes was appended to another).
+  void shift(std::size_t offset) noexcept;
+
+ private:
+  friend class KdTree;
+  struct Impl;
+  explicit KdBlock(std::unique_ptr<Impl> impl) noexcept;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// Nearest-neighbour index over `points` (mm). The tree keeps a reference to `points`: the vector
 /// must outlive the tree and not change while it is used. Build O(n log n).
 class KdTree {
  public:
   explicit KdTree(const std::vector<Eigen::Vector3f>& points);
+  /// The index over `points` from blocks built earlier over disjoint ranges of it (the same
+  /// points at the same indices); the ranges no block covers are indexed here. Queries give the
+  /// same answers as KdTree(points).
+  KdTree(const std::vector<Eigen::Vector3f>& points, std::vector<KdBlock> blocks);
   ~KdTree();
   KdTree(const KdTree&) = delete;
   KdTree& operator=(const KdTree&) = delete;

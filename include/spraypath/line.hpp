@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "spraypath/kdtree.hpp"
 #include "spraypath/point_cloud.hpp"
 #include "spraypath/scan.hpp"
 
@@ -57,11 +58,12 @@ struct LineOptions {
   ScanOptions scan;                  ///< sensor geometry and belt travel per frame (scan.hpp)
   double belt_height_mm = 0;         ///< the belt's height in the base frame, mm
   double belt_tolerance_mm = 3;      ///< points up to this above the belt are belt, mm, > 0
-  double gap_mm = 20;                ///< a part is complete once the belt has moved this far past its last point, mm, > 0
+  double gap_mm = 10;                ///< a part is complete once this much belt has been seen without its points, mm, > 0 (frames lost in a counter jump are not seen: they count as one frame)
   double side_gap_mm = 20;           ///< part points closer than this across the belt belong to one part, mm, > 0
   double max_length_mm = 3000;       ///< a part longer than this along the belt is cut here, with a warning, mm, > 0
   std::size_t min_points = 200;      ///< parts with fewer points are debris: dropped and counted, >= 1
   double edge_margin_mm = 3;         ///< a part this close to the scan's side edge is flagged, mm, >= 0
+  std::size_t index_block_points = 0;  ///< > 0: index each part in blocks of this many points while it is scanned (LinePart::index_blocks), so that its k-d tree is nearly built when it completes
   void validate() const;             ///< throws Error(usage)
 };
 
@@ -77,6 +79,7 @@ struct LinePart {
   bool split = false;                     ///< cut at max_length: the rest follows as the next part
   bool continued = false;                 ///< the rest of a part cut at max_length
   std::vector<std::string> warnings;      ///< for the event log
+  std::vector<KdBlock> index_blocks;      ///< with LineOptions::index_block_points: indexes of ranges of `cloud` (KdTree(cloud.points, blocks))
 };
 
 /// What happened to the groups on the belt during one push() or finish(), for the event log. A
@@ -139,6 +142,9 @@ class LineSeparator {
     double x_min = 0, x_max = 0;
     bool continued = false;
     std::uint64_t track = 0;
+    double quiet_mm = 0;               // belt seen since its last points
+    std::vector<KdBlock> blocks;       // index_block_points: blocks over [0, indexed)
+    std::size_t indexed = 0;
   };
   LinePart close(Open& part, bool split);
 
@@ -147,6 +153,7 @@ class LineSeparator {
   LineStats stats_;
   std::vector<Open> open_;
   std::optional<std::int64_t> last_counter_;
+  double last_y_ = 0;
   double fov_lo_ = 0, fov_hi_ = 0;
   bool fov_seen_ = false;
   std::uint64_t sequence_ = 0;

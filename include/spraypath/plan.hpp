@@ -76,4 +76,14 @@ struct PlanResult {
 /// could not make is a warning in the result, never silent. Deterministic; parallel inside stages.
 [[nodiscard]] PlanResult plan(const PointCloud& cloud, const PlanOptions& options = {});
 
+/// Work a caller has done already (line mode: one interval search for the gun, each part's index
+/// built while it was scanned). Each is used only where it applies.
+struct PlanCache {
+  const SpacingResult* interval_search = nullptr;  ///< optimiseInterval(options.spray, options.spacing), for auto_interval
+  const KdTree* tree = nullptr;                    ///< an index over exactly cloud.points (unused when preprocessing changes the cloud)
+};
+
+/// plan() with what `cache` holds; the same result as without it.
+[[nodiscard]] PlanResult plan(const PointCloud& cloud, const PlanOptions& options, const PlanCache& cache);
+
 }  // namespace spraypath

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <random>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -123,6 +124,28 @@ struct LineStream {
   ScanOptions scan;                      ///< settings that assemble the profiles (pitch, sensor height)
   std::vector<PlacedPart> parts;         ///< in belt order
   std::int64_t frames = 0;               ///< counter of the last frame + 1 (dropped ones included)
+};
+
+/// The same stream one frame at a time, for streams too long to hold (a 200-part soak is ~290 M
+/// samples): the layout is made up front, each frame is scanned when asked for. Frame for frame
+/// the same as synthesizeLine() with the same options.
+class LineGenerator {
+ public:
+  explicit LineGenerator(const LineStreamOptions& options);
+  /// The next frame that is sent (dropped counters are skipped); false after the last one.
+  bool next(std::int64_t& counter, std::vector<Eigen::Vector2d>& samples);
+  [[nodiscard]] const std::vector<PlacedPart>& parts() const noexcept { return parts_; }
+  [[nodiscard]] const ScanOptions& scan() const noexcept { return scan_; }
+  [[nodiscard]] std::int64_t frames() const noexcept { return frames_; }  ///< last counter + 1
+
+ private:
+  LineStreamOptions o_;
+  std::vector<PartModel> models_;
+  std::vector<PlacedPart> parts_;
+  ScanOptions scan_;
+  std::int64_t frames_ = 0, at_ = 0;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> noise_{0, 1};
 };
 
 /// Places parts at random yaw, gap and across-belt position (some side by side) and scans them

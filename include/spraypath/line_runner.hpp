@@ -1,0 +1,71 @@
+#pragma once
+/// \file line_runner.hpp
+/// Line mode, the whole line (paper I and V): profiles from a source (line_source.hpp) are
+/// decoded, assembled and separated into parts as they arrive (line.hpp); every completed part is
+/// planned on a worker thread beside the ingestion (plan.hpp) and its tool path, and robot program
+/// when configured, written into a folder named by its sequence number. Everything that happens
+/// goes to a JSON-lines event log. Faults are logged and never stop the line.
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "spraypath/export.hpp"
+#include "spraypath/line.hpp"
+#include "spraypath/line_source.hpp"
+#include "spraypath/plan.hpp"
+
+namespace spraypath {
+
+/// What is written for each part.
+struct LineOutputOptions {
+  std::filesystem::path folder = "line_out";  ///< parts go to folder/000001/, folder/000002/, …
+  std::filesystem::path events;               ///< JSON-lines event log; empty: folder/events.jsonl; "-": standard output
+  std::optional<ExportOptions> program;       ///< a robot program per part (its name: part_000001)
+  bool save_cloud = false;                    ///< also each part's cloud (cloud.ply), e.g. to re-plan it with `spraypath plan`
+  bool csv = false;                           ///< also toolpath.csv (one row per waypoint)
+};
+
+/// The `spraypath line --config` file (README, "Line mode").
+struct LineConfig {
+  SourceOptions source;
+  FrameDecoder::Format format = FrameDecoder::Format::csv;
+  bool realtime = true;          ///< file: frames released at the recorded rate (line.scan.rate_hz, by frame counter); false: as fast as read
+  double stall_timeout_s = 2;    ///< no bytes for this long is logged as a stall (once per stall), s, > 0
+  LineOptions line;              ///< sensor geometry and part separation
+  PlanOptions plan;              ///< the planner, as `spraypath plan --config`
+  LineOutputOptions output;
+  std::size_t workers = 1;       ///< planning threads (each plan is itself parallel), 1–16
+  void validate() const;         ///< throws Error(usage)
+};
+
+/// Parses a config file's JSON; relative paths are taken from `base_dir` (the file's folder).
+/// Throws Error(usage) naming an unknown key or a bad value.
+[[nodiscard]] LineConfig parseLineConfig(std::string_view json, const std::filesystem::path& base_dir = {});
+
+/// What a run did.
+struct LineSummary {
+  LineStats stats;                   ///< the separator's counters
+  std::size_t garbled = 0;           ///< lines or frames skipped as garbled
+  std::uint64_t planned = 0;         ///< parts with a tool path written
+  std::uint64_t failed = 0;          ///< parts the planner or the writer refused (logged with the reason)
+  std::uint64_t unfinished = 0;      ///< parts still on the belt when a stop came (logged, not planned)
+  std::uint64_t disconnects = 0, stalls = 0;
+  std::vector<double> latency_ms;    ///< per planned part, in sequence order: its last profile's arrival to its files written
+  bool stopped = false;              ///< ended by the stop token, not by the end of the stream
+};
+
+/// Runs the line until the stream ends (end of file, end of standard input, a disconnect without
+/// reconnect) or `stop` is requested; then finishes the parts in hand (completed and queued) and
+/// returns. `on_event`, when given, also receives every event line (from the ingestion and the
+/// worker threads, one at a time). Throws Error only for what stops it from starting (a source
+/// or output folder that cannot be opened); everything later is an event.
+LineSummary runLine(const LineConfig& config, std::stop_token stop = {},
+                    const std::function<void(const std::string&)>& on_event = {});
+
+}  // namespace spraypath

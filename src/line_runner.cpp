@@ -1,0 +1,617 @@
+#include "spraypath/line_runner.hpp"
+
+#include <fmt/format.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
+#include "spraypath/synth.hpp"
+#include "spraypath/toolpath_io.hpp"
+
+namespace spraypath {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using ojson = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+// ---- configuration ----------------------------------------------------------------------------
+
+void LineConfig::validate() const {
+  source.validate();
+  line.validate();
+  plan.validate();
+  if (output.program) output.program->validate();
+  if (output.folder.empty()) throw Error(ErrorKind::usage, "line: output.folder must not be empty");
+  if (!(stall_timeout_s > 0) || !std::isfinite(stall_timeout_s))
+    throw Error(ErrorKind::usage, fmt::format("line: source.stall_timeout_s must be > 0, got {}", stall_timeout_s));
+  if (workers < 1 || workers > 16) throw Error(ErrorKind::usage, fmt::format("line: workers must be in [1, 16], got {}", workers));
+  if (source.kind == SourceOptions::Kind::file && realtime && !(line.scan.rate_hz > 0))
+    throw Error(ErrorKind::usage, "line: replaying a file in real time needs scan.rate_hz > 0");
+}
+
+namespace {
+
+// A JSON object read key by key: every key must be known, every value of the right type.
+class Fields {
+ public:
+  Fields(const json& j, std::string where) : j_(j), where_(std::move(where)) {
+    if (!j.is_object()) throw Error(ErrorKind::usage, fmt::format("line config: '{}' must be a JSON object", where_));
+  }
+  // Calls f(key, value) for every key; f returns false for a key it does not know.
+  template <class F>
+  void each(F&& f) const {
+    for (const auto& [key, v] : j_.items())
+      if (!f(key, v)) throw Error(ErrorKind::usage, fmt::format("line config: unknown key '{}.{}' (see the README, \"Line mode\")", where_, key));
+  }
+  [[nodiscard]] double number(const std::string& key, const json& v) const {
+    if (!v.is_number()) throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be a number", where_, key));
+    return v.get<double>();
+  }
+  [[nodiscard]] bool boolean(const std::string& key, const json& v) const {
+    if (!v.is_boolean()) throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be true or false", where_, key));
+    return v.get<bool>();
+  }
+  [[nodiscard]] std::string text(const std::string& key, const json& v) const {
+    if (!v.is_string()) throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be a string", where_, key));
+    return v.get<std::string>();
+  }
+  [[nodiscard]] std::int64_t integer(const std::string& key, const json& v) const {
+    if (!v.is_number_integer()) throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be an integer", where_, key));
+    return v.get<std::int64_t>();
+  }
+  [[nodiscard]] std::vector<double> numbers(const std::string& key, const json& v, std::size_t n) const {
+    if (!v.is_array() || v.size() != n || !std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); }))
+      throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be an array of {} numbers", where_, key, n));
+    return v.get<std::vector<double>>();
+  }
+  [[nodiscard]] Frame6 frame(const std::string& key, const json& v) const {
+    const auto f = numbers(key, v, 6);
+    return {f[0], f[1], f[2], f[3], f[4], f[5]};
+  }
+
+ private:
+  const json& j_;
+  std::string where_;
+};
+
+fs::path resolvePath(const std::string& p, const fs::path& base) {
+  const fs::path path(p);
+  return path.is_absolute() || base.empty() ? path : base / path;
+}
+
+void parseSource(const json& j, LineConfig& c, const fs::path& base) {
+  Fields f(j, "source");
+  f.each([&](const std::string& k, const json& v) {
+    if (k == "type") {
+      const std::string t = f.text(k, v);
+      if (t == "file") c.source.kind = SourceOptions::Kind::file;
+      else if (t == "stdin") c.source.kind = SourceOptions::Kind::stdin_stream;
+      else if (t == "tcp") c.source.kind = SourceOptions::Kind::tcp;
+      else throw Error(ErrorKind::usage, fmt::format("line config: source.type must be file, stdin or tcp, got '{}'", t));
+    } else if (k == "format") {
+      const std::string t = f.text(k, v);
+      if (t == "csv") c.format = FrameDecoder::Format::csv;
+      else if (t == "binary") c.format = FrameDecoder::Format::binary;
+      else throw Error(ErrorKind::usage, fmt::format("line config: source.format must be csv or binary, got '{}'", t));
+    } else if (k == "path") c.source.path = resolvePath(f.text(k, v), base);
+    else if (k == "realtime") c.realtime = f.boolean(k, v);
+    else if (k == "host") c.source.host = f.text(k, v);
+    else if (k == "port") c.source.port = static_cast<int>(f.integer(k, v));
+    else if (k == "listen") c.source.listen = f.boolean(k, v);
+    else if (k == "reconnect") c.source.reconnect = f.boolean(k, v);
+    else if (k == "reconnect_interval_s") c.source.reconnect_interval_s = f.number(k, v);
+    else if (k == "stall_timeout_s") c.stall_timeout_s = f.number(k, v);
+    else return false;
+    return true;
+  });
+}
+
+void parseScan(const json& j, ScanOptions& s) {
+  Fields f(j, "scan");
+  f.each([&](const std::string& k, const json& v) {
+    if (k == "sensor_height_mm") s.sensor_height_mm = f.number(k, v);
+    else if (k == "speed_mm_s") s.speed_mm_s = f.number(k, v);
+    else if (k == "rate_hz") s.rate_hz = f.number(k, v);
+    else if (k == "pitch_mm_per_frame") s.pitch_mm_per_frame = f.number(k, v);
+    else if (k == "min_range_mm") s.min_range_mm = f.number(k, v);
+    else if (k == "max_range_mm") s.max_range_mm = f.number(k, v);
+    else if (k == "extrinsic") {
+      const auto m = f.numbers(k, v, 16);
+      Eigen::Matrix4d t;
+      for (int i = 0; i < 16; ++i) t(i / 4, i % 4) = m[static_cast<std::size_t>(i)];
+      s.extrinsic = t;
+    } else return false;
+    return true;
+  });
+}
+
+void parseSeparation(const json& j, LineOptions& o) {
+  Fields f(j, "separation");
+  f.each([&](const std::string& k, const json& v) {
+    if (k == "belt_height_mm") o.belt_height_mm = f.number(k, v);
+    else if (k == "belt_tolerance_mm") o.belt_tolerance_mm = f.number(k, v);
+    else if (k == "gap_mm") o.gap_mm = f.number(k, v);
+    else if (k == "side_gap_mm") o.side_gap_mm = f.number(k, v);
+    else if (k == "max_length_mm") o.max_length_mm = f.number(k, v);
+    else if (k == "edge_margin_mm") o.edge_margin_mm = f.number(k, v);
+    else if (k == "min_points") {
+      const auto n = f.integer(k, v);
+      if (n < 1) throw Error(ErrorKind::usage, "line config: 'separation.min_points' must be >= 1");
+      o.min_points = static_cast<std::size_t>(n);
+    } else return false;
+    return true;
+  });
+}
+
+ExportOptions parseProgram(const json& j) {
+  Fields f(j, "output.program");
+  ExportOptions e;
+  bool has_format = false;
+  f.each([&](const std::string& k, const json& v) {
+    if (k == "format") {
+      const std::string t = f.text(k, v);
+      const auto p = parseProgramFormat(t);
+      if (!p)
+        throw Error(ErrorKind::usage, fmt::format("line config: output.program.format must be rapid, krl, urscript, fanuc-ls, "
+                                                  "poses-yaml or csv, got '{}'", t));
+      e.format = *p;
+      has_format = true;
+    } else if (k == "work_frame") e.work_frame = f.frame(k, v);
+    else if (k == "tool_frame") e.tool_frame = f.frame(k, v);
+    else if (k == "home") e.home = f.frame(k, v);
+    else if (k == "speed_mm_s") e.speed_mm_s = f.number(k, v);
+    else if (k == "travel_speed_mm_s") e.travel_speed_mm_s = f.number(k, v);
+    else if (k == "zone_mm") e.zone_mm = f.number(k, v);
+    else if (k == "clearance_mm") e.clearance_mm = f.number(k, v);
+    else if (k == "gun_output") e.gun_output = v.is_number_integer() ? std::to_string(v.get<int>()) : f.text(k, v);
+    else if (k == "max_targets") {
+      const auto n = f.integer(k, v);
+      if (n < 0) throw Error(ErrorKind::usage, "line config: 'output.program.max_targets' must be >= 0");
+      e.max_targets = static_cast<std::size_t>(n);
+    } else return false;
+    return true;
+  });
+  if (!has_format) throw Error(ErrorKind::usage, "line config: output.program needs a format (rapid, krl, urscript, fanuc-ls, poses-yaml or csv)");
+  return e;
+}
+
+void parseOutput(const json& j, LineOutputOptions& o, const fs::path& base) {
+  Fields f(j, "output");
+  f.each([&](const std::string& k, const json& v) {
+    if (k == "folder") o.folder = resolvePath(f.text(k, v), base);
+    else if (k == "events") {
+      const std::string e = f.text(k, v);
+      o.events = e == "-" ? fs::path("-") : resolvePath(e, base);
+    } else if (k == "program") {
+      if (v.is_null()) o.program.reset();
+      else o.program = parseProgram(v);
+    } else if (k == "save_cloud") o.save_cloud = f.boolean(k, v);
+    else if (k == "csv") o.csv = f.boolean(k, v);
+    else return false;
+    return true;
+  });
+}
+
+}  // namespace
+
+LineConfig parseLineConfig(std::string_view text, const fs::path& base_dir) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw Error(ErrorKind::usage, fmt::format("line config is not valid JSON: {}", e.what()));
+  }
+  LineConfig c;
+  Fields top(j, "(top level)");
+  top.each([&](const std::string& k, const json& v) {
+    if (k == "source") parseSource(v, c, base_dir);
+    else if (k == "scan") parseScan(v, c.line.scan);
+    else if (k == "separation") parseSeparation(v, c.line);
+    else if (k == "plan") c.plan = planOptionsFromJson(v.dump(), c.plan);
+    else if (k == "output") parseOutput(v, c.output, base_dir);
+    else if (k == "workers") {
+      const auto n = top.integer(k, v);
+      if (n < 1) throw Error(ErrorKind::usage, "line config: 'workers' must be >= 1");
+      c.workers = static_cast<std::size_t>(n);
+    } else return false;
+    return true;
+  });
+  c.validate();
+  return c;
+}
+
+// ---- the run ----------------------------------------------------------------------------------
+
+namespace {
+
+double msBetween(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+double round3(double v) { return std::round(v * 1000) / 1000; }
+
+// The JSON-lines log: one object per line, `t_ms` since the start and `event` first; written and
+// flushed under a lock so that lines from the ingestion and the workers never interleave.
+class EventLog {
+ public:
+  EventLog(const fs::path& path, const std::function<void(const std::string&)>& echo) : echo_(echo), t0_(Clock::now()) {
+    if (path == "-") {
+      file_ = stdout;
+      return;
+    }
+    file_ = std::fopen(path.c_str(), "w");
+    if (!file_) throw Error(ErrorKind::output, fmt::format("line: cannot write the event log {}", path.string()));
+    own_ = true;
+  }
+  ~EventLog() {
+    if (own_) std::fclose(file_);
+  }
+  EventLog(const EventLog&) = delete;
+  EventLog& operator=(const EventLog&) = delete;
+
+  void emit(const char* event, const ojson& fields = ojson::object()) {
+    ojson j;
+    j["t_ms"] = round3(msBetween(t0_, Clock::now()));
+    j["event"] = event;
+    for (const auto& [k, v] : fields.items()) j[k] = v;
+    const std::string line = j.dump();
+    const std::lock_guard lock(m_);
+    std::fputs(line.c_str(), file_);
+    std::fputc('\n', file_);
+    std::fflush(file_);
+    if (echo_) echo_(line);
+  }
+
+ private:
+  std::mutex m_;
+  std::FILE* file_ = nullptr;
+  bool own_ = false;
+  const std::function<void(const std::string&)>& echo_;
+  Clock::time_point t0_;
+};
+
+struct Job {
+  LinePart part;
+  Clock::time_point last_arrival;
+};
+
+// Completed parts waiting for a worker. Unbounded: ingestion never waits for planning.
+class JobQueue {
+ public:
+  void push(Job j) {
+    {
+      const std::lock_guard lock(m_);
+      q_.push_back(std::move(j));
+    }
+    cv_.notify_one();
+  }
+  void close() {
+    {
+      const std::lock_guard lock(m_);
+      closed_ = true;
+    }
+    cv_.notify_all();
+  }
+  std::optional<Job> pop() {
+    std::unique_lock lock(m_);
+    cv_.wait(lock, [&] { return closed_ || !q_.empty(); });
+    if (q_.empty()) return std::nullopt;
+    Job j = std::move(q_.front());
+    q_.pop_front();
+    return j;
+  }
+
+ private:
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<Job> q_;
+  bool closed_ = false;
+};
+
+ojson box(const LinePart& p) { return ojson::array({round3(p.min.x()), round3(p.min.y()), round3(p.max.x()), round3(p.max.y())}); }
+
+// Resident memory now, MB (Linux /proc/self/statm), 0 where unknown.
+double residentMb() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return 0;
+  unsigned long size = 0, resident = 0;
+  const int got = std::fscanf(f, "%lu %lu", &size, &resident);
+  std::fclose(f);
+  return got == 2 ? round3(static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0)) : 0;
+}
+
+// Creates the output folder; the event log's path.
+fs::path prepareOutput(const LineOutputOptions& o) {
+  std::error_code ec;
+  fs::create_directories(o.folder, ec);
+  if (ec) throw Error(ErrorKind::output, fmt::format("line: cannot create the output folder {}: {}", o.folder.string(), ec.message()));
+  return o.events.empty() ? o.folder / "events.jsonl" : o.events;
+}
+
+// Parts are indexed in blocks while they are scanned, so that planning starts with most of the
+// k-d tree built (README, "Line mode": latency).
+LineOptions withIndexBlocks(LineOptions o) {
+  if (o.index_block_points == 0) o.index_block_points = 65536;
+  return o;
+}
+
+class Runner {
+ public:
+  Runner(const LineConfig& c, std::stop_token stop, const std::function<void(const std::string&)>& echo)
+      : c_(c), stop_(std::move(stop)), source_(c.source), sep_(withIndexBlocks(c.line)), decoder_(c.format),
+        log_(prepareOutput(c.output), echo),
+        ring_(kRing, {std::numeric_limits<std::int64_t>::min(), Clock::time_point{}}) {
+    if (c_.plan.auto_interval) search_ = optimiseInterval(c_.plan.spray, c_.plan.spacing);
+    warmUp();
+  }
+
+  LineSummary run() {
+    log_.emit("line_started", {{"source", source_.describe()},
+                               {"format", c_.format == FrameDecoder::Format::csv ? "csv" : "binary"},
+                               {"realtime", c_.source.kind == SourceOptions::Kind::file && c_.realtime},
+                               {"folder", c_.output.folder.string()},
+                               {"workers", c_.workers},
+                               {"frame_pitch_mm", c_.line.scan.framePitch()},
+                               {"gap_mm", c_.line.gap_mm},
+                               {"plan", json::parse(planOptionsToJson(c_.plan))}});
+    std::vector<std::jthread> workers;
+    for (std::size_t i = 0; i < c_.workers; ++i) workers.emplace_back([this] { work(); });
+    try {
+      ingest();
+    } catch (const std::exception& e) {  // not a fault of the stream: log it and shut down cleanly
+      log_.emit("line_error", {{"error", e.what()}});
+      s_.stopped = true;
+    }
+    if (stop_.stop_requested() || s_.stopped) {
+      s_.stopped = true;
+      const auto open = sep_.openTracks();
+      log_.emit("stop_requested", {{"queued_or_planning", queued_ - finished_.load()}, {"unfinished", open.size()}});
+      for (const auto& [track, points] : open) log_.emit("part_unfinished", {{"track", track}, {"points", points}});
+      s_.unfinished = open.size();
+    } else {
+      auto rest = sep_.finish();
+      trackEvents();
+      for (auto& p : rest) complete(std::move(p), Clock::now());
+    }
+    queue_.close();
+    workers.clear();  // joins: every queued part is planned
+    std::sort(latencies_.begin(), latencies_.end());
+    for (const auto& l : latencies_) s_.latency_ms.push_back(l.second);
+    s_.stats = sep_.stats();
+    s_.garbled = decoder_.garbled() + garbled_before_;
+    std::vector<double> sorted = s_.latency_ms;
+    std::sort(sorted.begin(), sorted.end());
+    auto pct = [&](double q) { return sorted.empty() ? 0.0 : round3(sorted[static_cast<std::size_t>(std::ceil(q * sorted.size())) - 1]); };
+    const auto& st = s_.stats;
+    log_.emit("line_finished", {{"stopped", s_.stopped},
+                                {"frames", st.frames},
+                                {"dropped_frames", st.dropped_frames},
+                                {"frame_jumps", st.frame_jumps},
+                                {"out_of_order_frames", st.stale_frames},
+                                {"garbled", s_.garbled},
+                                {"parts", st.parts},
+                                {"planned", s_.planned},
+                                {"failed", s_.failed},
+                                {"unfinished", s_.unfinished},
+                                {"debris", st.debris},
+                                {"splits", st.splits},
+                                {"disconnects", s_.disconnects},
+                                {"stalls", s_.stalls},
+                                {"latency_ms", {{"p50", pct(0.5)}, {"p99", pct(0.99)}, {"max", sorted.empty() ? 0.0 : round3(sorted.back())}}},
+                                {"rss_mb", residentMb()}});
+    return s_;
+  }
+
+ private:
+  static constexpr std::size_t kRing = 1 << 16;  // arrival times of the last 65,536 frames
+
+  // One plan of a synthetic door before the first part, so that the first part's latency does not
+  // include starting the OpenMP threads and first use of the planner's code and memory (measured:
+  // the first part of a run took 96 ms to plan, the next ones 37-41 ms).
+  void warmUp() {
+    ScannerOptions so;
+    so.x_pitch_mm = so.frame_pitch_mm = 2;
+    try {
+      const PointCloud door = synthesize(makePart("door"), so).cloud;
+      const KdTree tree(door.points);
+      (void)plan(door, c_.plan, {search_ ? &*search_ : nullptr, &tree});
+    } catch (const std::exception&) {  // options a door cannot be planned with: the first part shows them
+    }
+  }
+
+  void ingest() {
+    std::string buf;
+    auto last_data = Clock::now();
+    bool stalled = false;
+    const bool pace = c_.source.kind == SourceOptions::Kind::file && c_.realtime;
+    while (!stop_.stop_requested()) {
+      buf.clear();
+      const ReadStatus st = source_.read(buf, std::chrono::milliseconds(50));
+      const auto now = Clock::now();
+      switch (st) {
+        case ReadStatus::data:
+          if (stalled) log_.emit("source_resumed", {{"stalled_s", round3(msBetween(last_data, now) / 1000)}});
+          stalled = false;
+          last_data = now;
+          frames(decoder_.feed(buf), pace);
+          break;
+        case ReadStatus::timeout:
+          if (!stalled && msBetween(last_data, now) > 1000 * c_.stall_timeout_s) {
+            stalled = true;
+            ++s_.stalls;
+            log_.emit("source_stalled", {{"source", source_.describe()}, {"no_data_s", round3(msBetween(last_data, now) / 1000)}});
+          }
+          break;
+        case ReadStatus::connected:
+          log_.emit("source_connected", {{"source", source_.describe()}});
+          last_data = now, stalled = false;
+          break;
+        case ReadStatus::disconnected:
+          ++s_.disconnects;
+          frames(decoder_.finish(), pace);  // what the peer sent before it went
+          garbled_before_ += decoder_.garbled();
+          decoder_ = FrameDecoder(c_.format);
+          log_.emit("source_disconnected", {{"source", source_.describe()}, {"reconnect", c_.source.reconnect}});
+          last_data = now;
+          break;
+        case ReadStatus::end:
+          frames(decoder_.finish(), pace);
+          log_.emit("source_ended", {{"source", source_.describe()}});
+          return;
+      }
+    }
+  }
+
+  void frames(std::vector<ProfileFrame> fs, bool pace) {
+    const std::size_t garbled = decoder_.garbled() + garbled_before_;
+    if (garbled > garbled_logged_) {
+      log_.emit("garbled", {{"skipped", garbled - garbled_logged_}, {"total", garbled},
+                            {"what", c_.format == FrameDecoder::Format::csv ? "lines" : "frames"}});
+      garbled_logged_ = garbled;
+    }
+    for (auto& f : fs) {
+      if (stop_.stop_requested()) return;
+      if (pace) {
+        if (!first_counter_) first_counter_ = f.counter, replay_start_ = Clock::now();
+        const auto due = replay_start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                                             static_cast<double>(f.counter - *first_counter_) / c_.line.scan.rate_hz));
+        while (Clock::now() < due && !stop_.stop_requested()) std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(50)));
+      }
+      const auto arrived = Clock::now();
+      ring_[static_cast<std::size_t>(f.counter) % kRing] = {f.counter, arrived};
+      if (last_counter_ && f.counter > *last_counter_ + 1)
+        log_.emit("frames_dropped", {{"after", *last_counter_}, {"next", f.counter}, {"missing", f.counter - *last_counter_ - 1}});
+      if (last_counter_ && f.counter <= *last_counter_)
+        log_.emit("frame_out_of_order", {{"frame", f.counter}, {"after", *last_counter_}});
+      else
+        last_counter_ = f.counter;
+      auto parts = sep_.push(f.counter, f.samples, f.encoder_mm);
+      trackEvents();
+      for (auto& p : parts) complete(std::move(p), arrived);
+    }
+  }
+
+  void trackEvents() {
+    for (const auto& e : sep_.events()) {
+      switch (e.kind) {
+        case LineEvent::Kind::started:
+          log_.emit("part_started", {{"track", e.track}, {"frame", e.frame}, {"y_mm", round3(e.y_mm)},
+                                     {"x_mm", ojson::array({round3(e.x_lo_mm), round3(e.x_hi_mm)})}});
+          break;
+        case LineEvent::Kind::joined:
+          log_.emit("parts_joined", {{"track", e.track}, {"into", e.into}, {"frame", e.frame}});
+          break;
+        case LineEvent::Kind::debris:
+          log_.emit("debris", {{"track", e.track}, {"frame", e.frame}, {"points", e.points}});
+          break;
+      }
+    }
+  }
+
+  // The arrival time of frame `counter`, when it is still in the ring; else `fallback`.
+  Clock::time_point arrival(std::int64_t counter, Clock::time_point fallback) const {
+    const auto& r = ring_[static_cast<std::size_t>(counter) % kRing];
+    return r.first == counter ? r.second : fallback;
+  }
+
+  void complete(LinePart p, Clock::time_point now) {
+    log_.emit("part_completed", {{"part", p.sequence}, {"track", p.track}, {"frames", ojson::array({p.first_frame, p.last_frame})},
+                                 {"points", p.cloud.size()}, {"box_mm", box(p)}, {"touches_side", p.touches_side},
+                                 {"split", p.split}, {"continued", p.continued}, {"warnings", p.warnings}});
+    const auto last = arrival(p.last_frame, now);
+    ++queued_;
+    queue_.push({std::move(p), last});
+  }
+
+  void work() {
+    while (auto job = queue_.pop()) {
+      LinePart& p = job->part;
+      const std::string name = fmt::format("{:06d}", p.sequence);
+      const fs::path dir = c_.output.folder / name;
+      const auto t0 = Clock::now();
+      try {
+        const std::size_t blocks = p.index_blocks.size();
+        const KdTree tree(p.cloud.points, std::move(p.index_blocks));  // the blocks built while scanning, and the rest
+        const double index_ms = msBetween(t0, Clock::now());
+        PlanResult r = plan(p.cloud, c_.plan, {search_ ? &*search_ : nullptr, &tree});
+        r.path.stages.insert(r.path.stages.begin(), {"k-d blocks (rest)", index_ms, p.cloud.size(), blocks,
+                                                     fmt::format("{} block(s) built while scanning", blocks)});
+        const double plan_ms = msBetween(t0, Clock::now());
+        r.path.warnings.insert(r.path.warnings.begin(), p.warnings.begin(), p.warnings.end());
+        fs::create_directories(dir);
+        const ToolPathSource src{fmt::format("{} part {}", source_.describe(), p.sequence), p.cloud.size(), "mm"};
+        writeFileAtomic(dir / "toolpath.json", toolPathToJson(r, c_.plan, src));
+        if (c_.output.csv) writeFileAtomic(dir / "toolpath.csv", toolPathToCsv(r.path));
+        std::vector<std::string> files{"toolpath.json"};
+        if (c_.output.program) {
+          ExportOptions e = *c_.output.program;
+          e.name = "part_" + name;
+          const ExportResult x = exportProgram(r.path, r.gun_speed_mm_s, e);
+          for (const auto& f : x.files) writeFileAtomic(dir / f.name, f.text), files.push_back(f.name);
+        }
+        if (c_.output.save_cloud) writeCloud(dir / "cloud.ply", p.cloud), files.push_back("cloud.ply");
+        const auto done = Clock::now();
+        const double latency = msBetween(job->last_arrival, done);
+        std::size_t edge = 0;
+        for (const auto& pass : r.path.passes) edge += pass.kind == PassKind::edge;
+        {
+          const std::lock_guard lock(m_);
+          ++s_.planned;
+          latencies_.emplace_back(p.sequence, latency);
+        }
+        log_.emit("part_planned", {{"part", p.sequence}, {"ms", round3(plan_ms)}, {"latency_ms", round3(latency)},
+                                   {"write_ms", round3(msBetween(t0, done) - plan_ms)}, {"points", p.cloud.size()},
+                                   {"passes", r.path.passes.size()}, {"surface_passes", r.path.passes.size() - edge},
+                                   {"edge_passes", edge}, {"waypoints", r.path.waypointCount()},
+                                   {"interval_mm", round3(r.interval_used_mm)}, {"touches_side", p.touches_side},
+                                   {"warnings", r.path.warnings}, {"folder", dir.string()}, {"files", files},
+                                   {"rss_mb", residentMb()}});
+      } catch (const std::exception& e) {  // a part that cannot be planned or written never stops the line
+        {
+          const std::lock_guard lock(m_);
+          ++s_.failed;
+        }
+        log_.emit("part_failed", {{"part", p.sequence}, {"points", p.cloud.size()}, {"error", e.what()}});
+      }
+      ++finished_;
+    }
+  }
+
+  const LineConfig& c_;
+  std::stop_token stop_;
+  ByteSource source_;
+  LineSeparator sep_;
+  FrameDecoder decoder_;
+  EventLog log_;
+  std::optional<SpacingResult> search_;
+  JobQueue queue_;
+  std::vector<std::pair<std::int64_t, Clock::time_point>> ring_;
+  std::optional<std::int64_t> last_counter_, first_counter_;
+  Clock::time_point replay_start_;
+  std::size_t garbled_before_ = 0, garbled_logged_ = 0;
+  std::uint64_t queued_ = 0;
+  std::atomic<std::uint64_t> finished_{0};
+  std::mutex m_;  // s_.planned, s_.failed, latencies_ (workers)
+  std::vector<std::pair<std::uint64_t, double>> latencies_;
+  LineSummary s_;
+};
+
+}  // namespace
+
+LineSummary runLine(const LineConfig& config, std::stop_token stop, const std::function<void(const std::string&)>& on_event) {
+  config.validate();
+  Runner r(config, std::move(stop), on_event);
+  return r.run();
+}
+
+}  // namespace spraypath
