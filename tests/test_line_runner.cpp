@@ -1,0 +1,373 @@
+// Line mode end to end: a stream of mixed synthetic parts (two side by side, dropped frames) is
+// run through the line, and every part's tool path is checked against `spraypath plan` on that
+// part's own cloud, cut out of the assembled stream with the ground-truth box. Then the faults of
+// a TCP sensor (garbage, a counter jump, a disconnect mid-part, a stall), a stop with parts in
+// hand, stdin and SIGTERM through the command line, and the config file's errors.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
+#include "spraypath/line_runner.hpp"
+#include "spraypath/synth.hpp"
+#include "spraypath/toolpath_io.hpp"
+
+namespace sp = spraypath;
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+fs::path scratch() {
+  const fs::path d = fs::path(::testing::TempDir()) / "spraypath_line" /
+                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::vector<json> events(const fs::path& log) {
+  std::vector<json> out;
+  std::ifstream f(log);
+  for (std::string line; std::getline(f, line);) out.push_back(json::parse(line));
+  return out;
+}
+std::vector<json> named(const std::vector<json>& ev, const std::string& name) {
+  std::vector<json> out;
+  for (const auto& e : ev)
+    if (e["event"] == name) out.push_back(e);
+  return out;
+}
+
+// The stream of Line.RecoversEveryPartOfAMixedSyntheticStream: 10 parts, a side-by-side pair, 6
+// frames dropped.
+sp::LineStreamOptions mixedStream() {
+  sp::LineStreamOptions so;
+  so.parts = 10;
+  so.pitch_mm = 2;  // keeps CI quick: clouds of ~75 k points
+  so.side_by_side = 0.35;
+  so.seed = 4;
+  so.dropped_frames = {{300, 306}};
+  return so;
+}
+
+// Writes the stream as binary frames; returns the generator's truth.
+std::vector<sp::PlacedPart> writeStream(const sp::LineStreamOptions& so, const fs::path& file, sp::ScanOptions& scan) {
+  sp::LineGenerator g(so);
+  std::ofstream out(file, std::ios::binary);
+  sp::ProfileFrame f;
+  while (g.next(f.counter, f.samples)) out << sp::encodeFrame(f);
+  scan = g.scan();
+  return g.parts();
+}
+
+sp::LineConfig configFor(const fs::path& dir, const sp::ScanOptions& scan) {
+  sp::LineConfig c;
+  c.source.kind = sp::SourceOptions::Kind::file;
+  c.source.path = dir / "line.spf";
+  c.format = sp::FrameDecoder::Format::binary;
+  c.realtime = false;
+  c.line.scan = scan;
+  c.output.folder = dir / "out";
+  return c;
+}
+
+// The part of `truth` whose box holds `box_mm` (xmin, ymin, xmax, ymax), or -1; counts hits.
+int owner(const json& box, const std::vector<sp::PlacedPart>& truth, int& hits) {
+  int k = -1;
+  hits = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const auto& t = truth[i];
+    if (box[0] >= t.min.x() - 2 && box[2] <= t.max.x() + 2 && box[1] >= t.min.y() - 2 && box[3] <= t.max.y() + 2)
+      k = static_cast<int>(i), ++hits;
+  }
+  return k;
+}
+
+int sh(const std::string& cmd) {
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+TEST(LineRunner, TenMixedPartsMatchPlanOfEachPartsOwnCloud) {
+  const fs::path dir = scratch();
+  const sp::LineStreamOptions so = mixedStream();
+  sp::ScanOptions scan;
+  const auto truth = writeStream(so, dir / "line.spf", scan);
+  std::size_t beside = 0;
+  for (std::size_t k = 1; k < truth.size(); ++k) beside += std::abs(truth[k].min.y() - truth[k - 1].min.y()) < 1e-6;
+  ASSERT_GE(beside, 1u) << "the seed must place two parts side by side";
+  const sp::LineConfig c = configFor(dir, scan);
+  const sp::LineSummary s = sp::runLine(c);
+  EXPECT_EQ(s.stats.dropped_frames, 6u);
+  EXPECT_EQ(s.planned, 10u);
+  EXPECT_EQ(s.failed, 0u);
+  EXPECT_EQ(s.latency_ms.size(), 10u);
+  const auto ev = events(dir / "out" / "events.jsonl");
+  ASSERT_EQ(named(ev, "frames_dropped").size(), 1u);
+  EXPECT_EQ(named(ev, "frames_dropped")[0]["missing"], 6);
+  const auto completed = named(ev, "part_completed");
+  ASSERT_EQ(completed.size(), 10u) << "parts lost or merged";
+  EXPECT_EQ(named(ev, "part_planned").size(), 10u);
+  EXPECT_EQ(named(ev, "part_started").size(), named(ev, "part_completed").size() + named(ev, "parts_joined").size() +
+                                                  named(ev, "debris").size());
+
+  // Each part's own cloud, independently of the separator: the whole stream assembled (eq. 1-2),
+  // the belt dropped, cut with the true box.
+  sp::LineGenerator g(so);
+  std::vector<sp::ProfileSample> all;
+  sp::ProfileFrame f;
+  while (g.next(f.counter, f.samples))
+    for (const auto& x : f.samples) all.push_back({f.counter, x.x(), x.y()});
+  const sp::PointCloud stream = sp::assemble(all, scan).cloud;
+  std::ofstream(dir / "plan.json") << sp::planOptionsToJson(c.plan);
+  std::vector<int> found(truth.size(), 0);
+  for (const auto& p : completed) {
+    int hits = 0;
+    const int k = owner(p["box_mm"], truth, hits);
+    ASSERT_EQ(hits, 1) << p.dump();
+    ++found[static_cast<std::size_t>(k)];
+    const auto& t = truth[static_cast<std::size_t>(k)];
+    sp::PointCloud own;
+    for (const auto& q : stream.points)
+      if (q.z() > c.line.belt_height_mm + c.line.belt_tolerance_mm && q.x() >= t.min.x() - 2 && q.x() <= t.max.x() + 2 &&
+          q.y() >= t.min.y() - 2 && q.y() <= t.max.y() + 2)
+        own.points.push_back(q);
+    EXPECT_EQ(own.size(), p["points"].get<std::size_t>()) << t.name;
+    const std::string seq = fmt::format("{:06d}", p["part"].get<int>());
+    const fs::path own_file = dir / (seq + "_own.ply"), ref = dir / (seq + "_ref.json");
+    sp::writeCloud(own_file, own);
+    ASSERT_EQ(sh(fmt::format("{} plan {} -o {} --config {} -q", SPRAYPATH_CLI, own_file.string(), ref.string(),
+                             (dir / "plan.json").string())), 0);
+    const sp::ToolPathDocument want = sp::readToolPath(ref);
+    const sp::ToolPathDocument got = sp::readToolPath(dir / "out" / seq / "toolpath.json");
+    ASSERT_EQ(got.path.passes.size(), want.path.passes.size()) << t.name;
+    for (std::size_t i = 0; i < want.path.passes.size(); ++i) {
+      const auto& a = got.path.passes[i];
+      const auto& b = want.path.passes[i];
+      EXPECT_EQ(a.kind, b.kind);
+      ASSERT_EQ(a.waypoints.size(), b.waypoints.size()) << t.name << " pass " << i;
+      double worst = 0;
+      for (std::size_t j = 0; j < a.waypoints.size(); ++j)
+        worst = std::max(worst, (a.waypoints[j].position - b.waypoints[j].position).norm());
+      EXPECT_LE(worst, 0.5) << t.name << " pass " << i;
+    }
+  }
+  for (std::size_t k = 0; k < found.size(); ++k) EXPECT_EQ(found[k], 1) << truth[k].name;
+}
+
+// A sensor on TCP that misbehaves: garbage between frames, a counter jump, a disconnect in the
+// middle of a part, a pause longer than the stall timeout. Nothing is lost, every fault is logged.
+TEST(LineRunner, TcpSensorFaultsAreLoggedAndNoPartIsLost) {
+  const fs::path dir = scratch();
+  sp::LineStreamOptions so;
+  so.parts = 3;
+  so.names = {"door", "holes", "lshape"};
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  so.seed = 2;
+  so.dropped_frames = {{150, 153}};
+  sp::LineGenerator g(so);
+  std::vector<sp::ProfileFrame> frames;
+  for (sp::ProfileFrame f; g.next(f.counter, f.samples);) frames.push_back(f);
+  std::size_t cut = 0;  // the middle of the first part
+  while (static_cast<double>(frames[cut].counter) * so.pitch_mm < (g.parts()[0].min.y() + g.parts()[0].max.y()) / 2) ++cut;
+
+  const int server = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(bind(server, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(listen(server, 2), 0);
+  socklen_t len = sizeof a;
+  getsockname(server, reinterpret_cast<sockaddr*>(&a), &len);
+
+  sp::LineConfig c;
+  c.source.kind = sp::SourceOptions::Kind::tcp;
+  c.source.port = ntohs(a.sin_port);
+  c.source.reconnect_interval_s = 0.05;
+  c.format = sp::FrameDecoder::Format::binary;
+  c.stall_timeout_s = 0.3;
+  c.line.scan = g.scan();
+  c.output.folder = dir / "out";
+  std::stop_source stop;
+  std::atomic<int> planned{0};
+  int last_fd = -1;
+  std::thread sensor([&] {
+    auto sendAll = [](int fd, const std::string& b) { return send(fd, b.data(), b.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(b.size()); };
+    int fd = accept(server, nullptr, nullptr);
+    for (std::size_t i = 0; i < cut; ++i) {
+      sendAll(fd, sp::encodeFrame(frames[i]));
+      if (i == 40) sendAll(fd, "garbage between frames");
+    }
+    close(fd);  // the sensor drops the connection in the middle of the first part
+    fd = accept(server, nullptr, nullptr);
+    for (std::size_t i = cut; i < frames.size(); ++i) {
+      sendAll(fd, sp::encodeFrame(frames[i]));
+      if (i == cut + 200) std::this_thread::sleep_for(std::chrono::milliseconds(600));  // a stall
+    }
+    for (int w = 0; w < 1000 && planned.load() < 3; ++w) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    stop.request_stop();  // the line runs until it is stopped (reconnect is on)
+    last_fd = fd;         // closed once the line has stopped: no second disconnect
+  });
+  const sp::LineSummary s = sp::runLine(c, stop.get_token(), [&](const std::string& line) {
+    if (json::parse(line)["event"] == "part_planned") ++planned;
+  });
+  sensor.join();
+  close(last_fd);
+  close(server);
+  const auto ev = events(dir / "out" / "events.jsonl");
+  EXPECT_EQ(s.planned, 3u);
+  EXPECT_EQ(named(ev, "part_completed").size(), 3u);
+  EXPECT_EQ(named(ev, "source_connected").size(), 2u);
+  EXPECT_EQ(named(ev, "source_disconnected").size(), 1u);
+  EXPECT_GE(named(ev, "source_stalled").size(), 1u);
+  EXPECT_GE(named(ev, "source_resumed").size(), 1u);
+  ASSERT_EQ(named(ev, "garbled").size(), 1u);
+  EXPECT_EQ(named(ev, "garbled")[0]["total"], 1);
+  ASSERT_EQ(named(ev, "frames_dropped").size(), 1u);
+  EXPECT_EQ(named(ev, "frames_dropped")[0]["missing"], 3);
+  EXPECT_TRUE(s.stopped);
+  EXPECT_EQ(named(ev, "line_finished").size(), 1u);
+  // The part cut by the disconnect is whole: every one of its samples above the belt is there.
+  std::size_t truth_points = 0;
+  for (const auto& f : frames)
+    for (const auto& x : f.samples)
+      if (600 - x.y() > 3 && x.x() >= g.parts()[0].min.x() - 2 && x.x() <= g.parts()[0].max.x() + 2 &&
+          f.counter * so.pitch_mm <= g.parts()[0].max.y() + 2)
+        ++truth_points;
+  int hits = 0;
+  const auto first = named(ev, "part_completed")[0];
+  EXPECT_EQ(owner(first["box_mm"], g.parts(), hits), 0);
+  EXPECT_EQ(first["points"].get<std::size_t>(), truth_points);
+}
+
+// A stop while parts are on the belt: the completed ones are planned, the rest logged unfinished.
+TEST(LineRunner, StopFinishesThePartsInHand) {
+  const fs::path dir = scratch();
+  sp::LineStreamOptions so;
+  so.parts = 4;
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  sp::ScanOptions scan;
+  writeStream(so, dir / "line.spf", scan);
+  sp::LineConfig c = configFor(dir, scan);
+  c.realtime = true;
+  c.line.scan.rate_hz = 1000;
+  std::stop_source stop;
+  const sp::LineSummary s = sp::runLine(c, stop.get_token(), [&](const std::string& line) {
+    const json e = json::parse(line);  // the second part comes under the sensor: the first is complete
+    if (e["event"] == "part_started" && e["track"] == 2) stop.request_stop();
+  });
+  EXPECT_TRUE(s.stopped);
+  EXPECT_EQ(s.planned, 1u);  // the one completed part, planned after the stop
+  EXPECT_GE(s.unfinished, 1u);
+  const auto ev = events(dir / "out" / "events.jsonl");
+  EXPECT_EQ(named(ev, "stop_requested").size(), 1u);
+  EXPECT_EQ(named(ev, "part_unfinished").size(), s.unfinished);
+  EXPECT_TRUE(fs::exists(dir / "out" / "000001" / "toolpath.json"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "000002"));
+}
+
+// The command line: a config read from a file (paths relative to it), profiles from stdin in CSV,
+// a robot program per part; then SIGTERM during a real-time replay exits 0 with the log closed.
+TEST(LineRunner, CommandLineStdinProgramsAndSigterm) {
+  const fs::path dir = scratch();
+  sp::LineStreamOptions so;
+  so.parts = 2;
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  sp::LineGenerator g(so);
+  {
+    std::ofstream csv(dir / "line.csv");
+    csv << "frame,x,z\n";
+    sp::ProfileFrame f;
+    while (g.next(f.counter, f.samples))
+      for (const auto& x : f.samples) csv << f.counter << ',' << x.x() << ',' << x.y() << '\n';
+    csv << "this line is garbled\n";
+  }
+  std::ofstream(dir / "line.json") << R"({"source": {"type": "stdin", "format": "csv"},
+    "scan": {"sensor_height_mm": 600, "pitch_mm_per_frame": 2, "rate_hz": 250},
+    "plan": {"step_mm": 10},
+    "output": {"folder": "out", "program": {"format": "krl", "zone_mm": 2}, "save_cloud": true}})";
+  ASSERT_EQ(sh(fmt::format("cd / && {} line --config {} -q < {}", SPRAYPATH_CLI, (dir / "line.json").string(),
+                           (dir / "line.csv").string())), 0);
+  for (const char* part : {"000001", "000002"}) {
+    EXPECT_TRUE(fs::exists(dir / "out" / part / "toolpath.json")) << part;
+    EXPECT_TRUE(fs::exists(dir / "out" / part / fmt::format("part_{}.src", part))) << part;
+    EXPECT_TRUE(fs::exists(dir / "out" / part / fmt::format("part_{}.dat", part))) << part;
+    EXPECT_GT(sp::readFile(dir / "out" / part / "cloud.ply").cloud.size(), 10000u);
+  }
+  const auto ev = events(dir / "out" / "events.jsonl");
+  EXPECT_EQ(named(ev, "part_planned").size(), 2u);
+  ASSERT_EQ(named(ev, "garbled").size(), 1u);
+  EXPECT_EQ(sp::readToolPath(dir / "out" / "000001" / "toolpath.json").options.spline.step_mm, 10);
+
+  // SIGTERM in the middle of a real-time replay (the whole stream would take ~5 s at 250 Hz).
+  std::ofstream(dir / "replay.json") << R"({"source": {"type": "file", "path": "line.csv", "format": "csv"},
+    "scan": {"sensor_height_mm": 600, "pitch_mm_per_frame": 2, "rate_hz": 250},
+    "output": {"folder": "replay", "events": "replay.jsonl"}})";
+  const std::string cmd = fmt::format("{} line --config {} -q & pid=$!; sleep 1.5; kill -TERM $pid; wait $pid", SPRAYPATH_CLI,
+                                      (dir / "replay.json").string());
+  EXPECT_EQ(sh(cmd), 0);
+  const auto rev = events(dir / "replay.jsonl");
+  ASSERT_FALSE(rev.empty());
+  EXPECT_EQ(named(rev, "stop_requested").size(), 1u);
+  EXPECT_EQ(rev.back()["event"], "line_finished");
+  EXPECT_TRUE(rev.back()["stopped"].get<bool>());
+}
+
+TEST(LineRunner, ConfigErrorsNameTheKey) {
+  auto fails = [](const std::string& text, const std::string& needle) {
+    SCOPED_TRACE(text);
+    try {
+      (void)sp::parseLineConfig(text, "/base");
+      ADD_FAILURE() << "no error";
+    } catch (const sp::Error& e) {
+      EXPECT_EQ(e.kind(), sp::ErrorKind::usage);
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  fails(R"({"source": {"type": "file", "path": "a.csv"}, "sepration": {}})", "sepration");
+  fails(R"({"source": {"type": "file", "path": "a.csv", "rate": 5}})", "source.rate");
+  fails(R"({"source": {"type": "serial"}})", "file, stdin or tcp");
+  fails(R"({"source": {"type": "tcp", "port": 70000}})", "port");
+  fails(R"({"source": {"type": "file"}})", "needs a path");
+  fails(R"({"source": {"type": "stdin"}, "separation": {"gap_mm": "ten"}})", "separation.gap_mm");
+  fails(R"({"source": {"type": "stdin"}, "separation": {"gap_mm": -1}})", "gap");
+  fails(R"({"source": {"type": "stdin"}, "plan": {"standoff": 110}})", "standoff");
+  fails(R"({"source": {"type": "stdin"}, "output": {"program": {"zone_mm": 5}}})", "needs a format");
+  fails(R"({"source": {"type": "stdin"}, "output": {"program": {"format": "val3"}}})", "val3");
+  fails(R"({"source": {"type": "stdin"}, "workers": 0})", "workers");
+  fails("{not json", "not valid JSON");
+  const sp::LineConfig c = sp::parseLineConfig(
+      R"({"source": {"type": "file", "path": "in/line.spf", "format": "binary", "realtime": false},
+          "scan": {"rate_hz": 500, "pitch_mm_per_frame": 1},
+          "separation": {"gap_mm": 15, "min_points": 50},
+          "plan": {"path_interval_mm": "auto"},
+          "output": {"folder": "/abs/out", "program": {"format": "urscript", "work_frame": [1, 2, 3, 0, 0, 90]}}})",
+      "/base");
+  EXPECT_EQ(c.source.path, fs::path("/base/in/line.spf"));
+  EXPECT_EQ(c.output.folder, fs::path("/abs/out"));
+  EXPECT_EQ(c.format, sp::FrameDecoder::Format::binary);
+  EXPECT_FALSE(c.realtime);
+  EXPECT_EQ(c.line.gap_mm, 15);
+  EXPECT_EQ(c.line.min_points, 50u);
+  EXPECT_TRUE(c.plan.auto_interval);
+  ASSERT_TRUE(c.output.program);
+  EXPECT_EQ(c.output.program->format, sp::ProgramFormat::urscript);
+  EXPECT_EQ(c.output.program->work_frame.rz, 90);
+}
