@@ -35,3 +35,13 @@ for pitch in 1 0.5; do
   echo "e2e preprocess --background auto, door at $pitch mm pitch ($n points): $(timeit $B preprocess "$tmp/door_$pitch.ply" -o "$tmp/clean.ply" --background auto) ms"
   echo "e2e synth door, $pitch mm pitch: $(timeit $B synth door --yaw 30 --noise 0.1 --background --pitch "$pitch" -o "$tmp/s.ply") ms"
 done
+# Line mode: 8 doors (1 mm pitch, 1,801 samples a frame) replayed from a file at 500 Hz; latency
+# from each part's last profile to its tool path written, from the run's line_finished event.
+$B synth-line -o "$tmp/doors.spf" --parts 8 --names door --side-by-side 0 >/dev/null
+cat >"$tmp/line.json" <<JSON
+{"source": {"type": "file", "path": "$tmp/doors.spf", "format": "binary"},
+ "scan": {"sensor_height_mm": 600, "pitch_mm_per_frame": 1, "rate_hz": 500}, "output": {"folder": "$tmp/line"}}
+JSON
+$B line --config "$tmp/line.json" -q
+echo "e2e line, 8 doors at 1 mm pitch replayed at 500 Hz: $(grep -o '"latency_ms":{[^}]*}' "$tmp/line/events.jsonl" | tail -1)"
+echo "  plan ms per part: $(grep '"part_planned"' "$tmp/line/events.jsonl" | grep -o '"ms":[0-9.]*' | cut -d: -f2 | xargs)"

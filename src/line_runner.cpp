@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -128,6 +129,7 @@ void parseScan(const json& j, ScanOptions& s) {
     else if (k == "pitch_mm_per_frame") s.pitch_mm_per_frame = f.number(k, v);
     else if (k == "min_range_mm") s.min_range_mm = f.number(k, v);
     else if (k == "max_range_mm") s.max_range_mm = f.number(k, v);
+    else if (k == "extrinsic" && v.is_null()) s.extrinsic.reset();
     else if (k == "extrinsic") {
       const auto m = f.numbers(k, v, 16);
       Eigen::Matrix4d t;
@@ -341,8 +343,15 @@ fs::path prepareOutput(const LineOutputOptions& o) {
 // Parts are indexed in blocks while they are scanned, so that planning starts with most of the
 // k-d tree built (README, "Line mode": latency).
 LineOptions withIndexBlocks(LineOptions o) {
-  if (o.index_block_points == 0) o.index_block_points = 65536;
+  if (o.index_block_points == 0) o.index_block_points = 32768;
   return o;
+}
+
+// Peak resident memory of the process so far, MB (getrusage).
+double peakMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return round3(static_cast<double>(u.ru_maxrss) / 1024.0);
 }
 
 class Runner {
@@ -408,7 +417,8 @@ class Runner {
                                 {"disconnects", s_.disconnects},
                                 {"stalls", s_.stalls},
                                 {"latency_ms", {{"p50", pct(0.5)}, {"p99", pct(0.99)}, {"max", sorted.empty() ? 0.0 : round3(sorted.back())}}},
-                                {"rss_mb", residentMb()}});
+                                {"rss_mb", residentMb()},
+                                {"peak_rss_mb", peakMb()}});
     return s_;
   }
 
@@ -551,6 +561,7 @@ class Runner {
         fs::create_directories(dir);
         const ToolPathSource src{fmt::format("{} part {}", source_.describe(), p.sequence), p.cloud.size(), "mm"};
         writeFileAtomic(dir / "toolpath.json", toolPathToJson(r, c_.plan, src));
+        const auto written = Clock::now();  // the latency ends here: the robot can be given the path
         if (c_.output.csv) writeFileAtomic(dir / "toolpath.csv", toolPathToCsv(r.path));
         std::vector<std::string> files{"toolpath.json"};
         if (c_.output.program) {
@@ -561,7 +572,7 @@ class Runner {
         }
         if (c_.output.save_cloud) writeCloud(dir / "cloud.ply", p.cloud), files.push_back("cloud.ply");
         const auto done = Clock::now();
-        const double latency = msBetween(job->last_arrival, done);
+        const double latency = msBetween(job->last_arrival, written);
         std::size_t edge = 0;
         for (const auto& pass : r.path.passes) edge += pass.kind == PassKind::edge;
         {
@@ -570,7 +581,8 @@ class Runner {
           latencies_.emplace_back(p.sequence, latency);
         }
         log_.emit("part_planned", {{"part", p.sequence}, {"ms", round3(plan_ms)}, {"latency_ms", round3(latency)},
-                                   {"write_ms", round3(msBetween(t0, done) - plan_ms)}, {"points", p.cloud.size()},
+                                   {"write_ms", round3(msBetween(t0, written) - plan_ms)},
+                                   {"other_files_ms", round3(msBetween(written, done))}, {"points", p.cloud.size()},
                                    {"passes", r.path.passes.size()}, {"surface_passes", r.path.passes.size() - edge},
                                    {"edge_passes", edge}, {"waypoints", r.path.waypointCount()},
                                    {"interval_mm", round3(r.interval_used_mm)}, {"touches_side", p.touches_side},

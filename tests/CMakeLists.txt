@@ -33,6 +33,12 @@ target_compile_definitions(spraypath_tests PRIVATE
   SPRAYPATH_SAMPLES="${PROJECT_SOURCE_DIR}/samples"
   SPRAYPATH_CLI="$<TARGET_FILE:spraypath_cli>")
 add_dependencies(spraypath_tests spraypath_cli)
+# GCC 12 at -O1 (the sanitizer preset) warns -Wmaybe-uninitialized inside libstdc++'s <regex>
+# (std::function in _NFA states), a false positive in the library's own code; the independent
+# program readers use <regex>, so only their files are spared it, and only in that build.
+if(SPRAYPATH_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(test_export.cpp test_report.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+endif()
 gtest_discover_tests(spraypath_tests DISCOVERY_TIMEOUT 60)
 
 # A consumer project finds the installed package with find_package(spraypath) and links it.
