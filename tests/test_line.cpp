@@ -113,7 +113,9 @@ TEST(Line, TrackEventsStartJoinAndDrop) {
     const bool base = y > 300 && y <= 380 && x >= -200 && x <= 200;
     return arms || base;
   }, 20}, box(300, 305, 100, 104)};
-  sp::LineSeparator sep(options());
+  sp::LineOptions o = options();
+  o.index_block_points = 5000;  // the arms are indexed in blocks while scanned, then joined
+  sp::LineSeparator sep(o);
   std::vector<sp::LineEvent> ev;
   std::vector<sp::LinePart> parts;
   for (std::int64_t c = 0; c < 450; ++c) {
@@ -147,6 +149,19 @@ TEST(Line, TrackEventsStartJoinAndDrop) {
   EXPECT_EQ(joined, 1u);
   EXPECT_EQ(debris, 1u);
   EXPECT_EQ(sep.openTracks().size(), 0u);
+  // The blocks built before and after the join index the joined cloud: the same neighbours as brute force.
+  const auto& pts = parts[0].cloud.points;
+  EXPECT_GE(parts[0].index_blocks.size(), 4u);
+  const sp::KdTree tree(pts, std::move(parts[0].index_blocks));
+  std::uint32_t idx[8];
+  float d2[8];
+  for (std::size_t q = 0; q < pts.size(); q += 997) {
+    ASSERT_EQ(tree.knn(pts[q], 8, idx, d2), 8u);
+    std::vector<float> all;
+    for (const auto& p : pts) all.push_back((p - pts[q]).squaredNorm());
+    std::partial_sort(all.begin(), all.begin() + 8, all.end());
+    for (int j = 0; j < 8; ++j) ASSERT_FLOAT_EQ(d2[j], all[static_cast<std::size_t>(j)]) << q;
+  }
 }
 
 TEST(Line, DroppedFramesKeepPositionsAndRepeatedFramesAreIgnored) {
