@@ -772,7 +772,7 @@ void runPlan(const PlanArgs& a) {
   if (!a.csv.empty()) sp::writeFileAtomic(a.csv, sp::toolPathToCsv(r.path));
   r.path.stages.push_back({"write", msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
   if (r.coating && (!a.thickness_out.empty() || !a.png.empty())) {
-    writeCoatingOutputs(r.coated_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
+    writeCoatingOutputs(r.planned_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
   }
   if (!a.program.format.empty() || !a.program_out.empty()) {
     if (a.program.format.empty() || a.program_out.empty()) usageError("--export FORMAT and --program FILE go together");
@@ -781,9 +781,7 @@ void runPlan(const PlanArgs& a) {
   if (!a.report.empty()) {
     const auto j = nlohmann::json::parse(doc);
     // The cloud the path was planned on: the input after the plan's preprocessing.
-    const sp::PointCloud planned = r.coating                 ? r.coated_cloud
-                                   : o.preprocess.enabled() ? sp::preprocess(in.cloud, o.preprocess).cloud
-                                                            : in.cloud;
+    const sp::PointCloud& planned = r.planned_cloud.empty() ? in.cloud : r.planned_cloud;
     writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path,
                 j["parameters"].dump(), r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
   }

@@ -211,7 +211,7 @@ ExportResult writeRapid(const std::vector<Motion>& m, const ExportOptions& o) {
     if (mo.gun != on) {
       procs += fmt::format("    TriggL {},{},{},{},tSpray\\WObj:=wobjSpray;\n", target, v, mo.gun ? "tgGunOn" : "tgGunOff", zone);
       on = mo.gun;
-          } else {
+    } else {
       procs += fmt::format("    {} {},{},{},tSpray\\WObj:=wobjSpray;\n", move, target, v, zone);
     }
   }
@@ -262,7 +262,7 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ExportOptions& o) {
       if (mo.gun != on) {
         src += fmt::format("  TRIGGER WHEN DISTANCE=0 DELAY=0 DO $OUT[{}]={}\n", out, mo.gun ? "TRUE" : "FALSE");
         on = mo.gun;
-              }
+      }
       const bool last = k + 1 == parts[s].second;
       src += fmt::format("  {} {}{}\n", mo.kind == Motion::Kind::joint ? "PTP" : "LIN", target,
                          o.zone_mm > 0 && !last ? (mo.kind == Motion::Kind::joint ? " C_PTP" : " C_DIS") : "");
@@ -336,7 +336,7 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
       if (mo.gun != on) {
         lines.push_back(fmt::format("  DO[{}]={} ;", out, mo.gun ? "ON" : "OFF"));
         on = mo.gun;
-              }
+      }
       const bool last = k + 1 == parts[s].second;
       if (mo.kind == Motion::Kind::joint) lines.push_back(fmt::format("J P[{}] 100% {}    ;", n, last ? "FINE" : term));
       else lines.push_back(fmt::format("L P[{}] {:.0f}mm/sec {}    ;", n, std::max(1.0, std::round(mo.speed_mm_s)), last ? "FINE" : term));
@@ -380,7 +380,7 @@ ExportResult writeUr(const std::vector<Motion>& m, const ExportOptions& o) {
     if (mo.gun != on) {
       s += fmt::format("  set_digital_out({}, {})\n", out, mo.gun ? "True" : "False");
       on = mo.gun;
-          }
+    }
     double blend = 0;
     if (k + 1 < m.size() && k > 0 && o.zone_mm > 0 && mo.kind == Motion::Kind::linear && m[k + 1].kind == Motion::Kind::linear &&
         m[k + 1].gun == mo.gun) {

@@ -12,15 +12,17 @@ namespace spraypath {
 
 // nanoflann 1.4.3 (Debian 12) builds a tree on one thread, and that build was the largest single
 // stage of a plan (README, "Line mode"). So the index is a set of blocks, each its own nanoflann
-// tree over a copy of its points: a large cloud is cut into 2^j spatial blocks (split at the median
+// tree over a copy of its points (a cloud small enough for one tree is indexed in place): a large cloud is cut into 2^j spatial blocks (split at the median
 // of a sample along the widest axis, one std::partition pass each) built in parallel, and line mode
 // hands in blocks it built while the part was scanned. A query visits the blocks nearest first and
 // skips any block farther than the current k-th distance or the radius: the answers are one tree's.
 namespace {
 struct Points {
-  std::vector<Eigen::Vector3f> pts;
-  [[nodiscard]] std::size_t kdtree_get_point_count() const { return pts.size(); }
-  [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t d) const { return pts[i][static_cast<Eigen::Index>(d)]; }
+  std::vector<Eigen::Vector3f> own;                      // a copy of the block's points, or
+  const std::vector<Eigen::Vector3f>* view = nullptr;    // the caller's whole cloud, indexed in place
+  [[nodiscard]] const std::vector<Eigen::Vector3f>& pts() const { return view ? *view : own; }
+  [[nodiscard]] std::size_t kdtree_get_point_count() const { return pts().size(); }
+  [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t d) const { return pts()[i][static_cast<Eigen::Index>(d)]; }
   template <class Box>
   bool kdtree_get_bbox(Box&) const {
     return false;
@@ -45,15 +47,16 @@ constexpr std::size_t kMaxSplit = 8;      // at most this many spatial blocks
 
 struct KdBlock::Impl {
   Points data;                     // the tree's adaptor: must not move while `tree` lives (Impl is heap-held)
-  std::vector<std::uint32_t> ids;  // the caller's index of data.pts[i]; empty: begin + i
+  std::vector<std::uint32_t> ids;  // the caller's index of data.pts()[i]; empty: begin + i
   std::size_t begin = 0, end = 0;  // contiguous blocks: the range
   Eigen::Vector3f lo{0, 0, 0}, hi{0, 0, 0};
   std::unique_ptr<Tree> tree;
 
   void build() {
-    if (!data.pts.empty()) {
-      lo = hi = data.pts[0];
-      for (const auto& p : data.pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    const auto& pts = data.pts();
+    if (!pts.empty()) {
+      lo = hi = pts[0];
+      for (const auto& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
     }
     tree = std::make_unique<Tree>(3, data, nanoflann::KDTreeSingleIndexAdaptorParams(16));
     tree->buildIndex();
@@ -61,7 +64,7 @@ struct KdBlock::Impl {
   [[nodiscard]] float distance2(const Eigen::Vector3f& q) const { return (q - q.cwiseMax(lo).cwiseMin(hi)).squaredNorm(); }
   template <class Result>
   void search(Result& found, const Eigen::Vector3f& q) const {
-    if (data.pts.empty()) return;
+    if (data.pts().empty()) return;
     Mapped<Result> to{found, ids.empty() ? nullptr : ids.data(), static_cast<std::uint32_t>(begin)};
     tree->findNeighbors(to, q.data(), nanoflann::SearchParams());
   }
@@ -71,7 +74,7 @@ KdBlock::KdBlock(const std::vector<Eigen::Vector3f>& points, std::size_t begin, 
   end = std::min(end, points.size());
   begin = std::min(begin, end);
   impl_->begin = begin, impl_->end = end;
-  impl_->data.pts.assign(points.begin() + static_cast<std::ptrdiff_t>(begin), points.begin() + static_cast<std::ptrdiff_t>(end));
+  impl_->data.own.assign(points.begin() + static_cast<std::ptrdiff_t>(begin), points.begin() + static_cast<std::ptrdiff_t>(end));
   impl_->build();
 }
 KdBlock::KdBlock(std::unique_ptr<Impl> impl) noexcept : impl_(std::move(impl)) {}
@@ -93,8 +96,12 @@ struct KdTree::Impl {
     while (want * 2 <= kMaxSplit && want * 2 <= static_cast<std::size_t>(std::max(1, omp_get_max_threads())) &&
            n / (want * 2) >= kMinBlock)
       want *= 2;
-    if (want == 1) {
-      blocks.emplace_back(pts, 0, n);
+    if (want == 1) {  // one tree over the caller's points, no copy
+      auto blk = std::make_unique<KdBlock::Impl>();
+      blk->data.view = &pts;
+      blk->end = n;
+      blk->build();
+      blocks.push_back(KdBlock(std::move(blk)));
       return;
     }
     // Cut [0, n) of `order` into `want` ranges, halving each range along its widest axis.
@@ -128,8 +135,8 @@ struct KdTree::Impl {
       const auto [b, e] = ranges[static_cast<std::size_t>(r)];
       auto blk = std::make_unique<KdBlock::Impl>();
       blk->ids.assign(order.begin() + static_cast<std::ptrdiff_t>(b), order.begin() + static_cast<std::ptrdiff_t>(e));
-      blk->data.pts.resize(blk->ids.size());
-      for (std::size_t i = 0; i < blk->ids.size(); ++i) blk->data.pts[i] = pts[blk->ids[i]];
+      blk->data.own.resize(blk->ids.size());
+      for (std::size_t i = 0; i < blk->ids.size(); ++i) blk->data.own[i] = pts[blk->ids[i]];
       blk->build();
       built[static_cast<std::size_t>(r)] = std::move(blk);
     }

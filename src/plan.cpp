@@ -212,10 +212,11 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     c.standoff_mm = o.pose.standoff_mm;
     if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
     r.coating = simulateCoating(cloud, tree, r.point_spacing_mm, r.path, o.spray, c);
-    r.coated_cloud = cloud;
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
   }
+  if (any_pre) r.planned_cloud = std::move(pre.cloud);  // nothing refers to it any more
+  else if (o.simulate) r.planned_cloud = input;
   return r;
 }
 

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "test_files.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/scan.hpp"
 #include "spraypath/toolpath_io.hpp"
@@ -17,26 +18,13 @@ namespace sp = spraypath;
 namespace fs = std::filesystem;
 
 namespace {
+using spraypath::testing::slurp;
+fs::path scratch() { return spraypath::testing::scratchDir("spraypath_cli"); }
 
 struct CliRun {
   int code;
   std::string out, err;
 };
-
-// One folder per test: ctest runs tests in parallel processes.
-fs::path scratch() {
-  const fs::path d = fs::path(::testing::TempDir()) / "spraypath_cli" /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 CliRun run(const std::string& args) {
   const fs::path d = scratch();

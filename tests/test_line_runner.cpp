@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "test_files.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/line_runner.hpp"
@@ -28,14 +29,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 namespace {
-
-fs::path scratch() {
-  const fs::path d = fs::path(::testing::TempDir()) / "spraypath_line" /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path scratch() { return spraypath::testing::scratchDir("spraypath_line", true); }
 
 std::vector<json> events(const fs::path& log) {
   std::vector<json> out;

@@ -9,6 +9,7 @@
 #include <regex>
 #include <sstream>
 
+#include "test_files.hpp"
 #include "spraypath/heatmap.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/plan.hpp"
@@ -20,18 +21,8 @@ namespace sp = spraypath;
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
-fs::path scratch() {
-  const fs::path d = fs::path(::testing::TempDir()) / "spraypath_report" /
-                     ::testing::UnitTest::GetInstance()->current_test_info()->name();
-  fs::create_directories(d);
-  return d;
-}
+using spraypath::testing::slurp;
+fs::path scratch() { return spraypath::testing::scratchDir("spraypath_report"); }
 // The JSON payload of a report.
 nlohmann::json payload(const std::string& html) {
   const std::string open = "<script type=\"application/json\" id=\"data\">";
@@ -49,7 +40,7 @@ TEST(Report, SelfContainedWithThreeJsInside) {
   const sp::PlanResult r = sp::plan(cloud, o);
   const auto tp = nlohmann::json::parse(sp::toolPathToJson(r, o, {"holes.ply", cloud.size(), "mm"}));
   const std::string html =
-      sp::reportHtml(r.coated_cloud, r.coating->thickness_um, r.path, {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply"});
+      sp::reportHtml(r.planned_cloud, r.coating->thickness_um, r.path, {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply"});
   // Nothing is fetched at view time: no external scripts, styles, images or URLs.
   EXPECT_EQ(html.find("<script src"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
@@ -58,11 +49,28 @@ TEST(Report, SelfContainedWithThreeJsInside) {
   EXPECT_GT(sp::bundledThreeJs().size(), 500000u);
   const auto data = payload(html);
   EXPECT_EQ(data["passes"].size(), r.path.passes.size());
-  EXPECT_EQ(data["point_count"].get<std::size_t>(), r.coated_cloud.size());  // under the budget: every point
+  EXPECT_EQ(data["point_count"].get<std::size_t>(), r.planned_cloud.size());  // under the budget: every point
   EXPECT_FALSE(data["film"].is_null());
   EXPECT_EQ(data["coating"]["interior"]["cv"].get<double>(), r.coating->interior_figures.cv);
   EXPECT_FALSE(data["travel"].empty());
   EXPECT_EQ(data["stages"].size(), r.path.stages.size());
+}
+
+// `plan --report` with preprocessing and no simulation shows the cloud the plan ran on: the belt
+// removed (the synthetic scan's own count of part points), not the raw scan.
+TEST(Report, PlanReportShowsThePreprocessedCloud) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.background = true;
+  const sp::SynthScan scan = sp::synthesize(sp::makePart("holes"), so);
+  ASSERT_GT(scan.belt_points, scan.part_points / 10);
+  const fs::path d = scratch();
+  sp::writeCloud(d / "scan.ply", scan.cloud);
+  const std::string cmd = std::string(SPRAYPATH_CLI) + " plan " + (d / "scan.ply").string() + " --background auto -q -o " +
+                          (d / "scan.json").string() + " --report " + (d / "r.html").string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const auto shown = payload(slurp(d / "r.html"))["point_count"].get<double>();
+  EXPECT_NEAR(shown, static_cast<double>(scan.part_points), 0.01 * static_cast<double>(scan.part_points));
 }
 
 TEST(Report, UnderFifteenMegabytesForA1200kPointScan) {

@@ -65,7 +65,9 @@ struct PlanResult {
   double gun_speed_mm_s = 0;            ///< gun speed written on every waypoint, mm/s
   std::optional<SpacingResult> spacing; ///< the interval search, when auto_interval
   std::optional<CoatingResult> coating; ///< the simulated film, when simulate
-  PointCloud coated_cloud;              ///< the cloud the film lies on (the input after preprocessing), when simulate
+  /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
+  /// preprocessing ran or simulate is on; empty otherwise (then it is the input).
+  PointCloud planned_cloud;
   std::size_t slice_points = 0;         ///< ordered slice points (the paper's "points 850")
   std::size_t boundary_points = 0;      ///< edge points found
   std::vector<EdgeContour> contours;    ///< the contours the edge passes follow
