@@ -88,6 +88,8 @@ add_library(spraypath
   src/spacing.cpp
   src/coating.cpp
   src/heatmap.cpp
+  src/motion.cpp
+  src/clearance.cpp
   src/export.cpp
   src/report.cpp
   src/line.cpp

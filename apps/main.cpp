@@ -1,6 +1,6 @@
 // spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export, report, synth-line,
 // line, replay.
-// Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure.
+// Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure, 5 unsafe path.
 #include <fmt/format.h>
 #include <omp.h>
 
@@ -468,7 +468,7 @@ void runLineCommand(const LineArgs& a) {
   const sp::LineSummary s = sp::runLine(c, stop.get_token(), echo);
   signals.request_stop();
   if (!a.quiet)
-    fmt::print("{} parts planned, {} failed, {} unfinished; {} frames ({} dropped), {} garbled; log: {}\n", s.planned, s.failed,
+    fmt::print("{} parts planned, {} unsafe (no program), {} failed, {} unfinished; {} frames ({} dropped), {} garbled; log: {}\n", s.planned, s.unsafe, s.failed,
                s.unfinished, s.stats.frames, s.stats.dropped_frames, s.garbled,
                (c.output.events.empty() ? c.output.folder / "events.jsonl" : c.output.events).string());
 }
@@ -564,10 +564,8 @@ sp::Frame6 parseFrame(const std::string& text, const char* flag) {
   return {v[0], v[1], v[2], v[3], v[4], v[5]};
 }
 
-// Writes the program: the main file at `output`, the others (KRL .dat, split modules) beside it.
-void writeProgram(const sp::ToolPath& path, double speed, const ExportArgs& e, const std::string& output,
-                  std::vector<sp::StageReport>& stages, bool quiet) {
-  const auto t0 = Clock::now();
+// The export options the flags give (the program name defaults to the output's stem).
+sp::ExportOptions exportOptions(const ExportArgs& e, const std::string& output) {
   auto given = [&](const char* f) { return e.cmd->count(f) > 0; };
   sp::ExportOptions o;
   o.format = sp::parseProgramFormat(e.format).value();  // CLI11 checked the name
@@ -588,6 +586,14 @@ void writeProgram(const sp::ToolPath& path, double speed, const ExportArgs& e, c
     if (n.empty() || !std::isalpha(static_cast<unsigned char>(n[0]))) n = "sp_" + n;
     o.name = n.substr(0, 20);
   }
+  o.validate();
+  return o;
+}
+
+// Writes the program: the main file at `output`, the others (KRL .dat, split modules) beside it.
+void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOptions& o, const std::string& output,
+                  std::vector<sp::StageReport>& stages, bool quiet) {
+  const auto t0 = Clock::now();
   const sp::ExportResult r = sp::exportProgram(path, speed, o);
   const fs::path dir = fs::path(output).parent_path();
   for (std::size_t i = 0; i < r.files.size(); ++i)
@@ -602,17 +608,45 @@ void writeProgram(const sp::ToolPath& path, double speed, const ExportArgs& e, c
 
 // ---- export -----------------------------------------------------------------------------------
 struct ExportCommandArgs {
-  std::string toolpath, output;
+  std::string toolpath, output, cloud, units;
   bool quiet = false;
   ExportArgs e;
+  CLI::App* cmd = nullptr;
 };
 
 void runExport(const ExportCommandArgs& a) {
   std::vector<sp::StageReport> stages;
-  const auto t0 = Clock::now();
+  auto t0 = Clock::now();
   const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
   stages.push_back({"read", msSince(t0), doc.path.waypointCount(), doc.path.waypointCount(), a.toolpath});
-  writeProgram(doc.path, doc.options.gun_speed_mm_s, a.e, a.output, stages, a.quiet);
+  if (doc.path.safe && !*doc.path.safe)
+    throw sp::Error(sp::ErrorKind::unsafe, fmt::format("{}: the tool path failed its clearance check (\"safe\": false, see its "
+                                                       "\"safety\" block): no robot program is written for it", a.toolpath));
+  const sp::ExportOptions o = exportOptions(a.e, a.output);
+  // The clearance of the program's own motions (its approach, home and travel may differ from the
+  // plan's), against the scan the path was planned on, preprocessed as the plan was.
+  const std::string cloud_file = !a.cloud.empty() ? a.cloud : doc.source.file;
+  if (cloud_file.empty() || !fs::exists(cloud_file))
+    throw sp::Error(sp::ErrorKind::bad_input,
+                    fmt::format("{}: the clearance check needs the scan the path was planned on ({}): give it with --cloud FILE",
+                                a.toolpath, cloud_file.empty() ? "the tool path names none" : "'" + cloud_file + "' not found"));
+  t0 = Clock::now();
+  const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
+  const auto in = sp::readFile(cloud_file, {sp::parseUnits(units)});
+  const auto& pre = doc.options.preprocess;
+  const sp::PointCloud cloud = pre.enabled() ? sp::preprocess(in.cloud, pre).cloud : in.cloud;
+  const Eigen::Vector3d up = doc.path.travel ? doc.path.travel->up : Eigen::Vector3d::UnitZ();
+  const double spacing = doc.point_spacing_mm > 0 ? doc.point_spacing_mm : sp::medianSpacing(sp::KdTree(cloud.points));
+  const sp::Obstacles obstacles(cloud.points, up, doc.belt, doc.options.clearance.cellFor(spacing));
+  const auto motions = sp::motionList(doc.path, doc.options.gun_speed_mm_s, o);
+  const sp::ClearanceResult c = sp::checkMotions(obstacles, motions, doc.options.minClearance());
+  stages.push_back({"clearance", msSince(t0), c.motions, c.violations,
+                    fmt::format("min {:.1f} mm of {:.1f} required, against {}", c.closest.clearance_mm, c.required_mm, cloud_file)});
+  if (!c.safe)
+    throw sp::Error(sp::ErrorKind::unsafe, fmt::format("unsafe program: {} of {} motions come closer than {:.1f} mm to the part; "
+                                                       "first: {}; no program written", c.violations, c.motions, c.required_mm,
+                                                       c.problems.empty() ? "-" : c.problems.front()));
+  writeProgram(doc.path, doc.options.gun_speed_mm_s, o, a.output, stages, a.quiet);
   if (!a.quiet) printStages(stages);
 }
 
@@ -676,7 +710,7 @@ struct PlanArgs {
   std::string interval, thickness_out, png;
   std::string edge_offset;
   double edge_tilt = 0, hole_offset = 0, tolerance = 0, target = 0;
-  double standoff = 0, gun_speed = 0, margin = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
+  double standoff = 0, gun_speed = 0, margin = 0, min_clearance = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
   int normal_k = 0;
   bool sor = false, quiet = false, print_config = false, simulate = false, occlusion = false;
   SprayArgs spray;
@@ -721,6 +755,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--standoff")) o.pose.standoff_mm = a.standoff;
   if (a.given("--gun-speed")) o.gun_speed_mm_s = a.gun_speed;
   if (a.given("--margin")) o.margin_mm = a.margin;
+  if (a.given("--min-clearance")) o.min_clearance_mm = a.min_clearance;
   if (a.given("--voxel")) o.preprocess.voxel_mm = a.voxel;
   if (a.given("--sor")) o.preprocess.sor = a.sor;
   if (a.given("--knot-spacing")) o.spline.knot_spacing_mm = a.knots;
@@ -760,10 +795,15 @@ void runPlan(const PlanArgs& a) {
   if (a.input.empty()) usageError("plan needs an INPUT cloud (or --print-config)");
   std::string output = a.output;
   if (output.empty()) output = (fs::path(a.input).parent_path() / fs::path(a.input).stem()).string() + ".toolpath.json";
+  const bool program = !a.program.format.empty() || !a.program_out.empty();
+  if (program && (a.program.format.empty() || a.program_out.empty())) usageError("--export FORMAT and --program FILE go together");
+  sp::PlanOptions po = o;
+  std::optional<sp::ExportOptions> eo;
+  if (program) eo = exportOptions(a.program, a.program_out), po.motion = eo->motion();  // the plan checks the program's moves
   auto t0 = Clock::now();
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
   const double t_read = msSince(t0);
-  sp::PlanResult r = sp::plan(in.cloud, o);
+  sp::PlanResult r = sp::plan(in.cloud, po);
   r.path.stages.insert(r.path.stages.begin(),
                        {"read", t_read, in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))});
   t0 = Clock::now();
@@ -774,16 +814,23 @@ void runPlan(const PlanArgs& a) {
   if (r.coating && (!a.thickness_out.empty() || !a.png.empty())) {
     writeCoatingOutputs(r.planned_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
   }
-  if (!a.program.format.empty() || !a.program_out.empty()) {
-    if (a.program.format.empty() || a.program_out.empty()) usageError("--export FORMAT and --program FILE go together");
-    writeProgram(r.path, r.gun_speed_mm_s, a.program, a.program_out, r.path.stages, a.quiet);
-  }
+  const bool safe = !r.path.safe || *r.path.safe;
+  if (eo && safe) writeProgram(r.path, r.gun_speed_mm_s, *eo, a.program_out, r.path.stages, a.quiet);
   if (!a.report.empty()) {
     const auto j = nlohmann::json::parse(doc);
     // The cloud the path was planned on: the input after the plan's preprocessing.
     const sp::PointCloud& planned = r.planned_cloud.empty() ? in.cloud : r.planned_cloud;
     writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path,
                 j["parameters"].dump(), r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
+  }
+  if (!safe) {
+    for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+    const auto& c = r.clearance;
+    throw sp::Error(sp::ErrorKind::unsafe,
+                    fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part (closest {:.1f} mm, {} move "
+                                "of pass {}); {} written with \"safe\": false for diagnosis, no robot program",
+                                c.violations, c.motions, c.required_mm, c.closest.clearance_mm, sp::toString(c.closest.role),
+                                c.closest.pass + 1, output));
   }
   if (!a.quiet) {
     printStages(r.path.stages);
@@ -940,6 +987,7 @@ int main(int argc, char** argv) {
   c_plan->add_flag("--occlusion", pl.occlusion, "with --simulate: points hidden from the gun get no paint");
   c_plan->add_option("--thickness", pl.thickness_out, "with --simulate: write the cloud with a thickness property (PLY, PCD)");
   c_plan->add_option("--png", pl.png, "with --simulate: write a top-view heat map of the film (PNG)");
+  c_plan->add_option("--min-clearance", pl.min_clearance, "least distance from the gun to the part and belt on every move, mm (default: half the standoff)");
   c_plan->add_option("--margin", pl.margin,
                      "overspray margin of the surface passes past the edge, mm (default: the spray radius, a quarter "
                      "of it with edge passes)");
@@ -1014,6 +1062,9 @@ int main(int argc, char** argv) {
   addExportOptions(c_exp, ex.e, "--format");
   c_exp->get_option("--format")->required();
   c_exp->add_flag("-q,--quiet", ex.quiet, "print nothing but warnings and errors");
+  c_exp->add_option("--cloud", ex.cloud, "the scan the path was planned on, for the clearance check (default: the tool path's source file)");
+  c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")->check(CLI::IsMember({"mm", "m"}));
+  ex.cmd = c_exp;
 
   SimulateArgs sm;
   auto* c_sim = app.add_subcommand("simulate", "predict the film thickness a tool path lays on a scan, with uniformity figures");

@@ -80,52 +80,18 @@ void ExportOptions::validate() const {
     bad(fmt::format("gun output for {} must be an output number, got '{}'", toString(format), gun_output));
 }
 
+MotionOptions ExportOptions::motion() const {
+  MotionOptions m;
+  m.approach_mm = clearance_mm;
+  m.travel_speed_mm_s = travel_speed_mm_s;
+  m.spray_speed_mm_s = speed_mm_s;
+  if (home) m.home = home->isometry();
+  return m;
+}
+
 std::vector<Motion> motionList(const ToolPath& path, double default_speed, const ExportOptions& o) {
   o.validate();
-  if (!(default_speed > 0)) throw Error(ErrorKind::usage, "the tool path's gun speed must be > 0 mm/s");
-  auto pose = [](const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
-    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-    t.linear() = q.normalized().toRotationMatrix();
-    t.translation() = p;
-    return t;
-  };
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  double top = -1e300;
-  std::size_t count = 0;
-  for (const Pass& p : path.passes)
-    for (const Waypoint& w : p.waypoints) centre += w.position, top = std::max(top, w.position.z()), ++count;
-  if (count == 0) throw Error(ErrorKind::bad_input, "the tool path has no waypoints: nothing to export");
-  centre /= static_cast<double>(count);
-  Eigen::Isometry3d home;
-  if (o.home) {
-    home = o.home->isometry();
-  } else {
-    Eigen::Matrix3d down;
-    down.col(0) = Eigen::Vector3d::UnitX(), down.col(1) = -Eigen::Vector3d::UnitY(), down.col(2) = -Eigen::Vector3d::UnitZ();
-    home = Eigen::Isometry3d::Identity();
-    home.linear() = down;
-    home.translation() = Eigen::Vector3d(centre.x(), centre.y(), top + o.clearance_mm + 300);
-  }
-  std::vector<Motion> m;
-  m.push_back({Motion::Kind::joint, Motion::Role::home, home, o.travel_speed_mm_s, false, 0, 0});
-  for (std::size_t p = 0; p < path.passes.size(); ++p) {
-    const auto& ws = path.passes[p].waypoints;
-    if (ws.empty()) continue;
-    Eigen::Isometry3d a = pose(ws.front().position, ws.front().orientation);
-    a.translation() -= o.clearance_mm * ws.front().sprayDirection();
-    m.push_back({Motion::Kind::joint, Motion::Role::approach, a, o.travel_speed_mm_s, false, p, 0});
-    for (std::size_t i = 0; i < ws.size(); ++i) {
-      const bool gun = i > 0 && ws[i - 1].spray;
-      double v = o.travel_speed_mm_s;
-      if (i > 0) v = o.speed_mm_s > 0 ? o.speed_mm_s : ws[i - 1].speed_mm_s > 0 ? ws[i - 1].speed_mm_s : default_speed;
-      m.push_back({Motion::Kind::linear, Motion::Role::path, pose(ws[i].position, ws[i].orientation), v, gun, p, i});
-    }
-    Eigen::Isometry3d r = pose(ws.back().position, ws.back().orientation);
-    r.translation() -= o.clearance_mm * ws.back().sprayDirection();
-    m.push_back({Motion::Kind::linear, Motion::Role::retract, r, o.travel_speed_mm_s, false, p, ws.size() - 1});
-  }
-  m.push_back({Motion::Kind::joint, Motion::Role::home, home, o.travel_speed_mm_s, false, path.passes.size(), 0});
-  return m;
+  return motionList(path, default_speed, o.motion());
 }
 
 namespace {
@@ -192,6 +158,7 @@ ExportResult writeRapid(const std::vector<Motion>& m, const ExportOptions& o) {
       case Motion::Role::approach: target = fmt::format("pA{}", mo.pass + 1); break;
       case Motion::Role::retract: target = fmt::format("pR{}", mo.pass + 1); break;
       case Motion::Role::path: target = fmt::format("p{}_{}", mo.pass + 1, mo.waypoint); break;
+      case Motion::Role::travel: target = fmt::format("pT{}", k); break;
     }
     if (!(mo.role == Motion::Role::home && k > 0))
       decl += fmt::format("  CONST robtarget {}:=[{},[0,0,0,0],[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];\n", target,
@@ -411,9 +378,19 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ExportOptions& o) {
   s += fmt::format("program: {}\nframe_id: robot_base\nunits: m\n", o.name);
   s += "tool_frame: " + pose(w.inverse() * o.tool_frame.isometry()) + "}\n";
   s += "home: " + pose(m.front().pose) + "}\npasses:\n";
+  std::size_t open = static_cast<std::size_t>(-1);  // the pass whose entry is open
+  std::string back;                                 // travel after the last pass
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Motion& mo = m[k];
-    if (mo.role == Motion::Role::approach) s += fmt::format("  - index: {}\n    approach: {}}}\n    poses:\n", mo.pass, pose(mo.pose));
+    const bool before_pass = mo.role == Motion::Role::travel || mo.role == Motion::Role::approach;
+    if (before_pass && mo.pass != open && mo.pass < m.back().pass) {
+      open = mo.pass;
+      s += fmt::format("  - index: {}\n", mo.pass);
+      if (mo.role == Motion::Role::travel) s += "    travel:\n";
+    }
+    if (mo.role == Motion::Role::travel && mo.pass < m.back().pass) s += "      - " + pose(mo.pose) + "}\n";
+    if (mo.role == Motion::Role::travel && mo.pass >= m.back().pass) back += "  - " + pose(mo.pose) + "}\n";
+    if (mo.role == Motion::Role::approach) s += fmt::format("    approach: {}}}\n    poses:\n", pose(mo.pose));
     if (mo.role == Motion::Role::path) {
       const bool spray = k + 1 < m.size() && m[k + 1].role == Motion::Role::path && m[k + 1].gun;
       const double v = k + 1 < m.size() && m[k + 1].role == Motion::Role::path ? m[k + 1].speed_mm_s : 0;
@@ -421,6 +398,7 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ExportOptions& o) {
     }
     if (mo.role == Motion::Role::retract) s += "    retract: " + pose(mo.pose) + "}\n";
   }
+  if (!back.empty()) s += "return:\n" + back;
   r.files.push_back({o.name + ".yaml", std::move(s)});
   return r;
 }
@@ -429,14 +407,13 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
   const Eigen::Isometry3d w = o.work_frame.isometry();
   ExportResult r;
   std::string s = "motion,kind,role,pass,waypoint,x_mm,y_mm,z_mm,qw,qx,qy,qz,a_deg,b_deg,c_deg,speed_mm_s,gun\n";
-  static constexpr std::array<const char*, 4> roles{"home", "approach", "path", "retract"};
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Motion& mo = m[k];
     const Eigen::Isometry3d b = w * mo.pose;
     const Eigen::Quaterniond q = quat(b);
     const Frame6 f = Frame6::fromIsometry(b);
     s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", k, mo.kind == Motion::Kind::joint ? "joint" : "linear",
-                     roles[static_cast<std::size_t>(mo.role)], mo.pass, mo.waypoint, mm(f.x), mm(f.y), mm(f.z), q9(q.w()),
+                     toString(mo.role), mo.pass, mo.waypoint, mm(f.x), mm(f.y), mm(f.z), q9(q.w()),
                      q9(q.x()), q9(q.y()), q9(q.z()), mm(f.rz), mm(f.ry), mm(f.rx), mm(mo.speed_mm_s), mo.gun ? 1 : 0);
   }
   r.files.push_back({o.name + ".csv", std::move(s)});
@@ -446,6 +423,8 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
 }  // namespace
 
 ExportResult exportProgram(const ToolPath& path, double default_speed, const ExportOptions& o) {
+  if (path.safe && !*path.safe)
+    throw Error(ErrorKind::unsafe, "the tool path failed its clearance check (\"safe\": false): no robot program is written for it");
   const std::vector<Motion> m = motionList(path, default_speed, o);
   ExportResult r;
   switch (o.format) {

@@ -231,6 +231,7 @@ LineConfig parseLineConfig(std::string_view text, const fs::path& base_dir) {
     } else return false;
     return true;
   });
+  if (c.output.program) c.plan.motion = c.output.program->motion();  // the plan checks the moves the program makes
   c.validate();
   return c;
 }
@@ -411,6 +412,7 @@ class Runner {
                                 {"parts", st.parts},
                                 {"planned", s_.planned},
                                 {"failed", s_.failed},
+                                {"unsafe", s_.unsafe},
                                 {"unfinished", s_.unfinished},
                                 {"debris", st.debris},
                                 {"splits", st.splits},
@@ -564,6 +566,19 @@ class Runner {
         const auto written = Clock::now();  // the latency ends here: the robot can be given the path
         if (c_.output.csv) writeFileAtomic(dir / "toolpath.csv", toolPathToCsv(r.path));
         std::vector<std::string> files{"toolpath.json"};
+        if (r.path.safe && !*r.path.safe) {  // no program: the path was written for diagnosis
+          const ClearanceResult& c = r.clearance;
+          {
+            const std::lock_guard lock(m_);
+            ++s_.unsafe;
+          }
+          log_.emit("part_unsafe", {{"part", p.sequence}, {"ms", round3(plan_ms)}, {"points", p.cloud.size()},
+                                    {"required_clearance_mm", c.required_mm}, {"closest_mm", round3(c.closest.clearance_mm)},
+                                    {"violations", c.violations}, {"problems", c.problems}, {"folder", dir.string()},
+                                    {"files", files}});
+          ++finished_;
+          continue;
+        }
         if (c_.output.program) {
           ExportOptions e = *c_.output.program;
           e.name = "part_" + name;

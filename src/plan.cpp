@@ -2,15 +2,26 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 
 #include "spraypath/error.hpp"
 #include "spraypath/kdtree.hpp"
 
 namespace spraypath {
 
+void OutlierOptions::validate() const {
+  if (!(radius_spacings >= 0) || !std::isfinite(radius_spacings))
+    throw Error(ErrorKind::usage, fmt::format("outlier radius must be >= 0 point spacings, got {}", radius_spacings));
+  if (min_neighbors < 1 || min_neighbors > 64)
+    throw Error(ErrorKind::usage, fmt::format("outlier neighbours must be in [1, 64], got {}", min_neighbors));
+}
+
 void PlanOptions::validate() const {
   preprocess.validate();
+  outliers.validate();
   frame.validate();
   slice.validate();
   spline.validate();
@@ -27,6 +38,10 @@ void PlanOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("target thickness must be >= 0 µm, got {}", target_thickness_um));
   if (!std::isfinite(margin_mm)) throw Error(ErrorKind::usage, "margin must be finite");
   edges.validate();
+  if (min_clearance_mm && (!(*min_clearance_mm > 0) || !std::isfinite(*min_clearance_mm)))
+    throw Error(ErrorKind::usage, fmt::format("minimum clearance must be > 0 mm, got {}", *min_clearance_mm));
+  clearance.validate();
+  motion.validate();
 }
 
 namespace {
@@ -35,6 +50,35 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 }  // namespace
 
 namespace {
+// The clearance stage: obstacles = the planned cloud (and the belt: the background plane, else
+// z = 0 when the cloud lies on it, as in the base frame of a scan from the line).
+void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o) {
+  const auto t0 = Clock::now();
+  std::optional<Plane> belt = background;
+  const char* belt_note = "the background plane";
+  if (!belt) {
+    float lowest = std::numeric_limits<float>::max();
+    for (const auto& p : cloud.points) lowest = std::min(lowest, p.z());
+    if (lowest >= -1.0f) belt = Plane{}, belt_note = "z = 0";
+    else belt_note = "unknown (the cloud reaches below z = 0)";
+  }
+  const Eigen::Vector3d up = belt ? belt->normal : r.frame.axes.col(2);
+  const double cell = o.clearance.cellFor(r.point_spacing_mm);
+  const Obstacles obstacles(cloud.points, up, belt, cell);
+  r.clearance = secureToolPath(r.path, obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
+  const ClearanceResult& c = r.clearance;
+  r.path.safe = c.safe;
+  r.path.warnings.insert(r.path.warnings.end(), c.warnings.begin(), c.warnings.end());
+  r.path.stages.push_back({"clearance", msSince(t0), c.motions, c.violations,
+                           fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} moved back, {} cut, travel at "
+                                       "{:.1f} mm, belt {}{}", c.closest.clearance_mm, c.required_mm, toString(c.closest.role),
+                                       c.closest.pass + 1, c.moved_waypoints, c.cut_waypoints, c.travel_height_mm, belt_note,
+                                       c.safe ? "" : ": UNSAFE")});
+  if (!c.safe)
+    r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations,
+                                          c.motions, c.required_mm, c.problems.empty() ? "" : " — first: " + c.problems.front()));
+}
+
 PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCache& cache) {
   const SpacingResult* cached_search = cache.interval_search;
   o.validate();
@@ -51,10 +95,55 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   } else if (input.empty()) {
     throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to plan");
   }
-  const PointCloud& cloud = any_pre ? pre.cloud : input;
-  r.planned_points = cloud.size();
+  const PointCloud* kept = any_pre ? &pre.cloud : &input;
 
   auto t0 = Clock::now();
+  const bool given_tree = cache.tree && !any_pre && &cache.tree->points() == &input.points;
+  std::optional<KdTree> own;
+  const KdTree* index = given_tree ? cache.tree : &own.emplace(kept->points);  // built once: spacing and normals share it
+  r.point_spacing_mm = medianSpacing(*index);
+  stages.push_back({"k-d index", msSince(t0), kept->size(), kept->size(),
+                    fmt::format("spacing {:.3f} mm{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "")});
+
+  // Isolated points (reflections and mixed pixels in the air round the part) would inflate the
+  // extent, the planes and the travel height: a point with fewer than min_neighbors others within
+  // radius_spacings point spacings is dropped. Clean scans lose nothing and keep their index.
+  PointCloud cleaned;
+  if (o.outliers.radius_spacings > 0) {
+    t0 = Clock::now();
+    const auto k = static_cast<std::size_t>(o.outliers.min_neighbors) + 1;
+    const auto r2 = static_cast<float>(std::pow(o.outliers.radius_spacings * r.point_spacing_mm, 2));
+    std::vector<bool> keep(kept->size(), true);
+    const auto n = static_cast<std::int64_t>(kept->size());
+#pragma omp parallel
+    {
+      std::vector<std::uint32_t> idx(k);
+      std::vector<float> d2(k);
+#pragma omp for schedule(static)
+      for (std::int64_t i = 0; i < n; ++i) {
+        const std::size_t got = index->knn(kept->points[static_cast<std::size_t>(i)], k, idx.data(), d2.data());
+        if (got < k || d2[got - 1] > r2) keep[static_cast<std::size_t>(i)] = false;
+      }
+    }
+    const auto left = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
+    if (left < 3) throw Error(ErrorKind::bad_input, fmt::format("every point of the cloud ({}) is isolated: no surface to plan", kept->size()));
+    if (left < kept->size()) {
+      cleaned = select(*kept, indicesWhere(keep));
+      kept = &cleaned;
+      index = &own.emplace(kept->points);
+      r.point_spacing_mm = medianSpacing(*index);
+      r.path.warnings.push_back(fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)",
+                                            keep.size() - left, o.outliers.min_neighbors,
+                                            o.outliers.radius_spacings * r.point_spacing_mm));
+    }
+    stages.push_back({"isolated points", msSince(t0), keep.size(), left,
+                      fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, std::sqrt(r2))});
+  }
+  const PointCloud& cloud = *kept;
+  const KdTree& tree = *index;
+  r.planned_points = cloud.size();
+
+  t0 = Clock::now();
   const FrameResult fr = alignCloud(cloud, o.frame);
   r.frame = fr.frame;
   stages.push_back({"pose adjustment", msSince(t0), cloud.size(), cloud.size(),
@@ -63,14 +152,6 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                 fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
   if (fr.frame.in_plane_ambiguous)
     r.path.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
-
-  t0 = Clock::now();
-  const bool given_tree = cache.tree && !any_pre && &cache.tree->points() == &input.points;
-  std::optional<KdTree> own;
-  const KdTree& tree = given_tree ? *cache.tree : own.emplace(cloud.points);  // built once: spacing and normals share it
-  r.point_spacing_mm = medianSpacing(tree);
-  stages.push_back({"k-d index", msSince(t0), cloud.size(), cloud.size(),
-                    fmt::format("spacing {:.3f} mm{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "")});
 
   std::vector<Pass> surface_passes;
   if (o.edges.mode != EdgeMode::only) {
@@ -206,6 +287,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   for (auto& p : r.path.passes)
     for (auto& w : p.waypoints) w.speed_mm_s = r.gun_speed_mm_s;
 
+  secure(r, cloud, pre.background_plane, o);
+
   if (o.simulate) {
     CoatingOptions c = o.coating;
     c.gun_speed_mm_s = r.gun_speed_mm_s;
@@ -215,7 +298,9 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
   }
-  if (any_pre) r.planned_cloud = std::move(pre.cloud);  // nothing refers to it any more
+  own.reset();  // nothing refers to the clouds any more
+  if (!cleaned.empty()) r.planned_cloud = std::move(cleaned);
+  else if (any_pre) r.planned_cloud = std::move(pre.cloud);
   else if (o.simulate) r.planned_cloud = input;
   return r;
 }

@@ -97,7 +97,7 @@ struct RayGrid {
 
 }  // namespace
 
-std::vector<std::string> partNames() { return {"door", "holes", "curved", "raised", "saddle", "lshape"}; }
+std::vector<std::string> partNames() { return {"door", "holes", "curved", "raised", "saddle", "lshape", "dome"}; }
 
 PartModel makePart(std::string_view name) {
   const auto flat = [](double z) { return [z](double, double) { return z; }; };
@@ -149,6 +149,17 @@ PartModel makePart(std::string_view name) {
     auto inside = [](double u, double v) { return inRect(u, v, 300, 250) && !(u > 0 && v > 0); };
     return parametric("lshape", 600, 500, inside, flat(20), level,
                       {{{-300, -250}, {300, -250}, {300, 0}, {0, 0}, {0, 250}, {-300, 250}}});
+  }
+  if (name == "dome") {
+    // A spherical cap Ø 470 mm rising 140 mm from its rim, on a 10 mm base.
+    const double r_rim = 235, rise = 140, R = (r_rim * r_rim + rise * rise) / (2 * rise);
+    auto h = [R, rise](double u, double v) { return 10 + std::sqrt(std::max(0.0, R * R - u * u - v * v)) - (R - rise); };
+    auto g = [R](double u, double v) {
+      const double w = std::sqrt(std::max(1e-9, R * R - u * u - v * v));
+      return Vec2(-u / w, -v / w);
+    };
+    return parametric("dome", 2 * r_rim, 2 * r_rim, [r_rim](double u, double v) { return u * u + v * v <= r_rim * r_rim; }, h, g,
+                      {circle(Vec2(0, 0), r_rim)});
   }
   std::string known;
   for (const auto& n : partNames()) known += (known.empty() ? "" : ", ") + n;
@@ -423,7 +434,9 @@ void LineStreamOptions::validate() const {
 LineGenerator::LineGenerator(const LineStreamOptions& options) : o_(options), rng_(options.seed) {
   const LineStreamOptions& o = o_;
   o.validate();
-  const std::vector<std::string> names = o.names.empty() ? partNames() : o.names;
+  // The default mixture is the furniture panels (the dome came later; streams stay as recorded).
+  const std::vector<std::string> names =
+      o.names.empty() ? std::vector<std::string>{"door", "holes", "curved", "raised", "saddle", "lshape"} : o.names;
   for (const auto& n : names) models_.push_back(makePart(n));
   std::mt19937_64& rng = rng_;
   std::uniform_real_distribution<double> unit(0, 1);

@@ -38,6 +38,11 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["simulate_depth_mm"] = o.coating.depth_mm;
   j["interior_distance_mm"] = o.coating.interior_distance_mm;
   j["margin_mm"] = o.margin_mm;
+  j["min_clearance_mm"] = o.min_clearance_mm ? json(*o.min_clearance_mm) : json(nullptr);
+  j["travel_margin_mm"] = o.clearance.travel_margin_mm;
+  j["outlier_radius_spacings"] = o.outliers.radius_spacings;
+  j["outlier_min_neighbors"] = o.outliers.min_neighbors;
+  j["max_backoff_mm"] = o.clearance.max_backoff_mm;
   switch (o.frame.direction) {
     case PassDirection::paper: j["pass_direction"] = "paper"; break;
     case PassDirection::longest: j["pass_direction"] = "long"; break;
@@ -110,6 +115,13 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       if (v == "auto") o.auto_interval = true;
       else o.auto_interval = false, o.slice.interval_mm = num();
     } else if (key == "uniformity_tolerance") o.spacing.tolerance = num();
+    else if (key == "min_clearance_mm") {
+      if (v.is_null()) o.min_clearance_mm.reset();
+      else o.min_clearance_mm = num();
+    } else if (key == "travel_margin_mm") o.clearance.travel_margin_mm = num();
+    else if (key == "outlier_radius_spacings") o.outliers.radius_spacings = num();
+    else if (key == "outlier_min_neighbors") o.outliers.min_neighbors = integer();
+    else if (key == "max_backoff_mm") o.clearance.max_backoff_mm = num();
     else if (key == "standoff_mm") o.pose.standoff_mm = num();
     else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();
     else if (key == "target_thickness_um") o.target_thickness_um = num();
@@ -221,6 +233,26 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                     {"windows_mm", std::move(windows)}, {"cv_curve", std::move(curve)}};
   }
   if (plan.coating) j["coating"] = json::parse(coatingToJson(*plan.coating, options.spray));
+  if (plan.path.safe) {
+    const ClearanceResult& c = plan.clearance;
+    j["safe"] = *plan.path.safe;
+    json closest = {{"clearance_mm", c.closest.clearance_mm}, {"motion", c.closest.motion},
+                    {"role", toString(c.closest.role)},       {"pass", c.closest.pass},
+                    {"waypoint", c.closest.waypoint},         {"position", vec(c.closest.position)}};
+    if (!std::isfinite(c.closest.clearance_mm)) closest = nullptr;
+    j["safety"] = {{"safe", *plan.path.safe},
+                   {"required_clearance_mm", c.required_mm},
+                   {"closest", std::move(closest)},
+                   {"motions_checked", c.motions},
+                   {"violations", c.violations},
+                   {"moved_waypoints", c.moved_waypoints},
+                   {"max_backoff_used_mm", c.max_backoff_used_mm},
+                   {"cut_waypoints", c.cut_waypoints},
+                   {"belt_plane", c.belt ? json{{"normal", vec(c.belt->normal)}, {"offset_mm", c.belt->offset}} : json(nullptr)},
+                   {"problems", c.problems}};
+  }
+  if (plan.path.travel)
+    j["travel"] = {{"up", vec(plan.path.travel->up)}, {"height_mm", plan.path.travel->height_mm}};
   j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
                      {"slicing_axis", vec(plan.frame.axes.col(0))},
                      {"pass_axis", vec(plan.frame.axes.col(1))},
@@ -315,6 +347,7 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       for (const auto& [k, v] : j["parameters"].items())
         if (known.contains(k)) given[k] = v;
       d.options = planOptionsFromJson(given.dump());
+      d.point_spacing_mm = j["parameters"].value("point_spacing_mm", 0.0);
     }
     auto v3 = [](const json& a) { return Eigen::Vector3d(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()); };
     for (const auto& p : j.at("passes")) {
@@ -336,6 +369,10 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       }
       d.path.passes.push_back(std::move(pass));
     }
+    if (j.contains("safe")) d.path.safe = j["safe"].get<bool>();
+    if (j.contains("travel")) d.path.travel = TravelPlane{v3(j["travel"].at("up")), j["travel"].at("height_mm").get<double>()};
+    if (j.contains("safety") && j["safety"].contains("belt_plane") && !j["safety"]["belt_plane"].is_null())
+      d.belt = Plane{v3(j["safety"]["belt_plane"].at("normal")), j["safety"]["belt_plane"].at("offset_mm").get<double>()};
     if (j.contains("stages"))
       for (const auto& s : j["stages"])
         d.path.stages.push_back({s.value("name", ""), s.value("ms", 0.0), s.value("in", std::size_t{0}),

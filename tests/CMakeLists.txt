@@ -22,6 +22,7 @@ add_executable(spraypath_tests
   test_spacing.cpp
   test_coating.cpp
   test_heatmap.cpp
+  test_clearance.cpp
   test_export.cpp
   test_report.cpp
   test_line.cpp

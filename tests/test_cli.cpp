@@ -189,9 +189,21 @@ TEST(Cli, PlanConfigRoundTripAndOverrides) {
 TEST(Cli, PlanRunsOnTheRealScansInMetres) {
   for (const char* file : {"noether_raw_mesh_curved_scan.ply", "roscon_ring_with_holes_scan.ply"}) {
     const fs::path out = scratch() / (std::string(file) + ".json");
-    const CliRun r = run("plan " + std::string(SPRAYPATH_SHARED_DATA) + "/" + file + " --input-units m -q -o " + out.string());
-    EXPECT_EQ(r.code, 0) << file << ": " << r.err;
-    EXPECT_FALSE(sp::readToolPath(out).path.passes.empty()) << file;
+    const fs::path program = scratch() / (std::string(file) + ".mod");
+    const CliRun r = run("plan " + std::string(SPRAYPATH_SHARED_DATA) + "/" + file + " --input-units m -q -o " + out.string() +
+                         " --export rapid --program " + program.string());
+    // A safe path with its program, or exit 5 with one line saying why and no program.
+    const auto doc = sp::readToolPath(out);
+    EXPECT_FALSE(doc.path.passes.empty()) << file;
+    ASSERT_TRUE(doc.path.safe.has_value()) << file;
+    if (*doc.path.safe) {
+      EXPECT_EQ(r.code, 0) << file << ": " << r.err;
+      EXPECT_TRUE(fs::exists(program)) << file;
+    } else {
+      EXPECT_EQ(r.code, 5) << file << ": " << r.err;
+      EXPECT_NE(r.err.find("spraypath: error: unsafe path"), std::string::npos) << r.err;
+      EXPECT_FALSE(fs::exists(program)) << file;
+    }
   }
 }
 
@@ -282,6 +294,37 @@ TEST(Cli, ExportWritesEveryProgramFormat) {
   expectFailure("export " + path + " --format krl --gun-out doGun -o " + (d / "x.src").string(), 2, "output number");
   expectFailure("export " + path + " --format rapid --work-frame 1,2,3 -o x.mod", 2, "--work-frame");
   expectFailure("plan " + scan + " --export rapid", 2, "--program");
+}
+
+TEST(Cli, ExportChecksClearanceAgainstTheScanAndRefusesUnsafePaths) {
+  const fs::path d = scratch();
+  const std::string scan = (d / "dome.ply").string(), path = (d / "dome.json").string();
+  ASSERT_EQ(run("synth dome --pitch 2 -o " + scan).code, 0);
+  ASSERT_EQ(run("plan " + scan + " -q -o " + path).code, 0);
+  const std::string doc = slurp(path);
+  ASSERT_NE(doc.find("\"safe\": true"), std::string::npos);
+  // The program's own moves are checked against the scan the tool path names.
+  CliRun r = run("export " + path + " --format rapid -o " + (d / "dome.mod").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("clearance"), std::string::npos) << r.out;
+  // A home pose inside the dome: the joint moves to and from it are refused.
+  r = run("export " + path + " --format rapid --home 0,0,60,180,0,0 -o " + (d / "home_inside.mod").string());
+  EXPECT_EQ(r.code, 5) << r.err;
+  EXPECT_NE(r.err.find("unsafe program"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "home_inside.mod"));
+  // Without the scan there is no check, so no program; --cloud gives it.
+  const fs::path moved = d / "elsewhere.ply";
+  fs::rename(scan, moved);
+  expectFailure("export " + path + " --format rapid -o " + (d / "x.mod").string(), 3, "--cloud");
+  r = run("export " + path + " --format rapid --cloud " + moved.string() + " -o " + (d / "y.mod").string());
+  EXPECT_EQ(r.code, 0) << r.err;
+  // A tool path that failed its check never gets a program, with or without the scan.
+  auto bad = nlohmann::json::parse(doc);
+  bad["safe"] = false;
+  sp::writeFileAtomic(d / "bad.json", bad.dump());
+  expectFailure("export " + (d / "bad.json").string() + " --format krl --cloud " + moved.string() + " -o " + (d / "z.src").string(), 5,
+                "clearance check");
+  EXPECT_FALSE(fs::exists(d / "z.src"));
 }
 
 TEST(Cli, SynthLineWritesProfilesAndTruth) {

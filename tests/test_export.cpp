@@ -44,10 +44,33 @@ std::vector<Expected> expected(const sp::ToolPath& path, double default_speed, c
   std::vector<Expected> e;
   const Eigen::Isometry3d home = o.home->isometry();
   e.push_back({'J', home, false, o.travel_speed_mm_s, false});
-  for (const auto& pass : path.passes) {
-    const auto& w = pass.waypoints;
-    e.push_back({'J', pose(w.front().position - o.clearance_mm * w.front().sprayDirection(), w.front().orientation), false,
-                 o.travel_speed_mm_s, false});
+  // With a travel plane (the clearance stage sets one): from a retract straight up to the plane,
+  // across on it above the next approach, down to the approach; the joint moves only to the first
+  // point over the plane and back home from it.
+  const bool plane = path.travel.has_value();
+  const Eigen::Vector3d up = plane ? path.travel->up : Eigen::Vector3d::UnitZ();
+  auto onPlane = [&](Eigen::Isometry3d t) {
+    const double h = up.dot(t.translation());
+    if (h < path.travel->height_mm) t.translation() += (path.travel->height_mm - h) * up;
+    return t;
+  };
+  auto add = [&](char kind, const Eigen::Isometry3d& t) {
+    if ((t.translation() - e.back().pose.translation()).norm() > 1e-9) e.push_back({kind, t, false, o.travel_speed_mm_s, false});
+  };
+  for (std::size_t p = 0; p < path.passes.size(); ++p) {
+    const auto& w = path.passes[p].waypoints;
+    const Eigen::Isometry3d approach = pose(w.front().position - o.clearance_mm * w.front().sprayDirection(), w.front().orientation);
+    if (!plane) {
+      e.push_back({'J', approach, false, o.travel_speed_mm_s, false});
+    } else if (p == 0) {
+      const bool below = (onPlane(approach).translation() - approach.translation()).norm() > 1e-9;
+      if (below) add('J', onPlane(approach));
+      e.push_back({below ? 'L' : 'J', approach, false, o.travel_speed_mm_s, false});
+    } else {
+      add('L', onPlane(e.back().pose));
+      if ((onPlane(approach).translation() - approach.translation()).norm() > 1e-9) add('L', onPlane(approach));
+      e.push_back({'L', approach, false, o.travel_speed_mm_s, false});
+    }
     for (std::size_t i = 0; i < w.size(); ++i) {
       const double v = i == 0 ? o.travel_speed_mm_s : (w[i - 1].speed_mm_s > 0 ? w[i - 1].speed_mm_s : default_speed);
       e.push_back({'L', pose(w[i].position, w[i].orientation), i > 0 && w[i - 1].spray, v, true});
@@ -55,6 +78,7 @@ std::vector<Expected> expected(const sp::ToolPath& path, double default_speed, c
     e.push_back({'L', pose(w.back().position - o.clearance_mm * w.back().sprayDirection(), w.back().orientation), false,
                  o.travel_speed_mm_s, false});
   }
+  if (plane) add('L', onPlane(e.back().pose));
   e.push_back({'J', home, false, o.travel_speed_mm_s, false});
   return e;
 }
@@ -99,6 +123,7 @@ class EveryFormat : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryFormat, RoundTripsEveryPoseAndGunSwitch) {
   const auto& plan = planned(GetParam());
+  ASSERT_TRUE(plan.path.travel) << "the clearance stage sets the travel plane the moves between passes use";
   for (const auto f : {sp::ProgramFormat::rapid, sp::ProgramFormat::krl, sp::ProgramFormat::urscript,
                        sp::ProgramFormat::fanuc_ls, sp::ProgramFormat::poses_yaml, sp::ProgramFormat::csv}) {
     const std::string what = GetParam() + " " + std::string(sp::toString(f));

@@ -10,6 +10,7 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
+#include "spraypath/export.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
 #include "part_truth.hpp"
@@ -279,8 +280,23 @@ TEST(Plan, RunsOnTheRealSingleObjectScans) {
     for (const auto& p : r.path.passes)
       for (const auto& w : p.waypoints) {
         ASSERT_TRUE(w.position.allFinite());
-        ASSERT_NEAR((w.position - w.surface_point).norm(), 110, 0.1);
+        // At the standoff, or moved back along the gun axis (at most max_backoff_mm) for clearance.
+        const double standoff = (w.position - w.surface_point).norm();
+        ASSERT_GE(standoff, 110 - 0.1);
+        ASSERT_LE(standoff, 110 + o.clearance.max_backoff_mm + 0.1);
       }
+    // A safe path, or a refusal: no robot program for a path that failed the clearance check.
+    ASSERT_TRUE(r.path.safe.has_value());
+    if (*r.path.safe) {
+      EXPECT_GE(r.clearance.closest.clearance_mm, r.clearance.required_mm);
+    } else {
+      try {
+        (void)sp::exportProgram(r.path, r.gun_speed_mm_s);
+        ADD_FAILURE() << "a program was written for an unsafe path";
+      } catch (const sp::Error& e) {
+        EXPECT_EQ(e.kind(), sp::ErrorKind::unsafe);
+      }
+    }
   }
 }
 

@@ -1,10 +1,8 @@
 #pragma once
 /// \file export.hpp
 /// Robot programs from a tool path: ABB RAPID, KUKA KRL (.src/.dat), Universal Robots URScript,
-/// FANUC LS, ROS-style pose YAML and a pose CSV. Every writer runs the same motion list: a joint
-/// move to home, per pass an approach at a clearance back along the spray axis, linear moves
-/// through the waypoints with the gun switched where the tool path's `spray` flag changes, a retract,
-/// and home again.
+/// FANUC LS, ROS-style pose YAML and a pose CSV. Every writer runs the same motion list
+/// (motion.hpp), the gun switched where the tool path's `spray` flag changes.
 
 #include <Eigen/Geometry>
 #include <optional>
@@ -12,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "spraypath/motion.hpp"
 #include "spraypath/path.hpp"
 
 namespace spraypath {
@@ -48,23 +47,11 @@ struct ExportOptions {
   std::string name = "spraypath";  ///< program / module name ([A-Za-z][A-Za-z0-9_]*)
   std::size_t max_targets = 0;     ///< targets per module (KRL, FANUC) before splitting; 0: the format's limit
   void validate() const;           ///< throws Error(usage)
+  /// The motion options these stand for (approach = clearance_mm, speeds, home).
+  [[nodiscard]] MotionOptions motion() const;
 };
 
-/// One motion of the program (what every writer writes, in order).
-struct Motion {
-  enum class Kind { joint, linear };
-  enum class Role { home, approach, path, retract };
-  Kind kind = Kind::linear;
-  Role role = Role::path;
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< TCP in the work frame (spraypath base), mm
-  double speed_mm_s = 0;
-  bool gun = false;         ///< gun on during this motion
-  std::size_t pass = 0;     ///< pass index (home: the next pass)
-  std::size_t waypoint = 0; ///< waypoint index within the pass (path motions)
-};
-
-/// The motion list: home, then per pass approach → waypoints → retract, then home. The motion to
-/// waypoint i (i > 0) sprays when waypoint i − 1 does (`spray` is the segment that starts there).
+/// The motion list with these options (motion.hpp): the same motions every writer writes.
 [[nodiscard]] std::vector<Motion> motionList(const ToolPath& path, double default_speed_mm_s, const ExportOptions& options);
 
 /// A written file: its name (the program name plus the format's extension) and its text.

@@ -54,6 +54,7 @@ struct LineSummary {
   std::size_t garbled = 0;           ///< lines or frames skipped as garbled
   std::uint64_t planned = 0;         ///< parts with a tool path written
   std::uint64_t failed = 0;          ///< parts the planner or the writer refused (logged with the reason)
+  std::uint64_t unsafe = 0;          ///< parts whose path failed the clearance check (part_unsafe: no program)
   std::uint64_t unfinished = 0;      ///< parts still on the belt when a stop came (logged, not planned)
   std::uint64_t disconnects = 0, stalls = 0;
   std::vector<double> latency_ms;    ///< per planned part, in sequence order: its last profile's arrival to its files written

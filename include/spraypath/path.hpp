@@ -5,6 +5,7 @@
 /// the tool frame (z = spray direction, x = direction of travel), overspray margins.
 
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,9 +35,20 @@ struct Pass {
   std::vector<Waypoint> waypoints;
 };
 
+/// The plane the gun travels on between passes, above everything it must clear: the points p with
+/// up·p = height_mm (set by the clearance stage, clearance.hpp; the motion list follows it).
+struct TravelPlane {
+  Eigen::Vector3d up{Eigen::Vector3d::UnitZ()};  ///< unit, from the part towards the gun side
+  double height_mm = 0;                          ///< up·p on the plane, mm
+};
+
 /// A planned path: passes in execution order plus the per-stage timings (the paper's Table I).
 struct ToolPath {
   std::vector<Pass> passes;
+  std::optional<TravelPlane> travel;  ///< moves between passes go over the part on this plane (unset: joint moves)
+  /// Set by the clearance stage (clearance.hpp): false when some motion comes closer to the part
+  /// than the minimum clearance; exportProgram refuses such a path (Error unsafe). Unset: not checked.
+  std::optional<bool> safe;
   std::vector<StageReport> stages;
   std::vector<std::string> warnings;
   [[nodiscard]] std::size_t waypointCount() const {

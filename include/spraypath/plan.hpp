@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "spraypath/clearance.hpp"
 #include "spraypath/coating.hpp"
 
 #include "spraypath/edges.hpp"
@@ -20,6 +21,13 @@
 
 namespace spraypath {
 
+/// Isolated points (outliers in the air round the part) dropped before the pose is taken.
+struct OutlierOptions {
+  double radius_spacings = 4;  ///< neighbourhood radius in median point spacings, >= 0 (0: off)
+  int min_neighbors = 4;       ///< fewer other points than this within the radius: an outlier, [1, 64]
+  void validate() const;       ///< throws Error(usage)
+};
+
 /// Everything that shapes a path. Defaults are the paper's Table I where it gives one.
 struct PlanOptions {
   /// Preprocessing inside `plan` (background none, no outlier removal by default: a cloud from
@@ -29,6 +37,7 @@ struct PlanOptions {
     p.sor = false;
     return p;
   }();
+  OutlierOptions outliers; ///< isolated points dropped (on by default: real scans have them)
   FrameOptions frame;      ///< pass direction (paper by default)
   SliceOptions slice;      ///< path interval 133.125 mm
   SplineOptions spline;    ///< knots every 25 mm, resampled every 5 mm
@@ -46,7 +55,13 @@ struct PlanOptions {
   double target_thickness_um = 0;  ///< > 0: gun speed for this mean dry film, v = Q / (T·a′), µm
   bool simulate = false;         ///< simulate the film on the planned cloud and report its figures
   CoatingOptions coating;        ///< simulation options (gun speed, standoff and target are the plan's)
+  /// Least distance from the gun tip to the part and the belt on every motion, mm, > 0; unset: half the standoff.
+  std::optional<double> min_clearance_mm;
+  ClearanceOptions clearance;    ///< repairs and the travel plane (clearance.hpp)
+  MotionOptions motion;          ///< the program's approach, travel and home moves that the clearance stage checks
   void validate() const;         ///< throws Error(usage)
+  /// The minimum clearance actually used, mm.
+  [[nodiscard]] double minClearance() const { return min_clearance_mm ? *min_clearance_mm : pose.standoff_mm / 2; }
   /// The margin actually used, mm.
   [[nodiscard]] double effectiveMargin() const {
     if (margin_mm >= 0) return margin_mm;
@@ -65,6 +80,7 @@ struct PlanResult {
   double gun_speed_mm_s = 0;            ///< gun speed written on every waypoint, mm/s
   std::optional<SpacingResult> spacing; ///< the interval search, when auto_interval
   std::optional<CoatingResult> coating; ///< the simulated film, when simulate
+  ClearanceResult clearance;            ///< the clearance stage: path.safe is its verdict
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).
   PointCloud planned_cloud;
@@ -73,9 +89,12 @@ struct PlanResult {
   std::vector<EdgeContour> contours;    ///< the contours the edge passes follow
 };
 
-/// Plans the surface raster passes and the edge patch passes (per `edges.mode`) for a cloud (mm, base frame). Throws Error(bad_input) with a
-/// reason when nothing can be planned (empty cloud, no slice meets the surface); every pass it
-/// could not make is a warning in the result, never silent. Deterministic; parallel inside stages.
+/// Plans the surface raster passes and the edge patch passes (per `edges.mode`) for a cloud (mm,
+/// base frame), then checks and repairs the clearance of every motion (result.clearance;
+/// path.safe false when it cannot be made safe, and exportProgram then refuses the path). Throws
+/// Error(bad_input) with a reason when nothing can be planned (empty cloud, no slice meets the
+/// surface); every pass it could not make is a warning in the result, never silent.
+/// Deterministic; parallel inside stages.
 [[nodiscard]] PlanResult plan(const PointCloud& cloud, const PlanOptions& options = {});
 
 /// Work a caller has done already (line mode: one interval search for the gun, each part's index

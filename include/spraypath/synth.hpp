@@ -42,7 +42,7 @@ struct PartModel {
   Eigen::Vector2d min_uv{0, 0}, max_uv{0, 0};
 };
 
-/// Names of the built-in parts: door, holes, curved, raised, saddle, lshape.
+/// Names of the built-in parts: door, holes, curved, raised, saddle, lshape, dome.
 [[nodiscard]] std::vector<std::string> partNames();
 
 /// A built-in parametric part (see partNames(); dimensions in README). Throws Error(usage) for an
@@ -53,6 +53,7 @@ struct PartModel {
 ///  - raised: frame-and-panel door: 80 mm flat frame at 20 mm, 40 mm bevels up to a 32 mm centre
 ///  - saddle: 500 × 450 chair back, z = 60 + u²/2000 − v²/1600
 ///  - lshape: 600 × 500 with the 300 × 250 quadrant (u > 0, v > 0) removed
+///  - dome: a spherical cap Ø 470 mm rising 140 mm (sphere radius 267.3 mm) on a 10 mm base
 [[nodiscard]] PartModel makePart(std::string_view name);
 
 /// A part from a user mesh: centred in x and y, lowest vertex on the belt; the top surface is
@@ -97,7 +98,7 @@ struct SynthScan {
 /// A stream of mixed synthetic parts passing the sensor one after another (line mode's test input).
 struct LineStreamOptions {
   std::size_t parts = 10;                ///< parts on the belt, >= 1
-  std::vector<std::string> names;        ///< part names cycled through (empty: every built-in part)
+  std::vector<std::string> names;        ///< part names cycled through (empty: the six panels, no dome)
   double belt_width_mm = 1800;           ///< scanned width, x in [−w/2, w/2], mm, > 0
   double pitch_mm = 1.0;                 ///< sample spacing across and along the belt, mm, > 0
   double sensor_height_mm = 600;         ///< sensor above the belt, mm

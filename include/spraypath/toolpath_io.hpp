@@ -42,6 +42,8 @@ struct ToolPathDocument {
   ToolPath path;
   PlanOptions options;      ///< from `parameters` (keys it does not know are ignored)
   ToolPathSource source;
+  double point_spacing_mm = 0;  ///< `parameters.point_spacing_mm` (0: not given)
+  std::optional<Plane> belt;  ///< the belt plane the clearance stage checked against (`safety.belt_plane`)
 };
 
 /// Reads a `spraypath.toolpath/1` file. Throws Error(bad_input) naming the file and the problem.

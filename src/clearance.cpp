@@ -1,0 +1,267 @@
+#include "spraypath/clearance.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+void ClearanceOptions::validate() const {
+  auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
+  if (!(travel_margin_mm >= 0) || !std::isfinite(travel_margin_mm))
+    bad(fmt::format("travel margin must be >= 0 mm, got {}", travel_margin_mm));
+  if (!(max_backoff_mm >= 0) || !std::isfinite(max_backoff_mm))
+    bad(fmt::format("largest back-off must be >= 0 mm, got {}", max_backoff_mm));
+  if (!(cell_mm >= 0) || !std::isfinite(cell_mm)) bad(fmt::format("clearance cell must be >= 0 mm, got {}", cell_mm));
+}
+
+namespace {
+constexpr float kEmpty = -std::numeric_limits<float>::infinity();
+
+// Distance from v to the interval [lo, hi].
+double gap(double v, double lo, double hi) { return v < lo ? lo - v : v > hi ? v - hi : 0.0; }
+}  // namespace
+
+Obstacles::Obstacles(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, std::optional<Plane> belt, double cell_mm)
+    : up_(up.normalized()), belt_(belt) {
+  if (points.empty()) throw Error(ErrorKind::bad_input, "clearance: no points to keep clear of");
+  if (!(cell_mm > 0)) throw Error(ErrorKind::usage, fmt::format("clearance cell must be > 0 mm, got {}", cell_mm));
+  Eigen::Vector3d u1 = std::abs(up_.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  u1 = (u1 - u1.dot(up_) * up_).normalized();
+  basis_.row(0) = u1;
+  basis_.row(1) = up_.cross(u1);
+  basis_.row(2) = up_;
+  double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+  top_ = -1e300;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = local(p.cast<double>());
+    lo_x = std::min(lo_x, q.x()), hi_x = std::max(hi_x, q.x());
+    lo_y = std::min(lo_y, q.y()), hi_y = std::max(hi_y, q.y());
+    top_ = std::max(top_, q.z());
+  }
+  cell_ = cell_mm;
+  // Keep the map to at most ~16 M cells (a 4 m × 4 m scene at 1 mm).
+  while ((hi_x - lo_x) / cell_ * (hi_y - lo_y) / cell_ > 16e6) cell_ *= 2;
+  x0_ = lo_x, y0_ = lo_y;
+  nx_ = static_cast<int>((hi_x - lo_x) / cell_) + 1;
+  ny_ = static_cast<int>((hi_y - lo_y) / cell_) + 1;
+  height_.assign(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_), kEmpty);
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = local(p.cast<double>());
+    const int i = std::min(nx_ - 1, static_cast<int>((q.x() - x0_) / cell_));
+    const int j = std::min(ny_ - 1, static_cast<int>((q.y() - y0_) / cell_));
+    float& h = height_[static_cast<std::size_t>(j) * nx_ + i];
+    h = std::max(h, static_cast<float>(q.z()));
+  }
+  bx_ = (nx_ + kBlock - 1) / kBlock, by_ = (ny_ + kBlock - 1) / kBlock;
+  block_height_.assign(static_cast<std::size_t>(bx_) * static_cast<std::size_t>(by_), kEmpty);
+  for (int j = 0; j < ny_; ++j)
+    for (int i = 0; i < nx_; ++i) {
+      float& b = block_height_[static_cast<std::size_t>(j / kBlock) * bx_ + i / kBlock];
+      b = std::max(b, height_[static_cast<std::size_t>(j) * nx_ + i]);
+    }
+}
+
+double Obstacles::distance(const Eigen::Vector3d& p, double cap) const {
+  double best = cap;
+  if (belt_) best = std::min(best, belt_->normal.dot(p) - belt_->offset);
+  if (best <= 0) return best;
+  const Eigen::Vector3d q = local(p);
+  // Blocks whose rectangle lies within `best` across, nearest lower bound first.
+  const double bs = cell_ * kBlock;
+  const int bi0 = std::max(0, static_cast<int>(std::floor((q.x() - best - x0_) / bs)));
+  const int bi1 = std::min(bx_ - 1, static_cast<int>(std::floor((q.x() + best - x0_) / bs)));
+  const int bj0 = std::max(0, static_cast<int>(std::floor((q.y() - best - y0_) / bs)));
+  const int bj1 = std::min(by_ - 1, static_cast<int>(std::floor((q.y() + best - y0_) / bs)));
+  struct Candidate {
+    double bound;
+    int bi, bj;
+  };
+  std::vector<Candidate> cand;
+  for (int bj = bj0; bj <= bj1; ++bj)
+    for (int bi = bi0; bi <= bi1; ++bi) {
+      const float h = block_height_[static_cast<std::size_t>(bj) * bx_ + bi];
+      if (h == kEmpty) continue;
+      const double dx = gap(q.x(), x0_ + bi * bs, x0_ + (bi + 1) * bs), dy = gap(q.y(), y0_ + bj * bs, y0_ + (bj + 1) * bs);
+      const double dz = std::max(0.0, q.z() - h);
+      const double bound = std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (bound < best) cand.push_back({bound, bi, bj});
+    }
+  std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
+    return a.bound != b.bound ? a.bound < b.bound : (a.bj != b.bj ? a.bj < b.bj : a.bi < b.bi);
+  });
+  for (const Candidate& c : cand) {
+    if (c.bound >= best) break;
+    const int i1 = std::min(nx_, (c.bi + 1) * kBlock), j1 = std::min(ny_, (c.bj + 1) * kBlock);
+    for (int j = c.bj * kBlock; j < j1; ++j) {
+      const double dy = gap(q.y(), y0_ + j * cell_, y0_ + (j + 1) * cell_);
+      if (dy >= best) continue;
+      for (int i = c.bi * kBlock; i < i1; ++i) {
+        const float h = height_[static_cast<std::size_t>(j) * nx_ + i];
+        if (h == kEmpty) continue;
+        const double dx = gap(q.x(), x0_ + i * cell_, x0_ + (i + 1) * cell_);
+        const double dz = std::max(0.0, q.z() - h);
+        best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+      }
+    }
+  }
+  return best;
+}
+
+double Obstacles::boxDistance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
+  Eigen::Vector3d llo = Eigen::Vector3d::Constant(1e300), lhi = Eigen::Vector3d::Constant(-1e300);
+  double belt = 1e300;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
+    const Eigen::Vector3d q = local(corner);
+    llo = llo.cwiseMin(q), lhi = lhi.cwiseMax(q);
+    if (belt_) belt = std::min(belt, belt_->normal.dot(corner) - belt_->offset);
+  }
+  double best = std::max(0.0, belt);
+  for (int j = 0; j < ny_; ++j) {
+    const double dy = std::max({0.0, y0_ + j * cell_ - lhi.y(), llo.y() - (y0_ + (j + 1) * cell_)});
+    if (dy >= best) continue;
+    for (int i = 0; i < nx_; ++i) {
+      const float h = height_[static_cast<std::size_t>(j) * nx_ + i];
+      if (h == kEmpty) continue;
+      const double dx = std::max({0.0, x0_ + i * cell_ - lhi.x(), llo.x() - (x0_ + (i + 1) * cell_)});
+      const double dz = std::max(0.0, llo.z() - h);
+      best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+    }
+  }
+  return best;
+}
+
+ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m, double min_mm) {
+  if (!(min_mm > 0) || !std::isfinite(min_mm))
+    throw Error(ErrorKind::usage, fmt::format("minimum clearance must be > 0 mm, got {}", min_mm));
+  ClearanceResult r;
+  r.required_mm = min_mm;
+  r.motions = m.size();
+  r.up = obs.up();
+  r.belt = obs.belt();
+  r.closest.clearance_mm = std::numeric_limits<double>::infinity();
+  const double cap = min_mm + 200;
+  auto note = [&](std::size_t k, double d, const Eigen::Vector3d& at) {
+    if (d < r.closest.clearance_mm) r.closest = {d, k, m[k].role, m[k].pass, m[k].waypoint, at};
+  };
+  auto problem = [&](std::size_t k, double d, const char* how) {
+    ++r.violations;
+    if (r.problems.size() < 8)
+      r.problems.push_back(fmt::format("{} move {} (pass {}, waypoint {}): {:.1f} mm from the part{}", toString(m[k].role), k,
+                                       m[k].pass + 1, m[k].waypoint, d, how));
+  };
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const Eigen::Vector3d b = m[k].pose.translation();
+    if (k == 0) {  // the first pose: a point
+      const double d = obs.distance(b, cap);
+      ++r.queries;
+      note(k, d, b);
+      if (d < min_mm) problem(k, d, "");
+      continue;
+    }
+    const Eigen::Vector3d a = m[k - 1].pose.translation();
+    if (m[k].kind == Motion::Kind::joint) {
+      const double d = obs.boxDistance(a.cwiseMin(b), a.cwiseMax(b));
+      ++r.queries;
+      note(k, d, b);
+      if (d < min_mm) problem(k, d, " (joint move: the box spanned by its ends)");
+      continue;
+    }
+    const double len = (b - a).norm();
+    const Eigen::Vector3d dir = len > 0 ? Eigen::Vector3d((b - a) / len) : Eigen::Vector3d::Zero();
+    double worst = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d worst_at = b;
+    for (double t = 0;;) {
+      const bool end = t >= len;
+      const Eigen::Vector3d p = end ? b : Eigen::Vector3d(a + t * dir);
+      const double d = obs.distance(p, cap);
+      ++r.queries;
+      if (d < worst) worst = d, worst_at = p;
+      if (end) break;
+      t = std::min(len, t + std::max(d - min_mm, 0.5));
+    }
+    note(k, worst, worst_at);
+    if (worst < min_mm) problem(k, worst, "");
+  }
+  r.safe = r.violations == 0;
+  return r;
+}
+
+ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_mm, double default_speed,
+                               const MotionOptions& motion, const ClearanceOptions& o) {
+  o.validate();
+  std::vector<std::string> warnings;
+  std::size_t moved = 0, cut = 0;
+  double max_back = 0;
+  std::vector<Pass> passes;
+  for (std::size_t p = 0; p < path.passes.size(); ++p) {
+    Pass& pass = path.passes[p];
+    std::size_t pass_moved = 0, pass_cut = 0;
+    double pass_back = 0;
+    std::vector<std::vector<Waypoint>> pieces(1);
+    for (Waypoint& w : pass.waypoints) {
+      double d = obs.distance(w.position, min_mm + 1);
+      if (d >= min_mm) {
+        pieces.back().push_back(w);
+        continue;
+      }
+      // Back along the gun axis until clear (each step the shortfall, so it converges from below).
+      const Eigen::Vector3d axis = w.sprayDirection();
+      double back = 0;
+      for (int it = 0; it < 50 && d < min_mm && back <= o.max_backoff_mm; ++it) {
+        back += min_mm - d + 0.5;
+        d = obs.distance(w.position - back * axis, min_mm + 1);
+      }
+      if (d >= min_mm && back <= o.max_backoff_mm) {
+        w.position -= back * axis;
+        pieces.back().push_back(w);
+        ++pass_moved, pass_back = std::max(pass_back, back);
+      } else {
+        ++pass_cut;
+        if (!pieces.back().empty()) pieces.emplace_back();
+      }
+    }
+    if (pass_moved)
+      warnings.push_back(fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
+                                     "{:.0f} mm from the part (the film is thinner there)", p + 1, pass_moved, pass_back, min_mm));
+    if (pass_cut)
+      warnings.push_back(fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis keeps "
+                                     "{:.0f} mm from the part", p + 1, pass_cut, o.max_backoff_mm, min_mm));
+    moved += pass_moved, cut += pass_cut, max_back = std::max(max_back, pass_back);
+    for (auto& piece : pieces) {
+      if (piece.size() < 2) {
+        cut += piece.size();
+        continue;
+      }
+      Pass q;
+      q.kind = pass.kind;
+      q.closed = pass.closed && pass_cut == 0;
+      if (pass_cut) piece.back().spray = false;  // a cut piece ends with the gun off
+      q.waypoints = std::move(piece);
+      passes.push_back(std::move(q));
+    }
+  }
+  path.passes = std::move(passes);
+  const double height = obs.top() + min_mm + o.travel_margin_mm;
+  path.travel = TravelPlane{obs.up(), height};
+  ClearanceResult r;
+  if (path.waypointCount() == 0) {
+    r.required_mm = min_mm;
+    r.up = obs.up();
+    r.belt = obs.belt();
+    r.problems.push_back("no waypoint keeps the minimum clearance");
+  } else {
+    r = checkMotions(obs, motionList(path, default_speed, motion), min_mm);
+  }
+  r.moved_waypoints = moved, r.cut_waypoints = cut, r.max_backoff_used_mm = max_back;
+  r.travel_height_mm = height;
+  r.warnings = std::move(warnings);
+  return r;
+}
+
+}  // namespace spraypath

@@ -1,0 +1,119 @@
+#include "spraypath/motion.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+const char* toString(Motion::Role role) {
+  switch (role) {
+    case Motion::Role::home: return "home";
+    case Motion::Role::approach: return "approach";
+    case Motion::Role::path: return "path";
+    case Motion::Role::retract: return "retract";
+    case Motion::Role::travel: return "travel";
+  }
+  return "path";
+}
+
+void MotionOptions::validate() const {
+  if (!(approach_mm >= 0) || !std::isfinite(approach_mm))
+    throw Error(ErrorKind::usage, fmt::format("approach/retract clearance must be >= 0 mm, got {}", approach_mm));
+  if (!(travel_speed_mm_s > 0) || !std::isfinite(travel_speed_mm_s))
+    throw Error(ErrorKind::usage, fmt::format("travel speed must be > 0 mm/s, got {}", travel_speed_mm_s));
+  if (!(spray_speed_mm_s >= 0) || !std::isfinite(spray_speed_mm_s))
+    throw Error(ErrorKind::usage, fmt::format("export speed must be >= 0 mm/s, got {}", spray_speed_mm_s));
+}
+
+namespace {
+Eigen::Isometry3d poseOf(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = q.normalized().toRotationMatrix();
+  t.translation() = p;
+  return t;
+}
+}  // namespace
+
+std::vector<Motion> motionList(const ToolPath& path, double default_speed, const MotionOptions& o) {
+  o.validate();
+  if (!(default_speed > 0)) throw Error(ErrorKind::usage, "the tool path's gun speed must be > 0 mm/s");
+  const Eigen::Vector3d up = path.travel ? path.travel->up.normalized() : Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double top = path.travel ? path.travel->height_mm : -1e300;
+  std::size_t count = 0;
+  for (const Pass& p : path.passes)
+    for (const Waypoint& w : p.waypoints) centre += w.position, top = std::max(top, up.dot(w.position)), ++count;
+  if (count == 0) throw Error(ErrorKind::bad_input, "the tool path has no waypoints: nothing to export");
+  centre /= static_cast<double>(count);
+  Eigen::Isometry3d home;
+  if (o.home) {
+    home = *o.home;
+  } else {  // gun pointing down `up`, tool x as near base x as the axis allows
+    Eigen::Matrix3d down;
+    down.col(2) = -up;
+    Eigen::Vector3d x = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(up) * up;
+    if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitY().dot(up) * up;
+    down.col(0) = x.normalized();
+    down.col(1) = down.col(2).cross(down.col(0));
+    home = Eigen::Isometry3d::Identity();
+    home.linear() = down;
+    home.translation() = centre + (top + o.approach_mm + 300 - up.dot(centre)) * up;
+  }
+  const double v_travel = o.travel_speed_mm_s;
+  std::vector<Motion> m;
+  m.push_back({Motion::Kind::joint, Motion::Role::home, home, v_travel, false, 0, 0});
+  // A pose lifted along `up` onto the travel plane (the pose itself when it is above the plane).
+  auto lifted = [&](const Eigen::Isometry3d& t) {
+    Eigen::Isometry3d l = t;
+    const double h = up.dot(t.translation());
+    if (h < path.travel->height_mm) l.translation() += (path.travel->height_mm - h) * up;
+    return l;
+  };
+  bool first = true;
+  for (std::size_t p = 0; p < path.passes.size(); ++p) {
+    const auto& ws = path.passes[p].waypoints;
+    if (ws.empty()) continue;
+    Eigen::Isometry3d a = poseOf(ws.front().position, ws.front().orientation);
+    a.translation() -= o.approach_mm * ws.front().sprayDirection();
+    if (!path.travel) {
+      m.push_back({Motion::Kind::joint, Motion::Role::approach, a, v_travel, false, p, 0});
+    } else {
+      std::size_t k = 0;
+      const Eigen::Isometry3d above = lifted(a);
+      const bool descend = (above.translation() - a.translation()).norm() > 1e-9;  // the approach is below the plane
+      auto differs = [&](const Eigen::Isometry3d& t) { return (t.translation() - m.back().pose.translation()).norm() > 1e-9; };
+      if (first) {
+        if (descend) m.push_back({Motion::Kind::joint, Motion::Role::travel, above, v_travel, false, p, k++});
+      } else {  // from the last retract: up to the plane, across on it, down in the approach
+        const Eigen::Isometry3d rise = lifted(m.back().pose);
+        if (differs(rise)) m.push_back({Motion::Kind::linear, Motion::Role::travel, rise, v_travel, false, p, k++});
+        if (descend && differs(above)) m.push_back({Motion::Kind::linear, Motion::Role::travel, above, v_travel, false, p, k++});
+      }
+      const bool joint = first && !descend;
+      m.push_back({joint ? Motion::Kind::joint : Motion::Kind::linear, Motion::Role::approach, a, v_travel, false, p, 0});
+    }
+    first = false;
+    for (std::size_t i = 0; i < ws.size(); ++i) {
+      const bool gun = i > 0 && ws[i - 1].spray;
+      double v = v_travel;
+      if (i > 0) v = o.spray_speed_mm_s > 0 ? o.spray_speed_mm_s : ws[i - 1].speed_mm_s > 0 ? ws[i - 1].speed_mm_s : default_speed;
+      m.push_back({Motion::Kind::linear, Motion::Role::path, poseOf(ws[i].position, ws[i].orientation), v, gun, p, i});
+    }
+    Eigen::Isometry3d r = poseOf(ws.back().position, ws.back().orientation);
+    r.translation() -= o.approach_mm * ws.back().sprayDirection();
+    m.push_back({Motion::Kind::linear, Motion::Role::retract, r, v_travel, false, p, ws.size() - 1});
+  }
+  if (path.travel) {
+    const Eigen::Isometry3d rise = lifted(m.back().pose);
+    if ((rise.translation() - m.back().pose.translation()).norm() > 1e-9)
+      m.push_back({Motion::Kind::linear, Motion::Role::travel, rise, v_travel, false, path.passes.size(), 0});
+  }
+  m.push_back({Motion::Kind::joint, Motion::Role::home, home, v_travel, false, path.passes.size(), 0});
+  return m;
+}
+
+}  // namespace spraypath

@@ -1,0 +1,178 @@
+// The clearance stage: the obstacle model against brute force, and whole plans of adversarial
+// parts (a dome, an overhang, a tall post beside a low panel, a ragged open rim) checked by an
+// independent reference: every motion of the exported program sampled every millimetre and
+// measured to every point of the cloud (k-d index, itself tested against brute force) and to the
+// belt, or the plan refused with no program.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "spraypath/clearance.hpp"
+#include "spraypath/error.hpp"
+#include "spraypath/export.hpp"
+#include "spraypath/kdtree.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+
+// Distance from p to the column under point q (q and everything below it along +z).
+double columnDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& q) {
+  const double h = std::hypot(p.x() - q.x(), p.y() - q.y());
+  const double dz = std::max(0.0, p.z() - q.z());
+  return std::hypot(h, dz);
+}
+
+// The smallest distance from any motion of `m` to the cloud points and the belt z = 0, sampled
+// every `step` mm along linear motions and on a grid over the box of each joint motion.
+double referenceClearance(const std::vector<sp::Motion>& m, const sp::PointCloud& cloud, double step = 1.0) {
+  const sp::KdTree tree(cloud.points);
+  double best = 1e300;
+  auto at = [&](const Eigen::Vector3d& p) {
+    std::uint32_t i = 0;
+    float d2 = 0;
+    tree.knn(p.cast<float>(), 1, &i, &d2);
+    best = std::min({best, std::sqrt(static_cast<double>(d2)), p.z()});
+  };
+  at(m.front().pose.translation());
+  for (std::size_t k = 1; k < m.size(); ++k) {
+    const Eigen::Vector3d a = m[k - 1].pose.translation(), b = m[k].pose.translation();
+    if (m[k].kind == sp::Motion::Kind::joint) {
+      const Eigen::Vector3d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
+      const Eigen::Vector3d n = ((hi - lo) / 20).cwiseMax(Eigen::Vector3d::Constant(1e-9));
+      for (double x = lo.x(); x <= hi.x() + 1e-9; x += n.x())
+        for (double y = lo.y(); y <= hi.y() + 1e-9; y += n.y())
+          for (double z = lo.z(); z <= hi.z() + 1e-9; z += n.z()) at({x, y, z});
+      continue;
+    }
+    const double len = (b - a).norm();
+    const int steps = std::max(1, static_cast<int>(std::ceil(len / step)));
+    for (int s = 0; s <= steps; ++s) at(a + (b - a) * (static_cast<double>(s) / steps));
+  }
+  return best;
+}
+
+// A safe plan keeps the clearance on every motion of its program (reference above); an unsafe
+// one gets no program.
+void expectSafeOrRefused(const sp::PlanResult& r, const sp::PointCloud& cloud, const std::string& what) {
+  SCOPED_TRACE(what);
+  ASSERT_TRUE(r.path.safe.has_value());
+  ::testing::Test::RecordProperty(what, *r.path.safe ? "safe" : "refused");
+  if (!*r.path.safe) {
+    EXPECT_THROW((void)sp::exportProgram(r.path, r.gun_speed_mm_s), sp::Error);
+    EXPECT_GT(r.clearance.violations, 0u);
+    EXPECT_FALSE(r.clearance.problems.empty());
+    return;
+  }
+  const auto motions = sp::motionList(r.path, r.gun_speed_mm_s, sp::ExportOptions{});
+  const double ref = referenceClearance(motions, cloud);
+  EXPECT_GE(ref, r.clearance.required_mm - 0.3) << "a motion of a path called safe comes too close";
+  EXPECT_NO_THROW((void)sp::exportProgram(r.path, r.gun_speed_mm_s));
+}
+
+sp::PointCloud grid(double x0, double x1, double y0, double y1, double step, const std::function<double(double, double)>& z) {
+  sp::PointCloud c;
+  for (double x = x0; x <= x1 + 1e-9; x += step)
+    for (double y = y0; y <= y1 + 1e-9; y += step) c.points.emplace_back(x, y, z(x, y));
+  return c;
+}
+
+}  // namespace
+
+TEST(Clearance, ObstacleDistanceIsALowerBoundWithinACellOfBruteForce) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-100, 100), h(0, 40);
+  sp::PointCloud c;
+  for (int i = 0; i < 3000; ++i) c.points.emplace_back(u(rng), u(rng), h(rng));
+  const double cell = 2;
+  const sp::Obstacles obs(c.points, Eigen::Vector3d::UnitZ(), std::nullopt, cell);
+  std::uniform_real_distribution<double> q(-150, 150), qz(-20, 150);
+  std::size_t checked = 0;
+  for (int t = 0; t < 400; ++t) {
+    const Eigen::Vector3d p(q(rng), q(rng), qz(rng));
+    double brute = 1e300;
+    for (const auto& pt : c.points) brute = std::min(brute, columnDistance(p, pt.cast<double>()));
+    const double got = obs.distance(p, 1e4);
+    EXPECT_LE(got, brute + 1e-6);
+    EXPECT_GE(got, brute - cell * std::sqrt(2.0) - 1e-6);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 400u);
+  // The belt: below it the distance is negative.
+  const sp::Obstacles with_belt(c.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, cell);
+  EXPECT_LT(with_belt.distance({500, 500, -3}), 0);
+  EXPECT_NEAR(with_belt.distance({500, 500, 30}), 30, 1e-9);
+  // A box over the cloud is as far as its underside is above the highest point in its footprint.
+  EXPECT_NEAR(obs.boxDistance({-300, -300, 100}, {300, 300, 200}), 100 - obs.top(), 1e-3);
+}
+
+TEST(Clearance, StraightMovesBetweenPassesCutThroughADomeAndTheTravelPlaneDoesNot) {
+  sp::ScannerOptions so;
+  so.noise_mm = 0.1;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  const sp::SynthScan scan = sp::synthesize(sp::makePart("dome"), so);
+  const sp::PlanResult r = sp::plan(scan.cloud);
+  ASSERT_TRUE(r.path.travel);
+  EXPECT_NEAR(r.path.travel->height_mm, r.clearance.required_mm + 150 + 10, 1.0);  // dome top at 150 mm
+  expectSafeOrRefused(r, scan.cloud, "dome");
+  EXPECT_TRUE(r.path.safe.value_or(false)) << "a dome is a plain convex part: it must get a safe path";
+  // The same passes with the old joint moves straight from pass to pass: the check finds them.
+  sp::ToolPath old = r.path;
+  old.travel.reset();
+  const sp::Obstacles obs(scan.cloud.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, 2.0);
+  const sp::ClearanceResult c = sp::checkMotions(obs, sp::motionList(old, 300, sp::MotionOptions{}), r.clearance.required_mm);
+  EXPECT_FALSE(c.safe);
+  EXPECT_GT(c.violations, 0u);
+}
+
+TEST(Clearance, AdversarialPartsGetASafePathOrARefusal) {
+  // Overhang: a shelf 40 mm above one half of a panel, both seen (a multi-view scan).
+  {
+    sp::PointCloud c = grid(-300, 300, -250, 250, 3, [](double, double) { return 20.0; });
+    const sp::PointCloud shelf = grid(0, 300, -250, 250, 3, [](double, double) { return 60.0; });
+    c.points.insert(c.points.end(), shelf.points.begin(), shelf.points.end());
+    expectSafeOrRefused(sp::plan(c), c, "overhang");
+  }
+  // A tall post (80 × 80 mm, 300 mm high, top only as a scanner from above sees it) beside a low panel.
+  {
+    sp::PointCloud c = grid(-300, 300, -250, 250, 3, [](double, double) { return 20.0; });
+    const sp::PointCloud post = grid(320, 400, -40, 40, 3, [](double, double) { return 300.0; });
+    c.points.insert(c.points.end(), post.points.begin(), post.points.end());
+    const sp::PlanResult r = sp::plan(c);
+    expectSafeOrRefused(r, c, "post");
+    EXPECT_GE(r.path.travel->height_mm, 300 + r.clearance.required_mm);
+  }
+  // A ragged open rim: one side of a panel cut in a random zig-zag.
+  {
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> jag(0, 60);
+    std::vector<double> edge(201);
+    for (auto& e : edge) e = 250 - jag(rng);
+    sp::PointCloud c;
+    for (double x = -300; x <= 300; x += 3)
+      for (double y = -250; y <= 250; y += 3)
+        if (y < edge[static_cast<std::size_t>((x + 300) / 3)]) c.points.emplace_back(x, y, 20);
+    expectSafeOrRefused(sp::plan(c), c, "ragged rim");
+  }
+}
+
+TEST(Clearance, WaypointsTooCloseAreMovedBackOrCutAndSaidSo) {
+  // A bowl: its steep inner wall is closer to a gun over the bottom than the standoff.
+  sp::PointCloud c = grid(-250, 250, -250, 250, 3, [](double x, double y) {
+    const double r = std::hypot(x, y);
+    return r < 120 ? 20.0 : 20 + std::min(90.0, (r - 120) * 1.5);
+  });
+  sp::PlanOptions o;
+  o.min_clearance_mm = 100;
+  const sp::PlanResult r = sp::plan(c, o);
+  EXPECT_GT(r.clearance.moved_waypoints + r.clearance.cut_waypoints, 0u);
+  bool said = false;
+  for (const auto& w : r.path.warnings) said = said || w.find("clearance: pass") != std::string::npos;
+  EXPECT_TRUE(said);
+  EXPECT_LE(r.clearance.max_backoff_used_mm, o.clearance.max_backoff_mm + 1e-9);
+  expectSafeOrRefused(r, c, "bowl");
+}
