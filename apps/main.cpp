@@ -317,13 +317,17 @@ void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
              "max um", "+-10 %", "<50 %", "area mm2");
   for (const auto& [name, f] : {std::pair<const char*, const sp::CoatingFigures&>{"surface", c.surface},
                                 {"interior", c.interior_figures}})
-    fmt::print("{:<10} {:>9.2f} {:>8.2f} {:>7.2f} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.1f} {:>12.0f}\n", name, f.mean_um,
-               f.std_um, 100 * f.cv, f.min_um, f.max_um, 100 * f.within_10pct, 100 * f.below_50pct, f.area_mm2);
+    if (f.points == 0)  // no figure over an empty set
+      fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", name, "–", "–", "–", "–", "–", "–", "–", "–");
+    else
+      fmt::print("{:<10} {:>9.2f} {:>8.2f} {:>7} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.1f} {:>12.0f}\n", name, f.mean_um, f.std_um,
+                 f.mean_um > 0 ? fmt::format("{:.2f}", 100 * f.cv) : "–", f.min_um, f.max_um, 100 * f.within_10pct,
+                 100 * f.below_50pct, f.area_mm2);
   fmt::print("{} footprint, {} ml/min; reference {:.2f} um; interior beyond {:.1f} mm of the rim; paint sprayed {:.2f} ml, "
-             "on the part {:.2f} ml ({:.1f} %), gun on {:.2f} s\n",
+             "on the part {:.2f} ml ({} %), gun on {:.2f} s\n",
              sp::toString(m.kind), m.deposition_rate_ml_min, c.surface.reference_um, c.interior_distance_mm,
              c.sprayed_volume_mm3 / 1000, c.deposited_volume_mm3 / 1000,
-             c.sprayed_volume_mm3 > 0 ? 100 * c.deposited_volume_mm3 / c.sprayed_volume_mm3 : 0.0, c.spray_time_s);
+             c.sprayed_volume_mm3 > 0 ? fmt::format("{:.1f}", 100 * c.deposited_volume_mm3 / c.sprayed_volume_mm3) : "–", c.spray_time_s);
 }
 
 // Writes the cloud with its `thickness` property (µm) and, when asked, the PNG map.
@@ -940,7 +944,9 @@ int main(int argc, char** argv) {
   c_syn->add_option("--rate", sy.rate, "frame rate, Hz (default: speed / pitch)");
   c_syn->add_option("--sensor-height", sy.scanner.sensor_height_mm, "sensor above the belt, mm")->default_val(600);
   c_syn->add_option("--noise", sy.scanner.noise_mm, "Gaussian range noise sigma, mm");
-  c_syn->add_option("--outliers", sy.scanner.outliers, "fraction of samples that are outliers");
+  c_syn->add_option("--outliers", sy.scanner.air_outliers,
+                    "fraction of outliers round the part (reflections in its box grown 50 mm, streaks off the rims, blobs on the belt)");
+  c_syn->add_option("--range-outliers", sy.scanner.outliers, "fraction of samples displaced 3-150 mm in range");
   c_syn->add_option("--dropouts", sy.scanner.dropouts, "fraction of samples with no return");
   c_syn->add_flag("--background", sy.scanner.background, "also return the belt around the part");
   c_syn->add_option("--margin", sy.scanner.margin_mm, "belt margin scanned around the part, mm")->default_val(30);

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "spraypath/error.hpp"
+#include "spraypath/clusters.hpp"
 #include "spraypath/kdtree.hpp"
 
 namespace spraypath {
@@ -17,6 +18,8 @@ void OutlierOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("outlier radius must be >= 0 point spacings, got {}", radius_spacings));
   if (min_neighbors < 1 || min_neighbors > 64)
     throw Error(ErrorKind::usage, fmt::format("outlier neighbours must be in [1, 64], got {}", min_neighbors));
+  if (!(debris_share >= 0 && debris_share < 1))
+    throw Error(ErrorKind::usage, fmt::format("debris share must be in [0, 1), got {}", debris_share));
 }
 
 void PlanOptions::validate() const {
@@ -42,6 +45,8 @@ void PlanOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("minimum clearance must be > 0 mm, got {}", *min_clearance_mm));
   clearance.validate();
   motion.validate();
+  if (!(film_cv_tolerance > 0 && film_cv_tolerance <= 1))
+    throw Error(ErrorKind::usage, fmt::format("film CV tolerance must be in (0, 1], got {}", film_cv_tolerance));
 }
 
 namespace {
@@ -139,8 +144,37 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     stages.push_back({"isolated points", msSince(t0), keep.size(), left,
                       fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, std::sqrt(r2))});
   }
-  const PointCloud& cloud = *kept;
-  const KdTree& tree = *index;
+  // What the gun must clear: everything but the isolated points, debris included.
+  const PointCloud& obstacle_cloud = *kept;
+  PointCloud part_only;
+  if (o.outliers.debris_share > 0) {
+    t0 = Clock::now();
+    const ClusterResult cl = euclideanClusters(kept->points, 2.5 * r.point_spacing_mm, 1);
+    const std::size_t least = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::ceil(o.outliers.debris_share * static_cast<double>(cl.clusters.front().size()))));
+    std::vector<bool> keep(kept->size(), false);
+    std::size_t pieces = 0, dropped = 0, dropped_points = 0;
+    for (const auto& c : cl.clusters) {
+      if (c.size() >= least) {
+        ++pieces;
+        for (auto i : c) keep[i] = true;
+      } else {
+        ++dropped, dropped_points += c.size();
+      }
+    }
+    if (dropped) {
+      part_only = select(*kept, indicesWhere(keep));
+      r.path.warnings.push_back(fmt::format("{} small piece(s) of {} point(s) in all (under {:.0f} % of the largest) left unplanned "
+                                            "as debris; they stay obstacles for the clearance check", dropped, dropped_points,
+                                            100 * o.outliers.debris_share));
+    }
+    stages.push_back({"debris", msSince(t0), kept->size(), kept->size() - dropped_points,
+                      fmt::format("{} piece(s) planned, {} dropped (< {} points)", pieces, dropped, least)});
+  }
+  std::optional<KdTree> part_index;
+  if (!part_only.empty()) part_index.emplace(part_only.points);
+  const PointCloud& cloud = part_only.empty() ? *kept : part_only;
+  const KdTree& tree = part_index ? *part_index : *index;
   r.planned_points = cloud.size();
 
   t0 = Clock::now();
@@ -287,7 +321,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   for (auto& p : r.path.passes)
     for (auto& w : p.waypoints) w.speed_mm_s = r.gun_speed_mm_s;
 
-  secure(r, cloud, pre.background_plane, o);
+  secure(r, obstacle_cloud, pre.background_plane, o);
 
   if (o.simulate) {
     CoatingOptions c = o.coating;
@@ -297,9 +331,17 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     r.coating = simulateCoating(cloud, tree, r.point_spacing_mm, r.path, o.spray, c);
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
+    const CoatingFigures& in = r.coating->interior_figures;
+    if (in.points == 0)
+      r.path.warnings.push_back("film: no interior (no point farther than the interior distance from the rim): no interior figure");
+    else if (!(in.cv <= o.film_cv_tolerance))
+      r.path.warnings.push_back(fmt::format("film: the predicted interior CV is {:.1f} %, above the {:.1f} % tolerance (mean {:.1f} µm, "
+                                            "min {:.1f} µm): the path does not coat this part evenly", 100 * in.cv,
+                                            100 * o.film_cv_tolerance, in.mean_um, in.min_um));
   }
-  own.reset();  // nothing refers to the clouds any more
-  if (!cleaned.empty()) r.planned_cloud = std::move(cleaned);
+  own.reset(), part_index.reset();  // nothing refers to the clouds any more
+  if (!part_only.empty()) r.planned_cloud = std::move(part_only);
+  else if (!cleaned.empty()) r.planned_cloud = std::move(cleaned);
   else if (any_pre) r.planned_cloud = std::move(pre.cloud);
   else if (o.simulate) r.planned_cloud = input;
   return r;

@@ -297,6 +297,7 @@ void ScannerOptions::validate() const {
   if (!(noise_mm >= 0) || noise_mm > 100) bad(fmt::format("noise must be in [0, 100] mm, got {}", noise_mm));
   if (!(dropouts >= 0 && dropouts < 1)) bad(fmt::format("dropout fraction must be in [0, 1), got {}", dropouts));
   if (!(outliers >= 0 && outliers < 1)) bad(fmt::format("outlier fraction must be in [0, 1), got {}", outliers));
+  if (!(air_outliers >= 0 && air_outliers < 1)) bad(fmt::format("air outlier fraction must be in [0, 1), got {}", air_outliers));
   if (!(margin_mm >= 0) || margin_mm > 1e5) bad(fmt::format("margin must be in [0, 1e5] mm, got {}", margin_mm));
 }
 
@@ -402,6 +403,56 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
     if (l == static_cast<std::uint8_t>(PointLabel::part)) ++s.part_points;
     else if (l == static_cast<std::uint8_t>(PointLabel::belt)) ++s.belt_points;
     else ++s.outlier_points;
+  }
+  if (o.air_outliers > 0 && s.part_points > 0) {
+    Aabb box;
+    std::vector<Eigen::Vector3f> part_pts;
+    for (std::size_t i = 0; i < s.cloud.size(); ++i)
+      if (s.cloud.labels[i] == static_cast<std::uint8_t>(PointLabel::part)) {
+        const auto& p = s.cloud.points[i];
+        box.min = box.min.cwiseMin(p), box.max = box.max.cwiseMax(p);
+        part_pts.push_back(p);
+      }
+    const Eigen::Vector3f centre = (box.min + box.max) / 2;
+    std::mt19937_64 rng(splitmix(o.seed ^ 0x6f75746c69657273ULL));
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    const auto total = static_cast<std::size_t>(std::llround(o.air_outliers * static_cast<double>(s.part_points)));
+    auto add = [&](float x, float y, float z) {
+      s.cloud.points.emplace_back(x, y, std::max(0.0f, z));
+      s.cloud.labels.push_back(static_cast<std::uint8_t>(PointLabel::outlier));
+      ++s.outlier_points;
+    };
+    const float g = 50;
+    const std::size_t air = total * 6 / 10, streaks = total * 3 / 10;
+    for (std::size_t k = 0; k < air; ++k)
+      add(static_cast<float>(box.min.x() - g + uni(rng) * (box.max.x() - box.min.x() + 2 * g)),
+          static_cast<float>(box.min.y() - g + uni(rng) * (box.max.y() - box.min.y() + 2 * g)),
+          static_cast<float>(box.min.z() - g + uni(rng) * (box.max.z() - box.min.z() + 2 * g)));
+    // Streaks: mixed pixels along the line of sight at a rim point (the part point farthest out
+    // along a random direction): between the rim's height and the belt, drifting at most one
+    // sample pitch outward.
+    for (std::size_t made = 0; made < streaks;) {
+      const double a = 2 * std::numbers::pi * uni(rng);
+      const Eigen::Vector3f d(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0);
+      const Eigen::Vector3f* rim = &part_pts.front();
+      for (const auto& p : part_pts)
+        if ((p - centre).dot(d) > (*rim - centre).dot(d)) rim = &p;
+      const int len = 3 + static_cast<int>(uni(rng) * 6);
+      for (int t = 1; t <= len && made < streaks; ++t, ++made) {
+        const float f = static_cast<float>(t) / static_cast<float>(len + 1);
+        const float step = static_cast<float>(std::min(o.x_pitch_mm, o.frame_pitch_mm)) * f;
+        add(rim->x() + step * d.x(), rim->y() + step * d.y(), rim->z() * (1 - f));
+      }
+    }
+    // Specular blobs on the belt 20-50 mm beside the part's box.
+    for (std::size_t made = air + streaks; made < total;) {
+      const double a = 2 * std::numbers::pi * uni(rng), out = 20 + 30 * uni(rng);
+      const float cx = static_cast<float>(std::clamp<double>(centre.x() + std::cos(a) * 1e4, box.min.x() - out, box.max.x() + out));
+      const float cy = static_cast<float>(std::clamp<double>(centre.y() + std::sin(a) * 1e4, box.min.y() - out, box.max.y() + out));
+      const int n = 5 + static_cast<int>(uni(rng) * 26);
+      for (int t = 0; t < n && made < total; ++t, ++made)
+        add(cx + static_cast<float>(6 * uni(rng) - 3), cy + static_cast<float>(6 * uni(rng) - 3), static_cast<float>(2 * uni(rng)));
+    }
   }
   // Rims on the top surface, densified to <= 2 mm between points.
   if (part.height) {

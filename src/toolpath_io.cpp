@@ -42,6 +42,7 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["travel_margin_mm"] = o.clearance.travel_margin_mm;
   j["outlier_radius_spacings"] = o.outliers.radius_spacings;
   j["outlier_min_neighbors"] = o.outliers.min_neighbors;
+  j["debris_share"] = o.outliers.debris_share;
   j["max_backoff_mm"] = o.clearance.max_backoff_mm;
   switch (o.frame.direction) {
     case PassDirection::paper: j["pass_direction"] = "paper"; break;
@@ -121,6 +122,7 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
     } else if (key == "travel_margin_mm") o.clearance.travel_margin_mm = num();
     else if (key == "outlier_radius_spacings") o.outliers.radius_spacings = num();
     else if (key == "outlier_min_neighbors") o.outliers.min_neighbors = integer();
+    else if (key == "debris_share") o.outliers.debris_share = num();
     else if (key == "max_backoff_mm") o.clearance.max_backoff_mm = num();
     else if (key == "standoff_mm") o.pose.standoff_mm = num();
     else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();
@@ -285,10 +287,15 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
 
 std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
   auto figures = [](const CoatingFigures& f) {
-    return json{{"points", f.points},       {"area_mm2", f.area_mm2},       {"mean_um", f.mean_um},
-                {"std_um", f.std_um},       {"cv", f.cv},                   {"min_um", f.min_um},
-                {"max_um", f.max_um},       {"reference_um", f.reference_um}, {"within_10pct", f.within_10pct},
-                {"below_50pct", f.below_50pct}};
+    json j{{"points", f.points},       {"area_mm2", f.area_mm2},       {"mean_um", f.mean_um},
+           {"std_um", f.std_um},       {"cv", f.cv},                   {"min_um", f.min_um},
+           {"max_um", f.max_um},       {"reference_um", f.reference_um}, {"within_10pct", f.within_10pct},
+           {"below_50pct", f.below_50pct}};
+    if (f.points == 0)  // a figure over an empty set is no figure, never 0
+      for (const char* k : {"mean_um", "std_um", "cv", "min_um", "max_um", "reference_um", "within_10pct", "below_50pct"})
+        j[k] = nullptr;
+    else if (!(f.mean_um > 0)) j["cv"] = nullptr;  // std/mean of no paint
+    return j;
   };
   json j = {{"model", toString(model.kind)},
             {"deposition_rate_ml_min", model.deposition_rate_ml_min},
@@ -297,7 +304,7 @@ std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
             {"interior_distance_mm", c.interior_distance_mm},
             {"deposited_volume_mm3", c.deposited_volume_mm3},
             {"sprayed_volume_mm3", c.sprayed_volume_mm3},
-            {"transfer_share", c.sprayed_volume_mm3 > 0 ? c.deposited_volume_mm3 / c.sprayed_volume_mm3 : 0.0},
+            {"transfer_share", c.sprayed_volume_mm3 > 0 ? json(c.deposited_volume_mm3 / c.sprayed_volume_mm3) : json(nullptr)},
             {"spray_time_s", c.spray_time_s},
             {"gun_samples", c.gun_samples},
             {"rim_points", c.rim_points},

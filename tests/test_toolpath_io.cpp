@@ -116,3 +116,22 @@ TEST(ToolPathIo, SprayOptionsSpeedsAndCoatingBlock) {
   bad["passes"][0]["waypoints"][0]["speed_mm_s"] = -3;
   EXPECT_THROW((void)sp::parseToolPath(bad.dump(), "x.json"), sp::Error);
 }
+
+TEST(ToolPathIo, AFigureOverAnEmptySetIsNullNeverZero) {
+  // A plate smaller than the spray: no point is farther than the interior distance from its rim.
+  sp::PointCloud plate;
+  for (double x = -40; x <= 40; x += 2)
+    for (double y = -30; y <= 30; y += 2) plate.points.emplace_back(x, y, 20);
+  sp::PlanOptions o;
+  o.simulate = true;
+  const sp::PlanResult r = sp::plan(plate, o);
+  ASSERT_TRUE(r.coating);
+  EXPECT_EQ(r.coating->interior_figures.points, 0u);
+  const auto j = nlohmann::json::parse(sp::coatingToJson(*r.coating, o.spray));
+  for (const char* k : {"mean_um", "cv", "min_um", "max_um", "within_10pct"}) EXPECT_TRUE(j["interior"][k].is_null()) << k;
+  EXPECT_TRUE(j["surface"]["cv"].is_number());
+  EXPECT_GT(j["surface"]["points"].get<std::size_t>(), 0u);
+  bool warned = false;
+  for (const auto& w : r.path.warnings) warned = warned || w.find("no interior figure") != std::string::npos;
+  EXPECT_TRUE(warned);
+}

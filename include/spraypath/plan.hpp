@@ -25,6 +25,10 @@ namespace spraypath {
 struct OutlierOptions {
   double radius_spacings = 4;  ///< neighbourhood radius in median point spacings, >= 0 (0: off)
   int min_neighbors = 4;       ///< fewer other points than this within the radius: an outlier, [1, 64]
+  /// Debris: connected pieces (points within 2.5 spacings of each other) with fewer points than
+  /// this share of the largest piece are not planned (they stay obstacles for the clearance
+  /// stage), [0, 1) (0: off).
+  double debris_share = 0.02;
   void validate() const;       ///< throws Error(usage)
 };
 
@@ -55,6 +59,7 @@ struct PlanOptions {
   double target_thickness_um = 0;  ///< > 0: gun speed for this mean dry film, v = Q / (T·a′), µm
   bool simulate = false;         ///< simulate the film on the planned cloud and report its figures
   CoatingOptions coating;        ///< simulation options (gun speed, standoff and target are the plan's)
+  double film_cv_tolerance = 0.10;  ///< with simulate: warn when the interior film CV is above this (or there is no interior), (0, 1]
   /// Least distance from the gun tip to the part and the belt on every motion, mm, > 0; unset: half the standoff.
   std::optional<double> min_clearance_mm;
   ClearanceOptions clearance;    ///< repairs and the travel plane (clearance.hpp)

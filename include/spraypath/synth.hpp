@@ -76,6 +76,11 @@ struct ScannerOptions {
   double noise_mm = 0;                ///< Gaussian range noise σ, mm, >= 0
   double dropouts = 0;                ///< fraction of samples with no return, [0, 1)
   double outliers = 0;                ///< fraction of samples displaced 3–150 mm in range, [0, 1)
+  /// Realistic outliers as a fraction of the part's points, [0, 1): 60 % uniform in the part's box
+  /// grown by 50 mm in x, y and z (reflections), 30 % short streaks of 3–8 mixed pixels falling off
+  /// the rims, 10 % specular blobs of 5–30 points on the belt beside the part. Added to the cloud
+  /// only (not to `profiles`), labelled outlier.
+  double air_outliers = 0;
   bool background = false;            ///< return the belt (z = 0) around the part
   double margin_mm = 30;              ///< scanned belt margin around the part, mm, >= 0
   std::uint64_t seed = 1;             ///< random seed; same seed, same scan
