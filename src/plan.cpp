@@ -107,6 +107,9 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   std::optional<KdTree> own;
   const KdTree* index = given_tree ? cache.tree : &own.emplace(kept->points);  // built once: spacing and normals share it
   r.point_spacing_mm = medianSpacing(*index);
+  if (!(r.point_spacing_mm > 0))
+    throw Error(ErrorKind::bad_input, fmt::format("point spacing is zero: most of the {} points repeat another exactly (a mesh "
+                                                  "stored as a triangle soup?): merge equal positions first", kept->size()));
   stages.push_back({"k-d index", msSince(t0), kept->size(), kept->size(),
                     fmt::format("spacing {:.3f} mm{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "")});
 
