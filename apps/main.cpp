@@ -644,11 +644,11 @@ void runExport(const ExportCommandArgs& a) {
   const sp::Obstacles obstacles(cloud.points, up, doc.belt, doc.options.clearance.cellFor(spacing));
   const auto motions = sp::motionList(doc.path, doc.options.gun_speed_mm_s, o);
   const sp::ClearanceResult c = sp::checkMotions(obstacles, motions, doc.options.minClearance());
-  stages.push_back({"clearance", msSince(t0), c.motions, c.violations,
+  stages.push_back({"clearance", msSince(t0), c.motions, c.violations(),
                     fmt::format("min {:.1f} mm of {:.1f} required, against {}", c.closest.clearance_mm, c.required_mm, cloud_file)});
   if (!c.safe)
     throw sp::Error(sp::ErrorKind::unsafe, fmt::format("unsafe program: {} of {} motions come closer than {:.1f} mm to the part; "
-                                                       "first: {}; no program written", c.violations, c.motions, c.required_mm,
+                                                       "first: {}; no program written", c.violations(), c.motions, c.required_mm,
                                                        c.problems.empty() ? "-" : c.problems.front()));
   writeProgram(doc.path, doc.options.gun_speed_mm_s, o, a.output, stages, a.quiet);
   if (!a.quiet) printStages(stages);
@@ -833,7 +833,7 @@ void runPlan(const PlanArgs& a) {
     throw sp::Error(sp::ErrorKind::unsafe,
                     fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part (closest {:.1f} mm, {} move "
                                 "of pass {}); {} written with \"safe\": false for diagnosis, no robot program",
-                                c.violations, c.motions, c.required_mm, c.closest.clearance_mm, sp::toString(c.closest.role),
+                                c.violations(), c.motions, c.required_mm, c.closest.clearance_mm, sp::toString(c.closest.role),
                                 c.closest.pass + 1, output));
   }
   if (!a.quiet) {

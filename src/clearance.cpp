@@ -17,6 +17,8 @@ void ClearanceOptions::validate() const {
   if (!(max_backoff_mm >= 0) || !std::isfinite(max_backoff_mm))
     bad(fmt::format("largest back-off must be >= 0 mm, got {}", max_backoff_mm));
   if (!(cell_mm >= 0) || !std::isfinite(cell_mm)) bad(fmt::format("clearance cell must be >= 0 mm, got {}", cell_mm));
+  if (!(repair_margin_mm >= 0) || !std::isfinite(repair_margin_mm))
+    bad(fmt::format("repair margin must be >= 0 mm, got {}", repair_margin_mm));
 }
 
 namespace {
@@ -112,15 +114,15 @@ double Obstacles::distance(const Eigen::Vector3d& p, double cap) const {
   return best;
 }
 
-double Obstacles::boxDistance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const {
-  Eigen::Vector3d llo = Eigen::Vector3d::Constant(1e300), lhi = Eigen::Vector3d::Constant(-1e300);
+double Obstacles::boxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const {
+  const Eigen::Vector3d la = local(a), lb = local(b);
+  const Eigen::Vector3d llo = la.cwiseMin(lb), lhi = la.cwiseMax(lb);
   double belt = 1e300;
-  for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d corner((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
-    const Eigen::Vector3d q = local(corner);
-    llo = llo.cwiseMin(q), lhi = lhi.cwiseMax(q);
-    if (belt_) belt = std::min(belt, belt_->normal.dot(corner) - belt_->offset);
-  }
+  if (belt_)
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d corner((c & 1) ? lhi.x() : llo.x(), (c & 2) ? lhi.y() : llo.y(), (c & 4) ? lhi.z() : llo.z());
+      belt = std::min(belt, belt_->normal.dot(basis_.transpose() * corner) - belt_->offset);
+    }
   double best = std::max(0.0, belt);
   for (int j = 0; j < ny_; ++j) {
     const double dy = std::max({0.0, y0_ + j * cell_ - lhi.y(), llo.y() - (y0_ + (j + 1) * cell_)});
@@ -142,7 +144,6 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
   ClearanceResult r;
   r.required_mm = min_mm;
   r.motions = m.size();
-  r.up = obs.up();
   r.belt = obs.belt();
   r.closest.clearance_mm = std::numeric_limits<double>::infinity();
   const double cap = min_mm + 200;
@@ -150,7 +151,7 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
     if (d < r.closest.clearance_mm) r.closest = {d, k, m[k].role, m[k].pass, m[k].waypoint, at};
   };
   auto problem = [&](std::size_t k, double d, const char* how) {
-    ++r.violations;
+    r.unsafe_motions.push_back(k);
     if (r.problems.size() < 8)
       r.problems.push_back(fmt::format("{} move {} (pass {}, waypoint {}): {:.1f} mm from the part{}", toString(m[k].role), k,
                                        m[k].pass + 1, m[k].waypoint, d, how));
@@ -166,7 +167,7 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
     }
     const Eigen::Vector3d a = m[k - 1].pose.translation();
     if (m[k].kind == Motion::Kind::joint) {
-      const double d = obs.boxDistance(a.cwiseMin(b), a.cwiseMax(b));
+      const double d = obs.boxDistance(a, b);
       ++r.queries;
       note(k, d, b);
       if (d < min_mm) problem(k, d, " (joint move: the box spanned by its ends)");
@@ -188,7 +189,7 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
     note(k, worst, worst_at);
     if (worst < min_mm) problem(k, worst, "");
   }
-  r.safe = r.violations == 0;
+  r.safe = r.unsafe_motions.empty();
   return r;
 }
 
@@ -204,20 +205,21 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
     std::size_t pass_moved = 0, pass_cut = 0;
     double pass_back = 0;
     std::vector<std::vector<Waypoint>> pieces(1);
+    const double want = min_mm + o.repair_margin_mm;
     for (Waypoint& w : pass.waypoints) {
-      double d = obs.distance(w.position, min_mm + 1);
-      if (d >= min_mm) {
+      double d = obs.distance(w.position, want + 1);
+      if (d >= want) {
         pieces.back().push_back(w);
         continue;
       }
       // Back along the gun axis until clear (each step the shortfall, so it converges from below).
       const Eigen::Vector3d axis = w.sprayDirection();
       double back = 0;
-      for (int it = 0; it < 50 && d < min_mm && back <= o.max_backoff_mm; ++it) {
-        back += min_mm - d + 0.5;
-        d = obs.distance(w.position - back * axis, min_mm + 1);
+      for (int it = 0; it < 50 && d < want && back <= o.max_backoff_mm; ++it) {
+        back += want - d + 0.5;
+        d = obs.distance(w.position - back * axis, want + 1);
       }
-      if (d >= min_mm && back <= o.max_backoff_mm) {
+      if (d >= want && back <= o.max_backoff_mm) {
         w.position -= back * axis;
         pieces.back().push_back(w);
         ++pass_moved, pass_back = std::max(pass_back, back);
@@ -250,14 +252,58 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
   const double height = obs.top() + min_mm + o.travel_margin_mm;
   path.travel = TravelPlane{obs.up(), height};
   ClearanceResult r;
-  if (path.waypointCount() == 0) {
-    r.required_mm = min_mm;
-    r.up = obs.up();
-    r.belt = obs.belt();
-    r.problems.push_back("no waypoint keeps the minimum clearance");
-  } else {
-    r = checkMotions(obs, motionList(path, default_speed, motion), min_mm);
+  std::size_t dropped = 0;
+  while (true) {
+    if (path.waypointCount() == 0) {
+      r = ClearanceResult{};
+      r.required_mm = min_mm;
+      r.belt = obs.belt();
+      r.problems.push_back("no waypoint keeps the minimum clearance");
+      break;
+    }
+    const std::vector<Motion> m = motionList(path, default_speed, motion);
+    r = checkMotions(obs, m, min_mm);
+    if (r.safe) break;
+    // The passes each unsafe move belongs to (a move between passes: both of them). Edge passes only
+    // patch the rim, so they may go; a surface pass may not.
+    std::vector<bool> drop(path.passes.size(), false);
+    bool only_edges = true;
+    for (std::size_t k : r.unsafe_motions) {
+      // The passes at either end of the move; a travel or home move also belongs to the pass it leaves.
+      std::vector<std::size_t> owners{m[k].pass};
+      if (k > 0) owners.push_back(m[k - 1].pass);
+      if (m[k].role == Motion::Role::travel || m[k].role == Motion::Role::home)
+        for (std::size_t j = k; j-- > 0;)
+          if (m[j].role != Motion::Role::travel) {
+            if (m[j].role != Motion::Role::home) owners.push_back(m[j].pass);
+            break;
+          }
+      bool any = false;
+      for (std::size_t p : owners) {
+        if (p >= path.passes.size()) continue;
+        any = true;
+        if (path.passes[p].kind == PassKind::edge) drop[p] = true;
+        else only_edges = false;
+      }
+      if (!any) only_edges = false;
+    }
+    if (!only_edges) break;
+    std::vector<Pass> kept;
+    for (std::size_t p = 0; p < path.passes.size(); ++p) {
+      if (!drop[p]) {
+        kept.push_back(std::move(path.passes[p]));
+        continue;
+      }
+      double len = 0;
+      const auto& ws = path.passes[p].waypoints;
+      for (std::size_t i = 1; i < ws.size(); ++i) len += (ws[i].surface_point - ws[i - 1].surface_point).norm();
+      warnings.push_back(fmt::format("clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
+                                     "{:.0f} mm to the part (its rim is not painted)", p + 1, len, min_mm));
+      ++dropped;
+    }
+    path.passes = std::move(kept);
   }
+  r.dropped_passes = dropped;
   r.moved_waypoints = moved, r.cut_waypoints = cut, r.max_backoff_used_mm = max_back;
   r.travel_height_mm = height;
   r.warnings = std::move(warnings);

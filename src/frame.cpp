@@ -38,6 +38,10 @@ FrameResult alignCloud(const PointCloud& cloud, const FrameOptions& o) {
   f.eigenvalues = Eigen::Vector3d(ev(2), ev(1), ev(0));
   Eigen::Vector3d e3 = es.eigenvectors().col(0);
   if (e3.z() < 0 || (e3.z() == 0 && e3.x() < 0)) e3 = -e3;
+  if (cloud.sensor_origin && !boundingBox(cloud.points).contains(cloud.sensor_origin->cast<float>())) {
+    if (e3.dot(*cloud.sensor_origin - mean) < 0) e3 = -e3;
+    f.facing_sensor = true;
+  }
   Eigen::Vector3d major = es.eigenvectors().col(2);
   f.in_plane_ambiguous = ev(1) > 0.98 * ev(2);
   if (f.in_plane_ambiguous) {

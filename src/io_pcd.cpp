@@ -47,6 +47,7 @@ ReadResult readPcd(std::string_view bytes, std::string_view name) {
   std::size_t width = 0, height = 1, points = 0;
   bool have_points = false, have_width = false;
   std::optional<Encoding> encoding;
+  std::optional<Eigen::Vector3d> viewpoint;
   while (lines.next(line)) {
     splitTokens(line, tok);
     if (tok.empty() || tok[0].front() == '#') continue;
@@ -84,8 +85,12 @@ ReadResult readPcd(std::string_view bytes, std::string_view name) {
       have_width = true;
     } else if (key == "HEIGHT") {
       if (tok.size() != 2 || !parseInt(tok[1], height)) badInput(name, where() + ": invalid HEIGHT");
-    } else if (key == "VIEWPOINT") {
-      continue;
+    } else if (key == "VIEWPOINT") {  // tx ty tz qw qx qy qz: the sensor's position (its rotation is not needed)
+      Eigen::Vector3d t;
+      if (tok.size() != 8 || !parseDouble(tok[1], t.x()) || !parseDouble(tok[2], t.y()) || !parseDouble(tok[3], t.z()) ||
+          !t.allFinite())
+        badInput(name, where() + ": VIEWPOINT must be 7 numbers (tx ty tz qw qx qy qz)");
+      viewpoint = t;
     } else if (key == "POINTS") {
       if (tok.size() != 2 || !parseInt(tok[1], points)) badInput(name, where() + ": invalid POINTS");
       have_points = true;
@@ -135,6 +140,7 @@ ReadResult readPcd(std::string_view bytes, std::string_view name) {
                                                         points, bytes.size()));
 
   ReadResult r;
+  r.cloud.sensor_origin = viewpoint;
   r.format = FileFormat::pcd;
   r.encoding = *encoding;
   r.declared_points = points;
@@ -250,7 +256,9 @@ std::string writePcd(const PointCloud& cloud, Encoding encoding, float scale) {
   for (const auto& f : fields) out += fmt::format(" {}", f.type);
   out += "\nCOUNT";
   for (std::size_t i = 0; i < fields.size(); ++i) out += " 1";
-  out += fmt::format("\nWIDTH {}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {}\nDATA {}\n", n, n, toString(encoding));
+  const Eigen::Vector3d vp = cloud.sensor_origin.value_or(Eigen::Vector3d::Zero()) * scale;
+  out += fmt::format("\nWIDTH {}\nHEIGHT 1\nVIEWPOINT {} {} {} 1 0 0 0\nPOINTS {}\nDATA {}\n", n, vp.x(), vp.y(), vp.z(), n,
+                     toString(encoding));
   auto value = [&](const Out& f, std::size_t i) -> float {
     switch (f.kind) {
       case 0: return cloud.points[i][f.comp] * scale;

@@ -574,7 +574,7 @@ class Runner {
           }
           log_.emit("part_unsafe", {{"part", p.sequence}, {"ms", round3(plan_ms)}, {"points", p.cloud.size()},
                                     {"required_clearance_mm", c.required_mm}, {"closest_mm", round3(c.closest.clearance_mm)},
-                                    {"violations", c.violations}, {"problems", c.problems}, {"folder", dir.string()},
+                                    {"violations", c.violations()}, {"problems", c.problems}, {"folder", dir.string()},
                                     {"files", files}});
           ++finished_;
           continue;

@@ -60,27 +60,32 @@ namespace {
 void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o) {
   const auto t0 = Clock::now();
   std::optional<Plane> belt = background;
+  const Eigen::Vector3d e3 = r.frame.axes.col(2);
   const char* belt_note = "the background plane";
-  if (!belt) {
+  if (belt && belt->normal.dot(e3) < 0) belt = Plane{-belt->normal, -belt->offset};  // its normal towards the gun side
+  if (!belt && r.frame.facing_sensor) {
+    belt_note = "unknown (a scan in its sensor's frame)";
+  } else if (!belt) {
     float lowest = std::numeric_limits<float>::max();
     for (const auto& p : cloud.points) lowest = std::min(lowest, p.z());
     if (lowest >= -1.0f) belt = Plane{}, belt_note = "z = 0";
     else belt_note = "unknown (the cloud reaches below z = 0)";
   }
-  const Eigen::Vector3d up = belt ? belt->normal : r.frame.axes.col(2);
+  const Eigen::Vector3d up = belt ? belt->normal : e3;
   const double cell = o.clearance.cellFor(r.point_spacing_mm);
   const Obstacles obstacles(cloud.points, up, belt, cell);
   r.clearance = secureToolPath(r.path, obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
   const ClearanceResult& c = r.clearance;
   r.path.safe = c.safe;
   r.path.warnings.insert(r.path.warnings.end(), c.warnings.begin(), c.warnings.end());
-  r.path.stages.push_back({"clearance", msSince(t0), c.motions, c.violations,
-                           fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} moved back, {} cut, travel at "
-                                       "{:.1f} mm, belt {}{}", c.closest.clearance_mm, c.required_mm, toString(c.closest.role),
-                                       c.closest.pass + 1, c.moved_waypoints, c.cut_waypoints, c.travel_height_mm, belt_note,
+  r.path.stages.push_back({"clearance", msSince(t0), c.motions, c.violations(),
+                           fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} cut, "
+                                       "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}", c.closest.clearance_mm,
+                                       c.required_mm, toString(c.closest.role), c.closest.pass + 1, c.moved_waypoints,
+                                       c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries,
                                        c.safe ? "" : ": UNSAFE")});
   if (!c.safe)
-    r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations,
+    r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations(),
                                           c.motions, c.required_mm, c.problems.empty() ? "" : " — first: " + c.problems.front()));
 }
 

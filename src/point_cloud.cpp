@@ -13,6 +13,7 @@ Aabb boundingBox(const std::vector<Eigen::Vector3f>& points) {
 
 PointCloud select(const PointCloud& cloud, const std::vector<std::uint32_t>& indices) {
   PointCloud out;
+  out.sensor_origin = cloud.sensor_origin;
   out.points.reserve(indices.size());
   for (auto i : indices) out.points.push_back(cloud.points[i]);
   if (cloud.hasNormals()) {
@@ -42,6 +43,7 @@ std::vector<std::uint32_t> indicesWhere(const std::vector<bool>& keep) {
 void scale(PointCloud& cloud, double factor) {
   const float f = static_cast<float>(factor);
   for (auto& p : cloud.points) p *= f;
+  if (cloud.sensor_origin) *cloud.sensor_origin *= factor;
 }
 
 }  // namespace spraypath

@@ -147,6 +147,7 @@ std::vector<std::uint32_t> cropBox(const PointCloud& cloud, const Aabb& box) {
 VoxelResult voxelDownsample(const PointCloud& cloud, double voxel_mm) {
   if (!(voxel_mm > 0) || !std::isfinite(voxel_mm)) usage(fmt::format("voxel size must be > 0 mm, got {}", voxel_mm));
   VoxelResult r;
+  r.cloud.sensor_origin = cloud.sensor_origin;
   const std::size_t n = cloud.size();
   if (n == 0) return r;
   const Aabb box = boundingBox(cloud.points);

@@ -246,10 +246,11 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                    {"required_clearance_mm", c.required_mm},
                    {"closest", std::move(closest)},
                    {"motions_checked", c.motions},
-                   {"violations", c.violations},
+                   {"violations", c.violations()},
                    {"moved_waypoints", c.moved_waypoints},
                    {"max_backoff_used_mm", c.max_backoff_used_mm},
                    {"cut_waypoints", c.cut_waypoints},
+                   {"dropped_edge_passes", c.dropped_passes},
                    {"belt_plane", c.belt ? json{{"normal", vec(c.belt->normal)}, {"offset_mm", c.belt->offset}} : json(nullptr)},
                    {"problems", c.problems}};
   }

@@ -64,7 +64,7 @@ void expectSafeOrRefused(const sp::PlanResult& r, const sp::PointCloud& cloud, c
   ::testing::Test::RecordProperty(what, *r.path.safe ? "safe" : "refused");
   if (!*r.path.safe) {
     EXPECT_THROW((void)sp::exportProgram(r.path, r.gun_speed_mm_s), sp::Error);
-    EXPECT_GT(r.clearance.violations, 0u);
+    EXPECT_GT(r.clearance.violations(), 0u);
     EXPECT_FALSE(r.clearance.problems.empty());
     return;
   }
@@ -126,7 +126,7 @@ TEST(Clearance, StraightMovesBetweenPassesCutThroughADomeAndTheTravelPlaneDoesNo
   const sp::Obstacles obs(scan.cloud.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, 2.0);
   const sp::ClearanceResult c = sp::checkMotions(obs, sp::motionList(old, 300, sp::MotionOptions{}), r.clearance.required_mm);
   EXPECT_FALSE(c.safe);
-  EXPECT_GT(c.violations, 0u);
+  EXPECT_GT(c.violations(), 0u);
 }
 
 TEST(Clearance, AdversarialPartsGetASafePathOrARefusal) {
@@ -175,4 +175,48 @@ TEST(Clearance, WaypointsTooCloseAreMovedBackOrCutAndSaidSo) {
   EXPECT_TRUE(said);
   EXPECT_LE(r.clearance.max_backoff_used_mm, o.clearance.max_backoff_mm + 1e-9);
   expectSafeOrRefused(r, c, "bowl");
+}
+
+TEST(Clearance, AnEdgePassWhoseApproachHitsThePartIsLeftOutASurfacePassNever) {
+  // A plate at z = 0 and a wall (seen from above: its top at z = 200) over x in [100, 200].
+  sp::PointCloud c = grid(-300, 300, -100, 100, 4, [](double, double) { return 0.0; });
+  const sp::PointCloud wall = grid(100, 200, -100, 100, 4, [](double, double) { return 200.0; });
+  c.points.insert(c.points.end(), wall.points.begin(), wall.points.end());
+  const sp::Obstacles obs(c.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, 2.0);
+  // The passes: a safe surface pass 110 mm over the plate's far end, and a pass at x = 40, z = 70
+  // (clear of plate and wall) spraying down and away from the wall, so that its approach, back
+  // along the gun axis, climbs into the wall.
+  auto pass = [](sp::PassKind kind, double x, double z, const Eigen::Vector3d& spray) {
+    sp::Pass p;
+    p.kind = kind;
+    const Eigen::Vector3d zt = spray.normalized(), xt = Eigen::Vector3d::UnitY();
+    Eigen::Matrix3d r;
+    r.col(0) = xt, r.col(1) = zt.cross(xt), r.col(2) = zt;
+    for (double y = -80; y <= 80; y += 5) {
+      sp::Waypoint w;
+      w.position = {x, y, z};
+      w.orientation = Eigen::Quaterniond(r);
+      w.surface_point = w.position + 110 * zt;
+      p.waypoints.push_back(w);
+    }
+    return p;
+  };
+  sp::ToolPath path;
+  path.passes.push_back(pass(sp::PassKind::surface, -250, 110, -Eigen::Vector3d::UnitZ()));
+  path.passes.push_back(pass(sp::PassKind::edge, 40, 70, Eigen::Vector3d(-1, 0, -1)));
+  sp::ToolPath as_edge = path;
+  const sp::ClearanceResult r = sp::secureToolPath(as_edge, obs, 55, 300, sp::MotionOptions{});
+  EXPECT_TRUE(r.safe);
+  EXPECT_EQ(r.dropped_passes, 1u);
+  ASSERT_EQ(as_edge.passes.size(), 1u);
+  EXPECT_EQ(as_edge.passes[0].kind, sp::PassKind::surface);
+  bool said = false;
+  for (const auto& w : r.warnings) said = said || w.find("edge pass 2") != std::string::npos;
+  EXPECT_TRUE(said);
+  // The same pass as a surface pass: it is never dropped, so the path is unsafe.
+  path.passes[1].kind = sp::PassKind::surface;
+  const sp::ClearanceResult u = sp::secureToolPath(path, obs, 55, 300, sp::MotionOptions{});
+  EXPECT_FALSE(u.safe);
+  EXPECT_EQ(u.dropped_passes, 0u);
+  EXPECT_EQ(path.passes.size(), 2u);
 }

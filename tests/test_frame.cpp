@@ -6,6 +6,7 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/frame.hpp"
+#include "spraypath/plan.hpp"
 
 namespace sp = spraypath;
 
@@ -72,4 +73,25 @@ TEST(Frame, DegenerateCloudsAreErrors) {
   EXPECT_THROW((void)sp::alignCloud(c), sp::Error);
   for (int i = 0; i < 10; ++i) c.points.emplace_back(static_cast<float>(i), 0, 0);
   EXPECT_THROW((void)sp::alignCloud(c), sp::Error);
+}
+
+TEST(Frame, AScanInItsSensorsFrameIsSprayedFromTheSensorSide) {
+  // A plate 1 m in front of a camera at the origin looking along +z (a camera-frame cloud).
+  sp::PointCloud c;
+  for (int i = -50; i <= 50; ++i)
+    for (int j = -40; j <= 40; ++j) c.points.emplace_back(6.0f * i, 6.0f * j, 1000.0f + 0.05f * i);
+  EXPECT_GT(sp::alignCloud(c).frame.axes.col(2).z(), 0);  // no sensor origin: +z, the base frame's sensor side
+  c.sensor_origin = Eigen::Vector3d::Zero();
+  const auto f = sp::alignCloud(c).frame;
+  EXPECT_TRUE(f.facing_sensor);
+  EXPECT_LT(f.axes.col(2).z(), -0.99);  // towards the camera
+  EXPECT_NEAR(f.axes.col(0).cross(f.axes.col(1)).dot(f.axes.col(2)), 1, 1e-9);  // still right-handed
+  // A planned path has every gun between the plate and the camera.
+  const sp::PlanResult r = sp::plan(c);
+  ASSERT_TRUE(r.path.safe.value_or(false));
+  for (const auto& p : r.path.passes)
+    for (const auto& w : p.waypoints) EXPECT_LT(w.position.z(), 1000 - 50);
+  // An origin inside the cloud's box is a default some tool wrote, not a sensor: ignored.
+  c.sensor_origin = Eigen::Vector3d(0, 0, 1000);
+  EXPECT_FALSE(sp::alignCloud(c).frame.facing_sensor);
 }

@@ -117,6 +117,24 @@ TEST(SharedData, OrganisedCloudDropsNaNPoints) {
   EXPECT_EQ(r.dropped_non_finite, 307200u - 209280u);
 }
 
+TEST(Pcd, ViewpointIsTheSensorOriginScaledAndWrittenBack) {
+  const std::string text = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+                           "VIEWPOINT 0.5 -1 2 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n";
+  const auto r = sp::readBuffer(text, "vp.pcd", {sp::Units::m});
+  ASSERT_TRUE(r.cloud.sensor_origin);
+  EXPECT_LE((*r.cloud.sensor_origin - Eigen::Vector3d(500, -1000, 2000)).norm(), 1e-9);
+  const auto back = sp::readBuffer(sp::encodeCloud(r.cloud, sp::FileFormat::pcd, sp::Encoding::ascii), "back.pcd");
+  ASSERT_TRUE(back.cloud.sensor_origin);
+  EXPECT_LE((*back.cloud.sensor_origin - Eigen::Vector3d(500, -1000, 2000)).norm(), 1e-6);
+  EXPECT_THROW((void)sp::readBuffer("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\n"
+                                    "VIEWPOINT 0 zero 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2 3\n", "bad.pcd"),
+               sp::Error);
+  // The real stereo capture: its camera at the origin.
+  const auto mug = sp::readFile(fs::path(SPRAYPATH_SHARED_DATA) / "pcl_table_scene_mug_stereo_organized.pcd");
+  ASSERT_TRUE(mug.cloud.sensor_origin);
+  EXPECT_EQ(mug.cloud.sensor_origin->norm(), 0.0);
+}
+
 TEST(SharedData, MetresAreConvertedToMillimetres) {
   const auto r = sp::readFile(fs::path(SPRAYPATH_SHARED_DATA) / "roscon_ring_with_holes_scan.ply", {sp::Units::m});
   expectNear(r.cloud.points.front(), Eigen::Vector3f(356.9f, -108.5f, 129.5f), 0.051f, "first point in mm");

@@ -27,6 +27,7 @@ namespace spraypath {
 struct ClearanceOptions {
   double travel_margin_mm = 10;   ///< travel plane this far above the highest point + the minimum clearance, mm, >= 0
   double max_backoff_mm = 30;     ///< a waypoint too close may move back along its gun axis this far, mm, >= 0 (0: never)
+  double repair_margin_mm = 2;    ///< waypoints are moved back until this much beyond the minimum (room for the moves between them), mm, >= 0
   double cell_mm = 0;             ///< height-map cell, mm, >= 0 (0: the point spacing, within [1, 5] mm)
   void validate() const;          ///< throws Error(usage)
   /// The cell used for a cloud of median spacing `spacing_mm`, mm.
@@ -43,13 +44,12 @@ class Obstacles {
   /// Distance from `p` (mm, base frame) to the nearest obstacle, capped at `cap_mm`; negative
   /// below the belt. Never more than the true distance to the model. O(cells within cap).
   [[nodiscard]] double distance(const Eigen::Vector3d& p, double cap_mm = 1e4) const;
-  /// Distance from the axis-aligned box [lo, hi] (base frame, mm) to the nearest obstacle (0 when
-  /// they meet; the box is widened to its bounding box along the obstacle axes). O(cells).
-  [[nodiscard]] double boxDistance(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) const;
+  /// Distance from the box spanned by `a` and `b` (base frame, mm) along the obstacle axes (u1, u2,
+  /// up: the frame of the height map) to the nearest obstacle; 0 when they meet. O(cells).
+  [[nodiscard]] double boxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
   [[nodiscard]] double top() const noexcept { return top_; }  ///< highest point along up, mm
   [[nodiscard]] const Eigen::Vector3d& up() const noexcept { return up_; }
   [[nodiscard]] const std::optional<Plane>& belt() const noexcept { return belt_; }
-  [[nodiscard]] double cellMm() const noexcept { return cell_; }
 
  private:
   [[nodiscard]] Eigen::Vector3d local(const Eigen::Vector3d& p) const { return basis_ * p; }
@@ -79,16 +79,17 @@ struct ClearanceResult {
   double required_mm = 0;            ///< the minimum clearance asked for
   ClearanceSpot closest;             ///< the smallest clearance over all motions
   std::size_t motions = 0;           ///< motions checked
-  std::size_t violations = 0;        ///< motions closer than the minimum
+  std::vector<std::size_t> unsafe_motions;  ///< indices of the motions closer than the minimum
   std::size_t moved_waypoints = 0;   ///< waypoints moved back along their axis
   double max_backoff_used_mm = 0;    ///< the largest such move
   std::size_t cut_waypoints = 0;     ///< waypoints removed (no safe pose within max_backoff_mm)
+  std::size_t dropped_passes = 0;    ///< edge passes left out because their own moves were too close
   std::size_t queries = 0;           ///< distance queries made
   double travel_height_mm = 0;       ///< the travel plane set on the path (up·p)
-  Eigen::Vector3d up{Eigen::Vector3d::UnitZ()};
   std::optional<Plane> belt;         ///< the belt plane checked against (none: not known)
   std::vector<std::string> problems; ///< the first violations, for people (pass, waypoint, role, clearance)
   std::vector<std::string> warnings; ///< repairs made
+  [[nodiscard]] std::size_t violations() const noexcept { return unsafe_motions.size(); }
 };
 
 /// Checks a motion list: each linear motion along its segment (sphere tracing: steps of the
@@ -98,10 +99,12 @@ struct ClearanceResult {
 /// change anything. O(motions × query).
 [[nodiscard]] ClearanceResult checkMotions(const Obstacles& obstacles, const std::vector<Motion>& motions, double min_clearance_mm);
 
-/// The whole stage on a planned path: moves waypoints closer than `min_clearance_mm` back along
-/// their gun axis (at most max_backoff_mm; farther ones are cut, splitting their pass), sets the
-/// travel plane (highest point + minimum + travel margin), builds the motion list with `motion`
-/// and checks it. Warnings name every repair. Deterministic.
+/// The whole stage on a planned path: moves waypoints closer than `min_clearance_mm` +
+/// repair_margin_mm back along their gun axis (at most max_backoff_mm; farther ones are cut,
+/// splitting their pass), sets the travel plane (highest point + minimum + travel margin), builds
+/// the motion list with `motion` and checks it. An edge pass whose own moves (approach, path,
+/// retract, travel to and from it) still come too close is left out, and the rest checked again;
+/// a surface pass never is: then the path is unsafe. Warnings name every repair. Deterministic.
 [[nodiscard]] ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obstacles, double min_clearance_mm,
                                              double default_speed_mm_s, const MotionOptions& motion,
                                              const ClearanceOptions& options = {});

@@ -32,6 +32,7 @@ struct PartFrame {
   Eigen::Matrix3d axes{Eigen::Matrix3d::Identity()};  ///< aligned → base rotation
   Eigen::Vector3d eigenvalues{Eigen::Vector3d::Zero()};  ///< covariance eigenvalues, descending, mm²
   bool in_plane_ambiguous = false;  ///< major and middle eigenvalues within 2 %: axis taken from base x
+  bool facing_sensor = false;       ///< e3 points to the cloud's sensor origin (else up the base frame's +z)
   [[nodiscard]] Eigen::Vector3d toAligned(const Eigen::Vector3d& p) const { return axes.transpose() * (p - centroid); }
   [[nodiscard]] Eigen::Vector3d toBase(const Eigen::Vector3d& q) const { return axes * q + centroid; }
 };
@@ -44,7 +45,10 @@ struct FrameResult {
 };
 
 /// Computes the aligned frame (eq. 3–8) and transforms the cloud into it. Deterministic: axis
-/// signs are fixed by the base frame (e3 up, e1 towards +x, or +y when e1 ⟂ x). O(n).
+/// signs are fixed by the base frame (e3 up, e1 towards +x, or +y when e1 ⟂ x), except that e3
+/// points towards the cloud's sensor origin when it has one outside its bounding box (a camera-frame
+/// scan: the gun sprays the side the sensor saw; an origin inside the box is a default a tool
+/// wrote, not a sensor position, and is ignored). O(n).
 /// Throws Error(bad_input) for fewer than 3 points or a degenerate (collinear) cloud.
 [[nodiscard]] FrameResult alignCloud(const PointCloud& cloud, const FrameOptions& options = {});
 

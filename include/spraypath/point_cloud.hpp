@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,9 @@ struct PointCloud {
   std::vector<Eigen::Vector3f> normals;  ///< unit normals, empty when absent
   std::vector<std::uint8_t> labels;      ///< `PointLabel` values, empty when absent
   std::vector<ScalarField> scalars;      ///< extra float attributes, each of points.size()
+  /// Where the sensor stood, mm, when the file says (PCD VIEWPOINT): the side it saw is the side
+  /// the gun sprays (frame.hpp). Unset: the base frame's convention, sensor above (+z).
+  std::optional<Eigen::Vector3d> sensor_origin;
 
   [[nodiscard]] std::size_t size() const noexcept { return points.size(); }
   [[nodiscard]] bool empty() const noexcept { return points.empty(); }
