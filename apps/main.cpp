@@ -628,7 +628,7 @@ void runExport(const ExportCommandArgs& a) {
                                                        "\"safety\" block): no robot program is written for it", a.toolpath));
   const sp::ExportOptions o = exportOptions(a.e, a.output);
   // The clearance of the program's own motions (its approach, home and travel may differ from the
-  // plan's), against the scan the path was planned on, preprocessed as the plan was.
+  // plan's), against what the plan's clearance stage kept clear of in the scan it was planned on.
   const std::string cloud_file = !a.cloud.empty() ? a.cloud : doc.source.file;
   if (cloud_file.empty() || !fs::exists(cloud_file))
     throw sp::Error(sp::ErrorKind::bad_input,
@@ -637,8 +637,7 @@ void runExport(const ExportCommandArgs& a) {
   t0 = Clock::now();
   const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
   const auto in = sp::readFile(cloud_file, {sp::parseUnits(units)});
-  const auto& pre = doc.options.preprocess;
-  const sp::PointCloud cloud = pre.enabled() ? sp::preprocess(in.cloud, pre).cloud : in.cloud;
+  const sp::PointCloud cloud = sp::clearanceObstacles(in.cloud, doc.options);
   const Eigen::Vector3d up = doc.path.travel ? doc.path.travel->up : Eigen::Vector3d::UnitZ();
   const double spacing = doc.point_spacing_mm > 0 ? doc.point_spacing_mm : sp::medianSpacing(sp::KdTree(cloud.points));
   const sp::Obstacles obstacles(cloud.points, up, doc.belt, doc.options.clearance.cellFor(spacing));

@@ -193,62 +193,100 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
   return r;
 }
 
-ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_mm, double default_speed,
-                               const MotionOptions& motion, const ClearanceOptions& o) {
-  o.validate();
-  std::vector<std::string> warnings;
+namespace {
+
+struct Repairs {
   std::size_t moved = 0, cut = 0;
   double max_back = 0;
+};
+
+// Waypoints closer than `want` move back along their gun axis (at most max_backoff_mm) or are cut,
+// splitting their pass; pieces of fewer than 2 waypoints go too.
+Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, const ClearanceOptions& o,
+                        std::vector<std::string>& warnings) {
+  const double want = min_mm + o.repair_margin_mm;
+  Repairs total;
   std::vector<Pass> passes;
   for (std::size_t p = 0; p < path.passes.size(); ++p) {
     Pass& pass = path.passes[p];
-    std::size_t pass_moved = 0, pass_cut = 0;
-    double pass_back = 0;
+    Repairs here;
     std::vector<std::vector<Waypoint>> pieces(1);
-    const double want = min_mm + o.repair_margin_mm;
     for (Waypoint& w : pass.waypoints) {
       double d = obs.distance(w.position, want + 1);
-      if (d >= want) {
-        pieces.back().push_back(w);
-        continue;
-      }
-      // Back along the gun axis until clear (each step the shortfall, so it converges from below).
-      const Eigen::Vector3d axis = w.sprayDirection();
       double back = 0;
-      for (int it = 0; it < 50 && d < want && back <= o.max_backoff_mm; ++it) {
+      const Eigen::Vector3d axis = w.sprayDirection();
+      for (int it = 0; it < 50 && d < want && back <= o.max_backoff_mm; ++it) {  // each step the shortfall
         back += want - d + 0.5;
         d = obs.distance(w.position - back * axis, want + 1);
       }
-      if (d >= want && back <= o.max_backoff_mm) {
-        w.position -= back * axis;
-        pieces.back().push_back(w);
-        ++pass_moved, pass_back = std::max(pass_back, back);
-      } else {
-        ++pass_cut;
+      if (d < want || back > o.max_backoff_mm) {
+        ++here.cut;
         if (!pieces.back().empty()) pieces.emplace_back();
+        continue;
       }
+      if (back > 0) w.position -= back * axis, ++here.moved, here.max_back = std::max(here.max_back, back);
+      pieces.back().push_back(w);
     }
-    if (pass_moved)
+    if (here.moved)
       warnings.push_back(fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
-                                     "{:.0f} mm from the part (the film is thinner there)", p + 1, pass_moved, pass_back, min_mm));
-    if (pass_cut)
+                                     "{:.0f} mm from the part (the film is thinner there)", p + 1, here.moved, here.max_back, min_mm));
+    if (here.cut)
       warnings.push_back(fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis keeps "
-                                     "{:.0f} mm from the part", p + 1, pass_cut, o.max_backoff_mm, min_mm));
-    moved += pass_moved, cut += pass_cut, max_back = std::max(max_back, pass_back);
+                                     "{:.0f} mm from the part", p + 1, here.cut, o.max_backoff_mm, min_mm));
     for (auto& piece : pieces) {
       if (piece.size() < 2) {
-        cut += piece.size();
+        here.cut += piece.size();
         continue;
       }
       Pass q;
       q.kind = pass.kind;
-      q.closed = pass.closed && pass_cut == 0;
-      if (pass_cut) piece.back().spray = false;  // a cut piece ends with the gun off
+      q.closed = pass.closed && here.cut == 0;
+      if (here.cut) piece.back().spray = false;  // a cut piece ends with the gun off
       q.waypoints = std::move(piece);
       passes.push_back(std::move(q));
     }
+    total.moved += here.moved, total.cut += here.cut, total.max_back = std::max(total.max_back, here.max_back);
   }
   path.passes = std::move(passes);
+  return total;
+}
+
+// The passes at either end of motion k (a travel or home move also belongs to the pass it leaves);
+// indices past the last pass are left out.
+std::vector<std::size_t> owningPasses(const std::vector<Motion>& m, std::size_t k, std::size_t passes) {
+  std::vector<std::size_t> owners{m[k].pass};
+  if (k > 0) owners.push_back(m[k - 1].pass);
+  if (m[k].role == Motion::Role::travel || m[k].role == Motion::Role::home) {
+    std::size_t j = k;
+    while (j > 0 && m[j - 1].role == Motion::Role::travel) --j;
+    if (j > 0 && m[j - 1].role != Motion::Role::home) owners.push_back(m[j - 1].pass);
+  }
+  std::erase_if(owners, [&](std::size_t p) { return p >= passes; });
+  return owners;
+}
+
+// The edge passes to leave out so that the unsafe moves of `r` go: empty when one of those moves
+// belongs to a surface pass or to no pass (then nothing can be left out).
+std::vector<bool> droppableEdgePasses(const ToolPath& path, const std::vector<Motion>& m, const ClearanceResult& r) {
+  std::vector<bool> drop(path.passes.size(), false);
+  for (std::size_t k : r.unsafe_motions) {
+    const auto owners = owningPasses(m, k, path.passes.size());
+    if (owners.empty()) return {};
+    for (std::size_t p : owners) {
+      if (path.passes[p].kind != PassKind::edge) return {};
+      drop[p] = true;
+    }
+  }
+  return drop;
+}
+
+}  // namespace
+
+ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_mm, double default_speed,
+                               const MotionOptions& motion, const ClearanceOptions& o) {
+  o.validate();
+  std::vector<std::string> warnings;
+  const Repairs repairs = repairWaypoints(path, obs, min_mm, o, warnings);
   const double height = obs.top() + min_mm + o.travel_margin_mm;
   path.travel = TravelPlane{obs.up(), height};
   ClearanceResult r;
@@ -264,30 +302,10 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
     const std::vector<Motion> m = motionList(path, default_speed, motion);
     r = checkMotions(obs, m, min_mm);
     if (r.safe) break;
-    // The passes each unsafe move belongs to (a move between passes: both of them). Edge passes only
-    // patch the rim, so they may go; a surface pass may not.
-    std::vector<bool> drop(path.passes.size(), false);
-    bool only_edges = true;
-    for (std::size_t k : r.unsafe_motions) {
-      // The passes at either end of the move; a travel or home move also belongs to the pass it leaves.
-      std::vector<std::size_t> owners{m[k].pass};
-      if (k > 0) owners.push_back(m[k - 1].pass);
-      if (m[k].role == Motion::Role::travel || m[k].role == Motion::Role::home)
-        for (std::size_t j = k; j-- > 0;)
-          if (m[j].role != Motion::Role::travel) {
-            if (m[j].role != Motion::Role::home) owners.push_back(m[j].pass);
-            break;
-          }
-      bool any = false;
-      for (std::size_t p : owners) {
-        if (p >= path.passes.size()) continue;
-        any = true;
-        if (path.passes[p].kind == PassKind::edge) drop[p] = true;
-        else only_edges = false;
-      }
-      if (!any) only_edges = false;
-    }
-    if (!only_edges) break;
+    // Edge passes only patch the rim, so an unsafe one may go (and the rest is checked again); a
+    // surface pass may not.
+    const std::vector<bool> drop = droppableEdgePasses(path, m, r);
+    if (drop.empty()) break;
     std::vector<Pass> kept;
     for (std::size_t p = 0; p < path.passes.size(); ++p) {
       if (!drop[p]) {
@@ -304,7 +322,7 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
     path.passes = std::move(kept);
   }
   r.dropped_passes = dropped;
-  r.moved_waypoints = moved, r.cut_waypoints = cut, r.max_backoff_used_mm = max_back;
+  r.moved_waypoints = repairs.moved, r.cut_waypoints = repairs.cut, r.max_backoff_used_mm = repairs.max_back;
   r.travel_height_mm = height;
   r.warnings = std::move(warnings);
   return r;

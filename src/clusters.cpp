@@ -11,11 +11,15 @@
 namespace spraypath {
 
 ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance, std::size_t min_points) {
+  return euclideanClusters(KdTree(points), distance, min_points);  // an empty tree answers nothing
+}
+
+ClusterResult euclideanClusters(const KdTree& tree, double distance, std::size_t min_points) {
   if (!(distance > 0) || !std::isfinite(distance))
     throw Error(ErrorKind::usage, fmt::format("cluster distance must be > 0 mm, got {}", distance));
   ClusterResult r;
+  const std::vector<Eigen::Vector3f>& points = tree.points();
   if (points.empty()) return r;
-  const KdTree tree(points);
   std::vector<char> seen(points.size(), 0);
   std::vector<std::pair<std::uint32_t, float>> hits;
   for (std::uint32_t seed = 0; seed < points.size(); ++seed) {

@@ -55,6 +55,14 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 }  // namespace
 
 namespace {
+// Isolated points: fewer than min_neighbors others within radius_spacings point spacings.
+std::vector<bool> isolatedInliers(const PointCloud& cloud, const KdTree& tree, double spacing_mm, const OutlierOptions& o) {
+  RadiusOptions ro;
+  ro.radius_mm = o.radius_spacings * spacing_mm;
+  ro.min_neighbors = o.min_neighbors;
+  return radiusInliers(cloud, tree, ro);
+}
+
 // The clearance stage: obstacles = the planned cloud (and the belt: the background plane, else
 // z = 0 when the cloud lies on it, as in the base frame of a scan from the line).
 void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o) {
@@ -124,20 +132,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   PointCloud cleaned;
   if (o.outliers.radius_spacings > 0) {
     t0 = Clock::now();
-    const auto k = static_cast<std::size_t>(o.outliers.min_neighbors) + 1;
-    const auto r2 = static_cast<float>(std::pow(o.outliers.radius_spacings * r.point_spacing_mm, 2));
-    std::vector<bool> keep(kept->size(), true);
-    const auto n = static_cast<std::int64_t>(kept->size());
-#pragma omp parallel
-    {
-      std::vector<std::uint32_t> idx(k);
-      std::vector<float> d2(k);
-#pragma omp for schedule(static)
-      for (std::int64_t i = 0; i < n; ++i) {
-        const std::size_t got = index->knn(kept->points[static_cast<std::size_t>(i)], k, idx.data(), d2.data());
-        if (got < k || d2[got - 1] > r2) keep[static_cast<std::size_t>(i)] = false;
-      }
-    }
+    const double radius = o.outliers.radius_spacings * r.point_spacing_mm;
+    const std::vector<bool> keep = isolatedInliers(*kept, *index, r.point_spacing_mm, o.outliers);
     const auto left = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
     if (left < 3) throw Error(ErrorKind::bad_input, fmt::format("every point of the cloud ({}) is isolated: no surface to plan", kept->size()));
     if (left < kept->size()) {
@@ -146,18 +142,17 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
       index = &own.emplace(kept->points);
       r.point_spacing_mm = medianSpacing(*index);
       r.path.warnings.push_back(fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)",
-                                            keep.size() - left, o.outliers.min_neighbors,
-                                            o.outliers.radius_spacings * r.point_spacing_mm));
+                                            keep.size() - left, o.outliers.min_neighbors, radius));
     }
     stages.push_back({"isolated points", msSince(t0), keep.size(), left,
-                      fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, std::sqrt(r2))});
+                      fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, radius)});
   }
   // What the gun must clear: everything but the isolated points, debris included.
   const PointCloud& obstacle_cloud = *kept;
   PointCloud part_only;
   if (o.outliers.debris_share > 0) {
     t0 = Clock::now();
-    const ClusterResult cl = euclideanClusters(kept->points, 2.5 * r.point_spacing_mm, 1);
+    const ClusterResult cl = euclideanClusters(*index, 2.5 * r.point_spacing_mm, 1);
     const std::size_t least = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::ceil(o.outliers.debris_share * static_cast<double>(cl.clusters.front().size()))));
     std::vector<bool> keep(kept->size(), false);
@@ -358,6 +353,16 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
 }  // namespace
 
 PlanResult plan(const PointCloud& cloud, const PlanOptions& options) { return planWith(cloud, options, {}); }
+
+PointCloud clearanceObstacles(const PointCloud& scan, const PlanOptions& o) {
+  o.validate();
+  PointCloud cloud = o.preprocess.enabled() ? preprocess(scan, o.preprocess).cloud : scan;
+  if (o.outliers.radius_spacings <= 0 || cloud.size() < 3) return cloud;
+  const KdTree tree(cloud.points);
+  const double spacing = medianSpacing(tree);
+  if (!(spacing > 0)) return cloud;
+  return select(cloud, indicesWhere(isolatedInliers(cloud, tree, spacing, o.outliers)));
+}
 
 PlanResult plan(const PointCloud& cloud, const PlanOptions& options, const PlanCache& cache) {
   return planWith(cloud, options, cache);

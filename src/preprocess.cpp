@@ -238,14 +238,19 @@ std::vector<bool> radiusInliers(const PointCloud& cloud, const KdTree& tree, con
   const std::size_t n = cloud.size();
   std::vector<bool> keep(n, true);
   if (o.radius_mm <= 0) return keep;
+  // At least min_neighbors others within the radius ⟺ the (min_neighbors + 1)-th nearest point
+  // (the point itself first) lies inside it: a k-NN search, cheaper than listing the whole ball.
   std::vector<char> flag(n, 1);
+  const auto k = static_cast<std::size_t>(o.min_neighbors) + 1;
+  const auto r2 = static_cast<float>(o.radius_mm * o.radius_mm);
 #pragma omp parallel
   {
-    std::vector<std::pair<std::uint32_t, float>> hits;
+    std::vector<std::uint32_t> idx(k);
+    std::vector<float> d2(k);
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t got = tree.radius(cloud.points[i], static_cast<float>(o.radius_mm), hits, false);
-      flag[i] = got >= static_cast<std::size_t>(o.min_neighbors) + 1;
+      const std::size_t got = tree.knn(cloud.points[i], k, idx.data(), d2.data());
+      flag[i] = got == k && d2[k - 1] < r2;  // strictly inside, as the radius search counts
     }
   }
   for (std::size_t i = 0; i < n; ++i) keep[i] = flag[i] != 0;

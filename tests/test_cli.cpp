@@ -187,6 +187,7 @@ TEST(Cli, PlanConfigRoundTripAndOverrides) {
 }
 
 TEST(Cli, PlanRunsOnTheRealScansInMetres) {
+  (void)spraypath::testing::scratchDir("spraypath_cli", true);  // no program left from an earlier run
   for (const char* file : {"noether_raw_mesh_curved_scan.ply", "roscon_ring_with_holes_scan.ply"}) {
     const fs::path out = scratch() / (std::string(file) + ".json");
     const fs::path program = scratch() / (std::string(file) + ".mod");
@@ -297,7 +298,7 @@ TEST(Cli, ExportWritesEveryProgramFormat) {
 }
 
 TEST(Cli, ExportChecksClearanceAgainstTheScanAndRefusesUnsafePaths) {
-  const fs::path d = scratch();
+  const fs::path d = spraypath::testing::scratchDir("spraypath_cli", true);  // no program left from an earlier run
   const std::string scan = (d / "dome.ply").string(), path = (d / "dome.json").string();
   ASSERT_EQ(run("synth dome --pitch 2 -o " + scan).code, 0);
   ASSERT_EQ(run("plan " + scan + " -q -o " + path).code, 0);

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "spraypath/kdtree.hpp"
+
 namespace spraypath {
 
 /// Result of clustering.
@@ -22,5 +24,8 @@ struct ClusterResult {
 /// distance <= 0.
 [[nodiscard]] ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance_mm,
                                               std::size_t min_points = 1);
+
+/// The same over `tree.points()`, with the caller's index (no second tree).
+[[nodiscard]] ClusterResult euclideanClusters(const KdTree& tree, double distance_mm, std::size_t min_points = 1);
 
 }  // namespace spraypath

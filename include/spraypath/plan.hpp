@@ -109,6 +109,11 @@ struct PlanCache {
   const KdTree* tree = nullptr;                    ///< an index over exactly cloud.points (unused when preprocessing changes the cloud)
 };
 
+/// What plan()'s clearance stage keeps the gun from, for `scan` planned with `options`: the scan
+/// after the plan's preprocessing, less its isolated points (debris stays). For checking a
+/// program's motions later (spraypath export). O(n log n).
+[[nodiscard]] PointCloud clearanceObstacles(const PointCloud& scan, const PlanOptions& options);
+
 /// plan() with what `cache` holds; the same result as without it.
 [[nodiscard]] PlanResult plan(const PointCloud& cloud, const PlanOptions& options, const PlanCache& cache);
 
