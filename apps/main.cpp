@@ -713,7 +713,7 @@ struct PlanArgs {
   std::string interval, thickness_out, png;
   std::string edge_offset;
   double edge_tilt = 0, hole_offset = 0, tolerance = 0, target = 0;
-  double standoff = 0, gun_speed = 0, margin = 0, min_clearance = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
+  double standoff = 0, gun_speed = 0, margin = 0, min_clearance = 0, min_coverage = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
   int normal_k = 0;
   bool sor = false, quiet = false, print_config = false, simulate = false, occlusion = false;
   SprayArgs spray;
@@ -759,6 +759,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--gun-speed")) o.gun_speed_mm_s = a.gun_speed;
   if (a.given("--margin")) o.margin_mm = a.margin;
   if (a.given("--min-clearance")) o.min_clearance_mm = a.min_clearance;
+  if (a.given("--min-coverage")) o.min_coverage = a.min_coverage;
   if (a.given("--voxel")) o.preprocess.voxel_mm = a.voxel;
   if (a.given("--sor")) o.preprocess.sor = a.sor;
   if (a.given("--knot-spacing")) o.spline.knot_spacing_mm = a.knots;
@@ -993,6 +994,8 @@ int main(int argc, char** argv) {
   c_plan->add_option("--thickness", pl.thickness_out, "with --simulate: write the cloud with a thickness property (PLY, PCD)");
   c_plan->add_option("--png", pl.png, "with --simulate: write a top-view heat map of the film (PNG)");
   c_plan->add_option("--min-clearance", pl.min_clearance, "least distance from the gun to the part and belt on every move, mm (default: half the standoff)");
+  c_plan->add_option("--min-coverage", pl.min_coverage,
+                     "least share of the part within reach of a spraying pass, else refuse (default 0.9; 0: no check)");
   c_plan->add_option("--margin", pl.margin,
                      "overspray margin of the surface passes past the edge, mm (default: the spray radius, a quarter "
                      "of it with edge passes)");

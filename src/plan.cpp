@@ -45,6 +45,8 @@ void PlanOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("minimum clearance must be > 0 mm, got {}", *min_clearance_mm));
   clearance.validate();
   motion.validate();
+  if (!(min_coverage >= 0 && min_coverage <= 1))
+    throw Error(ErrorKind::usage, fmt::format("minimum coverage must be in [0, 1], got {}", min_coverage));
   if (!(film_cv_tolerance > 0 && film_cv_tolerance <= 1))
     throw Error(ErrorKind::usage, fmt::format("film CV tolerance must be in (0, 1], got {}", film_cv_tolerance));
 }
@@ -95,6 +97,26 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   if (!c.safe)
     r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations(),
                                           c.motions, c.required_mm, c.problems.empty() ? "" : " — first: " + c.problems.front()));
+}
+
+// The share of (a stride sample of at most 20000 of) the part's points within `reach` of the surface
+// point of a waypoint that starts or ends a spraying segment. O(samples log waypoints).
+double coverageOf(const PointCloud& cloud, const ToolPath& path, double reach) {
+  std::vector<Eigen::Vector3f> sprayed;
+  for (const auto& p : path.passes)
+    for (std::size_t i = 0; i < p.waypoints.size(); ++i)
+      if (p.waypoints[i].spray || (i > 0 && p.waypoints[i - 1].spray)) sprayed.push_back(p.waypoints[i].surface_point.cast<float>());
+  if (sprayed.empty() || cloud.empty()) return 0;
+  const KdTree tree(sprayed);
+  const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
+  const auto r2 = static_cast<float>(reach * reach);
+  std::size_t in = 0, all = 0;
+  for (std::size_t i = 0; i < cloud.size(); i += stride, ++all) {
+    std::uint32_t j = 0;
+    float d2 = 0;
+    in += tree.knn(cloud.points[i], 1, &j, &d2) == 1 && d2 <= r2;
+  }
+  return static_cast<double>(in) / static_cast<double>(all);
 }
 
 PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCache& cache) {
@@ -325,6 +347,19 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     for (auto& w : p.waypoints) w.speed_mm_s = r.gun_speed_mm_s;
 
   secure(r, obstacle_cloud, pre.background_plane, o);
+
+  // A path that leaves most of the part unpainted is no path: say so instead of writing it.
+  t0 = Clock::now();
+  const double reach = 0.7 * o.spray.acrossRadius();
+  r.coverage = coverageOf(cloud, r.path, reach);
+  stages.push_back({"coverage", msSince(t0), cloud.size(), r.path.waypointCount(),
+                    fmt::format("{:.1f} % of the part within {:.1f} mm of a spraying pass", 100 * r.coverage, reach)});
+  if (o.min_coverage > 0 && o.edges.mode != EdgeMode::only && r.path.safe.value_or(true) && r.coverage < o.min_coverage)
+    throw Error(ErrorKind::bad_input,
+                fmt::format("the path reaches only {:.1f} % of the part ({} passes; {:.1f} % wanted, within {:.1f} mm of a spraying "
+                            "pass): the scan may be too sparse to slice (point spacing {:.1f} mm), or in other units "
+                            "(--input-units); --min-coverage 0 writes the path anyway", 100 * r.coverage,
+                            r.path.passes.size(), 100 * o.min_coverage, reach, r.point_spacing_mm));
 
   if (o.simulate) {
     CoatingOptions c = o.coating;

@@ -43,6 +43,7 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["outlier_radius_spacings"] = o.outliers.radius_spacings;
   j["outlier_min_neighbors"] = o.outliers.min_neighbors;
   j["debris_share"] = o.outliers.debris_share;
+  j["min_coverage"] = o.min_coverage;
   j["max_backoff_mm"] = o.clearance.max_backoff_mm;
   switch (o.frame.direction) {
     case PassDirection::paper: j["pass_direction"] = "paper"; break;
@@ -123,6 +124,7 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
     else if (key == "outlier_radius_spacings") o.outliers.radius_spacings = num();
     else if (key == "outlier_min_neighbors") o.outliers.min_neighbors = integer();
     else if (key == "debris_share") o.outliers.debris_share = num();
+    else if (key == "min_coverage") o.min_coverage = num();
     else if (key == "max_backoff_mm") o.clearance.max_backoff_mm = num();
     else if (key == "standoff_mm") o.pose.standoff_mm = num();
     else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();
@@ -224,6 +226,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   j["parameters"]["path_interval_used_mm"] = plan.interval_used_mm;
   j["parameters"]["gun_speed_used_mm_s"] = plan.gun_speed_mm_s;
   j["parameters"]["point_spacing_mm"] = plan.point_spacing_mm;
+  j["parameters"]["coverage"] = plan.coverage;
   if (plan.spacing) {
     const SpacingResult& sr = *plan.spacing;
     json curve = json::array();

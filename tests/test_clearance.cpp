@@ -58,7 +58,7 @@ double referenceClearance(const std::vector<sp::Motion>& m, const sp::PointCloud
 
 // A safe plan keeps the clearance on every motion of its program (reference above); an unsafe
 // one gets no program.
-void expectSafeOrRefused(const sp::PlanResult& r, const sp::PointCloud& cloud, const std::string& what) {
+void expectSafeOrUnsafe(const sp::PlanResult& r, const sp::PointCloud& cloud, const std::string& what) {
   SCOPED_TRACE(what);
   ASSERT_TRUE(r.path.safe.has_value());
   ::testing::Test::RecordProperty(what, *r.path.safe ? "safe" : "refused");
@@ -72,6 +72,17 @@ void expectSafeOrRefused(const sp::PlanResult& r, const sp::PointCloud& cloud, c
   const double ref = referenceClearance(motions, cloud);
   EXPECT_GE(ref, r.clearance.required_mm - 0.3) << "a motion of a path called safe comes too close";
   EXPECT_NO_THROW((void)sp::exportProgram(r.path, r.gun_speed_mm_s));
+}
+
+// The same for planning `cloud` from scratch, where a plan may also be refused outright (a path
+// that would reach too little of the part once the unsafe waypoints are cut).
+void expectSafeOrRefused(const sp::PointCloud& cloud, const std::string& what) {
+  try {
+    expectSafeOrUnsafe(sp::plan(cloud), cloud, what);
+  } catch (const sp::Error& e) {
+    EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input) << what << ": " << e.what();
+    ::testing::Test::RecordProperty(what, "refused");
+  }
 }
 
 sp::PointCloud grid(double x0, double x1, double y0, double y1, double step, const std::function<double(double, double)>& z) {
@@ -118,7 +129,7 @@ TEST(Clearance, StraightMovesBetweenPassesCutThroughADomeAndTheTravelPlaneDoesNo
   const sp::PlanResult r = sp::plan(scan.cloud);
   ASSERT_TRUE(r.path.travel);
   EXPECT_NEAR(r.path.travel->height_mm, r.clearance.required_mm + 150 + 10, 1.0);  // dome top at 150 mm
-  expectSafeOrRefused(r, scan.cloud, "dome");
+  expectSafeOrUnsafe(r, scan.cloud, "dome");
   EXPECT_TRUE(r.path.safe.value_or(false)) << "a dome is a plain convex part: it must get a safe path";
   // The same passes with the old joint moves straight from pass to pass: the check finds them.
   sp::ToolPath old = r.path;
@@ -135,7 +146,7 @@ TEST(Clearance, AdversarialPartsGetASafePathOrARefusal) {
     sp::PointCloud c = grid(-300, 300, -250, 250, 3, [](double, double) { return 20.0; });
     const sp::PointCloud shelf = grid(0, 300, -250, 250, 3, [](double, double) { return 60.0; });
     c.points.insert(c.points.end(), shelf.points.begin(), shelf.points.end());
-    expectSafeOrRefused(sp::plan(c), c, "overhang");
+    expectSafeOrRefused(c, "overhang");
   }
   // A tall post (80 × 80 mm, 300 mm high, top only as a scanner from above sees it) beside a low panel.
   {
@@ -143,7 +154,7 @@ TEST(Clearance, AdversarialPartsGetASafePathOrARefusal) {
     const sp::PointCloud post = grid(320, 400, -40, 40, 3, [](double, double) { return 300.0; });
     c.points.insert(c.points.end(), post.points.begin(), post.points.end());
     const sp::PlanResult r = sp::plan(c);
-    expectSafeOrRefused(r, c, "post");
+    expectSafeOrUnsafe(r, c, "post");
     EXPECT_GE(r.path.travel->height_mm, 300 + r.clearance.required_mm);
   }
   // A ragged open rim: one side of a panel cut in a random zig-zag.
@@ -156,7 +167,7 @@ TEST(Clearance, AdversarialPartsGetASafePathOrARefusal) {
     for (double x = -300; x <= 300; x += 3)
       for (double y = -250; y <= 250; y += 3)
         if (y < edge[static_cast<std::size_t>((x + 300) / 3)]) c.points.emplace_back(x, y, 20);
-    expectSafeOrRefused(sp::plan(c), c, "ragged rim");
+    expectSafeOrRefused(c, "ragged rim");
   }
 }
 
@@ -174,7 +185,7 @@ TEST(Clearance, WaypointsTooCloseAreMovedBackOrCutAndSaidSo) {
   for (const auto& w : r.path.warnings) said = said || w.find("clearance: pass") != std::string::npos;
   EXPECT_TRUE(said);
   EXPECT_LE(r.clearance.max_backoff_used_mm, o.clearance.max_backoff_mm + 1e-9);
-  expectSafeOrRefused(r, c, "bowl");
+  expectSafeOrUnsafe(r, c, "bowl");
 }
 
 TEST(Clearance, AnEdgePassWhoseApproachHitsThePartIsLeftOutASurfacePassNever) {

@@ -188,24 +188,44 @@ TEST(Cli, PlanConfigRoundTripAndOverrides) {
 
 TEST(Cli, PlanRunsOnTheRealScansInMetres) {
   (void)spraypath::testing::scratchDir("spraypath_cli", true);  // no program left from an earlier run
-  for (const char* file : {"noether_raw_mesh_curved_scan.ply", "roscon_ring_with_holes_scan.ply"}) {
-    const fs::path out = scratch() / (std::string(file) + ".json");
-    const fs::path program = scratch() / (std::string(file) + ".mod");
-    const CliRun r = run("plan " + std::string(SPRAYPATH_SHARED_DATA) + "/" + file + " --input-units m -q -o " + out.string() +
-                         " --export rapid --program " + program.string());
-    // A safe path with its program, or exit 5 with one line saying why and no program.
-    const auto doc = sp::readToolPath(out);
-    EXPECT_FALSE(doc.path.passes.empty()) << file;
-    ASSERT_TRUE(doc.path.safe.has_value()) << file;
-    if (*doc.path.safe) {
-      EXPECT_EQ(r.code, 0) << file << ": " << r.err;
-      EXPECT_TRUE(fs::exists(program)) << file;
+  // Every file of ../shared/data, as a user would type it: a safe path with its program, or a
+  // refusal (exit 3 or 5) with one line saying why and no program.
+  std::size_t files = 0, planned = 0;
+  for (const auto& entry : fs::directory_iterator(SPRAYPATH_SHARED_DATA)) {
+    const std::string file = entry.path().filename().string();
+    if (file == "MANIFEST.md") continue;
+    ++files;
+    SCOPED_TRACE(file);
+    const fs::path out = scratch() / (file + ".json"), program = scratch() / (file + ".mod");
+    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q -o " + out.string() + " --export rapid --program " +
+                         program.string());
+    if (r.code == 0) {
+      ++planned;
+      const auto j = nlohmann::json::parse(slurp(out));
+      EXPECT_TRUE(j["safe"].get<bool>());
+      EXPECT_GE(j["safety"]["closest"]["clearance_mm"].get<double>(), j["safety"]["required_clearance_mm"].get<double>());
+      EXPECT_GE(j["parameters"]["coverage"].get<double>(), 0.9);
+      EXPECT_TRUE(fs::exists(program));
+      // A scan that names its sensor (PCD VIEWPOINT) is sprayed from the side the sensor saw.
+      const auto in = sp::readFile(entry.path(), {sp::Units::m});
+      if (in.cloud.sensor_origin && j["part_frame"]["normal_axis"].is_array()) {
+        std::size_t facing = 0, all = 0;
+        for (const auto& p : j["passes"])
+          for (const auto& w : p["waypoints"]) {
+            Eigen::Vector3d g, s;
+            for (int k = 0; k < 3; ++k) g[k] = w["position"][k].get<double>(), s[k] = w["surface_point"][k].get<double>();
+            facing += (g - s).dot(*in.cloud.sensor_origin - s) > 0, ++all;
+          }
+        EXPECT_GE(static_cast<double>(facing), 0.99 * static_cast<double>(all));
+      }
     } else {
-      EXPECT_EQ(r.code, 5) << file << ": " << r.err;
-      EXPECT_NE(r.err.find("spraypath: error: unsafe path"), std::string::npos) << r.err;
-      EXPECT_FALSE(fs::exists(program)) << file;
+      EXPECT_TRUE(r.code == 3 || r.code == 5) << r.code << ": " << r.err;
+      EXPECT_NE(r.err.find("spraypath: error: "), std::string::npos) << r.err;
+      EXPECT_FALSE(fs::exists(program));
     }
   }
+  EXPECT_EQ(files, 9u);
+  EXPECT_GE(planned, 4u);  // the ring, the tabletop, the curved scan and the stereo table get paths
 }
 
 TEST(Cli, SimulateWritesFiguresThicknessCloudAndHeatMap) {

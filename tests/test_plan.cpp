@@ -352,3 +352,24 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
     EXPECT_TRUE(b.path.safe.value_or(false));
   }
 }
+
+TEST(Plan, APathThatReachesLittleOfThePartIsRefused) {
+  // noether's wavy test sheet read as metres: 10.5 m across, 757 vertices about 200 mm apart. Two
+  // fragments of passes survive the slicing; they cannot paint a 10 m sheet.
+  const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / "noether_wavy_mesh_with_hole.ply", {sp::Units::m});
+  try {
+    (void)sp::plan(in.cloud);
+    ADD_FAILURE() << "a plan reaching a few % of the part was returned";
+  } catch (const sp::Error& e) {
+    EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("reaches only"), std::string::npos) << e.what();
+  }
+  sp::PlanOptions o;
+  o.min_coverage = 0;  // asked for anyway: returned, with the figure
+  const auto r = sp::plan(in.cloud, o);
+  EXPECT_LT(r.coverage, 0.5);
+  // A dense scan of the door is reached everywhere.
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  EXPECT_GT(sp::plan(sp::synthesize(sp::makePart("door"), so).cloud).coverage, 0.99);
+}

@@ -60,6 +60,10 @@ struct PlanOptions {
   bool simulate = false;         ///< simulate the film on the planned cloud and report its figures
   CoatingOptions coating;        ///< simulation options (gun speed, standoff and target are the plan's)
   double film_cv_tolerance = 0.10;  ///< with simulate: warn when the interior film CV is above this (or there is no interior), (0, 1]
+  /// The least share of the part a plan must reach (points within 0.7 × the footprint's across
+  /// radius of a spraying waypoint's surface point), [0, 1] (0: no check; not checked with
+  /// edges only). Below it plan() refuses: Error(bad_input) saying how much it reached.
+  double min_coverage = 0.9;
   /// Least distance from the gun tip to the part and the belt on every motion, mm, > 0; unset: half the standoff.
   std::optional<double> min_clearance_mm;
   ClearanceOptions clearance;    ///< repairs and the travel plane (clearance.hpp)
@@ -86,6 +90,7 @@ struct PlanResult {
   std::optional<SpacingResult> spacing; ///< the interval search, when auto_interval
   std::optional<CoatingResult> coating; ///< the simulated film, when simulate
   ClearanceResult clearance;            ///< the clearance stage: path.safe is its verdict
+  double coverage = 0;                  ///< share of the part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).
   PointCloud planned_cloud;
