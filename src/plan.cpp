@@ -174,7 +174,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   PointCloud part_only;
   if (o.outliers.debris_share > 0) {
     t0 = Clock::now();
-    const ClusterResult cl = euclideanClusters(*index, 2.5 * r.point_spacing_mm, 1);
+    const ClusterResult cl = euclideanClusters(kept->points, 2.5 * r.point_spacing_mm, 1);
     const std::size_t least = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::ceil(o.outliers.debris_share * static_cast<double>(cl.clusters.front().size()))));
     std::vector<bool> keep(kept->size(), false);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <map>
 #include <numeric>
 #include <set>
 #include <random>
@@ -36,4 +37,56 @@ TEST(Clusters, MatchesBruteForceComponents) {
                                                  [](std::size_t s, const auto& c) { return s + c.size(); }),
             p.size());
   EXPECT_THROW((void)sp::euclideanClusters(p, 0, 1), sp::Error);
+}
+
+namespace {
+// Connected components by brute force (every pair), as root per point.
+std::vector<int> bruteComponents(const std::vector<Eigen::Vector3f>& p, double d) {
+  std::vector<int> comp(p.size());
+  std::iota(comp.begin(), comp.end(), 0);
+  std::function<int(int)> find = [&](int x) { return comp[x] == x ? x : comp[x] = find(comp[x]); };
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      if ((p[i] - p[j]).norm() < d) comp[find(static_cast<int>(i))] = find(static_cast<int>(j));
+  for (std::size_t i = 0; i < p.size(); ++i) comp[i] = find(static_cast<int>(i));
+  return comp;
+}
+
+void expectSameComponents(const std::vector<Eigen::Vector3f>& p, double d, std::size_t min_points) {
+  const auto comp = bruteComponents(p, d);
+  std::map<int, std::size_t> size;
+  for (int c : comp) ++size[c];
+  std::size_t big = 0;
+  for (const auto& [root, n] : size) big += n >= min_points;
+  const auto r = sp::euclideanClusters(p, d, min_points);
+  ASSERT_GT(big, 0u);
+  ASSERT_EQ(r.clusters.size(), big);
+  for (const auto& c : r.clusters) {
+    EXPECT_EQ(c.size(), size.at(comp[c.front()]));  // the whole component, nothing else
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      EXPECT_EQ(comp[c[k]], comp[c.front()]);
+      if (k) {
+        EXPECT_LT(c[k - 1], c[k]);
+      }
+    }
+  }
+  for (std::size_t k = 1; k < r.clusters.size(); ++k) EXPECT_GE(r.clusters[k - 1].size(), r.clusters[k].size());
+}
+}  // namespace
+
+TEST(Clusters, GridAndCrowdedCloudsMatchBruteForceWithRealClustersAboveTheMinimum) {
+  std::mt19937 rng(8);
+  std::normal_distribution<float> blob(0, 1.5f);
+  std::uniform_real_distribution<float> u(0, 120);
+  std::vector<Eigen::Vector3f> p;
+  for (const Eigen::Vector3f& c : {Eigen::Vector3f(20, 20, 5), Eigen::Vector3f(80, 30, 0), Eigen::Vector3f(50, 90, 10)})
+    for (int i = 0; i < 200; ++i) p.push_back(c + Eigen::Vector3f(blob(rng), blob(rng), blob(rng)));
+  for (int i = 0; i < 500; ++i) p.emplace_back(u(rng), u(rng), u(rng) / 10);
+  expectSameComponents(p, 2.0, 50);  // three blobs of ~200 survive, the scatter is dropped
+  expectSameComponents(p, 2.0, 1);
+  // Crowded cells (over 512 points in one cell of the distance): the k-d tree path, same answer.
+  std::vector<Eigen::Vector3f> crowded;
+  for (int i = 0; i < 700; ++i) crowded.push_back(Eigen::Vector3f(blob(rng), blob(rng), blob(rng)) * 0.2f);
+  for (int i = 0; i < 300; ++i) crowded.emplace_back(u(rng), u(rng), 0);
+  expectSameComponents(crowded, 5.0, 20);
 }

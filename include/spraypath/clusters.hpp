@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "spraypath/kdtree.hpp"
+#include "spraypath/point_cloud.hpp"
 
 namespace spraypath {
 
@@ -18,14 +18,14 @@ struct ClusterResult {
   std::size_t dropped_points = 0;
 };
 
-/// Clusters `points` (mm) by region growing over a k-d tree with radius `distance_mm`; clusters
-/// with fewer than `min_points` points are dropped as noise. Deterministic (seeds in index order,
-/// ties broken by size then first index). O(n log n + n·neighbours). Throws Error(usage) for
-/// distance <= 0.
+/// Clusters `points` (mm): points closer than `distance_mm` (directly or through a chain) share a
+/// cluster; clusters with fewer than `min_points` points are dropped as noise. On a grid of cells
+/// of side distance_mm, pairs are tested only within a cell and between neighbouring cells
+/// (union-find); a cloud with a cell of over 512 points is grown over a k-d tree instead. Each
+/// cluster's indices increase; largest cluster first, ties by lowest index. Deterministic.
+/// O(n log n + n·points per cell). Throws Error(usage) for distance <= 0 or one too small for the
+/// cloud's extent (over 2·10⁶ cells along an axis).
 [[nodiscard]] ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance_mm,
                                               std::size_t min_points = 1);
-
-/// The same over `tree.points()`, with the caller's index (no second tree).
-[[nodiscard]] ClusterResult euclideanClusters(const KdTree& tree, double distance_mm, std::size_t min_points = 1);
 
 }  // namespace spraypath
