@@ -1,13 +1,20 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages spraypath builds with, skipping those already present, and
 # three.js for the HTML report from the npm registry (report/package-lock.json pins it).
-# --browser also installs Debian's chromium, which the report's browser test drives headless.
+# --browser also installs Debian's chromium, which the report's browser test drives headless;
+# --clang installs Clang (14 on Debian 12) with its sanitizer runtimes and OpenMP (the asan preset builds with it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 packages=(cmake make g++ pkg-config libeigen3-dev libnanoflann-dev libcli11-dev nlohmann-json3-dev libfmt-dev
           liblzf-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev)
 command -v npm >/dev/null || packages+=(nodejs npm)
-[ "${1:-}" = "--browser" ] && packages+=(chromium)
+for flag in "$@"; do
+  case "$flag" in
+    --browser) packages+=(chromium) ;;
+    --clang) packages+=(clang libclang-rt-dev libomp-dev) ;;
+    *) echo "setup: unknown option $flag (--browser, --clang)" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Builds and runs the whole test suite. Argument: the CMake preset (dev by default; asan for the
-# AddressSanitizer + UndefinedBehaviorSanitizer build).
+# AddressSanitizer + UndefinedBehaviorSanitizer build, with Clang).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 preset="${1:-dev}"
-bash scripts/setup.sh --browser
+if [ "$preset" = asan ]; then bash scripts/setup.sh --browser --clang; else bash scripts/setup.sh --browser; fi
 cmake --preset "$preset" >/dev/null
 cmake --build --preset "$preset" -j"$(nproc)"
 ctest --preset "$preset" -j"$(nproc)"

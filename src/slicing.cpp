@@ -25,35 +25,69 @@ void SliceOptions::validate() const {
 namespace {
 
 // Plane positions: evenly spaced by chord, or by arc length of the mean surface profile n(s).
+// The extent is robust (see the ends below). The arc length is measured on
+// the profile averaged over steps of a/8 (scan noise in fine bins would add length).
 std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, double spacing, const SliceOptions& o,
                                    double& interval_used, double& length) {
-  float smin = std::numeric_limits<float>::max(), smax = std::numeric_limits<float>::lowest();
-  for (const auto& p : pts) smin = std::min(smin, p.x()), smax = std::max(smax, p.x());
-  const double chord = static_cast<double>(smax) - smin;
+  float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+  for (const auto& p : pts) lo = std::min(lo, p.x()), hi = std::max(hi, p.x());
+  const double w = std::max(2.0 * spacing, (static_cast<double>(hi) - lo) / 4096.0);
+  const auto bins = static_cast<std::size_t>(std::ceil((static_cast<double>(hi) - lo) / w)) + 1;
+  struct Bin {
+    std::size_t count = 0;
+    double sum_s = 0, sum_n = 0;
+    float min_s = std::numeric_limits<float>::max(), max_s = std::numeric_limits<float>::lowest();
+  };
+  std::vector<Bin> bin(bins);
+  for (const auto& p : pts) {
+    Bin& b = bin[std::min(bins - 1, static_cast<std::size_t>((p.x() - lo) / w))];
+    ++b.count, b.sum_s += p.x(), b.sum_n += p.z();
+    b.min_s = std::min(b.min_s, p.x()), b.max_s = std::max(b.max_s, p.x());
+  }
+  // The ends: the m-th point from each end, m a tenth of the median bin's count (streaks of mixed
+  // pixels and near outliers at a rim are fewer; a corner or a round end loses a few mm).
+  std::vector<std::size_t> counts;
+  for (const auto& b : bin)
+    if (b.count) counts.push_back(b.count);
+  std::nth_element(counts.begin(), counts.begin() + static_cast<std::ptrdiff_t>(counts.size() / 2), counts.end());
+  const auto m = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(0.25 * static_cast<double>(counts[counts.size() / 2]))));
+  auto endAt = [&](bool from_low) {
+    std::size_t k = 0, seen = 0;  // bins from that end until they hold m points
+    while (k + 1 < bins && seen + bin[from_low ? k : bins - 1 - k].count < m) seen += bin[from_low ? k : bins - 1 - k].count, ++k;
+    const double edge = from_low ? lo + static_cast<double>(k + 1) * w : lo + static_cast<double>(bins - 1 - k) * w;
+    std::vector<float> near;
+    for (const auto& p : pts)
+      if (from_low ? p.x() < edge : p.x() >= edge) near.push_back(from_low ? p.x() : -p.x());
+    const std::size_t i = std::min(near.size() - 1, m - 1);
+    std::nth_element(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(i), near.end());
+    return from_low ? static_cast<double>(near[i]) : -static_cast<double>(near[i]);
+  };
+  const double smin = endAt(true), smax = std::max(smin, endAt(false));
+  const auto first_bin = std::min(bins - 1, static_cast<std::size_t>((smin - lo) / w));
+  const auto last_bin = std::max(first_bin, std::min(bins - 1, static_cast<std::size_t>((smax - lo) / w)));
+  const double chord = smax - smin;
   std::vector<double> s_at, arc_at;  // monotone table s ↦ arc length
   if (o.arc_length_spacing && chord > 0) {
-    const double w = std::max(2.0 * spacing, chord / 4096.0);
-    const auto bins = static_cast<std::size_t>(std::ceil(chord / w)) + 1;
-    std::vector<double> sum(bins, 0.0);
-    std::vector<std::size_t> cnt(bins, 0);
-    for (const auto& p : pts) {
-      const auto b = std::min(bins - 1, static_cast<std::size_t>((p.x() - smin) / w));
-      sum[b] += p.z();
-      ++cnt[b];
+    const auto group = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(o.interval_mm / 8 / w)));
+    std::vector<double> ps, pn;  // the profile: mean s and n of each step's points
+    for (std::size_t g = first_bin; g <= last_bin; g += group) {
+      std::size_t cnt = 0;
+      double ss = 0, sn = 0;
+      for (std::size_t b = g; b < std::min(g + group, last_bin + 1); ++b) cnt += bin[b].count, ss += bin[b].sum_s, sn += bin[b].sum_n;
+      if (!cnt) continue;  // a hole across the whole width: bridged by a straight chord
+      ps.push_back(ss / static_cast<double>(cnt)), pn.push_back(sn / static_cast<double>(cnt));
     }
-    double arc = 0;
-    double prev_s = 0, prev_n = 0;
-    bool have = false;
-    for (std::size_t b = 0; b < bins; ++b) {
-      if (!cnt[b]) continue;  // a hole across the whole width: bridged by a straight chord
-      const double s = smin + (static_cast<double>(b) + 0.5) * w, n = sum[b] / static_cast<double>(cnt[b]);
-      if (have) arc += std::hypot(s - prev_s, n - prev_n);
-      else s_at.push_back(smin), arc_at.push_back(0), arc += s - smin;
-      s_at.push_back(s);
-      arc_at.push_back(arc);
-      prev_s = s, prev_n = n, have = true;
+    // From each end to the first step's centre along the slope of the first step (a flat end
+    // would shorten a steep one).
+    const std::size_t k = ps.size();
+    auto slope = [&](std::size_t i, std::size_t j) { return k > 1 ? std::hypot(1.0, (pn[j] - pn[i]) / (ps[j] - ps[i])) : 1.0; };
+    double arc = (ps.front() - smin) * slope(0, std::min<std::size_t>(1, k - 1));
+    s_at.push_back(smin), arc_at.push_back(0);
+    for (std::size_t i = 0; i < k; ++i) {
+      if (i > 0) arc += std::hypot(ps[i] - ps[i - 1], pn[i] - pn[i - 1]);
+      s_at.push_back(ps[i]), arc_at.push_back(arc);
     }
-    arc += smax - prev_s;
+    arc += (smax - ps.back()) * slope(k > 1 ? k - 2 : 0, k - 1);
     s_at.push_back(smax);
     arc_at.push_back(arc);
     length = arc;

@@ -100,7 +100,9 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
   }
   if (!j.is_object()) throw Error(ErrorKind::usage, "configuration must be a JSON object of options");
   PlanOptions o = base;
-  for (const auto& [key, v] : j.items()) {
+  for (const auto& item : j.items()) {
+    const std::string& key = item.key();  // named references, not structured bindings: lambdas capture them (Clang 14)
+    const json& v = item.value();
     auto num = [&]() -> double {
       if (!v.is_number()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be a number", key));
       return v.get<double>();

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <sstream>
 
 #include "test_files.hpp"
@@ -155,7 +156,11 @@ TEST(Cli, PlanWritesTheToolPathAndTheStageTable) {
   const auto doc = sp::readToolPath(out);
   EXPECT_EQ(doc.path.passes.size(), 6u);  // ⌈600 / 133.125⌉ = 5 surface passes and the rim
   EXPECT_EQ(doc.path.passes.back().kind, sp::PassKind::edge);
-  EXPECT_NE(r.out.find("interval 120.0"), std::string::npos) << "a′ = 600 / 5 once belt and outliers are gone";
+  // a′ = 600 / 5 once belt and outliers are gone: the extent within 2.5 mm of the 600 mm door (its
+  // ends where a quarter of a row of points lies beyond, slicing.cpp; measured 598.0 mm)
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("planes, interval ([0-9.]+) mm"))) << r.out;
+  EXPECT_NEAR(std::stod(m[1].str()), 120.0, 0.5);
   EXPECT_TRUE(fs::exists(csv));
   // Quiet mode prints nothing.
   r = run("plan " + std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply --background auto -q -o " + out);
@@ -206,9 +211,11 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
       EXPECT_GE(j["safety"]["closest"]["clearance_mm"].get<double>(), j["safety"]["required_clearance_mm"].get<double>());
       EXPECT_GE(j["parameters"]["coverage"].get<double>(), 0.9);
       EXPECT_TRUE(fs::exists(program));
-      // A scan that names its sensor (PCD VIEWPOINT) is sprayed from the side the sensor saw.
+      // A scan that names its sensor (a PCD VIEWPOINT outside the scene: rosi's 0 0 0 is PCL's
+      // default, inside the table) is sprayed from the side the sensor saw.
       const auto in = sp::readFile(entry.path(), {sp::Units::m});
-      if (in.cloud.sensor_origin && j["part_frame"]["normal_axis"].is_array()) {
+      if (in.cloud.sensor_origin && !sp::boundingBox(in.cloud.points).contains(in.cloud.sensor_origin->cast<float>()) &&
+          j["part_frame"]["normal_axis"].is_array()) {
         std::size_t facing = 0, all = 0;
         for (const auto& p : j["passes"])
           for (const auto& w : p["waypoints"]) {

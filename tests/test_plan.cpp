@@ -153,8 +153,11 @@ TEST(Plan, PassSpacingAndExtremesOnFlatAndCurvedParts) {
       lo = std::min<float>(lo, static_cast<float>(x));
       hi = std::max<float>(hi, static_cast<float>(x));
     }
-    EXPECT_LE(centre.front().x() - lo, a / 2 + 1);
-    EXPECT_LE(hi - centre.back().x(), a / 2 + 1);
+    // The extent ends where a quarter of a median bin's points lie beyond (slicing.cpp: rim streaks
+    // do not stretch it); the lshape's ends are sharp corners, whose last ~9 mm hold fewer.
+    const double tip = std::string(name) == "lshape" ? 10 : 1;
+    EXPECT_LE(centre.front().x() - lo, a / 2 + tip);
+    EXPECT_LE(hi - centre.back().x(), a / 2 + tip);
   }
 }
 
@@ -343,12 +346,13 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
     const auto pa = planePositions(a, axis), pb = planePositions(b, axis);
     ASSERT_EQ(pa.size(), pb.size());
     ASSERT_FALSE(pa.empty());
-    // The same slicing axis up to sign, and the same planes. Issue 12 asks for 1 mm; measured now
-    // 1.0-1.8 mm on most parts and up to 7.2 mm on lshape (streaks at the rims still move the
-    // extent), so this holds the line at 8 mm (without the debris stage the door moved 13 mm, holes 58 mm).
+    // The same slicing axis up to sign, and the same planes within 1 mm (issue 12), but 2 mm on
+    // the lshape: its ends are corners, where the rim streaks gather (measured 1.8 mm; the others
+    // 0.6 mm at most; before the robust extent in slicing.cpp 8.7 mm on the lshape, 1.9 mm on the dome).
     const double dot = a.frame.axes.col(0).dot(b.frame.axes.col(0));
     EXPECT_GT(std::abs(dot), std::cos(1.0 * std::numbers::pi / 180));
-    for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pb[i], 8.0) << "pass " << i;
+    const double tolerance = name == "lshape" ? 2.0 : 1.0;
+    for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pb[i], tolerance) << "pass " << i;
     EXPECT_TRUE(b.path.safe.value_or(false));
   }
 }

@@ -69,9 +69,9 @@ TEST(Slicing, IntersectionPointsLieOnTheSurfaceAndThePlane) {
 }
 
 TEST(Slicing, HolesSplitSlicesAndPassesAlternate) {
-  const auto pts = grid(400, 200, 1, 0.05, true);
+  const auto pts = grid(360, 200, 1, 0.05, true);
   sp::SliceOptions o;
-  o.interval_mm = 100;  // planes at 50, 150, 250, 350: the middle two cross the hole (r = 50 at s = 200)
+  o.interval_mm = 90;  // planes at 45, 135, 225, 315: the middle two cross the hole (r = 50 at s = 180), 5 mm inside its rim
   const auto ord = sp::orderSlices(sp::sliceCloud(pts, 1.0, o), 1.0, o);
   ASSERT_EQ(ord.slices.size(), 4u);
   EXPECT_EQ(ord.slices[0].segments.size(), 1u);
