@@ -90,6 +90,7 @@ add_library(spraypath
   src/heatmap.cpp
   src/motion.cpp
   src/clearance.cpp
+  src/mesh_sampling.cpp
   src/export.cpp
   src/report.cpp
   src/line.cpp

@@ -27,6 +27,7 @@
 #include "spraypath/report.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/line_runner.hpp"
+#include "spraypath/mesh_sampling.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/scan.hpp"
 #include "spraypath/synth.hpp"
@@ -90,6 +91,22 @@ void parseBackground(const std::string& text, sp::BackgroundOptions& bg) {
 
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// The cloud planned for what a reader read: a mesh's faces sampled (mesh_sampling.hpp) unless its
+// spacing is 0, else its points. The sampling's stage row goes to `stages` when given.
+sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages) {
+  if (in.faces.empty() || mesh.spacing_mm == 0) return in.cloud;
+  const auto t0 = Clock::now();
+  sp::MeshSampling s = sp::sampleMesh(in.cloud.points, in.faces, mesh);
+  s.cloud.sensor_origin = in.cloud.sensor_origin;
+  if (stages)
+    stages->push_back({"mesh sampling", msSince(t0), in.faces.size(), s.cloud.size(),
+                       fmt::format("faces sampled every {:.2f} mm ({:.0f} mm2{}){}", s.spacing_mm, s.area_mm2,
+                                   s.spacing_mm > mesh.spacing_mm ? fmt::format(", coarser than {} mm for at most {} samples",
+                                                                                mesh.spacing_mm, mesh.max_points) : "",
+                                   s.degenerate_faces ? fmt::format(", {} faces without area", s.degenerate_faces) : "")});
+  return std::move(s.cloud);
+}
 
 // ---- info ----------------------------------------------------------------------------------
 struct InfoArgs {
@@ -637,7 +654,7 @@ void runExport(const ExportCommandArgs& a) {
   t0 = Clock::now();
   const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
   const auto in = sp::readFile(cloud_file, {sp::parseUnits(units)});
-  const sp::PointCloud cloud = sp::clearanceObstacles(in.cloud, doc.options);
+  const sp::PointCloud cloud = sp::clearanceObstacles(surfaceOf(in, doc.options.mesh, nullptr), doc.options);
   const Eigen::Vector3d up = doc.path.travel ? doc.path.travel->up : Eigen::Vector3d::UnitZ();
   const double spacing = doc.point_spacing_mm > 0 ? doc.point_spacing_mm : sp::medianSpacing(sp::KdTree(cloud.points));
   const sp::Obstacles obstacles(cloud.points, up, doc.belt, doc.options.clearance.cellFor(spacing));
@@ -695,7 +712,8 @@ void runReport(const ReportArgs& a) {
     const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
     const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
     const auto& pre = doc.options.preprocess;
-    cloud = pre.enabled() ? sp::preprocess(in.cloud, pre).cloud : in.cloud;
+    const sp::PointCloud surface = surfaceOf(in, doc.options.mesh, nullptr);
+    cloud = pre.enabled() ? sp::preprocess(surface, pre).cloud : surface;
   }
   sp::ToolPath path = doc.path;
   stages.push_back({"read", msSince(t0), cloud.size(), cloud.size(), a.toolpath});
@@ -711,9 +729,9 @@ struct PlanArgs {
   std::string input, output, csv, config, units = "mm";
   std::string pass_direction, background, slice_band, edges;
   std::string interval, thickness_out, png;
-  std::string edge_offset;
+  std::string edge_offset, part;
   double edge_tilt = 0, hole_offset = 0, tolerance = 0, target = 0;
-  double standoff = 0, gun_speed = 0, margin = 0, min_clearance = 0, min_coverage = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
+  double mesh_spacing = 0, standoff = 0, gun_speed = 0, margin = 0, min_clearance = 0, min_coverage = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
   int normal_k = 0;
   bool sor = false, quiet = false, print_config = false, simulate = false, occlusion = false;
   SprayArgs spray;
@@ -760,6 +778,16 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--margin")) o.margin_mm = a.margin;
   if (a.given("--min-clearance")) o.min_clearance_mm = a.min_clearance;
   if (a.given("--min-coverage")) o.min_coverage = a.min_coverage;
+  if (a.given("--mesh-spacing")) o.mesh.spacing_mm = a.mesh_spacing;
+  if (a.given("--part")) {
+    if (a.part == "all") o.part = 0;
+    else if (a.part == "largest") o.part = 1;
+    else {
+      const double n = parseList(a.part, 1, "--part (all, largest or a part number)")[0];
+      if (!(n >= 1) || n != std::floor(n)) usageError(fmt::format("--part must be all, largest or a part number >= 1, got {}", a.part));
+      o.part = static_cast<std::size_t>(n);
+    }
+  }
   if (a.given("--voxel")) o.preprocess.voxel_mm = a.voxel;
   if (a.given("--sor")) o.preprocess.sor = a.sor;
   if (a.given("--knot-spacing")) o.spline.knot_spacing_mm = a.knots;
@@ -806,10 +834,10 @@ void runPlan(const PlanArgs& a) {
   if (program) eo = exportOptions(a.program, a.program_out), po.motion = eo->motion();  // the plan checks the program's moves
   auto t0 = Clock::now();
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
-  const double t_read = msSince(t0);
-  sp::PlanResult r = sp::plan(in.cloud, po);
-  r.path.stages.insert(r.path.stages.begin(),
-                       {"read", t_read, in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))});
+  std::vector<sp::StageReport> first{{"read", msSince(t0), in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))}};
+  const sp::PointCloud surface = surfaceOf(in, po.mesh, &first);
+  sp::PlanResult r = sp::plan(surface, po);
+  r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
   t0 = Clock::now();
   const std::string doc = sp::toolPathToJson(r, o, {a.input, in.cloud.size(), units});
   sp::writeFileAtomic(output, doc);
@@ -886,13 +914,14 @@ void runSimulate(const SimulateArgs& a) {
   const bool any_pre = !a.no_preprocess && pre.enabled();
   sp::PointCloud cloud;
   std::vector<std::string> warnings;
+  sp::PointCloud surface = surfaceOf(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
   if (any_pre) {
-    sp::PreprocessResult pr = sp::preprocess(in.cloud, pre);
+    sp::PreprocessResult pr = sp::preprocess(surface, pre);
     stages.insert(stages.end(), pr.stages.begin(), pr.stages.end());
     warnings = std::move(pr.warnings);
     cloud = std::move(pr.cloud);
   } else {
-    cloud = in.cloud;
+    cloud = std::move(surface);
   }
   const sp::CoatingResult r = sp::simulateCoating(cloud, path, o.spray, c);
   stages.insert(stages.end(), r.stages.begin(), r.stages.end());
@@ -994,6 +1023,12 @@ int main(int argc, char** argv) {
   c_plan->add_option("--thickness", pl.thickness_out, "with --simulate: write the cloud with a thickness property (PLY, PCD)");
   c_plan->add_option("--png", pl.png, "with --simulate: write a top-view heat map of the film (PNG)");
   c_plan->add_option("--min-clearance", pl.min_clearance, "least distance from the gun to the part and belt on every move, mm (default: half the standoff)");
+  c_plan->add_option("--mesh-spacing", pl.mesh_spacing,
+                     "a mesh input (faces) is planned as samples of its faces this far apart, mm (default 2; coarser "
+                     "beyond 2 M samples; 0: its vertices)");
+  c_plan->add_option("--part", pl.part,
+                     "which objects of the cloud to plan: all (default: each its own passes, one tool path), largest, "
+                     "or N (the N-th largest); the others stay obstacles");
   c_plan->add_option("--min-coverage", pl.min_coverage,
                      "least share of the part within reach of a spraying pass, else refuse (default 0.9; 0: no check)");
   c_plan->add_option("--margin", pl.margin,

@@ -240,6 +240,7 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
       }
       Pass q;
       q.kind = pass.kind;
+      q.part = pass.part;
       q.closed = pass.closed && here.cut == 0;
       if (here.cut) piece.back().spray = false;  // a cut piece ends with the gun off
       q.waypoints = std::move(piece);

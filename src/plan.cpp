@@ -24,6 +24,7 @@ void OutlierOptions::validate() const {
 
 void PlanOptions::validate() const {
   preprocess.validate();
+  mesh.validate();
   outliers.validate();
   frame.validate();
   slice.validate();
@@ -101,11 +102,11 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
 
 // The share of (a stride sample of at most 20000 of) the part's points within `reach` of the surface
 // point of a waypoint that starts or ends a spraying segment. O(samples log waypoints).
-double coverageOf(const PointCloud& cloud, const ToolPath& path, double reach) {
+double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passes, double reach) {
   std::vector<Eigen::Vector3f> sprayed;
-  for (const auto& p : path.passes)
-    for (std::size_t i = 0; i < p.waypoints.size(); ++i)
-      if (p.waypoints[i].spray || (i > 0 && p.waypoints[i - 1].spray)) sprayed.push_back(p.waypoints[i].surface_point.cast<float>());
+  for (const Pass* p : passes)
+    for (std::size_t i = 0; i < p->waypoints.size(); ++i)
+      if (p->waypoints[i].spray || (i > 0 && p->waypoints[i - 1].spray)) sprayed.push_back(p->waypoints[i].surface_point.cast<float>());
   if (sprayed.empty() || cloud.empty()) return 0;
   const KdTree tree(sprayed);
   const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
@@ -119,8 +120,180 @@ double coverageOf(const PointCloud& cloud, const ToolPath& path, double reach) {
   return static_cast<double>(in) / static_cast<double>(all);
 }
 
+// What one part's planning made.
+struct PartPlan {
+  std::vector<Pass> passes;
+  PartSummary summary;
+  std::size_t slice_points = 0, boundary_points = 0;
+  std::vector<EdgeContour> contours;
+};
+
+// Pose → slices → ordering → curves → normals → gun poses → edge passes → gun speed, for one part
+// (its own cloud and index). Stage rows and warnings go to `log`.
+PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, const PlanOptions& o,
+                  const std::optional<SpacingResult>& search, ToolPath& log) {
+  auto& stages = log.stages;
+  PartPlan out;
+  auto t0 = Clock::now();
+  const FrameResult fr = alignCloud(cloud, o.frame);
+  out.summary.frame = fr.frame;
+  out.summary.points = cloud.size();
+  out.summary.centroid = fr.frame.centroid;
+  stages.push_back({"pose adjustment", msSince(t0), cloud.size(), cloud.size(),
+                    fmt::format("extent {:.1f} × {:.1f} × {:.1f} mm{}", fr.aligned_box.extent().x(),
+                                fr.aligned_box.extent().y(), fr.aligned_box.extent().z(),
+                                fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
+  if (fr.frame.in_plane_ambiguous)
+    log.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
+
+  std::vector<Pass> surface_passes;
+  if (o.edges.mode != EdgeMode::only) {
+    SliceOptions slice = o.slice;
+    if (search) slice.interval_mm = search->interval_mm, slice.admissible_intervals_mm = search->windows;
+    t0 = Clock::now();
+    const SliceResult sr = sliceCloud(fr.aligned, spacing, slice);
+    out.summary.interval_used_mm = sr.interval_used_mm;
+    stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
+                      fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes,
+                                  sr.interval_used_mm, slice.interval_mm, sr.band_half_mm)});
+
+    t0 = Clock::now();
+    const OrderResult ord = orderSlices(sr, spacing, slice);
+    out.slice_points = ord.points;
+    std::size_t segments = 0;
+    for (const auto& s : ord.slices) segments += s.segments.size();
+    stages.push_back({"sorting of data", msSince(t0), sr.pairs, ord.points,
+                      fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
+    if (ord.empty_planes) log.warnings.push_back(fmt::format("{} slicing plane(s) met no surface", ord.empty_planes));
+    if (ord.dropped_segments)
+      log.warnings.push_back(fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments,
+                                         o.slice.min_segment_points));
+    if (ord.slices.empty() && o.edges.mode == EdgeMode::off)
+      throw Error(ErrorKind::bad_input,
+                  fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
+                              "cloud without faces or with too few points cannot be sliced",
+                              cloud.size(), spacing));
+    if (ord.slices.empty()) log.warnings.push_back("no slicing plane met the surface: no surface passes");
+
+    // Curve fitting per segment, in the base frame.
+    t0 = Clock::now();
+    std::vector<std::vector<ResampledCurve>> curves(ord.slices.size());
+    std::size_t resampled = 0;
+    for (std::size_t i = 0; i < ord.slices.size(); ++i)
+      for (const auto& seg : ord.slices[i].segments) {
+        std::vector<Eigen::Vector3d> base(seg.size());
+        for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
+        ResampledCurve c = fitAndResample(base, o.spline);
+        if (c.points.size() < 2) {
+          log.warnings.push_back(fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1));
+          continue;
+        }
+        resampled += c.points.size();
+        curves[i].push_back(std::move(c));
+      }
+    stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
+                      fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
+
+    // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
+    t0 = Clock::now();
+    std::vector<Eigen::Vector3d> queries;
+    queries.reserve(resampled);
+    for (const auto& pass : curves)
+      for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
+    const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, fr.frame.axes.col(2), spacing, o.normals);
+    stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(),
+                      fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * spacing)});
+
+    t0 = Clock::now();
+    PoseOptions pose = o.pose;
+    pose.margin_mm = o.effectiveMargin();
+    std::size_t at = 0;
+    for (const auto& pass : curves) {
+      std::vector<SurfaceCurve> segs;
+      for (const auto& c : pass) {
+        SurfaceCurve sc;
+        for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
+          sc.points.push_back(est[at].point);
+          sc.normals.push_back(est[at].normal);
+        }
+        segs.push_back(std::move(sc));
+      }
+      Pass p = gunPass(segs, PassKind::surface, pose);
+      if (!p.waypoints.empty()) surface_passes.push_back(std::move(p));
+    }
+    std::size_t waypoints = 0;
+    for (const auto& p : surface_passes) waypoints += p.waypoints.size();
+    stages.push_back({"spray gun surface path", msSince(t0), resampled, waypoints,
+                      fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
+                                  pose.normal_smoothing_mm, pose.margin_mm)});
+  }
+  std::vector<Pass> edge_passes;
+  if (o.edges.mode != EdgeMode::off) {
+    const Eigen::Vector3d start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
+                                                         : surface_passes.back().waypoints.back().position;
+    EdgeOptions eo = o.edges;
+    if (!eo.offset_mm) eo.offset_mm = o.spray.acrossRadius() / 2;
+    EdgeResult er = planEdges(cloud, tree, fr.frame, spacing, start, o.spline, o.normals, o.pose, eo);
+    stages.insert(stages.end(), er.stages.begin(), er.stages.end());
+    log.warnings.insert(log.warnings.end(), er.warnings.begin(), er.warnings.end());
+    out.boundary_points = er.boundary_points;
+    out.contours = std::move(er.contours);
+    edge_passes = std::move(er.passes);
+  }
+  auto append = [&](std::vector<Pass>& v) {
+    for (auto& p : v) out.passes.push_back(std::move(p));
+  };
+  if (o.edges.mode == EdgeMode::before) append(edge_passes), append(surface_passes);
+  else append(surface_passes), append(edge_passes);
+  if (out.passes.empty())
+    throw Error(ErrorKind::bad_input,
+                fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
+                            "spacing {:.3f} mm)", cloud.size(), spacing));
+
+  // Gun speed: as given, or for the target film on the raster actually planned.
+  double speed = o.gun_speed_mm_s;
+  if (o.target_thickness_um > 0) {
+    const double a = out.summary.interval_used_mm;
+    if (a > 0) {
+      speed = gunSpeedForThickness(o.spray, a, o.target_thickness_um);
+      stages.push_back({"gun speed", 0.0, 0, 0,
+                        fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", speed, o.target_thickness_um,
+                                    o.spray.deposition_rate_ml_min, a)});
+      if (speed < 10 || speed > 2000)
+        log.warnings.push_back(fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
+                                           "deposition rate or the target thickness", o.target_thickness_um, speed));
+    } else {
+      log.warnings.push_back(fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s",
+                                         o.gun_speed_mm_s));
+    }
+  }
+  out.summary.gun_speed_mm_s = speed;
+  for (auto& p : out.passes)
+    for (auto& w : p.waypoints) w.speed_mm_s = speed;
+  return out;
+}
+
+// Parts in execution order: the first given, then always the nearest start to the last end.
+std::vector<std::size_t> travelOrder(const std::vector<PartPlan>& parts) {
+  std::vector<std::size_t> order{0};
+  std::vector<bool> done(parts.size(), false);
+  done[0] = true;
+  while (order.size() < parts.size()) {
+    const Eigen::Vector3d end = parts[order.back()].passes.back().waypoints.back().position;
+    std::size_t best = 0;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+      if (done[k]) continue;
+      const double d = (parts[k].passes.front().waypoints.front().position - end).norm();
+      if (d < best_d) best_d = d, best = k;
+    }
+    done[best] = true;
+    order.push_back(best);
+  }
+  return order;
+}
+
 PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCache& cache) {
-  const SpacingResult* cached_search = cache.interval_search;
   o.validate();
   PlanResult r;
   r.input_points = input.size();
@@ -169,197 +342,146 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     stages.push_back({"isolated points", msSince(t0), keep.size(), left,
                       fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, radius)});
   }
-  // What the gun must clear: everything but the isolated points, debris included.
+  // What the gun must clear: everything but the isolated points, debris and unplanned parts included.
   const PointCloud& obstacle_cloud = *kept;
-  PointCloud part_only;
-  if (o.outliers.debris_share > 0) {
+
+  // Parts and debris: connected pieces (points within 2.5 spacings); pieces under debris_share of
+  // the largest are debris, the others parts, largest first (indices in cloud order).
+  std::vector<std::vector<std::uint32_t>> parts;
+  if (o.outliers.debris_share > 0 || o.outliers.separate_parts) {
     t0 = Clock::now();
-    const ClusterResult cl = euclideanClusters(kept->points, 2.5 * r.point_spacing_mm, 1);
+    ClusterResult cl = euclideanClusters(kept->points, 2.5 * r.point_spacing_mm, 1);
     const std::size_t least = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::ceil(o.outliers.debris_share * static_cast<double>(cl.clusters.front().size()))));
-    std::vector<bool> keep(kept->size(), false);
-    std::size_t pieces = 0, dropped = 0, dropped_points = 0;
-    for (const auto& c : cl.clusters) {
-      if (c.size() >= least) {
-        ++pieces;
-        for (auto i : c) keep[i] = true;
-      } else {
+    std::size_t dropped = 0, dropped_points = 0;
+    std::vector<std::uint32_t> together;
+    for (auto& c : cl.clusters) {
+      if (c.size() < least) {
         ++dropped, dropped_points += c.size();
+        continue;
       }
+      std::sort(c.begin(), c.end());
+      if (o.outliers.separate_parts) parts.push_back(std::move(c));
+      else together.insert(together.end(), c.begin(), c.end());
     }
-    if (dropped) {
-      part_only = select(*kept, indicesWhere(keep));
+    if (!o.outliers.separate_parts) {
+      std::sort(together.begin(), together.end());
+      parts.push_back(std::move(together));
+    }
+    r.pieces = o.outliers.separate_parts ? parts.size() : 1;
+    if (dropped)
       r.path.warnings.push_back(fmt::format("{} small piece(s) of {} point(s) in all (under {:.0f} % of the largest) left unplanned "
                                             "as debris; they stay obstacles for the clearance check", dropped, dropped_points,
                                             100 * o.outliers.debris_share));
-    }
-    stages.push_back({"debris", msSince(t0), kept->size(), kept->size() - dropped_points,
-                      fmt::format("{} piece(s) planned, {} dropped (< {} points)", pieces, dropped, least)});
+    stages.push_back({"parts and debris", msSince(t0), kept->size(), kept->size() - dropped_points,
+                      fmt::format("{} part(s), {} debris piece(s) dropped (< {} points)", r.pieces, dropped, least)});
+  } else {
+    r.pieces = 1;
   }
-  std::optional<KdTree> part_index;
-  if (!part_only.empty()) part_index.emplace(part_only.points);
-  const PointCloud& cloud = part_only.empty() ? *kept : part_only;
-  const KdTree& tree = part_index ? *part_index : *index;
+  std::vector<std::size_t> chosen;  // indices into parts, largest first
+  if (parts.empty()) {
+    chosen.push_back(0);  // the whole cloud
+  } else if (o.part == 0) {
+    for (std::size_t k = 0; k < parts.size(); ++k) chosen.push_back(k);
+  } else {
+    if (o.part > parts.size())
+      throw Error(ErrorKind::usage, fmt::format("part {} asked for, but the cloud has {} part(s)", o.part, parts.size()));
+    chosen.push_back(o.part - 1);
+  }
+  const bool whole = parts.empty() || (parts.size() == 1 && parts.front().size() == kept->size());
+  if (!whole && chosen.size() < parts.size())
+    r.path.warnings.push_back(fmt::format("part {} of {} planned (--part); the other {} stay obstacles for the clearance check",
+                                          o.part, parts.size(), parts.size() - 1));
+
+  // The planned cloud (the chosen parts) and each part's own cloud and index.
+  PointCloud planned_storage;
+  std::optional<KdTree> planned_index;
+  if (!whole) {
+    std::vector<std::uint32_t> all;
+    for (auto k : chosen) all.insert(all.end(), parts[k].begin(), parts[k].end());
+    std::sort(all.begin(), all.end());
+    planned_storage = select(*kept, all);
+    planned_index.emplace(planned_storage.points);
+  }
+  const PointCloud& cloud = whole ? *kept : planned_storage;
+  const KdTree& tree = whole ? *index : *planned_index;
   r.planned_points = cloud.size();
 
-  t0 = Clock::now();
-  const FrameResult fr = alignCloud(cloud, o.frame);
-  r.frame = fr.frame;
-  stages.push_back({"pose adjustment", msSince(t0), cloud.size(), cloud.size(),
-                    fmt::format("extent {:.1f} × {:.1f} × {:.1f} mm{}", fr.aligned_box.extent().x(),
-                                fr.aligned_box.extent().y(), fr.aligned_box.extent().z(),
-                                fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
-  if (fr.frame.in_plane_ambiguous)
-    r.path.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
-
-  std::vector<Pass> surface_passes;
-  if (o.edges.mode != EdgeMode::only) {
-    SliceOptions slice = o.slice;
-    if (o.auto_interval) {
-      t0 = Clock::now();
-      r.spacing = cached_search ? *cached_search : optimiseInterval(o.spray, o.spacing);
-      slice.interval_mm = r.spacing->interval_mm;
-      slice.admissible_intervals_mm = r.spacing->windows;
-      stages.push_back({"spray parameter optimisation", msSince(t0), r.spacing->curve.size(), r.spacing->windows.size(),
-                        fmt::format("interval <= {:.3f} mm (raster CV {:.2f} % <= {:.1f} %), {} admissible range(s){}",
-                                    r.spacing->interval_mm, 100 * r.spacing->cv, 100 * o.spacing.tolerance,
-                                    r.spacing->windows.size(), cached_search ? ", searched once for the line" : "")});
-    }
+  if (o.auto_interval && o.edges.mode != EdgeMode::only) {
     t0 = Clock::now();
-    const SliceResult sr = sliceCloud(fr.aligned, r.point_spacing_mm, slice);
-    r.interval_used_mm = sr.interval_used_mm;
-    stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
-                      fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes,
-                                  sr.interval_used_mm, slice.interval_mm, sr.band_half_mm)});
-
-    t0 = Clock::now();
-    const OrderResult ord = orderSlices(sr, r.point_spacing_mm, slice);
-    r.slice_points = ord.points;
-    std::size_t segments = 0;
-    for (const auto& s : ord.slices) segments += s.segments.size();
-    stages.push_back({"sorting of data", msSince(t0), sr.pairs, ord.points,
-                      fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
-    if (ord.empty_planes)
-      r.path.warnings.push_back(fmt::format("{} slicing plane(s) met no surface", ord.empty_planes));
-    if (ord.dropped_segments)
-      r.path.warnings.push_back(fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments,
-                                            o.slice.min_segment_points));
-    if (ord.slices.empty() && o.edges.mode == EdgeMode::off)
-      throw Error(ErrorKind::bad_input,
-                  fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
-                              "cloud without faces or with too few points cannot be sliced",
-                              cloud.size(), r.point_spacing_mm));
-    if (ord.slices.empty()) r.path.warnings.push_back("no slicing plane met the surface: no surface passes");
-
-    // Curve fitting per segment, in the base frame.
-    t0 = Clock::now();
-    std::vector<std::vector<ResampledCurve>> curves(ord.slices.size());
-    std::size_t resampled = 0;
-    for (std::size_t i = 0; i < ord.slices.size(); ++i)
-      for (const auto& seg : ord.slices[i].segments) {
-        std::vector<Eigen::Vector3d> base(seg.size());
-        for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
-        ResampledCurve c = fitAndResample(base, o.spline);
-        if (c.points.size() < 2) {
-          r.path.warnings.push_back(fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1));
-          continue;
-        }
-        resampled += c.points.size();
-        curves[i].push_back(std::move(c));
-      }
-    stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
-                      fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
-
-    // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
-    t0 = Clock::now();
-    std::vector<Eigen::Vector3d> queries;
-    queries.reserve(resampled);
-    for (const auto& pass : curves)
-      for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
-    const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, fr.frame.axes.col(2), r.point_spacing_mm, o.normals);
-    stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(), fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * r.point_spacing_mm)});
-
-    t0 = Clock::now();
-    PoseOptions pose = o.pose;
-    pose.margin_mm = o.effectiveMargin();
-    std::size_t at = 0;
-    for (const auto& pass : curves) {
-      std::vector<SurfaceCurve> segs;
-      for (const auto& c : pass) {
-        SurfaceCurve sc;
-        for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
-          sc.points.push_back(est[at].point);
-          sc.normals.push_back(est[at].normal);
-        }
-        segs.push_back(std::move(sc));
-      }
-      Pass p = gunPass(segs, PassKind::surface, pose);
-      if (!p.waypoints.empty()) r.path.passes.push_back(std::move(p));
-    }
-    stages.push_back({"spray gun surface path", msSince(t0), resampled, r.path.waypointCount(),
-                      fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
-                                  pose.normal_smoothing_mm, pose.margin_mm)});
-    surface_passes = std::move(r.path.passes);
-    r.path.passes.clear();
+    r.spacing = cache.interval_search ? *cache.interval_search : optimiseInterval(o.spray, o.spacing);
+    stages.push_back({"spray parameter optimisation", msSince(t0), r.spacing->curve.size(), r.spacing->windows.size(),
+                      fmt::format("interval <= {:.3f} mm (raster CV {:.2f} % <= {:.1f} %), {} admissible range(s){}",
+                                  r.spacing->interval_mm, 100 * r.spacing->cv, 100 * o.spacing.tolerance,
+                                  r.spacing->windows.size(), cache.interval_search ? ", searched once for the line" : "")});
   }
-  std::vector<Pass> edge_passes;
-  if (o.edges.mode != EdgeMode::off) {
-    const Eigen::Vector3d start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
-                                                         : surface_passes.back().waypoints.back().position;
-    EdgeOptions eo = o.edges;
-    if (!eo.offset_mm) eo.offset_mm = o.spray.acrossRadius() / 2;
-    EdgeResult er = planEdges(cloud, tree, fr.frame, r.point_spacing_mm, start, o.spline, o.normals, o.pose, eo);
-    stages.insert(stages.end(), er.stages.begin(), er.stages.end());
-    r.path.warnings.insert(r.path.warnings.end(), er.warnings.begin(), er.warnings.end());
-    r.boundary_points = er.boundary_points;
-    r.contours = std::move(er.contours);
-    edge_passes = std::move(er.passes);
+
+  std::vector<PartPlan> planned;
+  std::vector<PointCloud> part_clouds;  // only with several chosen parts
+  part_clouds.reserve(chosen.size());
+  for (std::size_t c = 0; c < chosen.size(); ++c) {
+    const bool alone = chosen.size() == 1;
+    if (!alone) part_clouds.push_back(select(*kept, parts[chosen[c]]));
+    std::optional<KdTree> part_tree;
+    if (!alone) part_tree.emplace(part_clouds.back().points);
+    const PointCloud& pc = alone ? cloud : part_clouds.back();
+    ToolPath log;
+    const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;
+    try {
+      planned.push_back(planPart(pc, alone ? tree : *part_tree, r.point_spacing_mm, o, r.spacing, log));
+    } catch (const Error& e) {
+      if (alone && parts.size() <= 1) throw;
+      const Eigen::Vector3f mid = (boundingBox(pc.points).min + boundingBox(pc.points).max) / 2;
+      throw Error(e.kind(), fmt::format("part {} of {} ({} points, centred at {:.0f}, {:.0f}, {:.0f} mm): {}; --part N plans "
+                                        "one part only", number, parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what()));
+    }
+    planned.back().summary.number = number;
+    for (auto& p : planned.back().passes) p.part = number;
+    const std::string label = chosen.size() > 1 ? fmt::format("part {}: ", number) : "";
+    for (auto& s : log.stages) s.note = label + s.note;
+    stages.insert(stages.end(), log.stages.begin(), log.stages.end());
+    for (auto& w : log.warnings) r.path.warnings.push_back(label + w);
   }
-  auto append = [&](std::vector<Pass>& v) {
-    for (auto& p : v) r.path.passes.push_back(std::move(p));
-  };
-  if (o.edges.mode == EdgeMode::before) append(edge_passes), append(surface_passes);
-  else append(surface_passes), append(edge_passes);
+  for (const std::size_t k : travelOrder(planned)) {
+    PartPlan& p = planned[k];
+    p.summary.passes = p.passes.size();
+    for (auto& pass : p.passes) r.path.passes.push_back(std::move(pass));
+    r.slice_points += p.slice_points, r.boundary_points += p.boundary_points;
+    r.contours.insert(r.contours.end(), p.contours.begin(), p.contours.end());
+    r.parts.push_back(p.summary);
+  }
+  r.frame = planned.front().summary.frame;
+  r.interval_used_mm = planned.front().summary.interval_used_mm;
+  r.gun_speed_mm_s = planned.front().summary.gun_speed_mm_s;
   makeQuaternionsContinuous(r.path);
-  if (r.path.passes.empty())
-    throw Error(ErrorKind::bad_input,
-                fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
-                            "spacing {:.3f} mm)", cloud.size(), r.point_spacing_mm));
-
-  // Gun speed: as given, or for the target film on the raster actually planned.
-  r.gun_speed_mm_s = o.gun_speed_mm_s;
-  if (o.target_thickness_um > 0) {
-    if (r.interval_used_mm > 0) {
-      r.gun_speed_mm_s = gunSpeedForThickness(o.spray, r.interval_used_mm, o.target_thickness_um);
-      stages.push_back({"gun speed", 0.0, 0, 0,
-                        fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", r.gun_speed_mm_s,
-                                    o.target_thickness_um, o.spray.deposition_rate_ml_min, r.interval_used_mm)});
-      if (r.gun_speed_mm_s < 10 || r.gun_speed_mm_s > 2000)
-        r.path.warnings.push_back(fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
-                                              "deposition rate or the target thickness", o.target_thickness_um,
-                                              r.gun_speed_mm_s));
-    } else {
-      r.path.warnings.push_back(fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s",
-                                            o.gun_speed_mm_s));
-    }
-  }
-  for (auto& p : r.path.passes)
-    for (auto& w : p.waypoints) w.speed_mm_s = r.gun_speed_mm_s;
 
   secure(r, obstacle_cloud, pre.background_plane, o);
 
-  // A path that leaves most of the part unpainted is no path: say so instead of writing it.
+  // A path that leaves most of a part unpainted is no path: say so instead of writing it.
   t0 = Clock::now();
   const double reach = 0.7 * o.spray.acrossRadius();
-  r.coverage = coverageOf(cloud, r.path, reach);
+  r.coverage = 1;
+  const PartSummary* worst = nullptr;
+  for (std::size_t c = 0; c < r.parts.size(); ++c) {
+    PartSummary& s = r.parts[c];
+    std::vector<const Pass*> own_passes;
+    for (const auto& p : r.path.passes)
+      if (p.part == s.number) own_passes.push_back(&p);
+    const auto at = std::find(chosen.begin(), chosen.end(), s.number - 1) - chosen.begin();
+    const PointCloud& pc = chosen.size() == 1 ? cloud : part_clouds[static_cast<std::size_t>(at)];
+    s.coverage = coverageOf(pc, own_passes, reach);
+    if (s.coverage < r.coverage || !worst) r.coverage = std::min(r.coverage, s.coverage), worst = &s;
+  }
   stages.push_back({"coverage", msSince(t0), cloud.size(), r.path.waypointCount(),
-                    fmt::format("{:.1f} % of the part within {:.1f} mm of a spraying pass", 100 * r.coverage, reach)});
+                    fmt::format("{:.1f} % of the {} within {:.1f} mm of a spraying pass", 100 * r.coverage,
+                                r.parts.size() > 1 ? fmt::format("least covered part ({})", worst->number) : "part", reach)});
   if (o.min_coverage > 0 && o.edges.mode != EdgeMode::only && r.path.safe.value_or(true) && r.coverage < o.min_coverage)
     throw Error(ErrorKind::bad_input,
-                fmt::format("the path reaches only {:.1f} % of the part ({} passes; {:.1f} % wanted, within {:.1f} mm of a spraying "
+                fmt::format("the path reaches only {:.1f} % of {} ({} passes; {:.1f} % wanted, within {:.1f} mm of a spraying "
                             "pass): the scan may be too sparse to slice (point spacing {:.1f} mm), or in other units "
                             "(--input-units); --min-coverage 0 writes the path anyway", 100 * r.coverage,
-                            r.path.passes.size(), 100 * o.min_coverage, reach, r.point_spacing_mm));
+                            r.parts.size() > 1 ? fmt::format("part {} of {}", worst->number, r.pieces) : std::string("the part"),
+                            worst->passes, 100 * o.min_coverage, reach, r.point_spacing_mm));
 
   if (o.simulate) {
     CoatingOptions c = o.coating;
@@ -377,8 +499,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                             "min {:.1f} µm): the path does not coat this part evenly", 100 * in.cv,
                                             100 * o.film_cv_tolerance, in.mean_um, in.min_um));
   }
-  own.reset(), part_index.reset();  // nothing refers to the clouds any more
-  if (!part_only.empty()) r.planned_cloud = std::move(part_only);
+  own.reset(), planned_index.reset();  // nothing refers to the clouds any more
+  if (!whole) r.planned_cloud = std::move(planned_storage);
   else if (!cleaned.empty()) r.planned_cloud = std::move(cleaned);
   else if (any_pre) r.planned_cloud = std::move(pre.cloud);
   else if (o.simulate) r.planned_cloud = input;

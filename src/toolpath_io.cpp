@@ -44,6 +44,9 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["outlier_min_neighbors"] = o.outliers.min_neighbors;
   j["debris_share"] = o.outliers.debris_share;
   j["min_coverage"] = o.min_coverage;
+  j["part"] = o.part == 0 ? json("all") : json(o.part);
+  j["separate_parts"] = o.outliers.separate_parts;
+  j["mesh_spacing_mm"] = o.mesh.spacing_mm;
   j["max_backoff_mm"] = o.clearance.max_backoff_mm;
   switch (o.frame.direction) {
     case PassDirection::paper: j["pass_direction"] = "paper"; break;
@@ -127,6 +130,13 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
     else if (key == "outlier_min_neighbors") o.outliers.min_neighbors = integer();
     else if (key == "debris_share") o.outliers.debris_share = num();
     else if (key == "min_coverage") o.min_coverage = num();
+    else if (key == "part") {
+      if (v == "all") o.part = 0;
+      else if (v == "largest") o.part = 1;
+      else if (v.is_number_integer() && v.get<long long>() >= 1) o.part = v.get<std::size_t>();
+      else throw Error(ErrorKind::usage, "configuration: 'part' must be \"all\", \"largest\" or a part number >= 1");
+    } else if (key == "separate_parts") o.outliers.separate_parts = boolean();
+    else if (key == "mesh_spacing_mm") o.mesh.spacing_mm = num();
     else if (key == "max_backoff_mm") o.clearance.max_backoff_mm = num();
     else if (key == "standoff_mm") o.pose.standoff_mm = num();
     else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();
@@ -265,6 +275,19 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                      {"slicing_axis", vec(plan.frame.axes.col(0))},
                      {"pass_axis", vec(plan.frame.axes.col(1))},
                      {"normal_axis", vec(plan.frame.axes.col(2))}};
+  json parts = json::array();  // in execution order; "part" on each pass refers to "number"
+  for (const PartSummary& s : plan.parts)
+    parts.push_back({{"number", s.number},
+                     {"points", s.points},
+                     {"centroid", vec(s.centroid)},
+                     {"slicing_axis", vec(s.frame.axes.col(0))},
+                     {"normal_axis", vec(s.frame.axes.col(2))},
+                     {"interval_used_mm", s.interval_used_mm > 0 ? json(s.interval_used_mm) : json(nullptr)},
+                     {"gun_speed_mm_s", s.gun_speed_mm_s},
+                     {"passes", s.passes},
+                     {"coverage", s.coverage}});
+  j["parts"] = std::move(parts);
+  j["parts_found"] = plan.pieces;
   json passes = json::array();
   for (const Pass& p : plan.path.passes) {
     json wps = json::array();
@@ -277,7 +300,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                      {"on_part", w.on_part}});
       if (w.speed_mm_s > 0) wps.back()["speed_mm_s"] = w.speed_mm_s;
     }
-    passes.push_back({{"kind", passKindName(p.kind)}, {"closed", p.closed}, {"waypoints", std::move(wps)}});
+    passes.push_back({{"kind", passKindName(p.kind)}, {"closed", p.closed}, {"part", p.part}, {"waypoints", std::move(wps)}});
   }
   j["passes"] = std::move(passes);
   json stages = json::array();
@@ -367,6 +390,8 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       Pass pass;
       pass.kind = p.value("kind", "surface") == "edge" ? PassKind::edge : PassKind::surface;
       pass.closed = p.value("closed", false);
+      pass.part = p.value("part", std::size_t{1});
+      if (pass.part < 1) bad("a pass's \"part\" must be >= 1");
       for (const auto& w : p.at("waypoints")) {
         Waypoint wp;
         wp.position = v3(w.at("position"));

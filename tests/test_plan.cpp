@@ -359,16 +359,20 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
 
 TEST(Plan, APathThatReachesLittleOfThePartIsRefused) {
   // noether's wavy test sheet read as metres: 10.5 m across, 757 vertices about 200 mm apart. Two
-  // fragments of passes survive the slicing; they cannot paint a 10 m sheet.
+  // fragments of passes survive the slicing; they cannot paint a 10 m sheet. (Its vertices alone,
+  // as one part: they are too far apart to link into one piece. Sampled on its faces, as the
+  // command line does, it is a sheet and gets a path: Cli.PlanRunsOnTheRealScansInMetres.)
   const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / "noether_wavy_mesh_with_hole.ply", {sp::Units::m});
+  sp::PlanOptions one;
+  one.outliers.separate_parts = false;
   try {
-    (void)sp::plan(in.cloud);
+    (void)sp::plan(in.cloud, one);
     ADD_FAILURE() << "a plan reaching a few % of the part was returned";
   } catch (const sp::Error& e) {
     EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
     EXPECT_NE(std::string(e.what()).find("reaches only"), std::string::npos) << e.what();
   }
-  sp::PlanOptions o;
+  sp::PlanOptions o = one;
   o.min_coverage = 0;  // asked for anyway: returned, with the figure
   const auto r = sp::plan(in.cloud, o);
   EXPECT_LT(r.coverage, 0.5);

@@ -32,6 +32,7 @@ enum class PassKind { surface, edge };
 struct Pass {
   PassKind kind = PassKind::surface;
   bool closed = false;
+  std::size_t part = 1;  ///< which part of the cloud it paints: 1 the largest (PlanResult::parts), >= 1
   std::vector<Waypoint> waypoints;
 };
 

@@ -12,6 +12,7 @@
 
 #include "spraypath/edges.hpp"
 #include "spraypath/frame.hpp"
+#include "spraypath/mesh_sampling.hpp"
 #include "spraypath/normals.hpp"
 #include "spraypath/path.hpp"
 #include "spraypath/preprocess.hpp"
@@ -29,6 +30,9 @@ struct OutlierOptions {
   /// this share of the largest piece are not planned (they stay obstacles for the clearance
   /// stage), [0, 1) (0: off).
   double debris_share = 0.02;
+  /// Pieces at least debris_share of the largest are parts: each gets its own pose, passes and
+  /// edge passes (false: the cloud is one part, its pieces planned together as before).
+  bool separate_parts = true;
   void validate() const;       ///< throws Error(usage)
 };
 
@@ -41,7 +45,14 @@ struct PlanOptions {
     p.sor = false;
     return p;
   }();
-  OutlierOptions outliers; ///< isolated points dropped (on by default: real scans have them)
+  /// How a mesh input is turned into the cloud planned (its faces sampled every 2 mm); applied by
+  /// the caller that read the mesh (the command line, export's re-check), plan() takes a cloud.
+  MeshSamplingOptions mesh;
+  OutlierOptions outliers; ///< isolated points dropped (on by default: real scans have them), debris, parts
+  /// Which part to plan: 0 every part of the cloud, each on its own, one tool path (passes carry
+  /// their part, parts ordered for short travel); N >= 1 only the N-th largest (1: the largest).
+  /// The others stay obstacles for the clearance check.
+  std::size_t part = 0;
   FrameOptions frame;      ///< pass direction (paper by default)
   SliceOptions slice;      ///< path interval 133.125 mm
   SplineOptions spline;    ///< knots every 25 mm, resampled every 5 mm
@@ -78,19 +89,33 @@ struct PlanOptions {
   }
 };
 
+/// One planned part of the cloud (PlanResult::parts; Pass::part numbers them).
+struct PartSummary {
+  std::size_t number = 1;                  ///< 1: the largest piece of the cloud
+  std::size_t points = 0;                  ///< its points
+  Eigen::Vector3d centroid{Eigen::Vector3d::Zero()};  ///< mm, base frame
+  PartFrame frame;                         ///< its own pose
+  double interval_used_mm = 0;             ///< its a′ (0: no surface passes)
+  double gun_speed_mm_s = 0;               ///< its gun speed
+  std::size_t passes = 0;                  ///< its passes in the tool path
+  double coverage = 0;                     ///< share of it within reach of its spraying passes
+};
+
 /// A plan and what the stages saw.
 struct PlanResult {
   ToolPath path;
-  PartFrame frame;
+  PartFrame frame;                      ///< the pose of the first planned part (the largest unless options.part chose another)
+  std::vector<PartSummary> parts;       ///< the planned parts, in execution order
+  std::size_t pieces = 0;               ///< parts found in the cloud (planned or not), debris not counted
   std::size_t input_points = 0;         ///< points given to the planner
   std::size_t planned_points = 0;       ///< points after preprocessing
   double point_spacing_mm = 0;          ///< median nearest-neighbour distance
-  double interval_used_mm = 0;          ///< a′
-  double gun_speed_mm_s = 0;            ///< gun speed written on every waypoint, mm/s
+  double interval_used_mm = 0;          ///< a′ of the first part
+  double gun_speed_mm_s = 0;            ///< gun speed of the first part, mm/s (each waypoint carries its part's)
   std::optional<SpacingResult> spacing; ///< the interval search, when auto_interval
   std::optional<CoatingResult> coating; ///< the simulated film, when simulate
   ClearanceResult clearance;            ///< the clearance stage: path.safe is its verdict
-  double coverage = 0;                  ///< share of the part within reach of a spraying pass (see PlanOptions::min_coverage)
+  double coverage = 0;                  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).
   PointCloud planned_cloud;
