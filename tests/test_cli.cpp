@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "test_files.hpp"
@@ -188,6 +189,9 @@ TEST(Cli, PlanConfigRoundTripAndOverrides) {
   expectFailure("plan x.ply --config " + (d / "bad.json").string(), 2, "unknown option 'standof_mm'");
   expectFailure("plan x.ply --standoff -3", 2, "standoff");
   expectFailure("plan --pass-direction sideways x.ply", 2, "pass-direction");
+  expectFailure("plan --part 0 x.ply", 2, "--part");
+  expectFailure("plan --part biggest x.ply", 2, "--part");
+  expectFailure("plan --mesh-spacing -1 x.ply", 2, "mesh sampling");
   expectFailure("plan /no/such/scan.ply", 3, "/no/such/scan.ply");
 }
 
@@ -211,6 +215,14 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
       EXPECT_GE(j["safety"]["closest"]["clearance_mm"].get<double>(), j["safety"]["required_clearance_mm"].get<double>());
       EXPECT_GE(j["parameters"]["coverage"].get<double>(), 0.9);
       EXPECT_TRUE(fs::exists(program));
+      // Every pass names its part, one of those the JSON lists.
+      std::set<std::size_t> parts;
+      for (const auto& p : j["parts"]) parts.insert(p["number"].get<std::size_t>());
+      EXPECT_FALSE(parts.empty());
+      for (const auto& p : j["passes"]) EXPECT_TRUE(parts.contains(p["part"].get<std::size_t>()));
+      if (file == "roscon_ring_with_holes_scan.ply") {
+        EXPECT_EQ(parts.size(), 5u);  // the ring and its four washers
+      }
       // A scan that names its sensor (a PCD VIEWPOINT outside the scene: rosi's 0 0 0 is PCL's
       // default, inside the table) is sprayed from the side the sensor saw.
       const auto in = sp::readFile(entry.path(), {sp::Units::m});

@@ -11,6 +11,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/export.hpp"
+#include "spraypath/mesh_sampling.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
 #include "part_truth.hpp"
@@ -355,6 +356,105 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
     for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pb[i], tolerance) << "pass " << i;
     EXPECT_TRUE(b.path.safe.value_or(false));
   }
+}
+
+TEST(Plan, SparseMeshesSampledOnTheirFacesPlanLikeADenseScan) {
+  // A reconstruction of a part's top as a sparse mesh (triangles of ~9 mm, a few thousand
+  // vertices), placed where the dense scan saw it: sampled on its faces it gets the dense scan's
+  // passes, surface points and normals (issue 12: p95 0.3 mm, 3°, passes within 2 mm).
+  for (const std::string name : {"door", "curved", "dome"}) {
+    SCOPED_TRACE(name);
+    const Scene dense = planPart(name, 0);
+    const sp::Mesh closed = sp::tessellate(dense.part, 9.0);
+    std::vector<Eigen::Vector3f> vertices;
+    for (const auto& v : closed.vertices) vertices.push_back((dense.scan.part_to_base * v.cast<double>()).cast<float>());
+    std::vector<std::array<std::uint32_t, 3>> top;  // the faces the sensor sees
+    for (const auto& f : closed.faces) {
+      const Eigen::Vector3f n = (closed.vertices[f[1]] - closed.vertices[f[0]]).cross(closed.vertices[f[2]] - closed.vertices[f[0]]);
+      if (n.z() > 0.05f * n.norm()) top.push_back(f);
+    }
+    ASSERT_LT(vertices.size(), 10000u);
+    const sp::MeshSampling sampled = sp::sampleMesh(vertices, top);
+    const Scene sparse{dense.part, dense.scan, sp::plan(sampled.cloud)};
+    std::vector<double> dist, nerr;
+    for (const auto& pass : sparse.plan.path.passes) {
+      if (pass.kind != sp::PassKind::surface) continue;
+      for (const auto& w : pass.waypoints) {
+        if (!w.on_part) continue;
+        dist.push_back(surfaceDistance(sparse, w.surface_point));
+        if (part_truth::rimDistance(dense.scan, w.surface_point) < 20) continue;  // away from the rims
+        if (const auto n = trueNormal(sparse, w.surface_point)) nerr.push_back(angleDeg(*n, w.normal));
+      }
+    }
+    ASSERT_GT(dist.size(), 100u);
+    ASSERT_GT(nerr.size(), 100u);
+    RecordProperty(name + "_p95_surface_mm", std::to_string(part_truth::percentile(dist, 0.95)));
+    RecordProperty(name + "_p95_normal_deg", std::to_string(part_truth::percentile(nerr, 0.95)));
+    EXPECT_LE(part_truth::percentile(dist, 0.95), 0.3);
+    EXPECT_LE(part_truth::percentile(nerr, 0.95), 3.0);
+    const Eigen::Vector3d axis = dense.plan.frame.axes.col(0);
+    const auto pd = planePositions(dense.plan, axis), ps = planePositions(sparse.plan, axis);
+    ASSERT_EQ(pd.size(), ps.size());
+    for (std::size_t i = 0; i < pd.size(); ++i) EXPECT_NEAR(pd[i], ps[i], 2.0) << "pass " << i;
+    EXPECT_TRUE(sparse.plan.path.safe.value_or(false));
+  }
+}
+
+TEST(Plan, EachObjectOfACloudGetsItsOwnSafePasses) {
+  // A door and a dome side by side in one scan: one set of passes per object, each on its own
+  // object and the same as that object planned alone; --part picks one.
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.offset = Eigen::Vector2d(0, 300);
+  const sp::SynthScan door = sp::synthesize(sp::makePart("door"), so);
+  so.offset = Eigen::Vector2d(700, 300);
+  so.yaw_deg = 20;
+  const sp::SynthScan dome = sp::synthesize(sp::makePart("dome"), so);
+  sp::PointCloud both = door.cloud;
+  both.points.insert(both.points.end(), dome.cloud.points.begin(), dome.cloud.points.end());
+  both.labels.insert(both.labels.end(), dome.cloud.labels.begin(), dome.cloud.labels.end());
+  const sp::PlanResult r = sp::plan(both);
+  ASSERT_EQ(r.parts.size(), 2u);
+  EXPECT_EQ(r.pieces, 2u);
+  EXPECT_TRUE(r.path.safe.value_or(false));
+  EXPECT_GE(r.coverage, 0.9);
+  const sp::PlanResult alone[2] = {sp::plan(door.cloud), sp::plan(dome.cloud)};
+  const sp::SynthScan* scans[2] = {&door, &dome};
+  for (std::size_t number : {1u, 2u}) {  // 1: the door (the larger), 2: the dome
+    SCOPED_TRACE(number);
+    sp::Aabb box = sp::boundingBox(scans[number - 1]->cloud.points);  // its own object, grown by 5 mm
+    box.min.array() -= 5, box.max.array() += 5;
+    std::size_t passes = 0;
+    for (const auto& p : r.path.passes) {
+      if (p.part != number) continue;
+      ++passes;
+      for (const auto& w : p.waypoints) {
+        if (w.on_part && p.kind == sp::PassKind::surface) {
+          ASSERT_TRUE(box.contains(w.surface_point.cast<float>()));
+        }
+      }
+    }
+    EXPECT_EQ(passes, alone[number - 1].path.passes.size());
+    const Eigen::Vector3d axis = alone[number - 1].frame.axes.col(0);
+    sp::PlanResult mine;
+    for (const auto& p : r.path.passes)
+      if (p.part == number) mine.path.passes.push_back(p);
+    const auto pa = planePositions(alone[number - 1], axis), pm = planePositions(mine, axis);
+    ASSERT_EQ(pa.size(), pm.size());
+    ASSERT_FALSE(pa.empty());
+    // Within 1 mm: the point spacing (and so the neighbourhoods) is measured on the whole cloud.
+    for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pm[i], 1.0) << "pass " << i;
+  }
+  // Only the largest: the dome stays an obstacle.
+  sp::PlanOptions o;
+  o.part = 1;
+  const sp::PlanResult largest = sp::plan(both, o);
+  ASSERT_EQ(largest.parts.size(), 1u);
+  for (const auto& p : largest.path.passes) EXPECT_EQ(p.part, 1u);
+  EXPECT_EQ(largest.path.passes.size(), alone[0].path.passes.size());
+  o.part = 3;
+  EXPECT_THROW((void)sp::plan(both, o), sp::Error);
 }
 
 TEST(Plan, APathThatReachesLittleOfThePartIsRefused) {
