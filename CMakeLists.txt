@@ -91,6 +91,7 @@ add_library(spraypath
   src/motion.cpp
   src/clearance.cpp
   src/mesh_sampling.cpp
+  src/visibility.cpp
   src/export.cpp
   src/report.cpp
   src/line.cpp

@@ -281,6 +281,59 @@ std::vector<bool> droppableEdgePasses(const ToolPath& path, const std::vector<Mo
   return drop;
 }
 
+// Passes shortened where the moves at a pass's ends (approach, retract, the move onto its first
+// waypoint) come too close, and split where a move along it (between two waypoints that each keep
+// the clearance) does: the pieces keep their own approach and retract, checked again. Returns the
+// waypoints dropped and the moves cut.
+std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std::vector<Motion>& m, const ClearanceResult& r) {
+  const std::size_t n = path.passes.size();
+  std::vector<std::vector<std::size_t>> cut_before(n);
+  std::vector<bool> front(n, false), back(n, false);
+  for (std::size_t k : r.unsafe_motions) {
+    const Motion& mk = m[k];
+    if (mk.pass >= n) continue;
+    if (mk.role == Motion::Role::approach || (mk.role == Motion::Role::path && mk.waypoint == 0)) front[mk.pass] = true;
+    else if (mk.role == Motion::Role::retract) back[mk.pass] = true;
+    else if (mk.role == Motion::Role::path) cut_before[mk.pass].push_back(mk.waypoint);
+  }
+  std::size_t dropped = 0, cuts = 0;
+  std::vector<Pass> out;
+  for (std::size_t p = 0; p < n; ++p) {
+    Pass& pass = path.passes[p];
+    if (cut_before[p].empty() && !front[p] && !back[p]) {
+      out.push_back(std::move(pass));
+      continue;
+    }
+    std::vector<Waypoint>& ws = pass.waypoints;
+    const std::size_t first = front[p] ? 1 : 0, last = back[p] && ws.size() > 0 ? ws.size() - 1 : ws.size();
+    dropped += first + (ws.size() - last);
+    std::sort(cut_before[p].begin(), cut_before[p].end());
+    std::vector<Waypoint> piece;
+    auto flush = [&](bool cut) {
+      if (piece.size() >= 2) {
+        Pass q;
+        q.kind = pass.kind, q.part = pass.part, q.closed = false;
+        if (cut) piece.back().spray = false;  // the gun is off over the cut
+        q.waypoints = std::move(piece);
+        out.push_back(std::move(q));
+      } else {
+        dropped += piece.size();
+      }
+      piece.clear();
+    };
+    std::size_t next = 0;
+    for (std::size_t i = first; i < last; ++i) {
+      while (next < cut_before[p].size() && cut_before[p][next] < i) ++next;
+      if (next < cut_before[p].size() && cut_before[p][next] == i && i > first) flush(true), ++cuts;
+      piece.push_back(ws[i]);
+    }
+    if (last < ws.size() && !piece.empty()) piece.back().spray = false;  // its last segment is gone
+    flush(false);
+  }
+  path.passes = std::move(out);
+  return {dropped, cuts};
+}
+
 }  // namespace
 
 ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_mm, double default_speed,
@@ -291,7 +344,7 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
   const double height = obs.top() + min_mm + o.travel_margin_mm;
   path.travel = TravelPlane{obs.up(), height};
   ClearanceResult r;
-  std::size_t dropped = 0;
+  std::size_t dropped = 0, rounds = 0, trimmed = 0, split = 0;
   while (true) {
     if (path.waypointCount() == 0) {
       r = ClearanceResult{};
@@ -303,6 +356,12 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
     const std::vector<Motion> m = motionList(path, default_speed, motion);
     r = checkMotions(obs, m, min_mm);
     if (r.safe) break;
+    if (rounds < 4) {  // shorten or split what can be: a new end may dip too, so a few rounds (at most 4 waypoints per end)
+      ++rounds;
+      const auto [gone, cut] = trimAtUnsafeMoves(path, m, r);
+      trimmed += gone, split += cut;
+      if (gone + cut > 0) continue;
+    }
     // Edge passes only patch the rim, so an unsafe one may go (and the rest is checked again); a
     // surface pass may not.
     const std::vector<bool> drop = droppableEdgePasses(path, m, r);
@@ -322,6 +381,10 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
     }
     path.passes = std::move(kept);
   }
+  if (trimmed + split > 0)
+    warnings.push_back(fmt::format("clearance: {} waypoint(s) at pass ends dropped and {} pass(es) split where the moves to, "
+                                   "from or along them came closer than {:.0f} mm to the part (the film is missing there)",
+                                   trimmed, split, min_mm));
   r.dropped_passes = dropped;
   r.moved_waypoints = repairs.moved, r.cut_waypoints = repairs.cut, r.max_backoff_used_mm = repairs.max_back;
   r.travel_height_mm = height;

@@ -10,6 +10,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/clusters.hpp"
 #include "spraypath/kdtree.hpp"
+#include "spraypath/visibility.hpp"
 
 namespace spraypath {
 
@@ -26,6 +27,7 @@ void PlanOptions::validate() const {
   preprocess.validate();
   mesh.validate();
   outliers.validate();
+  visibility.validate();
   frame.validate();
   slice.validate();
   spline.validate();
@@ -123,6 +125,7 @@ double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passe
 // What one part's planning made.
 struct PartPlan {
   std::vector<Pass> passes;
+  std::optional<PointCloud> visible;  // the part less what the gun cannot see, when that was anything
   PartSummary summary;
   std::size_t slice_points = 0, boundary_points = 0;
   std::vector<EdgeContour> contours;
@@ -135,11 +138,39 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   auto& stages = log.stages;
   PartPlan out;
   auto t0 = Clock::now();
-  const FrameResult fr = alignCloud(cloud, o.frame);
+  FrameResult fr = alignCloud(cloud, o.frame);
+  double pose_ms = msSince(t0);
+  // What the gun cannot see from its side (an underside, a fold) is not planned; the pose is
+  // taken again on what is left. It stays an obstacle for the clearance stage.
+  std::optional<KdTree> visible_tree;
+  const PointCloud* part = &cloud;
+  const KdTree* index = &tree;
+  if (o.visibility.gap_spacings > 0) {
+    const auto tv = Clock::now();
+    const VisibilityResult vis = visibleFromAbove(fr.aligned, spacing, o.visibility);
+    if (vis.hidden > 0) {
+      if (vis.hidden + 3 > cloud.size())
+        throw Error(ErrorKind::bad_input, "no surface left after removing what lies under another surface");
+      out.visible = select(cloud, indicesWhere(vis.visible));
+      part = &*out.visible;
+      index = &visible_tree.emplace(part->points);
+      t0 = Clock::now();
+      fr = alignCloud(*part, o.frame);
+      pose_ms += msSince(t0);
+      log.warnings.push_back(fmt::format("{} point(s) under another surface (an underside or a fold: {} columns of {:.1f} mm hold "
+                                         "more than one layer) are not planned; they stay obstacles", vis.hidden,
+                                         vis.layered_columns, vis.cell_mm));
+    }
+    stages.push_back({"visibility", msSince(tv), cloud.size(), cloud.size() - vis.hidden,
+                      fmt::format("{} hidden under another surface (gap > {:.1f} mm in columns of {:.1f} mm)", vis.hidden,
+                                  vis.gap_mm, vis.cell_mm)});
+  }
+  const PointCloud& cloud_v = *part;
+  const KdTree& tree_v = *index;
   out.summary.frame = fr.frame;
-  out.summary.points = cloud.size();
+  out.summary.points = cloud_v.size();
   out.summary.centroid = fr.frame.centroid;
-  stages.push_back({"pose adjustment", msSince(t0), cloud.size(), cloud.size(),
+  stages.push_back({"pose adjustment", pose_ms, cloud_v.size(), cloud_v.size(),
                     fmt::format("extent {:.1f} × {:.1f} × {:.1f} mm{}", fr.aligned_box.extent().x(),
                                 fr.aligned_box.extent().y(), fr.aligned_box.extent().z(),
                                 fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
@@ -172,7 +203,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       throw Error(ErrorKind::bad_input,
                   fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
                               "cloud without faces or with too few points cannot be sliced",
-                              cloud.size(), spacing));
+                              cloud_v.size(), spacing));
     if (ord.slices.empty()) log.warnings.push_back("no slicing plane met the surface: no surface passes");
 
     // Curve fitting per segment, in the base frame.
@@ -200,7 +231,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     queries.reserve(resampled);
     for (const auto& pass : curves)
       for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
-    const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, fr.frame.axes.col(2), spacing, o.normals);
+    const std::vector<SurfaceEstimate> est = estimateSurface(tree_v, queries, fr.frame.axes.col(2), spacing, o.normals);
     stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(),
                       fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * spacing)});
 
@@ -233,7 +264,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                                                          : surface_passes.back().waypoints.back().position;
     EdgeOptions eo = o.edges;
     if (!eo.offset_mm) eo.offset_mm = o.spray.acrossRadius() / 2;
-    EdgeResult er = planEdges(cloud, tree, fr.frame, spacing, start, o.spline, o.normals, o.pose, eo);
+    EdgeResult er = planEdges(cloud_v, tree_v, fr.frame, spacing, start, o.spline, o.normals, o.pose, eo);
     stages.insert(stages.end(), er.stages.begin(), er.stages.end());
     log.warnings.insert(log.warnings.end(), er.warnings.begin(), er.warnings.end());
     out.boundary_points = er.boundary_points;
@@ -248,7 +279,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   if (out.passes.empty())
     throw Error(ErrorKind::bad_input,
                 fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
-                            "spacing {:.3f} mm)", cloud.size(), spacing));
+                            "spacing {:.3f} mm)", cloud_v.size(), spacing));
 
   // Gun speed: as given, or for the target film on the raster actually planned.
   double speed = o.gun_speed_mm_s;
@@ -457,6 +488,27 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
 
   secure(r, obstacle_cloud, pre.background_plane, o);
 
+  // Each chosen part's cloud as planned (what its gun can see), and all of them together.
+  auto partCloud = [&](std::size_t c) -> const PointCloud& {
+    if (planned[c].visible) return *planned[c].visible;
+    return chosen.size() == 1 ? cloud : part_clouds[c];
+  };
+  const bool any_hidden = std::any_of(planned.begin(), planned.end(), [](const PartPlan& p) { return p.visible.has_value(); });
+  PointCloud visible_storage;
+  std::optional<KdTree> visible_index;
+  if (any_hidden) {
+    if (chosen.size() == 1) {
+      visible_storage = *planned.front().visible;
+    } else {
+      for (std::size_t c = 0; c < chosen.size(); ++c)
+        visible_storage.points.insert(visible_storage.points.end(), partCloud(c).points.begin(), partCloud(c).points.end());
+    }
+    visible_index.emplace(visible_storage.points);
+  }
+  const PointCloud& seen = any_hidden ? visible_storage : cloud;  // the film lies on this
+  const KdTree& seen_index = any_hidden ? *visible_index : tree;
+  r.planned_points = seen.size();
+
   // A path that leaves most of a part unpainted is no path: say so instead of writing it.
   t0 = Clock::now();
   const double reach = 0.7 * o.spray.acrossRadius();
@@ -467,9 +519,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     std::vector<const Pass*> own_passes;
     for (const auto& p : r.path.passes)
       if (p.part == s.number) own_passes.push_back(&p);
-    const auto at = std::find(chosen.begin(), chosen.end(), s.number - 1) - chosen.begin();
-    const PointCloud& pc = chosen.size() == 1 ? cloud : part_clouds[static_cast<std::size_t>(at)];
-    s.coverage = coverageOf(pc, own_passes, reach);
+    const auto at = static_cast<std::size_t>(std::find(chosen.begin(), chosen.end(), parts.empty() ? 0 : s.number - 1) - chosen.begin());
+    s.coverage = coverageOf(partCloud(at), own_passes, reach);
     if (s.coverage < r.coverage || !worst) r.coverage = std::min(r.coverage, s.coverage), worst = &s;
   }
   stages.push_back({"coverage", msSince(t0), cloud.size(), r.path.waypointCount(),
@@ -488,7 +539,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     c.gun_speed_mm_s = r.gun_speed_mm_s;
     c.standoff_mm = o.pose.standoff_mm;
     if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
-    r.coating = simulateCoating(cloud, tree, r.point_spacing_mm, r.path, o.spray, c);
+    r.coating = simulateCoating(seen, seen_index, r.point_spacing_mm, r.path, o.spray, c);
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
     const CoatingFigures& in = r.coating->interior_figures;
@@ -499,8 +550,9 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                             "min {:.1f} µm): the path does not coat this part evenly", 100 * in.cv,
                                             100 * o.film_cv_tolerance, in.mean_um, in.min_um));
   }
-  own.reset(), planned_index.reset();  // nothing refers to the clouds any more
-  if (!whole) r.planned_cloud = std::move(planned_storage);
+  own.reset(), planned_index.reset(), visible_index.reset();  // nothing refers to the clouds any more
+  if (any_hidden) r.planned_cloud = std::move(visible_storage);
+  else if (!whole) r.planned_cloud = std::move(planned_storage);
   else if (!cleaned.empty()) r.planned_cloud = std::move(cleaned);
   else if (any_pre) r.planned_cloud = std::move(pre.cloud);
   else if (o.simulate) r.planned_cloud = input;

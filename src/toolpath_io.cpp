@@ -47,6 +47,7 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["part"] = o.part == 0 ? json("all") : json(o.part);
   j["separate_parts"] = o.outliers.separate_parts;
   j["mesh_spacing_mm"] = o.mesh.spacing_mm;
+  j["visibility_gap_spacings"] = o.visibility.gap_spacings;
   j["max_backoff_mm"] = o.clearance.max_backoff_mm;
   switch (o.frame.direction) {
     case PassDirection::paper: j["pass_direction"] = "paper"; break;
@@ -137,6 +138,7 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       else throw Error(ErrorKind::usage, "configuration: 'part' must be \"all\", \"largest\" or a part number >= 1");
     } else if (key == "separate_parts") o.outliers.separate_parts = boolean();
     else if (key == "mesh_spacing_mm") o.mesh.spacing_mm = num();
+    else if (key == "visibility_gap_spacings") o.visibility.gap_spacings = num();
     else if (key == "max_backoff_mm") o.clearance.max_backoff_mm = num();
     else if (key == "standoff_mm") o.pose.standoff_mm = num();
     else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();

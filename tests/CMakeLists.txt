@@ -24,6 +24,7 @@ add_executable(spraypath_tests
   test_heatmap.cpp
   test_clearance.cpp
   test_mesh_sampling.cpp
+  test_visibility.cpp
   test_export.cpp
   test_report.cpp
   test_line.cpp

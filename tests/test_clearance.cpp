@@ -231,3 +231,34 @@ TEST(Clearance, AnEdgePassWhoseApproachHitsThePartIsLeftOutASurfacePassNever) {
   EXPECT_EQ(u.dropped_passes, 0u);
   EXPECT_EQ(path.passes.size(), 2u);
 }
+
+TEST(Clearance, APassIsSplitWhereAMoveAlongItDipsBetweenSafeWaypoints) {
+  // A plate at z = 0 with a post to z = 60 at the origin; a surface pass at z = 110 along y with
+  // waypoints 50 mm apart that each keep 55 mm from the post's top (70 mm), the move across it not (50 mm).
+  sp::PointCloud c = grid(-300, 300, -300, 300, 4, [](double, double) { return 0.0; });
+  for (double z = 0; z <= 60; z += 2) c.points.emplace_back(0.0f, 0.0f, static_cast<float>(z));
+  const sp::Obstacles obs(c.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, 2.0);
+  sp::Pass p;
+  Eigen::Matrix3d r;
+  r.col(0) = Eigen::Vector3d::UnitY(), r.col(1) = Eigen::Vector3d::UnitX(), r.col(2) = -Eigen::Vector3d::UnitZ();
+  for (double y : {-150.0, -100.0, -50.0, 50.0, 100.0, 150.0}) {
+    sp::Waypoint w;
+    w.position = {0, y, 110};
+    w.orientation = Eigen::Quaterniond(r);
+    w.surface_point = {0, y, 0};
+    p.waypoints.push_back(w);
+  }
+  sp::ToolPath path;
+  path.passes.push_back(p);
+  const sp::ClearanceResult res = sp::secureToolPath(path, obs, 55, 300, sp::MotionOptions{});
+  EXPECT_TRUE(res.safe);
+  EXPECT_GE(res.closest.clearance_mm, 55);
+  ASSERT_EQ(path.passes.size(), 2u);  // the two sides of the post, each its own pass
+  EXPECT_EQ(path.passes[0].waypoints.size(), 3u);
+  EXPECT_EQ(path.passes[1].waypoints.size(), 3u);
+  EXPECT_FALSE(path.passes[0].waypoints.back().spray);  // the gun is off across the cut
+  EXPECT_EQ(path.passes[0].kind, sp::PassKind::surface);
+  bool said = false;
+  for (const auto& w : res.warnings) said = said || w.find("1 pass(es) split") != std::string::npos;
+  EXPECT_TRUE(said);
+}

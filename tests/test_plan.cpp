@@ -400,6 +400,34 @@ TEST(Plan, SparseMeshesSampledOnTheirFacesPlanLikeADenseScan) {
   }
 }
 
+TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
+  // A multi-view mesh of the door: top, side walls and underside. The gun sees the top and the
+  // walls (the faces not facing down): the underside is hidden (counted in the stage table) and
+  // the passes are those of the faces it sees.
+  const sp::PartModel door = sp::makePart("door");
+  const sp::Mesh closed = sp::tessellate(door, 9.0);
+  std::vector<std::array<std::uint32_t, 3>> top;
+  for (const auto& f : closed.faces) {
+    const Eigen::Vector3f n = (closed.vertices[f[1]] - closed.vertices[f[0]]).cross(closed.vertices[f[2]] - closed.vertices[f[0]]);
+    if (n.z() > -0.05f * n.norm()) top.push_back(f);
+  }
+  const sp::MeshSampling all = sp::sampleMesh(closed.vertices, closed.faces), seen = sp::sampleMesh(closed.vertices, top);
+  const sp::PlanResult a = sp::plan(all.cloud), t = sp::plan(seen.cloud);
+  const auto row = std::find_if(a.path.stages.begin(), a.path.stages.end(), [](const auto& s) { return s.name == "visibility"; });
+  ASSERT_NE(row, a.path.stages.end());
+  // About the underside's 600 × 500 mm at 2 mm (one sample per voxel) is hidden.
+  EXPECT_GT(static_cast<double>(row->in - row->out), 0.9 * 600 * 500 / 4);
+  EXPECT_LT(static_cast<double>(row->in - row->out), 1.1 * 600 * 500 / 4);
+  EXPECT_TRUE(a.path.safe.value_or(false));
+  const Eigen::Vector3d axis = t.frame.axes.col(0);
+  const auto pa = planePositions(a, axis), pt = planePositions(t, axis);
+  ASSERT_EQ(pa.size(), pt.size());
+  ASSERT_FALSE(pa.empty());
+  for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pt[i], 2.0) << "pass " << i;
+  for (const auto& p : a.path.passes)
+    for (const auto& w : p.waypoints) ASSERT_GT(w.position.z(), door.thickness_mm) << "a gun position below the top";
+}
+
 TEST(Plan, EachObjectOfACloudGetsItsOwnSafePasses) {
   // A door and a dome side by side in one scan: one set of passes per object, each on its own
   // object and the same as that object planned alone; --part picks one.

@@ -19,6 +19,7 @@
 #include "spraypath/slicing.hpp"
 #include "spraypath/spacing.hpp"
 #include "spraypath/spline.hpp"
+#include "spraypath/visibility.hpp"
 
 namespace spraypath {
 
@@ -54,6 +55,7 @@ struct PlanOptions {
   /// The others stay obstacles for the clearance check.
   std::size_t part = 0;
   FrameOptions frame;      ///< pass direction (paper by default)
+  VisibilityOptions visibility;  ///< surface under another surface (an underside) is not planned (on by default)
   SliceOptions slice;      ///< path interval 133.125 mm
   SplineOptions spline;    ///< knots every 25 mm, resampled every 5 mm
   NormalOptions normals;   ///< k = 150 within 7 spacings

@@ -1,0 +1,70 @@
+#include "spraypath/visibility.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+void VisibilityOptions::validate() const {
+  if (!(gap_spacings >= 0) || !std::isfinite(gap_spacings))
+    throw Error(ErrorKind::usage, fmt::format("visibility gap must be >= 0 point spacings (0: off), got {}", gap_spacings));
+  if (!(min_gap_mm > 0) || !std::isfinite(min_gap_mm))
+    throw Error(ErrorKind::usage, fmt::format("visibility minimum gap must be > 0 mm, got {}", min_gap_mm));
+}
+
+VisibilityResult visibleFromAbove(const std::vector<Eigen::Vector3f>& aligned, double spacing_mm, const VisibilityOptions& o) {
+  o.validate();
+  if (!(spacing_mm > 0) || !std::isfinite(spacing_mm))
+    throw Error(ErrorKind::usage, fmt::format("visibility needs a point spacing > 0 mm, got {}", spacing_mm));
+  VisibilityResult r;
+  r.visible.assign(aligned.size(), true);
+  if (o.gap_spacings == 0 || aligned.empty()) return r;
+  r.gap_mm = std::max(o.min_gap_mm, o.gap_spacings * spacing_mm);
+  Eigen::Vector2f lo = aligned.front().head<2>(), hi = lo;
+  for (const auto& p : aligned) lo = lo.cwiseMin(p.head<2>()), hi = hi.cwiseMax(p.head<2>());
+  // Columns 2 spacings wide, coarser if there would be more than 4 M of them.
+  const double area = std::max(1e-9, static_cast<double>(hi.x() - lo.x()) * (hi.y() - lo.y()));
+  r.cell_mm = std::max(2 * spacing_mm, std::sqrt(area / 4e6));
+  const auto nx = static_cast<std::size_t>((hi.x() - lo.x()) / r.cell_mm) + 1,
+             ny = static_cast<std::size_t>((hi.y() - lo.y()) / r.cell_mm) + 1;
+  auto column = [&](const Eigen::Vector3f& p) {
+    return std::min(nx - 1, static_cast<std::size_t>((p.x() - lo.x()) / r.cell_mm)) * ny +
+           std::min(ny - 1, static_cast<std::size_t>((p.y() - lo.y()) / r.cell_mm));
+  };
+  std::vector<float> zmin(nx * ny, std::numeric_limits<float>::max()), zmax(nx * ny, std::numeric_limits<float>::lowest());
+  std::vector<std::uint32_t> col(aligned.size());
+  for (std::size_t i = 0; i < aligned.size(); ++i) {
+    const std::size_t c = col[i] = static_cast<std::uint32_t>(column(aligned[i]));
+    zmin[c] = std::min(zmin[c], aligned[i].z()), zmax[c] = std::max(zmax[c], aligned[i].z());
+  }
+  // Only the columns taller than the gap can hold two layers: their points, by column then height.
+  std::vector<std::uint32_t> tall;
+  for (std::size_t i = 0; i < aligned.size(); ++i)
+    if (static_cast<double>(zmax[col[i]]) - zmin[col[i]] > r.gap_mm) tall.push_back(static_cast<std::uint32_t>(i));
+  std::sort(tall.begin(), tall.end(), [&](std::uint32_t a, std::uint32_t b) {
+    if (col[a] != col[b]) return col[a] < col[b];
+    if (aligned[a].z() != aligned[b].z()) return aligned[a].z() > aligned[b].z();
+    return a < b;
+  });
+  for (std::size_t k = 0; k < tall.size();) {
+    std::size_t end = k;
+    while (end < tall.size() && col[tall[end]] == col[tall[k]]) ++end;
+    // From the top down: below the first gap wider than gap_mm everything is under the top layer.
+    for (std::size_t m = k + 1; m < end; ++m) {
+      if (static_cast<double>(aligned[tall[m - 1]].z()) - aligned[tall[m]].z() <= r.gap_mm) continue;
+      ++r.layered_columns;
+      for (std::size_t h = m; h < end; ++h) r.visible[tall[h]] = false, ++r.hidden;
+      break;
+    }
+    k = end;
+  }
+  return r;
+}
+
+}  // namespace spraypath
