@@ -29,6 +29,10 @@ void EdgeOptions::validate() const {
   if (!(cluster_factor > 0) || !std::isfinite(cluster_factor)) bad(fmt::format("edge cluster factor must be > 0, got {}", cluster_factor));
   if (min_cluster_points < 1) bad("edge min cluster points must be >= 1");
   if (!(min_length_mm >= 0) || !std::isfinite(min_length_mm)) bad(fmt::format("edge min length must be >= 0 mm, got {}", min_length_mm));
+  if (!(open_min_length_mm >= 0) || !std::isfinite(open_min_length_mm))
+    bad(fmt::format("open edge min length must be >= 0 mm, got {}", open_min_length_mm));
+  if (!(max_turn_deg_per_10mm > 0 && max_turn_deg_per_10mm <= 180))
+    bad(fmt::format("edge turning must be in (0, 180] degrees per 10 mm, got {}", max_turn_deg_per_10mm));
   if (!(tilt_deg >= 0 && tilt_deg <= 80)) bad(fmt::format("edge tilt must be in [0, 80] degrees, got {}", tilt_deg));
   if ((offset_mm && !std::isfinite(*offset_mm)) || !std::isfinite(hole_offset_mm)) bad("edge offsets must be finite");
   if (!(knot_spacing_mm > 0) || !std::isfinite(knot_spacing_mm)) bad(fmt::format("edge knot spacing must be > 0 mm, got {}", knot_spacing_mm));
@@ -37,6 +41,41 @@ void EdgeOptions::validate() const {
 namespace {
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// Why an open contour (resampled, base frame) is not a plausible rim, or empty when it is: too
+// short, turning more than the limit within 10 mm of arc (zig-zag, back-and-forth), or crossing
+// itself, all in the part plane. O(n²) in its samples for the crossing test (a few hundred).
+std::string implausibleRim(const ResampledCurve& c, const PartFrame& frame, const EdgeOptions& o) {
+  if (c.length_mm < o.open_min_length_mm) return fmt::format("open and shorter than {:.0f} mm", o.open_min_length_mm);
+  const Eigen::Vector3d e1 = frame.axes.col(0), e2 = frame.axes.col(1);
+  const std::size_t n = c.points.size();
+  std::vector<Eigen::Vector2d> p(n), t(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    p[i] = {e1.dot(c.points[i]), e2.dot(c.points[i])};
+    t[i] = {e1.dot(c.tangents[i]), e2.dot(c.tangents[i])};
+  }
+  const double step = c.length_mm / static_cast<double>(std::max<std::size_t>(1, n - 1));
+  const auto w = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(10.0 / std::max(1e-9, step))));
+  double worst = 0;
+  for (std::size_t i = 0; i + w < n; ++i) {
+    if (t[i].norm() < 1e-9 || t[i + w].norm() < 1e-9) continue;
+    worst = std::max(worst, std::atan2(std::abs(t[i].x() * t[i + w].y() - t[i].y() * t[i + w].x()), t[i].dot(t[i + w])));
+  }
+  worst *= 180 / std::numbers::pi;
+  if (worst > o.max_turn_deg_per_10mm)
+    return fmt::format("it turns {:.0f}° within 10 mm (at most {:.0f}°: a zig-zag or a back-and-forth, not a rim)", worst,
+                       o.max_turn_deg_per_10mm);
+  auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
+  for (std::size_t i = 0; i + 1 < n; ++i)
+    for (std::size_t j = i + 2; j + 1 < n; ++j) {
+      const Eigen::Vector2d r = p[i + 1] - p[i], s = p[j + 1] - p[j], q = p[j] - p[i];
+      const double d = cross(r, s);
+      if (std::abs(d) < 1e-12) continue;
+      const double a = cross(q, s) / d, b = cross(q, r) / d;
+      if (a > 0 && a < 1 && b > 0 && b < 1) return "it crosses itself";
+    }
+  return {};
+}
 
 // Signed area of a closed polyline in the aligned (s, t) plane.
 double signedArea(const std::vector<Eigen::Vector3d>& p, const PartFrame& f) {
@@ -116,6 +155,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
 
   t0 = Clock::now();
   std::vector<Pass> passes;
+  std::vector<bool> left_out(curves.size(), false);
   std::size_t at = 0;
   for (std::size_t i = 0; i < curves.size(); ++i) {
     const auto& c = curves[i];
@@ -133,6 +173,21 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
     if (contours[i].contour.closed) {
       passes.push_back(gunLoop(sc, outward, o.tilt_deg * std::numbers::pi / 180, off <= 0, pose));
     } else {
+      // Only a plausible rim becomes a pass: long, smooth and simple as the gun would follow it
+      // (offset outward, a tight concave bend folds back on itself).
+      ResampledCurve followed;
+      followed.points = sc.points;
+      for (std::size_t k = 0; k < sc.points.size(); ++k) {
+        const Eigen::Vector3d d = sc.points[std::min(k + 1, sc.points.size() - 1)] - sc.points[k > 0 ? k - 1 : 0];
+        followed.tangents.push_back(d.norm() > 1e-12 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::Zero());
+        if (k > 0) followed.length_mm += (sc.points[k] - sc.points[k - 1]).norm();
+      }
+      const std::string why = implausibleRim(followed, frame, o);
+      if (!why.empty()) {
+        r.warnings.push_back(fmt::format("an edge contour of {:.0f} mm was left out: {}", contours[i].contour.length_mm, why));
+        left_out[i] = true;
+        continue;
+      }
       PoseOptions open = pose;
       open.margin_mm = 0;
       passes.push_back(gunPass({sc}, PassKind::edge, open));
@@ -173,6 +228,8 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   for (const auto& p : r.passes) wps += p.waypoints.size();
   r.stages.push_back({"spray gun edge path", msSince(t0), resampled, wps,
                       fmt::format("tilt {}°, offset {} mm (holes {} mm)", o.tilt_deg, o.offset_mm.value_or(0), o.hole_offset_mm)});
+  for (std::size_t i = contours.size(); i-- > 0;)
+    if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));
   r.contours = std::move(contours);
   if (r.passes.empty()) r.warnings.push_back("no edge contour found: no edge passes planned");
   return r;

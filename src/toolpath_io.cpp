@@ -88,6 +88,8 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["edge_cluster_factor"] = o.edges.cluster_factor;
   j["edge_min_points"] = o.edges.min_cluster_points;
   j["edge_min_length_mm"] = o.edges.min_length_mm;
+  j["edge_open_min_length_mm"] = o.edges.open_min_length_mm;
+  j["edge_max_turn_deg_per_10mm"] = o.edges.max_turn_deg_per_10mm;
   j["edge_tilt_deg"] = o.edges.tilt_deg;
   j["edge_knot_spacing_mm"] = o.edges.knot_spacing_mm;
   j["edge_offset_mm"] = o.edges.offset_mm ? json(*o.edges.offset_mm) : json("auto");
@@ -217,6 +219,8 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       if (n < 1) throw Error(ErrorKind::usage, "configuration: 'edge_min_points' must be >= 1");
       o.edges.min_cluster_points = static_cast<std::size_t>(n);
     } else if (key == "edge_min_length_mm") o.edges.min_length_mm = num();
+    else if (key == "edge_open_min_length_mm") o.edges.open_min_length_mm = num();
+    else if (key == "edge_max_turn_deg_per_10mm") o.edges.max_turn_deg_per_10mm = num();
     else if (key == "edge_tilt_deg") o.edges.tilt_deg = num();
     else if (key == "edge_knot_spacing_mm") o.edges.knot_spacing_mm = num();
     else if (key == "edge_offset_mm") {

@@ -220,6 +220,20 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
       for (const auto& p : j["parts"]) parts.insert(p["number"].get<std::size_t>());
       EXPECT_FALSE(parts.empty());
       for (const auto& p : j["passes"]) EXPECT_TRUE(parts.contains(p["part"].get<std::size_t>()));
+      // An open edge pass follows a plausible rim: turning at most 100° within 10 mm (135° between
+      // the steps either side of 10 mm here), never reversing (its length is not checked: the clearance stage
+      // may have cut a pass into pieces).
+      for (const auto& p : j["passes"]) {
+        if (p["kind"] != "edge" || p["closed"].get<bool>()) continue;
+        std::vector<Eigen::Vector3d> pts;
+        for (const auto& w : p["waypoints"])
+          if (w["on_part"].get<bool>()) pts.emplace_back(w["surface_point"][0].get<double>(), w["surface_point"][1].get<double>(), w["surface_point"][2].get<double>());
+        for (std::size_t i = 0; i + 3 < pts.size(); ++i) {
+          const Eigen::Vector3d a = pts[i + 1] - pts[i], b = pts[i + 3] - pts[i + 2];
+          if (a.norm() < 1e-6 || b.norm() < 1e-6) continue;
+          EXPECT_GT(a.normalized().dot(b.normalized()), std::cos(135 * std::acos(-1.0) / 180)) << "an open edge pass turns back";
+        }
+      }
       if (file == "roscon_ring_with_holes_scan.ply") {
         EXPECT_EQ(parts.size(), 5u);  // the ring and its four washers
       }

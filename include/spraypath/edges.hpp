@@ -33,6 +33,12 @@ struct EdgeOptions {
   double cluster_factor = 3.0;          ///< clustering distance in point spacings, > 0
   std::size_t min_cluster_points = 20;  ///< smaller clusters are noise, >= 1
   double min_length_mm = 30;            ///< shorter contours are noise, mm, >= 0
+  /// An open contour is a rim only if it is at least this long, mm, >= 0, ...
+  double open_min_length_mm = 60;
+  /// ... turns at most this much within any 10 mm (a square corner passes; a zig-zag or a
+  /// back-and-forth does not), degrees,
+  /// (0, 180], and does not cross itself; else it is dropped with a warning saying why.
+  double max_turn_deg_per_10mm = 100;
   ContourOptions contour;
   double knot_spacing_mm = 10;          ///< B-spline knots along the contour, mm, > 0 (finer than the
                                         ///< surface passes' so corners are followed)
