@@ -29,7 +29,7 @@ TEST(Visibility, OneSurfaceHidesNothingEvenWhereItIsSteep) {
   EXPECT_EQ(r.hidden, 0u);
   EXPECT_EQ(r.layered_columns, 0u);
   EXPECT_DOUBLE_EQ(r.gap_mm, 6.0);
-  EXPECT_DOUBLE_EQ(r.cell_mm, 4.0);
+  EXPECT_DOUBLE_EQ(r.cell_mm, 6.0);
 }
 
 TEST(Visibility, TheUndersideOfASlabAndWhatAFlangeCoversAreHidden) {
@@ -38,8 +38,16 @@ TEST(Visibility, TheUndersideOfASlabAndWhatAFlangeCoversAreHidden) {
   const std::size_t top = pts.size();
   plate(pts, 0, 300, [](double) { return 0.0; });   // its underside, from a multi-view mesh
   auto r = sp::visibleFromAbove(pts, 2.0);
-  EXPECT_EQ(r.hidden, pts.size() - top);
-  for (std::size_t i = 0; i < pts.size(); ++i) ASSERT_EQ(r.visible[i], i < top) << i;
+  // Every underside point but those of the last, part-filled columns (a layer of fewer than
+  // min_layer_points there) is hidden; no top point is.
+  EXPECT_GE(r.hidden, (pts.size() - top) * 98 / 100);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    if (i < top) {
+      ASSERT_TRUE(r.visible[i]) << i;
+    } else if (pts[i].x() < 300 - r.cell_mm && pts[i].y() < 200 - r.cell_mm) {
+      ASSERT_FALSE(r.visible[i]) << pts[i].transpose();
+    }
+  }
 
   // A flange over [0, 100] at z = 50 above a plate over [60, 300] at z = 0: the plate is hidden
   // where the flange covers it (to within a column), seen beyond.
@@ -52,7 +60,7 @@ TEST(Visibility, TheUndersideOfASlabAndWhatAFlangeCoversAreHidden) {
   for (std::size_t i = 0; i < pts.size(); ++i) {
     if (i < flange) {
       ASSERT_TRUE(r.visible[i]);
-    } else if (pts[i].x() < 100 - r.cell_mm) {
+    } else if (pts[i].x() < 100 - r.cell_mm && pts[i].y() < 200 - r.cell_mm) {
       ASSERT_FALSE(r.visible[i]) << pts[i].transpose();
       ++under;
     } else if (pts[i].x() > 100 + r.cell_mm) {
@@ -62,8 +70,19 @@ TEST(Visibility, TheUndersideOfASlabAndWhatAFlangeCoversAreHidden) {
   EXPECT_GT(under, 1000u);
 }
 
+TEST(Visibility, StrayPointsAboveASurfaceHideNothing) {
+  // Outliers a few mm to 40 mm over a plate (what the isolated-point pass leaves of the air round
+  // a part): one or two per column, fewer than the surface's points there.
+  std::vector<Eigen::Vector3f> pts;
+  plate(pts, 0, 200, [](double) { return 0.0; });
+  for (double x = 3; x < 200; x += 20)
+    for (double y = 3; y < 200; y += 20) pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(8 + x / 6));
+  const auto r = sp::visibleFromAbove(pts, 2.0);
+  EXPECT_EQ(r.hidden, 0u);
+}
+
 TEST(Visibility, OffAndBadArguments) {
-  std::vector<Eigen::Vector3f> pts{{0, 0, 0}, {0, 0, 50}};
+  std::vector<Eigen::Vector3f> pts{{0, 0, 0}, {0, 0, 50}, {0, 0, 51}, {0, 0, 52}};
   sp::VisibilityOptions o;
   EXPECT_EQ(sp::visibleFromAbove(pts, 2.0, o).hidden, 1u);
   o.gap_spacings = 0;
@@ -72,5 +91,7 @@ TEST(Visibility, OffAndBadArguments) {
   o.gap_spacings = -1;
   EXPECT_THROW((void)sp::visibleFromAbove(pts, 2.0, o), sp::Error);
   o.gap_spacings = 3, o.min_gap_mm = 0;
+  EXPECT_THROW((void)sp::visibleFromAbove(pts, 2.0, o), sp::Error);
+  o.min_gap_mm = 3, o.min_layer_points = 0;
   EXPECT_THROW((void)sp::visibleFromAbove(pts, 2.0, o), sp::Error);
 }

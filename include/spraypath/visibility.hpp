@@ -13,11 +13,14 @@
 namespace spraypath {
 
 struct VisibilityOptions {
-  /// A point is hidden when, in its column (a square of 2 point spacings, along the spray
-  /// direction), an empty gap of more than this many spacings separates it from the points above
-  /// it: another surface lies over it. >= 0 (0: off).
+  /// A point is hidden when, in its column (a square of 3 point spacings, along the spray
+  /// direction) or a neighbouring one, an empty gap of more than this many spacings separates it
+  /// from the points above it: another surface lies over it. >= 0 (0: off).
   double gap_spacings = 3;
   double min_gap_mm = 3;  ///< the gap is at least this, mm, > 0 (scan noise on a steep wall is not a gap)
+  /// The layer above the gap hides what is below only when it holds at least this many points
+  /// (and half as many as lie below), >= 1: stray points over a surface are not a surface.
+  std::size_t min_layer_points = 3;
   void validate() const;  ///< throws Error(usage)
 };
 
