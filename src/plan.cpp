@@ -133,10 +133,11 @@ struct PartPlan {
 
 // Pose → slices → ordering → curves → normals → gun poses → edge passes → gun speed, for one part
 // (its own cloud and index). Stage rows and warnings go to `log`.
-PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, const PlanOptions& o,
+PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, const PlanOptions& given,
                   const std::optional<SpacingResult>& search, ToolPath& log) {
   auto& stages = log.stages;
   PartPlan out;
+  PlanOptions o = given;  // a part smaller than the spray gets its own (below)
   auto t0 = Clock::now();
   FrameResult fr = alignCloud(cloud, o.frame);
   double pose_ms = msSince(t0);
@@ -176,6 +177,16 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                                 fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
   if (fr.frame.in_plane_ambiguous)
     log.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
+  // A part smaller than the footprint (both in-plane extents under 2 R): the raster alone, with
+  // the full overspray margin, paints it; a ring of edge passes round it would lay most of the paint.
+  const Eigen::Vector3f extent = fr.aligned_box.extent();
+  if (o.edges.mode != EdgeMode::off && o.edges.mode != EdgeMode::only &&
+      std::max(extent.x(), extent.y()) < 2 * o.spray.acrossRadius()) {
+    o.edges.mode = EdgeMode::off;
+    log.warnings.push_back(fmt::format("the part ({:.0f} × {:.0f} mm) is smaller than the spray footprint (2 R = {:.0f} mm): a "
+                                       "minimal path, the raster with the full margin and no edge passes", extent.x(),
+                                       extent.y(), 2 * o.spray.acrossRadius()));
+  }
 
   std::vector<Pass> surface_passes;
   if (o.edges.mode != EdgeMode::only) {

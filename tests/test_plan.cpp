@@ -428,6 +428,29 @@ TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
     for (const auto& w : p.waypoints) ASSERT_GT(w.position.z(), door.thickness_mm) << "a gun position below the top";
 }
 
+TEST(Plan, APartSmallerThanTheSprayGetsAMinimalPath) {
+  // A 150 × 100 mm plate (under 2 R = 250 mm): one pass across it with the full overspray margin,
+  // no ring of edge passes laying most of the paint; the film still covers all of it.
+  sp::PointCloud plate;
+  for (double x = 0; x <= 150; x += 1)
+    for (double y = 0; y <= 100; y += 1) plate.points.emplace_back(static_cast<float>(x), static_cast<float>(y), 10.0f);
+  sp::PlanOptions o;
+  o.simulate = true;
+  const sp::PlanResult r = sp::plan(plate, o);
+  std::size_t surface = 0, edge = 0;
+  for (const auto& p : r.path.passes) (p.kind == sp::PassKind::surface ? surface : edge)++;
+  EXPECT_GE(surface, 1u);
+  EXPECT_LE(surface, 2u);
+  EXPECT_EQ(edge, 0u);
+  EXPECT_TRUE(r.path.safe.value_or(false));
+  EXPECT_GE(r.coverage, 0.99);
+  bool said = false;
+  for (const auto& w : r.path.warnings) said = said || w.find("smaller than the spray footprint") != std::string::npos;
+  EXPECT_TRUE(said);
+  ASSERT_TRUE(r.coating.has_value());
+  EXPECT_LT(r.coating->surface.below_50pct, 0.05);  // painted all over
+}
+
 TEST(Plan, EachObjectOfACloudGetsItsOwnSafePasses) {
   // A door and a dome side by side in one scan: one set of passes per object, each on its own
   // object and the same as that object planned alone; --part picks one.
