@@ -36,15 +36,13 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
   struct Bin {
     std::size_t count = 0;
     double sum_s = 0, sum_n = 0;
-    float min_s = std::numeric_limits<float>::max(), max_s = std::numeric_limits<float>::lowest();
   };
   std::vector<Bin> bin(bins);
   for (const auto& p : pts) {
     Bin& b = bin[std::min(bins - 1, static_cast<std::size_t>((p.x() - lo) / w))];
     ++b.count, b.sum_s += p.x(), b.sum_n += p.z();
-    b.min_s = std::min(b.min_s, p.x()), b.max_s = std::max(b.max_s, p.x());
   }
-  // The ends: the m-th point from each end, m a tenth of the median bin's count (streaks of mixed
+  // The ends: the m-th point from each end, m a quarter of the median bin's count (streaks of mixed
   // pixels and near outliers at a rim are fewer; a corner or a round end loses a few mm).
   std::vector<std::size_t> counts;
   for (const auto& b : bin)
