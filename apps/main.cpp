@@ -1025,7 +1025,7 @@ int main(int argc, char** argv) {
   c_plan->add_option("--min-clearance", pl.min_clearance, "least distance from the gun to the part and belt on every move, mm (default: half the standoff)");
   c_plan->add_option("--mesh-spacing", pl.mesh_spacing,
                      "a mesh input (faces) is planned as samples of its faces this far apart, mm (default 2; coarser "
-                     "beyond 2 M samples; 0: its vertices)");
+                     "beyond 500 k samples; 0: its vertices)");
   c_plan->add_option("--part", pl.part,
                      "which objects of the cloud to plan: all (default: each its own passes, one tool path), largest, "
                      "or N (the N-th largest); the others stay obstacles");

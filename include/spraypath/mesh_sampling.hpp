@@ -17,7 +17,7 @@ struct MeshSamplingOptions {
   /// every neighbourhood of the planner (slice band, normals, rims) well inside a footprint.
   double spacing_mm = 2.0;
   /// At most about this many samples, >= 1000: a larger mesh is sampled more coarsely (reported).
-  std::size_t max_points = 1'000'000;
+  std::size_t max_points = 500'000;
   void validate() const;  ///< throws Error(usage)
 };
 
