@@ -164,6 +164,34 @@ TEST(Radius, RemovesIsolatedPoints) {
   EXPECT_FALSE(keep.back());
 }
 
+TEST(Radius, TheSameAsCountingEveryNeighbour) {
+  // Dense clumps (their cubes skip the search), a sparse spread and points on cube edges, against
+  // a brute-force count of the others strictly within the radius.
+  sp::PointCloud c;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0, 1);
+  for (int i = 0; i < 3000; ++i) c.points.emplace_back(40 * u(rng), 40 * u(rng), 4 * u(rng));
+  for (int i = 0; i < 600; ++i) c.points.emplace_back(5 + u(rng), 5 + u(rng), 1 + u(rng));
+  for (int i = 0; i < 50; ++i) c.points.emplace_back(static_cast<float>(i), 0.0f, 0.0f);
+  const sp::KdTree tree(c.points);
+  for (const double radius : {0.7, 1.5, 3.0})
+    for (const int least : {1, 4, 10}) {
+      const auto keep = sp::radiusInliers(c, tree, {.radius_mm = radius, .min_neighbors = least});
+      std::size_t kept = 0, dropped = 0;
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        int others = 0;
+        for (std::size_t j = 0; j < c.size(); ++j)
+          others += j != i && (c.points[i] - c.points[j]).squaredNorm() < static_cast<float>(radius * radius);
+        ASSERT_EQ(keep[i], others >= least) << "point " << i << " radius " << radius << " least " << least;
+        (keep[i] ? kept : dropped)++;
+      }
+      EXPECT_GT(kept, 0u);
+      if (radius < 3.0) {
+        EXPECT_GT(dropped, 0u);
+      }
+    }
+}
+
 TEST(Preprocess, CropAndEmptyResultsAreErrorsWithReasons) {
   sp::PointCloud c;
   for (int i = 0; i < 100; ++i) c.points.emplace_back(i, 0, 0);
