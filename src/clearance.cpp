@@ -200,6 +200,16 @@ struct Repairs {
   double max_back = 0;
 };
 
+// A piece of `from` (its kind and part) as a pass of its own; the gun goes off at its end when the
+// pass was cut there.
+Pass pieceOf(const Pass& from, std::vector<Waypoint>&& waypoints, bool closed, bool cut_after) {
+  Pass q;
+  q.kind = from.kind, q.part = from.part, q.closed = closed;
+  q.waypoints = std::move(waypoints);
+  if (cut_after) q.waypoints.back().spray = false;
+  return q;
+}
+
 // Waypoints closer than `want` move back along their gun axis (at most max_backoff_mm) or are cut,
 // splitting their pass; pieces of fewer than 2 waypoints go too.
 Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, const ClearanceOptions& o,
@@ -238,13 +248,7 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
         here.cut += piece.size();
         continue;
       }
-      Pass q;
-      q.kind = pass.kind;
-      q.part = pass.part;
-      q.closed = pass.closed && here.cut == 0;
-      if (here.cut) piece.back().spray = false;  // a cut piece ends with the gun off
-      q.waypoints = std::move(piece);
-      passes.push_back(std::move(q));
+      passes.push_back(pieceOf(pass, std::move(piece), pass.closed && here.cut == 0, here.cut > 0));  // a cut piece ends gun off
     }
     total.moved += here.moved, total.cut += here.cut, total.max_back = std::max(total.max_back, here.max_back);
   }
@@ -311,11 +315,7 @@ std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std:
     std::vector<Waypoint> piece;
     auto flush = [&](bool cut) {
       if (piece.size() >= 2) {
-        Pass q;
-        q.kind = pass.kind, q.part = pass.part, q.closed = false;
-        if (cut) piece.back().spray = false;  // the gun is off over the cut
-        q.waypoints = std::move(piece);
-        out.push_back(std::move(q));
+        out.push_back(pieceOf(pass, std::move(piece), false, cut));  // the gun is off over the cut
       } else {
         dropped += piece.size();
       }

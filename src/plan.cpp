@@ -435,7 +435,9 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     r.path.warnings.push_back(fmt::format("part {} of {} planned (--part); the other {} stay obstacles for the clearance check",
                                           o.part, parts.size(), parts.size() - 1));
 
-  // The planned cloud (the chosen parts) and each part's own cloud and index.
+  // The planned cloud (the chosen parts); its index only where one part is planned from it
+  // (several parts plan on their own clouds and indices, below).
+  const bool several = chosen.size() > 1;
   PointCloud planned_storage;
   std::optional<KdTree> planned_index;
   if (!whole) {
@@ -443,11 +445,10 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     for (auto k : chosen) all.insert(all.end(), parts[k].begin(), parts[k].end());
     std::sort(all.begin(), all.end());
     planned_storage = select(*kept, all);
-    planned_index.emplace(planned_storage.points);
+    if (!several) planned_index.emplace(planned_storage.points);
   }
   const PointCloud& cloud = whole ? *kept : planned_storage;
-  const KdTree& tree = whole ? *index : *planned_index;
-  r.planned_points = cloud.size();
+  const KdTree* tree = whole ? index : planned_index ? &*planned_index : nullptr;  // null with several parts
 
   if (o.auto_interval && o.edges.mode != EdgeMode::only) {
     t0 = Clock::now();
@@ -458,33 +459,33 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                   r.spacing->windows.size(), cache.interval_search ? ", searched once for the line" : "")});
   }
 
-  std::vector<PartPlan> planned;
+  std::vector<PartPlan> planned;  // in the order of `chosen`
   std::vector<PointCloud> part_clouds;  // only with several chosen parts
   part_clouds.reserve(chosen.size());
   for (std::size_t c = 0; c < chosen.size(); ++c) {
-    const bool alone = chosen.size() == 1;
-    if (!alone) part_clouds.push_back(select(*kept, parts[chosen[c]]));
     std::optional<KdTree> part_tree;
-    if (!alone) part_tree.emplace(part_clouds.back().points);
-    const PointCloud& pc = alone ? cloud : part_clouds.back();
+    if (several) part_clouds.push_back(select(*kept, parts[chosen[c]])), part_tree.emplace(part_clouds.back().points);
+    const PointCloud& pc = several ? part_clouds.back() : cloud;
     ToolPath log;
     const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;
     try {
-      planned.push_back(planPart(pc, alone ? tree : *part_tree, r.point_spacing_mm, o, r.spacing, log));
+      planned.push_back(planPart(pc, several ? *part_tree : *tree, r.point_spacing_mm, o, r.spacing, log));
     } catch (const Error& e) {
-      if (alone && parts.size() <= 1) throw;
-      const Eigen::Vector3f mid = (boundingBox(pc.points).min + boundingBox(pc.points).max) / 2;
+      if (!several && parts.size() <= 1) throw;
+      const Aabb box = boundingBox(pc.points);
+      const Eigen::Vector3f mid = (box.min + box.max) / 2;
       throw Error(e.kind(), fmt::format("part {} of {} ({} points, centred at {:.0f}, {:.0f}, {:.0f} mm): {}; --part N plans "
                                         "one part only", number, parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what()));
     }
     planned.back().summary.number = number;
     for (auto& p : planned.back().passes) p.part = number;
-    const std::string label = chosen.size() > 1 ? fmt::format("part {}: ", number) : "";
+    const std::string label = several ? fmt::format("part {}: ", number) : "";
     for (auto& s : log.stages) s.note = label + s.note;
     stages.insert(stages.end(), log.stages.begin(), log.stages.end());
     for (auto& w : log.warnings) r.path.warnings.push_back(label + w);
   }
-  for (const std::size_t k : travelOrder(planned)) {
+  const std::vector<std::size_t> order = travelOrder(planned);  // r.parts[i] is planned[order[i]]
+  for (const std::size_t k : order) {
     PartPlan& p = planned[k];
     p.summary.passes = p.passes.size();
     for (auto& pass : p.passes) r.path.passes.push_back(std::move(pass));
@@ -502,39 +503,30 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   // Each chosen part's cloud as planned (what its gun can see), and all of them together.
   auto partCloud = [&](std::size_t c) -> const PointCloud& {
     if (planned[c].visible) return *planned[c].visible;
-    return chosen.size() == 1 ? cloud : part_clouds[c];
+    return several ? part_clouds[c] : cloud;
   };
   const bool any_hidden = std::any_of(planned.begin(), planned.end(), [](const PartPlan& p) { return p.visible.has_value(); });
-  PointCloud visible_storage;
-  std::optional<KdTree> visible_index;
-  if (any_hidden) {
-    if (chosen.size() == 1) {
-      visible_storage = *planned.front().visible;
-    } else {
-      for (std::size_t c = 0; c < chosen.size(); ++c)
-        visible_storage.points.insert(visible_storage.points.end(), partCloud(c).points.begin(), partCloud(c).points.end());
-    }
-    visible_index.emplace(visible_storage.points);
-  }
-  const PointCloud& seen = any_hidden ? visible_storage : cloud;  // the film lies on this
-  const KdTree& seen_index = any_hidden ? *visible_index : tree;
+  PointCloud visible_storage;  // the visible points of several parts together
+  if (any_hidden && several)
+    for (std::size_t c = 0; c < chosen.size(); ++c)
+      visible_storage.points.insert(visible_storage.points.end(), partCloud(c).points.begin(), partCloud(c).points.end());
+  const PointCloud& seen = !any_hidden ? cloud : several ? visible_storage : *planned.front().visible;  // the film lies on this
   r.planned_points = seen.size();
 
   // A path that leaves most of a part unpainted is no path: say so instead of writing it.
   t0 = Clock::now();
   const double reach = 0.7 * o.spray.acrossRadius();
-  r.coverage = 1;
   const PartSummary* worst = nullptr;
-  for (std::size_t c = 0; c < r.parts.size(); ++c) {
-    PartSummary& s = r.parts[c];
+  for (std::size_t i = 0; i < r.parts.size(); ++i) {
+    PartSummary& s = r.parts[i];
     std::vector<const Pass*> own_passes;
     for (const auto& p : r.path.passes)
       if (p.part == s.number) own_passes.push_back(&p);
-    const auto at = static_cast<std::size_t>(std::find(chosen.begin(), chosen.end(), parts.empty() ? 0 : s.number - 1) - chosen.begin());
-    s.coverage = coverageOf(partCloud(at), own_passes, reach);
-    if (s.coverage < r.coverage || !worst) r.coverage = std::min(r.coverage, s.coverage), worst = &s;
+    s.coverage = coverageOf(partCloud(order[i]), own_passes, reach);
+    if (!worst || s.coverage < worst->coverage) worst = &s;
   }
-  stages.push_back({"coverage", msSince(t0), cloud.size(), r.path.waypointCount(),
+  r.coverage = worst->coverage;
+  stages.push_back({"coverage", msSince(t0), seen.size(), r.path.waypointCount(),
                     fmt::format("{:.1f} % of the {} within {:.1f} mm of a spraying pass", 100 * r.coverage,
                                 r.parts.size() > 1 ? fmt::format("least covered part ({})", worst->number) : "part", reach)});
   if (o.min_coverage > 0 && o.edges.mode != EdgeMode::only && r.path.safe.value_or(true) && r.coverage < o.min_coverage)
@@ -550,7 +542,9 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     c.gun_speed_mm_s = r.gun_speed_mm_s;
     c.standoff_mm = o.pose.standoff_mm;
     if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
-    r.coating = simulateCoating(seen, seen_index, r.point_spacing_mm, r.path, o.spray, c);
+    std::optional<KdTree> seen_index;  // the planning index where it covers exactly the film's cloud
+    const KdTree& si = &seen == &cloud && tree ? *tree : seen_index.emplace(seen.points);
+    r.coating = simulateCoating(seen, si, r.point_spacing_mm, r.path, o.spray, c);
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
     const CoatingFigures& in = r.coating->interior_figures;
@@ -561,8 +555,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                             "min {:.1f} µm): the path does not coat this part evenly", 100 * in.cv,
                                             100 * o.film_cv_tolerance, in.mean_um, in.min_um));
   }
-  own.reset(), planned_index.reset(), visible_index.reset();  // nothing refers to the clouds any more
-  if (any_hidden) r.planned_cloud = std::move(visible_storage);
+  own.reset(), planned_index.reset();  // nothing refers to the clouds any more
+  if (any_hidden) r.planned_cloud = several ? std::move(visible_storage) : std::move(*planned.front().visible);
   else if (!whole) r.planned_cloud = std::move(planned_storage);
   else if (!cleaned.empty()) r.planned_cloud = std::move(cleaned);
   else if (any_pre) r.planned_cloud = std::move(pre.cloud);

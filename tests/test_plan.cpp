@@ -358,6 +358,18 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
   }
 }
 
+namespace {
+// The faces of `mesh` whose unit normal (counter-clockwise) has z above `min_z`.
+std::vector<std::array<std::uint32_t, 3>> facesUp(const sp::Mesh& mesh, float min_z) {
+  std::vector<std::array<std::uint32_t, 3>> out;
+  for (const auto& f : mesh.faces) {
+    const Eigen::Vector3f n = (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]);
+    if (n.z() > min_z * n.norm()) out.push_back(f);
+  }
+  return out;
+}
+}  // namespace
+
 TEST(Plan, SparseMeshesSampledOnTheirFacesPlanLikeADenseScan) {
   // A reconstruction of a part's top as a sparse mesh (triangles of ~9 mm, a few thousand
   // vertices), placed where the dense scan saw it: sampled on its faces it gets the dense scan's
@@ -368,11 +380,7 @@ TEST(Plan, SparseMeshesSampledOnTheirFacesPlanLikeADenseScan) {
     const sp::Mesh closed = sp::tessellate(dense.part, 9.0);
     std::vector<Eigen::Vector3f> vertices;
     for (const auto& v : closed.vertices) vertices.push_back((dense.scan.part_to_base * v.cast<double>()).cast<float>());
-    std::vector<std::array<std::uint32_t, 3>> top;  // the faces the sensor sees
-    for (const auto& f : closed.faces) {
-      const Eigen::Vector3f n = (closed.vertices[f[1]] - closed.vertices[f[0]]).cross(closed.vertices[f[2]] - closed.vertices[f[0]]);
-      if (n.z() > 0.05f * n.norm()) top.push_back(f);
-    }
+    const auto top = facesUp(closed, 0.05f);  // the faces the sensor sees
     ASSERT_LT(vertices.size(), 10000u);
     const sp::MeshSampling sampled = sp::sampleMesh(vertices, top);
     const Scene sparse{dense.part, dense.scan, sp::plan(sampled.cloud)};
@@ -406,11 +414,7 @@ TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
   // the passes are those of the faces it sees.
   const sp::PartModel door = sp::makePart("door");
   const sp::Mesh closed = sp::tessellate(door, 9.0);
-  std::vector<std::array<std::uint32_t, 3>> top;
-  for (const auto& f : closed.faces) {
-    const Eigen::Vector3f n = (closed.vertices[f[1]] - closed.vertices[f[0]]).cross(closed.vertices[f[2]] - closed.vertices[f[0]]);
-    if (n.z() > -0.05f * n.norm()) top.push_back(f);
-  }
+  const auto top = facesUp(closed, -0.05f);  // top and walls
   const sp::MeshSampling all = sp::sampleMesh(closed.vertices, closed.faces), seen = sp::sampleMesh(closed.vertices, top);
   const sp::PlanResult a = sp::plan(all.cloud), t = sp::plan(seen.cloud);
   const auto row = std::find_if(a.path.stages.begin(), a.path.stages.end(), [](const auto& s) { return s.name == "visibility"; });
