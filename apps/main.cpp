@@ -937,7 +937,22 @@ void runSimulate(const SimulateArgs& a) {
 
 }  // namespace
 
+// A plan touches tens of MB of fresh arrays, and on a virtual machine each first touch of a 4 KiB
+// page is a costly fault (a third of a 300 k-point plan's time, BENCHMARKS.md). glibc backs its
+// heap with transparent huge pages when a tunable read at start-up asks it to, so the tool runs
+// itself again once with that tunable, unless GLIBC_TUNABLES is set already (set it, even empty,
+// to keep glibc's default). Where exec fails the tool carries on as it is.
+void preferHugePages(char** argv) {
+#ifdef __GLIBC__
+  if (std::getenv("GLIBC_TUNABLES")) return;
+  if (setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1) == 0) execv("/proc/self/exe", argv);
+#else
+  (void)argv;
+#endif
+}
+
 int main(int argc, char** argv) {
+  preferHugePages(argv);
   CLI::App app{"spraypath: spray-painting robot paths from 3D scans of unknown workpieces"};
   app.require_subcommand(1);
   app.fallthrough();  // --threads may also follow the subcommand

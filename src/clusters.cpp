@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include "spraypath/error.hpp"
 #include "spraypath/kdtree.hpp"
@@ -30,26 +31,30 @@ struct Components {
 };
 
 // The clusters of `comp` as index lists (each increasing), dropping those under min_points, largest
-// first, ties by lowest index.
-ClusterResult collect(Components& comp, std::size_t min_points) {
-  const std::size_t n = comp.parent.size();
-  std::vector<std::uint32_t> slot(n, std::numeric_limits<std::uint32_t>::max());
-  std::vector<std::vector<std::uint32_t>> all;
+// first, ties by lowest index. `comp` is over positions of `at` (the points' sorted order):
+// point i is position at[i]. O(n).
+ClusterResult collect(Components& comp, const std::vector<std::uint32_t>& at, std::size_t min_points) {
+  const std::size_t n = at.size();
+  constexpr auto none = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> slot(n, none), label(n), sizes;
   for (std::uint32_t i = 0; i < n; ++i) {
-    const std::uint32_t root = comp.find(i);
-    if (slot[root] == std::numeric_limits<std::uint32_t>::max()) slot[root] = static_cast<std::uint32_t>(all.size()), all.emplace_back();
-    all[slot[root]].push_back(i);
+    const std::uint32_t root = comp.find(at[i]);
+    if (slot[root] == none) slot[root] = static_cast<std::uint32_t>(sizes.size()), sizes.push_back(0);
+    label[i] = slot[root];
+    ++sizes[label[i]];
   }
   ClusterResult r;
-  for (auto& c : all) {
-    if (c.size() < min_points) {
-      ++r.dropped_clusters;
-      r.dropped_points += c.size();
-      continue;
-    }
-    r.clusters.push_back(std::move(c));
+  std::vector<std::uint32_t> into(sizes.size(), none);  // cluster of each label, none when dropped
+  std::vector<std::uint32_t> kept;                       // labels kept, largest first, ties by first point
+  for (std::uint32_t l = 0; l < sizes.size(); ++l) {
+    if (sizes[l] < min_points) ++r.dropped_clusters, r.dropped_points += sizes[l];
+    else kept.push_back(l);
   }
-  std::stable_sort(r.clusters.begin(), r.clusters.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  std::stable_sort(kept.begin(), kept.end(), [&](std::uint32_t a, std::uint32_t b) { return sizes[a] > sizes[b]; });
+  r.clusters.resize(kept.size());
+  for (std::uint32_t c = 0; c < kept.size(); ++c) into[kept[c]] = c, r.clusters[c].reserve(sizes[kept[c]]);
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (into[label[i]] != none) r.clusters[into[label[i]]].push_back(i);
   return r;
 }
 
@@ -63,7 +68,9 @@ ClusterResult grow(const std::vector<Eigen::Vector3f>& points, double distance, 
     tree.radius(points[i], static_cast<float>(distance), hits, false);
     for (const auto& [j, d2] : hits) comp.unite(i, j);
   }
-  return collect(comp, min_points);
+  std::vector<std::uint32_t> at(points.size());
+  std::iota(at.begin(), at.end(), 0u);
+  return collect(comp, at, min_points);
 }
 
 }  // namespace
@@ -75,66 +82,124 @@ ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, doub
   if (n == 0) return {};
   // Cells of side `distance`: two points closer than it lie in the same or in neighbouring cells.
   const Aabb box = boundingBox(points);
-  const Eigen::Array3d cells = ((box.max - box.min).cast<double>().array() / distance).floor() + 1;
-  if ((cells > 2e6).any())
+  const Eigen::Array3d lo = box.min.cast<double>().array();
+  const double inv = 1 / distance;
+  if ((((box.max - box.min).cast<double>().array() * inv) > 2e6).any())
     throw Error(ErrorKind::usage, fmt::format("cluster distance {} mm is too small for a cloud spanning {:.0f} mm", distance,
                                               box.extent().maxCoeff()));
-  auto cellOf = [&](const Eigen::Vector3f& p) {
-    const Eigen::Array3d c = ((p - box.min).cast<double>().array() / distance).floor();
-    return Eigen::Array3i(c.cast<int>());
+  auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
+    return (static_cast<std::uint64_t>(z) << 42) | (static_cast<std::uint64_t>(y) << 21) | static_cast<std::uint64_t>(x);
   };
-  auto key = [](const Eigen::Array3i& c) {
-    return (static_cast<std::uint64_t>(c.z()) << 42) | (static_cast<std::uint64_t>(c.y()) << 21) | static_cast<std::uint64_t>(c.x());
+  auto keyOf = [&](const Eigen::Vector3f& p) {
+    const Eigen::Array3d c = ((p.cast<double>().array() - lo) * inv).floor();
+    return key(static_cast<std::int64_t>(c.x()), static_cast<std::int64_t>(c.y()), static_cast<std::int64_t>(c.z()));
   };
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> order(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) order[i] = {key(cellOf(points[i])), static_cast<std::uint32_t>(i)};
-  std::sort(order.begin(), order.end());
-  std::vector<std::uint64_t> keys;     // occupied cells, increasing
-  std::vector<std::size_t> begin{0};   // their ranges in `order`
-  std::size_t crowded = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (i + 1 == n || order[i + 1].first != order[i].first) {
-      keys.push_back(order[i].first), begin.push_back(i + 1);
-      crowded = std::max(crowded, begin.back() - begin[begin.size() - 2]);
+  // Occupied cells numbered in order of first point (an open-addressing hash of their keys), then
+  // the points counting-sorted by cell: `sorted` holds each cell's points together, in index order.
+  // The table starts at a slot per 4 points (a cell holds several) and doubles at half full.
+  std::size_t slots = 64;
+  int bits = 6;
+  while (slots < n / 4) slots *= 2, ++bits;
+  constexpr std::uint64_t empty = ~std::uint64_t{0};
+  std::vector<std::uint64_t> table_key(slots, empty);
+  std::vector<std::uint32_t> table_cell(slots);
+  auto slotOf = [&](std::uint64_t k) {
+    std::size_t h = static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ULL) >> (64 - bits));  // the product's top bits
+    while (table_key[h] != empty && table_key[h] != k) h = (h + 1) & (slots - 1);
+    return h;
+  };
+  std::vector<std::uint32_t> cell_of(n);
+  std::vector<std::uint64_t> keys;  // per cell
+  auto rehash = [&] {
+    slots *= 2, ++bits;
+    table_key.assign(slots, empty);
+    table_cell.resize(slots);
+    for (std::uint32_t c = 0; c < keys.size(); ++c) {
+      const std::size_t h = slotOf(keys[c]);
+      table_key[h] = keys[c], table_cell[h] = c;
     }
+  };
+  std::uint64_t last = empty;  // scans come in order: the previous point's cell is often this one's
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint64_t k = keyOf(points[i]);
+    if (k == last) {
+      cell_of[i] = cell_of[i - 1];
+      continue;
+    }
+    const std::size_t h = slotOf(k);
+    if (table_key[h] == empty) {
+      table_key[h] = k, table_cell[h] = static_cast<std::uint32_t>(keys.size()), keys.push_back(k);
+      cell_of[i] = table_cell[h];
+      if (2 * keys.size() > slots) rehash();
+    } else {
+      cell_of[i] = table_cell[h];
+    }
+    last = k;
+  }
+  const std::size_t cells = keys.size();
+  table_key = {}, table_cell = {};
+  // Cells in key order (z, then y, then x): the cells of a neighbouring row are then found by
+  // pointers that only move forward, and the points lie in memory as the cells do.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> by_key(cells);
+  for (std::uint32_t c = 0; c < cells; ++c) by_key[c] = {keys[c], c};
+  std::sort(by_key.begin(), by_key.end());
+  std::vector<std::uint32_t> rank(cells);
+  for (std::uint32_t q = 0; q < cells; ++q) rank[by_key[q].second] = q, keys[q] = by_key[q].first;
+  by_key = {};
+  std::vector<std::uint32_t> begin(cells + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++begin[(cell_of[i] = rank[cell_of[i]]) + 1];
+  std::size_t crowded = 0;
+  for (std::size_t c = 0; c < cells; ++c) crowded = std::max<std::size_t>(crowded, begin[c + 1]), begin[c + 1] += begin[c];
   if (crowded > 512) return grow(points, distance, min_points);
+  std::vector<std::uint32_t> at(n);  // position of point i in `sorted`
+  std::vector<Eigen::Vector3f> sorted(n);
+  {
+    std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
+    for (std::uint32_t i = 0; i < n; ++i) at[i] = fill[cell_of[i]]++, sorted[at[i]] = points[i];
+  }
   const auto d2 = static_cast<float>(distance * distance);
-  Components comp(n);
+  Components comp(n);  // over positions in `sorted`
   // Points of cells ca and cb closer than the distance are joined; when each cell is one component
   // already, the first such pair is all it takes.
-  std::vector<char> whole(keys.size(), 0);
+  std::vector<char> whole(cells, 0);
   auto join = [&](std::size_t ca, std::size_t cb) {
     const bool once = ca != cb && whole[ca] && whole[cb];
-    if (once && comp.find(order[begin[ca]].second) == comp.find(order[begin[cb]].second)) return;
-    for (std::size_t i = begin[ca]; i < begin[ca + 1]; ++i)
-      for (std::size_t j = (ca == cb ? i + 1 : begin[cb]); j < begin[cb + 1]; ++j) {
-        const std::uint32_t a = order[i].second, b = order[j].second;
-        if (comp.find(a) != comp.find(b) && (points[a] - points[b]).squaredNorm() < d2) {
-          comp.unite(a, b);
+    if (once && comp.find(begin[ca]) == comp.find(begin[cb])) return;
+    for (std::uint32_t i = begin[ca]; i < begin[ca + 1]; ++i)
+      for (std::uint32_t j = (ca == cb ? i + 1 : begin[cb]); j < begin[cb + 1]; ++j)
+        if ((sorted[i] - sorted[j]).squaredNorm() < d2 && comp.find(i) != comp.find(j)) {
+          comp.unite(i, j);
           if (once) return;
         }
-      }
   };
-  for (std::size_t c = 0; c < keys.size(); ++c) {
+  for (std::size_t c = 0; c < cells; ++c) {
     join(c, c);
-    const std::uint32_t root = comp.find(order[begin[c]].second);
+    const std::uint32_t root = comp.find(begin[c]);
     whole[c] = 1;
-    for (std::size_t i = begin[c] + 1; i < begin[c + 1] && whole[c]; ++i) whole[c] = comp.find(order[i].second) == root;
+    for (std::uint32_t i = begin[c] + 1; i < begin[c + 1] && whole[c]; ++i) whole[c] = comp.find(i) == root;
   }
-  for (std::size_t c = 0; c < keys.size(); ++c) {
-    const Eigen::Array3i at = cellOf(points[order[begin[c]].second]);
-    for (int dz = 0; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          if (dz == 0 && (dy < 0 || (dy == 0 && dx <= 0))) continue;  // each neighbouring pair once
-          const Eigen::Array3i nb = at + Eigen::Array3i(dx, dy, dz);
-          if ((nb < 0).any()) continue;
-          const auto it = std::lower_bound(keys.begin(), keys.end(), key(nb));
-          if (it != keys.end() && *it == key(nb)) join(c, static_cast<std::size_t>(it - keys.begin()));
-        }
+  // Each neighbouring pair once: x + 1 in the same row, and x - 1 .. x + 1 in the rows (y + 1, z),
+  // (y - 1, z + 1), (y, z + 1), (y + 1, z + 1). Keys keep the order of (z, y, x) when shifted.
+  constexpr std::uint64_t mask = (1u << 21) - 1, ky = std::uint64_t{1} << 21, kz = std::uint64_t{1} << 42;
+  struct Row {
+    int dy, dz;
+  };
+  constexpr Row rows[] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
+  std::size_t ptr[4] = {0, 0, 0, 0};
+  for (std::size_t c = 0; c < cells; ++c) {
+    const std::uint64_t k = keys[c];
+    if (c + 1 < cells && keys[c + 1] == k + 1) join(c, c + 1);
+    const std::uint64_t x = k & mask, y = (k >> 21) & mask;
+    for (int w = 0; w < 4; ++w) {
+      if (rows[w].dy < 0 && y == 0) continue;
+      const std::uint64_t base = k + static_cast<std::uint64_t>(rows[w].dz) * kz + (rows[w].dy < 0 ? -ky : rows[w].dy * ky);
+      const std::uint64_t lo_key = x > 0 ? base - 1 : base;
+      std::size_t& q = ptr[w];
+      while (q < cells && keys[q] < lo_key) ++q;
+      for (std::size_t t = q; t < cells && keys[t] <= base + 1; ++t) join(c, t);
+    }
   }
-  return collect(comp, min_points);
+  return collect(comp, at, min_points);
 }
 
 }  // namespace spraypath

@@ -41,6 +41,18 @@ struct Mapped {
   [[nodiscard]] bool full() const { return inner.full(); }
 };
 
+// Counts points strictly inside a ball and stops the search at `need` of them.
+struct CountInside {
+  float r2;
+  std::size_t need, got = 0;
+  [[nodiscard]] float worstDist() const { return r2; }
+  bool addPoint(float d2, std::uint32_t) {
+    got += d2 < r2;
+    return got < need;
+  }
+  [[nodiscard]] bool full() const { return got >= need; }
+};
+
 constexpr std::size_t kMinBlock = 40000;  // smaller clouds stay one tree
 constexpr std::size_t kMaxSplit = 8;      // at most this many spatial blocks
 }  // namespace
@@ -204,6 +216,14 @@ std::size_t KdTree::radius(const Eigen::Vector3f& query, float r, std::vector<st
   if (sorted)
     std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second != b.second ? a.second < b.second : a.first < b.first; });
   return out.size();
+}
+
+std::size_t KdTree::countWithin(const Eigen::Vector3f& query, float r, std::size_t at_most) const {
+  if (at_most == 0 || impl_->source->empty()) return 0;
+  CountInside found{r * r, at_most};
+  for (const auto& b : impl_->blocks)
+    if (!found.full() && b.impl_->distance2(query) < found.r2) b.impl_->search(found, query);
+  return found.got;
 }
 
 std::size_t KdTree::size() const noexcept { return impl_->source->size(); }

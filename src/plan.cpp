@@ -365,7 +365,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
 
   // Isolated points (reflections and mixed pixels in the air round the part) would inflate the
   // extent, the planes and the travel height: a point with fewer than min_neighbors others within
-  // radius_spacings point spacings is dropped. Clean scans lose nothing and keep their index.
+  // radius_spacings point spacings is dropped. Clean scans lose nothing and keep their index. The
+  // spacing stays the one measured with them (they are a few in a thousand, its median moves little).
   PointCloud cleaned;
   if (o.outliers.radius_spacings > 0) {
     t0 = Clock::now();
@@ -376,8 +377,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     if (left < kept->size()) {
       cleaned = select(*kept, indicesWhere(keep));
       kept = &cleaned;
-      index = &own.emplace(kept->points);
-      r.point_spacing_mm = medianSpacing(*index);
+      index = nullptr;  // indexes the points before; the planned cloud gets its own once debris is out too
       r.path.warnings.push_back(fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)",
                                             keep.size() - left, o.outliers.min_neighbors, radius));
     }
@@ -448,6 +448,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     if (!several) planned_index.emplace(planned_storage.points);
   }
   const PointCloud& cloud = whole ? *kept : planned_storage;
+  if (whole && !index) index = &planned_index.emplace(kept->points);
   const KdTree* tree = whole ? index : planned_index ? &*planned_index : nullptr;  // null with several parts
 
   if (o.auto_interval && o.edges.mode != EdgeMode::only) {

@@ -238,41 +238,13 @@ std::vector<bool> radiusInliers(const PointCloud& cloud, const KdTree& tree, con
   const std::size_t n = cloud.size();
   std::vector<bool> keep(n, true);
   if (o.radius_mm <= 0) return keep;
-  // At least min_neighbors others within the radius ⟺ the (min_neighbors + 1)-th nearest point
-  // (the point itself first) lies inside it: a k-NN search, cheaper than listing the whole ball.
+  // At least min_neighbors others within the radius: a search that stops at the
+  // (min_neighbors + 1)-th point inside (the point itself is one), about a leaf in dense parts.
   std::vector<char> flag(n, 1);
   const auto k = static_cast<std::size_t>(o.min_neighbors) + 1;
-  const auto r2 = static_cast<float>(o.radius_mm * o.radius_mm);
-  // Any two points of a cube of side r/√3 are closer than r: a point whose cube (on a grid over
-  // the box) holds k points is an inlier without a search. Only the others are searched; the
-  // result is the same. Skipped when the grid would exceed 8 M cubes.
-  std::vector<std::uint32_t> cube;
-  std::vector<std::uint32_t> count;
-  const Aabb box = boundingBox(cloud.points);
-  const double side = 0.999 * o.radius_mm / std::sqrt(3.0);
-  const Eigen::Array3d dims = ((box.max - box.min).cast<double>().array() / side).floor() + 1;
-  if (n > 0 && dims.prod() <= 8e6) {
-    const auto nx = static_cast<std::size_t>(dims.x()), ny = static_cast<std::size_t>(dims.y());
-    cube.resize(n);
-    count.assign(static_cast<std::size_t>(dims.prod()), 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const Eigen::Array3d c = ((cloud.points[i] - box.min).cast<double>().array() / side).floor().min(dims - 1);
-      cube[i] = static_cast<std::uint32_t>((static_cast<std::size_t>(c.z()) * ny + static_cast<std::size_t>(c.y())) * nx +
-                                           static_cast<std::size_t>(c.x()));
-      ++count[cube[i]];
-    }
-  }
-#pragma omp parallel
-  {
-    std::vector<std::uint32_t> idx(k);
-    std::vector<float> d2(k);
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!cube.empty() && count[cube[i]] >= k) continue;  // flag stays 1
-      const std::size_t got = tree.knn(cloud.points[i], k, idx.data(), d2.data());
-      flag[i] = got == k && d2[k - 1] < r2;  // strictly inside, as the radius search counts
-    }
-  }
+  const auto r = static_cast<float>(o.radius_mm);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) flag[i] = tree.countWithin(cloud.points[i], r, k) == k;
   for (std::size_t i = 0; i < n; ++i) keep[i] = flag[i] != 0;
   return keep;
 }

@@ -165,3 +165,21 @@ TEST(KdTree, FromBlocksMatchesBruteForce) {
   overlapping.emplace_back(pts, 50, 200);
   EXPECT_THROW(sp::KdTree(pts, std::move(overlapping)), std::invalid_argument);
 }
+
+TEST(KdTree, CountWithinMatchesBruteForceUpToItsCap) {
+  // One tree (3,000 points) and parallel blocks (200,000): the count of points strictly inside the
+  // ball, stopped at the cap, is the brute-force count capped.
+  for (const std::size_t n : {std::size_t{3000}, std::size_t{200000}}) {
+    const auto pts = randomPoints(n, 7);
+    const sp::KdTree tree(pts);
+    const auto queries = randomPoints(100, 8);
+    const float r = n > 10000 ? 3.0f : 12.0f;  // about 27 points in the ball either way
+    for (const auto& q : queries)
+      for (const std::size_t cap : {std::size_t{1}, std::size_t{5}, std::size_t{1000000}}) {
+        std::size_t brute = 0;
+        for (const auto& p : pts) brute += (p - q).squaredNorm() < r * r;
+        ASSERT_EQ(tree.countWithin(q, r, cap), std::min(brute, cap)) << "n " << n << " cap " << cap;
+      }
+  }
+  EXPECT_EQ(sp::KdTree(std::vector<Eigen::Vector3f>{}).countWithin({0, 0, 0}, 1, 5), 0u);
+}

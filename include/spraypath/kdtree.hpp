@@ -56,6 +56,11 @@ class KdTree {
   std::size_t radius(const Eigen::Vector3f& query, float radius, std::vector<std::pair<std::uint32_t, float>>& out,
                      bool sorted = true) const;
 
+  /// How many points lie strictly within `radius` mm of `query` (the query itself included when it
+  /// is in the cloud), counting no further than `at_most`: the search stops at the `at_most`-th
+  /// point found, wherever it is in the ball, so a dense neighbourhood costs about one leaf.
+  [[nodiscard]] std::size_t countWithin(const Eigen::Vector3f& query, float radius, std::size_t at_most) const;
+
   /// Number of indexed points.
   [[nodiscard]] std::size_t size() const noexcept;
   /// The indexed points.

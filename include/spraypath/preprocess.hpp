@@ -87,7 +87,7 @@ struct RadiusOptions {
 };
 
 /// Radius outlier removal: keep[i] false when fewer than min_neighbors other points lie strictly
-/// within the radius (one k-NN search of min_neighbors + 1 per point). O(n k log n), parallel.
+/// within the radius (a count that stops at min_neighbors + 1 per point). O(n log n), parallel.
 [[nodiscard]] std::vector<bool> radiusInliers(const PointCloud& cloud, const KdTree& tree, const RadiusOptions& options);
 
 /// Options of the whole preprocessing chain (stages run in this order; each can be off).
