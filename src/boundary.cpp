@@ -19,6 +19,8 @@ void BoundaryOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("boundary angle threshold must be in (0, 2π) rad, got {}", angle_threshold_rad));
   if (!(radius_mm >= 0) || !std::isfinite(radius_mm))
     throw Error(ErrorKind::usage, fmt::format("boundary radius must be >= 0 mm, got {}", radius_mm));
+  if (!(inlier_sigmas >= 0 && inlier_sigmas <= 20))
+    throw Error(ErrorKind::usage, fmt::format("boundary inlier sigmas must be in [0, 20], got {}", inlier_sigmas));
 }
 
 namespace {
@@ -104,7 +106,10 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
         edge[t] = 1;  // isolated: nothing around it
         continue;
       }
-      const Eigen::Vector3d n = fitLocalPlane(pts, idx.data(), got).normal;
+      const Eigen::Vector3d n = fitLocalPlaneRobust(pts, idx.data(), got, o.inlier_sigmas, 0.25 * spacing).normal;
+      if (std::none_of(idx.begin(), idx.begin() + static_cast<std::ptrdiff_t>(got),
+                       [&](std::uint32_t j) { return (pts[j] - p).squaredNorm() < 1e-12f; }))
+        continue;  // the point lies off its neighbours' surface: no part of the rim
       const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);  // eq. 11's (u, v) frame
       ang.clear();
       for (std::size_t j = 0; j < got; ++j) {

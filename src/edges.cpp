@@ -27,6 +27,7 @@ void EdgeOptions::validate() const {
   boundary.validate();
   contour.validate();
   if (!(cluster_factor > 0) || !std::isfinite(cluster_factor)) bad(fmt::format("edge cluster factor must be > 0, got {}", cluster_factor));
+  if (!(height_weight > 0 && height_weight <= 1)) bad(fmt::format("edge height weight must be in (0, 1], got {}", height_weight));
   if (min_cluster_points < 1) bad("edge min cluster points must be >= 1");
   if (!(min_length_mm >= 0) || !std::isfinite(min_length_mm)) bad(fmt::format("edge min length must be >= 0 mm, got {}", min_length_mm));
   if (!(open_min_length_mm >= 0) || !std::isfinite(open_min_length_mm))
@@ -101,8 +102,14 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
                       fmt::format("k = {}, gap > {:.1f}°", o.boundary.k, o.boundary.angle_threshold_rad * 180 / std::numbers::pi)});
 
   t0 = Clock::now();
+  // Clustered with their height along `up` scaled by height_weight, ordered as they are.
+  const Eigen::Vector3f upf = up.cast<float>();
+  const auto squash = static_cast<float>(o.height_weight - 1);
   std::vector<Eigen::Vector3f> edge_pts(b.indices.size());
-  for (std::size_t i = 0; i < b.indices.size(); ++i) edge_pts[i] = cloud.points[b.indices[i]];
+  for (std::size_t i = 0; i < b.indices.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.points[b.indices[i]];
+    edge_pts[i] = p + upf * (squash * upf.dot(p));
+  }
   const ClusterResult cl = euclideanClusters(edge_pts, o.cluster_factor * spacing, o.min_cluster_points);
   r.stages.push_back({"clustering", msSince(t0), edge_pts.size(), edge_pts.size() - cl.dropped_points,
                       fmt::format("{} clusters, {} noise clusters dropped", cl.clusters.size(), cl.dropped_clusters)});
@@ -111,7 +118,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   std::vector<EdgeContour> contours;
   for (const auto& c : cl.clusters) {
     std::vector<Eigen::Vector3f> pts(c.size());
-    for (std::size_t i = 0; i < c.size(); ++i) pts[i] = edge_pts[c[i]];
+    for (std::size_t i = 0; i < c.size(); ++i) pts[i] = cloud.points[b.indices[c[i]]];
     EdgeContour ec{orderContour(pts, spacing, o.contour), false, c.size()};
     if (ec.contour.length_mm < o.min_length_mm || ec.contour.points.size() < 3) continue;
     contours.push_back(std::move(ec));

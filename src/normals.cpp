@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "spraypath/error.hpp"
@@ -14,6 +15,8 @@ void NormalOptions::validate() const {
   if (k < 3 || k > 512) throw Error(ErrorKind::usage, fmt::format("normal neighbours k must be in [3, 512], got {}", k));
   if (!(radius_factor > 0) || !std::isfinite(radius_factor))
     throw Error(ErrorKind::usage, fmt::format("normal radius factor must be > 0, got {}", radius_factor));
+  if (!(inlier_sigmas >= 0 && inlier_sigmas <= 20))
+    throw Error(ErrorKind::usage, fmt::format("normal inlier sigmas must be in [0, 20], got {}", inlier_sigmas));
 }
 
 LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& pts, const std::uint32_t* idx, std::size_t got) {
@@ -31,6 +34,35 @@ LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& pts, const std::uin
   l.normal = es.eigenvectors().col(0).normalized();
   l.smallest_eigenvalue = std::max(0.0, es.eigenvalues()(0));
   return l;
+}
+
+LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uint32_t* idx, std::size_t& got, double sigmas,
+                               double floor_mm) {
+  LocalPlane plane = fitLocalPlane(pts, idx, got);
+  std::array<std::uint32_t, 512> all;  // k is capped at 512 (NormalOptions); more neighbours (a radius search) fit once
+  if (!(sigmas > 0) || got <= 6 || got > all.size()) return plane;
+  const std::size_t m = got;
+  std::copy(idx, idx + m, all.begin());
+  std::array<std::uint32_t, 512> cur;
+  std::array<float, 512> res, sorted;
+  // Up to three rounds, each judging every neighbour against the last plane: a first plane tilted
+  // by many outliers has a wide median distance, the next one, less tilted, tells them apart.
+  for (int round = 0; round < 3; ++round) {
+    for (std::size_t j = 0; j < m; ++j)
+      res[j] = sorted[j] = static_cast<float>(std::abs(plane.normal.dot(pts[all[j]].cast<double>() - plane.centroid)));
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(m / 2), sorted.begin() + static_cast<std::ptrdiff_t>(m));
+    const double limit = std::max(sigmas * 1.4826 * sorted[m / 2], floor_mm);
+    std::size_t in = 0;
+    for (std::size_t j = 0; j < m; ++j)
+      if (res[j] <= limit) cur[in++] = all[j];
+    if (in < 6) break;
+    const bool same = in == got && std::equal(cur.begin(), cur.begin() + static_cast<std::ptrdiff_t>(in), idx);
+    std::copy(cur.begin(), cur.begin() + static_cast<std::ptrdiff_t>(in), idx);
+    got = in;
+    if (same) break;  // the set the plane was fitted to
+    plane = fitLocalPlane(pts, idx, got);
+  }
+  return plane;
 }
 
 std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries,
@@ -51,7 +83,7 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
       SurfaceEstimate& e = out[q];
       e.point = queries[q];
       if (got < 3) continue;
-      const LocalPlane plane = fitLocalPlane(pts, idx.data(), got);
+      const LocalPlane plane = fitLocalPlaneRobust(pts, idx.data(), got, o.inlier_sigmas, 0.25 * spacing);
       const Eigen::Vector3d n = plane.normal.dot(outward) < 0 ? Eigen::Vector3d(-plane.normal) : plane.normal;
       e.normal = n;
       e.point = queries[q] - n * n.dot(queries[q] - plane.centroid);

@@ -429,14 +429,18 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
           static_cast<float>(box.min.y() - g + uni(rng) * (box.max.y() - box.min.y() + 2 * g)),
           static_cast<float>(box.min.z() - g + uni(rng) * (box.max.z() - box.min.z() + 2 * g)));
     // Streaks: mixed pixels along the line of sight at a rim point (the part point farthest out
-    // along a random direction): between the rim's height and the belt, drifting at most one
-    // sample pitch outward.
+    // on a ray from the centre in a random direction, so rims get them all along, not only at
+    // corners): between the rim's height and the belt, drifting at most one sample pitch outward.
     for (std::size_t made = 0; made < streaks;) {
       const double a = 2 * std::numbers::pi * uni(rng);
       const Eigen::Vector3f d(static_cast<float>(std::cos(a)), static_cast<float>(std::sin(a)), 0);
       const Eigen::Vector3f* rim = &part_pts.front();
-      for (const auto& p : part_pts)
-        if ((p - centre).dot(d) > (*rim - centre).dot(d)) rim = &p;
+      float out = -1;
+      for (const auto& p : part_pts) {
+        const Eigen::Vector3f q = p - centre;
+        const float along = q.x() * d.x() + q.y() * d.y();
+        if (along > out && std::abs(q.x() * d.y() - q.y() * d.x()) < 2.0f) out = along, rim = &p;
+      }
       const int len = 3 + static_cast<int>(uni(rng) * 6);
       for (int t = 1; t <= len && made < streaks; ++t, ++made) {
         const float f = static_cast<float>(t) / static_cast<float>(len + 1);

@@ -316,19 +316,25 @@ TEST(Plan, DefaultMarginIsTheSprayRadiusWithoutEdgePasses) {
   EXPECT_DOUBLE_EQ(o.effectiveMargin(), 10);
 }
 
-// Surface pass positions along the slicing axis: the mean of each pass's on-part surface points.
+// Surface pass positions along the slicing axis: the mean of each pass's on-part surface points,
+// the pieces of a pass the clearance check cut apart (within 1 mm of each other) as one.
 std::vector<double> planePositions(const sp::PlanResult& r, const Eigen::Vector3d& axis) {
-  std::vector<double> s;
+  std::vector<std::pair<double, int>> s;  // (sum, count) per plane
   for (const auto& p : r.path.passes) {
     if (p.kind != sp::PassKind::surface) continue;
     double sum = 0;
     int n = 0;
     for (const auto& w : p.waypoints)
       if (w.on_part) sum += axis.dot(w.surface_point), ++n;
-    if (n) s.push_back(sum / n);
+    if (!n) continue;
+    const auto same = std::find_if(s.begin(), s.end(), [&](const auto& q) { return std::abs(q.first / q.second - sum / n) < 1.0; });
+    if (same != s.end()) same->first += sum, same->second += n;
+    else s.emplace_back(sum, n);
   }
-  std::sort(s.begin(), s.end());
-  return s;
+  std::vector<double> at;
+  for (const auto& [sum, n] : s) at.push_back(sum / n);
+  std::sort(at.begin(), at.end());
+  return at;
 }
 
 TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
@@ -336,7 +342,7 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
     SCOPED_TRACE(name);
     sp::ScannerOptions so;
     so.noise_mm = 0.1;
-    so.x_pitch_mm = so.frame_pitch_mm = 2;
+    so.x_pitch_mm = so.frame_pitch_mm = 1;
     so.yaw_deg = 17 + 11 * static_cast<double>(name.size());
     const sp::SynthScan clean = sp::synthesize(sp::makePart(name), so);
     so.air_outliers = 0.005;
@@ -347,13 +353,44 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
     const auto pa = planePositions(a, axis), pb = planePositions(b, axis);
     ASSERT_EQ(pa.size(), pb.size());
     ASSERT_FALSE(pa.empty());
-    // The same slicing axis up to sign, and the same planes within 1 mm (issue 12), but 2 mm on
-    // the lshape: its ends are corners, where the rim streaks gather (measured 1.8 mm; the others
-    // 0.6 mm at most; before the robust extent in slicing.cpp 8.7 mm on the lshape, 1.9 mm on the dome).
+    // The same slicing axis up to sign, and the same planes within 1 mm (issue 12; before the
+    // robust extent in slicing.cpp 8.7 mm on the lshape, 1.9 mm on the dome).
     const double dot = a.frame.axes.col(0).dot(b.frame.axes.col(0));
     EXPECT_GT(std::abs(dot), std::cos(1.0 * std::numbers::pi / 180));
-    const double tolerance = name == "lshape" ? 2.0 : 1.0;
-    for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pb[i], tolerance) << "pass " << i;
+    double worst = 0;
+    for (std::size_t i = 0; i < pa.size(); ++i) worst = std::max(worst, std::abs(pa[i] - pb[i]));
+    RecordProperty(name + "_plane_shift_mm", std::to_string(worst));
+    EXPECT_LE(worst, 1.0);
+    // The same boundary: as many edge passes, each as long (the gun's path) within 2 %.
+    auto edgeLengths = [](const sp::PlanResult& r) {
+      std::vector<double> l;
+      for (const auto& p : r.path.passes)
+        if (p.kind == sp::PassKind::edge) {
+          double s = 0;
+          for (std::size_t k = 1; k < p.waypoints.size(); ++k) s += (p.waypoints[k].position - p.waypoints[k - 1].position).norm();
+          l.push_back(s);
+        }
+      std::sort(l.begin(), l.end());
+      return l;
+    };
+    const auto ea = edgeLengths(a), eb = edgeLengths(b);
+    ASSERT_EQ(ea.size(), eb.size());
+    for (std::size_t i = 0; i < ea.size(); ++i) EXPECT_NEAR(eb[i], ea[i], 0.02 * ea[i]) << "edge pass " << i;
+    // Surface points and normals of the dirty scan's passes against the true part.
+    const Scene truth{sp::makePart(name), dirty, b};
+    std::vector<double> dist, nerr;
+    for (const auto& pass : b.path.passes) {
+      if (pass.kind != sp::PassKind::surface) continue;
+      for (const auto& w : pass.waypoints) {
+        if (!w.on_part) continue;
+        dist.push_back(surfaceDistance(truth, w.surface_point));
+        if (const auto n = trueNormal(truth, w.surface_point)) nerr.push_back(angleDeg(*n, w.normal));
+      }
+    }
+    RecordProperty(name + "_p95_surface_mm", std::to_string(part_truth::percentile(dist, 0.95)));
+    RecordProperty(name + "_p95_normal_deg", std::to_string(part_truth::percentile(nerr, 0.95)));
+    EXPECT_LE(part_truth::percentile(dist, 0.95), 0.3);
+    EXPECT_LE(part_truth::percentile(nerr, 0.95), 2.0);
     EXPECT_TRUE(b.path.safe.value_or(false));
   }
 }

@@ -18,6 +18,10 @@ struct BoundaryOptions {
   double radius_mm = 0;                       ///< > 0: neighbours within this radius instead of the k nearest, mm
   double angle_threshold_rad = 1.5707963267948966;  ///< largest gap that still counts as interior, (0, 2π)
   bool prefilter = true;  ///< test only points near an empty cell of a 2-D occupancy grid (same result, faster)
+  /// The tangent plane is fitted again without neighbours this many robust sigmas off it (as
+  /// NormalOptions::inlier_sigmas); those (mixed pixels hanging below a rim) get no angle, and a
+  /// point that is one of them is no boundary point. 0: one fit, every neighbour counts; [0, 20].
+  double inlier_sigmas = 3.0;
   void validate() const;  ///< throws Error(usage)
 };
 

@@ -31,6 +31,10 @@ struct EdgeOptions {
   EdgeMode mode = EdgeMode::after;
   BoundaryOptions boundary;             ///< k = 20, threshold π/2
   double cluster_factor = 3.0;          ///< clustering distance in point spacings, > 0
+  /// In clustering the height along the part's normal counts this much, (0, 1]: rims of a part
+  /// seen from the spray side are curves in its plane, so mixed pixels hanging below a rim join it
+  /// (and bridge the gaps they leave in it) instead of splitting it.
+  double height_weight = 0.1;
   std::size_t min_cluster_points = 20;  ///< smaller clusters are noise, >= 1
   double min_length_mm = 30;            ///< shorter contours are noise, mm, >= 0
   /// An open contour is a rim only if it is at least this long, mm, >= 0, ...

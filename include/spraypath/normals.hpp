@@ -14,6 +14,10 @@ namespace spraypath {
 struct NormalOptions {
   int k = 150;                ///< neighbours in the original cloud, [3, 512]
   double radius_factor = 7.0; ///< neighbours farther than this × point spacing are ignored (6 or more are always kept), > 0
+  /// Robust refit: neighbours farther from the first plane than this many robust sigmas (1.4826 ×
+  /// the median distance, at least a quarter of the spacing) are left out of a second fit, so mixed
+  /// pixels hanging below a rim or a wall's foot do not tilt the normal; 0 fits once, [0, 20].
+  double inlier_sigmas = 3.0;
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -35,10 +39,18 @@ struct LocalPlane {
 [[nodiscard]] LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& points, const std::uint32_t* indices,
                                        std::size_t count);
 
+/// PCA plane through points[indices[0..count)], fitted again to those of them no farther from the
+/// last plane than `sigmas` robust sigmas (1.4826 × the median distance, at least `floor_mm`), up
+/// to three rounds, while 6 or more are left: those indices are moved to the front (in their order)
+/// and `count` set to their number. sigmas <= 0, count <= 6 or count > 512: one fit. O(count).
+[[nodiscard]] LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& points, std::uint32_t* indices, std::size_t& count,
+                                             double sigmas, double floor_mm);
+
 /// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours within
 /// radius_factor × spacing_mm (spacing 0: no radius limit), the
 /// normal oriented so that normal · outward > 0, and the query projected on the plane through the
-/// neighbours' centroid (keeps smoothed paths on the surface). Parallel; O(q (log n + k)).
+/// neighbours' centroid (keeps smoothed paths on the surface); refitted without the neighbours far
+/// off the first plane (NormalOptions::inlier_sigmas). Parallel; O(q (log n + k)).
 [[nodiscard]] std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vector<Eigen::Vector3d>& queries,
                                                            const Eigen::Vector3d& outward, double spacing_mm,
                                                            const NormalOptions& options = {});
