@@ -1,7 +1,6 @@
 #include "spraypath/kdtree.hpp"
 
 #include <nanoflann.hpp>
-#include <omp.h>
 
 #include <algorithm>
 #include <array>
@@ -12,10 +11,12 @@ namespace spraypath {
 
 // nanoflann 1.4.3 (Debian 12) builds a tree on one thread, and that build was the largest single
 // stage of a plan (README, "Line mode"). So the index is a set of blocks, each its own nanoflann
-// tree over a copy of its points (a cloud small enough for one tree is indexed in place): a large cloud is cut into 2^j spatial blocks (split at the median
-// of a sample along the widest axis, one std::partition pass each) built in parallel, and line mode
-// hands in blocks it built while the part was scanned. A query visits the blocks nearest first and
-// skips any block farther than the current k-th distance or the radius: the answers are one tree's.
+// tree over a copy of its points (a cloud small enough for one tree is indexed in place): a large
+// cloud is cut into 2^j spatial blocks (split at the median of a sample along the widest axis, one
+// std::partition pass each; j set by the cloud's size alone, so one cloud gets the same tree on any
+// number of threads) built in parallel, and line mode hands in blocks it built while the part was
+// scanned. A query visits the blocks nearest first and skips any block farther than the current
+// k-th distance or the radius: the answers are one tree's.
 namespace {
 struct Points {
   std::vector<Eigen::Vector3f> own;                      // a copy of the block's points, or
@@ -54,7 +55,7 @@ struct CountInside {
 };
 
 constexpr std::size_t kMinBlock = 40000;  // smaller clouds stay one tree
-constexpr std::size_t kMaxSplit = 8;      // at most this many spatial blocks
+constexpr std::size_t kMaxSplit = 2;      // at most this many spatial blocks (more cost each query a block on 2 cores)
 }  // namespace
 
 struct KdBlock::Impl {
@@ -105,9 +106,7 @@ struct KdTree::Impl {
   explicit Impl(const std::vector<Eigen::Vector3f>& pts) : source(&pts) {
     const std::size_t n = pts.size();
     std::size_t want = 1;
-    while (want * 2 <= kMaxSplit && want * 2 <= static_cast<std::size_t>(std::max(1, omp_get_max_threads())) &&
-           n / (want * 2) >= kMinBlock)
-      want *= 2;
+    while (want * 2 <= kMaxSplit && n / (want * 2) >= kMinBlock) want *= 2;  // not the thread count: the same tree everywhere
     if (want == 1) {  // one tree over the caller's points, no copy
       auto blk = std::make_unique<KdBlock::Impl>();
       blk->data.view = &pts;

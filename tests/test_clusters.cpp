@@ -31,11 +31,28 @@ TEST(Clusters, MatchesBruteForceComponents) {
   for (const auto& c : r.clusters)
     for (auto i : c) EXPECT_EQ(find(static_cast<int>(i)), find(static_cast<int>(c.front())));
   for (std::size_t k = 1; k < r.clusters.size(); ++k) EXPECT_GE(r.clusters[k - 1].size(), r.clusters[k].size());
+  // min_points: a 12 × 12 clump (1 mm grid) added to the scatter is one component of 144 points
+  // or more; exactly the brute-force components of 50 points or more are kept, whole.
+  for (int x = 0; x < 12; ++x)
+    for (int y = 0; y < 12; ++y) p.emplace_back(200.0f + static_cast<float>(x), static_cast<float>(y), 0.0f);
+  std::vector<int> all(p.size());
+  std::iota(all.begin(), all.end(), 0);
+  std::function<int(int)> root = [&](int x) { return all[x] == x ? x : all[x] = root(all[x]); };
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      if ((p[i] - p[j]).norm() <= d) all[root(static_cast<int>(i))] = root(static_cast<int>(j));
+  std::map<int, std::size_t> sizes;
+  for (std::size_t i = 0; i < p.size(); ++i) ++sizes[root(static_cast<int>(i))];
+  std::size_t large = 0, small_points = 0;
+  for (const auto& [k, n] : sizes) {
+    if (n >= 50) ++large;
+    else small_points += n;
+  }
+  ASSERT_GE(large, 1u);
   const auto big = sp::euclideanClusters(p, d, 50);
-  for (const auto& c : big.clusters) EXPECT_GE(c.size(), 50u);
-  EXPECT_EQ(big.dropped_points + std::accumulate(big.clusters.begin(), big.clusters.end(), std::size_t{0},
-                                                 [](std::size_t s, const auto& c) { return s + c.size(); }),
-            p.size());
+  ASSERT_EQ(big.clusters.size(), large);
+  EXPECT_EQ(big.dropped_points, small_points);
+  for (const auto& c : big.clusters) EXPECT_EQ(c.size(), sizes.at(root(static_cast<int>(c.front()))));
   EXPECT_THROW((void)sp::euclideanClusters(p, 0, 1), sp::Error);
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <random>
+#include <type_traits>
 
 #include "spraypath/kdtree.hpp"
 
@@ -19,6 +20,11 @@ std::vector<Eigen::Vector3f> randomPoints(std::size_t n, unsigned seed) {
   return p;
 }
 }  // namespace
+
+// The tree keeps a reference to its points: a temporary cloud does not compile.
+static_assert(std::is_constructible_v<sp::KdTree, const std::vector<Eigen::Vector3f>&>);
+static_assert(!std::is_constructible_v<sp::KdTree, std::vector<Eigen::Vector3f>&&>);
+static_assert(!std::is_constructible_v<sp::KdTree, std::vector<Eigen::Vector3f>&&, std::vector<sp::KdBlock>>);
 
 TEST(KdTree, KnnMatchesBruteForce) {
   const auto pts = randomPoints(3000, 1);
@@ -73,11 +79,11 @@ TEST(KdTree, DuplicatesAndEmptyClouds) {
   EXPECT_EQ(small.knn({0, 0, 0}, 5, idx, d2), 2u);
 }
 
-// A large cloud is split into blocks built in parallel: queries anywhere, and right at the cuts,
-// still give exactly the brute-force answer.
+// A large cloud is split into blocks built in parallel (as many on one thread as on several):
+// queries anywhere, and right at the cuts, still give exactly the brute-force answer.
 TEST(KdTree, BlockedTreeMatchesBruteForce) {
   const int threads = omp_get_max_threads();
-  omp_set_num_threads(4);
+  omp_set_num_threads(1);
   const auto pts = randomPoints(200000, 5);
   const sp::KdTree tree(pts);
   omp_set_num_threads(threads);
@@ -181,5 +187,6 @@ TEST(KdTree, CountWithinMatchesBruteForceUpToItsCap) {
         ASSERT_EQ(tree.countWithin(q, r, cap), std::min(brute, cap)) << "n " << n << " cap " << cap;
       }
   }
-  EXPECT_EQ(sp::KdTree(std::vector<Eigen::Vector3f>{}).countWithin({0, 0, 0}, 1, 5), 0u);
+  const std::vector<Eigen::Vector3f> none;
+  EXPECT_EQ(sp::KdTree(none).countWithin({0, 0, 0}, 1, 5), 0u);
 }

@@ -1,6 +1,7 @@
 // The surface planner on synthetic parts with known geometry (σ = 0.1 mm noise, 1 mm pitch,
 // random yaw): surface accuracy, normals, pass spacing, holes, yaw invariance, gun poses.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,6 +15,7 @@
 #include "spraypath/mesh_sampling.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
+#include "spraypath/toolpath_io.hpp"
 #include "part_truth.hpp"
 
 namespace sp = spraypath;
@@ -62,7 +64,9 @@ std::optional<Eigen::Vector3d> trueNormal(const Scene& s, const Eigen::Vector3d&
 const char* kAllParts[] = {"door", "holes", "curved", "raised", "saddle", "lshape"};
 bool isFlat(const std::string& n) { return n == "door" || n == "holes" || n == "lshape"; }
 double randomYaw(const std::string& name) {
-  std::mt19937 rng(static_cast<unsigned>(std::hash<std::string>{}(name)));
+  std::uint32_t seed = 2166136261u;  // FNV-1a of the name: the same yaw with every standard library
+  for (const unsigned char c : name) seed = (seed ^ c) * 16777619u;
+  std::mt19937 rng(seed);
   return std::uniform_real_distribution<double>(0, 360)(rng);
 }
 
@@ -572,4 +576,28 @@ TEST(Plan, APathThatReachesLittleOfThePartIsRefused) {
   sp::ScannerOptions so;
   so.x_pitch_mm = so.frame_pitch_mm = 2;
   EXPECT_GT(sp::plan(sp::synthesize(sp::makePart("door"), so).cloud).coverage, 0.99);
+}
+
+TEST(Plan, OneAndTwoThreadsWriteTheSameToolPath) {
+  // A curved panel with realistic outliers, its coordinates on a 0.25 mm lattice (equal neighbour
+  // distances everywhere): planned on one thread and on two, the tool path JSON is byte for byte the same once
+  // the stage timings (the one field that differs from run to run) are zeroed.
+  sp::ScannerOptions so;
+  so.noise_mm = 0;
+  so.yaw_deg = 0;
+  so.air_outliers = 0.005;
+  sp::SynthScan scan = sp::synthesize(sp::makePart("curved"), so);
+  for (auto& p : scan.cloud.points) p = (p * 4).array().round().matrix() / 4;  // a 0.25 mm lattice
+  const sp::PlanOptions o;
+  auto planned = [&](int threads) {
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    sp::PlanResult r = sp::plan(scan.cloud, o);
+    omp_set_num_threads(before);
+    for (auto& s : r.path.stages) s.ms = 0;
+    return sp::toolPathToJson(r, o, {});
+  };
+  const std::string one = planned(1), two = planned(2);
+  ASSERT_FALSE(one.empty());
+  EXPECT_TRUE(one == two) << "the tool paths differ from byte " << std::distance(one.begin(), std::mismatch(one.begin(), one.end(), two.begin(), two.end()).first);
 }

@@ -37,6 +37,9 @@ class KdBlock {
 class KdTree {
  public:
   explicit KdTree(const std::vector<Eigen::Vector3f>& points);
+  /// A temporary would be gone before the first query: rejected at compile time.
+  explicit KdTree(std::vector<Eigen::Vector3f>&& points) = delete;
+  KdTree(std::vector<Eigen::Vector3f>&& points, std::vector<KdBlock> blocks) = delete;
   /// The index over `points` from blocks built earlier over disjoint ranges of it (the same
   /// points at the same indices); the ranges no block covers are indexed here. Queries give the
   /// same answers as KdTree(points).
