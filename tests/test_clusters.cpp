@@ -12,50 +12,6 @@
 
 namespace sp = spraypath;
 
-TEST(Clusters, MatchesBruteForceComponents) {
-  std::mt19937 rng(4);
-  std::uniform_real_distribution<float> u(0, 100);
-  std::vector<Eigen::Vector3f> p;
-  for (int i = 0; i < 600; ++i) p.emplace_back(u(rng), u(rng), 0);
-  const double d = 3.0;
-  const auto r = sp::euclideanClusters(p, d, 1);
-  std::vector<int> comp(p.size());
-  std::iota(comp.begin(), comp.end(), 0);
-  std::function<int(int)> find = [&](int x) { return comp[x] == x ? x : comp[x] = find(comp[x]); };
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::size_t j = i + 1; j < p.size(); ++j)
-      if ((p[i] - p[j]).norm() <= d) comp[find(static_cast<int>(i))] = find(static_cast<int>(j));
-  std::set<int> roots;
-  for (std::size_t i = 0; i < p.size(); ++i) roots.insert(find(static_cast<int>(i)));
-  ASSERT_EQ(r.clusters.size(), roots.size());
-  for (const auto& c : r.clusters)
-    for (auto i : c) EXPECT_EQ(find(static_cast<int>(i)), find(static_cast<int>(c.front())));
-  for (std::size_t k = 1; k < r.clusters.size(); ++k) EXPECT_GE(r.clusters[k - 1].size(), r.clusters[k].size());
-  // min_points: a 12 × 12 clump (1 mm grid) added to the scatter is one component of 144 points
-  // or more; exactly the brute-force components of 50 points or more are kept, whole.
-  for (int x = 0; x < 12; ++x)
-    for (int y = 0; y < 12; ++y) p.emplace_back(200.0f + static_cast<float>(x), static_cast<float>(y), 0.0f);
-  std::vector<int> all(p.size());
-  std::iota(all.begin(), all.end(), 0);
-  std::function<int(int)> root = [&](int x) { return all[x] == x ? x : all[x] = root(all[x]); };
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::size_t j = i + 1; j < p.size(); ++j)
-      if ((p[i] - p[j]).norm() <= d) all[root(static_cast<int>(i))] = root(static_cast<int>(j));
-  std::map<int, std::size_t> sizes;
-  for (std::size_t i = 0; i < p.size(); ++i) ++sizes[root(static_cast<int>(i))];
-  std::size_t large = 0, small_points = 0;
-  for (const auto& [k, n] : sizes) {
-    if (n >= 50) ++large;
-    else small_points += n;
-  }
-  ASSERT_GE(large, 1u);
-  const auto big = sp::euclideanClusters(p, d, 50);
-  ASSERT_EQ(big.clusters.size(), large);
-  EXPECT_EQ(big.dropped_points, small_points);
-  for (const auto& c : big.clusters) EXPECT_EQ(c.size(), sizes.at(root(static_cast<int>(c.front()))));
-  EXPECT_THROW((void)sp::euclideanClusters(p, 0, 1), sp::Error);
-}
-
 namespace {
 // Connected components by brute force (every pair), as root per point.
 std::vector<int> bruteComponents(const std::vector<Eigen::Vector3f>& p, double d) {
@@ -68,7 +24,41 @@ std::vector<int> bruteComponents(const std::vector<Eigen::Vector3f>& p, double d
   for (std::size_t i = 0; i < p.size(); ++i) comp[i] = find(static_cast<int>(i));
   return comp;
 }
+}  // namespace
 
+TEST(Clusters, MatchesBruteForceComponents) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(0, 100);
+  std::vector<Eigen::Vector3f> p;
+  for (int i = 0; i < 600; ++i) p.emplace_back(u(rng), u(rng), 0);
+  const double d = 3.0;
+  const auto r = sp::euclideanClusters(p, d, 1);
+  const std::vector<int> comp = bruteComponents(p, d);
+  ASSERT_EQ(r.clusters.size(), std::set<int>(comp.begin(), comp.end()).size());
+  for (const auto& c : r.clusters)
+    for (auto i : c) EXPECT_EQ(comp[i], comp[c.front()]);
+  for (std::size_t k = 1; k < r.clusters.size(); ++k) EXPECT_GE(r.clusters[k - 1].size(), r.clusters[k].size());
+  // min_points: a 12 × 12 clump (1 mm grid) added to the scatter is one component of 144 points
+  // or more; exactly the brute-force components of 50 points or more are kept, whole.
+  for (int x = 0; x < 12; ++x)
+    for (int y = 0; y < 12; ++y) p.emplace_back(200.0f + static_cast<float>(x), static_cast<float>(y), 0.0f);
+  const std::vector<int> all = bruteComponents(p, d);
+  std::map<int, std::size_t> sizes;
+  for (int c : all) ++sizes[c];
+  std::size_t large = 0, small_points = 0;
+  for (const auto& [k, n] : sizes) {
+    if (n >= 50) ++large;
+    else small_points += n;
+  }
+  ASSERT_GE(large, 1u);
+  const auto big = sp::euclideanClusters(p, d, 50);
+  ASSERT_EQ(big.clusters.size(), large);
+  EXPECT_EQ(big.dropped_points, small_points);
+  for (const auto& c : big.clusters) EXPECT_EQ(c.size(), sizes.at(all[c.front()]));
+  EXPECT_THROW((void)sp::euclideanClusters(p, 0, 1), sp::Error);
+}
+
+namespace {
 void expectSameComponents(const std::vector<Eigen::Vector3f>& p, double d, std::size_t min_points) {
   const auto comp = bruteComponents(p, d);
   std::map<int, std::size_t> size;
