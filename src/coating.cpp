@@ -252,7 +252,12 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   // Normals (the cloud's, or PCA) and the part frame.
   auto t0 = Clock::now();
   const FrameResult fr = alignCloud(cloud);
-  const Eigen::Vector3d up = fr.frame.axes.col(2);
+  // Normals face the gun: the part axis turned towards the side the path's gun positions are on
+  // (the PCA frame's sign follows the cloud's shape, which a coarse or lopsided cloud can flip).
+  Eigen::Vector3d gun_side = Eigen::Vector3d::Zero();
+  for (const auto& p : path.passes)
+    for (const auto& w : p.waypoints) gun_side += w.position - fr.frame.centroid;
+  const Eigen::Vector3d up = gun_side.dot(fr.frame.axes.col(2)) < 0 ? Eigen::Vector3d(-fr.frame.axes.col(2)) : fr.frame.axes.col(2);
   std::vector<Eigen::Vector3f> normals;
   std::string normal_note = "from the cloud";
   r.on_surface.assign(n, 1);

@@ -295,6 +295,22 @@ TEST(Coating, EstimatesNormalsWhenTheCloudHasNone) {
   EXPECT_NEAR(at(c, r, 0, 60), sp::SprayModel{}.crossProfile(60, 300) * 1000, 0.01 * sp::SprayModel{}.crossProfile(60, 300) * 1000);
 }
 
+TEST(Coating, EstimatedNormalsFaceTheGunWhateverTheSensorSide) {
+  // A scan whose sensor sat below the part (a PCD VIEWPOINT outside its box) orients the part frame
+  // towards the sensor; paint still comes from the gun above: the same closed-form film. (A coarse
+  // resample of rosi's table, whose viewpoint 0 0 0 fell just outside it, got 9 % of its area
+  // painted instead of 88 %.)
+  for (const double z : {-500.0, 500.0}) {
+    sp::PointCloud c = planeGrid(-200, 200, -200, 200, 2, false);
+    c.sensor_origin = Eigen::Vector3d(0, 0, z);
+    sp::ToolPath path;
+    path.passes.push_back(straightPass(-300, 300, 0, kH));
+    const sp::CoatingResult r = sp::simulateCoating(c, path, sp::SprayModel{}, options());
+    const double want = sp::SprayModel{}.crossProfile(0, 300) * 1000;
+    EXPECT_NEAR(at(c, r, 0, 0), want, 0.01 * want) << "sensor at z " << z;
+  }
+}
+
 TEST(Coating, Errors) {
   const sp::PointCloud c = planeGrid(-10, 10, -10, 10, 1);
   sp::ToolPath path;
