@@ -747,7 +747,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(sp::readAll(a.config));
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
       throw sp::Error(sp::ErrorKind::usage, fmt::format("{}: not valid JSON ({})", a.config, e.what()));
     }
     if (j.is_object() && j.contains("input_units")) {

@@ -1,4 +1,5 @@
-# libFuzzer targets, one per reader. clang only; not part of CI.
+# libFuzzer targets, one per reader and one per other input (tool path, line frames, line
+# config). clang only; CI's Clang pass builds them and runs each for 30 s (scripts/fuzz.sh).
 #   CXX=clang++ cmake -B build/fuzz -DSPRAYPATH_BUILD_FUZZERS=ON -DSPRAYPATH_BUILD_TESTS=OFF \
 #         -DSPRAYPATH_BUILD_BENCHMARKS=OFF && cmake --build build/fuzz
 #   ./build/fuzz/fuzz/fuzz_ply -max_total_time=60 corpus_dir
@@ -14,4 +15,11 @@ foreach(reader ply pcd xyz stl obj profiles detect)
   target_compile_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(fuzz_${reader} PRIVATE spraypath fmt::fmt)
+endforeach()
+foreach(input toolpath frames line_config)
+  add_executable(fuzz_${input} fuzz_inputs.cpp)
+  target_compile_definitions(fuzz_${input} PRIVATE FUZZ_INPUT_${input})
+  target_compile_options(fuzz_${input} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_${input} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${input} PRIVATE spraypath fmt::fmt)
 endforeach()

@@ -213,7 +213,7 @@ LineConfig parseLineConfig(std::string_view text, const fs::path& base_dir) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(ErrorKind::usage, fmt::format("line config is not valid JSON: {}", e.what()));
   }
   LineConfig c;

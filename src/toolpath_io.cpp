@@ -101,7 +101,7 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(ErrorKind::usage, fmt::format("configuration is not valid JSON: {}", e.what()));
   }
   if (!j.is_object()) throw Error(ErrorKind::usage, "configuration must be a JSON object of options");
@@ -372,7 +372,7 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     bad(fmt::format("not valid JSON ({})", e.what()));
   }
   if (!j.is_object() || j.value("schema", "") != "spraypath.toolpath/1") bad("not a spraypath.toolpath/1 file (schema key)");

@@ -347,6 +347,7 @@ TEST(LineRunner, ConfigErrorsNameTheKey) {
   fails(R"({"source": {"type": "stdin"}, "output": {"program": {"format": "val3"}}})", "val3");
   fails(R"({"source": {"type": "stdin"}, "workers": 0})", "workers");
   fails("{not json", "not valid JSON");
+  fails(R"({"workers": 1e999})", "not valid JSON");
   const sp::LineConfig c = sp::parseLineConfig(
       R"({"source": {"type": "file", "path": "in/line.spf", "format": "binary", "realtime": false},
           "scan": {"rate_hz": 500, "pitch_mm_per_frame": 1},

@@ -50,6 +50,14 @@ TEST(ToolPathIo, JsonHasTheContractKeysAndReadsBack) {
   EXPECT_EQ(d.source.file, "scan.ply");
   EXPECT_THROW((void)sp::parseToolPath("{\"schema\": \"other\"}", "x.json"), sp::Error);
   EXPECT_THROW((void)sp::parseToolPath("not json", "x.json"), sp::Error);
+  // A number no double holds is a bad file, not a crash (found by fuzz_toolpath: it aborted).
+  try {
+    (void)sp::parseToolPath(R"({"schema": "spraypath.toolpath/1", "passes": [], "x": 0.7E5516})", "x.json");
+    ADD_FAILURE() << "a number overflow was accepted";
+  } catch (const sp::Error& e) {
+    EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("not valid JSON"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ToolPathIo, CsvHasOneRowPerWaypoint) {
@@ -73,6 +81,7 @@ TEST(ToolPathIo, OptionsJsonRoundTripAndErrors) {
   EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": "far"})"), sp::Error);
   EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": -5})"), sp::Error);
   EXPECT_THROW((void)sp::planOptionsFromJson(R"([1, 2])"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": 1e999})"), sp::Error);
 }
 
 TEST(ToolPathIo, SprayOptionsSpeedsAndCoatingBlock) {
