@@ -20,6 +20,8 @@ std::uint32_t RgbImage::at(int x, int y) const {
 void HeatmapOptions::validate() const {
   if (max_pixels < 64 || max_pixels > 8000)
     throw Error(ErrorKind::usage, fmt::format("heat map size must be in [64, 8000] pixels, got {}", max_pixels));
+  if (min_pixels < 0 || min_pixels > max_pixels)
+    throw Error(ErrorKind::usage, fmt::format("heat map least size must be in [0, {}] pixels, got {}", max_pixels, min_pixels));
   if (!std::isfinite(min_um) || !std::isfinite(max_um) || !std::isfinite(reference_um) || reference_um < 0)
     throw Error(ErrorKind::usage, "heat map range and reference must be finite (reference >= 0)");
   if (max_um != 0 && !(max_um > min_um))
@@ -121,10 +123,20 @@ RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& t, con
   if (cloud.empty()) throw Error(ErrorKind::usage, "a heat map needs a non-empty cloud");
   if (t.size() != cloud.size())
     throw Error(ErrorKind::usage, fmt::format("a heat map needs one thickness per point ({} values for {} points)", t.size(), cloud.size()));
-  const Aabb box = boundingBox(cloud.points);
+  // The map spans the part and, when it is drawn, the whole path (margins and outward edge passes).
+  const Aabb part = boundingBox(cloud.points);
+  Aabb box = part;
+  if (o.draw_path)
+    for (const Pass& p : path.passes)
+      for (const Waypoint& wp : p.waypoints) {
+        const Eigen::Vector3f q = wp.surface_point.cast<float>();
+        box.min = box.min.cwiseMin(q), box.max = box.max.cwiseMax(q);
+      }
   const double ex = std::max(1e-6, static_cast<double>(box.max.x() - box.min.x()));
   const double ey = std::max(1e-6, static_cast<double>(box.max.y() - box.min.y()));
-  const double px = std::max(std::max(ex, ey) / o.max_pixels, std::sqrt(ex * ey / static_cast<double>(cloud.size())));
+  const double spacing = std::sqrt(std::max(1e-6, static_cast<double>(part.extent().x())) *
+                                   std::max(1e-6, static_cast<double>(part.extent().y())) / static_cast<double>(cloud.size()));
+  const double px = std::max(std::max(ex, ey) / o.max_pixels, spacing);
   const int w = static_cast<int>(std::ceil(ex / px)) + 1, h = static_cast<int>(std::ceil(ey / px)) + 1;
 
   double mean = 0;
@@ -162,13 +174,18 @@ RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& t, con
       if (k >= 3) filled[cell(x, y)] = s / k;
     }
 
-  const int pad = 16, bar_w = 22, bar_h = std::max(h, 160), label_w = 110;
-  const int canvas_h = pad + 24 + std::max(h, bar_h) + pad;
-  Canvas cv(pad + w + 24 + bar_w + label_w, canvas_h);
+  // Shown k screen pixels per map pixel, so that a sparse scan's map is still large enough to read.
+  const int longer = std::max(w, h), k = std::max(1, std::min((o.min_pixels + longer - 1) / longer, o.max_pixels / longer));
+  const int sw = w * k, sh = h * k;
+  const int pad = 16, bar_w = 22, bar_h = std::max(sh, 160), label_w = 110;
+  const int canvas_h = pad + 24 + std::max(sh, bar_h) + pad;
+  Canvas cv(pad + sw + 24 + bar_w + label_w, canvas_h);
   const int top = pad + 24;
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x)
-      if (filled[cell(x, y)] >= 0) cv.set(pad + x, top + y, heatColour(filled[cell(x, y)], lo, hi));
+  for (int y = 0; y < sh; ++y)
+    for (int x = 0; x < sw; ++x)
+      if (filled[cell(x / k, y / k)] >= 0) cv.set(pad + x, top + y, heatColour(filled[cell(x / k, y / k)], lo, hi));
+  auto scol = [&](double x) { return k * col(x); };
+  auto srow = [&](double y) { return k * row(y); };
 
   if (o.draw_path)
     for (const Pass& p : path.passes) {
@@ -177,13 +194,13 @@ RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& t, con
         const Waypoint& a = p.waypoints[i];
         const Waypoint& b = p.waypoints[i + 1];
         const std::uint32_t c = !a.spray ? kOff : p.kind == PassKind::edge ? kEdge : kSurface;
-        cv.line(pad + col(a.surface_point.x()), top + row(a.surface_point.y()), pad + col(b.surface_point.x()),
-                top + row(b.surface_point.y()), c, !a.spray, run);
+        cv.line(pad + scol(a.surface_point.x()), top + srow(a.surface_point.y()), pad + scol(b.surface_point.x()),
+                top + srow(b.surface_point.y()), c, !a.spray, run);
       }
     }
 
   // Colour bar (hi at the top) with ticks at both ends, the reference and half of it.
-  const int bx = pad + w + 24;
+  const int bx = pad + sw + 24;
   for (int y = 0; y < bar_h; ++y)
     cv.fill(bx, top + y, bar_w, 1, heatColour(hi - (hi - lo) * (y + 0.5) / bar_h, lo, hi));
   cv.text(bx, pad, "um", kText);

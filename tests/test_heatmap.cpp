@@ -22,6 +22,7 @@ TEST(Heatmap, ColoursFollowTheThickness) {
   o.max_um = 30;
   o.reference_um = 20;
   o.draw_path = false;
+  o.min_pixels = 0;
   const sp::RgbImage img = sp::renderHeatmap(c, t, sp::ToolPath{}, o);
   // One pixel a millimetre: 301 × 101 map, 16 px padding, 24 px title band.
   ASSERT_GE(img.width, 301 + 16);
@@ -53,7 +54,9 @@ TEST(Heatmap, PathIsDrawnOverTheMap) {
   sp::Pass off = raster_truth::straightPass(0, 300, 50, 110);
   for (auto& w : off.waypoints) w.spray = false;
   path.passes.push_back(off);
-  const sp::RgbImage img = sp::renderHeatmap(c, t, path);
+  sp::HeatmapOptions o;
+  o.min_pixels = 0;
+  const sp::RgbImage img = sp::renderHeatmap(c, t, path, o);
   const int row100 = 16 + 24 + 100, row150 = 16 + 24 + 50, row50 = 16 + 24 + 150;
   int white = 0, magenta = 0, grey = 0;
   for (int x = 16; x < 16 + 300; ++x) {
@@ -65,6 +68,39 @@ TEST(Heatmap, PathIsDrawnOverTheMap) {
   EXPECT_GT(magenta, 290);
   EXPECT_GT(grey, 100);  // dashed
   EXPECT_LT(grey, 200);
+}
+
+TEST(Heatmap, ASparseScanIsShownLargeEnoughToRead) {
+  // A 600 × 500 mm door scanned every 2.5 mm: 241 map pixels across at the scan's spacing, shown
+  // enlarged 4× (at least 800 px, at most 1200), the path drawn where it lies on the enlarged map.
+  const sp::PointCloud c = raster_truth::planeGrid(0, 600, 0, 500, 2.5);
+  const std::vector<float> t(c.size(), 10.f);
+  sp::ToolPath path;
+  path.passes.push_back(raster_truth::straightPass(0, 600, 250, 110));
+  const sp::RgbImage img = sp::renderHeatmap(c, t, path);
+  const int map_w = img.width - 16 - 24 - 22 - 110;
+  EXPECT_GE(map_w, 800);
+  EXPECT_LE(map_w, 1200);
+  int white = 0;
+  const int mid = 16 + 24 + (img.height - 16 - 24 - 16) / 2;
+  for (int y = mid - 4; y <= mid + 4; ++y) white += img.at(16 + map_w / 2, y) == 0xffffffu;
+  EXPECT_GE(white, 1) << "the pass at y = 250 mm is drawn across the middle of the map";
+  EXPECT_EQ(img.at(16 + 10, mid - 100), sp::heatColour(10, 0, 15));  // the map itself, filled
+  // An edge pass 60 mm outside the part is on the map (grown to hold it), not over the colour bar.
+  sp::Pass edge = raster_truth::straightPass(-60, 660, -60, 110);
+  edge.kind = sp::PassKind::edge;
+  path.passes.push_back(edge);
+  const sp::RgbImage with_edge = sp::renderHeatmap(c, t, path);
+  const int bar_x = with_edge.width - 110 - 22;
+  int on_map = 0, on_bar = 0;
+  for (int y = 0; y < with_edge.height; ++y)
+    for (int x = 0; x < with_edge.width; ++x)
+      if (with_edge.at(x, y) == 0xff30ffu) ++(x < bar_x - 24 ? on_map : on_bar);
+  EXPECT_GE(on_map, 800);
+  EXPECT_EQ(on_bar, 0);
+  sp::HeatmapOptions o;
+  o.min_pixels = 1300;
+  EXPECT_THROW((void)sp::renderHeatmap(c, t, path, o), sp::Error);  // more than max_pixels
 }
 
 TEST(Heatmap, PngRoundTrip) {

@@ -25,6 +25,9 @@ struct RgbImage {
 /// Options of the heat map.
 struct HeatmapOptions {
   int max_pixels = 1200;     ///< the map's longer side at most this many pixels, [64, 8000]
+  /// A coarser map (pixels of the scan's spacing) is shown enlarged by a whole factor until its
+  /// longer side has at least this many screen pixels, [0, max_pixels] (a 600 mm door at 2 mm: 936 px).
+  int min_pixels = 800;
   double min_um = 0;         ///< thickness at the bottom of the colour bar, µm
   double max_um = 0;         ///< thickness at the top, µm (0: 1.5 × the reference)
   double reference_um = 0;   ///< marked on the bar (the target; 0: the area-free mean of the values)
@@ -38,7 +41,8 @@ struct HeatmapOptions {
 
 /// Renders the map of `thickness_um` (one per point of `cloud`) with the colour bar and, when
 /// asked, `path` (surface passes white, edge passes magenta, gun-off moves grey). Pixel size:
-/// the larger of (longer side / max_pixels) and the mean point spacing, so the scan leaves no holes.
+/// the larger of (longer side / max_pixels) and the mean point spacing, so the scan leaves no holes;
+/// then enlarged by a whole factor to at least min_pixels.
 /// Throws Error(usage) when the sizes disagree or the cloud is empty. O(n + pixels).
 [[nodiscard]] RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& thickness_um,
                                      const ToolPath& path, const HeatmapOptions& options = {});
