@@ -140,6 +140,7 @@ struct AssembleArgs {
   std::string input, output, encoding, output_units = "mm";
   sp::ScanOptions scan;
   std::string extrinsic;
+  bool quiet = false;
 };
 void runAssemble(AssembleArgs a) {
   if (!a.extrinsic.empty()) {
@@ -169,6 +170,7 @@ void runAssemble(AssembleArgs a) {
                                 a.input, r.samples, r.no_return, r.out_of_range, data.garbled_lines));
   const auto t2 = Clock::now();
   sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
+  if (a.quiet) return;
   printStages({{"read", t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
                 data.garbled_lines ? fmt::format("{} garbled lines skipped (first: line {})", data.garbled_lines,
                                                  data.first_garbled_line)
@@ -182,6 +184,7 @@ void runAssemble(AssembleArgs a) {
 // ---- synth -----------------------------------------------------------------------------------
 struct SynthArgs {
   std::string part, output, profiles, truth, offset, encoding, output_units = "mm";
+  bool quiet = false;
   sp::ScannerOptions scanner;
   double pitch = 1.0;
   double speed = 100;
@@ -256,6 +259,7 @@ void runSynth(SynthArgs a) {
   sp::writeCloud(a.output, out, outputOptions(a.encoding, a.output_units));
   if (!a.profiles.empty()) sp::writeFileAtomic(a.profiles, sp::encodeProfiles(s.profiles));
   if (!a.truth.empty()) writeTruth(a.truth, part, s, a);
+  if (a.quiet) return;
   printStages({{"scan", t_scan, s.profiles.size(), s.cloud.size(),
                 fmt::format("{}: {} part, {} belt, {} outliers, {} dropped", part.name, s.part_points, s.belt_points,
                             s.outlier_points, s.dropped)},
@@ -268,7 +272,7 @@ void runSynth(SynthArgs a) {
 struct PreprocessArgs {
   std::string input, output, units = "mm", background = "none", crop, encoding, output_units = "mm";
   sp::PreprocessOptions options;
-  bool no_sor = false;
+  bool no_sor = false, quiet = false;
 };
 void runPreprocess(PreprocessArgs a) {
   parseBackground(a.background, a.options.background);
@@ -291,7 +295,7 @@ void runPreprocess(PreprocessArgs a) {
   t0 = Clock::now();
   sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
   stages.push_back({"write", msSince(t0), r.cloud.size(), r.cloud.size(), a.output});
-  printStages(stages);
+  if (!a.quiet) printStages(stages);
   for (const auto& w : r.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
 }
 
@@ -372,6 +376,7 @@ void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c
 struct SynthLineArgs {
   std::string output, truth, names, dropped, format;
   sp::LineStreamOptions o;
+  bool quiet = false;
 };
 
 // csv or binary: as given, else from the extension (.spf or .bin: binary).
@@ -435,6 +440,7 @@ void runSynthLine(SynthLineArgs a) {
                               {"belt_width_mm", a.o.belt_width_mm}, {"parts", std::move(parts)}};
     sp::writeFileAtomic(a.truth, j.dump(2) + "\n");
   }
+  if (a.quiet) return;
   printStages({{"synth-line", msSince(t0), g.parts().size(), samples,
                 fmt::format("{} parts, {} frames, pitch {} mm, {}", g.parts().size(), g.frames(), a.o.pitch_mm,
                             binary ? "binary frames" : "profile CSV")}});
@@ -827,8 +833,9 @@ void runPlan(const PlanArgs& a) {
   if (a.input.empty()) usageError("plan needs an INPUT cloud (or --print-config)");
   std::string output = a.output;
   if (output.empty()) output = (fs::path(a.input).parent_path() / fs::path(a.input).stem()).string() + ".toolpath.json";
+  if (a.cmd->count("--export") && a.cmd->count("--format")) usageError("--export is the old name of --format: give one of them");
   const bool program = !a.program.format.empty() || !a.program_out.empty();
-  if (program && (a.program.format.empty() || a.program_out.empty())) usageError("--export FORMAT and --program FILE go together");
+  if (program && (a.program.format.empty() || a.program_out.empty())) usageError("--format FORMAT and --program FILE go together (the robot program)");
   sp::PlanOptions po = o;
   std::optional<sp::ExportOptions> eo;
   if (program) eo = exportOptions(a.program, a.program_out), po.motion = eo->motion();  // the plan checks the program's moves
@@ -955,10 +962,12 @@ int main(int argc, char** argv) {
   preferHugePages(argv);
   CLI::App app{"spraypath: spray-painting robot paths from 3D scans of unknown workpieces"};
   app.require_subcommand(1);
-  app.fallthrough();  // --threads may also follow the subcommand
+  app.fallthrough();  // --threads and -q may also follow the subcommand
   app.set_version_flag("--version", "spraypath 0.1.0");
   int threads = 0;
+  bool quiet = false;
   app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", quiet, "print nothing but warnings and errors (line mode still writes its event log)");
 
   InfoArgs info;
   auto* c_info = app.add_subcommand("info", "print format, point count, bounding box and units of a cloud or mesh");
@@ -1066,10 +1075,13 @@ int main(int argc, char** argv) {
                      "move the outer edge path outward (+) or inward (-) from the rim, mm, or auto (default): half "
                      "the spray footprint across the pass");
   c_plan->add_option("--edge-hole-offset", pl.hole_offset, "move the edge paths round holes into the hole (+), mm (default 0)");
-  addExportOptions(c_plan, pl.program, "--export");
-  c_plan->add_option("--program", pl.program_out, "with --export: the robot program file");
+  // The robot program: --format and --program, as in `spraypath export` (--export: the old name of --format).
+  addExportOptions(c_plan, pl.program, "--format");
+  c_plan->add_option("--export", pl.program.format, "the old name of --format")
+      ->check(CLI::IsMember({"rapid", "krl", "urscript", "fanuc-ls", "poses-yaml", "csv"}))
+      ->group("");
+  c_plan->add_option("--program", pl.program_out, "with --format: the robot program file");
   c_plan->add_option("--report", pl.report, "write the self-contained HTML report (3-D view, stages, figures)");
-  c_plan->add_flag("-q,--quiet", pl.quiet, "print nothing but warnings and errors");
 
   SynthLineArgs sl;
   auto* c_sl = app.add_subcommand("synth-line", "simulate a line scan of many mixed synthetic parts (profile CSV + truth)");
@@ -1091,7 +1103,6 @@ int main(int argc, char** argv) {
   LineArgs ln;
   auto* c_line = app.add_subcommand("line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
   c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")->required();
-  c_line->add_flag("-q,--quiet", ln.quiet, "print nothing but warnings and errors (the event log is still written)");
 
   ReplayArgs rp_line;
   auto* c_replay = app.add_subcommand("replay", "play a recorded profile stream to a TCP listener at the frame rate, like a line sensor");
@@ -1100,7 +1111,6 @@ int main(int argc, char** argv) {
   c_replay->add_option("--rate", rp_line.rate, "frames per second, by frame counter (default 500)");
   c_replay->add_option("--format", rp_line.format, "csv or binary (default: binary for .spf/.bin, else csv)")
       ->check(CLI::IsMember({"csv", "binary"}));
-  c_replay->add_flag("-q,--quiet", rp_line.quiet, "print nothing but errors");
 
   ReportArgs rp;
   auto* c_rep = app.add_subcommand("report", "write a self-contained HTML report: 3-D view of scan and passes, stages, parameters, film");
@@ -1111,15 +1121,13 @@ int main(int argc, char** argv) {
   c_rep->add_option("--thickness", rp.thickness, "cloud with a thickness property from spraypath simulate -o: colours the part");
   c_rep->add_option("--max-points", rp.max_points, "points shown, after voxel decimation (default 200000)");
   c_rep->add_option("--input-units", rp.units, "units of the input: mm or m (default: the tool path's)")->check(CLI::IsMember({"mm", "m"}));
-  c_rep->add_flag("-q,--quiet", rp.quiet, "print nothing but warnings and errors");
 
   ExportCommandArgs ex;
   auto* c_exp = app.add_subcommand("export", "write a robot program (RAPID, KRL, URScript, FANUC LS, poses YAML, CSV) for a tool path");
   c_exp->add_option("toolpath", ex.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
-  c_exp->add_option("-o,--output", ex.output, "the program file (others, such as KRL's .dat, are written beside it)")->required();
+  c_exp->add_option("-o,--output,--program", ex.output, "the program file (others, such as KRL's .dat, are written beside it)")->required();
   addExportOptions(c_exp, ex.e, "--format");
   c_exp->get_option("--format")->required();
-  c_exp->add_flag("-q,--quiet", ex.quiet, "print nothing but warnings and errors");
   c_exp->add_option("--cloud", ex.cloud, "the scan the path was planned on, for the clearance check (default: the tool path's source file)");
   c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")->check(CLI::IsMember({"mm", "m"}));
   ex.cmd = c_exp;
@@ -1143,7 +1151,6 @@ int main(int argc, char** argv) {
   c_sim->add_flag("--no-preprocess", sm.no_preprocess, "use INPUT as it is, without the tool path's preprocessing");
   c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")
       ->check(CLI::IsMember({"mm", "m"}));
-  c_sim->add_flag("-q,--quiet", sm.quiet, "print nothing but warnings and errors");
 
   for (auto [cmd, enc, units] : std::initializer_list<std::tuple<CLI::App*, std::string*, std::string*>>{
            {c_asm, &as.encoding, &as.output_units}, {c_syn, &sy.encoding, &sy.output_units},
@@ -1155,6 +1162,8 @@ int main(int argc, char** argv) {
     cmd->add_option("--output-units", *units, "units of the written coordinates: mm or m")
         ->check(CLI::IsMember({"mm", "m"}));
   }
+  for (CLI::App* sub : app.get_subcommands({}))
+    sub->footer("Global options, before or after the command: --threads N (worker threads), -q/--quiet (only warnings and errors)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -1170,6 +1179,8 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "spraypath: error: {} (see spraypath --help)\n", msg);
     return 2;
   }
+  for (bool* q : {&as.quiet, &sy.quiet, &pp.quiet, &pl.quiet, &sl.quiet, &ln.quiet, &rp_line.quiet, &rp.quiet, &ex.quiet, &sm.quiet})
+    *q = quiet;
   try {
     if (threads > 0) omp_set_num_threads(threads);
     if (c_info->parsed()) runInfo(info);

@@ -10,7 +10,7 @@ mkdir -p out
 ./build/release/spraypath info samples/door_scan.ply
 ./build/release/spraypath plan samples/door_scan.ply --background auto --sor --path-interval auto --simulate \
   -o out/door.toolpath.json --csv out/door.toolpath.csv --png out/door_film.png --thickness out/door_film.ply \
-  --export rapid --program out/door.mod --report out/door_report.html
+  --format rapid --program out/door.mod --report out/door_report.html
 echo "quickstart: tool path      out/door.toolpath.json (one row per waypoint in out/door.toolpath.csv)"
 echo "quickstart: robot program  out/door.mod (ABB RAPID; spraypath export --format krl|urscript|fanuc-ls|poses-yaml|csv for others)"
 echo "quickstart: report         out/door_report.html (open it in a browser: 3-D view, stages, film figures)"

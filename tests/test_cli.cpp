@@ -206,7 +206,7 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
     ++files;
     SCOPED_TRACE(file);
     const fs::path out = scratch() / (file + ".json"), program = scratch() / (file + ".mod");
-    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q -o " + out.string() + " --export rapid --program " +
+    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q -o " + out.string() + " --format rapid --program " +
                          program.string());
     if (r.code == 0) {
       ++planned;
@@ -342,14 +342,45 @@ TEST(Cli, ExportWritesEveryProgramFormat) {
   EXPECT_TRUE(fs::exists(d / "krl" / "door_1.src"));
   EXPECT_TRUE(fs::exists(d / "fanuc-ls" / "DOOR_1.ls"));
   EXPECT_NE(slurp(d / "rapid" / "door.mod").find("MODULE door"), std::string::npos);
-  // plan writes the program in the same run.
-  const CliRun p = run("plan " + scan + " -o " + path + " --export urscript --program " + (d / "plan.script").string());
-  ASSERT_EQ(p.code, 0) << p.err;
-  EXPECT_NE(slurp(d / "plan.script").find("def plan():"), std::string::npos);
+  // plan writes the program in the same run, with export's names (--format, --program; --export is
+  // the old name of --format, still read).
+  for (const char* flag : {"--format", "--export"}) {
+    fs::remove(d / "plan.script");
+    const CliRun p = run("plan " + scan + " -o " + path + " " + flag + " urscript --program " + (d / "plan.script").string());
+    ASSERT_EQ(p.code, 0) << flag << ": " << p.err;
+    EXPECT_NE(slurp(d / "plan.script").find("def plan():"), std::string::npos) << flag;
+  }
+  ASSERT_EQ(run("export " + path + " --format urscript --program " + (d / "export.script").string() + " -q").code, 0);
+  EXPECT_TRUE(fs::exists(d / "export.script"));
+  expectFailure("plan " + scan + " --export rapid --format krl --program x.mod", 2, "old name of --format");
   expectFailure("export " + path + " --format gcode -o x.nc", 2, "--format");
   expectFailure("export " + path + " --format krl --gun-out doGun -o " + (d / "x.src").string(), 2, "output number");
   expectFailure("export " + path + " --format rapid --work-frame 1,2,3 -o x.mod", 2, "--work-frame");
-  expectFailure("plan " + scan + " --export rapid", 2, "--program");
+  // A cross-option error is found before anything is written.
+  const fs::path unwritten = d / "never.json";
+  expectFailure("plan " + scan + " -o " + unwritten.string() + " --format rapid", 2, "--program");
+  EXPECT_FALSE(fs::exists(unwritten));
+}
+
+TEST(Cli, GlobalFlagsGoBeforeOrAfterTheCommand) {
+  const fs::path d = scratch();
+  const std::string scan = (d / "door.ply").string(), path = (d / "door.json").string();
+  for (const std::string& args : {"-q --threads 1 synth door --pitch 4 -o " + scan, "synth door --pitch 4 -o " + scan + " -q --threads 1",
+                                  "--threads 1 synth door --pitch 4 -q -o " + scan}) {
+    const CliRun r = run(args);
+    EXPECT_EQ(r.code, 0) << args << ": " << r.err;
+    EXPECT_EQ(r.out, "") << args;  // quiet: no stage table
+  }
+  CliRun r = run("synth door --pitch 4 -o " + scan);
+  EXPECT_NE(r.out.find("stage"), std::string::npos) << "without -q the stage table is printed";
+  for (const std::string& args : {"-q plan " + scan + " -o " + path, "plan " + scan + " -o " + path + " --quiet",
+                                  "--threads 2 plan -q " + scan + " -o " + path}) {
+    r = run(args);
+    EXPECT_EQ(r.code, 0) << args << ": " << r.err;
+    EXPECT_EQ(r.out, "") << args;
+  }
+  r = run("plan --help");
+  EXPECT_NE(r.out.find("-q/--quiet"), std::string::npos) << "each command's help names the global flags";
 }
 
 TEST(Cli, ExportChecksClearanceAgainstTheScanAndRefusesUnsafePaths) {
