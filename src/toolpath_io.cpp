@@ -375,12 +375,21 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
   } catch (const json::exception& e) {
     bad(fmt::format("not valid JSON ({})", e.what()));
   }
-  if (!j.is_object() || j.value("schema", "") != "spraypath.toolpath/1") bad("not a spraypath.toolpath/1 file (schema key)");
+  const auto schema = j.is_object() ? j.find("schema") : j.end();
+  if (!j.is_object() || schema == j.end() || !schema->is_string() || *schema != "spraypath.toolpath/1")
+    bad("not a spraypath.toolpath/1 file (schema key)");
+  // A count: a whole number >= 0 (a float such as 5e89 or a negative one is a malformed file, not a cast).
+  auto count = [&](const json& o, const char* key, std::size_t fallback) -> std::size_t {
+    const auto it = o.find(key);
+    if (it == o.end()) return fallback;
+    if (!it->is_number_unsigned()) bad(fmt::format("\"{}\" must be a whole number >= 0, got {}", key, it->dump()));
+    return it->get<std::size_t>();
+  };
   ToolPathDocument d;
   try {
     if (j.contains("source")) {
       d.source.file = j["source"].value("file", "");
-      d.source.points = j["source"].value("points", std::size_t{0});
+      d.source.points = count(j["source"], "points", 0);
       d.source.units = j["source"].value("units", "mm");
     }
     if (j.contains("parameters")) {
@@ -396,7 +405,7 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       Pass pass;
       pass.kind = p.value("kind", "surface") == "edge" ? PassKind::edge : PassKind::surface;
       pass.closed = p.value("closed", false);
-      pass.part = p.value("part", std::size_t{1});
+      pass.part = count(p, "part", 1);
       if (pass.part < 1) bad("a pass's \"part\" must be >= 1");
       for (const auto& w : p.at("waypoints")) {
         Waypoint wp;
@@ -419,8 +428,7 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       d.belt = Plane{v3(j["safety"]["belt_plane"].at("normal")), j["safety"]["belt_plane"].at("offset_mm").get<double>()};
     if (j.contains("stages"))
       for (const auto& s : j["stages"])
-        d.path.stages.push_back({s.value("name", ""), s.value("ms", 0.0), s.value("in", std::size_t{0}),
-                                 s.value("out", std::size_t{0}), s.value("note", "")});
+        d.path.stages.push_back({s.value("name", ""), s.value("ms", 0.0), count(s, "in", 0), count(s, "out", 0), s.value("note", "")});
     if (j.contains("warnings"))
       for (const auto& w : j["warnings"]) d.path.warnings.push_back(w.get<std::string>());
   } catch (const json::exception& e) {

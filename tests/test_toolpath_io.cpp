@@ -50,6 +50,17 @@ TEST(ToolPathIo, JsonHasTheContractKeysAndReadsBack) {
   EXPECT_EQ(d.source.file, "scan.ply");
   EXPECT_THROW((void)sp::parseToolPath("{\"schema\": \"other\"}", "x.json"), sp::Error);
   EXPECT_THROW((void)sp::parseToolPath("not json", "x.json"), sp::Error);
+  // What fuzz_toolpath found: each a bad file (exit 3), not an abort or a float-to-integer cast.
+  for (const char* text : {R"({"schema": {}})", R"({"schema": "spraypath.toolpath/1", "source": {"points": 5e89}, "passes": []})",
+                           R"({"schema": "spraypath.toolpath/1", "passes": [{"part": -1, "waypoints": []}]})",
+                           R"({"schema": "spraypath.toolpath/1", "passes": [], "stages": [{"in": 1.5}]})"}) {
+    try {
+      (void)sp::parseToolPath(text, "x.json");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const sp::Error& e) {
+      EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input) << text;
+    }
+  }
   // A number no double holds is a bad file, not a crash (found by fuzz_toolpath: it aborted).
   try {
     (void)sp::parseToolPath(R"({"schema": "spraypath.toolpath/1", "passes": [], "x": 0.7E5516})", "x.json");
