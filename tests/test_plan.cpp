@@ -308,16 +308,36 @@ TEST(Plan, RunsOnTheRealSingleObjectScans) {
   }
 }
 
-TEST(Plan, DefaultMarginIsTheSprayRadiusWithoutEdgePasses) {
-  sp::PlanOptions o;
-  EXPECT_DOUBLE_EQ(o.effectiveMargin(), o.spray.radius_mm / 4);  // edge passes paint the rim band
-  o.edges.mode = sp::EdgeMode::off;
-  EXPECT_DOUBLE_EQ(o.effectiveMargin(), o.spray.radius_mm);  // the raster alone must reach past the rim
-  o.spray.kind = sp::SprayModelKind::double_beta;
-  o.spray.semi_axis_x_mm = 70;
-  EXPECT_DOUBLE_EQ(o.effectiveMargin(), 70);  // the footprint's extent along the pass
-  o.margin_mm = 10;
-  EXPECT_DOUBLE_EQ(o.effectiveMargin(), 10);
+TEST(Plan, SurfacePassesRunPastTheRimByTheMargin) {
+  // The 600 × 500 door: each surface pass starts and ends this far outside the true rim, along
+  // the pass (within one 5 mm waypoint step): the spray radius R = 125 mm when the raster alone
+  // must paint the rim, R / 4 with edge passes, a double-beta footprint's semi-axis along the pass,
+  // or what margin_mm says.
+  struct Case {
+    sp::EdgeMode edges;
+    double along_mm, margin_mm, want_mm;
+  };
+  for (const Case c : {Case{sp::EdgeMode::off, 0, -1, 125}, Case{sp::EdgeMode::after, 0, -1, 31.25},
+                       Case{sp::EdgeMode::off, 70, -1, 70}, Case{sp::EdgeMode::after, 0, 10, 10}}) {
+    sp::PlanOptions o;
+    o.edges.mode = c.edges;
+    o.margin_mm = c.margin_mm;
+    if (c.along_mm > 0) o.spray.kind = sp::SprayModelKind::double_beta, o.spray.semi_axis_x_mm = c.along_mm;
+    const Scene s = planPart("door", 0, o);
+    SCOPED_TRACE(::testing::Message() << "edges " << sp::toString(c.edges) << ", want " << c.want_mm << " mm");
+    std::size_t checked = 0;
+    for (const auto& p : s.plan.path.passes) {
+      if (p.kind != sp::PassKind::surface) continue;
+      const Eigen::Vector3d a = s.scan.part_to_base.inverse() * p.waypoints.front().surface_point;
+      const Eigen::Vector3d b = s.scan.part_to_base.inverse() * p.waypoints.back().surface_point;
+      const int k = std::abs(b.x() - a.x()) > std::abs(b.y() - a.y()) ? 0 : 1;  // the axis the pass runs along
+      const double lo = s.part.min_uv[k], hi = s.part.max_uv[k];
+      EXPECT_NEAR(lo - std::min(a[k], b[k]), c.want_mm, 5.0);
+      EXPECT_NEAR(std::max(a[k], b[k]) - hi, c.want_mm, 5.0);
+      ++checked;
+    }
+    EXPECT_GE(checked, 4u);
+  }
 }
 
 // Surface pass positions along the slicing axis: the mean of each pass's on-part surface points,
