@@ -1,25 +1,40 @@
 # libFuzzer targets, one per reader and one per other input (tool path, line frames, line
-# config). clang only; CI's Clang pass builds them and runs each for 30 s (scripts/fuzz.sh).
+# config). clang only.
 #   CXX=clang++ cmake -B build/fuzz -DSPRAYPATH_BUILD_FUZZERS=ON -DSPRAYPATH_BUILD_TESTS=OFF \
 #         -DSPRAYPATH_BUILD_BENCHMARKS=OFF && cmake --build build/fuzz
 #   ./build/fuzz/fuzz/fuzz_ply -max_total_time=60 corpus_dir
+# The asan preset builds them too, over its sanitized library left uninstrumented for coverage
+# (SPRAYPATH_FUZZ_INSTRUMENT=OFF: the tests run at full speed), and CTest runs the three non-scan
+# inputs for 20 s each from the seeds in fuzz/corpus/ (new inputs go to the build folder).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SPRAYPATH_BUILD_FUZZERS needs clang (CXX=clang++)")
 endif()
-target_compile_options(spraypath PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
-target_link_options(spraypath INTERFACE -fsanitize=address,undefined)
+option(SPRAYPATH_FUZZ_INSTRUMENT "Instrument the library for libFuzzer's coverage feedback" ON)
+set(SPRAYPATH_FUZZ_SECONDS 20 CACHE STRING "How long CTest runs each seeded fuzz target, s")
+if(SPRAYPATH_FUZZ_INSTRUMENT)
+  target_compile_options(spraypath PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  target_link_options(spraypath INTERFACE -fsanitize=address,undefined)
+endif()
+function(spraypath_fuzzer name source define)
+  add_executable(fuzz_${name} ${source})
+  target_compile_definitions(fuzz_${name} PRIVATE ${define})
+  target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${name} PRIVATE spraypath fmt::fmt)
+endfunction()
 foreach(reader ply pcd xyz stl obj profiles detect)
-  add_executable(fuzz_${reader} fuzz_readers.cpp)
-  target_compile_definitions(fuzz_${reader} PRIVATE FUZZ_READER_${reader})
-  target_include_directories(fuzz_${reader} PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_compile_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_${reader} PRIVATE spraypath fmt::fmt)
+  spraypath_fuzzer(${reader} fuzz_readers.cpp FUZZ_READER_${reader})
 endforeach()
 foreach(input toolpath frames line_config)
-  add_executable(fuzz_${input} fuzz_inputs.cpp)
-  target_compile_definitions(fuzz_${input} PRIVATE FUZZ_INPUT_${input})
-  target_compile_options(fuzz_${input} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz_${input} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_${input} PRIVATE spraypath fmt::fmt)
+  spraypath_fuzzer(${input} fuzz_inputs.cpp FUZZ_INPUT_${input})
+  if(SPRAYPATH_BUILD_TESTS)
+    set(found ${CMAKE_CURRENT_BINARY_DIR}/corpus_${input})
+    file(MAKE_DIRECTORY ${found})
+    add_test(NAME fuzz_${input}
+             COMMAND fuzz_${input} ${found} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${input}
+                     -max_total_time=${SPRAYPATH_FUZZ_SECONDS} -max_len=8192 -timeout=10 -rss_limit_mb=2048
+                     -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/crash_${input}_)
+    set_tests_properties(fuzz_${input} PROPERTIES LABELS fuzz TIMEOUT 300)
+  endif()
 endforeach()

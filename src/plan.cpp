@@ -310,6 +310,8 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     }
   }
   out.summary.gun_speed_mm_s = speed;
+  out.summary.edges = o.edges.mode;
+  out.summary.margin_used_mm = o.effectiveMargin();
   for (auto& p : out.passes)
     for (auto& w : p.waypoints) w.speed_mm_s = speed;
   return out;
@@ -556,6 +558,12 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                             "min {:.1f} µm): the path does not coat this part evenly", 100 * in.cv,
                                             100 * o.film_cv_tolerance, in.mean_um, in.min_um));
   }
+  const std::vector<ResolvedOption> resolved = resolvedOptions(r, o);
+  if (!resolved.empty()) {
+    std::string note;
+    for (const auto& v : resolved) note += fmt::format("{}{} {} -> {}", note.empty() ? "" : "; ", v.key, v.given, v.used);
+    stages.push_back({"options used", 0.0, 0, 0, note});
+  }
   own.reset(), planned_index.reset();  // nothing refers to the clouds any more
   if (any_hidden) r.planned_cloud = several ? std::move(visible_storage) : std::move(*planned.front().visible);
   else if (!whole) r.planned_cloud = std::move(planned_storage);
@@ -568,6 +576,44 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
 }  // namespace
 
 PlanResult plan(const PointCloud& cloud, const PlanOptions& options) { return planWith(cloud, options, {}); }
+
+std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptions& o) {
+  std::vector<ResolvedOption> out;
+  if (r.parts.empty()) return out;
+  const PartSummary& first = r.parts.front();
+  auto differs = [&](auto get) {
+    return std::any_of(r.parts.begin(), r.parts.end(), [&](const PartSummary& s) { return get(s) != get(first); });
+  };
+  auto perPart = [&](bool d) { return d ? fmt::format(" (part {}; each part's in the parts block)", first.number) : std::string(); };
+  auto num = [](double v) { return fmt::format("{:.6g}", v); };
+  if (first.edges != o.edges.mode)
+    out.push_back({"edges", std::string(toString(o.edges.mode)), std::string(toString(first.edges)),
+                   "the part is smaller than the spray footprint: the raster with the full margin alone" +
+                       perPart(differs([](const PartSummary& s) { return s.edges; }))});
+  if (first.interval_used_mm > 0 && (o.auto_interval || std::abs(first.interval_used_mm - o.slice.interval_mm) > 1e-9)) {
+    const bool d = differs([](const PartSummary& s) { return s.interval_used_mm; });
+    out.push_back({"path_interval_mm", o.auto_interval ? "auto" : num(o.slice.interval_mm), num(first.interval_used_mm),
+                   (o.auto_interval && r.spacing
+                        ? fmt::format("the fewest passes whose raster CV stays within {:.1f} % (at most {:.6g} mm, CV {:.2f} %), ",
+                                      100 * o.spacing.tolerance, r.spacing->interval_mm, 100 * r.spacing->cv)
+                        : std::string()) +
+                       "the part's extent divided into equal intervals no larger" + perPart(d)});
+  }
+  if (o.margin_mm < 0 && first.edges != EdgeMode::only)
+    out.push_back({"margin_mm", "auto", num(first.margin_used_mm),
+                   (first.edges == EdgeMode::off ? std::string("the footprint's radius along the pass: the raster alone paints the rim")
+                                                 : std::string("a quarter of the footprint's radius along the pass: edge passes paint the rim band")) +
+                       perPart(differs([](const PartSummary& s) { return s.margin_used_mm; }))});
+  if (!o.edges.offset_mm && first.edges != EdgeMode::off)
+    out.push_back({"edge_offset_mm", "auto", num(o.spray.acrossRadius() / 2), "half the footprint's radius across the pass"});
+  if (!o.min_clearance_mm) out.push_back({"min_clearance_mm", "auto", num(o.minClearance()), "half the standoff"});
+  if (o.target_thickness_um > 0 && first.gun_speed_mm_s != o.gun_speed_mm_s)
+    out.push_back({"gun_speed_mm_s", num(o.gun_speed_mm_s), num(first.gun_speed_mm_s),
+                   fmt::format("for {:.6g} µm of dry film at {:.6g} ml/min on the interval used", o.target_thickness_um,
+                               o.spray.deposition_rate_ml_min) +
+                       perPart(differs([](const PartSummary& s) { return s.gun_speed_mm_s; }))});
+  return out;
+}
 
 PointCloud clearanceObstacles(const PointCloud& scan, const PlanOptions& o) {
   o.validate();

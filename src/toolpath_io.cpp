@@ -4,6 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <cstdlib>
+
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
 
@@ -240,11 +243,22 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   j["frame"] = "base";
   j["source"] = {{"file", source.file}, {"points", source.points}, {"units", source.units}};
   j["parameters"] = json::parse(planOptionsToJson(options));
-  j["parameters"]["margin_used_mm"] = options.effectiveMargin();
+  j["parameters"]["margin_used_mm"] = plan.parts.empty() ? options.effectiveMargin() : plan.parts.front().margin_used_mm;
   j["parameters"]["path_interval_used_mm"] = plan.interval_used_mm;
   j["parameters"]["gun_speed_used_mm_s"] = plan.gun_speed_mm_s;
   j["parameters"]["point_spacing_mm"] = plan.point_spacing_mm;
   j["parameters"]["coverage"] = plan.coverage;
+  // Given vs used: what the planner chose or replaced (numbers as numbers).
+  json resolved = json::array();
+  for (const ResolvedOption& v : resolvedOptions(plan, options)) {
+    auto value = [](const std::string& t) -> json {
+      char* end = nullptr;
+      const double d = std::strtod(t.c_str(), &end);
+      return !t.empty() && end == t.c_str() + t.size() && std::isfinite(d) ? json(d) : json(t);
+    };
+    resolved.push_back({{"option", v.key}, {"given", value(v.given)}, {"used", value(v.used)}, {"why", v.why}});
+  }
+  j["resolved"] = std::move(resolved);
   if (plan.spacing) {
     const SpacingResult& sr = *plan.spacing;
     json curve = json::array();
@@ -291,7 +305,9 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                      {"interval_used_mm", s.interval_used_mm > 0 ? json(s.interval_used_mm) : json(nullptr)},
                      {"gun_speed_mm_s", s.gun_speed_mm_s},
                      {"passes", s.passes},
-                     {"coverage", s.coverage}});
+                     {"coverage", s.coverage},
+                     {"edges", toString(s.edges)},
+                     {"margin_used_mm", s.margin_used_mm}});
   j["parts"] = std::move(parts);
   j["parts_found"] = plan.pieces;
   json passes = json::array();

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <numbers>
 #include <random>
 
@@ -514,6 +515,59 @@ TEST(Plan, APartSmallerThanTheSprayGetsAMinimalPath) {
   EXPECT_TRUE(said);
   ASSERT_TRUE(r.coating.has_value());
   EXPECT_LT(r.coating->surface.below_50pct, 0.05);  // painted all over
+  // Given vs used: the edges were turned off and the margin is the full radius, and it says so
+  // (the surface passes run the full radius past the plate's ends, within one waypoint step).
+  std::map<std::string, sp::ResolvedOption> used;
+  for (const auto& v : sp::resolvedOptions(r, o)) used[v.key] = v;
+  ASSERT_TRUE(used.contains("edges"));
+  EXPECT_EQ(used["edges"].given, "after");
+  EXPECT_EQ(used["edges"].used, "off");
+  ASSERT_TRUE(used.contains("margin_mm"));
+  EXPECT_EQ(used["margin_mm"].used, "125");
+  EXPECT_FALSE(used.contains("edge_offset_mm"));  // no edge passes, no offset
+  double lo = 1e9, hi = -1e9;
+  for (const auto& p : r.path.passes)
+    for (const auto& w : p.waypoints) {
+      const double t = r.frame.axes.col(1).dot(w.surface_point - r.frame.centroid);
+      lo = std::min(lo, t), hi = std::max(hi, t);
+    }
+  const double along = std::abs(r.frame.axes.col(1).x()) > 0.5 ? 150 : 100;  // the plate's length along the pass
+  EXPECT_NEAR(hi - lo, along + 2 * 125, 2 * 5.0);
+}
+
+TEST(Plan, ResolvedOptionsSayWhatWasGivenAndWhatWasUsed) {
+  sp::PlanOptions o;
+  o.target_thickness_um = 30;
+  const Scene s = planPart("door", 0, o);
+  std::map<std::string, sp::ResolvedOption> used;
+  for (const auto& v : sp::resolvedOptions(s.plan, o)) used[v.key] = v;
+  // The 600 × 500 door: the interval a′ the passes are apart, measured on them, not the 133.125 given.
+  ASSERT_TRUE(used.contains("path_interval_mm"));
+  EXPECT_EQ(used["path_interval_mm"].given, "133.125");
+  std::vector<double> at;
+  for (const auto& p : s.plan.path.passes)
+    if (p.kind == sp::PassKind::surface) at.push_back(s.plan.frame.axes.col(0).dot(p.waypoints[p.waypoints.size() / 2].surface_point));
+  std::sort(at.begin(), at.end());
+  ASSERT_GE(at.size(), 2u);
+  EXPECT_NEAR(std::stod(used["path_interval_mm"].used), (at.back() - at.front()) / static_cast<double>(at.size() - 1), 0.5);
+  EXPECT_LT(std::stod(used["path_interval_mm"].used), 133.125);
+  EXPECT_EQ(used["margin_mm"].used, "31.25");
+  EXPECT_EQ(used["edge_offset_mm"].used, "62.5");
+  EXPECT_EQ(used["min_clearance_mm"].used, "55");
+  // The gun speed for 30 µm (CoatingAcceptance checks the film it lays): what the waypoints carry.
+  ASSERT_TRUE(used.contains("gun_speed_mm_s"));
+  EXPECT_EQ(used["gun_speed_mm_s"].given, "300");
+  EXPECT_NEAR(std::stod(used["gun_speed_mm_s"].used), s.plan.path.passes.front().waypoints.front().speed_mm_s, 0.01);
+  EXPECT_GT(std::abs(std::stod(used["gun_speed_mm_s"].used) - 300), 1.0);
+  // Given explicitly, nothing is replaced but the interval, which follows the part.
+  o.target_thickness_um = 0;
+  o.margin_mm = 20, o.edges.offset_mm = 40, o.min_clearance_mm = 60;
+  const Scene t = planPart("door", 0, o);
+  for (const auto& v : sp::resolvedOptions(t.plan, o)) EXPECT_EQ(v.key, "path_interval_mm") << v.key << " " << v.given << " -> " << v.used;
+  // The stage table has the row.
+  bool row = false;
+  for (const auto& st : s.plan.path.stages) row = row || (st.name == "options used" && st.note.find("margin_mm auto -> 31.25") != std::string::npos);
+  EXPECT_TRUE(row);
 }
 
 TEST(Plan, EachObjectOfACloudGetsItsOwnSafePasses) {

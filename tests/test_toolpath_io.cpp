@@ -32,6 +32,18 @@ TEST(ToolPathIo, JsonHasTheContractKeysAndReadsBack) {
     EXPECT_TRUE(j["passes"][0]["waypoints"][0].contains(k)) << k;
   EXPECT_EQ(j["passes"][0]["kind"], "surface");
   EXPECT_FALSE(j["stages"].empty());
+  // Given vs used, one entry per option the planner chose: numbers stay numbers, "auto" a string.
+  ASSERT_TRUE(j["resolved"].is_array());
+  bool clearance = false;
+  for (const auto& v : j["resolved"]) {
+    for (const char* k : {"option", "given", "used", "why"}) EXPECT_TRUE(v.contains(k)) << k;
+    if (v["option"] == "min_clearance_mm") {
+      clearance = true;
+      EXPECT_EQ(v["given"], "auto");
+      EXPECT_EQ(v["used"], 55.0);
+    }
+  }
+  EXPECT_TRUE(clearance);
 
   const auto d = sp::parseToolPath(text, "x.json");
   ASSERT_EQ(d.path.passes.size(), plan.path.passes.size());

@@ -101,6 +101,8 @@ struct PartSummary {
   double gun_speed_mm_s = 0;               ///< its gun speed
   std::size_t passes = 0;                  ///< its passes in the tool path
   double coverage = 0;                     ///< share of it within reach of its spraying passes
+  EdgeMode edges = EdgeMode::after;        ///< the edge mode it was planned with (off for a part smaller than the spray)
+  double margin_used_mm = 0;               ///< its surface passes' overspray margin
 };
 
 /// A plan and what the stages saw.
@@ -125,6 +127,19 @@ struct PlanResult {
   std::size_t boundary_points = 0;      ///< edge points found
   std::vector<EdgeContour> contours;    ///< the contours the edge passes follow
 };
+
+/// An option the planner chose a value for or replaced, as a solver summary reports it.
+struct ResolvedOption {
+  std::string key;    ///< the configuration key (toolpath_io.hpp), e.g. "path_interval_mm"
+  std::string given;  ///< as given: "auto", a number, or a mode
+  std::string used;   ///< what the plan used (the first part's, when parts differ)
+  std::string why;    ///< how the planner came to it
+};
+
+/// Every option of `options` that `result` was planned with another value of, or derived
+/// (auto interval, auto margin and edge offset, the clearance from the standoff, the gun speed for
+/// a target thickness, edges off for a part smaller than the spray). Pure; O(parts).
+[[nodiscard]] std::vector<ResolvedOption> resolvedOptions(const PlanResult& result, const PlanOptions& options);
 
 /// Plans the surface raster passes and the edge patch passes (per `edges.mode`) for a cloud (mm,
 /// base frame), then checks and repairs the clearance of every motion (result.clearance;
