@@ -153,6 +153,10 @@ void parseSeparation(const json& j, LineOptions& o) {
       const auto n = f.integer(k, v);
       if (n < 1) throw Error(ErrorKind::usage, "line config: 'separation.min_points' must be >= 1");
       o.min_points = static_cast<std::size_t>(n);
+    } else if (k == "index_block_points") {
+      const auto n = f.integer(k, v);
+      if (n < 0) throw Error(ErrorKind::usage, "line config: 'separation.index_block_points' must be >= 0 (0: off)");
+      o.index_block_points = static_cast<std::size_t>(n);
     } else return false;
     return true;
   });
@@ -341,13 +345,6 @@ fs::path prepareOutput(const LineOutputOptions& o) {
   return o.events.empty() ? o.folder / "events.jsonl" : o.events;
 }
 
-// Parts are indexed in blocks while they are scanned, so that planning starts with most of the
-// k-d tree built (README, "Line mode": latency).
-LineOptions withIndexBlocks(LineOptions o) {
-  if (o.index_block_points == 0) o.index_block_points = 32768;
-  return o;
-}
-
 // Peak resident memory of the process so far, MB (getrusage).
 double peakMb() {
   rusage u{};
@@ -358,7 +355,7 @@ double peakMb() {
 class Runner {
  public:
   Runner(const LineConfig& c, std::stop_token stop, const std::function<void(const std::string&)>& echo)
-      : c_(c), stop_(std::move(stop)), source_(c.source), sep_(withIndexBlocks(c.line)), decoder_(c.format),
+      : c_(c), stop_(std::move(stop)), source_(c.source), sep_(c.line), decoder_(c.format),
         log_(prepareOutput(c.output), echo),
         ring_(kRing, {std::numeric_limits<std::int64_t>::min(), Clock::time_point{}}) {
     if (c_.plan.auto_interval) search_ = optimiseInterval(c_.plan.spray, c_.plan.spacing);

@@ -348,6 +348,9 @@ TEST(LineRunner, ConfigErrorsNameTheKey) {
   fails(R"({"source": {"type": "stdin"}, "workers": 0})", "workers");
   fails("{not json", "not valid JSON");
   fails(R"({"workers": 1e999})", "not valid JSON");
+  fails(R"({"source": {"type": "stdin"}, "separation": {"index_block_points": -1}})", "index_block_points");
+  EXPECT_EQ(sp::parseLineConfig(R"({"source": {"type": "stdin"}, "separation": {"index_block_points": 0}})").line.index_block_points, 0u);
+  EXPECT_EQ(sp::parseLineConfig(R"({"source": {"type": "stdin"}})").line.index_block_points, 32768u);  // on unless turned off
   const sp::LineConfig c = sp::parseLineConfig(
       R"({"source": {"type": "file", "path": "in/line.spf", "format": "binary", "realtime": false},
           "scan": {"rate_hz": 500, "pitch_mm_per_frame": 1},

@@ -63,7 +63,10 @@ struct LineOptions {
   double max_length_mm = 3000;       ///< a part longer than this along the belt is cut here, with a warning, mm, > 0
   std::size_t min_points = 200;      ///< parts with fewer points are debris: dropped and counted, >= 1
   double edge_margin_mm = 3;         ///< a part this close to the scan's side edge is flagged, mm, >= 0
-  std::size_t index_block_points = 0;  ///< > 0: index each part in blocks of this many points while it is scanned (LinePart::index_blocks), so that its k-d tree is nearly built when it completes
+  /// Index each part in blocks of this many points while it is scanned (LinePart::index_blocks),
+  /// so that its k-d tree is nearly built when it completes (0: off; line config
+  /// separation.index_block_points).
+  std::size_t index_block_points = 32768;
   void validate() const;             ///< throws Error(usage)
 };
 
