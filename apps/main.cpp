@@ -71,18 +71,25 @@ sp::WriteOptions outputOptions(const std::string& encoding, const std::string& u
   sp::WriteOptions o;
   o.units = sp::parseUnits(units);
   if (encoding.empty()) return o;
-  if (encoding == "ascii") o.encoding = sp::Encoding::ascii;
-  else if (encoding == "binary") o.encoding = sp::Encoding::binary;
-  else if (encoding == "binary_big_endian") o.encoding = sp::Encoding::binary_big_endian;
-  else if (encoding == "binary_compressed") o.encoding = sp::Encoding::binary_compressed;
-  else usageError(fmt::format("unknown --encoding '{}'", encoding));
+  if (encoding == "ascii")
+    o.encoding = sp::Encoding::ascii;
+  else if (encoding == "binary")
+    o.encoding = sp::Encoding::binary;
+  else if (encoding == "binary_big_endian")
+    o.encoding = sp::Encoding::binary_big_endian;
+  else if (encoding == "binary_compressed")
+    o.encoding = sp::Encoding::binary_compressed;
+  else
+    usageError(fmt::format("unknown --encoding '{}'", encoding));
   return o;
 }
 
 // "auto", "none" or a plane height in mm, as --background takes it.
 void parseBackground(const std::string& text, sp::BackgroundOptions& bg) {
-  if (text == "none") bg.mode = sp::BackgroundMode::none;
-  else if (text == "auto") bg.mode = sp::BackgroundMode::automatic;
+  if (text == "none")
+    bg.mode = sp::BackgroundMode::none;
+  else if (text == "auto")
+    bg.mode = sp::BackgroundMode::automatic;
   else {
     bg.mode = sp::BackgroundMode::height;
     bg.height_mm = parseList(text, 1, "--background (auto, none or a height in mm)")[0];
@@ -103,7 +110,8 @@ sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions
     stages->push_back({"mesh sampling", msSince(t0), in.faces.size(), s.cloud.size(),
                        fmt::format("faces sampled every {:.2f} mm ({:.0f} mm2{}){}", s.spacing_mm, s.area_mm2,
                                    s.spacing_mm > mesh.spacing_mm ? fmt::format(", coarser than {} mm for at most {} samples",
-                                                                                mesh.spacing_mm, mesh.max_points) : "",
+                                                                                mesh.spacing_mm, mesh.max_points)
+                                                                  : "",
                                    s.degenerate_faces ? fmt::format(", {} faces without area", s.degenerate_faces) : "")});
   return std::move(s.cloud);
 }
@@ -166,19 +174,19 @@ void runAssemble(AssembleArgs a) {
   const double t_asm = msSince(t1);
   if (r.cloud.empty())
     throw sp::Error(sp::ErrorKind::bad_input,
-                    fmt::format("{}: no valid samples ({} samples, {} no return, {} out of range, {} garbled lines)",
-                                a.input, r.samples, r.no_return, r.out_of_range, data.garbled_lines));
+                    fmt::format("{}: no valid samples ({} samples, {} no return, {} out of range, {} garbled lines)", a.input,
+                                r.samples, r.no_return, r.out_of_range, data.garbled_lines));
   const auto t2 = Clock::now();
   sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
   if (a.quiet) return;
-  printStages({{"read", t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
-                data.garbled_lines ? fmt::format("{} garbled lines skipped (first: line {})", data.garbled_lines,
-                                                 data.first_garbled_line)
-                                   : ""},
-               {"assemble", t_asm, r.samples, r.cloud.size(),
-                fmt::format("{} no return, {} out of range; frames {}..{}, {} mm/frame", r.no_return, r.out_of_range,
-                            r.first_frame, r.last_frame, a.scan.framePitch())},
-               {"write", msSince(t2), r.cloud.size(), r.cloud.size(), a.output}});
+  printStages(
+      {{"read", t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
+        data.garbled_lines ? fmt::format("{} garbled lines skipped (first: line {})", data.garbled_lines, data.first_garbled_line)
+                           : ""},
+       {"assemble", t_asm, r.samples, r.cloud.size(),
+        fmt::format("{} no return, {} out of range; frames {}..{}, {} mm/frame", r.no_return, r.out_of_range, r.first_frame,
+                    r.last_frame, a.scan.framePitch())},
+       {"write", msSince(t2), r.cloud.size(), r.cloud.size(), a.output}});
 }
 
 // ---- synth -----------------------------------------------------------------------------------
@@ -209,13 +217,21 @@ void writeTruth(const fs::path& dir, const sp::PartModel& part, const sp::SynthS
   Eigen::Matrix4d M = s.part_to_base.matrix();
   j["part_to_base"] = nlohmann::json::array();
   for (int r = 0; r < 4; ++r) j["part_to_base"].push_back({M(r, 0), M(r, 1), M(r, 2), M(r, 3)});
-  j["scanner"] = {{"sensor_height_mm", a.scanner.sensor_height_mm}, {"x_pitch_mm", a.scanner.x_pitch_mm},
-                  {"frame_pitch_mm", a.scanner.frame_pitch_mm}, {"speed_mm_s", a.speed},
-                  {"rate_hz", a.speed / a.scanner.frame_pitch_mm}, {"noise_mm", a.scanner.noise_mm},
-                  {"dropouts", a.scanner.dropouts}, {"outliers", a.scanner.outliers},
-                  {"background", a.scanner.background}, {"seed", a.scanner.seed}};
-  j["counts"] = {{"points", s.cloud.size()}, {"part", s.part_points}, {"belt", s.belt_points},
-                 {"outlier", s.outlier_points}, {"dropped", s.dropped}};
+  j["scanner"] = {{"sensor_height_mm", a.scanner.sensor_height_mm},
+                  {"x_pitch_mm", a.scanner.x_pitch_mm},
+                  {"frame_pitch_mm", a.scanner.frame_pitch_mm},
+                  {"speed_mm_s", a.speed},
+                  {"rate_hz", a.speed / a.scanner.frame_pitch_mm},
+                  {"noise_mm", a.scanner.noise_mm},
+                  {"dropouts", a.scanner.dropouts},
+                  {"outliers", a.scanner.outliers},
+                  {"background", a.scanner.background},
+                  {"seed", a.scanner.seed}};
+  j["counts"] = {{"points", s.cloud.size()},
+                 {"part", s.part_points},
+                 {"belt", s.belt_points},
+                 {"outlier", s.outlier_points},
+                 {"dropped", s.dropped}};
   j["labels"] = {{"file", "labels.txt"}, {"values", {{"0", "part"}, {"1", "belt"}, {"2", "outlier"}}}};
   j["rims"] = nlohmann::json::array();
   for (const auto& rim : s.rims) {
@@ -264,8 +280,8 @@ void runSynth(SynthArgs a) {
                 fmt::format("{}: {} part, {} belt, {} outliers, {} dropped", part.name, s.part_points, s.belt_points,
                             s.outlier_points, s.dropped)},
                {"write", msSince(t1), s.cloud.size(), s.cloud.size(), a.output}});
-  fmt::print("assemble the profiles with: --sensor-height {} --speed {} --rate {}\n", a.scanner.sensor_height_mm,
-             a.speed, a.speed / a.scanner.frame_pitch_mm);
+  fmt::print("assemble the profiles with: --sensor-height {} --speed {} --rate {}\n", a.scanner.sensor_height_mm, a.speed,
+             a.speed / a.scanner.frame_pitch_mm);
 }
 
 // ---- preprocess ------------------------------------------------------------------------------
@@ -334,21 +350,23 @@ void applySprayArgs(const SprayArgs& s, sp::SprayModel& m) {
 }
 
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
-  fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", "film", "mean um", "std um", "CV %", "min um",
-             "max um", "+-10 %", "<50 %", "area mm2");
-  for (const auto& [name, f] : {std::pair<const char*, const sp::CoatingFigures&>{"surface", c.surface},
-                                {"interior", c.interior_figures}})
+  fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", "film", "mean um", "std um", "CV %", "min um", "max um",
+             "+-10 %", "<50 %", "area mm2");
+  for (const auto& [name, f] :
+       {std::pair<const char*, const sp::CoatingFigures&>{"surface", c.surface}, {"interior", c.interior_figures}})
     if (f.points == 0)  // no figure over an empty set
       fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", name, "–", "–", "–", "–", "–", "–", "–", "–");
     else
       fmt::print("{:<10} {:>9.2f} {:>8.2f} {:>7} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.1f} {:>12.0f}\n", name, f.mean_um, f.std_um,
                  f.mean_um > 0 ? fmt::format("{:.2f}", 100 * f.cv) : "–", f.min_um, f.max_um, 100 * f.within_10pct,
                  100 * f.below_50pct, f.area_mm2);
-  fmt::print("{} footprint, {} ml/min; reference {:.2f} um; interior beyond {:.1f} mm of the rim; paint sprayed {:.2f} ml, "
-             "on the part {:.2f} ml ({} %), gun on {:.2f} s\n",
-             sp::toString(m.kind), m.deposition_rate_ml_min, c.surface.reference_um, c.interior_distance_mm,
-             c.sprayed_volume_mm3 / 1000, c.deposited_volume_mm3 / 1000,
-             c.sprayed_volume_mm3 > 0 ? fmt::format("{:.1f}", 100 * c.deposited_volume_mm3 / c.sprayed_volume_mm3) : "–", c.spray_time_s);
+  fmt::print(
+      "{} footprint, {} ml/min; reference {:.2f} um; interior beyond {:.1f} mm of the rim; paint sprayed {:.2f} ml, "
+      "on the part {:.2f} ml ({} %), gun on {:.2f} s\n",
+      sp::toString(m.kind), m.deposition_rate_ml_min, c.surface.reference_um, c.interior_distance_mm, c.sprayed_volume_mm3 / 1000,
+      c.deposited_volume_mm3 / 1000,
+      c.sprayed_volume_mm3 > 0 ? fmt::format("{:.1f}", 100 * c.deposited_volume_mm3 / c.sprayed_volume_mm3) : "–",
+      c.spray_time_s);
 }
 
 // Writes the cloud with its `thickness` property (µm) and, when asked, the PNG map.
@@ -369,7 +387,10 @@ void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c
     sp::writeFileAtomic(png, std::string(bytes.begin(), bytes.end()));
   }
   if (!ply.empty() || !png.empty())
-    stages.push_back({"write film", msSince(t0), cloud.size(), cloud.size(), ply.empty() ? png : png.empty() ? ply : ply + ", " + png});
+    stages.push_back({"write film", msSince(t0), cloud.size(), cloud.size(),
+                      ply.empty()   ? png
+                      : png.empty() ? ply
+                                    : ply + ", " + png});
 }
 
 // ---- synth-line -------------------------------------------------------------------------------
@@ -433,11 +454,16 @@ void runSynthLine(SynthLineArgs a) {
   if (!a.truth.empty()) {
     nlohmann::json parts = nlohmann::json::array();
     for (const auto& p : g.parts())
-      parts.push_back({{"name", p.name}, {"yaw_deg", p.yaw_deg},
+      parts.push_back({{"name", p.name},
+                       {"yaw_deg", p.yaw_deg},
                        {"centre_mm", {p.part_to_base.translation().x(), p.part_to_base.translation().y()}},
-                       {"min_mm", {p.min.x(), p.min.y()}}, {"max_mm", {p.max.x(), p.max.y()}}});
-    const nlohmann::json j = {{"frames", g.frames()}, {"pitch_mm", a.o.pitch_mm}, {"sensor_height_mm", a.o.sensor_height_mm},
-                              {"belt_width_mm", a.o.belt_width_mm}, {"parts", std::move(parts)}};
+                       {"min_mm", {p.min.x(), p.min.y()}},
+                       {"max_mm", {p.max.x(), p.max.y()}}});
+    const nlohmann::json j = {{"frames", g.frames()},
+                              {"pitch_mm", a.o.pitch_mm},
+                              {"sensor_height_mm", a.o.sensor_height_mm},
+                              {"belt_width_mm", a.o.belt_width_mm},
+                              {"parts", std::move(parts)}};
     sp::writeFileAtomic(a.truth, j.dump(2) + "\n");
   }
   if (a.quiet) return;
@@ -479,11 +505,12 @@ void runLineCommand(const LineArgs& a) {
       const auto j = nlohmann::json::parse(line);
       const std::string ev = j["event"];
       if (ev == "part_planned")
-        fmt::print("part {:>6}: {} passes, {} waypoints, plan {:.1f} ms, latency {:.1f} ms -> {}\n", j["part"].get<std::uint64_t>(),
-                   j["passes"].get<std::size_t>(), j["waypoints"].get<std::size_t>(), j["ms"].get<double>(),
-                   j["latency_ms"].get<double>(), j["folder"].get<std::string>());
+        fmt::print("part {:>6}: {} passes, {} waypoints, plan {:.1f} ms, latency {:.1f} ms -> {}\n",
+                   j["part"].get<std::uint64_t>(), j["passes"].get<std::size_t>(), j["waypoints"].get<std::size_t>(),
+                   j["ms"].get<double>(), j["latency_ms"].get<double>(), j["folder"].get<std::string>());
       else if (ev == "part_failed")
-        fmt::print(stderr, "spraypath: warning: part {} not planned: {}\n", j["part"].get<std::uint64_t>(), j["error"].get<std::string>());
+        fmt::print(stderr, "spraypath: warning: part {} not planned: {}\n", j["part"].get<std::uint64_t>(),
+                   j["error"].get<std::string>());
       else if (ev == "line_started")
         fmt::print("line: {} ({}), parts into {}\n", j["source"].get<std::string>(), j["format"].get<std::string>(),
                    j["folder"].get<std::string>());
@@ -495,9 +522,10 @@ void runLineCommand(const LineArgs& a) {
   const sp::LineSummary s = sp::runLine(c, stop.get_token(), echo);
   signals.request_stop();
   if (!a.quiet)
-    fmt::print("{} parts planned, {} unsafe (no program), {} failed, {} unfinished; {} frames ({} dropped), {} garbled; log: {}\n", s.planned, s.unsafe, s.failed,
-               s.unfinished, s.stats.frames, s.stats.dropped_frames, s.garbled,
-               (c.output.events.empty() ? c.output.folder / "events.jsonl" : c.output.events).string());
+    fmt::print(
+        "{} parts planned, {} unsafe (no program), {} failed, {} unfinished; {} frames ({} dropped), {} garbled; log: {}\n",
+        s.planned, s.unsafe, s.failed, s.unfinished, s.stats.frames, s.stats.dropped_frames, s.garbled,
+        (c.output.events.empty() ? c.output.folder / "events.jsonl" : c.output.events).string());
 }
 
 // ---- replay -----------------------------------------------------------------------------------
@@ -526,7 +554,8 @@ void runReplay(const ReplayArgs& a) {
   int fd = -1;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {  // the listener may start after us: 10 s of tries
     fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (connect(fd, res->ai_addr, res->ai_addrlen) != 0) close(fd), fd = -1, std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (connect(fd, res->ai_addr, res->ai_addrlen) != 0)
+      close(fd), fd = -1, std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   freeaddrinfo(res);
   if (fd < 0) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot connect to {}", a.to));
@@ -545,7 +574,9 @@ void runReplay(const ReplayArgs& a) {
       const std::string bytes = sp::encodeFrame(f);
       for (std::size_t at = 0; at < bytes.size();) {
         const ssize_t n = ::send(fd, bytes.data() + at, bytes.size() - at, MSG_NOSIGNAL);
-        if (n <= 0) throw sp::Error(sp::ErrorKind::output, fmt::format("{}: the listener closed the connection after {} frames", a.to, sent));
+        if (n <= 0)
+          throw sp::Error(sp::ErrorKind::output,
+                          fmt::format("{}: the listener closed the connection after {} frames", a.to, sent));
         at += static_cast<std::size_t>(n);
       }
       ++sent;
@@ -574,7 +605,8 @@ void addExportOptions(CLI::App* c, ExportArgs& e, const char* format_flag) {
   e.cmd = c;
   c->add_option(format_flag, e.format, "robot program: rapid, krl, urscript, fanuc-ls, poses-yaml or csv")
       ->check(CLI::IsMember({"rapid", "krl", "urscript", "fanuc-ls", "poses-yaml", "csv"}));
-  c->add_option("--work-frame", e.work_frame, "spraypath's base frame in the robot base: X,Y,Z,RX,RY,RZ (mm, degrees, R = Rz Ry Rx)");
+  c->add_option("--work-frame", e.work_frame,
+                "spraypath's base frame in the robot base: X,Y,Z,RX,RY,RZ (mm, degrees, R = Rz Ry Rx)");
   c->add_option("--tool-frame", e.tool_frame, "gun tip in the robot flange frame: X,Y,Z,RX,RY,RZ (mm, degrees)");
   c->add_option("--speed", e.speed, "spray speed, mm/s (default: the tool path's speeds)");
   c->add_option("--travel-speed", e.travel, "approach, retract and moves between passes, mm/s (default 500)");
@@ -648,7 +680,8 @@ void runExport(const ExportCommandArgs& a) {
   stages.push_back({"read", msSince(t0), doc.path.waypointCount(), doc.path.waypointCount(), a.toolpath});
   if (doc.path.safe && !*doc.path.safe)
     throw sp::Error(sp::ErrorKind::unsafe, fmt::format("{}: the tool path failed its clearance check (\"safe\": false, see its "
-                                                       "\"safety\" block): no robot program is written for it", a.toolpath));
+                                                       "\"safety\" block): no robot program is written for it",
+                                                       a.toolpath));
   const sp::ExportOptions o = exportOptions(a.e, a.output);
   // The clearance of the program's own motions (its approach, home and travel may differ from the
   // plan's), against what the plan's clearance stage kept clear of in the scan it was planned on.
@@ -666,20 +699,22 @@ void runExport(const ExportCommandArgs& a) {
   const sp::Obstacles obstacles(cloud.points, up, doc.belt, doc.options.clearance.cellFor(spacing));
   const auto motions = sp::motionList(doc.path, doc.options.gun_speed_mm_s, o);
   const sp::ClearanceResult c = sp::checkMotions(obstacles, motions, doc.options.minClearance());
-  stages.push_back({"clearance", msSince(t0), c.motions, c.violations(),
-                    fmt::format("min {:.1f} mm of {:.1f} required, against {}", c.closest.clearance_mm, c.required_mm, cloud_file)});
+  stages.push_back(
+      {"clearance", msSince(t0), c.motions, c.violations(),
+       fmt::format("min {:.1f} mm of {:.1f} required, against {}", c.closest.clearance_mm, c.required_mm, cloud_file)});
   if (!c.safe)
-    throw sp::Error(sp::ErrorKind::unsafe, fmt::format("unsafe program: {} of {} motions come closer than {:.1f} mm to the part; "
-                                                       "first: {}; no program written", c.violations(), c.motions, c.required_mm,
-                                                       c.problems.empty() ? "-" : c.problems.front()));
+    throw sp::Error(sp::ErrorKind::unsafe,
+                    fmt::format("unsafe program: {} of {} motions come closer than {:.1f} mm to the part; "
+                                "first: {}; no program written",
+                                c.violations(), c.motions, c.required_mm, c.problems.empty() ? "-" : c.problems.front()));
   writeProgram(doc.path, doc.options.gun_speed_mm_s, o, a.output, stages, a.quiet);
   if (!a.quiet) printStages(stages);
 }
 
 // ---- report -------------------------------------------------------------------------------------
 void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
-                 const std::string& parameters, const std::string& coating, const std::string& source,
-                 std::size_t max_points, const std::string& output, std::vector<sp::StageReport>& stages) {
+                 const std::string& parameters, const std::string& coating, const std::string& source, std::size_t max_points,
+                 const std::string& output, std::vector<sp::StageReport>& stages) {
   const auto t0 = Clock::now();
   sp::ReportOptions ro;
   if (max_points) ro.max_points = max_points;
@@ -709,9 +744,11 @@ void runReport(const ReportArgs& a) {
   std::vector<float> thickness;
   if (!a.thickness.empty()) {  // the coated cloud itself, with its thickness property
     auto t = sp::readFile(a.thickness);
-    const auto f = std::find_if(t.cloud.scalars.begin(), t.cloud.scalars.end(), [](const auto& s) { return s.name == "thickness"; });
+    const auto f =
+        std::find_if(t.cloud.scalars.begin(), t.cloud.scalars.end(), [](const auto& s) { return s.name == "thickness"; });
     if (f == t.cloud.scalars.end())
-      throw sp::Error(sp::ErrorKind::bad_input, fmt::format("{}: no 'thickness' property (write it with spraypath simulate -o)", a.thickness));
+      throw sp::Error(sp::ErrorKind::bad_input,
+                      fmt::format("{}: no 'thickness' property (write it with spraypath simulate -o)", a.thickness));
     thickness = f->values;
     cloud = std::move(t.cloud);
   } else {
@@ -737,7 +774,8 @@ struct PlanArgs {
   std::string interval, thickness_out, png;
   std::string edge_offset, part;
   double edge_tilt = 0, hole_offset = 0, tolerance = 0, target = 0;
-  double mesh_spacing = 0, standoff = 0, gun_speed = 0, margin = 0, min_clearance = 0, min_coverage = 0, voxel = 0, knots = 0, step = 0, smoothing = 0;
+  double mesh_spacing = 0, standoff = 0, gun_speed = 0, margin = 0, min_clearance = 0, min_coverage = 0, voxel = 0, knots = 0,
+         step = 0, smoothing = 0;
   int normal_k = 0;
   bool sor = false, quiet = false, print_config = false, simulate = false, occlusion = false;
   SprayArgs spray;
@@ -770,8 +808,10 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   }
   if (a.given("--input-units")) units = a.units;
   if (a.given("--path-interval")) {
-    if (a.interval == "auto") o.auto_interval = true;
-    else o.auto_interval = false, o.slice.interval_mm = parseList(a.interval, 1, "--path-interval (mm or auto)")[0];
+    if (a.interval == "auto")
+      o.auto_interval = true;
+    else
+      o.auto_interval = false, o.slice.interval_mm = parseList(a.interval, 1, "--path-interval (mm or auto)")[0];
   }
   if (a.given("--uniformity-tolerance")) o.spacing.tolerance = a.tolerance;
   if (a.given("--target-thickness")) o.target_thickness_um = a.target;
@@ -786,11 +826,14 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--min-coverage")) o.min_coverage = a.min_coverage;
   if (a.given("--mesh-spacing")) o.mesh.spacing_mm = a.mesh_spacing;
   if (a.given("--part")) {
-    if (a.part == "all") o.part = 0;
-    else if (a.part == "largest") o.part = 1;
+    if (a.part == "all")
+      o.part = 0;
+    else if (a.part == "largest")
+      o.part = 1;
     else {
       const double n = parseList(a.part, 1, "--part (all, largest or a part number)")[0];
-      if (!(n >= 1) || n != std::floor(n)) usageError(fmt::format("--part must be all, largest or a part number >= 1, got {}", a.part));
+      if (!(n >= 1) || n != std::floor(n))
+        usageError(fmt::format("--part must be all, largest or a part number >= 1, got {}", a.part));
       o.part = static_cast<std::size_t>(n);
     }
   }
@@ -802,8 +845,10 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--normal-k")) o.normals.k = a.normal_k;
   if (a.given("--slice-band")) o.slice.band = a.slice_band == "paper" ? sp::BandMode::paper : sp::BandMode::adaptive;
   if (a.given("--pass-direction")) {
-    if (a.pass_direction == "paper") o.frame.direction = sp::PassDirection::paper;
-    else if (a.pass_direction == "long") o.frame.direction = sp::PassDirection::longest;
+    if (a.pass_direction == "paper")
+      o.frame.direction = sp::PassDirection::paper;
+    else if (a.pass_direction == "long")
+      o.frame.direction = sp::PassDirection::longest;
     else {
       o.frame.direction = sp::PassDirection::angle;
       o.frame.angle_deg = parseList(a.pass_direction, 1, "--pass-direction (paper, long or degrees)")[0];
@@ -813,8 +858,10 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--edges")) o.edges.mode = sp::parseEdgeMode(a.edges).value();  // CLI11 checked the name
   if (a.given("--edge-tilt")) o.edges.tilt_deg = a.edge_tilt;
   if (a.given("--edge-offset")) {
-    if (a.edge_offset == "auto") o.edges.offset_mm.reset();
-    else o.edges.offset_mm = parseList(a.edge_offset, 1, "--edge-offset (mm or auto)")[0];
+    if (a.edge_offset == "auto")
+      o.edges.offset_mm.reset();
+    else
+      o.edges.offset_mm = parseList(a.edge_offset, 1, "--edge-offset (mm or auto)")[0];
   }
   if (a.given("--edge-hole-offset")) o.edges.hole_offset_mm = a.hole_offset;
   o.validate();
@@ -835,13 +882,15 @@ void runPlan(const PlanArgs& a) {
   if (output.empty()) output = (fs::path(a.input).parent_path() / fs::path(a.input).stem()).string() + ".toolpath.json";
   if (a.cmd->count("--export") && a.cmd->count("--format")) usageError("--export is the old name of --format: give one of them");
   const bool program = !a.program.format.empty() || !a.program_out.empty();
-  if (program && (a.program.format.empty() || a.program_out.empty())) usageError("--format FORMAT and --program FILE go together (the robot program)");
+  if (program && (a.program.format.empty() || a.program_out.empty()))
+    usageError("--format FORMAT and --program FILE go together (the robot program)");
   sp::PlanOptions po = o;
   std::optional<sp::ExportOptions> eo;
   if (program) eo = exportOptions(a.program, a.program_out), po.motion = eo->motion();  // the plan checks the program's moves
   auto t0 = Clock::now();
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
-  std::vector<sp::StageReport> first{{"read", msSince(t0), in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))}};
+  std::vector<sp::StageReport> first{
+      {"read", msSince(t0), in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))}};
   const sp::PointCloud surface = surfaceOf(in, po.mesh, &first);
   sp::PlanResult r = sp::plan(surface, po);
   r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
@@ -859,27 +908,29 @@ void runPlan(const PlanArgs& a) {
     const auto j = nlohmann::json::parse(doc);
     // The cloud the path was planned on: the input after the plan's preprocessing.
     const sp::PointCloud& planned = r.planned_cloud.empty() ? in.cloud : r.planned_cloud;
-    writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path,
-                j["parameters"].dump(), r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
+    writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path, j["parameters"].dump(),
+                r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
   }
   if (!safe) {
     for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
     const auto& c = r.clearance;
-    throw sp::Error(sp::ErrorKind::unsafe,
-                    fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part (closest {:.1f} mm, {} move "
-                                "of pass {}); {} written with \"safe\": false for diagnosis, no robot program",
-                                c.violations(), c.motions, c.required_mm, c.closest.clearance_mm, sp::toString(c.closest.role),
-                                c.closest.pass + 1, output));
+    throw sp::Error(
+        sp::ErrorKind::unsafe,
+        fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part (closest {:.1f} mm, {} move "
+                    "of pass {}); {} written with \"safe\": false for diagnosis, no robot program",
+                    c.violations(), c.motions, c.required_mm, c.closest.clearance_mm, sp::toString(c.closest.role),
+                    c.closest.pass + 1, output));
   }
   if (!a.quiet) {
     printStages(r.path.stages);
     if (r.coating) printCoating(*r.coating, o.spray);
     std::size_t edge = 0;
     for (const auto& p : r.path.passes) edge += p.kind == sp::PassKind::edge;
-    fmt::print("{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm, gun {:.1f} mm/s; "
-               "tool path: {}{}\n",
-               r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points,
-               r.interval_used_mm, r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
+    fmt::print(
+        "{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm, gun {:.1f} mm/s; "
+        "tool path: {}{}\n",
+        r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points, r.interval_used_mm,
+        r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
   }
   for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
 }
@@ -997,8 +1048,9 @@ int main(int argc, char** argv) {
   c_syn->add_option("--rate", sy.rate, "frame rate, Hz (default: speed / pitch)");
   c_syn->add_option("--sensor-height", sy.scanner.sensor_height_mm, "sensor above the belt, mm")->default_val(600);
   c_syn->add_option("--noise", sy.scanner.noise_mm, "Gaussian range noise sigma, mm");
-  c_syn->add_option("--outliers", sy.scanner.air_outliers,
-                    "fraction of outliers round the part (reflections in its box grown 50 mm, streaks off the rims, blobs on the belt)");
+  c_syn->add_option(
+      "--outliers", sy.scanner.air_outliers,
+      "fraction of outliers round the part (reflections in its box grown 50 mm, streaks off the rims, blobs on the belt)");
   c_syn->add_option("--range-outliers", sy.scanner.outliers, "fraction of samples displaced 3-150 mm in range");
   c_syn->add_option("--dropouts", sy.scanner.dropouts, "fraction of samples with no return");
   c_syn->add_flag("--background", sy.scanner.background, "also return the belt around the part");
@@ -1015,7 +1067,8 @@ int main(int argc, char** argv) {
   c_pre->add_option("--input-units", pp.units, "units of the input: mm or m")->check(CLI::IsMember({"mm", "m"}));
   c_pre->add_option("--background", pp.background, "belt removal: auto (RANSAC), none, or a plane height in mm")
       ->default_val("none");
-  c_pre->add_option("--background-tolerance", pp.options.background.tolerance_mm, "points this close above the plane are belt, mm")
+  c_pre
+      ->add_option("--background-tolerance", pp.options.background.tolerance_mm, "points this close above the plane are belt, mm")
       ->default_val(3.0);
   c_pre->add_option("--crop", pp.crop, "crop box xmin,ymin,zmin,xmax,ymax,zmax, mm");
   c_pre->add_option("--voxel", pp.options.voxel_mm, "voxel edge for downsampling, mm (0: off)")->default_val(0);
@@ -1046,7 +1099,8 @@ int main(int argc, char** argv) {
   c_plan->add_flag("--occlusion", pl.occlusion, "with --simulate: points hidden from the gun get no paint");
   c_plan->add_option("--thickness", pl.thickness_out, "with --simulate: write the cloud with a thickness property (PLY, PCD)");
   c_plan->add_option("--png", pl.png, "with --simulate: write a top-view heat map of the film (PNG)");
-  c_plan->add_option("--min-clearance", pl.min_clearance, "least distance from the gun to the part and belt on every move, mm (default: half the standoff)");
+  c_plan->add_option("--min-clearance", pl.min_clearance,
+                     "least distance from the gun to the part and belt on every move, mm (default: half the standoff)");
   c_plan->add_option("--mesh-spacing", pl.mesh_spacing,
                      "a mesh input (faces) is planned as samples of its faces this far apart, mm (default 2; coarser "
                      "beyond 500 k samples; 0: its vertices)");
@@ -1101,11 +1155,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"csv", "binary"}));
 
   LineArgs ln;
-  auto* c_line = app.add_subcommand("line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
-  c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")->required();
+  auto* c_line = app.add_subcommand(
+      "line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
+  c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")
+      ->required();
 
   ReplayArgs rp_line;
-  auto* c_replay = app.add_subcommand("replay", "play a recorded profile stream to a TCP listener at the frame rate, like a line sensor");
+  auto* c_replay =
+      app.add_subcommand("replay", "play a recorded profile stream to a TCP listener at the frame rate, like a line sensor");
   c_replay->add_option("input", rp_line.input, "profile CSV or binary frames (.spf)")->required();
   c_replay->add_option("--to", rp_line.to, "HOST:PORT of the listener (spraypath line with source.listen)")->required();
   c_replay->add_option("--rate", rp_line.rate, "frames per second, by frame counter (default 500)");
@@ -1113,23 +1170,29 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"csv", "binary"}));
 
   ReportArgs rp;
-  auto* c_rep = app.add_subcommand("report", "write a self-contained HTML report: 3-D view of scan and passes, stages, parameters, film");
+  auto* c_rep =
+      app.add_subcommand("report", "write a self-contained HTML report: 3-D view of scan and passes, stages, parameters, film");
   rp.cmd = c_rep;
   c_rep->add_option("input", rp.input, "the scan the path was planned for")->required();
   c_rep->add_option("toolpath", rp.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
   c_rep->add_option("-o,--output", rp.output, "the HTML file")->required();
   c_rep->add_option("--thickness", rp.thickness, "cloud with a thickness property from spraypath simulate -o: colours the part");
   c_rep->add_option("--max-points", rp.max_points, "points shown, after voxel decimation (default 200000)");
-  c_rep->add_option("--input-units", rp.units, "units of the input: mm or m (default: the tool path's)")->check(CLI::IsMember({"mm", "m"}));
+  c_rep->add_option("--input-units", rp.units, "units of the input: mm or m (default: the tool path's)")
+      ->check(CLI::IsMember({"mm", "m"}));
 
   ExportCommandArgs ex;
-  auto* c_exp = app.add_subcommand("export", "write a robot program (RAPID, KRL, URScript, FANUC LS, poses YAML, CSV) for a tool path");
+  auto* c_exp =
+      app.add_subcommand("export", "write a robot program (RAPID, KRL, URScript, FANUC LS, poses YAML, CSV) for a tool path");
   c_exp->add_option("toolpath", ex.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
-  c_exp->add_option("-o,--output,--program", ex.output, "the program file (others, such as KRL's .dat, are written beside it)")->required();
+  c_exp->add_option("-o,--output,--program", ex.output, "the program file (others, such as KRL's .dat, are written beside it)")
+      ->required();
   addExportOptions(c_exp, ex.e, "--format");
   c_exp->get_option("--format")->required();
-  c_exp->add_option("--cloud", ex.cloud, "the scan the path was planned on, for the clearance check (default: the tool path's source file)");
-  c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")->check(CLI::IsMember({"mm", "m"}));
+  c_exp->add_option("--cloud", ex.cloud,
+                    "the scan the path was planned on, for the clearance check (default: the tool path's source file)");
+  c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")
+      ->check(CLI::IsMember({"mm", "m"}));
   ex.cmd = c_exp;
 
   SimulateArgs sm;
@@ -1152,18 +1215,19 @@ int main(int argc, char** argv) {
   c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")
       ->check(CLI::IsMember({"mm", "m"}));
 
-  for (auto [cmd, enc, units] : std::initializer_list<std::tuple<CLI::App*, std::string*, std::string*>>{
-           {c_asm, &as.encoding, &as.output_units}, {c_syn, &sy.encoding, &sy.output_units},
-           {c_pre, &pp.encoding, &pp.output_units}}) {
+  for (auto [cmd, enc, units] :
+       std::initializer_list<std::tuple<CLI::App*, std::string*, std::string*>>{{c_asm, &as.encoding, &as.output_units},
+                                                                                {c_syn, &sy.encoding, &sy.output_units},
+                                                                                {c_pre, &pp.encoding, &pp.output_units}}) {
     cmd->add_option("--encoding", *enc,
                     "output encoding: ascii, binary (PLY little endian, PCD binary), binary_big_endian (PLY), "
                     "binary_compressed (PCD); default binary")
         ->check(CLI::IsMember({"ascii", "binary", "binary_big_endian", "binary_compressed"}));
-    cmd->add_option("--output-units", *units, "units of the written coordinates: mm or m")
-        ->check(CLI::IsMember({"mm", "m"}));
+    cmd->add_option("--output-units", *units, "units of the written coordinates: mm or m")->check(CLI::IsMember({"mm", "m"}));
   }
   for (CLI::App* sub : app.get_subcommands({}))
-    sub->footer("Global options, before or after the command: --threads N (worker threads), -q/--quiet (only warnings and errors)");
+    sub->footer(
+        "Global options, before or after the command: --threads N (worker threads), -q/--quiet (only warnings and errors)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -1179,21 +1243,33 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "spraypath: error: {} (see spraypath --help)\n", msg);
     return 2;
   }
-  for (bool* q : {&as.quiet, &sy.quiet, &pp.quiet, &pl.quiet, &sl.quiet, &ln.quiet, &rp_line.quiet, &rp.quiet, &ex.quiet, &sm.quiet})
+  for (bool* q :
+       {&as.quiet, &sy.quiet, &pp.quiet, &pl.quiet, &sl.quiet, &ln.quiet, &rp_line.quiet, &rp.quiet, &ex.quiet, &sm.quiet})
     *q = quiet;
   try {
     if (threads > 0) omp_set_num_threads(threads);
-    if (c_info->parsed()) runInfo(info);
-    else if (c_asm->parsed()) runAssemble(as);
-    else if (c_syn->parsed()) runSynth(sy);
-    else if (c_pre->parsed()) runPreprocess(pp);
-    else if (c_plan->parsed()) runPlan(pl);
-    else if (c_sim->parsed()) runSimulate(sm);
-    else if (c_exp->parsed()) runExport(ex);
-    else if (c_rep->parsed()) runReport(rp);
-    else if (c_sl->parsed()) runSynthLine(sl);
-    else if (c_line->parsed()) runLineCommand(ln);
-    else if (c_replay->parsed()) runReplay(rp_line);
+    if (c_info->parsed())
+      runInfo(info);
+    else if (c_asm->parsed())
+      runAssemble(as);
+    else if (c_syn->parsed())
+      runSynth(sy);
+    else if (c_pre->parsed())
+      runPreprocess(pp);
+    else if (c_plan->parsed())
+      runPlan(pl);
+    else if (c_sim->parsed())
+      runSimulate(sm);
+    else if (c_exp->parsed())
+      runExport(ex);
+    else if (c_rep->parsed())
+      runReport(rp);
+    else if (c_sl->parsed())
+      runSynthLine(sl);
+    else if (c_line->parsed())
+      runLineCommand(ln);
+    else if (c_replay->parsed())
+      runReplay(rp_line);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

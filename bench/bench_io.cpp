@@ -22,11 +22,15 @@ static void readFormat(benchmark::State& state, sp::FileFormat format, sp::Encod
 static void BM_ReadPlyBinary1M(benchmark::State& s) {
   readFormat(s, sp::FileFormat::ply, sp::Encoding::binary_little_endian, "spraypath_bench.ply");
 }
-static void BM_ReadPcdBinary1M(benchmark::State& s) { readFormat(s, sp::FileFormat::pcd, sp::Encoding::binary, "spraypath_bench.pcd"); }
+static void BM_ReadPcdBinary1M(benchmark::State& s) {
+  readFormat(s, sp::FileFormat::pcd, sp::Encoding::binary, "spraypath_bench.pcd");
+}
 static void BM_ReadPcdCompressed1M(benchmark::State& s) {
   readFormat(s, sp::FileFormat::pcd, sp::Encoding::binary_compressed, "spraypath_bench_z.pcd");
 }
-static void BM_ReadPlyAscii1M(benchmark::State& s) { readFormat(s, sp::FileFormat::ply, sp::Encoding::ascii, "spraypath_bench_a.ply"); }
+static void BM_ReadPlyAscii1M(benchmark::State& s) {
+  readFormat(s, sp::FileFormat::ply, sp::Encoding::ascii, "spraypath_bench_a.ply");
+}
 static void BM_WritePlyBinary1M(benchmark::State& state) {
   const auto path = std::filesystem::temp_directory_path() / "spraypath_bench_w.ply";
   for (auto _ : state) sp::writeCloud(path, millionPointDoor());

@@ -59,8 +59,7 @@ static void BM_FrameDecoder(benchmark::State& state) {
   std::size_t n = 0;
   for (auto _ : state) {
     sp::FrameDecoder d(binary ? sp::FrameDecoder::Format::binary : sp::FrameDecoder::Format::csv);
-    for (std::size_t at = 0; at < bytes.size(); at += 65536)
-      n += d.feed(std::string_view(bytes).substr(at, 65536)).size();
+    for (std::size_t at = 0; at < bytes.size(); at += 65536) n += d.feed(std::string_view(bytes).substr(at, 65536)).size();
     n += d.finish().size();
   }
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * bytes.size()));

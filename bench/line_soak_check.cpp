@@ -39,10 +39,14 @@ int main(int argc, char** argv) {
   for (std::string line; std::getline(ef, line);) {
     const json e = json::parse(line);
     const std::string ev = e.at("event");
-    if (ev == "part_completed") completed[e.at("part").get<std::uint64_t>()] = e;
-    else if (ev == "part_planned") planned[e.at("part").get<std::uint64_t>()] = e;
-    else if (ev == "part_failed") ++failed;
-    else if (ev == "line_finished") finished = e;
+    if (ev == "part_completed")
+      completed[e.at("part").get<std::uint64_t>()] = e;
+    else if (ev == "part_planned")
+      planned[e.at("part").get<std::uint64_t>()] = e;
+    else if (ev == "part_failed")
+      ++failed;
+    else if (ev == "line_finished")
+      finished = e;
   }
   // Each found part must lie in exactly one true box (2 mm slack); each true part found once.
   std::vector<int> found(parts.size(), 0);
@@ -73,9 +77,11 @@ int main(int argc, char** argv) {
   fmt::print("true parts {}, completed {}, planned {}, failed {}\n", parts.size(), completed.size(), planned.size(), failed);
   fmt::print("lost {}, found more than once {}, outside every true part {}, in two true parts {} (merged)\n", lost,
              merged_or_split, outside, ambiguous);
-  fmt::print("latency ms (last profile to tool path written): p50 {:.1f}, p99 {:.1f}, max {:.1f}; plan ms p50 {:.1f}, p99 {:.1f}\n",
-             percentile(latency, 0.5), percentile(latency, 0.99), latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end()),
-             percentile(plan_ms, 0.5), percentile(plan_ms, 0.99));
+  fmt::print(
+      "latency ms (last profile to tool path written): p50 {:.1f}, p99 {:.1f}, max {:.1f}; plan ms p50 {:.1f}, p99 {:.1f}\n",
+      percentile(latency, 0.5), percentile(latency, 0.99),
+      latency.empty() ? 0 : *std::max_element(latency.begin(), latency.end()), percentile(plan_ms, 0.5),
+      percentile(plan_ms, 0.99));
   fmt::print("resident MB: first {} parts {:.1f}, last {} parts {:.1f}, max {:.1f}; peak (getrusage) {} MB\n", window,
              meanOf(rss.begin(), rss.begin() + static_cast<std::ptrdiff_t>(window)), window,
              meanOf(rss.end() - static_cast<std::ptrdiff_t>(window), rss.end()),

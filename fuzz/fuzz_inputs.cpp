@@ -22,8 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #else
     // The first byte picks the format and the chunk size, so that frames split anywhere.
     if (size == 0) return 0;
-    spraypath::FrameDecoder decoder(data[0] & 1 ? spraypath::FrameDecoder::Format::binary
-                                                : spraypath::FrameDecoder::Format::csv);
+    spraypath::FrameDecoder decoder(data[0] & 1 ? spraypath::FrameDecoder::Format::binary : spraypath::FrameDecoder::Format::csv);
     const std::size_t chunk = 1 + (data[0] >> 1);
     for (std::size_t at = 1; at < size; at += chunk) (void)decoder.feed(bytes.substr(at, std::min(chunk, size - at)));
     (void)decoder.finish();

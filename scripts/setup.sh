@@ -2,7 +2,8 @@
 # Installs the Debian 12 packages spraypath builds with, skipping those already present, and
 # three.js for the HTML report from the npm registry (report/package-lock.json pins it).
 # --browser also installs Debian's chromium, which the report's browser test drives headless;
-# --clang installs Clang (14 on Debian 12) with its sanitizer runtimes and OpenMP (the asan preset builds with it).
+# --clang installs Clang (14 on Debian 12) with its sanitizer runtimes, libFuzzer and OpenMP (the asan preset builds
+# with it), and clang-format and clang-tidy (scripts/format.sh, scripts/tidy.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 packages=(cmake make g++ pkg-config libeigen3-dev libnanoflann-dev libcli11-dev nlohmann-json3-dev libfmt-dev
@@ -11,7 +12,7 @@ command -v npm >/dev/null || packages+=(nodejs npm)
 for flag in "$@"; do
   case "$flag" in
     --browser) packages+=(chromium) ;;
-    --clang) packages+=(clang libclang-rt-dev libomp-dev) ;;
+    --clang) packages+=(clang libclang-rt-dev libomp-dev clang-format clang-tidy) ;;
     *) echo "setup: unknown option $flag (--browser, --clang)" >&2; exit 2 ;;
   esac
 done

@@ -122,7 +122,7 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
         continue;
       }
       std::sort(ang.begin(), ang.end());
-      double gap = ang.front() - ang.back() + 2 * std::numbers::pi;  // eq. 13: the wrap-around gap
+      double gap = ang.front() - ang.back() + 2 * std::numbers::pi;                           // eq. 13: the wrap-around gap
       for (std::size_t j = 1; j < ang.size(); ++j) gap = std::max(gap, ang[j] - ang[j - 1]);  // eq. 12
       edge[t] = gap > o.angle_threshold_rad;
     }

@@ -28,7 +28,8 @@ constexpr float kEmpty = -std::numeric_limits<float>::infinity();
 double gap(double v, double lo, double hi) { return v < lo ? lo - v : v > hi ? v - hi : 0.0; }
 }  // namespace
 
-Obstacles::Obstacles(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, std::optional<Plane> belt, double cell_mm)
+Obstacles::Obstacles(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, std::optional<Plane> belt,
+                     double cell_mm)
     : up_(up.normalized()), belt_(belt) {
   if (points.empty()) throw Error(ErrorKind::bad_input, "clearance: no points to keep clear of");
   if (!(cell_mm > 0)) throw Error(ErrorKind::usage, fmt::format("clearance cell must be > 0 mm, got {}", cell_mm));
@@ -238,11 +239,15 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
       pieces.back().push_back(w);
     }
     if (here.moved)
-      warnings.push_back(fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
-                                     "{:.0f} mm from the part (the film is thinner there)", p + 1, here.moved, here.max_back, min_mm));
+      warnings.push_back(
+          fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
+                      "{:.0f} mm from the part (the film is thinner there)",
+                      p + 1, here.moved, here.max_back, min_mm));
     if (here.cut)
-      warnings.push_back(fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis keeps "
-                                     "{:.0f} mm from the part", p + 1, here.cut, o.max_backoff_mm, min_mm));
+      warnings.push_back(
+          fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis keeps "
+                      "{:.0f} mm from the part",
+                      p + 1, here.cut, o.max_backoff_mm, min_mm));
     for (auto& piece : pieces) {
       if (piece.size() < 2) {
         here.cut += piece.size();
@@ -296,9 +301,12 @@ std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std:
   for (std::size_t k : r.unsafe_motions) {
     const Motion& mk = m[k];
     if (mk.pass >= n) continue;
-    if (mk.role == Motion::Role::approach || (mk.role == Motion::Role::path && mk.waypoint == 0)) front[mk.pass] = true;
-    else if (mk.role == Motion::Role::retract) back[mk.pass] = true;
-    else if (mk.role == Motion::Role::path) cut_before[mk.pass].push_back(mk.waypoint);
+    if (mk.role == Motion::Role::approach || (mk.role == Motion::Role::path && mk.waypoint == 0))
+      front[mk.pass] = true;
+    else if (mk.role == Motion::Role::retract)
+      back[mk.pass] = true;
+    else if (mk.role == Motion::Role::path)
+      cut_before[mk.pass].push_back(mk.waypoint);
   }
   std::size_t dropped = 0, cuts = 0;
   std::vector<Pass> out;
@@ -375,16 +383,19 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
       double len = 0;
       const auto& ws = path.passes[p].waypoints;
       for (std::size_t i = 1; i < ws.size(); ++i) len += (ws[i].surface_point - ws[i - 1].surface_point).norm();
-      warnings.push_back(fmt::format("clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
-                                     "{:.0f} mm to the part (its rim is not painted)", p + 1, len, min_mm));
+      warnings.push_back(
+          fmt::format("clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
+                      "{:.0f} mm to the part (its rim is not painted)",
+                      p + 1, len, min_mm));
       ++dropped;
     }
     path.passes = std::move(kept);
   }
   if (trimmed + split > 0)
-    warnings.push_back(fmt::format("clearance: {} waypoint(s) at pass ends dropped and {} pass(es) split where the moves to, "
-                                   "from or along them came closer than {:.0f} mm to the part (the film is missing there)",
-                                   trimmed, split, min_mm));
+    warnings.push_back(
+        fmt::format("clearance: {} waypoint(s) at pass ends dropped and {} pass(es) split where the moves to, "
+                    "from or along them came closer than {:.0f} mm to the part (the film is missing there)",
+                    trimmed, split, min_mm));
   r.dropped_passes = dropped;
   r.moved_waypoints = repairs.moved, r.cut_waypoints = repairs.cut, r.max_backoff_used_mm = repairs.max_back;
   r.travel_height_mm = height;

@@ -45,10 +45,12 @@ ClusterResult collect(Components& comp, const std::vector<std::uint32_t>& at, st
   }
   ClusterResult r;
   std::vector<std::uint32_t> into(sizes.size(), none);  // cluster of each label, none when dropped
-  std::vector<std::uint32_t> kept;                       // labels kept, largest first, ties by first point
+  std::vector<std::uint32_t> kept;                      // labels kept, largest first, ties by first point
   for (std::uint32_t l = 0; l < sizes.size(); ++l) {
-    if (sizes[l] < min_points) ++r.dropped_clusters, r.dropped_points += sizes[l];
-    else kept.push_back(l);
+    if (sizes[l] < min_points)
+      ++r.dropped_clusters, r.dropped_points += sizes[l];
+    else
+      kept.push_back(l);
   }
   std::stable_sort(kept.begin(), kept.end(), [&](std::uint32_t a, std::uint32_t b) { return sizes[a] > sizes[b]; });
   r.clusters.resize(kept.size());

@@ -18,7 +18,8 @@ namespace spraypath {
 
 void CoatingOptions::validate() const {
   auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
-  if (!(gun_speed_mm_s > 0) || !std::isfinite(gun_speed_mm_s)) bad(fmt::format("gun speed must be > 0 mm/s, got {}", gun_speed_mm_s));
+  if (!(gun_speed_mm_s > 0) || !std::isfinite(gun_speed_mm_s))
+    bad(fmt::format("gun speed must be > 0 mm/s, got {}", gun_speed_mm_s));
   if (!(standoff_mm > 0) || !std::isfinite(standoff_mm)) bad(fmt::format("standoff must be > 0 mm, got {}", standoff_mm));
   if (!(step_mm >= 0) || !std::isfinite(step_mm)) bad(fmt::format("simulation step must be >= 0 mm, got {}", step_mm));
   if (!std::isfinite(depth_mm)) bad("simulation depth must be finite");
@@ -145,8 +146,8 @@ std::vector<GunSample> sampleGun(const ToolPath& path, double step, double defau
         const double t = (static_cast<double>(k) + 0.5) / static_cast<double>(m);
         const Eigen::Quaterniond q = a.orientation.slerp(t, b.orientation).normalized();
         const Eigen::Matrix3d r = q.toRotationMatrix();
-        out.push_back({(a.position + t * (b.position - a.position)).cast<float>(), r.col(0).cast<float>(),
-                       r.col(1).cast<float>(), r.col(2).cast<float>(), static_cast<float>(dt)});
+        out.push_back({(a.position + t * (b.position - a.position)).cast<float>(), r.col(0).cast<float>(), r.col(1).cast<float>(),
+                       r.col(2).cast<float>(), static_cast<float>(dt)});
       }
       spray_time += len / v;
     }
@@ -155,9 +156,9 @@ std::vector<GunSample> sampleGun(const ToolPath& path, double step, double defau
 
 /// Points bucketed into cubic tiles (counting sort over a dense grid).
 struct Tiles {
-  std::vector<std::uint32_t> order;      // point indices grouped by tile
-  std::vector<std::size_t> begin;        // tile t holds order[begin[t] .. begin[t+1])
-  std::vector<Eigen::Vector3f> centre;   // per non-empty tile
+  std::vector<std::uint32_t> order;     // point indices grouped by tile
+  std::vector<std::size_t> begin;       // tile t holds order[begin[t] .. begin[t+1])
+  std::vector<Eigen::Vector3f> centre;  // per non-empty tile
   float half_diagonal = 0;
 };
 
@@ -257,7 +258,8 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   Eigen::Vector3d gun_side = Eigen::Vector3d::Zero();
   for (const auto& p : path.passes)
     for (const auto& w : p.waypoints) gun_side += w.position - fr.frame.centroid;
-  const Eigen::Vector3d up = gun_side.dot(fr.frame.axes.col(2)) < 0 ? Eigen::Vector3d(-fr.frame.axes.col(2)) : fr.frame.axes.col(2);
+  const Eigen::Vector3d up =
+      gun_side.dot(fr.frame.axes.col(2)) < 0 ? Eigen::Vector3d(-fr.frame.axes.col(2)) : fr.frame.axes.col(2);
   std::vector<Eigen::Vector3f> normals;
   std::string normal_note = "from the cloud";
   r.on_surface.assign(n, 1);
@@ -296,8 +298,10 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   }
   r.off_surface_points = static_cast<std::size_t>(std::count(r.on_surface.begin(), r.on_surface.end(), 0));
   if (r.off_surface_points)
-    r.warnings.push_back(fmt::format("{} point(s) lie off the surface their neighbours span (outliers the preprocessing "
-                                     "kept): left out of the figures", r.off_surface_points));
+    r.warnings.push_back(
+        fmt::format("{} point(s) lie off the surface their neighbours span (outliers the preprocessing "
+                    "kept): left out of the figures",
+                    r.off_surface_points));
   r.area_mm2 = pointAreas(fr, normals, spacing);
   r.stages.push_back({"coating normals and areas", msSince(t0), n, n, normal_note});
 
@@ -343,8 +347,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   // Thickness.
   t0 = Clock::now();
   const std::vector<GunSample> samples = sampleGun(path, step, o.gun_speed_mm_s, r.spray_time_s);
-  if (samples.empty())
-    throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: there is no film to simulate");
+  if (samples.empty()) throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: there is no film to simulate");
   r.gun_samples = samples.size();
   r.sprayed_volume_mm3 = model.flowMm3PerS() * r.spray_time_s;
   const Footprint foot(model);
@@ -458,9 +461,8 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   r.pairs = pairs;
   r.occluded_pairs = occluded;
   r.stages.push_back({"film thickness", msSince(t0), n, samples.size(),
-                      fmt::format("{} model, {} gun samples every {:.2f} mm, {} pairs{}", toString(model.kind),
-                                  samples.size(), step, pairs,
-                                  o.occlusion ? fmt::format(", {} occluded", occluded) : std::string())});
+                      fmt::format("{} model, {} gun samples every {:.2f} mm, {} pairs{}", toString(model.kind), samples.size(),
+                                  step, pairs, o.occlusion ? fmt::format(", {} occluded", occluded) : std::string())});
 
   t0 = Clock::now();
   std::vector<std::uint8_t> interior_on(n);
@@ -475,11 +477,11 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   if (r.surface.area_mm2 > 0 && bare / r.surface.area_mm2 > 0.01)
     r.warnings.push_back(fmt::format("{:.1f} % of the surface gets no paint", 100 * bare / r.surface.area_mm2));
   if (r.interior_figures.points == 0)
-    r.warnings.push_back(fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty",
-                                     r.interior_distance_mm));
+    r.warnings.push_back(
+        fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty", r.interior_distance_mm));
   r.stages.push_back({"coating figures", msSince(t0), n, r.interior_figures.points,
-                      fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %", r.surface.mean_um,
-                                  100 * r.surface.cv, 100 * r.interior_figures.cv)});
+                      fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %", r.surface.mean_um, 100 * r.surface.cv,
+                                  100 * r.interior_figures.cv)});
   return r;
 }
 
@@ -488,7 +490,8 @@ CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, con
   if (cloud.empty()) throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to coat");
   const KdTree tree(cloud.points);
   const double spacing = medianSpacing(tree);
-  if (!(spacing > 0)) throw Error(ErrorKind::bad_input, "the point cloud has no distinct neighbours (spacing 0): nothing to coat");
+  if (!(spacing > 0))
+    throw Error(ErrorKind::bad_input, "the point cloud has no distinct neighbours (spacing 0): nothing to coat");
   return simulateCoating(cloud, tree, spacing, path, model, options);
 }
 

@@ -17,8 +17,10 @@ namespace spraypath {
 void ContourOptions::validate() const {
   auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
   if (!(thin_factor >= 1 && thin_factor <= 20)) bad(fmt::format("contour thin factor must be in [1, 20], got {}", thin_factor));
-  if (!(link_factor >= 1.5 && link_factor <= 20)) bad(fmt::format("contour link factor must be in [1.5, 20], got {}", link_factor));
-  if (!(close_factor >= 1 && close_factor <= 50)) bad(fmt::format("contour close factor must be in [1, 50], got {}", close_factor));
+  if (!(link_factor >= 1.5 && link_factor <= 20))
+    bad(fmt::format("contour link factor must be in [1.5, 20], got {}", link_factor));
+  if (!(close_factor >= 1 && close_factor <= 50))
+    bad(fmt::format("contour close factor must be in [1, 50], got {}", close_factor));
 }
 
 namespace {
@@ -44,8 +46,10 @@ Contour orderByGrowth(const std::vector<Eigen::Vector3f>& pts) {
     for (std::size_t i = 0; i < pts.size(); ++i)
       if (!used[i] && (pts[i] - head).squaredNorm() < bd) bd = (pts[i] - head).squaredNorm(), best = i;
     used[best] = 1;
-    if ((pts[best] - head).squaredNorm() < (pts[best] - tail).squaredNorm()) order.push_front(best);
-    else order.push_back(best);
+    if ((pts[best] - head).squaredNorm() < (pts[best] - tail).squaredNorm())
+      order.push_front(best);
+    else
+      order.push_back(best);
   }
   for (auto i : order) c.points.push_back(pts[i].cast<double>());
   c.closed = false;
@@ -86,9 +90,8 @@ Contour orderContour(const std::vector<Eigen::Vector3f>& pts, double spacing, co
     for (const auto& [j, d2] : hits)
       if (j > i) edges.push_back({std::sqrt(d2), i, j});
   }
-  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
-    return std::tie(x.w, x.a, x.b) < std::tie(y.w, y.a, y.b);
-  });
+  std::sort(edges.begin(), edges.end(),
+            [](const Edge& x, const Edge& y) { return std::tie(x.w, x.a, x.b) < std::tie(y.w, y.a, y.b); });
   std::vector<std::uint32_t> parent(n);
   std::iota(parent.begin(), parent.end(), 0u);
   auto find = [&](std::uint32_t x) {

@@ -26,17 +26,20 @@ void EdgeOptions::validate() const {
   auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
   boundary.validate();
   contour.validate();
-  if (!(cluster_factor > 0) || !std::isfinite(cluster_factor)) bad(fmt::format("edge cluster factor must be > 0, got {}", cluster_factor));
+  if (!(cluster_factor > 0) || !std::isfinite(cluster_factor))
+    bad(fmt::format("edge cluster factor must be > 0, got {}", cluster_factor));
   if (!(height_weight > 0 && height_weight <= 1)) bad(fmt::format("edge height weight must be in (0, 1], got {}", height_weight));
   if (min_cluster_points < 1) bad("edge min cluster points must be >= 1");
-  if (!(min_length_mm >= 0) || !std::isfinite(min_length_mm)) bad(fmt::format("edge min length must be >= 0 mm, got {}", min_length_mm));
+  if (!(min_length_mm >= 0) || !std::isfinite(min_length_mm))
+    bad(fmt::format("edge min length must be >= 0 mm, got {}", min_length_mm));
   if (!(open_min_length_mm >= 0) || !std::isfinite(open_min_length_mm))
     bad(fmt::format("open edge min length must be >= 0 mm, got {}", open_min_length_mm));
   if (!(max_turn_deg_per_10mm > 0 && max_turn_deg_per_10mm <= 180))
     bad(fmt::format("edge turning must be in (0, 180] degrees per 10 mm, got {}", max_turn_deg_per_10mm));
   if (!(tilt_deg >= 0 && tilt_deg <= 80)) bad(fmt::format("edge tilt must be in [0, 80] degrees, got {}", tilt_deg));
   if ((offset_mm && !std::isfinite(*offset_mm)) || !std::isfinite(hole_offset_mm)) bad("edge offsets must be finite");
-  if (!(knot_spacing_mm > 0) || !std::isfinite(knot_spacing_mm)) bad(fmt::format("edge knot spacing must be > 0 mm, got {}", knot_spacing_mm));
+  if (!(knot_spacing_mm > 0) || !std::isfinite(knot_spacing_mm))
+    bad(fmt::format("edge knot spacing must be > 0 mm, got {}", knot_spacing_mm));
 }
 
 namespace {
@@ -98,8 +101,9 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   auto t0 = Clock::now();
   const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary);
   r.boundary_points = b.indices.size();
-  r.stages.push_back({"boundary detection", msSince(t0), b.tested, b.indices.size(),
-                      fmt::format("k = {}, gap > {:.1f}°", o.boundary.k, o.boundary.angle_threshold_rad * 180 / std::numbers::pi)});
+  r.stages.push_back(
+      {"boundary detection", msSince(t0), b.tested, b.indices.size(),
+       fmt::format("k = {}, gap > {:.1f}°", o.boundary.k, o.boundary.angle_threshold_rad * 180 / std::numbers::pi)});
 
   t0 = Clock::now();
   // Clustered with their height along `up` scaled by height_weight, ordered as they are.
@@ -151,8 +155,9 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
     curves.push_back(c.contour.closed ? fitAndResampleClosed(p, fit) : fitAndResample(p, fit));
     resampled += curves.back().points.size();
   }
-  r.stages.push_back({"edge curve fitting", msSince(t0), ordered, resampled,
-                      fmt::format("cubic B-spline (closed for loops), knots {} mm, step {} mm", o.knot_spacing_mm, spline.step_mm)});
+  r.stages.push_back(
+      {"edge curve fitting", msSince(t0), ordered, resampled,
+       fmt::format("cubic B-spline (closed for loops), knots {} mm, step {} mm", o.knot_spacing_mm, spline.step_mm)});
 
   t0 = Clock::now();
   std::vector<Eigen::Vector3d> queries;
@@ -198,9 +203,10 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
       PoseOptions open = pose;
       open.margin_mm = 0;
       passes.push_back(gunPass({sc}, PassKind::edge, open));
-      r.warnings.push_back(fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
-                                       "gap in the rim): planned as an open pass without tilt",
-                                       contours[i].contour.length_mm));
+      r.warnings.push_back(
+          fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
+                      "gap in the rim): planned as an open pass without tilt",
+                      contours[i].contour.length_mm));
     }
   }
   // Greedy order from `start`; each loop begins at its point nearest to where the gun is.
@@ -233,8 +239,9 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   }
   std::size_t wps = 0;
   for (const auto& p : r.passes) wps += p.waypoints.size();
-  r.stages.push_back({"spray gun edge path", msSince(t0), resampled, wps,
-                      fmt::format("tilt {}°, offset {} mm (holes {} mm)", o.tilt_deg, o.offset_mm.value_or(0), o.hole_offset_mm)});
+  r.stages.push_back(
+      {"spray gun edge path", msSince(t0), resampled, wps,
+       fmt::format("tilt {}°, offset {} mm (holes {} mm)", o.tilt_deg, o.offset_mm.value_or(0), o.hole_offset_mm)});
   for (std::size_t i = contours.size(); i-- > 0;)
     if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));
   r.contours = std::move(contours);

@@ -70,10 +70,10 @@ void ExportOptions::validate() const {
   if (!(clearance_mm >= 0) || !std::isfinite(clearance_mm)) bad(fmt::format("clearance must be >= 0 mm, got {}", clearance_mm));
   if (name.empty() || name.size() > 24 || !std::isalpha(static_cast<unsigned char>(name[0])) ||
       !std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }))
-    bad(fmt::format("program name '{}' must be 1-24 letters, digits or _ and start with a letter (every controller accepts that)", name));
-  if (!gun_output.empty() && !std::all_of(gun_output.begin(), gun_output.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
-      }))
+    bad(fmt::format("program name '{}' must be 1-24 letters, digits or _ and start with a letter (every controller accepts that)",
+                    name));
+  if (!gun_output.empty() && !std::all_of(gun_output.begin(), gun_output.end(),
+                                          [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }))
     bad(fmt::format("gun output '{}' must be a signal name or number", gun_output));
   if (format != ProgramFormat::rapid && !gun_output.empty() &&
       !std::all_of(gun_output.begin(), gun_output.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
@@ -154,11 +154,21 @@ ExportResult writeRapid(const std::vector<Motion>& m, const ExportOptions& o) {
     const Motion& mo = m[k];
     std::string target;
     switch (mo.role) {
-      case Motion::Role::home: target = "pHome"; break;
-      case Motion::Role::approach: target = fmt::format("pA{}", mo.pass + 1); break;
-      case Motion::Role::retract: target = fmt::format("pR{}", mo.pass + 1); break;
-      case Motion::Role::path: target = fmt::format("p{}_{}", mo.pass + 1, mo.waypoint); break;
-      case Motion::Role::travel: target = fmt::format("pT{}", k); break;
+      case Motion::Role::home:
+        target = "pHome";
+        break;
+      case Motion::Role::approach:
+        target = fmt::format("pA{}", mo.pass + 1);
+        break;
+      case Motion::Role::retract:
+        target = fmt::format("pR{}", mo.pass + 1);
+        break;
+      case Motion::Role::path:
+        target = fmt::format("p{}_{}", mo.pass + 1, mo.waypoint);
+        break;
+      case Motion::Role::travel:
+        target = fmt::format("pT{}", k);
+        break;
     }
     if (!(mo.role == Motion::Role::home && k > 0))
       decl += fmt::format("  CONST robtarget {}:=[{},[0,0,0,0],[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];\n", target,
@@ -184,9 +194,10 @@ ExportResult writeRapid(const std::vector<Motion>& m, const ExportOptions& o) {
   }
   if (pass != static_cast<std::size_t>(-1)) procs += "  ENDPROC\n";
   std::string text = fmt::format("MODULE {}\n", o.name);
-  text += fmt::format("  ! spraypath robot program: {} motions; targets in wobjSpray = spraypath's base frame, mm;\n"
-                      "  ! gun signal {} switched by TriggL at the start of the move that begins a spraying segment.\n",
-                      m.size(), gun);
+  text += fmt::format(
+      "  ! spraypath robot program: {} motions; targets in wobjSpray = spraypath's base frame, mm;\n"
+      "  ! gun signal {} switched by TriggL at the start of the move that begins a spraying segment.\n",
+      m.size(), gun);
   text += decl;
   text += "  VAR triggdata tgGunOn;\n  VAR triggdata tgGunOff;\n";
   text += "  PROC main()\n    ConfL\\Off;\n    ConfJ\\Off;\n";
@@ -241,9 +252,10 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ExportOptions& o) {
     calls += fmt::format("  {}()\n", name);
   }
   std::string src = header("DEF", o.name + "()");
-  src += fmt::format("  ; spraypath robot program: {} motions in {} module(s); positions in $BASE = spraypath's base frame,\n"
-                     "  ; mm and degrees (A, B, C = Z, Y', X''); gun output $OUT[{}] switched by TRIGGER at motion starts\n",
-                     m.size(), parts.size(), out);
+  src += fmt::format(
+      "  ; spraypath robot program: {} motions in {} module(s); positions in $BASE = spraypath's base frame,\n"
+      "  ; mm and degrees (A, B, C = Z, Y', X''); gun output $OUT[{}] switched by TRIGGER at motion starts\n",
+      m.size(), parts.size(), out);
   src += fmt::format("  $BASE={}\n  $TOOL={}\n", kukaPos(o.work_frame.isometry()), kukaPos(o.tool_frame.isometry()));
   src += fmt::format("  $APO.CDIS={}\n  $APO.CPTP=50\n  $VEL.CP={:.9f}\n  $OUT[{}]=FALSE\n", mm(o.zone_mm),
                      o.travel_speed_mm_s / 1000, out);
@@ -270,18 +282,20 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
   const std::string term = o.zone_mm > 0 ? "CNT100" : "FINE";
   auto pos = [](std::size_t n, const Eigen::Isometry3d& t) {
     const Frame6 f = Frame6::fromIsometry(t);
-    return fmt::format("P[{}]{{\n   GP1:\n\tUF : 1, UT : 1,\t\tCONFIG : 'N U T, 0, 0, 0',\n"
-                       "\tX = {} mm,\tY = {} mm,\tZ = {} mm,\n\tW = {} deg,\tP = {} deg,\tR = {} deg\n}};\n",
-                       n, mm(f.x), mm(f.y), mm(f.z), mm(f.rx), mm(f.ry), mm(f.rz));
+    return fmt::format(
+        "P[{}]{{\n   GP1:\n\tUF : 1, UT : 1,\t\tCONFIG : 'N U T, 0, 0, 0',\n"
+        "\tX = {} mm,\tY = {} mm,\tZ = {} mm,\n\tW = {} deg,\tP = {} deg,\tR = {} deg\n}};\n",
+        n, mm(f.x), mm(f.y), mm(f.z), mm(f.rx), mm(f.ry), mm(f.rz));
   };
   auto program = [&](const std::string& name, const std::vector<std::string>& lines, const std::string& positions,
                      const std::string& comment) {
-    std::string t = fmt::format("/PROG  {}\n/ATTR\nOWNER\t\t= MNEDITOR;\nCOMMENT\t\t= \"{}\";\nPROG_SIZE\t= 0;\n"
-                                "FILE_NAME\t= ;\nVERSION\t\t= 0;\nLINE_COUNT\t= {};\nMEMORY_SIZE\t= 0;\n"
-                                "PROTECT\t\t= READ_WRITE;\nTCD:  STACK_SIZE\t= 0,\n      TASK_PRIORITY\t= 50,\n"
-                                "      TIME_SLICE\t= 0,\n      BUSY_LAMP_OFF\t= 0,\n      ABORT_REQUEST\t= 0,\n"
-                                "      PAUSE_REQUEST\t= 0;\nDEFAULT_GROUP\t= 1,*,*,*,*;\nCONTROL_CODE\t= 00000000 00000000;\n/MN\n",
-                                name, comment, lines.size());
+    std::string t = fmt::format(
+        "/PROG  {}\n/ATTR\nOWNER\t\t= MNEDITOR;\nCOMMENT\t\t= \"{}\";\nPROG_SIZE\t= 0;\n"
+        "FILE_NAME\t= ;\nVERSION\t\t= 0;\nLINE_COUNT\t= {};\nMEMORY_SIZE\t= 0;\n"
+        "PROTECT\t\t= READ_WRITE;\nTCD:  STACK_SIZE\t= 0,\n      TASK_PRIORITY\t= 50,\n"
+        "      TIME_SLICE\t= 0,\n      BUSY_LAMP_OFF\t= 0,\n      ABORT_REQUEST\t= 0,\n"
+        "      PAUSE_REQUEST\t= 0;\nDEFAULT_GROUP\t= 1,*,*,*,*;\nCONTROL_CODE\t= 00000000 00000000;\n/MN\n",
+        name, comment, lines.size());
     for (std::size_t i = 0; i < lines.size(); ++i) t += fmt::format("{:>4}:{}\n", i + 1, lines[i]);
     t += "/POS\n" + positions + "/END\n";
     return t;
@@ -305,8 +319,11 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
         on = mo.gun;
       }
       const bool last = k + 1 == parts[s].second;
-      if (mo.kind == Motion::Kind::joint) lines.push_back(fmt::format("J P[{}] 100% {}    ;", n, last ? "FINE" : term));
-      else lines.push_back(fmt::format("L P[{}] {:.0f}mm/sec {}    ;", n, std::max(1.0, std::round(mo.speed_mm_s)), last ? "FINE" : term));
+      if (mo.kind == Motion::Kind::joint)
+        lines.push_back(fmt::format("J P[{}] 100% {}    ;", n, last ? "FINE" : term));
+      else
+        lines.push_back(
+            fmt::format("L P[{}] {:.0f}mm/sec {}    ;", n, std::max(1.0, std::round(mo.speed_mm_s)), last ? "FINE" : term));
     }
     subs.push_back({name + ".ls", program(name, lines, positions, "spraypath part " + std::to_string(s + 1))});
     main_lines.push_back(fmt::format("  CALL {} ;", name));
@@ -336,9 +353,10 @@ ExportResult writeUr(const std::vector<Motion>& m, const ExportOptions& o) {
   ExportResult r;
   Eigen::Vector3d rv = Eigen::Vector3d::Zero(), tool_rv = Eigen::Vector3d::Zero();
   std::string s = fmt::format("def {}():\n", o.name);
-  s += fmt::format("  # spraypath robot program: {} motions; poses in the robot base frame (work frame applied), m and\n"
-                   "  # rotation vectors; gun on digital output {}; blend radii at most 45 % of the adjacent moves\n",
-                   m.size(), out);
+  s += fmt::format(
+      "  # spraypath robot program: {} motions; poses in the robot base frame (work frame applied), m and\n"
+      "  # rotation vectors; gun on digital output {}; blend radii at most 45 % of the adjacent moves\n",
+      m.size(), out);
   s += fmt::format("  set_tcp({})\n  set_digital_out({}, False)\n", urPose(o.tool_frame.isometry(), tool_rv), out);
   bool on = false;
   for (std::size_t k = 0; k < m.size(); ++k) {
@@ -355,8 +373,10 @@ ExportResult writeUr(const std::vector<Motion>& m, const ExportOptions& o) {
       const double after = (m[k + 1].pose.translation() - mo.pose.translation()).norm();
       blend = std::min(o.zone_mm, 0.45 * std::min(before, after));
     }
-    if (mo.kind == Motion::Kind::joint) s += fmt::format("  movej({}, a=1.4, v=1.05)\n", urPose(t, rv));
-    else s += fmt::format("  movel({}, a=1.2, v={}, r={})\n", urPose(t, rv), q9(mo.speed_mm_s / 1000), q9(blend / 1000));
+    if (mo.kind == Motion::Kind::joint)
+      s += fmt::format("  movej({}, a=1.4, v=1.05)\n", urPose(t, rv));
+    else
+      s += fmt::format("  movel({}, a=1.2, v={}, r={})\n", urPose(t, rv), q9(mo.speed_mm_s / 1000), q9(blend / 1000));
   }
   s += fmt::format("  set_digital_out({}, False)\nend\n{}()\n", out, o.name);
   r.files.push_back({o.name + ".script", std::move(s)});
@@ -369,12 +389,13 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ExportOptions& o) {
     const Eigen::Isometry3d b = w * t;
     const Eigen::Quaterniond q = quat(b);
     const Eigen::Vector3d p = b.translation() / 1000;
-    return fmt::format("{{position: [{}, {}, {}], orientation: [{}, {}, {}, {}]", q9(p.x()), q9(p.y()), q9(p.z()),
-                       q9(q.x()), q9(q.y()), q9(q.z()), q9(q.w()));
+    return fmt::format("{{position: [{}, {}, {}], orientation: [{}, {}, {}, {}]", q9(p.x()), q9(p.y()), q9(p.z()), q9(q.x()),
+                       q9(q.y()), q9(q.z()), q9(q.w()));
   };
   ExportResult r;
-  std::string s = "# spraypath poses: metres, quaternions [x, y, z, w], robot base frame (work frame applied);\n"
-                  "# tool_frame is the gun tip in the flange frame; spray: gun on for the segment that starts at the pose\n";
+  std::string s =
+      "# spraypath poses: metres, quaternions [x, y, z, w], robot base frame (work frame applied);\n"
+      "# tool_frame is the gun tip in the flange frame; spray: gun on for the segment that starts at the pose\n";
   s += fmt::format("program: {}\nframe_id: robot_base\nunits: m\n", o.name);
   s += "tool_frame: " + pose(w.inverse() * o.tool_frame.isometry()) + "}\n";
   s += "home: " + pose(m.front().pose) + "}\npasses:\n";
@@ -412,9 +433,10 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
     const Eigen::Isometry3d b = w * mo.pose;
     const Eigen::Quaterniond q = quat(b);
     const Frame6 f = Frame6::fromIsometry(b);
-    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", k, mo.kind == Motion::Kind::joint ? "joint" : "linear",
-                     toString(mo.role), mo.pass, mo.waypoint, mm(f.x), mm(f.y), mm(f.z), q9(q.w()),
-                     q9(q.x()), q9(q.y()), q9(q.z()), mm(f.rz), mm(f.ry), mm(f.rx), mm(mo.speed_mm_s), mo.gun ? 1 : 0);
+    s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", k,
+                     mo.kind == Motion::Kind::joint ? "joint" : "linear", toString(mo.role), mo.pass, mo.waypoint, mm(f.x),
+                     mm(f.y), mm(f.z), q9(q.w()), q9(q.x()), q9(q.y()), q9(q.z()), mm(f.rz), mm(f.ry), mm(f.rx),
+                     mm(mo.speed_mm_s), mo.gun ? 1 : 0);
   }
   r.files.push_back({o.name + ".csv", std::move(s)});
   return r;
@@ -424,16 +446,29 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ExportOptions& o) {
 
 ExportResult exportProgram(const ToolPath& path, double default_speed, const ExportOptions& o) {
   if (path.safe && !*path.safe)
-    throw Error(ErrorKind::unsafe, "the tool path failed its clearance check (\"safe\": false): no robot program is written for it");
+    throw Error(ErrorKind::unsafe,
+                "the tool path failed its clearance check (\"safe\": false): no robot program is written for it");
   const std::vector<Motion> m = motionList(path, default_speed, o);
   ExportResult r;
   switch (o.format) {
-    case ProgramFormat::rapid: r = writeRapid(m, o); break;
-    case ProgramFormat::krl: r = writeKrl(m, o); break;
-    case ProgramFormat::urscript: r = writeUr(m, o); break;
-    case ProgramFormat::fanuc_ls: r = writeFanuc(m, o); break;
-    case ProgramFormat::poses_yaml: r = writeYaml(m, o); break;
-    case ProgramFormat::csv: r = writeCsv(m, o); break;
+    case ProgramFormat::rapid:
+      r = writeRapid(m, o);
+      break;
+    case ProgramFormat::krl:
+      r = writeKrl(m, o);
+      break;
+    case ProgramFormat::urscript:
+      r = writeUr(m, o);
+      break;
+    case ProgramFormat::fanuc_ls:
+      r = writeFanuc(m, o);
+      break;
+    case ProgramFormat::poses_yaml:
+      r = writeYaml(m, o);
+      break;
+    case ProgramFormat::csv:
+      r = writeCsv(m, o);
+      break;
   }
   r.motions = m.size();
   for (std::size_t k = 1; k < m.size(); ++k) r.gun_switches += m[k].gun != m[k - 1].gun;

@@ -122,7 +122,8 @@ RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& t, con
   o.validate();
   if (cloud.empty()) throw Error(ErrorKind::usage, "a heat map needs a non-empty cloud");
   if (t.size() != cloud.size())
-    throw Error(ErrorKind::usage, fmt::format("a heat map needs one thickness per point ({} values for {} points)", t.size(), cloud.size()));
+    throw Error(ErrorKind::usage,
+                fmt::format("a heat map needs one thickness per point ({} values for {} points)", t.size(), cloud.size()));
   // The map spans the part and, when it is drawn, the whole path (margins and outward edge passes).
   const Aabb part = boundingBox(cloud.points);
   Aabb box = part;
@@ -148,7 +149,9 @@ RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& t, con
   // Mean thickness per pixel; empty pixels next to at least three filled ones take their mean (no holes).
   std::vector<double> sum(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), 0);
   std::vector<std::uint32_t> cnt(sum.size(), 0);
-  auto cell = [&](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
+  auto cell = [&](int x, int y) {
+    return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
+  };
   auto col = [&](double x) { return (x - box.min.x()) / px; };
   auto row = [&](double y) { return (box.max.y() - y) / px; };
   for (std::size_t i = 0; i < cloud.size(); ++i) {
@@ -201,8 +204,7 @@ RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& t, con
 
   // Colour bar (hi at the top) with ticks at both ends, the reference and half of it.
   const int bx = pad + sw + 24;
-  for (int y = 0; y < bar_h; ++y)
-    cv.fill(bx, top + y, bar_w, 1, heatColour(hi - (hi - lo) * (y + 0.5) / bar_h, lo, hi));
+  for (int y = 0; y < bar_h; ++y) cv.fill(bx, top + y, bar_w, 1, heatColour(hi - (hi - lo) * (y + 0.5) / bar_h, lo, hi));
   cv.text(bx, pad, "um", kText);
   for (double v : {lo, 0.5 * ref, ref, hi}) {
     if (v < lo || v > hi) continue;

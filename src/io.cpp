@@ -18,22 +18,32 @@ void badInput(std::string_view name, const std::string& message) {
 
 std::string_view toString(FileFormat format) {
   switch (format) {
-    case FileFormat::ply: return "ply";
-    case FileFormat::pcd: return "pcd";
-    case FileFormat::xyz: return "xyz";
-    case FileFormat::stl: return "stl";
-    case FileFormat::obj: return "obj";
+    case FileFormat::ply:
+      return "ply";
+    case FileFormat::pcd:
+      return "pcd";
+    case FileFormat::xyz:
+      return "xyz";
+    case FileFormat::stl:
+      return "stl";
+    case FileFormat::obj:
+      return "obj";
   }
   return "?";
 }
 
 std::string_view toString(Encoding encoding) {
   switch (encoding) {
-    case Encoding::ascii: return "ascii";
-    case Encoding::binary_little_endian: return "binary_little_endian";
-    case Encoding::binary_big_endian: return "binary_big_endian";
-    case Encoding::binary: return "binary";
-    case Encoding::binary_compressed: return "binary_compressed";
+    case Encoding::ascii:
+      return "ascii";
+    case Encoding::binary_little_endian:
+      return "binary_little_endian";
+    case Encoding::binary_big_endian:
+      return "binary_big_endian";
+    case Encoding::binary:
+      return "binary";
+    case Encoding::binary_compressed:
+      return "binary_compressed";
   }
   return "?";
 }
@@ -53,9 +63,7 @@ std::string readAll(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path, ec))
     throw Error(ErrorKind::bad_input, fmt::format("{}: is a directory, expected a file", path.string()));
   std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f)
-    throw Error(ErrorKind::bad_input,
-                fmt::format("{}: cannot open for reading ({})", path.string(), std::strerror(errno)));
+  if (!f) throw Error(ErrorKind::bad_input, fmt::format("{}: cannot open for reading ({})", path.string(), std::strerror(errno)));
   std::string data;
   char buf[1 << 16];
   std::fseek(f, 0, SEEK_END);
@@ -113,15 +121,13 @@ FileFormat detectFormat(std::string_view bytes, std::string_view name) {
     if (n > 0 && 84 + 50ull * n == bytes.size()) return FileFormat::stl;
   }
   const std::string_view head = detail::trim(bytes.substr(0, 512));
-  if (startsWith(head, "solid") && !looksBinary(bytes) &&
-      bytes.substr(0, 1 << 16).find("facet") != std::string_view::npos)
+  if (startsWith(head, "solid") && !looksBinary(bytes) && bytes.substr(0, 1 << 16).find("facet") != std::string_view::npos)
     return FileFormat::stl;
   if (startsWith(bytes, "# .PCD")) return FileFormat::pcd;
   const std::string_view first = firstContentLine(bytes);
   for (std::string_view key : {"VERSION", "FIELDS"})
     if (startsWith(first, key) && !looksBinary(bytes.substr(0, 64))) return FileFormat::pcd;
-  if (bytes.empty())
-    detail::badInput(name, "the file is empty");
+  if (bytes.empty()) detail::badInput(name, "the file is empty");
   if (looksBinary(bytes.substr(0, std::min<std::size_t>(bytes.size(), 512))))
     detail::badInput(name, "unrecognised binary format: expected PLY, PCD, STL, OBJ or XYZ text");
   for (std::string_view key : {"v ", "vn ", "vt ", "f ", "o ", "g ", "mtllib ", "usemtl ", "s "})
@@ -174,11 +180,21 @@ ReadResult readBuffer(std::string_view bytes, std::string_view name, const ReadO
   options.validate();
   ReadResult r;
   switch (detectFormat(bytes, name)) {
-    case FileFormat::ply: r = detail::readPly(bytes, name); break;
-    case FileFormat::pcd: r = detail::readPcd(bytes, name); break;
-    case FileFormat::xyz: r = detail::readXyz(bytes, name); break;
-    case FileFormat::stl: r = detail::readStl(bytes, name); break;
-    case FileFormat::obj: r = detail::readObj(bytes, name); break;
+    case FileFormat::ply:
+      r = detail::readPly(bytes, name);
+      break;
+    case FileFormat::pcd:
+      r = detail::readPcd(bytes, name);
+      break;
+    case FileFormat::xyz:
+      r = detail::readXyz(bytes, name);
+      break;
+    case FileFormat::stl:
+      r = detail::readStl(bytes, name);
+      break;
+    case FileFormat::obj:
+      r = detail::readObj(bytes, name);
+      break;
   }
   finalize(r, name);
   r.units = options.units;
@@ -237,18 +253,20 @@ namespace {
 FileFormat outputFormat(const std::filesystem::path& path, const WriteOptions& options) {
   if (options.format) return *options.format;
   if (auto f = formatFromExtension(path)) return *f;
-  throw Error(ErrorKind::usage,
-              fmt::format("{}: cannot tell the output format from the extension '{}': use .ply, .pcd, .xyz, "
-                          ".txt, .csv, .stl or .obj",
-                          path.string(), path.extension().string()));
+  throw Error(ErrorKind::usage, fmt::format("{}: cannot tell the output format from the extension '{}': use .ply, .pcd, .xyz, "
+                                            ".txt, .csv, .stl or .obj",
+                                            path.string(), path.extension().string()));
 }
 
 Encoding defaultEncoding(FileFormat format) {
   switch (format) {
-    case FileFormat::ply: return Encoding::binary_little_endian;
+    case FileFormat::ply:
+      return Encoding::binary_little_endian;
     case FileFormat::pcd:
-    case FileFormat::stl: return Encoding::binary;
-    default: return Encoding::ascii;
+    case FileFormat::stl:
+      return Encoding::binary;
+    default:
+      return Encoding::ascii;
   }
 }
 
@@ -265,8 +283,8 @@ void writeMesh(const std::filesystem::path& path, const Mesh& mesh, const WriteO
   options.validate();
   const FileFormat format = outputFormat(path, options);
   if (format == FileFormat::pcd || format == FileFormat::xyz)
-    throw Error(ErrorKind::usage, fmt::format("{}: {} cannot hold a mesh; use .ply, .stl or .obj", path.string(),
-                                              toString(format)));
+    throw Error(ErrorKind::usage,
+                fmt::format("{}: {} cannot hold a mesh; use .ply, .stl or .obj", path.string(), toString(format)));
   const Encoding encoding = options.encoding.value_or(defaultEncoding(format));
   PointCloud cloud;
   cloud.points = mesh.vertices;
@@ -285,8 +303,7 @@ void writeFileAtomic(const std::filesystem::path& path, std::string_view bytes) 
   std::random_device rd;
   const fs::path tmp = dir / fmt::format(".{}.{:08x}.tmp", path.filename().string(), rd());
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f)
-    throw Error(ErrorKind::output, fmt::format("{}: cannot write ({})", path.string(), std::strerror(errno)));
+  if (!f) throw Error(ErrorKind::output, fmt::format("{}: cannot write ({})", path.string(), std::strerror(errno)));
   bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
   ok = (std::fflush(f) == 0) && ok;
   ok = (std::fclose(f) == 0) && ok;

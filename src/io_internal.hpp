@@ -22,12 +22,12 @@ ReadResult readXyz(std::string_view bytes, std::string_view name);
 ReadResult readStl(std::string_view bytes, std::string_view name);
 ReadResult readObj(std::string_view bytes, std::string_view name);
 
-std::string writePly(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces,
-                     Encoding encoding, float scale);
+std::string writePly(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces, Encoding encoding,
+                     float scale);
 std::string writePcd(const PointCloud& cloud, Encoding encoding, float scale);
 std::string writeXyz(const PointCloud& cloud, float scale);
-std::string writeStl(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces,
-                     Encoding encoding, float scale);
+std::string writeStl(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces, Encoding encoding,
+                     float scale);
 std::string writeObj(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces, float scale);
 
 /// Splits text into lines; tracks 1-based line numbers; strips a trailing '\r'.

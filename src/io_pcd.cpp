@@ -17,20 +17,29 @@ struct Field {
 
 double loadField(const char* p, const Field& f) {
   switch (f.type) {
-    case 'F': return f.size == 8 ? load<double>(p, !kHostLittle) : load<float>(p, !kHostLittle);
+    case 'F':
+      return f.size == 8 ? load<double>(p, !kHostLittle) : load<float>(p, !kHostLittle);
     case 'I':
       switch (f.size) {
-        case 1: return load<std::int8_t>(p, false);
-        case 2: return load<std::int16_t>(p, !kHostLittle);
-        case 4: return load<std::int32_t>(p, !kHostLittle);
-        default: return static_cast<double>(load<std::int64_t>(p, !kHostLittle));
+        case 1:
+          return load<std::int8_t>(p, false);
+        case 2:
+          return load<std::int16_t>(p, !kHostLittle);
+        case 4:
+          return load<std::int32_t>(p, !kHostLittle);
+        default:
+          return static_cast<double>(load<std::int64_t>(p, !kHostLittle));
       }
     default:
       switch (f.size) {
-        case 1: return load<std::uint8_t>(p, false);
-        case 2: return load<std::uint16_t>(p, !kHostLittle);
-        case 4: return load<std::uint32_t>(p, !kHostLittle);
-        default: return static_cast<double>(load<std::uint64_t>(p, !kHostLittle));
+        case 1:
+          return load<std::uint8_t>(p, false);
+        case 2:
+          return load<std::uint16_t>(p, !kHostLittle);
+        case 4:
+          return load<std::uint32_t>(p, !kHostLittle);
+        default:
+          return static_cast<double>(load<std::uint64_t>(p, !kHostLittle));
       }
   }
 }
@@ -96,10 +105,14 @@ ReadResult readPcd(std::string_view bytes, std::string_view name) {
       have_points = true;
     } else if (key == "DATA") {
       if (tok.size() != 2) badInput(name, where() + ": expected 'DATA ascii|binary|binary_compressed'");
-      if (tok[1] == "ascii") encoding = Encoding::ascii;
-      else if (tok[1] == "binary") encoding = Encoding::binary;
-      else if (tok[1] == "binary_compressed") encoding = Encoding::binary_compressed;
-      else badInput(name, fmt::format("{}: unknown DATA '{}': expected ascii, binary or binary_compressed", where(), tok[1]));
+      if (tok[1] == "ascii")
+        encoding = Encoding::ascii;
+      else if (tok[1] == "binary")
+        encoding = Encoding::binary;
+      else if (tok[1] == "binary_compressed")
+        encoding = Encoding::binary_compressed;
+      else
+        badInput(name, fmt::format("{}: unknown DATA '{}': expected ascii, binary or binary_compressed", where(), tok[1]));
       break;
     } else {
       badInput(name, fmt::format("{}: unknown header keyword '{}'", where(), key));
@@ -136,8 +149,8 @@ ReadResult readPcd(std::string_view bytes, std::string_view name) {
   const int inx = find("normal_x"), iny = find("normal_y"), inz = find("normal_z");
   const bool normals = inx >= 0 && iny >= 0 && inz >= 0;
   const int ilabel = find("label");
-  if (points > bytes.size()) badInput(name, fmt::format("header declares {} points but the file has only {} bytes",
-                                                        points, bytes.size()));
+  if (points > bytes.size())
+    badInput(name, fmt::format("header declares {} points but the file has only {} bytes", points, bytes.size()));
 
   ReadResult r;
   r.cloud.sensor_origin = viewpoint;
@@ -186,17 +199,15 @@ ReadResult readPcd(std::string_view bytes, std::string_view name) {
     const auto usize = load<std::uint32_t>(bytes.data() + data_pos + 4, !kHostLittle);
     data_pos += 8;
     if (usize != points * record)
-      badInput(name, fmt::format("uncompressed size {} disagrees with POINTS × record size = {} × {}", usize, points,
-                                 record));
+      badInput(name, fmt::format("uncompressed size {} disagrees with POINTS × record size = {} × {}", usize, points, record));
     if (csize > bytes.size() - data_pos)
-      badInput(name, fmt::format("truncated: compressed data of {} bytes, only {} follow the header", csize,
-                                 bytes.size() - data_pos));
+      badInput(name,
+               fmt::format("truncated: compressed data of {} bytes, only {} follow the header", csize, bytes.size() - data_pos));
     decompressed.resize(usize);
     if (usize > 0) {
       const unsigned got = lzf_decompress(bytes.data() + data_pos, csize, decompressed.data(), usize);
       if (got != usize)
-        badInput(name, fmt::format("corrupt compressed data at byte offset {}: LZF gave {} of {} bytes", data_pos, got,
-                                   usize));
+        badInput(name, fmt::format("corrupt compressed data at byte offset {}: LZF gave {} of {} bytes", data_pos, got, usize));
     }
     data = decompressed.data();
   } else {
@@ -211,18 +222,17 @@ ReadResult readPcd(std::string_view bytes, std::string_view name) {
     const Field& fd = fields[static_cast<std::size_t>(f)];
     return soa ? data + fd.offset * points + i * fd.size * fd.count : data + i * record + fd.offset;
   };
-  const bool fast = !soa && fields[ix].type == 'F' && fields[ix].size == 4 && fields[iy].type == 'F' &&
-                    fields[iy].size == 4 && fields[iz].type == 'F' && fields[iz].size == 4;
+  const bool fast = !soa && fields[ix].type == 'F' && fields[ix].size == 4 && fields[iy].type == 'F' && fields[iy].size == 4 &&
+                    fields[iz].type == 'F' && fields[iz].size == 4;
   for (std::size_t i = 0; i < points; ++i) {
     if (fast) {
       const char* rec = data + i * record;
-      r.cloud.points[i] = {load<float>(rec + fields[ix].offset, !kHostLittle),
-                           load<float>(rec + fields[iy].offset, !kHostLittle),
+      r.cloud.points[i] = {load<float>(rec + fields[ix].offset, !kHostLittle), load<float>(rec + fields[iy].offset, !kHostLittle),
                            load<float>(rec + fields[iz].offset, !kHostLittle)};
     } else {
-      r.cloud.points[i] = Eigen::Vector3d(loadField(at(ix, i), fields[ix]), loadField(at(iy, i), fields[iy]),
-                                          loadField(at(iz, i), fields[iz]))
-                              .cast<float>();
+      r.cloud.points[i] =
+          Eigen::Vector3d(loadField(at(ix, i), fields[ix]), loadField(at(iy, i), fields[iy]), loadField(at(iz, i), fields[iz]))
+              .cast<float>();
     }
     if (normals)
       r.cloud.normals[i] = Eigen::Vector3d(loadField(at(inx, i), fields[inx]), loadField(at(iny, i), fields[iny]),
@@ -261,22 +271,30 @@ std::string writePcd(const PointCloud& cloud, Encoding encoding, float scale) {
                      toString(encoding));
   auto value = [&](const Out& f, std::size_t i) -> float {
     switch (f.kind) {
-      case 0: return cloud.points[i][f.comp] * scale;
-      case 1: return cloud.normals[i][f.comp];
-      case 2: return cloud.labels[i];
-      default: return cloud.scalars[static_cast<std::size_t>(f.kind - 3)].values[i];
+      case 0:
+        return cloud.points[i][f.comp] * scale;
+      case 1:
+        return cloud.normals[i][f.comp];
+      case 2:
+        return cloud.labels[i];
+      default:
+        return cloud.scalars[static_cast<std::size_t>(f.kind - 3)].values[i];
     }
   };
   auto put = [&](std::string& dst, const Out& f, std::size_t i) {
-    if (f.kind == 2) store<std::uint8_t>(dst, cloud.labels[i], false);
-    else store<float>(dst, value(f, i), !kHostLittle);
+    if (f.kind == 2)
+      store<std::uint8_t>(dst, cloud.labels[i], false);
+    else
+      store<float>(dst, value(f, i), !kHostLittle);
   };
   if (encoding == Encoding::ascii) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t k = 0; k < fields.size(); ++k) {
         if (k) out += ' ';
-        if (fields[k].kind == 2) out += fmt::format("{}", cloud.labels[i]);
-        else appendNumber(out, value(fields[k], i));
+        if (fields[k].kind == 2)
+          out += fmt::format("{}", cloud.labels[i]);
+        else
+          appendNumber(out, value(fields[k], i));
       }
       out += '\n';
     }
@@ -291,8 +309,9 @@ std::string writePcd(const PointCloud& cloud, Encoding encoding, float scale) {
   for (const auto& f : fields)
     for (std::size_t i = 0; i < n; ++i) put(soa, f, i);
   std::string packed(soa.size() + soa.size() / 16 + 64, '\0');
-  unsigned csize = soa.empty() ? 0 : lzf_compress(soa.data(), static_cast<unsigned>(soa.size()), packed.data(),
-                                                  static_cast<unsigned>(packed.size()));
+  unsigned csize = soa.empty() ? 0
+                               : lzf_compress(soa.data(), static_cast<unsigned>(soa.size()), packed.data(),
+                                              static_cast<unsigned>(packed.size()));
   if (csize == 0 && !soa.empty()) throw Error(ErrorKind::output, "LZF compression failed");
   store<std::uint32_t>(out, csize, !kHostLittle);
   store<std::uint32_t>(out, static_cast<std::uint32_t>(soa.size()), !kHostLittle);

@@ -27,27 +27,39 @@ std::optional<Type> parseType(std::string_view s) {
 std::size_t sizeOf(Type t) {
   switch (t) {
     case Type::i8:
-    case Type::u8: return 1;
+    case Type::u8:
+      return 1;
     case Type::i16:
-    case Type::u16: return 2;
+    case Type::u16:
+      return 2;
     case Type::i32:
     case Type::u32:
-    case Type::f32: return 4;
-    case Type::f64: return 8;
+    case Type::f32:
+      return 4;
+    case Type::f64:
+      return 8;
   }
   return 0;
 }
 
 double loadAs(const char* p, Type t, bool swap) {
   switch (t) {
-    case Type::i8: return load<std::int8_t>(p, false);
-    case Type::u8: return load<std::uint8_t>(p, false);
-    case Type::i16: return load<std::int16_t>(p, swap);
-    case Type::u16: return load<std::uint16_t>(p, swap);
-    case Type::i32: return load<std::int32_t>(p, swap);
-    case Type::u32: return load<std::uint32_t>(p, swap);
-    case Type::f32: return load<float>(p, swap);
-    case Type::f64: return load<double>(p, swap);
+    case Type::i8:
+      return load<std::int8_t>(p, false);
+    case Type::u8:
+      return load<std::uint8_t>(p, false);
+    case Type::i16:
+      return load<std::int16_t>(p, swap);
+    case Type::u16:
+      return load<std::uint16_t>(p, swap);
+    case Type::i32:
+      return load<std::int32_t>(p, swap);
+    case Type::u32:
+      return load<std::uint32_t>(p, swap);
+    case Type::f32:
+      return load<float>(p, swap);
+    case Type::f64:
+      return load<double>(p, swap);
   }
   return 0;
 }
@@ -85,14 +97,13 @@ class Cursor {
     if (enc_ == Encoding::ascii) {
       const std::string_view tok = token(what);
       double v;
-      if (!parseDouble(tok, v))
-        badInput(name_, fmt::format("line {}: expected a number for {}, found '{}'", line_, what, tok));
+      if (!parseDouble(tok, v)) badInput(name_, fmt::format("line {}: expected a number for {}, found '{}'", line_, what, tok));
       return v;
     }
     const std::size_t n = sizeOf(t);
     if (pos_ + n > data_.size())
-      badInput(name_, fmt::format("truncated: {} ends past the end of the file (byte offset {}, file size {})", what,
-                                  pos_, data_.size()));
+      badInput(name_, fmt::format("truncated: {} ends past the end of the file (byte offset {}, file size {})", what, pos_,
+                                  data_.size()));
     const double v = loadAs(data_.data() + pos_, t, swap_);
     pos_ += n;
     return v;
@@ -100,8 +111,8 @@ class Cursor {
 
   void skip(std::size_t bytes, const char* what) {
     if (pos_ + bytes > data_.size())
-      badInput(name_, fmt::format("truncated: {} ends past the end of the file (byte offset {}, file size {})", what,
-                                  pos_, data_.size()));
+      badInput(name_, fmt::format("truncated: {} ends past the end of the file (byte offset {}, file size {})", what, pos_,
+                                  data_.size()));
     pos_ += bytes;
   }
 
@@ -109,14 +120,13 @@ class Cursor {
   void expectEnd() {
     if (enc_ == Encoding::ascii) {
       skipSpace();
-      if (pos_ < data_.size())
-        badInput(name_, fmt::format("line {}: more data than the header declares", line_));
+      if (pos_ < data_.size()) badInput(name_, fmt::format("line {}: more data than the header declares", line_));
     } else if (pos_ < data_.size()) {
       // Some writers end binary files with a newline; tolerate trailing whitespace only.
       for (std::size_t i = pos_; i < data_.size(); ++i)
         if (!isSpace(data_[i]))
-          badInput(name_, fmt::format("{} bytes after the last element: more data than the header declares",
-                                      data_.size() - pos_));
+          badInput(name_,
+                   fmt::format("{} bytes after the last element: more data than the header declares", data_.size() - pos_));
     }
   }
 
@@ -136,8 +146,7 @@ class Cursor {
   }
   std::string_view token(const char* what) {
     skipSpace();
-    if (pos_ >= data_.size())
-      badInput(name_, fmt::format("truncated: the file ends (line {}) before {}", line_, what));
+    if (pos_ >= data_.size()) badInput(name_, fmt::format("truncated: the file ends (line {}) before {}", line_, what));
     const std::size_t start = pos_;
     while (pos_ < data_.size() && !isSpace(data_[pos_])) ++pos_;
     return data_.substr(start, pos_ - start);
@@ -173,15 +182,19 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
     if (tok[0] == "comment" || tok[0] == "obj_info") continue;
     if (tok[0] == "format") {
       if (tok.size() < 2) badInput(name, where() + ": 'format' needs an encoding");
-      if (tok[1] == "ascii") encoding = Encoding::ascii;
-      else if (tok[1] == "binary_little_endian") encoding = Encoding::binary_little_endian;
-      else if (tok[1] == "binary_big_endian") encoding = Encoding::binary_big_endian;
-      else badInput(name, fmt::format("{}: unknown format '{}': expected ascii, binary_little_endian or "
-                                      "binary_big_endian", where(), tok[1]));
+      if (tok[1] == "ascii")
+        encoding = Encoding::ascii;
+      else if (tok[1] == "binary_little_endian")
+        encoding = Encoding::binary_little_endian;
+      else if (tok[1] == "binary_big_endian")
+        encoding = Encoding::binary_big_endian;
+      else
+        badInput(name, fmt::format("{}: unknown format '{}': expected ascii, binary_little_endian or "
+                                   "binary_big_endian",
+                                   where(), tok[1]));
     } else if (tok[0] == "element") {
       Element e;
-      if (tok.size() != 3 || !parseInt(tok[2], e.count))
-        badInput(name, where() + ": expected 'element NAME COUNT'");
+      if (tok.size() != 3 || !parseInt(tok[2], e.count)) badInput(name, where() + ": expected 'element NAME COUNT'");
       e.name = std::string(tok[1]);
       elements.push_back(std::move(e));
     } else if (tok[0] == "property") {
@@ -232,8 +245,7 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
       r.declared_points = e.count;
       const std::size_t max_points = bytes.size();  // a point takes at least one byte
       if (e.count > max_points)
-        badInput(name, fmt::format("the header declares {} vertices but the file has only {} bytes", e.count,
-                                   bytes.size()));
+        badInput(name, fmt::format("the header declares {} vertices but the file has only {} bytes", e.count, bytes.size()));
       r.cloud.points.resize(e.count);
       if (normals) r.cloud.normals.resize(e.count);
       if (ilabel >= 0) r.cloud.labels.resize(e.count);
@@ -242,7 +254,8 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
       std::vector<std::pair<int, std::size_t>> extra;  // property index, scalar field
       for (std::size_t i = 0; i < e.properties.size(); ++i) {
         const Property& p = e.properties[i];
-        static constexpr std::array<std::string_view, 11> known{"x", "y", "z", "nx", "ny", "nz", "label", "red", "green", "blue", "alpha"};
+        static constexpr std::array<std::string_view, 11> known{"x",     "y",   "z",     "nx",   "ny",   "nz",
+                                                                "label", "red", "green", "blue", "alpha"};
         if (p.is_list || std::find(known.begin(), known.end(), p.name) != known.end()) continue;
         extra.emplace_back(static_cast<int>(i), r.cloud.scalars.size());
         r.cloud.scalars.push_back({p.name, std::vector<float>(e.count)});
@@ -270,20 +283,20 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
             r.cloud.points[v] = {load<float>(rec + offset[ix], swap), load<float>(rec + offset[iy], swap),
                                  load<float>(rec + offset[iz], swap)};
           } else {
-            r.cloud.points[v] = Eigen::Vector3d(loadAs(rec + offset[ix], P[ix].type, swap),
-                                                loadAs(rec + offset[iy], P[iy].type, swap),
-                                                loadAs(rec + offset[iz], P[iz].type, swap))
-                                    .cast<float>();
+            r.cloud.points[v] =
+                Eigen::Vector3d(loadAs(rec + offset[ix], P[ix].type, swap), loadAs(rec + offset[iy], P[iy].type, swap),
+                                loadAs(rec + offset[iz], P[iz].type, swap))
+                    .cast<float>();
           }
           if (normals)
-            r.cloud.normals[v] = Eigen::Vector3d(loadAs(rec + offset[inx], P[inx].type, swap),
-                                                 loadAs(rec + offset[iny], P[iny].type, swap),
-                                                 loadAs(rec + offset[inz], P[inz].type, swap))
-                                     .cast<float>();
-          if (ilabel >= 0)
-            r.cloud.labels[v] = static_cast<std::uint8_t>(loadAs(rec + offset[ilabel], P[ilabel].type, swap));
+            r.cloud.normals[v] =
+                Eigen::Vector3d(loadAs(rec + offset[inx], P[inx].type, swap), loadAs(rec + offset[iny], P[iny].type, swap),
+                                loadAs(rec + offset[inz], P[inz].type, swap))
+                    .cast<float>();
+          if (ilabel >= 0) r.cloud.labels[v] = static_cast<std::uint8_t>(loadAs(rec + offset[ilabel], P[ilabel].type, swap));
           for (const auto& [pi, f] : extra)
-            r.cloud.scalars[f].values[v] = static_cast<float>(loadAs(rec + offset[static_cast<std::size_t>(pi)], P[static_cast<std::size_t>(pi)].type, swap));
+            r.cloud.scalars[f].values[v] = static_cast<float>(
+                loadAs(rec + offset[static_cast<std::size_t>(pi)], P[static_cast<std::size_t>(pi)].type, swap));
         }
         cur.advance(record * e.count);
         continue;
@@ -338,8 +351,7 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
           poly.clear();
           for (std::size_t k = 0; k < count; ++k) {
             const double idx = cur.value(p.type, "a face index");
-            if (idx < 0 || idx > 4294967295.0)
-              badInput(name, fmt::format("face {}: invalid vertex index {}", f, idx));
+            if (idx < 0 || idx > 4294967295.0) badInput(name, fmt::format("face {}: invalid vertex index {}", f, idx));
             poly.push_back(static_cast<std::uint32_t>(idx));
           }
           for (std::size_t k = 2; k < poly.size(); ++k) r.faces.push_back({poly[0], poly[k - 1], poly[k]});
@@ -356,13 +368,12 @@ ReadResult readPly(std::string_view bytes, std::string_view name) {
   return r;
 }
 
-std::string writePly(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces,
-                     Encoding encoding, float scale) {
+std::string writePly(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces, Encoding encoding,
+                     float scale) {
   const std::size_t n = cloud.size();
   const bool normals = cloud.hasNormals();
   const bool labels = cloud.hasLabels();
-  std::string out = fmt::format("ply\nformat {} 1.0\ncomment written by spraypath\nelement vertex {}\n",
-                                toString(encoding), n);
+  std::string out = fmt::format("ply\nformat {} 1.0\ncomment written by spraypath\nelement vertex {}\n", toString(encoding), n);
   out += "property float x\nproperty float y\nproperty float z\n";
   if (normals) out += "property float nx\nproperty float ny\nproperty float nz\n";
   if (labels) out += "property uchar label\n";

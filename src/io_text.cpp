@@ -76,20 +76,27 @@ ReadResult readXyz(std::string_view bytes, std::string_view name) {
         for (std::size_t i = 0; i < tok.size(); ++i) {
           const std::string t = lower(tok[i]);
           const int c = static_cast<int>(i);
-          if (t == "x" || t == "//x") ix = c;
-          else if (t == "y") iy = c;
-          else if (t == "z") iz = c;
-          else if (t == "nx" || t == "normal_x") inx = c;
-          else if (t == "ny" || t == "normal_y") iny = c;
-          else if (t == "nz" || t == "normal_z") inz = c;
-          else if (t == "label") ilabel = c;
+          if (t == "x" || t == "//x")
+            ix = c;
+          else if (t == "y")
+            iy = c;
+          else if (t == "z")
+            iz = c;
+          else if (t == "nx" || t == "normal_x")
+            inx = c;
+          else if (t == "ny" || t == "normal_y")
+            iny = c;
+          else if (t == "nz" || t == "normal_z")
+            inz = c;
+          else if (t == "label")
+            ilabel = c;
         }
         if (ix < 0 || iy < 0 || iz < 0) {
           if (tok.size() >= 3) {  // an unnamed header line: take the first three columns
             ix = 0, iy = 1, iz = 2;
           } else {
-            badInput(name, fmt::format("line {}: expected x y z numbers or a header naming x, y and z, found '{}'",
-                                       lines.line(), line.substr(0, 60)));
+            badInput(name, fmt::format("line {}: expected x y z numbers or a header naming x, y and z, found '{}'", lines.line(),
+                                       line.substr(0, 60)));
           }
         }
         continue;
@@ -102,13 +109,15 @@ ReadResult readXyz(std::string_view bytes, std::string_view name) {
     const int cols[3] = {ix, iy, iz};
     for (int k = 0; k < 3; ++k)
       if (!parseDouble(tok[static_cast<std::size_t>(cols[k])], v[k]))
-        badInput(name, fmt::format("line {}: expected a number, found '{}'", lines.line(), tok[static_cast<std::size_t>(cols[k])]));
+        badInput(name,
+                 fmt::format("line {}: expected a number, found '{}'", lines.line(), tok[static_cast<std::size_t>(cols[k])]));
     r.cloud.points.emplace_back(Eigen::Vector3d(v[0], v[1], v[2]).cast<float>());
     if (inx >= 0 && iny >= 0 && inz >= 0) {
       const int nc[3] = {inx, iny, inz};
       for (int k = 0; k < 3; ++k)
         if (!parseDouble(tok[static_cast<std::size_t>(nc[k])], nv[k]))
-          badInput(name, fmt::format("line {}: expected a number, found '{}'", lines.line(), tok[static_cast<std::size_t>(nc[k])]));
+          badInput(name,
+                   fmt::format("line {}: expected a number, found '{}'", lines.line(), tok[static_cast<std::size_t>(nc[k])]));
       r.cloud.normals.emplace_back(Eigen::Vector3d(nv[0], nv[1], nv[2]).cast<float>());
     }
     if (ilabel >= 0) {
@@ -161,9 +170,9 @@ ReadResult readStl(std::string_view bytes, std::string_view name) {
         const char* rec = bytes.data() + 84 + 50ull * t + 12;
         std::array<std::uint32_t, 3> f{};
         for (int k = 0; k < 3; ++k)
-          f[static_cast<std::size_t>(k)] = pool.add({load<float>(rec + 12 * k, !kHostLittle),
-                                                     load<float>(rec + 12 * k + 4, !kHostLittle),
-                                                     load<float>(rec + 12 * k + 8, !kHostLittle)});
+          f[static_cast<std::size_t>(k)] =
+              pool.add({load<float>(rec + 12 * k, !kHostLittle), load<float>(rec + 12 * k + 4, !kHostLittle),
+                        load<float>(rec + 12 * k + 8, !kHostLittle)});
         r.faces.push_back(f);
       }
       r.cloud.points = std::move(pool.points);
@@ -188,7 +197,8 @@ ReadResult readStl(std::string_view bytes, std::string_view name) {
     } else if (tok[0] == "outer") {
       loop.clear();
     } else if (tok[0] == "endloop") {
-      if (loop.size() < 3) badInput(name, fmt::format("line {}: a facet loop has {} vertices, expected 3", lines.line(), loop.size()));
+      if (loop.size() < 3)
+        badInput(name, fmt::format("line {}: a facet loop has {} vertices, expected 3", lines.line(), loop.size()));
       for (std::size_t k = 2; k < loop.size(); ++k) r.faces.push_back({loop[0], loop[k - 1], loop[k]});
       loop.clear();
     } else if (tok[0] == "endsolid") {
@@ -203,8 +213,8 @@ ReadResult readStl(std::string_view bytes, std::string_view name) {
   return r;
 }
 
-std::string writeStl(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces,
-                     Encoding encoding, float scale) {
+std::string writeStl(const PointCloud& cloud, const std::vector<std::array<std::uint32_t, 3>>& faces, Encoding encoding,
+                     float scale) {
   auto normal = [&](const std::array<std::uint32_t, 3>& f) {
     const Eigen::Vector3f n = (cloud.points[f[1]] - cloud.points[f[0]]).cross(cloud.points[f[2]] - cloud.points[f[0]]);
     const float len = n.norm();

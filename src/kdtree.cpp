@@ -19,8 +19,8 @@ namespace spraypath {
 // k-th distance or the radius: the answers are one tree's.
 namespace {
 struct Points {
-  std::vector<Eigen::Vector3f> own;                      // a copy of the block's points, or
-  const std::vector<Eigen::Vector3f>* view = nullptr;    // the caller's whole cloud, indexed in place
+  std::vector<Eigen::Vector3f> own;                    // a copy of the block's points, or
+  const std::vector<Eigen::Vector3f>* view = nullptr;  // the caller's whole cloud, indexed in place
   [[nodiscard]] const std::vector<Eigen::Vector3f>& pts() const { return view ? *view : own; }
   [[nodiscard]] std::size_t kdtree_get_point_count() const { return pts().size(); }
   [[nodiscard]] float kdtree_get_pt(std::size_t i, std::size_t d) const { return pts()[i][static_cast<Eigen::Index>(d)]; }
@@ -83,7 +83,8 @@ struct KdBlock::Impl {
   }
 };
 
-KdBlock::KdBlock(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end) : impl_(std::make_unique<Impl>()) {
+KdBlock::KdBlock(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end)
+    : impl_(std::make_unique<Impl>()) {
   end = std::min(end, points.size());
   begin = std::min(begin, end);
   impl_->begin = begin, impl_->end = end;
@@ -107,7 +108,7 @@ struct KdTree::Impl {
     const std::size_t n = pts.size();
     std::size_t want = 1;
     while (want * 2 <= kMaxSplit && n / (want * 2) >= kMinBlock) want *= 2;  // not the thread count: the same tree everywhere
-    if (want == 1) {  // one tree over the caller's points, no copy
+    if (want == 1) {                                                         // one tree over the caller's points, no copy
       auto blk = std::make_unique<KdBlock::Impl>();
       blk->data.view = &pts;
       blk->end = n;
@@ -127,13 +128,14 @@ struct KdTree::Impl {
         int a = 0;
         (hi - lo).maxCoeff(&a);
         std::array<float, 63> sample{};
-        for (std::size_t i = 0; i < sample.size(); ++i) sample[i] = pts[order[b + (2 * i + 1) * (e - b) / (2 * sample.size())]][a];
+        for (std::size_t i = 0; i < sample.size(); ++i)
+          sample[i] = pts[order[b + (2 * i + 1) * (e - b) / (2 * sample.size())]][a];
         std::nth_element(sample.begin(), sample.begin() + 31, sample.end());
         const float s = sample[31];
-        auto m = static_cast<std::size_t>(
-            std::partition(order.begin() + static_cast<std::ptrdiff_t>(b), order.begin() + static_cast<std::ptrdiff_t>(e),
-                           [&](std::uint32_t i) { return pts[i][a] < s; }) -
-            order.begin());
+        auto m = static_cast<std::size_t>(std::partition(order.begin() + static_cast<std::ptrdiff_t>(b),
+                                                         order.begin() + static_cast<std::ptrdiff_t>(e),
+                                                         [&](std::uint32_t i) { return pts[i][a] < s; }) -
+                                          order.begin());
         if (m == b || m == e) m = b + (e - b) / 2;  // a sample of equal values: any cut is correct
         next.emplace_back(b, m), next.emplace_back(m, e);
       }
@@ -183,8 +185,7 @@ KdTree::~KdTree() = default;
 KdTree::KdTree(KdTree&&) noexcept = default;
 KdTree& KdTree::operator=(KdTree&&) noexcept = default;
 
-std::size_t KdTree::knn(const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices,
-                        float* squared_distances) const {
+std::size_t KdTree::knn(const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices, float* squared_distances) const {
   const std::size_t n = impl_->source->size();
   if (k == 0 || n == 0) return 0;
   k = std::min(k, n);
@@ -213,7 +214,8 @@ std::size_t KdTree::radius(const Eigen::Vector3f& query, float r, std::vector<st
   for (const auto& b : impl_->blocks)
     if (b.impl_->distance2(query) <= r2) b.impl_->search(found, query);
   if (sorted)
-    std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second != b.second ? a.second < b.second : a.first < b.first; });
+    std::sort(out.begin(), out.end(),
+              [](const auto& a, const auto& b) { return a.second != b.second ? a.second < b.second : a.first < b.first; });
   return out.size();
 }
 

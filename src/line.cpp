@@ -23,7 +23,8 @@ std::string encodeFrame(const ProfileFrame& f) {
   detail::store(out, static_cast<std::int64_t>(f.counter), swap);
   detail::store(out, f.encoder_mm ? *f.encoder_mm : std::numeric_limits<double>::quiet_NaN(), swap);
   detail::store(out, static_cast<std::uint32_t>(f.samples.size()), swap);
-  for (const auto& s : f.samples) detail::store(out, static_cast<float>(s.x()), swap), detail::store(out, static_cast<float>(s.y()), swap);
+  for (const auto& s : f.samples)
+    detail::store(out, static_cast<float>(s.x()), swap), detail::store(out, static_cast<float>(s.y()), swap);
   return out;
 }
 
@@ -165,8 +166,10 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     for (std::size_t k = 0; k < before; ++k) {
       if (a > open_[k].x_hi + o_.side_gap_mm || b < open_[k].x_lo - o_.side_gap_mm) continue;
       const std::size_t rk = root(k);
-      if (!hit) hit = rk;
-      else if (rk != *hit) owner[std::max(rk, *hit)] = std::min(rk, *hit), hit = std::min(rk, *hit);
+      if (!hit)
+        hit = rk;
+      else if (rk != *hit)
+        owner[std::max(rk, *hit)] = std::min(rk, *hit), hit = std::min(rk, *hit);
     }
     if (!hit) {
       Open n;
@@ -255,9 +258,8 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
 std::vector<LinePart> LineSeparator::finish() {
   events_.clear();
   std::vector<LinePart> out;
-  std::sort(open_.begin(), open_.end(), [](const Open& a, const Open& b) {
-    return a.y_first != b.y_first ? a.y_first < b.y_first : a.x_min < b.x_min;
-  });
+  std::sort(open_.begin(), open_.end(),
+            [](const Open& a, const Open& b) { return a.y_first != b.y_first ? a.y_first < b.y_first : a.x_min < b.x_min; });
   for (auto& p : open_) {
     LinePart d = close(p, false);
     if (d.cloud.size() < o_.min_points) {
@@ -298,8 +300,10 @@ LinePart LineSeparator::close(Open& p, bool split) {
   }
   d.touches_side = fov_seen_ && (d.min.x() <= fov_lo_ + o_.edge_margin_mm || d.max.x() >= fov_hi_ - o_.edge_margin_mm);
   if (d.touches_side)
-    d.warnings.push_back(fmt::format("the part reaches the scan's side edge (x {:.1f} to {:.1f} mm, scan {:.1f} to {:.1f} mm): "
-                                     "it may be cut off", d.min.x(), d.max.x(), fov_lo_, fov_hi_));
+    d.warnings.push_back(
+        fmt::format("the part reaches the scan's side edge (x {:.1f} to {:.1f} mm, scan {:.1f} to {:.1f} mm): "
+                    "it may be cut off",
+                    d.min.x(), d.max.x(), fov_lo_, fov_hi_));
   if (split) {
     ++stats_.splits;
     d.warnings.push_back(fmt::format("the part is longer than {} mm along the belt: cut here, the rest follows as the next part",

@@ -38,7 +38,8 @@ void LineConfig::validate() const {
   if (output.folder.empty()) throw Error(ErrorKind::usage, "line: output.folder must not be empty");
   if (!(stall_timeout_s > 0) || !std::isfinite(stall_timeout_s))
     throw Error(ErrorKind::usage, fmt::format("line: source.stall_timeout_s must be > 0, got {}", stall_timeout_s));
-  if (workers < 1 || workers > 16) throw Error(ErrorKind::usage, fmt::format("line: workers must be in [1, 16], got {}", workers));
+  if (workers < 1 || workers > 16)
+    throw Error(ErrorKind::usage, fmt::format("line: workers must be in [1, 16], got {}", workers));
   if (source.kind == SourceOptions::Kind::file && realtime && !(line.scan.rate_hz > 0))
     throw Error(ErrorKind::usage, "line: replaying a file in real time needs scan.rate_hz > 0");
 }
@@ -55,7 +56,9 @@ class Fields {
   template <class F>
   void each(F&& f) const {
     for (const auto& [key, v] : j_.items())
-      if (!f(key, v)) throw Error(ErrorKind::usage, fmt::format("line config: unknown key '{}.{}' (see the README, \"Line mode\")", where_, key));
+      if (!f(key, v))
+        throw Error(ErrorKind::usage,
+                    fmt::format("line config: unknown key '{}.{}' (see the README, \"Line mode\")", where_, key));
   }
   [[nodiscard]] double number(const std::string& key, const json& v) const {
     if (!v.is_number()) throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be a number", where_, key));
@@ -70,7 +73,8 @@ class Fields {
     return v.get<std::string>();
   }
   [[nodiscard]] std::int64_t integer(const std::string& key, const json& v) const {
-    if (!v.is_number_integer()) throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be an integer", where_, key));
+    if (!v.is_number_integer())
+      throw Error(ErrorKind::usage, fmt::format("line config: '{}.{}' must be an integer", where_, key));
     return v.get<std::int64_t>();
   }
   [[nodiscard]] std::vector<double> numbers(const std::string& key, const json& v, std::size_t n) const {
@@ -98,24 +102,40 @@ void parseSource(const json& j, LineConfig& c, const fs::path& base) {
   f.each([&](const std::string& k, const json& v) {
     if (k == "type") {
       const std::string t = f.text(k, v);
-      if (t == "file") c.source.kind = SourceOptions::Kind::file;
-      else if (t == "stdin") c.source.kind = SourceOptions::Kind::stdin_stream;
-      else if (t == "tcp") c.source.kind = SourceOptions::Kind::tcp;
-      else throw Error(ErrorKind::usage, fmt::format("line config: source.type must be file, stdin or tcp, got '{}'", t));
+      if (t == "file")
+        c.source.kind = SourceOptions::Kind::file;
+      else if (t == "stdin")
+        c.source.kind = SourceOptions::Kind::stdin_stream;
+      else if (t == "tcp")
+        c.source.kind = SourceOptions::Kind::tcp;
+      else
+        throw Error(ErrorKind::usage, fmt::format("line config: source.type must be file, stdin or tcp, got '{}'", t));
     } else if (k == "format") {
       const std::string t = f.text(k, v);
-      if (t == "csv") c.format = FrameDecoder::Format::csv;
-      else if (t == "binary") c.format = FrameDecoder::Format::binary;
-      else throw Error(ErrorKind::usage, fmt::format("line config: source.format must be csv or binary, got '{}'", t));
-    } else if (k == "path") c.source.path = resolvePath(f.text(k, v), base);
-    else if (k == "realtime") c.realtime = f.boolean(k, v);
-    else if (k == "host") c.source.host = f.text(k, v);
-    else if (k == "port") c.source.port = static_cast<int>(f.integer(k, v));
-    else if (k == "listen") c.source.listen = f.boolean(k, v);
-    else if (k == "reconnect") c.source.reconnect = f.boolean(k, v);
-    else if (k == "reconnect_interval_s") c.source.reconnect_interval_s = f.number(k, v);
-    else if (k == "stall_timeout_s") c.stall_timeout_s = f.number(k, v);
-    else return false;
+      if (t == "csv")
+        c.format = FrameDecoder::Format::csv;
+      else if (t == "binary")
+        c.format = FrameDecoder::Format::binary;
+      else
+        throw Error(ErrorKind::usage, fmt::format("line config: source.format must be csv or binary, got '{}'", t));
+    } else if (k == "path")
+      c.source.path = resolvePath(f.text(k, v), base);
+    else if (k == "realtime")
+      c.realtime = f.boolean(k, v);
+    else if (k == "host")
+      c.source.host = f.text(k, v);
+    else if (k == "port")
+      c.source.port = static_cast<int>(f.integer(k, v));
+    else if (k == "listen")
+      c.source.listen = f.boolean(k, v);
+    else if (k == "reconnect")
+      c.source.reconnect = f.boolean(k, v);
+    else if (k == "reconnect_interval_s")
+      c.source.reconnect_interval_s = f.number(k, v);
+    else if (k == "stall_timeout_s")
+      c.stall_timeout_s = f.number(k, v);
+    else
+      return false;
     return true;
   });
 }
@@ -123,19 +143,27 @@ void parseSource(const json& j, LineConfig& c, const fs::path& base) {
 void parseScan(const json& j, ScanOptions& s) {
   Fields f(j, "scan");
   f.each([&](const std::string& k, const json& v) {
-    if (k == "sensor_height_mm") s.sensor_height_mm = f.number(k, v);
-    else if (k == "speed_mm_s") s.speed_mm_s = f.number(k, v);
-    else if (k == "rate_hz") s.rate_hz = f.number(k, v);
-    else if (k == "pitch_mm_per_frame") s.pitch_mm_per_frame = f.number(k, v);
-    else if (k == "min_range_mm") s.min_range_mm = f.number(k, v);
-    else if (k == "max_range_mm") s.max_range_mm = f.number(k, v);
-    else if (k == "extrinsic" && v.is_null()) s.extrinsic.reset();
+    if (k == "sensor_height_mm")
+      s.sensor_height_mm = f.number(k, v);
+    else if (k == "speed_mm_s")
+      s.speed_mm_s = f.number(k, v);
+    else if (k == "rate_hz")
+      s.rate_hz = f.number(k, v);
+    else if (k == "pitch_mm_per_frame")
+      s.pitch_mm_per_frame = f.number(k, v);
+    else if (k == "min_range_mm")
+      s.min_range_mm = f.number(k, v);
+    else if (k == "max_range_mm")
+      s.max_range_mm = f.number(k, v);
+    else if (k == "extrinsic" && v.is_null())
+      s.extrinsic.reset();
     else if (k == "extrinsic") {
       const auto m = f.numbers(k, v, 16);
       Eigen::Matrix4d t;
       for (int i = 0; i < 16; ++i) t(i / 4, i % 4) = m[static_cast<std::size_t>(i)];
       s.extrinsic = t;
-    } else return false;
+    } else
+      return false;
     return true;
   });
 }
@@ -143,12 +171,18 @@ void parseScan(const json& j, ScanOptions& s) {
 void parseSeparation(const json& j, LineOptions& o) {
   Fields f(j, "separation");
   f.each([&](const std::string& k, const json& v) {
-    if (k == "belt_height_mm") o.belt_height_mm = f.number(k, v);
-    else if (k == "belt_tolerance_mm") o.belt_tolerance_mm = f.number(k, v);
-    else if (k == "gap_mm") o.gap_mm = f.number(k, v);
-    else if (k == "side_gap_mm") o.side_gap_mm = f.number(k, v);
-    else if (k == "max_length_mm") o.max_length_mm = f.number(k, v);
-    else if (k == "edge_margin_mm") o.edge_margin_mm = f.number(k, v);
+    if (k == "belt_height_mm")
+      o.belt_height_mm = f.number(k, v);
+    else if (k == "belt_tolerance_mm")
+      o.belt_tolerance_mm = f.number(k, v);
+    else if (k == "gap_mm")
+      o.gap_mm = f.number(k, v);
+    else if (k == "side_gap_mm")
+      o.side_gap_mm = f.number(k, v);
+    else if (k == "max_length_mm")
+      o.max_length_mm = f.number(k, v);
+    else if (k == "edge_margin_mm")
+      o.edge_margin_mm = f.number(k, v);
     else if (k == "min_points") {
       const auto n = f.integer(k, v);
       if (n < 1) throw Error(ErrorKind::usage, "line config: 'separation.min_points' must be >= 1");
@@ -157,7 +191,8 @@ void parseSeparation(const json& j, LineOptions& o) {
       const auto n = f.integer(k, v);
       if (n < 0) throw Error(ErrorKind::usage, "line config: 'separation.index_block_points' must be >= 0 (0: off)");
       o.index_block_points = static_cast<std::size_t>(n);
-    } else return false;
+    } else
+      return false;
     return true;
   });
 }
@@ -172,41 +207,59 @@ ExportOptions parseProgram(const json& j) {
       const auto p = parseProgramFormat(t);
       if (!p)
         throw Error(ErrorKind::usage, fmt::format("line config: output.program.format must be rapid, krl, urscript, fanuc-ls, "
-                                                  "poses-yaml or csv, got '{}'", t));
+                                                  "poses-yaml or csv, got '{}'",
+                                                  t));
       e.format = *p;
       has_format = true;
-    } else if (k == "work_frame") e.work_frame = f.frame(k, v);
-    else if (k == "tool_frame") e.tool_frame = f.frame(k, v);
-    else if (k == "home") e.home = f.frame(k, v);
-    else if (k == "speed_mm_s") e.speed_mm_s = f.number(k, v);
-    else if (k == "travel_speed_mm_s") e.travel_speed_mm_s = f.number(k, v);
-    else if (k == "zone_mm") e.zone_mm = f.number(k, v);
-    else if (k == "clearance_mm") e.clearance_mm = f.number(k, v);
-    else if (k == "gun_output") e.gun_output = v.is_number_integer() ? std::to_string(v.get<int>()) : f.text(k, v);
+    } else if (k == "work_frame")
+      e.work_frame = f.frame(k, v);
+    else if (k == "tool_frame")
+      e.tool_frame = f.frame(k, v);
+    else if (k == "home")
+      e.home = f.frame(k, v);
+    else if (k == "speed_mm_s")
+      e.speed_mm_s = f.number(k, v);
+    else if (k == "travel_speed_mm_s")
+      e.travel_speed_mm_s = f.number(k, v);
+    else if (k == "zone_mm")
+      e.zone_mm = f.number(k, v);
+    else if (k == "clearance_mm")
+      e.clearance_mm = f.number(k, v);
+    else if (k == "gun_output")
+      e.gun_output = v.is_number_integer() ? std::to_string(v.get<int>()) : f.text(k, v);
     else if (k == "max_targets") {
       const auto n = f.integer(k, v);
       if (n < 0) throw Error(ErrorKind::usage, "line config: 'output.program.max_targets' must be >= 0");
       e.max_targets = static_cast<std::size_t>(n);
-    } else return false;
+    } else
+      return false;
     return true;
   });
-  if (!has_format) throw Error(ErrorKind::usage, "line config: output.program needs a format (rapid, krl, urscript, fanuc-ls, poses-yaml or csv)");
+  if (!has_format)
+    throw Error(ErrorKind::usage,
+                "line config: output.program needs a format (rapid, krl, urscript, fanuc-ls, poses-yaml or csv)");
   return e;
 }
 
 void parseOutput(const json& j, LineOutputOptions& o, const fs::path& base) {
   Fields f(j, "output");
   f.each([&](const std::string& k, const json& v) {
-    if (k == "folder") o.folder = resolvePath(f.text(k, v), base);
+    if (k == "folder")
+      o.folder = resolvePath(f.text(k, v), base);
     else if (k == "events") {
       const std::string e = f.text(k, v);
       o.events = e == "-" ? fs::path("-") : resolvePath(e, base);
     } else if (k == "program") {
-      if (v.is_null()) o.program.reset();
-      else o.program = parseProgram(v);
-    } else if (k == "save_cloud") o.save_cloud = f.boolean(k, v);
-    else if (k == "csv") o.csv = f.boolean(k, v);
-    else return false;
+      if (v.is_null())
+        o.program.reset();
+      else
+        o.program = parseProgram(v);
+    } else if (k == "save_cloud")
+      o.save_cloud = f.boolean(k, v);
+    else if (k == "csv")
+      o.csv = f.boolean(k, v);
+    else
+      return false;
     return true;
   });
 }
@@ -223,16 +276,22 @@ LineConfig parseLineConfig(std::string_view text, const fs::path& base_dir) {
   LineConfig c;
   Fields top(j, "(top level)");
   top.each([&](const std::string& k, const json& v) {
-    if (k == "source") parseSource(v, c, base_dir);
-    else if (k == "scan") parseScan(v, c.line.scan);
-    else if (k == "separation") parseSeparation(v, c.line);
-    else if (k == "plan") c.plan = planOptionsFromJson(v.dump(), c.plan);
-    else if (k == "output") parseOutput(v, c.output, base_dir);
+    if (k == "source")
+      parseSource(v, c, base_dir);
+    else if (k == "scan")
+      parseScan(v, c.line.scan);
+    else if (k == "separation")
+      parseSeparation(v, c.line);
+    else if (k == "plan")
+      c.plan = planOptionsFromJson(v.dump(), c.plan);
+    else if (k == "output")
+      parseOutput(v, c.output, base_dir);
     else if (k == "workers") {
       const auto n = top.integer(k, v);
       if (n < 1) throw Error(ErrorKind::usage, "line config: 'workers' must be >= 1");
       c.workers = static_cast<std::size_t>(n);
-    } else return false;
+    } else
+      return false;
     return true;
   });
   if (c.output.program) c.plan.motion = c.output.program->motion();  // the plan checks the moves the program makes
@@ -325,7 +384,9 @@ class JobQueue {
   bool closed_ = false;
 };
 
-ojson box(const LinePart& p) { return ojson::array({round3(p.min.x()), round3(p.min.y()), round3(p.max.x()), round3(p.max.y())}); }
+ojson box(const LinePart& p) {
+  return ojson::array({round3(p.min.x()), round3(p.min.y()), round3(p.max.x()), round3(p.max.y())});
+}
 
 // Resident memory now, MB (Linux /proc/self/statm), 0 where unknown.
 double residentMb() {
@@ -341,7 +402,8 @@ double residentMb() {
 fs::path prepareOutput(const LineOutputOptions& o) {
   std::error_code ec;
   fs::create_directories(o.folder, ec);
-  if (ec) throw Error(ErrorKind::output, fmt::format("line: cannot create the output folder {}: {}", o.folder.string(), ec.message()));
+  if (ec)
+    throw Error(ErrorKind::output, fmt::format("line: cannot create the output folder {}: {}", o.folder.string(), ec.message()));
   return o.events.empty() ? o.folder / "events.jsonl" : o.events;
 }
 
@@ -355,7 +417,11 @@ double peakMb() {
 class Runner {
  public:
   Runner(const LineConfig& c, std::stop_token stop, const std::function<void(const std::string&)>& echo)
-      : c_(c), stop_(std::move(stop)), source_(c.source), sep_(c.line), decoder_(c.format),
+      : c_(c),
+        stop_(std::move(stop)),
+        source_(c.source),
+        sep_(c.line),
+        decoder_(c.format),
         log_(prepareOutput(c.output), echo),
         ring_(kRing, {std::numeric_limits<std::int64_t>::min(), Clock::time_point{}}) {
     if (c_.plan.auto_interval) search_ = optimiseInterval(c_.plan.spray, c_.plan.spacing);
@@ -398,26 +464,29 @@ class Runner {
     s_.garbled = decoder_.garbled() + garbled_before_;
     std::vector<double> sorted = s_.latency_ms;
     std::sort(sorted.begin(), sorted.end());
-    auto pct = [&](double q) { return sorted.empty() ? 0.0 : round3(sorted[static_cast<std::size_t>(std::ceil(q * sorted.size())) - 1]); };
+    auto pct = [&](double q) {
+      return sorted.empty() ? 0.0 : round3(sorted[static_cast<std::size_t>(std::ceil(q * sorted.size())) - 1]);
+    };
     const auto& st = s_.stats;
-    log_.emit("line_finished", {{"stopped", s_.stopped},
-                                {"frames", st.frames},
-                                {"dropped_frames", st.dropped_frames},
-                                {"frame_jumps", st.frame_jumps},
-                                {"out_of_order_frames", st.stale_frames},
-                                {"garbled", s_.garbled},
-                                {"parts", st.parts},
-                                {"planned", s_.planned},
-                                {"failed", s_.failed},
-                                {"unsafe", s_.unsafe},
-                                {"unfinished", s_.unfinished},
-                                {"debris", st.debris},
-                                {"splits", st.splits},
-                                {"disconnects", s_.disconnects},
-                                {"stalls", s_.stalls},
-                                {"latency_ms", {{"p50", pct(0.5)}, {"p99", pct(0.99)}, {"max", sorted.empty() ? 0.0 : round3(sorted.back())}}},
-                                {"rss_mb", residentMb()},
-                                {"peak_rss_mb", peakMb()}});
+    log_.emit("line_finished",
+              {{"stopped", s_.stopped},
+               {"frames", st.frames},
+               {"dropped_frames", st.dropped_frames},
+               {"frame_jumps", st.frame_jumps},
+               {"out_of_order_frames", st.stale_frames},
+               {"garbled", s_.garbled},
+               {"parts", st.parts},
+               {"planned", s_.planned},
+               {"failed", s_.failed},
+               {"unsafe", s_.unsafe},
+               {"unfinished", s_.unfinished},
+               {"debris", st.debris},
+               {"splits", st.splits},
+               {"disconnects", s_.disconnects},
+               {"stalls", s_.stalls},
+               {"latency_ms", {{"p50", pct(0.5)}, {"p99", pct(0.99)}, {"max", sorted.empty() ? 0.0 : round3(sorted.back())}}},
+               {"rss_mb", residentMb()},
+               {"peak_rss_mb", peakMb()}});
     return s_;
   }
 
@@ -458,7 +527,8 @@ class Runner {
           if (!stalled && msBetween(last_data, now) > 1000 * c_.stall_timeout_s) {
             stalled = true;
             ++s_.stalls;
-            log_.emit("source_stalled", {{"source", source_.describe()}, {"no_data_s", round3(msBetween(last_data, now) / 1000)}});
+            log_.emit("source_stalled",
+                      {{"source", source_.describe()}, {"no_data_s", round3(msBetween(last_data, now) / 1000)}});
           }
           break;
         case ReadStatus::connected:
@@ -484,7 +554,8 @@ class Runner {
   void frames(std::vector<ProfileFrame> fs, bool pace) {
     const std::size_t garbled = decoder_.garbled() + garbled_before_;
     if (garbled > garbled_logged_) {
-      log_.emit("garbled", {{"skipped", garbled - garbled_logged_}, {"total", garbled},
+      log_.emit("garbled", {{"skipped", garbled - garbled_logged_},
+                            {"total", garbled},
                             {"what", c_.format == FrameDecoder::Format::csv ? "lines" : "frames"}});
       garbled_logged_ = garbled;
     }
@@ -494,12 +565,14 @@ class Runner {
         if (!first_counter_) first_counter_ = f.counter, replay_start_ = Clock::now();
         const auto due = replay_start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
                                              static_cast<double>(f.counter - *first_counter_) / c_.line.scan.rate_hz));
-        while (Clock::now() < due && !stop_.stop_requested()) std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(50)));
+        while (Clock::now() < due && !stop_.stop_requested())
+          std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(50)));
       }
       const auto arrived = Clock::now();
       ring_[static_cast<std::size_t>(f.counter) % kRing] = {f.counter, arrived};
       if (last_counter_ && f.counter > *last_counter_ + 1)
-        log_.emit("frames_dropped", {{"after", *last_counter_}, {"next", f.counter}, {"missing", f.counter - *last_counter_ - 1}});
+        log_.emit("frames_dropped",
+                  {{"after", *last_counter_}, {"next", f.counter}, {"missing", f.counter - *last_counter_ - 1}});
       if (last_counter_ && f.counter <= *last_counter_)
         log_.emit("frame_out_of_order", {{"frame", f.counter}, {"after", *last_counter_}});
       else
@@ -514,7 +587,9 @@ class Runner {
     for (const auto& e : sep_.events()) {
       switch (e.kind) {
         case LineEvent::Kind::started:
-          log_.emit("part_started", {{"track", e.track}, {"frame", e.frame}, {"y_mm", round3(e.y_mm)},
+          log_.emit("part_started", {{"track", e.track},
+                                     {"frame", e.frame},
+                                     {"y_mm", round3(e.y_mm)},
                                      {"x_mm", ojson::array({round3(e.x_lo_mm), round3(e.x_hi_mm)})}});
           break;
         case LineEvent::Kind::joined:
@@ -534,9 +609,15 @@ class Runner {
   }
 
   void complete(LinePart p, Clock::time_point now) {
-    log_.emit("part_completed", {{"part", p.sequence}, {"track", p.track}, {"frames", ojson::array({p.first_frame, p.last_frame})},
-                                 {"points", p.cloud.size()}, {"box_mm", box(p)}, {"touches_side", p.touches_side},
-                                 {"split", p.split}, {"continued", p.continued}, {"warnings", p.warnings}});
+    log_.emit("part_completed", {{"part", p.sequence},
+                                 {"track", p.track},
+                                 {"frames", ojson::array({p.first_frame, p.last_frame})},
+                                 {"points", p.cloud.size()},
+                                 {"box_mm", box(p)},
+                                 {"touches_side", p.touches_side},
+                                 {"split", p.split},
+                                 {"continued", p.continued},
+                                 {"warnings", p.warnings}});
     const auto last = arrival(p.last_frame, now);
     ++queued_;
     queue_.push({std::move(p), last});
@@ -569,9 +650,14 @@ class Runner {
             const std::lock_guard lock(m_);
             ++s_.unsafe;
           }
-          log_.emit("part_unsafe", {{"part", p.sequence}, {"ms", round3(plan_ms)}, {"points", p.cloud.size()},
-                                    {"required_clearance_mm", c.required_mm}, {"closest_mm", round3(c.closest.clearance_mm)},
-                                    {"violations", c.violations()}, {"problems", c.problems}, {"folder", dir.string()},
+          log_.emit("part_unsafe", {{"part", p.sequence},
+                                    {"ms", round3(plan_ms)},
+                                    {"points", p.cloud.size()},
+                                    {"required_clearance_mm", c.required_mm},
+                                    {"closest_mm", round3(c.closest.clearance_mm)},
+                                    {"violations", c.violations()},
+                                    {"problems", c.problems},
+                                    {"folder", dir.string()},
                                     {"files", files}});
           ++finished_;
           continue;
@@ -592,13 +678,21 @@ class Runner {
           ++s_.planned;
           latencies_.emplace_back(p.sequence, latency);
         }
-        log_.emit("part_planned", {{"part", p.sequence}, {"ms", round3(plan_ms)}, {"latency_ms", round3(latency)},
+        log_.emit("part_planned", {{"part", p.sequence},
+                                   {"ms", round3(plan_ms)},
+                                   {"latency_ms", round3(latency)},
                                    {"write_ms", round3(msBetween(t0, written) - plan_ms)},
-                                   {"other_files_ms", round3(msBetween(written, done))}, {"points", p.cloud.size()},
-                                   {"passes", r.path.passes.size()}, {"surface_passes", r.path.passes.size() - edge},
-                                   {"edge_passes", edge}, {"waypoints", r.path.waypointCount()},
-                                   {"interval_mm", round3(r.interval_used_mm)}, {"touches_side", p.touches_side},
-                                   {"warnings", r.path.warnings}, {"folder", dir.string()}, {"files", files},
+                                   {"other_files_ms", round3(msBetween(written, done))},
+                                   {"points", p.cloud.size()},
+                                   {"passes", r.path.passes.size()},
+                                   {"surface_passes", r.path.passes.size() - edge},
+                                   {"edge_passes", edge},
+                                   {"waypoints", r.path.waypointCount()},
+                                   {"interval_mm", round3(r.interval_used_mm)},
+                                   {"touches_side", p.touches_side},
+                                   {"warnings", r.path.warnings},
+                                   {"folder", dir.string()},
+                                   {"files", files},
                                    {"rss_mb", residentMb()}});
       } catch (const std::exception& e) {  // a part that cannot be planned or written never stops the line
         {

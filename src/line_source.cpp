@@ -131,14 +131,17 @@ ByteSource::ByteSource(const SourceOptions& options) : impl_(std::make_unique<Im
     case SourceOptions::Kind::file:
       impl_->fd = ::open(options.path.c_str(), O_RDONLY | O_CLOEXEC);
       if (impl_->fd < 0)
-        throw Error(ErrorKind::bad_input, fmt::format("line source: cannot open {}: {}", options.path.string(), std::strerror(errno)));
+        throw Error(ErrorKind::bad_input,
+                    fmt::format("line source: cannot open {}: {}", options.path.string(), std::strerror(errno)));
       break;
     case SourceOptions::Kind::stdin_stream:
       impl_->fd = ::dup(0);
       break;
     case SourceOptions::Kind::tcp:
-      if (options.listen) impl_->openListener();
-      else resolve(options.host, options.port);  // a bad host is a usage error now, not a silent retry loop
+      if (options.listen)
+        impl_->openListener();
+      else
+        resolve(options.host, options.port);  // a bad host is a usage error now, not a silent retry loop
       break;
   }
 }
@@ -180,9 +183,12 @@ ReadStatus ByteSource::read(std::string& out, std::chrono::milliseconds wait) {
 std::string ByteSource::describe() const {
   const auto& o = impl_->o;
   switch (o.kind) {
-    case SourceOptions::Kind::file: return "file " + o.path.string();
-    case SourceOptions::Kind::stdin_stream: return "stdin";
-    case SourceOptions::Kind::tcp: break;
+    case SourceOptions::Kind::file:
+      return "file " + o.path.string();
+    case SourceOptions::Kind::stdin_stream:
+      return "stdin";
+    case SourceOptions::Kind::tcp:
+      break;
   }
   return fmt::format("{}{}:{}", o.listen ? "tcp listen " : "tcp://", o.host, port());
 }

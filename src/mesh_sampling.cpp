@@ -36,8 +36,10 @@ MeshSampling sampleMesh(const std::vector<Eigen::Vector3f>& vertices, const std:
     const Eigen::Vector3d a = vertices[faces[f][0]].cast<double>(), b = vertices[faces[f][1]].cast<double>(),
                           c = vertices[faces[f][2]].cast<double>();
     const double s = 0.5 * (b - a).cross(c - a).norm();
-    if (std::isfinite(s) && s > 0) area[f] = s, r.area_mm2 += s;
-    else ++r.degenerate_faces;
+    if (std::isfinite(s) && s > 0)
+      area[f] = s, r.area_mm2 += s;
+    else
+      ++r.degenerate_faces;
   }
   r.faces = faces.size() - r.degenerate_faces;
   if (!(r.area_mm2 > 0))

@@ -11,11 +11,16 @@ namespace spraypath {
 
 const char* toString(Motion::Role role) {
   switch (role) {
-    case Motion::Role::home: return "home";
-    case Motion::Role::approach: return "approach";
-    case Motion::Role::path: return "path";
-    case Motion::Role::retract: return "retract";
-    case Motion::Role::travel: return "travel";
+    case Motion::Role::home:
+      return "home";
+    case Motion::Role::approach:
+      return "approach";
+    case Motion::Role::path:
+      return "path";
+    case Motion::Role::retract:
+      return "retract";
+    case Motion::Role::travel:
+      return "travel";
   }
   return "path";
 }
@@ -100,7 +105,8 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
     for (std::size_t i = 0; i < ws.size(); ++i) {
       const bool gun = i > 0 && ws[i - 1].spray;
       double v = v_travel;
-      if (i > 0) v = o.spray_speed_mm_s > 0 ? o.spray_speed_mm_s : ws[i - 1].speed_mm_s > 0 ? ws[i - 1].speed_mm_s : default_speed;
+      if (i > 0)
+        v = o.spray_speed_mm_s > 0 ? o.spray_speed_mm_s : ws[i - 1].speed_mm_s > 0 ? ws[i - 1].speed_mm_s : default_speed;
       m.push_back({Motion::Kind::linear, Motion::Role::path, poseOf(ws[i].position, ws[i].orientation), v, gun, p, i});
     }
     Eigen::Isometry3d r = poseOf(ws.back().position, ws.back().orientation);

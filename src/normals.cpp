@@ -50,7 +50,8 @@ LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uin
   for (int round = 0; round < 3; ++round) {
     for (std::size_t j = 0; j < m; ++j)
       res[j] = sorted[j] = static_cast<float>(std::abs(plane.normal.dot(pts[all[j]].cast<double>() - plane.centroid)));
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(m / 2), sorted.begin() + static_cast<std::ptrdiff_t>(m));
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(m / 2),
+                     sorted.begin() + static_cast<std::ptrdiff_t>(m));
     const double limit = std::max(sigmas * 1.4826 * sorted[m / 2], floor_mm);
     std::size_t in = 0;
     for (std::size_t j = 0; j < m; ++j)
@@ -71,7 +72,8 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
   std::vector<SurfaceEstimate> out(queries.size());
   const auto& pts = tree.points();
   const auto k = static_cast<std::size_t>(o.k);
-  const float max_d2 = spacing > 0 ? static_cast<float>(std::pow(o.radius_factor * spacing, 2)) : std::numeric_limits<float>::max();
+  const float max_d2 =
+      spacing > 0 ? static_cast<float>(std::pow(o.radius_factor * spacing, 2)) : std::numeric_limits<float>::max();
 #pragma omp parallel
   {
     std::vector<std::uint32_t> idx(k);

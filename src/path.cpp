@@ -97,8 +97,7 @@ Pass gunPass(const std::vector<SurfaceCurve>& segments, PassKind kind, const Pos
     };
     const Eigen::Vector3d t0 = travelAt(0), t1 = travelAt(n - 1);
     if (m_start > 0) make(c.points[0] - m_start * tangentOut(0, t0), c.normals[0], axis[0], t0, true, false);
-    for (std::size_t i = 0; i < n; ++i)
-      make(c.points[i], c.normals[i], axis[i], travelAt(i), i + 1 < n || m_end > 0, true);
+    for (std::size_t i = 0; i < n; ++i) make(c.points[i], c.normals[i], axis[i], travelAt(i), i + 1 < n || m_end > 0, true);
     if (m_end > 0) make(c.points[n - 1] + m_end * tangentOut(n - 1, t1), c.normals[n - 1], axis[n - 1], t1, false, false);
   }
   return pass;

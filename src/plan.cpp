@@ -81,8 +81,10 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   } else if (!belt) {
     float lowest = std::numeric_limits<float>::max();
     for (const auto& p : cloud.points) lowest = std::min(lowest, p.z());
-    if (lowest >= -1.0f) belt = Plane{}, belt_note = "z = 0";
-    else belt_note = "unknown (the cloud reaches below z = 0)";
+    if (lowest >= -1.0f)
+      belt = Plane{}, belt_note = "z = 0";
+    else
+      belt_note = "unknown (the cloud reaches below z = 0)";
   }
   const Eigen::Vector3d up = belt ? belt->normal : e3;
   const double cell = o.clearance.cellFor(r.point_spacing_mm);
@@ -91,15 +93,16 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   const ClearanceResult& c = r.clearance;
   r.path.safe = c.safe;
   r.path.warnings.insert(r.path.warnings.end(), c.warnings.begin(), c.warnings.end());
-  r.path.stages.push_back({"clearance", msSince(t0), c.motions, c.violations(),
-                           fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} cut, "
-                                       "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}", c.closest.clearance_mm,
-                                       c.required_mm, toString(c.closest.role), c.closest.pass + 1, c.moved_waypoints,
-                                       c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries,
-                                       c.safe ? "" : ": UNSAFE")});
+  r.path.stages.push_back(
+      {"clearance", msSince(t0), c.motions, c.violations(),
+       fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} cut, "
+                   "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}",
+                   c.closest.clearance_mm, c.required_mm, toString(c.closest.role), c.closest.pass + 1, c.moved_waypoints,
+                   c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries, c.safe ? "" : ": UNSAFE")});
   if (!c.safe)
-    r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations(),
-                                          c.motions, c.required_mm, c.problems.empty() ? "" : " — first: " + c.problems.front()));
+    r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}",
+                                          c.violations(), c.motions, c.required_mm,
+                                          c.problems.empty() ? "" : " — first: " + c.problems.front()));
 }
 
 // The share of (a stride sample of at most 20000 of) the part's points within `reach` of the surface
@@ -108,7 +111,8 @@ double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passe
   std::vector<Eigen::Vector3f> sprayed;
   for (const Pass* p : passes)
     for (std::size_t i = 0; i < p->waypoints.size(); ++i)
-      if (p->waypoints[i].spray || (i > 0 && p->waypoints[i - 1].spray)) sprayed.push_back(p->waypoints[i].surface_point.cast<float>());
+      if (p->waypoints[i].spray || (i > 0 && p->waypoints[i - 1].spray))
+        sprayed.push_back(p->waypoints[i].surface_point.cast<float>());
   if (sprayed.empty() || cloud.empty()) return 0;
   const KdTree tree(sprayed);
   const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
@@ -158,9 +162,10 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       t0 = Clock::now();
       fr = alignCloud(*part, o.frame);
       pose_ms += msSince(t0);
-      log.warnings.push_back(fmt::format("{} point(s) under another surface (an underside or a fold: {} columns of {:.1f} mm hold "
-                                         "more than one layer) are not planned; they stay obstacles", vis.hidden,
-                                         vis.layered_columns, vis.cell_mm));
+      log.warnings.push_back(
+          fmt::format("{} point(s) under another surface (an underside or a fold: {} columns of {:.1f} mm hold "
+                      "more than one layer) are not planned; they stay obstacles",
+                      vis.hidden, vis.layered_columns, vis.cell_mm));
     }
     stages.push_back({"visibility", msSince(tv), cloud.size(), cloud.size() - vis.hidden,
                       fmt::format("{} hidden under another surface (gap > {:.1f} mm in columns of {:.1f} mm)", vis.hidden,
@@ -172,8 +177,8 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   out.summary.points = cloud_v.size();
   out.summary.centroid = fr.frame.centroid;
   stages.push_back({"pose adjustment", pose_ms, cloud_v.size(), cloud_v.size(),
-                    fmt::format("extent {:.1f} × {:.1f} × {:.1f} mm{}", fr.aligned_box.extent().x(),
-                                fr.aligned_box.extent().y(), fr.aligned_box.extent().z(),
+                    fmt::format("extent {:.1f} × {:.1f} × {:.1f} mm{}", fr.aligned_box.extent().x(), fr.aligned_box.extent().y(),
+                                fr.aligned_box.extent().z(),
                                 fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
   if (fr.frame.in_plane_ambiguous)
     log.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
@@ -183,9 +188,10 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   if (o.edges.mode != EdgeMode::off && o.edges.mode != EdgeMode::only &&
       std::max(extent.x(), extent.y()) < 2 * o.spray.acrossRadius()) {
     o.edges.mode = EdgeMode::off;
-    log.warnings.push_back(fmt::format("the part ({:.0f} × {:.0f} mm) is smaller than the spray footprint (2 R = {:.0f} mm): a "
-                                       "minimal path, the raster with the full margin and no edge passes", extent.x(),
-                                       extent.y(), 2 * o.spray.acrossRadius()));
+    log.warnings.push_back(
+        fmt::format("the part ({:.0f} × {:.0f} mm) is smaller than the spray footprint (2 R = {:.0f} mm): a "
+                    "minimal path, the raster with the full margin and no edge passes",
+                    extent.x(), extent.y(), 2 * o.spray.acrossRadius()));
   }
 
   std::vector<Pass> surface_passes;
@@ -196,8 +202,8 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     const SliceResult sr = sliceCloud(fr.aligned, spacing, slice);
     out.summary.interval_used_mm = sr.interval_used_mm;
     stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
-                      fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes,
-                                  sr.interval_used_mm, slice.interval_mm, sr.band_half_mm)});
+                      fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes, sr.interval_used_mm,
+                                  slice.interval_mm, sr.band_half_mm)});
 
     t0 = Clock::now();
     const OrderResult ord = orderSlices(sr, spacing, slice);
@@ -208,8 +214,8 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                       fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
     if (ord.empty_planes) log.warnings.push_back(fmt::format("{} slicing plane(s) met no surface", ord.empty_planes));
     if (ord.dropped_segments)
-      log.warnings.push_back(fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments,
-                                         o.slice.min_segment_points));
+      log.warnings.push_back(
+          fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments, o.slice.min_segment_points));
     if (ord.slices.empty() && o.edges.mode == EdgeMode::off)
       throw Error(ErrorKind::bad_input,
                   fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
@@ -285,12 +291,15 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   auto append = [&](std::vector<Pass>& v) {
     for (auto& p : v) out.passes.push_back(std::move(p));
   };
-  if (o.edges.mode == EdgeMode::before) append(edge_passes), append(surface_passes);
-  else append(surface_passes), append(edge_passes);
+  if (o.edges.mode == EdgeMode::before)
+    append(edge_passes), append(surface_passes);
+  else
+    append(surface_passes), append(edge_passes);
   if (out.passes.empty())
     throw Error(ErrorKind::bad_input,
                 fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
-                            "spacing {:.3f} mm)", cloud_v.size(), spacing));
+                            "spacing {:.3f} mm)",
+                            cloud_v.size(), spacing));
 
   // Gun speed: as given, or for the target film on the raster actually planned.
   double speed = o.gun_speed_mm_s;
@@ -302,11 +311,13 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                         fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", speed, o.target_thickness_um,
                                     o.spray.deposition_rate_ml_min, a)});
       if (speed < 10 || speed > 2000)
-        log.warnings.push_back(fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
-                                           "deposition rate or the target thickness", o.target_thickness_um, speed));
+        log.warnings.push_back(
+            fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
+                        "deposition rate or the target thickness",
+                        o.target_thickness_um, speed));
     } else {
-      log.warnings.push_back(fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s",
-                                         o.gun_speed_mm_s));
+      log.warnings.push_back(
+          fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s", o.gun_speed_mm_s));
     }
   }
   out.summary.gun_speed_mm_s = speed;
@@ -361,7 +372,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   r.point_spacing_mm = medianSpacing(*index);
   if (!(r.point_spacing_mm > 0))
     throw Error(ErrorKind::bad_input, fmt::format("point spacing is zero: most of the {} points repeat another exactly (a mesh "
-                                                  "stored as a triangle soup?): merge equal positions first", kept->size()));
+                                                  "stored as a triangle soup?): merge equal positions first",
+                                                  kept->size()));
   stages.push_back({"k-d index", msSince(t0), kept->size(), kept->size(),
                     fmt::format("spacing {:.3f} mm{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "")});
 
@@ -375,13 +387,16 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     const double radius = o.outliers.radius_spacings * r.point_spacing_mm;
     const std::vector<bool> keep = isolatedInliers(*kept, *index, r.point_spacing_mm, o.outliers);
     const auto left = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
-    if (left < 3) throw Error(ErrorKind::bad_input, fmt::format("every point of the cloud ({}) is isolated: no surface to plan", kept->size()));
+    if (left < 3)
+      throw Error(ErrorKind::bad_input,
+                  fmt::format("every point of the cloud ({}) is isolated: no surface to plan", kept->size()));
     if (left < kept->size()) {
       cleaned = select(*kept, indicesWhere(keep));
       kept = &cleaned;
       index = nullptr;  // indexes the points before; the planned cloud gets its own once debris is out too
-      r.path.warnings.push_back(fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)",
-                                            keep.size() - left, o.outliers.min_neighbors, radius));
+      r.path.warnings.push_back(
+          fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)", keep.size() - left,
+                      o.outliers.min_neighbors, radius));
     }
     stages.push_back({"isolated points", msSince(t0), keep.size(), left,
                       fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, radius)});
@@ -405,8 +420,10 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
         continue;
       }
       std::sort(c.begin(), c.end());
-      if (o.outliers.separate_parts) parts.push_back(std::move(c));
-      else together.insert(together.end(), c.begin(), c.end());
+      if (o.outliers.separate_parts)
+        parts.push_back(std::move(c));
+      else
+        together.insert(together.end(), c.begin(), c.end());
     }
     if (!o.outliers.separate_parts) {
       std::sort(together.begin(), together.end());
@@ -414,9 +431,10 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     }
     r.pieces = o.outliers.separate_parts ? parts.size() : 1;
     if (dropped)
-      r.path.warnings.push_back(fmt::format("{} small piece(s) of {} point(s) in all (under {:.0f} % of the largest) left unplanned "
-                                            "as debris; they stay obstacles for the clearance check", dropped, dropped_points,
-                                            100 * o.outliers.debris_share));
+      r.path.warnings.push_back(
+          fmt::format("{} small piece(s) of {} point(s) in all (under {:.0f} % of the largest) left unplanned "
+                      "as debris; they stay obstacles for the clearance check",
+                      dropped, dropped_points, 100 * o.outliers.debris_share));
     stages.push_back({"parts and debris", msSince(t0), kept->size(), kept->size() - dropped_points,
                       fmt::format("{} part(s), {} debris piece(s) dropped (< {} points)", r.pieces, dropped, least)});
   } else {
@@ -462,7 +480,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                   r.spacing->windows.size(), cache.interval_search ? ", searched once for the line" : "")});
   }
 
-  std::vector<PartPlan> planned;  // in the order of `chosen`
+  std::vector<PartPlan> planned;        // in the order of `chosen`
   std::vector<PointCloud> part_clouds;  // only with several chosen parts
   part_clouds.reserve(chosen.size());
   for (std::size_t c = 0; c < chosen.size(); ++c) {
@@ -478,7 +496,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
       const Aabb box = boundingBox(pc.points);
       const Eigen::Vector3f mid = (box.min + box.max) / 2;
       throw Error(e.kind(), fmt::format("part {} of {} ({} points, centred at {:.0f}, {:.0f}, {:.0f} mm): {}; --part N plans "
-                                        "one part only", number, parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what()));
+                                        "one part only",
+                                        number, parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what()));
     }
     planned.back().summary.number = number;
     for (auto& p : planned.back().passes) p.part = number;
@@ -536,7 +555,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     throw Error(ErrorKind::bad_input,
                 fmt::format("the path reaches only {:.1f} % of {} ({} passes; {:.1f} % wanted, within {:.1f} mm of a spraying "
                             "pass): the scan may be too sparse to slice (point spacing {:.1f} mm), or in other units "
-                            "(--input-units); --min-coverage 0 writes the path anyway", 100 * r.coverage,
+                            "(--input-units); --min-coverage 0 writes the path anyway",
+                            100 * r.coverage,
                             r.parts.size() > 1 ? fmt::format("part {} of {}", worst->number, r.pieces) : std::string("the part"),
                             worst->passes, 100 * o.min_coverage, reach, r.point_spacing_mm));
 
@@ -552,11 +572,13 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
     const CoatingFigures& in = r.coating->interior_figures;
     if (in.points == 0)
-      r.path.warnings.push_back("film: no interior (no point farther than the interior distance from the rim): no interior figure");
+      r.path.warnings.push_back(
+          "film: no interior (no point farther than the interior distance from the rim): no interior figure");
     else if (!(in.cv <= o.film_cv_tolerance))
-      r.path.warnings.push_back(fmt::format("film: the predicted interior CV is {:.1f} %, above the {:.1f} % tolerance (mean {:.1f} µm, "
-                                            "min {:.1f} µm): the path does not coat this part evenly", 100 * in.cv,
-                                            100 * o.film_cv_tolerance, in.mean_um, in.min_um));
+      r.path.warnings.push_back(
+          fmt::format("film: the predicted interior CV is {:.1f} %, above the {:.1f} % tolerance (mean {:.1f} µm, "
+                      "min {:.1f} µm): the path does not coat this part evenly",
+                      100 * in.cv, 100 * o.film_cv_tolerance, in.mean_um, in.min_um));
   }
   const std::vector<ResolvedOption> resolved = resolvedOptions(r, o);
   if (!resolved.empty()) {
@@ -565,11 +587,16 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     stages.push_back({"options used", 0.0, 0, 0, note});
   }
   own.reset(), planned_index.reset();  // nothing refers to the clouds any more
-  if (any_hidden) r.planned_cloud = several ? std::move(visible_storage) : std::move(*planned.front().visible);
-  else if (!whole) r.planned_cloud = std::move(planned_storage);
-  else if (!cleaned.empty()) r.planned_cloud = std::move(cleaned);
-  else if (any_pre) r.planned_cloud = std::move(pre.cloud);
-  else if (o.simulate) r.planned_cloud = input;
+  if (any_hidden)
+    r.planned_cloud = several ? std::move(visible_storage) : std::move(*planned.front().visible);
+  else if (!whole)
+    r.planned_cloud = std::move(planned_storage);
+  else if (!cleaned.empty())
+    r.planned_cloud = std::move(cleaned);
+  else if (any_pre)
+    r.planned_cloud = std::move(pre.cloud);
+  else if (o.simulate)
+    r.planned_cloud = input;
   return r;
 }
 
@@ -584,7 +611,9 @@ std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptio
   auto differs = [&](auto get) {
     return std::any_of(r.parts.begin(), r.parts.end(), [&](const PartSummary& s) { return get(s) != get(first); });
   };
-  auto perPart = [&](bool d) { return d ? fmt::format(" (part {}; each part's in the parts block)", first.number) : std::string(); };
+  auto perPart = [&](bool d) {
+    return d ? fmt::format(" (part {}; each part's in the parts block)", first.number) : std::string();
+  };
   auto num = [](double v) { return fmt::format("{:.6g}", v); };
   if (first.edges != o.edges.mode)
     out.push_back({"edges", std::string(toString(o.edges.mode)), std::string(toString(first.edges)),
@@ -592,17 +621,19 @@ std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptio
                        perPart(differs([](const PartSummary& s) { return s.edges; }))});
   if (first.interval_used_mm > 0 && (o.auto_interval || std::abs(first.interval_used_mm - o.slice.interval_mm) > 1e-9)) {
     const bool d = differs([](const PartSummary& s) { return s.interval_used_mm; });
-    out.push_back({"path_interval_mm", o.auto_interval ? "auto" : num(o.slice.interval_mm), num(first.interval_used_mm),
-                   (o.auto_interval && r.spacing
-                        ? fmt::format("the fewest passes whose raster CV stays within {:.1f} % (at most {:.6g} mm, CV {:.2f} %), ",
-                                      100 * o.spacing.tolerance, r.spacing->interval_mm, 100 * r.spacing->cv)
-                        : std::string()) +
-                       "the part's extent divided into equal intervals no larger" + perPart(d)});
+    out.push_back(
+        {"path_interval_mm", o.auto_interval ? "auto" : num(o.slice.interval_mm), num(first.interval_used_mm),
+         (o.auto_interval && r.spacing
+              ? fmt::format("the fewest passes whose raster CV stays within {:.1f} % (at most {:.6g} mm, CV {:.2f} %), ",
+                            100 * o.spacing.tolerance, r.spacing->interval_mm, 100 * r.spacing->cv)
+              : std::string()) +
+             "the part's extent divided into equal intervals no larger" + perPart(d)});
   }
   if (o.margin_mm < 0 && first.edges != EdgeMode::only)
     out.push_back({"margin_mm", "auto", num(first.margin_used_mm),
-                   (first.edges == EdgeMode::off ? std::string("the footprint's radius along the pass: the raster alone paints the rim")
-                                                 : std::string("a quarter of the footprint's radius along the pass: edge passes paint the rim band")) +
+                   (first.edges == EdgeMode::off
+                        ? std::string("the footprint's radius along the pass: the raster alone paints the rim")
+                        : std::string("a quarter of the footprint's radius along the pass: edge passes paint the rim band")) +
                        perPart(differs([](const PartSummary& s) { return s.margin_used_mm; }))});
   if (!o.edges.offset_mm && first.edges != EdgeMode::off)
     out.push_back({"edge_offset_mm", "auto", num(o.spray.acrossRadius() / 2), "half the footprint's radius across the pass"});

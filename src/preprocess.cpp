@@ -59,8 +59,10 @@ BackgroundResult removeBackground(const PointCloud& cloud, const BackgroundOptio
     r.kept.clear();
     r.inliers = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (plane.signedDistance(pts[i]) > o.tolerance_mm) r.kept.push_back(static_cast<std::uint32_t>(i));
-      else ++r.inliers;
+      if (plane.signedDistance(pts[i]) > o.tolerance_mm)
+        r.kept.push_back(static_cast<std::uint32_t>(i));
+      else
+        ++r.inliers;
     }
     r.plane = plane;
   };
@@ -81,8 +83,10 @@ BackgroundResult removeBackground(const PointCloud& cloud, const BackgroundOptio
   if (n > 0) {
     std::uniform_int_distribution<std::size_t> pick(0, n - 1);
     sample.resize(m);
-    if (m == n) std::iota(sample.begin(), sample.end(), 0u);
-    else for (auto& s : sample) s = static_cast<std::uint32_t>(pick(rng));
+    if (m == n)
+      std::iota(sample.begin(), sample.end(), 0u);
+    else
+      for (auto& s : sample) s = static_cast<std::uint32_t>(pick(rng));
   }
   std::optional<Plane> best;
   std::size_t best_support = 0;
@@ -101,8 +105,10 @@ BackgroundResult removeBackground(const PointCloud& cloud, const BackgroundOptio
       std::size_t support = 0, below = 0;
       for (auto i : sample) {
         const double d = cand.signedDistance(pts[i]);
-        if (std::abs(d) <= o.ransac_threshold_mm) ++support;
-        else if (d < -std::max(3 * o.ransac_threshold_mm, o.tolerance_mm)) ++below;
+        if (std::abs(d) <= o.ransac_threshold_mm)
+          ++support;
+        else if (d < -std::max(3 * o.ransac_threshold_mm, o.tolerance_mm))
+          ++below;
       }
       if (static_cast<double>(below) > o.max_below_fraction * static_cast<double>(m)) continue;
       if (support > best_support) best_support = support, best = cand;
@@ -132,8 +138,8 @@ BackgroundResult removeBackground(const PointCloud& cloud, const BackgroundOptio
     return r;
   }
   const double tilt = std::acos(std::clamp(best->normal.z(), -1.0, 1.0)) * 180 / 3.14159265358979323846;
-  r.note = fmt::format("plane n = ({:.4f}, {:.4f}, {:.4f}), d = {:.2f} mm, tilt {:.2f}°", best->normal.x(),
-                       best->normal.y(), best->normal.z(), best->offset, tilt);
+  r.note = fmt::format("plane n = ({:.4f}, {:.4f}, {:.4f}), d = {:.2f} mm, tilt {:.2f}°", best->normal.x(), best->normal.y(),
+                       best->normal.z(), best->offset, tilt);
   return r;
 }
 
@@ -271,8 +277,7 @@ PreprocessResult preprocess(const PointCloud& input, const PreprocessOptions& o)
     r.source = std::move(src);
   };
   auto check = [&](const char* stage, const char* hint) {
-    if (cloud.empty())
-      throw Error(ErrorKind::bad_input, fmt::format("no points left after the {} stage: {}", stage, hint));
+    if (cloud.empty()) throw Error(ErrorKind::bad_input, fmt::format("no points left after the {} stage: {}", stage, hint));
   };
   if (o.background.mode != BackgroundMode::none) {
     const auto t0 = Clock::now();
@@ -309,8 +314,8 @@ PreprocessResult preprocess(const PointCloud& input, const PreprocessOptions& o)
       t0 = Clock::now();
       keep = statisticalInliers(cloud, tree, o.sor_options);
       const auto out = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
-      r.stages.push_back({"sor", msSince(t0), cloud.size(), out,
-                          fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
+      r.stages.push_back(
+          {"sor", msSince(t0), cloud.size(), out, fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
     }
     if (o.radius.radius_mm > 0) {
       t0 = Clock::now();

@@ -39,7 +39,8 @@ std::string base64(const void* data, std::size_t n) {
   std::string out;
   out.reserve((n + 2) / 3 * 4);
   for (std::size_t i = 0; i < n; i += 3) {
-    const std::uint32_t v = (std::uint32_t{b[i]} << 16) | (i + 1 < n ? std::uint32_t{b[i + 1]} << 8 : 0u) | (i + 2 < n ? b[i + 2] : 0u);
+    const std::uint32_t v =
+        (std::uint32_t{b[i]} << 16) | (i + 1 < n ? std::uint32_t{b[i + 1]} << 8 : 0u) | (i + 2 < n ? b[i + 2] : 0u);
     out += abc[(v >> 18) & 63];
     out += abc[(v >> 12) & 63];
     out += i + 1 < n ? abc[(v >> 6) & 63] : '=';
@@ -57,10 +58,14 @@ void replaceOnce(std::string& s, std::string_view key, std::string_view value) {
 std::string escapeHtml(std::string_view t) {
   std::string out;
   for (char c : t) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
   }
   return out;
 }
@@ -72,7 +77,8 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
   o.validate();
   if (cloud.empty()) throw Error(ErrorKind::usage, "a report needs a non-empty cloud");
   if (!thickness.empty() && thickness.size() != cloud.size())
-    throw Error(ErrorKind::usage, fmt::format("a report needs one thickness per point ({} for {} points)", thickness.size(), cloud.size()));
+    throw Error(ErrorKind::usage,
+                fmt::format("a report needs one thickness per point ({} for {} points)", thickness.size(), cloud.size()));
   // Decimate by a voxel grid until the budget holds; each kept point carries its voxel's first point's thickness.
   const Aabb box = boundingBox(cloud.points);
   const Eigen::Vector3f ext = box.max - box.min;
@@ -105,7 +111,8 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
     const double hi = std::max(1e-9, 1.5 * ref);
     for (auto s : source) {
       const std::uint32_t c = heatColour(thickness[s], 0, hi);
-      rgb.push_back(static_cast<std::uint8_t>(c >> 16)), rgb.push_back(static_cast<std::uint8_t>(c >> 8)), rgb.push_back(static_cast<std::uint8_t>(c));
+      rgb.push_back(static_cast<std::uint8_t>(c >> 16)), rgb.push_back(static_cast<std::uint8_t>(c >> 8)),
+          rgb.push_back(static_cast<std::uint8_t>(c));
     }
     json stops = json::array();
     for (int k = 0; k <= 10; ++k) stops.push_back({k / 10.0, fmt::format("#{:06x}", heatColour(k / 10.0, 0, 1))});
@@ -129,8 +136,10 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
       spray.push_back(w.spray);
       standoff += (w.surface_point - w.position).norm(), ++count;
     }
-    passes.push_back({{"kind", p.kind == PassKind::edge ? "edge" : "surface"}, {"positions", std::move(pos)},
-                      {"directions", std::move(dir)}, {"spray", std::move(spray)}});
+    passes.push_back({{"kind", p.kind == PassKind::edge ? "edge" : "surface"},
+                      {"positions", std::move(pos)},
+                      {"directions", std::move(dir)},
+                      {"spray", std::move(spray)}});
   }
   json travel = json::array();
   if (count) {

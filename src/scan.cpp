@@ -58,8 +58,10 @@ std::string encodeProfiles(const std::vector<ProfileSample>& samples) {
     out += fmt::format("{},", s.frame);
     detail::appendNumber(out, s.x);
     out += ',';
-    if (std::isfinite(s.z)) detail::appendNumber(out, s.z);
-    else out += "nan";
+    if (std::isfinite(s.z))
+      detail::appendNumber(out, s.z);
+    else
+      out += "nan";
     out += '\n';
   }
   return out;

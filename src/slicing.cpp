@@ -18,7 +18,8 @@ void SliceOptions::validate() const {
   if (!(gap_factor > 1) || !std::isfinite(gap_factor)) bad(fmt::format("gap factor must be > 1, got {}", gap_factor));
   if (min_segment_points < 2) bad("min_segment_points must be >= 2");
   for (const auto& [lo, hi] : admissible_intervals_mm)
-    if (!(lo > 0 && hi >= lo) || !std::isfinite(hi)) bad(fmt::format("admissible interval [{}, {}] mm is not a range > 0", lo, hi));
+    if (!(lo > 0 && hi >= lo) || !std::isfinite(hi))
+      bad(fmt::format("admissible interval [{}, {}] mm is not a range > 0", lo, hi));
   if (!(pair_factor >= 1) || !std::isfinite(pair_factor)) bad(fmt::format("pair factor must be >= 1, got {}", pair_factor));
 }
 
@@ -48,7 +49,8 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
   for (const auto& b : bin)
     if (b.count) counts.push_back(b.count);
   std::nth_element(counts.begin(), counts.begin() + static_cast<std::ptrdiff_t>(counts.size() / 2), counts.end());
-  const auto m = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(0.25 * static_cast<double>(counts[counts.size() / 2]))));
+  const auto m =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(0.25 * static_cast<double>(counts[counts.size() / 2]))));
   auto endAt = [&](bool from_low) {
     std::size_t k = 0, seen = 0;  // bins from that end until they hold m points
     while (k + 1 < bins && seen + bin[from_low ? k : bins - 1 - k].count < m) seen += bin[from_low ? k : bins - 1 - k].count, ++k;
@@ -71,7 +73,8 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
     for (std::size_t g = first_bin; g <= last_bin; g += group) {
       std::size_t cnt = 0;
       double ss = 0, sn = 0;
-      for (std::size_t b = g; b < std::min(g + group, last_bin + 1); ++b) cnt += bin[b].count, ss += bin[b].sum_s, sn += bin[b].sum_n;
+      for (std::size_t b = g; b < std::min(g + group, last_bin + 1); ++b)
+        cnt += bin[b].count, ss += bin[b].sum_s, sn += bin[b].sum_n;
       if (!cnt) continue;  // a hole across the whole width: bridged by a straight chord
       ps.push_back(ss / static_cast<double>(cnt)), pn.push_back(sn / static_cast<double>(cnt));
     }
@@ -132,8 +135,7 @@ SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, 
   SliceResult r;
   const std::vector<double> planes = planePositions(pts, spacing, o, r.interval_used_mm, r.surface_length_mm);
   r.planes = planes.size();
-  r.band_half_mm = o.band == BandMode::paper ? r.interval_used_mm / 2
-                                             : std::min(r.interval_used_mm / 2, o.band_factor * spacing);
+  r.band_half_mm = o.band == BandMode::paper ? r.interval_used_mm / 2 : std::min(r.interval_used_mm / 2, o.band_factor * spacing);
   const double d = r.band_half_mm;
   r.cuts.resize(planes.size());
   std::vector<std::size_t> band_count(planes.size());
@@ -171,7 +173,7 @@ SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, 
       for (std::size_t i = 0; i < left.size(); ++i) {
         if (nl[nr[i]] != i) continue;  // not mutual
         const Eigen::Vector3d l = left[i].cast<double>(), rr = right[nr[i]].cast<double>();
-        if ((l - rr).squaredNorm() > max_pair2) continue;  // would bridge a gap in the surface
+        if ((l - rr).squaredNorm() > max_pair2) continue;   // would bridge a gap in the surface
         const double t = (sj - rr.x()) / (l.x() - rr.x());  // eq. 9: the segment r → l meets s = s_j
         Eigen::Vector3d p = rr + t * (l - rr);
         p.x() = sj;  // eq. 10

@@ -14,7 +14,8 @@ void SpacingOptions::validate() const {
   if (!(tolerance > 0 && tolerance < 1)) bad(fmt::format("uniformity tolerance must be in (0, 1), got {}", tolerance));
   if (!(min_ratio > 0 && min_ratio < max_ratio && max_ratio <= 4))
     bad(fmt::format("interval search range must satisfy 0 < min ({}) < max ({}) <= 4 spray radii", min_ratio, max_ratio));
-  if (!(step_ratio > 0 && step_ratio <= 0.1)) bad(fmt::format("interval search step must be in (0, 0.1] radii, got {}", step_ratio));
+  if (!(step_ratio > 0 && step_ratio <= 0.1))
+    bad(fmt::format("interval search step must be in (0, 0.1] radii, got {}", step_ratio));
   if (samples < 16 || samples > 100000) bad(fmt::format("interval search samples must be in [16, 100000], got {}", samples));
 }
 
@@ -89,7 +90,8 @@ double smallestAdmissible(const std::vector<std::pair<double, double>>& windows,
 double gunSpeedForThickness(const SprayModel& model, double interval_mm, double thickness_um) {
   if (!(interval_mm > 0) || !(thickness_um > 0) || !std::isfinite(interval_mm) || !std::isfinite(thickness_um))
     throw Error(ErrorKind::usage, fmt::format("a gun speed for a target thickness needs an interval > 0 mm and a "
-                                              "thickness > 0 µm (got {} mm, {} µm)", interval_mm, thickness_um));
+                                              "thickness > 0 µm (got {} mm, {} µm)",
+                                              interval_mm, thickness_um));
   return model.flowMm3PerS() / (thickness_um * 1e-3 * interval_mm);
 }
 

@@ -93,8 +93,8 @@ ResampledCurve fitAndResample(const std::vector<Eigen::Vector3d>& pts, const Spl
   std::size_t distinct = 1;
   for (std::size_t i = 1; i < pts.size(); ++i) distinct += (u[i] - u[i - 1]) > 1e-9;
   if (distinct < 4) return resamplePolyline(pts, o.step_mm);
-  const int spans = std::clamp(static_cast<int>(std::lround(L / o.knot_spacing_mm)), 1,
-                               std::max(1, static_cast<int>(distinct) - 3));
+  const int spans =
+      std::clamp(static_cast<int>(std::lround(L / o.knot_spacing_mm)), 1, std::max(1, static_cast<int>(distinct) - 3));
   const Basis B(spans, L);
   const int n = B.controls();
   Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(n, n);

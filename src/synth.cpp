@@ -191,8 +191,10 @@ PartModel meshPart(const Mesh& mesh, std::string name) {
       a = a.cwiseMin(grid->v[grid->f[t][k]].head<2>());
       b = b.cwiseMax(grid->v[grid->f[t][k]].head<2>());
     }
-    const int x0 = static_cast<int>((a.x() - grid->lo.x()) / grid->cell), x1 = static_cast<int>((b.x() - grid->lo.x()) / grid->cell);
-    const int y0 = static_cast<int>((a.y() - grid->lo.y()) / grid->cell), y1 = static_cast<int>((b.y() - grid->lo.y()) / grid->cell);
+    const int x0 = static_cast<int>((a.x() - grid->lo.x()) / grid->cell),
+              x1 = static_cast<int>((b.x() - grid->lo.x()) / grid->cell);
+    const int y0 = static_cast<int>((a.y() - grid->lo.y()) / grid->cell),
+              y1 = static_cast<int>((b.y() - grid->lo.y()) / grid->cell);
     for (int y = std::max(0, y0); y <= std::min(grid->ny - 1, y1); ++y)
       for (int x = std::max(0, x0); x <= std::min(grid->nx - 1, x1); ++x)
         grid->cells[static_cast<std::size_t>(y) * grid->nx + x].push_back(t);
@@ -240,8 +242,10 @@ Mesh tessellate(const PartModel& part, double step_mm) {
     SurfaceHit h = *part.surface(in.x(), in.y());
     for (int it = 0; it < 40; ++it) {
       const Vec2 mid = (in + out) / 2;
-      if (auto hm = part.surface(mid.x(), mid.y())) in = mid, h = *hm;
-      else out = mid;
+      if (auto hm = part.surface(mid.x(), mid.y()))
+        in = mid, h = *hm;
+      else
+        out = mid;
     }
     return vertex(2 * i + di, 2 * j + dj, in, h.z);
   };
@@ -316,8 +320,8 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
   const Eigen::Rotation2Dd R(yaw);
   // Bounding box of the rotated part outline.
   Vec2 lo(1e300, 1e300), hi(-1e300, -1e300);
-  for (const Vec2& c : {part.min_uv, Vec2(part.max_uv.x(), part.min_uv.y()), part.max_uv,
-                        Vec2(part.min_uv.x(), part.max_uv.y())}) {
+  for (const Vec2& c :
+       {part.min_uv, Vec2(part.max_uv.x(), part.min_uv.y()), part.max_uv, Vec2(part.min_uv.x(), part.max_uv.y())}) {
     lo = lo.cwiseMin(R * c);
     hi = hi.cwiseMax(R * c);
   }
@@ -363,9 +367,12 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
       const auto hit = part.surface(local.x(), local.y());
       double height;
       PointLabel label;
-      if (hit) height = hit->z, label = PointLabel::part;
-      else if (o.background) height = 0, label = PointLabel::belt;
-      else continue;  // no return from the calibrated-out belt
+      if (hit)
+        height = hit->z, label = PointLabel::part;
+      else if (o.background)
+        height = 0, label = PointLabel::belt;
+      else
+        continue;  // no return from the calibrated-out belt
       // Draw every random number for every sample so the stream does not depend on the options.
       const double r_drop = uni(rng), r_out = uni(rng), r_mag = uni(rng), r_sign = uni(rng), r_noise = noise(rng);
       if (r_drop < o.dropouts) {
@@ -400,9 +407,12 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
     s.dropped += r.dropped;
   }
   for (auto l : s.cloud.labels) {
-    if (l == static_cast<std::uint8_t>(PointLabel::part)) ++s.part_points;
-    else if (l == static_cast<std::uint8_t>(PointLabel::belt)) ++s.belt_points;
-    else ++s.outlier_points;
+    if (l == static_cast<std::uint8_t>(PointLabel::part))
+      ++s.part_points;
+    else if (l == static_cast<std::uint8_t>(PointLabel::belt))
+      ++s.belt_points;
+    else
+      ++s.outlier_points;
   }
   if (o.air_outliers > 0 && s.part_points > 0) {
     Aabb box;
@@ -451,11 +461,14 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
     // Specular blobs on the belt 20-50 mm beside the part's box.
     for (std::size_t made = air + streaks; made < total;) {
       const double a = 2 * std::numbers::pi * uni(rng), out = 20 + 30 * uni(rng);
-      const float cx = static_cast<float>(std::clamp<double>(centre.x() + std::cos(a) * 1e4, box.min.x() - out, box.max.x() + out));
-      const float cy = static_cast<float>(std::clamp<double>(centre.y() + std::sin(a) * 1e4, box.min.y() - out, box.max.y() + out));
+      const float cx =
+          static_cast<float>(std::clamp<double>(centre.x() + std::cos(a) * 1e4, box.min.x() - out, box.max.x() + out));
+      const float cy =
+          static_cast<float>(std::clamp<double>(centre.y() + std::sin(a) * 1e4, box.min.y() - out, box.max.y() + out));
       const int n = 5 + static_cast<int>(uni(rng) * 26);
       for (int t = 0; t < n && made < total; ++t, ++made)
-        add(cx + static_cast<float>(6 * uni(rng) - 3), cy + static_cast<float>(6 * uni(rng) - 3), static_cast<float>(2 * uni(rng)));
+        add(cx + static_cast<float>(6 * uni(rng) - 3), cy + static_cast<float>(6 * uni(rng) - 3),
+            static_cast<float>(2 * uni(rng)));
     }
   }
   // Rims on the top surface, densified to <= 2 mm between points.
@@ -479,8 +492,10 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
 void LineStreamOptions::validate() const {
   auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
   if (parts < 1) bad("a line stream needs at least one part");
-  if (!(belt_width_mm > 0) || !(pitch_mm > 0) || !(sensor_height_mm > 0)) bad("belt width, pitch and sensor height must be > 0 mm");
-  if (!(gap_min_mm > 0) || !(gap_max_mm >= gap_min_mm)) bad(fmt::format("gaps must satisfy 0 < min ({}) <= max ({}) mm", gap_min_mm, gap_max_mm));
+  if (!(belt_width_mm > 0) || !(pitch_mm > 0) || !(sensor_height_mm > 0))
+    bad("belt width, pitch and sensor height must be > 0 mm");
+  if (!(gap_min_mm > 0) || !(gap_max_mm >= gap_min_mm))
+    bad(fmt::format("gaps must satisfy 0 < min ({}) <= max ({}) mm", gap_min_mm, gap_max_mm));
   if (!(side_by_side >= 0 && side_by_side <= 1)) bad("side_by_side must be a share in [0, 1]");
   if (!(noise_mm >= 0)) bad("noise must be >= 0 mm");
   for (const auto& n : names) (void)makePart(n);  // throws for an unknown name
@@ -508,7 +523,8 @@ LineGenerator::LineGenerator(const LineStreamOptions& options) : o_(options), rn
       lo = lo.cwiseMin(r * c), hi = hi.cwiseMax(r * c);
     const Vec2 size = hi - lo;
     if (size.x() > o.belt_width_mm - 2 * edge)
-      throw Error(ErrorKind::usage, fmt::format("a {} at {:.0f}° needs {:.0f} mm of belt width", m.name, p.yaw_deg, size.x() + 2 * edge));
+      throw Error(ErrorKind::usage,
+                  fmt::format("a {} at {:.0f}° needs {:.0f} mm of belt width", m.name, p.yaw_deg, size.x() + 2 * edge));
     Vec2 at;  // where the rotated box's low corner goes
     const bool want_beside = k > 0 && unit(rng) < o.side_by_side;
     const PlacedPart* prev = k > 0 ? &parts_.back() : nullptr;

@@ -53,19 +53,28 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["visibility_gap_spacings"] = o.visibility.gap_spacings;
   j["max_backoff_mm"] = o.clearance.max_backoff_mm;
   switch (o.frame.direction) {
-    case PassDirection::paper: j["pass_direction"] = "paper"; break;
-    case PassDirection::longest: j["pass_direction"] = "long"; break;
-    case PassDirection::angle: j["pass_direction"] = o.frame.angle_deg; break;
+    case PassDirection::paper:
+      j["pass_direction"] = "paper";
+      break;
+    case PassDirection::longest:
+      j["pass_direction"] = "long";
+      break;
+    case PassDirection::angle:
+      j["pass_direction"] = o.frame.angle_deg;
+      break;
   }
   const auto& bg = o.preprocess.background;
-  if (bg.mode == BackgroundMode::none) j["background"] = "none";
-  else if (bg.mode == BackgroundMode::automatic) j["background"] = "auto";
-  else j["background"] = bg.height_mm;
+  if (bg.mode == BackgroundMode::none)
+    j["background"] = "none";
+  else if (bg.mode == BackgroundMode::automatic)
+    j["background"] = "auto";
+  else
+    j["background"] = bg.height_mm;
   j["background_tolerance_mm"] = bg.tolerance_mm;
-  j["crop"] = o.preprocess.crop ? json::array({o.preprocess.crop->min.x(), o.preprocess.crop->min.y(),
-                                               o.preprocess.crop->min.z(), o.preprocess.crop->max.x(),
-                                               o.preprocess.crop->max.y(), o.preprocess.crop->max.z()})
-                                : json(nullptr);
+  j["crop"] = o.preprocess.crop
+                  ? json::array({o.preprocess.crop->min.x(), o.preprocess.crop->min.y(), o.preprocess.crop->min.z(),
+                                 o.preprocess.crop->max.x(), o.preprocess.crop->max.y(), o.preprocess.crop->max.z()})
+                  : json(nullptr);
   j["voxel_mm"] = o.preprocess.voxel_mm;
   j["sor"] = o.preprocess.sor;
   j["sor_k"] = o.preprocess.sor_options.k;
@@ -125,112 +134,187 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       return v.get<bool>();
     };
     if (key == "path_interval_mm") {
-      if (v == "auto") o.auto_interval = true;
-      else o.auto_interval = false, o.slice.interval_mm = num();
-    } else if (key == "uniformity_tolerance") o.spacing.tolerance = num();
+      if (v == "auto")
+        o.auto_interval = true;
+      else
+        o.auto_interval = false, o.slice.interval_mm = num();
+    } else if (key == "uniformity_tolerance")
+      o.spacing.tolerance = num();
     else if (key == "min_clearance_mm") {
-      if (v.is_null()) o.min_clearance_mm.reset();
-      else o.min_clearance_mm = num();
-    } else if (key == "travel_margin_mm") o.clearance.travel_margin_mm = num();
-    else if (key == "outlier_radius_spacings") o.outliers.radius_spacings = num();
-    else if (key == "outlier_min_neighbors") o.outliers.min_neighbors = integer();
-    else if (key == "debris_share") o.outliers.debris_share = num();
-    else if (key == "min_coverage") o.min_coverage = num();
+      if (v.is_null())
+        o.min_clearance_mm.reset();
+      else
+        o.min_clearance_mm = num();
+    } else if (key == "travel_margin_mm")
+      o.clearance.travel_margin_mm = num();
+    else if (key == "outlier_radius_spacings")
+      o.outliers.radius_spacings = num();
+    else if (key == "outlier_min_neighbors")
+      o.outliers.min_neighbors = integer();
+    else if (key == "debris_share")
+      o.outliers.debris_share = num();
+    else if (key == "min_coverage")
+      o.min_coverage = num();
     else if (key == "part") {
-      if (v == "all") o.part = 0;
-      else if (v == "largest") o.part = 1;
-      else if (v.is_number_integer() && v.get<long long>() >= 1) o.part = v.get<std::size_t>();
-      else throw Error(ErrorKind::usage, "configuration: 'part' must be \"all\", \"largest\" or a part number >= 1");
-    } else if (key == "separate_parts") o.outliers.separate_parts = boolean();
-    else if (key == "mesh_spacing_mm") o.mesh.spacing_mm = num();
-    else if (key == "visibility_gap_spacings") o.visibility.gap_spacings = num();
-    else if (key == "max_backoff_mm") o.clearance.max_backoff_mm = num();
-    else if (key == "standoff_mm") o.pose.standoff_mm = num();
-    else if (key == "gun_speed_mm_s") o.gun_speed_mm_s = num();
-    else if (key == "target_thickness_um") o.target_thickness_um = num();
+      if (v == "all")
+        o.part = 0;
+      else if (v == "largest")
+        o.part = 1;
+      else if (v.is_number_integer() && v.get<long long>() >= 1)
+        o.part = v.get<std::size_t>();
+      else
+        throw Error(ErrorKind::usage, "configuration: 'part' must be \"all\", \"largest\" or a part number >= 1");
+    } else if (key == "separate_parts")
+      o.outliers.separate_parts = boolean();
+    else if (key == "mesh_spacing_mm")
+      o.mesh.spacing_mm = num();
+    else if (key == "visibility_gap_spacings")
+      o.visibility.gap_spacings = num();
+    else if (key == "max_backoff_mm")
+      o.clearance.max_backoff_mm = num();
+    else if (key == "standoff_mm")
+      o.pose.standoff_mm = num();
+    else if (key == "gun_speed_mm_s")
+      o.gun_speed_mm_s = num();
+    else if (key == "target_thickness_um")
+      o.target_thickness_um = num();
     else if (key == "spray_model") {
       const auto kind = v.is_string() ? parseSprayModelKind(v.get<std::string>()) : std::nullopt;
       if (!kind) throw Error(ErrorKind::usage, "configuration: 'spray_model' must be \"beta\" or \"double-beta\"");
       o.spray.kind = *kind;
-    } else if (key == "spray_radius_mm") o.spray.radius_mm = num();
-    else if (key == "spray_beta") o.spray.beta = num();
+    } else if (key == "spray_radius_mm")
+      o.spray.radius_mm = num();
+    else if (key == "spray_beta")
+      o.spray.beta = num();
     else if (key == "spray_axes_mm") {
       if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
         throw Error(ErrorKind::usage, "configuration: 'spray_axes_mm' must be [a across, b along] in mm");
       o.spray.semi_axis_y_mm = v[0].get<double>(), o.spray.semi_axis_x_mm = v[1].get<double>();
-    } else if (key == "spray_beta1") o.spray.beta1 = num();
-    else if (key == "spray_beta2") o.spray.beta2 = num();
-    else if (key == "deposition_rate_ml_min") o.spray.deposition_rate_ml_min = num();
-    else if (key == "simulate") o.simulate = boolean();
-    else if (key == "simulate_occlusion") o.coating.occlusion = boolean();
-    else if (key == "simulate_step_mm") o.coating.step_mm = num();
-    else if (key == "simulate_depth_mm") o.coating.depth_mm = num();
-    else if (key == "interior_distance_mm") o.coating.interior_distance_mm = num();
-    else if (key == "margin_mm") o.margin_mm = num();
+    } else if (key == "spray_beta1")
+      o.spray.beta1 = num();
+    else if (key == "spray_beta2")
+      o.spray.beta2 = num();
+    else if (key == "deposition_rate_ml_min")
+      o.spray.deposition_rate_ml_min = num();
+    else if (key == "simulate")
+      o.simulate = boolean();
+    else if (key == "simulate_occlusion")
+      o.coating.occlusion = boolean();
+    else if (key == "simulate_step_mm")
+      o.coating.step_mm = num();
+    else if (key == "simulate_depth_mm")
+      o.coating.depth_mm = num();
+    else if (key == "interior_distance_mm")
+      o.coating.interior_distance_mm = num();
+    else if (key == "margin_mm")
+      o.margin_mm = num();
     else if (key == "pass_direction") {
-      if (v.is_number()) o.frame.direction = PassDirection::angle, o.frame.angle_deg = v.get<double>();
-      else if (v == "paper") o.frame.direction = PassDirection::paper;
-      else if (v == "long") o.frame.direction = PassDirection::longest;
-      else throw Error(ErrorKind::usage, "configuration: 'pass_direction' must be \"paper\", \"long\" or degrees");
+      if (v.is_number())
+        o.frame.direction = PassDirection::angle, o.frame.angle_deg = v.get<double>();
+      else if (v == "paper")
+        o.frame.direction = PassDirection::paper;
+      else if (v == "long")
+        o.frame.direction = PassDirection::longest;
+      else
+        throw Error(ErrorKind::usage, "configuration: 'pass_direction' must be \"paper\", \"long\" or degrees");
     } else if (key == "background") {
       auto& bg = o.preprocess.background;
-      if (v.is_number()) bg.mode = BackgroundMode::height, bg.height_mm = v.get<double>();
-      else if (v == "none") bg.mode = BackgroundMode::none;
-      else if (v == "auto") bg.mode = BackgroundMode::automatic;
-      else throw Error(ErrorKind::usage, "configuration: 'background' must be \"none\", \"auto\" or a height in mm");
-    } else if (key == "background_tolerance_mm") o.preprocess.background.tolerance_mm = num();
+      if (v.is_number())
+        bg.mode = BackgroundMode::height, bg.height_mm = v.get<double>();
+      else if (v == "none")
+        bg.mode = BackgroundMode::none;
+      else if (v == "auto")
+        bg.mode = BackgroundMode::automatic;
+      else
+        throw Error(ErrorKind::usage, "configuration: 'background' must be \"none\", \"auto\" or a height in mm");
+    } else if (key == "background_tolerance_mm")
+      o.preprocess.background.tolerance_mm = num();
     else if (key == "crop") {
-      if (v.is_null()) o.preprocess.crop.reset();
+      if (v.is_null())
+        o.preprocess.crop.reset();
       else if (v.is_array() && v.size() == 6 && std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); }))
         o.preprocess.crop = Aabb{Eigen::Vector3f(v[0].get<float>(), v[1].get<float>(), v[2].get<float>()),
                                  Eigen::Vector3f(v[3].get<float>(), v[4].get<float>(), v[5].get<float>())};
-      else throw Error(ErrorKind::usage, "configuration: 'crop' must be null or [xmin, ymin, zmin, xmax, ymax, zmax]");
-    } else if (key == "voxel_mm") o.preprocess.voxel_mm = num();
-    else if (key == "sor") o.preprocess.sor = boolean();
-    else if (key == "sor_k") o.preprocess.sor_options.k = integer();
-    else if (key == "sor_std") o.preprocess.sor_options.std_ratio = num();
-    else if (key == "radius_mm") o.preprocess.radius.radius_mm = num();
-    else if (key == "radius_min_neighbors") o.preprocess.radius.min_neighbors = integer();
+      else
+        throw Error(ErrorKind::usage, "configuration: 'crop' must be null or [xmin, ymin, zmin, xmax, ymax, zmax]");
+    } else if (key == "voxel_mm")
+      o.preprocess.voxel_mm = num();
+    else if (key == "sor")
+      o.preprocess.sor = boolean();
+    else if (key == "sor_k")
+      o.preprocess.sor_options.k = integer();
+    else if (key == "sor_std")
+      o.preprocess.sor_options.std_ratio = num();
+    else if (key == "radius_mm")
+      o.preprocess.radius.radius_mm = num();
+    else if (key == "radius_min_neighbors")
+      o.preprocess.radius.min_neighbors = integer();
     else if (key == "slice_band") {
-      if (v == "paper") o.slice.band = BandMode::paper;
-      else if (v == "adaptive") o.slice.band = BandMode::adaptive;
-      else throw Error(ErrorKind::usage, "configuration: 'slice_band' must be \"paper\" or \"adaptive\"");
-    } else if (key == "band_factor") o.slice.band_factor = num();
-    else if (key == "gap_factor") o.slice.gap_factor = num();
-    else if (key == "pair_factor") o.slice.pair_factor = num();
-    else if (key == "arc_length_spacing") o.slice.arc_length_spacing = boolean();
+      if (v == "paper")
+        o.slice.band = BandMode::paper;
+      else if (v == "adaptive")
+        o.slice.band = BandMode::adaptive;
+      else
+        throw Error(ErrorKind::usage, "configuration: 'slice_band' must be \"paper\" or \"adaptive\"");
+    } else if (key == "band_factor")
+      o.slice.band_factor = num();
+    else if (key == "gap_factor")
+      o.slice.gap_factor = num();
+    else if (key == "pair_factor")
+      o.slice.pair_factor = num();
+    else if (key == "arc_length_spacing")
+      o.slice.arc_length_spacing = boolean();
     else if (key == "min_segment_points") {
       const int n = integer();
       if (n < 2) throw Error(ErrorKind::usage, "configuration: 'min_segment_points' must be >= 2");
       o.slice.min_segment_points = static_cast<std::size_t>(n);
-    } else if (key == "knot_spacing_mm") o.spline.knot_spacing_mm = num();
-    else if (key == "step_mm") o.spline.step_mm = num();
-    else if (key == "normal_k") o.normals.k = integer();
-    else if (key == "normal_radius_factor") o.normals.radius_factor = num();
-    else if (key == "normal_smoothing_mm") o.pose.normal_smoothing_mm = num();
-    else if (key == "gap_margin_share") o.pose.gap_margin_share = num();
+    } else if (key == "knot_spacing_mm")
+      o.spline.knot_spacing_mm = num();
+    else if (key == "step_mm")
+      o.spline.step_mm = num();
+    else if (key == "normal_k")
+      o.normals.k = integer();
+    else if (key == "normal_radius_factor")
+      o.normals.radius_factor = num();
+    else if (key == "normal_smoothing_mm")
+      o.pose.normal_smoothing_mm = num();
+    else if (key == "gap_margin_share")
+      o.pose.gap_margin_share = num();
     else if (key == "edges") {
       const auto mode = v.is_string() ? parseEdgeMode(v.get<std::string>()) : std::nullopt;
       if (!mode) throw Error(ErrorKind::usage, "configuration: 'edges' must be \"after\", \"before\", \"off\" or \"only\"");
       o.edges.mode = *mode;
-    } else if (key == "edge_k") o.edges.boundary.k = integer();
-    else if (key == "edge_radius_mm") o.edges.boundary.radius_mm = num();
-    else if (key == "edge_angle_deg") o.edges.boundary.angle_threshold_rad = num() * 3.14159265358979323846 / 180;
-    else if (key == "edge_cluster_factor") o.edges.cluster_factor = num();
+    } else if (key == "edge_k")
+      o.edges.boundary.k = integer();
+    else if (key == "edge_radius_mm")
+      o.edges.boundary.radius_mm = num();
+    else if (key == "edge_angle_deg")
+      o.edges.boundary.angle_threshold_rad = num() * 3.14159265358979323846 / 180;
+    else if (key == "edge_cluster_factor")
+      o.edges.cluster_factor = num();
     else if (key == "edge_min_points") {
       const int n = integer();
       if (n < 1) throw Error(ErrorKind::usage, "configuration: 'edge_min_points' must be >= 1");
       o.edges.min_cluster_points = static_cast<std::size_t>(n);
-    } else if (key == "edge_min_length_mm") o.edges.min_length_mm = num();
-    else if (key == "edge_open_min_length_mm") o.edges.open_min_length_mm = num();
-    else if (key == "edge_max_turn_deg_per_10mm") o.edges.max_turn_deg_per_10mm = num();
-    else if (key == "edge_tilt_deg") o.edges.tilt_deg = num();
-    else if (key == "edge_knot_spacing_mm") o.edges.knot_spacing_mm = num();
+    } else if (key == "edge_min_length_mm")
+      o.edges.min_length_mm = num();
+    else if (key == "edge_open_min_length_mm")
+      o.edges.open_min_length_mm = num();
+    else if (key == "edge_max_turn_deg_per_10mm")
+      o.edges.max_turn_deg_per_10mm = num();
+    else if (key == "edge_tilt_deg")
+      o.edges.tilt_deg = num();
+    else if (key == "edge_knot_spacing_mm")
+      o.edges.knot_spacing_mm = num();
     else if (key == "edge_offset_mm") {
-      if (v == "auto") o.edges.offset_mm.reset();
-      else o.edges.offset_mm = num();
-    } else if (key == "edge_hole_offset_mm") o.edges.hole_offset_mm = num();
-    else throw Error(ErrorKind::usage, fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", key));
+      if (v == "auto")
+        o.edges.offset_mm.reset();
+      else
+        o.edges.offset_mm = num();
+    } else if (key == "edge_hole_offset_mm")
+      o.edges.hole_offset_mm = num();
+    else
+      throw Error(ErrorKind::usage, fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", key));
   }
   o.validate();
   return o;
@@ -266,8 +350,11 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
     json windows = json::array();
     for (const auto& [lo, hi] : sr.windows) windows.push_back({lo, hi});
     j["parameters"]["path_interval_max_mm"] = sr.interval_mm;
-    j["spacing"] = {{"interval_mm", sr.interval_mm}, {"cv", sr.cv}, {"tolerance", sr.tolerance},
-                    {"windows_mm", std::move(windows)}, {"cv_curve", std::move(curve)}};
+    j["spacing"] = {{"interval_mm", sr.interval_mm},
+                    {"cv", sr.cv},
+                    {"tolerance", sr.tolerance},
+                    {"windows_mm", std::move(windows)},
+                    {"cv_curve", std::move(curve)}};
   }
   if (plan.coating) j["coating"] = json::parse(coatingToJson(*plan.coating, options.spray));
   if (plan.path.safe) {
@@ -289,8 +376,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                    {"belt_plane", c.belt ? json{{"normal", vec(c.belt->normal)}, {"offset_mm", c.belt->offset}} : json(nullptr)},
                    {"problems", c.problems}};
   }
-  if (plan.path.travel)
-    j["travel"] = {{"up", vec(plan.path.travel->up)}, {"height_mm", plan.path.travel->height_mm}};
+  if (plan.path.travel) j["travel"] = {{"up", vec(plan.path.travel->up)}, {"height_mm", plan.path.travel->height_mm}};
   j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
                      {"slicing_axis", vec(plan.frame.axes.col(0))},
                      {"pass_axis", vec(plan.frame.axes.col(1))},
@@ -338,14 +424,21 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
 
 std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
   auto figures = [](const CoatingFigures& f) {
-    json j{{"points", f.points},       {"area_mm2", f.area_mm2},       {"mean_um", f.mean_um},
-           {"std_um", f.std_um},       {"cv", f.cv},                   {"min_um", f.min_um},
-           {"max_um", f.max_um},       {"reference_um", f.reference_um}, {"within_10pct", f.within_10pct},
+    json j{{"points", f.points},
+           {"area_mm2", f.area_mm2},
+           {"mean_um", f.mean_um},
+           {"std_um", f.std_um},
+           {"cv", f.cv},
+           {"min_um", f.min_um},
+           {"max_um", f.max_um},
+           {"reference_um", f.reference_um},
+           {"within_10pct", f.within_10pct},
            {"below_50pct", f.below_50pct}};
     if (f.points == 0)  // a figure over an empty set is no figure, never 0
       for (const char* k : {"mean_um", "std_um", "cv", "min_um", "max_um", "reference_um", "within_10pct", "below_50pct"})
         j[k] = nullptr;
-    else if (!(f.mean_um > 0)) j["cv"] = nullptr;  // std/mean of no paint
+    else if (!(f.mean_um > 0))
+      j["cv"] = nullptr;  // std/mean of no paint
     return j;
   };
   json j = {{"model", toString(model.kind)},
@@ -361,23 +454,24 @@ std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
             {"rim_points", c.rim_points},
             {"off_surface_points", c.off_surface_points},
             {"occluded_pairs", c.occluded_pairs}};
-  if (model.kind == SprayModelKind::beta) j["radius_mm"] = model.radius_mm, j["beta"] = model.beta;
-  else j["axes_mm"] = {model.semi_axis_y_mm, model.semi_axis_x_mm}, j["beta1"] = model.beta1, j["beta2"] = model.beta2;
+  if (model.kind == SprayModelKind::beta)
+    j["radius_mm"] = model.radius_mm, j["beta"] = model.beta;
+  else
+    j["axes_mm"] = {model.semi_axis_y_mm, model.semi_axis_x_mm}, j["beta1"] = model.beta1, j["beta2"] = model.beta2;
   return j.dump(2);
 }
 
 std::string toolPathToCsv(const ToolPath& path) {
-  std::string out =
-      "pass,index,kind,x,y,z,surface_x,surface_y,surface_z,normal_x,normal_y,normal_z,qw,qx,qy,qz,spray,on_part\n";
+  std::string out = "pass,index,kind,x,y,z,surface_x,surface_y,surface_z,normal_x,normal_y,normal_z,qw,qx,qy,qz,spray,on_part\n";
   for (std::size_t p = 0; p < path.passes.size(); ++p) {
     const Pass& pass = path.passes[p];
     for (std::size_t i = 0; i < pass.waypoints.size(); ++i) {
       const Waypoint& w = pass.waypoints[i];
-      out += fmt::format("{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{},{}\n",
-                         p, i, passKindName(pass.kind), w.position.x(), w.position.y(), w.position.z(),
-                         w.surface_point.x(), w.surface_point.y(), w.surface_point.z(), w.normal.x(), w.normal.y(),
-                         w.normal.z(), w.orientation.w(), w.orientation.x(), w.orientation.y(), w.orientation.z(),
-                         w.spray ? 1 : 0, w.on_part ? 1 : 0);
+      out += fmt::format(
+          "{},{},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{:.9f},{},{}\n", p, i,
+          passKindName(pass.kind), w.position.x(), w.position.y(), w.position.z(), w.surface_point.x(), w.surface_point.y(),
+          w.surface_point.z(), w.normal.x(), w.normal.y(), w.normal.z(), w.orientation.w(), w.orientation.x(), w.orientation.y(),
+          w.orientation.z(), w.spray ? 1 : 0, w.on_part ? 1 : 0);
     }
   }
   return out;
@@ -429,8 +523,8 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
         wp.surface_point = v3(w.at("surface_point"));
         wp.normal = v3(w.at("normal"));
         const auto& q = w.at("orientation");
-        wp.orientation = Eigen::Quaterniond(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(),
-                                            q.at(3).get<double>());
+        wp.orientation =
+            Eigen::Quaterniond(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(), q.at(3).get<double>());
         wp.spray = w.value("spray", true);
         wp.on_part = w.value("on_part", true);
         wp.speed_mm_s = w.value("speed_mm_s", 0.0);
@@ -444,7 +538,8 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       d.belt = Plane{v3(j["safety"]["belt_plane"].at("normal")), j["safety"]["belt_plane"].at("offset_mm").get<double>()};
     if (j.contains("stages"))
       for (const auto& s : j["stages"])
-        d.path.stages.push_back({s.value("name", ""), s.value("ms", 0.0), count(s, "in", 0), count(s, "out", 0), s.value("note", "")});
+        d.path.stages.push_back(
+            {s.value("name", ""), s.value("ms", 0.0), count(s, "in", 0), count(s, "out", 0), s.value("note", "")});
     if (j.contains("warnings"))
       for (const auto& w : j["warnings"]) d.path.warnings.push_back(w.get<std::string>());
   } catch (const json::exception& e) {

@@ -73,8 +73,10 @@ inline std::vector<Parsed> readRapid(const std::string& text, std::size_t* decla
   for (const auto& l : lines) {
     require(l.size() <= 250, "RAPID line longer than 250 characters");
     std::smatch m;
-    if (l.rfind("MODULE ", 0) == 0) ++modules;
-    else if (l == "ENDMODULE") --modules;
+    if (l.rfind("MODULE ", 0) == 0)
+      ++modules;
+    else if (l == "ENDMODULE")
+      --modules;
     else if (std::regex_match(l, m, robtarget)) {
       require(m[1].length() <= 32, "RAPID identifier longer than 32 characters");
       require(!targets.count(m[1]), "robtarget declared twice: " + m[1].str());
@@ -198,8 +200,9 @@ inline std::vector<Parsed> readFanuc(const std::map<std::string, std::string>& f
       if (lines[i] == "/MN") at_mn = i;
       if (lines[i] == "/POS") at_pos = i;
     }
-    require(lines.front().rfind("/PROG  ", 0) == 0 && lines[1] == "/ATTR" && at_mn > 1 && at_pos > at_mn && lines.back() == "/END",
-            "sections /PROG /ATTR /MN /POS /END missing or out of order in " + file);
+    require(
+        lines.front().rfind("/PROG  ", 0) == 0 && lines[1] == "/ATTR" && at_mn > 1 && at_pos > at_mn && lines.back() == "/END",
+        "sections /PROG /ATTR /MN /POS /END missing or out of order in " + file);
     const std::string name = lines.front().substr(7);
     require(file == name + ".ls" && name.size() <= 36, "program name and file differ: " + file);
     std::map<int, Eigen::Isometry3d> positions;
@@ -265,12 +268,14 @@ inline std::vector<Parsed> readUr(const std::string& text, const Eigen::Isometry
   };
   for (const auto& l : lines) {
     std::smatch m;
-    if (std::regex_match(l, m, movej)) out.push_back({'J', pose(m), gun, 0, ""}), blends.push_back(0);
+    if (std::regex_match(l, m, movej))
+      out.push_back({'J', pose(m), gun, 0, ""}), blends.push_back(0);
     else if (std::regex_match(l, m, movel)) {
       require(num(m[7]) > 0 && num(m[7]) <= 3, "movel speed out of range");
       out.push_back({'L', pose(m), gun, num(m[7]) * 1000, ""});
       blends.push_back(num(m[8]) * 1000);
-    } else if (std::regex_match(l, m, dout)) gun = m[2] == "True";
+    } else if (std::regex_match(l, m, dout))
+      gun = m[2] == "True";
   }
   // A blend radius may not exceed half of either adjacent move (the controller stops otherwise).
   for (std::size_t k = 1; k + 1 < out.size(); ++k) {
@@ -284,8 +289,8 @@ inline std::vector<Parsed> readUr(const std::string& text, const Eigen::Isometry
 // ---- ROS-style YAML poses (robot base: `work` undone); the path motions only -------------------
 inline std::vector<Parsed> readYaml(const std::string& text, const Eigen::Isometry3d& work, std::size_t* passes = nullptr) {
   const std::string n = R"(([-+0-9.eE]+))";
-  const std::regex pose(R"(^      - \{position: \[)" + n + ", " + n + ", " + n + R"(\], orientation: \[)" + n + ", " + n + ", " + n +
-                        ", " + n + R"(\], spray: (true|false), speed: )" + n + R"(\}$)");
+  const std::regex pose(R"(^      - \{position: \[)" + n + ", " + n + ", " + n + R"(\], orientation: \[)" + n + ", " + n + ", " +
+                        n + ", " + n + R"(\], spray: (true|false), speed: )" + n + R"(\}$)");
   std::vector<Parsed> out;
   std::size_t count = 0;
   bool prev_spray = false;
@@ -294,7 +299,8 @@ inline std::vector<Parsed> readYaml(const std::string& text, const Eigen::Isomet
     std::smatch m;
     if (l.rfind("  - index: ", 0) == 0) ++count, prev_spray = false, prev_speed = 0;
     if (!std::regex_match(l, m, pose)) continue;
-    Eigen::Isometry3d t = quatPose(num(m[1]) * 1000, num(m[2]) * 1000, num(m[3]) * 1000, num(m[7]), num(m[4]), num(m[5]), num(m[6]));
+    Eigen::Isometry3d t =
+        quatPose(num(m[1]) * 1000, num(m[2]) * 1000, num(m[3]) * 1000, num(m[7]), num(m[4]), num(m[5]), num(m[6]));
     out.push_back({'L', work.inverse() * t, prev_spray, prev_speed * 1000, ""});
     prev_spray = m[8] == "true";
     prev_speed = num(m[9]);

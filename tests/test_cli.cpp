@@ -113,7 +113,7 @@ TEST(Cli, SynthPreprocessAcceptanceWithTruthLabels) {
   fs::create_directories(d);
   const std::string scan = (d / "d.ply").string(), clean = (d / "c.ply").string(), truth = (d / "t").string();
   CliRun r = run("synth door --yaw 30 --noise 0.1 --background -o " + scan + " --truth " + truth + "/ --profiles " +
-              (d / "p.csv").string());
+                 (d / "p.csv").string());
   ASSERT_EQ(r.code, 0) << r.err;
   r = run("preprocess " + scan + " -o " + clean + " --background auto");
   ASSERT_EQ(r.code, 0) << r.err;
@@ -206,8 +206,8 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
     ++files;
     SCOPED_TRACE(file);
     const fs::path out = scratch() / (file + ".json"), program = scratch() / (file + ".mod");
-    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q -o " + out.string() + " --format rapid --program " +
-                         program.string());
+    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q -o " + out.string() +
+                         " --format rapid --program " + program.string());
     if (r.code == 0) {
       ++planned;
       const auto j = nlohmann::json::parse(slurp(out));
@@ -227,7 +227,9 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
         if (p["kind"] != "edge" || p["closed"].get<bool>()) continue;
         std::vector<Eigen::Vector3d> pts;
         for (const auto& w : p["waypoints"])
-          if (w["on_part"].get<bool>()) pts.emplace_back(w["surface_point"][0].get<double>(), w["surface_point"][1].get<double>(), w["surface_point"][2].get<double>());
+          if (w["on_part"].get<bool>())
+            pts.emplace_back(w["surface_point"][0].get<double>(), w["surface_point"][1].get<double>(),
+                             w["surface_point"][2].get<double>());
         for (std::size_t i = 0; i + 3 < pts.size(); ++i) {
           const Eigen::Vector3d a = pts[i + 1] - pts[i], b = pts[i + 3] - pts[i + 2];
           if (a.norm() < 1e-6 || b.norm() < 1e-6) continue;
@@ -304,15 +306,18 @@ TEST(Cli, PlanWithAutomaticIntervalTargetThicknessAndSimulation) {
   const fs::path d = scratch();
   const std::string scan = (d / "door.ply").string(), path = (d / "door.json").string();
   ASSERT_EQ(run("synth door --pitch 2 -o " + scan).code, 0);
-  const CliRun r = run("plan " + scan + " --path-interval auto --uniformity-tolerance 0.02 --target-thickness 30 "
-                       "--deposition-rate 50 --simulate --png " + (d / "m.png").string() + " -o " + path);
+  const CliRun r = run("plan " + scan +
+                       " --path-interval auto --uniformity-tolerance 0.02 --target-thickness 30 "
+                       "--deposition-rate 50 --simulate --png " +
+                       (d / "m.png").string() + " -o " + path);
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* row : {"spray parameter optimisation", "gun speed", "film thickness", "interior"})
     EXPECT_NE(r.out.find(row), std::string::npos) << row;
   const auto j = nlohmann::json::parse(slurp(path));
   EXPECT_EQ(j["parameters"]["path_interval_mm"], "auto");
   EXPECT_EQ(j["spacing"]["tolerance"], 0.02);
-  const double a = j["parameters"]["path_interval_used_mm"].get<double>(), v = j["parameters"]["gun_speed_used_mm_s"].get<double>();
+  const double a = j["parameters"]["path_interval_used_mm"].get<double>(),
+               v = j["parameters"]["gun_speed_used_mm_s"].get<double>();
   EXPECT_NEAR(v, 50 * 1000.0 / 60 / (0.030 * a), 1e-6);
   EXPECT_NEAR(j["coating"]["interior"]["mean_um"].get<double>(), 30, 1.0);
   EXPECT_TRUE(fs::exists(d / "m.png"));
@@ -328,12 +333,14 @@ TEST(Cli, ExportWritesEveryProgramFormat) {
   const std::string scan = (d / "door.ply").string(), path = (d / "door.json").string();
   ASSERT_EQ(run("synth door --pitch 2 -o " + scan).code, 0);
   ASSERT_EQ(run("plan " + scan + " -q -o " + path).code, 0);
-  const std::map<std::string, std::string> files{{"rapid", "door.mod"},  {"krl", "door.src"},         {"urscript", "door.script"},
-                                                 {"fanuc-ls", "DOOR.ls"}, {"poses-yaml", "door.yaml"}, {"csv", "door.csv"}};
+  const std::map<std::string, std::string> files{{"rapid", "door.mod"},       {"krl", "door.src"},
+                                                 {"urscript", "door.script"}, {"fanuc-ls", "DOOR.ls"},
+                                                 {"poses-yaml", "door.yaml"}, {"csv", "door.csv"}};
   for (const auto& [format, file] : files) {
     const fs::path out = d / format / file;
     fs::create_directories(out.parent_path());
-    const CliRun r = run("export " + path + " --format " + format + " --work-frame 1000,0,400,0,0,90 --zone 2 -o " + out.string());
+    const CliRun r =
+        run("export " + path + " --format " + format + " --work-frame 1000,0,400,0,0,90 --zone 2 -o " + out.string());
     ASSERT_EQ(r.code, 0) << format << ": " << r.err;
     EXPECT_NE(r.out.find("robot program"), std::string::npos) << r.out;
     EXPECT_GT(fs::file_size(out), 200u) << format;  // KRL and FANUC main programs call their modules
@@ -365,8 +372,9 @@ TEST(Cli, ExportWritesEveryProgramFormat) {
 TEST(Cli, GlobalFlagsGoBeforeOrAfterTheCommand) {
   const fs::path d = scratch();
   const std::string scan = (d / "door.ply").string(), path = (d / "door.json").string();
-  for (const std::string& args : {"-q --threads 1 synth door --pitch 4 -o " + scan, "synth door --pitch 4 -o " + scan + " -q --threads 1",
-                                  "--threads 1 synth door --pitch 4 -q -o " + scan}) {
+  for (const std::string& args :
+       {"-q --threads 1 synth door --pitch 4 -o " + scan, "synth door --pitch 4 -o " + scan + " -q --threads 1",
+        "--threads 1 synth door --pitch 4 -q -o " + scan}) {
     const CliRun r = run(args);
     EXPECT_EQ(r.code, 0) << args << ": " << r.err;
     EXPECT_EQ(r.out, "") << args;  // quiet: no stage table
@@ -409,8 +417,9 @@ TEST(Cli, ExportChecksClearanceAgainstTheScanAndRefusesUnsafePaths) {
   auto bad = nlohmann::json::parse(doc);
   bad["safe"] = false;
   sp::writeFileAtomic(d / "bad.json", bad.dump());
-  expectFailure("export " + (d / "bad.json").string() + " --format krl --cloud " + moved.string() + " -o " + (d / "z.src").string(), 5,
-                "clearance check");
+  expectFailure(
+      "export " + (d / "bad.json").string() + " --format krl --cloud " + moved.string() + " -o " + (d / "z.src").string(), 5,
+      "clearance check");
   EXPECT_FALSE(fs::exists(d / "z.src"));
 }
 

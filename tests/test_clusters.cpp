@@ -47,8 +47,10 @@ TEST(Clusters, MatchesBruteForceComponents) {
   for (int c : all) ++sizes[c];
   std::size_t large = 0, small_points = 0;
   for (const auto& [k, n] : sizes) {
-    if (n >= 50) ++large;
-    else small_points += n;
+    if (n >= 50)
+      ++large;
+    else
+      small_points += n;
   }
   ASSERT_GE(large, 1u);
   const auto big = sp::euclideanClusters(p, d, 50);

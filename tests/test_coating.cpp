@@ -292,7 +292,8 @@ TEST(Coating, EstimatesNormalsWhenTheCloudHasNone) {
   path.passes.push_back(straightPass(-300, 300, 0, kH));
   const sp::CoatingResult r = sp::simulateCoating(c, path, sp::SprayModel{}, options());
   EXPECT_NEAR(at(c, r, 0, 0), sp::SprayModel{}.crossProfile(0, 300) * 1000, 0.01 * sp::SprayModel{}.crossProfile(0, 300) * 1000);
-  EXPECT_NEAR(at(c, r, 0, 60), sp::SprayModel{}.crossProfile(60, 300) * 1000, 0.01 * sp::SprayModel{}.crossProfile(60, 300) * 1000);
+  EXPECT_NEAR(at(c, r, 0, 60), sp::SprayModel{}.crossProfile(60, 300) * 1000,
+              0.01 * sp::SprayModel{}.crossProfile(60, 300) * 1000);
 }
 
 TEST(Coating, EstimatedNormalsFaceTheGunWhateverTheSensorSide) {

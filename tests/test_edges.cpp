@@ -159,7 +159,8 @@ TEST(Edges, RobustOrderingAgainstThePapersGrowth) {
   const auto paper_fit = sp::fitAndResample(paper.points, {.knot_spacing_mm = 10, .step_mm = 5});
   const double perimeter = 2 * (600 + 500);
   double paper_jump = 0;
-  for (std::size_t i = 1; i < paper.points.size(); ++i) paper_jump = std::max(paper_jump, (paper.points[i] - paper.points[i - 1]).norm());
+  for (std::size_t i = 1; i < paper.points.size(); ++i)
+    paper_jump = std::max(paper_jump, (paper.points[i] - paper.points[i - 1]).norm());
   auto worstRim = [&](const std::vector<Eigen::Vector3d>& c) {
     double w = 0;
     for (const auto& p : c) w = std::max(w, part_truth::rimDistance(s.scan, p));

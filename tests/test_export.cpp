@@ -59,7 +59,8 @@ std::vector<Expected> expected(const sp::ToolPath& path, double default_speed, c
   };
   for (std::size_t p = 0; p < path.passes.size(); ++p) {
     const auto& w = path.passes[p].waypoints;
-    const Eigen::Isometry3d approach = pose(w.front().position - o.clearance_mm * w.front().sprayDirection(), w.front().orientation);
+    const Eigen::Isometry3d approach =
+        pose(w.front().position - o.clearance_mm * w.front().sprayDirection(), w.front().orientation);
     if (!plane) {
       e.push_back({'J', approach, false, o.travel_speed_mm_s, false});
     } else if (p == 0) {
@@ -124,8 +125,8 @@ class EveryFormat : public ::testing::TestWithParam<std::string> {};
 TEST_P(EveryFormat, RoundTripsEveryPoseAndGunSwitch) {
   const auto& plan = planned(GetParam());
   ASSERT_TRUE(plan.path.travel) << "the clearance stage sets the travel plane the moves between passes use";
-  for (const auto f : {sp::ProgramFormat::rapid, sp::ProgramFormat::krl, sp::ProgramFormat::urscript,
-                       sp::ProgramFormat::fanuc_ls, sp::ProgramFormat::poses_yaml, sp::ProgramFormat::csv}) {
+  for (const auto f : {sp::ProgramFormat::rapid, sp::ProgramFormat::krl, sp::ProgramFormat::urscript, sp::ProgramFormat::fanuc_ls,
+                       sp::ProgramFormat::poses_yaml, sp::ProgramFormat::csv}) {
     const std::string what = GetParam() + " " + std::string(sp::toString(f));
     SCOPED_TRACE(what);
     const sp::ExportOptions o = options(f);
@@ -135,12 +136,24 @@ TEST_P(EveryFormat, RoundTripsEveryPoseAndGunSwitch) {
     std::vector<pr::Parsed> got;
     try {
       switch (f) {
-        case sp::ProgramFormat::rapid: got = pr::readRapid(r.files.at(0).text); break;
-        case sp::ProgramFormat::krl: got = pr::readKrl(byName(r), "spraypath.src"); break;
-        case sp::ProgramFormat::urscript: got = pr::readUr(r.files.at(0).text, work); break;
-        case sp::ProgramFormat::fanuc_ls: got = pr::readFanuc(byName(r), "SPRAYPATH.ls"); break;
-        case sp::ProgramFormat::poses_yaml: got = pr::readYaml(r.files.at(0).text, work); break;
-        case sp::ProgramFormat::csv: got = pr::readCsv(r.files.at(0).text, work); break;
+        case sp::ProgramFormat::rapid:
+          got = pr::readRapid(r.files.at(0).text);
+          break;
+        case sp::ProgramFormat::krl:
+          got = pr::readKrl(byName(r), "spraypath.src");
+          break;
+        case sp::ProgramFormat::urscript:
+          got = pr::readUr(r.files.at(0).text, work);
+          break;
+        case sp::ProgramFormat::fanuc_ls:
+          got = pr::readFanuc(byName(r), "SPRAYPATH.ls");
+          break;
+        case sp::ProgramFormat::poses_yaml:
+          got = pr::readYaml(r.files.at(0).text, work);
+          break;
+        case sp::ProgramFormat::csv:
+          got = pr::readCsv(r.files.at(0).text, work);
+          break;
       }
     } catch (const std::exception& e) {
       FAIL() << what << ": " << e.what();
@@ -173,7 +186,8 @@ TEST(Export, LongProgramsAreSplitIntoModules) {
     const sp::ExportResult r = sp::exportProgram(plan.path, plan.gun_speed_mm_s, o);
     EXPECT_GT(r.modules, 3u) << sp::toString(f);
     const auto want = expected(plan.path, plan.gun_speed_mm_s, o);
-    const auto got = f == sp::ProgramFormat::krl ? pr::readKrl(byName(r), "spraypath.src") : pr::readFanuc(byName(r), "SPRAYPATH.ls");
+    const auto got =
+        f == sp::ProgramFormat::krl ? pr::readKrl(byName(r), "spraypath.src") : pr::readFanuc(byName(r), "SPRAYPATH.ls");
     expectSame(got, want, true, f == sp::ProgramFormat::fanuc_ls ? 0.5 : 1e-6, std::string(sp::toString(f)));
   }
 }
@@ -215,7 +229,8 @@ TEST(Export, SpeedOverrideAndZeroZone) {
 }
 
 TEST(Export, Frame6RoundTripAndGimbalLock) {
-  for (const sp::Frame6 f : {sp::Frame6{1, 2, 3, 10, 20, 30}, sp::Frame6{-5, 0, 7, -170, 80, 179}, sp::Frame6{0, 0, 0, 0, 90, 40}}) {
+  for (const sp::Frame6 f :
+       {sp::Frame6{1, 2, 3, 10, 20, 30}, sp::Frame6{-5, 0, 7, -170, 80, 179}, sp::Frame6{0, 0, 0, 0, 90, 40}}) {
     const Eigen::Isometry3d t = f.isometry();
     const Eigen::Isometry3d back = sp::Frame6::fromIsometry(t).isometry();
     EXPECT_LE((t.matrix() - back.matrix()).norm(), 1e-9);

@@ -12,8 +12,8 @@ namespace spraypath::testing {
 
 /// TempDir/AREA/TEST-NAME, created; emptied first when `fresh`.
 inline std::filesystem::path scratchDir(const std::string& area, bool fresh = false) {
-  const std::filesystem::path d = std::filesystem::path(::testing::TempDir()) / area /
-                                  ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::filesystem::path d =
+      std::filesystem::path(::testing::TempDir()) / area / ::testing::UnitTest::GetInstance()->current_test_info()->name();
   if (fresh) std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

@@ -18,7 +18,8 @@ sp::PointCloud plate(double w, double h, double yaw_deg, double tilt_deg = 0) {
                                 .toRotationMatrix();
   sp::PointCloud c;
   for (double x = -w / 2 + 0.5; x < w / 2; x += 1)
-    for (double y = -h / 2 + 0.5; y < h / 2; y += 1) c.points.push_back((R * Eigen::Vector3d(x, y, 0) + Eigen::Vector3d(10, 20, 50)).cast<float>());
+    for (double y = -h / 2 + 0.5; y < h / 2; y += 1)
+      c.points.push_back((R * Eigen::Vector3d(x, y, 0) + Eigen::Vector3d(10, 20, 50)).cast<float>());
   return c;
 }
 }  // namespace
@@ -28,7 +29,7 @@ TEST(Frame, AxesFollowTheLongestExtentAndPointUp) {
   const auto& A = r.frame.axes;
   const Eigen::Vector3d long_dir(std::cos(std::numbers::pi / 6), std::sin(std::numbers::pi / 6), 0);
   EXPECT_NEAR(std::abs(A.col(0).dot(long_dir)), 1.0, 1e-6);  // paper: slicing axis = major axis
-  EXPECT_GT(A.col(2).z(), 0.99);                              // normal up
+  EXPECT_GT(A.col(2).z(), 0.99);                             // normal up
   EXPECT_NEAR(A.col(2).z(), std::cos(5 * std::numbers::pi / 180), 1e-6);
   EXPECT_LT((A.col(0).cross(A.col(1)) - A.col(2)).norm(), 1e-9);  // right-handed
   EXPECT_LT((r.frame.centroid - Eigen::Vector3d(10, 20, 50)).norm(), 1e-3);
@@ -84,7 +85,7 @@ TEST(Frame, AScanInItsSensorsFrameIsSprayedFromTheSensorSide) {
   c.sensor_origin = Eigen::Vector3d::Zero();
   const auto f = sp::alignCloud(c).frame;
   EXPECT_TRUE(f.facing_sensor);
-  EXPECT_LT(f.axes.col(2).z(), -0.99);  // towards the camera
+  EXPECT_LT(f.axes.col(2).z(), -0.99);                                          // towards the camera
   EXPECT_NEAR(f.axes.col(0).cross(f.axes.col(1)).dot(f.axes.col(2)), 1, 1e-9);  // still right-handed
   // A planned path has every gun between the plate and the camera.
   const sp::PlanResult r = sp::plan(c);

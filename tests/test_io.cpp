@@ -26,21 +26,56 @@ struct ManifestRow {
 
 // Values copied from ../shared/data/MANIFEST.md (metres, rounded to 4 decimals).
 const ManifestRow kManifest[] = {
-    {"lms400_table_scene_downsampled.pcd", sp::FileFormat::pcd, sp::Encoding::ascii, 41049, 0,
-     {-1.1235f, -0.6910f, -1.9210f}, {0.9281f, 0.5333f, -1.0252f}, {-0.1253f, -0.2815f, -1.9203f},
-     {-0.6943f, 0.0314f, -1.0282f}, false},
-    {"rosi_kinect_table_with_boxes.pcd", sp::FileFormat::pcd, sp::Encoding::binary_compressed, 23239, 0,
-     {-0.8253f, -0.4931f, -0.0045f}, {0.7756f, 0.6749f, 0.3211f}, {0.4557f, -0.4812f, 0.1685f},
-     {-0.8042f, 0.6749f, -0.0045f}, false},
-    {"pcl_table_scene_mug_stereo_organized.pcd", sp::FileFormat::pcd, sp::Encoding::binary_compressed, 209280, 0,
-     {-0.4564f, -0.5107f, 0.6900f}, {0.7152f, 0.1792f, 2.5927f}, {-0.3819f, -0.4482f, 2.0258f},
-     {0.2254f, 0.1790f, 0.7029f}, false},
-    {"noether_raw_mesh_curved_scan.ply", sp::FileFormat::ply, sp::Encoding::binary_little_endian, 29768, 56884,
-     {-0.8408f, 0.7027f, 0.5518f}, {0.4362f, 1.2651f, 0.7574f}, {-0.8320f, 0.8723f, 0.5705f},
-     {-0.8406f, 0.8917f, 0.6152f}, false},
-    {"roscon_ring_with_holes_scan.ply", sp::FileFormat::ply, sp::Encoding::binary_little_endian, 19190, 35630,
-     {-0.8995f, -0.6087f, 0.0756f}, {0.9065f, 0.5458f, 0.1766f}, {0.3569f, -0.1085f, 0.1295f},
-     {-0.6752f, 0.4165f, 0.0875f}, true},
+    {"lms400_table_scene_downsampled.pcd",
+     sp::FileFormat::pcd,
+     sp::Encoding::ascii,
+     41049,
+     0,
+     {-1.1235f, -0.6910f, -1.9210f},
+     {0.9281f, 0.5333f, -1.0252f},
+     {-0.1253f, -0.2815f, -1.9203f},
+     {-0.6943f, 0.0314f, -1.0282f},
+     false},
+    {"rosi_kinect_table_with_boxes.pcd",
+     sp::FileFormat::pcd,
+     sp::Encoding::binary_compressed,
+     23239,
+     0,
+     {-0.8253f, -0.4931f, -0.0045f},
+     {0.7756f, 0.6749f, 0.3211f},
+     {0.4557f, -0.4812f, 0.1685f},
+     {-0.8042f, 0.6749f, -0.0045f},
+     false},
+    {"pcl_table_scene_mug_stereo_organized.pcd",
+     sp::FileFormat::pcd,
+     sp::Encoding::binary_compressed,
+     209280,
+     0,
+     {-0.4564f, -0.5107f, 0.6900f},
+     {0.7152f, 0.1792f, 2.5927f},
+     {-0.3819f, -0.4482f, 2.0258f},
+     {0.2254f, 0.1790f, 0.7029f},
+     false},
+    {"noether_raw_mesh_curved_scan.ply",
+     sp::FileFormat::ply,
+     sp::Encoding::binary_little_endian,
+     29768,
+     56884,
+     {-0.8408f, 0.7027f, 0.5518f},
+     {0.4362f, 1.2651f, 0.7574f},
+     {-0.8320f, 0.8723f, 0.5705f},
+     {-0.8406f, 0.8917f, 0.6152f},
+     false},
+    {"roscon_ring_with_holes_scan.ply",
+     sp::FileFormat::ply,
+     sp::Encoding::binary_little_endian,
+     19190,
+     35630,
+     {-0.8995f, -0.6087f, 0.0756f},
+     {0.9065f, 0.5458f, 0.1766f},
+     {0.3569f, -0.1085f, 0.1295f},
+     {-0.6752f, 0.4165f, 0.0875f},
+     true},
 };
 
 void expectNear(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float tol, const std::string& what) {
@@ -118,8 +153,9 @@ TEST(SharedData, OrganisedCloudDropsNaNPoints) {
 }
 
 TEST(Pcd, ViewpointIsTheSensorOriginScaledAndWrittenBack) {
-  const std::string text = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
-                           "VIEWPOINT 0.5 -1 2 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n";
+  const std::string text =
+      "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+      "VIEWPOINT 0.5 -1 2 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3\n4 5 6\n";
   const auto r = sp::readBuffer(text, "vp.pcd", {sp::Units::m});
   ASSERT_TRUE(r.cloud.sensor_origin);
   EXPECT_LE((*r.cloud.sensor_origin - Eigen::Vector3d(500, -1000, 2000)).norm(), 1e-9);
@@ -127,7 +163,8 @@ TEST(Pcd, ViewpointIsTheSensorOriginScaledAndWrittenBack) {
   ASSERT_TRUE(back.cloud.sensor_origin);
   EXPECT_LE((*back.cloud.sensor_origin - Eigen::Vector3d(500, -1000, 2000)).norm(), 1e-6);
   EXPECT_THROW((void)sp::readBuffer("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\n"
-                                    "VIEWPOINT 0 zero 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2 3\n", "bad.pcd"),
+                                    "VIEWPOINT 0 zero 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2 3\n",
+                                    "bad.pcd"),
                sp::Error);
   // The real stereo capture: its camera at the origin.
   const auto mug = sp::readFile(fs::path(SPRAYPATH_SHARED_DATA) / "pcl_table_scene_mug_stereo_organized.pcd");
@@ -274,8 +311,10 @@ TEST(Pcd, FieldsInAnyOrderExtraFieldsAndCounts) {
   EXPECT_EQ(r.cloud.points[0], Eigen::Vector3f(1.5f, 2.f, 3.f));
   EXPECT_EQ(r.cloud.labels[0], 1);
   std::string bin = head + "DATA binary\n";
-  bin += le(3.0f) + le<std::uint16_t>(1) + le<std::uint16_t>(2) + le<std::uint16_t>(3) + le(1.5) + le(2.0f) + le<std::uint32_t>(1);
-  bin += le(6.0f) + le<std::uint16_t>(0) + le<std::uint16_t>(0) + le<std::uint16_t>(0) + le(4.0) + le(5.0f) + le<std::uint32_t>(2);
+  bin +=
+      le(3.0f) + le<std::uint16_t>(1) + le<std::uint16_t>(2) + le<std::uint16_t>(3) + le(1.5) + le(2.0f) + le<std::uint32_t>(1);
+  bin +=
+      le(6.0f) + le<std::uint16_t>(0) + le<std::uint16_t>(0) + le<std::uint16_t>(0) + le(4.0) + le(5.0f) + le<std::uint32_t>(2);
   r = sp::readBuffer(bin, "b.pcd");
   ASSERT_EQ(r.cloud.size(), 2u);
   EXPECT_EQ(r.cloud.points[1], Eigen::Vector3f(4.f, 5.f, 6.f));
@@ -333,18 +372,24 @@ TEST(BadInput, EachProblemIsReportedWithTheFileName) {
       {"ply without xyz", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n", "x, y and z"},
       {"ply count larger than data", wrong_count, "truncated"},
       {"ply more data than declared", more_data, "more data"},
-      {"ply ascii not a number", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
-                                 "property float z\nend_header\n1 two 3\n", "expected a number"},
+      {"ply ascii not a number",
+       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+       "property float z\nend_header\n1 two 3\n",
+       "expected a number"},
       {"pcd truncated", pcd.substr(0, pcd.size() - 5), "truncated"},
       {"pcd corrupt compressed", corrupt, "compressed"},
       {"pcd points disagree", pcd_points, "disagrees"},
       {"pcd missing DATA", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nPOINTS 1\n", "DATA"},
-      {"pcd size count mismatch", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2 3\n", "SIZE"},
-      {"pcd ascii short row", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nPOINTS 2\nDATA ascii\n1 2 3\n4 5\n", "expected 3 values"},
+      {"pcd size count mismatch", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n1 2 3\n",
+       "SIZE"},
+      {"pcd ascii short row", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nPOINTS 2\nDATA ascii\n1 2 3\n4 5\n",
+       "expected 3 values"},
       // Found by fuzzing: a header whose last line has no newline must not read past the end.
       {"pcd DATA without newline", "FIELDS x y z\nSIZE 1 4 4\nTYPE I F F\nPOINTS 2\nDATA binary", "truncated"},
-      {"ply end_header without newline", "ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty float x\n"
-                                         "property int32 y\nproperty uint8 z\nend_header", "truncated"},
+      {"ply end_header without newline",
+       "ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty float x\n"
+       "property int32 y\nproperty uint8 z\nend_header",
+       "truncated"},
       {"ply text after end_header", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header 1 2\n", "end_header"},
       {"xyz garbage row", "1 2 3\n4 5 six\n", "line 2"},
       {"obj bad face", "v 0 0 0\nf 1 2 3\n", "does not exist"},

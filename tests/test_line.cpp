@@ -55,7 +55,7 @@ struct Streamed {
   sp::LineStats stats;
 };
 Streamed stream(const std::vector<Shape>& shapes, std::int64_t frames, const sp::LineOptions& o,
-           const std::function<bool(std::int64_t)>& skip = {}) {
+                const std::function<bool(std::int64_t)>& skip = {}) {
   sp::LineSeparator sep(o);
   Streamed r;
   for (std::int64_t c = 0; c < frames; ++c) {
@@ -70,8 +70,10 @@ Streamed stream(const std::vector<Shape>& shapes, std::int64_t frames, const sp:
 }  // namespace
 
 TEST(Line, SeparatesPartsAlongAndAcrossTheBelt) {
-  const std::vector<Shape> shapes{box(-300, 100, 10, 210), box(-200, 200, 260, 400),  // 50 mm apart along the belt
-                                  box(-350, -50, 450, 600), box(10, 350, 470, 620),   // side by side, 60 mm apart
+  const std::vector<Shape> shapes{box(-300, 100, 10, 210),
+                                  box(-200, 200, 260, 400),  // 50 mm apart along the belt
+                                  box(-350, -50, 450, 600),
+                                  box(10, 350, 470, 620),  // side by side, 60 mm apart
                                   {[](double x, double y) { return std::hypot(x - 0, y - 760) < 90; }, 35}};
   const Streamed r = stream(shapes, 900, options());
   ASSERT_EQ(r.parts.size(), 5u);
@@ -96,10 +98,11 @@ TEST(Line, SeparatesPartsAlongAndAcrossTheBelt) {
 TEST(Line, AUShapedPartIsOnePart) {
   // Two arms that meet only at the far end: two groups at first, joined when the base arrives.
   const std::vector<Shape> shapes{{[](double x, double y) {
-    const bool arms = y >= 0 && y <= 300 && ((x >= -200 && x <= -100) || (x >= 100 && x <= 200));
-    const bool base = y > 300 && y <= 380 && x >= -200 && x <= 200;
-    return arms || base;
-  }, 20}};
+                                     const bool arms = y >= 0 && y <= 300 && ((x >= -200 && x <= -100) || (x >= 100 && x <= 200));
+                                     const bool base = y > 300 && y <= 380 && x >= -200 && x <= 200;
+                                     return arms || base;
+                                   },
+                                   20}};
   const Streamed r = stream(shapes, 450, options());
   ASSERT_EQ(r.parts.size(), 1u);
   EXPECT_EQ(r.parts[0].cloud.size(), truthCount(shapes[0], 450));
@@ -109,10 +112,12 @@ TEST(Line, AUShapedPartIsOnePart) {
 // starts ends once, as the completed part, joined into it, or as debris.
 TEST(Line, TrackEventsStartJoinAndDrop) {
   const std::vector<Shape> shapes{{[](double x, double y) {
-    const bool arms = y >= 0 && y <= 300 && ((x >= -200 && x <= -100) || (x >= 100 && x <= 200));
-    const bool base = y > 300 && y <= 380 && x >= -200 && x <= 200;
-    return arms || base;
-  }, 20}, box(300, 305, 100, 104)};
+                                     const bool arms = y >= 0 && y <= 300 && ((x >= -200 && x <= -100) || (x >= 100 && x <= 200));
+                                     const bool base = y > 300 && y <= 380 && x >= -200 && x <= 200;
+                                     return arms || base;
+                                   },
+                                   20},
+                                  box(300, 305, 100, 104)};
   sp::LineOptions o = options();
   o.index_block_points = 5000;  // the arms are indexed in blocks while scanned, then joined
   sp::LineSeparator sep(o);

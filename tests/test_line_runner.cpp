@@ -116,8 +116,8 @@ TEST(LineRunner, TenMixedPartsMatchPlanOfEachPartsOwnCloud) {
   const auto completed = named(ev, "part_completed");
   ASSERT_EQ(completed.size(), 10u) << "parts lost or merged";
   EXPECT_EQ(named(ev, "part_planned").size(), 10u);
-  EXPECT_EQ(named(ev, "part_started").size(), named(ev, "part_completed").size() + named(ev, "parts_joined").size() +
-                                                  named(ev, "debris").size());
+  EXPECT_EQ(named(ev, "part_started").size(),
+            named(ev, "part_completed").size() + named(ev, "parts_joined").size() + named(ev, "debris").size());
 
   // Each part's own cloud, independently of the separator: the whole stream assembled (eq. 1-2),
   // the belt dropped, cut with the true box.
@@ -145,7 +145,8 @@ TEST(LineRunner, TenMixedPartsMatchPlanOfEachPartsOwnCloud) {
     const fs::path own_file = dir / (seq + "_own.ply"), ref = dir / (seq + "_ref.json");
     sp::writeCloud(own_file, own);
     ASSERT_EQ(sh(fmt::format("{} plan {} -o {} --config {} -q", SPRAYPATH_CLI, own_file.string(), ref.string(),
-                             (dir / "plan.json").string())), 0);
+                             (dir / "plan.json").string())),
+              0);
     const sp::ToolPathDocument want = sp::readToolPath(ref);
     const sp::ToolPathDocument got = sp::readToolPath(dir / "out" / seq / "toolpath.json");
     ASSERT_EQ(got.path.passes.size(), want.path.passes.size()) << t.name;
@@ -201,7 +202,9 @@ TEST(LineRunner, TcpSensorFaultsAreLoggedAndNoPartIsLost) {
   std::atomic<int> planned{0};
   int last_fd = -1;
   std::thread sensor([&] {
-    auto sendAll = [](int fd, const std::string& b) { return send(fd, b.data(), b.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(b.size()); };
+    auto sendAll = [](int fd, const std::string& b) {
+      return send(fd, b.data(), b.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(b.size());
+    };
     int fd = accept(server, nullptr, nullptr);
     for (std::size_t i = 0; i < cut; ++i) {
       sendAll(fd, sp::encodeFrame(frames[i]));
@@ -298,7 +301,8 @@ TEST(LineRunner, CommandLineStdinProgramsAndSigterm) {
     "plan": {"step_mm": 10},
     "output": {"folder": "out", "program": {"format": "krl", "zone_mm": 2}, "save_cloud": true}})";
   ASSERT_EQ(sh(fmt::format("cd / && {} line --config {} -q < {}", SPRAYPATH_CLI, (dir / "line.json").string(),
-                           (dir / "line.csv").string())), 0);
+                           (dir / "line.csv").string())),
+            0);
   for (const char* part : {"000001", "000002"}) {
     EXPECT_TRUE(fs::exists(dir / "out" / part / "toolpath.json")) << part;
     EXPECT_TRUE(fs::exists(dir / "out" / part / fmt::format("part_{}.src", part))) << part;
@@ -349,7 +353,9 @@ TEST(LineRunner, ConfigErrorsNameTheKey) {
   fails("{not json", "not valid JSON");
   fails(R"({"workers": 1e999})", "not valid JSON");
   fails(R"({"source": {"type": "stdin"}, "separation": {"index_block_points": -1}})", "index_block_points");
-  EXPECT_EQ(sp::parseLineConfig(R"({"source": {"type": "stdin"}, "separation": {"index_block_points": 0}})").line.index_block_points, 0u);
+  EXPECT_EQ(
+      sp::parseLineConfig(R"({"source": {"type": "stdin"}, "separation": {"index_block_points": 0}})").line.index_block_points,
+      0u);
   EXPECT_EQ(sp::parseLineConfig(R"({"source": {"type": "stdin"}})").line.index_block_points, 32768u);  // on unless turned off
   const sp::LineConfig c = sp::parseLineConfig(
       R"({"source": {"type": "file", "path": "in/line.spf", "format": "binary", "realtime": false},

@@ -12,9 +12,7 @@ namespace sp = spraypath;
 namespace {
 using Faces = std::vector<std::array<std::uint32_t, 3>>;
 // A 600 × 500 mm rectangle tilted about y (z = 0.3 x), as two triangles.
-std::vector<Eigen::Vector3f> corners() {
-  return {{0, 0, 0}, {600, 0, 180}, {600, 500, 180}, {0, 500, 0}};
-}
+std::vector<Eigen::Vector3f> corners() { return {{0, 0, 0}, {600, 0, 180}, {600, 500, 180}, {0, 500, 0}}; }
 const Faces kTwo{{0, 1, 2}, {0, 2, 3}};
 }  // namespace
 
@@ -43,7 +41,8 @@ TEST(MeshSampling, ARectangleIsSampledEvenlyOnItsFaces) {
   std::vector<int> hits(nu * nv, 0);
   for (const auto& p : s.cloud.points) {
     const double u = std::hypot(static_cast<double>(p.x()), static_cast<double>(p.z()));
-    hits[std::min(nu - 1, static_cast<std::size_t>(u / 5)) * nv + std::min<std::size_t>(nv - 1, static_cast<std::size_t>(p.y() / 5))]++;
+    hits[std::min(nu - 1, static_cast<std::size_t>(u / 5)) * nv +
+         std::min<std::size_t>(nv - 1, static_cast<std::size_t>(p.y() / 5))]++;
   }
   EXPECT_EQ(std::count(hits.begin(), hits.end(), 0), 0);
 }

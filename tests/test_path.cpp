@@ -35,7 +35,7 @@ TEST(Path, StandoffToolFrameAndMargins) {
     EXPECT_NEAR((w.position - w.surface_point).norm(), 110, 1e-9);
     EXPECT_NEAR(w.position.z(), 110, 1e-9);  // on the outward side
     EXPECT_LT((w.sprayDirection() - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
-    EXPECT_LT((w.orientation * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX()).norm(), 1e-9);  // x = travel
+    EXPECT_LT((w.orientation * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX()).norm(), 1e-9);   // x = travel
     EXPECT_LT((w.orientation * Eigen::Vector3d::UnitY() - Eigen::Vector3d(0, -1, 0)).norm(), 1e-9);  // y = z × x
   }
 }

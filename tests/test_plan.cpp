@@ -24,9 +24,7 @@ namespace sp = spraypath;
 namespace {
 
 double deg(double rad) { return rad * 180 / std::numbers::pi; }
-double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return deg(std::atan2(a.cross(b).norm(), a.dot(b)));
-}
+double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return deg(std::atan2(a.cross(b).norm(), a.dot(b))); }
 struct Scene {
   sp::PartModel part;
   sp::SynthScan scan;
@@ -352,9 +350,12 @@ std::vector<double> planePositions(const sp::PlanResult& r, const Eigen::Vector3
     for (const auto& w : p.waypoints)
       if (w.on_part) sum += axis.dot(w.surface_point), ++n;
     if (!n) continue;
-    const auto same = std::find_if(s.begin(), s.end(), [&](const auto& q) { return std::abs(q.first / q.second - sum / n) < 1.0; });
-    if (same != s.end()) same->first += sum, same->second += n;
-    else s.emplace_back(sum, n);
+    const auto same =
+        std::find_if(s.begin(), s.end(), [&](const auto& q) { return std::abs(q.first / q.second - sum / n) < 1.0; });
+    if (same != s.end())
+      same->first += sum, same->second += n;
+    else
+      s.emplace_back(sum, n);
   }
   std::vector<double> at;
   for (const auto& [sum, n] : s) at.push_back(sum / n);
@@ -392,7 +393,8 @@ TEST(Plan, RealisticOutliersRoundThePartChangeNeitherPoseNorPlanes) {
       for (const auto& p : r.path.passes)
         if (p.kind == sp::PassKind::edge) {
           double s = 0;
-          for (std::size_t k = 1; k < p.waypoints.size(); ++k) s += (p.waypoints[k].position - p.waypoints[k - 1].position).norm();
+          for (std::size_t k = 1; k < p.waypoints.size(); ++k)
+            s += (p.waypoints[k].position - p.waypoints[k - 1].position).norm();
           l.push_back(s);
         }
       std::sort(l.begin(), l.end());
@@ -546,7 +548,8 @@ TEST(Plan, ResolvedOptionsSayWhatWasGivenAndWhatWasUsed) {
   EXPECT_EQ(used["path_interval_mm"].given, "133.125");
   std::vector<double> at;
   for (const auto& p : s.plan.path.passes)
-    if (p.kind == sp::PassKind::surface) at.push_back(s.plan.frame.axes.col(0).dot(p.waypoints[p.waypoints.size() / 2].surface_point));
+    if (p.kind == sp::PassKind::surface)
+      at.push_back(s.plan.frame.axes.col(0).dot(p.waypoints[p.waypoints.size() / 2].surface_point));
   std::sort(at.begin(), at.end());
   ASSERT_GE(at.size(), 2u);
   EXPECT_NEAR(std::stod(used["path_interval_mm"].used), (at.back() - at.front()) / static_cast<double>(at.size() - 1), 0.5);
@@ -563,10 +566,12 @@ TEST(Plan, ResolvedOptionsSayWhatWasGivenAndWhatWasUsed) {
   o.target_thickness_um = 0;
   o.margin_mm = 20, o.edges.offset_mm = 40, o.min_clearance_mm = 60;
   const Scene t = planPart("door", 0, o);
-  for (const auto& v : sp::resolvedOptions(t.plan, o)) EXPECT_EQ(v.key, "path_interval_mm") << v.key << " " << v.given << " -> " << v.used;
+  for (const auto& v : sp::resolvedOptions(t.plan, o))
+    EXPECT_EQ(v.key, "path_interval_mm") << v.key << " " << v.given << " -> " << v.used;
   // The stage table has the row.
   bool row = false;
-  for (const auto& st : s.plan.path.stages) row = row || (st.name == "options used" && st.note.find("margin_mm auto -> 31.25") != std::string::npos);
+  for (const auto& st : s.plan.path.stages)
+    row = row || (st.name == "options used" && st.note.find("margin_mm auto -> 31.25") != std::string::npos);
   EXPECT_TRUE(row);
 }
 
@@ -673,5 +678,6 @@ TEST(Plan, OneAndTwoThreadsWriteTheSameToolPath) {
   };
   const std::string one = planned(1), two = planned(2);
   ASSERT_FALSE(one.empty());
-  EXPECT_TRUE(one == two) << "the tool paths differ from byte " << std::distance(one.begin(), std::mismatch(one.begin(), one.end(), two.begin(), two.end()).first);
+  EXPECT_TRUE(one == two) << "the tool paths differ from byte "
+                          << std::distance(one.begin(), std::mismatch(one.begin(), one.end(), two.begin(), two.end()).first);
 }

@@ -39,8 +39,8 @@ TEST(Report, SelfContainedWithThreeJsInside) {
   o.simulate = true;
   const sp::PlanResult r = sp::plan(cloud, o);
   const auto tp = nlohmann::json::parse(sp::toolPathToJson(r, o, {"holes.ply", cloud.size(), "mm"}));
-  const std::string html =
-      sp::reportHtml(r.planned_cloud, r.coating->thickness_um, r.path, {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply"});
+  const std::string html = sp::reportHtml(r.planned_cloud, r.coating->thickness_um, r.path,
+                                          {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply"});
   // Nothing is fetched at view time: no external scripts, styles, images or URLs.
   EXPECT_EQ(html.find("<script src"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
@@ -112,10 +112,12 @@ TEST(ReportBrowser, OpensWithoutConsoleErrorsAndShowsThePart) {
                            "/door_scan.ply --background auto --sor --path-interval auto --simulate -q -o " +
                            (d / "door.json").string() + " --report " + html;
   ASSERT_EQ(std::system(plan.c_str()), 0) << plan;
-  const std::string flags = " --headless --no-sandbox --disable-gpu --enable-unsafe-swiftshader --use-angle=swiftshader"
-                            " --disable-quic --no-first-run --disable-background-networking --disable-component-update"
-                            " --disable-sync --enable-logging=stderr --v=0 --window-size=1400,900 --virtual-time-budget=20000"
-                            " --user-data-dir=" + (d / "profile").string() + " ";
+  const std::string flags =
+      " --headless --no-sandbox --disable-gpu --enable-unsafe-swiftshader --use-angle=swiftshader"
+      " --disable-quic --no-first-run --disable-background-networking --disable-component-update"
+      " --disable-sync --enable-logging=stderr --v=0 --window-size=1400,900 --virtual-time-budget=20000"
+      " --user-data-dir=" +
+      (d / "profile").string() + " ";
   const std::string dom = (d / "dom.html").string(), log = (d / "console.txt").string(), png = (d / "shot.png").string();
   std::system((chromium + flags + "--dump-dom file://" + html + " >" + dom + " 2>" + log).c_str());
   const std::string page = slurp(dom), console = slurp(log);

@@ -46,8 +46,8 @@ TEST(Assemble, FullExtrinsicTiltedSensor) {
   // Sensor 700 mm up, looking down, tilted 20° about x, shifted 50 mm along x.
   const double a = 20 * M_PI / 180;
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                            Eigen::Vector3d(1, -1, -1).asDiagonal();
+  T.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix() * Eigen::Vector3d(1, -1, -1).asDiagonal();
   T.topRightCorner<3, 1>() = Eigen::Vector3d(50, 0, 700);
   sp::ScanOptions o;
   o.extrinsic = T;

@@ -60,7 +60,8 @@ TEST(Spacing, AgreesWithABruteForceSearchOverSimulatedRasters) {
     double best = 0;
     for (double a = 0.5 * m.radius_mm; a <= 1.6 * m.radius_mm; a += 1.0)  // 1 mm: 0.7 % of the answer
       if (simulatedCv(m, a) <= r.tolerance) best = a;
-    EXPECT_NEAR(r.interval_mm / best, 1.0, 0.01) << "beta " << beta << ": optimiser " << r.interval_mm << " mm, brute force " << best;
+    EXPECT_NEAR(r.interval_mm / best, 1.0, 0.01)
+        << "beta " << beta << ": optimiser " << r.interval_mm << " mm, brute force " << best;
     RecordProperty("interval_beta_" + std::to_string(static_cast<int>(beta * 10)), std::to_string(r.interval_mm));
   }
 }

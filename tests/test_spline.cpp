@@ -46,8 +46,8 @@ TEST(Spline, DuplicatesNearDuplicatesAndTinyInputsAreSafe) {
   std::vector<Eigen::Vector3d> pts;
   for (int i = 0; i < 50; ++i) {
     pts.emplace_back(i, 0, 0);
-    pts.emplace_back(i, 0, 0);           // exact duplicate
-    pts.emplace_back(i + 1e-9, 0, 0);    // near-duplicate
+    pts.emplace_back(i, 0, 0);         // exact duplicate
+    pts.emplace_back(i + 1e-9, 0, 0);  // near-duplicate
   }
   const auto c = sp::fitAndResample(pts);
   ASSERT_FALSE(c.points.empty());

@@ -56,8 +56,8 @@ TEST(Synth, YawAndOffsetPlaceThePart) {
   }
   mean /= static_cast<double>(s.cloud.size());
   // L-shape centroid in the local frame is (-50, -41.67); rotate it and add the offset.
-  const Eigen::Vector2d c = Eigen::Rotation2Dd(37 * std::numbers::pi / 180) * Eigen::Vector2d(-50, -125.0 / 3) +
-                            Eigen::Vector2d(100, 600);
+  const Eigen::Vector2d c =
+      Eigen::Rotation2Dd(37 * std::numbers::pi / 180) * Eigen::Vector2d(-50, -125.0 / 3) + Eigen::Vector2d(100, 600);
   EXPECT_NEAR(mean.x(), c.x(), 1.0);
   EXPECT_NEAR(mean.y(), c.y(), 1.0);
 }
@@ -99,7 +99,8 @@ TEST(Synth, CurvedRaisedAndSaddleFollowTheirFormulas) {
     EXPECT_NEAR(part.surface(0, 0)->z, 32, 1e-12);
     EXPECT_NEAR(part.surface(290, 0)->z, 20, 1e-12);
     EXPECT_NEAR(part.surface(0, 250 - 100)->z, 26, 1e-12);  // half way up the bevel
-    EXPECT_NEAR(std::acos(part.surface(0, 150)->normal.z()) * 180 / std::numbers::pi, std::atan(0.3) * 180 / std::numbers::pi, 1e-9);
+    EXPECT_NEAR(std::acos(part.surface(0, 150)->normal.z()) * 180 / std::numbers::pi, std::atan(0.3) * 180 / std::numbers::pi,
+                1e-9);
   }
 }
 
@@ -146,7 +147,7 @@ TEST(Synth, TessellationIsWatertightWithTheRightVolume) {
       ASSERT_EQ(count, 1) << "edge used twice in the same direction";
       ASSERT_EQ(directed.count({e.second, e.first}), 1u) << "open edge";
     }
-    const double area = std::string(name) == "holes" ? 600 * 500 - std::numbers::pi * 75 * 75 - 140 * 120
+    const double area = std::string(name) == "holes"    ? 600 * 500 - std::numbers::pi * 75 * 75 - 140 * 120
                         : std::string(name) == "lshape" ? 600 * 500 - 300 * 250
                                                         : 600 * 500;
     EXPECT_NEAR(signedVolume(m), area * 20, area * 20 * 0.002);

@@ -12,7 +12,8 @@ namespace {
 template <class Height>
 void plate(std::vector<Eigen::Vector3f>& out, double x0, double x1, Height z) {
   for (double x = x0; x <= x1 + 1e-9; x += 2)
-    for (double y = 0; y <= 200 + 1e-9; y += 2) out.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z(x)));
+    for (double y = 0; y <= 200 + 1e-9; y += 2)
+      out.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z(x)));
 }
 }  // namespace
 
@@ -23,7 +24,8 @@ TEST(Visibility, OneSurfaceHidesNothingEvenWhereItIsSteep) {
   const double t = std::tan(80 * std::acos(-1.0) / 180);
   for (double s = 0; s <= 102; s += 2) {
     const double x = 100 + s * std::cos(80 * std::acos(-1.0) / 180);
-    for (double y = 0; y <= 200; y += 2) pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>((x - 100) * t));
+    for (double y = 0; y <= 200; y += 2)
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>((x - 100) * t));
   }
   const auto r = sp::visibleFromAbove(pts, 2.0);
   EXPECT_EQ(r.hidden, 0u);
@@ -36,7 +38,7 @@ TEST(Visibility, TheUndersideOfASlabAndWhatAFlangeCoversAreHidden) {
   std::vector<Eigen::Vector3f> pts;
   plate(pts, 0, 300, [](double) { return 20.0; });  // the top of a 20 mm slab
   const std::size_t top = pts.size();
-  plate(pts, 0, 300, [](double) { return 0.0; });   // its underside, from a multi-view mesh
+  plate(pts, 0, 300, [](double) { return 0.0; });  // its underside, from a multi-view mesh
   auto r = sp::visibleFromAbove(pts, 2.0);
   // Every underside point but those of the last, part-filled columns (a layer of fewer than
   // min_layer_points there) is hidden; no top point is.
@@ -76,7 +78,8 @@ TEST(Visibility, StrayPointsAboveASurfaceHideNothing) {
   std::vector<Eigen::Vector3f> pts;
   plate(pts, 0, 200, [](double) { return 0.0; });
   for (double x = 3; x < 200; x += 20)
-    for (double y = 3; y < 200; y += 20) pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(8 + x / 6));
+    for (double y = 3; y < 200; y += 20)
+      pts.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(8 + x / 6));
   const auto r = sp::visibleFromAbove(pts, 2.0);
   EXPECT_EQ(r.hidden, 0u);
 }

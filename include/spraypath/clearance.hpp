@@ -25,11 +25,12 @@ namespace spraypath {
 
 /// Options of the clearance stage.
 struct ClearanceOptions {
-  double travel_margin_mm = 10;   ///< travel plane this far above the highest point + the minimum clearance, mm, >= 0
-  double max_backoff_mm = 30;     ///< a waypoint too close may move back along its gun axis this far, mm, >= 0 (0: never)
-  double repair_margin_mm = 2;    ///< waypoints are moved back until this much beyond the minimum (room for the moves between them), mm, >= 0
-  double cell_mm = 0;             ///< height-map cell, mm, >= 0 (0: the point spacing, within [1, 5] mm)
-  void validate() const;          ///< throws Error(usage)
+  double travel_margin_mm = 10;  ///< travel plane this far above the highest point + the minimum clearance, mm, >= 0
+  double max_backoff_mm = 30;    ///< a waypoint too close may move back along its gun axis this far, mm, >= 0 (0: never)
+  double repair_margin_mm =
+      2;  ///< waypoints are moved back until this much beyond the minimum (room for the moves between them), mm, >= 0
+  double cell_mm = 0;     ///< height-map cell, mm, >= 0 (0: the point spacing, within [1, 5] mm)
+  void validate() const;  ///< throws Error(usage)
   /// The cell used for a cloud of median spacing `spacing_mm`, mm.
   [[nodiscard]] double cellFor(double spacing_mm) const { return cell_mm > 0 ? cell_mm : std::clamp(spacing_mm, 1.0, 5.0); }
 };
@@ -65,30 +66,30 @@ class Obstacles {
 
 /// Where the smallest clearance was found.
 struct ClearanceSpot {
-  double clearance_mm = 0;     ///< distance to the nearest obstacle there
-  std::size_t motion = 0;      ///< index in the motion list
+  double clearance_mm = 0;  ///< distance to the nearest obstacle there
+  std::size_t motion = 0;   ///< index in the motion list
   Motion::Role role = Motion::Role::path;
-  std::size_t pass = 0;        ///< pass index of that motion
-  std::size_t waypoint = 0;    ///< waypoint index (path motions)
+  std::size_t pass = 0;                               ///< pass index of that motion
+  std::size_t waypoint = 0;                           ///< waypoint index (path motions)
   Eigen::Vector3d position{Eigen::Vector3d::Zero()};  ///< mm, base frame
 };
 
 /// What the stage found and did.
 struct ClearanceResult {
-  bool safe = false;                 ///< every motion keeps the minimum clearance
-  double required_mm = 0;            ///< the minimum clearance asked for
-  ClearanceSpot closest;             ///< the smallest clearance over all motions
-  std::size_t motions = 0;           ///< motions checked
+  bool safe = false;                        ///< every motion keeps the minimum clearance
+  double required_mm = 0;                   ///< the minimum clearance asked for
+  ClearanceSpot closest;                    ///< the smallest clearance over all motions
+  std::size_t motions = 0;                  ///< motions checked
   std::vector<std::size_t> unsafe_motions;  ///< indices of the motions closer than the minimum
-  std::size_t moved_waypoints = 0;   ///< waypoints moved back along their axis
-  double max_backoff_used_mm = 0;    ///< the largest such move
-  std::size_t cut_waypoints = 0;     ///< waypoints removed (no safe pose within max_backoff_mm)
-  std::size_t dropped_passes = 0;    ///< edge passes left out because their own moves were too close
-  std::size_t queries = 0;           ///< distance queries made
-  double travel_height_mm = 0;       ///< the travel plane set on the path (up·p)
-  std::optional<Plane> belt;         ///< the belt plane checked against (none: not known)
-  std::vector<std::string> problems; ///< the first violations, for people (pass, waypoint, role, clearance)
-  std::vector<std::string> warnings; ///< repairs made
+  std::size_t moved_waypoints = 0;          ///< waypoints moved back along their axis
+  double max_backoff_used_mm = 0;           ///< the largest such move
+  std::size_t cut_waypoints = 0;            ///< waypoints removed (no safe pose within max_backoff_mm)
+  std::size_t dropped_passes = 0;           ///< edge passes left out because their own moves were too close
+  std::size_t queries = 0;                  ///< distance queries made
+  double travel_height_mm = 0;              ///< the travel plane set on the path (up·p)
+  std::optional<Plane> belt;                ///< the belt plane checked against (none: not known)
+  std::vector<std::string> problems;        ///< the first violations, for people (pass, waypoint, role, clearance)
+  std::vector<std::string> warnings;        ///< repairs made
   [[nodiscard]] std::size_t violations() const noexcept { return unsafe_motions.size(); }
 };
 
@@ -97,7 +98,8 @@ struct ClearanceResult {
 /// most 0.25 mm), each joint motion as the box spanned by its two ends (the robot's path between
 /// them is not known, the box is a conservative stand-in when the move is short or high). Does not
 /// change anything. O(motions × query).
-[[nodiscard]] ClearanceResult checkMotions(const Obstacles& obstacles, const std::vector<Motion>& motions, double min_clearance_mm);
+[[nodiscard]] ClearanceResult checkMotions(const Obstacles& obstacles, const std::vector<Motion>& motions,
+                                           double min_clearance_mm);
 
 /// The whole stage on a planned path: moves waypoints closer than `min_clearance_mm` +
 /// repair_margin_mm back along their gun axis (at most max_backoff_mm; farther ones are cut,

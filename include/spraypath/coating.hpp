@@ -18,49 +18,50 @@ namespace spraypath {
 
 /// Options of the simulation.
 struct CoatingOptions {
-  double gun_speed_mm_s = 300;       ///< gun speed where a waypoint carries none, mm/s, > 0
-  double standoff_mm = 110;          ///< nominal standoff h, where the footprint is the model's, mm, > 0
-  double step_mm = 0;                ///< gun sample step along the path, mm, >= 0 (0: the footprint's smaller radius / 25)
-  double depth_mm = -1;              ///< surface farther than h + this along the gun axis gets no paint, mm (< 0: h / 2)
-  bool occlusion = false;            ///< points hidden from the gun by other points of the part get nothing
-  double interior_distance_mm = -1;  ///< the interior is farther than this from the rim, mm (< 0: half the footprint's larger radius)
-  double target_thickness_um = 0;    ///< reference of the ±10 % and < 50 % shares, µm, >= 0 (0: the mean)
-  int normal_k = 16;                 ///< neighbours for normals when the cloud has none, [3, 256]
-  void validate() const;             ///< throws Error(usage)
+  double gun_speed_mm_s = 300;  ///< gun speed where a waypoint carries none, mm/s, > 0
+  double standoff_mm = 110;     ///< nominal standoff h, where the footprint is the model's, mm, > 0
+  double step_mm = 0;           ///< gun sample step along the path, mm, >= 0 (0: the footprint's smaller radius / 25)
+  double depth_mm = -1;         ///< surface farther than h + this along the gun axis gets no paint, mm (< 0: h / 2)
+  bool occlusion = false;       ///< points hidden from the gun by other points of the part get nothing
+  double interior_distance_mm =
+      -1;  ///< the interior is farther than this from the rim, mm (< 0: half the footprint's larger radius)
+  double target_thickness_um = 0;  ///< reference of the ±10 % and < 50 % shares, µm, >= 0 (0: the mean)
+  int normal_k = 16;               ///< neighbours for normals when the cloud has none, [3, 256]
+  void validate() const;           ///< throws Error(usage)
 };
 
 /// Uniformity figures over a set of points, weighted by the surface area each point stands for.
 struct CoatingFigures {
   std::size_t points = 0;
-  double area_mm2 = 0;        ///< surface area covered by these points
-  double mean_um = 0;         ///< area-weighted mean thickness
-  double std_um = 0;          ///< area-weighted standard deviation
-  double cv = 0;              ///< std / mean (0 when the mean is 0)
+  double area_mm2 = 0;  ///< surface area covered by these points
+  double mean_um = 0;   ///< area-weighted mean thickness
+  double std_um = 0;    ///< area-weighted standard deviation
+  double cv = 0;        ///< std / mean (0 when the mean is 0)
   double min_um = 0;
   double max_um = 0;
-  double reference_um = 0;    ///< the target thickness, or the mean when no target was given
-  double within_10pct = 0;    ///< share of the area within ±10 % of the reference, [0, 1]
-  double below_50pct = 0;     ///< share of the area below 50 % of the reference (uncovered), [0, 1]
+  double reference_um = 0;  ///< the target thickness, or the mean when no target was given
+  double within_10pct = 0;  ///< share of the area within ±10 % of the reference, [0, 1]
+  double below_50pct = 0;   ///< share of the area below 50 % of the reference (uncovered), [0, 1]
 };
 
 /// The simulated film.
 struct CoatingResult {
-  std::vector<float> thickness_um;     ///< per cloud point, dry film, µm
-  std::vector<float> area_mm2;         ///< per cloud point, the surface area it stands for
-  std::vector<std::uint8_t> interior;  ///< per cloud point, 1 when farther than the interior distance from the rim
+  std::vector<float> thickness_um;       ///< per cloud point, dry film, µm
+  std::vector<float> area_mm2;           ///< per cloud point, the surface area it stands for
+  std::vector<std::uint8_t> interior;    ///< per cloud point, 1 when farther than the interior distance from the rim
   std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
-  CoatingFigures surface;              ///< over every point on the surface
-  CoatingFigures interior_figures;     ///< over interior points on the surface
-  std::size_t off_surface_points = 0;  ///< stray points left out of the figures (only checked when normals are estimated)
-  double interior_distance_mm = 0;     ///< the distance used
-  double deposited_volume_mm3 = 0;     ///< Σ thickness × area over the cloud
-  double sprayed_volume_mm3 = 0;       ///< Q × spray time: what left the gun (the rest fell beside the part)
-  double spray_time_s = 0;             ///< time with the gun on
-  std::size_t gun_samples = 0;         ///< gun poses the spraying segments were divided into
-  std::size_t rim_points = 0;          ///< boundary points that define the interior
-  std::size_t pairs = 0;               ///< (point, gun pose) pairs that received paint
-  std::size_t occluded_pairs = 0;      ///< pairs refused because another part of the surface was in the way
-  std::vector<StageReport> stages;     ///< normals, rim, thickness, figures
+  CoatingFigures surface;                ///< over every point on the surface
+  CoatingFigures interior_figures;       ///< over interior points on the surface
+  std::size_t off_surface_points = 0;    ///< stray points left out of the figures (only checked when normals are estimated)
+  double interior_distance_mm = 0;       ///< the distance used
+  double deposited_volume_mm3 = 0;       ///< Σ thickness × area over the cloud
+  double sprayed_volume_mm3 = 0;         ///< Q × spray time: what left the gun (the rest fell beside the part)
+  double spray_time_s = 0;               ///< time with the gun on
+  std::size_t gun_samples = 0;           ///< gun poses the spraying segments were divided into
+  std::size_t rim_points = 0;            ///< boundary points that define the interior
+  std::size_t pairs = 0;                 ///< (point, gun pose) pairs that received paint
+  std::size_t occluded_pairs = 0;        ///< pairs refused because another part of the surface was in the way
+  std::vector<StageReport> stages;       ///< normals, rim, thickness, figures
   std::vector<std::string> warnings;
 };
 
@@ -74,9 +75,8 @@ struct CoatingResult {
 /// k-d tree; parallel over tiles, deterministic (each point sums its samples in one fixed order; with
 /// occlusion, parallel over samples with exact fixed-point sums). Throws Error(usage) for bad
 /// options, Error(bad_input) for an empty cloud or a path that never sprays.
-[[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, double spacing_mm,
-                                            const ToolPath& path, const SprayModel& model,
-                                            const CoatingOptions& options = {});
+[[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, double spacing_mm, const ToolPath& path,
+                                            const SprayModel& model, const CoatingOptions& options = {});
 
 /// As above, building the k-d tree and the spacing itself.
 [[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,

@@ -13,7 +13,7 @@ namespace spraypath {
 struct Contour {
   std::vector<Eigen::Vector3d> points;  ///< in order, mm; for a closed contour the last joins the first
   bool closed = false;
-  double length_mm = 0;                 ///< polyline length (the closing segment included when closed)
+  double length_mm = 0;  ///< polyline length (the closing segment included when closed)
 };
 
 /// Options of robust ordering.

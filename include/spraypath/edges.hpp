@@ -29,8 +29,8 @@ enum class EdgeMode { after, before, off, only };
 /// Options of edge planning.
 struct EdgeOptions {
   EdgeMode mode = EdgeMode::after;
-  BoundaryOptions boundary;             ///< k = 20, threshold π/2
-  double cluster_factor = 3.0;          ///< clustering distance in point spacings, > 0
+  BoundaryOptions boundary;     ///< k = 20, threshold π/2
+  double cluster_factor = 3.0;  ///< clustering distance in point spacings, > 0
   /// In clustering the height along the part's normal counts this much, (0, 1]: rims of a part
   /// seen from the spray side are curves in its plane, so mixed pixels hanging below a rim join it
   /// (and bridge the gaps they leave in it) instead of splitting it.
@@ -44,30 +44,30 @@ struct EdgeOptions {
   /// (0, 180], and does not cross itself; else it is dropped with a warning saying why.
   double max_turn_deg_per_10mm = 100;
   ContourOptions contour;
-  double knot_spacing_mm = 10;          ///< B-spline knots along the contour, mm, > 0 (finer than the
-                                        ///< surface passes' so corners are followed)
-  double tilt_deg = 0;                  ///< gun leans outward over the rim by this, degrees, [0, 80]
+  double knot_spacing_mm = 10;  ///< B-spline knots along the contour, mm, > 0 (finer than the
+                                ///< surface passes' so corners are followed)
+  double tilt_deg = 0;          ///< gun leans outward over the rim by this, degrees, [0, 80]
   /// Outer rim: path moved outward (+) or inward (−) from the rim, mm. nullopt: 0 in planEdges;
   /// plan() uses half the spray footprint's across radius, where the film simulation shows the
   /// edge pass tops up the rim band without over-coating the interior (README, "Edge passes").
   std::optional<double> offset_mm;
-  double hole_offset_mm = 0;            ///< the same for holes (+ into the hole), mm
-  void validate() const;                ///< throws Error(usage)
+  double hole_offset_mm = 0;  ///< the same for holes (+ into the hole), mm
+  void validate() const;      ///< throws Error(usage)
 };
 
 /// One contour found on the part.
 struct EdgeContour {
-  Contour contour;          ///< ordered, base frame
-  bool outer = false;       ///< the outer rim (largest enclosed area); others are holes
-  std::size_t points = 0;   ///< boundary points in its cluster
+  Contour contour;         ///< ordered, base frame
+  bool outer = false;      ///< the outer rim (largest enclosed area); others are holes
+  std::size_t points = 0;  ///< boundary points in its cluster
 };
 
 /// Result of edge planning.
 struct EdgeResult {
-  std::vector<Pass> passes;            ///< one per contour, kind edge, closed when the contour is
+  std::vector<Pass> passes;  ///< one per contour, kind edge, closed when the contour is
   std::vector<EdgeContour> contours;
   std::size_t boundary_points = 0;
-  std::vector<StageReport> stages;     ///< boundary detection, clustering, edge point sorting, ...
+  std::vector<StageReport> stages;  ///< boundary detection, clustering, edge point sorting, ...
   std::vector<std::string> warnings;
 };
 
@@ -75,7 +75,7 @@ struct EdgeResult {
 /// spacing are given. Passes are ordered greedily from `start` (each loop starts at its point
 /// nearest to the previous pass's end) to keep travel short.
 [[nodiscard]] EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing_mm,
-                                   const Eigen::Vector3d& start, const SplineOptions& spline,
-                                   const NormalOptions& normals, const PoseOptions& pose, const EdgeOptions& options = {});
+                                   const Eigen::Vector3d& start, const SplineOptions& spline, const NormalOptions& normals,
+                                   const PoseOptions& pose, const EdgeOptions& options = {});
 
 }  // namespace spraypath

@@ -40,10 +40,10 @@ struct ExportOptions {
   Frame6 tool_frame;               ///< the gun tip (tool frame, z = spray) in the robot's flange frame (TCP)
   double speed_mm_s = 0;           ///< spray speed, mm/s, >= 0 (0: each waypoint's speed, else the tool path's gun speed)
   double travel_speed_mm_s = 500;  ///< approach, retract and moves between passes, mm/s, > 0
-  double zone_mm = 5;              ///< blending (RAPID zone, KRL C_DIS, UR blend radius; FANUC CNT100 when > 0, FINE at 0), mm, >= 0
-  std::string gun_output;          ///< gun signal: empty = doGun (RAPID), 1 ($OUT, DO[]), 0 (UR digital out)
-  double clearance_mm = 100;       ///< approach and retract distance back along the spray axis, mm, >= 0
-  std::optional<Frame6> home;      ///< home pose in the work frame; default: clearance + 300 mm above the path's centre, gun down
+  double zone_mm = 5;          ///< blending (RAPID zone, KRL C_DIS, UR blend radius; FANUC CNT100 when > 0, FINE at 0), mm, >= 0
+  std::string gun_output;      ///< gun signal: empty = doGun (RAPID), 1 ($OUT, DO[]), 0 (UR digital out)
+  double clearance_mm = 100;   ///< approach and retract distance back along the spray axis, mm, >= 0
+  std::optional<Frame6> home;  ///< home pose in the work frame; default: clearance + 300 mm above the path's centre, gun down
   std::string name = "spraypath";  ///< program / module name ([A-Za-z][A-Za-z0-9_]*)
   std::size_t max_targets = 0;     ///< targets per module (KRL, FANUC) before splitting; 0: the format's limit
   void validate() const;           ///< throws Error(usage)
@@ -62,10 +62,10 @@ struct ProgramFile {
 
 /// What export wrote.
 struct ExportResult {
-  std::vector<ProgramFile> files;   ///< main file first (KRL: .src then .dat; split modules after)
-  std::size_t motions = 0;          ///< motions in the program
-  std::size_t gun_switches = 0;     ///< gun on/off statements
-  std::size_t modules = 1;          ///< modules / sub-programs after splitting
+  std::vector<ProgramFile> files;  ///< main file first (KRL: .src then .dat; split modules after)
+  std::size_t motions = 0;         ///< motions in the program
+  std::size_t gun_switches = 0;    ///< gun on/off statements
+  std::size_t modules = 1;         ///< modules / sub-programs after splitting
 };
 
 /// Writes the program for `path` (default_speed_mm_s: the tool path's gun speed). Throws

@@ -20,19 +20,19 @@ enum class PassDirection {
 /// Options of the pose stage.
 struct FrameOptions {
   PassDirection direction = PassDirection::paper;
-  double angle_deg = 0;  ///< pass direction for PassDirection::angle, degrees, finite
-  void validate() const; ///< throws Error(usage)
+  double angle_deg = 0;   ///< pass direction for PassDirection::angle, degrees, finite
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// The aligned frame: columns of `axes` are unit vectors in the base frame:
 /// e1 the slicing axis (plane normal), e2 the pass direction, e3 the surface normal, up (+z of the
 /// base frame). Right-handed: e1 × e2 = e3. Aligned coordinates (s, t, n) = axesᵀ (p − centroid).
 struct PartFrame {
-  Eigen::Vector3d centroid{Eigen::Vector3d::Zero()};  ///< mm, base frame (eq. 3)
-  Eigen::Matrix3d axes{Eigen::Matrix3d::Identity()};  ///< aligned → base rotation
+  Eigen::Vector3d centroid{Eigen::Vector3d::Zero()};     ///< mm, base frame (eq. 3)
+  Eigen::Matrix3d axes{Eigen::Matrix3d::Identity()};     ///< aligned → base rotation
   Eigen::Vector3d eigenvalues{Eigen::Vector3d::Zero()};  ///< covariance eigenvalues, descending, mm²
-  bool in_plane_ambiguous = false;  ///< major and middle eigenvalues within 2 %: axis taken from base x
-  bool facing_sensor = false;       ///< e3 points to the cloud's sensor origin (else up the base frame's +z)
+  bool in_plane_ambiguous = false;                       ///< major and middle eigenvalues within 2 %: axis taken from base x
+  bool facing_sensor = false;                            ///< e3 points to the cloud's sensor origin (else up the base frame's +z)
   [[nodiscard]] Eigen::Vector3d toAligned(const Eigen::Vector3d& p) const { return axes.transpose() * (p - centroid); }
   [[nodiscard]] Eigen::Vector3d toBase(const Eigen::Vector3d& q) const { return axes * q + centroid; }
 };

@@ -24,15 +24,15 @@ struct RgbImage {
 
 /// Options of the heat map.
 struct HeatmapOptions {
-  int max_pixels = 1200;     ///< the map's longer side at most this many pixels, [64, 8000]
+  int max_pixels = 1200;  ///< the map's longer side at most this many pixels, [64, 8000]
   /// A coarser map (pixels of the scan's spacing) is shown enlarged by a whole factor until its
   /// longer side has at least this many screen pixels, [0, max_pixels] (a 600 mm door at 2 mm: 936 px).
   int min_pixels = 800;
-  double min_um = 0;         ///< thickness at the bottom of the colour bar, µm
-  double max_um = 0;         ///< thickness at the top, µm (0: 1.5 × the reference)
-  double reference_um = 0;   ///< marked on the bar (the target; 0: the area-free mean of the values)
-  bool draw_path = true;     ///< draw the passes over the map
-  void validate() const;     ///< throws Error(usage)
+  double min_um = 0;        ///< thickness at the bottom of the colour bar, µm
+  double max_um = 0;        ///< thickness at the top, µm (0: 1.5 × the reference)
+  double reference_um = 0;  ///< marked on the bar (the target; 0: the area-free mean of the values)
+  bool draw_path = true;    ///< draw the passes over the map
+  void validate() const;    ///< throws Error(usage)
 };
 
 /// The colour of thickness `t` on a bar from `lo` to `hi` (0xRRGGBB): dark blue through cyan,
@@ -44,8 +44,8 @@ struct HeatmapOptions {
 /// the larger of (longer side / max_pixels) and the mean point spacing, so the scan leaves no holes;
 /// then enlarged by a whole factor to at least min_pixels.
 /// Throws Error(usage) when the sizes disagree or the cloud is empty. O(n + pixels).
-[[nodiscard]] RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& thickness_um,
-                                     const ToolPath& path, const HeatmapOptions& options = {});
+[[nodiscard]] RgbImage renderHeatmap(const PointCloud& cloud, const std::vector<float>& thickness_um, const ToolPath& path,
+                                     const HeatmapOptions& options = {});
 
 /// PNG file bytes of `image` (libpng). Throws Error(output) when libpng fails.
 [[nodiscard]] std::vector<std::uint8_t> encodePng(const RgbImage& image);

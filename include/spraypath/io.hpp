@@ -43,15 +43,15 @@ struct ReadOptions {
 /// What a reader found. `cloud` holds every finite point (mm); `mesh.faces` index into
 /// `cloud.points` when the file has faces (PLY faces, STL, OBJ).
 struct ReadResult {
-  PointCloud cloud;                    ///< finite points, mm
+  PointCloud cloud;                                 ///< finite points, mm
   std::vector<std::array<std::uint32_t, 3>> faces;  ///< triangles (polygons fanned), may be empty
-  FileFormat format = FileFormat::xyz; ///< detected format
-  Encoding encoding = Encoding::ascii; ///< detected encoding
-  Units units = Units::mm;             ///< units assumed for the file
-  std::size_t declared_points = 0;     ///< points the file says it holds (or rows read)
-  std::size_t dropped_non_finite = 0;  ///< NaN/Inf points dropped
-  std::size_t dropped_faces = 0;       ///< faces that referenced a dropped or missing vertex
-  std::uint32_t width = 0, height = 0; ///< PCD organisation (height > 1: organised)
+  FileFormat format = FileFormat::xyz;              ///< detected format
+  Encoding encoding = Encoding::ascii;              ///< detected encoding
+  Units units = Units::mm;                          ///< units assumed for the file
+  std::size_t declared_points = 0;                  ///< points the file says it holds (or rows read)
+  std::size_t dropped_non_finite = 0;               ///< NaN/Inf points dropped
+  std::size_t dropped_faces = 0;                    ///< faces that referenced a dropped or missing vertex
+  std::uint32_t width = 0, height = 0;              ///< PCD organisation (height > 1: organised)
 
   /// The points and faces as a mesh (vertices copied).
   [[nodiscard]] Mesh mesh() const { return Mesh{cloud.points, faces}; }
@@ -62,8 +62,7 @@ struct ReadResult {
 [[nodiscard]] ReadResult readFile(const std::filesystem::path& path, const ReadOptions& options = {});
 
 /// Reads from memory; `name` is used in messages and, for text formats, as an extension hint.
-[[nodiscard]] ReadResult readBuffer(std::string_view bytes, std::string_view name,
-                                    const ReadOptions& options = {});
+[[nodiscard]] ReadResult readBuffer(std::string_view bytes, std::string_view name, const ReadOptions& options = {});
 
 /// Detects the format from the bytes (extension of `name` only as a tie-break between text
 /// formats). Throws Error(bad_input) when nothing matches.
@@ -86,8 +85,7 @@ struct WriteOptions {
 /// Serialises a cloud (with its normals, labels and scalar fields where the format can hold them;
 /// `faces` written where the format has faces). Throws Error(usage) for an impossible combination.
 [[nodiscard]] std::string encodeCloud(const PointCloud& cloud, FileFormat format, Encoding encoding,
-                                      const std::vector<std::array<std::uint32_t, 3>>& faces = {},
-                                      Units units = Units::mm);
+                                      const std::vector<std::array<std::uint32_t, 3>>& faces = {}, Units units = Units::mm);
 
 /// Writes a cloud atomically (temporary file in the same folder, then rename): nothing
 /// half-written is ever left at `path`. Throws Error(output) on failure.

@@ -55,34 +55,36 @@ class FrameDecoder {
 
 /// Options of part separation.
 struct LineOptions {
-  ScanOptions scan;                  ///< sensor geometry and belt travel per frame (scan.hpp)
-  double belt_height_mm = 0;         ///< the belt's height in the base frame, mm
-  double belt_tolerance_mm = 3;      ///< points up to this above the belt are belt, mm, > 0
-  double gap_mm = 10;                ///< a part is complete once this much belt has been seen without its points, mm, > 0 (frames lost in a counter jump are not seen: they count as one frame)
-  double side_gap_mm = 20;           ///< part points closer than this across the belt belong to one part, mm, > 0
-  double max_length_mm = 3000;       ///< a part longer than this along the belt is cut here, with a warning, mm, > 0
-  std::size_t min_points = 200;      ///< parts with fewer points are debris: dropped and counted, >= 1
-  double edge_margin_mm = 3;         ///< a part this close to the scan's side edge is flagged, mm, >= 0
+  ScanOptions scan;              ///< sensor geometry and belt travel per frame (scan.hpp)
+  double belt_height_mm = 0;     ///< the belt's height in the base frame, mm
+  double belt_tolerance_mm = 3;  ///< points up to this above the belt are belt, mm, > 0
+  double gap_mm = 10;  ///< a part is complete once this much belt has been seen without its points, mm, > 0 (frames lost in a
+                       ///< counter jump are not seen: they count as one frame)
+  double side_gap_mm = 20;       ///< part points closer than this across the belt belong to one part, mm, > 0
+  double max_length_mm = 3000;   ///< a part longer than this along the belt is cut here, with a warning, mm, > 0
+  std::size_t min_points = 200;  ///< parts with fewer points are debris: dropped and counted, >= 1
+  double edge_margin_mm = 3;     ///< a part this close to the scan's side edge is flagged, mm, >= 0
   /// Index each part in blocks of this many points while it is scanned (LinePart::index_blocks),
   /// so that its k-d tree is nearly built when it completes (0: off; line config
   /// separation.index_block_points).
   std::size_t index_block_points = 32768;
-  void validate() const;             ///< throws Error(usage)
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// One part found on the belt.
 struct LinePart {
-  std::uint64_t sequence = 0;             ///< 1, 2, … in completion order
-  std::uint64_t track = 0;                ///< the id its LineEvent::started carried
-  PointCloud cloud;                       ///< its points, base frame, mm
-  std::int64_t first_frame = 0;           ///< frame counter of its first and last points
+  std::uint64_t sequence = 0;    ///< 1, 2, … in completion order
+  std::uint64_t track = 0;       ///< the id its LineEvent::started carried
+  PointCloud cloud;              ///< its points, base frame, mm
+  std::int64_t first_frame = 0;  ///< frame counter of its first and last points
   std::int64_t last_frame = 0;
-  Eigen::Vector2d min{0, 0}, max{0, 0};   ///< x, y extent, mm
-  bool touches_side = false;              ///< within edge_margin of the scan's side edge: may be cut off
-  bool split = false;                     ///< cut at max_length: the rest follows as the next part
-  bool continued = false;                 ///< the rest of a part cut at max_length
-  std::vector<std::string> warnings;      ///< for the event log
-  std::vector<KdBlock> index_blocks;      ///< with LineOptions::index_block_points: indexes of ranges of `cloud` (KdTree(cloud.points, blocks))
+  Eigen::Vector2d min{0, 0}, max{0, 0};  ///< x, y extent, mm
+  bool touches_side = false;             ///< within edge_margin of the scan's side edge: may be cut off
+  bool split = false;                    ///< cut at max_length: the rest follows as the next part
+  bool continued = false;                ///< the rest of a part cut at max_length
+  std::vector<std::string> warnings;     ///< for the event log
+  std::vector<KdBlock>
+      index_blocks;  ///< with LineOptions::index_block_points: indexes of ranges of `cloud` (KdTree(cloud.points, blocks))
 };
 
 /// What happened to the groups on the belt during one push() or finish(), for the event log. A
@@ -91,26 +93,26 @@ struct LinePart {
 struct LineEvent {
   enum class Kind { started, joined, debris };
   Kind kind = Kind::started;
-  std::uint64_t track = 0;      ///< 1, 2, … in the order tracks start
-  std::uint64_t into = 0;       ///< joined: the track it became part of
-  std::int64_t frame = 0;       ///< the frame counter it happened at
-  double y_mm = 0;              ///< belt position of that frame, mm
+  std::uint64_t track = 0;          ///< 1, 2, … in the order tracks start
+  std::uint64_t into = 0;           ///< joined: the track it became part of
+  std::int64_t frame = 0;           ///< the frame counter it happened at
+  double y_mm = 0;                  ///< belt position of that frame, mm
   double x_lo_mm = 0, x_hi_mm = 0;  ///< started: across-belt extent of its first points, mm
-  std::size_t points = 0;       ///< debris: its points
+  std::size_t points = 0;           ///< debris: its points
 };
 
 /// Counters of a stream.
 struct LineStats {
-  std::uint64_t frames = 0;            ///< frames pushed
-  std::uint64_t dropped_frames = 0;    ///< frames missing from the counter sequence
-  std::uint64_t frame_jumps = 0;       ///< places where the counter jumped
-  std::uint64_t stale_frames = 0;      ///< frames whose counter went backwards (ignored)
-  std::uint64_t samples = 0;           ///< samples seen
-  std::uint64_t no_return = 0;         ///< samples without a valid range
-  std::uint64_t belt_points = 0;       ///< points dropped as belt
-  std::uint64_t parts = 0;             ///< parts handed out
-  std::uint64_t debris = 0;            ///< groups dropped as smaller than min_points
-  std::uint64_t splits = 0;            ///< parts cut at max_length
+  std::uint64_t frames = 0;          ///< frames pushed
+  std::uint64_t dropped_frames = 0;  ///< frames missing from the counter sequence
+  std::uint64_t frame_jumps = 0;     ///< places where the counter jumped
+  std::uint64_t stale_frames = 0;    ///< frames whose counter went backwards (ignored)
+  std::uint64_t samples = 0;         ///< samples seen
+  std::uint64_t no_return = 0;       ///< samples without a valid range
+  std::uint64_t belt_points = 0;     ///< points dropped as belt
+  std::uint64_t parts = 0;           ///< parts handed out
+  std::uint64_t debris = 0;          ///< groups dropped as smaller than min_points
+  std::uint64_t splits = 0;          ///< parts cut at max_length
 };
 
 /// Streaming part separation. Feed frames in arrival order with push(); each call returns the
@@ -145,8 +147,8 @@ class LineSeparator {
     double x_min = 0, x_max = 0;
     bool continued = false;
     std::uint64_t track = 0;
-    double quiet_mm = 0;               // belt seen since its last points
-    std::vector<KdBlock> blocks;       // index_block_points: blocks over [0, indexed)
+    double quiet_mm = 0;          // belt seen since its last points
+    std::vector<KdBlock> blocks;  // index_block_points: blocks over [0, indexed)
     std::size_t indexed = 0;
   };
   LinePart close(Open& part, bool split);

@@ -35,13 +35,14 @@ struct LineOutputOptions {
 struct LineConfig {
   SourceOptions source;
   FrameDecoder::Format format = FrameDecoder::Format::csv;
-  bool realtime = true;          ///< file: frames released at the recorded rate (line.scan.rate_hz, by frame counter); false: as fast as read
-  double stall_timeout_s = 2;    ///< no bytes for this long is logged as a stall (once per stall), s, > 0
-  LineOptions line;              ///< sensor geometry and part separation
-  PlanOptions plan;              ///< the planner, as `spraypath plan --config`
+  bool realtime =
+      true;  ///< file: frames released at the recorded rate (line.scan.rate_hz, by frame counter); false: as fast as read
+  double stall_timeout_s = 2;  ///< no bytes for this long is logged as a stall (once per stall), s, > 0
+  LineOptions line;            ///< sensor geometry and part separation
+  PlanOptions plan;            ///< the planner, as `spraypath plan --config`
   LineOutputOptions output;
-  std::size_t workers = 1;       ///< planning threads (each plan is itself parallel), 1–16
-  void validate() const;         ///< throws Error(usage)
+  std::size_t workers = 1;  ///< planning threads (each plan is itself parallel), 1–16
+  void validate() const;    ///< throws Error(usage)
 };
 
 /// Parses a config file's JSON; relative paths are taken from `base_dir` (the file's folder).
@@ -50,15 +51,15 @@ struct LineConfig {
 
 /// What a run did.
 struct LineSummary {
-  LineStats stats;                   ///< the separator's counters
-  std::size_t garbled = 0;           ///< lines or frames skipped as garbled
-  std::uint64_t planned = 0;         ///< parts with a tool path written
-  std::uint64_t failed = 0;          ///< parts the planner or the writer refused (logged with the reason)
-  std::uint64_t unsafe = 0;          ///< parts whose path failed the clearance check (part_unsafe: no program)
-  std::uint64_t unfinished = 0;      ///< parts still on the belt when a stop came (logged, not planned)
+  LineStats stats;               ///< the separator's counters
+  std::size_t garbled = 0;       ///< lines or frames skipped as garbled
+  std::uint64_t planned = 0;     ///< parts with a tool path written
+  std::uint64_t failed = 0;      ///< parts the planner or the writer refused (logged with the reason)
+  std::uint64_t unsafe = 0;      ///< parts whose path failed the clearance check (part_unsafe: no program)
+  std::uint64_t unfinished = 0;  ///< parts still on the belt when a stop came (logged, not planned)
   std::uint64_t disconnects = 0, stalls = 0;
-  std::vector<double> latency_ms;    ///< per planned part, in sequence order: its last profile's arrival to its files written
-  bool stopped = false;              ///< ended by the stop token, not by the end of the stream
+  std::vector<double> latency_ms;  ///< per planned part, in sequence order: its last profile's arrival to its files written
+  bool stopped = false;            ///< ended by the stop token, not by the end of the stream
 };
 
 /// Runs the line until the stream ends (end of file, end of standard input, a disconnect without

@@ -15,13 +15,13 @@ namespace spraypath {
 struct SourceOptions {
   enum class Kind { file, stdin_stream, tcp };
   Kind kind = Kind::file;
-  std::filesystem::path path;          ///< file: the recorded stream
-  std::string host = "127.0.0.1";      ///< tcp: address to connect to, or to listen on
-  int port = 0;                        ///< tcp: port, 1–65535 (listen: 0 picks a free one)
-  bool listen = false;                 ///< tcp: wait for the sender to connect instead of connecting to it
-  bool reconnect = true;               ///< tcp: after a disconnect connect (or accept) again; false: a disconnect ends the stream
-  double reconnect_interval_s = 0.2;   ///< tcp: wait between connection attempts, s, > 0
-  void validate() const;               ///< throws Error(usage)
+  std::filesystem::path path;         ///< file: the recorded stream
+  std::string host = "127.0.0.1";     ///< tcp: address to connect to, or to listen on
+  int port = 0;                       ///< tcp: port, 1–65535 (listen: 0 picks a free one)
+  bool listen = false;                ///< tcp: wait for the sender to connect instead of connecting to it
+  bool reconnect = true;              ///< tcp: after a disconnect connect (or accept) again; false: a disconnect ends the stream
+  double reconnect_interval_s = 0.2;  ///< tcp: wait between connection attempts, s, > 0
+  void validate() const;              ///< throws Error(usage)
 };
 
 /// What one read() brought.

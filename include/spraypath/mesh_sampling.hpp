@@ -22,11 +22,11 @@ struct MeshSamplingOptions {
 };
 
 struct MeshSampling {
-  PointCloud cloud;                 ///< the samples, mm (sensor_origin is the caller's to carry)
-  double spacing_mm = 0;            ///< the spacing used (the wanted one, or coarser for max_points)
-  double area_mm2 = 0;              ///< the mesh's surface area
-  std::size_t faces = 0;            ///< faces sampled
-  std::size_t degenerate_faces = 0; ///< faces of zero area or with non-finite corners, skipped
+  PointCloud cloud;                  ///< the samples, mm (sensor_origin is the caller's to carry)
+  double spacing_mm = 0;             ///< the spacing used (the wanted one, or coarser for max_points)
+  double area_mm2 = 0;               ///< the mesh's surface area
+  std::size_t faces = 0;             ///< faces sampled
+  std::size_t degenerate_faces = 0;  ///< faces of zero area or with non-finite corners, skipped
 };
 
 /// Samples the faces of a triangle mesh by area: each face gets 4 × area / spacing² samples (the

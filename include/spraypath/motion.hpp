@@ -21,9 +21,9 @@ struct Motion {
   Role role = Role::path;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< TCP in the work frame (spraypath base), mm
   double speed_mm_s = 0;
-  bool gun = false;         ///< gun on during this motion
-  std::size_t pass = 0;     ///< pass index (home and travel: the next pass)
-  std::size_t waypoint = 0; ///< waypoint index within the pass (path motions); travel: 0, 1, … before the pass
+  bool gun = false;          ///< gun on during this motion
+  std::size_t pass = 0;      ///< pass index (home and travel: the next pass)
+  std::size_t waypoint = 0;  ///< waypoint index within the pass (path motions); travel: 0, 1, … before the pass
 };
 
 /// "home", "approach", "path", "retract", "travel".
@@ -38,7 +38,7 @@ struct MotionOptions {
   /// travel plane's up direction (base −z without one), approach_mm + 300 mm above the highest of
   /// the path's gun positions and of the travel plane.
   std::optional<Eigen::Isometry3d> home;
-  void validate() const;           ///< throws Error(usage)
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// The motion list of `path` (default_speed_mm_s: the speed of waypoints that carry none).

@@ -12,8 +12,8 @@ namespace spraypath {
 
 /// Options of normal estimation.
 struct NormalOptions {
-  int k = 150;                ///< neighbours in the original cloud, [3, 512]
-  double radius_factor = 7.0; ///< neighbours farther than this × point spacing are ignored (6 or more are always kept), > 0
+  int k = 150;                 ///< neighbours in the original cloud, [3, 512]
+  double radius_factor = 7.0;  ///< neighbours farther than this × point spacing are ignored (6 or more are always kept), > 0
   /// Robust refit: neighbours farther from the first plane than this many robust sigmas (1.4826 ×
   /// the median distance, at least a quarter of the spacing) are left out of a second fit, so mixed
   /// pixels hanging below a rim or a wall's foot do not tilt the normal; 0 fits once, [0, 20].
@@ -23,9 +23,9 @@ struct NormalOptions {
 
 /// The local surface at a query point.
 struct SurfaceEstimate {
-  Eigen::Vector3d point{Eigen::Vector3d::Zero()};   ///< the query projected on the fitted plane, mm
-  Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()}; ///< unit, smallest-eigenvalue eigenvector, outward
-  double rms_mm = 0;                                ///< RMS distance of the neighbours to the plane
+  Eigen::Vector3d point{Eigen::Vector3d::Zero()};    ///< the query projected on the fitted plane, mm
+  Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()};  ///< unit, smallest-eigenvalue eigenvector, outward
+  double rms_mm = 0;                                 ///< RMS distance of the neighbours to the plane
 };
 
 /// A plane fitted to a neighbourhood by PCA.
@@ -43,8 +43,8 @@ struct LocalPlane {
 /// last plane than `sigmas` robust sigmas (1.4826 × the median distance, at least `floor_mm`), up
 /// to three rounds, while 6 or more are left: those indices are moved to the front (in their order)
 /// and `count` set to their number. sigmas <= 0, count <= 6 or count > 512: one fit. O(count).
-[[nodiscard]] LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& points, std::uint32_t* indices, std::size_t& count,
-                                             double sigmas, double floor_mm);
+[[nodiscard]] LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& points, std::uint32_t* indices,
+                                             std::size_t& count, double sigmas, double floor_mm);
 
 /// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours within
 /// radius_factor × spacing_mm (spacing 0: no radius limit), the

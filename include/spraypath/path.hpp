@@ -19,8 +19,8 @@ struct Waypoint {
   Eigen::Vector3d surface_point{Eigen::Vector3d::Zero()};  ///< where the gun axis meets the part (or its tangent extension)
   Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()};        ///< measured outward surface normal, unit
   Eigen::Quaterniond orientation{Eigen::Quaterniond::Identity()};  ///< tool frame → base frame, unit
-  bool spray = true;    ///< gun on for the segment that starts here
-  bool on_part = true;  ///< false on overspray margins beyond the part's edge
+  bool spray = true;                                               ///< gun on for the segment that starts here
+  bool on_part = true;                                             ///< false on overspray margins beyond the part's edge
   double speed_mm_s = 0;  ///< gun speed on the segment that starts here, mm/s (0: the plan's gun speed)
   /// Spray direction (tool +z), from the gun towards the surface.
   [[nodiscard]] Eigen::Vector3d sprayDirection() const { return orientation * Eigen::Vector3d::UnitZ(); }
@@ -67,11 +67,11 @@ struct SurfaceCurve {
 
 /// Options of the gun-pose stage.
 struct PoseOptions {
-  double standoff_mm = 110;           ///< gun tip to surface along the spray axis, mm, > 0 (Table I)
-  double normal_smoothing_mm = 15;    ///< σ of the Gaussian smoothing of normals along the pass, mm, >= 0 (0: off)
-  double margin_mm = 125;             ///< overspray margin past the part's edge, mm, >= 0
-  double gap_margin_share = 0.4;      ///< at an interior gap of width g the margin is at most this × g, [0, 0.5)
-  void validate() const;              ///< throws Error(usage)
+  double standoff_mm = 110;         ///< gun tip to surface along the spray axis, mm, > 0 (Table I)
+  double normal_smoothing_mm = 15;  ///< σ of the Gaussian smoothing of normals along the pass, mm, >= 0 (0: off)
+  double margin_mm = 125;           ///< overspray margin past the part's edge, mm, >= 0
+  double gap_margin_share = 0.4;    ///< at an interior gap of width g the margin is at most this × g, [0, 0.5)
+  void validate() const;            ///< throws Error(usage)
 };
 
 /// Builds one pass from its segments (in order): smoothed spray axis, gun positions at the
@@ -85,8 +85,8 @@ struct PoseOptions {
 /// is the normal smoothed around the loop, tilted outward by `tilt_rad` (the gun leans out over the
 /// rim and sprays back towards the side face); the first waypoint is repeated at the end with the
 /// gun off. Margins do not apply. `on_part` is false when `offset_mm` > 0 moved the path off the part.
-[[nodiscard]] Pass gunLoop(const SurfaceCurve& loop, const std::vector<Eigen::Vector3d>& outward, double tilt_rad,
-                           bool on_part, const PoseOptions& options = {});
+[[nodiscard]] Pass gunLoop(const SurfaceCurve& loop, const std::vector<Eigen::Vector3d>& outward, double tilt_rad, bool on_part,
+                           const PoseOptions& options = {});
 
 /// Makes quaternion signs continuous along the passes (q and −q are the same rotation; robot
 /// controllers interpolate better without sign jumps).

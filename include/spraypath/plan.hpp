@@ -34,7 +34,7 @@ struct OutlierOptions {
   /// Pieces at least debris_share of the largest are parts: each gets its own pose, passes and
   /// edge passes (false: the cloud is one part, its pieces planned together as before).
   bool separate_parts = true;
-  void validate() const;       ///< throws Error(usage)
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// Everything that shapes a path. Defaults are the paper's Table I where it gives one.
@@ -49,39 +49,40 @@ struct PlanOptions {
   /// How a mesh input is turned into the cloud planned (its faces sampled every 2 mm); applied by
   /// the caller that read the mesh (the command line, export's re-check), plan() takes a cloud.
   MeshSamplingOptions mesh;
-  OutlierOptions outliers; ///< isolated points dropped (on by default: real scans have them), debris, parts
+  OutlierOptions outliers;  ///< isolated points dropped (on by default: real scans have them), debris, parts
   /// Which part to plan: 0 every part of the cloud, each on its own, one tool path (passes carry
   /// their part, parts ordered for short travel); N >= 1 only the N-th largest (1: the largest).
   /// The others stay obstacles for the clearance check.
   std::size_t part = 0;
-  FrameOptions frame;      ///< pass direction (paper by default)
+  FrameOptions frame;            ///< pass direction (paper by default)
   VisibilityOptions visibility;  ///< surface under another surface (an underside) is not planned (on by default)
-  SliceOptions slice;      ///< path interval 133.125 mm
-  SplineOptions spline;    ///< knots every 25 mm, resampled every 5 mm
-  NormalOptions normals;   ///< k = 150 within 7 spacings
-  PoseOptions pose;        ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
-  EdgeOptions edges;       ///< edge patch passes after the surface passes by default
+  SliceOptions slice;            ///< path interval 133.125 mm
+  SplineOptions spline;          ///< knots every 25 mm, resampled every 5 mm
+  NormalOptions normals;         ///< k = 150 within 7 spacings
+  PoseOptions pose;              ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
+  EdgeOptions edges;             ///< edge patch passes after the surface passes by default
   /// Overspray margin of the surface passes past the edge, mm; < 0: the spray footprint's extent
   /// along the pass when there are no edge passes, a quarter of it when there are (the edge passes
   /// paint the rim band; README, "Edge passes").
   double margin_mm = -1;
-  double gun_speed_mm_s = 300;   ///< gun speed along the passes, mm/s, > 0 (replaced when target_thickness_um > 0)
-  SprayModel spray;              ///< deposition footprint at the standoff (beta, R = 125 mm, β = 2.5) and rate
-  bool auto_interval = false;    ///< choose the path interval from `spray`: fewest passes with raster CV <= spacing.tolerance
-  SpacingOptions spacing;        ///< the interval search (tolerance 3 %) for auto_interval
+  double gun_speed_mm_s = 300;     ///< gun speed along the passes, mm/s, > 0 (replaced when target_thickness_um > 0)
+  SprayModel spray;                ///< deposition footprint at the standoff (beta, R = 125 mm, β = 2.5) and rate
+  bool auto_interval = false;      ///< choose the path interval from `spray`: fewest passes with raster CV <= spacing.tolerance
+  SpacingOptions spacing;          ///< the interval search (tolerance 3 %) for auto_interval
   double target_thickness_um = 0;  ///< > 0: gun speed for this mean dry film, v = Q / (T·a′), µm
-  bool simulate = false;         ///< simulate the film on the planned cloud and report its figures
-  CoatingOptions coating;        ///< simulation options (gun speed, standoff and target are the plan's)
-  double film_cv_tolerance = 0.10;  ///< with simulate: warn when the interior film CV is above this (or there is no interior), (0, 1]
+  bool simulate = false;           ///< simulate the film on the planned cloud and report its figures
+  CoatingOptions coating;          ///< simulation options (gun speed, standoff and target are the plan's)
+  double film_cv_tolerance =
+      0.10;  ///< with simulate: warn when the interior film CV is above this (or there is no interior), (0, 1]
   /// The least share of the part a plan must reach (points within 0.7 × the footprint's across
   /// radius of a spraying waypoint's surface point), [0, 1] (0: no check; not checked with
   /// edges only). Below it plan() refuses: Error(bad_input) saying how much it reached.
   double min_coverage = 0.9;
   /// Least distance from the gun tip to the part and the belt on every motion, mm, > 0; unset: half the standoff.
   std::optional<double> min_clearance_mm;
-  ClearanceOptions clearance;    ///< repairs and the travel plane (clearance.hpp)
-  MotionOptions motion;          ///< the program's approach, travel and home moves that the clearance stage checks
-  void validate() const;         ///< throws Error(usage)
+  ClearanceOptions clearance;  ///< repairs and the travel plane (clearance.hpp)
+  MotionOptions motion;        ///< the program's approach, travel and home moves that the clearance stage checks
+  void validate() const;       ///< throws Error(usage)
   /// The minimum clearance actually used, mm.
   [[nodiscard]] double minClearance() const { return min_clearance_mm ? *min_clearance_mm : pose.standoff_mm / 2; }
   /// The margin actually used, mm.
@@ -93,39 +94,39 @@ struct PlanOptions {
 
 /// One planned part of the cloud (PlanResult::parts; Pass::part numbers them).
 struct PartSummary {
-  std::size_t number = 1;                  ///< 1: the largest piece of the cloud
-  std::size_t points = 0;                  ///< its points
+  std::size_t number = 1;                             ///< 1: the largest piece of the cloud
+  std::size_t points = 0;                             ///< its points
   Eigen::Vector3d centroid{Eigen::Vector3d::Zero()};  ///< mm, base frame
-  PartFrame frame;                         ///< its own pose
-  double interval_used_mm = 0;             ///< its a′ (0: no surface passes)
-  double gun_speed_mm_s = 0;               ///< its gun speed
-  std::size_t passes = 0;                  ///< its passes in the tool path
-  double coverage = 0;                     ///< share of it within reach of its spraying passes
-  EdgeMode edges = EdgeMode::after;        ///< the edge mode it was planned with (off for a part smaller than the spray)
-  double margin_used_mm = 0;               ///< its surface passes' overspray margin
+  PartFrame frame;                                    ///< its own pose
+  double interval_used_mm = 0;                        ///< its a′ (0: no surface passes)
+  double gun_speed_mm_s = 0;                          ///< its gun speed
+  std::size_t passes = 0;                             ///< its passes in the tool path
+  double coverage = 0;                                ///< share of it within reach of its spraying passes
+  EdgeMode edges = EdgeMode::after;  ///< the edge mode it was planned with (off for a part smaller than the spray)
+  double margin_used_mm = 0;         ///< its surface passes' overspray margin
 };
 
 /// A plan and what the stages saw.
 struct PlanResult {
   ToolPath path;
-  PartFrame frame;                      ///< the pose of the first planned part (the largest unless options.part chose another)
-  std::vector<PartSummary> parts;       ///< the planned parts, in execution order
-  std::size_t pieces = 0;               ///< parts found in the cloud (planned or not), debris not counted
-  std::size_t input_points = 0;         ///< points given to the planner
-  std::size_t planned_points = 0;       ///< points after preprocessing
-  double point_spacing_mm = 0;          ///< median nearest-neighbour distance
-  double interval_used_mm = 0;          ///< a′ of the first part
-  double gun_speed_mm_s = 0;            ///< gun speed of the first part, mm/s (each waypoint carries its part's)
-  std::optional<SpacingResult> spacing; ///< the interval search, when auto_interval
-  std::optional<CoatingResult> coating; ///< the simulated film, when simulate
-  ClearanceResult clearance;            ///< the clearance stage: path.safe is its verdict
-  double coverage = 0;                  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
+  PartFrame frame;                       ///< the pose of the first planned part (the largest unless options.part chose another)
+  std::vector<PartSummary> parts;        ///< the planned parts, in execution order
+  std::size_t pieces = 0;                ///< parts found in the cloud (planned or not), debris not counted
+  std::size_t input_points = 0;          ///< points given to the planner
+  std::size_t planned_points = 0;        ///< points after preprocessing
+  double point_spacing_mm = 0;           ///< median nearest-neighbour distance
+  double interval_used_mm = 0;           ///< a′ of the first part
+  double gun_speed_mm_s = 0;             ///< gun speed of the first part, mm/s (each waypoint carries its part's)
+  std::optional<SpacingResult> spacing;  ///< the interval search, when auto_interval
+  std::optional<CoatingResult> coating;  ///< the simulated film, when simulate
+  ClearanceResult clearance;             ///< the clearance stage: path.safe is its verdict
+  double coverage = 0;  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).
   PointCloud planned_cloud;
-  std::size_t slice_points = 0;         ///< ordered slice points (the paper's "points 850")
-  std::size_t boundary_points = 0;      ///< edge points found
-  std::vector<EdgeContour> contours;    ///< the contours the edge passes follow
+  std::size_t slice_points = 0;       ///< ordered slice points (the paper's "points 850")
+  std::size_t boundary_points = 0;    ///< edge points found
+  std::vector<EdgeContour> contours;  ///< the contours the edge passes follow
 };
 
 /// An option the planner chose a value for or replaced, as a solver summary reports it.
@@ -153,7 +154,7 @@ struct ResolvedOption {
 /// built while it was scanned). Each is used only where it applies.
 struct PlanCache {
   const SpacingResult* interval_search = nullptr;  ///< optimiseInterval(options.spray, options.spacing), for auto_interval
-  const KdTree* tree = nullptr;                    ///< an index over exactly cloud.points (unused when preprocessing changes the cloud)
+  const KdTree* tree = nullptr;  ///< an index over exactly cloud.points (unused when preprocessing changes the cloud)
 };
 
 /// What plan()'s clearance stage keeps the gun from, for `scan` planned with `options`: the scan

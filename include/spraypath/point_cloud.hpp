@@ -58,11 +58,11 @@ struct Aabb {
 
 /// One row of a stage table (the paper's Table I): what ran, how long, points in and out.
 struct StageReport {
-  std::string name;      ///< stage name, e.g. "voxel"
-  double ms = 0.0;       ///< wall time, milliseconds
-  std::size_t in = 0;    ///< items in (points)
-  std::size_t out = 0;   ///< items out
-  std::string note;      ///< extra detail for people (may be empty)
+  std::string name;     ///< stage name, e.g. "voxel"
+  double ms = 0.0;      ///< wall time, milliseconds
+  std::size_t in = 0;   ///< items in (points)
+  std::size_t out = 0;  ///< items out
+  std::string note;     ///< extra detail for people (may be empty)
 };
 
 /// Bounding box of a set of points. O(n).

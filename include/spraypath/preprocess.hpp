@@ -18,28 +18,28 @@ namespace spraypath {
 /// A plane n·p = d with unit normal n pointing up (n.z >= 0).
 struct Plane {
   Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()};  ///< unit
-  double offset = 0;                                ///< d, mm
+  double offset = 0;                                 ///< d, mm
   [[nodiscard]] double signedDistance(const Eigen::Vector3f& p) const { return normal.dot(p.cast<double>()) - offset; }
 };
 
 /// How the belt or other background is found.
 enum class BackgroundMode {
-  none,    ///< keep everything
-  height,  ///< a known horizontal plane z = `background_height_mm`
+  none,       ///< keep everything
+  height,     ///< a known horizontal plane z = `background_height_mm`
   automatic,  ///< RANSAC of the dominant plane with (almost) nothing below it
 };
 
 /// Options of the background stage.
 struct BackgroundOptions {
   BackgroundMode mode = BackgroundMode::none;
-  double height_mm = 0;             ///< plane height for mode == height, mm
-  double tolerance_mm = 3.0;        ///< points up to this far above the plane are background, mm, > 0
-  double ransac_threshold_mm = 1.0; ///< inlier distance for the RANSAC fit, mm, > 0
-  int ransac_iterations = 300;      ///< candidate planes tried, [1, 100000]
-  double max_below_fraction = 0.02; ///< a candidate with more points below it than this is not the belt, (0, 1]
-  double min_support = 0.02;        ///< minimum share of points on the plane to accept it, (0, 1]
-  std::uint64_t seed = 1;           ///< RANSAC seed (deterministic)
-  void validate() const;            ///< throws Error(usage)
+  double height_mm = 0;              ///< plane height for mode == height, mm
+  double tolerance_mm = 3.0;         ///< points up to this far above the plane are background, mm, > 0
+  double ransac_threshold_mm = 1.0;  ///< inlier distance for the RANSAC fit, mm, > 0
+  int ransac_iterations = 300;       ///< candidate planes tried, [1, 100000]
+  double max_below_fraction = 0.02;  ///< a candidate with more points below it than this is not the belt, (0, 1]
+  double min_support = 0.02;         ///< minimum share of points on the plane to accept it, (0, 1]
+  std::uint64_t seed = 1;            ///< RANSAC seed (deterministic)
+  void validate() const;             ///< throws Error(usage)
 };
 
 /// Result of background removal.
@@ -58,8 +58,8 @@ struct BackgroundResult {
 
 /// Result of voxel downsampling.
 struct VoxelResult {
-  PointCloud cloud;                  ///< one point per occupied voxel
-  std::vector<std::uint32_t> source; ///< per output point: the lowest input index in its voxel
+  PointCloud cloud;                   ///< one point per occupied voxel
+  std::vector<std::uint32_t> source;  ///< per output point: the lowest input index in its voxel
 };
 
 /// Voxel-grid downsampling: one point per occupied voxel at the centroid of its points (normals
@@ -70,8 +70,8 @@ struct VoxelResult {
 
 /// Options of statistical outlier removal.
 struct SorOptions {
-  int k = 16;               ///< neighbours (excluding the point), [1, 256]
-  double std_ratio = 2.0;   ///< α: drop if mean neighbour distance > μ + α·σ, > 0
+  int k = 16;              ///< neighbours (excluding the point), [1, 256]
+  double std_ratio = 2.0;  ///< α: drop if mean neighbour distance > μ + α·σ, > 0
   void validate() const;
 };
 
@@ -81,8 +81,8 @@ struct SorOptions {
 
 /// Options of radius outlier removal.
 struct RadiusOptions {
-  double radius_mm = 0;      ///< search radius, mm; 0 disables the stage
-  int min_neighbors = 4;     ///< neighbours required within the radius (excluding the point), >= 1
+  double radius_mm = 0;   ///< search radius, mm; 0 disables the stage
+  int min_neighbors = 4;  ///< neighbours required within the radius (excluding the point), >= 1
   void validate() const;
 };
 
@@ -107,13 +107,13 @@ struct PreprocessOptions {
 
 /// Result of preprocessing.
 struct PreprocessResult {
-  PointCloud cloud;                    ///< cleaned cloud, mm, base frame
-  std::vector<StageReport> stages;     ///< one row per stage that ran
+  PointCloud cloud;                 ///< cleaned cloud, mm, base frame
+  std::vector<StageReport> stages;  ///< one row per stage that ran
   std::optional<Plane> background_plane;
   /// For each output point, the index of the input point it came from (the first point of its
   /// voxel when downsampling); lets callers carry labels or colours along.
   std::vector<std::uint32_t> source;
-  std::vector<std::string> warnings;   ///< things a user should know (nothing is ever silent)
+  std::vector<std::string> warnings;  ///< things a user should know (nothing is ever silent)
 };
 
 /// Runs the chain. One k-d index over the (downsampled) cloud serves SOR and radius removal.

@@ -18,8 +18,8 @@ namespace spraypath {
 struct ReportOptions {
   std::size_t max_points = 200000;  ///< the cloud is voxel-decimated to about this many points, [1000, 5000000]
   std::string title = "spraypath report";
-  double clearance_mm = 100;        ///< approach and retract shown this far back along the spray axis, mm, >= 0
-  void validate() const;            ///< throws Error(usage)
+  double clearance_mm = 100;  ///< approach and retract shown this far back along the spray axis, mm, >= 0
+  void validate() const;      ///< throws Error(usage)
 };
 
 /// What the report shows besides the geometry (JSON objects as text, each may be empty).

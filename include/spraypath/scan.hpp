@@ -49,13 +49,13 @@ enum class ProfileLine { sample, blank, garbled };  ///< blank: empty or a '#' c
 
 /// Sensor geometry and conveyor motion for assembly.
 struct ScanOptions {
-  double sensor_height_mm = 600.0;    ///< h in eq. 1: sensor origin above the belt, mm, > 0
-  double speed_mm_s = 100.0;          ///< v in eq. 2: conveyor speed, mm/s, > 0
-  double rate_hz = 100.0;             ///< f in eq. 2: frame rate, Hz, > 0
-  double pitch_mm_per_frame = 0.0;    ///< encoder pitch, mm per frame; > 0 replaces v/f
+  double sensor_height_mm = 600.0;           ///< h in eq. 1: sensor origin above the belt, mm, > 0
+  double speed_mm_s = 100.0;                 ///< v in eq. 2: conveyor speed, mm/s, > 0
+  double rate_hz = 100.0;                    ///< f in eq. 2: frame rate, Hz, > 0
+  double pitch_mm_per_frame = 0.0;           ///< encoder pitch, mm per frame; > 0 replaces v/f
   std::optional<Eigen::Matrix4d> extrinsic;  ///< sensor-to-base transform replacing eq. 1; row-major 4×4
-  double min_range_mm = 0.0;          ///< samples with z < this are out of range, mm, >= 0
-  double max_range_mm = 0.0;          ///< samples with z > this are out of range; 0 = no upper limit
+  double min_range_mm = 0.0;                 ///< samples with z < this are out of range, mm, >= 0
+  double max_range_mm = 0.0;                 ///< samples with z > this are out of range; 0 = no upper limit
   /// Throws Error(usage) naming the first invalid field.
   void validate() const;
   /// Travel per frame, mm: pitch if set, else v/f.
@@ -66,10 +66,10 @@ struct ScanOptions {
 
 /// What assembly produced.
 struct AssembleResult {
-  PointCloud cloud;                ///< valid samples in the base frame, mm, in input order
-  std::size_t samples = 0;         ///< samples seen
-  std::size_t no_return = 0;       ///< NaN/Inf/<= 0 ranges dropped
-  std::size_t out_of_range = 0;    ///< ranges outside [min_range, max_range] dropped
+  PointCloud cloud;                              ///< valid samples in the base frame, mm, in input order
+  std::size_t samples = 0;                       ///< samples seen
+  std::size_t no_return = 0;                     ///< NaN/Inf/<= 0 ranges dropped
+  std::size_t out_of_range = 0;                  ///< ranges outside [min_range, max_range] dropped
   std::int64_t first_frame = 0, last_frame = 0;  ///< frame counter span of valid samples
 };
 

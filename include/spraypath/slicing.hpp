@@ -21,17 +21,17 @@ enum class BandMode {
 struct SliceOptions {
   double interval_mm = 133.125;  ///< a: the largest allowed distance between passes, mm, > 0 (Table I)
   BandMode band = BandMode::adaptive;
-  double band_factor = 4.0;      ///< adaptive band half-thickness in point spacings, [1, 100]
-  double gap_factor = 3.0;       ///< a slice is split where points are farther apart than this × spacing, > 1
-  double pair_factor = 3.0;      ///< pairs farther apart than this × spacing are not joined across the plane, >= 1
-  bool arc_length_spacing = true;  ///< space planes by arc length along the surface (else along the chord)
+  double band_factor = 4.0;            ///< adaptive band half-thickness in point spacings, [1, 100]
+  double gap_factor = 3.0;             ///< a slice is split where points are farther apart than this × spacing, > 1
+  double pair_factor = 3.0;            ///< pairs farther apart than this × spacing are not joined across the plane, >= 1
+  bool arc_length_spacing = true;      ///< space planes by arc length along the surface (else along the chord)
   std::size_t min_segment_points = 5;  ///< shorter segments are noise and dropped, >= 2
   /// When not empty: the ranges [lo, hi] of intervals (mm, increasing) that keep the film uniform
   /// (spacing.hpp). The plane count n is the smallest for which an admissible spacing s with
   /// L/n <= s < L/(n−1) exists, s the smallest such (the ends as even as the windows allow), and the
   /// planes sit (L − (n−1)s)/2 from each end. Empty: s = L/n with n = ⌈L/a⌉ (the paper's a′).
   std::vector<std::pair<double, double>> admissible_intervals_mm;
-  void validate() const;         ///< throws Error(usage)
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// The slice points of one plane, unordered (aligned coordinates, mm).
@@ -49,29 +49,28 @@ struct Slice {
 
 /// Result of slicing.
 struct SliceResult {
-  std::vector<PlaneCut> cuts;         ///< one per plane, in increasing s
-  double interval_used_mm = 0;        ///< a′: the even spacing used (along the surface when arc_length_spacing)
-  double band_half_mm = 0;            ///< d used
-  double surface_length_mm = 0;       ///< part length along the slicing axis (arc or chord)
-  std::size_t planes = 0;             ///< planes cut
-  std::size_t band_points = 0;        ///< points examined in all bands
-  std::size_t pairs = 0;              ///< mutual nearest pairs (= slice points)
+  std::vector<PlaneCut> cuts;    ///< one per plane, in increasing s
+  double interval_used_mm = 0;   ///< a′: the even spacing used (along the surface when arc_length_spacing)
+  double band_half_mm = 0;       ///< d used
+  double surface_length_mm = 0;  ///< part length along the slicing axis (arc or chord)
+  std::size_t planes = 0;        ///< planes cut
+  std::size_t band_points = 0;   ///< points examined in all bands
+  std::size_t pairs = 0;         ///< mutual nearest pairs (= slice points)
 };
 
 /// Result of ordering.
 struct OrderResult {
-  std::vector<Slice> slices;          ///< planes with at least one segment, in execution order
-  std::size_t points = 0;             ///< slice points kept
-  std::size_t dropped_segments = 0;   ///< segments shorter than min_segment_points
-  std::size_t empty_planes = 0;       ///< planes that met no surface
+  std::vector<Slice> slices;         ///< planes with at least one segment, in execution order
+  std::size_t points = 0;            ///< slice points kept
+  std::size_t dropped_segments = 0;  ///< segments shorter than min_segment_points
+  std::size_t empty_planes = 0;      ///< planes that met no surface
 };
 
 /// Slices an aligned cloud (see frame.hpp) whose median point spacing is `spacing_mm`.
 /// Planes at s_j = s_min + (0.5 + j)·a′, j = 0..n−1, n = ⌈L / a⌉, a′ = L / n, L the extent along s
-/// (by arc length when arc_length_spacing); or, with admissible intervals, as documented there. In each band: a k-d tree per half, mutual nearest
-/// pairs, intersection with the plane (eq. 9–10); matched points leave the band and the rest are
-/// matched again (up to 4 rounds, as the paper removes queried points). Parallel over planes.
-/// Throws Error(usage).
+/// (by arc length when arc_length_spacing); or, with admissible intervals, as documented there. In each band: a k-d tree per
+/// half, mutual nearest pairs, intersection with the plane (eq. 9–10); matched points leave the band and the rest are matched
+/// again (up to 4 rounds, as the paper removes queried points). Parallel over planes. Throws Error(usage).
 [[nodiscard]] SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& aligned, double spacing_mm,
                                      const SliceOptions& options = {});
 

@@ -13,12 +13,12 @@ namespace spraypath {
 
 /// Options of the interval search.
 struct SpacingOptions {
-  double tolerance = 0.03;     ///< largest allowed CV = std/mean of the raster's thickness, (0, 1)
-  double min_ratio = 0.1;      ///< search from this × the footprint's across radius, (0, max_ratio)
-  double max_ratio = 2.0;      ///< to this × the across radius (beyond 2 the passes do not overlap), (min_ratio, 4]
-  double step_ratio = 0.002;   ///< scan step as a share of the across radius, (0, 0.1]
-  std::size_t samples = 256;   ///< points across one period at which the thickness is evaluated, [16, 100000]
-  void validate() const;       ///< throws Error(usage)
+  double tolerance = 0.03;    ///< largest allowed CV = std/mean of the raster's thickness, (0, 1)
+  double min_ratio = 0.1;     ///< search from this × the footprint's across radius, (0, max_ratio)
+  double max_ratio = 2.0;     ///< to this × the across radius (beyond 2 the passes do not overlap), (min_ratio, 4]
+  double step_ratio = 0.002;  ///< scan step as a share of the across radius, (0, 0.1]
+  std::size_t samples = 256;  ///< points across one period at which the thickness is evaluated, [16, 100000]
+  void validate() const;      ///< throws Error(usage)
 };
 
 /// One point of the CV curve.
@@ -29,9 +29,9 @@ struct CvSample {
 
 /// The outcome of the search.
 struct SpacingResult {
-  double interval_mm = 0;   ///< the widest admissible interval (fewest passes), mm
-  double cv = 0;            ///< CV at that interval
-  double tolerance = 0;     ///< the tolerance used
+  double interval_mm = 0;  ///< the widest admissible interval (fewest passes), mm
+  double cv = 0;           ///< CV at that interval
+  double tolerance = 0;    ///< the tolerance used
   /// Every admissible range [lo, hi] of intervals (mm), increasing; CV is not monotone in the
   /// interval (sweet spots between humps), so there can be several.
   std::vector<std::pair<double, double>> windows;

@@ -33,7 +33,6 @@ struct ResampledCurve {
 /// The same for a closed loop (the last point joins the first): a periodic uniform cubic B-spline
 /// fitted by least squares, resampled at equal arc-length steps; the first sample is not repeated
 /// at the end. Fewer than 8 distinct points fall back to the closed polyline itself.
-[[nodiscard]] ResampledCurve fitAndResampleClosed(const std::vector<Eigen::Vector3d>& points,
-                                                  const SplineOptions& options = {});
+[[nodiscard]] ResampledCurve fitAndResampleClosed(const std::vector<Eigen::Vector3d>& points, const SplineOptions& options = {});
 
 }  // namespace spraypath

@@ -27,14 +27,14 @@ enum class SprayModelKind {
 /// standoff perpendicular to the gun axis. Rates are dry-film thickness per second (mm/s).
 struct SprayModel {
   SprayModelKind kind = SprayModelKind::beta;
-  double radius_mm = 125;          ///< R of the beta footprint, mm, > 0 (Table I's spray radius)
-  double beta = 2.5;               ///< β of the beta footprint, [1, 20] (1: flat top; larger: more peaked)
-  double semi_axis_y_mm = 125;     ///< a: double-beta semi-axis along the gun's y axis (across the pass), mm, > 0
-  double semi_axis_x_mm = 125;     ///< b: double-beta semi-axis along the gun's x axis (travel), mm, > 0
-  double beta1 = 2.5;              ///< β1: double-beta exponent across (y), [1, 20]
-  double beta2 = 2.5;              ///< β2: double-beta exponent along (x), [1, 20]
+  double radius_mm = 125;              ///< R of the beta footprint, mm, > 0 (Table I's spray radius)
+  double beta = 2.5;                   ///< β of the beta footprint, [1, 20] (1: flat top; larger: more peaked)
+  double semi_axis_y_mm = 125;         ///< a: double-beta semi-axis along the gun's y axis (across the pass), mm, > 0
+  double semi_axis_x_mm = 125;         ///< b: double-beta semi-axis along the gun's x axis (travel), mm, > 0
+  double beta1 = 2.5;                  ///< β1: double-beta exponent across (y), [1, 20]
+  double beta2 = 2.5;                  ///< β2: double-beta exponent along (x), [1, 20]
   double deposition_rate_ml_min = 60;  ///< Q: dry-film volume the gun lays down per minute, cm³/min, > 0
-  void validate() const;           ///< throws Error(usage)
+  void validate() const;               ///< throws Error(usage)
 
   /// Q in mm³/s.
   [[nodiscard]] double flowMm3PerS() const { return deposition_rate_ml_min * 1000.0 / 60.0; }

@@ -21,16 +21,16 @@ namespace spraypath {
 
 /// Where a vertical ray at (u, v) meets the part's top surface.
 struct SurfaceHit {
-  double z = 0;                                   ///< height above the belt, mm
+  double z = 0;                                      ///< height above the belt, mm
   Eigen::Vector3d normal{Eigen::Vector3d::UnitZ()};  ///< unit outward normal (towards the sensor)
 };
 
 /// A part with known geometry, in its local frame (mm).
 struct PartModel {
-  std::string name;            ///< "door", "holes", ... or the mesh file's name
-  double length_mm = 0;        ///< extent along u of the bounding rectangle (centred on 0)
-  double width_mm = 0;         ///< extent along v
-  double thickness_mm = 20;    ///< slab thickness under the top surface (for the truth mesh)
+  std::string name;          ///< "door", "holes", ... or the mesh file's name
+  double length_mm = 0;      ///< extent along u of the bounding rectangle (centred on 0)
+  double width_mm = 0;       ///< extent along v
+  double thickness_mm = 20;  ///< slab thickness under the top surface (for the truth mesh)
   /// Top surface seen from above at (u, v): nullopt outside the part (or inside a hole).
   std::function<std::optional<SurfaceHit>(double u, double v)> surface;
   /// Height of the top surface's analytic continuation at (u, v), ignoring holes and the outline
@@ -67,33 +67,33 @@ struct PartModel {
 
 /// Scanner and placement settings for the simulator.
 struct ScannerOptions {
-  double yaw_deg = 0;                 ///< rotation of the part about z on the belt, degrees
+  double yaw_deg = 0;                     ///< rotation of the part about z on the belt, degrees
   std::optional<Eigen::Vector2d> offset;  ///< part centre on the belt (x, y), mm; default: x = pitch/2
                                           ///< and the part's near edge at y = margin + pitch/2
-  double sensor_height_mm = 600;      ///< sensor above the belt, mm, > part height
-  double x_pitch_mm = 1.0;            ///< sample spacing along the laser line, mm, > 0
-  double frame_pitch_mm = 1.0;        ///< belt travel per frame (v / f), mm, > 0
-  double noise_mm = 0;                ///< Gaussian range noise σ, mm, >= 0
-  double dropouts = 0;                ///< fraction of samples with no return, [0, 1)
-  double outliers = 0;                ///< fraction of samples displaced 3–150 mm in range, [0, 1)
+  double sensor_height_mm = 600;          ///< sensor above the belt, mm, > part height
+  double x_pitch_mm = 1.0;                ///< sample spacing along the laser line, mm, > 0
+  double frame_pitch_mm = 1.0;            ///< belt travel per frame (v / f), mm, > 0
+  double noise_mm = 0;                    ///< Gaussian range noise σ, mm, >= 0
+  double dropouts = 0;                    ///< fraction of samples with no return, [0, 1)
+  double outliers = 0;                    ///< fraction of samples displaced 3–150 mm in range, [0, 1)
   /// Realistic outliers as a fraction of the part's points, [0, 1): 60 % uniform in the part's box
   /// grown by 50 mm in x, y and z (reflections), 30 % short streaks of 3–8 mixed pixels falling off
   /// the rims, 10 % specular blobs of 5–30 points on the belt beside the part. Added to the cloud
   /// only (not to `profiles`), labelled outlier.
   double air_outliers = 0;
-  bool background = false;            ///< return the belt (z = 0) around the part
-  double margin_mm = 30;              ///< scanned belt margin around the part, mm, >= 0
-  std::uint64_t seed = 1;             ///< random seed; same seed, same scan
-  void validate() const;              ///< throws Error(usage)
+  bool background = false;  ///< return the belt (z = 0) around the part
+  double margin_mm = 30;    ///< scanned belt margin around the part, mm, >= 0
+  std::uint64_t seed = 1;   ///< random seed; same seed, same scan
+  void validate() const;    ///< throws Error(usage)
 };
 
 /// A simulated scan with its ground truth, all in the base frame.
 struct SynthScan {
-  PointCloud cloud;                        ///< valid samples, labels set (PointLabel)
-  std::vector<ProfileSample> profiles;     ///< what the sensor sent (no-return samples as NaN)
-  ScanOptions scan;                        ///< settings that reassemble `profiles` into `cloud`
+  PointCloud cloud;                                               ///< valid samples, labels set (PointLabel)
+  std::vector<ProfileSample> profiles;                            ///< what the sensor sent (no-return samples as NaN)
+  ScanOptions scan;                                               ///< settings that reassemble `profiles` into `cloud`
   Eigen::Isometry3d part_to_base{Eigen::Isometry3d::Identity()};  ///< local part frame → base
-  std::vector<std::vector<Eigen::Vector3d>> rims;  ///< true rims on the top surface, closed, base frame
+  std::vector<std::vector<Eigen::Vector3d>> rims;                 ///< true rims on the top surface, closed, base frame
   std::size_t part_points = 0, belt_points = 0, outlier_points = 0, dropped = 0;
 };
 
@@ -102,18 +102,18 @@ struct SynthScan {
 
 /// A stream of mixed synthetic parts passing the sensor one after another (line mode's test input).
 struct LineStreamOptions {
-  std::size_t parts = 10;                ///< parts on the belt, >= 1
-  std::vector<std::string> names;        ///< part names cycled through (empty: the six panels, no dome)
-  double belt_width_mm = 1800;           ///< scanned width, x in [−w/2, w/2], mm, > 0
-  double pitch_mm = 1.0;                 ///< sample spacing across and along the belt, mm, > 0
-  double sensor_height_mm = 600;         ///< sensor above the belt, mm
-  double gap_min_mm = 60;                ///< free belt between consecutive parts, mm, > 0
-  double gap_max_mm = 250;               ///< mm, >= gap_min_mm
-  double side_by_side = 0.2;             ///< share of parts placed beside the previous one (60 mm apart) when they fit, [0, 1]
-  double noise_mm = 0.1;                 ///< range noise σ, mm, >= 0
+  std::size_t parts = 10;          ///< parts on the belt, >= 1
+  std::vector<std::string> names;  ///< part names cycled through (empty: the six panels, no dome)
+  double belt_width_mm = 1800;     ///< scanned width, x in [−w/2, w/2], mm, > 0
+  double pitch_mm = 1.0;           ///< sample spacing across and along the belt, mm, > 0
+  double sensor_height_mm = 600;   ///< sensor above the belt, mm
+  double gap_min_mm = 60;          ///< free belt between consecutive parts, mm, > 0
+  double gap_max_mm = 250;         ///< mm, >= gap_min_mm
+  double side_by_side = 0.2;       ///< share of parts placed beside the previous one (60 mm apart) when they fit, [0, 1]
+  double noise_mm = 0.1;           ///< range noise σ, mm, >= 0
   std::vector<std::pair<std::int64_t, std::int64_t>> dropped_frames;  ///< counter ranges [from, to) never sent
-  std::uint64_t seed = 1;                ///< same seed, same stream
-  void validate() const;                 ///< throws Error(usage)
+  std::uint64_t seed = 1;                                             ///< same seed, same stream
+  void validate() const;                                              ///< throws Error(usage)
 };
 
 /// One part of a stream, where it lies (ground truth).
@@ -127,9 +127,9 @@ struct PlacedPart {
 /// A synthesised stream: profiles in frame order (counter c at y = c · pitch) and the truth.
 struct LineStream {
   std::vector<ProfileSample> profiles;
-  ScanOptions scan;                      ///< settings that assemble the profiles (pitch, sensor height)
-  std::vector<PlacedPart> parts;         ///< in belt order
-  std::int64_t frames = 0;               ///< counter of the last frame + 1 (dropped ones included)
+  ScanOptions scan;               ///< settings that assemble the profiles (pitch, sensor height)
+  std::vector<PlacedPart> parts;  ///< in belt order
+  std::int64_t frames = 0;        ///< counter of the last frame + 1 (dropped ones included)
 };
 
 /// The same stream one frame at a time, for streams too long to hold (a 200-part soak is ~290 M
@@ -159,7 +159,7 @@ class LineGenerator {
 [[nodiscard]] LineStream synthesizeLine(const LineStreamOptions& options = {});
 
 /// True surface at base-frame (x, y) of a placed part (nullopt off the part), normal in base frame.
-[[nodiscard]] std::optional<SurfaceHit> surfaceAt(const PartModel& part, const Eigen::Isometry3d& part_to_base,
-                                                  double x, double y);
+[[nodiscard]] std::optional<SurfaceHit> surfaceAt(const PartModel& part, const Eigen::Isometry3d& part_to_base, double x,
+                                                  double y);
 
 }  // namespace spraypath

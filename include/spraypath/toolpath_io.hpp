@@ -13,9 +13,9 @@ namespace spraypath {
 
 /// Where a plan came from, for the file's `source` block.
 struct ToolPathSource {
-  std::string file;         ///< input file name as given
-  std::size_t points = 0;   ///< points read
-  std::string units = "mm"; ///< units of the input file
+  std::string file;          ///< input file name as given
+  std::size_t points = 0;    ///< points read
+  std::string units = "mm";  ///< units of the input file
 };
 
 /// The planner options as a flat JSON object (every option that shapes a path), keys as in the
@@ -40,10 +40,10 @@ struct ToolPathSource {
 /// A tool-path file read back.
 struct ToolPathDocument {
   ToolPath path;
-  PlanOptions options;      ///< from `parameters` (keys it does not know are ignored)
+  PlanOptions options;  ///< from `parameters` (keys it does not know are ignored)
   ToolPathSource source;
   double point_spacing_mm = 0;  ///< `parameters.point_spacing_mm` (0: not given)
-  std::optional<Plane> belt;  ///< the belt plane the clearance stage checked against (`safety.belt_plane`)
+  std::optional<Plane> belt;    ///< the belt plane the clearance stage checked against (`safety.belt_plane`)
 };
 
 /// Reads a `spraypath.toolpath/1` file. Throws Error(bad_input) naming the file and the problem.

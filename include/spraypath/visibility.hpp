@@ -25,11 +25,11 @@ struct VisibilityOptions {
 };
 
 struct VisibilityResult {
-  std::vector<bool> visible;      ///< per point
-  std::size_t hidden = 0;         ///< points under another surface
+  std::vector<bool> visible;        ///< per point
+  std::size_t hidden = 0;           ///< points under another surface
   std::size_t layered_columns = 0;  ///< columns that hold more than one layer
-  double cell_mm = 0;             ///< column width used
-  double gap_mm = 0;              ///< gap used
+  double cell_mm = 0;               ///< column width used
+  double gap_mm = 0;                ///< gap used
 };
 
 /// Marks the points of `aligned` (the part's aligned frame, frame.hpp: +z towards the gun) that
