@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -79,6 +80,26 @@ std::string implausibleRim(const ResampledCurve& c, const PartFrame& frame, cons
       if (a > 0 && a < 1 && b > 0 && b < 1) return "it crosses itself";
     }
   return {};
+}
+
+// The samples of an open contour inside a window of 10 mm of arc that turns more than the limit in
+// the part plane (the zig-zags and back-and-forths implausibleRim() rejects). O(n).
+std::vector<char> sharpTurns(const ResampledCurve& c, const PartFrame& frame, const EdgeOptions& o) {
+  const Eigen::Vector3d e1 = frame.axes.col(0), e2 = frame.axes.col(1);
+  const std::size_t n = c.points.size();
+  std::vector<char> sharp(n, 0);
+  if (n < 2) return sharp;
+  const double step = c.length_mm / static_cast<double>(n - 1);
+  const auto w = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(10.0 / std::max(1e-9, step))));
+  const double limit = o.max_turn_deg_per_10mm * std::numbers::pi / 180;
+  for (std::size_t i = 0; i + w < n; ++i) {
+    const Eigen::Vector2d a(e1.dot(c.tangents[i]), e2.dot(c.tangents[i])),
+        b(e1.dot(c.tangents[i + w]), e2.dot(c.tangents[i + w]));
+    if (a.norm() < 1e-9 || b.norm() < 1e-9) continue;
+    if (std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b)) > limit)
+      std::fill(sharp.begin() + i, sharp.begin() + i + w + 1, 1);
+  }
+  return sharp;
 }
 
 // Signed area of a closed polyline in the aligned (s, t) plane.
@@ -194,14 +215,63 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
         followed.tangents.push_back(d.norm() > 1e-12 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::Zero());
         if (k > 0) followed.length_mm += (sc.points[k] - sc.points[k - 1]).norm();
       }
-      const std::string why = implausibleRim(followed, frame, o);
-      if (!why.empty()) {
-        r.warnings.push_back(fmt::format("an edge contour of {:.0f} mm was left out: {}", contours[i].contour.length_mm, why));
-        left_out[i] = true;
-        continue;
-      }
       PoseOptions open = pose;
       open.margin_mm = 0;
+      const std::string why = implausibleRim(followed, frame, o);
+      if (!why.empty()) {
+        // A ragged rim (a sparse or noisy scan) turns sharply here and there: its smooth stretches
+        // between are still rim. Each long enough, simple, and not running back along a stretch
+        // already kept (a back-and-forth paints one rim once) becomes an open pass.
+        const std::vector<char> sharp = sharpTurns(followed, frame, o);
+        std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) of smooth samples
+        for (std::size_t k = 0; k < sharp.size();) {
+          if (sharp[k]) {
+            ++k;
+            continue;
+          }
+          std::size_t e = k;
+          while (e < sharp.size() && !sharp[e]) ++e;
+          runs.emplace_back(k, e), k = e;
+        }
+        std::sort(runs.begin(), runs.end(), [](auto& a, auto& b) { return a.second - a.first > b.second - b.first; });
+        std::vector<Eigen::Vector3d> kept_pts;
+        std::vector<double> kept_mm;
+        const double near2 = std::pow(3 * spacing, 2);
+        for (const auto& [b0, e0] : runs) {
+          ResampledCurve piece;
+          piece.points.assign(followed.points.begin() + static_cast<std::ptrdiff_t>(b0),
+                              followed.points.begin() + static_cast<std::ptrdiff_t>(e0));
+          piece.tangents.assign(followed.tangents.begin() + static_cast<std::ptrdiff_t>(b0),
+                                followed.tangents.begin() + static_cast<std::ptrdiff_t>(e0));
+          for (std::size_t k = 1; k < piece.points.size(); ++k) piece.length_mm += (piece.points[k] - piece.points[k - 1]).norm();
+          if (!implausibleRim(piece, frame, o).empty()) continue;
+          std::size_t doubled = 0;
+          for (const auto& q : piece.points)
+            doubled += std::any_of(kept_pts.begin(), kept_pts.end(),
+                                   [&](const Eigen::Vector3d& k) { return (k - q).squaredNorm() < near2; });
+          if (2 * doubled > piece.points.size()) continue;
+          kept_pts.insert(kept_pts.end(), piece.points.begin(), piece.points.end());
+          kept_mm.push_back(piece.length_mm);
+          SurfaceCurve part;
+          part.points.assign(sc.points.begin() + static_cast<std::ptrdiff_t>(b0),
+                             sc.points.begin() + static_cast<std::ptrdiff_t>(e0));
+          part.normals.assign(sc.normals.begin() + static_cast<std::ptrdiff_t>(b0),
+                              sc.normals.begin() + static_cast<std::ptrdiff_t>(e0));
+          passes.push_back(gunPass({part}, PassKind::edge, open));
+        }
+        if (kept_mm.empty()) {
+          r.warnings.push_back(fmt::format("an edge contour of {:.0f} mm was left out: {}", contours[i].contour.length_mm, why));
+          left_out[i] = true;
+        } else {
+          double total = 0;
+          for (double l : kept_mm) total += l;
+          r.warnings.push_back(
+              fmt::format("an edge contour of {:.0f} mm {}; its {} smooth stretch(es) of {:.0f} mm in all are "
+                          "planned as open passes, the rest is left out",
+                          contours[i].contour.length_mm, why.substr(3), kept_mm.size(), total));
+        }
+        continue;
+      }
       passes.push_back(gunPass({sc}, PassKind::edge, open));
       r.warnings.push_back(
           fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "

@@ -277,6 +277,48 @@ TEST(Plan, EmptyAndDegenerateCloudsAreErrorsWithReasons) {
   EXPECT_THROW((void)sp::plan(line), sp::Error);
 }
 
+TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
+  // rosi's kinect table (6.8 mm spacing) has ragged rims whose ordered contours turn back here and
+  // there: six of them (696-1879 mm) were dropped whole and 11.5 % of the surface got under half
+  // the mean film. Their smooth stretches are rim: planned as open passes, never turning back,
+  // none running along another, and the film under half the mean falls below 9 % (7.8 %).
+  const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / "rosi_kinect_table_with_boxes.pcd", {sp::Units::m});
+  sp::PlanOptions o;
+  o.simulate = true;
+  const sp::PlanResult r = sp::plan(in.cloud, o);
+  ASSERT_TRUE(r.path.safe.value_or(false));
+  std::size_t stretches = 0;
+  for (const auto& w : r.path.warnings) stretches += w.find("smooth stretch(es)") != std::string::npos;
+  EXPECT_GE(stretches, 4u);
+  std::vector<std::vector<Eigen::Vector3d>> open;
+  for (const auto& p : r.path.passes) {
+    if (p.kind != sp::PassKind::edge || p.closed) continue;
+    std::vector<Eigen::Vector3d> pts;
+    for (const auto& w : p.waypoints)
+      if (w.spray) pts.push_back(w.surface_point);
+    for (std::size_t i = 0; i + 3 < pts.size(); ++i) {
+      const Eigen::Vector3d a = pts[i + 1] - pts[i], b = pts[i + 3] - pts[i + 2];
+      if (a.norm() > 1e-6 && b.norm() > 1e-6) {
+        EXPECT_GT(a.normalized().dot(b.normalized()), std::cos(135 * std::numbers::pi / 180));
+      }
+    }
+    open.push_back(std::move(pts));
+  }
+  // No open pass of 50 mm or more lies mostly within 3 spacings of another (a back-and-forth
+  // painted twice; the clearance stage's short leftovers of a cut pass lie beside its ends).
+  const double near = 3 * r.point_spacing_mm;
+  for (std::size_t a = 0; a < open.size(); ++a)
+    for (std::size_t b = 0; b < open.size(); ++b) {
+      if (a == b || open[a].size() < 10) continue;
+      std::size_t close = 0;
+      for (const auto& p : open[a])
+        close += std::any_of(open[b].begin(), open[b].end(), [&](const Eigen::Vector3d& q) { return (p - q).norm() < near; });
+      EXPECT_LE(2 * close, open[a].size()) << "open edge pass " << a << " runs along " << b;
+    }
+  ASSERT_TRUE(r.coating.has_value());
+  EXPECT_LT(r.coating->surface.below_50pct, 0.09);
+}
+
 TEST(Plan, RunsOnTheRealSingleObjectScans) {
   for (const char* file : {"noether_raw_mesh_curved_scan.ply", "roscon_ring_with_holes_scan.ply"}) {
     SCOPED_TRACE(file);
