@@ -157,38 +157,55 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
       r.problems.push_back(fmt::format("{} move {} (pass {}, waypoint {}): {:.1f} mm from the part{}", toString(m[k].role), k,
                                        m[k].pass + 1, m[k].waypoint, d, how));
   };
-  for (std::size_t k = 0; k < m.size(); ++k) {
+  // Each motion on its own (in parallel), then noted in order: the same result with any thread count.
+  struct Checked {
+    double d = std::numeric_limits<double>::infinity();
+    Eigen::Vector3d at = Eigen::Vector3d::Zero();
+    std::size_t queries = 0;
+  };
+  std::vector<Checked> checked(m.size());
+  const auto n = static_cast<std::ptrdiff_t>(m.size());
+#pragma omp parallel for schedule(dynamic, 16)
+  for (std::ptrdiff_t kk = 0; kk < n; ++kk) {
+    const auto k = static_cast<std::size_t>(kk);
+    Checked& c = checked[k];
     const Eigen::Vector3d b = m[k].pose.translation();
     if (k == 0) {  // the first pose: a point
-      const double d = obs.distance(b, cap);
-      ++r.queries;
-      note(k, d, b);
-      if (d < min_mm) problem(k, d, "");
+      c = {obs.distance(b, cap), b, 1};
       continue;
     }
     const Eigen::Vector3d a = m[k - 1].pose.translation();
     if (m[k].kind == Motion::Kind::joint) {
-      const double d = obs.boxDistance(a, b);
-      ++r.queries;
-      note(k, d, b);
-      if (d < min_mm) problem(k, d, " (joint move: the box spanned by its ends)");
+      c = {obs.boxDistance(a, b), b, 1};
       continue;
     }
+    // Samples along the move, each as far on as the last one's distance allows. The distance moves
+    // no faster than the point (d(p) <= d(q) + |p - q|), so the last one bounds the next search:
+    // the same exact distance from a smaller window.
     const double len = (b - a).norm();
     const Eigen::Vector3d dir = len > 0 ? Eigen::Vector3d((b - a) / len) : Eigen::Vector3d::Zero();
-    double worst = std::numeric_limits<double>::infinity();
-    Eigen::Vector3d worst_at = b;
+    c.at = b;
+    double last_d = cap;
+    Eigen::Vector3d last_p = a;
     for (double t = 0;;) {
       const bool end = t >= len;
       const Eigen::Vector3d p = end ? b : Eigen::Vector3d(a + t * dir);
-      const double d = obs.distance(p, cap);
-      ++r.queries;
-      if (d < worst) worst = d, worst_at = p;
+      const double bound = std::min(cap, last_d + (p - last_p).norm() + 1e-6);
+      double d = obs.distance(p, bound);
+      if (d >= bound && bound < cap) d = obs.distance(p, cap), ++c.queries;  // the last one was at the cap
+      ++c.queries;
+      last_d = d, last_p = p;
+      if (d < c.d) c.d = d, c.at = p;
       if (end) break;
       t = std::min(len, t + std::max(d - min_mm, 0.5));
     }
-    note(k, worst, worst_at);
-    if (worst < min_mm) problem(k, worst, "");
+  }
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const Checked& c = checked[k];
+    r.queries += c.queries;
+    note(k, c.d, c.at);
+    if (c.d < min_mm)
+      problem(k, c.d, k > 0 && m[k].kind == Motion::Kind::joint ? " (joint move: the box spanned by its ends)" : "");
   }
   r.safe = r.unsafe_motions.empty();
   return r;
