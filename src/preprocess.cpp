@@ -4,6 +4,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <numbers>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -137,7 +138,7 @@ BackgroundResult removeBackground(const PointCloud& cloud, const BackgroundOptio
     r.note = "the dominant plane has nothing above it (it is the part, not a belt); nothing removed";
     return r;
   }
-  const double tilt = std::acos(std::clamp(best->normal.z(), -1.0, 1.0)) * 180 / 3.14159265358979323846;
+  const double tilt = std::acos(std::clamp(best->normal.z(), -1.0, 1.0)) * 180 / std::numbers::pi;
   r.note = fmt::format("plane n = ({:.4f}, {:.4f}, {:.4f}), d = {:.2f} mm, tilt {:.2f}°", best->normal.x(), best->normal.y(),
                        best->normal.z(), best->offset, tilt);
   return r;

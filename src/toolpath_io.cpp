@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
@@ -96,7 +97,7 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["edges"] = toString(o.edges.mode);
   j["edge_k"] = o.edges.boundary.k;
   j["edge_radius_mm"] = o.edges.boundary.radius_mm;
-  j["edge_angle_deg"] = o.edges.boundary.angle_threshold_rad * 180 / 3.14159265358979323846;
+  j["edge_angle_deg"] = o.edges.boundary.angle_threshold_rad * 180 / std::numbers::pi;
   j["edge_cluster_factor"] = o.edges.cluster_factor;
   j["edge_min_points"] = o.edges.min_cluster_points;
   j["edge_min_length_mm"] = o.edges.min_length_mm;
@@ -289,7 +290,7 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
     else if (key == "edge_radius_mm")
       o.edges.boundary.radius_mm = num();
     else if (key == "edge_angle_deg")
-      o.edges.boundary.angle_threshold_rad = num() * 3.14159265358979323846 / 180;
+      o.edges.boundary.angle_threshold_rad = num() * std::numbers::pi / 180;
     else if (key == "edge_cluster_factor")
       o.edges.cluster_factor = num();
     else if (key == "edge_min_points") {

@@ -11,7 +11,7 @@
 #include <set>
 #include <sstream>
 
-#include "test_files.hpp"
+#include "support/test_files.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/scan.hpp"
 #include "spraypath/toolpath_io.hpp"

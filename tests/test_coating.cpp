@@ -4,9 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
-#include "raster_truth.hpp"
+#include "support/raster_truth.hpp"
 #include "spraypath/coating.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/plan.hpp"
@@ -82,7 +83,7 @@ TEST(Coating, DepositedVolumeIsFlowTimesSprayTime) {
   const sp::SprayModel m;
   for (double tilt_deg : {0.0, 30.0}) {
     sp::PointCloud plane = planeGrid(-400, 400, -450, 400, 2, false);
-    const double t = tilt_deg * 3.14159265358979 / 180;
+    const double t = tilt_deg * std::numbers::pi / 180;
     for (auto& p : plane.points) p.z() = static_cast<float>(std::tan(t) * p.y());
     sp::ToolPath path;
     path.passes.push_back(straightPass(-150, 150, 0, kH, 250));

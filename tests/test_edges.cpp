@@ -11,7 +11,7 @@
 #include "spraypath/plan.hpp"
 #include "spraypath/spline.hpp"
 #include "spraypath/synth.hpp"
-#include "part_truth.hpp"
+#include "support/part_truth.hpp"
 
 namespace sp = spraypath;
 

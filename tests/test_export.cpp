@@ -5,7 +5,7 @@
 
 #include <map>
 
-#include "program_readers.hpp"
+#include "support/program_readers.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/export.hpp"
 #include "spraypath/plan.hpp"

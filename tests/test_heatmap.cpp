@@ -2,7 +2,7 @@
 // path drawn over it, and a PNG that libpng reads back unchanged.
 #include <gtest/gtest.h>
 
-#include "raster_truth.hpp"
+#include "support/raster_truth.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/heatmap.hpp"
 

@@ -17,7 +17,7 @@
 #include <sstream>
 #include <thread>
 
-#include "test_files.hpp"
+#include "support/test_files.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/line_runner.hpp"

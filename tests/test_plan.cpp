@@ -17,7 +17,7 @@
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
 #include "spraypath/toolpath_io.hpp"
-#include "part_truth.hpp"
+#include "support/part_truth.hpp"
 
 namespace sp = spraypath;
 

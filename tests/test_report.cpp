@@ -9,7 +9,7 @@
 #include <regex>
 #include <sstream>
 
-#include "test_files.hpp"
+#include "support/test_files.hpp"
 #include "spraypath/heatmap.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/plan.hpp"

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "spraypath/error.hpp"
 #include "spraypath/scan.hpp"
@@ -44,7 +45,7 @@ TEST(Assemble, InvalidSamplesAreSkippedAndCounted) {
 
 TEST(Assemble, FullExtrinsicTiltedSensor) {
   // Sensor 700 mm up, looking down, tilted 20° about x, shifted 50 mm along x.
-  const double a = 20 * M_PI / 180;
+  const double a = 20 * std::numbers::pi / 180;
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T.topLeftCorner<3, 3>() =
       Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix() * Eigen::Vector3d(1, -1, -1).asDiagonal();

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "raster_truth.hpp"
+#include "support/raster_truth.hpp"
 #include "spraypath/coating.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/spacing.hpp"
