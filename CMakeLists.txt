@@ -110,7 +110,14 @@ target_link_libraries(spraypath
           $<BUILD_INTERFACE:spraypath_build_flags> fmt::fmt PNG::PNG ${LZF_LIBRARY})
 set_target_properties(spraypath PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_executable(spraypath_cli apps/main.cpp)
+add_executable(spraypath_cli apps/spraypath/main.cpp apps/spraypath/cli.cpp
+  apps/spraypath/cmd_info.cpp apps/spraypath/cmd_assemble.cpp apps/spraypath/cmd_synth.cpp
+  apps/spraypath/cmd_preprocess.cpp apps/spraypath/cmd_plan.cpp apps/spraypath/cmd_simulate.cpp
+  apps/spraypath/cmd_export.cpp apps/spraypath/cmd_report.cpp apps/spraypath/cmd_synth_line.cpp
+  apps/spraypath/cmd_line.cpp apps/spraypath/cmd_replay.cpp)
+# One command a file to read, one translation unit to build: CLI11 2.1 is header-only and costs
+# ~8 s a file (57 s for the tool with a precompiled header, 21 s as one unit on 2 cores).
+set_target_properties(spraypath_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 set_target_properties(spraypath_cli PROPERTIES OUTPUT_NAME spraypath)
 target_link_libraries(spraypath_cli PRIVATE spraypath fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
                                             spraypath_build_flags)

@@ -1,5 +1,7 @@
 #include "spraypath/point_cloud.hpp"
 
+#include <fmt/format.h>
+
 namespace spraypath {
 
 Aabb boundingBox(const std::vector<Eigen::Vector3f>& points) {
@@ -44,6 +46,16 @@ void scale(PointCloud& cloud, double factor) {
   const float f = static_cast<float>(factor);
   for (auto& p : cloud.points) p *= f;
   if (cloud.sensor_origin) *cloud.sensor_origin *= factor;
+}
+
+std::string stageTable(const std::vector<StageReport>& stages) {
+  std::string t = fmt::format("{:<12} {:>10} {:>10} {:>10}  {}\n", "stage", "ms", "in", "out", "note");
+  double total = 0;
+  for (const auto& s : stages) {
+    t += fmt::format("{:<12} {:>10.2f} {:>10} {:>10}  {}\n", s.name, s.ms, s.in, s.out, s.note);
+    total += s.ms;
+  }
+  return t + fmt::format("{:<12} {:>10.2f}\n", "total", total);
 }
 
 }  // namespace spraypath

@@ -65,6 +65,10 @@ struct StageReport {
   std::string note;     ///< extra detail for people (may be empty)
 };
 
+/// The stage table as the commands print it (the paper's Table I): a header, one row per stage
+/// (name, ms, in, out, note) and the total milliseconds; lines end in '\n'.
+[[nodiscard]] std::string stageTable(const std::vector<StageReport>& stages);
+
 /// Bounding box of a set of points. O(n).
 [[nodiscard]] Aabb boundingBox(const std::vector<Eigen::Vector3f>& points);
 

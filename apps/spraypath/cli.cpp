@@ -1,0 +1,253 @@
+// Pieces the commands share: argument parsing, the stage table, spray-model and robot-program
+// flags, the film, program and report writers.
+#include "cli.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <sstream>
+
+#include "spraypath/heatmap.hpp"
+#include "spraypath/io.hpp"
+#include "spraypath/report.hpp"
+
+namespace spraypath::cli {
+
+void usageError(const std::string& m) { throw sp::Error(sp::ErrorKind::usage, m); }
+
+std::vector<double> parseList(const std::string& text, std::size_t expected, const char* what) {
+  std::vector<double> v;
+  std::string item;
+  std::stringstream ss(text);
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      usageError(fmt::format("{}: '{}' is not a number", what, item));
+    }
+  }
+  if (v.size() != expected) usageError(fmt::format("{}: expected {} comma-separated numbers, got {}", what, expected, v.size()));
+  return v;
+}
+
+void printStages(const std::vector<sp::StageReport>& stages) { fmt::print("{}", sp::stageTable(stages)); }
+
+sp::WriteOptions outputOptions(const std::string& encoding, const std::string& units) {
+  sp::WriteOptions o;
+  o.units = sp::parseUnits(units);
+  if (encoding.empty()) return o;
+  if (encoding == "ascii")
+    o.encoding = sp::Encoding::ascii;
+  else if (encoding == "binary")
+    o.encoding = sp::Encoding::binary;
+  else if (encoding == "binary_big_endian")
+    o.encoding = sp::Encoding::binary_big_endian;
+  else if (encoding == "binary_compressed")
+    o.encoding = sp::Encoding::binary_compressed;
+  else
+    usageError(fmt::format("unknown --encoding '{}'", encoding));
+  return o;
+}
+
+// "auto", "none" or a plane height in mm, as --background takes it.
+void parseBackground(const std::string& text, sp::BackgroundOptions& bg) {
+  if (text == "none")
+    bg.mode = sp::BackgroundMode::none;
+  else if (text == "auto")
+    bg.mode = sp::BackgroundMode::automatic;
+  else {
+    bg.mode = sp::BackgroundMode::height;
+    bg.height_mm = parseList(text, 1, "--background (auto, none or a height in mm)")[0];
+  }
+}
+
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// The cloud planned for what a reader read: a mesh's faces sampled (mesh_sampling.hpp) unless its
+// spacing is 0, else its points. The sampling's stage row goes to `stages` when given.
+sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages) {
+  if (in.faces.empty() || mesh.spacing_mm == 0) return in.cloud;
+  const auto t0 = Clock::now();
+  sp::MeshSampling s = sp::sampleMesh(in.cloud.points, in.faces, mesh);
+  s.cloud.sensor_origin = in.cloud.sensor_origin;
+  if (stages)
+    stages->push_back({"mesh sampling", msSince(t0), in.faces.size(), s.cloud.size(),
+                       fmt::format("faces sampled every {:.2f} mm ({:.0f} mm2{}){}", s.spacing_mm, s.area_mm2,
+                                   s.spacing_mm > mesh.spacing_mm ? fmt::format(", coarser than {} mm for at most {} samples",
+                                                                                mesh.spacing_mm, mesh.max_points)
+                                                                  : "",
+                                   s.degenerate_faces ? fmt::format(", {} faces without area", s.degenerate_faces) : "")});
+  return std::move(s.cloud);
+}
+
+// ---- spray model flags (plan and simulate) ------------------------------------------------------
+
+void addSprayOptions(CLI::App* c, SprayArgs& s) {
+  s.cmd = c;
+  c->add_option("--model,--spray-model", s.model, "deposition footprint: beta (default) or double-beta")
+      ->check(CLI::IsMember({"beta", "double-beta"}));
+  c->add_option("--spray-radius", s.radius, "beta footprint radius R at the standoff, mm (default 125)");
+  c->add_option("--beta", s.beta, "beta footprint exponent, 1-20 (default 2.5)");
+  c->add_option("--spray-axes", s.axes, "double-beta semi-axes A,B: across and along the pass, mm (default 125,125)");
+  c->add_option("--beta1", s.beta1, "double-beta exponent across the pass (default 2.5)");
+  c->add_option("--beta2", s.beta2, "double-beta exponent along the pass (default 2.5)");
+  c->add_option("--deposition-rate", s.rate, "dry-film volume the gun lays down, ml/min (default 60)");
+}
+
+void applySprayArgs(const SprayArgs& s, sp::SprayModel& m) {
+  auto given = [&](const char* f) { return s.cmd->count(f) > 0; };
+  if (given("--model")) m.kind = sp::parseSprayModelKind(s.model).value();  // CLI11 checked the name
+  if (given("--spray-radius")) m.radius_mm = s.radius;
+  if (given("--beta")) m.beta = s.beta;
+  if (given("--spray-axes")) {
+    const auto v = parseList(s.axes, 2, "--spray-axes (A across, B along, mm)");
+    m.semi_axis_y_mm = v[0], m.semi_axis_x_mm = v[1];
+  }
+  if (given("--beta1")) m.beta1 = s.beta1;
+  if (given("--beta2")) m.beta2 = s.beta2;
+  if (given("--deposition-rate")) m.deposition_rate_ml_min = s.rate;
+  m.validate();
+}
+
+void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
+  fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", "film", "mean um", "std um", "CV %", "min um", "max um",
+             "+-10 %", "<50 %", "area mm2");
+  for (const auto& [name, f] :
+       {std::pair<const char*, const sp::CoatingFigures&>{"surface", c.surface}, {"interior", c.interior_figures}})
+    if (f.points == 0)  // no figure over an empty set
+      fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", name, "–", "–", "–", "–", "–", "–", "–", "–");
+    else
+      fmt::print("{:<10} {:>9.2f} {:>8.2f} {:>7} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.1f} {:>12.0f}\n", name, f.mean_um, f.std_um,
+                 f.mean_um > 0 ? fmt::format("{:.2f}", 100 * f.cv) : "–", f.min_um, f.max_um, 100 * f.within_10pct,
+                 100 * f.below_50pct, f.area_mm2);
+  fmt::print(
+      "{} footprint, {} ml/min; reference {:.2f} um; interior beyond {:.1f} mm of the rim; paint sprayed {:.2f} ml, "
+      "on the part {:.2f} ml ({} %), gun on {:.2f} s\n",
+      sp::toString(m.kind), m.deposition_rate_ml_min, c.surface.reference_um, c.interior_distance_mm, c.sprayed_volume_mm3 / 1000,
+      c.deposited_volume_mm3 / 1000,
+      c.sprayed_volume_mm3 > 0 ? fmt::format("{:.1f}", 100 * c.deposited_volume_mm3 / c.sprayed_volume_mm3) : "–",
+      c.spray_time_s);
+}
+
+// Writes the cloud with its `thickness` property (µm) and, when asked, the PNG map.
+void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c, const sp::ToolPath& path,
+                         const std::string& ply, const std::string& png, std::vector<sp::StageReport>& stages) {
+  const auto t0 = Clock::now();
+  if (!ply.empty()) {
+    sp::PointCloud out = cloud;
+    out.scalars.erase(std::remove_if(out.scalars.begin(), out.scalars.end(), [](const auto& f) { return f.name == "thickness"; }),
+                      out.scalars.end());
+    out.scalars.push_back({"thickness", c.thickness_um});
+    sp::writeCloud(ply, out);
+  }
+  if (!png.empty()) {
+    sp::HeatmapOptions h;
+    h.reference_um = c.surface.reference_um;
+    const std::vector<std::uint8_t> bytes = sp::encodePng(sp::renderHeatmap(cloud, c.thickness_um, path, h));
+    sp::writeFileAtomic(png, std::string(bytes.begin(), bytes.end()));
+  }
+  if (!ply.empty() || !png.empty())
+    stages.push_back({"write film", msSince(t0), cloud.size(), cloud.size(),
+                      ply.empty()   ? png
+                      : png.empty() ? ply
+                                    : ply + ", " + png});
+}
+
+// csv or binary: as given, else from the extension (.spf or .bin: binary).
+sp::FrameDecoder::Format streamFormat(const std::string& given, const std::string& file) {
+  if (given == "binary") return sp::FrameDecoder::Format::binary;
+  if (given == "csv") return sp::FrameDecoder::Format::csv;
+  const std::string ext = fs::path(file).extension().string();
+  return ext == ".spf" || ext == ".bin" ? sp::FrameDecoder::Format::binary : sp::FrameDecoder::Format::csv;
+}
+
+// ---- robot program flags (export and plan --export) -------------------------------------------
+
+void addExportOptions(CLI::App* c, ExportArgs& e, const char* format_flag) {
+  e.cmd = c;
+  c->add_option(format_flag, e.format, "robot program: rapid, krl, urscript, fanuc-ls, poses-yaml or csv")
+      ->check(CLI::IsMember({"rapid", "krl", "urscript", "fanuc-ls", "poses-yaml", "csv"}));
+  c->add_option("--work-frame", e.work_frame,
+                "spraypath's base frame in the robot base: X,Y,Z,RX,RY,RZ (mm, degrees, R = Rz Ry Rx)");
+  c->add_option("--tool-frame", e.tool_frame, "gun tip in the robot flange frame: X,Y,Z,RX,RY,RZ (mm, degrees)");
+  c->add_option("--speed", e.speed, "spray speed, mm/s (default: the tool path's speeds)");
+  c->add_option("--travel-speed", e.travel, "approach, retract and moves between passes, mm/s (default 500)");
+  c->add_option("--zone", e.zone, "blending, mm (default 5; 0: exact stops)");
+  c->add_option("--gun-out", e.gun, "gun signal: RAPID name (default doGun), KRL $OUT / FANUC DO number (1), UR output (0)");
+  c->add_option("--clearance", e.clearance, "approach and retract distance back along the spray axis, mm (default 100)");
+  c->add_option("--home", e.home, "home pose in the work frame X,Y,Z,RX,RY,RZ (default: above the path, gun down)");
+  c->add_option("--name", e.name, "program name (default: the output file's stem)");
+  c->add_option("--max-targets", e.max_targets, "targets per KRL module / FANUC program before splitting (default 2000 / 1000)");
+}
+
+sp::Frame6 parseFrame(const std::string& text, const char* flag) {
+  const auto v = parseList(text, 6, flag);
+  return {v[0], v[1], v[2], v[3], v[4], v[5]};
+}
+
+// The export options the flags give (the program name defaults to the output's stem).
+sp::ExportOptions exportOptions(const ExportArgs& e, const std::string& output) {
+  auto given = [&](const char* f) { return e.cmd->count(f) > 0; };
+  sp::ExportOptions o;
+  o.format = sp::parseProgramFormat(e.format).value();  // CLI11 checked the name
+  if (given("--work-frame")) o.work_frame = parseFrame(e.work_frame, "--work-frame");
+  if (given("--tool-frame")) o.tool_frame = parseFrame(e.tool_frame, "--tool-frame");
+  if (given("--home")) o.home = parseFrame(e.home, "--home");
+  if (given("--speed")) o.speed_mm_s = e.speed;
+  if (given("--travel-speed")) o.travel_speed_mm_s = e.travel;
+  if (given("--zone")) o.zone_mm = e.zone;
+  if (given("--gun-out")) o.gun_output = e.gun;
+  if (given("--clearance")) o.clearance_mm = e.clearance;
+  if (given("--max-targets")) o.max_targets = e.max_targets;
+  if (given("--name")) {
+    o.name = e.name;
+  } else {  // the output's stem, made a valid name
+    std::string n;
+    for (char c : fs::path(output).stem().string()) n += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+    if (n.empty() || !std::isalpha(static_cast<unsigned char>(n[0]))) n = "sp_" + n;
+    o.name = n.substr(0, 20);
+  }
+  o.validate();
+  return o;
+}
+
+// Writes the program: the main file at `output`, the others (KRL .dat, split modules) beside it.
+void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOptions& o, const std::string& output,
+                  std::vector<sp::StageReport>& stages, bool quiet) {
+  const auto t0 = Clock::now();
+  const sp::ExportResult r = sp::exportProgram(path, speed, o);
+  const fs::path dir = fs::path(output).parent_path();
+  for (std::size_t i = 0; i < r.files.size(); ++i)
+    sp::writeFileAtomic(i == 0 ? fs::path(output) : dir / r.files[i].name, r.files[i].text);
+  stages.push_back({"robot program", msSince(t0), path.waypointCount(), r.motions,
+                    fmt::format("{} ({} file(s), {} module(s), {} gun switches)", sp::toString(o.format), r.files.size(),
+                                r.modules, r.gun_switches)});
+  if (!quiet)
+    fmt::print("robot program ({}): {}{}\n", sp::toString(o.format), output,
+               r.files.size() > 1 ? fmt::format(" and {} more file(s) beside it", r.files.size() - 1) : "");
+}
+
+void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
+                 const std::string& parameters, const std::string& coating, const std::string& source, std::size_t max_points,
+                 const std::string& output, std::vector<sp::StageReport>& stages) {
+  const auto t0 = Clock::now();
+  sp::ReportOptions ro;
+  if (max_points) ro.max_points = max_points;
+  ro.title = "spraypath: " + fs::path(source).filename().string();
+  const std::string html = sp::reportHtml(cloud, thickness, path, {parameters, coating, source}, ro);
+  sp::writeFileAtomic(output, html);
+  stages.push_back({"report", msSince(t0), cloud.size(), std::min(cloud.size(), ro.max_points),
+                    fmt::format("{} ({:.1f} MB)", output, static_cast<double>(html.size()) / 1e6)});
+}
+
+void addCloudOutputOptions(CLI::App* c, std::string& encoding, std::string& units) {
+  c->add_option("--encoding", encoding,
+                "output encoding: ascii, binary (PLY little endian, PCD binary), binary_big_endian (PLY), "
+                "binary_compressed (PCD); default binary")
+      ->check(CLI::IsMember({"ascii", "binary", "binary_big_endian", "binary_compressed"}));
+  c->add_option("--output-units", units, "units of the written coordinates: mm or m")->check(CLI::IsMember({"mm", "m"}));
+}
+
+}  // namespace spraypath::cli

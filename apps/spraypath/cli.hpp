@@ -1,0 +1,94 @@
+#pragma once
+// The command-line tool's shared pieces (cli.cpp) and its commands: one cmd_*.cpp per command,
+// each registering its flags on the app and returning what to run when it was the one given.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "spraypath/coating.hpp"
+#include "spraypath/error.hpp"
+#include "spraypath/export.hpp"
+#include "spraypath/io.hpp"
+#include "spraypath/line.hpp"
+#include "spraypath/mesh_sampling.hpp"
+#include "spraypath/preprocess.hpp"
+#include "spraypath/spray_model.hpp"
+
+namespace sp = spraypath;
+
+namespace spraypath::cli {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+/// One command: its CLI11 subcommand, and what runs when it was parsed (with the global -q).
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<void(bool quiet)> run;
+};
+
+Command addInfoCommand(CLI::App& app);
+Command addAssembleCommand(CLI::App& app);
+Command addSynthCommand(CLI::App& app);
+Command addPreprocessCommand(CLI::App& app);
+Command addPlanCommand(CLI::App& app);
+Command addSimulateCommand(CLI::App& app);
+Command addExportCommand(CLI::App& app);
+Command addReportCommand(CLI::App& app);
+Command addSynthLineCommand(CLI::App& app);
+Command addLineCommand(CLI::App& app);
+Command addReplayCommand(CLI::App& app);
+
+/// Throws Error(usage) with `m`.
+[[noreturn]] void usageError(const std::string& m);
+/// `expected` comma-separated numbers; a usage error naming `what` otherwise.
+std::vector<double> parseList(const std::string& text, std::size_t expected, const char* what);
+/// Prints the stage table (stageTable()) to stdout.
+void printStages(const std::vector<sp::StageReport>& stages);
+/// Write options from --encoding and --output-units.
+sp::WriteOptions outputOptions(const std::string& encoding, const std::string& units);
+/// --encoding and --output-units on a command that writes a cloud.
+void addCloudOutputOptions(CLI::App* c, std::string& encoding, std::string& units);
+/// "auto", "none" or a plane height in mm, as --background takes it.
+void parseBackground(const std::string& text, sp::BackgroundOptions& bg);
+double msSince(Clock::time_point t0);
+/// The cloud planned for what a reader read: a mesh's faces sampled unless its spacing is 0.
+sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages);
+
+/// The spray-model flags (plan and simulate).
+struct SprayArgs {
+  std::string model, axes;
+  double radius = 0, beta = 0, beta1 = 0, beta2 = 0, rate = 0;
+  CLI::App* cmd = nullptr;
+};
+void addSprayOptions(CLI::App* c, SprayArgs& s);
+void applySprayArgs(const SprayArgs& s, sp::SprayModel& m);
+void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m);
+/// The cloud with its `thickness` property and, when asked, the PNG map.
+void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c, const sp::ToolPath& path,
+                         const std::string& ply, const std::string& png, std::vector<sp::StageReport>& stages);
+/// csv or binary: as given, else from the extension (.spf or .bin: binary).
+sp::FrameDecoder::Format streamFormat(const std::string& given, const std::string& file);
+
+/// The robot-program flags (export, and plan's --format/--program).
+struct ExportArgs {
+  std::string format, work_frame, tool_frame, home, gun, name;
+  double speed = 0, travel = 0, zone = 0, clearance = 0;
+  std::size_t max_targets = 0;
+  CLI::App* cmd = nullptr;
+};
+void addExportOptions(CLI::App* c, ExportArgs& e, const char* format_flag);
+sp::Frame6 parseFrame(const std::string& text, const char* flag);
+sp::ExportOptions exportOptions(const ExportArgs& e, const std::string& output);
+/// The main file at `output`, the others (KRL .dat, split modules) beside it.
+void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOptions& o, const std::string& output,
+                  std::vector<sp::StageReport>& stages, bool quiet);
+void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
+                 const std::string& parameters, const std::string& coating, const std::string& source, std::size_t max_points,
+                 const std::string& output, std::vector<sp::StageReport>& stages);
+
+}  // namespace spraypath::cli

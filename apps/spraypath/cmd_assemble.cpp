@@ -1,0 +1,77 @@
+// spraypath assemble: its flags and what it runs (see README, Commands).
+#include "cli.hpp"
+
+#include <fmt/format.h>
+
+#include "spraypath/error.hpp"
+#include "spraypath/scan.hpp"
+
+namespace spraypath::cli {
+
+namespace {
+
+struct AssembleArgs {
+  std::string input, output, encoding, output_units = "mm";
+  sp::ScanOptions scan;
+  std::string extrinsic;
+  bool quiet = false;
+};
+void runAssemble(AssembleArgs a) {
+  if (!a.extrinsic.empty()) {
+    std::string text = a.extrinsic;
+    if (fs::exists(text)) text = sp::readAll(text);
+    for (char& c : text)
+      if (c == '\n' || c == ' ' || c == '\t' || c == ';' || c == '\r') c = ',';
+    std::string compact;
+    for (std::size_t i = 0; i < text.size(); ++i)
+      if (!(text[i] == ',' && (compact.empty() || compact.back() == ','))) compact += text[i];
+    while (!compact.empty() && compact.back() == ',') compact.pop_back();
+    const auto v = parseList(compact, 16, "--extrinsic");
+    Eigen::Matrix4d T;
+    for (int i = 0; i < 16; ++i) T(i / 4, i % 4) = v[static_cast<std::size_t>(i)];
+    a.scan.extrinsic = T;
+  }
+  a.scan.validate();
+  const auto t0 = Clock::now();
+  const sp::ProfileData data = sp::readProfiles(a.input);
+  const double t_read = msSince(t0);
+  const auto t1 = Clock::now();
+  const sp::AssembleResult r = sp::assemble(data.samples, a.scan);
+  const double t_asm = msSince(t1);
+  if (r.cloud.empty())
+    throw sp::Error(sp::ErrorKind::bad_input,
+                    fmt::format("{}: no valid samples ({} samples, {} no return, {} out of range, {} garbled lines)", a.input,
+                                r.samples, r.no_return, r.out_of_range, data.garbled_lines));
+  const auto t2 = Clock::now();
+  sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
+  if (a.quiet) return;
+  printStages(
+      {{"read", t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
+        data.garbled_lines ? fmt::format("{} garbled lines skipped (first: line {})", data.garbled_lines, data.first_garbled_line)
+                           : ""},
+       {"assemble", t_asm, r.samples, r.cloud.size(),
+        fmt::format("{} no return, {} out of range; frames {}..{}, {} mm/frame", r.no_return, r.out_of_range, r.first_frame,
+                    r.last_frame, a.scan.framePitch())},
+       {"write", msSince(t2), r.cloud.size(), r.cloud.size(), a.output}});
+}
+
+}  // namespace
+
+Command addAssembleCommand(CLI::App& app) {
+  const auto holder = std::make_shared<AssembleArgs>();
+  AssembleArgs& as = *holder;
+  auto* c_asm = app.add_subcommand("assemble", "line-laser profiles (CSV frame,x,z) to a cloud (paper eq. 1-2)");
+  c_asm->add_option("profiles", as.input, "profile CSV: frame,x,z with z the range down from the sensor")->required();
+  c_asm->add_option("-o,--output", as.output, "output cloud (.ply, .pcd, .xyz)")->required();
+  c_asm->add_option("--sensor-height", as.scan.sensor_height_mm, "h: sensor above the belt, mm")->default_val(600);
+  c_asm->add_option("--speed", as.scan.speed_mm_s, "v: conveyor speed, mm/s")->default_val(100);
+  c_asm->add_option("--rate", as.scan.rate_hz, "f: frame rate, Hz")->default_val(100);
+  c_asm->add_option("--pitch", as.scan.pitch_mm_per_frame, "encoder pitch, mm per frame (replaces v/f)");
+  c_asm->add_option("--extrinsic", as.extrinsic, "4x4 sensor-to-base matrix, 16 numbers row-major or a file");
+  c_asm->add_option("--min-range", as.scan.min_range_mm, "ranges below this are invalid, mm");
+  c_asm->add_option("--max-range", as.scan.max_range_mm, "ranges above this are invalid, mm (0: none)");
+  addCloudOutputOptions(c_asm, as.encoding, as.output_units);
+  return {c_asm, [holder](bool quiet) { holder->quiet = quiet; runAssemble(*holder); }};
+}
+
+}  // namespace spraypath::cli

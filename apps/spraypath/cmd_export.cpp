@@ -1,0 +1,79 @@
+// spraypath export: its flags and what it runs (see README, Commands).
+#include "cli.hpp"
+
+#include <fmt/format.h>
+
+#include "spraypath/error.hpp"
+#include "spraypath/toolpath_io.hpp"
+#include "spraypath/plan.hpp"
+
+namespace spraypath::cli {
+
+namespace {
+
+struct ExportCommandArgs {
+  std::string toolpath, output, cloud, units;
+  bool quiet = false;
+  ExportArgs e;
+  CLI::App* cmd = nullptr;
+};
+
+void runExport(const ExportCommandArgs& a) {
+  std::vector<sp::StageReport> stages;
+  auto t0 = Clock::now();
+  const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
+  stages.push_back({"read", msSince(t0), doc.path.waypointCount(), doc.path.waypointCount(), a.toolpath});
+  if (doc.path.safe && !*doc.path.safe)
+    throw sp::Error(sp::ErrorKind::unsafe, fmt::format("{}: the tool path failed its clearance check (\"safe\": false, see its "
+                                                       "\"safety\" block): no robot program is written for it",
+                                                       a.toolpath));
+  const sp::ExportOptions o = exportOptions(a.e, a.output);
+  // The clearance of the program's own motions (its approach, home and travel may differ from the
+  // plan's), against what the plan's clearance stage kept clear of in the scan it was planned on.
+  const std::string cloud_file = !a.cloud.empty() ? a.cloud : doc.source.file;
+  if (cloud_file.empty() || !fs::exists(cloud_file))
+    throw sp::Error(sp::ErrorKind::bad_input,
+                    fmt::format("{}: the clearance check needs the scan the path was planned on ({}): give it with --cloud FILE",
+                                a.toolpath, cloud_file.empty() ? "the tool path names none" : "'" + cloud_file + "' not found"));
+  t0 = Clock::now();
+  const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
+  const auto in = sp::readFile(cloud_file, {sp::parseUnits(units)});
+  const sp::PointCloud cloud = sp::clearanceObstacles(surfaceOf(in, doc.options.mesh, nullptr), doc.options);
+  const Eigen::Vector3d up = doc.path.travel ? doc.path.travel->up : Eigen::Vector3d::UnitZ();
+  const double spacing = doc.point_spacing_mm > 0 ? doc.point_spacing_mm : sp::medianSpacing(sp::KdTree(cloud.points));
+  const sp::Obstacles obstacles(cloud.points, up, doc.belt, doc.options.clearance.cellFor(spacing));
+  const auto motions = sp::motionList(doc.path, doc.options.gun_speed_mm_s, o);
+  const sp::ClearanceResult c = sp::checkMotions(obstacles, motions, doc.options.minClearance());
+  stages.push_back(
+      {"clearance", msSince(t0), c.motions, c.violations(),
+       fmt::format("min {:.1f} mm of {:.1f} required, against {}", c.closest.clearance_mm, c.required_mm, cloud_file)});
+  if (!c.safe)
+    throw sp::Error(sp::ErrorKind::unsafe,
+                    fmt::format("unsafe program: {} of {} motions come closer than {:.1f} mm to the part; "
+                                "first: {}; no program written",
+                                c.violations(), c.motions, c.required_mm, c.problems.empty() ? "-" : c.problems.front()));
+  writeProgram(doc.path, doc.options.gun_speed_mm_s, o, a.output, stages, a.quiet);
+  if (!a.quiet) printStages(stages);
+}
+
+}  // namespace
+
+Command addExportCommand(CLI::App& app) {
+  const auto holder = std::make_shared<ExportCommandArgs>();
+  ExportCommandArgs& ex = *holder;
+  auto* c_exp =
+      app.add_subcommand("export", "write a robot program (RAPID, KRL, URScript, FANUC LS, poses YAML, CSV) for a tool path");
+  c_exp->add_option("toolpath", ex.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
+  c_exp->add_option("-o,--output,--program", ex.output, "the program file (others, such as KRL's .dat, are written beside it)")
+      ->required();
+  addExportOptions(c_exp, ex.e, "--format");
+  c_exp->get_option("--format")->required();
+  c_exp->add_option("--cloud", ex.cloud,
+                    "the scan the path was planned on, for the clearance check (default: the tool path's source file)");
+  c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")
+      ->check(CLI::IsMember({"mm", "m"}));
+  ex.cmd = c_exp;
+  return {c_exp, [holder](bool quiet) { holder->quiet = quiet; runExport(*holder); }};
+}
+
+}  // namespace spraypath::cli

@@ -1,0 +1,85 @@
+// spraypath line: its flags and what it runs (see README, Commands).
+#include "cli.hpp"
+
+#include <fmt/format.h>
+#include <csignal>
+#include <thread>
+#include <pthread.h>
+
+#include <nlohmann/json.hpp>
+
+#include "spraypath/error.hpp"
+#include "spraypath/line_runner.hpp"
+
+namespace spraypath::cli {
+
+namespace {
+
+struct LineArgs {
+  std::string config;
+  bool quiet = false;
+};
+
+// SIGINT and SIGTERM are blocked in every thread and taken by one waiting thread, which asks the
+// run to stop: the part in hand is finished, the log closed, and the exit code is 0.
+void runLineCommand(const LineArgs& a) {
+  const sp::LineConfig c = sp::parseLineConfig(sp::readAll(a.config), fs::path(a.config).parent_path());
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::stop_source stop;
+  std::jthread signals([&](std::stop_token done) {
+    const timespec wait{0, 200'000'000};
+    while (!done.stop_requested()) {
+      siginfo_t info;
+      const int sig = sigtimedwait(&set, &info, &wait);
+      if (sig == SIGINT || sig == SIGTERM) {
+        fmt::print(stderr, "spraypath: {}: finishing the parts in hand, then stopping\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+        stop.request_stop();
+      }
+    }
+  });
+  std::function<void(const std::string&)> echo;
+  if (!a.quiet && c.output.events != "-")
+    echo = [](const std::string& line) {
+      const auto j = nlohmann::json::parse(line);
+      const std::string ev = j["event"];
+      if (ev == "part_planned")
+        fmt::print("part {:>6}: {} passes, {} waypoints, plan {:.1f} ms, latency {:.1f} ms -> {}\n",
+                   j["part"].get<std::uint64_t>(), j["passes"].get<std::size_t>(), j["waypoints"].get<std::size_t>(),
+                   j["ms"].get<double>(), j["latency_ms"].get<double>(), j["folder"].get<std::string>());
+      else if (ev == "part_failed")
+        fmt::print(stderr, "spraypath: warning: part {} not planned: {}\n", j["part"].get<std::uint64_t>(),
+                   j["error"].get<std::string>());
+      else if (ev == "line_started")
+        fmt::print("line: {} ({}), parts into {}\n", j["source"].get<std::string>(), j["format"].get<std::string>(),
+                   j["folder"].get<std::string>());
+      else if (ev != "part_started" && ev != "part_completed" && ev != "parts_joined" && ev != "line_finished" &&
+               ev != "source_ended")
+        fmt::print("{}\n", line);  // faults and stops, as logged
+      std::fflush(stdout);
+    };
+  const sp::LineSummary s = sp::runLine(c, stop.get_token(), echo);
+  signals.request_stop();
+  if (!a.quiet)
+    fmt::print(
+        "{} parts planned, {} unsafe (no program), {} failed, {} unfinished; {} frames ({} dropped), {} garbled; log: {}\n",
+        s.planned, s.unsafe, s.failed, s.unfinished, s.stats.frames, s.stats.dropped_frames, s.garbled,
+        (c.output.events.empty() ? c.output.folder / "events.jsonl" : c.output.events).string());
+}
+
+}  // namespace
+
+Command addLineCommand(CLI::App& app) {
+  const auto holder = std::make_shared<LineArgs>();
+  LineArgs& ln = *holder;
+  auto* c_line = app.add_subcommand(
+      "line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
+  c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")
+      ->required();
+  return {c_line, [holder](bool quiet) { holder->quiet = quiet; runLineCommand(*holder); }};
+}
+
+}  // namespace spraypath::cli

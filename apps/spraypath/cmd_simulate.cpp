@@ -1,0 +1,97 @@
+// spraypath simulate: its flags and what it runs (see README, Commands).
+#include "cli.hpp"
+
+#include <fmt/format.h>
+
+#include "spraypath/error.hpp"
+#include "spraypath/toolpath_io.hpp"
+#include "spraypath/plan.hpp"
+
+namespace spraypath::cli {
+
+namespace {
+
+struct SimulateArgs {
+  std::string input, toolpath, output, png, json, units = "mm";
+  double gun_speed = 0, standoff = 0, target = 0, step = 0, depth = 0, interior = 0;
+  bool occlusion = false, no_preprocess = false, quiet = false;
+  SprayArgs spray;
+  CLI::App* cmd = nullptr;
+  [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
+};
+
+void runSimulate(const SimulateArgs& a) {
+  std::vector<sp::StageReport> stages;
+  auto t0 = Clock::now();
+  const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
+  sp::PlanOptions o = doc.options;
+  applySprayArgs(a.spray, o.spray);
+  sp::CoatingOptions c = o.coating;
+  c.gun_speed_mm_s = a.given("--gun-speed") ? a.gun_speed : o.gun_speed_mm_s;
+  c.standoff_mm = a.given("--standoff") ? a.standoff : o.pose.standoff_mm;
+  c.target_thickness_um = a.given("--target-thickness") ? a.target : o.target_thickness_um;
+  if (a.given("--step")) c.step_mm = a.step;
+  if (a.given("--depth")) c.depth_mm = a.depth;
+  if (a.given("--interior-distance")) c.interior_distance_mm = a.interior;
+  if (a.given("--occlusion")) c.occlusion = a.occlusion;
+  c.validate();
+  sp::ToolPath path = doc.path;
+  if (a.given("--gun-speed"))
+    for (auto& p : path.passes)
+      for (auto& w : p.waypoints) w.speed_mm_s = 0;  // the given speed everywhere
+  const std::string units = a.given("--input-units") ? a.units : doc.source.units;
+  const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
+  stages.push_back({"read", msSince(t0), in.declared_points, in.cloud.size(), a.toolpath});
+  // The same preprocessing as the plan, so the film lies on the cloud the path was planned on.
+  const auto& pre = o.preprocess;
+  const bool any_pre = !a.no_preprocess && pre.enabled();
+  sp::PointCloud cloud;
+  std::vector<std::string> warnings;
+  sp::PointCloud surface = surfaceOf(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
+  if (any_pre) {
+    sp::PreprocessResult pr = sp::preprocess(surface, pre);
+    stages.insert(stages.end(), pr.stages.begin(), pr.stages.end());
+    warnings = std::move(pr.warnings);
+    cloud = std::move(pr.cloud);
+  } else {
+    cloud = std::move(surface);
+  }
+  const sp::CoatingResult r = sp::simulateCoating(cloud, path, o.spray, c);
+  stages.insert(stages.end(), r.stages.begin(), r.stages.end());
+  warnings.insert(warnings.end(), r.warnings.begin(), r.warnings.end());
+  writeCoatingOutputs(cloud, r, path, a.output, a.png, stages);
+  if (!a.json.empty()) sp::writeFileAtomic(a.json, sp::coatingToJson(r, o.spray) + "\n");
+  if (!a.quiet) {
+    printStages(stages);
+    printCoating(r, o.spray);
+  }
+  for (const auto& w : warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+}
+
+}  // namespace
+
+Command addSimulateCommand(CLI::App& app) {
+  const auto holder = std::make_shared<SimulateArgs>();
+  SimulateArgs& sm = *holder;
+  auto* c_sim = app.add_subcommand("simulate", "predict the film thickness a tool path lays on a scan, with uniformity figures");
+  sm.cmd = c_sim;
+  c_sim->add_option("input", sm.input, "the scan the path was planned for (preprocessed as the plan was)")->required();
+  c_sim->add_option("toolpath", sm.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
+  c_sim->add_option("-o,--output", sm.output, "cloud with a per-point thickness property, um (.ply, .pcd)");
+  c_sim->add_option("--png", sm.png, "top-view heat map with colour bar and the path (PNG)");
+  c_sim->add_option("--json", sm.json, "figures as JSON");
+  addSprayOptions(c_sim, sm.spray);
+  c_sim->add_option("--gun-speed", sm.gun_speed, "gun speed everywhere, mm/s (default: the tool path's)");
+  c_sim->add_option("--standoff", sm.standoff, "nominal standoff of the footprint, mm (default: the tool path's)");
+  c_sim->add_option("--target-thickness", sm.target, "reference for the +-10 % and <50 % shares, um (default: the mean)");
+  c_sim->add_option("--step", sm.step, "gun sample step along the path, mm (default: footprint radius / 25)");
+  c_sim->add_option("--depth", sm.depth, "surface deeper than standoff + this gets no paint, mm (default: standoff / 2)");
+  c_sim->add_option("--interior-distance", sm.interior, "interior: farther than this from the rim, mm (default R / 2)");
+  c_sim->add_flag("--occlusion", sm.occlusion, "points hidden from the gun by the part get no paint");
+  c_sim->add_flag("--no-preprocess", sm.no_preprocess, "use INPUT as it is, without the tool path's preprocessing");
+  c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")
+      ->check(CLI::IsMember({"mm", "m"}));
+  return {c_sim, [holder](bool quiet) { holder->quiet = quiet; runSimulate(*holder); }};
+}
+
+}  // namespace spraypath::cli
