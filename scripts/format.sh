@@ -3,7 +3,7 @@
 # --check changes nothing and fails, naming the files, when one is not formatted (CI runs that).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-mapfile -t files < <(git ls-files '*.cpp' '*.hpp')
+mapfile -t files < <(git ls-files --cached --others --exclude-standard '*.cpp' '*.hpp')
 if [ "${1:-}" = --check ]; then
   clang-format --dry-run -Werror "${files[@]}"
   echo "format: ${#files[@]} files formatted as .clang-format says"

@@ -73,7 +73,10 @@ Command addExportCommand(CLI::App& app) {
   c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")
       ->check(CLI::IsMember({"mm", "m"}));
   ex.cmd = c_exp;
-  return {c_exp, [holder](bool quiet) { holder->quiet = quiet; runExport(*holder); }};
+  return {c_exp, [holder](bool quiet) {
+            holder->quiet = quiet;
+            runExport(*holder);
+          }};
 }
 
 }  // namespace spraypath::cli

@@ -79,7 +79,10 @@ Command addLineCommand(CLI::App& app) {
       "line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
   c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")
       ->required();
-  return {c_line, [holder](bool quiet) { holder->quiet = quiet; runLineCommand(*holder); }};
+  return {c_line, [holder](bool quiet) {
+            holder->quiet = quiet;
+            runLineCommand(*holder);
+          }};
 }
 
 }  // namespace spraypath::cli

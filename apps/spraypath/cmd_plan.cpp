@@ -243,7 +243,10 @@ Command addPlanCommand(CLI::App& app) {
       ->group("");
   c_plan->add_option("--program", pl.program_out, "with --format: the robot program file");
   c_plan->add_option("--report", pl.report, "write the self-contained HTML report (3-D view, stages, figures)");
-  return {c_plan, [holder](bool quiet) { holder->quiet = quiet; runPlan(*holder); }};
+  return {c_plan, [holder](bool quiet) {
+            holder->quiet = quiet;
+            runPlan(*holder);
+          }};
 }
 
 }  // namespace spraypath::cli

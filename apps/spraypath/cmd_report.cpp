@@ -71,7 +71,10 @@ Command addReportCommand(CLI::App& app) {
   c_rep->add_option("--max-points", rp.max_points, "points shown, after voxel decimation (default 200000)");
   c_rep->add_option("--input-units", rp.units, "units of the input: mm or m (default: the tool path's)")
       ->check(CLI::IsMember({"mm", "m"}));
-  return {c_rep, [holder](bool quiet) { holder->quiet = quiet; runReport(*holder); }};
+  return {c_rep, [holder](bool quiet) {
+            holder->quiet = quiet;
+            runReport(*holder);
+          }};
 }
 
 }  // namespace spraypath::cli

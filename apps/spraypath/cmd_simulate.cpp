@@ -91,7 +91,10 @@ Command addSimulateCommand(CLI::App& app) {
   c_sim->add_flag("--no-preprocess", sm.no_preprocess, "use INPUT as it is, without the tool path's preprocessing");
   c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")
       ->check(CLI::IsMember({"mm", "m"}));
-  return {c_sim, [holder](bool quiet) { holder->quiet = quiet; runSimulate(*holder); }};
+  return {c_sim, [holder](bool quiet) {
+            holder->quiet = quiet;
+            runSimulate(*holder);
+          }};
 }
 
 }  // namespace spraypath::cli

@@ -135,7 +135,10 @@ Command addSynthCommand(CLI::App& app) {
   c_syn->add_option("--profiles", sy.profiles, "also write the raw profiles as CSV (frame,x,z)");
   c_syn->add_option("--truth", sy.truth, "folder for ground truth: part.json (rims, placement), labels.txt, mesh.ply");
   addCloudOutputOptions(c_syn, sy.encoding, sy.output_units);
-  return {c_syn, [holder](bool quiet) { holder->quiet = quiet; runSynth(*holder); }};
+  return {c_syn, [holder](bool quiet) {
+            holder->quiet = quiet;
+            runSynth(*holder);
+          }};
 }
 
 }  // namespace spraypath::cli

@@ -104,7 +104,10 @@ Command addSynthLineCommand(CLI::App& app) {
   c_sl->add_option("--seed", sl.o.seed, "random seed")->default_val(1);
   c_sl->add_option("--format", sl.format, "csv or binary frames (default: binary for .spf/.bin, else csv)")
       ->check(CLI::IsMember({"csv", "binary"}));
-  return {c_sl, [holder](bool quiet) { holder->quiet = quiet; runSynthLine(*holder); }};
+  return {c_sl, [holder](bool quiet) {
+            holder->quiet = quiet;
+            runSynthLine(*holder);
+          }};
 }
 
 }  // namespace spraypath::cli
