@@ -311,7 +311,11 @@ std::vector<bool> droppableEdgePasses(const ToolPath& path, const std::vector<Mo
 // waypoint) come too close, and split where a move along it (between two waypoints that each keep
 // the clearance) does: the pieces keep their own approach and retract, checked again. Returns the
 // waypoints dropped and the moves cut.
-std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std::vector<Motion>& m, const ClearanceResult& r) {
+// `edge_step` > 0: only edge passes are trimmed, that many waypoints at an unsafe end; one that
+// would keep fewer than two is taken out whole and added to `left_out` (its number and length).
+std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std::vector<Motion>& m, const ClearanceResult& r,
+                                                      std::size_t edge_step = 0,
+                                                      std::vector<std::pair<std::size_t, double>>* left_out = nullptr) {
   const std::size_t n = path.passes.size();
   std::vector<std::vector<std::size_t>> cut_before(n);
   std::vector<bool> front(n, false), back(n, false);
@@ -329,12 +333,20 @@ std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std:
   std::vector<Pass> out;
   for (std::size_t p = 0; p < n; ++p) {
     Pass& pass = path.passes[p];
-    if (cut_before[p].empty() && !front[p] && !back[p]) {
+    if ((cut_before[p].empty() && !front[p] && !back[p]) || (edge_step > 0 && pass.kind != PassKind::edge)) {
       out.push_back(std::move(pass));
       continue;
     }
     std::vector<Waypoint>& ws = pass.waypoints;
-    const std::size_t first = front[p] ? 1 : 0, last = back[p] && ws.size() > 0 ? ws.size() - 1 : ws.size();
+    const std::size_t step = std::max<std::size_t>(1, edge_step);
+    const std::size_t first = front[p] ? std::min(step, ws.size()) : 0;
+    const std::size_t last = back[p] ? std::max(first, ws.size() - std::min(step, ws.size())) : ws.size();
+    if (edge_step > 0 && last - first < 2) {  // nothing would be left: it is left out whole, and said so
+      double len = 0;
+      for (std::size_t i = 1; i < ws.size(); ++i) len += (ws[i].surface_point - ws[i - 1].surface_point).norm();
+      if (left_out) left_out->emplace_back(p, len);
+      continue;
+    }
     dropped += first + (ws.size() - last);
     std::sort(cut_before[p].begin(), cut_before[p].end());
     std::vector<Waypoint> piece;
@@ -357,6 +369,13 @@ std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std:
   }
   path.passes = std::move(out);
   return {dropped, cuts};
+}
+
+std::string leftOutWarning(std::size_t pass, double length_mm, double min_mm) {
+  return fmt::format(
+      "clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
+      "{:.0f} mm to the part (its rim is not painted)",
+      pass + 1, length_mm, min_mm);
 }
 
 }  // namespace
@@ -387,6 +406,19 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
       trimmed += gone, split += cut;
       if (gone + cut > 0) continue;
     }
+    // An edge pass that still dips at an end (its approach over a box beside the rim) is shortened
+    // further, 2, 4, ... 64 waypoints a round, before it is left out whole: the rest of its rim
+    // is still painted.
+    if (rounds >= 4 && rounds < 10) {
+      const std::size_t step = std::size_t{1} << (rounds - 3);
+      ++rounds;
+      std::vector<std::pair<std::size_t, double>> left_out;
+      const auto [gone, cut] = trimAtUnsafeMoves(path, m, r, step, &left_out);
+      trimmed += gone, split += cut;
+      for (const auto& [p, len] : left_out) warnings.push_back(leftOutWarning(p, len, min_mm));
+      dropped += left_out.size();
+      if (gone + cut + left_out.size() > 0) continue;
+    }
     // Edge passes only patch the rim, so an unsafe one may go (and the rest is checked again); a
     // surface pass may not.
     const std::vector<bool> drop = droppableEdgePasses(path, m, r);
@@ -400,10 +432,7 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
       double len = 0;
       const auto& ws = path.passes[p].waypoints;
       for (std::size_t i = 1; i < ws.size(); ++i) len += (ws[i].surface_point - ws[i - 1].surface_point).norm();
-      warnings.push_back(
-          fmt::format("clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
-                      "{:.0f} mm to the part (its rim is not painted)",
-                      p + 1, len, min_mm));
+      warnings.push_back(leftOutWarning(p, len, min_mm));
       ++dropped;
     }
     path.passes = std::move(kept);

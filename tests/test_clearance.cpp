@@ -232,6 +232,39 @@ TEST(Clearance, AnEdgePassWhoseApproachHitsThePartIsLeftOutASurfacePassNever) {
   EXPECT_EQ(path.passes.size(), 2u);
 }
 
+TEST(Clearance, AnEdgePassThatDipsOnlyAtItsStartIsShortenedNotLeftOut) {
+  // The plate and wall as above; an edge pass at x = 40, z = 70 along y from -80 to 80 whose first
+  // waypoints (y < -40) spray down and away from the wall, so that their approach climbs into it;
+  // the rest spray straight down (their approach rises 60 mm beside the wall). The start goes, far
+  // more than the 4 waypoints of the first rounds; the rest of the rim is still painted.
+  sp::PointCloud c = grid(-300, 300, -100, 100, 4, [](double, double) { return 0.0; });
+  const sp::PointCloud wall = grid(100, 200, -100, 100, 4, [](double, double) { return 200.0; });
+  c.points.insert(c.points.end(), wall.points.begin(), wall.points.end());
+  const sp::Obstacles obs(c.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, 2.0);
+  sp::Pass edge;
+  edge.kind = sp::PassKind::edge;
+  for (double y = -80; y <= 80; y += 5) {
+    const Eigen::Vector3d zt = (y < -40 ? Eigen::Vector3d(-1, 0, -1) : Eigen::Vector3d(0, 0, -1)).normalized();
+    const Eigen::Vector3d xt = Eigen::Vector3d::UnitY();
+    Eigen::Matrix3d r;
+    r.col(0) = xt, r.col(1) = zt.cross(xt), r.col(2) = zt;
+    sp::Waypoint w;
+    w.position = {40, y, 70};
+    w.orientation = Eigen::Quaterniond(r);
+    w.surface_point = w.position + 110 * zt;
+    edge.waypoints.push_back(w);
+  }
+  sp::ToolPath path;
+  path.passes.push_back(edge);
+  const sp::ClearanceResult r = sp::secureToolPath(path, obs, 55, 300, sp::MotionOptions{});
+  EXPECT_TRUE(r.safe);
+  EXPECT_EQ(r.dropped_passes, 0u);
+  ASSERT_EQ(path.passes.size(), 1u);
+  const auto& kept = path.passes[0].waypoints;
+  EXPECT_GT(kept.front().position.y(), -45.0);  // every waypoint whose approach hits the wall is gone
+  EXPECT_GE(kept.size(), 20u);                  // the 25 beyond y = -40 (less what the new ends needed)
+}
+
 TEST(Clearance, APassIsSplitWhereAMoveAlongItDipsBetweenSafeWaypoints) {
   // A plate at z = 0 with a post to z = 60 at the origin; a surface pass at z = 110 along y with
   // waypoints 50 mm apart that each keep 55 mm from the post's top (70 mm), the move across it not (50 mm).

@@ -338,6 +338,9 @@ TEST(Plan, RunsOnTheRealSingleObjectScans) {
     ASSERT_TRUE(r.path.safe.has_value());
     if (*r.path.safe) {
       EXPECT_GE(r.clearance.closest.clearance_mm, r.clearance.required_mm);
+      // An edge pass whose approach dips at an end is shortened there, not left out whole (before,
+      // one of these two scans lost one so, its rim unpainted).
+      EXPECT_EQ(r.clearance.dropped_passes, 0u);
     } else {
       try {
         (void)sp::exportProgram(r.path, r.gun_speed_mm_s);
