@@ -92,13 +92,16 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["step_mm"] = o.spline.step_mm;
   j["normal_k"] = o.normals.k;
   j["normal_radius_factor"] = o.normals.radius_factor;
+  j["normal_inlier_sigmas"] = o.normals.inlier_sigmas;
   j["normal_smoothing_mm"] = o.pose.normal_smoothing_mm;
   j["gap_margin_share"] = o.pose.gap_margin_share;
   j["edges"] = toString(o.edges.mode);
   j["edge_k"] = o.edges.boundary.k;
   j["edge_radius_mm"] = o.edges.boundary.radius_mm;
   j["edge_angle_deg"] = o.edges.boundary.angle_threshold_rad * 180 / std::numbers::pi;
+  j["edge_inlier_sigmas"] = o.edges.boundary.inlier_sigmas;
   j["edge_cluster_factor"] = o.edges.cluster_factor;
+  j["edge_height_weight"] = o.edges.height_weight;
   j["edge_min_points"] = o.edges.min_cluster_points;
   j["edge_min_length_mm"] = o.edges.min_length_mm;
   j["edge_open_min_length_mm"] = o.edges.open_min_length_mm;
@@ -277,6 +280,8 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       o.normals.k = integer();
     else if (key == "normal_radius_factor")
       o.normals.radius_factor = num();
+    else if (key == "normal_inlier_sigmas")
+      o.normals.inlier_sigmas = num();
     else if (key == "normal_smoothing_mm")
       o.pose.normal_smoothing_mm = num();
     else if (key == "gap_margin_share")
@@ -293,6 +298,10 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       o.edges.boundary.angle_threshold_rad = num() * std::numbers::pi / 180;
     else if (key == "edge_cluster_factor")
       o.edges.cluster_factor = num();
+    else if (key == "edge_inlier_sigmas")
+      o.edges.boundary.inlier_sigmas = num();
+    else if (key == "edge_height_weight")
+      o.edges.height_weight = num();
     else if (key == "edge_min_points") {
       const int n = integer();
       if (n < 1) throw Error(ErrorKind::usage, "configuration: 'edge_min_points' must be >= 1");

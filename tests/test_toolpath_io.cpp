@@ -105,6 +105,14 @@ TEST(ToolPathIo, OptionsJsonRoundTripAndErrors) {
   EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": -5})"), sp::Error);
   EXPECT_THROW((void)sp::planOptionsFromJson(R"([1, 2])"), sp::Error);
   EXPECT_THROW((void)sp::planOptionsFromJson(R"({"standoff_mm": 1e999})"), sp::Error);
+  // The robust-fit and edge-clustering options are keys too, checked as the stages check them.
+  const sp::PlanOptions robust =
+      sp::planOptionsFromJson(R"({"normal_inlier_sigmas": 0, "edge_inlier_sigmas": 4, "edge_height_weight": 0.5})");
+  EXPECT_EQ(robust.normals.inlier_sigmas, 0);
+  EXPECT_EQ(robust.edges.boundary.inlier_sigmas, 4);
+  EXPECT_EQ(robust.edges.height_weight, 0.5);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"edge_height_weight": 0})"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionsFromJson(R"({"normal_inlier_sigmas": -1})"), sp::Error);
 }
 
 TEST(ToolPathIo, SprayOptionsSpeedsAndCoatingBlock) {
