@@ -50,23 +50,35 @@ double msSince(Clock::time_point t0) { return std::chrono::duration<double, std:
 // Why an open contour (resampled, base frame) is not a plausible rim, or empty when it is: too
 // short, turning more than the limit within 10 mm of arc (zig-zag, back-and-forth), or crossing
 // itself, all in the part plane. O(n²) in its samples for the crossing test (a few hundred).
+// The turn in the part plane, degrees, over each window of ~10 mm of arc of a resampled curve:
+// entry i is the angle between the tangents at samples i and i + window.
+struct WindowTurns {
+  std::size_t window = 1;
+  std::vector<double> deg;
+};
+WindowTurns windowTurns(const ResampledCurve& c, const PartFrame& frame) {
+  const Eigen::Vector3d e1 = frame.axes.col(0), e2 = frame.axes.col(1);
+  const std::size_t n = c.points.size();
+  const double step = c.length_mm / static_cast<double>(std::max<std::size_t>(1, n - 1));
+  WindowTurns r;
+  r.window = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(10.0 / std::max(1e-9, step))));
+  for (std::size_t i = 0; i + r.window < n; ++i) {
+    const Eigen::Vector2d a(e1.dot(c.tangents[i]), e2.dot(c.tangents[i]));
+    const Eigen::Vector2d b(e1.dot(c.tangents[i + r.window]), e2.dot(c.tangents[i + r.window]));
+    const bool flat = a.norm() < 1e-9 || b.norm() < 1e-9;
+    r.deg.push_back(flat ? 0.0 : std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b)) * 180 / std::numbers::pi);
+  }
+  return r;
+}
+
 std::string implausibleRim(const ResampledCurve& c, const PartFrame& frame, const EdgeOptions& o) {
   if (c.length_mm < o.open_min_length_mm) return fmt::format("open and shorter than {:.0f} mm", o.open_min_length_mm);
   const Eigen::Vector3d e1 = frame.axes.col(0), e2 = frame.axes.col(1);
   const std::size_t n = c.points.size();
-  std::vector<Eigen::Vector2d> p(n), t(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    p[i] = {e1.dot(c.points[i]), e2.dot(c.points[i])};
-    t[i] = {e1.dot(c.tangents[i]), e2.dot(c.tangents[i])};
-  }
-  const double step = c.length_mm / static_cast<double>(std::max<std::size_t>(1, n - 1));
-  const auto w = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(10.0 / std::max(1e-9, step))));
-  double worst = 0;
-  for (std::size_t i = 0; i + w < n; ++i) {
-    if (t[i].norm() < 1e-9 || t[i + w].norm() < 1e-9) continue;
-    worst = std::max(worst, std::atan2(std::abs(t[i].x() * t[i + w].y() - t[i].y() * t[i + w].x()), t[i].dot(t[i + w])));
-  }
-  worst *= 180 / std::numbers::pi;
+  std::vector<Eigen::Vector2d> p(n);
+  for (std::size_t i = 0; i < n; ++i) p[i] = {e1.dot(c.points[i]), e2.dot(c.points[i])};
+  const std::vector<double> turns = windowTurns(c, frame).deg;
+  const double worst = turns.empty() ? 0.0 : *std::max_element(turns.begin(), turns.end());
   if (worst > o.max_turn_deg_per_10mm)
     return fmt::format("it turns {:.0f}° within 10 mm (at most {:.0f}°: a zig-zag or a back-and-forth, not a rim)", worst,
                        o.max_turn_deg_per_10mm);
@@ -85,20 +97,10 @@ std::string implausibleRim(const ResampledCurve& c, const PartFrame& frame, cons
 // The samples of an open contour inside a window of 10 mm of arc that turns more than the limit in
 // the part plane (the zig-zags and back-and-forths implausibleRim() rejects). O(n).
 std::vector<char> sharpTurns(const ResampledCurve& c, const PartFrame& frame, const EdgeOptions& o) {
-  const Eigen::Vector3d e1 = frame.axes.col(0), e2 = frame.axes.col(1);
-  const std::size_t n = c.points.size();
-  std::vector<char> sharp(n, 0);
-  if (n < 2) return sharp;
-  const double step = c.length_mm / static_cast<double>(n - 1);
-  const auto w = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(10.0 / std::max(1e-9, step))));
-  const double limit = o.max_turn_deg_per_10mm * std::numbers::pi / 180;
-  for (std::size_t i = 0; i + w < n; ++i) {
-    const Eigen::Vector2d a(e1.dot(c.tangents[i]), e2.dot(c.tangents[i])),
-        b(e1.dot(c.tangents[i + w]), e2.dot(c.tangents[i + w]));
-    if (a.norm() < 1e-9 || b.norm() < 1e-9) continue;
-    if (std::atan2(std::abs(a.x() * b.y() - a.y() * b.x()), a.dot(b)) > limit)
-      std::fill(sharp.begin() + i, sharp.begin() + i + w + 1, 1);
-  }
+  std::vector<char> sharp(c.points.size(), 0);
+  const WindowTurns t = windowTurns(c, frame);
+  for (std::size_t i = 0; i < t.deg.size(); ++i)
+    if (t.deg[i] > o.max_turn_deg_per_10mm) std::fill(sharp.begin() + i, sharp.begin() + i + t.window + 1, 1);
   return sharp;
 }
 
