@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "spraypath/error.hpp"
 
@@ -19,6 +20,10 @@ void ClearanceOptions::validate() const {
   if (!(cell_mm >= 0) || !std::isfinite(cell_mm)) bad(fmt::format("clearance cell must be >= 0 mm, got {}", cell_mm));
   if (!(repair_margin_mm >= 0) || !std::isfinite(repair_margin_mm))
     bad(fmt::format("repair margin must be >= 0 mm, got {}", repair_margin_mm));
+  if (!(max_tilt_deg >= 0 && max_tilt_deg <= 60))
+    bad(fmt::format("largest repair tilt must be in [0, 60] deg, got {}", max_tilt_deg));
+  if (!(tilt_rate_deg_per_mm > 0) || !std::isfinite(tilt_rate_deg_per_mm))
+    bad(fmt::format("repair tilt rate must be > 0 deg/mm, got {}", tilt_rate_deg_per_mm));
 }
 
 namespace {
@@ -214,8 +219,8 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
 namespace {
 
 struct Repairs {
-  std::size_t moved = 0, cut = 0;
-  double max_back = 0;
+  std::size_t moved = 0, cut = 0, tilted = 0;
+  double max_back = 0, max_tilt = 0;  // mm, rad
 };
 
 // A piece of `from` (its kind and part) as a pass of its own; the gun goes off at its end when the
@@ -228,18 +233,68 @@ Pass pieceOf(const Pass& from, std::vector<Waypoint>&& waypoints, bool closed, b
   return q;
 }
 
-// Waypoints closer than `want` move back along their gun axis (at most max_backoff_mm) or are cut,
+// `w` turned about its aim point (where its axis meets the part): `t` in the tool's x-y plane, its
+// length the angle (rad), its direction the way the gun moves; the distance to the aim is kept.
+Waypoint tilted(const Waypoint& w, const Eigen::Vector2d& t) {
+  const double angle = t.norm();
+  if (!(angle > 0)) return w;
+  const Eigen::Vector3d z = w.sprayDirection();
+  const Eigen::Vector3d u = w.orientation * Eigen::Vector3d(t.x() / angle, t.y() / angle, 0);
+  const double reach = std::max((w.surface_point - w.position).dot(z), 1.0);
+  const Eigen::Vector3d aim = w.position + reach * z;
+  // About z × (−u): the axis leans towards −u, the gun (behind the aim) moves towards +u.
+  const Eigen::AngleAxisd turn(angle, z.cross(-u).normalized());
+  Waypoint out = w;
+  out.orientation = (turn * w.orientation).normalized();
+  out.position = aim - reach * out.sprayDirection();
+  return out;
+}
+
+// The smallest tilt (5° steps up to max_tilt_deg, 8 directions across the axis, the previous
+// waypoint's direction first) that keeps `want` from the obstacles; none when no tilt does.
+std::optional<Eigen::Vector2d> findTilt(const Waypoint& w, const Obstacles& obs, double want, double max_tilt,
+                                        const Eigen::Vector2d& previous) {
+  constexpr double kStep = 5 * std::numbers::pi / 180;
+  for (double a = kStep; a <= max_tilt + 1e-9; a += kStep) {
+    std::optional<Eigen::Vector2d> best;
+    double best_d = want;
+    if (previous.norm() > 0) {
+      const Eigen::Vector2d t = previous.normalized() * a;
+      if (obs.distance(tilted(w, t).position, want + 1) >= want) return t;
+    }
+    for (int k = 0; k < 8; ++k) {
+      const double az = k * std::numbers::pi / 4;
+      const Eigen::Vector2d t(a * std::cos(az), a * std::sin(az));
+      const double d = obs.distance(tilted(w, t).position, want + 1);
+      if (d >= best_d && (!best || d > best_d)) best = t, best_d = d;
+    }
+    if (best) return best;
+  }
+  return std::nullopt;
+}
+
+// Waypoints closer than `want` move back along their gun axis (at most max_backoff_mm), else turn
+// about their aim point (at most max_tilt_deg, ramped in and out along the pass), else are cut,
 // splitting their pass; pieces of fewer than 2 waypoints go too.
 Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, const ClearanceOptions& o,
                         std::vector<std::string>& warnings) {
   const double want = min_mm + o.repair_margin_mm;
+  const double max_tilt = o.max_tilt_deg * std::numbers::pi / 180;
+  const double rate = o.tilt_rate_deg_per_mm * std::numbers::pi / 180;  // rad per mm
   Repairs total;
   std::vector<Pass> passes;
   for (std::size_t p = 0; p < path.passes.size(); ++p) {
     Pass& pass = path.passes[p];
+    auto& ws = pass.waypoints;
+    const std::size_t n = ws.size();
     Repairs here;
-    std::vector<std::vector<Waypoint>> pieces(1);
-    for (Waypoint& w : pass.waypoints) {
+    // 1. Back off along the axis; where that is not enough, find the least tilt.
+    std::vector<std::uint8_t> ok(n, 1);  // safe as it stands (after backing off)
+    std::vector<Eigen::Vector2d> tilt(n, Eigen::Vector2d::Zero());
+    std::vector<std::uint8_t> cut(n, 0);
+    Eigen::Vector2d last = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      Waypoint& w = ws[i];
       double d = obs.distance(w.position, want + 1);
       double back = 0;
       const Eigen::Vector3d axis = w.sprayDirection();
@@ -247,24 +302,66 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
         back += want - d + 0.5;
         d = obs.distance(w.position - back * axis, want + 1);
       }
-      if (d < want || back > o.max_backoff_mm) {
+      if (d >= want && back <= o.max_backoff_mm) {
+        if (back > 0) w.position -= back * axis, ++here.moved, here.max_back = std::max(here.max_back, back);
+        continue;
+      }
+      ok[i] = 0;
+      const auto t = max_tilt > 0 ? findTilt(w, obs, want, max_tilt, last) : std::nullopt;
+      if (t)
+        tilt[i] = last = *t;
+      else
+        cut[i] = 1, last = Eigen::Vector2d::Zero();
+    }
+    // 2. Ramp the tilts in and out along the pass: each waypoint takes the largest of its own tilt
+    // and its neighbours' less rate × the distance to them (a sweep each way), and keeps the
+    // direction of the one it took.
+    std::vector<Eigen::Vector2d> ramp = tilt;
+    auto sweep = [&](std::size_t from, std::size_t to, int dir) {
+      for (std::size_t i = from; i != to; i += static_cast<std::size_t>(dir)) {
+        const std::size_t j = i - static_cast<std::size_t>(dir);
+        const double carried = ramp[j].norm() - rate * (ws[i].surface_point - ws[j].surface_point).norm();
+        if (carried > ramp[i].norm() && !cut[i]) ramp[i] = ramp[j].normalized() * carried;
+      }
+    };
+    if (n > 1) sweep(1, n, 1), sweep(n - 2, std::size_t(0) - 1, -1);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cut[i] || ramp[i].norm() == 0) continue;
+      const Waypoint turned = tilted(ws[i], ramp[i]);
+      if (obs.distance(turned.position, want + 1) >= want) {
+        ws[i] = turned, ++here.tilted, here.max_tilt = std::max(here.max_tilt, ramp[i].norm());
+      } else if (!ok[i]) {  // its own tilt, when a neighbour's direction does not do
+        const Waypoint own = tilted(ws[i], tilt[i]);
+        if (tilt[i].norm() > 0 && obs.distance(own.position, want + 1) >= want)
+          ws[i] = own, ++here.tilted, here.max_tilt = std::max(here.max_tilt, tilt[i].norm());
+        else
+          cut[i] = 1;
+      }  // else: safe untilted, so it stays so
+    }
+    std::vector<std::vector<Waypoint>> pieces(1);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cut[i]) {
         ++here.cut;
         if (!pieces.back().empty()) pieces.emplace_back();
         continue;
       }
-      if (back > 0) w.position -= back * axis, ++here.moved, here.max_back = std::max(here.max_back, back);
-      pieces.back().push_back(w);
+      pieces.back().push_back(ws[i]);
     }
     if (here.moved)
       warnings.push_back(
           fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
                       "{:.0f} mm from the part (the film is thinner there)",
                       p + 1, here.moved, here.max_back, min_mm));
+    if (here.tilted)
+      warnings.push_back(
+          fmt::format("clearance: pass {}: {} waypoint(s) turned up to {:.0f}° about their aim point, away from the "
+                      "part, to keep {:.0f} mm from it (ramped at {:g}°/mm along the pass)",
+                      p + 1, here.tilted, here.max_tilt * 180 / std::numbers::pi, min_mm, o.tilt_rate_deg_per_mm));
     if (here.cut)
       warnings.push_back(
-          fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis keeps "
-                      "{:.0f} mm from the part",
-                      p + 1, here.cut, o.max_backoff_mm, min_mm));
+          fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis or "
+                      "{:.0f}° of tilt keeps {:.0f} mm from the part",
+                      p + 1, here.cut, o.max_backoff_mm, o.max_tilt_deg, min_mm));
     for (auto& piece : pieces) {
       if (piece.size() < 2) {
         here.cut += piece.size();
@@ -272,7 +369,8 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
       }
       passes.push_back(pieceOf(pass, std::move(piece), pass.closed && here.cut == 0, here.cut > 0));  // a cut piece ends gun off
     }
-    total.moved += here.moved, total.cut += here.cut, total.max_back = std::max(total.max_back, here.max_back);
+    total.moved += here.moved, total.cut += here.cut, total.tilted += here.tilted;
+    total.max_back = std::max(total.max_back, here.max_back), total.max_tilt = std::max(total.max_tilt, here.max_tilt);
   }
   path.passes = std::move(passes);
   return total;
@@ -444,6 +542,7 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
                     trimmed, split, min_mm));
   r.dropped_passes = dropped;
   r.moved_waypoints = repairs.moved, r.cut_waypoints = repairs.cut, r.max_backoff_used_mm = repairs.max_back;
+  r.tilted_waypoints = repairs.tilted, r.max_tilt_used_deg = repairs.max_tilt * 180 / std::numbers::pi;
   r.travel_height_mm = height;
   r.warnings = std::move(warnings);
   return r;

@@ -27,6 +27,8 @@ void CoatingOptions::validate() const {
   if (!(target_thickness_um >= 0) || !std::isfinite(target_thickness_um))
     bad(fmt::format("target thickness must be >= 0 µm, got {}", target_thickness_um));
   if (normal_k < 3 || normal_k > 256) bad(fmt::format("simulation normal k must be in [3, 256], got {}", normal_k));
+  if (!(wall_angle_deg > 0 && wall_angle_deg <= 90))
+    bad(fmt::format("wall angle must be in (0, 90] degrees, got {}", wall_angle_deg));
 }
 
 CoatingFigures coatingFigures(const std::vector<float>& t, const std::vector<float>& area, const std::vector<std::uint8_t>& mask,
@@ -465,23 +467,44 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
                                   step, pairs, o.occlusion ? fmt::format(", {} occluded", occluded) : std::string())});
 
   t0 = Clock::now();
-  std::vector<std::uint8_t> interior_on(n);
-  for (std::size_t i = 0; i < n; ++i) interior_on[i] = r.interior[i] && r.on_surface[i];
-  r.surface = coatingFigures(r.thickness_um, r.area_mm2, r.on_surface, o.target_thickness_um);
+  // Walls: surface seen edge-on from the spray side. 90° exactly keeps every point (a normal
+  // computed at right angles to the axis has |cos| ~1e-8, not 0).
+  const float min_facing =
+      o.wall_angle_deg >= 90 ? -1.f : static_cast<float>(std::cos(o.wall_angle_deg * std::numbers::pi / 180));
+  const Eigen::Vector3f upf = up.cast<float>();
+  r.wall.assign(n, 0);
+  std::vector<std::uint8_t> facing(n), interior_on(n), wall_on(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    r.wall[i] = std::abs(normals[i].dot(upf)) < min_facing ? 1 : 0;
+    facing[i] = r.on_surface[i] && !r.wall[i];
+    interior_on[i] = facing[i] && r.interior[i];
+    wall_on[i] = r.on_surface[i] && r.wall[i];
+  }
+  r.surface = coatingFigures(r.thickness_um, r.area_mm2, facing, o.target_thickness_um);
   r.interior_figures = coatingFigures(r.thickness_um, r.area_mm2, interior_on, o.target_thickness_um);
+  r.walls = coatingFigures(r.thickness_um, r.area_mm2, wall_on, r.surface.reference_um);
   double bare = 0;
   for (std::size_t i = 0; i < n; ++i) {
     r.deposited_volume_mm3 += static_cast<double>(r.thickness_um[i]) * 1e-3 * r.area_mm2[i];
-    if (r.thickness_um[i] <= 0 && r.on_surface[i]) bare += r.area_mm2[i];
+    if (r.thickness_um[i] <= 0 && facing[i]) bare += r.area_mm2[i];
   }
   if (r.surface.area_mm2 > 0 && bare / r.surface.area_mm2 > 0.01)
     r.warnings.push_back(fmt::format("{:.1f} % of the surface gets no paint", 100 * bare / r.surface.area_mm2));
+  const double all_area = r.surface.area_mm2 + r.walls.area_mm2;
+  if (all_area > 0 && r.walls.area_mm2 > 0.01 * all_area)
+    r.warnings.push_back(fmt::format(
+        "{:.1f} % of the part's surface ({:.0f} mm², {} points) is steeper than {:g}° to the spray side: walls a path from "
+        "one side cannot coat (mean film {:.1f} µm there, {:.0f} % under half the reference); left out of the figures, "
+        "plan them from another side",
+        100 * r.walls.area_mm2 / all_area, r.walls.area_mm2, r.walls.points, o.wall_angle_deg, r.walls.mean_um,
+        100 * r.walls.below_50pct));
   if (r.interior_figures.points == 0)
     r.warnings.push_back(
         fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty", r.interior_distance_mm));
   r.stages.push_back({"coating figures", msSince(t0), n, r.interior_figures.points,
-                      fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %", r.surface.mean_um, 100 * r.surface.cv,
-                                  100 * r.interior_figures.cv)});
+                      fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %{}", r.surface.mean_um, 100 * r.surface.cv,
+                                  100 * r.interior_figures.cv,
+                                  r.walls.points ? fmt::format(", {} wall point(s) apart", r.walls.points) : std::string())});
   return r;
 }
 

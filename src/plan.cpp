@@ -95,10 +95,11 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   r.path.warnings.insert(r.path.warnings.end(), c.warnings.begin(), c.warnings.end());
   r.path.stages.push_back(
       {"clearance", msSince(t0), c.motions, c.violations(),
-       fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} cut, "
+       fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} tilted, {} cut, "
                    "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}",
                    c.closest.clearance_mm, c.required_mm, toString(c.closest.role), c.closest.pass + 1, c.moved_waypoints,
-                   c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries, c.safe ? "" : ": UNSAFE")});
+                   c.tilted_waypoints, c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries,
+                   c.safe ? "" : ": UNSAFE")});
   if (!c.safe)
     r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}",
                                           c.violations(), c.motions, c.required_mm,

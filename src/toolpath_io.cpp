@@ -41,6 +41,7 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["simulate_step_mm"] = o.coating.step_mm;
   j["simulate_depth_mm"] = o.coating.depth_mm;
   j["interior_distance_mm"] = o.coating.interior_distance_mm;
+  j["wall_angle_deg"] = o.coating.wall_angle_deg;
   j["margin_mm"] = o.margin_mm;
   j["min_clearance_mm"] = o.min_clearance_mm ? json(*o.min_clearance_mm) : json(nullptr);
   j["travel_margin_mm"] = o.clearance.travel_margin_mm;
@@ -53,6 +54,8 @@ std::string planOptionsToJson(const PlanOptions& o) {
   j["mesh_spacing_mm"] = o.mesh.spacing_mm;
   j["visibility_gap_spacings"] = o.visibility.gap_spacings;
   j["max_backoff_mm"] = o.clearance.max_backoff_mm;
+  j["max_tilt_deg"] = o.clearance.max_tilt_deg;
+  j["tilt_rate_deg_per_mm"] = o.clearance.tilt_rate_deg_per_mm;
   switch (o.frame.direction) {
     case PassDirection::paper:
       j["pass_direction"] = "paper";
@@ -176,6 +179,10 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       o.visibility.gap_spacings = num();
     else if (key == "max_backoff_mm")
       o.clearance.max_backoff_mm = num();
+    else if (key == "max_tilt_deg")
+      o.clearance.max_tilt_deg = num();
+    else if (key == "tilt_rate_deg_per_mm")
+      o.clearance.tilt_rate_deg_per_mm = num();
     else if (key == "standoff_mm")
       o.pose.standoff_mm = num();
     else if (key == "gun_speed_mm_s")
@@ -210,6 +217,8 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
       o.coating.depth_mm = num();
     else if (key == "interior_distance_mm")
       o.coating.interior_distance_mm = num();
+    else if (key == "wall_angle_deg")
+      o.coating.wall_angle_deg = num();
     else if (key == "margin_mm")
       o.margin_mm = num();
     else if (key == "pass_direction") {
@@ -381,6 +390,8 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                    {"violations", c.violations()},
                    {"moved_waypoints", c.moved_waypoints},
                    {"max_backoff_used_mm", c.max_backoff_used_mm},
+                   {"tilted_waypoints", c.tilted_waypoints},
+                   {"max_tilt_used_deg", c.max_tilt_used_deg},
                    {"cut_waypoints", c.cut_waypoints},
                    {"dropped_edge_passes", c.dropped_passes},
                    {"belt_plane", c.belt ? json{{"normal", vec(c.belt->normal)}, {"offset_mm", c.belt->offset}} : json(nullptr)},
@@ -455,6 +466,7 @@ std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
             {"deposition_rate_ml_min", model.deposition_rate_ml_min},
             {"surface", figures(c.surface)},
             {"interior", figures(c.interior_figures)},
+            {"walls", figures(c.walls)},
             {"interior_distance_mm", c.interior_distance_mm},
             {"deposited_volume_mm3", c.deposited_volume_mm3},
             {"sprayed_volume_mm3", c.sprayed_volume_mm3},

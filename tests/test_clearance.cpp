@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <functional>
+#include <numbers>
 #include <random>
 
 #include "spraypath/clearance.hpp"
@@ -294,4 +295,74 @@ TEST(Clearance, APassIsSplitWhereAMoveAlongItDipsBetweenSafeWaypoints) {
   bool said = false;
   for (const auto& w : res.warnings) said = said || w.find("1 pass(es) split") != std::string::npos;
   EXPECT_TRUE(said);
+}
+
+TEST(Clearance, AWaypointBesideAWallTurnsAboutItsAimPointInsteadOfBeingCut) {
+  // A plate at z = 0 and a block over x in [100, 200] whose top is at z = 200. A pass along y at
+  // x = 70 sprays straight down 110 mm over the plate, 30 mm from the block's face: backing off
+  // (up) cannot clear 55 mm, turning the gun away from the block about the spot it paints can:
+  // sin θ · 110 >= 57 − 30 gives θ = 15° (5° steps). A second pass along x runs up to the block
+  // and ramps its tilt in at most tilt_rate_deg_per_mm.
+  sp::PointCloud c = grid(-300, 300, -150, 150, 4, [](double, double) { return 0.0; });
+  const sp::PointCloud block = grid(100, 200, -150, 150, 4, [](double, double) { return 200.0; });
+  c.points.insert(c.points.end(), block.points.begin(), block.points.end());
+  const sp::Obstacles obs(c.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, 2.0);
+  auto down = [](const Eigen::Vector3d& travel) {
+    Eigen::Matrix3d r;
+    r.col(0) = travel, r.col(2) = -Eigen::Vector3d::UnitZ(), r.col(1) = r.col(2).cross(r.col(0));
+    return Eigen::Quaterniond(r);
+  };
+  auto waypoint = [](double x, double y, const Eigen::Quaterniond& q) {
+    sp::Waypoint w;
+    w.position = {x, y, 110};
+    w.surface_point = {x, y, 0};
+    w.orientation = q;
+    return w;
+  };
+  sp::ToolPath path;
+  path.passes.emplace_back();
+  for (double y = -100; y <= 100; y += 5) path.passes[0].waypoints.push_back(waypoint(70, y, down(Eigen::Vector3d::UnitY())));
+  path.passes.emplace_back();
+  for (double x = -200; x <= 75; x += 5) path.passes[1].waypoints.push_back(waypoint(x, -120, down(Eigen::Vector3d::UnitX())));
+  const sp::ToolPath given = path;
+  const sp::ClearanceOptions o;
+  const sp::ClearanceResult r = sp::secureToolPath(path, obs, 55, 300, sp::MotionOptions{}, o);
+  EXPECT_TRUE(r.safe);
+  EXPECT_EQ(r.cut_waypoints, 0u);
+  EXPECT_GT(r.tilted_waypoints, given.passes[0].waypoints.size());
+  EXPECT_LE(r.max_tilt_used_deg, o.max_tilt_deg + 1e-9);
+  ASSERT_EQ(path.passes.size(), 2u);
+  // Distance to the block (a column from z = 200 down) by hand.
+  auto to_block = [](const Eigen::Vector3d& p) {
+    const double dx = std::max({100 - p.x(), p.x() - 200, 0.0}), dy = std::max({-150 - p.y(), p.y() - 150, 0.0}),
+                 dz = std::max(p.z() - 200, 0.0);
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+  };
+  auto tilt_deg = [](const sp::Waypoint& w) {
+    return std::acos(std::clamp(-w.sprayDirection().z(), -1.0, 1.0)) * 180 / std::numbers::pi;
+  };
+  for (std::size_t p = 0; p < 2; ++p) {
+    const auto& ws = path.passes[p].waypoints;
+    ASSERT_EQ(ws.size(), given.passes[p].waypoints.size());
+    for (std::size_t i = 0; i < ws.size(); ++i) {
+      const sp::Waypoint& w = ws[i];
+      EXPECT_GE(to_block(w.position), 55.0) << p << " " << i;
+      // The axis still meets the plate at the same spot, 110 mm away.
+      const Eigen::Vector3d aim = given.passes[p].waypoints[i].surface_point;
+      EXPECT_NEAR((w.position + 110 * w.sprayDirection() - aim).norm(), 0.0, 1e-6) << p << " " << i;
+      EXPECT_LE(w.position.x(), given.passes[p].waypoints[i].position.x() + 1e-9);  // away from the block
+      if (i > 0) {
+        EXPECT_LE(std::abs(tilt_deg(w) - tilt_deg(ws[i - 1])), o.tilt_rate_deg_per_mm * 5 + 1e-6) << p << " " << i;
+      }
+    }
+  }
+  EXPECT_NEAR(tilt_deg(path.passes[0].waypoints[20]), 15.0, 1e-6);
+  EXPECT_NEAR(tilt_deg(path.passes[1].waypoints[0]), 0.0, 1e-9);  // far from the block: untouched
+  // Without tilting the first pass is cut away whole and the second loses its end.
+  sp::ToolPath untilted = given;
+  sp::ClearanceOptions none;
+  none.max_tilt_deg = 0;
+  const sp::ClearanceResult u = sp::secureToolPath(untilted, obs, 55, 300, sp::MotionOptions{}, none);
+  EXPECT_EQ(u.tilted_waypoints, 0u);
+  EXPECT_GE(u.cut_waypoints, given.passes[0].waypoints.size());
 }

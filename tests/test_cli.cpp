@@ -206,7 +206,7 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
     ++files;
     SCOPED_TRACE(file);
     const fs::path out = scratch() / (file + ".json"), program = scratch() / (file + ".mod");
-    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q -o " + out.string() +
+    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q --simulate -o " + out.string() +
                          " --format rapid --program " + program.string());
     if (r.code == 0) {
       ++planned;
@@ -215,6 +215,9 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
       EXPECT_GE(j["safety"]["closest"]["clearance_mm"].get<double>(), j["safety"]["required_clearance_mm"].get<double>());
       EXPECT_GE(j["parameters"]["coverage"].get<double>(), 0.9);
       EXPECT_TRUE(fs::exists(program));
+      // Issue 12: >= 95 % of the surface that faces the gun gets at least half the mean film by the
+      // project's simulation (walls seen edge-on are figured apart).
+      EXPECT_LE(j["coating"]["surface"]["below_50pct"].get<double>(), 0.05);
       // Every pass names its part, one of those the JSON lists.
       std::set<std::size_t> parts;
       for (const auto& p : j["parts"]) parts.insert(p["number"].get<std::size_t>());

@@ -404,3 +404,49 @@ TEST(Coating, StrayPointsAreLeftOutOfTheFigures) {
   EXPECT_NE(r.warnings[0].find("5 point(s) lie off the surface"), std::string::npos);
   EXPECT_EQ(r.surface.points, n - 5);
 }
+
+TEST(Coating, WallsSeenEdgeOnAreFiguredApart) {
+  // A box lid seen from above: its top (z = 0, normals up) and one side (x = 200, z in [-100, -2],
+  // normals along +x) that a gun held straight down sees edge-on. The side is a wall: it is left
+  // out of the surface and interior figures and figured on its own, with a warning; at 90° every
+  // point counts again. Also without normals (PCA), where the cells along the fold are mixed.
+  for (bool with_normals : {true, false}) {
+    sp::PointCloud c = planeGrid(-200, 200, -200, 200, 2, with_normals);
+    const std::size_t top = c.size();
+    for (double z = -100; z <= -2 + 1e-9; z += 2)
+      for (double y = -200; y <= 200 + 1e-9; y += 2) {
+        c.points.emplace_back(200.f, static_cast<float>(y), static_cast<float>(z));
+        if (with_normals) c.normals.emplace_back(1.f, 0.f, 0.f);
+      }
+    const std::size_t side = c.size() - top;
+    sp::ToolPath path;
+    for (int j = -2; j <= 2; ++j) path.passes.push_back(straightPass(-350, 350, j * 100.0, kH));
+    sp::CoatingOptions o = options();
+    o.depth_mm = 200;  // the whole side is within reach
+    const sp::CoatingResult r = sp::simulateCoating(c, path, sp::SprayModel{}, o);
+    std::vector<std::uint8_t> top_only(c.size(), 0);
+    std::fill(top_only.begin(), top_only.begin() + static_cast<std::ptrdiff_t>(top), 1);
+    if (with_normals) {
+      EXPECT_EQ(r.walls.points, side);
+      EXPECT_EQ(r.surface.points, top);
+      const sp::CoatingFigures want = sp::coatingFigures(r.thickness_um, r.area_mm2, top_only);
+      EXPECT_DOUBLE_EQ(r.surface.mean_um, want.mean_um);
+      EXPECT_DOUBLE_EQ(r.surface.below_50pct, want.below_50pct);
+    } else {  // within a PCA cell (6 mm) of the fold either way
+      EXPECT_NEAR(static_cast<double>(r.walls.points), static_cast<double>(side), 0.06 * static_cast<double>(side));
+      EXPECT_NEAR(static_cast<double>(r.surface.points), static_cast<double>(top), 0.02 * static_cast<double>(top));
+    }
+    EXPECT_EQ(r.walls.reference_um, r.surface.reference_um);
+    EXPECT_LT(r.walls.mean_um, 0.5 * r.surface.mean_um);  // seen edge-on: little paint
+    bool said = false;
+    for (const auto& w : r.warnings) said = said || w.find("walls a path from one side cannot coat") != std::string::npos;
+    EXPECT_TRUE(said);
+    o.wall_angle_deg = 90;
+    const sp::CoatingResult all = sp::simulateCoating(c, path, sp::SprayModel{}, o);
+    EXPECT_EQ(all.walls.points, 0u);
+    EXPECT_EQ(all.surface.points, c.size());
+  }
+  sp::CoatingOptions bad = options();
+  bad.wall_angle_deg = 0;
+  EXPECT_THROW(bad.validate(), sp::Error);
+}

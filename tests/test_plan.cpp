@@ -281,7 +281,9 @@ TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
   // rosi's kinect table (6.8 mm spacing) has ragged rims whose ordered contours turn back here and
   // there: six of them (696-1879 mm) were dropped whole and 11.5 % of the surface got under half
   // the mean film. Their smooth stretches are rim: planned as open passes, never turning back,
-  // none running along another, and the film under half the mean falls below 9 % (7.8 %).
+  // none running along another. With the gun turned away from the boxes where it would hit them
+  // (566 waypoints were cut there) and the boxes' sides figured apart as walls, under 5 % of the
+  // surface facing the gun gets less than half the mean film (1.9 %; 7.5 % before both).
   const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / "rosi_kinect_table_with_boxes.pcd", {sp::Units::m});
   sp::PlanOptions o;
   o.simulate = true;
@@ -316,7 +318,9 @@ TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
       EXPECT_LE(2 * close, open[a].size()) << "open edge pass " << a << " runs along " << b;
     }
   ASSERT_TRUE(r.coating.has_value());
-  EXPECT_LT(r.coating->surface.below_50pct, 0.09);
+  EXPECT_LT(r.coating->surface.below_50pct, 0.05);
+  EXPECT_GT(r.clearance.tilted_waypoints, 100u);
+  EXPECT_GT(r.coating->walls.points, 0u);
 }
 
 TEST(Plan, RunsOnTheRealSingleObjectScans) {

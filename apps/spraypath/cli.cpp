@@ -114,9 +114,12 @@ void applySprayArgs(const SprayArgs& s, sp::SprayModel& m) {
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
   fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", "film", "mean um", "std um", "CV %", "min um", "max um",
              "+-10 %", "<50 %", "area mm2");
-  for (const auto& [name, f] :
-       {std::pair<const char*, const sp::CoatingFigures&>{"surface", c.surface}, {"interior", c.interior_figures}})
-    if (f.points == 0)  // no figure over an empty set
+  for (const auto& [name, f] : {std::pair<const char*, const sp::CoatingFigures&>{"surface", c.surface},
+                                {"interior", c.interior_figures},
+                                {"walls", c.walls}})
+    if (f.points == 0 && std::string_view(name) == "walls")
+      continue;              // no wall: no row
+    else if (f.points == 0)  // no figure over an empty set
       fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", name, "–", "–", "–", "–", "–", "–", "–", "–");
     else
       fmt::print("{:<10} {:>9.2f} {:>8.2f} {:>7} {:>8.2f} {:>8.2f} {:>8.1f} {:>8.1f} {:>12.0f}\n", name, f.mean_um, f.std_um,

@@ -13,7 +13,7 @@ namespace {
 
 struct SimulateArgs {
   std::string input, toolpath, output, png, json, units = "mm";
-  double gun_speed = 0, standoff = 0, target = 0, step = 0, depth = 0, interior = 0;
+  double gun_speed = 0, standoff = 0, target = 0, step = 0, depth = 0, interior = 0, wall_angle = 75;
   bool occlusion = false, no_preprocess = false, quiet = false;
   SprayArgs spray;
   CLI::App* cmd = nullptr;
@@ -33,6 +33,7 @@ void runSimulate(const SimulateArgs& a) {
   if (a.given("--step")) c.step_mm = a.step;
   if (a.given("--depth")) c.depth_mm = a.depth;
   if (a.given("--interior-distance")) c.interior_distance_mm = a.interior;
+  if (a.given("--wall-angle")) c.wall_angle_deg = a.wall_angle;
   if (a.given("--occlusion")) c.occlusion = a.occlusion;
   c.validate();
   sp::ToolPath path = doc.path;
@@ -87,6 +88,9 @@ Command addSimulateCommand(CLI::App& app) {
   c_sim->add_option("--step", sm.step, "gun sample step along the path, mm (default: footprint radius / 25)");
   c_sim->add_option("--depth", sm.depth, "surface deeper than standoff + this gets no paint, mm (default: standoff / 2)");
   c_sim->add_option("--interior-distance", sm.interior, "interior: farther than this from the rim, mm (default R / 2)");
+  c_sim->add_option("--wall-angle", sm.wall_angle,
+                    "surface steeper than this to the spray side is a wall, reported apart from the figures, deg (default 75; "
+                    "90: none)");
   c_sim->add_flag("--occlusion", sm.occlusion, "points hidden from the gun by the part get no paint");
   c_sim->add_flag("--no-preprocess", sm.no_preprocess, "use INPUT as it is, without the tool path's preprocessing");
   c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")

@@ -29,6 +29,13 @@ struct ClearanceOptions {
   double max_backoff_mm = 30;    ///< a waypoint too close may move back along its gun axis this far, mm, >= 0 (0: never)
   double repair_margin_mm =
       2;  ///< waypoints are moved back until this much beyond the minimum (room for the moves between them), mm, >= 0
+  /// A waypoint that backing off cannot save may turn about its aim point (where its axis meets the
+  /// part), away from the obstacle, this far, deg, [0, 60] (0: never): the gun keeps painting the
+  /// same spot from beside the wall it would hit.
+  double max_tilt_deg = 30;
+  /// How fast that tilt may change along a pass, deg per mm of the pass (it ramps in and out over
+  /// the neighbouring waypoints: at 300 mm/s, 0.5°/mm turns the wrist at 150°/s), > 0.
+  double tilt_rate_deg_per_mm = 0.5;
   double cell_mm = 0;     ///< height-map cell, mm, >= 0 (0: the point spacing, within [1, 5] mm)
   void validate() const;  ///< throws Error(usage)
   /// The cell used for a cloud of median spacing `spacing_mm`, mm.
@@ -83,7 +90,9 @@ struct ClearanceResult {
   std::vector<std::size_t> unsafe_motions;  ///< indices of the motions closer than the minimum
   std::size_t moved_waypoints = 0;          ///< waypoints moved back along their axis
   double max_backoff_used_mm = 0;           ///< the largest such move
-  std::size_t cut_waypoints = 0;            ///< waypoints removed (no safe pose within max_backoff_mm)
+  std::size_t tilted_waypoints = 0;         ///< waypoints turned about their aim point (and their ramps)
+  double max_tilt_used_deg = 0;             ///< the largest such turn
+  std::size_t cut_waypoints = 0;            ///< waypoints removed (no safe pose by backing off or tilting)
   std::size_t dropped_passes = 0;           ///< edge passes left out because their own moves were too close
   std::size_t queries = 0;                  ///< distance queries made
   double travel_height_mm = 0;              ///< the travel plane set on the path (up·p)
@@ -102,11 +111,12 @@ struct ClearanceResult {
                                            double min_clearance_mm);
 
 /// The whole stage on a planned path: moves waypoints closer than `min_clearance_mm` +
-/// repair_margin_mm back along their gun axis (at most max_backoff_mm; farther ones are cut,
-/// splitting their pass), sets the travel plane (highest point + minimum + travel margin), builds
-/// the motion list with `motion` and checks it. An edge pass whose own moves (approach, path,
-/// retract, travel to and from it) still come too close is left out, and the rest checked again;
-/// a surface pass never is: then the path is unsafe. Warnings name every repair. Deterministic.
+/// repair_margin_mm back along their gun axis (at most max_backoff_mm), else turns them about their
+/// aim point away from the obstacle (at most max_tilt_deg, ramped along the pass at
+/// tilt_rate_deg_per_mm; what neither saves is cut, splitting its pass), sets the travel plane (highest point + minimum + travel
+/// margin), builds the motion list with `motion` and checks it. An edge pass whose own moves (approach, path, retract, travel to
+/// and from it) still come too close is left out, and the rest checked again; a surface pass never is: then the path is unsafe.
+/// Warnings name every repair. Deterministic.
 [[nodiscard]] ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obstacles, double min_clearance_mm,
                                              double default_speed_mm_s, const MotionOptions& motion,
                                              const ClearanceOptions& options = {});

@@ -27,7 +27,12 @@ struct CoatingOptions {
       -1;  ///< the interior is farther than this from the rim, mm (< 0: half the footprint's larger radius)
   double target_thickness_um = 0;  ///< reference of the ±10 % and < 50 % shares, µm, >= 0 (0: the mean)
   int normal_k = 16;               ///< neighbours for normals when the cloud has none, [3, 256]
-  void validate() const;           ///< throws Error(usage)
+  /// Surface turned farther than this from the spray side (the part's axis towards the gun) is a
+  /// wall that a path from one side cannot coat (its film goes as the cosine of the incidence): it
+  /// is left out of the surface and interior figures and reported as `walls`, deg, (0, 90] (90: no
+  /// wall, every point counts).
+  double wall_angle_deg = 75;
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// Uniformity figures over a set of points, weighted by the surface area each point stands for.
@@ -50,8 +55,10 @@ struct CoatingResult {
   std::vector<float> area_mm2;           ///< per cloud point, the surface area it stands for
   std::vector<std::uint8_t> interior;    ///< per cloud point, 1 when farther than the interior distance from the rim
   std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
-  CoatingFigures surface;                ///< over every point on the surface
-  CoatingFigures interior_figures;       ///< over interior points on the surface
+  std::vector<std::uint8_t> wall;        ///< per cloud point, 1 where the surface is steeper than the wall angle
+  CoatingFigures surface;                ///< over every point on the surface that faces the gun (no wall)
+  CoatingFigures interior_figures;       ///< over interior points of that surface
+  CoatingFigures walls;                  ///< over the walls (reference: the surface's)
   std::size_t off_surface_points = 0;    ///< stray points left out of the figures (only checked when normals are estimated)
   double interior_distance_mm = 0;       ///< the distance used
   double deposited_volume_mm3 = 0;       ///< Σ thickness × area over the cloud
