@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numbers>
 
 #include "spraypath/error.hpp"
@@ -144,7 +146,37 @@ double Obstacles::boxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b
   return best;
 }
 
-ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m, double min_mm) {
+namespace {
+
+// A motion's clearance: the smallest distance along it and where.
+struct Checked {
+  double d = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d at = Eigen::Vector3d::Zero();
+  std::size_t queries = 0;
+};
+
+// Motions already checked, by their geometry (kind and both ends, bit for bit): the repair rounds
+// re-check a motion list in which most motions have not moved.
+class CheckCache {
+ public:
+  using Key = std::array<double, 7>;
+  [[nodiscard]] static Key key(const std::vector<Motion>& m, std::size_t k) {
+    const Eigen::Vector3d b = m[k].pose.translation();
+    const Eigen::Vector3d a = k > 0 ? m[k - 1].pose.translation() : b;
+    const double kind = k == 0 ? 0.0 : m[k].kind == Motion::Kind::joint ? 1.0 : 2.0;
+    return {kind, a.x(), a.y(), a.z(), b.x(), b.y(), b.z()};
+  }
+  [[nodiscard]] const Checked* find(const Key& k) const {
+    const auto it = map_.find(k);
+    return it == map_.end() ? nullptr : &it->second;
+  }
+  void add(const Key& k, const Checked& c) { map_.emplace(k, c); }
+
+ private:
+  std::map<Key, Checked> map_;
+};
+
+ClearanceResult checkMotionsWith(const Obstacles& obs, const std::vector<Motion>& m, double min_mm, CheckCache* cache) {
   if (!(min_mm > 0) || !std::isfinite(min_mm))
     throw Error(ErrorKind::usage, fmt::format("minimum clearance must be > 0 mm, got {}", min_mm));
   ClearanceResult r;
@@ -162,18 +194,23 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
       r.problems.push_back(fmt::format("{} move {} (pass {}, waypoint {}): {:.1f} mm from the part{}", toString(m[k].role), k,
                                        m[k].pass + 1, m[k].waypoint, d, how));
   };
-  // Each motion on its own (in parallel), then noted in order: the same result with any thread count.
-  struct Checked {
-    double d = std::numeric_limits<double>::infinity();
-    Eigen::Vector3d at = Eigen::Vector3d::Zero();
-    std::size_t queries = 0;
-  };
+  // Each motion on its own (in parallel), then noted in order: the same result with any thread
+  // count. A motion checked before (same kind and ends) is not checked again.
   std::vector<Checked> checked(m.size());
+  std::vector<std::uint8_t> fresh(m.size(), 1);
+  std::vector<CheckCache::Key> keys(cache ? m.size() : 0);
   const auto n = static_cast<std::ptrdiff_t>(m.size());
 #pragma omp parallel for schedule(dynamic, 16)
   for (std::ptrdiff_t kk = 0; kk < n; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
     Checked& c = checked[k];
+    if (cache) {
+      keys[k] = CheckCache::key(m, k);
+      if (const Checked* seen = cache->find(keys[k])) {
+        c = *seen, c.queries = 0, fresh[k] = 0;
+        continue;
+      }
+    }
     const Eigen::Vector3d b = m[k].pose.translation();
     if (k == 0) {  // the first pose: a point
       c = {obs.distance(b, cap), b, 1};
@@ -207,6 +244,7 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
   }
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Checked& c = checked[k];
+    if (cache && fresh[k]) cache->add(keys[k], c);
     r.queries += c.queries;
     note(k, c.d, c.at);
     if (c.d < min_mm)
@@ -214,6 +252,12 @@ ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m,
   }
   r.safe = r.unsafe_motions.empty();
   return r;
+}
+
+}  // namespace
+
+ClearanceResult checkMotions(const Obstacles& obs, const std::vector<Motion>& m, double min_mm) {
+  return checkMotionsWith(obs, m, min_mm, nullptr);
 }
 
 namespace {
@@ -250,22 +294,23 @@ Waypoint tilted(const Waypoint& w, const Eigen::Vector2d& t) {
   return out;
 }
 
-// The smallest tilt (5° steps up to max_tilt_deg, 8 directions across the axis, the previous
-// waypoint's direction first) that keeps `want` from the obstacles; none when no tilt does.
+// The tilt that keeps `want` from the obstacles: the previous waypoint's direction if some tilt
+// along it does (the wrist keeps turning one way along a pass), else the smallest one in 8
+// directions across the axis; 5° steps up to max_tilt. None when no tilt does.
 std::optional<Eigen::Vector2d> findTilt(const Waypoint& w, const Obstacles& obs, double want, double max_tilt,
                                         const Eigen::Vector2d& previous) {
   constexpr double kStep = 5 * std::numbers::pi / 180;
+  auto clears = [&](const Eigen::Vector2d& t) { return obs.distance(tilted(w, t).position, want + 1); };
+  if (previous.norm() > 0)
+    for (double a = kStep; a <= max_tilt + 1e-9; a += kStep)
+      if (const Eigen::Vector2d t = previous.normalized() * a; clears(t) >= want) return t;
   for (double a = kStep; a <= max_tilt + 1e-9; a += kStep) {
     std::optional<Eigen::Vector2d> best;
     double best_d = want;
-    if (previous.norm() > 0) {
-      const Eigen::Vector2d t = previous.normalized() * a;
-      if (obs.distance(tilted(w, t).position, want + 1) >= want) return t;
-    }
     for (int k = 0; k < 8; ++k) {
       const double az = k * std::numbers::pi / 4;
       const Eigen::Vector2d t(a * std::cos(az), a * std::sin(az));
-      const double d = obs.distance(tilted(w, t).position, want + 1);
+      const double d = clears(t);
       if (d >= best_d && (!best || d > best_d)) best = t, best_d = d;
     }
     if (best) return best;
@@ -273,71 +318,86 @@ std::optional<Eigen::Vector2d> findTilt(const Waypoint& w, const Obstacles& obs,
   return std::nullopt;
 }
 
-// Waypoints closer than `want` move back along their gun axis (at most max_backoff_mm), else turn
-// about their aim point (at most max_tilt_deg, ramped in and out along the pass), else are cut,
-// splitting their pass; pieces of fewer than 2 waypoints go too.
+// One pass's waypoints closer than `want` move back along their gun axis (at most
+// max_backoff_mm), else turn about their aim point (at most max_tilt_deg, ramped in and out along
+// the pass), else are marked in `cut`.
+Repairs repairPass(std::vector<Waypoint>& ws, std::vector<std::uint8_t>& cut, const Obstacles& obs, double want,
+                   const ClearanceOptions& o) {
+  const double max_tilt = o.max_tilt_deg * std::numbers::pi / 180;
+  const double rate = o.tilt_rate_deg_per_mm * std::numbers::pi / 180;  // rad per mm
+  const std::size_t n = ws.size();
+  Repairs here;
+  // 1. Back off along the axis; where that is not enough, find the least tilt.
+  std::vector<std::uint8_t> ok(n, 1);  // safe as it stands (after backing off)
+  std::vector<Eigen::Vector2d> tilt(n, Eigen::Vector2d::Zero());
+  cut.assign(n, 0);
+  Eigen::Vector2d last = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    Waypoint& w = ws[i];
+    double d = obs.distance(w.position, want + 1);
+    double back = 0;
+    const Eigen::Vector3d axis = w.sprayDirection();
+    for (int it = 0; it < 50 && d < want && back <= o.max_backoff_mm; ++it) {  // each step the shortfall
+      back += want - d + 0.5;
+      d = obs.distance(w.position - back * axis, want + 1);
+    }
+    if (d >= want && back <= o.max_backoff_mm) {
+      if (back > 0) w.position -= back * axis, ++here.moved, here.max_back = std::max(here.max_back, back);
+      continue;
+    }
+    ok[i] = 0;
+    const auto t = max_tilt > 0 ? findTilt(w, obs, want, max_tilt, last) : std::nullopt;
+    if (t)
+      tilt[i] = last = *t;
+    else
+      cut[i] = 1, last = Eigen::Vector2d::Zero();
+  }
+  // 2. Ramp the tilts in and out along the pass: each waypoint takes the largest of its own tilt
+  // and its neighbours' less rate × the distance to them (a sweep each way), and keeps the
+  // direction of the one it took.
+  std::vector<Eigen::Vector2d> ramp = tilt;
+  auto sweep = [&](std::size_t from, std::size_t to, int dir) {
+    for (std::size_t i = from; i != to; i += static_cast<std::size_t>(dir)) {
+      const std::size_t j = i - static_cast<std::size_t>(dir);
+      const double carried = ramp[j].norm() - rate * (ws[i].surface_point - ws[j].surface_point).norm();
+      if (carried > ramp[i].norm() && !cut[i]) ramp[i] = ramp[j].normalized() * carried;
+    }
+  };
+  if (n > 1) sweep(1, n, 1), sweep(n - 2, std::size_t(0) - 1, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (cut[i] || ramp[i].norm() == 0) continue;
+    const Waypoint turned = tilted(ws[i], ramp[i]);
+    if (obs.distance(turned.position, want + 1) >= want) {
+      ws[i] = turned, ++here.tilted, here.max_tilt = std::max(here.max_tilt, ramp[i].norm());
+    } else if (!ok[i]) {  // its own tilt, when a neighbour's direction does not do
+      const Waypoint own = tilted(ws[i], tilt[i]);
+      if (tilt[i].norm() > 0 && obs.distance(own.position, want + 1) >= want)
+        ws[i] = own, ++here.tilted, here.max_tilt = std::max(here.max_tilt, tilt[i].norm());
+      else
+        cut[i] = 1;
+    }  // else: safe untilted, so it stays so
+  }
+  return here;
+}
+
+// Every pass repaired (in parallel, each on its own), then split where waypoints were cut; pieces
+// of fewer than 2 waypoints go too.
 Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, const ClearanceOptions& o,
                         std::vector<std::string>& warnings) {
   const double want = min_mm + o.repair_margin_mm;
-  const double max_tilt = o.max_tilt_deg * std::numbers::pi / 180;
-  const double rate = o.tilt_rate_deg_per_mm * std::numbers::pi / 180;  // rad per mm
+  const std::size_t np = path.passes.size();
+  std::vector<Repairs> repairs(np);
+  std::vector<std::vector<std::uint8_t>> cuts(np);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t p = 0; p < np; ++p) repairs[p] = repairPass(path.passes[p].waypoints, cuts[p], obs, want, o);
   Repairs total;
   std::vector<Pass> passes;
-  for (std::size_t p = 0; p < path.passes.size(); ++p) {
+  for (std::size_t p = 0; p < np; ++p) {
     Pass& pass = path.passes[p];
-    auto& ws = pass.waypoints;
+    const auto& ws = pass.waypoints;
+    const auto& cut = cuts[p];
     const std::size_t n = ws.size();
-    Repairs here;
-    // 1. Back off along the axis; where that is not enough, find the least tilt.
-    std::vector<std::uint8_t> ok(n, 1);  // safe as it stands (after backing off)
-    std::vector<Eigen::Vector2d> tilt(n, Eigen::Vector2d::Zero());
-    std::vector<std::uint8_t> cut(n, 0);
-    Eigen::Vector2d last = Eigen::Vector2d::Zero();
-    for (std::size_t i = 0; i < n; ++i) {
-      Waypoint& w = ws[i];
-      double d = obs.distance(w.position, want + 1);
-      double back = 0;
-      const Eigen::Vector3d axis = w.sprayDirection();
-      for (int it = 0; it < 50 && d < want && back <= o.max_backoff_mm; ++it) {  // each step the shortfall
-        back += want - d + 0.5;
-        d = obs.distance(w.position - back * axis, want + 1);
-      }
-      if (d >= want && back <= o.max_backoff_mm) {
-        if (back > 0) w.position -= back * axis, ++here.moved, here.max_back = std::max(here.max_back, back);
-        continue;
-      }
-      ok[i] = 0;
-      const auto t = max_tilt > 0 ? findTilt(w, obs, want, max_tilt, last) : std::nullopt;
-      if (t)
-        tilt[i] = last = *t;
-      else
-        cut[i] = 1, last = Eigen::Vector2d::Zero();
-    }
-    // 2. Ramp the tilts in and out along the pass: each waypoint takes the largest of its own tilt
-    // and its neighbours' less rate × the distance to them (a sweep each way), and keeps the
-    // direction of the one it took.
-    std::vector<Eigen::Vector2d> ramp = tilt;
-    auto sweep = [&](std::size_t from, std::size_t to, int dir) {
-      for (std::size_t i = from; i != to; i += static_cast<std::size_t>(dir)) {
-        const std::size_t j = i - static_cast<std::size_t>(dir);
-        const double carried = ramp[j].norm() - rate * (ws[i].surface_point - ws[j].surface_point).norm();
-        if (carried > ramp[i].norm() && !cut[i]) ramp[i] = ramp[j].normalized() * carried;
-      }
-    };
-    if (n > 1) sweep(1, n, 1), sweep(n - 2, std::size_t(0) - 1, -1);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (cut[i] || ramp[i].norm() == 0) continue;
-      const Waypoint turned = tilted(ws[i], ramp[i]);
-      if (obs.distance(turned.position, want + 1) >= want) {
-        ws[i] = turned, ++here.tilted, here.max_tilt = std::max(here.max_tilt, ramp[i].norm());
-      } else if (!ok[i]) {  // its own tilt, when a neighbour's direction does not do
-        const Waypoint own = tilted(ws[i], tilt[i]);
-        if (tilt[i].norm() > 0 && obs.distance(own.position, want + 1) >= want)
-          ws[i] = own, ++here.tilted, here.max_tilt = std::max(here.max_tilt, tilt[i].norm());
-        else
-          cut[i] = 1;
-      }  // else: safe untilted, so it stays so
-    }
+    Repairs& here = repairs[p];
     std::vector<std::vector<Waypoint>> pieces(1);
     for (std::size_t i = 0; i < n; ++i) {
       if (cut[i]) {
@@ -486,6 +546,8 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
   const double height = obs.top() + min_mm + o.travel_margin_mm;
   path.travel = TravelPlane{obs.up(), height};
   ClearanceResult r;
+  CheckCache cache;
+  std::size_t queries = 0;  // over every round
   std::size_t dropped = 0, rounds = 0, trimmed = 0, split = 0;
   while (true) {
     if (path.waypointCount() == 0) {
@@ -496,7 +558,8 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
       break;
     }
     const std::vector<Motion> m = motionList(path, default_speed, motion);
-    r = checkMotions(obs, m, min_mm);
+    r = checkMotionsWith(obs, m, min_mm, &cache);
+    queries += r.queries;
     if (r.safe) break;
     if (rounds < 4) {  // shorten or split what can be: a new end may dip too, so a few rounds (at most 4 waypoints per end)
       ++rounds;
@@ -541,6 +604,7 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
                     "from or along them came closer than {:.0f} mm to the part (the film is missing there)",
                     trimmed, split, min_mm));
   r.dropped_passes = dropped;
+  r.queries = queries;
   r.moved_waypoints = repairs.moved, r.cut_waypoints = repairs.cut, r.max_backoff_used_mm = repairs.max_back;
   r.tilted_waypoints = repairs.tilted, r.max_tilt_used_deg = repairs.max_tilt * 180 / std::numbers::pi;
   r.travel_height_mm = height;

@@ -94,7 +94,7 @@ struct ClearanceResult {
   double max_tilt_used_deg = 0;             ///< the largest such turn
   std::size_t cut_waypoints = 0;            ///< waypoints removed (no safe pose by backing off or tilting)
   std::size_t dropped_passes = 0;           ///< edge passes left out because their own moves were too close
-  std::size_t queries = 0;                  ///< distance queries made
+  std::size_t queries = 0;                  ///< distance queries made (secureToolPath: over all its rounds)
   double travel_height_mm = 0;              ///< the travel plane set on the path (up·p)
   std::optional<Plane> belt;                ///< the belt plane checked against (none: not known)
   std::vector<std::string> problems;        ///< the first violations, for people (pass, waypoint, role, clearance)
