@@ -32,28 +32,6 @@ find_package(PNG REQUIRED)
 find_library(LZF_LIBRARY NAMES lzf REQUIRED)
 find_path(LZF_INCLUDE_DIR NAMES liblzf/lzf.h REQUIRED)
 
-# The HTML report bundles three.js from the npm package `three` (report/package-lock.json pins it);
-# scripts/setup.sh runs `npm ci` in report/, and so does configuring when node_modules is missing.
-set(SPRAYPATH_THREE_DIR ${PROJECT_SOURCE_DIR}/report/node_modules/three)
-if(NOT EXISTS ${SPRAYPATH_THREE_DIR}/build/three.module.min.js)
-  find_program(SPRAYPATH_NPM npm)
-  if(SPRAYPATH_NPM)
-    execute_process(COMMAND ${SPRAYPATH_NPM} ci --no-audit --no-fund WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/report)
-  endif()
-  if(NOT EXISTS ${SPRAYPATH_THREE_DIR}/build/three.module.min.js)
-    message(FATAL_ERROR "three.js for the HTML report is missing: run 'npm ci' in ${PROJECT_SOURCE_DIR}/report "
-                        "(bash scripts/setup.sh installs Node.js and does it)")
-  endif()
-endif()
-file(READ ${SPRAYPATH_THREE_DIR}/package.json SPRAYPATH_THREE_PACKAGE)
-string(JSON SPRAYPATH_THREE_VERSION GET "${SPRAYPATH_THREE_PACKAGE}" version)
-file(WRITE ${PROJECT_BINARY_DIR}/generated/three_version.txt "${SPRAYPATH_THREE_VERSION}")
-include(cmake/EmbedFiles.cmake)
-spraypath_embed(${PROJECT_BINARY_DIR}/generated/report_assets.cpp
-  reportPage ${PROJECT_SOURCE_DIR}/report/page.html
-  threeJs ${SPRAYPATH_THREE_DIR}/build/three.module.min.js
-  threeVersion ${PROJECT_BINARY_DIR}/generated/three_version.txt)
-
 # Warnings and sanitizers as an interface target, never as global flags.
 add_library(spraypath_build_flags INTERFACE)
 target_compile_options(spraypath_build_flags INTERFACE -Wall -Wextra -Wpedantic)
@@ -63,52 +41,89 @@ if(SPRAYPATH_SANITIZE)
   target_link_options(spraypath_build_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
-add_library(spraypath
-  src/point_cloud.cpp
-  src/io.cpp
-  src/io_ply.cpp
-  src/io_pcd.cpp
-  src/io_text.cpp
-  src/kdtree.cpp
-  src/scan.cpp
-  src/synth.cpp
-  src/preprocess.cpp
-  src/frame.cpp
-  src/slicing.cpp
-  src/normals.cpp
-  src/spline.cpp
-  src/path.cpp
-  src/plan.cpp
-  src/boundary.cpp
-  src/clusters.cpp
-  src/contour.cpp
-  src/edges.cpp
-  src/toolpath_io.cpp
-  src/spray_model.cpp
-  src/spacing.cpp
-  src/coating.cpp
-  src/heatmap.cpp
-  src/motion.cpp
-  src/clearance.cpp
-  src/mesh_sampling.cpp
-  src/visibility.cpp
-  src/export.cpp
-  src/report.cpp
-  src/line.cpp
-  src/line_runner.cpp
-  src/line_source.cpp
-  ${PROJECT_BINARY_DIR}/generated/report_assets.cpp)
+# One static library a module, in the order of the data flow; each links only the modules below
+# it. Sources live in src/<module>/, public headers in src/<module>/include/spraypath/ (included as
+# "spraypath/x.hpp"), so a source that includes a header of a module it does not link does not
+# build: the layering is checked by every build, and by the test layering_upward_include_fails.
+set(SPRAYPATH_MODULES)
+function(spraypath_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPENDS;PRIVATE" ${ARGN})
+  add_library(spraypath_${name} ${M_SOURCES})
+  add_library(spraypath::${name} ALIAS spraypath_${name})
+  target_include_directories(spraypath_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src/${name}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_features(spraypath_${name} PUBLIC cxx_std_20)
+  target_link_libraries(spraypath_${name} PUBLIC ${M_DEPENDS}
+                        PRIVATE $<BUILD_INTERFACE:spraypath_build_flags> fmt::fmt ${M_PRIVATE})
+  set_target_properties(spraypath_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  install(DIRECTORY src/${name}/include/spraypath DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  set(SPRAYPATH_MODULES ${SPRAYPATH_MODULES} ${name} PARENT_SCOPE)
+endfunction()
+
+spraypath_module(core SOURCES src/core/point_cloud.cpp src/core/kdtree.cpp
+  DEPENDS Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
+spraypath_module(io SOURCES src/io/io.cpp src/io/io_ply.cpp src/io/io_pcd.cpp src/io/io_text.cpp src/io/scan.cpp
+  DEPENDS spraypath::core PRIVATE ${LZF_LIBRARY})
+target_include_directories(spraypath_io PRIVATE ${LZF_INCLUDE_DIR})
+spraypath_module(preprocess
+  SOURCES src/preprocess/preprocess.cpp src/preprocess/clusters.cpp src/preprocess/visibility.cpp
+          src/preprocess/mesh_sampling.cpp
+  DEPENDS spraypath::core)
+spraypath_module(surface
+  SOURCES src/surface/frame.cpp src/surface/slicing.cpp src/surface/spline.cpp src/surface/normals.cpp
+          src/surface/path.cpp
+  DEPENDS spraypath::core)
+spraypath_module(edges SOURCES src/edges/boundary.cpp src/edges/contour.cpp src/edges/edges.cpp
+  DEPENDS spraypath::surface spraypath::preprocess)
+spraypath_module(coating
+  SOURCES src/coating/spray_model.cpp src/coating/spacing.cpp src/coating/coating.cpp src/coating/heatmap.cpp
+  DEPENDS spraypath::edges PRIVATE PNG::PNG)
+spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp
+  DEPENDS spraypath::surface spraypath::preprocess)
+spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/toolpath_io.cpp
+  DEPENDS spraypath::io spraypath::coating spraypath::motion
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+spraypath_module(export SOURCES src/export/export.cpp DEPENDS spraypath::motion)
+spraypath_module(synth SOURCES src/synth/synth.cpp DEPENDS spraypath::io)
+spraypath_module(line SOURCES src/line/line.cpp src/line/line_runner.cpp src/line/line_source.cpp
+  DEPENDS spraypath::pipeline spraypath::export PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+
+# The HTML report is the only part that needs three.js (npm); without it everything else builds
+# from Debian packages alone, and `spraypath report` / `plan --report` say how to get it.
+option(SPRAYPATH_BUILD_REPORT "Build the HTML report (needs three.js from npm: report/)" ON)
+if(SPRAYPATH_BUILD_REPORT)
+  # The HTML report bundles three.js from the npm package `three` (report/package-lock.json pins it);
+  # scripts/setup.sh runs `npm ci` in report/, and so does configuring when node_modules is missing.
+  set(SPRAYPATH_THREE_DIR ${PROJECT_SOURCE_DIR}/report/node_modules/three)
+  if(NOT EXISTS ${SPRAYPATH_THREE_DIR}/build/three.module.min.js)
+    find_program(SPRAYPATH_NPM npm)
+    if(SPRAYPATH_NPM)
+      execute_process(COMMAND ${SPRAYPATH_NPM} ci --no-audit --no-fund WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/report)
+    endif()
+    if(NOT EXISTS ${SPRAYPATH_THREE_DIR}/build/three.module.min.js)
+      message(FATAL_ERROR "three.js for the HTML report is missing: run 'npm ci' in ${PROJECT_SOURCE_DIR}/report "
+                          "(bash scripts/setup.sh installs Node.js and does it)")
+    endif()
+  endif()
+  file(READ ${SPRAYPATH_THREE_DIR}/package.json SPRAYPATH_THREE_PACKAGE)
+  string(JSON SPRAYPATH_THREE_VERSION GET "${SPRAYPATH_THREE_PACKAGE}" version)
+  file(WRITE ${PROJECT_BINARY_DIR}/generated/three_version.txt "${SPRAYPATH_THREE_VERSION}")
+  include(cmake/EmbedFiles.cmake)
+  spraypath_embed(${PROJECT_BINARY_DIR}/generated/report_assets.cpp
+    reportPage ${PROJECT_SOURCE_DIR}/report/page.html
+    threeJs ${SPRAYPATH_THREE_DIR}/build/three.module.min.js
+    threeVersion ${PROJECT_BINARY_DIR}/generated/three_version.txt)
+  spraypath_module(report SOURCES src/report/report.cpp ${PROJECT_BINARY_DIR}/generated/report_assets.cpp
+    DEPENDS spraypath::export spraypath::coating PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+endif()
+
+# The umbrella: every module built.
+add_library(spraypath INTERFACE)
 add_library(spraypath::spraypath ALIAS spraypath)
-target_include_directories(spraypath PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_include_directories(spraypath PRIVATE ${LZF_INCLUDE_DIR})
-target_compile_features(spraypath PUBLIC cxx_std_20)
-target_link_libraries(spraypath
-  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
-          $<BUILD_INTERFACE:spraypath_build_flags> fmt::fmt PNG::PNG ${LZF_LIBRARY})
-set_target_properties(spraypath PROPERTIES POSITION_INDEPENDENT_CODE ON)
+foreach(m IN LISTS SPRAYPATH_MODULES)
+  target_link_libraries(spraypath INTERFACE spraypath::${m})
+endforeach()
 
 add_executable(spraypath_cli apps/spraypath/main.cpp apps/spraypath/cli.cpp
   apps/spraypath/cmd_info.cpp apps/spraypath/cmd_assemble.cpp apps/spraypath/cmd_synth.cpp
@@ -121,13 +136,17 @@ set_target_properties(spraypath_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_
 set_target_properties(spraypath_cli PROPERTIES OUTPUT_NAME spraypath)
 target_link_libraries(spraypath_cli PRIVATE spraypath fmt::fmt nlohmann_json::nlohmann_json CLI11::CLI11
                                             spraypath_build_flags)
+target_compile_definitions(spraypath_cli PRIVATE SPRAYPATH_HAS_REPORT=$<BOOL:${SPRAYPATH_BUILD_REPORT}>)
 
-install(TARGETS spraypath EXPORT spraypathTargets
+set(SPRAYPATH_TARGETS spraypath)
+foreach(m IN LISTS SPRAYPATH_MODULES)
+  list(APPEND SPRAYPATH_TARGETS spraypath_${m})
+endforeach()
+install(TARGETS ${SPRAYPATH_TARGETS} EXPORT spraypathTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS spraypath_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/spraypath DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT spraypathTargets NAMESPACE spraypath::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spraypath)
 configure_package_config_file(cmake/spraypathConfig.cmake.in

@@ -1,35 +1,39 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The suite mirrors src/: tests/<module>/test_<stage>.cpp.
 add_executable(spraypath_tests
-  test_io.cpp
-  test_kdtree.cpp
-  test_scan.cpp
-  test_synth.cpp
-  test_preprocess.cpp
-  test_frame.cpp
-  test_slicing.cpp
-  test_spline.cpp
-  test_normals.cpp
-  test_path.cpp
-  test_plan.cpp
-  test_boundary.cpp
-  test_clusters.cpp
-  test_contour.cpp
-  test_edges.cpp
-  test_toolpath_io.cpp
-  test_spray_model.cpp
-  test_spacing.cpp
-  test_coating.cpp
-  test_heatmap.cpp
-  test_clearance.cpp
-  test_mesh_sampling.cpp
-  test_visibility.cpp
-  test_export.cpp
-  test_report.cpp
-  test_line.cpp
-  test_line_runner.cpp
-  test_cli.cpp)
+  core/test_kdtree.cpp
+  io/test_io.cpp
+  io/test_scan.cpp
+  synth/test_synth.cpp
+  preprocess/test_preprocess.cpp
+  preprocess/test_clusters.cpp
+  preprocess/test_mesh_sampling.cpp
+  preprocess/test_visibility.cpp
+  surface/test_frame.cpp
+  surface/test_slicing.cpp
+  surface/test_spline.cpp
+  surface/test_normals.cpp
+  surface/test_path.cpp
+  edges/test_boundary.cpp
+  edges/test_contour.cpp
+  edges/test_edges.cpp
+  coating/test_spray_model.cpp
+  coating/test_spacing.cpp
+  coating/test_coating.cpp
+  coating/test_heatmap.cpp
+  motion/test_clearance.cpp
+  pipeline/test_plan.cpp
+  pipeline/test_toolpath_io.cpp
+  export/test_export.cpp
+  line/test_line.cpp
+  line/test_line_runner.cpp
+  cli/test_cli.cpp)
+if(SPRAYPATH_BUILD_REPORT)
+  target_sources(spraypath_tests PRIVATE report/test_report.cpp)
+endif()
+target_include_directories(spraypath_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main nlohmann_json::nlohmann_json spraypath_build_flags)
 target_compile_definitions(spraypath_tests PRIVATE
   SPRAYPATH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
@@ -40,9 +44,24 @@ add_dependencies(spraypath_tests spraypath_cli)
 # (std::function in _NFA states), a false positive in the library's own code; the independent
 # program readers use <regex>, so only their files are spared it, and only in that build.
 if(SPRAYPATH_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(test_export.cpp test_report.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+  set_source_files_properties(export/test_export.cpp report/test_report.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 endif()
 gtest_discover_tests(spraypath_tests DISCOVERY_TIMEOUT 60)
+
+# The layering holds: a source of the surface module that includes a coating header (upward) does
+# not compile with the include path the surface module builds with.
+add_test(NAME layering_upward_include_fails
+  COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only
+          "-I$<JOIN:$<TARGET_PROPERTY:spraypath_surface,INCLUDE_DIRECTORIES>,;-I>"
+          ${CMAKE_CURRENT_SOURCE_DIR}/layering/surface_includes_spacing.cpp
+  COMMAND_EXPAND_LISTS)
+set_tests_properties(layering_upward_include_fails PROPERTIES WILL_FAIL TRUE)
+# ... and the same probe without the upward include compiles (so the failure above is the include).
+add_test(NAME layering_probe_compiles
+  COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -DSPRAYPATH_PROBE_DOWNWARD_ONLY
+          "-I$<JOIN:$<TARGET_PROPERTY:spraypath_surface,INCLUDE_DIRECTORIES>,;-I>"
+          ${CMAKE_CURRENT_SOURCE_DIR}/layering/surface_includes_spacing.cpp
+  COMMAND_EXPAND_LISTS)
 
 # A consumer project finds the installed package with find_package(spraypath) and links it.
 option(SPRAYPATH_TEST_CONSUMER "Test install() + find_package(spraypath) with a tiny consumer" ON)

@@ -9,7 +9,9 @@
 
 #include "spraypath/heatmap.hpp"
 #include "spraypath/io.hpp"
+#if SPRAYPATH_HAS_REPORT
 #include "spraypath/report.hpp"
+#endif
 
 namespace spraypath::cli {
 
@@ -232,9 +234,19 @@ void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOption
                r.files.size() > 1 ? fmt::format(" and {} more file(s) beside it", r.files.size() - 1) : "");
 }
 
+void requireReport() {
+#if !SPRAYPATH_HAS_REPORT
+  throw sp::Error(sp::ErrorKind::usage,
+                  "this spraypath was built without the HTML report (SPRAYPATH_BUILD_REPORT=OFF): run 'npm ci' in report/ "
+                  "and configure with -DSPRAYPATH_BUILD_REPORT=ON");
+#endif
+}
+
 void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
                  const std::string& parameters, const std::string& coating, const std::string& source, std::size_t max_points,
                  const std::string& output, std::vector<sp::StageReport>& stages) {
+  requireReport();
+#if SPRAYPATH_HAS_REPORT
   const auto t0 = Clock::now();
   sp::ReportOptions ro;
   if (max_points) ro.max_points = max_points;
@@ -243,6 +255,10 @@ void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thicknes
   sp::writeFileAtomic(output, html);
   stages.push_back({"report", msSince(t0), cloud.size(), std::min(cloud.size(), ro.max_points),
                     fmt::format("{} ({:.1f} MB)", output, static_cast<double>(html.size()) / 1e6)});
+#else
+  (void)cloud, (void)thickness, (void)path, (void)parameters, (void)coating, (void)source, (void)max_points, (void)output,
+      (void)stages;
+#endif
 }
 
 void addCloudOutputOptions(CLI::App* c, std::string& encoding, std::string& units) {

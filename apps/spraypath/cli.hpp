@@ -87,6 +87,9 @@ sp::ExportOptions exportOptions(const ExportArgs& e, const std::string& output);
 /// The main file at `output`, the others (KRL .dat, split modules) beside it.
 void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOptions& o, const std::string& output,
                   std::vector<sp::StageReport>& stages, bool quiet);
+/// Throws Error(usage) saying how to get the HTML report when this build has none
+/// (SPRAYPATH_BUILD_REPORT=OFF); called before anything is written.
+void requireReport();
 void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
                  const std::string& parameters, const std::string& coating, const std::string& source, std::size_t max_points,
                  const std::string& output, std::vector<sp::StageReport>& stages);

@@ -8,7 +8,6 @@
 #include "spraypath/error.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/toolpath_io.hpp"
-#include "spraypath/report.hpp"
 
 namespace spraypath::cli {
 
@@ -117,6 +116,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
 void runPlan(const PlanArgs& a) {
   std::string units = "mm";
   const sp::PlanOptions o = planOptions(a, units);
+  if (!a.report.empty()) requireReport();
   if (a.print_config) {
     auto j = nlohmann::json::parse(sp::planOptionsToJson(o));
     j["input_units"] = units;

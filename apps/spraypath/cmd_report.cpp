@@ -7,7 +7,6 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/toolpath_io.hpp"
-#include "spraypath/report.hpp"
 #include "spraypath/plan.hpp"
 
 namespace spraypath::cli {
@@ -22,6 +21,7 @@ struct ReportArgs {
 };
 
 void runReport(const ReportArgs& a) {
+  requireReport();
   std::vector<sp::StageReport> stages;
   auto t0 = Clock::now();
   const std::string text = sp::readAll(a.toolpath);

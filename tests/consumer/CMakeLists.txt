@@ -1,5 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 project(spraypath_consumer LANGUAGES CXX)
-find_package(spraypath 0.1 REQUIRED)
+# Only the modules it uses (no report, no line mode): each component an imported target.
+find_package(spraypath 0.1 REQUIRED COMPONENTS synth pipeline export)
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE spraypath::spraypath)
+target_link_libraries(consumer PRIVATE spraypath::synth spraypath::pipeline spraypath::export)

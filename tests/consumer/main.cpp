@@ -1,5 +1,7 @@
-// Links the installed library: synthesise a door, preprocess it, check the result.
-#include <spraypath/preprocess.hpp>
+// Links the installed library by component: synthesise a door (synth), plan it (pipeline), write
+// its program (export); check that the plan is safe and the program is not empty.
+#include <spraypath/export.hpp>
+#include <spraypath/plan.hpp>
 #include <spraypath/synth.hpp>
 
 #include <cstdio>
@@ -8,7 +10,9 @@ int main() {
   spraypath::ScannerOptions scan;
   scan.x_pitch_mm = scan.frame_pitch_mm = 5.0;
   const auto s = spraypath::synthesize(spraypath::makePart("door"), scan);
-  const auto r = spraypath::preprocess(s.cloud);
-  std::printf("consumer: %zu points scanned, %zu after preprocessing\n", s.cloud.size(), r.cloud.size());
-  return r.cloud.size() > 10000 ? 0 : 1;
+  const auto r = spraypath::plan(s.cloud);
+  const spraypath::ExportResult program = spraypath::exportProgram(r.path, r.gun_speed_mm_s);
+  std::printf("consumer: %zu points scanned, %zu passes, %zu motions in the program\n", s.cloud.size(), r.path.passes.size(),
+              program.motions);
+  return r.path.safe.value_or(false) && r.path.passes.size() >= 4 && program.motions > 10 ? 0 : 1;
 }

@@ -81,12 +81,6 @@ SpacingResult optimiseInterval(const SprayModel& model, const SpacingOptions& o)
   return r;
 }
 
-double smallestAdmissible(const std::vector<std::pair<double, double>>& windows, double at_least) {
-  for (const auto& [lo, hi] : windows)
-    if (hi >= at_least) return std::max(lo, at_least);
-  return -1;
-}
-
 double gunSpeedForThickness(const SprayModel& model, double interval_mm, double thickness_um) {
   if (!(interval_mm > 0) || !(thickness_um > 0) || !std::isfinite(interval_mm) || !std::isfinite(thickness_um))
     throw Error(ErrorKind::usage, fmt::format("a gun speed for a target thickness needs an interval > 0 mm and a "

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "spraypath/bytes.hpp"
 #include "spraypath/io.hpp"
 
 namespace spraypath::detail {
@@ -98,29 +99,6 @@ inline bool parseInt(std::string_view s, Int& out) {
   return ec == std::errc() && ptr == s.data() + s.size() && !s.empty();
 }
 
-/// Loads a trivially copyable value from possibly unaligned bytes, swapping if `swap`.
-template <typename T>
-inline T load(const char* p, bool swap) {
-  T v;
-  std::memcpy(&v, p, sizeof(T));
-  if (swap) {
-    char b[sizeof(T)];
-    std::memcpy(b, &v, sizeof(T));
-    for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(b[i], b[sizeof(T) - 1 - i]);
-    std::memcpy(&v, b, sizeof(T));
-  }
-  return v;
-}
-
-template <typename T>
-inline void store(std::string& out, T v, bool swap) {
-  char b[sizeof(T)];
-  std::memcpy(b, &v, sizeof(T));
-  if (swap)
-    for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(b[i], b[sizeof(T) - 1 - i]);
-  out.append(b, sizeof(T));
-}
-
 /// Appends the shortest text that reads back as exactly `v`.
 inline void appendNumber(std::string& out, double v) {
   char buf[32];
@@ -132,7 +110,5 @@ inline void appendNumber(std::string& out, float v) {
   auto [ptr, ec] = std::to_chars(buf, buf + sizeof buf, v);
   out.append(buf, ec == std::errc() ? ptr : buf);
 }
-
-constexpr bool kHostLittle = std::endian::native == std::endian::little;
 
 }  // namespace spraypath::detail

@@ -66,6 +66,10 @@ struct OrderResult {
   std::size_t empty_planes = 0;      ///< planes that met no surface
 };
 
+/// The smallest interval of `windows` (admissible ranges, increasing) that is >= `at_least`; -1 when
+/// none is.
+[[nodiscard]] double smallestAdmissible(const std::vector<std::pair<double, double>>& windows, double at_least);
+
 /// Slices an aligned cloud (see frame.hpp) whose median point spacing is `spacing_mm`.
 /// Planes at s_j = s_min + (0.5 + j)·a′, j = 0..n−1, n = ⌈L / a⌉, a′ = L / n, L the extent along s
 /// (by arc length when arc_length_spacing); or, with admissible intervals, as documented there. In each band: a k-d tree per

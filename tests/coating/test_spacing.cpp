@@ -97,14 +97,6 @@ TEST(Spacing, GunSpeedGivesTheTargetMeanThickness) {
   EXPECT_THROW((void)sp::gunSpeedForThickness(m, 120, 0), sp::Error);
 }
 
-TEST(Spacing, SmallestAdmissibleInterval) {
-  const std::vector<std::pair<double, double>> w{{10, 50}, {70, 80}};
-  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 5), 10);
-  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 30), 30);
-  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 60), 70);
-  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 81), -1);
-}
-
 TEST(Spacing, Errors) {
   sp::SpacingOptions o;
   o.tolerance = 0;

@@ -49,10 +49,6 @@ struct SpacingResult {
 /// when no interval in the range meets the tolerance. Deterministic; O((range/step + 60) · samples · 2A/a).
 [[nodiscard]] SpacingResult optimiseInterval(const SprayModel& model, const SpacingOptions& options = {});
 
-/// The smallest interval of `windows` (admissible ranges, increasing) that is >= `at_least`; -1 when
-/// none is.
-[[nodiscard]] double smallestAdmissible(const std::vector<std::pair<double, double>>& windows, double at_least);
-
 /// Gun speed (mm/s) that gives a mean dry-film thickness `thickness_um` (µm) with passes
 /// `interval_mm` apart: v = Q / (T·a). Throws Error(usage) for non-positive arguments.
 [[nodiscard]] double gunSpeedForThickness(const SprayModel& model, double interval_mm, double thickness_um);

@@ -123,3 +123,11 @@ TEST(Slicing, BadOptions) {
   EXPECT_THROW((void)sp::sliceCloud(pts, 1.0, withInterval(0)), sp::Error);
   EXPECT_THROW((void)sp::sliceCloud(pts, 0.0, {}), sp::Error);
 }
+
+TEST(Slicing, SmallestAdmissibleInterval) {
+  const std::vector<std::pair<double, double>> w{{10, 50}, {70, 80}};
+  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 5), 10);
+  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 30), 30);
+  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 60), 70);
+  EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 81), -1);
+}

@@ -18,7 +18,6 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
-#include "spraypath/synth.hpp"
 #include "spraypath/toolpath_io.hpp"
 
 namespace spraypath {
@@ -493,17 +492,17 @@ class Runner {
  private:
   static constexpr std::size_t kRing = 1 << 16;  // arrival times of the last 65,536 frames
 
-  // One plan of a synthetic door before the first part, so that the first part's latency does not
-  // include starting the OpenMP threads and first use of the planner's code and memory (measured:
-  // the first part of a run took 96 ms to plan, the next ones 37-41 ms).
+  // One plan of a flat 600 × 500 mm plate (a 2 mm grid) before the first part, so that the first
+  // part's latency does not include starting the OpenMP threads and first use of the planner's
+  // code and memory (measured: the first part of a run took 96 ms to plan, the next ones 37-41 ms).
   void warmUp() {
-    ScannerOptions so;
-    so.x_pitch_mm = so.frame_pitch_mm = 2;
     try {
-      const PointCloud door = synthesize(makePart("door"), so).cloud;
-      const KdTree tree(door.points);
-      (void)plan(door, c_.plan, {search_ ? &*search_ : nullptr, &tree});
-    } catch (const std::exception&) {  // options a door cannot be planned with: the first part shows them
+      PointCloud plate;
+      for (int i = 0; i <= 300; ++i)
+        for (int j = 0; j <= 250; ++j) plate.points.emplace_back(2.f * static_cast<float>(i), 2.f * static_cast<float>(j), 20.f);
+      const KdTree tree(plate.points);
+      (void)plan(plate, c_.plan, {search_ ? &*search_ : nullptr, &tree});
+    } catch (const std::exception&) {  // options a plate cannot be planned with: the first part shows them
     }
   }
 

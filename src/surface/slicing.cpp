@@ -7,7 +7,6 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/kdtree.hpp"
-#include "spraypath/spacing.hpp"
 
 namespace spraypath {
 
@@ -128,6 +127,12 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
 }
 
 }  // namespace
+
+double smallestAdmissible(const std::vector<std::pair<double, double>>& windows, double at_least) {
+  for (const auto& [lo, hi] : windows)
+    if (hi >= at_least) return std::max(lo, at_least);
+  return -1;
+}
 
 SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, const SliceOptions& o) {
   o.validate();

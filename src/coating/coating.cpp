@@ -10,6 +10,7 @@
 
 #include "spraypath/boundary.hpp"
 #include "spraypath/clusters.hpp"
+#include "spraypath/edges.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/normals.hpp"
@@ -307,14 +308,17 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   r.area_mm2 = pointAreas(fr, normals, spacing);
   r.stages.push_back({"coating normals and areas", msSince(t0), n, n, normal_note});
 
-  // The rim, and which points are interior.
+  // The rim, and which points are interior: the boundary and its clusters as the edge stage finds
+  // them with its default options.
   t0 = Clock::now();
-  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing);
+  const EdgeOptions rim_options;
+  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, rim_options.boundary);
   std::vector<Eigen::Vector3f> edge_pts;
   for (auto i : b.indices) edge_pts.push_back(cloud.points[i]);
   std::vector<Eigen::Vector3f> rim;
   if (!edge_pts.empty())
-    for (const auto& c : euclideanClusters(edge_pts, 3 * spacing, 20).clusters)
+    for (const auto& c :
+         euclideanClusters(edge_pts, rim_options.cluster_factor * spacing, rim_options.min_cluster_points).clusters)
       for (auto i : c) rim.push_back(edge_pts[i]);
   r.rim_points = rim.size();
   r.interior.assign(n, 1);

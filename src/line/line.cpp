@@ -5,8 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "spraypath/bytes.hpp"
 #include "spraypath/error.hpp"
-#include "io_internal.hpp"
 
 namespace spraypath {
 
