@@ -4,13 +4,13 @@
 #         -DSPRAYPATH_BUILD_BENCHMARKS=OFF && cmake --build build/fuzz
 #   ./build/fuzz/fuzz/fuzz_ply -max_total_time=60 corpus_dir
 # The asan preset builds them too, over its sanitized library left uninstrumented for coverage
-# (SPRAYPATH_FUZZ_INSTRUMENT=OFF: the tests run at full speed), and CTest runs the three non-scan
-# inputs for 20 s each from the seeds in fuzz/corpus/ (new inputs go to the build folder).
+# (SPRAYPATH_FUZZ_INSTRUMENT=OFF: the tests run at full speed), and CTest runs each of the ten
+# for 30 s from its seeds in fuzz/corpus/.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SPRAYPATH_BUILD_FUZZERS needs clang (CXX=clang++)")
 endif()
 option(SPRAYPATH_FUZZ_INSTRUMENT "Instrument the library for libFuzzer's coverage feedback" ON)
-set(SPRAYPATH_FUZZ_SECONDS 20 CACHE STRING "How long CTest runs each seeded fuzz target, s")
+set(SPRAYPATH_FUZZ_SECONDS 30 CACHE STRING "How long CTest runs each seeded fuzz target, s")
 if(SPRAYPATH_FUZZ_INSTRUMENT)
   foreach(m IN LISTS SPRAYPATH_MODULES)
     target_compile_options(spraypath_${m} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
@@ -30,13 +30,17 @@ foreach(reader ply pcd xyz stl obj profiles detect)
 endforeach()
 foreach(input toolpath frames line_config)
   spraypath_fuzzer(${input} fuzz_inputs.cpp FUZZ_INPUT_${input})
-  if(SPRAYPATH_BUILD_TESTS)
-    set(found ${CMAKE_CURRENT_BINARY_DIR}/corpus_${input})
-    file(MAKE_DIRECTORY ${found})
-    add_test(NAME fuzz_${input}
-             COMMAND fuzz_${input} ${found} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${input}
-                     -max_total_time=${SPRAYPATH_FUZZ_SECONDS} -max_len=8192 -timeout=10 -rss_limit_mb=2048
-                     -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/crash_${input}_)
-    set_tests_properties(fuzz_${input} PROPERTIES LABELS fuzz TIMEOUT 300)
-  endif()
 endforeach()
+# CTest runs every target for SPRAYPATH_FUZZ_SECONDS from its seeds in fuzz/corpus/<target>/ (new
+# inputs go to the build folder, a crash to crash_<target>_*).
+if(SPRAYPATH_BUILD_TESTS)
+  foreach(target ply pcd xyz stl obj profiles detect toolpath frames line_config)
+    set(found ${CMAKE_CURRENT_BINARY_DIR}/corpus_${target})
+    file(MAKE_DIRECTORY ${found})
+    add_test(NAME fuzz_${target}
+             COMMAND fuzz_${target} ${found} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target}
+                     -max_total_time=${SPRAYPATH_FUZZ_SECONDS} -max_len=8192 -timeout=10 -rss_limit_mb=2048
+                     -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/crash_${target}_)
+    set_tests_properties(fuzz_${target} PROPERTIES LABELS fuzz TIMEOUT 300)
+  endforeach()
+endif()

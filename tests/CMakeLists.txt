@@ -25,6 +25,7 @@ add_executable(spraypath_tests
   coating/test_heatmap.cpp
   motion/test_clearance.cpp
   pipeline/test_plan.cpp
+  pipeline/test_options_schema.cpp
   pipeline/test_toolpath_io.cpp
   export/test_export.cpp
   line/test_line.cpp

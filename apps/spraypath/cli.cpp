@@ -1,4 +1,4 @@
-// Pieces the commands share: argument parsing, the stage table, spray-model and robot-program
+// Pieces the commands share: argument parsing, the stage table, the plan options schema's and the robot-program
 // flags, the film, program and report writers.
 #include "cli.hpp"
 
@@ -84,33 +84,26 @@ sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions
   return std::move(s.cloud);
 }
 
-// ---- spray model flags (plan and simulate) ------------------------------------------------------
+// ---- flags of the plan options schema (plan, and the spray model in simulate) -------------------
 
-void addSprayOptions(CLI::App* c, SprayArgs& s) {
-  s.cmd = c;
-  c->add_option("--model,--spray-model", s.model, "deposition footprint: beta (default) or double-beta")
-      ->check(CLI::IsMember({"beta", "double-beta"}));
-  c->add_option("--spray-radius", s.radius, "beta footprint radius R at the standoff, mm (default 125)");
-  c->add_option("--beta", s.beta, "beta footprint exponent, 1-20 (default 2.5)");
-  c->add_option("--spray-axes", s.axes, "double-beta semi-axes A,B: across and along the pass, mm (default 125,125)");
-  c->add_option("--beta1", s.beta1, "double-beta exponent across the pass (default 2.5)");
-  c->add_option("--beta2", s.beta2, "double-beta exponent along the pass (default 2.5)");
-  c->add_option("--deposition-rate", s.rate, "dry-film volume the gun lays down, ml/min (default 60)");
+void addSchemaFlags(CLI::App* c, std::deque<SchemaFlag>& flags, bool (*wanted)(const sp::PlanOptionSpec&)) {
+  const sp::PlanOptions defaults;
+  for (const sp::PlanOptionSpec& spec : sp::planOptionSpecs()) {
+    if (spec.flag.empty() || !wanted(spec)) continue;
+    SchemaFlag& f = flags.emplace_back();
+    f.spec = &spec;
+    const std::string help =
+        fmt::format("{} (config {}; default {})", spec.help, spec.key, sp::planOptionValue(defaults, spec.key));
+    const std::string flag(spec.flag);
+    f.option = spec.is_switch ? c->add_flag(flag + ",!--no-" + flag.substr(2), f.on, help) : c->add_option(flag, f.text, help);
+  }
 }
 
-void applySprayArgs(const SprayArgs& s, sp::SprayModel& m) {
-  auto given = [&](const char* f) { return s.cmd->count(f) > 0; };
-  if (given("--model")) m.kind = sp::parseSprayModelKind(s.model).value();  // CLI11 checked the name
-  if (given("--spray-radius")) m.radius_mm = s.radius;
-  if (given("--beta")) m.beta = s.beta;
-  if (given("--spray-axes")) {
-    const auto v = parseList(s.axes, 2, "--spray-axes (A across, B along, mm)");
-    m.semi_axis_y_mm = v[0], m.semi_axis_x_mm = v[1];
-  }
-  if (given("--beta1")) m.beta1 = s.beta1;
-  if (given("--beta2")) m.beta2 = s.beta2;
-  if (given("--deposition-rate")) m.deposition_rate_ml_min = s.rate;
-  m.validate();
+void applySchemaFlags(const std::deque<SchemaFlag>& flags, sp::PlanOptions& o) {
+  for (const SchemaFlag& f : flags)
+    if (f.option->count() > 0)
+      sp::setPlanOption(o, f.spec->key, f.spec->is_switch ? (f.on ? "true" : "false") : sp::cliValueToJson(f.text),
+                        f.option->get_name());
 }
 
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
+#include <deque>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -15,6 +16,7 @@
 #include "spraypath/io.hpp"
 #include "spraypath/line.hpp"
 #include "spraypath/mesh_sampling.hpp"
+#include "spraypath/options_schema.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/spray_model.hpp"
 
@@ -59,14 +61,18 @@ double msSince(Clock::time_point t0);
 /// The cloud planned for what a reader read: a mesh's faces sampled unless its spacing is 0.
 sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages);
 
-/// The spray-model flags (plan and simulate).
-struct SprayArgs {
-  std::string model, axes;
-  double radius = 0, beta = 0, beta1 = 0, beta2 = 0, rate = 0;
-  CLI::App* cmd = nullptr;
+/// A flag of the plan options schema (options_schema.hpp) and where CLI11 puts its value.
+struct SchemaFlag {
+  const sp::PlanOptionSpec* spec = nullptr;
+  CLI::Option* option = nullptr;
+  std::string text;  // an option's value
+  bool on = false;   // a switch's (--x, --no-x)
 };
-void addSprayOptions(CLI::App* c, SprayArgs& s);
-void applySprayArgs(const SprayArgs& s, sp::SprayModel& m);
+/// Adds the flags of the schema entries that have one and that `wanted` accepts, with their help,
+/// config key and default; `flags` must keep its elements in place (CLI11 writes into them).
+void addSchemaFlags(CLI::App* c, std::deque<SchemaFlag>& flags, bool (*wanted)(const sp::PlanOptionSpec&));
+/// Sets the options whose flags were given, each through the same schema entry as its config key.
+void applySchemaFlags(const std::deque<SchemaFlag>& flags, sp::PlanOptions& o);
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m);
 /// The cloud with its `thickness` property and, when asked, the PNG map.
 void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c, const sp::ToolPath& path,

@@ -15,7 +15,7 @@ struct SimulateArgs {
   std::string input, toolpath, output, png, json, units = "mm";
   double gun_speed = 0, standoff = 0, target = 0, step = 0, depth = 0, interior = 0, wall_angle = 75;
   bool occlusion = false, no_preprocess = false, quiet = false;
-  SprayArgs spray;
+  std::deque<SchemaFlag> spray;  // the spray model's flags of the plan options schema
   CLI::App* cmd = nullptr;
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
@@ -25,7 +25,7 @@ void runSimulate(const SimulateArgs& a) {
   auto t0 = Clock::now();
   const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
   sp::PlanOptions o = doc.options;
-  applySprayArgs(a.spray, o.spray);
+  applySchemaFlags(a.spray, o);
   sp::CoatingOptions c = o.coating;
   c.gun_speed_mm_s = a.given("--gun-speed") ? a.gun_speed : o.gun_speed_mm_s;
   c.standoff_mm = a.given("--standoff") ? a.standoff : o.pose.standoff_mm;
@@ -81,7 +81,8 @@ Command addSimulateCommand(CLI::App& app) {
   c_sim->add_option("-o,--output", sm.output, "cloud with a per-point thickness property, um (.ply, .pcd)");
   c_sim->add_option("--png", sm.png, "top-view heat map with colour bar and the path (PNG)");
   c_sim->add_option("--json", sm.json, "figures as JSON");
-  addSprayOptions(c_sim, sm.spray);
+  addSchemaFlags(c_sim, sm.spray,
+                 [](const sp::PlanOptionSpec& s) { return s.key.starts_with("spray_") || s.key == "deposition_rate_ml_min"; });
   c_sim->add_option("--gun-speed", sm.gun_speed, "gun speed everywhere, mm/s (default: the tool path's)");
   c_sim->add_option("--standoff", sm.standoff, "nominal standoff of the footprint, mm (default: the tool path's)");
   c_sim->add_option("--target-thickness", sm.target, "reference for the +-10 % and <50 % shares, um (default: the mean)");

@@ -15,8 +15,9 @@ namespace spraypath {
 
 void BoundaryOptions::validate() const {
   if (k < 4 || k > 256) throw Error(ErrorKind::usage, fmt::format("boundary k must be in [4, 256], got {}", k));
-  if (!(angle_threshold_rad > 0 && angle_threshold_rad < 2 * std::numbers::pi))
-    throw Error(ErrorKind::usage, fmt::format("boundary angle threshold must be in (0, 2π) rad, got {}", angle_threshold_rad));
+  if (!(angle_threshold_deg > 0 && angle_threshold_deg < 360))
+    throw Error(ErrorKind::usage,
+                fmt::format("boundary angle threshold must be in (0, 360) degrees, got {}", angle_threshold_deg));
   if (!(radius_mm >= 0) || !std::isfinite(radius_mm))
     throw Error(ErrorKind::usage, fmt::format("boundary radius must be >= 0 mm, got {}", radius_mm));
   if (!(inlier_sigmas >= 0 && inlier_sigmas <= 20))
@@ -73,6 +74,7 @@ std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vect
 BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const Eigen::Vector3d& up, double spacing,
                               const BoundaryOptions& o) {
   o.validate();
+  const double threshold = o.angle_threshold_deg * std::numbers::pi / 180;
   BoundaryResult r;
   std::vector<std::uint32_t> test;
   if (o.prefilter && spacing > 0) {
@@ -124,7 +126,7 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
       std::sort(ang.begin(), ang.end());
       double gap = ang.front() - ang.back() + 2 * std::numbers::pi;                           // eq. 13: the wrap-around gap
       for (std::size_t j = 1; j < ang.size(); ++j) gap = std::max(gap, ang[j] - ang[j - 1]);  // eq. 12
-      edge[t] = gap > o.angle_threshold_rad;
+      edge[t] = gap > threshold;
     }
   }
   for (std::size_t t = 0; t < test.size(); ++t)

@@ -124,9 +124,8 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   auto t0 = Clock::now();
   const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary);
   r.boundary_points = b.indices.size();
-  r.stages.push_back(
-      {"boundary detection", msSince(t0), b.tested, b.indices.size(),
-       fmt::format("k = {}, gap > {:.1f}°", o.boundary.k, o.boundary.angle_threshold_rad * 180 / std::numbers::pi)});
+  r.stages.push_back({"boundary detection", msSince(t0), b.tested, b.indices.size(),
+                      fmt::format("k = {}, gap > {:.1f}°", o.boundary.k, o.boundary.angle_threshold_deg)});
 
   t0 = Clock::now();
   // Clustered with their height along `up` scaled by height_weight, ordered as they are.

@@ -4,11 +4,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <numbers>
 
 #include "spraypath/error.hpp"
+#include "spraypath/options_schema.hpp"
 #include "spraypath/io.hpp"
 
 namespace spraypath {
@@ -23,96 +25,8 @@ std::string_view passKindName(PassKind k) { return k == PassKind::edge ? "edge" 
 }  // namespace
 
 std::string planOptionsToJson(const PlanOptions& o) {
-  json j;
-  j["path_interval_mm"] = o.auto_interval ? json("auto") : json(o.slice.interval_mm);
-  j["uniformity_tolerance"] = o.spacing.tolerance;
-  j["standoff_mm"] = o.pose.standoff_mm;
-  j["gun_speed_mm_s"] = o.gun_speed_mm_s;
-  j["target_thickness_um"] = o.target_thickness_um;
-  j["spray_model"] = toString(o.spray.kind);
-  j["spray_radius_mm"] = o.spray.radius_mm;
-  j["spray_beta"] = o.spray.beta;
-  j["spray_axes_mm"] = json::array({o.spray.semi_axis_y_mm, o.spray.semi_axis_x_mm});
-  j["spray_beta1"] = o.spray.beta1;
-  j["spray_beta2"] = o.spray.beta2;
-  j["deposition_rate_ml_min"] = o.spray.deposition_rate_ml_min;
-  j["simulate"] = o.simulate;
-  j["simulate_occlusion"] = o.coating.occlusion;
-  j["simulate_step_mm"] = o.coating.step_mm;
-  j["simulate_depth_mm"] = o.coating.depth_mm;
-  j["interior_distance_mm"] = o.coating.interior_distance_mm;
-  j["wall_angle_deg"] = o.coating.wall_angle_deg;
-  j["margin_mm"] = o.margin_mm;
-  j["min_clearance_mm"] = o.min_clearance_mm ? json(*o.min_clearance_mm) : json(nullptr);
-  j["travel_margin_mm"] = o.clearance.travel_margin_mm;
-  j["outlier_radius_spacings"] = o.outliers.radius_spacings;
-  j["outlier_min_neighbors"] = o.outliers.min_neighbors;
-  j["debris_share"] = o.outliers.debris_share;
-  j["min_coverage"] = o.min_coverage;
-  j["part"] = o.part == 0 ? json("all") : json(o.part);
-  j["separate_parts"] = o.outliers.separate_parts;
-  j["mesh_spacing_mm"] = o.mesh.spacing_mm;
-  j["visibility_gap_spacings"] = o.visibility.gap_spacings;
-  j["max_backoff_mm"] = o.clearance.max_backoff_mm;
-  j["max_tilt_deg"] = o.clearance.max_tilt_deg;
-  j["tilt_rate_deg_per_mm"] = o.clearance.tilt_rate_deg_per_mm;
-  switch (o.frame.direction) {
-    case PassDirection::paper:
-      j["pass_direction"] = "paper";
-      break;
-    case PassDirection::longest:
-      j["pass_direction"] = "long";
-      break;
-    case PassDirection::angle:
-      j["pass_direction"] = o.frame.angle_deg;
-      break;
-  }
-  const auto& bg = o.preprocess.background;
-  if (bg.mode == BackgroundMode::none)
-    j["background"] = "none";
-  else if (bg.mode == BackgroundMode::automatic)
-    j["background"] = "auto";
-  else
-    j["background"] = bg.height_mm;
-  j["background_tolerance_mm"] = bg.tolerance_mm;
-  j["crop"] = o.preprocess.crop
-                  ? json::array({o.preprocess.crop->min.x(), o.preprocess.crop->min.y(), o.preprocess.crop->min.z(),
-                                 o.preprocess.crop->max.x(), o.preprocess.crop->max.y(), o.preprocess.crop->max.z()})
-                  : json(nullptr);
-  j["voxel_mm"] = o.preprocess.voxel_mm;
-  j["sor"] = o.preprocess.sor;
-  j["sor_k"] = o.preprocess.sor_options.k;
-  j["sor_std"] = o.preprocess.sor_options.std_ratio;
-  j["radius_mm"] = o.preprocess.radius.radius_mm;
-  j["radius_min_neighbors"] = o.preprocess.radius.min_neighbors;
-  j["slice_band"] = o.slice.band == BandMode::paper ? "paper" : "adaptive";
-  j["band_factor"] = o.slice.band_factor;
-  j["gap_factor"] = o.slice.gap_factor;
-  j["pair_factor"] = o.slice.pair_factor;
-  j["arc_length_spacing"] = o.slice.arc_length_spacing;
-  j["min_segment_points"] = o.slice.min_segment_points;
-  j["knot_spacing_mm"] = o.spline.knot_spacing_mm;
-  j["step_mm"] = o.spline.step_mm;
-  j["normal_k"] = o.normals.k;
-  j["normal_radius_factor"] = o.normals.radius_factor;
-  j["normal_inlier_sigmas"] = o.normals.inlier_sigmas;
-  j["normal_smoothing_mm"] = o.pose.normal_smoothing_mm;
-  j["gap_margin_share"] = o.pose.gap_margin_share;
-  j["edges"] = toString(o.edges.mode);
-  j["edge_k"] = o.edges.boundary.k;
-  j["edge_radius_mm"] = o.edges.boundary.radius_mm;
-  j["edge_angle_deg"] = o.edges.boundary.angle_threshold_rad * 180 / std::numbers::pi;
-  j["edge_inlier_sigmas"] = o.edges.boundary.inlier_sigmas;
-  j["edge_cluster_factor"] = o.edges.cluster_factor;
-  j["edge_height_weight"] = o.edges.height_weight;
-  j["edge_min_points"] = o.edges.min_cluster_points;
-  j["edge_min_length_mm"] = o.edges.min_length_mm;
-  j["edge_open_min_length_mm"] = o.edges.open_min_length_mm;
-  j["edge_max_turn_deg_per_10mm"] = o.edges.max_turn_deg_per_10mm;
-  j["edge_tilt_deg"] = o.edges.tilt_deg;
-  j["edge_knot_spacing_mm"] = o.edges.knot_spacing_mm;
-  j["edge_offset_mm"] = o.edges.offset_mm ? json(*o.edges.offset_mm) : json("auto");
-  j["edge_hole_offset_mm"] = o.edges.hole_offset_mm;
+  json j = json::object();
+  for (const PlanOptionSpec& spec : planOptionSpecs()) j[std::string(spec.key)] = json::parse(planOptionValue(o, spec.key));
   return j.dump(2);
 }
 
@@ -126,214 +40,11 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
   if (!j.is_object()) throw Error(ErrorKind::usage, "configuration must be a JSON object of options");
   PlanOptions o = base;
   for (const auto& item : j.items()) {
-    const std::string& key = item.key();  // named references, not structured bindings: lambdas capture them (Clang 14)
-    const json& v = item.value();
-    auto num = [&]() -> double {
-      if (!v.is_number()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be a number", key));
-      return v.get<double>();
-    };
-    auto integer = [&]() -> int {
-      if (!v.is_number_integer()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be an integer", key));
-      return v.get<int>();
-    };
-    auto boolean = [&]() -> bool {
-      if (!v.is_boolean()) throw Error(ErrorKind::usage, fmt::format("configuration: '{}' must be true or false", key));
-      return v.get<bool>();
-    };
-    if (key == "path_interval_mm") {
-      if (v == "auto")
-        o.auto_interval = true;
-      else
-        o.auto_interval = false, o.slice.interval_mm = num();
-    } else if (key == "uniformity_tolerance")
-      o.spacing.tolerance = num();
-    else if (key == "min_clearance_mm") {
-      if (v.is_null())
-        o.min_clearance_mm.reset();
-      else
-        o.min_clearance_mm = num();
-    } else if (key == "travel_margin_mm")
-      o.clearance.travel_margin_mm = num();
-    else if (key == "outlier_radius_spacings")
-      o.outliers.radius_spacings = num();
-    else if (key == "outlier_min_neighbors")
-      o.outliers.min_neighbors = integer();
-    else if (key == "debris_share")
-      o.outliers.debris_share = num();
-    else if (key == "min_coverage")
-      o.min_coverage = num();
-    else if (key == "part") {
-      if (v == "all")
-        o.part = 0;
-      else if (v == "largest")
-        o.part = 1;
-      else if (v.is_number_integer() && v.get<long long>() >= 1)
-        o.part = v.get<std::size_t>();
-      else
-        throw Error(ErrorKind::usage, "configuration: 'part' must be \"all\", \"largest\" or a part number >= 1");
-    } else if (key == "separate_parts")
-      o.outliers.separate_parts = boolean();
-    else if (key == "mesh_spacing_mm")
-      o.mesh.spacing_mm = num();
-    else if (key == "visibility_gap_spacings")
-      o.visibility.gap_spacings = num();
-    else if (key == "max_backoff_mm")
-      o.clearance.max_backoff_mm = num();
-    else if (key == "max_tilt_deg")
-      o.clearance.max_tilt_deg = num();
-    else if (key == "tilt_rate_deg_per_mm")
-      o.clearance.tilt_rate_deg_per_mm = num();
-    else if (key == "standoff_mm")
-      o.pose.standoff_mm = num();
-    else if (key == "gun_speed_mm_s")
-      o.gun_speed_mm_s = num();
-    else if (key == "target_thickness_um")
-      o.target_thickness_um = num();
-    else if (key == "spray_model") {
-      const auto kind = v.is_string() ? parseSprayModelKind(v.get<std::string>()) : std::nullopt;
-      if (!kind) throw Error(ErrorKind::usage, "configuration: 'spray_model' must be \"beta\" or \"double-beta\"");
-      o.spray.kind = *kind;
-    } else if (key == "spray_radius_mm")
-      o.spray.radius_mm = num();
-    else if (key == "spray_beta")
-      o.spray.beta = num();
-    else if (key == "spray_axes_mm") {
-      if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-        throw Error(ErrorKind::usage, "configuration: 'spray_axes_mm' must be [a across, b along] in mm");
-      o.spray.semi_axis_y_mm = v[0].get<double>(), o.spray.semi_axis_x_mm = v[1].get<double>();
-    } else if (key == "spray_beta1")
-      o.spray.beta1 = num();
-    else if (key == "spray_beta2")
-      o.spray.beta2 = num();
-    else if (key == "deposition_rate_ml_min")
-      o.spray.deposition_rate_ml_min = num();
-    else if (key == "simulate")
-      o.simulate = boolean();
-    else if (key == "simulate_occlusion")
-      o.coating.occlusion = boolean();
-    else if (key == "simulate_step_mm")
-      o.coating.step_mm = num();
-    else if (key == "simulate_depth_mm")
-      o.coating.depth_mm = num();
-    else if (key == "interior_distance_mm")
-      o.coating.interior_distance_mm = num();
-    else if (key == "wall_angle_deg")
-      o.coating.wall_angle_deg = num();
-    else if (key == "margin_mm")
-      o.margin_mm = num();
-    else if (key == "pass_direction") {
-      if (v.is_number())
-        o.frame.direction = PassDirection::angle, o.frame.angle_deg = v.get<double>();
-      else if (v == "paper")
-        o.frame.direction = PassDirection::paper;
-      else if (v == "long")
-        o.frame.direction = PassDirection::longest;
-      else
-        throw Error(ErrorKind::usage, "configuration: 'pass_direction' must be \"paper\", \"long\" or degrees");
-    } else if (key == "background") {
-      auto& bg = o.preprocess.background;
-      if (v.is_number())
-        bg.mode = BackgroundMode::height, bg.height_mm = v.get<double>();
-      else if (v == "none")
-        bg.mode = BackgroundMode::none;
-      else if (v == "auto")
-        bg.mode = BackgroundMode::automatic;
-      else
-        throw Error(ErrorKind::usage, "configuration: 'background' must be \"none\", \"auto\" or a height in mm");
-    } else if (key == "background_tolerance_mm")
-      o.preprocess.background.tolerance_mm = num();
-    else if (key == "crop") {
-      if (v.is_null())
-        o.preprocess.crop.reset();
-      else if (v.is_array() && v.size() == 6 && std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); }))
-        o.preprocess.crop = Aabb{Eigen::Vector3f(v[0].get<float>(), v[1].get<float>(), v[2].get<float>()),
-                                 Eigen::Vector3f(v[3].get<float>(), v[4].get<float>(), v[5].get<float>())};
-      else
-        throw Error(ErrorKind::usage, "configuration: 'crop' must be null or [xmin, ymin, zmin, xmax, ymax, zmax]");
-    } else if (key == "voxel_mm")
-      o.preprocess.voxel_mm = num();
-    else if (key == "sor")
-      o.preprocess.sor = boolean();
-    else if (key == "sor_k")
-      o.preprocess.sor_options.k = integer();
-    else if (key == "sor_std")
-      o.preprocess.sor_options.std_ratio = num();
-    else if (key == "radius_mm")
-      o.preprocess.radius.radius_mm = num();
-    else if (key == "radius_min_neighbors")
-      o.preprocess.radius.min_neighbors = integer();
-    else if (key == "slice_band") {
-      if (v == "paper")
-        o.slice.band = BandMode::paper;
-      else if (v == "adaptive")
-        o.slice.band = BandMode::adaptive;
-      else
-        throw Error(ErrorKind::usage, "configuration: 'slice_band' must be \"paper\" or \"adaptive\"");
-    } else if (key == "band_factor")
-      o.slice.band_factor = num();
-    else if (key == "gap_factor")
-      o.slice.gap_factor = num();
-    else if (key == "pair_factor")
-      o.slice.pair_factor = num();
-    else if (key == "arc_length_spacing")
-      o.slice.arc_length_spacing = boolean();
-    else if (key == "min_segment_points") {
-      const int n = integer();
-      if (n < 2) throw Error(ErrorKind::usage, "configuration: 'min_segment_points' must be >= 2");
-      o.slice.min_segment_points = static_cast<std::size_t>(n);
-    } else if (key == "knot_spacing_mm")
-      o.spline.knot_spacing_mm = num();
-    else if (key == "step_mm")
-      o.spline.step_mm = num();
-    else if (key == "normal_k")
-      o.normals.k = integer();
-    else if (key == "normal_radius_factor")
-      o.normals.radius_factor = num();
-    else if (key == "normal_inlier_sigmas")
-      o.normals.inlier_sigmas = num();
-    else if (key == "normal_smoothing_mm")
-      o.pose.normal_smoothing_mm = num();
-    else if (key == "gap_margin_share")
-      o.pose.gap_margin_share = num();
-    else if (key == "edges") {
-      const auto mode = v.is_string() ? parseEdgeMode(v.get<std::string>()) : std::nullopt;
-      if (!mode) throw Error(ErrorKind::usage, "configuration: 'edges' must be \"after\", \"before\", \"off\" or \"only\"");
-      o.edges.mode = *mode;
-    } else if (key == "edge_k")
-      o.edges.boundary.k = integer();
-    else if (key == "edge_radius_mm")
-      o.edges.boundary.radius_mm = num();
-    else if (key == "edge_angle_deg")
-      o.edges.boundary.angle_threshold_rad = num() * std::numbers::pi / 180;
-    else if (key == "edge_cluster_factor")
-      o.edges.cluster_factor = num();
-    else if (key == "edge_inlier_sigmas")
-      o.edges.boundary.inlier_sigmas = num();
-    else if (key == "edge_height_weight")
-      o.edges.height_weight = num();
-    else if (key == "edge_min_points") {
-      const int n = integer();
-      if (n < 1) throw Error(ErrorKind::usage, "configuration: 'edge_min_points' must be >= 1");
-      o.edges.min_cluster_points = static_cast<std::size_t>(n);
-    } else if (key == "edge_min_length_mm")
-      o.edges.min_length_mm = num();
-    else if (key == "edge_open_min_length_mm")
-      o.edges.open_min_length_mm = num();
-    else if (key == "edge_max_turn_deg_per_10mm")
-      o.edges.max_turn_deg_per_10mm = num();
-    else if (key == "edge_tilt_deg")
-      o.edges.tilt_deg = num();
-    else if (key == "edge_knot_spacing_mm")
-      o.edges.knot_spacing_mm = num();
-    else if (key == "edge_offset_mm") {
-      if (v == "auto")
-        o.edges.offset_mm.reset();
-      else
-        o.edges.offset_mm = num();
-    } else if (key == "edge_hole_offset_mm")
-      o.edges.hole_offset_mm = num();
-    else
-      throw Error(ErrorKind::usage, fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", key));
+    const auto& specs = planOptionSpecs();
+    if (std::none_of(specs.begin(), specs.end(), [&](const PlanOptionSpec& s) { return s.key == item.key(); }))
+      throw Error(ErrorKind::usage,
+                  fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", item.key()));
+    setPlanOption(o, item.key(), item.value().dump(), fmt::format("configuration: '{}'", item.key()));
   }
   o.validate();
   return o;

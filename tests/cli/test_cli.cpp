@@ -13,6 +13,7 @@
 
 #include "support/test_files.hpp"
 #include "spraypath/io.hpp"
+#include "spraypath/options_schema.hpp"
 #include "spraypath/scan.hpp"
 #include "spraypath/toolpath_io.hpp"
 
@@ -167,6 +168,51 @@ TEST(Cli, PlanWritesTheToolPathAndTheStageTable) {
   r = run("plan " + std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply --background auto -q -o " + out);
   EXPECT_EQ(r.code, 0);
   EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+TEST(Cli, EveryPlanFlagSetsItsConfigurationKey) {
+  // Each flag of the options schema, given a value other than the default (in command-line form),
+  // shows up under its key in --print-config, as that value; a switch also as --no-x.
+  const CliRun d = run("plan --print-config");
+  ASSERT_EQ(d.code, 0) << d.err;
+  const auto defaults = nlohmann::json::parse(d.out);
+  const std::map<std::string, std::pair<std::string, nlohmann::json>> special = {{"background", {"auto", "auto"}},
+                                                                                 {"part", {"2", 2}},
+                                                                                 {"pass_direction", {"30", 30.0}},
+                                                                                 {"path_interval_mm", {"auto", "auto"}},
+                                                                                 {"slice_band", {"paper", "paper"}},
+                                                                                 {"edges", {"off", "off"}},
+                                                                                 {"edge_offset_mm", {"12.5", 12.5}},
+                                                                                 {"spray_model", {"double-beta", "double-beta"}},
+                                                                                 {"spray_axes_mm", {"100,80", {100.0, 80.0}}},
+                                                                                 {"min_clearance_mm", {"40", 40.0}},
+                                                                                 {"uniformity_tolerance", {"0.05", 0.05}},
+                                                                                 {"min_coverage", {"0.5", 0.5}}};
+  std::size_t flags = 0;
+  for (const auto& spec : sp::planOptionSpecs()) {
+    if (spec.flag.empty()) continue;
+    ++flags;
+    const std::string key(spec.key), flag(spec.flag.substr(0, spec.flag.find(',')));
+    SCOPED_TRACE(flag);
+    const auto& was = defaults[key];
+    std::string arg;
+    nlohmann::json want;
+    if (spec.is_switch) {
+      arg = was.get<bool>() ? "--no-" + flag.substr(2) : flag, want = !was.get<bool>();
+    } else if (const auto it = special.find(key); it != special.end()) {
+      arg = flag + " " + it->second.first, want = it->second.second;
+    } else if (was.is_number_integer()) {
+      want = was.get<long long>() + 1;
+      arg = flag + " " + want.dump();
+    } else {
+      want = was.get<double>() + 1.5;
+      arg = flag + " " + want.dump();
+    }
+    const CliRun r = run("plan --print-config " + arg);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)[key], want) << arg;
+  }
+  EXPECT_GE(flags, 30u);
 }
 
 TEST(Cli, PlanConfigRoundTripAndOverrides) {

@@ -14,10 +14,10 @@ namespace spraypath {
 
 /// Options of boundary detection.
 struct BoundaryOptions {
-  int k = 20;                                       ///< neighbours per point (the paper's k), [4, 256]
-  double radius_mm = 0;                             ///< > 0: neighbours within this radius instead of the k nearest, mm
-  double angle_threshold_rad = 1.5707963267948966;  ///< largest gap that still counts as interior, (0, 2π)
-  bool prefilter = true;  ///< test only points near an empty cell of a 2-D occupancy grid (same result, faster)
+  int k = 20;                       ///< neighbours per point (the paper's k), [4, 256]
+  double radius_mm = 0;             ///< > 0: neighbours within this radius instead of the k nearest, mm
+  double angle_threshold_deg = 90;  ///< largest gap that still counts as interior, deg, (0, 360)
+  bool prefilter = true;            ///< test only points near an empty cell of a 2-D occupancy grid (same result, faster)
   /// The tangent plane is fitted again without neighbours this many robust sigmas off it (as
   /// NormalOptions::inlier_sigmas); those (mixed pixels hanging below a rim) get no angle, and a
   /// point that is one of them is no boundary point. 0: one fit, every neighbour counts; [0, 20].

@@ -1,0 +1,389 @@
+#include "spraypath/options_schema.hpp"
+
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+namespace {
+
+using nlohmann::json;
+
+// A value being read: the JSON and the name errors give it.
+struct Value {
+  const json& v;
+  std::string_view name;
+  [[noreturn]] void bad(std::string_view what) const {
+    std::string given = v.dump();
+    if (given.size() > 60) given = given.substr(0, 57) + "...";
+    throw Error(ErrorKind::usage, fmt::format("{} must be {}, got {}", name, what, given));
+  }
+  [[nodiscard]] double num() const {
+    if (!v.is_number()) bad("a number");
+    return v.get<double>();
+  }
+  [[nodiscard]] int integer() const {
+    if (!v.is_number_integer()) bad("an integer");
+    const auto n = v.get<long long>();
+    if (n < -1'000'000'000 || n > 1'000'000'000) bad("an integer of at most 10^9");
+    return static_cast<int>(n);
+  }
+  [[nodiscard]] std::size_t count(long long at_least) const {
+    const int n = integer();
+    if (n < at_least) bad(fmt::format("an integer >= {}", at_least));
+    return static_cast<std::size_t>(n);
+  }
+  [[nodiscard]] bool boolean() const {
+    if (!v.is_boolean()) bad("true or false");
+    return v.get<bool>();
+  }
+  [[nodiscard]] bool is(std::string_view word) const { return v.is_string() && v.get<std::string>() == word; }
+};
+
+struct Entry {
+  PlanOptionSpec spec;
+  json (*get)(const PlanOptions&);
+  void (*set)(PlanOptions&, const Value&);
+};
+
+// A plain number member: one line of the table.
+#define SPRAYPATH_NUMBER(key, flag, member, help)                                  \
+  Entry {                                                                          \
+    {key, flag, false, help}, [](const PlanOptions& o) { return json(o.member); }, \
+        [](PlanOptions& o, const Value& v) { o.member = v.num(); }                 \
+  }
+#define SPRAYPATH_INTEGER(key, flag, member, help)                                 \
+  Entry {                                                                          \
+    {key, flag, false, help}, [](const PlanOptions& o) { return json(o.member); }, \
+        [](PlanOptions& o, const Value& v) { o.member = v.integer(); }             \
+  }
+#define SPRAYPATH_COUNT(key, flag, member, least, help)                            \
+  Entry {                                                                          \
+    {key, flag, false, help}, [](const PlanOptions& o) { return json(o.member); }, \
+        [](PlanOptions& o, const Value& v) { o.member = v.count(least); }          \
+  }
+#define SPRAYPATH_SWITCH(key, flag, member, help)                                 \
+  Entry {                                                                         \
+    {key, flag, true, help}, [](const PlanOptions& o) { return json(o.member); }, \
+        [](PlanOptions& o, const Value& v) { o.member = v.boolean(); }            \
+  }
+
+const std::vector<Entry>& table() {
+  static const std::vector<Entry> entries = {
+      // Preprocessing.
+      Entry{{"background", "--background", false,
+             "belt removal before planning: \"none\", \"auto\" (the dominant plane under the part) or its height, mm"},
+            [](const PlanOptions& o) {
+              const auto& bg = o.preprocess.background;
+              return bg.mode == BackgroundMode::none        ? json("none")
+                     : bg.mode == BackgroundMode::automatic ? json("auto")
+                                                            : json(bg.height_mm);
+            },
+            [](PlanOptions& o, const Value& v) {
+              auto& bg = o.preprocess.background;
+              if (v.v.is_number())
+                bg.mode = BackgroundMode::height, bg.height_mm = v.v.get<double>();
+              else if (v.is("none"))
+                bg.mode = BackgroundMode::none;
+              else if (v.is("auto"))
+                bg.mode = BackgroundMode::automatic;
+              else
+                v.bad("\"none\", \"auto\" or a height in mm");
+            }},
+      SPRAYPATH_NUMBER("background_tolerance_mm", "", preprocess.background.tolerance_mm,
+                       "points this close to the belt plane are belt, mm, > 0"),
+      Entry{{"crop", "", false, "keep only the box [xmin, ymin, zmin, xmax, ymax, zmax], mm; null: no crop"},
+            [](const PlanOptions& o) {
+              const auto& c = o.preprocess.crop;
+              return c ? json::array({c->min.x(), c->min.y(), c->min.z(), c->max.x(), c->max.y(), c->max.z()}) : json(nullptr);
+            },
+            [](PlanOptions& o, const Value& v) {
+              if (v.v.is_null())
+                o.preprocess.crop.reset();
+              else if (v.v.is_array() && v.v.size() == 6 &&
+                       std::all_of(v.v.begin(), v.v.end(), [](const json& x) { return x.is_number(); }))
+                o.preprocess.crop = Aabb{Eigen::Vector3f(v.v[0].get<float>(), v.v[1].get<float>(), v.v[2].get<float>()),
+                                         Eigen::Vector3f(v.v[3].get<float>(), v.v[4].get<float>(), v.v[5].get<float>())};
+              else
+                v.bad("null or [xmin, ymin, zmin, xmax, ymax, zmax]");
+            }},
+      SPRAYPATH_NUMBER("voxel_mm", "--voxel", preprocess.voxel_mm, "voxel downsampling before planning, mm, >= 0 (0: off)"),
+      SPRAYPATH_SWITCH("sor", "--sor", preprocess.sor, "statistical outlier removal before planning"),
+      SPRAYPATH_INTEGER("sor_k", "", preprocess.sor_options.k, "neighbours of the statistical outlier removal"),
+      SPRAYPATH_NUMBER("sor_std", "", preprocess.sor_options.std_ratio,
+                       "statistical outlier removal: drop beyond mean + this × std of the neighbour distance"),
+      SPRAYPATH_NUMBER("radius_mm", "", preprocess.radius.radius_mm, "radius outlier removal radius, mm (0: off)"),
+      SPRAYPATH_INTEGER("radius_min_neighbors", "", preprocess.radius.min_neighbors,
+                        "radius outlier removal: least neighbours within radius_mm"),
+      SPRAYPATH_NUMBER("mesh_spacing_mm", "--mesh-spacing", mesh.spacing_mm,
+                       "a mesh input (faces) is planned as samples of its faces this far apart, mm (coarser beyond 500 k "
+                       "samples; 0: its vertices)"),
+      SPRAYPATH_NUMBER("outlier_radius_spacings", "", outliers.radius_spacings,
+                       "isolated points: fewer than outlier_min_neighbors within this many point spacings are dropped"),
+      SPRAYPATH_INTEGER("outlier_min_neighbors", "", outliers.min_neighbors, "isolated points: the least neighbours (0: off)"),
+      SPRAYPATH_NUMBER("debris_share", "", outliers.debris_share,
+                       "pieces smaller than this share of the largest are debris (left unplanned, still obstacles)"),
+      SPRAYPATH_SWITCH("separate_parts", "", outliers.separate_parts, "plan each connected piece of the cloud as a part"),
+      Entry{{"part", "--part", false,
+             "which objects of the cloud to plan: \"all\" (each its own passes, one tool path), \"largest\", or N (the "
+             "N-th largest); the others stay obstacles"},
+            [](const PlanOptions& o) { return o.part == 0 ? json("all") : json(o.part); },
+            [](PlanOptions& o, const Value& v) {
+              if (v.is("all"))
+                o.part = 0;
+              else if (v.is("largest"))
+                o.part = 1;
+              else if (v.v.is_number_integer() && v.v.get<long long>() >= 1)
+                o.part = v.v.get<std::size_t>();
+              else
+                v.bad("\"all\", \"largest\" or a part number >= 1");
+            }},
+      SPRAYPATH_NUMBER("visibility_gap_spacings", "", visibility.gap_spacings,
+                       "points under another surface by a gap of more than this many spacings are not planned (0: off)"),
+      // Pose and slicing.
+      Entry{{"pass_direction", "--pass-direction", false,
+             "\"paper\" (passes across the longest extent), \"long\" (along it), or an angle in base xy, deg"},
+            [](const PlanOptions& o) {
+              return o.frame.direction == PassDirection::paper     ? json("paper")
+                     : o.frame.direction == PassDirection::longest ? json("long")
+                                                                   : json(o.frame.angle_deg);
+            },
+            [](PlanOptions& o, const Value& v) {
+              if (v.v.is_number())
+                o.frame.direction = PassDirection::angle, o.frame.angle_deg = v.v.get<double>();
+              else if (v.is("paper"))
+                o.frame.direction = PassDirection::paper;
+              else if (v.is("long"))
+                o.frame.direction = PassDirection::longest;
+              else
+                v.bad("\"paper\", \"long\" or degrees");
+            }},
+      Entry{{"path_interval_mm", "--path-interval", false,
+             "largest distance between passes, mm, or \"auto\": the fewest passes whose film stays within "
+             "uniformity_tolerance for the spray model"},
+            [](const PlanOptions& o) { return o.auto_interval ? json("auto") : json(o.slice.interval_mm); },
+            [](PlanOptions& o, const Value& v) {
+              if (v.is("auto"))
+                o.auto_interval = true;
+              else
+                o.auto_interval = false, o.slice.interval_mm = v.num();
+            }},
+      SPRAYPATH_NUMBER("uniformity_tolerance", "--uniformity-tolerance", spacing.tolerance,
+                       "largest raster film CV for path_interval_mm \"auto\", (0, 1)"),
+      Entry{{"slice_band", "--slice-band", false, "band round each plane: \"adaptive\" or \"paper\" (a/2)"},
+            [](const PlanOptions& o) { return json(o.slice.band == BandMode::paper ? "paper" : "adaptive"); },
+            [](PlanOptions& o, const Value& v) {
+              if (v.is("paper"))
+                o.slice.band = BandMode::paper;
+              else if (v.is("adaptive"))
+                o.slice.band = BandMode::adaptive;
+              else
+                v.bad("\"paper\" or \"adaptive\"");
+            }},
+      SPRAYPATH_NUMBER("band_factor", "", slice.band_factor, "adaptive band half-width in point spacings, [1, 100]"),
+      SPRAYPATH_NUMBER("gap_factor", "", slice.gap_factor, "a slice splits where points are more than this many spacings apart"),
+      SPRAYPATH_NUMBER("pair_factor", "", slice.pair_factor, "slice point pairs at most this many spacings apart"),
+      SPRAYPATH_SWITCH("arc_length_spacing", "", slice.arc_length_spacing, "planes evenly spaced by arc length over the part"),
+      SPRAYPATH_COUNT("min_segment_points", "", slice.min_segment_points, 2, "shorter slice fragments are dropped, >= 2"),
+      SPRAYPATH_NUMBER("knot_spacing_mm", "--knot-spacing", spline.knot_spacing_mm, "B-spline knot spacing, mm, > 0"),
+      SPRAYPATH_NUMBER("step_mm", "--step", spline.step_mm, "waypoint spacing along the passes, mm, > 0"),
+      SPRAYPATH_INTEGER("normal_k", "--normal-k", normals.k, "neighbours for normals from the original cloud"),
+      SPRAYPATH_NUMBER("normal_radius_factor", "", normals.radius_factor, "normals: neighbours within this many spacings"),
+      SPRAYPATH_NUMBER("normal_inlier_sigmas", "", normals.inlier_sigmas,
+                       "normals: neighbours this many robust sigmas off the plane are refitted without (0: fit once)"),
+      SPRAYPATH_NUMBER("standoff_mm", "--standoff", pose.standoff_mm, "gun to surface distance, mm, > 0"),
+      SPRAYPATH_NUMBER("normal_smoothing_mm", "--normal-smoothing", pose.normal_smoothing_mm,
+                       "sigma of the spray-axis smoothing along a pass, mm (0: off)"),
+      SPRAYPATH_NUMBER("gap_margin_share", "", pose.gap_margin_share,
+                       "at an interior gap of width g the margin is at most this × g, [0, 0.5)"),
+      SPRAYPATH_NUMBER("margin_mm", "--margin", margin_mm,
+                       "overspray margin of the surface passes past the edge, mm; < 0: the spray radius, a quarter of it "
+                       "with edge passes"),
+      // Edge passes.
+      Entry{{"edges", "--edges", false, "edge patch passes: \"after\", \"before\", \"off\" or \"only\" (no surface passes)"},
+            [](const PlanOptions& o) { return json(toString(o.edges.mode)); },
+            [](PlanOptions& o, const Value& v) {
+              const auto mode = v.v.is_string() ? parseEdgeMode(v.v.get<std::string>()) : std::nullopt;
+              if (!mode) v.bad("\"after\", \"before\", \"off\" or \"only\"");
+              o.edges.mode = *mode;
+            }},
+      SPRAYPATH_INTEGER("edge_k", "", edges.boundary.k, "boundary detection: neighbours per point"),
+      SPRAYPATH_NUMBER("edge_radius_mm", "", edges.boundary.radius_mm, "boundary detection: neighbours within, mm (0: k only)"),
+      SPRAYPATH_NUMBER("edge_angle_deg", "", edges.boundary.angle_threshold_deg,
+                       "boundary detection: a gap between neighbours wider than this is a rim, deg, (0, 360)"),
+      SPRAYPATH_NUMBER("edge_inlier_sigmas", "", edges.boundary.inlier_sigmas,
+                       "boundary detection: plane refit without neighbours this many robust sigmas off (0: fit once)"),
+      SPRAYPATH_NUMBER("edge_cluster_factor", "", edges.cluster_factor, "edge clustering distance in point spacings, > 0"),
+      SPRAYPATH_NUMBER("edge_height_weight", "", edges.height_weight,
+                       "how much height along the part normal counts in edge clustering, (0, 1]"),
+      SPRAYPATH_COUNT("edge_min_points", "", edges.min_cluster_points, 1, "smaller edge clusters are noise, >= 1"),
+      SPRAYPATH_NUMBER("edge_min_length_mm", "", edges.min_length_mm, "shorter closed contours get no pass, mm"),
+      SPRAYPATH_NUMBER("edge_open_min_length_mm", "", edges.open_min_length_mm,
+                       "shorter open contours (or their smooth stretches) get no pass, mm"),
+      SPRAYPATH_NUMBER("edge_max_turn_deg_per_10mm", "", edges.max_turn_deg_per_10mm,
+                       "a plausible rim turns at most this within 10 mm, deg"),
+      SPRAYPATH_NUMBER("edge_tilt_deg", "--edge-tilt", edges.tilt_deg,
+                       "lean the gun outward over the rim, deg (30-45 reaches the side faces)"),
+      SPRAYPATH_NUMBER("edge_knot_spacing_mm", "", edges.knot_spacing_mm, "edge B-spline knot spacing, mm"),
+      Entry{{"edge_offset_mm", "--edge-offset", false,
+             "move the outer edge path outward (+) or inward (-) from the rim, mm, or \"auto\": half the spray footprint "
+             "across the pass"},
+            [](const PlanOptions& o) { return o.edges.offset_mm ? json(*o.edges.offset_mm) : json("auto"); },
+            [](PlanOptions& o, const Value& v) {
+              if (v.is("auto"))
+                o.edges.offset_mm.reset();
+              else
+                o.edges.offset_mm = v.num();
+            }},
+      SPRAYPATH_NUMBER("edge_hole_offset_mm", "--edge-hole-offset", edges.hole_offset_mm,
+                       "move the edge paths round holes into the hole (+), mm"),
+      // Spray and film.
+      SPRAYPATH_NUMBER("gun_speed_mm_s", "--gun-speed", gun_speed_mm_s, "gun speed, mm/s, > 0"),
+      SPRAYPATH_NUMBER("target_thickness_um", "--target-thickness", target_thickness_um,
+                       "dry film to aim for, um: sets the gun speed from the deposition rate (0: use gun_speed_mm_s)"),
+      Entry{{"spray_model", "--model,--spray-model", false, "deposition footprint: \"beta\" or \"double-beta\""},
+            [](const PlanOptions& o) { return json(toString(o.spray.kind)); },
+            [](PlanOptions& o, const Value& v) {
+              const auto kind = v.v.is_string() ? parseSprayModelKind(v.v.get<std::string>()) : std::nullopt;
+              if (!kind) v.bad("\"beta\" or \"double-beta\"");
+              o.spray.kind = *kind;
+            }},
+      SPRAYPATH_NUMBER("spray_radius_mm", "--spray-radius", spray.radius_mm, "beta footprint radius R at the standoff, mm"),
+      SPRAYPATH_NUMBER("spray_beta", "--beta", spray.beta, "beta footprint exponent, [1, 20]"),
+      Entry{{"spray_axes_mm", "--spray-axes", false, "double-beta semi-axes [A across, B along the pass], mm"},
+            [](const PlanOptions& o) {
+              return json::array({o.spray.semi_axis_y_mm, o.spray.semi_axis_x_mm});
+            },
+            [](PlanOptions& o, const Value& v) {
+              if (!v.v.is_array() || v.v.size() != 2 || !v.v[0].is_number() || !v.v[1].is_number())
+                v.bad("[a across, b along] in mm (on the command line: A,B)");
+              o.spray.semi_axis_y_mm = v.v[0].get<double>(), o.spray.semi_axis_x_mm = v.v[1].get<double>();
+            }},
+      SPRAYPATH_NUMBER("spray_beta1", "--beta1", spray.beta1, "double-beta exponent across the pass"),
+      SPRAYPATH_NUMBER("spray_beta2", "--beta2", spray.beta2, "double-beta exponent along the pass"),
+      SPRAYPATH_NUMBER("deposition_rate_ml_min", "--deposition-rate", spray.deposition_rate_ml_min,
+                       "dry-film volume the gun lays down, ml/min, > 0"),
+      SPRAYPATH_SWITCH("simulate", "--simulate", simulate, "simulate the film on the planned cloud and report its uniformity"),
+      SPRAYPATH_SWITCH("simulate_occlusion", "--occlusion", coating.occlusion,
+                       "with simulate: points hidden from the gun by the part get no paint"),
+      SPRAYPATH_NUMBER("simulate_step_mm", "", coating.step_mm, "gun sample step of the simulation, mm (0: R / 25)"),
+      SPRAYPATH_NUMBER("simulate_depth_mm", "", coating.depth_mm,
+                       "surface deeper than standoff + this gets no paint, mm (< 0: half the standoff)"),
+      SPRAYPATH_NUMBER("interior_distance_mm", "", coating.interior_distance_mm,
+                       "the film's interior is farther than this from the rim, mm (< 0: R / 2)"),
+      SPRAYPATH_NUMBER("wall_angle_deg", "", coating.wall_angle_deg,
+                       "surface steeper than this to the spray side is a wall, figured apart, deg, (0, 90] (90: none)"),
+      SPRAYPATH_NUMBER("film_cv_tolerance", "", film_cv_tolerance,
+                       "with simulate: warn when the interior film CV is above this, (0, 1]"),
+      // Coverage and clearance.
+      SPRAYPATH_NUMBER("min_coverage", "--min-coverage", min_coverage,
+                       "least share of the part within reach of a spraying pass, else refuse, [0, 1] (0: no check)"),
+      Entry{{"min_clearance_mm", "--min-clearance", false,
+             "least distance from the gun to the part and belt on every move, mm; null: half the standoff"},
+            [](const PlanOptions& o) { return o.min_clearance_mm ? json(*o.min_clearance_mm) : json(nullptr); },
+            [](PlanOptions& o, const Value& v) {
+              if (v.v.is_null())
+                o.min_clearance_mm.reset();
+              else
+                o.min_clearance_mm = v.num();
+            }},
+      SPRAYPATH_NUMBER("travel_margin_mm", "", clearance.travel_margin_mm,
+                       "the travel plane is this far above the highest point + the minimum clearance, mm"),
+      SPRAYPATH_NUMBER("max_backoff_mm", "", clearance.max_backoff_mm,
+                       "a waypoint too close may move back along its gun axis this far, mm (0: never)"),
+      SPRAYPATH_NUMBER("max_tilt_deg", "", clearance.max_tilt_deg,
+                       "then it may turn about its aim point away from the obstacle this far, deg, [0, 60] (0: never)"),
+      SPRAYPATH_NUMBER("tilt_rate_deg_per_mm", "", clearance.tilt_rate_deg_per_mm,
+                       "how fast that tilt may change along a pass, deg per mm, > 0"),
+      SPRAYPATH_NUMBER("repair_margin_mm", "", clearance.repair_margin_mm,
+                       "repaired waypoints keep this much more than the minimum clearance, mm"),
+      SPRAYPATH_NUMBER("clearance_cell_mm", "", clearance.cell_mm,
+                       "the clearance height map's cell, mm (0: the point spacing within [1, 5])"),
+      SPRAYPATH_NUMBER("approach_mm", "", motion.approach_mm,
+                       "approach and retract distance along the spray axis that the clearance check assumes, mm"),
+      SPRAYPATH_NUMBER("travel_speed_mm_s", "", motion.travel_speed_mm_s,
+                       "approach, retract and travel speed of the motions checked, mm/s"),
+  };
+  return entries;
+}
+
+#undef SPRAYPATH_NUMBER
+#undef SPRAYPATH_INTEGER
+#undef SPRAYPATH_COUNT
+#undef SPRAYPATH_SWITCH
+
+const Entry& entry(std::string_view key) {
+  for (const Entry& e : table())
+    if (e.spec.key == key) return e;
+  throw Error(ErrorKind::usage, fmt::format("unknown option '{}' (spraypath plan --print-config lists them)", key));
+}
+
+}  // namespace
+
+const std::vector<PlanOptionSpec>& planOptionSpecs() {
+  static const std::vector<PlanOptionSpec> specs = [] {
+    std::vector<PlanOptionSpec> s;
+    for (const Entry& e : table()) s.push_back(e.spec);
+    return s;
+  }();
+  return specs;
+}
+
+std::string planOptionValue(const PlanOptions& o, std::string_view key) { return entry(key).get(o).dump(); }
+
+void setPlanOption(PlanOptions& o, std::string_view key, std::string_view value_json, std::string_view name) {
+  const Entry& e = entry(key);
+  json v;
+  try {
+    v = json::parse(value_json);
+  } catch (const json::exception&) {
+    throw Error(ErrorKind::usage, fmt::format("{}: '{}' is not a value", name, value_json));
+  }
+  e.set(o, Value{v, name});
+}
+
+std::string cliValueToJson(std::string_view text) {
+  if (text == "true" || text == "false" || text == "null") return std::string(text);
+  auto number = [](std::string_view t, json& out) {
+    while (!t.empty() && t.front() == ' ') t.remove_prefix(1);
+    while (!t.empty() && t.back() == ' ') t.remove_suffix(1);
+    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
+    if (t.empty()) return false;
+    long long i = 0;
+    if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), i); ec == std::errc() && p == t.data() + t.size()) {
+      out = i;
+      return true;
+    }
+    double d = 0;
+    if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), d);
+        ec == std::errc() && p == t.data() + t.size() && std::isfinite(d)) {
+      out = d;
+      return true;
+    }
+    return false;
+  };
+  json one;
+  if (number(text, one)) return one.dump();
+  if (text.find(',') != std::string_view::npos) {
+    json list = json::array();
+    std::size_t at = 0;
+    while (true) {
+      const std::size_t comma = text.find(',', at);
+      json x;
+      if (!number(text.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at), x)) break;
+      list.push_back(x);
+      if (comma == std::string_view::npos) return list.dump();
+      at = comma + 1;
+    }
+  }
+  return json(std::string(text)).dump();
+}
+
+}  // namespace spraypath

@@ -1,0 +1,94 @@
+// The options schema: every key reads back what was written to it and touches no other key (no
+// two keys share a member, no key lost), the configuration round-trips, errors name the key and
+// the value, and command-line text becomes the JSON value a configuration would hold.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "spraypath/error.hpp"
+#include "spraypath/options_schema.hpp"
+#include "spraypath/toolpath_io.hpp"
+
+namespace sp = spraypath;
+using nlohmann::json;
+
+namespace {
+// A value other than the default for every key, valid for its kind.
+json another(const std::string& key, const json& d) {
+  static const std::map<std::string, json> special = {{"background", "auto"},       {"part", 2},
+                                                      {"pass_direction", 30.0},     {"path_interval_mm", "auto"},
+                                                      {"slice_band", "paper"},      {"edges", "off"},
+                                                      {"edge_offset_mm", 12.5},     {"spray_model", "double-beta"},
+                                                      {"crop", {0, 0, 0, 1, 1, 1}}, {"spray_axes_mm", {100.0, 80.0}},
+                                                      {"min_clearance_mm", 40.0}};
+  if (const auto it = special.find(key); it != special.end()) return it->second;
+  if (d.is_boolean()) return !d.get<bool>();
+  if (d.is_number_integer()) return d.get<long long>() + 1;
+  if (d.is_number()) return d.get<double>() + 1.5;
+  ADD_FAILURE() << key << ": no other value for " << d.dump();
+  return d;
+}
+}  // namespace
+
+TEST(OptionsSchema, EveryKeyReadsBackAndTouchesNoOther) {
+  const sp::PlanOptions defaults;
+  const json base = json::parse(sp::planOptionsToJson(defaults));
+  std::set<std::string> keys;
+  for (const auto& spec : sp::planOptionSpecs()) {
+    const std::string key(spec.key);
+    EXPECT_TRUE(keys.insert(key).second) << key << " declared twice";
+    EXPECT_FALSE(spec.help.empty()) << key;
+    ASSERT_TRUE(base.contains(key)) << key;
+    sp::PlanOptions o = defaults;
+    const json v = another(key, base[key]);
+    ASSERT_NE(v, base[key]) << key;
+    sp::setPlanOption(o, key, v.dump(), key);
+    const json after = json::parse(sp::planOptionsToJson(o));
+    for (const auto& [k, value] : after.items()) {
+      if (k == key)
+        EXPECT_EQ(json::parse(sp::planOptionValue(o, key)), v) << key;
+      else
+        EXPECT_EQ(value, base[k]) << "setting " << key << " changed " << k;
+    }
+  }
+  EXPECT_EQ(keys.size(), base.size());  // the configuration holds exactly the schema's keys
+  // Switches have flags that can say no; flags are unique.
+  std::set<std::string_view> flags;
+  for (const auto& spec : sp::planOptionSpecs())
+    if (!spec.flag.empty()) {
+      EXPECT_TRUE(flags.insert(spec.flag).second) << spec.flag;
+    }
+}
+
+TEST(OptionsSchema, ErrorsNameTheKeyAndTheValue) {
+  sp::PlanOptions o;
+  try {
+    sp::setPlanOption(o, "standoff_mm", "\"far\"", "--standoff");
+    ADD_FAILURE() << "a word was taken for a distance";
+  } catch (const sp::Error& e) {
+    EXPECT_EQ(e.kind(), sp::ErrorKind::usage);
+    EXPECT_STREQ(e.what(), "--standoff must be a number, got \"far\"");
+  }
+  EXPECT_THROW(sp::setPlanOption(o, "standof_mm", "100", "standof_mm"), sp::Error);
+  EXPECT_THROW(sp::setPlanOption(o, "normal_k", "15.5", "normal_k"), sp::Error);
+  EXPECT_THROW(sp::setPlanOption(o, "min_segment_points", "1", "min_segment_points"), sp::Error);
+  EXPECT_THROW(sp::setPlanOption(o, "sor", "1", "sor"), sp::Error);
+  EXPECT_THROW(sp::setPlanOption(o, "part", "0", "part"), sp::Error);
+  EXPECT_THROW((void)sp::planOptionValue(o, "nothing"), sp::Error);
+}
+
+TEST(OptionsSchema, CommandLineTextBecomesTheConfigurationValue) {
+  EXPECT_EQ(sp::cliValueToJson("120"), "120");
+  EXPECT_EQ(sp::cliValueToJson("+2.5"), "2.5");
+  EXPECT_EQ(sp::cliValueToJson("-0.5"), "-0.5");
+  EXPECT_EQ(sp::cliValueToJson("auto"), "\"auto\"");
+  EXPECT_EQ(sp::cliValueToJson("double-beta"), "\"double-beta\"");
+  EXPECT_EQ(sp::cliValueToJson("125,60"), "[125,60]");
+  EXPECT_EQ(sp::cliValueToJson("1, 2.5 ,3"), "[1,2.5,3]");
+  EXPECT_EQ(sp::cliValueToJson("1,x"), "\"1,x\"");
+  EXPECT_EQ(sp::cliValueToJson("true"), "true");
+  EXPECT_EQ(sp::cliValueToJson("null"), "null");
+  EXPECT_EQ(sp::cliValueToJson("1e999"), "\"1e999\"");  // not a finite number: a word, refused by a number option
+}
