@@ -29,6 +29,7 @@ add_executable(spraypath_tests
   pipeline/test_toolpath_io.cpp
   export/test_export.cpp
   line/test_line.cpp
+  line/test_line_source.cpp
   line/test_line_runner.cpp
   cli/test_cli.cpp)
 if(SPRAYPATH_BUILD_REPORT)

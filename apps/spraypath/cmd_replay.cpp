@@ -2,16 +2,12 @@
 #include "cli.hpp"
 
 #include <fmt/format.h>
-#include <arpa/inet.h>
-#include <netdb.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
-#include <sys/socket.h>
-#include <unistd.h>
+
 #include <thread>
 
 #include "spraypath/error.hpp"
 #include "spraypath/line.hpp"
+#include "spraypath/line_source.hpp"
 
 namespace spraypath::cli {
 
@@ -33,22 +29,7 @@ void runReplay(const ReplayArgs& a) {
   const int port = static_cast<int>(parseList(a.to.substr(colon + 1), 1, "--to port")[0]);
   std::ifstream in(a.input, std::ios::binary);
   if (!in) throw sp::Error(sp::ErrorKind::bad_input, fmt::format("cannot open {}", a.input));
-  addrinfo hints{};
-  hints.ai_family = AF_INET;
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* res = nullptr;
-  if (getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res) != 0 || !res)
-    usageError(fmt::format("--to: cannot resolve '{}'", host));
-  int fd = -1;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {  // the listener may start after us: 10 s of tries
-    fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (connect(fd, res->ai_addr, res->ai_addrlen) != 0)
-      close(fd), fd = -1, std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  freeaddrinfo(res);
-  if (fd < 0) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot connect to {}", a.to));
-  const int one = 1;
-  setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  sp::ByteSink sink(host, port);  // the listener may start after us: 10 s of tries
   sp::FrameDecoder dec(streamFormat(a.format, a.input));
   std::optional<std::int64_t> first;
   Clock::time_point start;
@@ -59,14 +40,8 @@ void runReplay(const ReplayArgs& a) {
       if (!first) first = f.counter, start = Clock::now();
       std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
                                                 std::chrono::duration<double>(static_cast<double>(f.counter - *first) / a.rate)));
-      const std::string bytes = sp::encodeFrame(f);
-      for (std::size_t at = 0; at < bytes.size();) {
-        const ssize_t n = ::send(fd, bytes.data() + at, bytes.size() - at, MSG_NOSIGNAL);
-        if (n <= 0)
-          throw sp::Error(sp::ErrorKind::output,
-                          fmt::format("{}: the listener closed the connection after {} frames", a.to, sent));
-        at += static_cast<std::size_t>(n);
-      }
+      if (!sink.send(sp::encodeFrame(f)))
+        throw sp::Error(sp::ErrorKind::output, fmt::format("{}: the listener closed the connection after {} frames", a.to, sent));
       ++sent;
     }
   };
@@ -75,7 +50,6 @@ void runReplay(const ReplayArgs& a) {
     send(dec.feed(std::string_view(chunk.data(), static_cast<std::size_t>(in.gcount()))));
   }
   send(dec.finish());
-  close(fd);
   if (!a.quiet)
     fmt::print("replayed {} frames to {} at {} Hz in {:.1f} s ({} garbled skipped)\n", sent, a.to, a.rate, msSince(start) / 1000,
                dec.garbled());

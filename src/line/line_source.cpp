@@ -195,4 +195,32 @@ std::string ByteSource::describe() const {
 
 int ByteSource::port() const noexcept { return impl_->bound_port; }
 
+ByteSink::ByteSink(const std::string& host, int port, std::chrono::milliseconds patience, std::chrono::milliseconds retry) {
+  if (port < 1 || port > 65535) throw Error(ErrorKind::usage, fmt::format("tcp port must be in [1, 65535], got {}", port));
+  const sockaddr_in a = resolve(host, port);
+  const auto until = std::chrono::steady_clock::now() + patience;
+  while (true) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd_ >= 0 && ::connect(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0) break;
+    closeFd(fd_);
+    if (std::chrono::steady_clock::now() >= until)
+      throw Error(ErrorKind::output, fmt::format("cannot connect to {}:{}: {}", host, port, std::strerror(errno)));
+    std::this_thread::sleep_for(retry);
+  }
+  const int one = 1;
+  ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+}
+
+ByteSink::~ByteSink() { closeFd(fd_); }
+
+bool ByteSink::send(std::string_view bytes) {
+  for (std::size_t at = 0; at < bytes.size();) {
+    const ssize_t n = ::send(fd_, bytes.data() + at, bytes.size() - at, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    at += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
 }  // namespace spraypath

@@ -1,13 +1,15 @@
 #pragma once
 /// \file line_source.hpp
 /// Line mode's input: the bytes of a profile stream from a file, from standard input, or from a
-/// TCP socket (connecting to the sensor, or accepting its connections), with reconnection.
-/// Decoding is FrameDecoder's (line.hpp); pacing a file at the recorded rate is the runner's.
+/// TCP socket (connecting to the sensor, or accepting its connections), with reconnection; and the
+/// sending end of such a socket (what a sensor does, and `spraypath replay`). Decoding is
+/// FrameDecoder's (line.hpp); pacing a file at the recorded rate is the runner's.
 
 #include <chrono>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <string_view>
 
 namespace spraypath {
 
@@ -54,6 +56,26 @@ class ByteSource {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/// The sending end of a TCP profile stream: connected to a listener, sends bytes unbuffered
+/// (TCP_NODELAY: each frame leaves when it is sent, as from a sensor). Not thread-safe.
+class ByteSink {
+ public:
+  /// Connects to host:port, trying again every `retry` for up to `patience` (the listener may start
+  /// after the sender). Throws Error(usage) for a host that cannot be resolved or a port outside
+  /// [1, 65535], Error(output) when no connection could be made.
+  ByteSink(const std::string& host, int port, std::chrono::milliseconds patience = std::chrono::seconds(10),
+           std::chrono::milliseconds retry = std::chrono::milliseconds(100));
+  ~ByteSink();
+  ByteSink(const ByteSink&) = delete;
+  ByteSink& operator=(const ByteSink&) = delete;
+
+  /// Sends all of `bytes`; false when the peer has closed the connection (nothing more can be sent).
+  [[nodiscard]] bool send(std::string_view bytes);
+
+ private:
+  int fd_ = -1;
 };
 
 }  // namespace spraypath
