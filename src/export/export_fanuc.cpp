@@ -1,0 +1,78 @@
+// The FANUC TP (.ls) writer (export_writers.hpp).
+#include "export_writers.hpp"
+
+namespace spraypath::detail {
+
+namespace {
+
+std::string upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+}  // namespace
+
+ExportResult writeFanuc(const std::vector<Motion>& m, const ExportOptions& o) {
+  const std::string out = o.gun_output.empty() ? "1" : o.gun_output;
+  const std::size_t max = o.max_targets ? o.max_targets : 1000;
+  ExportResult r;
+  const auto parts = modules(m, max);
+  r.modules = parts.size();
+  const std::string term = o.zone_mm > 0 ? "CNT100" : "FINE";
+  auto pos = [](std::size_t n, const Eigen::Isometry3d& t) {
+    const Frame6 f = Frame6::fromIsometry(t);
+    return fmt::format(
+        "P[{}]{{\n   GP1:\n\tUF : 1, UT : 1,\t\tCONFIG : 'N U T, 0, 0, 0',\n"
+        "\tX = {} mm,\tY = {} mm,\tZ = {} mm,\n\tW = {} deg,\tP = {} deg,\tR = {} deg\n}};\n",
+        n, mm(f.x), mm(f.y), mm(f.z), mm(f.rx), mm(f.ry), mm(f.rz));
+  };
+  auto program = [&](const std::string& name, const std::vector<std::string>& lines, const std::string& positions,
+                     const std::string& comment) {
+    std::string t = fmt::format(
+        "/PROG  {}\n/ATTR\nOWNER\t\t= MNEDITOR;\nCOMMENT\t\t= \"{}\";\nPROG_SIZE\t= 0;\n"
+        "FILE_NAME\t= ;\nVERSION\t\t= 0;\nLINE_COUNT\t= {};\nMEMORY_SIZE\t= 0;\n"
+        "PROTECT\t\t= READ_WRITE;\nTCD:  STACK_SIZE\t= 0,\n      TASK_PRIORITY\t= 50,\n"
+        "      TIME_SLICE\t= 0,\n      BUSY_LAMP_OFF\t= 0,\n      ABORT_REQUEST\t= 0,\n"
+        "      PAUSE_REQUEST\t= 0;\nDEFAULT_GROUP\t= 1,*,*,*,*;\nCONTROL_CODE\t= 00000000 00000000;\n/MN\n",
+        name, comment, lines.size());
+    for (std::size_t i = 0; i < lines.size(); ++i) t += fmt::format("{:>4}:{}\n", i + 1, lines[i]);
+    t += "/POS\n" + positions + "/END\n";
+    return t;
+  };
+  bool on = false;
+  std::vector<std::string> main_lines{"  UFRAME_NUM=1 ;", "  UTOOL_NUM=1 ;", fmt::format("  DO[{}]=OFF ;", out),
+                                      "J P[1] 100% FINE    ;"};
+  std::vector<ProgramFile> subs;
+  const std::string base = upper(o.name);
+  for (std::size_t s = 0; s < parts.size(); ++s) {
+    const std::string name = fmt::format("{}_{}", base, s + 1);
+    std::vector<std::string> lines;
+    std::string positions;
+    std::size_t n = 0;
+    for (std::size_t k = parts[s].first; k < parts[s].second; ++k) {
+      const Motion& mo = m[k];
+      ++n;
+      positions += pos(n, mo.pose);
+      if (mo.gun != on) {
+        lines.push_back(fmt::format("  DO[{}]={} ;", out, mo.gun ? "ON" : "OFF"));
+        on = mo.gun;
+      }
+      const bool last = k + 1 == parts[s].second;
+      if (mo.kind == Motion::Kind::joint)
+        lines.push_back(fmt::format("J P[{}] 100% {}    ;", n, last ? "FINE" : term));
+      else
+        lines.push_back(
+            fmt::format("L P[{}] {:.0f}mm/sec {}    ;", n, std::max(1.0, std::round(mo.speed_mm_s)), last ? "FINE" : term));
+    }
+    subs.push_back({name + ".ls", program(name, lines, positions, "spraypath part " + std::to_string(s + 1))});
+    main_lines.push_back(fmt::format("  CALL {} ;", name));
+  }
+  main_lines.push_back("J P[1] 100% FINE    ;");
+  r.files.push_back({base + ".ls", program(base, main_lines, pos(1, m.front().pose), "spraypath")});
+  for (auto& f : subs) r.files.push_back(std::move(f));
+  return r;
+}
+
+// UR: metres and rotation vectors, kept continuous (θ·u and (θ − 2π)·u are the same rotation).
+
+}  // namespace spraypath::detail

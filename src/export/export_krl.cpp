@@ -1,0 +1,70 @@
+// The KUKA KRL (.src + .dat) writer (export_writers.hpp).
+#include "export_writers.hpp"
+
+namespace spraypath::detail {
+
+namespace {
+
+std::string kukaPos(const Eigen::Isometry3d& t) {
+  const Frame6 f = Frame6::fromIsometry(t);
+  return fmt::format("{{X {},Y {},Z {},A {},B {},C {}}}", mm(f.x), mm(f.y), mm(f.z), mm(f.rz), mm(f.ry), mm(f.rx));
+}
+
+}  // namespace
+
+ExportResult writeKrl(const std::vector<Motion>& m, const ExportOptions& o) {
+  const std::string out = o.gun_output.empty() ? "1" : o.gun_output;
+  const std::size_t max = o.max_targets ? o.max_targets : 2000;
+  ExportResult r;
+  const auto parts = modules(m, max);
+  r.modules = parts.size();
+  auto header = [](const std::string& kind, const std::string& name) {
+    return fmt::format("&ACCESS RVP\n&REL 1\n{} {}\n", kind, name);
+  };
+  bool on = false;
+  double vel = -1;
+  std::vector<ProgramFile> subs;
+  std::string calls;
+  for (std::size_t s = 0; s < parts.size(); ++s) {
+    const std::string name = fmt::format("{}_{}", o.name, s + 1);
+    std::string src = header("DEF", name + "()"), dat = header("DEFDAT", name + " PUBLIC");
+    for (std::size_t k = parts[s].first; k < parts[s].second; ++k) {
+      const Motion& mo = m[k];
+      const std::string target = fmt::format("XP{}", k);
+      dat += fmt::format("  DECL POS {}={}\n", target, kukaPos(mo.pose));
+      if (std::abs(mo.speed_mm_s - vel) > 1e-9) {
+        vel = mo.speed_mm_s;
+        src += fmt::format("  $VEL.CP={:.9f}\n", vel / 1000);
+      }
+      if (mo.gun != on) {
+        src += fmt::format("  TRIGGER WHEN DISTANCE=0 DELAY=0 DO $OUT[{}]={}\n", out, mo.gun ? "TRUE" : "FALSE");
+        on = mo.gun;
+      }
+      const bool last = k + 1 == parts[s].second;
+      src += fmt::format("  {} {}{}\n", mo.kind == Motion::Kind::joint ? "PTP" : "LIN", target,
+                         o.zone_mm > 0 && !last ? (mo.kind == Motion::Kind::joint ? " C_PTP" : " C_DIS") : "");
+    }
+    src += "END\n";
+    dat += "ENDDAT\n";
+    subs.push_back({name + ".src", std::move(src)});
+    subs.push_back({name + ".dat", std::move(dat)});
+    calls += fmt::format("  {}()\n", name);
+  }
+  std::string src = header("DEF", o.name + "()");
+  src += fmt::format(
+      "  ; spraypath robot program: {} motions in {} module(s); positions in $BASE = spraypath's base frame,\n"
+      "  ; mm and degrees (A, B, C = Z, Y', X''); gun output $OUT[{}] switched by TRIGGER at motion starts\n",
+      m.size(), parts.size(), out);
+  src += fmt::format("  $BASE={}\n  $TOOL={}\n", kukaPos(o.work_frame.isometry()), kukaPos(o.tool_frame.isometry()));
+  src += fmt::format("  $APO.CDIS={}\n  $APO.CPTP=50\n  $VEL.CP={:.9f}\n  $OUT[{}]=FALSE\n", mm(o.zone_mm),
+                     o.travel_speed_mm_s / 1000, out);
+  src += "  PTP XHOME\n" + calls + "  PTP XHOME\nEND\n";
+  std::string dat = header("DEFDAT", o.name + " PUBLIC");
+  dat += fmt::format("  DECL POS XHOME={}\nENDDAT\n", kukaPos(m.front().pose));
+  r.files.push_back({o.name + ".src", std::move(src)});
+  r.files.push_back({o.name + ".dat", std::move(dat)});
+  for (auto& f : subs) r.files.push_back(std::move(f));
+  return r;
+}
+
+}  // namespace spraypath::detail

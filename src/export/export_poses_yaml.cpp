@@ -1,0 +1,47 @@
+// The poses as YAML writer (export_writers.hpp).
+#include "export_writers.hpp"
+
+namespace spraypath::detail {
+
+ExportResult writeYaml(const std::vector<Motion>& m, const ExportOptions& o) {
+  const Eigen::Isometry3d w = o.work_frame.isometry();
+  auto pose = [&](const Eigen::Isometry3d& t) {
+    const Eigen::Isometry3d b = w * t;
+    const Eigen::Quaterniond q = quat(b);
+    const Eigen::Vector3d p = b.translation() / 1000;
+    return fmt::format("{{position: [{}, {}, {}], orientation: [{}, {}, {}, {}]", q9(p.x()), q9(p.y()), q9(p.z()), q9(q.x()),
+                       q9(q.y()), q9(q.z()), q9(q.w()));
+  };
+  ExportResult r;
+  std::string s =
+      "# spraypath poses: metres, quaternions [x, y, z, w], robot base frame (work frame applied);\n"
+      "# tool_frame is the gun tip in the flange frame; spray: gun on for the segment that starts at the pose\n";
+  s += fmt::format("program: {}\nframe_id: robot_base\nunits: m\n", o.name);
+  s += "tool_frame: " + pose(w.inverse() * o.tool_frame.isometry()) + "}\n";
+  s += "home: " + pose(m.front().pose) + "}\npasses:\n";
+  std::size_t open = static_cast<std::size_t>(-1);  // the pass whose entry is open
+  std::string back;                                 // travel after the last pass
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const Motion& mo = m[k];
+    const bool before_pass = mo.role == Motion::Role::travel || mo.role == Motion::Role::approach;
+    if (before_pass && mo.pass != open && mo.pass < m.back().pass) {
+      open = mo.pass;
+      s += fmt::format("  - index: {}\n", mo.pass);
+      if (mo.role == Motion::Role::travel) s += "    travel:\n";
+    }
+    if (mo.role == Motion::Role::travel && mo.pass < m.back().pass) s += "      - " + pose(mo.pose) + "}\n";
+    if (mo.role == Motion::Role::travel && mo.pass >= m.back().pass) back += "  - " + pose(mo.pose) + "}\n";
+    if (mo.role == Motion::Role::approach) s += fmt::format("    approach: {}}}\n    poses:\n", pose(mo.pose));
+    if (mo.role == Motion::Role::path) {
+      const bool spray = k + 1 < m.size() && m[k + 1].role == Motion::Role::path && m[k + 1].gun;
+      const double v = k + 1 < m.size() && m[k + 1].role == Motion::Role::path ? m[k + 1].speed_mm_s : 0;
+      s += fmt::format("      - {}, spray: {}, speed: {}}}\n", pose(mo.pose), spray ? "true" : "false", q9(v / 1000));
+    }
+    if (mo.role == Motion::Role::retract) s += "    retract: " + pose(mo.pose) + "}\n";
+  }
+  if (!back.empty()) s += "return:\n" + back;
+  r.files.push_back({o.name + ".yaml", std::move(s)});
+  return r;
+}
+
+}  // namespace spraypath::detail

@@ -1,0 +1,93 @@
+// The ABB RAPID (.mod) writer (export_writers.hpp).
+#include "export_writers.hpp"
+
+namespace spraypath::detail {
+
+ExportResult writeRapid(const std::vector<Motion>& m, const ExportOptions& o) {
+  const std::string gun = o.gun_output.empty() ? "doGun" : o.gun_output;
+  std::string decl, body;
+  const Eigen::Quaterniond wq = quat(o.work_frame.isometry()), tq = quat(o.tool_frame.isometry());
+  auto posq = [](const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+    return fmt::format("[{},{},{}],[{},{},{},{}]", mm(p.x()), mm(p.y()), mm(p.z()), q9(q.w()), q9(q.x()), q9(q.y()), q9(q.z()));
+  };
+  decl += fmt::format("  PERS tooldata tSpray:=[TRUE,[{}],[1,[0,0,100],[1,0,0,0],0,0,0]];\n",
+                      posq(o.tool_frame.isometry().translation(), tq));
+  decl += fmt::format("  TASK PERS wobjdata wobjSpray:=[FALSE,TRUE,\"\",[{}],[[0,0,0],[1,0,0,0]]];\n",
+                      posq(o.work_frame.isometry().translation(), wq));
+  const std::string zone = o.zone_mm > 0 ? "zSpray" : "fine";
+  if (o.zone_mm > 0)
+    decl += fmt::format("  CONST zonedata zSpray:=[FALSE,{0},{1},{1},{2},{1},{2}];\n", mm(o.zone_mm), mm(1.5 * o.zone_mm),
+                        mm(0.15 * o.zone_mm));
+  std::vector<double> speeds;
+  auto speedName = [&](double v) {
+    auto it = std::find_if(speeds.begin(), speeds.end(), [&](double s) { return std::abs(s - v) < 1e-9; });
+    if (it == speeds.end()) {
+      speeds.push_back(v);
+      decl += fmt::format("  CONST speeddata vSpray{}:=[{},500,5000,1000];\n", speeds.size(), mm(v));
+      return fmt::format("vSpray{}", speeds.size());
+    }
+    return fmt::format("vSpray{}", it - speeds.begin() + 1);
+  };
+  ExportResult r;
+  bool on = false;
+  std::size_t pass = static_cast<std::size_t>(-1);
+  std::string procs, calls;
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const Motion& mo = m[k];
+    std::string target;
+    switch (mo.role) {
+      case Motion::Role::home:
+        target = "pHome";
+        break;
+      case Motion::Role::approach:
+        target = fmt::format("pA{}", mo.pass + 1);
+        break;
+      case Motion::Role::retract:
+        target = fmt::format("pR{}", mo.pass + 1);
+        break;
+      case Motion::Role::path:
+        target = fmt::format("p{}_{}", mo.pass + 1, mo.waypoint);
+        break;
+      case Motion::Role::travel:
+        target = fmt::format("pT{}", k);
+        break;
+    }
+    if (!(mo.role == Motion::Role::home && k > 0))
+      decl += fmt::format("  CONST robtarget {}:=[{},[0,0,0,0],[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];\n", target,
+                          posq(mo.pose.translation(), quat(mo.pose)));
+    const std::string v = speedName(mo.speed_mm_s);
+    if (mo.role == Motion::Role::home) {
+      calls += fmt::format("    MoveJ pHome,{},z50,tSpray\\WObj:=wobjSpray;\n", v);
+      continue;
+    }
+    if (mo.pass != pass) {
+      if (pass != static_cast<std::size_t>(-1)) procs += "  ENDPROC\n";
+      pass = mo.pass;
+      procs += fmt::format("  PROC pass{}()\n", pass + 1);
+      calls += fmt::format("    pass{};\n", pass + 1);
+    }
+    const std::string move = mo.kind == Motion::Kind::joint ? "MoveJ" : "MoveL";
+    if (mo.gun != on) {
+      procs += fmt::format("    TriggL {},{},{},{},tSpray\\WObj:=wobjSpray;\n", target, v, mo.gun ? "tgGunOn" : "tgGunOff", zone);
+      on = mo.gun;
+    } else {
+      procs += fmt::format("    {} {},{},{},tSpray\\WObj:=wobjSpray;\n", move, target, v, zone);
+    }
+  }
+  if (pass != static_cast<std::size_t>(-1)) procs += "  ENDPROC\n";
+  std::string text = fmt::format("MODULE {}\n", o.name);
+  text += fmt::format(
+      "  ! spraypath robot program: {} motions; targets in wobjSpray = spraypath's base frame, mm;\n"
+      "  ! gun signal {} switched by TriggL at the start of the move that begins a spraying segment.\n",
+      m.size(), gun);
+  text += decl;
+  text += "  VAR triggdata tgGunOn;\n  VAR triggdata tgGunOff;\n";
+  text += "  PROC main()\n    ConfL\\Off;\n    ConfJ\\Off;\n";
+  text += fmt::format("    TriggIO tgGunOn,0\\Start\\DOp:={},1;\n    TriggIO tgGunOff,0\\Start\\DOp:={},0;\n", gun, gun);
+  text += fmt::format("    SetDO {},0;\n", gun);
+  text += calls + "  ENDPROC\n" + procs + "ENDMODULE\n";
+  r.files.push_back({o.name + ".mod", std::move(text)});
+  return r;
+}
+
+}  // namespace spraypath::detail

@@ -1,0 +1,58 @@
+// The Universal Robots URScript (.script) writer (export_writers.hpp).
+#include "export_writers.hpp"
+
+namespace spraypath::detail {
+
+namespace {
+
+std::string urPose(const Eigen::Isometry3d& t, Eigen::Vector3d& prev_rv) {
+  Eigen::AngleAxisd aa(t.linear());
+  Eigen::Vector3d rv = aa.axis() * aa.angle();
+  if (aa.angle() > 1e-9 && rv.dot(prev_rv) < 0) {
+    const Eigen::Vector3d alt = aa.axis() * (aa.angle() - 2 * std::numbers::pi);
+    if ((alt - prev_rv).norm() < (rv - prev_rv).norm()) rv = alt;
+  }
+  prev_rv = rv;
+  const Eigen::Vector3d p = t.translation() / 1000;
+  return fmt::format("p[{},{},{},{},{},{}]", q9(p.x()), q9(p.y()), q9(p.z()), q9(rv.x()), q9(rv.y()), q9(rv.z()));
+}
+
+}  // namespace
+
+ExportResult writeUr(const std::vector<Motion>& m, const ExportOptions& o) {
+  const std::string out = o.gun_output.empty() ? "0" : o.gun_output;
+  const Eigen::Isometry3d w = o.work_frame.isometry();
+  ExportResult r;
+  Eigen::Vector3d rv = Eigen::Vector3d::Zero(), tool_rv = Eigen::Vector3d::Zero();
+  std::string s = fmt::format("def {}():\n", o.name);
+  s += fmt::format(
+      "  # spraypath robot program: {} motions; poses in the robot base frame (work frame applied), m and\n"
+      "  # rotation vectors; gun on digital output {}; blend radii at most 45 % of the adjacent moves\n",
+      m.size(), out);
+  s += fmt::format("  set_tcp({})\n  set_digital_out({}, False)\n", urPose(o.tool_frame.isometry(), tool_rv), out);
+  bool on = false;
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const Motion& mo = m[k];
+    const Eigen::Isometry3d t = w * mo.pose;
+    if (mo.gun != on) {
+      s += fmt::format("  set_digital_out({}, {})\n", out, mo.gun ? "True" : "False");
+      on = mo.gun;
+    }
+    double blend = 0;
+    if (k + 1 < m.size() && k > 0 && o.zone_mm > 0 && mo.kind == Motion::Kind::linear && m[k + 1].kind == Motion::Kind::linear &&
+        m[k + 1].gun == mo.gun) {
+      const double before = (mo.pose.translation() - m[k - 1].pose.translation()).norm();
+      const double after = (m[k + 1].pose.translation() - mo.pose.translation()).norm();
+      blend = std::min(o.zone_mm, 0.45 * std::min(before, after));
+    }
+    if (mo.kind == Motion::Kind::joint)
+      s += fmt::format("  movej({}, a=1.4, v=1.05)\n", urPose(t, rv));
+    else
+      s += fmt::format("  movel({}, a=1.2, v={}, r={})\n", urPose(t, rv), q9(mo.speed_mm_s / 1000), q9(blend / 1000));
+  }
+  s += fmt::format("  set_digital_out({}, False)\nend\n{}()\n", out, o.name);
+  r.files.push_back({o.name + ".script", std::move(s)});
+  return r;
+}
+
+}  // namespace spraypath::detail
