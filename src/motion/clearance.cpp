@@ -171,6 +171,7 @@ class CheckCache {
     return it == map_.end() ? nullptr : &it->second;
   }
   void add(const Key& k, const Checked& c) { map_.emplace(k, c); }
+  [[nodiscard]] bool empty() const { return map_.empty(); }
 
  private:
   std::map<Key, Checked> map_;
@@ -198,15 +199,14 @@ ClearanceResult checkMotionsWith(const Obstacles& obs, const std::vector<Motion>
   // count. A motion checked before (same kind and ends) is not checked again.
   std::vector<Checked> checked(m.size());
   std::vector<std::uint8_t> fresh(m.size(), 1);
-  std::vector<CheckCache::Key> keys(cache ? m.size() : 0);
+  const bool lookup = cache && !cache->empty();
   const auto n = static_cast<std::ptrdiff_t>(m.size());
 #pragma omp parallel for schedule(dynamic, 16)
   for (std::ptrdiff_t kk = 0; kk < n; ++kk) {
     const auto k = static_cast<std::size_t>(kk);
     Checked& c = checked[k];
-    if (cache) {
-      keys[k] = CheckCache::key(m, k);
-      if (const Checked* seen = cache->find(keys[k])) {
+    if (lookup) {
+      if (const Checked* seen = cache->find(CheckCache::key(m, k))) {
         c = *seen, c.queries = 0, fresh[k] = 0;
         continue;
       }
@@ -244,13 +244,16 @@ ClearanceResult checkMotionsWith(const Obstacles& obs, const std::vector<Motion>
   }
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Checked& c = checked[k];
-    if (cache && fresh[k]) cache->add(keys[k], c);
     r.queries += c.queries;
     note(k, c.d, c.at);
     if (c.d < min_mm)
       problem(k, c.d, k > 0 && m[k].kind == Motion::Kind::joint ? " (joint move: the box spanned by its ends)" : "");
   }
   r.safe = r.unsafe_motions.empty();
+  // Another round follows only an unsafe check: only then are the results worth keeping.
+  if (cache && !r.safe)
+    for (std::size_t k = 0; k < m.size(); ++k)
+      if (fresh[k]) cache->add(CheckCache::key(m, k), checked[k]);
   return r;
 }
 
