@@ -106,6 +106,10 @@ void applySchemaFlags(const std::deque<SchemaFlag>& flags, sp::PlanOptions& o) {
                         f.option->get_name());
 }
 
+void printWarnings(const std::vector<std::string>& warnings) {
+  for (const auto& w : warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+}
+
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
   fmt::print("{:<10} {:>9} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>12}\n", "film", "mean um", "std um", "CV %", "min um", "max um",
              "+-10 %", "<50 %", "area mm2");

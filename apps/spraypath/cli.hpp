@@ -74,6 +74,8 @@ void addSchemaFlags(CLI::App* c, std::deque<SchemaFlag>& flags, bool (*wanted)(c
 /// Sets the options whose flags were given, each through the same schema entry as its config key.
 void applySchemaFlags(const std::deque<SchemaFlag>& flags, sp::PlanOptions& o);
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m);
+/// Each warning on stderr as "spraypath: warning: ...".
+void printWarnings(const std::vector<std::string>& warnings);
 /// The cloud with its `thickness` property and, when asked, the PNG map.
 void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c, const sp::ToolPath& path,
                          const std::string& ply, const std::string& png, std::vector<sp::StageReport>& stages);

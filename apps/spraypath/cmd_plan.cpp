@@ -97,7 +97,7 @@ void runPlan(const PlanArgs& a) {
                 r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
   }
   if (!safe) {
-    for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+    printWarnings(r.path.warnings);
     const auto& c = r.clearance;
     throw sp::Error(
         sp::ErrorKind::unsafe,
@@ -117,7 +117,7 @@ void runPlan(const PlanArgs& a) {
         r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points, r.interval_used_mm,
         r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
   }
-  for (const auto& w : r.path.warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+  printWarnings(r.path.warnings);
 }
 
 }  // namespace

@@ -66,7 +66,7 @@ void runSimulate(const SimulateArgs& a) {
     printStages(stages);
     printCoating(r, o.spray);
   }
-  for (const auto& w : warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+  printWarnings(warnings);
 }
 
 }  // namespace

@@ -157,25 +157,14 @@ struct Checked {
 
 // Motions already checked, by their geometry (kind and both ends, bit for bit): the repair rounds
 // re-check a motion list in which most motions have not moved.
-class CheckCache {
- public:
-  using Key = std::array<double, 7>;
-  [[nodiscard]] static Key key(const std::vector<Motion>& m, std::size_t k) {
-    const Eigen::Vector3d b = m[k].pose.translation();
-    const Eigen::Vector3d a = k > 0 ? m[k - 1].pose.translation() : b;
-    const double kind = k == 0 ? 0.0 : m[k].kind == Motion::Kind::joint ? 1.0 : 2.0;
-    return {kind, a.x(), a.y(), a.z(), b.x(), b.y(), b.z()};
-  }
-  [[nodiscard]] const Checked* find(const Key& k) const {
-    const auto it = map_.find(k);
-    return it == map_.end() ? nullptr : &it->second;
-  }
-  void add(const Key& k, const Checked& c) { map_.emplace(k, c); }
-  [[nodiscard]] bool empty() const { return map_.empty(); }
-
- private:
-  std::map<Key, Checked> map_;
-};
+using CheckKey = std::array<double, 7>;
+using CheckCache = std::map<CheckKey, Checked>;
+CheckKey checkKey(const std::vector<Motion>& m, std::size_t k) {
+  const Eigen::Vector3d b = m[k].pose.translation();
+  const Eigen::Vector3d a = k > 0 ? m[k - 1].pose.translation() : b;
+  const double kind = k == 0 ? 0.0 : m[k].kind == Motion::Kind::joint ? 1.0 : 2.0;
+  return {kind, a.x(), a.y(), a.z(), b.x(), b.y(), b.z()};
+}
 
 ClearanceResult checkMotionsWith(const Obstacles& obs, const std::vector<Motion>& m, double min_mm, CheckCache* cache) {
   if (!(min_mm > 0) || !std::isfinite(min_mm))
@@ -206,8 +195,8 @@ ClearanceResult checkMotionsWith(const Obstacles& obs, const std::vector<Motion>
     const auto k = static_cast<std::size_t>(kk);
     Checked& c = checked[k];
     if (lookup) {
-      if (const Checked* seen = cache->find(CheckCache::key(m, k))) {
-        c = *seen, c.queries = 0, fresh[k] = 0;
+      if (const auto seen = cache->find(checkKey(m, k)); seen != cache->end()) {
+        c = seen->second, c.queries = 0, fresh[k] = 0;
         continue;
       }
     }
@@ -253,7 +242,7 @@ ClearanceResult checkMotionsWith(const Obstacles& obs, const std::vector<Motion>
   // Another round follows only an unsafe check: only then are the results worth keeping.
   if (cache && !r.safe)
     for (std::size_t k = 0; k < m.size(); ++k)
-      if (fresh[k]) cache->add(CheckCache::key(m, k), checked[k]);
+      if (fresh[k]) cache->emplace(checkKey(m, k), checked[k]);
   return r;
 }
 

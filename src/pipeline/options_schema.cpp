@@ -322,7 +322,8 @@ const std::vector<Entry>& table() {
 const Entry& entry(std::string_view key) {
   for (const Entry& e : table())
     if (e.spec.key == key) return e;
-  throw Error(ErrorKind::usage, fmt::format("unknown option '{}' (spraypath plan --print-config lists them)", key));
+  throw Error(ErrorKind::usage,
+              fmt::format("configuration: unknown option '{}' (spraypath plan --print-config lists them)", key));
 }
 
 }  // namespace

@@ -4,10 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <numbers>
 
 #include "spraypath/error.hpp"
 #include "spraypath/options_schema.hpp"
@@ -39,13 +37,8 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
   }
   if (!j.is_object()) throw Error(ErrorKind::usage, "configuration must be a JSON object of options");
   PlanOptions o = base;
-  for (const auto& item : j.items()) {
-    const auto& specs = planOptionSpecs();
-    if (std::none_of(specs.begin(), specs.end(), [&](const PlanOptionSpec& s) { return s.key == item.key(); }))
-      throw Error(ErrorKind::usage,
-                  fmt::format("configuration: unknown option '{}' (see spraypath plan --print-config)", item.key()));
+  for (const auto& item : j.items())  // an unknown key is refused by the schema
     setPlanOption(o, item.key(), item.value().dump(), fmt::format("configuration: '{}'", item.key()));
-  }
   o.validate();
   return o;
 }
