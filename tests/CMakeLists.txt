@@ -4,6 +4,7 @@ include(GoogleTest)
 # The suite mirrors src/: tests/<module>/test_<stage>.cpp.
 add_executable(spraypath_tests
   core/test_kdtree.cpp
+  core/test_diagnostic.cpp
   io/test_io.cpp
   io/test_scan.cpp
   synth/test_synth.cpp
@@ -40,6 +41,7 @@ target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main nlohma
 target_compile_definitions(spraypath_tests PRIVATE
   SPRAYPATH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   SPRAYPATH_SAMPLES="${PROJECT_SOURCE_DIR}/samples"
+  SPRAYPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SPRAYPATH_CLI="$<TARGET_FILE:spraypath_cli>")
 add_dependencies(spraypath_tests spraypath_cli)
 # GCC 12 at -O1 (the sanitizer preset) warns -Wmaybe-uninitialized inside libstdc++'s <regex>

@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <sstream>
 
@@ -93,7 +95,7 @@ void addSchemaFlags(CLI::App* c, std::deque<SchemaFlag>& flags, bool (*wanted)(c
     SchemaFlag& f = flags.emplace_back();
     f.spec = &spec;
     const std::string help =
-        fmt::format("{} (config {}; default {})", spec.help, spec.key, sp::planOptionValue(defaults, spec.key));
+        fmt::format("{} (config {}; default {})", spec.describe(), spec.key, sp::planOptionValue(defaults, spec.key));
     const std::string flag(spec.flag);
     f.option = spec.is_switch ? c->add_flag(flag + ",!--no-" + flag.substr(2), f.on, help) : c->add_option(flag, f.text, help);
   }
@@ -106,8 +108,8 @@ void applySchemaFlags(const std::deque<SchemaFlag>& flags, sp::PlanOptions& o) {
                         f.option->get_name());
 }
 
-void printWarnings(const std::vector<std::string>& warnings) {
-  for (const auto& w : warnings) fmt::print(stderr, "spraypath: warning: {}\n", w);
+void printDiagnostics(const sp::Diagnostics& diagnostics) {
+  for (const auto& d : diagnostics) fmt::print(stderr, "spraypath: warning: {} [{}]\n", d.message, d.code);
 }
 
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
@@ -240,21 +242,23 @@ void requireReport() {
 }
 
 void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
-                 const std::string& parameters, const std::string& coating, const std::string& source, std::size_t max_points,
-                 const std::string& output, std::vector<sp::StageReport>& stages) {
+                 const std::string& toolpath_json, const std::string& source, std::size_t max_points, const std::string& output,
+                 std::vector<sp::StageReport>& stages) {
   requireReport();
 #if SPRAYPATH_HAS_REPORT
   const auto t0 = Clock::now();
   sp::ReportOptions ro;
   if (max_points) ro.max_points = max_points;
   ro.title = "spraypath: " + fs::path(source).filename().string();
-  const std::string html = sp::reportHtml(cloud, thickness, path, {parameters, coating, source}, ro);
+  const auto j = nlohmann::json::parse(toolpath_json);
+  auto block = [&](const char* key, const char* absent) { return j.contains(key) ? j[key].dump() : std::string(absent); };
+  const std::string html = sp::reportHtml(
+      cloud, thickness, path, {block("parameters", "{}"), block("coating", ""), source, block("diagnostics", "[]")}, ro);
   sp::writeFileAtomic(output, html);
   stages.push_back({"report", msSince(t0), cloud.size(), std::min(cloud.size(), ro.max_points),
                     fmt::format("{} ({:.1f} MB)", output, static_cast<double>(html.size()) / 1e6)});
 #else
-  (void)cloud, (void)thickness, (void)path, (void)parameters, (void)coating, (void)source, (void)max_points, (void)output,
-      (void)stages;
+  (void)cloud, (void)thickness, (void)path, (void)toolpath_json, (void)source, (void)max_points, (void)output, (void)stages;
 #endif
 }
 

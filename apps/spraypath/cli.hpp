@@ -75,7 +75,7 @@ void addSchemaFlags(CLI::App* c, std::deque<SchemaFlag>& flags, bool (*wanted)(c
 void applySchemaFlags(const std::deque<SchemaFlag>& flags, sp::PlanOptions& o);
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m);
 /// Each warning on stderr as "spraypath: warning: ...".
-void printWarnings(const std::vector<std::string>& warnings);
+void printDiagnostics(const sp::Diagnostics& diagnostics);
 /// The cloud with its `thickness` property and, when asked, the PNG map.
 void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c, const sp::ToolPath& path,
                          const std::string& ply, const std::string& png, std::vector<sp::StageReport>& stages);
@@ -98,8 +98,10 @@ void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOption
 /// Throws Error(usage) saying how to get the HTML report when this build has none
 /// (SPRAYPATH_BUILD_REPORT=OFF); called before anything is written.
 void requireReport();
+/// Writes the HTML report of `path` on `cloud`; its parameters, film figures and diagnostics come
+/// from the tool path's JSON text `toolpath_json`.
 void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thickness, const sp::ToolPath& path,
-                 const std::string& parameters, const std::string& coating, const std::string& source, std::size_t max_points,
-                 const std::string& output, std::vector<sp::StageReport>& stages);
+                 const std::string& toolpath_json, const std::string& source, std::size_t max_points, const std::string& output,
+                 std::vector<sp::StageReport>& stages);
 
 }  // namespace spraypath::cli

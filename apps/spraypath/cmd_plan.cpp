@@ -90,14 +90,13 @@ void runPlan(const PlanArgs& a) {
   const bool safe = !r.path.safe || *r.path.safe;
   if (eo && safe) writeProgram(r.path, r.gun_speed_mm_s, *eo, a.program_out, r.path.stages, a.quiet);
   if (!a.report.empty()) {
-    const auto j = nlohmann::json::parse(doc);
     // The cloud the path was planned on: the input after the plan's preprocessing.
     const sp::PointCloud& planned = r.planned_cloud.empty() ? in.cloud : r.planned_cloud;
-    writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path, j["parameters"].dump(),
-                r.coating ? j["coating"].dump() : "", a.input, 0, a.report, r.path.stages);
+    writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path, doc, a.input, 0, a.report,
+                r.path.stages);
   }
   if (!safe) {
-    printWarnings(r.path.warnings);
+    printDiagnostics(r.diagnostics);
     const auto& c = r.clearance;
     throw sp::Error(
         sp::ErrorKind::unsafe,
@@ -117,7 +116,7 @@ void runPlan(const PlanArgs& a) {
         r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points, r.interval_used_mm,
         r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
   }
-  printWarnings(r.path.warnings);
+  printDiagnostics(r.diagnostics);
 }
 
 }  // namespace

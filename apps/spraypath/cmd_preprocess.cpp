@@ -36,7 +36,7 @@ void runPreprocess(PreprocessArgs a) {
   sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
   stages.push_back({"write", msSince(t0), r.cloud.size(), r.cloud.size(), a.output});
   if (!a.quiet) printStages(stages);
-  printWarnings(r.warnings);
+  printDiagnostics(r.diagnostics);
 }
 
 }  // namespace

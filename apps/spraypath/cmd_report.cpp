@@ -26,9 +26,6 @@ void runReport(const ReportArgs& a) {
   auto t0 = Clock::now();
   const std::string text = sp::readAll(a.toolpath);
   const sp::ToolPathDocument doc = sp::parseToolPath(text, a.toolpath);
-  const auto j = nlohmann::json::parse(text);
-  const std::string parameters = j.contains("parameters") ? j["parameters"].dump() : "{}";
-  std::string coating = j.contains("coating") ? j["coating"].dump() : "";
   sp::PointCloud cloud;
   std::vector<float> thickness;
   if (!a.thickness.empty()) {  // the coated cloud itself, with its thickness property
@@ -49,7 +46,7 @@ void runReport(const ReportArgs& a) {
   }
   sp::ToolPath path = doc.path;
   stages.push_back({"read", msSince(t0), cloud.size(), cloud.size(), a.toolpath});
-  writeReport(cloud, thickness, path, parameters, coating, a.input, a.max_points, a.output, stages);
+  writeReport(cloud, thickness, path, text, a.input, a.max_points, a.output, stages);
   if (!a.quiet) {
     printStages(stages);
     fmt::print("report: {}\n", a.output);

@@ -47,26 +47,26 @@ void runSimulate(const SimulateArgs& a) {
   const auto& pre = o.preprocess;
   const bool any_pre = !a.no_preprocess && pre.enabled();
   sp::PointCloud cloud;
-  std::vector<std::string> warnings;
+  sp::Diagnostics diagnostics;
   sp::PointCloud surface = surfaceOf(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
   if (any_pre) {
     sp::PreprocessResult pr = sp::preprocess(surface, pre);
     stages.insert(stages.end(), pr.stages.begin(), pr.stages.end());
-    warnings = std::move(pr.warnings);
+    diagnostics = std::move(pr.diagnostics);
     cloud = std::move(pr.cloud);
   } else {
     cloud = std::move(surface);
   }
   const sp::CoatingResult r = sp::simulateCoating(cloud, path, o.spray, c);
   stages.insert(stages.end(), r.stages.begin(), r.stages.end());
-  warnings.insert(warnings.end(), r.warnings.begin(), r.warnings.end());
+  diagnostics.insert(diagnostics.end(), r.diagnostics.begin(), r.diagnostics.end());
   writeCoatingOutputs(cloud, r, path, a.output, a.png, stages);
   if (!a.json.empty()) sp::writeFileAtomic(a.json, sp::coatingToJson(r, o.spray) + "\n");
   if (!a.quiet) {
     printStages(stages);
     printCoating(r, o.spray);
   }
-  printWarnings(warnings);
+  printDiagnostics(diagnostics);
 }
 
 }  // namespace

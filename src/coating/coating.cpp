@@ -301,10 +301,11 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   }
   r.off_surface_points = static_cast<std::size_t>(std::count(r.on_surface.begin(), r.on_surface.end(), 0));
   if (r.off_surface_points)
-    r.warnings.push_back(
-        fmt::format("{} point(s) lie off the surface their neighbours span (outliers the preprocessing "
-                    "kept): left out of the figures",
-                    r.off_surface_points));
+    r.diagnostics.push_back({"off_surface_points",
+                             fmt::format("{} point(s) lie off the surface their neighbours span (outliers the preprocessing "
+                                         "kept): left out of the figures",
+                                         r.off_surface_points),
+                             {{"points", static_cast<double>(r.off_surface_points)}}});
   r.area_mm2 = pointAreas(fr, normals, spacing);
   r.stages.push_back({"coating normals and areas", msSince(t0), n, n, normal_note});
 
@@ -325,7 +326,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
   const std::size_t ntiles = tiles.centre.size();
   if (rim.empty()) {
-    r.warnings.push_back("no rim found on the coated surface: every point counts as interior");
+    r.diagnostics.push_back({"film_no_rim", "no rim found on the coated surface: every point counts as interior", {}});
   } else {
     const KdTree rim_tree(rim);
     const float dist = static_cast<float>(r.interior_distance_mm), hd = tiles.half_diagonal;
@@ -493,18 +494,29 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
     if (r.thickness_um[i] <= 0 && facing[i]) bare += r.area_mm2[i];
   }
   if (r.surface.area_mm2 > 0 && bare / r.surface.area_mm2 > 0.01)
-    r.warnings.push_back(fmt::format("{:.1f} % of the surface gets no paint", 100 * bare / r.surface.area_mm2));
+    r.diagnostics.push_back({"bare_surface",
+                             fmt::format("{:.1f} % of the surface gets no paint", 100 * bare / r.surface.area_mm2),
+                             {{"share", bare / r.surface.area_mm2}, {"area_mm2", bare}}});
   const double all_area = r.surface.area_mm2 + r.walls.area_mm2;
   if (all_area > 0 && r.walls.area_mm2 > 0.01 * all_area)
-    r.warnings.push_back(fmt::format(
-        "{:.1f} % of the part's surface ({:.0f} mm², {} points) is steeper than {:g}° to the spray side: walls a path from "
-        "one side cannot coat (mean film {:.1f} µm there, {:.0f} % under half the reference); left out of the figures, "
-        "plan them from another side",
-        100 * r.walls.area_mm2 / all_area, r.walls.area_mm2, r.walls.points, o.wall_angle_deg, r.walls.mean_um,
-        100 * r.walls.below_50pct));
+    r.diagnostics.push_back(
+        {"walls",
+         fmt::format("{:.1f} % of the part's surface ({:.0f} mm², {} points) is steeper than {:g}° to the spray side: walls a "
+                     "path from one side cannot coat (mean film {:.1f} µm there, {:.0f} % under half the reference); left out "
+                     "of the figures, plan them from another side",
+                     100 * r.walls.area_mm2 / all_area, r.walls.area_mm2, r.walls.points, o.wall_angle_deg, r.walls.mean_um,
+                     100 * r.walls.below_50pct),
+         {{"share", r.walls.area_mm2 / all_area},
+          {"area_mm2", r.walls.area_mm2},
+          {"points", static_cast<double>(r.walls.points)},
+          {"wall_angle_deg", o.wall_angle_deg},
+          {"mean_um", r.walls.mean_um},
+          {"below_half_share", r.walls.below_50pct}}});
   if (r.interior_figures.points == 0)
-    r.warnings.push_back(
-        fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty", r.interior_distance_mm));
+    r.diagnostics.push_back(
+        {"film_no_interior",
+         fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty", r.interior_distance_mm),
+         {{"interior_distance_mm", r.interior_distance_mm}}});
   r.stages.push_back({"coating figures", msSince(t0), n, r.interior_figures.points,
                       fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %{}", r.surface.mean_um, 100 * r.surface.cv,
                                   100 * r.interior_figures.cv,

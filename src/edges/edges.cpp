@@ -261,23 +261,31 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
           passes.push_back(gunPass({part}, PassKind::edge, open));
         }
         if (kept_mm.empty()) {
-          r.warnings.push_back(fmt::format("an edge contour of {:.0f} mm was left out: {}", contours[i].contour.length_mm, why));
+          r.diagnostics.push_back(
+              {"edge_contour_left_out",
+               fmt::format("an edge contour of {:.0f} mm was left out: {}", contours[i].contour.length_mm, why),
+               {{"length_mm", contours[i].contour.length_mm}}});
           left_out[i] = true;
         } else {
           double total = 0;
           for (double l : kept_mm) total += l;
-          r.warnings.push_back(
-              fmt::format("an edge contour of {:.0f} mm {}; its {} smooth stretch(es) of {:.0f} mm in all are "
-                          "planned as open passes, the rest is left out",
-                          contours[i].contour.length_mm, why.substr(3), kept_mm.size(), total));
+          r.diagnostics.push_back(
+              {"edge_contour_partly_planned",
+               fmt::format("an edge contour of {:.0f} mm {}; its {} smooth stretch(es) of {:.0f} mm in all are "
+                           "planned as open passes, the rest is left out",
+                           contours[i].contour.length_mm, why.substr(3), kept_mm.size(), total),
+               {{"length_mm", contours[i].contour.length_mm},
+                {"stretches", static_cast<double>(kept_mm.size())},
+                {"planned_mm", total}}});
         }
         continue;
       }
       passes.push_back(gunPass({sc}, PassKind::edge, open));
-      r.warnings.push_back(
-          fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
-                      "gap in the rim): planned as an open pass without tilt",
-                      contours[i].contour.length_mm));
+      r.diagnostics.push_back({"edge_contour_open",
+                               fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
+                                           "gap in the rim): planned as an open pass without tilt",
+                                           contours[i].contour.length_mm),
+                               {{"length_mm", contours[i].contour.length_mm}}});
     }
   }
   // Greedy order from `start`; each loop begins at its point nearest to where the gun is.
@@ -316,7 +324,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   for (std::size_t i = contours.size(); i-- > 0;)
     if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));
   r.contours = std::move(contours);
-  if (r.passes.empty()) r.warnings.push_back("no edge contour found: no edge passes planned");
+  if (r.passes.empty()) r.diagnostics.push_back({"no_edge_contour", "no edge contour found: no edge passes planned", {}});
   return r;
 }
 

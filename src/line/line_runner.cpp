@@ -616,7 +616,7 @@ class Runner {
                                  {"touches_side", p.touches_side},
                                  {"split", p.split},
                                  {"continued", p.continued},
-                                 {"warnings", p.warnings}});
+                                 {"diagnostics", ojson::parse(diagnosticsToJson(p.diagnostics))}});
     const auto last = arrival(p.last_frame, now);
     ++queued_;
     queue_.push({std::move(p), last});
@@ -636,7 +636,7 @@ class Runner {
         r.path.stages.insert(r.path.stages.begin(), {"k-d blocks (rest)", index_ms, p.cloud.size(), blocks,
                                                      fmt::format("{} block(s) built while scanning", blocks)});
         const double plan_ms = msBetween(t0, Clock::now());
-        r.path.warnings.insert(r.path.warnings.begin(), p.warnings.begin(), p.warnings.end());
+        r.diagnostics.insert(r.diagnostics.begin(), p.diagnostics.begin(), p.diagnostics.end());
         fs::create_directories(dir);
         const ToolPathSource src{fmt::format("{} part {}", source_.describe(), p.sequence), p.cloud.size(), "mm"};
         writeFileAtomic(dir / "toolpath.json", toolPathToJson(r, c_.plan, src));
@@ -689,7 +689,7 @@ class Runner {
                                    {"waypoints", r.path.waypointCount()},
                                    {"interval_mm", round3(r.interval_used_mm)},
                                    {"touches_side", p.touches_side},
-                                   {"warnings", r.path.warnings},
+                                   {"diagnostics", ojson::parse(diagnosticsToJson(r.diagnostics))},
                                    {"folder", dir.string()},
                                    {"files", files},
                                    {"rss_mb", residentMb()}});

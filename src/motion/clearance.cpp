@@ -375,7 +375,7 @@ Repairs repairPass(std::vector<Waypoint>& ws, std::vector<std::uint8_t>& cut, co
 // Every pass repaired (in parallel, each on its own), then split where waypoints were cut; pieces
 // of fewer than 2 waypoints go too.
 Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, const ClearanceOptions& o,
-                        std::vector<std::string>& warnings) {
+                        Diagnostics& diagnostics) {
   const double want = min_mm + o.repair_margin_mm;
   const std::size_t np = path.passes.size();
   std::vector<Repairs> repairs(np);
@@ -399,21 +399,34 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
       }
       pieces.back().push_back(ws[i]);
     }
+    const double pass_number = static_cast<double>(p + 1), tilt_deg = here.max_tilt * 180 / std::numbers::pi;
     if (here.moved)
-      warnings.push_back(
-          fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
-                      "{:.0f} mm from the part (the film is thinner there)",
-                      p + 1, here.moved, here.max_back, min_mm));
+      diagnostics.push_back(
+          {"waypoints_backed_off",
+           fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
+                       "{:.0f} mm from the part (the film is thinner there)",
+                       p + 1, here.moved, here.max_back, min_mm),
+           {{"pass", pass_number},
+            {"waypoints", static_cast<double>(here.moved)},
+            {"max_backoff_mm", here.max_back},
+            {"clearance_mm", min_mm}}});
     if (here.tilted)
-      warnings.push_back(
-          fmt::format("clearance: pass {}: {} waypoint(s) turned up to {:.0f}° about their aim point, away from the "
-                      "part, to keep {:.0f} mm from it (ramped at {:g}°/mm along the pass)",
-                      p + 1, here.tilted, here.max_tilt * 180 / std::numbers::pi, min_mm, o.tilt_rate_deg_per_mm));
+      diagnostics.push_back(
+          {"waypoints_tilted",
+           fmt::format("clearance: pass {}: {} waypoint(s) turned up to {:.0f}° about their aim point, away from the "
+                       "part, to keep {:.0f} mm from it (ramped at {:g}°/mm along the pass)",
+                       p + 1, here.tilted, tilt_deg, min_mm, o.tilt_rate_deg_per_mm),
+           {{"pass", pass_number},
+            {"waypoints", static_cast<double>(here.tilted)},
+            {"max_tilt_deg", tilt_deg},
+            {"clearance_mm", min_mm}}});
     if (here.cut)
-      warnings.push_back(
-          fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis or "
-                      "{:.0f}° of tilt keeps {:.0f} mm from the part",
-                      p + 1, here.cut, o.max_backoff_mm, o.max_tilt_deg, min_mm));
+      diagnostics.push_back(
+          {"waypoints_cut",
+           fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis or "
+                       "{:.0f}° of tilt keeps {:.0f} mm from the part",
+                       p + 1, here.cut, o.max_backoff_mm, o.max_tilt_deg, min_mm),
+           {{"pass", pass_number}, {"waypoints", static_cast<double>(here.cut)}, {"clearance_mm", min_mm}}});
     for (auto& piece : pieces) {
       if (piece.size() < 2) {
         here.cut += piece.size();
@@ -521,11 +534,12 @@ std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std:
   return {dropped, cuts};
 }
 
-std::string leftOutWarning(std::size_t pass, double length_mm, double min_mm) {
-  return fmt::format(
-      "clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
-      "{:.0f} mm to the part (its rim is not painted)",
-      pass + 1, length_mm, min_mm);
+Diagnostic leftOut(std::size_t pass, double length_mm, double min_mm) {
+  return Diagnostic{"edge_pass_left_out",
+                    fmt::format("clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
+                                "{:.0f} mm to the part (its rim is not painted)",
+                                pass + 1, length_mm, min_mm),
+                    {{"pass", static_cast<double>(pass + 1)}, {"length_mm", length_mm}, {"clearance_mm", min_mm}}};
 }
 
 }  // namespace
@@ -533,8 +547,8 @@ std::string leftOutWarning(std::size_t pass, double length_mm, double min_mm) {
 ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_mm, double default_speed,
                                const MotionOptions& motion, const ClearanceOptions& o) {
   o.validate();
-  std::vector<std::string> warnings;
-  const Repairs repairs = repairWaypoints(path, obs, min_mm, o, warnings);
+  Diagnostics diagnostics;
+  const Repairs repairs = repairWaypoints(path, obs, min_mm, o, diagnostics);
   const double height = obs.top() + min_mm + o.travel_margin_mm;
   path.travel = TravelPlane{obs.up(), height};
   ClearanceResult r;
@@ -568,7 +582,7 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
       std::vector<std::pair<std::size_t, double>> left_out;
       const auto [gone, cut] = trimAtUnsafeMoves(path, m, r, step, &left_out);
       trimmed += gone, split += cut;
-      for (const auto& [p, len] : left_out) warnings.push_back(leftOutWarning(p, len, min_mm));
+      for (const auto& [p, len] : left_out) diagnostics.push_back(leftOut(p, len, min_mm));
       dropped += left_out.size();
       if (gone + cut + left_out.size() > 0) continue;
     }
@@ -585,22 +599,24 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
       double len = 0;
       const auto& ws = path.passes[p].waypoints;
       for (std::size_t i = 1; i < ws.size(); ++i) len += (ws[i].surface_point - ws[i - 1].surface_point).norm();
-      warnings.push_back(leftOutWarning(p, len, min_mm));
+      diagnostics.push_back(leftOut(p, len, min_mm));
       ++dropped;
     }
     path.passes = std::move(kept);
   }
   if (trimmed + split > 0)
-    warnings.push_back(
-        fmt::format("clearance: {} waypoint(s) at pass ends dropped and {} pass(es) split where the moves to, "
-                    "from or along them came closer than {:.0f} mm to the part (the film is missing there)",
-                    trimmed, split, min_mm));
+    diagnostics.push_back(
+        {"pass_ends_trimmed",
+         fmt::format("clearance: {} waypoint(s) at pass ends dropped and {} pass(es) split where the moves to, "
+                     "from or along them came closer than {:.0f} mm to the part (the film is missing there)",
+                     trimmed, split, min_mm),
+         {{"waypoints", static_cast<double>(trimmed)}, {"passes_split", static_cast<double>(split)}, {"clearance_mm", min_mm}}});
   r.dropped_passes = dropped;
   r.queries = queries;
   r.moved_waypoints = repairs.moved, r.cut_waypoints = repairs.cut, r.max_backoff_used_mm = repairs.max_back;
   r.tilted_waypoints = repairs.tilted, r.max_tilt_used_deg = repairs.max_tilt * 180 / std::numbers::pi;
   r.travel_height_mm = height;
-  r.warnings = std::move(warnings);
+  r.diagnostics = std::move(diagnostics);
   return r;
 }
 

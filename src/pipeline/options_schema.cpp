@@ -20,6 +20,7 @@ using nlohmann::json;
 struct Value {
   const json& v;
   std::string_view name;
+  const OptionRange& range;
   [[noreturn]] void bad(std::string_view what) const {
     std::string given = v.dump();
     if (given.size() > 60) given = given.substr(0, 57) + "...";
@@ -27,18 +28,19 @@ struct Value {
   }
   [[nodiscard]] double num() const {
     if (!v.is_number()) bad("a number");
-    return v.get<double>();
+    const double x = v.get<double>();
+    if (!range.contains(x)) bad(range.text());
+    return x;
   }
   [[nodiscard]] int integer() const {
     if (!v.is_number_integer()) bad("an integer");
     const auto n = v.get<long long>();
     if (n < -1'000'000'000 || n > 1'000'000'000) bad("an integer of at most 10^9");
+    if (!range.contains(static_cast<double>(n))) bad("an integer " + range.text());
     return static_cast<int>(n);
   }
-  [[nodiscard]] std::size_t count(long long at_least) const {
-    const int n = integer();
-    if (n < at_least) bad(fmt::format("an integer >= {}", at_least));
-    return static_cast<std::size_t>(n);
+  [[nodiscard]] std::size_t count() const {  // an integer whose range starts at 0 or above
+    return static_cast<std::size_t>(integer());
   }
   [[nodiscard]] bool boolean() const {
     if (!v.is_boolean()) bad("true or false");
@@ -53,21 +55,32 @@ struct Entry {
   void (*set)(PlanOptions&, const Value&);
 };
 
+// Ranges of the table: gt(0) is > 0, ge(0) >= 0, in(a, b) [a, b], and in_oc / in_co / in_oo the
+// half-open and open intervals.
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr OptionRange gt(double a) { return {a, kInf, true, false}; }
+constexpr OptionRange ge(double a) { return {a, kInf, false, false}; }
+constexpr OptionRange in(double a, double b) { return {a, b, false, false}; }
+constexpr OptionRange in_oc(double a, double b) { return {a, b, true, false}; }
+constexpr OptionRange in_co(double a, double b) { return {a, b, false, true}; }
+constexpr OptionRange in_oo(double a, double b) { return {a, b, true, true}; }
+constexpr OptionRange finite() { return {}; }
+
 // A plain number member: one line of the table.
-#define SPRAYPATH_NUMBER(key, flag, member, help)                                  \
-  Entry {                                                                          \
-    {key, flag, false, help}, [](const PlanOptions& o) { return json(o.member); }, \
-        [](PlanOptions& o, const Value& v) { o.member = v.num(); }                 \
+#define SPRAYPATH_NUMBER(key, flag, member, range, help)                                  \
+  Entry {                                                                                 \
+    {key, flag, false, help, range}, [](const PlanOptions& o) { return json(o.member); }, \
+        [](PlanOptions& o, const Value& v) { o.member = v.num(); }                        \
   }
-#define SPRAYPATH_INTEGER(key, flag, member, help)                                 \
-  Entry {                                                                          \
-    {key, flag, false, help}, [](const PlanOptions& o) { return json(o.member); }, \
-        [](PlanOptions& o, const Value& v) { o.member = v.integer(); }             \
+#define SPRAYPATH_INTEGER(key, flag, member, range, help)                                 \
+  Entry {                                                                                 \
+    {key, flag, false, help, range}, [](const PlanOptions& o) { return json(o.member); }, \
+        [](PlanOptions& o, const Value& v) { o.member = v.integer(); }                    \
   }
-#define SPRAYPATH_COUNT(key, flag, member, least, help)                            \
-  Entry {                                                                          \
-    {key, flag, false, help}, [](const PlanOptions& o) { return json(o.member); }, \
-        [](PlanOptions& o, const Value& v) { o.member = v.count(least); }          \
+#define SPRAYPATH_COUNT(key, flag, member, range, help)                                   \
+  Entry {                                                                                 \
+    {key, flag, false, help, range}, [](const PlanOptions& o) { return json(o.member); }, \
+        [](PlanOptions& o, const Value& v) { o.member = v.count(); }                      \
   }
 #define SPRAYPATH_SWITCH(key, flag, member, help)                                 \
   Entry {                                                                         \
@@ -97,8 +110,8 @@ const std::vector<Entry>& table() {
               else
                 v.bad("\"none\", \"auto\" or a height in mm");
             }},
-      SPRAYPATH_NUMBER("background_tolerance_mm", "", preprocess.background.tolerance_mm,
-                       "points this close to the belt plane are belt, mm, > 0"),
+      SPRAYPATH_NUMBER("background_tolerance_mm", "", preprocess.background.tolerance_mm, gt(0),
+                       "points this close to the belt plane are belt, mm"),
       Entry{{"crop", "", false, "keep only the box [xmin, ymin, zmin, xmax, ymax, zmax], mm; null: no crop"},
             [](const PlanOptions& o) {
               const auto& c = o.preprocess.crop;
@@ -114,21 +127,22 @@ const std::vector<Entry>& table() {
               else
                 v.bad("null or [xmin, ymin, zmin, xmax, ymax, zmax]");
             }},
-      SPRAYPATH_NUMBER("voxel_mm", "--voxel", preprocess.voxel_mm, "voxel downsampling before planning, mm, >= 0 (0: off)"),
+      SPRAYPATH_NUMBER("voxel_mm", "--voxel", preprocess.voxel_mm, ge(0), "voxel downsampling before planning, mm (0: off)"),
       SPRAYPATH_SWITCH("sor", "--sor", preprocess.sor, "statistical outlier removal before planning"),
-      SPRAYPATH_INTEGER("sor_k", "", preprocess.sor_options.k, "neighbours of the statistical outlier removal"),
-      SPRAYPATH_NUMBER("sor_std", "", preprocess.sor_options.std_ratio,
+      SPRAYPATH_INTEGER("sor_k", "", preprocess.sor_options.k, in(1, 256), "neighbours of the statistical outlier removal"),
+      SPRAYPATH_NUMBER("sor_std", "", preprocess.sor_options.std_ratio, gt(0),
                        "statistical outlier removal: drop beyond mean + this × std of the neighbour distance"),
-      SPRAYPATH_NUMBER("radius_mm", "", preprocess.radius.radius_mm, "radius outlier removal radius, mm (0: off)"),
-      SPRAYPATH_INTEGER("radius_min_neighbors", "", preprocess.radius.min_neighbors,
+      SPRAYPATH_NUMBER("radius_mm", "", preprocess.radius.radius_mm, ge(0), "radius outlier removal radius, mm (0: off)"),
+      SPRAYPATH_INTEGER("radius_min_neighbors", "", preprocess.radius.min_neighbors, ge(1),
                         "radius outlier removal: least neighbours within radius_mm"),
-      SPRAYPATH_NUMBER("mesh_spacing_mm", "--mesh-spacing", mesh.spacing_mm,
+      SPRAYPATH_NUMBER("mesh_spacing_mm", "--mesh-spacing", mesh.spacing_mm, ge(0),
                        "a mesh input (faces) is planned as samples of its faces this far apart, mm (coarser beyond 500 k "
                        "samples; 0: its vertices)"),
-      SPRAYPATH_NUMBER("outlier_radius_spacings", "", outliers.radius_spacings,
+      SPRAYPATH_NUMBER("outlier_radius_spacings", "", outliers.radius_spacings, ge(0),
                        "isolated points: fewer than outlier_min_neighbors within this many point spacings are dropped"),
-      SPRAYPATH_INTEGER("outlier_min_neighbors", "", outliers.min_neighbors, "isolated points: the least neighbours (0: off)"),
-      SPRAYPATH_NUMBER("debris_share", "", outliers.debris_share,
+      SPRAYPATH_INTEGER("outlier_min_neighbors", "", outliers.min_neighbors, in(1, 64),
+                        "isolated points: the least neighbours within outlier_radius_spacings"),
+      SPRAYPATH_NUMBER("debris_share", "", outliers.debris_share, in_co(0, 1),
                        "pieces smaller than this share of the largest are debris (left unplanned, still obstacles)"),
       SPRAYPATH_SWITCH("separate_parts", "", outliers.separate_parts, "plan each connected piece of the cloud as a part"),
       Entry{{"part", "--part", false,
@@ -145,7 +159,7 @@ const std::vector<Entry>& table() {
               else
                 v.bad("\"all\", \"largest\" or a part number >= 1");
             }},
-      SPRAYPATH_NUMBER("visibility_gap_spacings", "", visibility.gap_spacings,
+      SPRAYPATH_NUMBER("visibility_gap_spacings", "", visibility.gap_spacings, ge(0),
                        "points under another surface by a gap of more than this many spacings are not planned (0: off)"),
       // Pose and slicing.
       Entry{{"pass_direction", "--pass-direction", false,
@@ -167,7 +181,8 @@ const std::vector<Entry>& table() {
             }},
       Entry{{"path_interval_mm", "--path-interval", false,
              "largest distance between passes, mm, or \"auto\": the fewest passes whose film stays within "
-             "uniformity_tolerance for the spray model"},
+             "uniformity_tolerance for the spray model",
+             gt(0)},
             [](const PlanOptions& o) { return o.auto_interval ? json("auto") : json(o.slice.interval_mm); },
             [](PlanOptions& o, const Value& v) {
               if (v.is("auto"))
@@ -175,7 +190,7 @@ const std::vector<Entry>& table() {
               else
                 o.auto_interval = false, o.slice.interval_mm = v.num();
             }},
-      SPRAYPATH_NUMBER("uniformity_tolerance", "--uniformity-tolerance", spacing.tolerance,
+      SPRAYPATH_NUMBER("uniformity_tolerance", "--uniformity-tolerance", spacing.tolerance, in_oo(0, 1),
                        "largest raster film CV for path_interval_mm \"auto\", (0, 1)"),
       Entry{{"slice_band", "--slice-band", false, "band round each plane: \"adaptive\" or \"paper\" (a/2)"},
             [](const PlanOptions& o) { return json(o.slice.band == BandMode::paper ? "paper" : "adaptive"); },
@@ -187,23 +202,24 @@ const std::vector<Entry>& table() {
               else
                 v.bad("\"paper\" or \"adaptive\"");
             }},
-      SPRAYPATH_NUMBER("band_factor", "", slice.band_factor, "adaptive band half-width in point spacings, [1, 100]"),
-      SPRAYPATH_NUMBER("gap_factor", "", slice.gap_factor, "a slice splits where points are more than this many spacings apart"),
-      SPRAYPATH_NUMBER("pair_factor", "", slice.pair_factor, "slice point pairs at most this many spacings apart"),
+      SPRAYPATH_NUMBER("band_factor", "", slice.band_factor, in(1, 100), "adaptive band half-width in point spacings"),
+      SPRAYPATH_NUMBER("gap_factor", "", slice.gap_factor, gt(1),
+                       "a slice splits where points are more than this many spacings apart"),
+      SPRAYPATH_NUMBER("pair_factor", "", slice.pair_factor, ge(1), "slice point pairs at most this many spacings apart"),
       SPRAYPATH_SWITCH("arc_length_spacing", "", slice.arc_length_spacing, "planes evenly spaced by arc length over the part"),
-      SPRAYPATH_COUNT("min_segment_points", "", slice.min_segment_points, 2, "shorter slice fragments are dropped, >= 2"),
-      SPRAYPATH_NUMBER("knot_spacing_mm", "--knot-spacing", spline.knot_spacing_mm, "B-spline knot spacing, mm, > 0"),
-      SPRAYPATH_NUMBER("step_mm", "--step", spline.step_mm, "waypoint spacing along the passes, mm, > 0"),
-      SPRAYPATH_INTEGER("normal_k", "--normal-k", normals.k, "neighbours for normals from the original cloud"),
-      SPRAYPATH_NUMBER("normal_radius_factor", "", normals.radius_factor, "normals: neighbours within this many spacings"),
-      SPRAYPATH_NUMBER("normal_inlier_sigmas", "", normals.inlier_sigmas,
+      SPRAYPATH_COUNT("min_segment_points", "", slice.min_segment_points, ge(2), "shorter slice fragments are dropped, points"),
+      SPRAYPATH_NUMBER("knot_spacing_mm", "--knot-spacing", spline.knot_spacing_mm, gt(0), "B-spline knot spacing, mm"),
+      SPRAYPATH_NUMBER("step_mm", "--step", spline.step_mm, gt(0), "waypoint spacing along the passes, mm"),
+      SPRAYPATH_INTEGER("normal_k", "--normal-k", normals.k, in(3, 512), "neighbours for normals from the original cloud"),
+      SPRAYPATH_NUMBER("normal_radius_factor", "", normals.radius_factor, gt(0), "normals: neighbours within this many spacings"),
+      SPRAYPATH_NUMBER("normal_inlier_sigmas", "", normals.inlier_sigmas, in(0, 20),
                        "normals: neighbours this many robust sigmas off the plane are refitted without (0: fit once)"),
-      SPRAYPATH_NUMBER("standoff_mm", "--standoff", pose.standoff_mm, "gun to surface distance, mm, > 0"),
-      SPRAYPATH_NUMBER("normal_smoothing_mm", "--normal-smoothing", pose.normal_smoothing_mm,
+      SPRAYPATH_NUMBER("standoff_mm", "--standoff", pose.standoff_mm, gt(0), "gun to surface distance, mm"),
+      SPRAYPATH_NUMBER("normal_smoothing_mm", "--normal-smoothing", pose.normal_smoothing_mm, ge(0),
                        "sigma of the spray-axis smoothing along a pass, mm (0: off)"),
-      SPRAYPATH_NUMBER("gap_margin_share", "", pose.gap_margin_share,
-                       "at an interior gap of width g the margin is at most this × g, [0, 0.5)"),
-      SPRAYPATH_NUMBER("margin_mm", "--margin", margin_mm,
+      SPRAYPATH_NUMBER("gap_margin_share", "", pose.gap_margin_share, in_co(0, 0.5),
+                       "at an interior gap of width g the margin is at most this × g"),
+      SPRAYPATH_NUMBER("margin_mm", "--margin", margin_mm, finite(),
                        "overspray margin of the surface passes past the edge, mm; < 0: the spray radius, a quarter of it "
                        "with edge passes"),
       // Edge passes.
@@ -214,24 +230,25 @@ const std::vector<Entry>& table() {
               if (!mode) v.bad("\"after\", \"before\", \"off\" or \"only\"");
               o.edges.mode = *mode;
             }},
-      SPRAYPATH_INTEGER("edge_k", "", edges.boundary.k, "boundary detection: neighbours per point"),
-      SPRAYPATH_NUMBER("edge_radius_mm", "", edges.boundary.radius_mm, "boundary detection: neighbours within, mm (0: k only)"),
-      SPRAYPATH_NUMBER("edge_angle_deg", "", edges.boundary.angle_threshold_deg,
-                       "boundary detection: a gap between neighbours wider than this is a rim, deg, (0, 360)"),
-      SPRAYPATH_NUMBER("edge_inlier_sigmas", "", edges.boundary.inlier_sigmas,
+      SPRAYPATH_INTEGER("edge_k", "", edges.boundary.k, in(4, 256), "boundary detection: neighbours per point"),
+      SPRAYPATH_NUMBER("edge_radius_mm", "", edges.boundary.radius_mm, ge(0),
+                       "boundary detection: neighbours within, mm (0: k only)"),
+      SPRAYPATH_NUMBER("edge_angle_deg", "", edges.boundary.angle_threshold_deg, in_oo(0, 360),
+                       "boundary detection: a gap between neighbours wider than this is a rim, deg"),
+      SPRAYPATH_NUMBER("edge_inlier_sigmas", "", edges.boundary.inlier_sigmas, in(0, 20),
                        "boundary detection: plane refit without neighbours this many robust sigmas off (0: fit once)"),
-      SPRAYPATH_NUMBER("edge_cluster_factor", "", edges.cluster_factor, "edge clustering distance in point spacings, > 0"),
-      SPRAYPATH_NUMBER("edge_height_weight", "", edges.height_weight,
-                       "how much height along the part normal counts in edge clustering, (0, 1]"),
-      SPRAYPATH_COUNT("edge_min_points", "", edges.min_cluster_points, 1, "smaller edge clusters are noise, >= 1"),
-      SPRAYPATH_NUMBER("edge_min_length_mm", "", edges.min_length_mm, "shorter closed contours get no pass, mm"),
-      SPRAYPATH_NUMBER("edge_open_min_length_mm", "", edges.open_min_length_mm,
+      SPRAYPATH_NUMBER("edge_cluster_factor", "", edges.cluster_factor, gt(0), "edge clustering distance in point spacings"),
+      SPRAYPATH_NUMBER("edge_height_weight", "", edges.height_weight, in_oc(0, 1),
+                       "how much height along the part normal counts in edge clustering"),
+      SPRAYPATH_COUNT("edge_min_points", "", edges.min_cluster_points, ge(1), "smaller edge clusters are noise, points"),
+      SPRAYPATH_NUMBER("edge_min_length_mm", "", edges.min_length_mm, ge(0), "shorter closed contours get no pass, mm"),
+      SPRAYPATH_NUMBER("edge_open_min_length_mm", "", edges.open_min_length_mm, ge(0),
                        "shorter open contours (or their smooth stretches) get no pass, mm"),
-      SPRAYPATH_NUMBER("edge_max_turn_deg_per_10mm", "", edges.max_turn_deg_per_10mm,
+      SPRAYPATH_NUMBER("edge_max_turn_deg_per_10mm", "", edges.max_turn_deg_per_10mm, in_oc(0, 180),
                        "a plausible rim turns at most this within 10 mm, deg"),
-      SPRAYPATH_NUMBER("edge_tilt_deg", "--edge-tilt", edges.tilt_deg,
+      SPRAYPATH_NUMBER("edge_tilt_deg", "--edge-tilt", edges.tilt_deg, in(0, 80),
                        "lean the gun outward over the rim, deg (30-45 reaches the side faces)"),
-      SPRAYPATH_NUMBER("edge_knot_spacing_mm", "", edges.knot_spacing_mm, "edge B-spline knot spacing, mm"),
+      SPRAYPATH_NUMBER("edge_knot_spacing_mm", "", edges.knot_spacing_mm, gt(0), "edge B-spline knot spacing, mm"),
       Entry{{"edge_offset_mm", "--edge-offset", false,
              "move the outer edge path outward (+) or inward (-) from the rim, mm, or \"auto\": half the spray footprint "
              "across the pass"},
@@ -242,11 +259,11 @@ const std::vector<Entry>& table() {
               else
                 o.edges.offset_mm = v.num();
             }},
-      SPRAYPATH_NUMBER("edge_hole_offset_mm", "--edge-hole-offset", edges.hole_offset_mm,
+      SPRAYPATH_NUMBER("edge_hole_offset_mm", "--edge-hole-offset", edges.hole_offset_mm, finite(),
                        "move the edge paths round holes into the hole (+), mm"),
       // Spray and film.
-      SPRAYPATH_NUMBER("gun_speed_mm_s", "--gun-speed", gun_speed_mm_s, "gun speed, mm/s, > 0"),
-      SPRAYPATH_NUMBER("target_thickness_um", "--target-thickness", target_thickness_um,
+      SPRAYPATH_NUMBER("gun_speed_mm_s", "--gun-speed", gun_speed_mm_s, gt(0), "gun speed, mm/s"),
+      SPRAYPATH_NUMBER("target_thickness_um", "--target-thickness", target_thickness_um, ge(0),
                        "dry film to aim for, um: sets the gun speed from the deposition rate (0: use gun_speed_mm_s)"),
       Entry{{"spray_model", "--model,--spray-model", false, "deposition footprint: \"beta\" or \"double-beta\""},
             [](const PlanOptions& o) { return json(toString(o.spray.kind)); },
@@ -255,38 +272,40 @@ const std::vector<Entry>& table() {
               if (!kind) v.bad("\"beta\" or \"double-beta\"");
               o.spray.kind = *kind;
             }},
-      SPRAYPATH_NUMBER("spray_radius_mm", "--spray-radius", spray.radius_mm, "beta footprint radius R at the standoff, mm"),
-      SPRAYPATH_NUMBER("spray_beta", "--beta", spray.beta, "beta footprint exponent, [1, 20]"),
-      Entry{{"spray_axes_mm", "--spray-axes", false, "double-beta semi-axes [A across, B along the pass], mm"},
+      SPRAYPATH_NUMBER("spray_radius_mm", "--spray-radius", spray.radius_mm, gt(0),
+                       "beta footprint radius R at the standoff, mm"),
+      SPRAYPATH_NUMBER("spray_beta", "--beta", spray.beta, in(1, 20), "beta footprint exponent"),
+      Entry{{"spray_axes_mm", "--spray-axes", false, "double-beta semi-axes [A across, B along the pass], mm", gt(0)},
             [](const PlanOptions& o) {
               return json::array({o.spray.semi_axis_y_mm, o.spray.semi_axis_x_mm});
             },
             [](PlanOptions& o, const Value& v) {
-              if (!v.v.is_array() || v.v.size() != 2 || !v.v[0].is_number() || !v.v[1].is_number())
-                v.bad("[a across, b along] in mm (on the command line: A,B)");
+              if (!v.v.is_array() || v.v.size() != 2 || !v.v[0].is_number() || !v.v[1].is_number() ||
+                  !v.range.contains(v.v[0].get<double>()) || !v.range.contains(v.v[1].get<double>()))
+                v.bad("[a across, b along], each > 0 mm (on the command line: A,B)");
               o.spray.semi_axis_y_mm = v.v[0].get<double>(), o.spray.semi_axis_x_mm = v.v[1].get<double>();
             }},
-      SPRAYPATH_NUMBER("spray_beta1", "--beta1", spray.beta1, "double-beta exponent across the pass"),
-      SPRAYPATH_NUMBER("spray_beta2", "--beta2", spray.beta2, "double-beta exponent along the pass"),
-      SPRAYPATH_NUMBER("deposition_rate_ml_min", "--deposition-rate", spray.deposition_rate_ml_min,
-                       "dry-film volume the gun lays down, ml/min, > 0"),
+      SPRAYPATH_NUMBER("spray_beta1", "--beta1", spray.beta1, in(1, 20), "double-beta exponent across the pass"),
+      SPRAYPATH_NUMBER("spray_beta2", "--beta2", spray.beta2, in(1, 20), "double-beta exponent along the pass"),
+      SPRAYPATH_NUMBER("deposition_rate_ml_min", "--deposition-rate", spray.deposition_rate_ml_min, gt(0),
+                       "dry-film volume the gun lays down, ml/min"),
       SPRAYPATH_SWITCH("simulate", "--simulate", simulate, "simulate the film on the planned cloud and report its uniformity"),
       SPRAYPATH_SWITCH("simulate_occlusion", "--occlusion", coating.occlusion,
                        "with simulate: points hidden from the gun by the part get no paint"),
-      SPRAYPATH_NUMBER("simulate_step_mm", "", coating.step_mm, "gun sample step of the simulation, mm (0: R / 25)"),
-      SPRAYPATH_NUMBER("simulate_depth_mm", "", coating.depth_mm,
+      SPRAYPATH_NUMBER("simulate_step_mm", "", coating.step_mm, ge(0), "gun sample step of the simulation, mm (0: R / 25)"),
+      SPRAYPATH_NUMBER("simulate_depth_mm", "", coating.depth_mm, finite(),
                        "surface deeper than standoff + this gets no paint, mm (< 0: half the standoff)"),
-      SPRAYPATH_NUMBER("interior_distance_mm", "", coating.interior_distance_mm,
+      SPRAYPATH_NUMBER("interior_distance_mm", "", coating.interior_distance_mm, finite(),
                        "the film's interior is farther than this from the rim, mm (< 0: R / 2)"),
-      SPRAYPATH_NUMBER("wall_angle_deg", "", coating.wall_angle_deg,
-                       "surface steeper than this to the spray side is a wall, figured apart, deg, (0, 90] (90: none)"),
-      SPRAYPATH_NUMBER("film_cv_tolerance", "", film_cv_tolerance,
-                       "with simulate: warn when the interior film CV is above this, (0, 1]"),
+      SPRAYPATH_NUMBER("wall_angle_deg", "", coating.wall_angle_deg, in_oc(0, 90),
+                       "surface steeper than this to the spray side is a wall, figured apart, deg (90: none)"),
+      SPRAYPATH_NUMBER("film_cv_tolerance", "", film_cv_tolerance, in_oc(0, 1),
+                       "with simulate: warn when the interior film CV is above this"),
       // Coverage and clearance.
-      SPRAYPATH_NUMBER("min_coverage", "--min-coverage", min_coverage,
-                       "least share of the part within reach of a spraying pass, else refuse, [0, 1] (0: no check)"),
+      SPRAYPATH_NUMBER("min_coverage", "--min-coverage", min_coverage, in(0, 1),
+                       "least share of the part within reach of a spraying pass, else refuse (0: no check)"),
       Entry{{"min_clearance_mm", "--min-clearance", false,
-             "least distance from the gun to the part and belt on every move, mm; null: half the standoff"},
+             "least distance from the gun to the part and belt on every move, mm; null: half the standoff", gt(0)},
             [](const PlanOptions& o) { return o.min_clearance_mm ? json(*o.min_clearance_mm) : json(nullptr); },
             [](PlanOptions& o, const Value& v) {
               if (v.v.is_null())
@@ -294,21 +313,21 @@ const std::vector<Entry>& table() {
               else
                 o.min_clearance_mm = v.num();
             }},
-      SPRAYPATH_NUMBER("travel_margin_mm", "", clearance.travel_margin_mm,
+      SPRAYPATH_NUMBER("travel_margin_mm", "", clearance.travel_margin_mm, ge(0),
                        "the travel plane is this far above the highest point + the minimum clearance, mm"),
-      SPRAYPATH_NUMBER("max_backoff_mm", "", clearance.max_backoff_mm,
+      SPRAYPATH_NUMBER("max_backoff_mm", "", clearance.max_backoff_mm, ge(0),
                        "a waypoint too close may move back along its gun axis this far, mm (0: never)"),
-      SPRAYPATH_NUMBER("max_tilt_deg", "", clearance.max_tilt_deg,
-                       "then it may turn about its aim point away from the obstacle this far, deg, [0, 60] (0: never)"),
-      SPRAYPATH_NUMBER("tilt_rate_deg_per_mm", "", clearance.tilt_rate_deg_per_mm,
-                       "how fast that tilt may change along a pass, deg per mm, > 0"),
-      SPRAYPATH_NUMBER("repair_margin_mm", "", clearance.repair_margin_mm,
+      SPRAYPATH_NUMBER("max_tilt_deg", "", clearance.max_tilt_deg, in(0, 60),
+                       "then it may turn about its aim point away from the obstacle this far, deg (0: never)"),
+      SPRAYPATH_NUMBER("tilt_rate_deg_per_mm", "", clearance.tilt_rate_deg_per_mm, gt(0),
+                       "how fast that tilt may change along a pass, deg per mm"),
+      SPRAYPATH_NUMBER("repair_margin_mm", "", clearance.repair_margin_mm, ge(0),
                        "repaired waypoints keep this much more than the minimum clearance, mm"),
-      SPRAYPATH_NUMBER("clearance_cell_mm", "", clearance.cell_mm,
+      SPRAYPATH_NUMBER("clearance_cell_mm", "", clearance.cell_mm, ge(0),
                        "the clearance height map's cell, mm (0: the point spacing within [1, 5])"),
-      SPRAYPATH_NUMBER("approach_mm", "", motion.approach_mm,
+      SPRAYPATH_NUMBER("approach_mm", "", motion.approach_mm, ge(0),
                        "approach and retract distance along the spray axis that the clearance check assumes, mm"),
-      SPRAYPATH_NUMBER("travel_speed_mm_s", "", motion.travel_speed_mm_s,
+      SPRAYPATH_NUMBER("travel_speed_mm_s", "", motion.travel_speed_mm_s, gt(0),
                        "approach, retract and travel speed of the motions checked, mm/s"),
   };
   return entries;
@@ -327,6 +346,23 @@ const Entry& entry(std::string_view key) {
 }
 
 }  // namespace
+
+bool OptionRange::contains(double v) const {
+  return std::isfinite(v) && (min_open ? v > min : v >= min) && (max_open ? v < max : v <= max);
+}
+
+std::string OptionRange::text() const {
+  const bool low = std::isfinite(min), high = std::isfinite(max);
+  if (low && high) return fmt::format("in {}{:g}, {:g}{}", min_open ? '(' : '[', min, max, max_open ? ')' : ']');
+  if (low) return fmt::format("{} {:g}", min_open ? ">" : ">=", min);
+  if (high) return fmt::format("{} {:g}", max_open ? "<" : "<=", max);
+  return "finite";
+}
+
+std::string PlanOptionSpec::describe() const {
+  const bool any = !std::isfinite(range.min) && !std::isfinite(range.max);
+  return any ? std::string(help) : fmt::format("{}; {}", help, range.text());
+}
 
 const std::vector<PlanOptionSpec>& planOptionSpecs() {
   static const std::vector<PlanOptionSpec> specs = [] {
@@ -347,7 +383,7 @@ void setPlanOption(PlanOptions& o, std::string_view key, std::string_view value_
   } catch (const json::exception&) {
     throw Error(ErrorKind::usage, fmt::format("{}: '{}' is not a value", name, value_json));
   }
-  e.set(o, Value{v, name});
+  e.set(o, Value{v, name, e.spec.range});
 }
 
 std::string cliValueToJson(std::string_view text) {

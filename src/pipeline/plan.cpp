@@ -92,7 +92,7 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   r.clearance = secureToolPath(r.path, obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
   const ClearanceResult& c = r.clearance;
   r.path.safe = c.safe;
-  r.path.warnings.insert(r.path.warnings.end(), c.warnings.begin(), c.warnings.end());
+  r.diagnostics.insert(r.diagnostics.end(), c.diagnostics.begin(), c.diagnostics.end());
   r.path.stages.push_back(
       {"clearance", msSince(t0), c.motions, c.violations(),
        fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} tilted, {} cut, "
@@ -101,9 +101,13 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
                    c.tilted_waypoints, c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries,
                    c.safe ? "" : ": UNSAFE")});
   if (!c.safe)
-    r.path.warnings.push_back(fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}",
-                                          c.violations(), c.motions, c.required_mm,
-                                          c.problems.empty() ? "" : " — first: " + c.problems.front()));
+    r.diagnostics.push_back({"unsafe_path",
+                             fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations(),
+                                         c.motions, c.required_mm, c.problems.empty() ? "" : " — first: " + c.problems.front()),
+                             {{"violations", static_cast<double>(c.violations())},
+                              {"motions", static_cast<double>(c.motions)},
+                              {"required_clearance_mm", c.required_mm},
+                              {"closest_mm", c.closest.clearance_mm}}});
 }
 
 // The share of (a stride sample of at most 20000 of) the part's points within `reach` of the surface
@@ -137,9 +141,13 @@ struct PartPlan {
 };
 
 // Pose → slices → ordering → curves → normals → gun poses → edge passes → gun speed, for one part
-// (its own cloud and index). Stage rows and warnings go to `log`.
+// (its own cloud and index). Stage rows and diagnostics go to `log`.
+struct PartLog {
+  std::vector<StageReport> stages;
+  Diagnostics diagnostics;
+};
 PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, const PlanOptions& given,
-                  const std::optional<SpacingResult>& search, ToolPath& log) {
+                  const std::optional<SpacingResult>& search, PartLog& log) {
   auto& stages = log.stages;
   PartPlan out;
   PlanOptions o = given;  // a part smaller than the spray gets its own (below)
@@ -163,10 +171,14 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       t0 = Clock::now();
       fr = alignCloud(*part, o.frame);
       pose_ms += msSince(t0);
-      log.warnings.push_back(
-          fmt::format("{} point(s) under another surface (an underside or a fold: {} columns of {:.1f} mm hold "
-                      "more than one layer) are not planned; they stay obstacles",
-                      vis.hidden, vis.layered_columns, vis.cell_mm));
+      log.diagnostics.push_back(
+          {"hidden_points",
+           fmt::format("{} point(s) under another surface (an underside or a fold: {} columns of {:.1f} mm hold "
+                       "more than one layer) are not planned; they stay obstacles",
+                       vis.hidden, vis.layered_columns, vis.cell_mm),
+           {{"points", static_cast<double>(vis.hidden)},
+            {"layered_columns", static_cast<double>(vis.layered_columns)},
+            {"cell_mm", vis.cell_mm}}});
     }
     stages.push_back({"visibility", msSince(tv), cloud.size(), cloud.size() - vis.hidden,
                       fmt::format("{} hidden under another surface (gap > {:.1f} mm in columns of {:.1f} mm)", vis.hidden,
@@ -182,17 +194,20 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                                 fr.aligned_box.extent().z(),
                                 fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
   if (fr.frame.in_plane_ambiguous)
-    log.warnings.push_back("the part is nearly isotropic in plane; the slicing axis follows the base x axis");
+    log.diagnostics.push_back(
+        {"in_plane_axes_ambiguous", "the part is nearly isotropic in plane; the slicing axis follows the base x axis", {}});
   // A part smaller than the footprint (both in-plane extents under 2 R): the raster alone, with
   // the full overspray margin, paints it; a ring of edge passes round it would lay most of the paint.
   const Eigen::Vector3f extent = fr.aligned_box.extent();
   if (o.edges.mode != EdgeMode::off && o.edges.mode != EdgeMode::only &&
       std::max(extent.x(), extent.y()) < 2 * o.spray.acrossRadius()) {
     o.edges.mode = EdgeMode::off;
-    log.warnings.push_back(
-        fmt::format("the part ({:.0f} × {:.0f} mm) is smaller than the spray footprint (2 R = {:.0f} mm): a "
-                    "minimal path, the raster with the full margin and no edge passes",
-                    extent.x(), extent.y(), 2 * o.spray.acrossRadius()));
+    log.diagnostics.push_back(
+        {"part_smaller_than_spray",
+         fmt::format("the part ({:.0f} × {:.0f} mm) is smaller than the spray footprint (2 R = {:.0f} "
+                     "mm): a minimal path, the raster with the full margin and no edge passes",
+                     extent.x(), extent.y(), 2 * o.spray.acrossRadius()),
+         {{"length_mm", extent.x()}, {"width_mm", extent.y()}, {"footprint_mm", 2 * o.spray.acrossRadius()}}});
   }
 
   std::vector<Pass> surface_passes;
@@ -213,16 +228,23 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     for (const auto& s : ord.slices) segments += s.segments.size();
     stages.push_back({"sorting of data", msSince(t0), sr.pairs, ord.points,
                       fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
-    if (ord.empty_planes) log.warnings.push_back(fmt::format("{} slicing plane(s) met no surface", ord.empty_planes));
+    if (ord.empty_planes)
+      log.diagnostics.push_back({"empty_slicing_planes",
+                                 fmt::format("{} slicing plane(s) met no surface", ord.empty_planes),
+                                 {{"planes", static_cast<double>(ord.empty_planes)}}});
     if (ord.dropped_segments)
-      log.warnings.push_back(
-          fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments, o.slice.min_segment_points));
+      log.diagnostics.push_back(
+          {"slice_fragments_dropped",
+           fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments, o.slice.min_segment_points),
+           {{"fragments", static_cast<double>(ord.dropped_segments)},
+            {"min_points", static_cast<double>(o.slice.min_segment_points)}}});
     if (ord.slices.empty() && o.edges.mode == EdgeMode::off)
       throw Error(ErrorKind::bad_input,
                   fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
                               "cloud without faces or with too few points cannot be sliced",
                               cloud_v.size(), spacing));
-    if (ord.slices.empty()) log.warnings.push_back("no slicing plane met the surface: no surface passes");
+    if (ord.slices.empty())
+      log.diagnostics.push_back({"no_surface_passes", "no slicing plane met the surface: no surface passes", {}});
 
     // Curve fitting per segment, in the base frame.
     t0 = Clock::now();
@@ -234,7 +256,9 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
         for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
         ResampledCurve c = fitAndResample(base, o.spline);
         if (c.points.size() < 2) {
-          log.warnings.push_back(fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1));
+          log.diagnostics.push_back({"segment_too_short",
+                                     fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1),
+                                     {{"pass", static_cast<double>(i + 1)}}});
           continue;
         }
         resampled += c.points.size();
@@ -284,7 +308,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     if (!eo.offset_mm) eo.offset_mm = o.spray.acrossRadius() / 2;
     EdgeResult er = planEdges(cloud_v, tree_v, fr.frame, spacing, start, o.spline, o.normals, o.pose, eo);
     stages.insert(stages.end(), er.stages.begin(), er.stages.end());
-    log.warnings.insert(log.warnings.end(), er.warnings.begin(), er.warnings.end());
+    log.diagnostics.insert(log.diagnostics.end(), er.diagnostics.begin(), er.diagnostics.end());
     out.boundary_points = er.boundary_points;
     out.contours = std::move(er.contours);
     edge_passes = std::move(er.passes);
@@ -312,13 +336,16 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                         fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", speed, o.target_thickness_um,
                                     o.spray.deposition_rate_ml_min, a)});
       if (speed < 10 || speed > 2000)
-        log.warnings.push_back(
-            fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
-                        "deposition rate or the target thickness",
-                        o.target_thickness_um, speed));
+        log.diagnostics.push_back({"gun_speed_out_of_range",
+                                   fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
+                                               "deposition rate or the target thickness",
+                                               o.target_thickness_um, speed),
+                                   {{"gun_speed_mm_s", speed}, {"target_thickness_um", o.target_thickness_um}}});
     } else {
-      log.warnings.push_back(
-          fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s", o.gun_speed_mm_s));
+      log.diagnostics.push_back(
+          {"target_thickness_ignored",
+           fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s", o.gun_speed_mm_s),
+           {{"gun_speed_mm_s", o.gun_speed_mm_s}, {"target_thickness_um", o.target_thickness_um}}});
     }
   }
   out.summary.gun_speed_mm_s = speed;
@@ -360,7 +387,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   if (any_pre) {
     pre = preprocess(input, o.preprocess);
     stages.insert(stages.end(), pre.stages.begin(), pre.stages.end());
-    r.path.warnings.insert(r.path.warnings.end(), pre.warnings.begin(), pre.warnings.end());
+    r.diagnostics.insert(r.diagnostics.end(), pre.diagnostics.begin(), pre.diagnostics.end());
   } else if (input.empty()) {
     throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to plan");
   }
@@ -395,9 +422,12 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
       cleaned = select(*kept, indicesWhere(keep));
       kept = &cleaned;
       index = nullptr;  // indexes the points before; the planned cloud gets its own once debris is out too
-      r.path.warnings.push_back(
-          fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)", keep.size() - left,
-                      o.outliers.min_neighbors, radius));
+      r.diagnostics.push_back({"isolated_points_dropped",
+                               fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)",
+                                           keep.size() - left, o.outliers.min_neighbors, radius),
+                               {{"points", static_cast<double>(keep.size() - left)},
+                                {"min_neighbors", static_cast<double>(o.outliers.min_neighbors)},
+                                {"radius_mm", radius}}});
     }
     stages.push_back({"isolated points", msSince(t0), keep.size(), left,
                       fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, radius)});
@@ -432,10 +462,13 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     }
     r.pieces = o.outliers.separate_parts ? parts.size() : 1;
     if (dropped)
-      r.path.warnings.push_back(
-          fmt::format("{} small piece(s) of {} point(s) in all (under {:.0f} % of the largest) left unplanned "
-                      "as debris; they stay obstacles for the clearance check",
-                      dropped, dropped_points, 100 * o.outliers.debris_share));
+      r.diagnostics.push_back({"debris_unplanned",
+                               fmt::format("{} small piece(s) of {} point(s) in all (under {:.0f} % of the largest) left "
+                                           "unplanned as debris; they stay obstacles for the clearance check",
+                                           dropped, dropped_points, 100 * o.outliers.debris_share),
+                               {{"pieces", static_cast<double>(dropped)},
+                                {"points", static_cast<double>(dropped_points)},
+                                {"debris_share", o.outliers.debris_share}}});
     stages.push_back({"parts and debris", msSince(t0), kept->size(), kept->size() - dropped_points,
                       fmt::format("{} part(s), {} debris piece(s) dropped (< {} points)", r.pieces, dropped, least)});
   } else {
@@ -453,8 +486,11 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   }
   const bool whole = parts.empty() || (parts.size() == 1 && parts.front().size() == kept->size());
   if (!whole && chosen.size() < parts.size())
-    r.path.warnings.push_back(fmt::format("part {} of {} planned (--part); the other {} stay obstacles for the clearance check",
-                                          o.part, parts.size(), parts.size() - 1));
+    r.diagnostics.push_back({"one_part_planned",
+                             fmt::format("part {} of {} planned (--part); the other {} stay obstacles for the clearance check",
+                                         o.part, parts.size(), parts.size() - 1),
+                             {{"parts", static_cast<double>(parts.size())}},
+                             o.part});
 
   // The planned cloud (the chosen parts); its index only where one part is planned from it
   // (several parts plan on their own clouds and indices, below).
@@ -488,7 +524,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     std::optional<KdTree> part_tree;
     if (several) part_clouds.push_back(select(*kept, parts[chosen[c]])), part_tree.emplace(part_clouds.back().points);
     const PointCloud& pc = several ? part_clouds.back() : cloud;
-    ToolPath log;
+    PartLog log;
     const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;
     try {
       planned.push_back(planPart(pc, several ? *part_tree : *tree, r.point_spacing_mm, o, r.spacing, log));
@@ -505,7 +541,11 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     const std::string label = several ? fmt::format("part {}: ", number) : "";
     for (auto& s : log.stages) s.note = label + s.note;
     stages.insert(stages.end(), log.stages.begin(), log.stages.end());
-    for (auto& w : log.warnings) r.path.warnings.push_back(label + w);
+    for (auto& d : log.diagnostics) {
+      d.message = label + d.message;
+      d.part = number;
+      r.diagnostics.push_back(std::move(d));
+    }
   }
   const std::vector<std::size_t> order = travelOrder(planned);  // r.parts[i] is planned[order[i]]
   for (const std::size_t k : order) {
@@ -570,16 +610,15 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     const KdTree& si = &seen == &cloud && tree ? *tree : seen_index.emplace(seen.points);
     r.coating = simulateCoating(seen, si, r.point_spacing_mm, r.path, o.spray, c);
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
-    r.path.warnings.insert(r.path.warnings.end(), r.coating->warnings.begin(), r.coating->warnings.end());
+    r.diagnostics.insert(r.diagnostics.end(), r.coating->diagnostics.begin(), r.coating->diagnostics.end());
     const CoatingFigures& in = r.coating->interior_figures;
-    if (in.points == 0)
-      r.path.warnings.push_back(
-          "film: no interior (no point farther than the interior distance from the rim): no interior figure");
-    else if (!(in.cv <= o.film_cv_tolerance))
-      r.path.warnings.push_back(
-          fmt::format("film: the predicted interior CV is {:.1f} %, above the {:.1f} % tolerance (mean {:.1f} µm, "
-                      "min {:.1f} µm): the path does not coat this part evenly",
-                      100 * in.cv, 100 * o.film_cv_tolerance, in.mean_um, in.min_um));
+    if (in.points > 0 && !(in.cv <= o.film_cv_tolerance))  // no interior: the coating stage says so (film_no_interior)
+      r.diagnostics.push_back(
+          {"film_uneven",
+           fmt::format("film: the predicted interior CV is {:.1f} %, above the {:.1f} % tolerance (mean {:.1f} µm, "
+                       "min {:.1f} µm): the path does not coat this part evenly",
+                       100 * in.cv, 100 * o.film_cv_tolerance, in.mean_um, in.min_um),
+           {{"interior_cv", in.cv}, {"cv_tolerance", o.film_cv_tolerance}, {"mean_um", in.mean_um}, {"min_um", in.min_um}}});
   }
   const std::vector<ResolvedOption> resolved = resolvedOptions(r, o);
   if (!resolved.empty()) {

@@ -20,6 +20,13 @@ json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); 
 
 std::string_view passKindName(PassKind k) { return k == PassKind::edge ? "edge" : "surface"; }
 
+json diagnosticsJson(const Diagnostics& list) {
+  json out = json::array();
+  for (const Diagnostic& d : list)
+    out.push_back({{"code", d.code}, {"message", d.message}, {"figures", d.figures}, {"part", d.part}});
+  return out;
+}
+
 }  // namespace
 
 std::string planOptionsToJson(const PlanOptions& o) {
@@ -143,9 +150,11 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
     stages.push_back(std::move(st));
   }
   j["stages"] = std::move(stages);
-  j["warnings"] = plan.path.warnings;
+  j["diagnostics"] = diagnosticsJson(plan.diagnostics);
   return j.dump(1) + "\n";
 }
+
+std::string diagnosticsToJson(const Diagnostics& diagnostics) { return diagnosticsJson(diagnostics).dump(); }
 
 std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
   auto figures = [](const CoatingFigures& f) {
@@ -266,8 +275,17 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       for (const auto& s : j["stages"])
         d.path.stages.push_back(
             {s.value("name", ""), s.value("ms", 0.0), count(s, "in", 0), count(s, "out", 0), s.value("note", "")});
-    if (j.contains("warnings"))
-      for (const auto& w : j["warnings"]) d.path.warnings.push_back(w.get<std::string>());
+    if (j.contains("diagnostics"))
+      for (const auto& w : j["diagnostics"]) {
+        Diagnostic& x = d.diagnostics.emplace_back();
+        x.code = w.at("code").get<std::string>();
+        x.message = w.value("message", "");
+        x.part = count(w, "part", 0);
+        if (w.contains("figures"))
+          for (const auto& [k, v] : w["figures"].items()) x.figures[k] = v.is_null() ? std::nan("") : v.get<double>();
+      }
+    else if (j.contains("warnings"))
+      for (const auto& w : j["warnings"]) d.diagnostics.push_back({"warning", w.get<std::string>()});
   } catch (const json::exception& e) {
     bad(fmt::format("malformed tool path ({})", e.what()));
   } catch (const Error& e) {

@@ -166,7 +166,7 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
                {"passes", std::move(passes)},
                {"travel", std::move(travel)},
                {"stages", std::move(stages)},
-               {"warnings", path.warnings},
+               {"diagnostics", tables.diagnostics_json.empty() ? json::array() : json::parse(tables.diagnostics_json)},
                {"parameters", tables.parameters_json.empty() ? json::object() : json::parse(tables.parameters_json)},
                {"coating", std::move(coating)},
                {"film", std::move(film)}};

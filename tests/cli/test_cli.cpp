@@ -233,11 +233,11 @@ TEST(Cli, PlanConfigRoundTripAndOverrides) {
   EXPECT_NE(over.out.find("\"path_interval_mm\": 70.0"), std::string::npos) << over.out;
   sp::writeFileAtomic(d / "bad.json", "{\"standof_mm\": 100}");
   expectFailure("plan x.ply --config " + (d / "bad.json").string(), 2, "unknown option 'standof_mm'");
-  expectFailure("plan x.ply --standoff -3", 2, "standoff");
+  expectFailure("plan x.ply --standoff -3", 2, "--standoff must be > 0, got -3");
   expectFailure("plan --pass-direction sideways x.ply", 2, "pass-direction");
   expectFailure("plan --part 0 x.ply", 2, "--part");
   expectFailure("plan --part biggest x.ply", 2, "--part");
-  expectFailure("plan --mesh-spacing -1 x.ply", 2, "mesh sampling");
+  expectFailure("plan --mesh-spacing -1 x.ply", 2, "--mesh-spacing must be >= 0, got -1");
   expectFailure("plan /no/such/scan.ply", 3, "/no/such/scan.ply");
 }
 

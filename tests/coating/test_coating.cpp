@@ -400,8 +400,10 @@ TEST(Coating, StrayPointsAreLeftOutOfTheFigures) {
   const sp::CoatingResult r = sp::simulateCoating(c, path, sp::SprayModel{}, options());
   EXPECT_EQ(r.off_surface_points, 5u);
   for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(r.on_surface[n / 7 * (k + 1) + 3], 0);
-  ASSERT_FALSE(r.warnings.empty());
-  EXPECT_NE(r.warnings[0].find("5 point(s) lie off the surface"), std::string::npos);
+  const sp::Diagnostic* off = sp::findDiagnostic(r.diagnostics, "off_surface_points");
+  ASSERT_NE(off, nullptr);
+  EXPECT_EQ(off->figures.at("points"), 5);
+  EXPECT_NE(off->message.find("5 point(s) lie off the surface"), std::string::npos);
   EXPECT_EQ(r.surface.points, n - 5);
 }
 
@@ -438,9 +440,11 @@ TEST(Coating, WallsSeenEdgeOnAreFiguredApart) {
     }
     EXPECT_EQ(r.walls.reference_um, r.surface.reference_um);
     EXPECT_LT(r.walls.mean_um, 0.5 * r.surface.mean_um);  // seen edge-on: little paint
-    bool said = false;
-    for (const auto& w : r.warnings) said = said || w.find("walls a path from one side cannot coat") != std::string::npos;
-    EXPECT_TRUE(said);
+    const sp::Diagnostic* walls = sp::findDiagnostic(r.diagnostics, "walls");
+    ASSERT_NE(walls, nullptr);
+    EXPECT_EQ(walls->figures.at("points"), static_cast<double>(r.walls.points));
+    EXPECT_DOUBLE_EQ(walls->figures.at("share"), r.walls.area_mm2 / (r.walls.area_mm2 + r.surface.area_mm2));
+    EXPECT_EQ(walls->figures.at("wall_angle_deg"), 75);
     o.wall_angle_deg = 90;
     const sp::CoatingResult all = sp::simulateCoating(c, path, sp::SprayModel{}, o);
     EXPECT_EQ(all.walls.points, 0u);

@@ -196,7 +196,8 @@ TEST(Line, OverLongPartsAreSplitWithAWarning) {
   EXPECT_EQ(total, truthCount(shapes[0], 1300));  // nothing lost, nothing twice
   EXPECT_TRUE(r.parts[0].split && r.parts[1].split && !r.parts[2].split);
   EXPECT_TRUE(r.parts[1].continued && r.parts[2].continued);
-  EXPECT_FALSE(r.parts[0].warnings.empty());
+  EXPECT_EQ(sp::countDiagnostics(r.parts[0].diagnostics, "part_cut_at_max_length"), 1u);
+  EXPECT_EQ(sp::countDiagnostics(r.parts[1].diagnostics, "part_continued"), 1u);
   EXPECT_EQ(r.stats.splits, 2u);
 }
 
@@ -205,7 +206,9 @@ TEST(Line, SideEdgeDebrisAndBadSamples) {
   const Streamed r = stream(shapes, 400, options());
   ASSERT_EQ(r.parts.size(), 1u);
   EXPECT_TRUE(r.parts[0].touches_side);
-  EXPECT_NE(r.parts[0].warnings.at(0).find("side edge"), std::string::npos);
+  const sp::Diagnostic* side = sp::findDiagnostic(r.parts[0].diagnostics, "part_at_scan_side");
+  ASSERT_NE(side, nullptr);
+  EXPECT_EQ(side->figures.at("min_x_mm"), r.parts[0].min.x());
   EXPECT_EQ(r.stats.debris, 1u);
   sp::LineSeparator sep(options());
   (void)sep.push(0, {{0, std::nan("")}, {1, -5}, {2, kH}});

@@ -182,9 +182,9 @@ TEST(Clearance, WaypointsTooCloseAreMovedBackOrCutAndSaidSo) {
   o.min_clearance_mm = 100;
   const sp::PlanResult r = sp::plan(c, o);
   EXPECT_GT(r.clearance.moved_waypoints + r.clearance.cut_waypoints, 0u);
-  bool said = false;
-  for (const auto& w : r.path.warnings) said = said || w.find("clearance: pass") != std::string::npos;
-  EXPECT_TRUE(said);
+  EXPECT_GT(sp::countDiagnostics(r.diagnostics, "waypoints_backed_off") + sp::countDiagnostics(r.diagnostics, "waypoints_cut") +
+                sp::countDiagnostics(r.diagnostics, "waypoints_tilted"),
+            0u);
   EXPECT_LE(r.clearance.max_backoff_used_mm, o.clearance.max_backoff_mm + 1e-9);
   expectSafeOrUnsafe(r, c, "bowl");
 }
@@ -222,9 +222,10 @@ TEST(Clearance, AnEdgePassWhoseApproachHitsThePartIsLeftOutASurfacePassNever) {
   EXPECT_EQ(r.dropped_passes, 1u);
   ASSERT_EQ(as_edge.passes.size(), 1u);
   EXPECT_EQ(as_edge.passes[0].kind, sp::PassKind::surface);
-  bool said = false;
-  for (const auto& w : r.warnings) said = said || w.find("edge pass 2") != std::string::npos;
-  EXPECT_TRUE(said);
+  const sp::Diagnostic* left = sp::findDiagnostic(r.diagnostics, "edge_pass_left_out");
+  ASSERT_NE(left, nullptr);
+  EXPECT_EQ(left->figures.at("pass"), 2);
+  EXPECT_EQ(left->figures.at("clearance_mm"), 55);
   // The same pass as a surface pass: it is never dropped, so the path is unsafe.
   path.passes[1].kind = sp::PassKind::surface;
   const sp::ClearanceResult u = sp::secureToolPath(path, obs, 55, 300, sp::MotionOptions{});
@@ -292,9 +293,9 @@ TEST(Clearance, APassIsSplitWhereAMoveAlongItDipsBetweenSafeWaypoints) {
   EXPECT_EQ(path.passes[1].waypoints.size(), 3u);
   EXPECT_FALSE(path.passes[0].waypoints.back().spray);  // the gun is off across the cut
   EXPECT_EQ(path.passes[0].kind, sp::PassKind::surface);
-  bool said = false;
-  for (const auto& w : res.warnings) said = said || w.find("1 pass(es) split") != std::string::npos;
-  EXPECT_TRUE(said);
+  const sp::Diagnostic* trimmed = sp::findDiagnostic(res.diagnostics, "pass_ends_trimmed");
+  ASSERT_NE(trimmed, nullptr);
+  EXPECT_EQ(trimmed->figures.at("passes_split"), 1);
 }
 
 TEST(Clearance, AWaypointBesideAWallTurnsAboutItsAimPointInsteadOfBeingCut) {

@@ -3,6 +3,8 @@
 // the value, and command-line text becomes the JSON value a configuration would hold.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -15,8 +17,8 @@ namespace sp = spraypath;
 using nlohmann::json;
 
 namespace {
-// A value other than the default for every key, valid for its kind.
-json another(const std::string& key, const json& d) {
+// A value other than the default for every key, valid for its kind and inside its range.
+json another(const std::string& key, const json& d, const sp::OptionRange& range) {
   static const std::map<std::string, json> special = {{"background", "auto"},       {"part", 2},
                                                       {"pass_direction", 30.0},     {"path_interval_mm", "auto"},
                                                       {"slice_band", "paper"},      {"edges", "off"},
@@ -25,8 +27,11 @@ json another(const std::string& key, const json& d) {
                                                       {"min_clearance_mm", 40.0}};
   if (const auto it = special.find(key); it != special.end()) return it->second;
   if (d.is_boolean()) return !d.get<bool>();
-  if (d.is_number_integer()) return d.get<long long>() + 1;
-  if (d.is_number()) return d.get<double>() + 1.5;
+  if (d.is_number_integer()) return d.get<long long>() + (range.contains(d.get<double>() + 1) ? 1 : -1);
+  if (d.is_number()) {
+    const double x = d.get<double>();
+    return range.contains(x + 1.5) ? x + 1.5 : (x + range.max) / 2;
+  }
   ADD_FAILURE() << key << ": no other value for " << d.dump();
   return d;
 }
@@ -42,7 +47,7 @@ TEST(OptionsSchema, EveryKeyReadsBackAndTouchesNoOther) {
     EXPECT_FALSE(spec.help.empty()) << key;
     ASSERT_TRUE(base.contains(key)) << key;
     sp::PlanOptions o = defaults;
-    const json v = another(key, base[key]);
+    const json v = another(key, base[key], spec.range);
     ASSERT_NE(v, base[key]) << key;
     sp::setPlanOption(o, key, v.dump(), key);
     const json after = json::parse(sp::planOptionsToJson(o));
@@ -77,6 +82,55 @@ TEST(OptionsSchema, ErrorsNameTheKeyAndTheValue) {
   EXPECT_THROW(sp::setPlanOption(o, "sor", "1", "sor"), sp::Error);
   EXPECT_THROW(sp::setPlanOption(o, "part", "0", "part"), sp::Error);
   EXPECT_THROW((void)sp::planOptionValue(o, "nothing"), sp::Error);
+}
+
+// The schema's ranges are what the interface checks (naming the key); each options struct's
+// validate() checks the same for library callers. At every finite bound the schema refuses the
+// value just outside and takes the one at (or, open, just inside) it, and validate() takes it too:
+// the schema is never wider than the stages, so no value passes it and fails later.
+TEST(OptionsSchema, RangesRefuseOutsideAndAgreeWithValidateAtEveryBound) {
+  const sp::PlanOptions defaults;
+  const json base = json::parse(sp::planOptionsToJson(defaults));
+  std::size_t bounds = 0;
+  for (const auto& spec : sp::planOptionSpecs()) {
+    const std::string key(spec.key);
+    const json& d = base[key];
+    if (spec.is_switch || d.is_array() || d.is_string() || d.is_object()) continue;  // no number of its own
+    const bool integer = d.is_number_integer();
+    const sp::OptionRange& r = spec.range;
+    for (const bool low : {true, false}) {
+      const double bound = low ? r.min : r.max;
+      if (!std::isfinite(bound)) continue;
+      ++bounds;
+      const bool open = low ? r.min_open : r.max_open;
+      const double step = integer ? 1.0 : 1e-6 * std::max(1.0, std::abs(bound)), toward = low ? step : -step;
+      const double inside = open ? bound + toward : bound, outside = open ? bound : bound - toward;
+      SCOPED_TRACE(key + (low ? " min " : " max ") + std::to_string(bound));
+      auto text = [&](double v) { return integer ? json(static_cast<long long>(v)).dump() : json(v).dump(); };
+      sp::PlanOptions o = defaults;
+      EXPECT_NO_THROW(sp::setPlanOption(o, key, text(inside), key));
+      EXPECT_NO_THROW(o.validate());
+      try {
+        sp::setPlanOption(o, key, text(outside), key);
+        ADD_FAILURE() << "took " << text(outside);
+      } catch (const sp::Error& e) {
+        EXPECT_EQ(e.kind(), sp::ErrorKind::usage);
+        EXPECT_EQ(std::string(e.what()).rfind(key + " must be", 0), 0u) << e.what();
+        EXPECT_NE(std::string(e.what()).find(r.text()), std::string::npos) << e.what();
+      }
+    }
+  }
+  EXPECT_GT(bounds, 50u);
+  sp::PlanOptions o;
+  try {
+    sp::setPlanOption(o, "voxel_mm", "-1", "--voxel");
+    ADD_FAILURE() << "a negative voxel was taken";
+  } catch (const sp::Error& e) {
+    EXPECT_STREQ(e.what(), "--voxel must be >= 0, got -1");
+  }
+  EXPECT_EQ(sp::OptionRange{}.text(), "finite");
+  EXPECT_FALSE(sp::OptionRange{}.contains(std::numeric_limits<double>::infinity()));
+  EXPECT_EQ((sp::OptionRange{0, 1, true, false}).text(), "in (0, 1]");
 }
 
 TEST(OptionsSchema, CommandLineTextBecomesTheConfigurationValue) {

@@ -289,9 +289,7 @@ TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
   o.simulate = true;
   const sp::PlanResult r = sp::plan(in.cloud, o);
   ASSERT_TRUE(r.path.safe.value_or(false));
-  std::size_t stretches = 0;
-  for (const auto& w : r.path.warnings) stretches += w.find("smooth stretch(es)") != std::string::npos;
-  EXPECT_GE(stretches, 4u);
+  EXPECT_GE(sp::countDiagnostics(r.diagnostics, "edge_contour_partly_planned"), 4u);
   std::vector<std::vector<Eigen::Vector3d>> open;
   for (const auto& p : r.path.passes) {
     if (p.kind != sp::PassKind::edge || p.closed) continue;
@@ -535,6 +533,10 @@ TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
   // About the underside's 600 × 500 mm at 2 mm (one sample per voxel) is hidden.
   EXPECT_GT(static_cast<double>(row->in - row->out), 0.9 * 600 * 500 / 4);
   EXPECT_LT(static_cast<double>(row->in - row->out), 1.1 * 600 * 500 / 4);
+  const sp::Diagnostic* hidden = sp::findDiagnostic(a.diagnostics, "hidden_points");
+  ASSERT_NE(hidden, nullptr);
+  EXPECT_EQ(hidden->figures.at("points"), static_cast<double>(row->in - row->out));
+  EXPECT_EQ(sp::findDiagnostic(t.diagnostics, "hidden_points"), nullptr);  // nothing under the top when only it is seen
   EXPECT_TRUE(a.path.safe.value_or(false));
   const Eigen::Vector3d axis = t.frame.axes.col(0);
   const auto pa = planePositions(a, axis), pt = planePositions(t, axis);
@@ -561,9 +563,11 @@ TEST(Plan, APartSmallerThanTheSprayGetsAMinimalPath) {
   EXPECT_EQ(edge, 0u);
   EXPECT_TRUE(r.path.safe.value_or(false));
   EXPECT_GE(r.coverage, 0.99);
-  bool said = false;
-  for (const auto& w : r.path.warnings) said = said || w.find("smaller than the spray footprint") != std::string::npos;
-  EXPECT_TRUE(said);
+  const sp::Diagnostic* small = sp::findDiagnostic(r.diagnostics, "part_smaller_than_spray");
+  ASSERT_NE(small, nullptr);
+  EXPECT_EQ(small->figures.at("footprint_mm"), 2 * o.spray.acrossRadius());
+  EXPECT_LT(std::max(small->figures.at("length_mm"), small->figures.at("width_mm")), 2 * o.spray.acrossRadius());
+  EXPECT_EQ(small->part, 1u);
   ASSERT_TRUE(r.coating.has_value());
   EXPECT_LT(r.coating->surface.below_50pct, 0.05);  // painted all over
   // Given vs used: the edges were turned off and the margin is the full radius, and it says so
@@ -676,6 +680,10 @@ TEST(Plan, EachObjectOfACloudGetsItsOwnSafePasses) {
   const sp::PlanResult largest = sp::plan(both, o);
   ASSERT_EQ(largest.parts.size(), 1u);
   for (const auto& p : largest.path.passes) EXPECT_EQ(p.part, 1u);
+  const sp::Diagnostic* one = sp::findDiagnostic(largest.diagnostics, "one_part_planned");
+  ASSERT_NE(one, nullptr);
+  EXPECT_EQ(one->part, 1u);
+  EXPECT_EQ(one->figures.at("parts"), 2);
   EXPECT_EQ(largest.path.passes.size(), alone[0].path.passes.size());
   o.part = 3;
   EXPECT_THROW((void)sp::plan(both, o), sp::Error);

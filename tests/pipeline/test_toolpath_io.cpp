@@ -83,6 +83,39 @@ TEST(ToolPathIo, JsonHasTheContractKeysAndReadsBack) {
   }
 }
 
+// Diagnostics are apart from the passes in the file, and read back whole: code, message, figures
+// and part; a file of an earlier version (a "warnings" list of strings) still reads.
+TEST(ToolPathIo, DiagnosticsRoundTripWithTheirFigures) {
+  sp::PointCloud plate;  // 200 × 150 mm, under the spray's 2 R = 250 mm
+  for (double x = 0; x <= 200; x += 2)
+    for (double y = 0; y <= 150; y += 2) plate.points.emplace_back(static_cast<float>(x), static_cast<float>(y), 10.0f);
+  const sp::PlanOptions o;
+  const sp::PlanResult r = sp::plan(plate, o);
+  const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, "part_smaller_than_spray");
+  ASSERT_NE(d, nullptr);
+  EXPECT_NEAR(d->figures.at("length_mm"), 200, 1e-3);  // the plate's own size, its longer side first
+  EXPECT_NEAR(d->figures.at("width_mm"), 150, 1e-3);
+  EXPECT_EQ(d->part, 1u);
+  const std::string text = sp::toolPathToJson(r, o, {"plate.ply", 1, "mm"});
+  const auto j = nlohmann::json::parse(text);
+  EXPECT_FALSE(j.contains("warnings"));
+  ASSERT_EQ(j["diagnostics"].size(), r.diagnostics.size());
+  const auto back = sp::parseToolPath(text, "plate.json");
+  ASSERT_EQ(back.diagnostics.size(), r.diagnostics.size());
+  for (std::size_t i = 0; i < r.diagnostics.size(); ++i) {
+    EXPECT_EQ(back.diagnostics[i].code, r.diagnostics[i].code);
+    EXPECT_EQ(back.diagnostics[i].message, r.diagnostics[i].message);
+    EXPECT_EQ(back.diagnostics[i].figures, r.diagnostics[i].figures);
+    EXPECT_EQ(back.diagnostics[i].part, r.diagnostics[i].part);
+  }
+  const auto old = sp::parseToolPath(R"({"schema": "spraypath.toolpath/1", "passes": [], "warnings": ["a", "b"]})", "old.json");
+  ASSERT_EQ(old.diagnostics.size(), 2u);
+  EXPECT_EQ(old.diagnostics[1].code, "warning");
+  EXPECT_EQ(old.diagnostics[1].message, "b");
+  EXPECT_THROW((void)sp::parseToolPath(R"({"schema": "spraypath.toolpath/1", "passes": [], "diagnostics": [{}]})", "x.json"),
+               sp::Error);  // a diagnostic without its code
+}
+
 TEST(ToolPathIo, CsvHasOneRowPerWaypoint) {
   const auto plan = smallPlan();
   const std::string csv = sp::toolPathToCsv(plan.path);
@@ -171,7 +204,5 @@ TEST(ToolPathIo, AFigureOverAnEmptySetIsNullNeverZero) {
   for (const char* k : {"mean_um", "cv", "min_um", "max_um", "within_10pct"}) EXPECT_TRUE(j["interior"][k].is_null()) << k;
   EXPECT_TRUE(j["surface"]["cv"].is_number());
   EXPECT_GT(j["surface"]["points"].get<std::size_t>(), 0u);
-  bool warned = false;
-  for (const auto& w : r.path.warnings) warned = warned || w.find("no interior figure") != std::string::npos;
-  EXPECT_TRUE(warned);
+  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, "film_no_interior"), 1u);  // said once, by the coating stage
 }

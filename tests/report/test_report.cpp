@@ -40,7 +40,7 @@ TEST(Report, SelfContainedWithThreeJsInside) {
   const sp::PlanResult r = sp::plan(cloud, o);
   const auto tp = nlohmann::json::parse(sp::toolPathToJson(r, o, {"holes.ply", cloud.size(), "mm"}));
   const std::string html = sp::reportHtml(r.planned_cloud, r.coating->thickness_um, r.path,
-                                          {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply"});
+                                          {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply", tp["diagnostics"].dump()});
   // Nothing is fetched at view time: no external scripts, styles, images or URLs.
   EXPECT_EQ(html.find("<script src"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
@@ -54,6 +54,8 @@ TEST(Report, SelfContainedWithThreeJsInside) {
   EXPECT_EQ(data["coating"]["interior"]["cv"].get<double>(), r.coating->interior_figures.cv);
   EXPECT_FALSE(data["travel"].empty());
   EXPECT_EQ(data["stages"].size(), r.path.stages.size());
+  ASSERT_EQ(data["diagnostics"].size(), r.diagnostics.size());
+  for (std::size_t i = 0; i < r.diagnostics.size(); ++i) EXPECT_EQ(data["diagnostics"][i]["code"], r.diagnostics[i].code);
 }
 
 // `plan --report` with preprocessing and no simulation shows the cloud the plan ran on: the belt

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "spraypath/diagnostic.hpp"
 #include "spraypath/kdtree.hpp"
 #include "spraypath/path.hpp"
 #include "spraypath/point_cloud.hpp"
@@ -69,7 +70,7 @@ struct CoatingResult {
   std::size_t pairs = 0;                 ///< (point, gun pose) pairs that received paint
   std::size_t occluded_pairs = 0;        ///< pairs refused because another part of the surface was in the way
   std::vector<StageReport> stages;       ///< normals, rim, thickness, figures
-  std::vector<std::string> warnings;
+  Diagnostics diagnostics;               ///< off_surface_points, film_no_rim, bare_surface, walls, film_no_interior
 };
 
 /// Simulates the film a tool path lays on `cloud` (mm, base frame; normals used when present, else

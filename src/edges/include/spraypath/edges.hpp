@@ -11,6 +11,7 @@
 #include "spraypath/boundary.hpp"
 #include "spraypath/clusters.hpp"
 #include "spraypath/contour.hpp"
+#include "spraypath/diagnostic.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/normals.hpp"
 #include "spraypath/path.hpp"
@@ -68,7 +69,7 @@ struct EdgeResult {
   std::vector<EdgeContour> contours;
   std::size_t boundary_points = 0;
   std::vector<StageReport> stages;  ///< boundary detection, clustering, edge point sorting, ...
-  std::vector<std::string> warnings;
+  Diagnostics diagnostics;          ///< contours left out or planned open (codes edge_contour_*, no_edge_contour)
 };
 
 /// Plans the edge passes of a cloud (mm, base frame) whose k-d index, aligned frame and median

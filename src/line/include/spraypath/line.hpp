@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "spraypath/diagnostic.hpp"
 #include "spraypath/kdtree.hpp"
 #include "spraypath/point_cloud.hpp"
 #include "spraypath/scan.hpp"
@@ -82,7 +83,7 @@ struct LinePart {
   bool touches_side = false;             ///< within edge_margin of the scan's side edge: may be cut off
   bool split = false;                    ///< cut at max_length: the rest follows as the next part
   bool continued = false;                ///< the rest of a part cut at max_length
-  std::vector<std::string> warnings;     ///< for the event log
+  Diagnostics diagnostics;               ///< for the event log: part_at_scan_side, part_cut_at_max_length, part_continued
   std::vector<KdBlock>
       index_blocks;  ///< with LineOptions::index_block_points: indexes of ranges of `cloud` (KdTree(cloud.points, blocks))
 };

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "spraypath/diagnostic.hpp"
 #include "spraypath/motion.hpp"
 #include "spraypath/path.hpp"
 #include "spraypath/preprocess.hpp"
@@ -98,7 +99,7 @@ struct ClearanceResult {
   double travel_height_mm = 0;              ///< the travel plane set on the path (up·p)
   std::optional<Plane> belt;                ///< the belt plane checked against (none: not known)
   std::vector<std::string> problems;        ///< the first violations, for people (pass, waypoint, role, clearance)
-  std::vector<std::string> warnings;        ///< repairs made
+  Diagnostics diagnostics;                  ///< repairs made (codes waypoints_*, edge_pass_left_out, pass_ends_trimmed)
   [[nodiscard]] std::size_t violations() const noexcept { return unsafe_motions.size(); }
 };
 

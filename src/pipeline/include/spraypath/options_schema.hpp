@@ -3,9 +3,12 @@
 /// Every configurable option of PlanOptions declared once: its key (the configuration file, line
 /// mode's `plan` block, the tool path's "parameters", --print-config), the plan command's flag when
 /// it has one, and what it is (unit, range, meaning). planOptionsToJson / planOptionsFromJson
-/// (toolpath_io.hpp) and the plan command's flags are made from this one table; the ranges are
-/// checked by each options struct's validate().
+/// (toolpath_io.hpp), the plan command's flags and their help are made from this one table, and
+/// every value set through it is checked against its range here, naming the key or flag; each
+/// options struct's validate() keeps the same ranges for library callers (a test holds the two to
+/// agree at every bound).
 
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -14,12 +17,28 @@
 
 namespace spraypath {
 
+/// The numbers a numeric option accepts: finite, within [min, max], either end open.
+struct OptionRange {
+  double min = -std::numeric_limits<double>::infinity();
+  double max = std::numeric_limits<double>::infinity();
+  bool min_open = false;  ///< min itself is refused
+  bool max_open = false;  ///< max itself is refused
+  [[nodiscard]] bool contains(double v) const;
+  /// As the help and the errors write it: "> 0", ">= 1", "<= 5", "[1, 20]", "(0, 1]", or "finite".
+  [[nodiscard]] std::string text() const;
+};
+
 /// One option.
 struct PlanOptionSpec {
   std::string_view key;    ///< configuration key, its unit in the name where it has one (`_mm`, `_deg`, `_um`, ...)
   std::string_view flag;   ///< the plan command's flag ("": configuration only)
   bool is_switch = false;  ///< a switch on the command line (`--x`, and `--no-x` to turn it off); true/false in JSON
-  std::string_view help;   ///< what it is: unit, range, what the special values mean
+  std::string_view help;   ///< what it is: unit, what the special values mean (the range is `range`)
+  /// The numbers it accepts (of an option that also takes words, such as "auto", its numbers);
+  /// setPlanOption refuses others, naming the key or flag.
+  OptionRange range{};
+  /// The help with the range: "HELP; range TEXT" (help alone where any finite number goes).
+  [[nodiscard]] std::string describe() const;
 };
 
 /// The table, in the order of the pipeline.
@@ -29,8 +48,9 @@ struct PlanOptionSpec {
 [[nodiscard]] std::string planOptionValue(const PlanOptions& o, std::string_view key);
 
 /// Sets option `key` of `o` from `value_json` (JSON text); `name` is how an error names it (the
-/// key, or the flag that gave it). Throws Error(usage) for an unknown key or a value of the wrong
-/// kind; the whole is checked by PlanOptions::validate().
+/// key, or the flag that gave it). Throws Error(usage) for an unknown key, a value of the wrong
+/// kind or a number outside the option's range ("--voxel must be >= 0, got -1"); options that
+/// depend on each other are checked together by PlanOptions::validate().
 void setPlanOption(PlanOptions& o, std::string_view key, std::string_view value_json, std::string_view name);
 
 /// Command-line text as JSON text: true, false or null as they are, a number, numbers separated by

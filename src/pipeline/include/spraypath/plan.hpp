@@ -127,6 +127,10 @@ struct PlanResult {
   std::size_t slice_points = 0;       ///< ordered slice points (the paper's "points 850")
   std::size_t boundary_points = 0;    ///< edge points found
   std::vector<EdgeContour> contours;  ///< the contours the edge passes follow
+  /// What every stage had to say, in pipeline order (preprocessing, outliers, parts, each part's
+  /// stages, clearance, film), apart from the path; a part's carry its number and a "part N: "
+  /// prefix when several parts are planned. The README lists the codes.
+  Diagnostics diagnostics;
 };
 
 /// An option the planner chose a value for or replaced, as a solver summary reports it.

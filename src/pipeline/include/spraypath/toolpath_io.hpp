@@ -33,6 +33,10 @@ struct ToolPathSource {
 /// tool path's `coating` block and `spraypath simulate --json`).
 [[nodiscard]] std::string coatingToJson(const CoatingResult& coating, const SprayModel& model);
 
+/// Diagnostics as a JSON array of {"code", "message", "figures": {name: number}, "part"} objects
+/// (the tool path's `diagnostics`, line mode's events). Non-finite figures are written as null.
+[[nodiscard]] std::string diagnosticsToJson(const Diagnostics& diagnostics);
+
 /// One CSV row per waypoint: pass, index, kind, x, y, z, surface x/y/z, normal, quaternion w x y z,
 /// spray, on_part.
 [[nodiscard]] std::string toolPathToCsv(const ToolPath& path);
@@ -44,6 +48,9 @@ struct ToolPathDocument {
   ToolPathSource source;
   double point_spacing_mm = 0;  ///< `parameters.point_spacing_mm` (0: not given)
   std::optional<Plane> belt;    ///< the belt plane the clearance stage checked against (`safety.belt_plane`)
+  /// `diagnostics` (a file of an earlier version with a `warnings` list of strings: each one with
+  /// code "warning").
+  Diagnostics diagnostics;
 };
 
 /// Reads a `spraypath.toolpath/1` file. Throws Error(bad_input) naming the file and the problem.

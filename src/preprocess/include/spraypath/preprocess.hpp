@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "spraypath/diagnostic.hpp"
 #include "spraypath/kdtree.hpp"
 #include "spraypath/point_cloud.hpp"
 
@@ -113,7 +114,7 @@ struct PreprocessResult {
   /// For each output point, the index of the input point it came from (the first point of its
   /// voxel when downsampling); lets callers carry labels or colours along.
   std::vector<std::uint32_t> source;
-  std::vector<std::string> warnings;  ///< things a user should know (nothing is ever silent)
+  Diagnostics diagnostics;  ///< things a user should know (nothing is ever silent): code background_not_found
 };
 
 /// Runs the chain. One k-d index over the (downsampled) cloud serves SOR and radius removal.

@@ -24,9 +24,10 @@ struct ReportOptions {
 
 /// What the report shows besides the geometry (JSON objects as text, each may be empty).
 struct ReportTables {
-  std::string parameters_json;  ///< the tool path's `parameters`
-  std::string coating_json;     ///< the tool path's `coating` block (figures), if any
-  std::string source;           ///< where the scan came from
+  std::string parameters_json;   ///< the tool path's `parameters`
+  std::string coating_json;      ///< the tool path's `coating` block (figures), if any
+  std::string source;            ///< where the scan came from
+  std::string diagnostics_json;  ///< the tool path's `diagnostics` array, if any
 };
 
 /// The report as one HTML document. `thickness_um` is empty or one value per cloud point (µm).

@@ -51,7 +51,6 @@ struct ToolPath {
   /// than the minimum clearance; exportProgram refuses such a path (Error unsafe). Unset: not checked.
   std::optional<bool> safe;
   std::vector<StageReport> stages;
-  std::vector<std::string> warnings;
   [[nodiscard]] std::size_t waypointCount() const {
     std::size_t n = 0;
     for (const auto& p : passes) n += p.waypoints.size();
