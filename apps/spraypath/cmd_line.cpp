@@ -30,7 +30,7 @@ void runLineCommand(const LineArgs& a) {
   sigaddset(&set, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   std::stop_source stop;
-  std::jthread signals([&](std::stop_token done) {
+  std::jthread signals([&](const std::stop_token& done) {
     const timespec wait{0, 200'000'000};
     while (!done.stop_requested()) {
       siginfo_t info;

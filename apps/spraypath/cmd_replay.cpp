@@ -35,7 +35,7 @@ void runReplay(const ReplayArgs& a) {
   Clock::time_point start;
   std::size_t sent = 0;
   std::string chunk(1 << 20, '\0');
-  auto send = [&](std::vector<sp::ProfileFrame> frames) {
+  auto send = [&](const std::vector<sp::ProfileFrame>& frames) {
     for (const auto& f : frames) {
       if (!first) first = f.counter, start = Clock::now();
       std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(

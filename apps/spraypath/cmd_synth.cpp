@@ -76,9 +76,7 @@ void runSynth(SynthArgs a) {
   const auto t0 = Clock::now();
   sp::PartModel part;
   const auto names = sp::partNames();
-  if (std::find(names.begin(), names.end(), a.part) != names.end()) {
-    part = sp::makePart(a.part);
-  } else if (fs::exists(a.part)) {
+  if (std::find(names.begin(), names.end(), a.part) == names.end() && fs::exists(a.part)) {  // a mesh file
     const auto r = sp::readFile(a.part, {sp::parseUnits(a.mesh_units)});
     part = sp::meshPart(r.mesh(), fs::path(a.part).filename().string());
   } else {

@@ -5,6 +5,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 
 #include "cli.hpp"
@@ -25,9 +26,7 @@ void preferHugePages(char** argv) {
 #endif
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   namespace cli = spraypath::cli;
   preferHugePages(argv);
   CLI::App app{"spraypath: spray-painting robot paths from 3D scans of unknown workpieces"};
@@ -75,4 +74,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (...) {  // only from setting up the command line, or from printing an error
+    std::fputs("spraypath: internal error while starting\n", stderr);
+    return 1;
+  }
 }

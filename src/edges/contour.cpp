@@ -73,6 +73,7 @@ Contour orderContour(const std::vector<Eigen::Vector3f>& pts, double spacing, co
     ++g.second;
   }
   std::vector<Eigen::Vector3f> thin;
+  thin.reserve(grid.size());
   for (const auto& [k, g] : grid) thin.push_back((g.first / g.second).cast<float>());
   const std::size_t n = thin.size();
   if (n < 2) return c;

@@ -35,7 +35,7 @@ constexpr float kEmpty = -std::numeric_limits<float>::infinity();
 double gap(double v, double lo, double hi) { return v < lo ? lo - v : v > hi ? v - hi : 0.0; }
 }  // namespace
 
-Obstacles::Obstacles(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, std::optional<Plane> belt,
+Obstacles::Obstacles(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, const std::optional<Plane>& belt,
                      double cell_mm)
     : up_(up.normalized()), belt_(belt) {
   if (points.empty()) throw Error(ErrorKind::bad_input, "clearance: no points to keep clear of");

@@ -29,7 +29,7 @@ FrameResult alignCloud(const PointCloud& cloud, const FrameOptions& o) {
   }
   cov /= static_cast<double>(n);
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-  const Eigen::Vector3d ev = es.eigenvalues();  // ascending
+  const Eigen::Vector3d& ev = es.eigenvalues();  // ascending
   if (!(ev(1) > 1e-9 * std::max(ev(2), 1e-30)))
     throw Error(ErrorKind::bad_input, "the points are collinear or coincident: no surface to plan on");
   FrameResult r;

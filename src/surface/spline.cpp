@@ -37,19 +37,20 @@ struct Basis {
     int span = std::min(m - 1, static_cast<int>(u / L * m)) + 3;
     while (span > 3 && u < knots[static_cast<std::size_t>(span)]) --span;
     while (span < m + 2 && u >= knots[static_cast<std::size_t>(span) + 1]) ++span;
+    const auto at = [](int k) { return static_cast<std::size_t>(k); };
     std::array<double, 4> left{}, right{};
     N[0] = 1;
     for (int j = 1; j <= 3; ++j) {
-      left[static_cast<std::size_t>(j)] = u - knots[static_cast<std::size_t>(span + 1 - j)];
-      right[static_cast<std::size_t>(j)] = knots[static_cast<std::size_t>(span + j)] - u;
+      left[at(j)] = u - knots[at(span + 1 - j)];
+      right[at(j)] = knots[at(span + j)] - u;
       double saved = 0;
       for (int r = 0; r < j; ++r) {
-        const double den = right[static_cast<std::size_t>(r + 1)] + left[static_cast<std::size_t>(j - r)];
-        const double tmp = den > 0 ? N[static_cast<std::size_t>(r)] / den : 0;
-        N[static_cast<std::size_t>(r)] = saved + right[static_cast<std::size_t>(r + 1)] * tmp;
-        saved = left[static_cast<std::size_t>(j - r)] * tmp;
+        const double den = right[at(r + 1)] + left[at(j - r)];
+        const double tmp = den > 0 ? N[at(r)] / den : 0;
+        N[at(r)] = saved + right[at(r + 1)] * tmp;
+        saved = left[at(j - r)] * tmp;
       }
-      N[static_cast<std::size_t>(j)] = saved;
+      N[at(j)] = saved;
     }
     return span;
   }

@@ -476,7 +476,7 @@ SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
     for (const auto& rim : part.rims) {
       std::vector<Eigen::Vector3d> out;
       for (std::size_t k = 0; k < rim.size(); ++k) {
-        const Vec2 a = rim[k], b = rim[(k + 1) % rim.size()];
+        const Vec2 &a = rim[k], &b = rim[(k + 1) % rim.size()];
         const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / 2.0)));
         for (int t = 0; t < steps; ++t) {
           const Vec2 p = a + (b - a) * (static_cast<double>(t) / steps);

@@ -49,7 +49,8 @@ class Obstacles {
  public:
   /// `points` (mm, base frame), `up` the direction from the part towards the gun side (unit),
   /// `belt` the belt plane if known, `cell_mm` > 0. O(n). Throws Error(bad_input) for no points.
-  Obstacles(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, std::optional<Plane> belt, double cell_mm);
+  Obstacles(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, const std::optional<Plane>& belt,
+            double cell_mm);
   /// Distance from `p` (mm, base frame) to the nearest obstacle, capped at `cap_mm`; negative
   /// below the belt. Never more than the true distance to the model. O(cells within cap).
   [[nodiscard]] double distance(const Eigen::Vector3d& p, double cap_mm = 1e4) const;
