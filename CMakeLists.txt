@@ -77,7 +77,7 @@ spraypath_module(surface
 spraypath_module(edges SOURCES src/edges/boundary.cpp src/edges/contour.cpp src/edges/edges.cpp
   DEPENDS spraypath::surface spraypath::preprocess)
 spraypath_module(coating
-  SOURCES src/coating/spray_model.cpp src/coating/spacing.cpp src/coating/coating.cpp src/coating/heatmap.cpp
+  SOURCES src/coating/spray_model.cpp src/coating/spacing.cpp src/coating/coating.cpp src/coating/heatmap.cpp src/coating/film_optimisation.cpp
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
 spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp
   DEPENDS spraypath::surface spraypath::preprocess)

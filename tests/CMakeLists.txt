@@ -24,6 +24,7 @@ add_executable(spraypath_tests
   coating/test_spacing.cpp
   coating/test_coating.cpp
   coating/test_heatmap.cpp
+  coating/test_film_optimisation.cpp
   motion/test_clearance.cpp
   pipeline/test_plan.cpp
   pipeline/test_options_schema.cpp

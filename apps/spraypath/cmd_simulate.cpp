@@ -43,30 +43,33 @@ void runSimulate(const SimulateArgs& a) {
   const std::string units = a.given("--input-units") ? a.units : doc.source.units;
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
   stages.push_back({"read", msSince(t0), in.declared_points, in.cloud.size(), a.toolpath});
-  // The same preprocessing as the plan, so the film lies on the cloud the path was planned on.
-  const auto& pre = o.preprocess;
-  const bool any_pre = !a.no_preprocess && pre.enabled();
-  sp::PointCloud cloud;
-  sp::Diagnostics diagnostics;
-  sp::PointCloud surface = surfaceOf(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
-  if (any_pre) {
-    sp::PreprocessResult pr = sp::preprocess(surface, pre);
-    stages.insert(stages.end(), pr.stages.begin(), pr.stages.end());
-    diagnostics = std::move(pr.diagnostics);
-    cloud = std::move(pr.cloud);
-  } else {
-    cloud = std::move(surface);
+  // The film lies on the cloud the plan laid it on (its preprocessing, isolated points, debris and
+  // hidden surface left out, and its point spacing), so the figures are the plan's.
+  sp::PointCloud cloud = surfaceOf(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
+  double spacing = 0;
+  if (!a.no_preprocess) {
+    t0 = Clock::now();
+    const std::size_t before = cloud.size();
+    sp::FilmCloud fc = sp::filmCloud(cloud, o);
+    cloud = std::move(fc.cloud), spacing = fc.spacing_mm;
+    stages.push_back({"film cloud", msSince(t0), before, cloud.size(),
+                      fmt::format("the scan as the tool path's plan saw it (spacing {:.3f} mm)", spacing)});
   }
-  const sp::CoatingResult r = sp::simulateCoating(cloud, path, o.spray, c);
+  sp::CoatingResult r;
+  if (spacing > 0) {
+    const sp::KdTree tree(cloud.points);
+    r = sp::simulateCoating(cloud, tree, spacing, path, o.spray, c);
+  } else {
+    r = sp::simulateCoating(cloud, path, o.spray, c);
+  }
   stages.insert(stages.end(), r.stages.begin(), r.stages.end());
-  diagnostics.insert(diagnostics.end(), r.diagnostics.begin(), r.diagnostics.end());
   writeCoatingOutputs(cloud, r, path, a.output, a.png, stages);
   if (!a.json.empty()) sp::writeFileAtomic(a.json, sp::coatingToJson(r, o.spray) + "\n");
   if (!a.quiet) {
     printStages(stages);
     printCoating(r, o.spray);
   }
-  printDiagnostics(diagnostics);
+  printDiagnostics(r.diagnostics);
 }
 
 }  // namespace
@@ -76,7 +79,7 @@ Command addSimulateCommand(CLI::App& app) {
   SimulateArgs& sm = *holder;
   auto* c_sim = app.add_subcommand("simulate", "predict the film thickness a tool path lays on a scan, with uniformity figures");
   sm.cmd = c_sim;
-  c_sim->add_option("input", sm.input, "the scan the path was planned for (preprocessed as the plan was)")->required();
+  c_sim->add_option("input", sm.input, "the scan the path was planned for (seen as the tool path's plan saw it)")->required();
   c_sim->add_option("toolpath", sm.toolpath, "tool path JSON (spraypath.toolpath/1)")->required();
   c_sim->add_option("-o,--output", sm.output, "cloud with a per-point thickness property, um (.ply, .pcd)");
   c_sim->add_option("--png", sm.png, "top-view heat map with colour bar and the path (PNG)");
@@ -93,7 +96,9 @@ Command addSimulateCommand(CLI::App& app) {
                     "surface steeper than this to the spray side is a wall, reported apart from the figures, deg (default 75; "
                     "90: none)");
   c_sim->add_flag("--occlusion", sm.occlusion, "points hidden from the gun by the part get no paint");
-  c_sim->add_flag("--no-preprocess", sm.no_preprocess, "use INPUT as it is, without the tool path's preprocessing");
+  c_sim->add_flag("--no-preprocess", sm.no_preprocess,
+                  "use INPUT as it is (not as the tool path's plan saw it: no preprocessing, isolated points, debris or hidden "
+                  "surface left out)");
   c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")
       ->check(CLI::IsMember({"mm", "m"}));
   return {c_sim, [holder](bool quiet) {

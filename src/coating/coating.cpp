@@ -14,6 +14,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/normals.hpp"
+#include "film_internal.hpp"
 
 namespace spraypath {
 
@@ -73,89 +74,12 @@ CoatingFigures coatingFigures(const std::vector<float>& t, const std::vector<flo
 
 namespace {
 
+using detail::depositRate;
+using detail::Footprint;
+using detail::GunSample;
+using detail::sampleGun;
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
-/// One gun pose of the integration: position, tool axes, time weight.
-struct GunSample {
-  Eigen::Vector3f g, x, y, z;
-  float dt = 0;  // s
-};
-
-/// The footprint with its powers tabulated: (1 − t)^(e) for t in [0, 1], linear interpolation.
-class Footprint {
- public:
-  explicit Footprint(const SprayModel& m) : m_(m) {
-    const double q = m.flowMm3PerS();
-    if (m.kind == SprayModelKind::beta) {
-      k_ = q * m.beta / (std::numbers::pi * m.radius_mm * m.radius_mm);
-      inv_a2_ = static_cast<float>(1 / (m.radius_mm * m.radius_mm));
-      fill(t1_, m.beta - 1);
-    } else {
-      k_ = q / (m.semi_axis_y_mm * m.semi_axis_x_mm * std::beta(0.5, m.beta1 + 0.5) * std::beta(0.5, m.beta2));
-      inv_a2_ = static_cast<float>(1 / (m.semi_axis_y_mm * m.semi_axis_y_mm));
-      inv_b2_ = static_cast<float>(1 / (m.semi_axis_x_mm * m.semi_axis_x_mm));
-      fill(t1_, m.beta1 - 1);
-      fill(t2_, m.beta2 - 1);
-    }
-  }
-  /// Rate at (x along travel, y across) on the standoff plane, mm/s.
-  [[nodiscard]] double operator()(float x, float y) const {
-    if (m_.kind == SprayModelKind::beta) {
-      const float s = (x * x + y * y) * inv_a2_;
-      return s >= 1 ? 0.0 : k_ * lookup(t1_, s);
-    }
-    const float s1 = y * y * inv_a2_;
-    if (s1 >= 1) return 0;
-    const float s2 = x * x * inv_b2_ / (1 - s1);
-    if (s2 >= 1) return 0;
-    return k_ * lookup(t1_, s1) * lookup(t2_, s2);
-  }
-
- private:
-  static constexpr std::size_t kSize = 4096;
-  static void fill(std::vector<float>& t, double e) {
-    t.resize(kSize + 2);
-    for (std::size_t i = 0; i <= kSize; ++i) t[i] = static_cast<float>(std::pow(1 - static_cast<double>(i) / kSize, e));
-    t[kSize + 1] = t[kSize];
-  }
-  static float lookup(const std::vector<float>& t, float s) {
-    const float f = s * kSize;
-    const auto i = static_cast<std::size_t>(f);
-    const float w = f - static_cast<float>(i);
-    return t[i] + w * (t[i + 1] - t[i]);
-  }
-  SprayModel m_;
-  double k_ = 0;
-  float inv_a2_ = 0, inv_b2_ = 0;
-  std::vector<float> t1_, t2_;
-};
-
-/// Gun samples at the midpoints of step-long pieces of every spraying segment.
-std::vector<GunSample> sampleGun(const ToolPath& path, double step, double default_speed, double& spray_time) {
-  std::vector<GunSample> out;
-  spray_time = 0;
-  for (const Pass& p : path.passes)
-    for (std::size_t i = 0; i + 1 < p.waypoints.size(); ++i) {
-      const Waypoint& a = p.waypoints[i];
-      const Waypoint& b = p.waypoints[i + 1];
-      if (!a.spray) continue;
-      const double len = (b.position - a.position).norm();
-      if (!(len > 1e-9)) continue;
-      const double v = a.speed_mm_s > 0 ? a.speed_mm_s : default_speed;
-      const auto m = static_cast<std::size_t>(std::ceil(len / step));
-      const double dt = len / static_cast<double>(m) / v;
-      for (std::size_t k = 0; k < m; ++k) {
-        const double t = (static_cast<double>(k) + 0.5) / static_cast<double>(m);
-        const Eigen::Quaterniond q = a.orientation.slerp(t, b.orientation).normalized();
-        const Eigen::Matrix3d r = q.toRotationMatrix();
-        out.push_back({(a.position + t * (b.position - a.position)).cast<float>(), r.col(0).cast<float>(), r.col(1).cast<float>(),
-                       r.col(2).cast<float>(), static_cast<float>(dt)});
-      }
-      spray_time += len / v;
-    }
-  return out;
-}
 
 /// Points bucketed into cubic tiles (counting sort over a dense grid).
 struct Tiles {
@@ -351,6 +275,24 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
   r.stages.push_back({"coating rim", msSince(t0), b.tested, rim.size(),
                       fmt::format("interior beyond {:.1f} mm of the rim", r.interior_distance_mm)});
 
+  // Walls: surface seen edge-on from the spray side. 90° exactly keeps every point (a normal
+  // computed at right angles to the axis has |cos| ~1e-8, not 0).
+  const float min_facing =
+      o.wall_angle_deg >= 90 ? -1.f : static_cast<float>(std::cos(o.wall_angle_deg * std::numbers::pi / 180));
+  const Eigen::Vector3f upf = up.cast<float>();
+  r.wall.assign(n, 0);
+  std::vector<std::uint8_t> facing(n), interior_on(n), wall_on(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    r.wall[i] = std::abs(normals[i].dot(upf)) < min_facing ? 1 : 0;
+    facing[i] = r.on_surface[i] && !r.wall[i];
+    interior_on[i] = facing[i] && r.interior[i];
+    wall_on[i] = r.on_surface[i] && r.wall[i];
+  }
+  if (o.geometry_only) {
+    r.normals = std::move(normals);
+    return r;
+  }
+
   // Thickness.
   t0 = Clock::now();
   const std::vector<GunSample> samples = sampleGun(path, step, o.gun_speed_mm_s, r.spray_time_s);
@@ -393,15 +335,9 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
           const Eigen::Vector3f p = cloud.points[i], nrm = normals[i];
           double acc = 0;
           for (const GunSample& g : cand) {
-            const Eigen::Vector3f l = p - g.g;
-            const float d = l.dot(g.z);
-            if (d <= 1e-6f || d > dmax) continue;
-            const float facing = -l.dot(nrm);
-            if (facing <= 0) continue;
-            const float inv = hf / d;
-            const double q = foot(l.dot(g.x) * inv, l.dot(g.y) * inv);
-            if (q <= 0) continue;
-            acc += q * h2 * facing / (static_cast<double>(d) * d * d) * g.dt;
+            const double rate = depositRate(foot, g, p, nrm, hf, dmax);
+            if (rate <= 0) continue;
+            acc += rate * g.dt;
             ++pairs;
           }
           r.thickness_um[i] = static_cast<float>(acc * 1000);
@@ -472,19 +408,6 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
                                   step, pairs, o.occlusion ? fmt::format(", {} occluded", occluded) : std::string())});
 
   t0 = Clock::now();
-  // Walls: surface seen edge-on from the spray side. 90° exactly keeps every point (a normal
-  // computed at right angles to the axis has |cos| ~1e-8, not 0).
-  const float min_facing =
-      o.wall_angle_deg >= 90 ? -1.f : static_cast<float>(std::cos(o.wall_angle_deg * std::numbers::pi / 180));
-  const Eigen::Vector3f upf = up.cast<float>();
-  r.wall.assign(n, 0);
-  std::vector<std::uint8_t> facing(n), interior_on(n), wall_on(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    r.wall[i] = std::abs(normals[i].dot(upf)) < min_facing ? 1 : 0;
-    facing[i] = r.on_surface[i] && !r.wall[i];
-    interior_on[i] = facing[i] && r.interior[i];
-    wall_on[i] = r.on_surface[i] && r.wall[i];
-  }
   r.surface = coatingFigures(r.thickness_um, r.area_mm2, facing, o.target_thickness_um);
   r.interior_figures = coatingFigures(r.thickness_um, r.area_mm2, interior_on, o.target_thickness_um);
   r.walls = coatingFigures(r.thickness_um, r.area_mm2, wall_on, r.surface.reference_um);
@@ -521,6 +444,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
                       fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %{}", r.surface.mean_um, 100 * r.surface.cv,
                                   100 * r.interior_figures.cv,
                                   r.walls.points ? fmt::format(", {} wall point(s) apart", r.walls.points) : std::string())});
+  r.normals = std::move(normals);
   return r;
 }
 

@@ -290,6 +290,29 @@ const std::vector<Entry>& table() {
       SPRAYPATH_NUMBER("deposition_rate_ml_min", "--deposition-rate", spray.deposition_rate_ml_min, gt(0),
                        "dry-film volume the gun lays down, ml/min"),
       SPRAYPATH_SWITCH("simulate", "--simulate", simulate, "simulate the film on the planned cloud and report its uniformity"),
+      Entry{{"optimise", "--optimise", false,
+             "\"film\": solve the gun speed along every pass against the target film (target_thickness_um, or the mean "
+             "at gun_speed_mm_s) over the whole facing surface, within min/max_speed_mm_s and max_accel_mm_s2 (implies "
+             "simulate); \"off\": the planned speed"},
+            [](const PlanOptions& o) { return json(toString(o.optimise)); },
+            [](PlanOptions& o, const Value& v) {
+              if (v.is("film"))
+                o.optimise = FilmOptimisation::film;
+              else if (v.is("off"))
+                o.optimise = FilmOptimisation::off;
+              else
+                v.bad("\"film\" or \"off\"");
+            }},
+      SPRAYPATH_NUMBER("min_speed_mm_s", "--min-speed", speeds.min_speed_mm_s, gt(0),
+                       "optimise film: the slowest gun speed on a spraying segment, mm/s"),
+      SPRAYPATH_NUMBER("max_speed_mm_s", "--max-speed", speeds.max_speed_mm_s, gt(0),
+                       "optimise film: the fastest, mm/s (at least min_speed_mm_s)"),
+      SPRAYPATH_NUMBER("max_accel_mm_s2", "--max-accel", speeds.max_accel_mm_s2, gt(0),
+                       "optimise film: how fast the speed may change along a pass (|v2² - v1²| <= 2 a s), mm/s²"),
+      SPRAYPATH_INTEGER("optimise_sweeps", "", speeds.max_sweeps, in(1, 100000),
+                        "optimise film: coordinate-descent sweeps at most"),
+      SPRAYPATH_NUMBER("film_sample_spacing_mm", "", film_model.sample_spacing_mm, gt(0),
+                       "optimise film: the surface samples of the film model are this far apart, mm"),
       SPRAYPATH_SWITCH("simulate_occlusion", "--occlusion", coating.occlusion,
                        "with simulate: points hidden from the gun by the part get no paint"),
       SPRAYPATH_NUMBER("simulate_step_mm", "", coating.step_mm, ge(0), "gun sample step of the simulation, mm (0: R / 25)"),

@@ -23,6 +23,8 @@ void OutlierOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("debris share must be in [0, 1), got {}", debris_share));
 }
 
+std::string_view toString(FilmOptimisation mode) { return mode == FilmOptimisation::film ? "film" : "off"; }
+
 void PlanOptions::validate() const {
   preprocess.validate();
   mesh.validate();
@@ -48,6 +50,8 @@ void PlanOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("minimum clearance must be > 0 mm, got {}", *min_clearance_mm));
   clearance.validate();
   motion.validate();
+  speeds.validate();
+  film_model.validate();
   if (!(min_coverage >= 0 && min_coverage <= 1))
     throw Error(ErrorKind::usage, fmt::format("minimum coverage must be in [0, 1], got {}", min_coverage));
   if (!(film_cv_tolerance > 0 && film_cv_tolerance <= 1))
@@ -601,13 +605,45 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                             r.parts.size() > 1 ? fmt::format("part {} of {}", worst->number, r.pieces) : std::string("the part"),
                             worst->passes, 100 * o.min_coverage, reach, r.point_spacing_mm));
 
-  if (o.simulate) {
+  if (o.simulate || o.optimise == FilmOptimisation::film) {
     CoatingOptions c = o.coating;
     c.gun_speed_mm_s = r.gun_speed_mm_s;
     c.standoff_mm = o.pose.standoff_mm;
     if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
     std::optional<KdTree> seen_index;  // the planning index where it covers exactly the film's cloud
     const KdTree& si = &seen == &cloud && tree ? *tree : seen_index.emplace(seen.points);
+    if (o.optimise == FilmOptimisation::film) {
+      // Gun speeds from the film of this path on this part (its geometry from the simulation, the
+      // film at the planned speeds from the model), then the film they lay, simulated in full.
+      CoatingOptions geometry = c;
+      geometry.geometry_only = true;
+      const CoatingResult g = simulateCoating(seen, si, r.point_spacing_mm, r.path, o.spray, geometry);
+      for (StageReport st : g.stages) {
+        st.note = "for the film model: " + st.note;
+        stages.push_back(std::move(st));
+      }
+      t0 = Clock::now();
+      const FilmModel model = filmModel(seen, g, r.path, o.spray, c, o.film_model);
+      SpeedOptions so = o.speeds;
+      if (so.target_um == 0) so.target_um = c.target_thickness_um;
+      const Eigen::VectorXd planned_film = model.film(model.dwell());
+      const std::vector<float> film(planned_film.data(), planned_film.data() + planned_film.size()),
+          area(model.area_mm2.begin(), model.area_mm2.end());
+      PlanResult::Optimisation opt{optimiseSpeeds(model, r.path, r.gun_speed_mm_s, so),
+                                   coatingFigures(film, area, {}, c.target_thickness_um),
+                                   coatingFigures(film, area, model.interior, c.target_thickness_um),
+                                   model.samples.size(),
+                                   model.segments.size(),
+                                   static_cast<std::size_t>(model.rate.nonZeros())};
+      applySpeeds(r.path, model, opt.speeds);
+      const SpeedResult& sr = opt.speeds;
+      stages.push_back({"film optimisation", msSince(t0), model.samples.size(), model.segments.size(),
+                        fmt::format("gun speed of {} segments on {} samples ({} non-zeros): RMS off {:.2f} µm {:.2f} -> "
+                                    "{:.2f} µm, {:.0f}-{:.0f} mm/s, {} sweeps",
+                                    model.segments.size(), model.samples.size(), opt.nonzeros, sr.target_um, sr.rms_before_um,
+                                    sr.rms_after_um, sr.min_speed_used_mm_s, sr.max_speed_used_mm_s, sr.sweeps)});
+      r.optimisation = std::move(opt);
+    }
     r.coating = simulateCoating(seen, si, r.point_spacing_mm, r.path, o.spray, c);
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.diagnostics.insert(r.diagnostics.end(), r.coating->diagnostics.begin(), r.coating->diagnostics.end());
@@ -683,7 +719,22 @@ std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptio
                    fmt::format("for {:.6g} µm of dry film at {:.6g} ml/min on the interval used", o.target_thickness_um,
                                o.spray.deposition_rate_ml_min) +
                        perPart(differs([](const PartSummary& s) { return s.gun_speed_mm_s; }))});
+  if (r.optimisation) {
+    const SpeedResult& sr = r.optimisation->speeds;
+    out.push_back({"gun_speed_mm_s", num(first.gun_speed_mm_s),
+                   fmt::format("{:.1f}-{:.1f}", sr.min_speed_used_mm_s, sr.max_speed_used_mm_s),
+                   fmt::format("optimise film: a speed per spraying segment (speed_mm_s of its waypoint) for {:.2f} µm over "
+                               "the whole facing surface",
+                               sr.target_um)});
+  }
   return out;
+}
+
+FilmCloud filmCloud(const PointCloud& scan, const PlanOptions& options) {
+  PlanOptions o = options;
+  o.simulate = false, o.optimise = FilmOptimisation::off, o.min_coverage = 0;
+  PlanResult r = plan(scan, o);
+  return {r.planned_cloud.empty() ? scan : std::move(r.planned_cloud), r.point_spacing_mm};
 }
 
 PointCloud clearanceObstacles(const PointCloud& scan, const PlanOptions& o) {

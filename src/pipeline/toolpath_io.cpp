@@ -20,6 +20,25 @@ json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); 
 
 std::string_view passKindName(PassKind k) { return k == PassKind::edge ? "edge" : "surface"; }
 
+json figuresJson(const CoatingFigures& f) {
+  json j{{"points", f.points},
+         {"area_mm2", f.area_mm2},
+         {"mean_um", f.mean_um},
+         {"std_um", f.std_um},
+         {"cv", f.cv},
+         {"min_um", f.min_um},
+         {"max_um", f.max_um},
+         {"reference_um", f.reference_um},
+         {"within_10pct", f.within_10pct},
+         {"below_50pct", f.below_50pct}};
+  if (f.points == 0)  // a figure over an empty set is no figure, never 0
+    for (const char* k : {"mean_um", "std_um", "cv", "min_um", "max_um", "reference_um", "within_10pct", "below_50pct"})
+      j[k] = nullptr;
+  else if (!(f.mean_um > 0))
+    j["cv"] = nullptr;  // std/mean of no paint
+  return j;
+}
+
 json diagnosticsJson(const Diagnostics& list) {
   json out = json::array();
   for (const Diagnostic& d : list)
@@ -87,6 +106,22 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                     {"cv_curve", std::move(curve)}};
   }
   if (plan.coating) j["coating"] = json::parse(coatingToJson(*plan.coating, options.spray));
+  if (plan.optimisation) {  // the coating block is the optimised film; this one says how it came about
+    const auto& op = *plan.optimisation;
+    const SpeedResult& sr = op.speeds;
+    j["optimisation"] = {
+        {"mode", "film"},
+        {"target_um", sr.target_um},
+        {"rms_before_um", sr.rms_before_um},
+        {"rms_after_um", sr.rms_after_um},
+        {"min_speed_used_mm_s", sr.min_speed_used_mm_s},
+        {"max_speed_used_mm_s", sr.max_speed_used_mm_s},
+        {"sweeps", sr.sweeps},
+        {"samples", op.samples},
+        {"segments", op.segments},
+        {"nonzeros", op.nonzeros},
+        {"before", {{"surface", figuresJson(op.surface_before)}, {"interior", figuresJson(op.interior_before)}}}};
+  }
   if (plan.path.safe) {
     const ClearanceResult& c = plan.clearance;
     j["safe"] = *plan.path.safe;
@@ -157,29 +192,11 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
 std::string diagnosticsToJson(const Diagnostics& diagnostics) { return diagnosticsJson(diagnostics).dump(); }
 
 std::string coatingToJson(const CoatingResult& c, const SprayModel& model) {
-  auto figures = [](const CoatingFigures& f) {
-    json j{{"points", f.points},
-           {"area_mm2", f.area_mm2},
-           {"mean_um", f.mean_um},
-           {"std_um", f.std_um},
-           {"cv", f.cv},
-           {"min_um", f.min_um},
-           {"max_um", f.max_um},
-           {"reference_um", f.reference_um},
-           {"within_10pct", f.within_10pct},
-           {"below_50pct", f.below_50pct}};
-    if (f.points == 0)  // a figure over an empty set is no figure, never 0
-      for (const char* k : {"mean_um", "std_um", "cv", "min_um", "max_um", "reference_um", "within_10pct", "below_50pct"})
-        j[k] = nullptr;
-    else if (!(f.mean_um > 0))
-      j["cv"] = nullptr;  // std/mean of no paint
-    return j;
-  };
   json j = {{"model", toString(model.kind)},
             {"deposition_rate_ml_min", model.deposition_rate_ml_min},
-            {"surface", figures(c.surface)},
-            {"interior", figures(c.interior_figures)},
-            {"walls", figures(c.walls)},
+            {"surface", figuresJson(c.surface)},
+            {"interior", figuresJson(c.interior_figures)},
+            {"walls", figuresJson(c.walls)},
             {"interior_distance_mm", c.interior_distance_mm},
             {"deposited_volume_mm3", c.deposited_volume_mm3},
             {"sprayed_volume_mm3", c.sprayed_volume_mm3},

@@ -187,7 +187,8 @@ TEST(Cli, EveryPlanFlagSetsItsConfigurationKey) {
                                                                                  {"spray_axes_mm", {"100,80", {100.0, 80.0}}},
                                                                                  {"min_clearance_mm", {"40", 40.0}},
                                                                                  {"uniformity_tolerance", {"0.05", 0.05}},
-                                                                                 {"min_coverage", {"0.5", 0.5}}};
+                                                                                 {"min_coverage", {"0.5", 0.5}},
+                                                                                 {"optimise", {"film", "film"}}};
   std::size_t flags = 0;
   for (const auto& spec : sp::planOptionSpecs()) {
     if (spec.flag.empty()) continue;
@@ -312,6 +313,29 @@ TEST(Cli, PlanRunsOnTheRealScansInMetres) {
   }
   EXPECT_EQ(files, 9u);
   EXPECT_GE(planned, 4u);  // the ring, the tabletop, the curved scan and the stereo table get paths
+}
+
+// plan --optimise film on a scan with outliers round the part, then simulate from the tool path and
+// the scan alone: the film figures the plan wrote, exactly (simulate lays the film on the cloud the
+// plan saw, outliers and debris left out, at the plan's point spacing).
+TEST(Cli, SimulateGivesTheOptimisedPlansFiguresFromTheFileAlone) {
+  const fs::path d = scratch();
+  const std::string scan = (d / "holes.ply").string(), path = (d / "holes.json").string(), js = (d / "f.json").string();
+  ASSERT_EQ(run("synth holes --pitch 2 --noise 0.1 --outliers 0.005 --yaw 40 -o " + scan).code, 0);
+  CliRun r = run("plan " + scan + " --optimise film --min-speed 120 --max-speed 800 -q -o " + path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto plan = nlohmann::json::parse(slurp(path));
+  ASSERT_TRUE(plan.contains("optimisation"));
+  EXPECT_GE(plan["optimisation"]["min_speed_used_mm_s"].get<double>(), 120 - 1e-9);
+  EXPECT_LE(plan["optimisation"]["max_speed_used_mm_s"].get<double>(), 800 + 1e-9);
+  EXPECT_GT(plan["coating"]["surface"]["within_10pct"].get<double>(),
+            plan["optimisation"]["before"]["surface"]["within_10pct"].get<double>());
+  r = run("simulate " + scan + " " + path + " -q --json " + js);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto again = nlohmann::json::parse(slurp(js));
+  for (const char* block : {"surface", "interior"})
+    for (const char* k : {"mean_um", "cv", "min_um", "within_10pct"})
+      EXPECT_EQ(again[block][k], plan["coating"][block][k]) << block << " " << k;
 }
 
 TEST(Cli, SimulateWritesFiguresThicknessCloudAndHeatMap) {

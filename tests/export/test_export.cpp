@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <set>
 
 #include "support/program_readers.hpp"
 #include "spraypath/error.hpp"
@@ -15,13 +16,18 @@ namespace sp = spraypath;
 namespace pr = program_readers;
 
 namespace {
+// "door", or "door_film": planned with optimise film (a speed per spraying segment).
 const sp::PlanResult& planned(const std::string& part, double pitch = 2) {
   static std::map<std::pair<std::string, double>, sp::PlanResult> cache;
   auto it = cache.find({part, pitch});
   if (it == cache.end()) {
     sp::ScannerOptions so;
     so.yaw_deg = 25, so.noise_mm = 0.1, so.x_pitch_mm = so.frame_pitch_mm = pitch;
-    it = cache.emplace(std::make_pair(part, pitch), sp::plan(sp::synthesize(sp::makePart(part), so).cloud)).first;
+    const bool film = part.size() > 5 && part.substr(part.size() - 5) == "_film";
+    sp::PlanOptions o;
+    if (film) o.optimise = sp::FilmOptimisation::film;
+    const sp::PointCloud cloud = sp::synthesize(sp::makePart(film ? part.substr(0, part.size() - 5) : part), so).cloud;
+    it = cache.emplace(std::make_pair(part, pitch), sp::plan(cloud, o)).first;
   }
   return it->second;
 }
@@ -124,6 +130,13 @@ class EveryFormat : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EveryFormat, RoundTripsEveryPoseAndGunSwitch) {
   const auto& plan = planned(GetParam());
+  if (GetParam() == "door_film") {
+    std::set<double> speeds;
+    for (const auto& p : plan.path.passes)
+      for (const auto& w : p.waypoints)
+        if (w.spray) speeds.insert(w.speed_mm_s);
+    ASSERT_GT(speeds.size(), 50u);  // the speeds do vary along the passes
+  }
   ASSERT_TRUE(plan.path.travel) << "the clearance stage sets the travel plane the moves between passes use";
   for (const auto f : {sp::ProgramFormat::rapid, sp::ProgramFormat::krl, sp::ProgramFormat::urscript, sp::ProgramFormat::fanuc_ls,
                        sp::ProgramFormat::poses_yaml, sp::ProgramFormat::csv}) {
@@ -176,7 +189,8 @@ TEST_P(EveryFormat, RoundTripsEveryPoseAndGunSwitch) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Parts, EveryFormat, ::testing::Values("door", "holes"));
+// door_film: every spraying segment at its own speed, which each program must carry.
+INSTANTIATE_TEST_SUITE_P(Parts, EveryFormat, ::testing::Values("door", "holes", "door_film"));
 
 TEST(Export, LongProgramsAreSplitIntoModules) {
   const auto& plan = planned("holes");

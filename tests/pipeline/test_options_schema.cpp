@@ -24,7 +24,7 @@ json another(const std::string& key, const json& d, const sp::OptionRange& range
                                                       {"slice_band", "paper"},      {"edges", "off"},
                                                       {"edge_offset_mm", 12.5},     {"spray_model", "double-beta"},
                                                       {"crop", {0, 0, 0, 1, 1, 1}}, {"spray_axes_mm", {100.0, 80.0}},
-                                                      {"min_clearance_mm", 40.0}};
+                                                      {"min_clearance_mm", 40.0},   {"optimise", "film"}};
   if (const auto it = special.find(key); it != special.end()) return it->second;
   if (d.is_boolean()) return !d.get<bool>();
   if (d.is_number_integer()) return d.get<long long>() + (range.contains(d.get<double>() + 1) ? 1 : -1);
@@ -108,6 +108,7 @@ TEST(OptionsSchema, RangesRefuseOutsideAndAgreeWithValidateAtEveryBound) {
       SCOPED_TRACE(key + (low ? " min " : " max ") + std::to_string(bound));
       auto text = [&](double v) { return integer ? json(static_cast<long long>(v)).dump() : json(v).dump(); };
       sp::PlanOptions o = defaults;
+      if (key == "max_speed_mm_s") o.speeds.min_speed_mm_s = inside;  // checked together: min <= max
       EXPECT_NO_THROW(sp::setPlanOption(o, key, text(inside), key));
       EXPECT_NO_THROW(o.validate());
       try {

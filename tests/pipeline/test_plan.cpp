@@ -738,3 +738,37 @@ TEST(Plan, OneAndTwoThreadsWriteTheSameToolPath) {
   EXPECT_TRUE(one == two) << "the tool paths differ from byte "
                           << std::distance(one.begin(), std::mismatch(one.begin(), one.end(), two.begin(), two.end()).first);
 }
+
+// optimise film on every synthetic part with realistic outliers round it and a random yaw: the
+// whole facing surface nearer the target film than at the planned speed, and the figures hold
+// when the written tool path is simulated again from the file alone.
+TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
+  for (const std::string name : {"door", "holes", "lshape", "curved", "raised", "saddle", "dome"}) {
+    SCOPED_TRACE(name);
+    sp::ScannerOptions so;
+    so.noise_mm = 0.1;
+    so.x_pitch_mm = so.frame_pitch_mm = 3;
+    so.air_outliers = 0.005;
+    so.yaw_deg = 13 + 7 * static_cast<double>(name.size());
+    const sp::PointCloud cloud = sp::synthesize(sp::makePart(name), so).cloud;
+    sp::PlanOptions o;
+    o.optimise = sp::FilmOptimisation::film;
+    const sp::PlanResult r = sp::plan(cloud, o);
+    ASSERT_TRUE(r.optimisation && r.coating);
+    const auto& before = r.optimisation->surface_before;
+    const auto& after = r.coating->surface;
+    EXPECT_LT(r.optimisation->speeds.rms_after_um, r.optimisation->speeds.rms_before_um);
+    EXPECT_GT(after.within_10pct, before.within_10pct + 0.02);
+    EXPECT_GT(after.within_10pct, 0.75);
+    // From the file and the scan alone (as spraypath simulate does it): the same film, bit for bit.
+    const sp::ToolPathDocument doc = sp::parseToolPath(sp::toolPathToJson(r, o, {name, cloud.size(), "mm"}), name);
+    sp::CoatingOptions c = doc.options.coating;
+    c.gun_speed_mm_s = doc.options.gun_speed_mm_s, c.standoff_mm = doc.options.pose.standoff_mm;
+    const sp::FilmCloud fc = sp::filmCloud(cloud, doc.options);
+    EXPECT_EQ(fc.cloud.points, r.planned_cloud.points);
+    const sp::CoatingResult again =
+        sp::simulateCoating(fc.cloud, sp::KdTree(fc.cloud.points), fc.spacing_mm, doc.path, doc.options.spray, c);
+    EXPECT_EQ(again.surface.within_10pct, after.within_10pct);
+    EXPECT_EQ(again.surface.mean_um, after.mean_um);
+  }
+}

@@ -33,6 +33,9 @@ struct CoatingOptions {
   /// is left out of the surface and interior figures and reported as `walls`, deg, (0, 90] (90: no
   /// wall, every point counts).
   double wall_angle_deg = 75;
+  /// Stop before the film: normals, areas, the on-surface, interior and wall masks only (what
+  /// filmModel needs); thickness, figures and volumes stay empty or zero.
+  bool geometry_only = false;
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -57,6 +60,7 @@ struct CoatingResult {
   std::vector<std::uint8_t> interior;    ///< per cloud point, 1 when farther than the interior distance from the rim
   std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
   std::vector<std::uint8_t> wall;        ///< per cloud point, 1 where the surface is steeper than the wall angle
+  std::vector<Eigen::Vector3f> normals;  ///< per cloud point, the unit normal the film was computed with (facing the gun side)
   CoatingFigures surface;                ///< over every point on the surface that faces the gun (no wall)
   CoatingFigures interior_figures;       ///< over interior points of that surface
   CoatingFigures walls;                  ///< over the walls (reference: the surface's)

@@ -11,6 +11,7 @@
 #include "spraypath/coating.hpp"
 
 #include "spraypath/edges.hpp"
+#include "spraypath/film_optimisation.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/mesh_sampling.hpp"
 #include "spraypath/normals.hpp"
@@ -36,6 +37,15 @@ struct OutlierOptions {
   bool separate_parts = true;
   void validate() const;  ///< throws Error(usage)
 };
+
+/// What plan() optimises from the simulated film.
+enum class FilmOptimisation {
+  off,   ///< the speeds as planned (one per part)
+  film,  ///< gun speed along every pass (film_optimisation.hpp)
+};
+
+/// "off" or "film".
+[[nodiscard]] std::string_view toString(FilmOptimisation mode);
 
 /// Everything that shapes a path. Defaults are the paper's Table I where it gives one.
 struct PlanOptions {
@@ -71,7 +81,14 @@ struct PlanOptions {
   SpacingOptions spacing;          ///< the interval search (tolerance 3 %) for auto_interval
   double target_thickness_um = 0;  ///< > 0: gun speed for this mean dry film, v = Q / (T·a′), µm
   bool simulate = false;           ///< simulate the film on the planned cloud and report its figures
-  CoatingOptions coating;          ///< simulation options (gun speed, standoff and target are the plan's)
+  /// Film-driven planning (film_optimisation.hpp): with `film` the gun speed of every spraying
+  /// segment is solved against the target film (the target thickness, or the mean the path lays at
+  /// the plan's speed) over the whole facing surface, within `speeds`; implies simulate (the
+  /// figures are the optimised film's, `PlanResult::optimisation` has those before).
+  FilmOptimisation optimise = FilmOptimisation::off;
+  SpeedOptions speeds;          ///< gun speed range and acceleration along a pass for optimise film
+  FilmModelOptions film_model;  ///< the film model's surface samples
+  CoatingOptions coating;       ///< simulation options (gun speed, standoff and target are the plan's)
   double film_cv_tolerance =
       0.10;  ///< with simulate: warn when the interior film CV is above this (or there is no interior), (0, 1]
   /// The least share of the part a plan must reach (points within 0.7 × the footprint's across
@@ -118,9 +135,18 @@ struct PlanResult {
   double interval_used_mm = 0;           ///< a′ of the first part
   double gun_speed_mm_s = 0;             ///< gun speed of the first part, mm/s (each waypoint carries its part's)
   std::optional<SpacingResult> spacing;  ///< the interval search, when auto_interval
-  std::optional<CoatingResult> coating;  ///< the simulated film, when simulate
-  ClearanceResult clearance;             ///< the clearance stage: path.safe is its verdict
-  double coverage = 0;  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
+  std::optional<CoatingResult> coating;  ///< the simulated film, when simulate (the optimised one with optimise film)
+  /// optimise film: the solve and the film's figures before it.
+  struct Optimisation {
+    SpeedResult speeds;
+    /// Of the film at the planned speeds, at the film model's samples (each standing for its
+    /// cube's facing area); the `coating` figures after are the full simulation's.
+    CoatingFigures surface_before, interior_before;
+    std::size_t samples = 0, segments = 0, nonzeros = 0;  ///< the film model's size
+  };
+  std::optional<Optimisation> optimisation;
+  ClearanceResult clearance;  ///< the clearance stage: path.safe is its verdict
+  double coverage = 0;        ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).
   PointCloud planned_cloud;
@@ -160,6 +186,17 @@ struct PlanCache {
   const SpacingResult* interval_search = nullptr;  ///< optimiseInterval(options.spray, options.spacing), for auto_interval
   const KdTree* tree = nullptr;  ///< an index over exactly cloud.points (unused when preprocessing changes the cloud)
 };
+
+/// The cloud plan() lays its simulated film on for `scan` and `options` (after preprocessing,
+/// isolated points, debris, other parts and what is hidden under another surface), and the point
+/// spacing it measured: found by planning the scan again without simulation or coverage check. For
+/// simulating a tool path later (spraypath simulate) on exactly the cloud its plan's figures were
+/// taken on. Throws what plan() throws. O(plan).
+struct FilmCloud {
+  PointCloud cloud;
+  double spacing_mm = 0;
+};
+[[nodiscard]] FilmCloud filmCloud(const PointCloud& scan, const PlanOptions& options);
 
 /// What plan()'s clearance stage keeps the gun from, for `scan` planned with `options`: the scan
 /// after the plan's preprocessing, less its isolated points (debris stays). For checking a
