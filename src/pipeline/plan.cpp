@@ -734,7 +734,9 @@ FilmCloud filmCloud(const PointCloud& scan, const PlanOptions& options) {
   PlanOptions o = options;
   o.simulate = false, o.optimise = FilmOptimisation::off, o.min_coverage = 0;
   PlanResult r = plan(scan, o);
-  return {r.planned_cloud.empty() ? scan : std::move(r.planned_cloud), r.point_spacing_mm};
+  FilmCloud out{std::move(r.planned_cloud), r.point_spacing_mm};
+  if (out.cloud.empty()) out.cloud = scan;  // plan() leaves it empty when it is the input
+  return out;
 }
 
 PointCloud clearanceObstacles(const PointCloud& scan, const PlanOptions& o) {
