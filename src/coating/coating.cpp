@@ -162,20 +162,17 @@ constexpr double kFixed = 1e12;  // fixed-point units per mm of film (occlusion 
 
 }  // namespace
 
-CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, double spacing, const ToolPath& path,
-                              const SprayModel& model, const CoatingOptions& o) {
+CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, double spacing, const ToolPath& path,
+                                const SprayModel& model, const CoatingOptions& o) {
   model.validate();
   o.validate();
   if (cloud.empty()) throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to coat");
   if (tree.size() != cloud.size() || !(spacing > 0))
     throw Error(ErrorKind::usage, "simulateCoating needs the cloud's own k-d tree and its spacing > 0");
-  CoatingResult r;
+  CoatingGeometry r;
+  r.spacing_mm = spacing;
   const std::size_t n = cloud.size();
-  const double h = o.standoff_mm;
-  const double depth = o.depth_mm < 0 ? h / 2 : o.depth_mm;
-  const double step = o.step_mm > 0 ? o.step_mm : std::min(model.acrossRadius(), model.alongRadius()) / 25;
-  const double rmax = model.maxRadius();
-  r.interior_distance_mm = o.interior_distance_mm < 0 ? rmax / 2 : o.interior_distance_mm;
+  r.interior_distance_mm = o.interior_distance_mm < 0 ? model.maxRadius() / 2 : o.interior_distance_mm;
 
   // Normals (the cloud's, or PCA) and the part frame.
   auto t0 = Clock::now();
@@ -281,20 +278,46 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
       o.wall_angle_deg >= 90 ? -1.f : static_cast<float>(std::cos(o.wall_angle_deg * std::numbers::pi / 180));
   const Eigen::Vector3f upf = up.cast<float>();
   r.wall.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i) r.wall[i] = std::abs(normals[i].dot(upf)) < min_facing ? 1 : 0;
+  r.normals = std::move(normals);
+  return r;
+}
+
+CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry, const ToolPath& path, const SprayModel& model,
+                              const CoatingOptions& o) {
+  model.validate();
+  o.validate();
+  const std::size_t n = cloud.size();
+  if (geometry.normals.size() != n || geometry.area_mm2.size() != n || geometry.on_surface.size() != n ||
+      geometry.interior.size() != n || geometry.wall.size() != n || !(geometry.spacing_mm > 0))
+    throw Error(ErrorKind::usage, "simulateCoating needs the coating geometry of this cloud (coatingGeometry)");
+  const double spacing = geometry.spacing_mm;
+  const double h = o.standoff_mm;
+  const double depth = o.depth_mm < 0 ? h / 2 : o.depth_mm;
+  const double step = o.step_mm > 0 ? o.step_mm : std::min(model.acrossRadius(), model.alongRadius()) / 25;
+  const double rmax = model.maxRadius();
+  const std::vector<Eigen::Vector3f> normals = std::move(geometry.normals);
+  CoatingResult r;
+  r.area_mm2 = std::move(geometry.area_mm2);
+  r.interior = std::move(geometry.interior);
+  r.on_surface = std::move(geometry.on_surface);
+  r.wall = std::move(geometry.wall);
+  r.interior_distance_mm = geometry.interior_distance_mm;
+  r.off_surface_points = geometry.off_surface_points;
+  r.rim_points = geometry.rim_points;
+  r.stages = std::move(geometry.stages);
+  r.diagnostics = std::move(geometry.diagnostics);
   std::vector<std::uint8_t> facing(n), interior_on(n), wall_on(n);
   for (std::size_t i = 0; i < n; ++i) {
-    r.wall[i] = std::abs(normals[i].dot(upf)) < min_facing ? 1 : 0;
     facing[i] = r.on_surface[i] && !r.wall[i];
     interior_on[i] = facing[i] && r.interior[i];
     wall_on[i] = r.on_surface[i] && r.wall[i];
   }
-  if (o.geometry_only) {
-    r.normals = std::move(normals);
-    return r;
-  }
+  const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
+  const std::size_t ntiles = tiles.centre.size();
 
   // Thickness.
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   const std::vector<GunSample> samples = sampleGun(path, step, o.gun_speed_mm_s, r.spray_time_s);
   if (samples.empty()) throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: there is no film to simulate");
   r.gun_samples = samples.size();
@@ -444,8 +467,12 @@ CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, doubl
                       fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %{}", r.surface.mean_um, 100 * r.surface.cv,
                                   100 * r.interior_figures.cv,
                                   r.walls.points ? fmt::format(", {} wall point(s) apart", r.walls.points) : std::string())});
-  r.normals = std::move(normals);
   return r;
+}
+
+CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, double spacing, const ToolPath& path,
+                              const SprayModel& model, const CoatingOptions& o) {
+  return simulateCoating(cloud, coatingGeometry(cloud, tree, spacing, path, model, o), path, model, o);
 }
 
 CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,

@@ -37,7 +37,7 @@ Eigen::VectorXd FilmModel::dwell() const {
   return t;
 }
 
-FilmModel filmModel(const PointCloud& cloud, const CoatingResult& film, const ToolPath& path, const SprayModel& model,
+FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const ToolPath& path, const SprayModel& model,
                     const CoatingOptions& o, const FilmModelOptions& fo) {
   model.validate();
   o.validate();
@@ -45,7 +45,7 @@ FilmModel filmModel(const PointCloud& cloud, const CoatingResult& film, const To
   const std::size_t n = cloud.size();
   if (film.normals.size() != n || film.area_mm2.size() != n || film.on_surface.size() != n || film.wall.size() != n ||
       film.interior.size() != n)
-    throw Error(ErrorKind::usage, "filmModel needs the simulation of this path on this cloud (simulateCoating)");
+    throw Error(ErrorKind::usage, "filmModel needs the coating geometry of this path on this cloud (coatingGeometry)");
   FilmModel m;
   // Columns: the spraying segments, numbered as sampleGun numbers them.
   for (std::size_t p = 0; p < path.passes.size(); ++p) {

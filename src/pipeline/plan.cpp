@@ -612,16 +612,11 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
     std::optional<KdTree> seen_index;  // the planning index where it covers exactly the film's cloud
     const KdTree& si = &seen == &cloud && tree ? *tree : seen_index.emplace(seen.points);
+    // The surface the film lies on, shared by the film model and the simulation.
+    CoatingGeometry g = coatingGeometry(seen, si, r.point_spacing_mm, r.path, o.spray, c);
     if (o.optimise == FilmOptimisation::film) {
-      // Gun speeds from the film of this path on this part (its geometry from the simulation, the
-      // film at the planned speeds from the model), then the film they lay, simulated in full.
-      CoatingOptions geometry = c;
-      geometry.geometry_only = true;
-      const CoatingResult g = simulateCoating(seen, si, r.point_spacing_mm, r.path, o.spray, geometry);
-      for (StageReport st : g.stages) {
-        st.note = "for the film model: " + st.note;
-        stages.push_back(std::move(st));
-      }
+      // Gun speeds from the film of this path on this part (the film at the planned speeds from the
+      // model), then the film they lay, simulated in full.
       t0 = Clock::now();
       const FilmModel model = filmModel(seen, g, r.path, o.spray, c, o.film_model);
       SpeedOptions so = o.speeds;
@@ -644,7 +639,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                     sr.rms_after_um, sr.min_speed_used_mm_s, sr.max_speed_used_mm_s, sr.sweeps)});
       r.optimisation = std::move(opt);
     }
-    r.coating = simulateCoating(seen, si, r.point_spacing_mm, r.path, o.spray, c);
+    r.coating = simulateCoating(seen, std::move(g), r.path, o.spray, c);
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.diagnostics.insert(r.diagnostics.end(), r.coating->diagnostics.begin(), r.coating->diagnostics.end());
     const CoatingFigures& in = r.coating->interior_figures;

@@ -9,6 +9,7 @@
 #include "spraypath/coating.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/film_optimisation.hpp"
+#include "spraypath/normals.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
 
@@ -33,6 +34,12 @@ Planned planned(const std::string& part) {
   return p;
 }
 
+// The coating geometry of the plan's path on its cloud, as simulateCoating(cloud, path, ...) makes it.
+sp::CoatingGeometry geometry(const Planned& p, const sp::SprayModel& spray) {
+  const sp::KdTree tree(p.cloud.points);
+  return sp::coatingGeometry(p.cloud, tree, sp::medianSpacing(tree), p.plan.path, spray, p.coating);
+}
+
 // Area-weighted share of the facing surface within ±10 % of `target`.
 double within10(const sp::CoatingResult& c, double target) {
   double in = 0, all = 0;
@@ -49,7 +56,7 @@ TEST(FilmOptimisation, TheModelPredictsTheSimulatedFilmForAnySpeeds) {
   Planned p = planned("holes");
   const sp::SprayModel spray;
   const sp::CoatingResult sim = sp::simulateCoating(p.cloud, p.plan.path, spray, p.coating);
-  const sp::FilmModel m = sp::filmModel(p.cloud, sim, p.plan.path, spray, p.coating);
+  const sp::FilmModel m = sp::filmModel(p.cloud, geometry(p, spray), p.plan.path, spray, p.coating);
   ASSERT_GT(m.samples.size(), 1000u);
   ASSERT_GT(m.segments.size(), 100u);
   // Every facing point's area is on some sample, and nothing else.
@@ -85,7 +92,7 @@ TEST(FilmOptimisation, SpeedsKeepTheirLimitsAndEvenTheWholeSurface) {
     Planned p = planned(part);
     const sp::SprayModel spray;
     const sp::CoatingResult before = sp::simulateCoating(p.cloud, p.plan.path, spray, p.coating);
-    const sp::FilmModel m = sp::filmModel(p.cloud, before, p.plan.path, spray, p.coating);
+    const sp::FilmModel m = sp::filmModel(p.cloud, geometry(p, spray), p.plan.path, spray, p.coating);
     sp::SpeedOptions so;
     so.min_speed_mm_s = 150, so.max_speed_mm_s = 600, so.max_accel_mm_s2 = 2000;
     const sp::SpeedResult s = sp::optimiseSpeeds(m, p.plan.path, p.plan.gun_speed_mm_s, so);

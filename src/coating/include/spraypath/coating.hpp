@@ -33,9 +33,6 @@ struct CoatingOptions {
   /// is left out of the surface and interior figures and reported as `walls`, deg, (0, 90] (90: no
   /// wall, every point counts).
   double wall_angle_deg = 75;
-  /// Stop before the film: normals, areas, the on-surface, interior and wall masks only (what
-  /// filmModel needs); thickness, figures and volumes stay empty or zero.
-  bool geometry_only = false;
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -60,7 +57,6 @@ struct CoatingResult {
   std::vector<std::uint8_t> interior;    ///< per cloud point, 1 when farther than the interior distance from the rim
   std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
   std::vector<std::uint8_t> wall;        ///< per cloud point, 1 where the surface is steeper than the wall angle
-  std::vector<Eigen::Vector3f> normals;  ///< per cloud point, the unit normal the film was computed with (facing the gun side)
   CoatingFigures surface;                ///< over every point on the surface that faces the gun (no wall)
   CoatingFigures interior_figures;       ///< over interior points of that surface
   CoatingFigures walls;                  ///< over the walls (reference: the surface's)
@@ -93,6 +89,33 @@ struct CoatingResult {
 /// As above, building the k-d tree and the spacing itself.
 [[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,
                                             const CoatingOptions& options = {});
+
+/// What the film is laid on, before any paint: the first half of simulateCoating, which the film
+/// model (film_optimisation.hpp) shares with the simulation it predicts.
+struct CoatingGeometry {
+  std::vector<Eigen::Vector3f> normals;  ///< per cloud point, unit, facing the gun side (the cloud's, or PCA per cell)
+  std::vector<float> area_mm2;           ///< per cloud point, the surface area it stands for
+  std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
+  std::vector<std::uint8_t> interior;    ///< per cloud point, 1 when farther than the interior distance from the rim
+  std::vector<std::uint8_t> wall;        ///< per cloud point, 1 where the surface is steeper than the wall angle
+  double spacing_mm = 0;                 ///< the cloud's median spacing it was computed with
+  double interior_distance_mm = 0;       ///< the distance used
+  std::size_t off_surface_points = 0;
+  std::size_t rim_points = 0;
+  std::vector<StageReport> stages;  ///< normals and areas, rim
+  Diagnostics diagnostics;          ///< off_surface_points, film_no_rim
+};
+
+/// The normals, areas, rim and masks of `cloud` (tree and spacing as for simulateCoating) that a
+/// film of `path` with `model` and `options` is figured on (the gun side follows the path's gun
+/// positions, not its speeds). O(n log n); parallel; deterministic.
+[[nodiscard]] CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, double spacing_mm,
+                                              const ToolPath& path, const SprayModel& model, const CoatingOptions& options = {});
+
+/// The second half: the film of `path` on `cloud` with the geometry coatingGeometry gave for this
+/// cloud, path positions and options (taken over into the result). Same as the call above.
+[[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry, const ToolPath& path,
+                                            const SprayModel& model, const CoatingOptions& options = {});
 
 /// Area-weighted figures of `thickness_um` over the points where `mask` is non-zero (every point
 /// when `mask` is empty); reference = target_um when > 0, else the mean. O(n).

@@ -29,7 +29,7 @@ struct FilmModelOptions {
 struct FilmModel {
   std::vector<std::uint32_t> samples;  ///< cloud index of each row (a facing surface point, walls and strays left out)
   std::vector<double> area_mm2;        ///< surface area each row stands for (its cube's facing points)
-  std::vector<std::uint8_t> interior;  ///< per row, 1 when its point is interior (CoatingResult::interior)
+  std::vector<std::uint8_t> interior;  ///< per row, 1 when its point is interior (CoatingGeometry::interior)
   /// One column per spraying segment (waypoint → next waypoint, gun on), in path order.
   struct Segment {
     std::size_t pass = 0;      ///< index into ToolPath::passes
@@ -48,11 +48,12 @@ struct FilmModel {
   [[nodiscard]] Eigen::VectorXd dwell() const;
 };
 
-/// Builds the film model of `path` on `cloud` (mm, base frame), from the simulation `film` of that
-/// path on that cloud (its normals, areas, interior and masks) with the same model and options.
+/// Builds the film model of `path` on `cloud` (mm, base frame) from the coating geometry `film` of
+/// that path on that cloud (coatingGeometry: its normals, areas, interior and masks), with the same
+/// model and options the simulation takes.
 /// Occlusion is not modelled (rows see every gun sample in reach). Deterministic; parallel over
 /// rows; O(samples × gun samples in reach).
-[[nodiscard]] FilmModel filmModel(const PointCloud& cloud, const CoatingResult& film, const ToolPath& path,
+[[nodiscard]] FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const ToolPath& path,
                                   const SprayModel& model, const CoatingOptions& coating, const FilmModelOptions& options = {});
 
 /// Options of the speed solve.
