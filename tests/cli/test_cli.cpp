@@ -242,78 +242,96 @@ TEST(Cli, PlanConfigRoundTripAndOverrides) {
   expectFailure("plan /no/such/scan.ply", 3, "/no/such/scan.ply");
 }
 
-TEST(Cli, PlanRunsOnTheRealScansInMetres) {
-  (void)spraypath::testing::scratchDir("spraypath_cli", true);  // no program left from an earlier run
-  // Every file of ../shared/data, as a user would type it: a safe path with its program, or a
-  // refusal (exit 3 or 5) with one line saying why and no program.
-  std::size_t files = 0, planned = 0;
-  for (const auto& entry : fs::directory_iterator(SPRAYPATH_SHARED_DATA)) {
-    const std::string file = entry.path().filename().string();
-    if (file == "MANIFEST.md") continue;
-    ++files;
-    SCOPED_TRACE(file);
-    const fs::path out = scratch() / (file + ".json"), program = scratch() / (file + ".mod");
-    const CliRun r = run("plan " + entry.path().string() + " --input-units m -q --simulate -o " + out.string() +
-                         " --format rapid --program " + program.string());
-    if (r.code == 0) {
-      ++planned;
-      const auto j = nlohmann::json::parse(slurp(out));
-      EXPECT_TRUE(j["safe"].get<bool>());
-      EXPECT_GE(j["safety"]["closest"]["clearance_mm"].get<double>(), j["safety"]["required_clearance_mm"].get<double>());
-      EXPECT_GE(j["parameters"]["coverage"].get<double>(), 0.9);
-      EXPECT_TRUE(fs::exists(program));
-      // Issue 12: >= 95 % of the surface that faces the gun gets at least half the mean film by the
-      // project's simulation (walls seen edge-on are figured apart).
-      EXPECT_LE(j["coating"]["surface"]["below_50pct"].get<double>(), 0.05);
-      // Every pass names its part, one of those the JSON lists.
-      std::set<std::size_t> parts;
-      for (const auto& p : j["parts"]) parts.insert(p["number"].get<std::size_t>());
-      EXPECT_FALSE(parts.empty());
-      for (const auto& p : j["passes"]) EXPECT_TRUE(parts.contains(p["part"].get<std::size_t>()));
-      // An open edge pass follows a plausible rim: turning at most 100° within 10 mm (135° between
-      // the steps either side of 10 mm here), never reversing (its length is not checked: the clearance stage
-      // may have cut a pass into pieces).
-      for (const auto& p : j["passes"]) {
-        if (p["kind"] != "edge" || p["closed"].get<bool>()) continue;
-        std::vector<Eigen::Vector3d> pts;
-        for (const auto& w : p["waypoints"])
-          if (w["on_part"].get<bool>())
-            pts.emplace_back(w["surface_point"][0].get<double>(), w["surface_point"][1].get<double>(),
-                             w["surface_point"][2].get<double>());
-        for (std::size_t i = 0; i + 3 < pts.size(); ++i) {
-          const Eigen::Vector3d a = pts[i + 1] - pts[i], b = pts[i + 3] - pts[i + 2];
-          if (a.norm() < 1e-6 || b.norm() < 1e-6) continue;
-          EXPECT_GT(a.normalized().dot(b.normalized()), std::cos(135 * std::acos(-1.0) / 180)) << "an open edge pass turns back";
-        }
-      }
-      if (file == "roscon_ring_with_holes_scan.ply") {
-        EXPECT_EQ(parts.size(), 5u);  // the ring and its four washers
-      }
-      // A scan that names its sensor (a PCD VIEWPOINT outside the scene: rosi's 0 0 0 is PCL's
-      // default, inside the table) is sprayed from the side the sensor saw.
-      const auto in = sp::readFile(entry.path(), {sp::Units::m});
-      if (in.cloud.sensor_origin && !sp::boundingBox(in.cloud.points).contains(in.cloud.sensor_origin->cast<float>()) &&
-          j["part_frame"]["normal_axis"].is_array()) {
-        std::size_t facing = 0, all = 0;
-        for (const auto& p : j["passes"])
-          for (const auto& w : p["waypoints"]) {
-            Eigen::Vector3d g, s;
-            for (int k = 0; k < 3; ++k) g[k] = w["position"][k].get<double>(), s[k] = w["surface_point"][k].get<double>();
-            facing += (g - s).dot(*in.cloud.sensor_origin - s) > 0, ++all;
-          }
-        // 95 %: edge passes along the sides of the mug and the table legs see them from the side
-        // (measured 97.9-98.9 %; sprayed from behind, it was none).
-        EXPECT_GE(static_cast<double>(facing), 0.95 * static_cast<double>(all));
-      }
-    } else {
-      EXPECT_TRUE(r.code == 3 || r.code == 5) << r.code << ": " << r.err;
-      EXPECT_NE(r.err.find("spraypath: error: "), std::string::npos) << r.err;
-      EXPECT_FALSE(fs::exists(program));
-    }
-  }
-  EXPECT_EQ(files, 9u);
-  EXPECT_GE(planned, 4u);  // the ring, the tabletop, the curved scan and the stereo table get paths
+// The files of ../shared/data, one test each (CTest runs them side by side).
+std::vector<std::string> realScans() {
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(SPRAYPATH_SHARED_DATA))
+    if (entry.path().filename() != "MANIFEST.md") files.push_back(entry.path().filename().string());
+  std::sort(files.begin(), files.end());
+  return files;
 }
+
+TEST(Cli, TheRealScansAreAllThere) { EXPECT_EQ(realScans().size(), 9u); }
+
+class RealScan : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RealScan, PlanRunsOnItInMetres) {
+  // Each file of ../shared/data, as a user would type it: a safe path with its program, or a
+  // refusal (exit 3 or 5) with one line saying why and no program.
+  const std::string file = GetParam();
+  const fs::path entry = fs::path(SPRAYPATH_SHARED_DATA) / file;
+  const fs::path out = scratch() / (file + ".json"), program = scratch() / (file + ".mod");
+  fs::remove(program);  // no program left from an earlier run
+  // The ring, the tabletop, the curved scan and the stereo table get paths.
+  const bool must_plan = file == "roscon_ring_with_holes_scan.ply" || file == "snp_fanuc_tabletop_box_scan.ply" ||
+                         file == "noether_raw_mesh_curved_scan.ply" || file == "pcl_table_scene_mug_stereo_organized.pcd";
+  const CliRun r = run("plan " + entry.string() + " --input-units m -q --simulate -o " + out.string() +
+                       " --format rapid --program " + program.string());
+  if (must_plan) {
+    EXPECT_EQ(r.code, 0) << r.err;
+  }
+  if (r.code == 0) {
+    const auto j = nlohmann::json::parse(slurp(out));
+    EXPECT_TRUE(j["safe"].get<bool>());
+    EXPECT_GE(j["safety"]["closest"]["clearance_mm"].get<double>(), j["safety"]["required_clearance_mm"].get<double>());
+    EXPECT_GE(j["parameters"]["coverage"].get<double>(), 0.9);
+    EXPECT_TRUE(fs::exists(program));
+    // Issue 12: >= 95 % of the surface that faces the gun gets at least half the mean film by the
+    // project's simulation (walls seen edge-on are figured apart).
+    EXPECT_LE(j["coating"]["surface"]["below_50pct"].get<double>(), 0.05);
+    // Every pass names its part, one of those the JSON lists.
+    std::set<std::size_t> parts;
+    for (const auto& p : j["parts"]) parts.insert(p["number"].get<std::size_t>());
+    EXPECT_FALSE(parts.empty());
+    for (const auto& p : j["passes"]) EXPECT_TRUE(parts.contains(p["part"].get<std::size_t>()));
+    // An open edge pass follows a plausible rim: turning at most 100° within 10 mm (135° between
+    // the steps either side of 10 mm here), never reversing (its length is not checked: the clearance stage
+    // may have cut a pass into pieces).
+    for (const auto& p : j["passes"]) {
+      if (p["kind"] != "edge" || p["closed"].get<bool>()) continue;
+      std::vector<Eigen::Vector3d> pts;
+      for (const auto& w : p["waypoints"])
+        if (w["on_part"].get<bool>())
+          pts.emplace_back(w["surface_point"][0].get<double>(), w["surface_point"][1].get<double>(),
+                           w["surface_point"][2].get<double>());
+      for (std::size_t i = 0; i + 3 < pts.size(); ++i) {
+        const Eigen::Vector3d a = pts[i + 1] - pts[i], b = pts[i + 3] - pts[i + 2];
+        if (a.norm() < 1e-6 || b.norm() < 1e-6) continue;
+        EXPECT_GT(a.normalized().dot(b.normalized()), std::cos(135 * std::acos(-1.0) / 180)) << "an open edge pass turns back";
+      }
+    }
+    if (file == "roscon_ring_with_holes_scan.ply") {
+      EXPECT_EQ(parts.size(), 5u);  // the ring and its four washers
+    }
+    // A scan that names its sensor (a PCD VIEWPOINT outside the scene: rosi's 0 0 0 is PCL's
+    // default, inside the table) is sprayed from the side the sensor saw.
+    const auto in = sp::readFile(entry, {sp::Units::m});
+    if (in.cloud.sensor_origin && !sp::boundingBox(in.cloud.points).contains(in.cloud.sensor_origin->cast<float>()) &&
+        j["part_frame"]["normal_axis"].is_array()) {
+      std::size_t facing = 0, all = 0;
+      for (const auto& p : j["passes"])
+        for (const auto& w : p["waypoints"]) {
+          Eigen::Vector3d g, s;
+          for (int k = 0; k < 3; ++k) g[k] = w["position"][k].get<double>(), s[k] = w["surface_point"][k].get<double>();
+          facing += (g - s).dot(*in.cloud.sensor_origin - s) > 0, ++all;
+        }
+      // 95 %: edge passes along the sides of the mug and the table legs see them from the side
+      // (measured 97.9-98.9 %; sprayed from behind, it was none).
+      EXPECT_GE(static_cast<double>(facing), 0.95 * static_cast<double>(all));
+    }
+  } else {
+    EXPECT_TRUE(r.code == 3 || r.code == 5) << r.code << ": " << r.err;
+    EXPECT_NE(r.err.find("spraypath: error: "), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(program));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cli, RealScan, ::testing::ValuesIn(realScans()), [](const ::testing::TestParamInfo<std::string>& info) {
+  std::string name = info.param;
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
+});
 
 // plan --optimise film on a scan with outliers round the part, then simulate from the tool path and
 // the scan alone: the film figures the plan wrote, exactly (simulate lays the film on the cloud the

@@ -693,7 +693,7 @@ TEST(Plan, APathThatReachesLittleOfThePartIsRefused) {
   // noether's wavy test sheet read as metres: 10.5 m across, 757 vertices about 200 mm apart. Two
   // fragments of passes survive the slicing; they cannot paint a 10 m sheet. (Its vertices alone,
   // as one part: they are too far apart to link into one piece. Sampled on its faces, as the
-  // command line does, it is a sheet and gets a path: Cli.PlanRunsOnTheRealScansInMetres.)
+  // command line does, it is a sheet and gets a path: Cli/RealScan.PlanRunsOnItInMetres.)
   const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / "noether_wavy_mesh_with_hole.ply", {sp::Units::m});
   sp::PlanOptions one;
   one.outliers.separate_parts = false;
