@@ -81,7 +81,7 @@ spraypath_module(coating
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
 spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp
   DEPENDS spraypath::surface spraypath::preprocess)
-spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp
+spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/placement.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp
   DEPENDS spraypath::io spraypath::coating spraypath::motion
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(export

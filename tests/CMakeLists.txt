@@ -27,6 +27,7 @@ add_executable(spraypath_tests
   coating/test_film_optimisation.cpp
   motion/test_clearance.cpp
   pipeline/test_plan.cpp
+  pipeline/test_placement.cpp
   pipeline/test_options_schema.cpp
   pipeline/test_toolpath_io.cpp
   export/test_export.cpp

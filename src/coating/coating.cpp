@@ -160,7 +160,17 @@ std::vector<float> pointAreas(const FrameResult& fr, const std::vector<Eigen::Ve
 
 constexpr double kFixed = 1e12;  // fixed-point units per mm of film (occlusion mode sums exactly)
 
+// Σ (gun position − centroid) over the path's waypoints: where the gun is, seen from the part.
+Eigen::Vector3d gunSide(const ToolPath& path, const Eigen::Vector3d& centroid) {
+  Eigen::Vector3d side = Eigen::Vector3d::Zero();
+  for (const auto& p : path.passes)
+    for (const auto& w : p.waypoints) side += w.position - centroid;
+  return side;
+}
+
 }  // namespace
+
+bool CoatingGeometry::sameGunSide(const ToolPath& path) const { return gunSide(path, centroid).dot(up) >= 0; }
 
 CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, double spacing, const ToolPath& path,
                                 const SprayModel& model, const CoatingOptions& o) {
@@ -179,11 +189,10 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   const FrameResult fr = alignCloud(cloud);
   // Normals face the gun: the part axis turned towards the side the path's gun positions are on
   // (the PCA frame's sign follows the cloud's shape, which a coarse or lopsided cloud can flip).
-  Eigen::Vector3d gun_side = Eigen::Vector3d::Zero();
-  for (const auto& p : path.passes)
-    for (const auto& w : p.waypoints) gun_side += w.position - fr.frame.centroid;
-  const Eigen::Vector3d up =
-      gun_side.dot(fr.frame.axes.col(2)) < 0 ? Eigen::Vector3d(-fr.frame.axes.col(2)) : fr.frame.axes.col(2);
+  const Eigen::Vector3d up = gunSide(path, fr.frame.centroid).dot(fr.frame.axes.col(2)) < 0
+                                 ? Eigen::Vector3d(-fr.frame.axes.col(2))
+                                 : fr.frame.axes.col(2);
+  r.centroid = fr.frame.centroid, r.up = up;
   std::vector<Eigen::Vector3f> normals;
   std::string normal_note = "from the cloud";
   r.on_surface.assign(n, 1);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "film_internal.hpp"
@@ -58,10 +59,13 @@ FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const 
     }
   }
   if (m.segments.empty()) throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: no film to optimise");
-  // Rows: one facing surface point per cube, the cube's facing area summed onto it (the first
-  // point in cloud order stands for its cube).
+  // Rows: one facing surface point per cube, the cube's facing area summed onto it; the point
+  // nearest the cube's area-weighted centroid stands for it (the first in cloud order on a tie).
   std::map<std::array<std::int64_t, 3>, std::size_t> cube;
   const double c = fo.sample_spacing_mm;
+  constexpr auto none = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> cube_of(n, none);
+  std::vector<Eigen::Vector3d> centroid;
   for (std::uint32_t i = 0; i < n; ++i) {
     if (!film.on_surface[i] || film.wall[i]) continue;
     const Eigen::Vector3f& q = cloud.points[i];
@@ -69,10 +73,21 @@ FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const 
                                           static_cast<std::int64_t>(std::floor(q.y() / c)),
                                           static_cast<std::int64_t>(std::floor(q.z() / c))};
     const auto [it, fresh] = cube.try_emplace(key, m.samples.size());
-    if (fresh) m.samples.push_back(i), m.area_mm2.push_back(0), m.interior.push_back(film.interior[i]);
+    if (fresh) m.samples.push_back(i), m.area_mm2.push_back(0), centroid.emplace_back(Eigen::Vector3d::Zero());
+    cube_of[i] = static_cast<std::uint32_t>(it->second);
     m.area_mm2[it->second] += film.area_mm2[i];
+    centroid[it->second] += static_cast<double>(film.area_mm2[i]) * q.cast<double>();
   }
   if (m.samples.empty()) throw Error(ErrorKind::bad_input, "no facing surface to optimise the film on");
+  std::vector<double> nearest(m.samples.size(), std::numeric_limits<double>::infinity());
+  for (std::size_t r = 0; r < centroid.size(); ++r)
+    if (m.area_mm2[r] > 0) centroid[r] /= m.area_mm2[r];
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (cube_of[i] == none) continue;
+    const double d = (cloud.points[i].cast<double>() - centroid[cube_of[i]]).squaredNorm();
+    if (d < nearest[cube_of[i]]) nearest[cube_of[i]] = d, m.samples[cube_of[i]] = i;
+  }
+  for (const std::uint32_t i : m.samples) m.interior.push_back(film.interior[i]);
 
   // The same gun samples, footprint and reach as simulateCoating.
   const double h = o.standoff_mm, depth = o.depth_mm < 0 ? h / 2 : o.depth_mm;

@@ -189,6 +189,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
 
   t0 = Clock::now();
   std::vector<Pass> passes;
+  std::vector<std::uint8_t> hole;  // per pass
   std::vector<bool> left_out(curves.size(), false);
   std::size_t at = 0;
   for (std::size_t i = 0; i < curves.size(); ++i) {
@@ -206,6 +207,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
     }
     if (contours[i].contour.closed) {
       passes.push_back(gunLoop(sc, outward, o.tilt_deg * std::numbers::pi / 180, off <= 0, pose));
+      hole.push_back(contours[i].outer ? 0 : 1);
     } else {
       // Only a plausible rim becomes a pass: long, smooth and simple as the gun would follow it
       // (offset outward, a tight concave bend folds back on itself).
@@ -259,6 +261,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
           part.normals.assign(sc.normals.begin() + static_cast<std::ptrdiff_t>(b0),
                               sc.normals.begin() + static_cast<std::ptrdiff_t>(e0));
           passes.push_back(gunPass({part}, PassKind::edge, open));
+          hole.push_back(contours[i].outer ? 0 : 1);
         }
         if (kept_mm.empty()) {
           r.diagnostics.push_back(
@@ -281,6 +284,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
         continue;
       }
       passes.push_back(gunPass({sc}, PassKind::edge, open));
+      hole.push_back(contours[i].outer ? 0 : 1);
       r.diagnostics.push_back({"edge_contour_open",
                                fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
                                            "gap in the rim): planned as an open pass without tilt",
@@ -315,6 +319,7 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
     }
     here = p.waypoints.back().position;
     r.passes.push_back(std::move(p));
+    r.hole.push_back(hole[pick]);
   }
   std::size_t wps = 0;
   for (const auto& p : r.passes) wps += p.waypoints.size();

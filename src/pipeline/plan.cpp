@@ -10,6 +10,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/clusters.hpp"
 #include "spraypath/kdtree.hpp"
+#include "spraypath/placement.hpp"
 #include "spraypath/visibility.hpp"
 
 namespace spraypath {
@@ -52,6 +53,7 @@ void PlanOptions::validate() const {
   motion.validate();
   speeds.validate();
   film_model.validate();
+  placement.validate();
   if (!(min_coverage >= 0 && min_coverage <= 1))
     throw Error(ErrorKind::usage, fmt::format("minimum coverage must be in [0, 1], got {}", min_coverage));
   if (!(film_cv_tolerance > 0 && film_cv_tolerance <= 1))
@@ -135,6 +137,123 @@ double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passe
   return static_cast<double>(in) / static_cast<double>(all);
 }
 
+// The simulation's options for a plan at `speed`: the plan's standoff and target thickness.
+CoatingOptions coatingOptionsFor(const PlanOptions& o, double speed) {
+  CoatingOptions c = o.coating;
+  c.gun_speed_mm_s = speed;
+  c.standoff_mm = o.pose.standoff_mm;
+  if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
+  return c;
+}
+
+// The raster of one part for one plane layout: slices → ordering → curves → normals → gun poses,
+// with its own stage rows and diagnostics (only the chosen raster's reach the log).
+struct Raster {
+  std::vector<std::vector<SurfaceCurve>> curves;  // per pass, its segments on the surface
+  std::vector<Pass> passes;
+  double interval_used_mm = 0, length_mm = 0;
+  std::size_t planes = 0, slices = 0, slice_points = 0;
+  std::vector<StageReport> stages;
+  Diagnostics diagnostics;
+};
+// The raster's gun poses at `margin_mm` past the rims (its stage row replaced).
+void gunPoses(Raster& r, const PoseOptions& given, double margin_mm) {
+  const auto t0 = Clock::now();
+  PoseOptions pose = given;
+  pose.margin_mm = margin_mm;
+  r.passes.clear();
+  std::size_t in = 0, waypoints = 0;
+  for (const auto& segs : r.curves) {
+    for (const auto& c : segs) in += c.points.size();
+    Pass p = gunPass(segs, PassKind::surface, pose);
+    waypoints += p.waypoints.size();
+    if (!p.waypoints.empty()) r.passes.push_back(std::move(p));
+  }
+  std::erase_if(r.stages, [](const StageReport& s) { return s.name == "spray gun surface path"; });
+  r.stages.push_back({"spray gun surface path", msSince(t0), in, waypoints,
+                      fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
+                                  pose.normal_smoothing_mm, pose.margin_mm)});
+}
+
+Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing, const PlanOptions& o, const SliceOptions& slice,
+                    double margin_mm) {
+  Raster r;
+  auto t0 = Clock::now();
+  const SliceResult sr = sliceCloud(fr.aligned, spacing, slice);
+  r.interval_used_mm = sr.interval_used_mm, r.length_mm = sr.surface_length_mm, r.planes = sr.planes;
+  r.stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
+                      fmt::format("{} planes, interval {:.3f} mm (a = {:.6g} mm), band ±{:.2f} mm", sr.planes,
+                                  sr.interval_used_mm, slice.interval_mm, sr.band_half_mm)});
+
+  t0 = Clock::now();
+  const OrderResult ord = orderSlices(sr, spacing, slice);
+  r.slice_points = ord.points;
+  std::size_t segments = 0;
+  for (const auto& s : ord.slices) segments += s.segments.size();
+  r.stages.push_back(
+      {"sorting of data", msSince(t0), sr.pairs, ord.points, fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
+  if (ord.empty_planes)
+    r.diagnostics.push_back({"empty_slicing_planes",
+                             fmt::format("{} slicing plane(s) met no surface", ord.empty_planes),
+                             {{"planes", static_cast<double>(ord.empty_planes)}}});
+  if (ord.dropped_segments)
+    r.diagnostics.push_back(
+        {"slice_fragments_dropped",
+         fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments, o.slice.min_segment_points),
+         {{"fragments", static_cast<double>(ord.dropped_segments)},
+          {"min_points", static_cast<double>(o.slice.min_segment_points)}}});
+  r.slices = ord.slices.size();
+  if (ord.slices.empty())
+    r.diagnostics.push_back({"no_surface_passes", "no slicing plane met the surface: no surface passes", {}});
+
+  // Curve fitting per segment, in the base frame.
+  t0 = Clock::now();
+  std::vector<std::vector<ResampledCurve>> curves(ord.slices.size());
+  std::size_t resampled = 0;
+  for (std::size_t i = 0; i < ord.slices.size(); ++i)
+    for (const auto& seg : ord.slices[i].segments) {
+      std::vector<Eigen::Vector3d> base(seg.size());
+      for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
+      ResampledCurve c = fitAndResample(base, o.spline);
+      if (c.points.size() < 2) {
+        r.diagnostics.push_back({"segment_too_short",
+                                 fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1),
+                                 {{"pass", static_cast<double>(i + 1)}}});
+        continue;
+      }
+      resampled += c.points.size();
+      curves[i].push_back(std::move(c));
+    }
+  r.stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
+                      fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
+
+  // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
+  t0 = Clock::now();
+  std::vector<Eigen::Vector3d> queries;
+  queries.reserve(resampled);
+  for (const auto& pass : curves)
+    for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
+  const std::vector<SurfaceEstimate> est = estimateSurface(tree_v, queries, fr.frame.axes.col(2), spacing, o.normals);
+  r.stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(),
+                      fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * spacing)});
+
+  std::size_t at = 0;
+  for (const auto& pass : curves) {
+    std::vector<SurfaceCurve> segs;
+    for (const auto& c : pass) {
+      SurfaceCurve sc;
+      for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
+        sc.points.push_back(est[at].point);
+        sc.normals.push_back(est[at].normal);
+      }
+      segs.push_back(std::move(sc));
+    }
+    r.curves.push_back(std::move(segs));
+  }
+  gunPoses(r, o.pose, margin_mm);
+  return r;
+}
+
 // What one part's planning made.
 struct PartPlan {
   std::vector<Pass> passes;
@@ -142,6 +261,7 @@ struct PartPlan {
   PartSummary summary;
   std::size_t slice_points = 0, boundary_points = 0;
   std::vector<EdgeContour> contours;
+  std::optional<CoatingGeometry> geometry;  // of the visible part, when placement by simulation figured it
 };
 
 // Pose → slices → ordering → curves → normals → gun poses → edge passes → gun speed, for one part
@@ -214,97 +334,25 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
          {{"length_mm", extent.x()}, {"width_mm", extent.y()}, {"footprint_mm", 2 * o.spray.acrossRadius()}}});
   }
 
-  std::vector<Pass> surface_passes;
+  SliceOptions slice = o.slice;
+  if (search) slice.interval_mm = search->interval_mm, slice.admissible_intervals_mm = search->windows;
+  Raster raster;
+  const std::size_t raster_rows = stages.size(), raster_diagnostics = log.diagnostics.size();  // the chosen raster's go here
+  // With auto, the placement by simulation starts from the fixed default (the even rule at the
+  // configured interval) and keeps another layout only where its film is no less even.
+  SliceOptions first_slice = o.slice;
+  if (!o.auto_interval) first_slice = slice;
   if (o.edges.mode != EdgeMode::only) {
-    SliceOptions slice = o.slice;
-    if (search) slice.interval_mm = search->interval_mm, slice.admissible_intervals_mm = search->windows;
-    t0 = Clock::now();
-    const SliceResult sr = sliceCloud(fr.aligned, spacing, slice);
-    out.summary.interval_used_mm = sr.interval_used_mm;
-    stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
-                      fmt::format("{} planes, interval {:.3f} mm (a = {} mm), band ±{:.2f} mm", sr.planes, sr.interval_used_mm,
-                                  slice.interval_mm, sr.band_half_mm)});
-
-    t0 = Clock::now();
-    const OrderResult ord = orderSlices(sr, spacing, slice);
-    out.slice_points = ord.points;
-    std::size_t segments = 0;
-    for (const auto& s : ord.slices) segments += s.segments.size();
-    stages.push_back({"sorting of data", msSince(t0), sr.pairs, ord.points,
-                      fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
-    if (ord.empty_planes)
-      log.diagnostics.push_back({"empty_slicing_planes",
-                                 fmt::format("{} slicing plane(s) met no surface", ord.empty_planes),
-                                 {{"planes", static_cast<double>(ord.empty_planes)}}});
-    if (ord.dropped_segments)
-      log.diagnostics.push_back(
-          {"slice_fragments_dropped",
-           fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments, o.slice.min_segment_points),
-           {{"fragments", static_cast<double>(ord.dropped_segments)},
-            {"min_points", static_cast<double>(o.slice.min_segment_points)}}});
-    if (ord.slices.empty() && o.edges.mode == EdgeMode::off)
+    raster = rasterPasses(fr, tree_v, spacing, o, first_slice, o.effectiveMargin());
+    if (raster.slices == 0 && o.edges.mode == EdgeMode::off)
       throw Error(ErrorKind::bad_input,
                   fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
                               "cloud without faces or with too few points cannot be sliced",
                               cloud_v.size(), spacing));
-    if (ord.slices.empty())
-      log.diagnostics.push_back({"no_surface_passes", "no slicing plane met the surface: no surface passes", {}});
-
-    // Curve fitting per segment, in the base frame.
-    t0 = Clock::now();
-    std::vector<std::vector<ResampledCurve>> curves(ord.slices.size());
-    std::size_t resampled = 0;
-    for (std::size_t i = 0; i < ord.slices.size(); ++i)
-      for (const auto& seg : ord.slices[i].segments) {
-        std::vector<Eigen::Vector3d> base(seg.size());
-        for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
-        ResampledCurve c = fitAndResample(base, o.spline);
-        if (c.points.size() < 2) {
-          log.diagnostics.push_back({"segment_too_short",
-                                     fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1),
-                                     {{"pass", static_cast<double>(i + 1)}}});
-          continue;
-        }
-        resampled += c.points.size();
-        curves[i].push_back(std::move(c));
-      }
-    stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
-                      fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
-
-    // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
-    t0 = Clock::now();
-    std::vector<Eigen::Vector3d> queries;
-    queries.reserve(resampled);
-    for (const auto& pass : curves)
-      for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
-    const std::vector<SurfaceEstimate> est = estimateSurface(tree_v, queries, fr.frame.axes.col(2), spacing, o.normals);
-    stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(),
-                      fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * spacing)});
-
-    t0 = Clock::now();
-    PoseOptions pose = o.pose;
-    pose.margin_mm = o.effectiveMargin();
-    std::size_t at = 0;
-    for (const auto& pass : curves) {
-      std::vector<SurfaceCurve> segs;
-      for (const auto& c : pass) {
-        SurfaceCurve sc;
-        for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
-          sc.points.push_back(est[at].point);
-          sc.normals.push_back(est[at].normal);
-        }
-        segs.push_back(std::move(sc));
-      }
-      Pass p = gunPass(segs, PassKind::surface, pose);
-      if (!p.waypoints.empty()) surface_passes.push_back(std::move(p));
-    }
-    std::size_t waypoints = 0;
-    for (const auto& p : surface_passes) waypoints += p.waypoints.size();
-    stages.push_back({"spray gun surface path", msSince(t0), resampled, waypoints,
-                      fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
-                                  pose.normal_smoothing_mm, pose.margin_mm)});
   }
+  std::vector<Pass>& surface_passes = raster.passes;
   std::vector<Pass> edge_passes;
+  std::vector<std::uint8_t> edge_hole;  // per edge pass: 1 round a hole
   if (o.edges.mode != EdgeMode::off) {
     const Eigen::Vector3d start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
                                                          : surface_passes.back().waypoints.back().position;
@@ -316,29 +364,139 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     out.boundary_points = er.boundary_points;
     out.contours = std::move(er.contours);
     edge_passes = std::move(er.passes);
+    edge_hole = std::move(er.hole);
   }
-  auto append = [&](std::vector<Pass>& v) {
-    for (auto& p : v) out.passes.push_back(std::move(p));
-  };
-  if (o.edges.mode == EdgeMode::before)
-    append(edge_passes), append(surface_passes);
-  else
-    append(surface_passes), append(edge_passes);
-  if (out.passes.empty())
+  if (raster.passes.empty() && edge_passes.empty())
     throw Error(ErrorKind::bad_input,
                 fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
                             "spacing {:.3f} mm)",
                             cloud_v.size(), spacing));
 
-  // Gun speed: as given, or for the target film on the raster actually planned.
-  double speed = o.gun_speed_mm_s;
+  // Gun speed: as given, or for the target film on the raster's interval.
+  auto speedFor = [&](const Raster& ras) {
+    return o.target_thickness_um > 0 && ras.interval_used_mm > 0
+               ? gunSpeedForThickness(o.spray, ras.interval_used_mm, o.target_thickness_um)
+               : o.gun_speed_mm_s;
+  };
+  // A raster's passes and the edge passes a choice keeps, in the configured order, at its speed.
+  auto assemble = [&](const Raster& ras, EdgeChoice choice) {
+    std::vector<Pass> edges_kept, all;
+    for (std::size_t i = 0; i < edge_passes.size(); ++i)
+      if (choice == EdgeChoice::configured || (choice == EdgeChoice::outer_only && !edge_hole[i]))
+        edges_kept.push_back(edge_passes[i]);
+    if (o.edges.mode == EdgeMode::before) all = edges_kept;
+    all.insert(all.end(), ras.passes.begin(), ras.passes.end());
+    if (o.edges.mode != EdgeMode::before) all.insert(all.end(), edges_kept.begin(), edges_kept.end());
+    const double v = speedFor(ras);
+    for (auto& p : all)
+      for (auto& w : p.waypoints) w.speed_mm_s = v;
+    return all;
+  };
+
+  // The raster's overspray margin for a choice: its own, or the plan's for the edge passes it keeps.
+  auto marginFor = [&](const PlacementCandidate& cand) {
+    if (cand.margin_mm >= 0) return cand.margin_mm;
+    if (cand.edges != EdgeChoice::none) return o.effectiveMargin();
+    return o.margin_mm >= 0 ? o.margin_mm : o.spray.alongRadius();
+  };
+
+  // Pass placement by simulation (auto interval, optimise film): every candidate's film on this
+  // part from the film model on coarse samples; the best stays (placement.hpp).
+  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1};
+  if ((o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty()) {
+    const auto tp = Clock::now();
+    const bool film = o.optimise == FilmOptimisation::film;
+    const CoatingOptions c = coatingOptionsFor(o, speedFor(raster));
+    ToolPath base;
+    base.passes = assemble(raster, EdgeChoice::configured);
+    CoatingGeometry g = coatingGeometry(cloud_v, tree_v, spacing, base, o.spray, c);
+    FilmModelOptions fmo;
+    fmo.sample_spacing_mm = o.placement.sample_spacing_mm;
+    PartSummary::Placement rep;
+    std::vector<Raster> rasters;
+    std::size_t samples = 0;
+    auto evaluate = [&](const PlacementCandidate& cand, Raster ras) {
+      ToolPath path;
+      path.passes = assemble(ras, cand.edges);
+      const FilmModel m = filmModel(cloud_v, g, path, o.spray, c, fmo);
+      samples = m.samples.size();
+      rep.scores.push_back(scorePlacement(m, path, o.spray, speedFor(ras), c.target_thickness_um, film ? &o.speeds : nullptr,
+                                          o.placement, o.motion));
+      rep.candidates.push_back(cand);
+      rasters.push_back(std::move(ras));
+      if (rep.scores.size() > 1 && betterPlacement(rep.scores.back(), rep.scores[rep.chosen], o.placement,
+                                                   film ? PlacementGoal::uniformity_then_paint : PlacementGoal::uniformity))
+        rep.chosen = rep.scores.size() - 1;
+    };
+    auto tryCandidate = [&](const PlacementCandidate& cand) {
+      SliceOptions so = slice;
+      if (cand.planes > 0)
+        so.plane_count = cand.planes, so.plane_spacing_mm = cand.spacing_mm;
+      else if (cand.even)
+        so = o.slice;
+      // The same planes as a layout tried already: its curves, the gun poses at this margin.
+      Raster ras;
+      const auto same = std::find_if(rep.candidates.begin(), rep.candidates.end(), [&](const PlacementCandidate& t) {
+        return t.planes == cand.planes && t.spacing_mm == cand.spacing_mm && t.even == cand.even;
+      });
+      if (same != rep.candidates.end()) {
+        ras = rasters[static_cast<std::size_t>(same - rep.candidates.begin())];
+        gunPoses(ras, o.pose, marginFor(cand));
+      } else {
+        ras = rasterPasses(fr, tree_v, spacing, o, so, marginFor(cand));
+      }
+      if (ras.passes.empty()) return;
+      try {
+        evaluate(cand, std::move(ras));
+      } catch (const Error&) {  // a layout whose film cannot be figured (nothing sprays on the facing surface) is no choice
+      }
+    };
+    evaluate(chosen, std::move(raster));
+    // Plane layouts, with the edge passes as configured; with auto the first was the fixed
+    // default, the rule of the admissible windows comes next.
+    if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1});
+    for (const PlacementCandidate& cand : planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray))
+      tryCandidate(cand);
+    // Then, optimising the film, the best layout without the hole passes and without edge passes.
+    if (film && !edge_passes.empty()) {
+      PlacementCandidate best = rep.candidates[rep.chosen];
+      if (std::any_of(edge_hole.begin(), edge_hole.end(), [](std::uint8_t h) { return h != 0; })) {
+        best.edges = EdgeChoice::outer_only;
+        tryCandidate(best);
+      }
+      best.edges = EdgeChoice::none;
+      tryCandidate(best);
+      if (o.margin_mm < 0) {
+        best.margin_mm = o.spray.alongRadius() / 2;
+        tryCandidate(best);
+      }
+    }
+    chosen = rep.candidates[rep.chosen];
+    raster = std::move(rasters[rep.chosen]);
+    const PlacementScore& won = rep.scores[rep.chosen];
+    const PlacementScore& first = rep.scores.front();
+    stages.push_back({"pass placement", msSince(tp), rep.candidates.size(), 1,
+                      fmt::format("{} layouts on {} samples{}: {} (±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml); as configured "
+                                  "±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml",
+                                  rep.candidates.size(), samples, film ? " with their speeds solved" : "", chosen.describe(),
+                                  100 * won.within_10pct, 100 * won.cv, won.paint_ml, 100 * first.within_10pct, 100 * first.cv,
+                                  first.paint_ml)});
+    out.summary.placement = std::move(rep);
+    out.geometry = std::move(g);
+  }
+  stages.insert(stages.begin() + static_cast<std::ptrdiff_t>(raster_rows), raster.stages.begin(), raster.stages.end());
+  log.diagnostics.insert(log.diagnostics.begin() + static_cast<std::ptrdiff_t>(raster_diagnostics), raster.diagnostics.begin(),
+                         raster.diagnostics.end());
+  out.summary.interval_used_mm = raster.interval_used_mm;
+  out.slice_points = raster.slice_points;
+  out.passes = assemble(raster, chosen.edges);
+
+  const double speed = speedFor(raster);
   if (o.target_thickness_um > 0) {
-    const double a = out.summary.interval_used_mm;
-    if (a > 0) {
-      speed = gunSpeedForThickness(o.spray, a, o.target_thickness_um);
+    if (raster.interval_used_mm > 0) {
       stages.push_back({"gun speed", 0.0, 0, 0,
                         fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", speed, o.target_thickness_um,
-                                    o.spray.deposition_rate_ml_min, a)});
+                                    o.spray.deposition_rate_ml_min, raster.interval_used_mm)});
       if (speed < 10 || speed > 2000)
         log.diagnostics.push_back({"gun_speed_out_of_range",
                                    fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
@@ -353,10 +511,8 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     }
   }
   out.summary.gun_speed_mm_s = speed;
-  out.summary.edges = o.edges.mode;
-  out.summary.margin_used_mm = o.effectiveMargin();
-  for (auto& p : out.passes)
-    for (auto& w : p.waypoints) w.speed_mm_s = speed;
+  out.summary.edges = chosen.edges == EdgeChoice::none && o.edges.mode != EdgeMode::off ? EdgeMode::off : o.edges.mode;
+  out.summary.margin_used_mm = marginFor(chosen);
   return out;
 }
 
@@ -606,19 +762,22 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                             worst->passes, 100 * o.min_coverage, reach, r.point_spacing_mm));
 
   if (o.simulate || o.optimise == FilmOptimisation::film) {
-    CoatingOptions c = o.coating;
-    c.gun_speed_mm_s = r.gun_speed_mm_s;
-    c.standoff_mm = o.pose.standoff_mm;
-    if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
-    std::optional<KdTree> seen_index;  // the planning index where it covers exactly the film's cloud
-    const KdTree& si = &seen == &cloud && tree ? *tree : seen_index.emplace(seen.points);
-    // The surface the film lies on, shared by the film model and the simulation.
-    CoatingGeometry g = coatingGeometry(seen, si, r.point_spacing_mm, r.path, o.spray, c);
+    const CoatingOptions c = coatingOptionsFor(o, r.gun_speed_mm_s);
+    // The surface the film lies on, shared by the film model and the simulation: the one pass
+    // placement figured on a single part (the same cloud) when the path's gun is on the same side.
+    std::optional<CoatingGeometry> g;
+    if (!several && planned.front().geometry && planned.front().geometry->sameGunSide(r.path))
+      g = std::move(planned.front().geometry);
+    else {
+      std::optional<KdTree> seen_index;  // the planning index where it covers exactly the film's cloud
+      const KdTree& si = &seen == &cloud && tree ? *tree : seen_index.emplace(seen.points);
+      g = coatingGeometry(seen, si, r.point_spacing_mm, r.path, o.spray, c);
+    }
     if (o.optimise == FilmOptimisation::film) {
       // Gun speeds from the film of this path on this part (the film at the planned speeds from the
       // model), then the film they lay, simulated in full.
       t0 = Clock::now();
-      const FilmModel model = filmModel(seen, g, r.path, o.spray, c, o.film_model);
+      const FilmModel model = filmModel(seen, *g, r.path, o.spray, c, o.film_model);
       SpeedOptions so = o.speeds;
       if (so.target_um == 0) so.target_um = c.target_thickness_um;
       const Eigen::VectorXd planned_film = model.film(model.dwell());
@@ -639,7 +798,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                     sr.rms_after_um, sr.min_speed_used_mm_s, sr.max_speed_used_mm_s, sr.sweeps)});
       r.optimisation = std::move(opt);
     }
-    r.coating = simulateCoating(seen, std::move(g), r.path, o.spray, c);
+    r.coating = simulateCoating(seen, std::move(*g), r.path, o.spray, c);
     stages.insert(stages.end(), r.coating->stages.begin(), r.coating->stages.end());
     r.diagnostics.insert(r.diagnostics.end(), r.coating->diagnostics.begin(), r.coating->diagnostics.end());
     const CoatingFigures& in = r.coating->interior_figures;
@@ -686,23 +845,36 @@ std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptio
     return d ? fmt::format(" (part {}; each part's in the parts block)", first.number) : std::string();
   };
   auto num = [](double v) { return fmt::format("{:.6g}", v); };
+  // Pass placement by simulation kept another layout than the configured one.
+  const PlacementCandidate* placed =
+      first.placement && first.placement->chosen > 0 ? &first.placement->candidates[first.placement->chosen] : nullptr;
+  const std::string by_film = placed ? "pass placement: the most even film of the layouts simulated on the part (" +
+                                           placed->describe() + "; the parts block lists them)"
+                                     : std::string();
   if (first.edges != o.edges.mode)
     out.push_back({"edges", std::string(toString(o.edges.mode)), std::string(toString(first.edges)),
-                   "the part is smaller than the spray footprint: the raster with the full margin alone" +
+                   (placed && placed->edges == EdgeChoice::none
+                        ? by_film
+                        : std::string("the part is smaller than the spray footprint: the raster with the full margin alone")) +
                        perPart(differs([](const PartSummary& s) { return s.edges; }))});
+  if (placed && placed->edges == EdgeChoice::outer_only)
+    out.push_back({"edges", std::string(toString(o.edges.mode)), "outer rim only", by_film});
   if (first.interval_used_mm > 0 && (o.auto_interval || std::abs(first.interval_used_mm - o.slice.interval_mm) > 1e-9)) {
     const bool d = differs([](const PartSummary& s) { return s.interval_used_mm; });
     out.push_back(
         {"path_interval_mm", o.auto_interval ? "auto" : num(o.slice.interval_mm), num(first.interval_used_mm),
-         (o.auto_interval && r.spacing
-              ? fmt::format("the fewest passes whose raster CV stays within {:.1f} % (at most {:.6g} mm, CV {:.2f} %), ",
-                            100 * o.spacing.tolerance, r.spacing->interval_mm, 100 * r.spacing->cv)
-              : std::string()) +
-             "the part's extent divided into equal intervals no larger" + perPart(d)});
+         placed && (placed->planes > 0 || placed->even)
+             ? by_film + perPart(d)
+             : (o.auto_interval && r.spacing
+                    ? fmt::format("the fewest passes whose raster CV stays within {:.1f} % (at most {:.6g} mm, CV {:.2f} %), ",
+                                  100 * o.spacing.tolerance, r.spacing->interval_mm, 100 * r.spacing->cv)
+                    : std::string()) +
+                   "the part's extent divided into equal intervals no larger" + perPart(d)});
   }
   if (o.margin_mm < 0 && first.edges != EdgeMode::only)
     out.push_back({"margin_mm", "auto", num(first.margin_used_mm),
-                   (first.edges == EdgeMode::off
+                   (placed && placed->margin_mm >= 0 ? by_film
+                    : first.edges == EdgeMode::off
                         ? std::string("the footprint's radius along the pass: the raster alone paints the rim")
                         : std::string("a quarter of the footprint's radius along the pass: edge passes paint the rim band")) +
                        perPart(differs([](const PartSummary& s) { return s.margin_used_mm; }))});
@@ -728,6 +900,7 @@ std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptio
 FilmCloud filmCloud(const PointCloud& scan, const PlanOptions& options) {
   PlanOptions o = options;
   o.simulate = false, o.optimise = FilmOptimisation::off, o.min_coverage = 0;
+  o.auto_interval = false;  // the cloud does not depend on the passes: no placement by simulation
   PlanResult r = plan(scan, o);
   FilmCloud out{std::move(r.planned_cloud), r.point_spacing_mm};
   if (out.cloud.empty()) out.cloud = scan;  // plan() leaves it empty when it is the input

@@ -149,7 +149,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                      {"pass_axis", vec(plan.frame.axes.col(1))},
                      {"normal_axis", vec(plan.frame.axes.col(2))}};
   json parts = json::array();  // in execution order; "part" on each pass refers to "number"
-  for (const PartSummary& s : plan.parts)
+  for (const PartSummary& s : plan.parts) {
     parts.push_back({{"number", s.number},
                      {"points", s.points},
                      {"centroid", vec(s.centroid)},
@@ -161,6 +161,24 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                      {"coverage", s.coverage},
                      {"edges", toString(s.edges)},
                      {"margin_used_mm", s.margin_used_mm}});
+    if (!s.placement) continue;
+    json tried = json::array();  // the layouts pass placement simulated, the first as configured
+    for (std::size_t k = 0; k < s.placement->candidates.size(); ++k) {
+      const PlacementCandidate& c = s.placement->candidates[k];
+      const PlacementScore& f = s.placement->scores[k];
+      tried.push_back({{"layout", c.describe()},
+                       {"planes", c.planes > 0 ? json(c.planes) : json(nullptr)},
+                       {"spacing_mm", c.planes > 1 ? json(c.spacing_mm) : json(nullptr)},
+                       {"edge_passes", toString(c.edges)},
+                       {"margin_mm", c.margin_mm >= 0 ? json(c.margin_mm) : json(nullptr)},
+                       {"within_10pct", f.within_10pct},
+                       {"cv", f.cv},
+                       {"min_share", f.min_share},
+                       {"paint_ml", f.paint_ml},
+                       {"cycle_s", f.cycle_s}});
+    }
+    parts.back()["placement"] = {{"chosen", s.placement->chosen}, {"candidates", std::move(tried)}};
+  }
   j["parts"] = std::move(parts);
   j["parts_found"] = plan.pieces;
   json passes = json::array();

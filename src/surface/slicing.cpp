@@ -20,6 +20,8 @@ void SliceOptions::validate() const {
     if (!(lo > 0 && hi >= lo) || !std::isfinite(hi))
       bad(fmt::format("admissible interval [{}, {}] mm is not a range > 0", lo, hi));
   if (!(pair_factor >= 1) || !std::isfinite(pair_factor)) bad(fmt::format("pair factor must be >= 1, got {}", pair_factor));
+  if (plane_count > 1 && (!(plane_spacing_mm > 0) || !std::isfinite(plane_spacing_mm)))
+    bad(fmt::format("{} planes need a plane spacing > 0 mm, got {}", plane_count, plane_spacing_mm));
 }
 
 namespace {
@@ -110,6 +112,11 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
       first = std::max(0.0, (length - static_cast<double>(m - 1) * s) / 2);
       break;
     }
+  }
+  if (o.plane_count > 0) {
+    n = o.plane_count;
+    interval_used = n > 1 ? o.plane_spacing_mm : length;
+    first = (length - static_cast<double>(n - 1) * (n > 1 ? interval_used : 0)) / 2;
   }
   std::vector<double> planes;
   for (std::size_t j = 0; j < n; ++j) {

@@ -755,11 +755,20 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
     o.optimise = sp::FilmOptimisation::film;
     const sp::PlanResult r = sp::plan(cloud, o);
     ASSERT_TRUE(r.optimisation && r.coating);
-    const auto& before = r.optimisation->surface_before;
     const auto& after = r.coating->surface;
     EXPECT_LT(r.optimisation->speeds.rms_after_um, r.optimisation->speeds.rms_before_um);
-    EXPECT_GT(after.within_10pct, before.within_10pct + 0.02);
-    EXPECT_GT(after.within_10pct, 0.75);
+    // Against the default plan's film (fixed layout and speed): the whole surface more even
+    // (issue 13: >= 90 % within ±10 %; the dome's flanks are not there yet). Paint is the third
+    // criterion, after uniformity: not checked.
+    sp::PlanOptions fixed;
+    fixed.simulate = true;
+    const sp::PlanResult d = sp::plan(cloud, fixed);
+    ASSERT_TRUE(d.coating);
+    EXPECT_GT(after.within_10pct, std::min(0.97, d.coating->surface.within_10pct + 0.02));
+    EXPECT_GE(after.within_10pct, name == "dome" ? 0.75 : 0.9);
+    // Pass placement simulated several layouts, the configured one first.
+    ASSERT_TRUE(r.parts.front().placement);
+    EXPECT_GE(r.parts.front().placement->candidates.size(), 3u);
     // From the file and the scan alone (as spraypath simulate does it): the same film, bit for bit.
     const sp::ToolPathDocument doc = sp::parseToolPath(sp::toolPathToJson(r, o, {name, cloud.size(), "mm"}), name);
     sp::CoatingOptions c = doc.options.coating;
@@ -770,5 +779,30 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
         sp::simulateCoating(fc.cloud, sp::KdTree(fc.cloud.points), fc.spacing_mm, doc.path, doc.options.spray, c);
     EXPECT_EQ(again.surface.within_10pct, after.within_10pct);
     EXPECT_EQ(again.surface.mean_um, after.mean_um);
+  }
+}
+
+// Issue 13: --path-interval auto (pass placement by simulation at the fixed gun speed) never
+// gives a less even whole surface than the fixed default, by the full simulation, on any
+// synthetic part.
+TEST(Plan, AutoIntervalIsNeverLessEvenThanTheDefault) {
+  for (const std::string name : {"door", "holes", "lshape", "curved", "raised", "saddle", "dome"}) {
+    SCOPED_TRACE(name);
+    sp::ScannerOptions so;
+    so.noise_mm = 0.1;
+    so.x_pitch_mm = so.frame_pitch_mm = 3;
+    so.air_outliers = 0.005;
+    so.yaw_deg = 29 + 11 * static_cast<double>(name.size());
+    const sp::PointCloud cloud = sp::synthesize(sp::makePart(name), so).cloud;
+    sp::PlanOptions fixed;
+    fixed.simulate = true;
+    sp::PlanOptions automatic = fixed;
+    automatic.auto_interval = true;
+    const sp::PlanResult d = sp::plan(cloud, fixed), a = sp::plan(cloud, automatic);
+    ASSERT_TRUE(d.coating && a.coating);
+    EXPECT_GE(a.coating->surface.within_10pct, d.coating->surface.within_10pct);
+    EXPECT_LE(a.coating->surface.cv, d.coating->surface.cv);
+    ASSERT_TRUE(a.parts.front().placement);
+    EXPECT_FALSE(d.parts.front().placement);
   }
 }

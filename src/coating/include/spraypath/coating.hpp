@@ -102,8 +102,12 @@ struct CoatingGeometry {
   double interior_distance_mm = 0;       ///< the distance used
   std::size_t off_surface_points = 0;
   std::size_t rim_points = 0;
-  std::vector<StageReport> stages;  ///< normals and areas, rim
-  Diagnostics diagnostics;          ///< off_surface_points, film_no_rim
+  std::vector<StageReport> stages;                    ///< normals and areas, rim
+  Diagnostics diagnostics;                            ///< off_surface_points, film_no_rim
+  Eigen::Vector3d centroid{Eigen::Vector3d::Zero()};  ///< the cloud's, mm
+  Eigen::Vector3d up{Eigen::Vector3d::UnitZ()};       ///< the part's axis turned towards the gun side of the path
+  /// Whether `path` has its gun on the same side (coatingGeometry of it would give this geometry).
+  [[nodiscard]] bool sameGunSide(const ToolPath& path) const;
 };
 
 /// The normals, areas, rim and masks of `cloud` (tree and spacing as for simulateCoating) that a

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <cstdint>
 #include <vector>
 
 #include "spraypath/boundary.hpp"
@@ -65,7 +66,8 @@ struct EdgeContour {
 
 /// Result of edge planning.
 struct EdgeResult {
-  std::vector<Pass> passes;  ///< one per contour, kind edge, closed when the contour is
+  std::vector<Pass> passes;        ///< one per contour, kind edge, closed when the contour is
+  std::vector<std::uint8_t> hole;  ///< per pass, 1 when it follows a hole (not the outer rim)
   std::vector<EdgeContour> contours;
   std::size_t boundary_points = 0;
   std::vector<StageReport> stages;  ///< boundary detection, clustering, edge point sorting, ...

@@ -16,6 +16,7 @@
 #include "spraypath/mesh_sampling.hpp"
 #include "spraypath/normals.hpp"
 #include "spraypath/path.hpp"
+#include "spraypath/placement.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/slicing.hpp"
 #include "spraypath/spacing.hpp"
@@ -88,6 +89,7 @@ struct PlanOptions {
   FilmOptimisation optimise = FilmOptimisation::off;
   SpeedOptions speeds;          ///< gun speed range and acceleration along a pass for optimise film
   FilmModelOptions film_model;  ///< the film model's surface samples
+  PlacementOptions placement;   ///< pass placement by simulation (with auto_interval or optimise film)
   CoatingOptions coating;       ///< simulation options (gun speed, standoff and target are the plan's)
   double film_cv_tolerance =
       0.10;  ///< with simulate: warn when the interior film CV is above this (or there is no interior), (0, 1]
@@ -121,6 +123,14 @@ struct PartSummary {
   double coverage = 0;                                ///< share of it within reach of its spraying passes
   EdgeMode edges = EdgeMode::after;  ///< the edge mode it was planned with (off for a part smaller than the spray)
   double margin_used_mm = 0;         ///< its surface passes' overspray margin
+  /// Pass placement by simulation (auto interval or optimise film; placement.hpp): the layouts
+  /// tried on this part, the first as configured, their films at the screening samples, the one kept.
+  struct Placement {
+    std::vector<PlacementCandidate> candidates;
+    std::vector<PlacementScore> scores;
+    std::size_t chosen = 0;
+  };
+  std::optional<Placement> placement;
 };
 
 /// A plan and what the stages saw.

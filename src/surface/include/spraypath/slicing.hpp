@@ -31,7 +31,12 @@ struct SliceOptions {
   /// L/n <= s < L/(n−1) exists, s the smallest such (the ends as even as the windows allow), and the
   /// planes sit (L − (n−1)s)/2 from each end. Empty: s = L/n with n = ⌈L/a⌉ (the paper's a′).
   std::vector<std::pair<double, double>> admissible_intervals_mm;
-  void validate() const;  ///< throws Error(usage)
+  /// > 0: exactly this many planes, `plane_spacing_mm` apart (along the surface when
+  /// arc_length_spacing), centred on the part: the first (L − (n−1)s)/2 from the start (a choice
+  /// made elsewhere, e.g. by simulating the film: placement.hpp). Overrides interval_mm and the windows.
+  std::size_t plane_count = 0;
+  double plane_spacing_mm = 0;  ///< with plane_count > 1: the spacing, mm, > 0
+  void validate() const;        ///< throws Error(usage)
 };
 
 /// The slice points of one plane, unordered (aligned coordinates, mm).

@@ -1,0 +1,93 @@
+#pragma once
+/// \file placement.hpp
+/// Pass placement by simulation (issue 13, items 3-5): the number of raster passes and their
+/// spacing, whether the edge and hole passes stay and the overspray margin, chosen on the part
+/// itself by the film each choice lays there (film_optimisation.hpp's model on coarse samples),
+/// instead of by the flat-raster rule alone. The planner (plan.cpp) builds each candidate's path;
+/// this stage lists the candidates, scores a path's film and ranks two scores.
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "spraypath/coating.hpp"
+#include "spraypath/film_optimisation.hpp"
+#include "spraypath/motion.hpp"
+#include "spraypath/path.hpp"
+#include "spraypath/point_cloud.hpp"
+#include "spraypath/spray_model.hpp"
+
+namespace spraypath {
+
+/// Options of the choice.
+struct PlacementOptions {
+  double sample_spacing_mm = 12;  ///< the screening film model's sample cube, mm, > 0 (the final model's is finer)
+  int sweeps = 10;                ///< speed-solve sweeps per candidate when the speeds are optimised, [1, 1000]
+  /// Two films whose whole-surface shares within ±10 % of the reference differ by less than this
+  /// are equally uniform, [0, 1).
+  double equal_share = 0.01;
+  double equal_cv = 0.005;    ///< as uniform too when their whole-surface CVs differ by less than this, [0, 1)
+  double equal_paint = 0.01;  ///< two plans whose sprayed paint differs by less than this share use equal paint, [0, 1)
+  void validate() const;      ///< throws Error(usage)
+};
+
+/// Which edge passes a candidate keeps.
+enum class EdgeChoice {
+  configured,  ///< those the options plan
+  outer_only,  ///< the outer rim's, none round the holes
+  none,        ///< no edge passes: the raster alone
+};
+
+/// "configured", "outer only", "none".
+[[nodiscard]] const char* toString(EdgeChoice choice);
+
+/// One way to place the passes.
+struct PlacementCandidate {
+  std::size_t planes = 0;  ///< raster planes (SliceOptions::plane_count); 0: the options' own rule
+  double spacing_mm = 0;   ///< with planes > 1: their spacing along the surface, mm
+  bool even = false;       ///< planes = 0 with this: the even rule at the configured interval (no windows)
+  EdgeChoice edges = EdgeChoice::configured;
+  double margin_mm = -1;                       ///< overspray margin of the raster, mm; < 0: the plan's own for its edge passes
+  [[nodiscard]] std::string describe() const;  ///< e.g. "5 planes 133.1 mm apart, no edge passes, margin 62.5 mm"
+};
+
+/// What a candidate's film does at the model's samples.
+struct PlacementScore {
+  double within_10pct = 0;  ///< share of the facing area within ±10 % of the reference
+  double cv = 0;            ///< area-weighted std / mean
+  double min_share = 0;     ///< thinnest sample / reference
+  double reference_um = 0;  ///< the target, or the mean
+  double paint_ml = 0;      ///< paint sprayed: deposition rate × gun-on time
+  double cycle_s = 0;       ///< the motion list's time at its speeds (straight moves, no acceleration)
+  std::size_t passes = 0;
+};
+
+/// Plane layouts to try on a part `length_mm` long along the slicing axis (along the surface)
+/// whose configured rule gives `planes_now` planes: for n = planes_now and planes_now + 1, the
+/// spacing in [L/n, L/(n−1)] (at most 2 A, A the footprint's across radius) where the endless
+/// raster's CV (spacing.hpp's rasterCv) is least, the planes centred on the part. Layouts within
+/// 0.5 mm of another are given once. Deterministic; O(grid · rasterCv).
+[[nodiscard]] std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t planes_now, const SprayModel& model);
+
+/// The film `path` lays on the model's samples, at its own speeds, or with `speeds` given at the
+/// speeds solved for them (`sweeps` of PlacementOptions; the solved speeds go into `path`).
+/// `target_um` 0: the reference is the mean. Throws what filmModel and optimiseSpeeds throw.
+[[nodiscard]] PlacementScore scorePlacement(const FilmModel& model, ToolPath& path, const SprayModel& spray,
+                                            double default_speed_mm_s, double target_um, const SpeedOptions* speeds,
+                                            const PlacementOptions& options, const MotionOptions& motion);
+
+/// What a choice of placement is after.
+enum class PlacementGoal {
+  uniformity,             ///< the most even film, never a smaller share within ±10 % nor a higher CV (auto interval)
+  uniformity_then_paint,  ///< the most even film; among equally even ones the least paint, then the shorter cycle
+};
+
+/// True when `a` is the better plan than `b`: more even (its whole-surface CV lower by more than
+/// equal_cv while its share within ±10 % is no lower; or that share higher by more than
+/// equal_share with a CV no higher; "no lower/higher" within equal_share/equal_cv with
+/// uniformity_then_paint, strictly with uniformity); or, with uniformity_then_paint and as even on both counts, less paint by
+/// more than equal_paint, then (equal paint) a shorter cycle. Ties keep `b`.
+[[nodiscard]] bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const PlacementOptions& options,
+                                   PlacementGoal goal);
+
+}  // namespace spraypath

@@ -1,0 +1,112 @@
+#include "spraypath/placement.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "spraypath/error.hpp"
+#include "spraypath/spacing.hpp"
+
+namespace spraypath {
+
+void PlacementOptions::validate() const {
+  auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
+  if (!(sample_spacing_mm > 0) || !std::isfinite(sample_spacing_mm))
+    bad(fmt::format("placement sample spacing must be > 0 mm, got {}", sample_spacing_mm));
+  if (sweeps < 1 || sweeps > 1000) bad(fmt::format("placement sweeps must be in [1, 1000], got {}", sweeps));
+  if (!(equal_share >= 0 && equal_share < 1)) bad(fmt::format("equal share must be in [0, 1), got {}", equal_share));
+  if (!(equal_cv >= 0 && equal_cv < 1)) bad(fmt::format("equal CV must be in [0, 1), got {}", equal_cv));
+  if (!(equal_paint >= 0 && equal_paint < 1)) bad(fmt::format("equal paint must be in [0, 1), got {}", equal_paint));
+}
+
+const char* toString(EdgeChoice choice) {
+  switch (choice) {
+    case EdgeChoice::outer_only:
+      return "outer only";
+    case EdgeChoice::none:
+      return "none";
+    case EdgeChoice::configured:
+      break;
+  }
+  return "configured";
+}
+
+std::string PlacementCandidate::describe() const {
+  std::string s = planes == 0   ? (even ? "even planes at the configured interval" : "planes by the configured rule")
+                  : planes == 1 ? "1 plane"
+                                : fmt::format("{} planes {:.1f} mm apart", planes, spacing_mm);
+  if (edges == EdgeChoice::outer_only) s += ", no hole passes";
+  if (edges == EdgeChoice::none) s += ", no edge passes";
+  if (margin_mm >= 0) s += fmt::format(", margin {:.1f} mm", margin_mm);
+  return s;
+}
+
+std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t planes_now, const SprayModel& model) {
+  std::vector<PlacementCandidate> out;
+  if (!(length_mm > 0) || planes_now == 0) return out;
+  const double a = model.acrossRadius();
+  for (std::size_t n = std::max<std::size_t>(2, planes_now); n <= planes_now + 1; ++n) {
+    const double lo = length_mm / static_cast<double>(n);
+    const double hi = std::min(2 * a, length_mm / static_cast<double>(n - 1));
+    if (!(hi >= lo)) continue;
+    // The raster's CV over the range, every 0.5 mm (and both ends): the least wins, the narrower
+    // spacing on a tie (the outer passes nearer the rims).
+    double best = lo, best_cv = rasterCv(model, lo);
+    const auto steps = static_cast<std::size_t>(std::ceil((hi - lo) / 0.5));
+    for (std::size_t k = 1; k <= steps; ++k) {
+      const double s = std::min(hi, lo + 0.5 * static_cast<double>(k));
+      const double cv = rasterCv(model, s);
+      if (cv < best_cv - 1e-12) best = s, best_cv = cv;
+    }
+    const bool seen = std::any_of(out.begin(), out.end(), [&](const PlacementCandidate& c) {
+      return c.planes == n && std::abs(c.spacing_mm - best) < 0.5;
+    });
+    if (!seen) out.push_back({n, best, false, EdgeChoice::configured, -1});
+  }
+  return out;
+}
+
+PlacementScore scorePlacement(const FilmModel& m, ToolPath& path, const SprayModel& spray, double default_speed, double target_um,
+                              const SpeedOptions* speeds, const PlacementOptions& po, const MotionOptions& motion) {
+  po.validate();
+  if (speeds) {
+    SpeedOptions so = *speeds;
+    so.max_sweeps = po.sweeps;
+    so.target_um = target_um;
+    applySpeeds(path, m, optimiseSpeeds(m, path, default_speed, so));
+  }
+  Eigen::VectorXd dwell(static_cast<Eigen::Index>(m.segments.size()));
+  for (std::size_t j = 0; j < m.segments.size(); ++j) {
+    const double v = path.passes[m.segments[j].pass].waypoints[m.segments[j].waypoint].speed_mm_s;
+    dwell[static_cast<Eigen::Index>(j)] = m.segments[j].length_mm / (v > 0 ? v : default_speed);
+  }
+  const Eigen::VectorXd film = m.film(dwell);
+  const std::vector<float> thickness(film.data(), film.data() + film.size()), area(m.area_mm2.begin(), m.area_mm2.end());
+  const CoatingFigures f = coatingFigures(thickness, area, {}, target_um);
+  PlacementScore s;
+  s.within_10pct = f.within_10pct, s.cv = f.cv, s.reference_um = f.reference_um;
+  s.min_share = f.reference_um > 0 ? f.min_um / f.reference_um : 0;
+  s.paint_ml = spray.flowMm3PerS() * dwell.sum() / 1000;
+  s.passes = path.passes.size();
+  const std::vector<Motion> moves = motionList(path, default_speed, motion);
+  for (std::size_t k = 1; k < moves.size(); ++k)
+    if (moves[k].speed_mm_s > 0)
+      s.cycle_s += (moves[k].pose.translation() - moves[k - 1].pose.translation()).norm() / moves[k].speed_mm_s;
+  return s;
+}
+
+bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const PlacementOptions& o, PlacementGoal goal) {
+  // Uniformity: the whole-surface deviation (CV) lower with the share within ±10 % about as high,
+  // or the share higher with the CV about as low (for uniformity alone: no lower, no higher).
+  const bool alone = goal == PlacementGoal::uniformity;
+  const double share_slack = alone ? 0 : o.equal_share, cv_slack = alone ? 0 : o.equal_cv;
+  if (a.cv < b.cv - o.equal_cv && a.within_10pct >= b.within_10pct - share_slack) return true;
+  if (a.within_10pct > b.within_10pct + o.equal_share && a.cv <= b.cv + cv_slack) return true;
+  const bool as_uniform = std::abs(a.cv - b.cv) <= o.equal_cv && std::abs(a.within_10pct - b.within_10pct) <= o.equal_share;
+  if (!as_uniform || goal == PlacementGoal::uniformity) return false;
+  if (std::abs(a.paint_ml - b.paint_ml) > o.equal_paint * std::max(a.paint_ml, b.paint_ml)) return a.paint_ml < b.paint_ml;
+  return a.cycle_s < b.cycle_s;
+}
+
+}  // namespace spraypath
