@@ -38,27 +38,20 @@ Eigen::VectorXd FilmModel::dwell() const {
   return t;
 }
 
-FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const ToolPath& path, const SprayModel& model,
-                    const CoatingOptions& o, const FilmModelOptions& fo) {
-  model.validate();
-  o.validate();
-  fo.validate();
+namespace {
+void checkGeometry(const PointCloud& cloud, const CoatingGeometry& film) {
   const std::size_t n = cloud.size();
   if (film.normals.size() != n || film.area_mm2.size() != n || film.on_surface.size() != n || film.wall.size() != n ||
       film.interior.size() != n)
     throw Error(ErrorKind::usage, "filmModel needs the coating geometry of this path on this cloud (coatingGeometry)");
-  FilmModel m;
-  // Columns: the spraying segments, numbered as sampleGun numbers them.
-  for (std::size_t p = 0; p < path.passes.size(); ++p) {
-    const auto& ws = path.passes[p].waypoints;
-    for (std::size_t i = 0; i + 1 < ws.size(); ++i) {
-      if (!ws[i].spray) continue;
-      const double len = (ws[i + 1].position - ws[i].position).norm();
-      if (!(len > 1e-9)) continue;
-      m.segments.push_back({p, i, len, ws[i].speed_mm_s > 0 ? ws[i].speed_mm_s : o.gun_speed_mm_s});
-    }
-  }
-  if (m.segments.empty()) throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: no film to optimise");
+}
+}  // namespace
+
+FilmSamples filmSamples(const PointCloud& cloud, const CoatingGeometry& film, const FilmModelOptions& fo) {
+  fo.validate();
+  checkGeometry(cloud, film);
+  const std::size_t n = cloud.size();
+  FilmSamples m;
   // Rows: one facing surface point per cube, the cube's facing area summed onto it; the point
   // nearest the cube's area-weighted centroid stands for it (the first in cloud order on a tie).
   std::map<std::array<std::int64_t, 3>, std::size_t> cube;
@@ -78,7 +71,6 @@ FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const 
     m.area_mm2[it->second] += film.area_mm2[i];
     centroid[it->second] += static_cast<double>(film.area_mm2[i]) * q.cast<double>();
   }
-  if (m.samples.empty()) throw Error(ErrorKind::bad_input, "no facing surface to optimise the film on");
   std::vector<double> nearest(m.samples.size(), std::numeric_limits<double>::infinity());
   for (std::size_t r = 0; r < centroid.size(); ++r)
     if (m.area_mm2[r] > 0) centroid[r] /= m.area_mm2[r];
@@ -89,6 +81,35 @@ FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const 
   }
   for (const std::uint32_t i : m.samples) m.interior.push_back(film.interior[i]);
 
+  return m;
+}
+
+FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const ToolPath& path, const SprayModel& model,
+                    const CoatingOptions& o, const FilmModelOptions& fo) {
+  return filmModel(cloud, film, filmSamples(cloud, film, fo), path, model, o);
+}
+
+FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const FilmSamples& sampled, const ToolPath& path,
+                    const SprayModel& model, const CoatingOptions& o) {
+  model.validate();
+  o.validate();
+  checkGeometry(cloud, film);
+  if (sampled.samples.size() != sampled.area_mm2.size() || sampled.samples.size() != sampled.interior.size())
+    throw Error(ErrorKind::usage, "filmModel: one area and interior flag per sample");
+  FilmModel m;
+  // Columns: the spraying segments, numbered as sampleGun numbers them.
+  for (std::size_t p = 0; p < path.passes.size(); ++p) {
+    const auto& ws = path.passes[p].waypoints;
+    for (std::size_t i = 0; i + 1 < ws.size(); ++i) {
+      if (!ws[i].spray) continue;
+      const double len = (ws[i + 1].position - ws[i].position).norm();
+      if (!(len > 1e-9)) continue;
+      m.segments.push_back({p, i, len, ws[i].speed_mm_s > 0 ? ws[i].speed_mm_s : o.gun_speed_mm_s});
+    }
+  }
+  if (m.segments.empty()) throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: no film to optimise");
+  m.samples = sampled.samples, m.area_mm2 = sampled.area_mm2, m.interior = sampled.interior;
+  if (m.samples.empty()) throw Error(ErrorKind::bad_input, "no facing surface to optimise the film on");
   // The same gun samples, footprint and reach as simulateCoating.
   const double h = o.standoff_mm, depth = o.depth_mm < 0 ? h / 2 : o.depth_mm;
   const double step = o.step_mm > 0 ? o.step_mm : std::min(model.acrossRadius(), model.alongRadius()) / 25;

@@ -180,8 +180,9 @@ const std::vector<Entry>& table() {
                 v.bad("\"paper\", \"long\" or degrees");
             }},
       Entry{{"path_interval_mm", "--path-interval", false,
-             "largest distance between passes, mm, or \"auto\": the fewest passes whose film stays within "
-             "uniformity_tolerance for the spray model",
+             "largest distance between passes, mm, or \"auto\": the plane layout whose film, simulated on the part, "
+             "is the most even and no less even than the default's (pass placement; uniformity_tolerance bounds "
+             "the raster CV of the layouts tried)",
              gt(0)},
             [](const PlanOptions& o) { return o.auto_interval ? json("auto") : json(o.slice.interval_mm); },
             [](PlanOptions& o, const Value& v) {

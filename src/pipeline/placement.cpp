@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "spraypath/error.hpp"
 #include "spraypath/spacing.hpp"
@@ -17,6 +18,9 @@ void PlacementOptions::validate() const {
   if (sweeps < 1 || sweeps > 1000) bad(fmt::format("placement sweeps must be in [1, 1000], got {}", sweeps));
   if (!(equal_share >= 0 && equal_share < 1)) bad(fmt::format("equal share must be in [0, 1), got {}", equal_share));
   if (!(equal_cv >= 0 && equal_cv < 1)) bad(fmt::format("equal CV must be in [0, 1), got {}", equal_cv));
+  if (!(spec_cv >= 0 && spec_cv < 1)) bad(fmt::format("spec CV must be in [0, 1), got {}", spec_cv));
+  if (!(spec_min >= 0 && spec_min <= 1)) bad(fmt::format("spec minimum must be in [0, 1], got {}", spec_min));
+  if (!(spec_share >= 0 && spec_share <= 1)) bad(fmt::format("spec share must be in [0, 1], got {}", spec_share));
   if (!(equal_paint >= 0 && equal_paint < 1)) bad(fmt::format("equal paint must be in [0, 1), got {}", equal_paint));
 }
 
@@ -42,12 +46,17 @@ std::string PlacementCandidate::describe() const {
   return s;
 }
 
-std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t planes_now, const SprayModel& model) {
+std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t planes_now, const SprayModel& model,
+                                                double tolerance) {
   std::vector<PlacementCandidate> out;
   if (!(length_mm > 0) || planes_now == 0) return out;
   const double a = model.acrossRadius();
-  for (std::size_t n = std::max<std::size_t>(2, planes_now); n <= planes_now + 1; ++n) {
+  double least_cv = std::numeric_limits<double>::infinity();
+  // n = planes_now and + 1, then more planes down to spacings of 0.6 A, kept where the raster's
+  // CV is within the tolerance and below every layout's so far (a sweet spot at closer spacing).
+  for (std::size_t n = std::max<std::size_t>(2, planes_now);; ++n) {
     const double lo = length_mm / static_cast<double>(n);
+    if (n > planes_now + 1 && length_mm / static_cast<double>(n - 1) < 0.6 * a) break;
     const double hi = std::min(2 * a, length_mm / static_cast<double>(n - 1));
     if (!(hi >= lo)) continue;
     // The raster's CV over the range, every 0.5 mm (and both ends): the least wins, the narrower
@@ -59,10 +68,10 @@ std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t pl
       const double cv = rasterCv(model, s);
       if (cv < best_cv - 1e-12) best = s, best_cv = cv;
     }
-    const bool seen = std::any_of(out.begin(), out.end(), [&](const PlacementCandidate& c) {
-      return c.planes == n && std::abs(c.spacing_mm - best) < 0.5;
-    });
-    if (!seen) out.push_back({n, best, false, EdgeChoice::configured, -1});
+    const bool extra = n > planes_now + 1;
+    if (extra && !(best_cv <= tolerance && best_cv < least_cv - 1e-12)) continue;
+    least_cv = std::min(least_cv, best_cv);
+    out.push_back({n, best, false, EdgeChoice::configured, -1});
   }
   return out;
 }
@@ -103,6 +112,15 @@ bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const Pla
   const double share_slack = alone ? 0 : o.equal_share, cv_slack = alone ? 0 : o.equal_cv;
   if (a.cv < b.cv - o.equal_cv && a.within_10pct >= b.within_10pct - share_slack) return true;
   if (a.within_10pct > b.within_10pct + o.equal_share && a.cv <= b.cv + cv_slack) return true;
+  // Two films that both meet the spec are as even as the line needs (with paint in the choice).
+  auto inSpec = [&](const PlacementScore& f) {
+    return f.cv <= o.spec_cv && f.within_10pct >= o.spec_share && f.min_share >= o.spec_min;
+  };
+  if (!alone && inSpec(a) && inSpec(b)) {
+    if (std::abs(a.paint_ml - b.paint_ml) > o.equal_paint * std::max(a.paint_ml, b.paint_ml)) return a.paint_ml < b.paint_ml;
+    return a.cycle_s < b.cycle_s;
+  }
+  if (!alone && inSpec(b) != inSpec(a)) return inSpec(a);
   const bool as_uniform = std::abs(a.cv - b.cv) <= o.equal_cv && std::abs(a.within_10pct - b.within_10pct) <= o.equal_share;
   if (!as_uniform || goal == PlacementGoal::uniformity) return false;
   if (std::abs(a.paint_ml - b.paint_ml) > o.equal_paint * std::max(a.paint_ml, b.paint_ml)) return a.paint_ml < b.paint_ml;

@@ -76,13 +76,18 @@ std::vector<bool> isolatedInliers(const PointCloud& cloud, const KdTree& tree, d
 
 // The clearance stage: obstacles = the planned cloud (and the belt: the background plane, else
 // z = 0 when the cloud lies on it, as in the base frame of a scan from the line).
-void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o) {
-  const auto t0 = Clock::now();
+// What the gun must clear, for a part posed as `frame`: the cloud and the belt, and how the belt was found.
+struct Clearing {
+  Obstacles obstacles;
+  const char* belt_note;
+};
+Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& background, const PartFrame& frame, double spacing,
+                  const PlanOptions& o) {
   std::optional<Plane> belt = background;
-  const Eigen::Vector3d e3 = r.frame.axes.col(2);
+  const Eigen::Vector3d e3 = frame.axes.col(2);
   const char* belt_note = "the background plane";
   if (belt && belt->normal.dot(e3) < 0) belt = Plane{-belt->normal, -belt->offset};  // its normal towards the gun side
-  if (!belt && r.frame.facing_sensor) {
+  if (!belt && frame.facing_sensor) {
     belt_note = "unknown (a scan in its sensor's frame)";
   } else if (!belt) {
     float lowest = std::numeric_limits<float>::max();
@@ -93,9 +98,14 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
       belt_note = "unknown (the cloud reaches below z = 0)";
   }
   const Eigen::Vector3d up = belt ? belt->normal : e3;
-  const double cell = o.clearance.cellFor(r.point_spacing_mm);
-  const Obstacles obstacles(cloud.points, up, belt, cell);
-  r.clearance = secureToolPath(r.path, obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
+  return {Obstacles(cloud.points, up, belt, o.clearance.cellFor(spacing)), belt_note};
+}
+
+void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o) {
+  const auto t0 = Clock::now();
+  const Clearing clear = clearing(cloud, background, r.frame, r.point_spacing_mm, o);
+  const char* belt_note = clear.belt_note;
+  r.clearance = secureToolPath(r.path, clear.obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
   const ClearanceResult& c = r.clearance;
   r.path.safe = c.safe;
   r.diagnostics.insert(r.diagnostics.end(), c.diagnostics.begin(), c.diagnostics.end());
@@ -271,7 +281,8 @@ struct PartLog {
   Diagnostics diagnostics;
 };
 PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, const PlanOptions& given,
-                  const std::optional<SpacingResult>& search, PartLog& log) {
+                  const std::optional<SpacingResult>& search, const PointCloud& obstacle_cloud,
+                  const std::optional<Plane>& background, PartLog& log) {
   auto& stages = log.stages;
   PartPlan out;
   PlanOptions o = given;  // a part smaller than the spray gets its own (below)
@@ -338,12 +349,10 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   if (search) slice.interval_mm = search->interval_mm, slice.admissible_intervals_mm = search->windows;
   Raster raster;
   const std::size_t raster_rows = stages.size(), raster_diagnostics = log.diagnostics.size();  // the chosen raster's go here
-  // With auto, the placement by simulation starts from the fixed default (the even rule at the
-  // configured interval) and keeps another layout only where its film is no less even.
-  SliceOptions first_slice = o.slice;
-  if (!o.auto_interval) first_slice = slice;
+  // The configured layout; with auto the fixed default (the even rule at the configured
+  // interval), which placement by simulation replaces only by a layout whose film is no less even.
   if (o.edges.mode != EdgeMode::only) {
-    raster = rasterPasses(fr, tree_v, spacing, o, first_slice, o.effectiveMargin());
+    raster = rasterPasses(fr, tree_v, spacing, o, o.slice, o.effectiveMargin());
     if (raster.slices == 0 && o.edges.mode == EdgeMode::off)
       throw Error(ErrorKind::bad_input,
                   fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
@@ -410,15 +419,28 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     ToolPath base;
     base.passes = assemble(raster, EdgeChoice::configured);
     CoatingGeometry g = coatingGeometry(cloud_v, tree_v, spacing, base, o.spray, c);
+    // Each layout is scored as the clearance stage will leave it (waypoints moved back, tilted or
+    // cut, edge passes left out), against the whole cloud and the belt; where the configured layout
+    // needs no repair, the others are taken as they are (the final check runs on the one kept).
+    const Clearing clear = clearing(obstacle_cloud, background, fr.frame, spacing, o);
+    bool repairs = true;
+    {
+      ToolPath probe = base;
+      const ClearanceResult cr =
+          secureToolPath(probe, clear.obstacles, o.minClearance(), speedFor(raster), o.motion, o.clearance);
+      repairs = cr.moved_waypoints + cr.tilted_waypoints + cr.cut_waypoints + cr.dropped_passes > 0;
+    }
     FilmModelOptions fmo;
     fmo.sample_spacing_mm = o.placement.sample_spacing_mm;
+    const FilmSamples rows = filmSamples(cloud_v, g, fmo);
     PartSummary::Placement rep;
     std::vector<Raster> rasters;
     std::size_t samples = 0;
     auto evaluate = [&](const PlacementCandidate& cand, Raster ras) {
       ToolPath path;
       path.passes = assemble(ras, cand.edges);
-      const FilmModel m = filmModel(cloud_v, g, path, o.spray, c, fmo);
+      if (repairs) (void)secureToolPath(path, clear.obstacles, o.minClearance(), speedFor(ras), o.motion, o.clearance);
+      const FilmModel m = filmModel(cloud_v, g, rows, path, o.spray, c);
       samples = m.samples.size();
       rep.scores.push_back(scorePlacement(m, path, o.spray, speedFor(ras), c.target_thickness_um, film ? &o.speeds : nullptr,
                                           o.placement, o.motion));
@@ -455,20 +477,33 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     // Plane layouts, with the edge passes as configured; with auto the first was the fixed
     // default, the rule of the admissible windows comes next.
     if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1});
-    for (const PlacementCandidate& cand : planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray))
+    for (const PlacementCandidate& cand :
+         planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray, o.spacing.tolerance))
       tryCandidate(cand);
-    // Then, optimising the film, the best layout without the hole passes and without edge passes.
+    // Then, optimising the film, without the hole passes and without edge passes (margins R/2 and
+    // R): on the most even layout and on the two that spray the least paint.
     if (film && !edge_passes.empty()) {
-      PlacementCandidate best = rep.candidates[rep.chosen];
-      if (std::any_of(edge_hole.begin(), edge_hole.end(), [](std::uint8_t h) { return h != 0; })) {
-        best.edges = EdgeChoice::outer_only;
-        tryCandidate(best);
-      }
-      best.edges = EdgeChoice::none;
-      tryCandidate(best);
-      if (o.margin_mm < 0) {
-        best.margin_mm = o.spray.alongRadius() / 2;
-        tryCandidate(best);
+      std::vector<std::size_t> by_paint(rep.candidates.size());
+      for (std::size_t k = 0; k < by_paint.size(); ++k) by_paint[k] = k;
+      std::stable_sort(by_paint.begin(), by_paint.end(),
+                       [&](std::size_t x, std::size_t y) { return rep.scores[x].paint_ml < rep.scores[y].paint_ml; });
+      std::vector<std::size_t> bases{rep.chosen};
+      for (std::size_t k = 0; k < by_paint.size() && bases.size() < 3; ++k)
+        if (std::find(bases.begin(), bases.end(), by_paint[k]) == bases.end()) bases.push_back(by_paint[k]);
+      const bool holes = std::any_of(edge_hole.begin(), edge_hole.end(), [](std::uint8_t h) { return h != 0; });
+      for (const std::size_t k : bases) {
+        PlacementCandidate variant = rep.candidates[k];
+        if (holes) {
+          variant.edges = EdgeChoice::outer_only;
+          tryCandidate(variant);
+        }
+        variant.edges = EdgeChoice::none;
+        if (o.margin_mm < 0) {
+          variant.margin_mm = o.spray.alongRadius() / 2;
+          tryCandidate(variant);
+          variant.margin_mm = -1;
+        }
+        tryCandidate(variant);
       }
     }
     chosen = rep.candidates[rep.chosen];
@@ -687,7 +722,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     PartLog log;
     const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;
     try {
-      planned.push_back(planPart(pc, several ? *part_tree : *tree, r.point_spacing_mm, o, r.spacing, log));
+      planned.push_back(planPart(pc, several ? *part_tree : *tree, r.point_spacing_mm, o, r.spacing, obstacle_cloud,
+                                 pre.background_plane, log));
     } catch (const Error& e) {
       if (!several && parts.size() <= 1) throw;
       const Aabb box = boundingBox(pc.points);

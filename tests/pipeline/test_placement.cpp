@@ -4,6 +4,7 @@
 // then paint, then cycle.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "spraypath/coating.hpp"
@@ -21,20 +22,37 @@ TEST(Placement, PlaneLayoutsAreTheLeastCvSpacingsThatFitThePart) {
   for (const double length : {600.0, 433.0, 780.0}) {
     SCOPED_TRACE(length);
     const auto n0 = static_cast<std::size_t>(std::ceil(length / 133.125));
-    const std::vector<sp::PlacementCandidate> c = sp::planeCandidates(length, n0, model);
-    ASSERT_EQ(c.size(), 2u);
+    const std::vector<sp::PlacementCandidate> c = sp::planeCandidates(length, n0, model, 0.03);
+    ASSERT_GE(c.size(), 2u);
+    double least = 1;
     for (std::size_t k = 0; k < c.size(); ++k) {
-      const std::size_t n = n0 + k;
-      EXPECT_EQ(c[k].planes, n);
+      const std::size_t n = c[k].planes;
+      if (k < 2) {
+        EXPECT_EQ(n, n0 + k);
+      }
+      if (k > 0) {
+        EXPECT_GT(n, c[k - 1].planes);
+      }
       EXPECT_EQ(c[k].edges, sp::EdgeChoice::configured);
       const double lo = length / static_cast<double>(n), hi = std::min(250.0, length / static_cast<double>(n - 1));
       EXPECT_GE(c[k].spacing_mm, lo - 1e-9);
       EXPECT_LE(c[k].spacing_mm, hi + 1e-9);
+      EXPECT_GE(c[k].spacing_mm, 0.6 * 125 * (static_cast<double>(n - 1) / static_cast<double>(n)) - 1e-9);
       // No spacing of the range (every 0.1 mm) gives the raster a CV lower by more than the
       // 0.5 mm grid can miss.
       const double cv = sp::rasterCv(model, c[k].spacing_mm);
       for (double s = lo; s <= hi; s += 0.1) EXPECT_GE(sp::rasterCv(model, s), cv - 2e-3) << s;
+      // Beyond n0 + 1, only sweet spots: within the tolerance, each more even than all before.
+      if (k >= 2) {
+        EXPECT_LE(cv, 0.03);
+        EXPECT_LT(cv, least);
+      }
+      least = std::min(least, cv);
     }
+    // The closer sweet spot (raster CV under 3 % below 0.77 R) is among them.
+    EXPECT_TRUE(std::any_of(c.begin(), c.end(), [&](const sp::PlacementCandidate& p) {
+      return p.spacing_mm < 0.8 * 125 && sp::rasterCv(model, p.spacing_mm) <= 0.03;
+    }));
   }
   // The door's 600 mm in 5 planes: near Table I's 133.125 mm sweet spot (CV 1.5 %), not the
   // even 120 mm (CV 5.3 %).
@@ -48,7 +66,7 @@ TEST(Placement, PlaneLayoutsAreTheLeastCvSpacingsThatFitThePart) {
 TEST(Placement, UniformityFirstThenPaintThenCycle) {
   const sp::PlacementOptions o;  // 1 pp of share, 0.5 pp of CV, 1 % of paint are equal
   sp::PlacementScore base;
-  base.within_10pct = 0.95, base.cv = 0.05, base.paint_ml = 15, base.cycle_s = 20;
+  base.within_10pct = 0.95, base.cv = 0.05, base.min_share = 0.9, base.paint_ml = 15, base.cycle_s = 20;
   auto with = [&](double within, double cv, double paint, double cycle) {
     sp::PlacementScore s = base;
     s.within_10pct = within, s.cv = cv, s.paint_ml = paint, s.cycle_s = cycle;
@@ -68,6 +86,15 @@ TEST(Placement, UniformityFirstThenPaintThenCycle) {
   EXPECT_FALSE(sp::betterPlacement(with(0.949, 0.01, 5, 5), base, o, even));
   EXPECT_TRUE(sp::betterPlacement(with(0.949, 0.01, 5, 5), base, o, paint));
   EXPECT_FALSE(sp::betterPlacement(base, base, o, paint));
+  // Both in spec (CV <= 3 %, >= 98 % within ±10 %): paint decides, however much more even the other.
+  const sp::PlacementScore good = with(0.99, 0.025, 10, 20), better = with(1.0, 0.005, 20, 20);
+  EXPECT_TRUE(sp::betterPlacement(good, better, o, paint));
+  EXPECT_TRUE(sp::betterPlacement(better, good, o, even));
+  EXPECT_TRUE(sp::betterPlacement(good, with(0.97, 0.02, 5, 5), o, paint));  // in spec beats out of it
+  EXPECT_FALSE(sp::betterPlacement(with(0.97, 0.02, 5, 5), good, o, paint));
+  sp::PlacementScore thin = good;  // a sample under 80 % of the reference: out of spec
+  thin.min_share = 0.7, thin.paint_ml = 1;
+  EXPECT_TRUE(sp::betterPlacement(good, thin, o, paint));
   sp::PlacementOptions bad;
   bad.sweeps = 0;
   EXPECT_THROW(bad.validate(), sp::Error);

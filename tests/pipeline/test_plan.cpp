@@ -758,14 +758,14 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
     const auto& after = r.coating->surface;
     EXPECT_LT(r.optimisation->speeds.rms_after_um, r.optimisation->speeds.rms_before_um);
     // Against the default plan's film (fixed layout and speed): the whole surface more even
-    // (issue 13: >= 90 % within ±10 %; the dome's flanks are not there yet). Paint is the third
-    // criterion, after uniformity: not checked.
+    // (issue 13: >= 90 % within ±10 %, interior CV <= 3 %). Paint comes after uniformity: not checked.
     sp::PlanOptions fixed;
     fixed.simulate = true;
     const sp::PlanResult d = sp::plan(cloud, fixed);
     ASSERT_TRUE(d.coating);
     EXPECT_GT(after.within_10pct, std::min(0.97, d.coating->surface.within_10pct + 0.02));
-    EXPECT_GE(after.within_10pct, name == "dome" ? 0.75 : 0.9);
+    EXPECT_GE(after.within_10pct, 0.9);
+    EXPECT_LE(r.coating->interior_figures.cv, 0.03);
     // Pass placement simulated several layouts, the configured one first.
     ASSERT_TRUE(r.parts.front().placement);
     EXPECT_GE(r.parts.front().placement->candidates.size(), 3u);

@@ -48,6 +48,21 @@ struct FilmModel {
   [[nodiscard]] Eigen::VectorXd dwell() const;
 };
 
+/// The model's rows on `cloud` with its coating geometry: one facing sample per cube of
+/// sample_spacing_mm (walls and strays left out), the point nearest the cube's area-weighted
+/// centroid (the first in cloud order on a tie), with its cube's area and its interior flag. The
+/// same for every path on this cloud (pass placement builds them once). O(n log cubes).
+struct FilmSamples {
+  std::vector<std::uint32_t> samples;
+  std::vector<double> area_mm2;
+  std::vector<std::uint8_t> interior;
+};
+[[nodiscard]] FilmSamples filmSamples(const PointCloud& cloud, const CoatingGeometry& film, const FilmModelOptions& options = {});
+
+/// The film model of `path` on those rows (the call below, less the decimation).
+[[nodiscard]] FilmModel filmModel(const PointCloud& cloud, const CoatingGeometry& film, const FilmSamples& rows,
+                                  const ToolPath& path, const SprayModel& model, const CoatingOptions& coating);
+
 /// Builds the film model of `path` on `cloud` (mm, base frame) from the coating geometry `film` of
 /// that path on that cloud (coatingGeometry: its normals, areas, interior and masks), with the same
 /// model and options the simulation takes.

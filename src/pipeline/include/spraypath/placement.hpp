@@ -28,7 +28,13 @@ struct PlacementOptions {
   double equal_share = 0.01;
   double equal_cv = 0.005;    ///< as uniform too when their whole-surface CVs differ by less than this, [0, 1)
   double equal_paint = 0.01;  ///< two plans whose sprayed paint differs by less than this share use equal paint, [0, 1)
-  void validate() const;      ///< throws Error(usage)
+  /// With paint in the choice, films with a whole-surface CV at most spec_cv, at least spec_share
+  /// of the area within ±10 % and no sample under spec_min of the reference meet the spec: among
+  /// those paint decides, and one that meets it beats one that does not.
+  double spec_cv = 0.03;     ///< [0, 1)
+  double spec_share = 0.98;  ///< [0, 1]
+  double spec_min = 0.8;     ///< [0, 1]
+  void validate() const;     ///< throws Error(usage)
 };
 
 /// Which edge passes a candidate keeps.
@@ -65,9 +71,12 @@ struct PlacementScore {
 /// Plane layouts to try on a part `length_mm` long along the slicing axis (along the surface)
 /// whose configured rule gives `planes_now` planes: for n = planes_now and planes_now + 1, the
 /// spacing in [L/n, L/(n−1)] (at most 2 A, A the footprint's across radius) where the endless
-/// raster's CV (spacing.hpp's rasterCv) is least, the planes centred on the part. Layouts within
-/// 0.5 mm of another are given once. Deterministic; O(grid · rasterCv).
-[[nodiscard]] std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t planes_now, const SprayModel& model);
+/// raster's CV (spacing.hpp's rasterCv) is least, the planes centred on the part; then for more
+/// planes, down to spacings of 0.6 A, each such layout whose raster CV is within `tolerance` and
+/// below that of every layout before it (the closer sweet spot of the CV curve). Deterministic;
+/// O(grid · rasterCv).
+[[nodiscard]] std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t planes_now, const SprayModel& model,
+                                                              double tolerance = 0.03);
 
 /// The film `path` lays on the model's samples, at its own speeds, or with `speeds` given at the
 /// speeds solved for them (`sweeps` of PlacementOptions; the solved speeds go into `path`).
@@ -82,7 +91,9 @@ enum class PlacementGoal {
   uniformity_then_paint,  ///< the most even film; among equally even ones the least paint, then the shorter cycle
 };
 
-/// True when `a` is the better plan than `b`: more even (its whole-surface CV lower by more than
+/// True when `a` is the better plan than `b`. With uniformity_then_paint, a film that meets the
+/// spec (spec_cv, spec_share, spec_min) beats one that does not, and of two that do the one with less paint
+/// (by more than equal_paint), then the shorter cycle, wins. Otherwise: more even (its whole-surface CV lower by more than
 /// equal_cv while its share within ±10 % is no lower; or that share higher by more than
 /// equal_share with a CV no higher; "no lower/higher" within equal_share/equal_cv with
 /// uniformity_then_paint, strictly with uniformity); or, with uniformity_then_paint and as even on both counts, less paint by

@@ -76,9 +76,11 @@ struct PlanOptions {
   /// along the pass when there are no edge passes, a quarter of it when there are (the edge passes
   /// paint the rim band; README, "Edge passes").
   double margin_mm = -1;
-  double gun_speed_mm_s = 300;     ///< gun speed along the passes, mm/s, > 0 (replaced when target_thickness_um > 0)
-  SprayModel spray;                ///< deposition footprint at the standoff (beta, R = 125 mm, β = 2.5) and rate
-  bool auto_interval = false;      ///< choose the path interval from `spray`: fewest passes with raster CV <= spacing.tolerance
+  double gun_speed_mm_s = 300;  ///< gun speed along the passes, mm/s, > 0 (replaced when target_thickness_um > 0)
+  SprayModel spray;             ///< deposition footprint at the standoff (beta, R = 125 mm, β = 2.5) and rate
+  /// Choose the plane layout by simulating its film on the part (placement.hpp): the default, the
+  /// fewest passes with raster CV <= spacing.tolerance, and the least-CV spacings, the most even kept.
+  bool auto_interval = false;
   SpacingOptions spacing;          ///< the interval search (tolerance 3 %) for auto_interval
   double target_thickness_um = 0;  ///< > 0: gun speed for this mean dry film, v = Q / (T·a′), µm
   bool simulate = false;           ///< simulate the film on the planned cloud and report its figures
