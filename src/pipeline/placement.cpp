@@ -21,6 +21,7 @@ void PlacementOptions::validate() const {
   if (!(spec_cv >= 0 && spec_cv < 1)) bad(fmt::format("spec CV must be in [0, 1), got {}", spec_cv));
   if (!(spec_min >= 0 && spec_min <= 1)) bad(fmt::format("spec minimum must be in [0, 1], got {}", spec_min));
   if (!(spec_share >= 0 && spec_share <= 1)) bad(fmt::format("spec share must be in [0, 1], got {}", spec_share));
+  if (max_waypoints < 1) bad("placement max_waypoints must be >= 1");
   if (!(equal_paint >= 0 && equal_paint < 1)) bad(fmt::format("equal paint must be in [0, 1), got {}", equal_paint));
 }
 

@@ -412,7 +412,22 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   // Pass placement by simulation (auto interval, optimise film): every candidate's film on this
   // part from the film model on coarse samples; the best stays (placement.hpp).
   PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1};
-  if ((o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty()) {
+  bool place = (o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty();
+  if (place) {
+    std::size_t waypoints = 0;
+    for (const auto& p : raster.passes) waypoints += p.waypoints.size();
+    for (const auto& p : edge_passes) waypoints += p.waypoints.size();
+    if (waypoints > o.placement.max_waypoints) {
+      place = false;
+      log.diagnostics.push_back(
+          {"placement_skipped",
+           fmt::format("pass placement skipped: the configured path has {} waypoints (more than {}; is the part in the "
+                       "units it was scanned in?): planned as configured (auto: the default layout)",
+                       waypoints, o.placement.max_waypoints),
+           {{"waypoints", static_cast<double>(waypoints)}, {"max_waypoints", static_cast<double>(o.placement.max_waypoints)}}});
+    }
+  }
+  if (place) {
     const auto tp = Clock::now();
     const bool film = o.optimise == FilmOptimisation::film;
     const CoatingOptions c = coatingOptionsFor(o, speedFor(raster));

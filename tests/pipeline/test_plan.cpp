@@ -806,3 +806,22 @@ TEST(Plan, AutoIntervalIsNeverLessEvenThanTheDefault) {
     EXPECT_FALSE(d.parts.front().placement);
   }
 }
+
+// A path too long to try layouts of is planned as configured, and says so.
+TEST(Plan, PlacementIsSkippedOnAPathOfTooManyWaypoints) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 4;
+  const sp::PointCloud cloud = sp::synthesize(sp::makePart("door"), so).cloud;
+  sp::PlanOptions o;
+  o.auto_interval = true;
+  o.placement.max_waypoints = 100;
+  const sp::PlanResult r = sp::plan(cloud, o);
+  EXPECT_FALSE(r.parts.front().placement);
+  const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, "placement_skipped");
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->figures.at("waypoints"), static_cast<double>(r.path.waypointCount()));
+  EXPECT_EQ(d->figures.at("max_waypoints"), 100.0);
+  // The default layout: the even rule at the configured interval, as without auto.
+  sp::PlanOptions fixed;
+  EXPECT_EQ(sp::plan(cloud, fixed).interval_used_mm, r.interval_used_mm);
+}

@@ -34,7 +34,10 @@ struct PlacementOptions {
   double spec_cv = 0.03;     ///< [0, 1)
   double spec_share = 0.98;  ///< [0, 1]
   double spec_min = 0.8;     ///< [0, 1]
-  void validate() const;     ///< throws Error(usage)
+  /// A configured path of more waypoints than this is kept as it is (diagnostic placement_skipped):
+  /// a dozen layouts of it would take seconds (a part in the wrong units, a 10 m wall), >= 1.
+  std::size_t max_waypoints = 20000;
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// Which edge passes a candidate keeps.
