@@ -74,9 +74,9 @@ std::vector<bool> isolatedInliers(const PointCloud& cloud, const KdTree& tree, d
   return radiusInliers(cloud, tree, ro);
 }
 
-// The clearance stage: obstacles = the planned cloud (and the belt: the background plane, else
-// z = 0 when the cloud lies on it, as in the base frame of a scan from the line).
-// What the gun must clear, for a part posed as `frame`: the cloud and the belt, and how the belt was found.
+// What the gun must clear, for a part posed as `frame`: the cloud and the belt (the background
+// plane, else z = 0 when the cloud lies on it, as in the base frame of a scan from the line), and
+// how the belt was found.
 struct Clearing {
   Obstacles obstacles;
   const char* belt_note;
@@ -101,6 +101,7 @@ Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& backgroun
   return {Obstacles(cloud.points, up, belt, o.clearance.cellFor(spacing)), belt_note};
 }
 
+// The clearance stage: obstacles = the planned cloud and the belt.
 void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o) {
   const auto t0 = Clock::now();
   const Clearing clear = clearing(cloud, background, r.frame, r.point_spacing_mm, o);
@@ -450,13 +451,11 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     const FilmSamples rows = filmSamples(cloud_v, g, fmo);
     PartSummary::Placement rep;
     std::vector<Raster> rasters;
-    std::size_t samples = 0;
     auto evaluate = [&](const PlacementCandidate& cand, Raster ras) {
       ToolPath path;
       path.passes = assemble(ras, cand.edges);
       if (repairs) (void)secureToolPath(path, clear.obstacles, o.minClearance(), speedFor(ras), o.motion, o.clearance);
       const FilmModel m = filmModel(cloud_v, g, rows, path, o.spray, c);
-      samples = m.samples.size();
       rep.scores.push_back(scorePlacement(m, path, o.spray, speedFor(ras), c.target_thickness_um, film ? &o.speeds : nullptr,
                                           o.placement, o.motion));
       rep.candidates.push_back(cand);
@@ -488,51 +487,62 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       } catch (const Error&) {  // a layout whose film cannot be figured (nothing sprays on the facing surface) is no choice
       }
     };
-    evaluate(chosen, std::move(raster));
-    // Plane layouts, with the edge passes as configured; with auto the first was the fixed
-    // default, the rule of the admissible windows comes next.
-    if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1});
-    for (const PlacementCandidate& cand :
-         planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray, o.spacing.tolerance))
-      tryCandidate(cand);
-    // Then, optimising the film, without the hole passes and without edge passes (margins R/2 and
-    // R): on the most even layout and on the two that spray the least paint.
-    if (film && !edge_passes.empty()) {
-      std::vector<std::size_t> by_paint(rep.candidates.size());
-      for (std::size_t k = 0; k < by_paint.size(); ++k) by_paint[k] = k;
-      std::stable_sort(by_paint.begin(), by_paint.end(),
-                       [&](std::size_t x, std::size_t y) { return rep.scores[x].paint_ml < rep.scores[y].paint_ml; });
-      std::vector<std::size_t> bases{rep.chosen};
-      for (std::size_t k = 0; k < by_paint.size() && bases.size() < 3; ++k)
-        if (std::find(bases.begin(), bases.end(), by_paint[k]) == bases.end()) bases.push_back(by_paint[k]);
-      const bool holes = std::any_of(edge_hole.begin(), edge_hole.end(), [](std::uint8_t h) { return h != 0; });
-      for (const std::size_t k : bases) {
-        PlacementCandidate variant = rep.candidates[k];
-        if (holes) {
-          variant.edges = EdgeChoice::outer_only;
-          tryCandidate(variant);
-        }
-        variant.edges = EdgeChoice::none;
-        if (o.margin_mm < 0) {
-          variant.margin_mm = o.spray.alongRadius() / 2;
-          tryCandidate(variant);
-          variant.margin_mm = -1;
-        }
-        tryCandidate(variant);
-      }
+    try {
+      evaluate(chosen, raster);
+    } catch (const Error& e) {  // no film to figure (nothing sprays on the facing surface): planned as configured
+      log.diagnostics.push_back(
+          {"placement_skipped",
+           fmt::format("pass placement skipped: {}; planned as configured (auto: the default layout)", e.what()),
+           {{"waypoints", static_cast<double>(base.waypointCount())},
+            {"max_waypoints", static_cast<double>(o.placement.max_waypoints)}}});
+      place = false;
     }
-    chosen = rep.candidates[rep.chosen];
-    raster = std::move(rasters[rep.chosen]);
-    const PlacementScore& won = rep.scores[rep.chosen];
-    const PlacementScore& first = rep.scores.front();
-    stages.push_back({"pass placement", msSince(tp), rep.candidates.size(), 1,
-                      fmt::format("{} layouts on {} samples{}: {} (±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml); as configured "
-                                  "±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml",
-                                  rep.candidates.size(), samples, film ? " with their speeds solved" : "", chosen.describe(),
-                                  100 * won.within_10pct, 100 * won.cv, won.paint_ml, 100 * first.within_10pct, 100 * first.cv,
-                                  first.paint_ml)});
-    out.summary.placement = std::move(rep);
-    out.geometry = std::move(g);
+    if (place) {
+      // Plane layouts, with the edge passes as configured; with auto the first was the fixed
+      // default, the rule of the admissible windows comes next.
+      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1});
+      for (const PlacementCandidate& cand :
+           planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray, o.spacing.tolerance))
+        tryCandidate(cand);
+      // Then, optimising the film, without the hole passes and without edge passes (margins R/2 and
+      // R): on the most even layout and on the two that spray the least paint.
+      if (film && !edge_passes.empty()) {
+        std::vector<std::size_t> by_paint(rep.candidates.size());
+        for (std::size_t k = 0; k < by_paint.size(); ++k) by_paint[k] = k;
+        std::stable_sort(by_paint.begin(), by_paint.end(),
+                         [&](std::size_t x, std::size_t y) { return rep.scores[x].paint_ml < rep.scores[y].paint_ml; });
+        std::vector<std::size_t> bases{rep.chosen};
+        for (std::size_t k = 0; k < by_paint.size() && bases.size() < 3; ++k)
+          if (std::find(bases.begin(), bases.end(), by_paint[k]) == bases.end()) bases.push_back(by_paint[k]);
+        const bool holes = std::any_of(edge_hole.begin(), edge_hole.end(), [](std::uint8_t h) { return h != 0; });
+        for (const std::size_t k : bases) {
+          PlacementCandidate variant = rep.candidates[k];
+          if (holes) {
+            variant.edges = EdgeChoice::outer_only;
+            tryCandidate(variant);
+          }
+          variant.edges = EdgeChoice::none;
+          if (o.margin_mm < 0) {
+            variant.margin_mm = o.spray.alongRadius() / 2;
+            tryCandidate(variant);
+            variant.margin_mm = -1;
+          }
+          tryCandidate(variant);
+        }
+      }
+      chosen = rep.candidates[rep.chosen];
+      raster = std::move(rasters[rep.chosen]);
+      const PlacementScore& won = rep.scores[rep.chosen];
+      const PlacementScore& first = rep.scores.front();
+      stages.push_back({"pass placement", msSince(tp), rep.candidates.size(), 1,
+                        fmt::format("{} layouts on {} samples{}: {} (±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml); as configured "
+                                    "±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml",
+                                    rep.candidates.size(), rows.samples.size(), film ? " with their speeds solved" : "",
+                                    chosen.describe(), 100 * won.within_10pct, 100 * won.cv, won.paint_ml,
+                                    100 * first.within_10pct, 100 * first.cv, first.paint_ml)});
+      out.summary.placement = std::move(rep);
+      out.geometry = std::move(g);
+    }
   }
   stages.insert(stages.begin() + static_cast<std::ptrdiff_t>(raster_rows), raster.stages.begin(), raster.stages.end());
   log.diagnostics.insert(log.diagnostics.begin() + static_cast<std::ptrdiff_t>(raster_diagnostics), raster.diagnostics.begin(),
