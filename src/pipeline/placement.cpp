@@ -95,10 +95,9 @@ PlacementScore scorePlacement(const FilmModel& m, ToolPath& path, const SprayMod
   const std::vector<float> thickness(film.data(), film.data() + film.size()), area(m.area_mm2.begin(), m.area_mm2.end());
   const CoatingFigures f = coatingFigures(thickness, area, {}, target_um);
   PlacementScore s;
-  s.within_10pct = f.within_10pct, s.cv = f.cv, s.reference_um = f.reference_um;
+  s.within_10pct = f.within_10pct, s.cv = f.cv;
   s.min_share = f.reference_um > 0 ? f.min_um / f.reference_um : 0;
   s.paint_ml = spray.flowMm3PerS() * dwell.sum() / 1000;
-  s.passes = path.passes.size();
   const std::vector<Motion> moves = motionList(path, default_speed, motion);
   for (std::size_t k = 1; k < moves.size(); ++k)
     if (moves[k].speed_mm_s > 0)

@@ -414,26 +414,24 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   // part from the film model on coarse samples; the best stays (placement.hpp).
   PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1};
   bool place = (o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty();
+  ToolPath base;  // the configured layout
   if (place) {
-    std::size_t waypoints = 0;
-    for (const auto& p : raster.passes) waypoints += p.waypoints.size();
-    for (const auto& p : edge_passes) waypoints += p.waypoints.size();
-    if (waypoints > o.placement.max_waypoints) {
+    base.passes = assemble(raster, EdgeChoice::configured);
+    if (base.waypointCount() > o.placement.max_waypoints) {
       place = false;
-      log.diagnostics.push_back(
-          {"placement_skipped",
-           fmt::format("pass placement skipped: the configured path has {} waypoints (more than {}; is the part in the "
-                       "units it was scanned in?): planned as configured (auto: the default layout)",
-                       waypoints, o.placement.max_waypoints),
-           {{"waypoints", static_cast<double>(waypoints)}, {"max_waypoints", static_cast<double>(o.placement.max_waypoints)}}});
+      log.diagnostics.push_back({"placement_skipped",
+                                 fmt::format("pass placement skipped: the configured path has {} waypoints (more than {}; is the "
+                                             "part in the units it was scanned in?): planned as configured (auto: the default "
+                                             "layout)",
+                                             base.waypointCount(), o.placement.max_waypoints),
+                                 {{"waypoints", static_cast<double>(base.waypointCount())},
+                                  {"max_waypoints", static_cast<double>(o.placement.max_waypoints)}}});
     }
   }
   if (place) {
     const auto tp = Clock::now();
     const bool film = o.optimise == FilmOptimisation::film;
     const CoatingOptions c = coatingOptionsFor(o, speedFor(raster));
-    ToolPath base;
-    base.passes = assemble(raster, EdgeChoice::configured);
     CoatingGeometry g = coatingGeometry(cloud_v, tree_v, spacing, base, o.spray, c);
     // Each layout is scored as the clearance stage will leave it (waypoints moved back, tilted or
     // cut, edge passes left out), against the whole cloud and the belt; where the configured layout

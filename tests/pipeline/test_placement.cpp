@@ -129,7 +129,6 @@ TEST(Placement, AScoreIsTheFilmAndPaintOfItsPath) {
   EXPECT_DOUBLE_EQ(s.within_10pct, f.within_10pct);
   EXPECT_DOUBLE_EQ(s.cv, f.cv);
   EXPECT_GT(s.cycle_s, on_s);  // the motions between passes take time too
-  EXPECT_EQ(s.passes, r.path.passes.size());
   // With the speeds solved, they go into the path and stay within the range.
   sp::SpeedOptions speeds;
   const sp::PlacementScore solved = sp::scorePlacement(m, path, o.spray, 300, 0, &speeds, {}, {});

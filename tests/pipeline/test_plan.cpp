@@ -69,6 +69,18 @@ double randomYaw(const std::string& name) {
   return std::uniform_real_distribution<double>(0, 360)(rng);
 }
 
+// A synthetic part as a line scan of the floor sees it: 0.1 mm noise and 0.5 % outliers in the air
+// round it, at `pitch_mm` and `yaw_deg`.
+sp::PointCloud realisticScan(const std::string& name, double yaw_deg, double pitch_mm = 3) {
+  sp::ScannerOptions so;
+  so.noise_mm = 0.1;
+  so.x_pitch_mm = so.frame_pitch_mm = pitch_mm;
+  so.air_outliers = 0.005;
+  so.yaw_deg = yaw_deg;
+  return sp::synthesize(sp::makePart(name), so).cloud;
+}
+const char* kFilmParts[] = {"door", "holes", "lshape", "curved", "raised", "saddle", "dome"};
+
 }  // namespace
 
 class PlanPart : public ::testing::TestWithParam<const char*> {};
@@ -743,14 +755,9 @@ TEST(Plan, OneAndTwoThreadsWriteTheSameToolPath) {
 // whole facing surface nearer the target film than at the planned speed, and the figures hold
 // when the written tool path is simulated again from the file alone.
 TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
-  for (const std::string name : {"door", "holes", "lshape", "curved", "raised", "saddle", "dome"}) {
+  for (const std::string name : kFilmParts) {
     SCOPED_TRACE(name);
-    sp::ScannerOptions so;
-    so.noise_mm = 0.1;
-    so.x_pitch_mm = so.frame_pitch_mm = 3;
-    so.air_outliers = 0.005;
-    so.yaw_deg = 13 + 7 * static_cast<double>(name.size());
-    const sp::PointCloud cloud = sp::synthesize(sp::makePart(name), so).cloud;
+    const sp::PointCloud cloud = realisticScan(name, 13 + 7 * static_cast<double>(name.size()));
     sp::PlanOptions o;
     o.optimise = sp::FilmOptimisation::film;
     const sp::PlanResult r = sp::plan(cloud, o);
@@ -786,14 +793,9 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
 // gives a less even whole surface than the fixed default, by the full simulation, on any
 // synthetic part.
 TEST(Plan, AutoIntervalIsNeverLessEvenThanTheDefault) {
-  for (const std::string name : {"door", "holes", "lshape", "curved", "raised", "saddle", "dome"}) {
+  for (const std::string name : kFilmParts) {
     SCOPED_TRACE(name);
-    sp::ScannerOptions so;
-    so.noise_mm = 0.1;
-    so.x_pitch_mm = so.frame_pitch_mm = 3;
-    so.air_outliers = 0.005;
-    so.yaw_deg = 29 + 11 * static_cast<double>(name.size());
-    const sp::PointCloud cloud = sp::synthesize(sp::makePart(name), so).cloud;
+    const sp::PointCloud cloud = realisticScan(name, 29 + 11 * static_cast<double>(name.size()));
     sp::PlanOptions fixed;
     fixed.simulate = true;
     sp::PlanOptions automatic = fixed;

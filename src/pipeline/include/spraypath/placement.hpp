@@ -65,10 +65,8 @@ struct PlacementScore {
   double within_10pct = 0;  ///< share of the facing area within ±10 % of the reference
   double cv = 0;            ///< area-weighted std / mean
   double min_share = 0;     ///< thinnest sample / reference
-  double reference_um = 0;  ///< the target, or the mean
   double paint_ml = 0;      ///< paint sprayed: deposition rate × gun-on time
   double cycle_s = 0;       ///< the motion list's time at its speeds (straight moves, no acceleration)
-  std::size_t passes = 0;
 };
 
 /// Plane layouts to try on a part `length_mm` long along the slicing axis (along the surface)
