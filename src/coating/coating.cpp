@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -158,7 +159,35 @@ std::vector<float> pointAreas(const FrameResult& fr, const std::vector<Eigen::Ve
   return area;
 }
 
+/// A normal cell whose neighbours lie farther than this × the spacing (RMS) from their plane mixes
+/// faces; noise of a tenth of the spacing on a flat or gently curved surface stays well under it.
+constexpr double kMixedCellRms = 0.3;
+/// A point of such a cell, or of a rim cell, farther than this × the spacing (and 3 × their RMS)
+/// from the plane its own neighbours span is a mixed pixel, not surface.
+constexpr double kOffOwnPlane = 0.5;
 constexpr double kFixed = 1e12;  // fixed-point units per mm of film (occlusion mode sums exactly)
+
+/// Whether the point's 7 nearest neighbours and it lie on a line within 30° of the spray axis: a
+/// streak of mixed pixels along the sensor's line of sight below a rim, not surface (a profile
+/// across a surface runs across that axis).
+bool onStreak(const KdTree& tree, const Eigen::Vector3f& p, const Eigen::Vector3d& up) {
+  std::array<std::uint32_t, 8> idx;
+  std::array<float, 8> d2;
+  const std::size_t got = tree.knn(p, idx.size(), idx.data(), d2.data());
+  if (got < 3) return false;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (std::size_t j = 0; j < got; ++j) mean += tree.points()[idx[j]].cast<double>();
+  mean /= static_cast<double>(got);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::size_t j = 0; j < got; ++j) {
+    const Eigen::Vector3d d = tree.points()[idx[j]].cast<double>() - mean;
+    cov.noalias() += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(cov);
+  const Eigen::Vector3d ev = es.eigenvalues();
+  return ev(1) < 0.01 * ev(2) && std::abs(es.eigenvectors().col(2).dot(up)) > std::cos(std::numbers::pi / 6);
+}
 
 // Σ (gun position − centroid) over the path's waypoints: where the gun is, seen from the part.
 Eigen::Vector3d gunSide(const ToolPath& path, const Eigen::Vector3d& centroid) {
@@ -193,6 +222,12 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
                                  ? Eigen::Vector3d(-fr.frame.axes.col(2))
                                  : fr.frame.axes.col(2);
   r.centroid = fr.frame.centroid, r.up = up;
+  // The rim as the edge stage finds it with its default options: it bounds the interior, and its
+  // normal cells get a normal per point (below).
+  const auto t_rim = Clock::now();
+  const EdgeOptions rim_options;
+  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, rim_options.boundary);
+  const double rim_ms = msSince(t_rim);
   std::vector<Eigen::Vector3f> normals;
   std::string normal_note = "from the cloud";
   r.on_surface.assign(n, 1);
@@ -215,19 +250,42 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
     no.k = o.normal_k;
     const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, up, spacing, no);
     normals.resize(n);
+    // A cell on the rim, whose neighbours span no clean plane, or with a point well off that plane
+    // may mix faces (a rim with mixed pixels hanging below it, a fold): one shared normal would
+    // tilt the film of every point in it, so each of its points gets its own.
+    std::vector<std::uint8_t> on_rim(n, 0);
+    for (auto i : b.indices) on_rim[i] = 1;
+    std::vector<std::uint32_t> mixed;
     for (std::size_t c = 0; c < queries.size(); ++c) {
       // A stray point that survived preprocessing: far off the plane its neighbours span, or alone
       // (a surface cell holds ~9 points) with neighbours that span no plane at all.
       const std::size_t count = cells.begin[c + 1] - cells.begin[c];
       const bool lonely = count <= 2 && est[c].rms_mm > 0.5 * spacing;
+      bool mix = !lonely && est[c].rms_mm > kMixedCellRms * spacing;
       for (std::size_t k = cells.begin[c]; k < cells.begin[c + 1]; ++k) {
         const std::uint32_t i = cells.order[k];
         normals[i] = est[c].normal.cast<float>();
         const double off = std::abs(est[c].normal.dot(cloud.points[i].cast<double>() - est[c].point));
         if (lonely || off > 4 * spacing) r.on_surface[i] = 0;
+        mix = mix || (!lonely && (on_rim[i] || off > 3 * est[c].rms_mm + kOffOwnPlane * spacing));
       }
+      if (mix)
+        for (std::size_t k = cells.begin[c]; k < cells.begin[c + 1]; ++k) mixed.push_back(cells.order[k]);
     }
-    normal_note = fmt::format("PCA of k = {} per {:.1f} mm cell ({} cells)", o.normal_k, 3 * spacing, queries.size());
+    std::vector<Eigen::Vector3d> own(mixed.size());
+    for (std::size_t j = 0; j < mixed.size(); ++j) own[j] = cloud.points[mixed[j]].cast<double>();
+    no.consensus = 1;
+    const std::vector<SurfaceEstimate> each = estimateSurface(tree, own, up, spacing, no);
+    for (std::size_t j = 0; j < mixed.size(); ++j) {
+      normals[mixed[j]] = each[j].normal.cast<float>();
+      // A mixed pixel: off the face its own neighbours span (the robust fit leaves it out), by more
+      // than their noise and half a spacing.
+      if ((own[j] - each[j].point).norm() > std::max(3 * each[j].rms_mm, kOffOwnPlane * spacing) ||
+          onStreak(tree, cloud.points[mixed[j]], up))
+        r.on_surface[mixed[j]] = 0;
+    }
+    normal_note = fmt::format("PCA of k = {} per {:.1f} mm cell ({} cells; per point for the {} points of rim or mixed cells)",
+                              o.normal_k, 3 * spacing, queries.size(), mixed.size());
   }
   r.off_surface_points = static_cast<std::size_t>(std::count(r.on_surface.begin(), r.on_surface.end(), 0));
   if (r.off_surface_points)
@@ -237,13 +295,11 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
                                          r.off_surface_points),
                              {{"points", static_cast<double>(r.off_surface_points)}}});
   r.area_mm2 = pointAreas(fr, normals, spacing);
-  r.stages.push_back({"coating normals and areas", msSince(t0), n, n, normal_note});
+  r.stages.push_back({"coating normals and areas", msSince(t0) - rim_ms, n, n, normal_note});
 
   // The rim, and which points are interior: the boundary and its clusters as the edge stage finds
   // them with its default options.
   t0 = Clock::now();
-  const EdgeOptions rim_options;
-  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, rim_options.boundary);
   std::vector<Eigen::Vector3f> edge_pts;
   for (auto i : b.indices) edge_pts.push_back(cloud.points[i]);
   std::vector<Eigen::Vector3f> rim;
@@ -278,7 +334,7 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
       }
     }
   }
-  r.stages.push_back({"coating rim", msSince(t0), b.tested, rim.size(),
+  r.stages.push_back({"coating rim", rim_ms + msSince(t0), b.tested, rim.size(),
                       fmt::format("interior beyond {:.1f} mm of the rim", r.interior_distance_mm)});
 
   // Walls: surface seen edge-on from the spray side. 90° exactly keeps every point (a normal

@@ -22,6 +22,8 @@ void BoundaryOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("boundary radius must be >= 0 mm, got {}", radius_mm));
   if (!(inlier_sigmas >= 0 && inlier_sigmas <= 20))
     throw Error(ErrorKind::usage, fmt::format("boundary inlier sigmas must be in [0, 20], got {}", inlier_sigmas));
+  if (!(consensus >= 0 && consensus <= 4))
+    throw Error(ErrorKind::usage, fmt::format("boundary consensus ratio must be in [0, 4], got {}", consensus));
 }
 
 namespace {
@@ -108,7 +110,7 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
         edge[t] = 1;  // isolated: nothing around it
         continue;
       }
-      const Eigen::Vector3d n = fitLocalPlaneRobust(pts, idx.data(), got, o.inlier_sigmas, 0.25 * spacing).normal;
+      const Eigen::Vector3d n = fitLocalPlaneRobust(pts, idx.data(), got, o.inlier_sigmas, 0.25 * spacing, o.consensus).normal;
       if (std::none_of(idx.begin(), idx.begin() + static_cast<std::ptrdiff_t>(got),
                        [&](std::uint32_t j) { return (pts[j] - p).squaredNorm() < 1e-12f; }))
         continue;  // the point lies off its neighbours' surface: no part of the rim

@@ -17,6 +17,8 @@ void NormalOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("normal radius factor must be > 0, got {}", radius_factor));
   if (!(inlier_sigmas >= 0 && inlier_sigmas <= 20))
     throw Error(ErrorKind::usage, fmt::format("normal inlier sigmas must be in [0, 20], got {}", inlier_sigmas));
+  if (!(consensus >= 0 && consensus <= 4))
+    throw Error(ErrorKind::usage, fmt::format("normal consensus ratio must be in [0, 4], got {}", consensus));
 }
 
 LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& pts, const std::uint32_t* idx, std::size_t got) {
@@ -37,7 +39,7 @@ LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& pts, const std::uin
 }
 
 LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uint32_t* idx, std::size_t& got, double sigmas,
-                               double floor_mm) {
+                               double floor_mm, double consensus) {
   LocalPlane plane = fitLocalPlane(pts, idx, got);
   std::array<std::uint32_t, 512> all;  // k is capped at 512 (NormalOptions); more neighbours (a radius search) fit once
   if (!(sigmas > 0) || got <= 6 || got > all.size()) return plane;
@@ -63,6 +65,37 @@ LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uin
     if (same) break;  // the set the plane was fitted to
     plane = fitLocalPlane(pts, idx, got);
   }
+  // A few outliers in a small neighbourhood (mixed pixels below a rim among 16) can tilt every
+  // plane above so far that the median does not single them out. Where the plane fits its points
+  // worse than the floor (RMS), the planes through three of the 8 nearest neighbours compete with
+  // it by consensus (neighbours within floor_mm): one with more than `consensus` times as many
+  // wins, and is fitted to its consensus.
+  if (consensus > 0 && m >= 8 && plane.smallest_eigenvalue > floor_mm * floor_mm * static_cast<double>(got)) {
+    auto agreeing = [&](const Eigen::Vector3d& n, const Eigen::Vector3d& at) {
+      std::size_t c = 0;
+      for (std::size_t j = 0; j < m; ++j) c += std::abs(n.dot(pts[all[j]].cast<double>() - at)) <= floor_mm ? 1 : 0;
+      return c;
+    };
+    const std::size_t fitted = agreeing(plane.normal, plane.centroid);
+    auto best = std::max<std::size_t>(5, static_cast<std::size_t>(std::floor(consensus * static_cast<double>(fitted))));
+    Eigen::Vector3d best_n, best_at;
+    bool found = false;
+    for (std::size_t a = 0; a < 8; ++a)
+      for (std::size_t b = a + 1; b < 8; ++b)
+        for (std::size_t c = b + 1; c < 8; ++c) {
+          const Eigen::Vector3d pa = pts[all[a]].cast<double>(), ab = pts[all[b]].cast<double>() - pa,
+                                ac = pts[all[c]].cast<double>() - pa, n = ab.cross(ac);
+          if (n.squaredNorm() <= 1e-4 * ab.squaredNorm() * ac.squaredNorm()) continue;  // (nearly) in a line
+          const std::size_t got_here = agreeing(n.normalized(), pa);
+          if (got_here > best) best = got_here, best_n = n.normalized(), best_at = pa, found = true;
+        }
+    if (found) {
+      got = 0;
+      for (std::size_t j = 0; j < m; ++j)
+        if (std::abs(best_n.dot(pts[all[j]].cast<double>() - best_at)) <= floor_mm) idx[got++] = all[j];
+      plane = fitLocalPlane(pts, idx, got);
+    }
+  }
   return plane;
 }
 
@@ -85,7 +118,7 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
       SurfaceEstimate& e = out[q];
       e.point = queries[q];
       if (got < 3) continue;
-      const LocalPlane plane = fitLocalPlaneRobust(pts, idx.data(), got, o.inlier_sigmas, 0.25 * spacing);
+      const LocalPlane plane = fitLocalPlaneRobust(pts, idx.data(), got, o.inlier_sigmas, 0.25 * spacing, o.consensus);
       const Eigen::Vector3d n = plane.normal.dot(outward) < 0 ? Eigen::Vector3d(-plane.normal) : plane.normal;
       e.normal = n;
       e.point = queries[q] - n * n.dot(queries[q] - plane.centroid);

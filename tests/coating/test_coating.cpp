@@ -407,6 +407,28 @@ TEST(Coating, StrayPointsAreLeftOutOfTheFigures) {
   EXPECT_EQ(r.surface.points, n - 5);
 }
 
+// Streaks of mixed pixels hanging below the rim of a plate (points every 2 mm down the line of
+// sight, as a line scanner leaves them): they are not surface, and the rim beside them keeps the
+// film the clean plate gets (estimated normals: one shared per cell would tilt with them).
+TEST(Coating, MixedPixelStreaksBelowARimAreNotSurface) {
+  const sp::PointCloud clean = planeGrid(-200, 200, -150, 150, 2, false);
+  sp::PointCloud c = clean;
+  for (double y : {-101.0, -41.0, 19.0, 79.0})
+    for (int k = 1; k <= 6; ++k)
+      c.points.emplace_back(200.f + 0.1f * static_cast<float>(k), static_cast<float>(y), -2.f * static_cast<float>(k));
+  sp::ToolPath path;
+  for (int j = -2; j <= 2; ++j) path.passes.push_back(straightPass(-350, 350, j * 100.0, kH));
+  const sp::CoatingResult want = sp::simulateCoating(clean, path, sp::SprayModel{}, options());
+  const sp::CoatingResult got = sp::simulateCoating(c, path, sp::SprayModel{}, options());
+  EXPECT_EQ(got.surface.points, clean.size());  // every streak point off the surface or a wall
+  EXPECT_NEAR(got.surface.min_um, want.surface.min_um, 0.01 * want.surface.min_um);
+  EXPECT_NEAR(got.surface.mean_um, want.surface.mean_um, 0.001 * want.surface.mean_um);
+  for (std::size_t i = 0; i < clean.size(); ++i)
+    if (clean.points[i].x() > 195) {
+      ASSERT_NEAR(got.thickness_um[i], want.thickness_um[i], 0.01 * want.thickness_um[i]) << i;
+    }
+}
+
 TEST(Coating, WallsSeenEdgeOnAreFiguredApart) {
   // A box lid seen from above: its top (z = 0, normals up) and one side (x = 200, z in [-100, -2],
   // normals along +x) that a gun held straight down sees edge-on. The side is a wall: it is left

@@ -1,7 +1,11 @@
 // Boundary detection (eq. 11-13) on a grid whose edge points are known exactly.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "spraypath/boundary.hpp"
+#include "spraypath/clusters.hpp"
+#include "spraypath/contour.hpp"
 #include "spraypath/error.hpp"
 
 namespace sp = spraypath;
@@ -33,4 +37,41 @@ TEST(Boundary, ExactlyTheOutermostRowsOfAGrid) {
   sp::BoundaryOptions bad;
   bad.k = 2;
   EXPECT_THROW((void)sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, bad), sp::Error);
+}
+
+// Two streaks of mixed pixels hang below the edge of a grid (a point every 2.2 mm down the
+// sensor's line of sight, as a line scan leaves them): they are no rim. The points nearest the rim
+// are no boundary points, so the rim's cluster (the edge stage's, 3 spacings) holds no streak and
+// orders into a closed contour. Without the consensus fit they tilt every plane fitted near them,
+// count as boundary and join the rim.
+TEST(Boundary, MixedPixelsBelowTheRimAreNoRim) {
+  sp::PointCloud c;
+  for (int x = 0; x < 60; ++x)
+    for (int y = 0; y < 40; ++y) c.points.emplace_back(x, y, 0);
+  const std::size_t grid = c.size();
+  for (int y : {10, 30})
+    for (int k = 1; k <= 6; ++k)
+      c.points.emplace_back(59.1f + 0.1f * static_cast<float>(k), static_cast<float>(y), -2.2f * static_cast<float>(k));
+  const sp::KdTree tree(c.points);
+  auto rimCluster = [&](const sp::BoundaryResult& r) {  // boundary indices of the largest cluster
+    std::vector<Eigen::Vector3f> pts;
+    for (auto i : r.indices) pts.push_back(c.points[i]);
+    const auto cl = sp::euclideanClusters(pts, 3.0, 1).clusters;
+    std::vector<std::uint32_t> out;
+    for (auto j : *std::max_element(cl.begin(), cl.end(), [](auto&a, auto&b) { return a.size() < b.size(); }))
+      out.push_back(r.indices[j]);
+    return out;
+  };
+  auto streak = [&](const std::vector<std::uint32_t>& v) {
+    return std::count_if(v.begin(), v.end(), [&](std::uint32_t i) { return i >= grid; });
+  };
+  sp::BoundaryOptions plain;
+  plain.consensus = 0;
+  EXPECT_GT(streak(rimCluster(sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, plain))), 0);
+  const std::vector<std::uint32_t> rim = rimCluster(sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0));
+  EXPECT_EQ(streak(rim), 0);
+  EXPECT_GE(rim.size(), 2u * (60 + 40) - 4 - 2);  // the rim points beside the streaks may go either way
+  std::vector<Eigen::Vector3f> rim_pts;
+  for (auto i : rim) rim_pts.push_back(c.points[i]);
+  EXPECT_TRUE(sp::orderContour(rim_pts, 1.0).closed);
 }

@@ -301,7 +301,10 @@ TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
   o.simulate = true;
   const sp::PlanResult r = sp::plan(in.cloud, o);
   ASSERT_TRUE(r.path.safe.value_or(false));
-  EXPECT_GE(sp::countDiagnostics(r.diagnostics, "edge_contour_partly_planned"), 4u);
+  // None dropped whole; at least three planned in stretches (the rest whole: since the rim's
+  // mixed pixels stopped counting as boundary, two of them are open contours planned in one piece).
+  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, "edge_contour_left_out"), 0u);
+  EXPECT_GE(sp::countDiagnostics(r.diagnostics, "edge_contour_partly_planned"), 3u);
   std::vector<std::vector<Eigen::Vector3d>> open;
   for (const auto& p : r.path.passes) {
     if (p.kind != sp::PassKind::edge || p.closed) continue;

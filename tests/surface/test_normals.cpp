@@ -32,6 +32,34 @@ TEST(Normals, NoisyTiltedPlane) {
   EXPECT_LT(sp::estimateSurface(tree, q, -Eigen::Vector3d::UnitZ(), 1.0)[0].normal.z(), 0);
 }
 
+// A point on the edge of a 1 mm grid with two mixed-pixel streaks hanging below the edge beside
+// it (points every 2.2 mm down the sensor's line of sight): among 16 neighbours they tilt the
+// fitted plane past what the median refit can tell apart; consensus keeps the face.
+TEST(Normals, ConsensusKeepsTheFaceBesideMixedPixelsBelowAnEdge) {
+  std::vector<Eigen::Vector3f> pts;
+  for (int x = -20; x <= 0; ++x)
+    for (int y = -20; y <= 20; ++y) pts.emplace_back(static_cast<float>(x), static_cast<float>(y), 0.f);
+  for (int y : {-1, 1})
+    for (int k = 1; k <= 6; ++k)
+      pts.emplace_back(0.1f * static_cast<float>(k), static_cast<float>(y), -2.2f * static_cast<float>(k));
+  const sp::KdTree tree(pts);
+  const std::vector<Eigen::Vector3d> q{Eigen::Vector3d::Zero()};
+  sp::NormalOptions o;
+  o.k = 16;
+  auto tilt = [&](const sp::SurfaceEstimate& e) { return std::acos(std::min(1.0, e.normal.z())) * 180 / std::numbers::pi; };
+  const double plain = tilt(sp::estimateSurface(tree, q, Eigen::Vector3d::UnitZ(), 1.0, o)[0]);
+  o.consensus = true;
+  const sp::SurfaceEstimate e = sp::estimateSurface(tree, q, Eigen::Vector3d::UnitZ(), 1.0, o)[0];
+  RecordProperty("tilt_without_consensus_deg", std::to_string(plain));
+  EXPECT_GT(plain, 10);  // the case is a real one
+  EXPECT_LT(tilt(e), 1);
+  EXPECT_NEAR(e.point.z(), 0, 1e-3);
+  EXPECT_LT(e.rms_mm, 1e-3);
+  // On the clean face consensus changes nothing.
+  const std::vector<Eigen::Vector3d> inside{Eigen::Vector3d(-10, 0, 0)};
+  EXPECT_LT(tilt(sp::estimateSurface(tree, inside, Eigen::Vector3d::UnitZ(), 1.0, o)[0]), 1e-6);
+}
+
 TEST(Normals, SphereNormalsAreRadial) {
   std::vector<Eigen::Vector3f> pts;
   const double R = 200;

@@ -22,6 +22,10 @@ struct BoundaryOptions {
   /// NormalOptions::inlier_sigmas); those (mixed pixels hanging below a rim) get no angle, and a
   /// point that is one of them is no boundary point. 0: one fit, every neighbour counts; [0, 20].
   double inlier_sigmas = 3.0;
+  /// Then planes through neighbour triples compete by consensus (NormalOptions::consensus): a
+  /// streak of mixed pixels below a rim, which tilts every fitted plane, is no rim. Stricter than
+  /// the coating's 1 so that noise near the floor does not pick a triple's plane; 0: off, [0, 4].
+  double consensus = 1.5;
   void validate() const;  ///< throws Error(usage)
 };
 

@@ -18,6 +18,11 @@ struct NormalOptions {
   /// the median distance, at least a quarter of the spacing) are left out of a second fit, so mixed
   /// pixels hanging below a rim or a wall's foot do not tilt the normal; 0 fits once, [0, 20].
   double inlier_sigmas = 3.0;
+  /// Then, where the plane still fits poorly, planes through three of the 8 nearest neighbours
+  /// compete by consensus (fitLocalPlaneRobust), one winning with more than this times the fitted
+  /// plane's agreeing neighbours: for small neighbourhoods in which a few mixed pixels tilt every
+  /// fitted plane. ~56 extra plane tests per such query. 0: no contest; [0, 4].
+  double consensus = 0;
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -42,9 +47,13 @@ struct LocalPlane {
 /// PCA plane through points[indices[0..count)], fitted again to those of them no farther from the
 /// last plane than `sigmas` robust sigmas (1.4826 × the median distance, at least `floor_mm`), up
 /// to three rounds, while 6 or more are left: those indices are moved to the front (in their order)
-/// and `count` set to their number. sigmas <= 0, count <= 6 or count > 512: one fit. O(count).
+/// and `count` set to their number. With `consensus` > 0, where that plane still fits them worse
+/// than floor_mm (RMS), the plane through three of the first 8 indices (the nearest, when sorted
+/// so) with the most indices within floor_mm of it, if 6 or more and more than `consensus` × the
+/// fitted plane's, is fitted to those instead. sigmas <= 0, count <= 6 or count > 512: one fit.
+/// O(count).
 [[nodiscard]] LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& points, std::uint32_t* indices,
-                                             std::size_t& count, double sigmas, double floor_mm);
+                                             std::size_t& count, double sigmas, double floor_mm, double consensus = 0);
 
 /// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours within
 /// radius_factor × spacing_mm (spacing 0: no radius limit), the
