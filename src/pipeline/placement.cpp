@@ -44,6 +44,7 @@ std::string PlacementCandidate::describe() const {
   if (edges == EdgeChoice::outer_only) s += ", no hole passes";
   if (edges == EdgeChoice::none) s += ", no edge passes";
   if (margin_mm >= 0) s += fmt::format(", margin {:.1f} mm", margin_mm);
+  if (edge_offset_mm) s += fmt::format(", edge pass {:.1f} mm off the rim", *edge_offset_mm);
   return s;
 }
 
@@ -72,7 +73,7 @@ std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t pl
     const bool extra = n > planes_now + 1;
     if (extra && !(best_cv <= tolerance && best_cv < least_cv - 1e-12)) continue;
     least_cv = std::min(least_cv, best_cv);
-    out.push_back({n, best, false, EdgeChoice::configured, -1});
+    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt});
   }
   return out;
 }
@@ -109,18 +110,19 @@ bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const Pla
   // Uniformity: the whole-surface deviation (CV) lower with the share within ±10 % about as high,
   // or the share higher with the CV about as low (for uniformity alone: no lower, no higher).
   const bool alone = goal == PlacementGoal::uniformity;
-  const double share_slack = alone ? 0 : o.equal_share, cv_slack = alone ? 0 : o.equal_cv;
-  if (a.cv < b.cv - o.equal_cv && a.within_10pct >= b.within_10pct - share_slack) return true;
-  if (a.within_10pct > b.within_10pct + o.equal_share && a.cv <= b.cv + cv_slack) return true;
-  // Two films that both meet the spec are as even as the line needs (with paint in the choice).
+  // With paint in the choice, a film that meets the spec beats one that does not, and two that
+  // both meet it are as even as the line needs: the one with less paint wins.
   auto inSpec = [&](const PlacementScore& f) {
     return f.cv <= o.spec_cv && f.within_10pct >= o.spec_share && f.min_share >= o.spec_min;
   };
+  if (!alone && inSpec(b) != inSpec(a)) return inSpec(a);
   if (!alone && inSpec(a) && inSpec(b)) {
     if (std::abs(a.paint_ml - b.paint_ml) > o.equal_paint * std::max(a.paint_ml, b.paint_ml)) return a.paint_ml < b.paint_ml;
     return a.cycle_s < b.cycle_s;
   }
-  if (!alone && inSpec(b) != inSpec(a)) return inSpec(a);
+  const double share_slack = alone ? 0 : o.equal_share, cv_slack = alone ? 0 : o.equal_cv;
+  if (a.cv < b.cv - o.equal_cv && a.within_10pct >= b.within_10pct - share_slack) return true;
+  if (a.within_10pct > b.within_10pct + o.equal_share && a.cv <= b.cv + cv_slack) return true;
   const bool as_uniform = std::abs(a.cv - b.cv) <= o.equal_cv && std::abs(a.within_10pct - b.within_10pct) <= o.equal_share;
   if (!as_uniform || goal == PlacementGoal::uniformity) return false;
   if (std::abs(a.paint_ml - b.paint_ml) > o.equal_paint * std::max(a.paint_ml, b.paint_ml)) return a.paint_ml < b.paint_ml;

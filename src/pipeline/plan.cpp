@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 
 #include "spraypath/error.hpp"
@@ -361,21 +362,33 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                               cloud_v.size(), spacing));
   }
   std::vector<Pass>& surface_passes = raster.passes;
-  std::vector<Pass> edge_passes;
-  std::vector<std::uint8_t> edge_hole;  // per edge pass: 1 round a hole
-  if (o.edges.mode != EdgeMode::off) {
-    const Eigen::Vector3d start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
-                                                         : surface_passes.back().waypoints.back().position;
+  // Edge passes at the configured offset first; pass placement may add others (the outer pass
+  // nearer the rim or farther out).
+  struct EdgeSet {
+    double offset_mm = 0;
+    std::vector<Pass> passes;
+    std::vector<std::uint8_t> hole;  // per pass: 1 round a hole
+  };
+  std::deque<EdgeSet> edge_sets(1);  // a deque: references to a set stay valid as others are added
+  const Eigen::Vector3d edge_start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
+                                                            : surface_passes.back().waypoints.back().position;
+  auto edgesAt = [&](double offset_mm) {
     EdgeOptions eo = o.edges;
-    if (!eo.offset_mm) eo.offset_mm = o.spray.acrossRadius() / 2;
-    EdgeResult er = planEdges(cloud_v, tree_v, fr.frame, spacing, start, o.spline, o.normals, o.pose, eo);
+    eo.offset_mm = offset_mm;
+    return planEdges(cloud_v, tree_v, fr.frame, spacing, edge_start, o.spline, o.normals, o.pose, eo);
+  };
+  edge_sets.front().offset_mm = o.edges.offset_mm.value_or(o.spray.acrossRadius() / 2);
+  if (o.edges.mode != EdgeMode::off) {
+    EdgeResult er = edgesAt(edge_sets.front().offset_mm);
     stages.insert(stages.end(), er.stages.begin(), er.stages.end());
     log.diagnostics.insert(log.diagnostics.end(), er.diagnostics.begin(), er.diagnostics.end());
     out.boundary_points = er.boundary_points;
     out.contours = std::move(er.contours);
-    edge_passes = std::move(er.passes);
-    edge_hole = std::move(er.hole);
+    edge_sets.front().passes = std::move(er.passes);
+    edge_sets.front().hole = std::move(er.hole);
   }
+  const std::vector<Pass>& edge_passes = edge_sets.front().passes;
+  const std::vector<std::uint8_t>& edge_hole = edge_sets.front().hole;
   if (raster.passes.empty() && edge_passes.empty())
     throw Error(ErrorKind::bad_input,
                 fmt::format("nothing to plan: no slice met the surface and no edge contour was found ({} points, "
@@ -388,12 +401,22 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                ? gunSpeedForThickness(o.spray, ras.interval_used_mm, o.target_thickness_um)
                : o.gun_speed_mm_s;
   };
+  // The edge passes at a candidate's offset (planned once per offset).
+  auto edgeSet = [&](const PlacementCandidate& cand) -> const EdgeSet& {
+    if (!cand.edge_offset_mm) return edge_sets.front();
+    for (const EdgeSet& e : edge_sets)
+      if (e.offset_mm == *cand.edge_offset_mm) return e;
+    EdgeResult er = edgesAt(*cand.edge_offset_mm);
+    edge_sets.push_back({*cand.edge_offset_mm, std::move(er.passes), std::move(er.hole)});
+    return edge_sets.back();
+  };
   // A raster's passes and the edge passes a choice keeps, in the configured order, at its speed.
-  auto assemble = [&](const Raster& ras, EdgeChoice choice) {
+  auto assemble = [&](const Raster& ras, const PlacementCandidate& cand) {
+    const EdgeSet& set = edgeSet(cand);
     std::vector<Pass> edges_kept, all;
-    for (std::size_t i = 0; i < edge_passes.size(); ++i)
-      if (choice == EdgeChoice::configured || (choice == EdgeChoice::outer_only && !edge_hole[i]))
-        edges_kept.push_back(edge_passes[i]);
+    for (std::size_t i = 0; i < set.passes.size(); ++i)
+      if (cand.edges == EdgeChoice::configured || (cand.edges == EdgeChoice::outer_only && !set.hole[i]))
+        edges_kept.push_back(set.passes[i]);
     if (o.edges.mode == EdgeMode::before) all = edges_kept;
     all.insert(all.end(), ras.passes.begin(), ras.passes.end());
     if (o.edges.mode != EdgeMode::before) all.insert(all.end(), edges_kept.begin(), edges_kept.end());
@@ -412,11 +435,11 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
 
   // Pass placement by simulation (auto interval, optimise film): every candidate's film on this
   // part from the film model on coarse samples; the best stays (placement.hpp).
-  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1};
+  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1, std::nullopt};
   bool place = (o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty();
   ToolPath base;  // the configured layout
   if (place) {
-    base.passes = assemble(raster, EdgeChoice::configured);
+    base.passes = assemble(raster, chosen);
     if (base.waypointCount() > o.placement.max_waypoints) {
       place = false;
       log.diagnostics.push_back({"placement_skipped",
@@ -451,7 +474,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     std::vector<Raster> rasters;
     auto evaluate = [&](const PlacementCandidate& cand, Raster ras) {
       ToolPath path;
-      path.passes = assemble(ras, cand.edges);
+      path.passes = assemble(ras, cand);
       if (repairs) (void)secureToolPath(path, clear.obstacles, o.minClearance(), speedFor(ras), o.motion, o.clearance);
       const FilmModel m = filmModel(cloud_v, g, rows, path, o.spray, c);
       rep.scores.push_back(scorePlacement(m, path, o.spray, speedFor(ras), c.target_thickness_um, film ? &o.speeds : nullptr,
@@ -498,12 +521,13 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     if (place) {
       // Plane layouts, with the edge passes as configured; with auto the first was the fixed
       // default, the rule of the admissible windows comes next.
-      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1});
+      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1, std::nullopt});
       for (const PlacementCandidate& cand :
            planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray, o.spacing.tolerance))
         tryCandidate(cand);
-      // Then, optimising the film, without the hole passes and without edge passes (margins R/2 and
-      // R): on the most even layout and on the two that spray the least paint.
+      // Then, optimising the film: on the most even layout, the outer edge pass on the rim and a
+      // quarter of the spray radius off it; on that and on the two layouts that spray the least
+      // paint, without the hole passes, and without edge passes (margins R/2 and R).
       if (film && !edge_passes.empty()) {
         std::vector<std::size_t> by_paint(rep.candidates.size());
         for (std::size_t k = 0; k < by_paint.size(); ++k) by_paint[k] = k;
@@ -515,6 +539,12 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
         const bool holes = std::any_of(edge_hole.begin(), edge_hole.end(), [](std::uint8_t h) { return h != 0; });
         for (const std::size_t k : bases) {
           PlacementCandidate variant = rep.candidates[k];
+          for (const double offset : {0.0, o.spray.acrossRadius() / 4})
+            if (k == bases.front() && offset != edge_sets.front().offset_mm) {
+              PlacementCandidate nearer = variant;
+              nearer.edge_offset_mm = offset;
+              tryCandidate(nearer);
+            }
           if (holes) {
             variant.edges = EdgeChoice::outer_only;
             tryCandidate(variant);
@@ -547,7 +577,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                          raster.diagnostics.end());
   out.summary.interval_used_mm = raster.interval_used_mm;
   out.slice_points = raster.slice_points;
-  out.passes = assemble(raster, chosen.edges);
+  out.passes = assemble(raster, chosen);
 
   const double speed = speedFor(raster);
   if (o.target_thickness_um > 0) {
@@ -937,7 +967,10 @@ std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptio
                         ? std::string("the footprint's radius along the pass: the raster alone paints the rim")
                         : std::string("a quarter of the footprint's radius along the pass: edge passes paint the rim band")) +
                        perPart(differs([](const PartSummary& s) { return s.margin_used_mm; }))});
-  if (!o.edges.offset_mm && first.edges != EdgeMode::off)
+  if (placed && placed->edge_offset_mm && first.edges != EdgeMode::off)
+    out.push_back(
+        {"edge_offset_mm", o.edges.offset_mm ? num(*o.edges.offset_mm) : "auto", num(*placed->edge_offset_mm), by_film});
+  else if (!o.edges.offset_mm && first.edges != EdgeMode::off)
     out.push_back({"edge_offset_mm", "auto", num(o.spray.acrossRadius() / 2), "half the footprint's radius across the pass"});
   if (!o.min_clearance_mm) out.push_back({"min_clearance_mm", "auto", num(o.minClearance()), "half the standoff"});
   if (o.target_thickness_um > 0 && first.gun_speed_mm_s != o.gun_speed_mm_s)

@@ -95,6 +95,12 @@ TEST(Placement, UniformityFirstThenPaintThenCycle) {
   sp::PlacementScore thin = good;  // a sample under 80 % of the reference: out of spec
   thin.min_share = 0.7, thin.paint_ml = 1;
   EXPECT_TRUE(sp::betterPlacement(good, thin, o, paint));
+  // In spec beats out of spec even where the other is more even by the CV band (the L-shape kept a
+  // layout with a CV 0.5 pp lower but a sample at 0.78, over one at 0.87).
+  sp::PlacementScore thin_even = with(0.992, 0.0206, 10.7, 16.6), fine = with(0.999, 0.0259, 17.2, 25.1);
+  thin_even.min_share = 0.779, fine.min_share = 0.869;
+  EXPECT_TRUE(sp::betterPlacement(fine, thin_even, o, paint));
+  EXPECT_FALSE(sp::betterPlacement(thin_even, fine, o, paint));
   sp::PlacementOptions bad;
   bad.sweeps = 0;
   EXPECT_THROW(bad.validate(), sp::Error);

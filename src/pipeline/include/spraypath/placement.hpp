@@ -7,6 +7,7 @@
 /// this stage lists the candidates, scores a path's film and ranks two scores.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,7 +57,9 @@ struct PlacementCandidate {
   double spacing_mm = 0;   ///< with planes > 1: their spacing along the surface, mm
   bool even = false;       ///< planes = 0 with this: the even rule at the configured interval (no windows)
   EdgeChoice edges = EdgeChoice::configured;
-  double margin_mm = -1;                       ///< overspray margin of the raster, mm; < 0: the plan's own for its edge passes
+  double margin_mm = -1;  ///< overspray margin of the raster, mm; < 0: the plan's own for its edge passes
+  /// The outer edge pass's offset from the rim (EdgeOptions::offset_mm), mm; none: as configured.
+  std::optional<double> edge_offset_mm;
   [[nodiscard]] std::string describe() const;  ///< e.g. "5 planes 133.1 mm apart, no edge passes, margin 62.5 mm"
 };
 
