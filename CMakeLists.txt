@@ -81,6 +81,8 @@ spraypath_module(coating
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
 spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp
   DEPENDS spraypath::surface spraypath::preprocess)
+spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp
+  DEPENDS spraypath::io PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/placement.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp
   DEPENDS spraypath::io spraypath::coating spraypath::motion
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
@@ -150,6 +152,7 @@ install(TARGETS ${SPRAYPATH_TARGETS} EXPORT spraypathTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS spraypath_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY robots/ DESTINATION ${CMAKE_INSTALL_DATADIR}/spraypath/robots FILES_MATCHING PATTERN "*.json")
 install(EXPORT spraypathTargets NAMESPACE spraypath::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spraypath)
 configure_package_config_file(cmake/spraypathConfig.cmake.in

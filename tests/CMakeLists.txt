@@ -26,6 +26,8 @@ add_executable(spraypath_tests
   coating/test_heatmap.cpp
   coating/test_film_optimisation.cpp
   motion/test_clearance.cpp
+  robot/test_kinematics.cpp
+  robot/test_robot_model.cpp
   pipeline/test_plan.cpp
   pipeline/test_placement.cpp
   pipeline/test_options_schema.cpp
@@ -42,6 +44,7 @@ target_include_directories(spraypath_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main nlohmann_json::nlohmann_json spraypath_build_flags)
 target_compile_definitions(spraypath_tests PRIVATE
   SPRAYPATH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  SPRAYPATH_ROBOTS_DIR="${PROJECT_SOURCE_DIR}/robots"
   SPRAYPATH_SAMPLES="${PROJECT_SOURCE_DIR}/samples"
   SPRAYPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SPRAYPATH_CLI="$<TARGET_FILE:spraypath_cli>")

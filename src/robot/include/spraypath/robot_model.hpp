@@ -1,0 +1,53 @@
+#pragma once
+/// \file robot_model.hpp
+/// The robot that runs the program (`--robot robot.json`, schema spraypath.robot/1): its
+/// kinematics, joint limits, where its base stands in spraypath's base frame, the gun (tool) on
+/// its flange, and its TCP limits. Bundled examples in robots/ (README: "Robot models").
+
+#include <Eigen/Geometry>
+#include <array>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "spraypath/kinematics.hpp"
+
+namespace spraypath {
+
+/// One joint's limits, rad, rad/s, rad/s².
+struct JointLimits {
+  double min_rad = 0, max_rad = 0;  ///< min < max; a span over 2π lets the joint turn more than once
+  double max_speed_rad_s = 0;       ///< > 0
+  double max_accel_rad_s2 = 0;      ///< > 0
+};
+
+/// A robot: arm, limits, placement and tool.
+struct RobotModel {
+  std::string name;    ///< e.g. "ABB IRB 2400/10"
+  std::string source;  ///< where its numbers come from
+  ArmKinematics arm;
+  std::array<JointLimits, 6> joints{};
+  /// The arm's base frame in spraypath's base frame (x across the belt, y along it, z up), mm.
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  /// The gun's TCP frame (z the spray direction) in the flange frame, mm.
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
+  double max_tcp_speed_mm_s = 0;   ///< > 0
+  double max_tcp_accel_mm_s2 = 0;  ///< > 0
+  void validate() const;           ///< throws Error(usage) naming the field
+
+  /// The flange pose (arm base frame) that puts the gun's TCP at `tcp` (spraypath base frame).
+  [[nodiscard]] Eigen::Isometry3d flangeFor(const Eigen::Isometry3d& tcp) const { return base.inverse() * tcp * tool.inverse(); }
+  /// The TCP pose (spraypath base frame) at joint values q.
+  [[nodiscard]] Eigen::Isometry3d tcpAt(const Joints& q) const { return base * forwardKinematics(arm, q) * tool; }
+  /// Whether every joint value lies within its limits.
+  [[nodiscard]] bool withinLimits(const Joints& q) const;
+};
+
+/// Parses a spraypath.robot/1 document (mm and degrees; see robots/*.json). `name` labels errors.
+/// Throws Error(bad_input) naming the key that is missing or wrong.
+[[nodiscard]] RobotModel parseRobotModel(std::string_view json, std::string_view name);
+
+/// Reads and parses a robot model file. Throws Error(bad_input) when it cannot be read.
+[[nodiscard]] RobotModel readRobotModel(const std::filesystem::path& path);
+
+}  // namespace spraypath

@@ -1,0 +1,67 @@
+// Robot model files (spraypath.robot/1): the bundled ones load, errors name the key, and the TCP
+// and flange frames invert each other.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "spraypath/error.hpp"
+#include "spraypath/robot_model.hpp"
+
+namespace sp = spraypath;
+
+TEST(RobotModel, TheBundledModelsLoad) {
+  std::size_t n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(SPRAYPATH_ROBOTS_DIR)) {
+    if (e.path().extension() != ".json") continue;
+    SCOPED_TRACE(e.path().string());
+    const sp::RobotModel m = sp::readRobotModel(e.path());
+    EXPECT_FALSE(m.name.empty());
+    EXPECT_FALSE(m.source.empty());
+    EXPECT_GT(m.max_tcp_speed_mm_s, 0);
+    ++n;
+  }
+  EXPECT_EQ(n, 4u);
+}
+
+TEST(RobotModel, TcpAndFlangeFramesInvertEachOther) {
+  const sp::RobotModel m = sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json");
+  const sp::Joints q{0.2, 0.1, -0.3, 0.4, 0.5, 0.6};
+  const Eigen::Isometry3d tcp = m.tcpAt(q);
+  const Eigen::Isometry3d flange = sp::forwardKinematics(m.arm, q);
+  EXPECT_LT((m.flangeFor(tcp).matrix() - flange.matrix()).norm(), 1e-9);
+  // The gun's TCP lies 200 mm along the flange's z axis (the bundled tool), in the belt's frame.
+  EXPECT_NEAR((tcp.translation() - m.base * (flange * Eigen::Vector3d(0, 0, 200))).norm(), 0, 1e-9);
+  EXPECT_TRUE(m.withinLimits(q));
+  EXPECT_FALSE(m.withinLimits({0, 0, 2.0, 0, 0, 0}));  // joint 3 stops at 65°
+}
+
+TEST(RobotModel, ErrorsNameTheKey) {
+  auto message = [](const std::string& text) {
+    try {
+      (void)sp::parseRobotModel(text, "r.json");
+    } catch (const sp::Error& e) {
+      EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string joint = R"({"min_deg": -90, "max_deg": 90, "max_speed_deg_s": 100, "max_accel_deg_s2": 500})";
+  const std::string joints = "[" + joint + "," + joint + "," + joint + "," + joint + "," + joint + "," + joint + "]";
+  const std::string opw =
+      R"({"family": "opw", "a1_mm": 100, "a2_mm": -135, "b_mm": 0, "c1_mm": 615, "c2_mm": 705, "c3_mm": 755, "c4_mm": 85})";
+  const std::string tcp = R"({"max_speed_mm_s": 1000, "max_accel_mm_s2": 5000})";
+  auto doc = [&](const std::string& k, const std::string& j, const std::string& t) {
+    return R"({"schema": "spraypath.robot/1", "kinematics": )" + k + R"(, "joints": )" + j + R"(, "tcp": )" + t + "}";
+  };
+  EXPECT_NO_THROW((void)sp::parseRobotModel(doc(opw, joints, tcp), "r.json"));
+  EXPECT_NE(message("{}").find("spraypath.robot/1"), std::string::npos);
+  EXPECT_NE(message("not json").find("not JSON"), std::string::npos);
+  EXPECT_NE(message(doc(R"({"family": "scara"})", joints, tcp)).find("'family'"), std::string::npos);
+  EXPECT_NE(message(doc(R"({"family": "opw", "a1_mm": 1})", joints, tcp)).find("'a2_mm'"), std::string::npos);
+  EXPECT_NE(message(doc(opw, "[" + joint + "]", tcp)).find("6 joints"), std::string::npos);
+  EXPECT_NE(message(doc(opw, joints, "{}")).find("max_speed_mm_s"), std::string::npos);
+  const std::string backwards = R"({"min_deg": 90, "max_deg": -90, "max_speed_deg_s": 100, "max_accel_deg_s2": 500})";
+  EXPECT_NE(message(doc(opw, "[" + backwards + "," + joint + "," + joint + "," + joint + "," + joint + "," + joint + "]", tcp))
+                .find("joint 1 limits"),
+            std::string::npos);
+}
