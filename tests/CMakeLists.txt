@@ -28,6 +28,7 @@ add_executable(spraypath_tests
   motion/test_clearance.cpp
   robot/test_kinematics.cpp
   robot/test_robot_model.cpp
+  robot/test_feasibility.cpp
   pipeline/test_plan.cpp
   pipeline/test_placement.cpp
   pipeline/test_options_schema.cpp

@@ -7,6 +7,7 @@
 
 #include "spraypath/error.hpp"
 #include "spraypath/plan.hpp"
+#include "spraypath/robot_model.hpp"
 #include "spraypath/toolpath_io.hpp"
 
 namespace spraypath::cli {
@@ -19,7 +20,7 @@ struct PlanArgs {
   bool quiet = false, print_config = false;
   std::deque<SchemaFlag> schema;  // stable addresses: CLI11 writes into them
   ExportArgs program;
-  std::string program_out, report;
+  std::string program_out, report, robot;
   CLI::App* cmd = nullptr;
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
@@ -48,6 +49,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (a.given("--input-units")) units = a.units;
   applySchemaFlags(a.schema, o);  // the flags override the configuration
   if (!a.thickness_out.empty() || !a.png.empty()) o.simulate = true;
+  if (!a.robot.empty()) o.robot = sp::readRobotModel(a.robot);
   o.validate();
   return o;
 }
@@ -87,13 +89,25 @@ void runPlan(const PlanArgs& a) {
   if (r.coating && (!a.thickness_out.empty() || !a.png.empty())) {
     writeCoatingOutputs(r.planned_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
   }
-  const bool safe = !r.path.safe || *r.path.safe;
+  const bool reachable = !r.robot || r.robot->feasible;
+  const bool safe = (!r.path.safe || *r.path.safe) && reachable;
   if (eo && safe) writeProgram(r.path, r.gun_speed_mm_s, *eo, a.program_out, r.path.stages, a.quiet);
   if (!a.report.empty()) {
     // The cloud the path was planned on: the input after the plan's preprocessing.
     const sp::PointCloud& planned = r.planned_cloud.empty() ? in.cloud : r.planned_cloud;
     writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path, doc, a.input, 0, a.report,
                 r.path.stages);
+  }
+  if (!reachable) {
+    printDiagnostics(r.diagnostics);
+    std::string passes;
+    for (const auto& pj : r.robot->passes)
+      if (!pj.feasible) passes += fmt::format("{}{}", passes.empty() ? "" : ", ", pj.pass + 1);
+    throw sp::Error(sp::ErrorKind::unsafe,
+                    fmt::format("{} cannot run the path: {} of {} waypoints, on passes {}, are out of its reach, joint "
+                                "limits or one configuration (the JSON's robot block lists them); {} written for "
+                                "diagnosis, no robot program",
+                                o.robot->name, r.robot->infeasible_waypoints, r.robot->waypoints, passes, output));
   }
   if (!safe) {
     printDiagnostics(r.diagnostics);
@@ -135,6 +149,9 @@ Command addPlanCommand(CLI::App& app) {
   addSchemaFlags(c_plan, pl.schema, [](const sp::PlanOptionSpec&) { return true; });  // every option with a flag
   c_plan->add_option("--thickness", pl.thickness_out, "with --simulate: write the cloud with a thickness property (PLY, PCD)");
   c_plan->add_option("--png", pl.png, "with --simulate: write a top-view heat map of the film (PNG)");
+  c_plan->add_option("--robot", pl.robot,
+                     "robot model (spraypath.robot/1, robots/*.json): check every pass for reach, joint limits, one "
+                     "configuration and the wrist; a path it cannot run exits 5 and writes no program");
   // The robot program: --format and --program, as in `spraypath export` (--export: the old name of --format).
   addExportOptions(c_plan, pl.program, "--format");
   c_plan->add_option("--export", pl.program.format, "the old name of --format")

@@ -28,6 +28,8 @@ void OutlierOptions::validate() const {
 std::string_view toString(FilmOptimisation mode) { return mode == FilmOptimisation::film ? "film" : "off"; }
 
 void PlanOptions::validate() const {
+  feasibility.validate();
+  if (robot) robot->validate();
   preprocess.validate();
   mesh.validate();
   outliers.validate();
@@ -100,6 +102,23 @@ Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& backgroun
   }
   const Eigen::Vector3d up = belt ? belt->normal : e3;
   return {Obstacles(cloud.points, up, belt, o.clearance.cellFor(spacing)), belt_note};
+}
+
+// The robot feasibility stage; where every pass runs, its orientations (turned about the spray
+// axis) go into the path, so the program takes the joint values checked here.
+void runsOnTheRobot(PlanResult& r, const PlanOptions& o) {
+  FeasibilityOptions fo = o.feasibility;
+  const bool round = std::abs(o.spray.acrossRadius() - o.spray.alongRadius()) <= 1e-9 * o.spray.acrossRadius();
+  if (!round) fo.max_spin_deg = 0;  // an elliptical footprint turned would lay another film
+  FeasibilityResult f = checkFeasibility(r.path, *o.robot, fo);
+  if (f.feasible)
+    for (const PassJoints& pj : f.passes)
+      for (std::size_t k = 0; k < pj.orientations.size(); ++k)
+        r.path.passes[pj.pass].waypoints[k].orientation = pj.orientations[k];
+  if (f.feasible) makeQuaternionsContinuous(r.path);
+  r.path.stages.insert(r.path.stages.end(), f.stages.begin(), f.stages.end());
+  r.diagnostics.insert(r.diagnostics.end(), f.diagnostics.begin(), f.diagnostics.end());
+  r.robot = std::move(f);
 }
 
 // The clearance stage: obstacles = the planned cloud and the belt.
@@ -811,6 +830,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   makeQuaternionsContinuous(r.path);
 
   secure(r, obstacle_cloud, pre.background_plane, o);
+  if (o.robot) runsOnTheRobot(r, o);
 
   // Each chosen part's cloud as planned (what its gun can see), and all of them together.
   auto partCloud = [&](std::size_t c) -> const PointCloud& {

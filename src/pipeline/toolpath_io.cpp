@@ -143,6 +143,29 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                    {"belt_plane", c.belt ? json{{"normal", vec(c.belt->normal)}, {"offset_mm", c.belt->offset}} : json(nullptr)},
                    {"problems", c.problems}};
   }
+  if (plan.robot) {  // the robot feasibility stage (--robot)
+    const FeasibilityResult& f = *plan.robot;
+    json passes = json::array();
+    for (const PassJoints& pj : f.passes) {
+      json bad = json::array();
+      for (std::size_t k = 0; k < std::min<std::size_t>(pj.infeasible.size(), 50); ++k) bad.push_back(pj.infeasible[k]);
+      passes.push_back({{"pass", pj.pass},
+                        {"feasible", pj.feasible},
+                        {"configuration", pj.branch},
+                        {"spin_deg", pj.spin_varies ? json(nullptr) : json(pj.spin_deg)},
+                        {"spin_varies", pj.spin_varies},
+                        {"min_wrist_deg", pj.feasible ? json(pj.min_wrist_deg) : json(nullptr)},
+                        {"infeasible_waypoints", pj.infeasible.size()},
+                        {"first_infeasible", std::move(bad)},
+                        {"reason", pj.reason}});
+    }
+    j["robot"] = {{"name", options.robot ? options.robot->name : std::string()},
+                  {"feasible", f.feasible},
+                  {"waypoints", f.waypoints},
+                  {"infeasible_waypoints", f.infeasible_waypoints},
+                  {"min_wrist_deg", f.min_wrist_deg},
+                  {"passes", std::move(passes)}};
+  }
   if (plan.path.travel) j["travel"] = {{"up", vec(plan.path.travel->up)}, {"height_mm", plan.path.travel->height_mm}};
   j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
                      {"slicing_axis", vec(plan.frame.axes.col(0))},

@@ -170,6 +170,39 @@ TEST(Cli, PlanWritesTheToolPathAndTheStageTable) {
   EXPECT_TRUE(r.out.empty()) << r.out;
 }
 
+// --robot: the bundled IRB 2400 runs the sample door (a feasibility stage row, the JSON's robot
+// block, the program); moved out of reach it exits 5, names the passes and writes no program but
+// the tool path for diagnosis; a broken model file is bad input (3).
+TEST(Cli, PlanWithARobotChecksItAndRefusesWhatItCannotRun) {
+  const fs::path d = scratch() / "robot";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string door = std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply --background auto";
+  const std::string robot = (fs::path(SPRAYPATH_SOURCE_DIR) / "robots" / "abb_irb2400_10.json").string();
+  CliRun r = run("plan " + door + " --robot " + robot + " -o " + (d / "a.json").string() + " --format rapid --program " +
+                 (d / "a.mod").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("robot feasibility"), std::string::npos);
+  EXPECT_TRUE(fs::exists(d / "a.mod"));
+  auto j = nlohmann::json::parse(slurp(d / "a.json"));
+  ASSERT_TRUE(j.contains("robot"));
+  EXPECT_TRUE(j["robot"]["feasible"].get<bool>());
+  EXPECT_EQ(j["robot"]["passes"].size(), j["passes"].size());
+  auto far = nlohmann::json::parse(slurp(robot));
+  far["base"]["position_mm"] = {-950, 3400, 0};
+  sp::writeFileAtomic(d / "far.json", far.dump());
+  r = run("plan " + door + " --robot " + (d / "far.json").string() + " -o " + (d / "b.json").string() +
+          " --format rapid --program " + (d / "b.mod").string());
+  EXPECT_EQ(r.code, 5) << r.err;
+  EXPECT_NE(r.err.find("cannot run the path"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("on passes 1, 2"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "b.mod"));
+  j = nlohmann::json::parse(slurp(d / "b.json"));
+  EXPECT_FALSE(j["robot"]["feasible"].get<bool>());
+  sp::writeFileAtomic(d / "bad.json", R"({"schema": "spraypath.robot/1", "kinematics": {"family": "scara"}})");
+  expectFailure("plan " + door + " --robot " + (d / "bad.json").string() + " -o " + (d / "c.json").string(), 3, "'family'");
+}
+
 TEST(Cli, EveryPlanFlagSetsItsConfigurationKey) {
   // Each flag of the options schema, given a value other than the default (in command-line form),
   // shows up under its key in --print-config, as that value; a switch also as --no-x.

@@ -2,6 +2,7 @@
 // and flange frames invert each other.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "spraypath/error.hpp"
@@ -29,8 +30,10 @@ TEST(RobotModel, TcpAndFlangeFramesInvertEachOther) {
   const Eigen::Isometry3d tcp = m.tcpAt(q);
   const Eigen::Isometry3d flange = sp::forwardKinematics(m.arm, q);
   EXPECT_LT((m.flangeFor(tcp).matrix() - flange.matrix()).norm(), 1e-9);
-  // The gun's TCP lies 200 mm along the flange's z axis (the bundled tool), in the belt's frame.
-  EXPECT_NEAR((tcp.translation() - m.base * (flange * Eigen::Vector3d(0, 0, 200))).norm(), 0, 1e-9);
+  // The bundled gun sits on a 45° bracket: its spray axis 45° off the flange's z axis, its TCP at
+  // the tool frame's origin carried by the flange, in the belt's frame.
+  EXPECT_NEAR((tcp.translation() - m.base * (flange * m.tool.translation())).norm(), 0, 1e-9);
+  EXPECT_NEAR(tcp.linear().col(2).dot((m.base.linear() * flange.linear()).col(2)), std::cos(std::acos(-1.0) / 4), 1e-9);
   EXPECT_TRUE(m.withinLimits(q));
   EXPECT_FALSE(m.withinLimits({0, 0, 2.0, 0, 0, 0}));  // joint 3 stops at 65°
 }

@@ -11,6 +11,7 @@
 #include "spraypath/coating.hpp"
 
 #include "spraypath/edges.hpp"
+#include "spraypath/feasibility.hpp"
 #include "spraypath/film_optimisation.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/mesh_sampling.hpp"
@@ -103,7 +104,12 @@ struct PlanOptions {
   std::optional<double> min_clearance_mm;
   ClearanceOptions clearance;  ///< repairs and the travel plane (clearance.hpp)
   MotionOptions motion;        ///< the program's approach, travel and home moves that the clearance stage checks
-  void validate() const;       ///< throws Error(usage)
+  /// The robot that runs the program (`--robot`): when given, every pass is checked for reach,
+  /// joint limits, one configuration and the wrist singularity after the clearance stage
+  /// (PlanResult::robot). The tool turns about its spray axis only for a round spray.
+  std::optional<RobotModel> robot;
+  FeasibilityOptions feasibility;
+  void validate() const;  ///< throws Error(usage)
   /// The minimum clearance actually used, mm.
   [[nodiscard]] double minClearance() const { return min_clearance_mm ? *min_clearance_mm : pose.standoff_mm / 2; }
   /// The margin actually used, mm.
@@ -158,7 +164,10 @@ struct PlanResult {
   };
   std::optional<Optimisation> optimisation;
   ClearanceResult clearance;  ///< the clearance stage: path.safe is its verdict
-  double coverage = 0;        ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
+  /// The robot feasibility stage, when PlanOptions::robot is given (feasibility.hpp); where it
+  /// holds, the path's waypoints carry the orientations it chose about the spray axis.
+  std::optional<FeasibilityResult> robot;
+  double coverage = 0;  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).
   PointCloud planned_cloud;

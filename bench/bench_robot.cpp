@@ -1,0 +1,40 @@
+// The robot in the loop (issue 15): closed-form inverse kinematics of the IRB 2400, and the
+// feasibility stage on a planned door path (about 1,000 waypoints) in front of it.
+#include <benchmark/benchmark.h>
+
+#include "spraypath/feasibility.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+const sp::RobotModel& irb2400() {
+  static const sp::RobotModel m = sp::readRobotModel(SPRAYPATH_ROBOTS_DIR "/abb_irb2400_10.json");
+  return m;
+}
+const sp::ToolPath& doorPath() {
+  static const sp::ToolPath path = [] {
+    sp::ScannerOptions so;
+    so.noise_mm = 0.1;
+    so.air_outliers = 0.005;
+    so.yaw_deg = 11;
+    return sp::plan(sp::synthesize(sp::makePart("door"), so).cloud, {}).path;
+  }();
+  return path;
+}
+}  // namespace
+
+static void BM_InverseKinematics(benchmark::State& state) {
+  const sp::RobotModel& m = irb2400();
+  const Eigen::Isometry3d x = sp::forwardKinematics(m.arm, {0.3, 0.2, -0.4, 0.5, 0.7, -0.2});
+  for (auto _ : state) benchmark::DoNotOptimize(sp::inverseKinematics(m.arm, x));
+}
+BENCHMARK(BM_InverseKinematics);
+
+static void BM_FeasibilityDoorPath(benchmark::State& state) {
+  const sp::ToolPath& path = doorPath();
+  for (auto _ : state) benchmark::DoNotOptimize(sp::checkFeasibility(path, irb2400()));
+  state.counters["waypoints"] = static_cast<double>(path.waypointCount());
+}
+BENCHMARK(BM_FeasibilityDoorPath)->Unit(benchmark::kMillisecond);

@@ -1,0 +1,309 @@
+#include "spraypath/feasibility.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi, kDeg = kPi / 180;
+using Clock = std::chrono::steady_clock;
+
+// The model's wrist bend from straight (joints 4 and 6 aligned), rad, [0, π/2].
+double wristBend(const ArmKinematics& arm, const Joints& q) {
+  const double t5 = arm.kind == KinematicsKind::opw ? arm.opw.signs[4] * q[4] - arm.opw.offsets[4] : q[4];
+  return std::asin(std::min(1.0, std::abs(std::sin(t5))));
+}
+
+// The value q + 2πk within [lo, hi] nearest `near`; NaN when none is.
+double nearestTurn(double q, double near, double lo, double hi) {
+  double best = std::numeric_limits<double>::quiet_NaN(), gap = std::numeric_limits<double>::infinity();
+  for (int k = -3; k <= 3; ++k) {
+    const double c = q + 2 * kPi * k;
+    if (c < lo || c > hi) continue;
+    if (std::abs(c - near) < gap) gap = std::abs(c - near), best = c;
+  }
+  return best;
+}
+
+// The tool's orientation at every waypoint of the pass when it turns about its spray axis so
+// that its x axis stays as near as it can to the first waypoint's turned by `spin` (rad): the
+// gun does not wind up about its own axis round a loop. Where the spray axis is (nearly) along
+// that direction the waypoint's own x axis, turned by `spin`, stands in.
+std::vector<Eigen::Quaterniond> heldOrientations(const Pass& pass, double spin) {
+  std::vector<Eigen::Quaterniond> out(pass.waypoints.size());
+  if (pass.waypoints.empty()) return out;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(spin, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d ref = pass.waypoints.front().orientation.normalized().toRotationMatrix() * turn.col(0);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const Eigen::Matrix3d r = pass.waypoints[k].orientation.normalized().toRotationMatrix();
+    const Eigen::Vector3d z = r.col(2);
+    Eigen::Vector3d x = ref - ref.dot(z) * z;
+    if (x.norm() < 0.1) x = r * turn.col(0);
+    x.normalize();
+    Eigen::Matrix3d m;
+    m.col(0) = x, m.col(2) = z, m.col(1) = z.cross(x);
+    out[k] = Eigen::Quaterniond(m);
+  }
+  return out;
+}
+
+// One try: a branch at a turn along a pass.
+struct Try {
+  bool feasible = false;
+  std::size_t ok = 0;
+  double min_wrist = kPi / 2, travel = 0;
+  std::vector<Joints> joints;
+  std::vector<std::size_t> bad;
+  std::string reason;
+};
+
+Try walk(const RobotModel& robot, const std::vector<std::vector<IkSolution>>& sols, std::uint8_t branch,
+         const FeasibilityOptions& o) {
+  Try t;
+  t.joints.resize(sols.size());
+  bool have_prev = false;
+  Joints prev{};
+  for (std::size_t k = 0; k < sols.size(); ++k) {
+    std::string why;
+    const IkSolution* s = nullptr;
+    for (const IkSolution& c : sols[k])
+      if (c.branch == branch) s = &c;
+    Joints q{};
+    if (sols[k].empty()) {
+      why = "out of reach";
+    } else if (!s) {
+      why = fmt::format("not reachable in configuration {}", branch);
+    } else {
+      for (int i = 0; i < 6 && why.empty(); ++i) {
+        const double mid = 0.5 * (robot.joints[i].min_rad + robot.joints[i].max_rad);
+        q[i] = nearestTurn(s->joints[i], have_prev ? prev[i] : mid, robot.joints[i].min_rad, robot.joints[i].max_rad);
+        if (std::isnan(q[i]))
+          why = fmt::format("joint {} at {:.1f}° is outside [{:.1f}°, {:.1f}°]", i + 1, s->joints[i] / kDeg,
+                            robot.joints[i].min_rad / kDeg, robot.joints[i].max_rad / kDeg);
+        else if (have_prev && std::abs(q[i] - prev[i]) > o.max_joint_step_deg * kDeg)
+          why = fmt::format("joint {} swings {:.1f}° from the waypoint before", i + 1, std::abs(q[i] - prev[i]) / kDeg);
+      }
+      if (why.empty()) {
+        const double bend = wristBend(robot.arm, q);
+        if (bend < o.min_wrist_deg * kDeg)
+          why = fmt::format("the wrist is {:.1f}° from straight (at least {:.1f}°: a wrist singularity)", bend / kDeg,
+                            o.min_wrist_deg);
+        t.min_wrist = std::min(t.min_wrist, bend);
+      }
+    }
+    if (!why.empty()) {
+      if (t.bad.empty()) t.reason = fmt::format("waypoint {}: {}", k, why);
+      t.bad.push_back(k);
+      continue;
+    }
+    if (have_prev)
+      for (int i = 0; i < 6; ++i) t.travel += std::abs(q[i] - prev[i]);
+    t.joints[k] = q, prev = q, have_prev = true;
+    ++t.ok;
+  }
+  t.feasible = t.bad.empty();
+  return t;
+}
+
+// Whether try a is the better one: feasible first, then more waypoints reached, then a wider wrist
+// margin, then less joint travel.
+bool better(const Try& a, const Try& b) {
+  if (a.feasible != b.feasible) return a.feasible;
+  if (a.ok != b.ok) return a.ok > b.ok;
+  if (std::abs(a.min_wrist - b.min_wrist) > 1e-9) return a.min_wrist > b.min_wrist;
+  return a.travel < b.travel;
+}
+
+// Where no single turn serves a whole pass: the turn about the spray axis varies along it, on
+// the grid of turns, by at most one step from a waypoint to the next, each branch searched by
+// dynamic programming for the least joint travel (Viterbi over waypoint × turn). On success the
+// pass's joints and orientations; an empty result where no branch gets through.
+struct Varied {
+  bool feasible = false;
+  std::uint8_t branch = 0;
+  double min_wrist = kPi / 2;
+  std::vector<Joints> joints;
+  std::vector<Eigen::Quaterniond> orientations;
+};
+
+Varied varyTurns(const RobotModel& robot, const Pass& pass, const FeasibilityOptions& o) {
+  Varied out;
+  const std::size_t n = pass.waypoints.size();
+  const auto m = static_cast<std::size_t>(std::max(1.0, std::round(360 / o.spin_step_deg)));
+  if (n == 0 || o.max_spin_deg < 180 - 1e-9) return out;  // the full circle of turns is the grid
+  const std::vector<Eigen::Quaterniond> held = heldOrientations(pass, 0);
+  std::vector<std::vector<IkSolution>> sols(n * m);
+  std::vector<Eigen::Quaterniond> at(n * m);
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = 0; j < m; ++j) {
+      const double spin = static_cast<double>(j) * 2 * kPi / static_cast<double>(m);
+      at[k * m + j] = held[k] * Eigen::Quaterniond(Eigen::AngleAxisd(spin, Eigen::Vector3d::UnitZ()));
+      Eigen::Isometry3d tcp = Eigen::Isometry3d::Identity();
+      tcp.linear() = at[k * m + j].toRotationMatrix();
+      tcp.translation() = pass.waypoints[k].position;
+      sols[k * m + j] = inverseKinematics(robot.arm, robot.flangeFor(tcp));
+    }
+  const double inf = std::numeric_limits<double>::infinity();
+  double best_cost = inf;
+  for (std::uint8_t b = 0; b < 8; ++b) {
+    std::vector<double> cost(n * m, inf);
+    std::vector<std::size_t> from(n * m, 0);
+    std::vector<Joints> q(n * m);
+    auto solve = [&](std::size_t k, std::size_t j, const Joints* prev, Joints& got) {
+      for (const IkSolution& c : sols[k * m + j]) {
+        if (c.branch != b) continue;
+        for (int i = 0; i < 6; ++i) {
+          const double mid = 0.5 * (robot.joints[i].min_rad + robot.joints[i].max_rad);
+          got[i] = nearestTurn(c.joints[i], prev ? (*prev)[i] : mid, robot.joints[i].min_rad, robot.joints[i].max_rad);
+          if (std::isnan(got[i]) || (prev && std::abs(got[i] - (*prev)[i]) > o.max_joint_step_deg * kDeg)) return false;
+        }
+        return wristBend(robot.arm, got) >= o.min_wrist_deg * kDeg;
+      }
+      return false;
+    };
+    for (std::size_t j = 0; j < m; ++j)
+      if (solve(0, j, nullptr, q[j])) cost[j] = 0;
+    for (std::size_t k = 1; k < n; ++k)
+      for (std::size_t j = 0; j < m; ++j)
+        for (const std::size_t d : {std::size_t{0}, std::size_t{1}, m - 1}) {
+          const std::size_t pj = (j + d) % m, p = (k - 1) * m + pj;
+          if (cost[p] == inf) continue;
+          Joints got;
+          if (!solve(k, j, &q[p], got)) continue;
+          double c = cost[p] + (d == 0 ? 0 : o.spin_step_deg * kDeg);
+          for (int i = 0; i < 6; ++i) c += std::abs(got[i] - q[p][i]);
+          if (c < cost[k * m + j]) cost[k * m + j] = c, from[k * m + j] = p, q[k * m + j] = got;
+        }
+    std::size_t end = 0;
+    for (std::size_t j = 1; j < m; ++j)
+      if (cost[(n - 1) * m + j] < cost[(n - 1) * m + end]) end = j;
+    if (cost[(n - 1) * m + end] >= best_cost) continue;
+    best_cost = cost[(n - 1) * m + end];
+    out.feasible = true, out.branch = b, out.min_wrist = kPi / 2;
+    out.joints.assign(n, {}), out.orientations.assign(n, {});
+    for (std::size_t k = n, s = (n - 1) * m + end; k-- > 0; s = from[s]) {
+      out.joints[k] = q[s], out.orientations[k] = at[s];
+      out.min_wrist = std::min(out.min_wrist, wristBend(robot.arm, q[s]));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void FeasibilityOptions::validate() const {
+  auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
+  if (!(spin_step_deg > 0 && spin_step_deg <= 180))
+    bad(fmt::format("robot spin step must be in (0, 180] deg, got {}", spin_step_deg));
+  if (!(max_spin_deg >= 0 && max_spin_deg <= 180))
+    bad(fmt::format("robot max spin must be in [0, 180] deg, got {}", max_spin_deg));
+  if (!(min_wrist_deg >= 0 && min_wrist_deg < 90))
+    bad(fmt::format("robot min wrist bend must be in [0, 90) deg, got {}", min_wrist_deg));
+  if (!(max_joint_step_deg > 0) || !std::isfinite(max_joint_step_deg))
+    bad(fmt::format("robot max joint step must be > 0 deg, got {}", max_joint_step_deg));
+}
+
+FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot, const FeasibilityOptions& o) {
+  o.validate();
+  robot.validate();
+  const auto t0 = Clock::now();
+  FeasibilityResult r;
+  r.min_wrist_deg = 90;
+  std::vector<double> spins{0};  // 0, then ±step, ±2 step, ... up to the largest turn
+  for (double s = o.spin_step_deg; s <= o.max_spin_deg + 1e-9; s += o.spin_step_deg) {
+    spins.push_back(s);
+    if (s < 180 - 1e-9) spins.push_back(-s);
+  }
+  std::vector<std::size_t> turned, failed;
+  for (std::size_t p = 0; p < path.passes.size(); ++p) {
+    const Pass& pass = path.passes[p];
+    r.waypoints += pass.waypoints.size();
+    Try best;
+    PassJoints pj;
+    pj.pass = p;
+    bool tried = false;
+    std::vector<Eigen::Quaterniond> best_turned;
+    FeasibilityOptions screen = o;  // waypoints 8 apart: no swing test between them
+    screen.max_joint_step_deg = 1e9;
+    for (const double spin : spins) {
+      const std::vector<Eigen::Quaterniond> turned_here = heldOrientations(pass, spin * kDeg);
+      if (spin != spins.front() && pass.waypoints.size() > 16) {
+        // A turn is screened on every 8th waypoint before all of them are solved.
+        std::vector<std::vector<IkSolution>> few;
+        for (std::size_t k = 0; k < pass.waypoints.size(); k += 8) {
+          Eigen::Isometry3d tcp = Eigen::Isometry3d::Identity();
+          tcp.linear() = turned_here[k].toRotationMatrix();
+          tcp.translation() = pass.waypoints[k].position;
+          few.push_back(inverseKinematics(robot.arm, robot.flangeFor(tcp)));
+        }
+        bool any = false;
+        for (std::uint8_t b = 0; b < 8 && !any; ++b) any = walk(robot, few, b, screen).feasible;
+        if (!any) continue;
+      }
+      std::vector<std::vector<IkSolution>> sols(pass.waypoints.size());
+#pragma omp parallel for schedule(static)
+      for (std::size_t k = 0; k < pass.waypoints.size(); ++k) {
+        Eigen::Isometry3d tcp = Eigen::Isometry3d::Identity();
+        tcp.linear() = turned_here[k].toRotationMatrix();
+        tcp.translation() = pass.waypoints[k].position;
+        sols[k] = inverseKinematics(robot.arm, robot.flangeFor(tcp));
+      }
+      bool improved = false;
+      for (std::uint8_t b = 0; b < 8; ++b) {
+        Try t = walk(robot, sols, b, o);
+        if (!tried || better(t, best)) best = std::move(t), pj.branch = b, pj.spin_deg = spin, tried = improved = true;
+      }
+      if (improved) best_turned = turned_here;
+      if (best.feasible) break;  // the smallest turn that works
+    }
+    pj.orientations = std::move(best_turned);
+    if (!best.feasible) {
+      if (Varied v = varyTurns(robot, pass, o); v.feasible) {
+        best.feasible = true, best.bad.clear(), best.reason.clear(), best.joints = std::move(v.joints);
+        best.min_wrist = v.min_wrist, pj.branch = v.branch, pj.orientations = std::move(v.orientations);
+        pj.spin_varies = true;
+      }
+    }
+    pj.feasible = best.feasible;
+    pj.min_wrist_deg = best.min_wrist / kDeg;
+    pj.infeasible = std::move(best.bad);
+    pj.reason = std::move(best.reason);
+    if (pj.feasible) {
+      pj.joints = std::move(best.joints);
+      r.min_wrist_deg = std::min(r.min_wrist_deg, pj.min_wrist_deg);
+      if (pj.spin_deg != 0 || pj.spin_varies) turned.push_back(p);
+    } else {
+      r.infeasible_waypoints += pj.infeasible.size();
+      failed.push_back(p);
+      r.diagnostics.push_back({"robot_infeasible",
+                               fmt::format("pass {}: {} of its {} waypoints cannot be reached by {} in one configuration ({})",
+                                           p + 1, pj.infeasible.size(), pass.waypoints.size(), robot.name, pj.reason),
+                               {{"pass", static_cast<double>(p + 1)}, {"waypoints", static_cast<double>(pj.infeasible.size())}}});
+    }
+    r.passes.push_back(std::move(pj));
+  }
+  r.feasible = failed.empty();
+  if (!turned.empty())
+    r.diagnostics.push_back({"robot_spin",
+                             fmt::format("{} pass(es) run with the gun turned about its spray axis to stay within {}'s "
+                                         "joint limits and away from the wrist singularity",
+                                         turned.size(), robot.name),
+                             {{"passes", static_cast<double>(turned.size())}}});
+  r.stages.push_back({"robot feasibility", std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), r.waypoints,
+                      r.waypoints - r.infeasible_waypoints,
+                      fmt::format("{}: {} of {} passes feasible, wrist at least {:.1f}° from straight", robot.name,
+                                  path.passes.size() - failed.size(), path.passes.size(), r.min_wrist_deg)});
+  return r;
+}
+
+}  // namespace spraypath

@@ -1,0 +1,101 @@
+// The robot in the loop: every waypoint of a planned path reached by the bundled IRB 2400 on one
+// configuration a pass, within its joint limits and away from the wrist singularity; the joint
+// values it keeps put the gun where the path says; a part out of reach named pass by pass.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include "spraypath/feasibility.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+sp::RobotModel irb2400() { return sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json"); }
+sp::ToolPath planned(const std::string& part, double yaw_deg) {
+  sp::ScannerOptions so;
+  so.noise_mm = 0.1;
+  so.x_pitch_mm = so.frame_pitch_mm = 3;
+  so.air_outliers = 0.005;
+  so.yaw_deg = yaw_deg;
+  return sp::plan(sp::synthesize(sp::makePart(part), so).cloud, {}).path;
+}
+}  // namespace
+
+// Issue 15's acceptance, in front of the bundled arm: six parts at a yaw each.
+TEST(Feasibility, EveryWaypointOnOneConfigurationAPass) {
+  const sp::RobotModel robot = irb2400();
+  const sp::FeasibilityOptions o;
+  double yaw = 17;
+  for (const std::string part : {"door", "holes", "curved", "raised", "saddle", "lshape"}) {
+    SCOPED_TRACE(part);
+    yaw += 37;
+    const sp::ToolPath path = planned(part, yaw);
+    const sp::FeasibilityResult r = sp::checkFeasibility(path, robot, o);
+    ASSERT_EQ(r.passes.size(), path.passes.size());
+    for (const auto& pj : r.passes) EXPECT_TRUE(pj.feasible) << "pass " << pj.pass + 1 << ": " << pj.reason;
+    EXPECT_TRUE(r.feasible);
+    EXPECT_EQ(r.infeasible_waypoints, 0u);
+    EXPECT_GE(r.min_wrist_deg, o.min_wrist_deg);
+    for (const auto& pj : r.passes) {
+      if (!pj.feasible) continue;
+      const sp::Pass& pass = path.passes[pj.pass];
+      ASSERT_EQ(pj.joints.size(), pass.waypoints.size());
+      ASSERT_EQ(pj.orientations.size(), pass.waypoints.size());
+      for (std::size_t k = 0; k < pj.joints.size(); ++k) {
+        // The joint values put the gun's TCP on the waypoint, its spray axis along the path's, at
+        // the orientation the stage reports.
+        const Eigen::Isometry3d tcp = robot.tcpAt(pj.joints[k]);
+        const sp::Waypoint& w = pass.waypoints[k];
+        ASSERT_LT((tcp.translation() - w.position).norm(), 1e-6);
+        ASSERT_LT(Eigen::AngleAxisd(tcp.linear().transpose() * pj.orientations[k].toRotationMatrix()).angle(), 1e-6);
+        ASSERT_GT(tcp.linear().col(2).dot(w.sprayDirection()), 1 - 1e-9);
+        ASSERT_TRUE(robot.withinLimits(pj.joints[k]));
+        // One configuration: every waypoint's solution on the pass's branch, and no swing.
+        const auto sols = sp::inverseKinematics(robot.arm, robot.flangeFor(tcp));
+        bool on_branch = false;
+        for (const auto& s : sols) {
+          double d = 0;
+          for (int i = 0; i < 6; ++i)
+            d = std::max(d, std::abs(std::remainder(s.joints[i] - pj.joints[k][i], 2 * std::numbers::pi)));
+          on_branch = on_branch || (d < 1e-6 && s.branch == pj.branch);
+        }
+        ASSERT_TRUE(on_branch) << "waypoint " << k;
+        for (int i = 0; i < 6 && k > 0; ++i)
+          ASSERT_LE(std::abs(pj.joints[k][i] - pj.joints[k - 1][i]), o.max_joint_step_deg * std::numbers::pi / 180);
+      }
+    }
+  }
+}
+
+// Moved 3 m away along the belt, the door is out of reach: every pass named, with the reason.
+TEST(Feasibility, APartOutOfReachIsNamedPassByPass) {
+  sp::RobotModel robot = irb2400();
+  robot.base.translation() = Eigen::Vector3d(-950, 3400, 0);
+  const sp::ToolPath path = planned("door", 20);
+  const sp::FeasibilityResult r = sp::checkFeasibility(path, robot);
+  EXPECT_FALSE(r.feasible);
+  EXPECT_EQ(r.infeasible_waypoints, path.waypointCount());
+  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, "robot_infeasible"), path.passes.size());
+  EXPECT_NE(r.passes.front().reason.find("out of reach"), std::string::npos);
+}
+
+// With joint 6 held to ±20°, the gun turns about its spray axis to keep it there (a round spray
+// paints the same), and says so.
+TEST(Feasibility, TheGunTurnsAboutItsSprayAxisToStayInTheLimits) {
+  sp::RobotModel robot = irb2400();
+  robot.joints[5].min_rad = -20 * std::numbers::pi / 180, robot.joints[5].max_rad = 20 * std::numbers::pi / 180;
+  const sp::ToolPath path = planned("door", 20);
+  sp::FeasibilityOptions none;
+  none.max_spin_deg = 0;
+  const sp::FeasibilityResult fixed = sp::checkFeasibility(path, robot, none), free = sp::checkFeasibility(path, robot);
+  EXPECT_FALSE(fixed.feasible);
+  EXPECT_TRUE(free.feasible);
+  EXPECT_NE(sp::findDiagnostic(free.diagnostics, "robot_spin"), nullptr);
+  bool turned = false;
+  for (const auto& pj : free.passes) turned = turned || pj.spin_deg != 0;
+  EXPECT_TRUE(turned);
+}
