@@ -1,8 +1,10 @@
 // Closed-form kinematics of the bundled arms: the inverse of the forward kinematics on random
-// joint values (1e5 per arm, issue 15), the zero poses the makers publish, and poses out of reach.
+// joint values (1e5 per arm, issue 15; 1e4 under the sanitizers), the zero poses the makers publish, and poses out of reach.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <numbers>
 #include <random>
@@ -15,6 +17,12 @@ namespace sp = spraypath;
 namespace {
 const char* kArms[] = {"abb_irb2400_10.json", "kuka_kr6_r700_sixx.json", "fanuc_m20ia.json", "ur10e.json"};
 sp::RobotModel bundled(const std::string& file) { return sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / file); }
+// 1e5 random joint values per arm (issue 15); the sanitizer preset sets SPRAYPATH_IK_SAMPLES to
+// 1e4, which the instrumented build runs in about the time the plain one needs for 1e5.
+int samples() {
+  const char* v = std::getenv("SPRAYPATH_IK_SAMPLES");
+  return v ? std::max(1, std::atoi(v)) : 100000;
+}
 double angleBetween(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return Eigen::AngleAxisd(a.transpose() * b).angle(); }
 }  // namespace
 
@@ -25,7 +33,7 @@ TEST(Kinematics, InverseOfForwardOnRandomJointValues) {
     std::mt19937 rng(7);
     std::size_t found = 0, checked = 0, singular = 0, solutions = 0;
     double worst_mm = 0, worst_rad = 0;
-    const int n = 100000;
+    const int n = samples();
     for (int k = 0; k < n; ++k) {
       sp::Joints q;
       for (int i = 0; i < 6; ++i) {
@@ -64,7 +72,7 @@ TEST(Kinematics, InverseOfForwardOnRandomJointValues) {
     RecordProperty(file + "_mean_solutions", std::to_string(static_cast<double>(solutions) / n));
     EXPECT_LE(worst_mm, 1e-6);
     EXPECT_LE(worst_rad, 1e-6);
-    EXPECT_GT(checked, 0.99 * n);
+    EXPECT_GT(static_cast<double>(checked), 0.99 * n);
     EXPECT_EQ(found, checked) << singular << " singular";
   }
 }
