@@ -34,6 +34,33 @@ double nearestTurn(double q, double near, double lo, double hi) {
   return best;
 }
 
+// How a solution fails at a waypoint: a joint outside its limits, a joint swinging too far from
+// the waypoint before, or the wrist too near straight.
+struct Misfit {
+  enum Kind { none, limit, swing, wrist } kind = none;
+  int joint = 0;
+};
+
+// The joint values of solution `s` (each the turn nearest the previous waypoint's, mid-range at
+// the first) into q, and whether they fit the limits, the step and the wrist margin.
+Misfit placeJoints(const RobotModel& robot, const IkSolution& s, const Joints* prev, const FeasibilityOptions& o, Joints& q) {
+  for (int i = 0; i < 6; ++i) {
+    const JointLimits& l = robot.joints[i];
+    q[i] = nearestTurn(s.joints[i], prev ? (*prev)[i] : 0.5 * (l.min_rad + l.max_rad), l.min_rad, l.max_rad);
+    if (std::isnan(q[i])) return {Misfit::limit, i};
+    if (prev && std::abs(q[i] - (*prev)[i]) > o.max_joint_step_deg * kDeg) return {Misfit::swing, i};
+  }
+  if (wristBend(robot.arm, q) < o.min_wrist_deg * kDeg) return {Misfit::wrist, 4};
+  return {};
+}
+
+// The solution on `branch` among a waypoint's, or none.
+const IkSolution* onBranch(const std::vector<IkSolution>& sols, std::uint8_t branch) {
+  for (const IkSolution& c : sols)
+    if (c.branch == branch) return &c;
+  return nullptr;
+}
+
 // The tool's orientation at every waypoint of the pass when it turns about its spray axis so
 // that its x axis stays as near as it can to the first waypoint's turned by `spin` (rad): the
 // gun does not wind up about its own axis round a loop. Where the spray axis is (nearly) along
@@ -74,31 +101,25 @@ Try walk(const RobotModel& robot, const std::vector<std::vector<IkSolution>>& so
   Joints prev{};
   for (std::size_t k = 0; k < sols.size(); ++k) {
     std::string why;
-    const IkSolution* s = nullptr;
-    for (const IkSolution& c : sols[k])
-      if (c.branch == branch) s = &c;
+    const IkSolution* s = onBranch(sols[k], branch);
     Joints q{};
     if (sols[k].empty()) {
       why = "out of reach";
     } else if (!s) {
       why = fmt::format("not reachable in configuration {}", branch);
     } else {
-      for (int i = 0; i < 6 && why.empty(); ++i) {
-        const double mid = 0.5 * (robot.joints[i].min_rad + robot.joints[i].max_rad);
-        q[i] = nearestTurn(s->joints[i], have_prev ? prev[i] : mid, robot.joints[i].min_rad, robot.joints[i].max_rad);
-        if (std::isnan(q[i]))
-          why = fmt::format("joint {} at {:.1f}° is outside [{:.1f}°, {:.1f}°]", i + 1, s->joints[i] / kDeg,
-                            robot.joints[i].min_rad / kDeg, robot.joints[i].max_rad / kDeg);
-        else if (have_prev && std::abs(q[i] - prev[i]) > o.max_joint_step_deg * kDeg)
-          why = fmt::format("joint {} swings {:.1f}° from the waypoint before", i + 1, std::abs(q[i] - prev[i]) / kDeg);
-      }
-      if (why.empty()) {
-        const double bend = wristBend(robot.arm, q);
-        if (bend < o.min_wrist_deg * kDeg)
-          why = fmt::format("the wrist is {:.1f}° from straight (at least {:.1f}°: a wrist singularity)", bend / kDeg,
-                            o.min_wrist_deg);
-        t.min_wrist = std::min(t.min_wrist, bend);
-      }
+      const Misfit f = placeJoints(robot, *s, have_prev ? &prev : nullptr, o, q);
+      const int i = f.joint;
+      if (f.kind == Misfit::limit)
+        why = fmt::format("joint {} at {:.1f}° is outside [{:.1f}°, {:.1f}°]", i + 1, s->joints[i] / kDeg,
+                          robot.joints[i].min_rad / kDeg, robot.joints[i].max_rad / kDeg);
+      else if (f.kind == Misfit::swing)
+        why = fmt::format("joint {} swings {:.1f}° from the waypoint before", i + 1, std::abs(q[i] - prev[i]) / kDeg);
+      else if (f.kind == Misfit::wrist)
+        why = fmt::format("the wrist is {:.1f}° from straight (at least {:.1f}°: a wrist singularity)",
+                          wristBend(robot.arm, q) / kDeg, o.min_wrist_deg);
+      else
+        t.min_wrist = std::min(t.min_wrist, wristBend(robot.arm, q));
     }
     if (!why.empty()) {
       if (t.bad.empty()) t.reason = fmt::format("waypoint {}: {}", k, why);
@@ -160,16 +181,8 @@ Varied varyTurns(const RobotModel& robot, const Pass& pass, const FeasibilityOpt
     std::vector<std::size_t> from(n * m, 0);
     std::vector<Joints> q(n * m);
     auto solve = [&](std::size_t k, std::size_t j, const Joints* prev, Joints& got) {
-      for (const IkSolution& c : sols[k * m + j]) {
-        if (c.branch != b) continue;
-        for (int i = 0; i < 6; ++i) {
-          const double mid = 0.5 * (robot.joints[i].min_rad + robot.joints[i].max_rad);
-          got[i] = nearestTurn(c.joints[i], prev ? (*prev)[i] : mid, robot.joints[i].min_rad, robot.joints[i].max_rad);
-          if (std::isnan(got[i]) || (prev && std::abs(got[i] - (*prev)[i]) > o.max_joint_step_deg * kDeg)) return false;
-        }
-        return wristBend(robot.arm, got) >= o.min_wrist_deg * kDeg;
-      }
-      return false;
+      const IkSolution* c = onBranch(sols[k * m + j], b);
+      return c && placeJoints(robot, *c, prev, o, got).kind == Misfit::none;
     };
     for (std::size_t j = 0; j < m; ++j)
       if (solve(0, j, nullptr, q[j])) cost[j] = 0;
