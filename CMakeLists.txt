@@ -68,7 +68,7 @@ spraypath_module(io SOURCES src/io/io.cpp src/io/io_ply.cpp src/io/io_pcd.cpp sr
 target_include_directories(spraypath_io PRIVATE ${LZF_INCLUDE_DIR})
 spraypath_module(preprocess
   SOURCES src/preprocess/preprocess.cpp src/preprocess/clusters.cpp src/preprocess/visibility.cpp
-          src/preprocess/mesh_sampling.cpp
+          src/preprocess/mesh_sampling.cpp src/preprocess/scan_neighbours.cpp
   DEPENDS spraypath::core)
 spraypath_module(surface
   SOURCES src/surface/frame.cpp src/surface/slicing.cpp src/surface/spline.cpp src/surface/normals.cpp

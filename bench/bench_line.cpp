@@ -29,6 +29,7 @@ static void BM_LineSeparatorPush(benchmark::State& state) {
   sp::LineOptions o;
   o.scan.pitch_mm_per_frame = 1;
   o.index_block_points = static_cast<std::size_t>(state.range(0));
+  if (state.range(1) == 0) o.neighbours.reset();
   std::size_t parts = 0;
   for (auto _ : state) {
     sp::LineSeparator sep(o);
@@ -37,10 +38,12 @@ static void BM_LineSeparatorPush(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * frames.size()));
   state.counters["frames"] = static_cast<double>(frames.size());
-  state.SetLabel(o.index_block_points ? "with k-d blocks while scanning" : "separation only");
+  state.SetLabel(!o.neighbours && !o.index_block_points ? "separation only"
+                 : !o.neighbours                        ? "with k-d blocks while scanning"
+                                                        : "with k-d blocks and neighbourhoods while scanning");
   benchmark::DoNotOptimize(parts);
 }
-BENCHMARK(BM_LineSeparatorPush)->Arg(0)->Arg(32768)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LineSeparatorPush)->Args({0, 0})->Args({32768, 0})->Args({32768, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_FrameDecoder(benchmark::State& state) {
   const auto& frames = doorFrames();

@@ -12,6 +12,7 @@ add_executable(spraypath_tests
   preprocess/test_clusters.cpp
   preprocess/test_mesh_sampling.cpp
   preprocess/test_visibility.cpp
+  preprocess/test_scan_neighbours.cpp
   surface/test_frame.cpp
   surface/test_slicing.cpp
   surface/test_spline.cpp

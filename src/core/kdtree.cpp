@@ -227,6 +227,15 @@ std::size_t KdTree::countWithin(const Eigen::Vector3f& query, float r, std::size
   return found.got;
 }
 
+double medianSpacing(const KdTree& tree, std::size_t samples) {
+  return medianSpacing(tree.size(), samples, [&tree](std::size_t at) {
+    std::uint32_t idx[2];
+    float dd[2] = {0, 0};
+    tree.knn(tree.points()[at], 2, idx, dd);
+    return dd[1];
+  });
+}
+
 std::size_t KdTree::size() const noexcept { return impl_->source->size(); }
 const std::vector<Eigen::Vector3f>& KdTree::points() const noexcept { return *impl_->source; }
 

@@ -100,6 +100,7 @@ void LineOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("line: edge margin must be >= 0 mm, got {}", edge_margin_mm));
   if (!(end_on_belt_mm >= 0) || !std::isfinite(end_on_belt_mm))
     throw Error(ErrorKind::usage, fmt::format("line: end_on_belt_mm must be >= 0 mm (0: off), got {}", end_on_belt_mm));
+  if (neighbours) neighbours->validate();
 }
 
 LineSeparator::LineSeparator(const LineOptions& options) : o_(options) {
@@ -179,6 +180,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     }
     if (!hit) {
       Open n;
+      if (o_.neighbours) n.neighbours.emplace(*o_.neighbours);
       n.y_first = y;
       n.x_min = a, n.x_max = b;
       n.track = ++tracks_;
@@ -203,11 +205,14 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     into.x_lo = std::min(into.x_lo, from.x_lo), into.x_hi = std::max(into.x_hi, from.x_hi);
     for (auto& b : from.blocks) b.shift(into.cloud.size() - from.cloud.size()), into.blocks.push_back(std::move(b));
     into.indexed = into.cloud.size();  // the two unindexed tails are left for KdTree to index
+    if (into.neighbours) into.neighbours->abandon("two tracks joined into one part");
     from.blocks.clear();
     from.cloud.points.clear();
     from.frames.clear();
   }
   std::vector<bool> touched(open_.size(), false);
+  std::vector<std::size_t> size_before(open_.size());
+  for (std::size_t k = 0; k < open_.size(); ++k) size_before[k] = open_[k].cloud.size();
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const std::size_t k = root(run_part[r]);
     Open& p = open_[k];
@@ -219,6 +224,9 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     p.quiet_mm = 0;
     for (std::size_t i = runs[r].first; i < runs[r].second; ++i) p.cloud.points.push_back(pts[i]), p.frames.push_back(counter);
   }
+  for (std::size_t k = 0; k < open_.size(); ++k)  // this frame's points of each part: one row
+    if (touched[k] && open_[k].neighbours)
+      open_[k].neighbours->addRow(open_[k].cloud.points, size_before[k], open_[k].cloud.size(), y);
   if (o_.index_block_points > 0)
     for (std::size_t k = 0; k < open_.size(); ++k) {
       Open& p = open_[k];
@@ -255,6 +263,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       done.push_back(close(p, true));
       Open rest;
       rest.continued = true;
+      if (o_.neighbours) rest.neighbours.emplace(*o_.neighbours);
       rest.track = ++tracks_;
       events_.push_back({LineEvent::Kind::started, rest.track, 0, counter, y, p.x_lo, p.x_hi, 0});
       rest.x_lo = p.x_lo, rest.x_hi = p.x_hi, rest.x_min = p.x_lo, rest.x_max = p.x_hi;
@@ -310,6 +319,7 @@ LinePart LineSeparator::close(Open& p, bool split) {
   d.track = p.track;
   d.cloud = std::move(p.cloud);
   d.index_blocks = std::move(p.blocks);
+  d.neighbours = std::move(p.neighbours);
   d.split = split;
   d.continued = p.continued;
   d.first_belt_mm = p.y_first;

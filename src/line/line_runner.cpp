@@ -199,6 +199,11 @@ void parseSeparation(const json& j, LineOptions& o) {
       const auto n = f.integer(k, v);
       if (n < 1) throw Error(ErrorKind::usage, "line config: 'separation.min_points' must be >= 1");
       o.min_points = static_cast<std::size_t>(n);
+    } else if (k == "neighbours_while_scanning") {
+      if (!f.boolean(k, v))
+        o.neighbours.reset();
+      else if (!o.neighbours)
+        o.neighbours.emplace();
     } else if (k == "index_block_points") {
       const auto n = f.integer(k, v);
       if (n < 0) throw Error(ErrorKind::usage, "line config: 'separation.index_block_points' must be >= 0 (0: off)");
@@ -477,6 +482,16 @@ fs::path prepareOutput(const LineOutputOptions& o) {
   return o.events.empty() ? o.folder / "events.jsonl" : o.events;
 }
 
+// The separation the runner runs: neighbourhoods while scanning for its plan's outlier options
+// (none where the plan preprocesses the cloud or keeps its isolated points: the work would not apply).
+LineOptions separation(const LineConfig& c) {
+  LineOptions o = c.line;
+  if (o.neighbours && (c.plan.preprocess.enabled() || !(c.plan.outliers.radius_spacings > 0))) o.neighbours.reset();
+  if (o.neighbours)
+    o.neighbours->radius_spacings = c.plan.outliers.radius_spacings, o.neighbours->min_neighbors = c.plan.outliers.min_neighbors;
+  return o;
+}
+
 // Peak resident memory of the process so far, MB (getrusage).
 double peakMb() {
   rusage u{};
@@ -490,7 +505,7 @@ class Runner {
       : c_(c),
         stop_(std::move(stop)),
         source_(c.source),
-        sep_(c.line),
+        sep_(separation(c)),
         decoder_(c.format),
         log_(prepareOutput(c.output), echo),
         ring_(kRing, {std::numeric_limits<std::int64_t>::min(), Clock::time_point{}}) {
@@ -738,7 +753,18 @@ class Runner {
         const std::size_t blocks = p.index_blocks.size();
         const KdTree tree(p.cloud.points, std::move(p.index_blocks));  // the blocks built while scanning, and the rest
         const double index_ms = msBetween(t0, Clock::now());
-        PlanResult r = plan(p.cloud, c_.plan, {search_ ? &*search_ : nullptr, &tree});
+        std::optional<StageReport> rest;  // the neighbourhoods left at the part's end
+        if (p.neighbours) {
+          const auto t1 = Clock::now();
+          const std::size_t left = p.neighbours->pendingPoints();
+          p.neighbours->finish(p.cloud.points);
+          rest =
+              StageReport{"neighbours (rest)", msBetween(t1, Clock::now()), p.cloud.size(), left,
+                          p.neighbours->usable() ? fmt::format("{} of {} point(s) left at the part's end", left, p.cloud.size())
+                                                 : fmt::format("not used: {}", p.neighbours->abandoned())};
+        }
+        PlanResult r = plan(p.cloud, c_.plan, {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr});
+        if (rest) r.path.stages.insert(r.path.stages.begin(), *rest);
         r.path.stages.insert(r.path.stages.begin(), {"k-d blocks (rest)", index_ms, p.cloud.size(), blocks,
                                                      fmt::format("{} block(s) built while scanning", blocks)});
         const double plan_ms = msBetween(t0, Clock::now());

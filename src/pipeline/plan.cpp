@@ -704,23 +704,32 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   const bool given_tree = cache.tree && !any_pre && &cache.tree->points() == &input.points;
   std::optional<KdTree> own;
   const KdTree* index = given_tree ? cache.tree : &own.emplace(kept->points);  // built once: spacing and normals share it
-  r.point_spacing_mm = medianSpacing(*index);
+  // Neighbourhoods found while scanning: the same answers, where they apply.
+  const ScanNeighbours* scanned =
+      cache.neighbours && !any_pre && cache.neighbours->usable() && cache.neighbours->size() == input.size() ? cache.neighbours
+                                                                                                             : nullptr;
+  const std::optional<double> scanned_spacing = scanned ? scanned->medianSpacing() : std::nullopt;
+  r.point_spacing_mm = scanned_spacing ? *scanned_spacing : medianSpacing(*index);
   if (!(r.point_spacing_mm > 0))
     throw Error(ErrorKind::bad_input, fmt::format("point spacing is zero: most of the {} points repeat another exactly (a mesh "
                                                   "stored as a triangle soup?): merge equal positions first",
                                                   kept->size()));
   stages.push_back({"k-d index", msSince(t0), kept->size(), kept->size(),
-                    fmt::format("spacing {:.3f} mm{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "")});
+                    fmt::format("spacing {:.3f} mm{}{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "",
+                                scanned_spacing ? " (spacing measured while scanning)" : "")});
 
   // Isolated points (reflections and mixed pixels in the air round the part) would inflate the
   // extent, the planes and the travel height: a point with fewer than min_neighbors others within
   // radius_spacings point spacings is dropped. Clean scans lose nothing and keep their index. The
   // spacing stays the one measured with them (they are a few in a thousand, its median moves little).
   PointCloud cleaned;
+  bool isolated_while_scanning = false;
   if (o.outliers.radius_spacings > 0) {
     t0 = Clock::now();
     const double radius = o.outliers.radius_spacings * r.point_spacing_mm;
-    const std::vector<bool> keep = isolatedInliers(*kept, *index, r.point_spacing_mm, o.outliers);
+    std::optional<std::vector<bool>> found = scanned ? scanned->inliers(radius, o.outliers.min_neighbors) : std::nullopt;
+    isolated_while_scanning = found.has_value();
+    const std::vector<bool> keep = found ? std::move(*found) : isolatedInliers(*kept, *index, r.point_spacing_mm, o.outliers);
     const auto left = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
     if (left < 3)
       throw Error(ErrorKind::bad_input,
@@ -737,7 +746,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                 {"radius_mm", radius}}});
     }
     stages.push_back({"isolated points", msSince(t0), keep.size(), left,
-                      fmt::format("fewer than {} neighbours within {:.2f} mm dropped", o.outliers.min_neighbors, radius)});
+                      fmt::format("fewer than {} neighbours within {:.2f} mm dropped{}", o.outliers.min_neighbors, radius,
+                                  isolated_while_scanning ? " (neighbours found while scanning)" : "")});
   }
   // What the gun must clear: everything but the isolated points, debris and unplanned parts included.
   const PointCloud& obstacle_cloud = *kept;
@@ -747,7 +757,11 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   std::vector<std::vector<std::uint32_t>> parts;
   if (o.outliers.debris_share > 0 || o.outliers.separate_parts) {
     t0 = Clock::now();
-    ClusterResult cl = euclideanClusters(kept->points, 2.5 * r.point_spacing_mm, 1);
+    const double distance = kPieceSpacings * r.point_spacing_mm;
+    std::optional<ClusterResult> found =
+        isolated_while_scanning ? scanned->pieces(o.outliers.radius_spacings * r.point_spacing_mm, distance) : std::nullopt;
+    const bool pieces_while_scanning = found.has_value();
+    ClusterResult cl = found ? std::move(*found) : euclideanClusters(kept->points, distance, 1);
     const std::size_t least = std::max<std::size_t>(
         1, static_cast<std::size_t>(std::ceil(o.outliers.debris_share * static_cast<double>(cl.clusters.front().size()))));
     std::size_t dropped = 0, dropped_points = 0;
@@ -757,7 +771,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
         ++dropped, dropped_points += c.size();
         continue;
       }
-      std::sort(c.begin(), c.end());
+      // each cluster's indices increase already (clusters.hpp)
       if (o.outliers.separate_parts)
         parts.push_back(std::move(c));
       else
@@ -777,7 +791,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                 {"points", static_cast<double>(dropped_points)},
                                 {"debris_share", o.outliers.debris_share}}});
     stages.push_back({"parts and debris", msSince(t0), kept->size(), kept->size() - dropped_points,
-                      fmt::format("{} part(s), {} debris piece(s) dropped (< {} points)", r.pieces, dropped, least)});
+                      fmt::format("{} part(s), {} debris piece(s) dropped (< {} points){}", r.pieces, dropped, least,
+                                  pieces_while_scanning ? " (pairs found while scanning)" : "")});
   } else {
     r.pieces = 1;
   }

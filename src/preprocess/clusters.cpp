@@ -30,15 +30,39 @@ struct Components {
   }
 };
 
-// The clusters of `comp` as index lists (each increasing), dropping those under min_points, largest
-// first, ties by lowest index. `comp` is over positions of `at` (the points' sorted order):
-// point i is position at[i]. O(n).
+// The clusters of `comp` (over positions of `at`, the points' sorted order: point i is position
+// at[i]) by clustersOfLabels.
 ClusterResult collect(Components& comp, const std::vector<std::uint32_t>& at, std::size_t min_points) {
-  const std::size_t n = at.size();
+  std::vector<std::uint32_t> root(at.size());
+  for (std::size_t i = 0; i < at.size(); ++i) root[i] = comp.find(at[i]);
+  return clustersOfLabels(root, at.size(), min_points);
+}
+
+// Region growing over a k-d tree: for clouds whose grid cells would be crowded (many points
+// closer than the distance), where pairwise checks inside a cell would be quadratic.
+ClusterResult grow(const std::vector<Eigen::Vector3f>& points, double distance, std::size_t min_points) {
+  const KdTree tree(points);
+  Components comp(points.size());
+  std::vector<std::pair<std::uint32_t, float>> hits;
+  for (std::uint32_t i = 0; i < points.size(); ++i) {
+    tree.radius(points[i], static_cast<float>(distance), hits, false);
+    for (const auto& [j, d2] : hits) comp.unite(i, j);
+  }
+  std::vector<std::uint32_t> at(points.size());
+  std::iota(at.begin(), at.end(), 0u);
+  return collect(comp, at, min_points);
+}
+
+}  // namespace
+
+ClusterResult clustersOfLabels(const std::vector<std::uint32_t>& label_of, std::size_t labels, std::size_t min_points) {
+  const std::size_t n = label_of.size();
   constexpr auto none = std::numeric_limits<std::uint32_t>::max();
-  std::vector<std::uint32_t> slot(n, none), label(n), sizes;
+  std::vector<std::uint32_t> slot(labels, none), label(n), sizes;
   for (std::uint32_t i = 0; i < n; ++i) {
-    const std::uint32_t root = comp.find(at[i]);
+    const std::uint32_t root = label_of[i];
+    if (root >= labels)
+      throw Error(ErrorKind::usage, fmt::format("cluster label {} of point {} is not below {}", root, i, labels));
     if (slot[root] == none) slot[root] = static_cast<std::uint32_t>(sizes.size()), sizes.push_back(0);
     label[i] = slot[root];
     ++sizes[label[i]];
@@ -59,23 +83,6 @@ ClusterResult collect(Components& comp, const std::vector<std::uint32_t>& at, st
     if (into[label[i]] != none) r.clusters[into[label[i]]].push_back(i);
   return r;
 }
-
-// Region growing over a k-d tree: for clouds whose grid cells would be crowded (many points
-// closer than the distance), where pairwise checks inside a cell would be quadratic.
-ClusterResult grow(const std::vector<Eigen::Vector3f>& points, double distance, std::size_t min_points) {
-  const KdTree tree(points);
-  Components comp(points.size());
-  std::vector<std::pair<std::uint32_t, float>> hits;
-  for (std::uint32_t i = 0; i < points.size(); ++i) {
-    tree.radius(points[i], static_cast<float>(distance), hits, false);
-    for (const auto& [j, d2] : hits) comp.unite(i, j);
-  }
-  std::vector<std::uint32_t> at(points.size());
-  std::iota(at.begin(), at.end(), 0u);
-  return collect(comp, at, min_points);
-}
-
-}  // namespace
 
 ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance, std::size_t min_points) {
   if (!(distance > 0) || !std::isfinite(distance))

@@ -128,20 +128,4 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
   return out;
 }
 
-double medianSpacing(const KdTree& tree, std::size_t samples) {
-  const auto& pts = tree.points();
-  if (pts.size() < 2 || samples == 0) return 0;
-  const std::size_t m = std::min(samples, pts.size());
-  std::vector<float> d(m);
-  for (std::size_t i = 0; i < m; ++i) {
-    const std::size_t at = i * pts.size() / m;
-    std::uint32_t idx[2];
-    float dd[2];
-    tree.knn(pts[at], 2, idx, dd);
-    d[i] = std::sqrt(dd[1]);
-  }
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(m / 2), d.end());
-  return d[m / 2];
-}
-
 }  // namespace spraypath

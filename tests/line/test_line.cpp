@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <functional>
+#include <random>
 
 #include "spraypath/error.hpp"
 #include "spraypath/line.hpp"
+#include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
 
 namespace sp = spraypath;
@@ -185,6 +188,11 @@ TEST(Line, TrackEventsStartJoinAndDrop) {
   EXPECT_EQ(joined, 1u);
   EXPECT_EQ(debris, 1u);
   EXPECT_EQ(sep.openTracks().size(), 0u);
+  // Two tracks joined: the neighbourhoods found while scanning give way to plan()'s own work.
+  ASSERT_TRUE(parts[0].neighbours.has_value());
+  parts[0].neighbours->finish(parts[0].cloud.points);
+  EXPECT_FALSE(parts[0].neighbours->usable());
+  EXPECT_NE(parts[0].neighbours->abandoned().find("joined"), std::string::npos) << parts[0].neighbours->abandoned();
   // The blocks built before and after the join index the joined cloud: the same neighbours as brute force.
   const auto& pts = parts[0].cloud.points;
   EXPECT_GE(parts[0].index_blocks.size(), 4u);
@@ -350,5 +358,66 @@ TEST(FrameDecoder, CsvFramesEndWhereTheCounterChanges) {
     EXPECT_EQ(got[1].samples.size(), 2u);
     EXPECT_EQ(got[2].counter, 2);
     EXPECT_EQ(d.garbled(), 1u) << "the header is not garbled, 'not a sample' is";
+  }
+}
+
+// Neighbourhoods found while each part was scanned: the plan of every part is the plan without
+// them, to the waypoint, on a stream with reflections in the air above the parts; the work left at
+// a part's end is a sliver, and a part made of two joined tracks falls back to plan()'s own work.
+TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
+  sp::LineStreamOptions so;
+  so.parts = 3;
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  so.names = {"door", "holes", "lshape"};
+  so.seed = 9;
+  const sp::LineStream s = sp::synthesizeLine(so);
+  sp::LineOptions o = options();
+  o.scan = s.scan;
+  o.index_block_points = 8192;
+  sp::LineSeparator sep(o);
+  std::vector<sp::LinePart> parts;
+  std::vector<Eigen::Vector2d> samples;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<std::size_t> pending;
+  for (std::size_t i = 0; i < s.profiles.size();) {
+    const std::int64_t c = s.profiles[i].frame;
+    samples.clear();
+    for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
+    for (auto& sample : samples)  // a reflection 40–140 mm above whatever the sample sees, now and then
+      if (sample.y() < kH - 5 && u(rng) < 0.004) sample.y() -= 40 + 100 * u(rng);
+    for (auto& p : sep.push(c, samples)) parts.push_back(std::move(p));
+  }
+  for (auto& p : sep.finish()) parts.push_back(std::move(p));
+  ASSERT_EQ(parts.size(), 3u);
+  for (auto& p : parts) {
+    ASSERT_TRUE(p.neighbours.has_value());
+    const std::size_t left = p.neighbours->pendingPoints();
+    EXPECT_LT(left, p.cloud.size() / 20) << "part " << p.sequence << ": " << left << " of " << p.cloud.size() << " left";
+    p.neighbours->finish(p.cloud.points);
+    ASSERT_TRUE(p.neighbours->usable()) << p.neighbours->abandoned();
+    const sp::KdTree tree(p.cloud.points);
+    const sp::PlanOptions po;
+    const sp::PlanResult with = sp::plan(p.cloud, po, {nullptr, &tree, &*p.neighbours});
+    const sp::PlanResult without = sp::plan(p.cloud, po, {nullptr, &tree, nullptr});
+    auto note = [](const sp::PlanResult& r, const std::string& stage) {
+      for (const auto& st : r.path.stages)
+        if (st.name == stage) return st.note;
+      return std::string();
+    };
+    EXPECT_NE(note(with, "isolated points").find("while scanning"), std::string::npos);
+    EXPECT_NE(note(with, "parts and debris").find("while scanning"), std::string::npos);
+    EXPECT_EQ(note(without, "isolated points").find("while scanning"), std::string::npos);
+    EXPECT_EQ(with.point_spacing_mm, without.point_spacing_mm);
+    const auto dropped = std::find_if(without.diagnostics.begin(), without.diagnostics.end(),
+                                      [](const sp::Diagnostic& d) { return d.code == "isolated_points_dropped"; });
+    EXPECT_NE(dropped, without.diagnostics.end()) << "the reflections must be there to drop";
+    ASSERT_EQ(with.path.passes.size(), without.path.passes.size());
+    for (std::size_t k = 0; k < with.path.passes.size(); ++k) {
+      ASSERT_EQ(with.path.passes[k].waypoints.size(), without.path.passes[k].waypoints.size());
+      for (std::size_t w = 0; w < with.path.passes[k].waypoints.size(); ++w)
+        ASSERT_EQ(with.path.passes[k].waypoints[w].position, without.path.passes[k].waypoints[w].position);
+    }
   }
 }

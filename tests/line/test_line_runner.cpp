@@ -386,6 +386,10 @@ TEST(LineRunner, ConfigErrorsNameTheKey) {
       sp::parseLineConfig(R"({"source": {"type": "stdin"}, "separation": {"index_block_points": 0}})").line.index_block_points,
       0u);
   EXPECT_EQ(sp::parseLineConfig(R"({"source": {"type": "stdin"}})").line.index_block_points, 32768u);  // on unless turned off
+  EXPECT_TRUE(sp::parseLineConfig(R"({"source": {"type": "stdin"}})").line.neighbours.has_value());    // on unless turned off
+  EXPECT_FALSE(sp::parseLineConfig(R"({"source": {"type": "stdin"}, "separation": {"neighbours_while_scanning": false}})")
+                   .line.neighbours.has_value());
+  fails(R"({"source": {"type": "stdin"}, "separation": {"neighbours_while_scanning": 1}})", "neighbours_while_scanning");
   const sp::LineConfig c = sp::parseLineConfig(
       R"({"source": {"type": "file", "path": "in/line.spf", "format": "binary", "realtime": false},
           "scan": {"rate_hz": 500, "pitch_mm_per_frame": 1},

@@ -4,7 +4,10 @@
 /// cloud and shared by every stage that needs neighbours. Queries are const and thread-safe.
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -73,5 +76,22 @@ class KdTree {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Median distance from a point to its nearest neighbour, over up to `samples` evenly spread
+/// points of the tree (mm): plan()'s point spacing. 0 for fewer than 2 points. O(samples log n).
+[[nodiscard]] double medianSpacing(const KdTree& tree, std::size_t samples = 2000);
+
+/// The same median from nearest-neighbour distances found another way: `nearest_squared(i)` is the
+/// squared distance from point i of n to its nearest other point (+inf where unknown). The same
+/// points are sampled; NaN when the median is unknown. O(samples).
+template <class NearestSquared>
+[[nodiscard]] double medianSpacing(std::size_t n, std::size_t samples, NearestSquared nearest_squared) {
+  if (n < 2 || samples == 0) return 0;
+  const std::size_t m = std::min(samples, n);
+  std::vector<float> d(m);
+  for (std::size_t i = 0; i < m; ++i) d[i] = std::sqrt(static_cast<float>(nearest_squared(i * n / m)));
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(m / 2), d.end());
+  return std::isfinite(d[m / 2]) ? d[m / 2] : std::numeric_limits<double>::quiet_NaN();
+}
 
 }  // namespace spraypath

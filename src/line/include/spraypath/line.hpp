@@ -17,6 +17,7 @@
 #include "spraypath/kdtree.hpp"
 #include "spraypath/point_cloud.hpp"
 #include "spraypath/scan.hpp"
+#include "spraypath/scan_neighbours.hpp"
 
 namespace spraypath {
 
@@ -75,6 +76,11 @@ struct LineOptions {
   /// so that its k-d tree is nearly built when it completes (0: off; line config
   /// separation.index_block_points).
   std::size_t index_block_points = 32768;
+  /// Find each part's neighbourhoods while it is scanned (LinePart::neighbours: plan()'s spacing,
+  /// isolated points and pieces, profile by profile); the line runner sets radius_spacings and
+  /// min_neighbors to its plan's outlier options. nullopt: off (line config
+  /// separation.neighbours_while_scanning false).
+  std::optional<ScanNeighbourOptions> neighbours = ScanNeighbourOptions{};
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -93,6 +99,9 @@ struct LinePart {
   Diagnostics diagnostics;               ///< for the event log: part_at_scan_side, part_cut_at_max_length, part_continued
   std::vector<KdBlock>
       index_blocks;  ///< with LineOptions::index_block_points: indexes of ranges of `cloud` (KdTree(cloud.points, blocks))
+  /// With LineOptions::neighbours: the work done on `cloud` while it was scanned; finish() it, then
+  /// hand it to plan() (PlanCache::neighbours). Abandoned where two tracks joined.
+  std::optional<ScanNeighbours> neighbours;
 };
 
 /// What happened to the groups on the belt during one push() or finish(), for the event log. A
@@ -159,6 +168,7 @@ class LineSeparator {
     double clear_mm = 0;          // of which with belt returns right across it
     std::vector<KdBlock> blocks;  // index_block_points: blocks over [0, indexed)
     std::size_t indexed = 0;
+    std::optional<ScanNeighbours> neighbours;
   };
   LinePart close(Open& part, bool split);
 

@@ -21,6 +21,7 @@
 #include "spraypath/path.hpp"
 #include "spraypath/placement.hpp"
 #include "spraypath/preprocess.hpp"
+#include "spraypath/scan_neighbours.hpp"
 #include "spraypath/slicing.hpp"
 #include "spraypath/spacing.hpp"
 #include "spraypath/spline.hpp"
@@ -222,6 +223,9 @@ struct ResolvedOption {
 struct PlanCache {
   const SpacingResult* interval_search = nullptr;  ///< optimiseInterval(options.spray, options.spacing), for auto_interval
   const KdTree* tree = nullptr;  ///< an index over exactly cloud.points (unused when preprocessing changes the cloud)
+  /// Neighbourhoods found while cloud.points was scanned, over exactly those points: the spacing,
+  /// isolated points and pieces where they apply (scan_neighbours.hpp; unused with preprocessing).
+  const ScanNeighbours* neighbours = nullptr;
 };
 
 /// The cloud plan() lays its simulated film on for `scan` and `options` (after preprocessing,

@@ -28,4 +28,11 @@ struct ClusterResult {
 [[nodiscard]] ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance_mm,
                                               std::size_t min_points = 1);
 
+/// The clusters of points labelled by `label_of` (point i's component, any id below `labels`):
+/// what euclideanClusters makes of its components (each cluster's indices increasing, largest
+/// first, ties by lowest index, those under `min_points` dropped). Throws Error(usage) for a label
+/// not below `labels`. O(n + labels).
+[[nodiscard]] ClusterResult clustersOfLabels(const std::vector<std::uint32_t>& label_of, std::size_t labels,
+                                             std::size_t min_points = 1);
+
 }  // namespace spraypath

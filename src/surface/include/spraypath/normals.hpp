@@ -64,8 +64,4 @@ struct LocalPlane {
                                                            const Eigen::Vector3d& outward, double spacing_mm,
                                                            const NormalOptions& options = {});
 
-/// Median distance from a point to its nearest neighbour, over up to `samples` evenly spread
-/// points of the tree (mm). 0 for fewer than 2 points. O(samples log n).
-[[nodiscard]] double medianSpacing(const KdTree& tree, std::size_t samples = 2000);
-
 }  // namespace spraypath
