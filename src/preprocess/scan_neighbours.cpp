@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -53,7 +54,7 @@ std::size_t ScanNeighbours::pendingPoints() const noexcept {
 
 void ScanNeighbours::abandon(std::string why) {
   if (abandoned_.empty()) abandoned_ = why.empty() ? "abandoned" : std::move(why);
-  rows_ = {}, row_of_ = {}, best_ = {}, kind_ = {}, paired_ = {}, parent_ = {}, candidates_ = {}, waiting_ = {};
+  rows_ = {}, row_of_ = {}, nearest2_ = {}, kth2_ = {}, kind_ = {}, paired_ = {}, parent_ = {}, candidates_ = {}, waiting_ = {};
 }
 
 void ScanNeighbours::addRow(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end, double belt_mm) {
@@ -89,8 +90,8 @@ void ScanNeighbours::addRow(const std::vector<Eigen::Vector3f>& points, std::siz
   const auto r = static_cast<std::uint32_t>(rows_.size());
   rows_.push_back(std::move(row));
   row_of_.resize(end, r);
-  const std::size_t k = static_cast<std::size_t>(o_.min_neighbors);
-  best_.resize(end * k, kInf);
+  nearest2_.resize(end, kInf);
+  kth2_.resize(end, kInf);
   kind_.resize(end, undecided);
   paired_.resize(end, 0);
   parent_.resize(end);
@@ -128,7 +129,8 @@ void ScanNeighbours::estimate(const std::vector<Eigen::Vector3f>& points) {
 
 void ScanNeighbours::nearest(const std::vector<Eigen::Vector3f>& points, std::uint32_t i) {
   const std::size_t k = static_cast<std::size_t>(o_.min_neighbors);
-  float* best = &best_[i * k];
+  std::array<float, 64> best;  // its k nearest others so far, squared, ascending
+  std::fill_n(best.begin(), k, kInf);
   const Eigen::Vector3f& p = points[i];
   float bound = iso_hi_ * iso_hi_;  // only others closer than the band's largest radius matter
   auto offer = [&](std::uint32_t j) {
@@ -171,6 +173,7 @@ void ScanNeighbours::nearest(const std::vector<Eigen::Vector3f>& points, std::ui
       scan(rows_[--down]);
   }
   const float kth = best[k - 1];
+  nearest2_[i] = best[0], kth2_[i] = kth;
   kind_[i] = kth < iso_lo_ * iso_lo_ ? kept_always : kth >= iso_hi_ * iso_hi_ ? isolated_always : undecided;
 }
 
@@ -240,6 +243,10 @@ void ScanNeighbours::advance(const std::vector<Eigen::Vector3f>& points, bool al
     for (const std::uint32_t i : rows_[done2_].idx) pairsOf(points, i);
     ++done2_;
   }
+  // Rows no search visits again (nearest others look back at most the largest radius and the
+  // offsets' spread; pairs only look forward) keep only their place.
+  const double behind = (done1_ < rows_.size() ? rows_[done1_].belt : rows_.back().belt) - reach_ - (off_hi_ - off_lo_) - 1;
+  for (; freed_ < done2_ && rows_[freed_].belt < behind; ++freed_) rows_[freed_].idx = {}, rows_[freed_].xs = {};
   // Pairs in the band wait until every pair round their first point is done: then those in one
   // piece already are dropped, the others kept.
   const double ready = (all || done2_ == rows_.size() ? 1e300 : static_cast<double>(rows_[done2_].y_lo)) - reach_ - kSlack;
@@ -259,8 +266,7 @@ void ScanNeighbours::advance(const std::vector<Eigen::Vector3f>& points, bool al
 
 std::optional<double> ScanNeighbours::medianSpacing(std::size_t samples) const {
   if (!usable()) return std::nullopt;
-  const std::size_t k = static_cast<std::size_t>(o_.min_neighbors);
-  const double s = spraypath::medianSpacing(row_of_.size(), samples, [&](std::size_t i) { return best_[i * k]; });
+  const double s = spraypath::medianSpacing(row_of_.size(), samples, [&](std::size_t i) { return nearest2_[i]; });
   if (!std::isfinite(s)) return std::nullopt;
   return s;
 }
@@ -269,10 +275,10 @@ std::optional<std::vector<bool>> ScanNeighbours::inliers(double radius_mm, int m
   if (!usable() || min_neighbors != o_.min_neighbors) return std::nullopt;
   const auto r = static_cast<float>(radius_mm);
   if (!(r >= iso_lo_ && r <= iso_hi_)) return std::nullopt;
-  const std::size_t k = static_cast<std::size_t>(o_.min_neighbors), n = row_of_.size();
+  const std::size_t n = row_of_.size();
   std::vector<bool> keep(n);
   const float r2 = r * r;
-  for (std::size_t i = 0; i < n; ++i) keep[i] = best_[i * k + k - 1] < r2;
+  for (std::size_t i = 0; i < n; ++i) keep[i] = kth2_[i] < r2;
   return keep;
 }
 

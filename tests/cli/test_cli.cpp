@@ -22,6 +22,7 @@ namespace fs = std::filesystem;
 
 namespace {
 using spraypath::testing::slurp;
+using spraypath::testing::underSanitizer;
 fs::path scratch() { return spraypath::testing::scratchDir("spraypath_cli"); }
 
 struct CliRun {
@@ -403,6 +404,11 @@ TEST_P(RealScan, PlanRunsOnItInMetres) {
   // Each file of ../shared/data, as a user would type it: a safe path with its program, or a
   // refusal (exit 3 or 5) with one line saying why and no program.
   const std::string file = GetParam();
+  // Read in metres, noether's unitless sheet is 10.5 m square: 120 passes, a 100 MB tool path, the
+  // suite's longest test under the sanitizer (99 s of its 20 minutes). The plain build checks it;
+  // the other meshes take the same code under the sanitizer.
+  if (file == "noether_wavy_mesh_with_hole.ply" && underSanitizer())
+    GTEST_SKIP() << "the 10.5 m sheet is checked by the plain build only";
   const fs::path entry = fs::path(SPRAYPATH_SHARED_DATA) / file;
   const fs::path out = scratch() / (file + ".json"), program = scratch() / (file + ".mod");
   fs::remove(program);  // no program left from an earlier run

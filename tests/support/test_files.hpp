@@ -29,6 +29,9 @@ inline std::string slurp(const std::filesystem::path& p) {
   return ss.str();
 }
 
+/// True in the sanitizer preset's test run (it sets SPRAYPATH_SANITIZER_PARTS).
+inline bool underSanitizer() { return std::getenv("SPRAYPATH_SANITIZER_PARTS") != nullptr; }
+
 /// The parts a many-part test runs: all of them, or, where SPRAYPATH_SANITIZER_PARTS is set to N
 /// (the sanitizer preset: its build runs some 10 times slower, and the plain build asserts every
 /// part), N of them spread over the list, the first and the last included.

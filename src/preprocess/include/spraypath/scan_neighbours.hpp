@@ -96,10 +96,11 @@ class ScanNeighbours {
   float reach_ = 0;                      // the farthest any pair matters
   std::vector<Row> rows_;
   std::size_t done1_ = 0, done2_ = 0;  // rows whose nearest others / pairs are done
+  std::size_t freed_ = 0;              // rows whose points no search visits again (dropped)
   double off_lo_ = 0, off_hi_ = 0;     // point y − belt over every row
   double done1_y_ = -1e300;            // the highest y of a point whose nearest others are done
   std::vector<std::uint32_t> row_of_;
-  std::vector<float> best_;  // per point its min_neighbors smallest squared distances to others, ascending
+  std::vector<float> nearest2_, kth2_;  // per point the squared distance to its nearest and its k-th nearest other
   std::vector<Kind> kind_;
   std::vector<std::uint8_t> paired_;  // its pairs done
   std::vector<std::uint32_t> parent_;
