@@ -706,8 +706,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   const KdTree* index = given_tree ? cache.tree : &own.emplace(kept->points);  // built once: spacing and normals share it
   // Neighbourhoods found while scanning: the same answers, where they apply.
   const ScanNeighbours* scanned =
-      cache.neighbours && !any_pre && cache.neighbours->usable() && cache.neighbours->size() == input.size() ? cache.neighbours
-                                                                                                             : nullptr;
+      cache.neighbours && !any_pre && cache.neighbours->usableFor(input.points) ? cache.neighbours : nullptr;
   const std::optional<double> scanned_spacing = scanned ? scanned->medianSpacing() : std::nullopt;
   r.point_spacing_mm = scanned_spacing ? *scanned_spacing : medianSpacing(*index);
   if (!(r.point_spacing_mm > 0))

@@ -103,6 +103,7 @@ void ScanNeighbours::addRow(const std::vector<Eigen::Vector3f>& points, std::siz
 void ScanNeighbours::finish(const std::vector<Eigen::Vector3f>& points) {
   if (finished_) return;
   finished_ = true;
+  finished_on_ = points.data();
   if (!abandoned_.empty()) return;
   if (points.size() != row_of_.size())
     return abandon(fmt::format("the cloud has {} points, the rows {}", points.size(), row_of_.size()));

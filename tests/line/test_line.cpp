@@ -401,6 +401,10 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
     const sp::PlanOptions po;
     const sp::PlanResult with = sp::plan(p.cloud, po, {nullptr, &tree, &*p.neighbours});
     const sp::PlanResult without = sp::plan(p.cloud, po, {nullptr, &tree, nullptr});
+    // plan() takes the work for the very points it was finished on, not for a copy of them.
+    EXPECT_TRUE(p.neighbours->usableFor(p.cloud.points));
+    const sp::PointCloud copy = p.cloud;
+    EXPECT_FALSE(p.neighbours->usableFor(copy.points));
     auto note = [](const sp::PlanResult& r, const std::string& stage) {
       for (const auto& st : r.path.stages)
         if (st.name == stage) return st.note;

@@ -223,8 +223,9 @@ struct ResolvedOption {
 struct PlanCache {
   const SpacingResult* interval_search = nullptr;  ///< optimiseInterval(options.spray, options.spacing), for auto_interval
   const KdTree* tree = nullptr;  ///< an index over exactly cloud.points (unused when preprocessing changes the cloud)
-  /// Neighbourhoods found while cloud.points was scanned, over exactly those points: the spacing,
-  /// isolated points and pieces where they apply (scan_neighbours.hpp; unused with preprocessing).
+  /// Neighbourhoods found while cloud.points was scanned, finished on that very vector
+  /// (ScanNeighbours::usableFor): the spacing, isolated points and pieces where they apply
+  /// (scan_neighbours.hpp; unused with preprocessing or for any other vector).
   const ScanNeighbours* neighbours = nullptr;
 };
 

@@ -57,6 +57,10 @@ class ScanNeighbours {
   void abandon(std::string why);
 
   [[nodiscard]] bool usable() const noexcept { return finished_ && abandoned_.empty(); }
+  /// usable(), finished on exactly `points` (the same vector, not a copy: plan() checks it).
+  [[nodiscard]] bool usableFor(const std::vector<Eigen::Vector3f>& points) const noexcept {
+    return usable() && points.data() == finished_on_ && points.size() == size();
+  }
   [[nodiscard]] const std::string& abandoned() const noexcept { return abandoned_; }  ///< why, empty while in use
   [[nodiscard]] std::size_t size() const noexcept { return row_of_.size(); }          ///< points added
   [[nodiscard]] std::size_t pendingPoints() const noexcept;                           ///< points whose work is not done yet
@@ -115,6 +119,7 @@ class ScanNeighbours {
   std::vector<Pair> waiting_;     // pairs in the band, until the pairs round them are done
   std::size_t waiting_from_ = 0;
   bool finished_ = false;
+  const Eigen::Vector3f* finished_on_ = nullptr;  // the points finish() was given
   std::string abandoned_;
 };
 
