@@ -309,8 +309,20 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   if (!edge_pts.empty())
     for (const auto& c :
          euclideanClusters(edge_pts, rim_options.cluster_factor * spacing, rim_options.min_cluster_points).clusters)
-      for (auto i : c) rim.push_back(edge_pts[i]);
+      for (auto i : c) rim.push_back(edge_pts[i]), r.rim.push_back(b.indices[i]);
   r.rim_points = rim.size();
+  // How much surface lies round each rim point: a convex corner has about half what a straight rim
+  // has, and the film there is thinnest (film_optimisation's rim samples).
+  r.rim_neighbours.resize(r.rim.size());
+#pragma omp parallel
+  {
+    std::vector<std::pair<std::uint32_t, float>> hits;
+#pragma omp for schedule(dynamic, 64)
+    for (std::size_t k = 0; k < r.rim.size(); ++k) {
+      tree.radius(cloud.points[r.rim[k]], static_cast<float>(kRimReach * spacing), hits, false);
+      r.rim_neighbours[k] = static_cast<std::uint32_t>(hits.size());
+    }
+  }
   r.interior.assign(n, 1);
   const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
   const std::size_t ntiles = tiles.centre.size();

@@ -29,6 +29,9 @@ void SpeedOptions::validate() const {
     bad(fmt::format("maximum gun acceleration must be > 0 mm/s², got {}", max_accel_mm_s2));
   if (!(target_um >= 0) || !std::isfinite(target_um)) bad(fmt::format("target film must be >= 0 µm, got {}", target_um));
   if (max_sweeps < 1 || max_sweeps > 100000) bad(fmt::format("solver sweeps must be in [1, 100000], got {}", max_sweeps));
+  if (!(floor >= 0 && floor <= 1)) bad(fmt::format("film floor must be in [0, 1] of the target, got {}", floor));
+  if (!(floor_weight >= 0) || !std::isfinite(floor_weight))
+    bad(fmt::format("film floor weight must be >= 0, got {}", floor_weight));
 }
 
 Eigen::VectorXd FilmModel::dwell() const {
@@ -80,6 +83,27 @@ FilmSamples filmSamples(const PointCloud& cloud, const CoatingGeometry& film, co
     if (d < nearest[cube_of[i]]) nearest[cube_of[i]] = d, m.samples[cube_of[i]] = i;
   }
   for (const std::uint32_t i : m.samples) m.interior.push_back(film.interior[i]);
+  if (fo.rim_samples) {
+    if (film.rim_neighbours.size() != film.rim.size())
+      throw Error(ErrorKind::usage, "filmSamples: one neighbour count per rim point (coatingGeometry)");
+    // Per cube, the rim point with the least surface round it (the first in rim order on a tie).
+    std::map<std::array<std::int64_t, 3>, std::size_t> rim_cube;  // → index into film.rim
+    for (std::size_t k = 0; k < film.rim.size(); ++k) {
+      const std::uint32_t i = film.rim[k];
+      if (i >= n || cube_of[i] == none) continue;  // a stray or wall point
+      const Eigen::Vector3f& q = cloud.points[i];
+      const std::array<std::int64_t, 3> key{static_cast<std::int64_t>(std::floor(q.x() / c)),
+                                            static_cast<std::int64_t>(std::floor(q.y() / c)),
+                                            static_cast<std::int64_t>(std::floor(q.z() / c))};
+      const auto [it, fresh] = rim_cube.try_emplace(key, k);
+      if (!fresh && film.rim_neighbours[k] < film.rim_neighbours[it->second]) it->second = k;
+    }
+    for (const auto& [key, k] : rim_cube) {
+      const std::uint32_t i = film.rim[k];
+      if (m.samples[cube_of[i]] == i) continue;  // its cube's own sample already
+      m.samples.push_back(i), m.area_mm2.push_back(0), m.interior.push_back(film.interior[i]);
+    }
+  }
 
   return m;
 }
@@ -218,7 +242,20 @@ SpeedResult optimiseSpeeds(const FilmModel& m, const ToolPath& path, double defa
     for (Eigen::SparseMatrix<double>::InnerIterator it(a, j); it; ++it) hjj += w[it.row()] * it.value() * it.value();
     curvature[j] = hjj;
   }
-  double f = res.cwiseProduct(res).dot(w);
+  // The floor's term: λ·Σ min(0, film − floor·target)² with λ = floor_weight × the mean area of
+  // the samples that have one; res + shortfall is film − floor·target.
+  std::size_t with_area = 0;
+  for (Eigen::Index i = 0; i < w.size(); ++i) with_area += w[i] > 0;
+  const double lambda = with_area > 0 ? o.floor_weight * w.sum() / static_cast<double>(with_area) : 0;
+  const double shortfall = (1 - o.floor) * r.target_um;
+  auto objective = [&] {
+    double v = res.cwiseProduct(res).dot(w);
+    if (lambda > 0)
+      for (Eigen::Index i = 0; i < res.size(); ++i)
+        if (const double d = res[i] + shortfall; d < 0) v += lambda * d * d;
+    return v;
+  };
+  double f = objective();
   const double a2 = 2 * o.max_accel_mm_s2;
   // The speed window a neighbour at speed u over distance s leaves: v² within u² ± 2·a·s.
   auto window = [&](const Neighbour& nb, double& lo, double& hi) {
@@ -230,20 +267,24 @@ SpeedResult optimiseSpeeds(const FilmModel& m, const ToolPath& path, double defa
   for (r.sweeps = 1; r.sweeps <= o.max_sweeps; ++r.sweeps) {
     for (Eigen::Index j = 0; j < cols; ++j) {
       if (!(curvature[j] > 0)) continue;  // paints no sample: keeps its speed
-      double g = 0;
-      for (Eigen::SparseMatrix<double>::InnerIterator it(a, j); it; ++it) g += w[it.row()] * it.value() * res[it.row()];
+      double g = 0, h = curvature[j];
+      for (Eigen::SparseMatrix<double>::InnerIterator it(a, j); it; ++it) {
+        g += w[it.row()] * it.value() * res[it.row()];
+        if (const double d = res[it.row()] + shortfall; lambda > 0 && d < 0)
+          g += lambda * it.value() * d, h += lambda * it.value() * it.value();
+      }
       double lo = o.min_speed_mm_s, hi = o.max_speed_mm_s;
       window(prev[j], lo, hi);
       window(next[j], lo, hi);
       if (!(lo <= hi) || speed[j] < lo - 1e-9 || speed[j] > hi + 1e-9) continue;  // no feasible move from here
       const double len = m.segments[j].length_mm;
-      const double t = std::clamp(dwell[j] - g / curvature[j], len / hi, len / lo);
+      const double t = std::clamp(dwell[j] - g / h, len / hi, len / lo);
       const double delta = t - dwell[j];
       if (delta == 0) continue;
       dwell[j] = t, speed[j] = len / t;
       for (Eigen::SparseMatrix<double>::InnerIterator it(a, j); it; ++it) res[it.row()] += delta * it.value();
     }
-    const double f_new = res.cwiseProduct(res).dot(w);
+    const double f_new = objective();
     const bool settled = f - f_new <= 1e-4 * f;
     f = f_new;
     if (settled) break;

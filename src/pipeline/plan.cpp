@@ -528,6 +528,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     }
     FilmModelOptions fmo;
     fmo.sample_spacing_mm = o.placement.sample_spacing_mm;
+    fmo.rim_samples = o.film_model.rim_samples;
     const FilmSamples rows = filmSamples(cloud_v, g, fmo);
     PartSummary::Placement rep;
     std::vector<Raster> rasters;

@@ -4,6 +4,8 @@
 // closer to the target film, as simulateCoating measures it afresh.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "spraypath/coating.hpp"
@@ -132,6 +134,72 @@ TEST(FilmOptimisation, SpeedsKeepTheirLimitsAndEvenTheWholeSurface) {
   }
 }
 
+// The rim rows sit on the part's outline, one at each corner (the door's, from its known size and
+// the scan's part pose), add no area, and leave the cube rows as they were.
+TEST(FilmOptimisation, RimSamplesSitOnTheOutlineAndTheCorners) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.yaw_deg = 23;
+  const sp::SynthScan scan = sp::synthesize(sp::makePart("door"), so);
+  Planned p;
+  p.cloud = scan.cloud;
+  p.plan = sp::plan(p.cloud);
+  p.coating.gun_speed_mm_s = p.plan.gun_speed_mm_s;
+  const sp::SprayModel spray;
+  const sp::CoatingGeometry g = geometry(p, spray);
+  sp::FilmModelOptions plain;
+  plain.rim_samples = false;
+  const sp::FilmSamples cubes = sp::filmSamples(p.cloud, g, plain), all = sp::filmSamples(p.cloud, g);
+  ASSERT_GT(all.samples.size(), cubes.samples.size() + 100);  // the rim of 2.2 m in 8 mm cubes
+  EXPECT_TRUE(std::equal(cubes.samples.begin(), cubes.samples.end(), all.samples.begin()));
+  EXPECT_TRUE(std::equal(cubes.area_mm2.begin(), cubes.area_mm2.end(), all.area_mm2.begin()));
+  const Eigen::Isometry3d to_part = scan.part_to_base.inverse();
+  std::array<double, 4> corner_gap{1e9, 1e9, 1e9, 1e9};
+  for (std::size_t r = cubes.samples.size(); r < all.samples.size(); ++r) {
+    EXPECT_EQ(all.area_mm2[r], 0);
+    EXPECT_EQ(all.interior[r], 0);
+    const Eigen::Vector3d q = to_part * p.cloud.points[all.samples[r]].cast<double>();
+    // On the outline (|u| = 300 or |v| = 250) within two pitches.
+    EXPECT_LT(std::min(300 - std::abs(q.x()), 250 - std::abs(q.y())), 4.0) << q.transpose();
+    const std::size_t quadrant = (q.x() > 0 ? 1 : 0) + (q.y() > 0 ? 2 : 0);  // the corner on its side
+    corner_gap[quadrant] = std::min(corner_gap[quadrant], std::hypot(std::abs(q.x()) - 300, std::abs(q.y()) - 250));
+  }
+  for (int c = 0; c < 4; ++c) EXPECT_LT(corner_gap[c], 4.0) << "corner " << c;
+}
+
+// The floor lifts the thinnest point of the film, measured afresh by the simulation, at a little
+// RMS: an L-shaped panel's outer corners, where a cube's sample (its centroid a few mm inside)
+// does not see how thin the film gets.
+TEST(FilmOptimisation, TheFloorLiftsTheThinnestPoint) {
+  Planned p = planned("lshape");
+  const sp::SprayModel spray;
+  const sp::CoatingGeometry g = geometry(p, spray);
+  const sp::FilmModel m = sp::filmModel(p.cloud, g, p.plan.path, spray, p.coating);
+  sp::SpeedOptions plain;
+  plain.floor_weight = 0;
+  const sp::SpeedOptions floor;
+  struct Film {
+    sp::SpeedResult speeds;
+    sp::CoatingResult sim;
+  };
+  auto solve = [&](const sp::SpeedOptions& so) {
+    sp::ToolPath path = p.plan.path;
+    Film f{sp::optimiseSpeeds(m, path, p.plan.gun_speed_mm_s, so), {}};
+    sp::applySpeeds(path, m, f.speeds);
+    f.sim = sp::simulateCoating(p.cloud, path, spray, p.coating);
+    return f;
+  };
+  const Film a = solve(plain), b = solve(floor);
+  const double target = a.speeds.target_um;
+  ASSERT_EQ(b.speeds.target_um, target);
+  RecordProperty("min_plain", std::to_string(a.sim.surface.min_um / target));
+  RecordProperty("min_floor", std::to_string(b.sim.surface.min_um / target));
+  EXPECT_GT(b.sim.surface.min_um, a.sim.surface.min_um + 0.02 * target);
+  EXPECT_GE(b.sim.surface.min_um, floor.floor * 0.85 * target);
+  EXPECT_LT(b.speeds.rms_after_um, 1.5 * a.speeds.rms_after_um);
+}
+
 TEST(FilmOptimisation, OptionsAreChecked) {
   sp::SpeedOptions o;
   o.max_speed_mm_s = 50;  // below the minimum
@@ -142,4 +210,10 @@ TEST(FilmOptimisation, OptionsAreChecked) {
   sp::FilmModelOptions f;
   f.sample_spacing_mm = 0;
   EXPECT_THROW(f.validate(), sp::Error);
+  o = {};
+  o.floor = 1.5;
+  EXPECT_THROW(o.validate(), sp::Error);
+  o = {};
+  o.floor_weight = -1;
+  EXPECT_THROW(o.validate(), sp::Error);
 }

@@ -778,11 +778,13 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
     EXPECT_GE(after.within_10pct, 0.9);
     EXPECT_LE(r.coating->interior_figures.cv, 0.03);
     RecordProperty(name + "_min_of_reference", std::to_string(after.min_um / after.reference_um));
-    // Nowhere thin, mixed pixels hanging below the rims included (they are not surface; counted,
-    // they took the door's and the panel's figure to 0.48 and 0.06; the dome's foot was 0.54 before
-    // its edge pass moved onto the rim). Issue 13 asks 0.8, which all seven meet at 1 mm pitch
-    // (BENCHMARKS.md); at this 3 mm pitch the L-shape's outer corner and the dome's foot get 0.76.
-    EXPECT_GE(after.min_um, 0.75 * after.reference_um);
+    // Nowhere thin (issue 13: 0.8), mixed pixels hanging below the rims included (they are not
+    // surface; counted, they took the door's and the panel's figure to 0.48 and 0.06). The outer
+    // corners, which a cube's sample does not see, were at 0.76 before the rim samples and the
+    // speed solve's floor; now 0.86-0.96 here.
+    EXPECT_GE(after.min_um, 0.8 * after.reference_um);
+    // Issue 13: the door's transfer efficiency >= 60 % at that uniformity (46 % before).
+    if (name == "door") EXPECT_GE(r.coating->deposited_volume_mm3, 0.6 * r.coating->sprayed_volume_mm3);
     // Pass placement simulated several layouts, the configured one first.
     ASSERT_TRUE(r.parts.front().placement);
     EXPECT_GE(r.parts.front().placement->candidates.size(), 3u);

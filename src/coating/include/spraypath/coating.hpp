@@ -94,6 +94,9 @@ struct CoatingResult {
 [[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,
                                             const CoatingOptions& options = {});
 
+/// Radius, in point spacings, within which CoatingGeometry::rim_neighbours counts.
+inline constexpr double kRimReach = 4;
+
 /// What the film is laid on, before any paint: the first half of simulateCoating, which the film
 /// model (film_optimisation.hpp) shares with the simulation it predicts.
 struct CoatingGeometry {
@@ -106,6 +109,10 @@ struct CoatingGeometry {
   double interior_distance_mm = 0;       ///< the distance used
   std::size_t off_surface_points = 0;
   std::size_t rim_points = 0;
+  /// Cloud indices of the rim points (the edge stage's boundary clusters), in cluster order.
+  std::vector<std::uint32_t> rim;
+  /// Per rim point, the cloud points within kRimReach spacings of it (itself included).
+  std::vector<std::uint32_t> rim_neighbours;
   std::vector<StageReport> stages;                    ///< normals and areas, rim
   Diagnostics diagnostics;                            ///< off_surface_points, film_no_rim
   Eigen::Vector3d centroid{Eigen::Vector3d::Zero()};  ///< the cloud's, mm

@@ -22,7 +22,12 @@ namespace spraypath {
 /// Options of the film model.
 struct FilmModelOptions {
   double sample_spacing_mm = 8;  ///< the surface is decimated to one sample per cube of this side, mm, > 0
-  void validate() const;         ///< throws Error(usage)
+  /// One more sample per such cube of the rim, its rim point with the least surface round it (a
+  /// corner before a straight rim), of no area: the film is thinnest there, yet a cube's centroid
+  /// lies a few mm inside. It counts in the thinnest sample and the speed solve's floor, not in the
+  /// area-weighted figures.
+  bool rim_samples = true;
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// The film at the samples as a linear map of the segments' dwell times: film = rate · dwell.
@@ -50,8 +55,9 @@ struct FilmModel {
 
 /// The model's rows on `cloud` with its coating geometry: one facing sample per cube of
 /// sample_spacing_mm (walls and strays left out), the point nearest the cube's area-weighted
-/// centroid (the first in cloud order on a tie), with its cube's area and its interior flag. The
-/// same for every path on this cloud (pass placement builds them once). O(n log cubes).
+/// centroid (the first in cloud order on a tie), with its cube's area and its interior flag; then
+/// with rim_samples the rim's rows of area 0 (FilmModelOptions). The same for every path on this
+/// cloud (pass placement builds them once). O(n log cubes).
 struct FilmSamples {
   std::vector<std::uint32_t> samples;
   std::vector<double> area_mm2;
@@ -77,8 +83,13 @@ struct SpeedOptions {
   double max_speed_mm_s = 1000;  ///< fastest, mm/s, >= min_speed_mm_s
   double max_accel_mm_s2 = 3000;  ///< along a pass |v₂² − v₁²| <= 2 · this · (L₁ + L₂) / 2 between segments, mm/s², > 0
   double target_um = 0;           ///< film to aim for, µm, >= 0 (0: the area-weighted mean the path lays now)
-  int max_sweeps = 50;            ///< coordinate-descent sweeps at most, [1, 100000]
-  void validate() const;          ///< throws Error(usage)
+  /// The floor: a sample thinner than this share of the target adds floor_weight × the mean
+  /// sample area × its shortfall² to the objective, whatever its own area (a corner's rim sample
+  /// has none), so that the thinnest spots are lifted, not only the RMS; [0, 1].
+  double floor = 0.95;
+  double floor_weight = 25;  ///< >= 0; 0: plain area-weighted least squares
+  int max_sweeps = 50;       ///< coordinate-descent sweeps at most, [1, 100000]
+  void validate() const;     ///< throws Error(usage)
 };
 
 /// The solved speeds and what they do at the samples.
@@ -92,7 +103,8 @@ struct SpeedResult {
 };
 
 /// Solves the dwell times by projected coordinate descent on the area-weighted squared deviation
-/// from the target over every sample (Gauss-Seidel with bounds). Each step keeps every constraint
+/// from the target over every sample plus the floor's term (Gauss-Seidel with bounds; Newton steps
+/// on the floor's piecewise quadratic). Each step keeps every constraint
 /// (speed range and acceleration against the neighbouring segments of its pass, a gun-off segment
 /// keeping its speed), starting from the path's own speeds clamped into the range; stops when a
 /// sweep gains less than 1e-4 of the objective. Deterministic; O(sweeps × non-zeros).
