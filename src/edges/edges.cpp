@@ -115,11 +115,11 @@ double signedArea(const std::vector<Eigen::Vector3d>& p, const PartFrame& f) {
 }
 }  // namespace
 
-EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing,
-                     const Eigen::Vector3d& start, const SplineOptions& spline, const NormalOptions& normals,
-                     const PoseOptions& pose, const EdgeOptions& o) {
+EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing,
+                          const SplineOptions& spline, const NormalOptions& normals, const EdgeOptions& o) {
   o.validate();
-  EdgeResult r;
+  EdgeGeometry r;
+  r.frame = frame, r.spacing_mm = spacing;
   const Eigen::Vector3d up = frame.axes.col(2);
   auto t0 = Clock::now();
   const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary);
@@ -184,10 +184,24 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   t0 = Clock::now();
   std::vector<Eigen::Vector3d> queries;
   for (const auto& c : curves) queries.insert(queries.end(), c.points.begin(), c.points.end());
-  const std::vector<SurfaceEstimate> est = estimateSurface(tree, queries, up, spacing, normals);
-  r.stages.push_back({"edge point normal", msSince(t0), queries.size(), est.size(), "PCA on the original cloud"});
+  r.surface = estimateSurface(tree, queries, up, spacing, normals);
+  r.stages.push_back({"edge point normal", msSince(t0), queries.size(), r.surface.size(), "PCA on the original cloud"});
+  r.contours = std::move(contours), r.curves = std::move(curves);
+  r.resampled = resampled;
+  return r;
+}
 
-  t0 = Clock::now();
+EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const PoseOptions& pose, const EdgeOptions& o) {
+  o.validate();
+  EdgeResult r;
+  r.boundary_points = g.boundary_points;
+  r.stages = g.stages;
+  const auto t0 = Clock::now();
+  const PartFrame& frame = g.frame;
+  const double spacing = g.spacing_mm;
+  const std::vector<ResampledCurve>& curves = g.curves;
+  const std::vector<SurfaceEstimate>& est = g.surface;
+  std::vector<EdgeContour> contours = g.contours;
   std::vector<Pass> passes;
   std::vector<std::uint8_t> hole;  // per pass
   std::vector<bool> left_out(curves.size(), false);
@@ -325,13 +339,19 @@ EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFram
   std::size_t wps = 0;
   for (const auto& p : r.passes) wps += p.waypoints.size();
   r.stages.push_back(
-      {"spray gun edge path", msSince(t0), resampled, wps,
+      {"spray gun edge path", msSince(t0), g.resampled, wps,
        fmt::format("tilt {}°, offset {} mm (holes {} mm)", o.tilt_deg, o.offset_mm.value_or(0), o.hole_offset_mm)});
   for (std::size_t i = contours.size(); i-- > 0;)
     if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));
   r.contours = std::move(contours);
   if (r.passes.empty()) r.diagnostics.push_back({"no_edge_contour", "no edge contour found: no edge passes planned", {}});
   return r;
+}
+
+EdgeResult planEdges(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing,
+                     const Eigen::Vector3d& start, const SplineOptions& spline, const NormalOptions& normals,
+                     const PoseOptions& pose, const EdgeOptions& o) {
+  return edgePasses(edgeGeometry(cloud, tree, frame, spacing, spline, normals, o), start, pose, o);
 }
 
 }  // namespace spraypath

@@ -23,6 +23,8 @@ void PlacementOptions::validate() const {
   if (!(spec_share >= 0 && spec_share <= 1)) bad(fmt::format("spec share must be in [0, 1], got {}", spec_share));
   if (max_waypoints < 1) bad("placement max_waypoints must be >= 1");
   if (!(equal_paint >= 0 && equal_paint < 1)) bad(fmt::format("equal paint must be in [0, 1), got {}", equal_paint));
+  for (const double t : edge_tilts_deg)
+    if (!(t >= 0 && t <= 80)) bad(fmt::format("placement edge tilts must be in [0, 80] degrees, got {}", t));
 }
 
 const char* toString(EdgeChoice choice) {
@@ -45,6 +47,7 @@ std::string PlacementCandidate::describe() const {
   if (edges == EdgeChoice::none) s += ", no edge passes";
   if (margin_mm >= 0) s += fmt::format(", margin {:.1f} mm", margin_mm);
   if (edge_offset_mm) s += fmt::format(", edge pass {:.1f} mm off the rim", *edge_offset_mm);
+  if (edge_tilt_deg) s += fmt::format(", edge pass tilted {:.0f}°", *edge_tilt_deg);
   return s;
 }
 
@@ -73,7 +76,7 @@ std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t pl
     const bool extra = n > planes_now + 1;
     if (extra && !(best_cv <= tolerance && best_cv < least_cv - 1e-12)) continue;
     least_cv = std::min(least_cv, best_cv);
-    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt});
+    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt});
   }
   return out;
 }

@@ -424,21 +424,24 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   // Edge passes at the configured offset first; pass placement may add others (the outer pass
   // nearer the rim or farther out).
   struct EdgeSet {
-    double offset_mm = 0;
+    double offset_mm = 0, tilt_deg = 0;
     std::vector<Pass> passes;
     std::vector<std::uint8_t> hole;  // per pass: 1 round a hole
   };
   std::deque<EdgeSet> edge_sets(1);  // a deque: references to a set stay valid as others are added
   const Eigen::Vector3d edge_start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
                                                             : surface_passes.back().waypoints.back().position;
-  auto edgesAt = [&](double offset_mm) {
+  std::optional<EdgeGeometry> edge_geometry;  // the contours and the surface under them, found once
+  auto edgesAt = [&](double offset_mm, double tilt_deg) {
     EdgeOptions eo = o.edges;
-    eo.offset_mm = offset_mm;
-    return planEdges(cloud_v, tree_v, fr.frame, spacing, edge_start, o.spline, o.normals, o.pose, eo);
+    eo.offset_mm = offset_mm, eo.tilt_deg = tilt_deg;
+    if (!edge_geometry) edge_geometry = edgeGeometry(cloud_v, tree_v, fr.frame, spacing, o.spline, o.normals, eo);
+    return edgePasses(*edge_geometry, edge_start, o.pose, eo);
   };
   edge_sets.front().offset_mm = o.edges.offset_mm.value_or(o.spray.acrossRadius() / 2);
+  edge_sets.front().tilt_deg = o.edges.tilt_deg;
   if (o.edges.mode != EdgeMode::off) {
-    EdgeResult er = edgesAt(edge_sets.front().offset_mm);
+    EdgeResult er = edgesAt(edge_sets.front().offset_mm, edge_sets.front().tilt_deg);
     stages.insert(stages.end(), er.stages.begin(), er.stages.end());
     log.diagnostics.insert(log.diagnostics.end(), er.diagnostics.begin(), er.diagnostics.end());
     out.boundary_points = er.boundary_points;
@@ -462,11 +465,12 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   };
   // The edge passes at a candidate's offset (planned once per offset).
   auto edgeSet = [&](const PlacementCandidate& cand) -> const EdgeSet& {
-    if (!cand.edge_offset_mm) return edge_sets.front();
+    const double offset = cand.edge_offset_mm.value_or(edge_sets.front().offset_mm);
+    const double tilt = cand.edge_tilt_deg.value_or(edge_sets.front().tilt_deg);
     for (const EdgeSet& e : edge_sets)
-      if (e.offset_mm == *cand.edge_offset_mm) return e;
-    EdgeResult er = edgesAt(*cand.edge_offset_mm);
-    edge_sets.push_back({*cand.edge_offset_mm, std::move(er.passes), std::move(er.hole)});
+      if (e.offset_mm == offset && e.tilt_deg == tilt) return e;
+    EdgeResult er = edgesAt(offset, tilt);
+    edge_sets.push_back({offset, tilt, std::move(er.passes), std::move(er.hole)});
     return edge_sets.back();
   };
   // A raster's passes and the edge passes a choice keeps, in the configured order, at its speed.
@@ -494,7 +498,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
 
   // Pass placement by simulation (auto interval, optimise film): every candidate's film on this
   // part from the film model on coarse samples; the best stays (placement.hpp).
-  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1, std::nullopt};
+  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1, std::nullopt, std::nullopt};
   bool place = (o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty();
   ToolPath base;  // the configured layout
   if (place) {
@@ -581,7 +585,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     if (place) {
       // Plane layouts, with the edge passes as configured; with auto the first was the fixed
       // default, the rule of the admissible windows comes next.
-      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1, std::nullopt});
+      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt});
       for (const PlacementCandidate& cand :
            planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray, o.spacing.tolerance))
         tryCandidate(cand);
@@ -617,6 +621,21 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
           }
           tryCandidate(variant);
         }
+        // Last, the edge passes of the best layout that keeps them, tilted outward over the rim
+        // (the gun poses alone change: the contours are shared).
+        std::optional<std::size_t> with_edges;
+        for (std::size_t k = 0; k < rep.candidates.size(); ++k)
+          if (rep.candidates[k].edges != EdgeChoice::none &&
+              (!with_edges ||
+               betterPlacement(rep.scores[k], rep.scores[*with_edges], o.placement, PlacementGoal::uniformity_then_paint)))
+            with_edges = k;
+        if (with_edges)
+          for (const double tilt : o.placement.edge_tilts_deg)
+            if (tilt != edge_sets.front().tilt_deg) {
+              PlacementCandidate tilted = rep.candidates[*with_edges];
+              tilted.edge_tilt_deg = tilt;
+              tryCandidate(tilted);
+            }
       }
       chosen = rep.candidates[rep.chosen];
       raster = std::move(rasters[rep.chosen]);
@@ -1046,6 +1065,8 @@ std::vector<ResolvedOption> resolvedOptions(const PlanResult& r, const PlanOptio
         {"edge_offset_mm", o.edges.offset_mm ? num(*o.edges.offset_mm) : "auto", num(*placed->edge_offset_mm), by_film});
   else if (!o.edges.offset_mm && first.edges != EdgeMode::off)
     out.push_back({"edge_offset_mm", "auto", num(o.spray.acrossRadius() / 2), "half the footprint's radius across the pass"});
+  if (placed && placed->edge_tilt_deg && placed->edges != EdgeChoice::none && first.edges != EdgeMode::off)
+    out.push_back({"edge_tilt_deg", num(o.edges.tilt_deg), num(*placed->edge_tilt_deg), by_film});
   if (!o.min_clearance_mm) out.push_back({"min_clearance_mm", "auto", num(o.minClearance()), "half the standoff"});
   if (o.target_thickness_um > 0 && first.gun_speed_mm_s != o.gun_speed_mm_s)
     out.push_back({"gun_speed_mm_s", num(o.gun_speed_mm_s), num(first.gun_speed_mm_s),

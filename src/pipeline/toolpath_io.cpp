@@ -269,6 +269,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                        {"edge_passes", toString(c.edges)},
                        {"margin_mm", c.margin_mm >= 0 ? json(c.margin_mm) : json(nullptr)},
                        {"edge_offset_mm", c.edge_offset_mm ? json(*c.edge_offset_mm) : json(nullptr)},
+                       {"edge_tilt_deg", c.edge_tilt_deg ? json(*c.edge_tilt_deg) : json(nullptr)},
                        {"within_10pct", f.within_10pct},
                        {"cv", f.cv},
                        {"min_share", f.min_share},

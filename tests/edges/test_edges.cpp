@@ -178,6 +178,36 @@ TEST(Edges, RobustOrderingAgainstThePapersGrowth) {
   EXPECT_LE(worstRim(robust_fit.points), 2.0);
 }
 
+// Pass placement plans the edge passes at several offsets and tilts on one geometry (the contours
+// and the surface under them): each set equals what planEdges plans afresh, however many were
+// planned before it on that geometry.
+TEST(Edges, PassesAtEachOffsetAndTiltFromOneGeometryAreThoseOfAFreshPlan) {
+  const Scene s = scanPart("holes", 17);
+  const auto fr = sp::alignCloud(s.scan.cloud);
+  const sp::KdTree tree(s.scan.cloud.points);
+  const double spacing = sp::medianSpacing(tree);
+  const Eigen::Vector3d start = fr.frame.centroid + 110 * fr.frame.axes.col(2);
+  sp::EdgeOptions eo;
+  const sp::EdgeGeometry g = sp::edgeGeometry(s.scan.cloud, tree, fr.frame, spacing, {}, {}, eo);
+  ASSERT_EQ(g.contours.size(), 3u);  // the rim and two holes
+  for (const auto& [offset, tilt] : std::vector<std::pair<double, double>>{{62.5, 0}, {0, 0}, {62.5, 30}, {-5, 15}}) {
+    SCOPED_TRACE(::testing::Message() << "offset " << offset << " tilt " << tilt);
+    eo.offset_mm = offset, eo.tilt_deg = tilt, eo.hole_offset_mm = offset / 10;
+    const sp::EdgeResult shared = sp::edgePasses(g, start, {}, eo);
+    const sp::EdgeResult fresh = sp::planEdges(s.scan.cloud, tree, fr.frame, spacing, start, {}, {}, {}, eo);
+    ASSERT_EQ(shared.passes.size(), fresh.passes.size());
+    EXPECT_EQ(shared.hole, fresh.hole);
+    EXPECT_EQ(shared.contours.size(), fresh.contours.size());
+    for (std::size_t p = 0; p < fresh.passes.size(); ++p) {
+      ASSERT_EQ(shared.passes[p].waypoints.size(), fresh.passes[p].waypoints.size());
+      for (std::size_t w = 0; w < fresh.passes[p].waypoints.size(); ++w) {
+        EXPECT_EQ(shared.passes[p].waypoints[w].position, fresh.passes[p].waypoints[w].position);
+        EXPECT_EQ(shared.passes[p].waypoints[w].orientation.coeffs(), fresh.passes[p].waypoints[w].orientation.coeffs());
+      }
+    }
+  }
+}
+
 TEST(Edges, TiltOffsetAndModes) {
   const Scene s = scanPart("door", 0);
   sp::PlanOptions o;

@@ -784,10 +784,21 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
     // speed solve's floor; now 0.86-0.96 here.
     EXPECT_GE(after.min_um, 0.8 * after.reference_um);
     // Issue 13: the door's transfer efficiency >= 60 % at that uniformity (46 % before).
-    if (name == "door") EXPECT_GE(r.coating->deposited_volume_mm3, 0.6 * r.coating->sprayed_volume_mm3);
+    if (name == "door") {
+      EXPECT_GE(r.coating->deposited_volume_mm3, 0.6 * r.coating->sprayed_volume_mm3);
+    }
     // Pass placement simulated several layouts, the configured one first.
     ASSERT_TRUE(r.parts.front().placement);
-    EXPECT_GE(r.parts.front().placement->candidates.size(), 3u);
+    const auto& tried = r.parts.front().placement->candidates;
+    EXPECT_GE(tried.size(), 3u);
+    // The edge passes were tried tilted too (15° and 30°), on a layout that keeps them.
+    if (std::any_of(tried.begin(), tried.end(), [](const auto& c) { return c.edges != sp::EdgeChoice::none; })) {
+      for (const double tilt : {15.0, 30.0}) {
+        EXPECT_TRUE(std::any_of(tried.begin(), tried.end(), [&](const auto& c) {
+          return c.edge_tilt_deg == tilt && c.edges != sp::EdgeChoice::none;
+        })) << tilt;
+      }
+    }
     // From the file and the scan alone (as spraypath simulate does it): the same film, bit for bit.
     const sp::ToolPathDocument doc = sp::parseToolPath(sp::toolPathToJson(r, o, {name, cloud.size(), "mm"}), name);
     sp::CoatingOptions c = doc.options.coating;

@@ -74,6 +74,31 @@ struct EdgeResult {
   Diagnostics diagnostics;          ///< contours left out or planned open (codes edge_contour_*, no_edge_contour)
 };
 
+/// What the edge passes are built on: the part's contours, their fitted curves and the surface
+/// under every curve sample (the stages boundary detection to edge point normal). The gun's
+/// offset and tilt come after (edgePasses), so plans that try several share it.
+struct EdgeGeometry {
+  std::vector<EdgeContour> contours;     ///< outer rim marked, curves oriented material-on-the-left
+  std::vector<ResampledCurve> curves;    ///< per contour
+  std::vector<SurfaceEstimate> surface;  ///< per curve sample, the curves one after another
+  std::size_t resampled = 0;             ///< curve samples in all
+  PartFrame frame;
+  double spacing_mm = 0;
+  std::size_t boundary_points = 0;
+  std::vector<StageReport> stages;  ///< boundary detection, clustering, edge point sorting, fitting, normals
+};
+
+/// The first stages of planEdges (below), up to the edge point normals.
+[[nodiscard]] EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing_mm,
+                                        const SplineOptions& spline, const NormalOptions& normals,
+                                        const EdgeOptions& options = {});
+
+/// The last stage of planEdges: the gun passes on `geometry` at the options' offsets and tilt,
+/// open contours checked and ordered from `start`. `options` are the geometry's, but for
+/// offset_mm, hole_offset_mm and tilt_deg. The result's stages are the geometry's and this one's.
+[[nodiscard]] EdgeResult edgePasses(const EdgeGeometry& geometry, const Eigen::Vector3d& start, const PoseOptions& pose,
+                                    const EdgeOptions& options = {});
+
 /// Plans the edge passes of a cloud (mm, base frame) whose k-d index, aligned frame and median
 /// spacing are given. Passes are ordered greedily from `start` (each loop starts at its point
 /// nearest to the previous pass's end) to keep travel short.

@@ -38,6 +38,9 @@ struct PlacementOptions {
   /// A configured path of more waypoints than this is kept as it is (diagnostic placement_skipped):
   /// a dozen layouts of it would take seconds (a part in the wrong units, a 10 m wall), >= 1.
   std::size_t max_waypoints = 20000;
+  /// Optimising the film: the edge passes of the best layout that keeps them are also tried at
+  /// these tilts outward over the rim (EdgeOptions::tilt_deg), degrees, each in [0, 80].
+  std::vector<double> edge_tilts_deg{15, 30};
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -60,6 +63,8 @@ struct PlacementCandidate {
   double margin_mm = -1;  ///< overspray margin of the raster, mm; < 0: the plan's own for its edge passes
   /// The outer edge pass's offset from the rim (EdgeOptions::offset_mm), mm; none: as configured.
   std::optional<double> edge_offset_mm;
+  /// The edge passes' tilt outward over the rim (EdgeOptions::tilt_deg), degrees; none: as configured.
+  std::optional<double> edge_tilt_deg;
   [[nodiscard]] std::string describe() const;  ///< e.g. "5 planes 133.1 mm apart, no edge passes, margin 62.5 mm"
 };
 
