@@ -20,9 +20,13 @@ void PlacementOptions::validate() const {
   if (!(equal_cv >= 0 && equal_cv < 1)) bad(fmt::format("equal CV must be in [0, 1), got {}", equal_cv));
   if (!(spec_cv >= 0 && spec_cv < 1)) bad(fmt::format("spec CV must be in [0, 1), got {}", spec_cv));
   if (!(spec_min >= 0 && spec_min <= 1)) bad(fmt::format("spec minimum must be in [0, 1], got {}", spec_min));
+  if (!(spec_interior_cv >= 0 && spec_interior_cv < 1))
+    bad(fmt::format("spec interior CV must be in [0, 1), got {}", spec_interior_cv));
   if (!(spec_share >= 0 && spec_share <= 1)) bad(fmt::format("spec share must be in [0, 1], got {}", spec_share));
   if (max_waypoints < 1) bad("placement max_waypoints must be >= 1");
   if (!(equal_paint >= 0 && equal_paint < 1)) bad(fmt::format("equal paint must be in [0, 1), got {}", equal_paint));
+  for (const double f : outer_spacings)
+    if (!(f > 0 && f <= 2)) bad(fmt::format("placement outer spacings must be in (0, 2] of the spacing, got {}", f));
   for (const double t : edge_tilts_deg)
     if (!(t >= 0 && t <= 80)) bad(fmt::format("placement edge tilts must be in [0, 80] degrees, got {}", t));
 }
@@ -47,6 +51,7 @@ std::string PlacementCandidate::describe() const {
   if (edges == EdgeChoice::none) s += ", no edge passes";
   if (margin_mm >= 0) s += fmt::format(", margin {:.1f} mm", margin_mm);
   if (edge_offset_mm) s += fmt::format(", edge pass {:.1f} mm off the rim", *edge_offset_mm);
+  if (outer_spacing_mm > 0) s += fmt::format(", the outer ones {:.1f} mm from their neighbours", outer_spacing_mm);
   if (edge_tilt_deg) s += fmt::format(", edge pass tilted {:.0f}°", *edge_tilt_deg);
   return s;
 }
@@ -76,7 +81,7 @@ std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t pl
     const bool extra = n > planes_now + 1;
     if (extra && !(best_cv <= tolerance && best_cv < least_cv - 1e-12)) continue;
     least_cv = std::min(least_cv, best_cv);
-    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt});
+    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0});
   }
   return out;
 }
@@ -100,6 +105,7 @@ PlacementScore scorePlacement(const FilmModel& m, ToolPath& path, const SprayMod
   const CoatingFigures f = coatingFigures(thickness, area, {}, target_um);
   PlacementScore s;
   s.within_10pct = f.within_10pct, s.cv = f.cv;
+  s.interior_cv = coatingFigures(thickness, area, m.interior, target_um).cv;
   s.min_share = f.reference_um > 0 ? f.min_um / f.reference_um : 0;
   s.paint_ml = spray.flowMm3PerS() * dwell.sum() / 1000;
   const std::vector<Motion> moves = motionList(path, default_speed, motion);
@@ -116,7 +122,8 @@ bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const Pla
   // With paint in the choice, a film that meets the spec beats one that does not, and two that
   // both meet it are as even as the line needs: the one with less paint wins.
   auto inSpec = [&](const PlacementScore& f) {
-    return f.cv <= o.spec_cv && f.within_10pct >= o.spec_share && f.min_share >= o.spec_min;
+    return f.cv <= o.spec_cv && f.interior_cv <= o.spec_interior_cv && f.within_10pct >= o.spec_share &&
+           f.min_share >= o.spec_min;
   };
   if (!alone && inSpec(b) != inSpec(a)) return inSpec(a);
   if (!alone && inSpec(a) && inSpec(b)) {

@@ -498,7 +498,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
 
   // Pass placement by simulation (auto interval, optimise film): every candidate's film on this
   // part from the film model on coarse samples; the best stays (placement.hpp).
-  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1, std::nullopt, std::nullopt};
+  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0};
   bool place = (o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty();
   ToolPath base;  // the configured layout
   if (place) {
@@ -552,13 +552,14 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     auto tryCandidate = [&](const PlacementCandidate& cand) {
       SliceOptions so = slice;
       if (cand.planes > 0)
-        so.plane_count = cand.planes, so.plane_spacing_mm = cand.spacing_mm;
+        so.plane_count = cand.planes, so.plane_spacing_mm = cand.spacing_mm, so.outer_plane_spacing_mm = cand.outer_spacing_mm;
       else if (cand.even)
         so = o.slice;
       // The same planes as a layout tried already: its curves, the gun poses at this margin.
       Raster ras;
       const auto same = std::find_if(rep.candidates.begin(), rep.candidates.end(), [&](const PlacementCandidate& t) {
-        return t.planes == cand.planes && t.spacing_mm == cand.spacing_mm && t.even == cand.even;
+        return t.planes == cand.planes && t.spacing_mm == cand.spacing_mm && t.outer_spacing_mm == cand.outer_spacing_mm &&
+               t.even == cand.even;
       });
       if (same != rep.candidates.end()) {
         ras = rasters[static_cast<std::size_t>(same - rep.candidates.begin())];
@@ -585,7 +586,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     if (place) {
       // Plane layouts, with the edge passes as configured; with auto the first was the fixed
       // default, the rule of the admissible windows comes next.
-      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt});
+      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0});
       for (const PlacementCandidate& cand :
            planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray, o.spacing.tolerance))
         tryCandidate(cand);
@@ -636,6 +637,16 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
               tilted.edge_tilt_deg = tilt;
               tryCandidate(tilted);
             }
+      }
+      // Optimising the film, the best layout so far with its outer passes nearer to or farther
+      // from their neighbours.
+      if (film && rep.candidates[rep.chosen].planes >= 3 && rep.candidates[rep.chosen].outer_spacing_mm == 0) {
+        const PlacementCandidate best = rep.candidates[rep.chosen];
+        for (const double f : o.placement.outer_spacings) {
+          PlacementCandidate uneven = best;
+          uneven.outer_spacing_mm = f * best.spacing_mm;
+          tryCandidate(uneven);
+        }
       }
       chosen = rep.candidates[rep.chosen];
       raster = std::move(rasters[rep.chosen]);

@@ -22,6 +22,10 @@ void SliceOptions::validate() const {
   if (!(pair_factor >= 1) || !std::isfinite(pair_factor)) bad(fmt::format("pair factor must be >= 1, got {}", pair_factor));
   if (plane_count > 1 && (!(plane_spacing_mm > 0) || !std::isfinite(plane_spacing_mm)))
     bad(fmt::format("{} planes need a plane spacing > 0 mm, got {}", plane_count, plane_spacing_mm));
+  if (!(outer_plane_spacing_mm >= 0) || !std::isfinite(outer_plane_spacing_mm))
+    bad(fmt::format("outer plane spacing must be >= 0 mm, got {}", outer_plane_spacing_mm));
+  if (outer_plane_spacing_mm > 0 && plane_count < 3)
+    bad(fmt::format("an outer plane spacing needs 3 planes or more, got {}", plane_count));
 }
 
 namespace {
@@ -113,14 +117,21 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
       break;
     }
   }
+  // Each plane's arc length from the first: j spacings, or with an outer spacing o the ends o from
+  // their neighbours.
+  const double outer = o.plane_count >= 3 ? o.outer_plane_spacing_mm : 0;
+  auto along = [&](std::size_t j) {
+    if (outer <= 0 || j == 0) return static_cast<double>(j) * interval_used;
+    return outer + static_cast<double>(std::min(j, n - 2) - 1) * interval_used + (j == n - 1 ? outer : 0);
+  };
   if (o.plane_count > 0) {
     n = o.plane_count;
     interval_used = n > 1 ? o.plane_spacing_mm : length;
-    first = (length - static_cast<double>(n - 1) * (n > 1 ? interval_used : 0)) / 2;
+    first = (length - (n > 1 ? along(n - 1) : 0)) / 2;
   }
   std::vector<double> planes;
   for (std::size_t j = 0; j < n; ++j) {
-    const double target = first + static_cast<double>(j) * interval_used;
+    const double target = first + along(j);
     if (s_at.empty()) {
       planes.push_back(smin + target);
       continue;

@@ -101,8 +101,22 @@ TEST(Placement, UniformityFirstThenPaintThenCycle) {
   thin_even.min_share = 0.779, fine.min_share = 0.869;
   EXPECT_TRUE(sp::betterPlacement(fine, thin_even, o, paint));
   EXPECT_FALSE(sp::betterPlacement(thin_even, fine, o, paint));
+  // An interior CV over 3 % is out of spec, however even the whole (the saddle's outer passes
+  // 1.15 spacings out: whole CV 2.8 % and 5 % less paint at the samples, interior 3.2 %; 3.04 %
+  // fully simulated, over issue 13's 3 %).
+  sp::PlacementScore uneven_interior = with(1.0, 0.0276, 18.56, 20), even_interior = with(1.0, 0.0237, 19.56, 20);
+  uneven_interior.interior_cv = 0.0322, even_interior.interior_cv = 0.0211;
+  EXPECT_TRUE(sp::betterPlacement(even_interior, uneven_interior, o, paint));
+  uneven_interior.interior_cv = 0.029;
+  EXPECT_TRUE(sp::betterPlacement(uneven_interior, even_interior, o, paint));  // both in spec: less paint
   sp::PlacementOptions bad;
   bad.sweeps = 0;
+  EXPECT_THROW(bad.validate(), sp::Error);
+  bad = {};
+  bad.outer_spacings = {0};
+  EXPECT_THROW(bad.validate(), sp::Error);
+  bad = {};
+  bad.edge_tilts_deg = {90};
   EXPECT_THROW(bad.validate(), sp::Error);
 }
 

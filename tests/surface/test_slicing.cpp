@@ -118,10 +118,44 @@ TEST(Slicing, ArcLengthSpacingOnACurvedProfile) {
   }
 }
 
+// A given count of planes, evenly spaced or with the end planes nearer to (or farther from) their
+// neighbours, centred on the part either way; along the surface on a curved profile.
+TEST(Slicing, GivenPlanesWithTheOuterOnesNearerOrFarther) {
+  const auto pts = grid(600, 100, 1);
+  sp::SliceOptions o;
+  o.plane_count = 5, o.plane_spacing_mm = 120;
+  for (const double outer : {0.0, 90.0, 150.0}) {
+    SCOPED_TRACE(outer);
+    o.outer_plane_spacing_mm = outer;
+    const auto r = sp::sliceCloud(pts, 1.0, o);
+    ASSERT_EQ(r.cuts.size(), 5u);
+    const double e = outer > 0 ? outer : 120;
+    const std::vector<double> want{300 - e - 120, 300 - 120, 300, 300 + 120, 300 + 120 + e};
+    for (std::size_t j = 0; j < 5; ++j) EXPECT_NEAR(r.cuts[j].s, want[j], 1e-9) << j;
+  }
+  std::vector<Eigen::Vector3f> arc;
+  const double R = 400;
+  for (double s = -200; s <= 200; s += 1)
+    for (double t = 0; t <= 100; t += 1) arc.emplace_back(s, t, std::sqrt(R * R - s * s));
+  o.plane_count = 4, o.plane_spacing_mm = 110, o.outer_plane_spacing_mm = 130;
+  const auto r = sp::sliceCloud(arc, 1.0, o);
+  ASSERT_EQ(r.cuts.size(), 4u);
+  auto along = [&](double s) { return R * std::asin(s / R); };  // arc length from the crest
+  EXPECT_NEAR(along(r.cuts[1].s) - along(r.cuts[0].s), 130, 1.5);
+  EXPECT_NEAR(along(r.cuts[2].s) - along(r.cuts[1].s), 110, 1.5);
+  EXPECT_NEAR(along(r.cuts[3].s) - along(r.cuts[2].s), 130, 1.5);
+  EXPECT_NEAR(along(r.cuts[0].s) + along(r.cuts[3].s), 0, 1.5);  // centred
+}
+
 TEST(Slicing, BadOptions) {
   const auto pts = grid(10, 10, 1);
   EXPECT_THROW((void)sp::sliceCloud(pts, 1.0, withInterval(0)), sp::Error);
   EXPECT_THROW((void)sp::sliceCloud(pts, 0.0, {}), sp::Error);
+  sp::SliceOptions o;
+  o.plane_count = 2, o.plane_spacing_mm = 5, o.outer_plane_spacing_mm = 4;  // no inner planes to differ from
+  EXPECT_THROW((void)sp::sliceCloud(pts, 1.0, o), sp::Error);
+  o.plane_count = 3, o.outer_plane_spacing_mm = -1;
+  EXPECT_THROW((void)sp::sliceCloud(pts, 1.0, o), sp::Error);
 }
 
 TEST(Slicing, SmallestAdmissibleInterval) {

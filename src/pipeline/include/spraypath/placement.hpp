@@ -32,15 +32,20 @@ struct PlacementOptions {
   /// With paint in the choice, films with a whole-surface CV at most spec_cv, at least spec_share
   /// of the area within ±10 % and no sample under spec_min of the reference meet the spec: among
   /// those paint decides, and one that meets it beats one that does not.
-  double spec_cv = 0.03;     ///< [0, 1)
-  double spec_share = 0.98;  ///< [0, 1]
-  double spec_min = 0.8;     ///< [0, 1]
+  double spec_cv = 0.03;           ///< [0, 1)
+  double spec_share = 0.98;        ///< [0, 1]
+  double spec_min = 0.8;           ///< [0, 1]
+  double spec_interior_cv = 0.03;  ///< and an interior CV at most this, [0, 1)
   /// A configured path of more waypoints than this is kept as it is (diagnostic placement_skipped):
   /// a dozen layouts of it would take seconds (a part in the wrong units, a 10 m wall), >= 1.
   std::size_t max_waypoints = 20000;
   /// Optimising the film: the edge passes of the best layout that keeps them are also tried at
   /// these tilts outward over the rim (EdgeOptions::tilt_deg), degrees, each in [0, 80].
   std::vector<double> edge_tilts_deg{15, 30};
+  /// Optimising the film: the best layout of 3 planes or more is also tried with its end planes
+  /// these fractions of its spacing from their neighbours (outer passes nearer the rim or
+  /// farther from it), each in (0, 2].
+  std::vector<double> outer_spacings{0.85, 1.15};
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -65,6 +70,9 @@ struct PlacementCandidate {
   std::optional<double> edge_offset_mm;
   /// The edge passes' tilt outward over the rim (EdgeOptions::tilt_deg), degrees; none: as configured.
   std::optional<double> edge_tilt_deg;
+  /// With planes >= 3 and > 0: the end planes this far from their neighbours, mm
+  /// (SliceOptions::outer_plane_spacing_mm); 0: evenly spaced.
+  double outer_spacing_mm = 0;
   [[nodiscard]] std::string describe() const;  ///< e.g. "5 planes 133.1 mm apart, no edge passes, margin 62.5 mm"
 };
 
@@ -72,6 +80,7 @@ struct PlacementCandidate {
 struct PlacementScore {
   double within_10pct = 0;  ///< share of the facing area within ±10 % of the reference
   double cv = 0;            ///< area-weighted std / mean
+  double interior_cv = 0;   ///< the same over the interior samples (0 when there are none)
   double min_share = 0;     ///< thinnest sample / reference
   double paint_ml = 0;      ///< paint sprayed: deposition rate × gun-on time
   double cycle_s = 0;       ///< the motion list's time at its speeds (straight moves, no acceleration)

@@ -36,7 +36,11 @@ struct SliceOptions {
   /// made elsewhere, e.g. by simulating the film: placement.hpp). Overrides interval_mm and the windows.
   std::size_t plane_count = 0;
   double plane_spacing_mm = 0;  ///< with plane_count > 1: the spacing, mm, > 0
-  void validate() const;        ///< throws Error(usage)
+  /// With plane_count >= 3 and > 0: the spacing between each end plane and its neighbour, mm (the
+  /// planes between plane_spacing_mm apart, the whole still centred): an outer pass nearer its
+  /// neighbour (smaller) or nearer the part's end (larger). 0: even.
+  double outer_plane_spacing_mm = 0;
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// The slice points of one plane, unordered (aligned coordinates, mm).
