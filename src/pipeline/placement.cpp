@@ -27,6 +27,8 @@ void PlacementOptions::validate() const {
   if (!(equal_paint >= 0 && equal_paint < 1)) bad(fmt::format("equal paint must be in [0, 1), got {}", equal_paint));
   for (const double f : outer_spacings)
     if (!(f > 0 && f <= 2)) bad(fmt::format("placement outer spacings must be in (0, 2] of the spacing, got {}", f));
+  for (const double g : gap_margin_shares)
+    if (!(g >= 0 && g < 0.5)) bad(fmt::format("placement gap margin shares must be in [0, 0.5), got {}", g));
   for (const double t : edge_tilts_deg)
     if (!(t >= 0 && t <= 80)) bad(fmt::format("placement edge tilts must be in [0, 80] degrees, got {}", t));
 }
@@ -53,6 +55,7 @@ std::string PlacementCandidate::describe() const {
   if (edge_offset_mm) s += fmt::format(", edge pass {:.1f} mm off the rim", *edge_offset_mm);
   if (outer_spacing_mm > 0) s += fmt::format(", the outer ones {:.1f} mm from their neighbours", outer_spacing_mm);
   if (edge_tilt_deg) s += fmt::format(", edge pass tilted {:.0f}°", *edge_tilt_deg);
+  if (gap_margin_share >= 0) s += fmt::format(", gun off {:.0f} % of a hole past its edges", 100 * gap_margin_share);
   return s;
 }
 
@@ -81,7 +84,7 @@ std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t pl
     const bool extra = n > planes_now + 1;
     if (extra && !(best_cv <= tolerance && best_cv < least_cv - 1e-12)) continue;
     least_cv = std::min(least_cv, best_cv);
-    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0});
+    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0, -1});
   }
   return out;
 }

@@ -498,7 +498,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
 
   // Pass placement by simulation (auto interval, optimise film): every candidate's film on this
   // part from the film model on coarse samples; the best stays (placement.hpp).
-  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0};
+  PlacementCandidate chosen{0, 0, o.auto_interval, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0, -1};
   bool place = (o.auto_interval || o.optimise == FilmOptimisation::film) && !raster.passes.empty();
   ToolPath base;  // the configured layout
   if (place) {
@@ -561,11 +561,14 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
         return t.planes == cand.planes && t.spacing_mm == cand.spacing_mm && t.outer_spacing_mm == cand.outer_spacing_mm &&
                t.even == cand.even;
       });
+      PoseOptions pose = o.pose;
+      if (cand.gap_margin_share >= 0) pose.gap_margin_share = cand.gap_margin_share;
       if (same != rep.candidates.end()) {
         ras = rasters[static_cast<std::size_t>(same - rep.candidates.begin())];
-        gunPoses(ras, o.pose, marginFor(cand));
+        gunPoses(ras, pose, marginFor(cand));
       } else {
         ras = rasterPasses(fr, tree_v, spacing, o, so, marginFor(cand));
+        if (cand.gap_margin_share >= 0) gunPoses(ras, pose, marginFor(cand));
       }
       if (ras.passes.empty()) return;
       try {
@@ -586,7 +589,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     if (place) {
       // Plane layouts, with the edge passes as configured; with auto the first was the fixed
       // default, the rule of the admissible windows comes next.
-      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0});
+      if (o.auto_interval) tryCandidate({0, 0, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0, -1});
       for (const PlacementCandidate& cand :
            planeCandidates(rasters.front().length_mm, rasters.front().planes, o.spray, o.spacing.tolerance))
         tryCandidate(cand);
@@ -647,6 +650,19 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
           uneven.outer_spacing_mm = f * best.spacing_mm;
           tryCandidate(uneven);
         }
+      }
+      // And where its passes cross a hole, the gun switched off nearer the hole's edges.
+      const auto crossesHole = [](const Raster& ras) {
+        return std::any_of(ras.curves.begin(), ras.curves.end(), [](const auto& segs) { return segs.size() > 1; });
+      };
+      if (film && rep.candidates[rep.chosen].gap_margin_share < 0 && crossesHole(rasters[rep.chosen])) {
+        const PlacementCandidate best = rep.candidates[rep.chosen];
+        for (const double g : o.placement.gap_margin_shares)
+          if (g != o.pose.gap_margin_share) {
+            PlacementCandidate off_sooner = best;
+            off_sooner.gap_margin_share = g;
+            tryCandidate(off_sooner);
+          }
       }
       chosen = rep.candidates[rep.chosen];
       raster = std::move(rasters[rep.chosen]);

@@ -271,6 +271,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                        {"margin_mm", c.margin_mm >= 0 ? json(c.margin_mm) : json(nullptr)},
                        {"edge_offset_mm", c.edge_offset_mm ? json(*c.edge_offset_mm) : json(nullptr)},
                        {"edge_tilt_deg", c.edge_tilt_deg ? json(*c.edge_tilt_deg) : json(nullptr)},
+                       {"gap_margin_share", c.gap_margin_share >= 0 ? json(c.gap_margin_share) : json(nullptr)},
                        {"within_10pct", f.within_10pct},
                        {"cv", f.cv},
                        {"interior_cv", f.interior_cv},

@@ -799,6 +799,13 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
         })) << tilt;
       }
     }
+    // Where the passes cross holes, the gun was tried off sooner over them (at their edges, and 20 %
+    // of the gap past them).
+    if (name == "holes") {
+      for (const double share : {0.0, 0.2}) {
+        EXPECT_TRUE(std::any_of(tried.begin(), tried.end(), [&](const auto& c) { return c.gap_margin_share == share; })) << share;
+      }
+    }
     // From the file and the scan alone (as spraypath simulate does it): the same film, bit for bit.
     const sp::ToolPathDocument doc = sp::parseToolPath(sp::toolPathToJson(r, o, {name, cloud.size(), "mm"}), name);
     sp::CoatingOptions c = doc.options.coating;

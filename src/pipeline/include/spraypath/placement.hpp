@@ -46,6 +46,10 @@ struct PlacementOptions {
   /// these fractions of its spacing from their neighbours (outer passes nearer the rim or
   /// farther from it), each in (0, 2].
   std::vector<double> outer_spacings{0.85, 1.15};
+  /// Optimising the film: the best layout whose passes cross a hole is also tried with the gun
+  /// switched off this share of the gap past its edges (PoseOptions::gap_margin_share), each in
+  /// [0, 0.5).
+  std::vector<double> gap_margin_shares{0, 0.2};
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -73,6 +77,9 @@ struct PlacementCandidate {
   /// With planes >= 3 and > 0: the end planes this far from their neighbours, mm
   /// (SliceOptions::outer_plane_spacing_mm); 0: evenly spaced.
   double outer_spacing_mm = 0;
+  /// Over a gap of width g inside a pass (a hole), the gun stays on at most this × g past its
+  /// edges (PoseOptions::gap_margin_share); < 0: as configured.
+  double gap_margin_share = -1;
   [[nodiscard]] std::string describe() const;  ///< e.g. "5 planes 133.1 mm apart, no edge passes, margin 62.5 mm"
 };
 
