@@ -121,6 +121,7 @@ PlacementScore scorePlacement(const FilmModel& m, ToolPath& path, const SprayMod
 bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const PlacementOptions& o, PlacementGoal goal) {
   // Uniformity: the whole-surface deviation (CV) lower with the share within ±10 % about as high,
   // or the share higher with the CV about as low (for uniformity alone: no lower, no higher).
+  if (a.safe != b.safe) return a.safe;  // a layout the clearance stage cannot make safe is no choice
   const bool alone = goal == PlacementGoal::uniformity;
   // With paint in the choice, a film that meets the spec beats one that does not, and two that
   // both meet it are as even as the line needs: the one with less paint wins.

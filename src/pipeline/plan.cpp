@@ -539,10 +539,12 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     auto evaluate = [&](const PlacementCandidate& cand, Raster ras) {
       ToolPath path;
       path.passes = assemble(ras, cand);
-      if (repairs) (void)secureToolPath(path, clear.obstacles, o.minClearance(), speedFor(ras), o.motion, o.clearance);
+      bool safe = true;
+      if (repairs) safe = secureToolPath(path, clear.obstacles, o.minClearance(), speedFor(ras), o.motion, o.clearance).safe;
       const FilmModel m = filmModel(cloud_v, g, rows, path, o.spray, c);
       rep.scores.push_back(scorePlacement(m, path, o.spray, speedFor(ras), c.target_thickness_um, film ? &o.speeds : nullptr,
                                           o.placement, o.motion));
+      rep.scores.back().safe = safe;
       rep.candidates.push_back(cand);
       rasters.push_back(std::move(ras));
       if (rep.scores.size() > 1 && betterPlacement(rep.scores.back(), rep.scores[rep.chosen], o.placement,
@@ -663,6 +665,20 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
             off_sooner.gap_margin_share = g;
             tryCandidate(off_sooner);
           }
+      }
+      // Where the layouts were taken as they are (the configured one needed no repair), the one
+      // kept is checked as the clearance stage will: one it cannot make safe gives way to the best
+      // of the others, checked in turn (the configured one is known safe).
+      const PlacementGoal goal = film ? PlacementGoal::uniformity_then_paint : PlacementGoal::uniformity;
+      while (!repairs && rep.chosen > 0) {
+        ToolPath probe;
+        probe.passes = assemble(rasters[rep.chosen], rep.candidates[rep.chosen]);
+        if (secureToolPath(probe, clear.obstacles, o.minClearance(), speedFor(rasters[rep.chosen]), o.motion, o.clearance).safe)
+          break;
+        rep.scores[rep.chosen].safe = false;
+        rep.chosen = 0;
+        for (std::size_t k = 1; k < rep.scores.size(); ++k)
+          if (betterPlacement(rep.scores[k], rep.scores[rep.chosen], o.placement, goal)) rep.chosen = k;
       }
       chosen = rep.candidates[rep.chosen];
       raster = std::move(rasters[rep.chosen]);

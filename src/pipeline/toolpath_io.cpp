@@ -277,7 +277,8 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                        {"interior_cv", f.interior_cv},
                        {"min_share", f.min_share},
                        {"paint_ml", f.paint_ml},
-                       {"cycle_s", f.cycle_s}});
+                       {"cycle_s", f.cycle_s},
+                       {"safe", f.safe}});
     }
     parts.back()["placement"] = {{"chosen", s.placement->chosen}, {"candidates", std::move(tried)}};
   }

@@ -109,6 +109,12 @@ TEST(Placement, UniformityFirstThenPaintThenCycle) {
   EXPECT_TRUE(sp::betterPlacement(even_interior, uneven_interior, o, paint));
   uneven_interior.interior_cv = 0.029;
   EXPECT_TRUE(sp::betterPlacement(uneven_interior, even_interior, o, paint));  // both in spec: less paint
+  // A layout the clearance stage cannot make safe loses to any safe one, however good its film.
+  sp::PlacementScore unsafe = better;
+  unsafe.safe = false;
+  EXPECT_TRUE(sp::betterPlacement(thin, unsafe, o, paint));
+  EXPECT_TRUE(sp::betterPlacement(thin, unsafe, o, even));
+  EXPECT_FALSE(sp::betterPlacement(unsafe, thin, o, paint));
   sp::PlacementOptions bad;
   bad.sweeps = 0;
   EXPECT_THROW(bad.validate(), sp::Error);

@@ -370,6 +370,27 @@ TEST(Plan, RunsOnTheRealSingleObjectScans) {
   }
 }
 
+// Pass placement on a real scan whose layouts need clearance repairs: a layout the repairs leave
+// unsafe is no choice (noether's curved scan kept one whose gun switched off at a hole's edge: its
+// retract went through the part, and the plan was refused).
+TEST(Plan, OptimiseFilmOnARealScanKeepsALayoutTheClearanceStageMakesSafe) {
+  if (sp::testing::underSanitizer()) GTEST_SKIP() << "some 20 film layouts of a 0.5 m² scan: the plain build checks it";
+  const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / "noether_raw_mesh_curved_scan.ply", {sp::Units::m});
+  sp::PlanOptions o;
+  o.optimise = sp::FilmOptimisation::film;
+  const auto r = sp::plan(in.cloud, o);
+  ASSERT_TRUE(r.path.safe.has_value());
+  EXPECT_TRUE(*r.path.safe);
+  EXPECT_GE(r.clearance.closest.clearance_mm, r.clearance.required_mm);
+  ASSERT_TRUE(r.parts.front().placement);
+  const auto& pl = *r.parts.front().placement;
+  EXPECT_TRUE(pl.scores[pl.chosen].safe);
+  // Which layouts the repairs leave unsafe varies with the build's floating point (the release CLI
+  // had one, this suite's build may have none): counted, not asserted.
+  RecordProperty("unsafe_layouts", static_cast<int>(std::count_if(pl.scores.begin(), pl.scores.end(),
+                                                                  [](const sp::PlacementScore& s) { return !s.safe; })));
+}
+
 TEST(Plan, SurfacePassesRunPastTheRimByTheMargin) {
   // The 600 × 500 door: each surface pass starts and ends this far outside the true rim, along
   // the pass (within one 5 mm waypoint step): the spray radius R = 125 mm when the raster alone

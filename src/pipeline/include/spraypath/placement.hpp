@@ -91,6 +91,9 @@ struct PlacementScore {
   double min_share = 0;     ///< thinnest sample / reference
   double paint_ml = 0;      ///< paint sprayed: deposition rate × gun-on time
   double cycle_s = 0;       ///< the motion list's time at its speeds (straight moves, no acceleration)
+  /// The clearance stage's repairs left every motion clear (false: this layout would be refused
+  /// as unsafe). Set by the planner where it repairs each layout; scorePlacement leaves it true.
+  bool safe = true;
 };
 
 /// Plane layouts to try on a part `length_mm` long along the slicing axis (along the surface)
@@ -116,7 +119,8 @@ enum class PlacementGoal {
   uniformity_then_paint,  ///< the most even film; among equally even ones the least paint, then the shorter cycle
 };
 
-/// True when `a` is the better plan than `b`. With uniformity_then_paint, a film that meets the
+/// True when `a` is the better plan than `b`. A safe layout beats an unsafe one first, whatever
+/// their films. Then, with uniformity_then_paint, a film that meets the
 /// spec (spec_cv, spec_share, spec_min) beats one that does not, and of two that do the one with less paint
 /// (by more than equal_paint), then the shorter cycle, wins. Otherwise: more even (its whole-surface CV lower by more than
 /// equal_cv while its share within ±10 % is no lower; or that share higher by more than
