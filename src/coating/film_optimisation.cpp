@@ -62,13 +62,15 @@ FilmSamples filmSamples(const PointCloud& cloud, const CoatingGeometry& film, co
   constexpr auto none = std::numeric_limits<std::uint32_t>::max();
   std::vector<std::uint32_t> cube_of(n, none);
   std::vector<Eigen::Vector3d> centroid;
+  auto cubeKey = [c](const Eigen::Vector3f& q) {
+    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor(q.x() / c)),
+                                       static_cast<std::int64_t>(std::floor(q.y() / c)),
+                                       static_cast<std::int64_t>(std::floor(q.z() / c))};
+  };
   for (std::uint32_t i = 0; i < n; ++i) {
     if (!film.on_surface[i] || film.wall[i]) continue;
     const Eigen::Vector3f& q = cloud.points[i];
-    const std::array<std::int64_t, 3> key{static_cast<std::int64_t>(std::floor(q.x() / c)),
-                                          static_cast<std::int64_t>(std::floor(q.y() / c)),
-                                          static_cast<std::int64_t>(std::floor(q.z() / c))};
-    const auto [it, fresh] = cube.try_emplace(key, m.samples.size());
+    const auto [it, fresh] = cube.try_emplace(cubeKey(q), m.samples.size());
     if (fresh) m.samples.push_back(i), m.area_mm2.push_back(0), centroid.emplace_back(Eigen::Vector3d::Zero());
     cube_of[i] = static_cast<std::uint32_t>(it->second);
     m.area_mm2[it->second] += film.area_mm2[i];
@@ -91,11 +93,7 @@ FilmSamples filmSamples(const PointCloud& cloud, const CoatingGeometry& film, co
     for (std::size_t k = 0; k < film.rim.size(); ++k) {
       const std::uint32_t i = film.rim[k];
       if (i >= n || cube_of[i] == none) continue;  // a stray or wall point
-      const Eigen::Vector3f& q = cloud.points[i];
-      const std::array<std::int64_t, 3> key{static_cast<std::int64_t>(std::floor(q.x() / c)),
-                                            static_cast<std::int64_t>(std::floor(q.y() / c)),
-                                            static_cast<std::int64_t>(std::floor(q.z() / c))};
-      const auto [it, fresh] = rim_cube.try_emplace(key, k);
+      const auto [it, fresh] = rim_cube.try_emplace(cubeKey(cloud.points[i]), k);
       if (!fresh && film.rim_neighbours[k] < film.rim_neighbours[it->second]) it->second = k;
     }
     for (const auto& [key, k] : rim_cube) {

@@ -463,7 +463,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                ? gunSpeedForThickness(o.spray, ras.interval_used_mm, o.target_thickness_um)
                : o.gun_speed_mm_s;
   };
-  // The edge passes at a candidate's offset (planned once per offset).
+  // The edge passes at a candidate's offset and tilt (planned once per pair).
   auto edgeSet = [&](const PlacementCandidate& cand) -> const EdgeSet& {
     const double offset = cand.edge_offset_mm.value_or(edge_sets.front().offset_mm);
     const double tilt = cand.edge_tilt_deg.value_or(edge_sets.front().tilt_deg);
@@ -536,6 +536,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     const FilmSamples rows = filmSamples(cloud_v, g, fmo);
     PartSummary::Placement rep;
     std::vector<Raster> rasters;
+    const PlacementGoal goal = film ? PlacementGoal::uniformity_then_paint : PlacementGoal::uniformity;
     auto evaluate = [&](const PlacementCandidate& cand, Raster ras) {
       ToolPath path;
       path.passes = assemble(ras, cand);
@@ -547,8 +548,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       rep.scores.back().safe = safe;
       rep.candidates.push_back(cand);
       rasters.push_back(std::move(ras));
-      if (rep.scores.size() > 1 && betterPlacement(rep.scores.back(), rep.scores[rep.chosen], o.placement,
-                                                   film ? PlacementGoal::uniformity_then_paint : PlacementGoal::uniformity))
+      if (rep.scores.size() > 1 && betterPlacement(rep.scores.back(), rep.scores[rep.chosen], o.placement, goal))
         rep.chosen = rep.scores.size() - 1;
     };
     auto tryCandidate = [&](const PlacementCandidate& cand) {
@@ -669,7 +669,6 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       // Where the layouts were taken as they are (the configured one needed no repair), the one
       // kept is checked as the clearance stage will: one it cannot make safe gives way to the best
       // of the others, checked in turn (the configured one is known safe).
-      const PlacementGoal goal = film ? PlacementGoal::uniformity_then_paint : PlacementGoal::uniformity;
       while (!repairs && rep.chosen > 0) {
         ToolPath probe;
         probe.passes = assemble(rasters[rep.chosen], rep.candidates[rep.chosen]);
