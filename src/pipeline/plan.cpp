@@ -635,7 +635,11 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
               (!with_edges ||
                betterPlacement(rep.scores[k], rep.scores[*with_edges], o.placement, PlacementGoal::uniformity_then_paint)))
             with_edges = k;
-        if (with_edges)
+        // (Open passes are planned without tilt: where every one is open, a tilt changes nothing.)
+        const auto anyClosed = [](const std::vector<Pass>& ps) {
+          return std::any_of(ps.begin(), ps.end(), [](const Pass& p) { return p.closed; });
+        };
+        if (with_edges && anyClosed(edgeSet(rep.candidates[*with_edges]).passes))
           for (const double tilt : o.placement.edge_tilts_deg)
             if (tilt != edge_sets.front().tilt_deg) {
               PlacementCandidate tilted = rep.candidates[*with_edges];

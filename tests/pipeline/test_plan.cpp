@@ -812,7 +812,8 @@ TEST(Plan, OptimiseFilmEvensTheWholeSurfaceAndHoldsFromTheFile) {
     ASSERT_TRUE(r.parts.front().placement);
     const auto& tried = r.parts.front().placement->candidates;
     EXPECT_GE(tried.size(), 3u);
-    // The edge passes were tried tilted too (15° and 30°), on a layout that keeps them.
+    // The edge passes were tried tilted too (15° and 30°), on a layout that keeps them (all seven
+    // parts here have a closed rim; open passes are planned without tilt, and not tried so).
     if (std::any_of(tried.begin(), tried.end(), [](const auto& c) { return c.edges != sp::EdgeChoice::none; })) {
       for (const double tilt : {15.0, 30.0}) {
         EXPECT_TRUE(std::any_of(tried.begin(), tried.end(), [&](const auto& c) {
