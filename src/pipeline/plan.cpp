@@ -247,7 +247,7 @@ void gunPoses(Raster& r, const PoseOptions& given, double margin_mm) {
 }
 
 Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing, const PlanOptions& o, const SliceOptions& slice,
-                    double margin_mm) {
+                    const PoseOptions& pose, double margin_mm) {
   Raster r;
   auto t0 = Clock::now();
   const SliceResult sr = sliceCloud(fr.aligned, spacing, slice);
@@ -321,7 +321,7 @@ Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing,
     }
     r.curves.push_back(std::move(segs));
   }
-  gunPoses(r, o.pose, margin_mm);
+  gunPoses(r, pose, margin_mm);
   return r;
 }
 
@@ -413,7 +413,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   // The configured layout; with auto the fixed default (the even rule at the configured
   // interval), which placement by simulation replaces only by a layout whose film is no less even.
   if (o.edges.mode != EdgeMode::only) {
-    raster = rasterPasses(fr, tree_v, spacing, o, o.slice, o.effectiveMargin());
+    raster = rasterPasses(fr, tree_v, spacing, o, o.slice, o.pose, o.effectiveMargin());
     if (raster.slices == 0 && o.edges.mode == EdgeMode::off)
       throw Error(ErrorKind::bad_input,
                   fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
@@ -537,6 +537,14 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     PartSummary::Placement rep;
     std::vector<Raster> rasters;
     const PlacementGoal goal = film ? PlacementGoal::uniformity_then_paint : PlacementGoal::uniformity;
+    // The best of the layouts scored so far that `keep` keeps (the first on a tie), as the choice
+    // makes it one by one.
+    auto bestWhere = [&](const auto& keep) {
+      std::optional<std::size_t> best;
+      for (std::size_t k = 0; k < rep.scores.size(); ++k)
+        if (keep(k) && (!best || betterPlacement(rep.scores[k], rep.scores[*best], o.placement, goal))) best = k;
+      return best;
+    };
     auto evaluate = [&](const PlacementCandidate& cand, Raster ras) {
       ToolPath path;
       path.passes = assemble(ras, cand);
@@ -569,8 +577,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
         ras = rasters[static_cast<std::size_t>(same - rep.candidates.begin())];
         gunPoses(ras, pose, marginFor(cand));
       } else {
-        ras = rasterPasses(fr, tree_v, spacing, o, so, marginFor(cand));
-        if (cand.gap_margin_share >= 0) gunPoses(ras, pose, marginFor(cand));
+        ras = rasterPasses(fr, tree_v, spacing, o, so, pose, marginFor(cand));
       }
       if (ras.passes.empty()) return;
       try {
@@ -629,12 +636,8 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
         }
         // Last, the edge passes of the best layout that keeps them, tilted outward over the rim
         // (the gun poses alone change: the contours are shared).
-        std::optional<std::size_t> with_edges;
-        for (std::size_t k = 0; k < rep.candidates.size(); ++k)
-          if (rep.candidates[k].edges != EdgeChoice::none &&
-              (!with_edges ||
-               betterPlacement(rep.scores[k], rep.scores[*with_edges], o.placement, PlacementGoal::uniformity_then_paint)))
-            with_edges = k;
+        const std::optional<std::size_t> with_edges =
+            bestWhere([&](std::size_t k) { return rep.candidates[k].edges != EdgeChoice::none; });
         // (Open passes are planned without tilt: where every one is open, a tilt changes nothing.)
         const auto anyClosed = [](const std::vector<Pass>& ps) {
           return std::any_of(ps.begin(), ps.end(), [](const Pass& p) { return p.closed; });
@@ -679,9 +682,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
         if (secureToolPath(probe, clear.obstacles, o.minClearance(), speedFor(rasters[rep.chosen]), o.motion, o.clearance).safe)
           break;
         rep.scores[rep.chosen].safe = false;
-        rep.chosen = 0;
-        for (std::size_t k = 1; k < rep.scores.size(); ++k)
-          if (betterPlacement(rep.scores[k], rep.scores[rep.chosen], o.placement, goal)) rep.chosen = k;
+        rep.chosen = *bestWhere([](std::size_t) { return true; });
       }
       chosen = rep.candidates[rep.chosen];
       raster = std::move(rasters[rep.chosen]);
