@@ -169,13 +169,6 @@ struct KdTree::Impl {
     if (at < pts.size()) gaps.emplace_back(at, pts.size());
     for (const auto& [b, e] : gaps) blocks.emplace_back(pts, b, e);
   }
-
-  // The blocks by distance from q, nearest first.
-  void byDistance(const Eigen::Vector3f& q, std::vector<std::pair<float, std::size_t>>& out) const {
-    out.resize(blocks.size());
-    for (std::size_t i = 0; i < blocks.size(); ++i) out[i] = {blocks[i].impl_->distance2(q), i};
-    std::sort(out.begin(), out.end());
-  }
 };
 
 KdTree::KdTree(const std::vector<Eigen::Vector3f>& points) : impl_(std::make_unique<Impl>(points)) {}
@@ -188,16 +181,28 @@ KdTree& KdTree::operator=(KdTree&&) noexcept = default;
 std::size_t KdTree::knn(const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices, float* squared_distances) const {
   const std::size_t n = impl_->source->size();
   if (k == 0 || n == 0) return 0;
-  k = std::min(k, n);
-  nanoflann::KNNResultSet<float, std::uint32_t, std::size_t> found(k);
-  found.init(indices, squared_distances);
   const auto& blocks = impl_->blocks;
   if (blocks.size() == 1) {
+    nanoflann::KNNResultSet<float, std::uint32_t, std::size_t> found(std::min(k, n));
+    found.init(indices, squared_distances);
     blocks[0].impl_->search(found, query);
     return found.size();
   }
-  std::vector<std::pair<float, std::size_t>> order;
-  impl_->byDistance(query, order);
+  return spraypath::knn(blocks, query, k, indices, squared_distances);
+}
+
+std::size_t knn(const std::vector<KdBlock>& blocks, const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices,
+                float* squared_distances) {
+  std::size_t n = 0;
+  for (const auto& b : blocks) n += b.impl_->data.pts().size();
+  k = std::min(k, n);
+  if (k == 0) return 0;
+  nanoflann::KNNResultSet<float, std::uint32_t, std::size_t> found(k);
+  found.init(indices, squared_distances);
+  // The blocks nearest first, each searched while it may hold a point nearer than the k-th so far.
+  std::vector<std::pair<float, std::size_t>> order(blocks.size());
+  for (std::size_t i = 0; i < blocks.size(); ++i) order[i] = {blocks[i].impl_->distance2(query), i};
+  std::sort(order.begin(), order.end());
   for (const auto& [d2, b] : order) {
     if (found.full() && d2 > found.worstDist()) break;
     blocks[b].impl_->search(found, query);

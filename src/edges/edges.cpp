@@ -116,16 +116,18 @@ double signedArea(const std::vector<Eigen::Vector3d>& p, const PartFrame& f) {
 }  // namespace
 
 EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing,
-                          const SplineOptions& spline, const NormalOptions& normals, const EdgeOptions& o) {
+                          const SplineOptions& spline, const NormalOptions& normals, const EdgeOptions& o,
+                          const std::vector<BoundaryVerdict>* known) {
   o.validate();
   EdgeGeometry r;
   r.frame = frame, r.spacing_mm = spacing;
   const Eigen::Vector3d up = frame.axes.col(2);
   auto t0 = Clock::now();
-  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary);
+  const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary, known);
   r.boundary_points = b.indices.size();
   r.stages.push_back({"boundary detection", msSince(t0), b.tested, b.indices.size(),
-                      fmt::format("k = {}, gap > {:.1f}°", o.boundary.k, o.boundary.angle_threshold_deg)});
+                      fmt::format("k = {}, gap > {:.1f}°{}", o.boundary.k, o.boundary.angle_threshold_deg,
+                                  known ? fmt::format(" ({} of {} verdicts found while scanning)", b.known, b.tested) : "")});
 
   t0 = Clock::now();
   // Clustered with their height along `up` scaled by height_weight, ordered as they are.

@@ -101,6 +101,7 @@ void LineOptions::validate() const {
   if (!(end_on_belt_mm >= 0) || !std::isfinite(end_on_belt_mm))
     throw Error(ErrorKind::usage, fmt::format("line: end_on_belt_mm must be >= 0 mm (0: off), got {}", end_on_belt_mm));
   if (neighbours) neighbours->validate();
+  if (boundary) boundary->validate();
 }
 
 LineSeparator::LineSeparator(const LineOptions& options) : o_(options) {
@@ -181,6 +182,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     if (!hit) {
       Open n;
       if (o_.neighbours) n.neighbours.emplace(*o_.neighbours);
+      if (o_.neighbours && o_.boundary && o_.index_block_points > 0) n.boundary.emplace(*o_.boundary, o_.neighbours->band);
       n.y_first = y;
       n.x_min = a, n.x_max = b;
       n.track = ++tracks_;
@@ -206,6 +208,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     for (auto& b : from.blocks) b.shift(into.cloud.size() - from.cloud.size()), into.blocks.push_back(std::move(b));
     into.indexed = into.cloud.size();  // the two unindexed tails are left for KdTree to index
     if (into.neighbours) into.neighbours->abandon("two tracks joined into one part");
+    if (into.boundary) into.boundary->abandon("two tracks joined into one part");
     from.blocks.clear();
     from.cloud.points.clear();
     from.frames.clear();
@@ -224,15 +227,19 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     p.quiet_mm = 0;
     for (std::size_t i = runs[r].first; i < runs[r].second; ++i) p.cloud.points.push_back(pts[i]), p.frames.push_back(counter);
   }
-  for (std::size_t k = 0; k < open_.size(); ++k)  // this frame's points of each part: one row
-    if (touched[k] && open_[k].neighbours)
-      open_[k].neighbours->addRow(open_[k].cloud.points, size_before[k], open_[k].cloud.size(), y);
+  for (std::size_t k = 0; k < open_.size(); ++k) {  // this frame's points of each part: one row
+    Open& p = open_[k];
+    if (!touched[k]) continue;
+    if (p.neighbours) p.neighbours->addRow(p.cloud.points, size_before[k], p.cloud.size(), y);
+    if (p.boundary) p.boundary->addRow(p.cloud.points, size_before[k], p.cloud.size(), y);
+  }
   if (o_.index_block_points > 0)
     for (std::size_t k = 0; k < open_.size(); ++k) {
       Open& p = open_[k];
       if (!touched[k] || p.cloud.size() - p.indexed < o_.index_block_points) continue;
       p.blocks.emplace_back(p.cloud.points, p.indexed, p.cloud.size());
       p.indexed = p.cloud.size();
+      if (p.boundary) p.boundary->advance(p.cloud.points, p.blocks, p.neighbours ? p.neighbours->estimateMm() : 0);
     }
   // The belt right across a part's width: returns from x_min to x_max with no wider gap than
   // 4 sample pitches (at least 1 mm).
@@ -264,6 +271,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       Open rest;
       rest.continued = true;
       if (o_.neighbours) rest.neighbours.emplace(*o_.neighbours);
+      if (o_.neighbours && o_.boundary && o_.index_block_points > 0) rest.boundary.emplace(*o_.boundary, o_.neighbours->band);
       rest.track = ++tracks_;
       events_.push_back({LineEvent::Kind::started, rest.track, 0, counter, y, p.x_lo, p.x_hi, 0});
       rest.x_lo = p.x_lo, rest.x_hi = p.x_hi, rest.x_min = p.x_lo, rest.x_max = p.x_hi;
@@ -320,6 +328,7 @@ LinePart LineSeparator::close(Open& p, bool split) {
   d.cloud = std::move(p.cloud);
   d.index_blocks = std::move(p.blocks);
   d.neighbours = std::move(p.neighbours);
+  d.boundary = std::move(p.boundary);
   d.split = split;
   d.continued = p.continued;
   d.first_belt_mm = p.y_first;

@@ -204,6 +204,11 @@ void parseSeparation(const json& j, LineOptions& o) {
         o.neighbours.reset();
       else if (!o.neighbours)
         o.neighbours.emplace();
+    } else if (k == "boundary_while_scanning") {
+      if (!f.boolean(k, v))
+        o.boundary.reset();
+      else if (!o.boundary)
+        o.boundary.emplace();
     } else if (k == "index_block_points") {
       const auto n = f.integer(k, v);
       if (n < 0) throw Error(ErrorKind::usage, "line config: 'separation.index_block_points' must be >= 0 (0: off)");
@@ -489,6 +494,9 @@ LineOptions separation(const LineConfig& c) {
   if (o.neighbours && (c.plan.preprocess.enabled() || !(c.plan.outliers.radius_spacings > 0))) o.neighbours.reset();
   if (o.neighbours)
     o.neighbours->radius_spacings = c.plan.outliers.radius_spacings, o.neighbours->min_neighbors = c.plan.outliers.min_neighbors;
+  // Boundary verdicts for the plan's edge stage (none where it finds no edges or its neighbours lie within a radius).
+  if (!o.neighbours || c.plan.edges.mode == EdgeMode::off || c.plan.edges.boundary.radius_mm > 0) o.boundary.reset();
+  if (o.boundary) o.boundary = c.plan.edges.boundary;
   return o;
 }
 
@@ -763,7 +771,10 @@ class Runner {
                           p.neighbours->usable() ? fmt::format("{} of {} point(s) left at the part's end", left, p.cloud.size())
                                                  : fmt::format("not used: {}", p.neighbours->abandoned())};
         }
-        PlanResult r = plan(p.cloud, c_.plan, {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr});
+        if (p.boundary) p.boundary->finish(p.cloud.points);
+        PlanResult r = plan(
+            p.cloud, c_.plan,
+            {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr, p.boundary ? &*p.boundary : nullptr});
         if (rest) r.path.stages.insert(r.path.stages.begin(), *rest);
         r.path.stages.insert(r.path.stages.begin(), {"k-d blocks (rest)", index_ms, p.cloud.size(), blocks,
                                                      fmt::format("{} block(s) built while scanning", blocks)});

@@ -341,9 +341,15 @@ struct PartLog {
   std::vector<StageReport> stages;
   Diagnostics diagnostics;
 };
+// Boundary verdicts found while the scan was made, and where the planned cloud's points lie in it.
+struct ScanVerdicts {
+  const ScanBoundary* boundary = nullptr;
+  const std::vector<Eigen::Vector3f>* scan = nullptr;
+  std::optional<std::vector<std::uint32_t>> from;  // planned point t is scan point from[t]; none: the very points
+};
 PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, const PlanOptions& given,
                   const std::optional<SpacingResult>& search, const PointCloud& obstacle_cloud,
-                  const std::optional<Plane>& background, PartLog& log) {
+                  const std::optional<Plane>& background, const ScanVerdicts& scanned, PartLog& log) {
   auto& stages = log.stages;
   PartPlan out;
   PlanOptions o = given;  // a part smaller than the spray gets its own (below)
@@ -353,6 +359,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   // What the gun cannot see from its side (an underside, a fold) is not planned; the pose is
   // taken again on what is left. It stays an obstacle for the clearance stage.
   std::optional<KdTree> visible_tree;
+  std::vector<std::uint32_t> visible_from;  // with points hidden: the visible cloud's points in `cloud`
   const PointCloud* part = &cloud;
   const KdTree* index = &tree;
   if (o.visibility.gap_spacings > 0) {
@@ -361,7 +368,8 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     if (vis.hidden > 0) {
       if (vis.hidden + 3 > cloud.size())
         throw Error(ErrorKind::bad_input, "no surface left after removing what lies under another surface");
-      out.visible = select(cloud, indicesWhere(vis.visible));
+      visible_from = indicesWhere(vis.visible);
+      out.visible = select(cloud, visible_from);
       part = &*out.visible;
       index = &visible_tree.emplace(part->points);
       t0 = Clock::now();
@@ -435,7 +443,18 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   auto edgesAt = [&](double offset_mm, double tilt_deg) {
     EdgeOptions eo = o.edges;
     eo.offset_mm = offset_mm, eo.tilt_deg = tilt_deg;
-    if (!edge_geometry) edge_geometry = edgeGeometry(cloud_v, tree_v, fr.frame, spacing, o.spline, o.normals, eo);
+    if (!edge_geometry) {
+      std::optional<std::vector<BoundaryVerdict>> known;  // the verdicts found while scanning, where they hold
+      if (scanned.boundary) {
+        std::optional<std::vector<std::uint32_t>> from = scanned.from;
+        if (out.visible) {  // compose: visible point → planned point → scan point
+          for (auto& i : visible_from) i = from ? (*from)[i] : i;
+          from = std::move(visible_from);
+        }
+        known = scanned.boundary->known(*scanned.scan, spacing, eo.boundary, from ? &*from : nullptr);
+      }
+      edge_geometry = edgeGeometry(cloud_v, tree_v, fr.frame, spacing, o.spline, o.normals, eo, known ? &*known : nullptr);
+    }
     return edgePasses(*edge_geometry, edge_start, o.pose, eo);
   };
   edge_sets.front().offset_mm = o.edges.offset_mm.value_or(o.spray.acrossRadius() / 2);
@@ -789,6 +808,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   // radius_spacings point spacings is dropped. Clean scans lose nothing and keep their index. The
   // spacing stays the one measured with them (they are a few in a thousand, its median moves little).
   PointCloud cleaned;
+  std::optional<std::vector<std::uint32_t>> kept_from;  // with isolated points dropped: the kept points in the input
   bool isolated_while_scanning = false;
   if (o.outliers.radius_spacings > 0) {
     t0 = Clock::now();
@@ -801,7 +821,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
       throw Error(ErrorKind::bad_input,
                   fmt::format("every point of the cloud ({}) is isolated: no surface to plan", kept->size()));
     if (left < kept->size()) {
-      cleaned = select(*kept, indicesWhere(keep));
+      kept_from = indicesWhere(keep);
+      cleaned = select(*kept, *kept_from);
       kept = &cleaned;
       index = nullptr;  // indexes the points before; the planned cloud gets its own once debris is out too
       r.diagnostics.push_back({"isolated_points_dropped",
@@ -885,14 +906,24 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   const bool several = chosen.size() > 1;
   PointCloud planned_storage;
   std::optional<KdTree> planned_index;
+  std::vector<std::uint32_t> all;  // the planned points in *kept, when not the whole
   if (!whole) {
-    std::vector<std::uint32_t> all;
     for (auto k : chosen) all.insert(all.end(), parts[k].begin(), parts[k].end());
     std::sort(all.begin(), all.end());
     planned_storage = select(*kept, all);
     if (!several) planned_index.emplace(planned_storage.points);
   }
   const PointCloud& cloud = whole ? *kept : planned_storage;
+  // Boundary verdicts found while scanning, for a single planned part: its points in the scan.
+  ScanVerdicts scan_verdicts;
+  if (cache.boundary && !any_pre && !several && cache.boundary->usableFor(input.points)) {
+    scan_verdicts.boundary = cache.boundary, scan_verdicts.scan = &input.points;
+    scan_verdicts.from = std::move(kept_from);
+    if (!whole) {
+      for (auto& i : all) i = scan_verdicts.from ? (*scan_verdicts.from)[i] : i;
+      scan_verdicts.from = std::move(all);
+    }
+  }
   if (whole && !index) index = &planned_index.emplace(kept->points);
   const KdTree* tree = whole ? index : planned_index ? &*planned_index : nullptr;  // null with several parts
 
@@ -916,7 +947,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;
     try {
       planned.push_back(planPart(pc, several ? *part_tree : *tree, r.point_spacing_mm, o, r.spacing, obstacle_cloud,
-                                 pre.background_plane, log));
+                                 pre.background_plane, several ? ScanVerdicts{} : scan_verdicts, log));
     } catch (const Error& e) {
       if (!several && parts.size() <= 1) throw;
       const Aabb box = boundingBox(pc.points);

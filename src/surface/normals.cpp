@@ -40,6 +40,12 @@ LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& pts, const std::uin
 
 LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uint32_t* idx, std::size_t& got, double sigmas,
                                double floor_mm, double consensus) {
+  bool stable = true;
+  return fitLocalPlaneRobust(pts, idx, got, sigmas, floor_mm, floor_mm, consensus, stable);
+}
+
+LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uint32_t* idx, std::size_t& got, double sigmas,
+                               double floor_mm, double floor_hi_mm, double consensus, bool& stable) {
   LocalPlane plane = fitLocalPlane(pts, idx, got);
   std::array<std::uint32_t, 512> all;  // k is capped at 512 (NormalOptions); more neighbours (a radius search) fit once
   if (!(sigmas > 0) || got <= 6 || got > all.size()) return plane;
@@ -54,10 +60,15 @@ LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uin
       res[j] = sorted[j] = static_cast<float>(std::abs(plane.normal.dot(pts[all[j]].cast<double>() - plane.centroid)));
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(m / 2),
                      sorted.begin() + static_cast<std::ptrdiff_t>(m));
-    const double limit = std::max(sigmas * 1.4826 * sorted[m / 2], floor_mm);
+    const double sigma_limit = sigmas * 1.4826 * sorted[m / 2];
+    const double limit = std::max(sigma_limit, floor_mm), limit_hi = std::max(sigma_limit, floor_hi_mm);
     std::size_t in = 0;
-    for (std::size_t j = 0; j < m; ++j)
-      if (res[j] <= limit) cur[in++] = all[j];
+    for (std::size_t j = 0; j < m; ++j) {
+      if (res[j] <= limit)
+        cur[in++] = all[j];
+      else if (res[j] <= limit_hi)
+        stable = false;  // kept at a higher floor
+    }
     if (in < 6) break;
     const bool same = in == got && std::equal(cur.begin(), cur.begin() + static_cast<std::ptrdiff_t>(in), idx);
     std::copy(cur.begin(), cur.begin() + static_cast<std::ptrdiff_t>(in), idx);
@@ -70,7 +81,9 @@ LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& pts, std::uin
   // worse than the floor (RMS), the planes through three of the 8 nearest neighbours compete with
   // it by consensus (neighbours within floor_mm): one with more than `consensus` times as many
   // wins, and is fitted to its consensus.
+  // (The contest's test is monotone in the floor: run at the lowest floor or at none.)
   if (consensus > 0 && m >= 8 && plane.smallest_eigenvalue > floor_mm * floor_mm * static_cast<double>(got)) {
+    if (floor_hi_mm != floor_mm) stable = false;
     auto agreeing = [&](const Eigen::Vector3d& n, const Eigen::Vector3d& at) {
       std::size_t c = 0;
       for (std::size_t j = 0; j < m; ++j) c += std::abs(n.dot(pts[all[j]].cast<double>() - at)) <= floor_mm ? 1 : 0;

@@ -11,6 +11,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/line.hpp"
 #include "spraypath/plan.hpp"
+#include "spraypath/preprocess.hpp"
 #include "spraypath/synth.hpp"
 
 namespace sp = spraypath;
@@ -364,7 +365,9 @@ TEST(FrameDecoder, CsvFramesEndWhereTheCounterChanges) {
 // Neighbourhoods found while each part was scanned: the plan of every part is the plan without
 // them, to the waypoint, on a stream with reflections in the air above the parts; the work left at
 // a part's end is a sliver, and a part made of two joined tracks falls back to plan()'s own work.
-TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
+// Three parts at 2 mm pitch with reflections in the air round them, and `noise` more range
+// noise (sigma, mm), separated with the work done while scanning.
+std::vector<sp::LinePart> scannedWithReflections(double noise = 0) {
   sp::LineStreamOptions so;
   so.parts = 3;
   so.pitch_mm = 2;
@@ -380,16 +383,23 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
   std::vector<Eigen::Vector2d> samples;
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
-  std::vector<std::size_t> pending;
+  std::normal_distribution<double> g(0, noise > 0 ? noise : 1);
   for (std::size_t i = 0; i < s.profiles.size();) {
     const std::int64_t c = s.profiles[i].frame;
     samples.clear();
     for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
     for (auto& sample : samples)  // a reflection 40–140 mm above whatever the sample sees, now and then
       if (sample.y() < kH - 5 && u(rng) < 0.004) sample.y() -= 40 + 100 * u(rng);
+    if (noise > 0)
+      for (auto& sample : samples) sample.y() += g(rng);
     for (auto& p : sep.push(c, samples)) parts.push_back(std::move(p));
   }
   for (auto& p : sep.finish()) parts.push_back(std::move(p));
+  return parts;
+}
+
+TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
+  std::vector<sp::LinePart> parts = scannedWithReflections();
   ASSERT_EQ(parts.size(), 3u);
   for (auto& p : parts) {
     ASSERT_TRUE(p.neighbours.has_value());
@@ -397,9 +407,12 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
     EXPECT_LT(left, p.cloud.size() / 20) << "part " << p.sequence << ": " << left << " of " << p.cloud.size() << " left";
     p.neighbours->finish(p.cloud.points);
     ASSERT_TRUE(p.neighbours->usable()) << p.neighbours->abandoned();
+    ASSERT_TRUE(p.boundary.has_value());
+    p.boundary->finish(p.cloud.points);
+    ASSERT_TRUE(p.boundary->usableFor(p.cloud.points)) << p.boundary->abandoned();
     const sp::KdTree tree(p.cloud.points);
     const sp::PlanOptions po;
-    const sp::PlanResult with = sp::plan(p.cloud, po, {nullptr, &tree, &*p.neighbours});
+    const sp::PlanResult with = sp::plan(p.cloud, po, {nullptr, &tree, &*p.neighbours, &*p.boundary});
     const sp::PlanResult without = sp::plan(p.cloud, po, {nullptr, &tree, nullptr});
     // plan() takes the work for the very points it was finished on, not for a copy of them.
     EXPECT_TRUE(p.neighbours->usableFor(p.cloud.points));
@@ -412,7 +425,11 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
     };
     EXPECT_NE(note(with, "isolated points").find("while scanning"), std::string::npos);
     EXPECT_NE(note(with, "parts and debris").find("while scanning"), std::string::npos);
+    EXPECT_NE(note(with, "boundary detection").find("while scanning"), std::string::npos) << note(with, "boundary detection");
     EXPECT_EQ(note(without, "isolated points").find("while scanning"), std::string::npos);
+    EXPECT_EQ(note(without, "boundary detection").find("while scanning"), std::string::npos);
+    EXPECT_GT(with.boundary_points, 100u);
+    EXPECT_EQ(with.boundary_points, without.boundary_points);
     EXPECT_EQ(with.point_spacing_mm, without.point_spacing_mm);
     const auto dropped = std::find_if(without.diagnostics.begin(), without.diagnostics.end(),
                                       [](const sp::Diagnostic& d) { return d.code == "isolated_points_dropped"; });
@@ -423,5 +440,59 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
       for (std::size_t w = 0; w < with.path.passes[k].waypoints.size(); ++w)
         ASSERT_EQ(with.path.passes[k].waypoints[w].position, without.path.passes[k].waypoints[w].position);
     }
+  }
+}
+
+// Each verdict found while scanning is detectBoundary's on the planned cloud (here the part less
+// its reflections, found by the reference radiusInliers) at the spacing measured at the end, and
+// at spacings elsewhere in the band; outside it there are none. The range noise is about the
+// robust fit's floor, so the floor decides which neighbours a fit keeps.
+TEST(Line, BoundaryVerdictsFoundWhileScanningAreThoseOfTheWholeCloud) {
+  std::vector<sp::LinePart> parts = scannedWithReflections(0.25);
+  ASSERT_EQ(parts.size(), 3u);
+  for (auto& p : parts) {
+    ASSERT_TRUE(p.boundary.has_value());
+    p.boundary->finish(p.cloud.points);
+    ASSERT_TRUE(p.boundary->usableFor(p.cloud.points)) << p.boundary->abandoned();
+    const sp::KdTree scan_tree(p.cloud.points);
+    const double s = sp::medianSpacing(scan_tree);
+    const std::vector<bool> keep = sp::radiusInliers(p.cloud, scan_tree, {4 * s, 4});
+    std::vector<std::uint32_t> from, thinned;  // the planned points; and also every 97th of those left out
+    for (std::uint32_t i = 0; i < keep.size(); ++i)
+      if (keep[i]) from.push_back(i);
+    for (std::size_t t = 0; t < from.size(); ++t)
+      if (t % 97 != 50) thinned.push_back(from[t]);
+    ASSERT_LT(from.size(), p.cloud.size()) << "the reflections must be there to drop";
+    const sp::BoundaryOptions bo;
+    for (const auto& [f, kept] :
+         {std::pair{1.0, &from}, std::pair{0.81, &from}, std::pair{1.24, &from}, std::pair{1.0, &thinned}}) {
+      const sp::PointCloud planned = sp::select(p.cloud, *kept);
+      const sp::KdTree tree(planned.points);
+      const std::optional<std::vector<sp::BoundaryVerdict>> known = p.boundary->known(p.cloud.points, s * f, bo, kept);
+      ASSERT_TRUE(known.has_value());
+      ASSERT_EQ(known->size(), planned.size());
+      sp::BoundaryOptions all = bo;
+      all.prefilter = false;
+      const sp::BoundaryResult truth = sp::detectBoundary(planned, tree, Eigen::Vector3d::UnitZ(), s * f, all);
+      std::vector<bool> edge(planned.size(), false);
+      for (auto i : truth.indices) edge[i] = true;
+      std::size_t edges = 0, interior = 0;
+      for (std::size_t t = 0; t < planned.size(); ++t) {
+        if ((*known)[t] == sp::BoundaryVerdict::unknown) continue;
+        const bool says = (*known)[t] == sp::BoundaryVerdict::edge;
+        ASSERT_EQ(says, edge[t]) << "part " << p.sequence << " point " << t << " at spacing ×" << f;
+        (says ? edges : interior) += 1;
+      }
+      // Most of the rim is found while scanning (the last block's rows and the band's unstable
+      // fits are left to the end).
+      EXPECT_GT(edges, truth.indices.size() / 2) << "part " << p.sequence;
+      EXPECT_GT(interior, 100u);
+    }
+    EXPECT_FALSE(p.boundary->known(p.cloud.points, s * 1.3, bo, &from).has_value());
+    sp::BoundaryOptions other = bo;
+    other.k = 12;
+    EXPECT_FALSE(p.boundary->known(p.cloud.points, s, other, &from).has_value());
+    const sp::PointCloud copy = p.cloud;
+    EXPECT_FALSE(p.boundary->known(copy.points, s, bo, &from).has_value());
   }
 }

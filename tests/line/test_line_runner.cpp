@@ -390,6 +390,10 @@ TEST(LineRunner, ConfigErrorsNameTheKey) {
   EXPECT_FALSE(sp::parseLineConfig(R"({"source": {"type": "stdin"}, "separation": {"neighbours_while_scanning": false}})")
                    .line.neighbours.has_value());
   fails(R"({"source": {"type": "stdin"}, "separation": {"neighbours_while_scanning": 1}})", "neighbours_while_scanning");
+  EXPECT_TRUE(sp::parseLineConfig(R"({"source": {"type": "stdin"}})").line.boundary.has_value());  // on unless turned off
+  EXPECT_FALSE(sp::parseLineConfig(R"({"source": {"type": "stdin"}, "separation": {"boundary_while_scanning": false}})")
+                   .line.boundary.has_value());
+  fails(R"({"source": {"type": "stdin"}, "separation": {"boundary_while_scanning": "yes"}})", "boundary_while_scanning");
   const sp::LineConfig c = sp::parseLineConfig(
       R"({"source": {"type": "file", "path": "in/line.spf", "format": "binary", "realtime": false},
           "scan": {"rate_hz": 500, "pitch_mm_per_frame": 1},

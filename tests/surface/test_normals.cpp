@@ -77,3 +77,45 @@ TEST(Normals, SphereNormalsAreRadial) {
   }
   EXPECT_THROW((void)sp::estimateSurface(tree, q, Eigen::Vector3d::UnitZ(), 1.0, {.k = 2}), sp::Error);
 }
+
+// The fit for a floor known only to lie in a range: where it says stable, the fit at any floor in
+// the range keeps the same neighbours and gives the same plane to the last bit; and it does not
+// say stable where the fits at the range's two ends differ. Neighbourhoods of 21 on a noisy plane
+// with a few points hanging below it, noise about the floor, so that both cases come up.
+TEST(Normals, RobustFitOverAFloorRangeIsStableOnlyWhereEveryFloorAgrees) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 0.12);
+  std::uniform_real_distribution<double> u(-2, 2);
+  std::size_t stable_count = 0, unstable_differing = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    std::vector<Eigen::Vector3f> pts;
+    for (int j = 0; j < 21; ++j) pts.emplace_back(u(rng), u(rng), j < 2 + trial % 3 ? -0.4 - 0.5 * u(rng) * u(rng) : g(rng));
+    auto fit = [&](double lo, double hi, bool& stable) {
+      std::vector<std::uint32_t> idx(pts.size());
+      for (std::uint32_t j = 0; j < idx.size(); ++j) idx[j] = j;
+      std::size_t got = idx.size();
+      const sp::LocalPlane pl = sp::fitLocalPlaneRobust(pts, idx.data(), got, 3.0, lo, hi, 1.5, stable);
+      idx.resize(got);
+      return std::pair{pl, idx};
+    };
+    bool stable = true, ignored = true;
+    const auto [band_fit, band_idx] = fit(0.2, 0.3, stable);
+    if (stable) {
+      ++stable_count;
+      for (const double f : {0.2, 0.22, 0.25, 0.28, 0.3}) {
+        std::vector<std::uint32_t> idx(pts.size());
+        for (std::uint32_t j = 0; j < idx.size(); ++j) idx[j] = j;
+        std::size_t got = idx.size();
+        const sp::LocalPlane pl = sp::fitLocalPlaneRobust(pts, idx.data(), got, 3.0, f, 1.5);
+        idx.resize(got);
+        ASSERT_EQ(idx, band_idx) << "trial " << trial << " floor " << f;
+        ASSERT_EQ(pl.normal, band_fit.normal) << "trial " << trial << " floor " << f;
+      }
+    } else {
+      const auto lo = fit(0.2, 0.2, ignored), hi = fit(0.3, 0.3, ignored);
+      if (lo.second != hi.second) ++unstable_differing;
+    }
+  }
+  EXPECT_GT(stable_count, 100u);
+  EXPECT_GT(unstable_differing, 10u);
+}

@@ -30,6 +30,7 @@ class KdBlock {
 
  private:
   friend class KdTree;
+  friend std::size_t knn(const std::vector<KdBlock>&, const Eigen::Vector3f&, std::size_t, std::uint32_t*, float*);
   struct Impl;
   explicit KdBlock(std::unique_ptr<Impl> impl) noexcept;
   std::unique_ptr<Impl> impl_;
@@ -76,6 +77,12 @@ class KdTree {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// KdTree::knn over `blocks` alone, as a KdTree put together from them and more blocks answers it
+/// wherever the other blocks hold nothing nearer than the k-th point found (line mode: the blocks
+/// built so far of a part still being scanned). O(blocks log blocks + k log n).
+std::size_t knn(const std::vector<KdBlock>& blocks, const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices,
+                float* squared_distances);
 
 /// Median distance from a point to its nearest neighbour, over up to `samples` evenly spread
 /// points of the tree (mm): plan()'s point spacing. 0 for fewer than 2 points. O(samples log n).

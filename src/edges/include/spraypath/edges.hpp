@@ -88,10 +88,11 @@ struct EdgeGeometry {
   std::vector<StageReport> stages;  ///< boundary detection, clustering, edge point sorting, fitting, normals
 };
 
-/// The first stages of planEdges (below), up to the edge point normals.
+/// The first stages of planEdges (below), up to the edge point normals; `known`: boundary
+/// verdicts found already, one per point (detectBoundary).
 [[nodiscard]] EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const PartFrame& frame, double spacing_mm,
                                         const SplineOptions& spline, const NormalOptions& normals,
-                                        const EdgeOptions& options = {});
+                                        const EdgeOptions& options = {}, const std::vector<BoundaryVerdict>* known = nullptr);
 
 /// The last stage of planEdges: the gun passes on `geometry` at the options' offsets and tilt,
 /// open contours checked and ordered from `start`. `options` are the geometry's, but for

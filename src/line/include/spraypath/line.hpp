@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "spraypath/boundary.hpp"
 #include "spraypath/diagnostic.hpp"
 #include "spraypath/kdtree.hpp"
 #include "spraypath/point_cloud.hpp"
@@ -81,6 +82,11 @@ struct LineOptions {
   /// min_neighbors to its plan's outlier options. nullopt: off (line config
   /// separation.neighbours_while_scanning false).
   std::optional<ScanNeighbourOptions> neighbours = ScanNeighbourOptions{};
+  /// Also the boundary verdicts while it is scanned (LinePart::boundary), with these options: the
+  /// plan's edge boundary options (the line runner sets them from its plan). Needs neighbours (for
+  /// the spacing estimate) and index_block_points. nullopt: off (line config
+  /// separation.boundary_while_scanning false).
+  std::optional<BoundaryOptions> boundary = BoundaryOptions{};
   void validate() const;  ///< throws Error(usage)
 };
 
@@ -102,6 +108,9 @@ struct LinePart {
   /// With LineOptions::neighbours: the work done on `cloud` while it was scanned; finish() it, then
   /// hand it to plan() (PlanCache::neighbours). Abandoned where two tracks joined.
   std::optional<ScanNeighbours> neighbours;
+  /// With LineOptions::boundary: boundary verdicts found while it was scanned; finish() it, then
+  /// hand it to plan() (PlanCache::boundary). Abandoned where two tracks joined.
+  std::optional<ScanBoundary> boundary;
 };
 
 /// What happened to the groups on the belt during one push() or finish(), for the event log. A
@@ -169,6 +178,7 @@ class LineSeparator {
     std::vector<KdBlock> blocks;  // index_block_points: blocks over [0, indexed)
     std::size_t indexed = 0;
     std::optional<ScanNeighbours> neighbours;
+    std::optional<ScanBoundary> boundary;
   };
   LinePart close(Open& part, bool split);
 

@@ -227,6 +227,10 @@ struct PlanCache {
   /// (ScanNeighbours::usableFor): the spacing, isolated points and pieces where they apply
   /// (scan_neighbours.hpp; unused with preprocessing or for any other vector).
   const ScanNeighbours* neighbours = nullptr;
+  /// Boundary verdicts found while cloud.points was scanned, finished on that very vector
+  /// (ScanBoundary::usableFor): the edge stage's where they apply (a single planned part, and
+  /// only points whose neighbours are all planned; unused with preprocessing).
+  const ScanBoundary* boundary = nullptr;
 };
 
 /// The cloud plan() lays its simulated film on for `scan` and `options` (after preprocessing,

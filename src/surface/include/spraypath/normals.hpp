@@ -55,6 +55,15 @@ struct LocalPlane {
 [[nodiscard]] LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& points, std::uint32_t* indices,
                                              std::size_t& count, double sigmas, double floor_mm, double consensus = 0);
 
+/// fitLocalPlaneRobust for a floor known only to lie in [floor_lo_mm, floor_hi_mm] (line mode: the
+/// spacing is measured at the part's end). Computes with floor_lo_mm; `stable` is set false where
+/// a floor elsewhere in the range would take another path (a neighbour's distance between the two
+/// limits of a round, or the consensus contest run at some floor in the range). Where it stays
+/// true, fitLocalPlaneRobust with any floor in the range gives this result to the last bit.
+[[nodiscard]] LocalPlane fitLocalPlaneRobust(const std::vector<Eigen::Vector3f>& points, std::uint32_t* indices,
+                                             std::size_t& count, double sigmas, double floor_lo_mm, double floor_hi_mm,
+                                             double consensus, bool& stable);
+
 /// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours within
 /// radius_factor × spacing_mm (spacing 0: no radius limit), the
 /// normal oriented so that normal · outward > 0, and the query projected on the plane through the
