@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 
 #include "spraypath/error.hpp"
@@ -29,6 +30,32 @@ void SliceOptions::validate() const {
 }
 
 namespace {
+
+constexpr std::uint32_t kGone = ~std::uint32_t{0};  // a point matched away
+
+// The nearest of `pts` (sorted by y: a band across the slicing plane runs along y) to q: searched
+// outwards from q's y while a nearer point can still lie that far along y. Ties: the first.
+std::uint32_t nearestInBand(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q) {
+  const auto at = static_cast<std::size_t>(
+      std::lower_bound(pts.begin(), pts.end(), q.y(), [](const Eigen::Vector3f& p, float y) { return p.y() < y; }) - pts.begin());
+  float best = std::numeric_limits<float>::infinity();
+  std::size_t who = 0;
+  auto offer = [&](std::size_t t) {
+    const float d2 = (pts[t] - q).squaredNorm();
+    if (d2 < best || (d2 == best && t < who)) best = d2, who = t;
+  };
+  for (std::size_t t = at; t < pts.size(); ++t) {
+    const float dy = pts[t].y() - q.y();
+    if (dy * dy > best) break;
+    offer(t);
+  }
+  for (std::size_t t = at; t-- > 0;) {
+    const float dy = q.y() - pts[t].y();
+    if (dy * dy > best) break;
+    offer(t);
+  }
+  return static_cast<std::uint32_t>(who);
+}
 
 // Plane positions: evenly spaced by chord, or by arc length of the mean surface profile n(s).
 // The extent is robust (see the ends below). The arc length is measured on
@@ -174,23 +201,21 @@ SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, 
     band_count[j] = left.size() + right.size();
     r.cuts[j].s = sj;
     if (left.empty() || right.empty()) continue;
+    auto byY = [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return a.y() < b.y(); };
+    std::stable_sort(left.begin(), left.end(), byY);  // for nearestInBand (compacting keeps the order)
+    std::stable_sort(right.begin(), right.end(), byY);
     // Mutual nearest pairs; matched points leave the band and the rest are matched again (the
     // paper removes queried points from the band), a few rounds, pairs no longer than max_pair.
     auto& cut = r.cuts[j].points;
     const double max_pair2 = std::pow(o.pair_factor * spacing, 2);
+    // A point's nearest on the other side stays its nearest while that one is left: only the
+    // points whose nearest was matched away are searched again.
+    std::vector<std::uint32_t> nr(left.size(), kGone), nl(right.size(), kGone);
     for (int round = 0; round < 4 && !left.empty() && !right.empty(); ++round) {
-      const KdTree tl(left), tr(right);
-      std::vector<std::uint32_t> nr(left.size()), nl(right.size());
-      std::uint32_t idx = 0;
-      float d2 = 0;
-      for (std::size_t i = 0; i < left.size(); ++i) {
-        tr.knn(left[i], 1, &idx, &d2);
-        nr[i] = idx;
-      }
-      for (std::size_t i = 0; i < right.size(); ++i) {
-        tl.knn(right[i], 1, &idx, &d2);
-        nl[i] = idx;
-      }
+      for (std::size_t i = 0; i < left.size(); ++i)
+        if (nr[i] == kGone) nr[i] = nearestInBand(right, left[i]);
+      for (std::size_t i = 0; i < right.size(); ++i)
+        if (nl[i] == kGone) nl[i] = nearestInBand(left, right[i]);
       std::vector<char> used_l(left.size(), 0), used_r(right.size(), 0);
       std::size_t found = 0;
       for (std::size_t i = 0; i < left.size(); ++i) {
@@ -205,14 +230,20 @@ SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, 
         ++found;
       }
       if (found == 0) break;
-      auto compact = [](std::vector<Eigen::Vector3f>& v, const std::vector<char>& used) {
+      // The points left, and their nearest on the other side renumbered (kGone: matched away).
+      auto compact = [](std::vector<Eigen::Vector3f>& v, std::vector<std::uint32_t>& nearest, const std::vector<char>& used,
+                        const std::vector<char>& used_other) {
+        std::vector<std::uint32_t> renumber(used_other.size(), kGone);
+        std::uint32_t at = 0;
+        for (std::size_t i = 0; i < used_other.size(); ++i)
+          if (!used_other[i]) renumber[i] = at++;
         std::size_t k = 0;
         for (std::size_t i = 0; i < v.size(); ++i)
-          if (!used[i]) v[k++] = v[i];
-        v.resize(k);
+          if (!used[i]) v[k] = v[i], nearest[k++] = renumber[nearest[i]];
+        v.resize(k), nearest.resize(k);
       };
-      compact(left, used_l);
-      compact(right, used_r);
+      compact(left, nr, used_l, used_r);
+      compact(right, nl, used_r, used_l);
     }
   }
   for (std::size_t j = 0; j < planes.size(); ++j) r.band_points += band_count[j], r.pairs += r.cuts[j].points.size();
