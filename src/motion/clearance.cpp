@@ -91,16 +91,21 @@ double Obstacles::distance(const Eigen::Vector3d& p, double cap) const {
     double bound;
     int bi, bj;
   };
-  std::vector<Candidate> cand;
-  for (int bj = bj0; bj <= bj1; ++bj)
+  thread_local std::vector<Candidate> cand;  // reused: one query after another on each thread
+  cand.clear();
+  const double best2 = best * best;
+  for (int bj = bj0; bj <= bj1; ++bj) {
+    const double dy = gap(q.y(), y0_ + bj * bs, y0_ + (bj + 1) * bs);
+    if (dy * dy >= best2) continue;
     for (int bi = bi0; bi <= bi1; ++bi) {
       const float h = block_height_[static_cast<std::size_t>(bj) * bx_ + bi];
       if (h == kEmpty) continue;
-      const double dx = gap(q.x(), x0_ + bi * bs, x0_ + (bi + 1) * bs), dy = gap(q.y(), y0_ + bj * bs, y0_ + (bj + 1) * bs);
+      const double dx = gap(q.x(), x0_ + bi * bs, x0_ + (bi + 1) * bs);
       const double dz = std::max(0.0, q.z() - h);
-      const double bound = std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (bound < best) cand.push_back({bound, bi, bj});
+      const double bound2 = dx * dx + dy * dy + dz * dz;
+      if (bound2 < best2) cand.push_back({std::sqrt(bound2), bi, bj});  // (a block farther than best cannot be nearer)
     }
+  }
   std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
     return a.bound != b.bound ? a.bound < b.bound : (a.bj != b.bj ? a.bj < b.bj : a.bi < b.bi);
   });
@@ -132,15 +137,29 @@ double Obstacles::boxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b
       belt = std::min(belt, belt_->normal.dot(basis_.transpose() * corner) - belt_->offset);
     }
   double best = std::max(0.0, belt);
-  for (int j = 0; j < ny_; ++j) {
-    const double dy = std::max({0.0, y0_ + j * cell_ - lhi.y(), llo.y() - (y0_ + (j + 1) * cell_)});
-    if (dy >= best) continue;
-    for (int i = 0; i < nx_; ++i) {
-      const float h = height_[static_cast<std::size_t>(j) * nx_ + i];
-      if (h == kEmpty) continue;
-      const double dx = std::max({0.0, x0_ + i * cell_ - lhi.x(), llo.x() - (x0_ + (i + 1) * cell_)});
-      const double dz = std::max(0.0, llo.z() - h);
-      best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+  // Distance from the box's [box_lo, box_hi] to [lo, hi] along one axis.
+  auto across = [](double lo, double hi, double box_lo, double box_hi) { return std::max({0.0, lo - box_hi, box_lo - hi}); };
+  const double bs = cell_ * kBlock;
+  for (int bj = 0; bj < by_; ++bj) {
+    const double bdy = across(y0_ + bj * bs, y0_ + (bj + 1) * bs, llo.y(), lhi.y());
+    if (bdy >= best + 1e-9) continue;
+    for (int bi = 0; bi < bx_; ++bi) {  // a block farther than the best so far holds no nearer cell
+      const float bh = block_height_[static_cast<std::size_t>(bj) * bx_ + bi];
+      if (bh == kEmpty) continue;
+      const double bdx = across(x0_ + bi * bs, x0_ + (bi + 1) * bs, llo.x(), lhi.x()), bdz = std::max(0.0, llo.z() - bh);
+      if (std::sqrt(bdx * bdx + bdy * bdy + bdz * bdz) >= best + 1e-9) continue;  // (1e-9: the cells' rounding)
+      const int i1 = std::min(nx_, (bi + 1) * kBlock), j1 = std::min(ny_, (bj + 1) * kBlock);
+      for (int j = bj * kBlock; j < j1; ++j) {
+        const double dy = across(y0_ + j * cell_, y0_ + (j + 1) * cell_, llo.y(), lhi.y());
+        if (dy >= best) continue;
+        for (int i = bi * kBlock; i < i1; ++i) {
+          const float h = height_[static_cast<std::size_t>(j) * nx_ + i];
+          if (h == kEmpty) continue;
+          const double dx = across(x0_ + i * cell_, x0_ + (i + 1) * cell_, llo.x(), lhi.x());
+          const double dz = std::max(0.0, llo.z() - h);
+          best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+        }
+      }
     }
   }
   return best;

@@ -198,11 +198,13 @@ double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passe
   const KdTree tree(sprayed);
   const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
   const auto r2 = static_cast<float>(reach * reach);
-  std::size_t in = 0, all = 0;
-  for (std::size_t i = 0; i < cloud.size(); i += stride, ++all) {
+  const auto all = static_cast<std::ptrdiff_t>((cloud.size() + stride - 1) / stride);
+  std::size_t in = 0;
+#pragma omp parallel for schedule(static) reduction(+ : in)
+  for (std::ptrdiff_t t = 0; t < all; ++t) {
     std::uint32_t j = 0;
     float d2 = 0;
-    in += tree.knn(cloud.points[i], 1, &j, &d2) == 1 && d2 <= r2;
+    in += tree.knn(cloud.points[static_cast<std::size_t>(t) * stride], 1, &j, &d2) == 1 && d2 <= r2;
   }
   return static_cast<double>(in) / static_cast<double>(all);
 }

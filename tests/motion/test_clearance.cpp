@@ -114,6 +114,21 @@ TEST(Clearance, ObstacleDistanceIsALowerBoundWithinACellOfBruteForce) {
     ++checked;
   }
   EXPECT_EQ(checked, 400u);
+  // A box (a joint move's span) against the columns, by brute force: from its nearest point to
+  // each column, across and down to the column's top.
+  std::uniform_real_distribution<double> size(0, 60);
+  for (int t = 0; t < 200; ++t) {
+    const Eigen::Vector3d a(q(rng), q(rng), qz(rng)), b = a + Eigen::Vector3d(size(rng), size(rng), size(rng));
+    double brute = 1e300;
+    for (const auto& pt : c.points) {
+      const Eigen::Vector3d p = pt.cast<double>();
+      const double dx = std::max({0.0, a.x() - p.x(), p.x() - b.x()}), dy = std::max({0.0, a.y() - p.y(), p.y() - b.y()});
+      brute = std::min(brute, std::sqrt(dx * dx + dy * dy + std::pow(std::max(0.0, a.z() - p.z()), 2)));
+    }
+    const double got = obs.boxDistance(a, b);
+    EXPECT_LE(got, brute + 1e-6) << "box " << t;
+    EXPECT_GE(got, brute - cell * std::sqrt(2.0) - 1e-6) << "box " << t;
+  }
   // The belt: below it the distance is negative.
   const sp::Obstacles with_belt(c.points, Eigen::Vector3d::UnitZ(), sp::Plane{}, cell);
   EXPECT_LT(with_belt.distance({500, 500, -3}), 0);
