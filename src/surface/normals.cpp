@@ -124,10 +124,22 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
   {
     std::vector<std::uint32_t> idx(k);
     std::vector<float> d2(k);
+    std::vector<std::pair<std::uint32_t, float>> hits;
 #pragma omp for schedule(dynamic, 16)  // dynamic: line mode shares the cores with ingestion
     for (std::size_t q = 0; q < queries.size(); ++q) {
-      std::size_t got = tree.knn(queries[q].cast<float>(), k, idx.data(), d2.data());
-      while (got > 6 && d2[got - 1] > max_d2) --got;  // sorted nearest first
+      // The k nearest within the radius, nearest first (ties by index), at least the 6 nearest:
+      // all within the radius (a ball search is cheaper than k nearest for a k this large), else
+      // the k nearest trimmed to the radius.
+      std::size_t got = 0;
+      if (spacing > 0 && tree.radius(queries[q].cast<float>(), std::sqrt(max_d2), hits, false) >= 6) {
+        auto nearer = [](const auto& a, const auto& b) { return a.second != b.second ? a.second < b.second : a.first < b.first; };
+        got = std::min(k, hits.size());
+        std::partial_sort(hits.begin(), hits.begin() + static_cast<std::ptrdiff_t>(got), hits.end(), nearer);
+        for (std::size_t j = 0; j < got; ++j) idx[j] = hits[j].first;
+      } else {
+        got = tree.knn(queries[q].cast<float>(), k, idx.data(), d2.data());
+        while (got > 6 && d2[got - 1] > max_d2) --got;  // sorted nearest first
+      }
       SurfaceEstimate& e = out[q];
       e.point = queries[q];
       if (got < 3) continue;

@@ -64,8 +64,8 @@ struct LocalPlane {
                                              std::size_t& count, double sigmas, double floor_lo_mm, double floor_hi_mm,
                                              double consensus, bool& stable);
 
-/// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours within
-/// radius_factor × spacing_mm (spacing 0: no radius limit), the
+/// For each query (mm, in the frame of the tree's points): PCA of its k nearest neighbours (ties by
+/// index) within radius_factor × spacing_mm (spacing 0: no radius limit), the
 /// normal oriented so that normal · outward > 0, and the query projected on the plane through the
 /// neighbours' centroid (keeps smoothed paths on the surface); refitted without the neighbours far
 /// off the first plane (NormalOptions::inlier_sigmas). Parallel; O(q (log n + k)).
