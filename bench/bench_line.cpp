@@ -29,7 +29,8 @@ static void BM_LineSeparatorPush(benchmark::State& state) {
   sp::LineOptions o;
   o.scan.pitch_mm_per_frame = 1;
   o.index_block_points = static_cast<std::size_t>(state.range(0));
-  if (state.range(1) == 0) o.neighbours.reset();
+  if (state.range(1) == 0) o.neighbours.reset();  // 0: neither, 1: neighbourhoods, 2: and boundary verdicts
+  if (state.range(1) < 2) o.boundary.reset();
   std::size_t parts = 0;
   for (auto _ : state) {
     sp::LineSeparator sep(o);
@@ -40,10 +41,17 @@ static void BM_LineSeparatorPush(benchmark::State& state) {
   state.counters["frames"] = static_cast<double>(frames.size());
   state.SetLabel(!o.neighbours && !o.index_block_points ? "separation only"
                  : !o.neighbours                        ? "with k-d blocks while scanning"
-                                                        : "with k-d blocks and neighbourhoods while scanning");
+                 : !o.boundary                          ? "with k-d blocks and neighbourhoods while scanning"
+                                                        : "with k-d blocks, neighbourhoods and boundary verdicts while scanning");
   benchmark::DoNotOptimize(parts);
 }
-BENCHMARK(BM_LineSeparatorPush)->Args({0, 0})->Args({32768, 0})->Args({32768, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LineSeparatorPush)
+    ->Args({0, 0})
+    ->Args({32768, 0})
+    ->Args({32768, 1})
+    ->Args({32768, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 static void BM_FrameDecoder(benchmark::State& state) {
   const auto& frames = doorFrames();

@@ -204,8 +204,9 @@ void ScanBoundary::advance(const std::vector<Eigen::Vector3f>& points, const std
 
 void ScanBoundary::examine(const std::vector<Eigen::Vector3f>& points, const std::vector<KdBlock>& blocks, std::size_t r0,
                            std::size_t r1) {
-  // Points near an empty cell: the rows within 4 cells of the batch fill a grid across the belt.
-  const double cell = 1.5 * s0_, margin = 4 * cell;
+  // Points near an empty cell: the rows within kReach + 1 cells of the batch fill a grid across the belt.
+  constexpr std::int64_t kReach = 3;
+  const double cell = 1.5 * s0_, margin = (kReach + 1) * cell;
   double y0 = rows_[r0].y_lo, y1 = rows_[r0].y_hi;
   for (std::size_t r = r0; r < r1; ++r)
     y0 = std::min(y0, static_cast<double>(rows_[r].y_lo)), y1 = std::max(y1, static_cast<double>(rows_[r].y_hi));
@@ -232,22 +233,22 @@ void ScanBoundary::examine(const std::vector<Eigen::Vector3f>& points, const std
   const double floor_lo = 0.25 * (s0_ / band_), floor_hi = 0.25 * (s0_ * band_);
   const auto k = static_cast<std::size_t>(o_.k) + 1;
   const auto reach2 = static_cast<float>(reach_ * reach_);
-  std::vector<std::uint32_t> idx(k);
+  std::vector<std::uint32_t> idx(k), found(k);
   std::vector<float> d2(k);
   std::vector<double> ang;
   for (std::size_t i = rows_[r0].begin; i < rows_[r1 - 1].end; ++i) {
     std::int64_t x = 0, y = 0;
     if (!cellOf(points[i], x, y)) continue;
     bool empty = false;
-    for (std::int64_t dy = -3; dy <= 3 && !empty; ++dy)
-      for (std::int64_t dx = -3; dx <= 3 && !empty; ++dx) {
+    for (std::int64_t dy = -kReach; dy <= kReach && !empty; ++dy)
+      for (std::int64_t dx = -kReach; dx <= kReach && !empty; ++dx) {
         const std::int64_t cx = x + dx, cy = y + dy;
         empty = cx < 0 || cy < 0 || cx >= W || cy >= H || !occupied[static_cast<std::size_t>(cy * W + cx)];
       }
     if (!empty) continue;
     const std::size_t got = knn(blocks, points[i], k, idx.data(), d2.data());
-    if (got < k || d2[k - 1] > reach2) continue;               // its neighbourhood reaches farther than was waited for
-    std::vector<std::uint32_t> found(idx.begin(), idx.end());  // the fit reorders idx
+    if (got < k || d2[k - 1] > reach2) continue;       // its neighbourhood reaches farther than was waited for
+    std::copy(idx.begin(), idx.end(), found.begin());  // the fit reorders idx
     const BoundaryVerdict v = verdictOf(points, points[i], idx.data(), got, floor_lo, floor_hi, threshold, o_, ang);
     if (v == BoundaryVerdict::unknown) continue;
     at_.push_back(static_cast<std::uint32_t>(i));
