@@ -909,6 +909,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   PointCloud planned_storage;
   std::optional<KdTree> planned_index;
   std::vector<std::uint32_t> all;  // the planned points in *kept, when not the whole
+  const auto t_index = Clock::now();
   if (!whole) {
     for (auto k : chosen) all.insert(all.end(), parts[k].begin(), parts[k].end());
     std::sort(all.begin(), all.end());
@@ -916,6 +917,10 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     if (!several) planned_index.emplace(planned_storage.points);
   }
   const PointCloud& cloud = whole ? *kept : planned_storage;
+  if (whole && !index) index = &planned_index.emplace(kept->points);
+  if (planned_index)  // the index over the input no longer fits: points were dropped
+    stages.push_back({"k-d index (planned points)", msSince(t_index), input.size(), cloud.size(),
+                      fmt::format("built again on the {} points planned", cloud.size())});
   // Boundary verdicts found while scanning, for a single planned part: its points in the scan.
   ScanVerdicts scan_verdicts;
   if (cache.boundary && !any_pre && !several && cache.boundary->usableFor(input.points)) {
@@ -926,7 +931,6 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
       scan_verdicts.from = std::move(all);
     }
   }
-  if (whole && !index) index = &planned_index.emplace(kept->points);
   const KdTree* tree = whole ? index : planned_index ? &*planned_index : nullptr;  // null with several parts
 
   if (o.auto_interval && o.edges.mode != EdgeMode::only) {
@@ -943,9 +947,14 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   part_clouds.reserve(chosen.size());
   for (std::size_t c = 0; c < chosen.size(); ++c) {
     std::optional<KdTree> part_tree;
-    if (several) part_clouds.push_back(select(*kept, parts[chosen[c]])), part_tree.emplace(part_clouds.back().points);
-    const PointCloud& pc = several ? part_clouds.back() : cloud;
     PartLog log;
+    if (several) {
+      const auto t_part = Clock::now();
+      part_clouds.push_back(select(*kept, parts[chosen[c]])), part_tree.emplace(part_clouds.back().points);
+      log.stages.push_back({"k-d index (planned points)", msSince(t_part), kept->size(), part_clouds.back().size(),
+                            fmt::format("built on the part's {} points", part_clouds.back().size())});
+    }
+    const PointCloud& pc = several ? part_clouds.back() : cloud;
     const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;
     try {
       planned.push_back(planPart(pc, several ? *part_tree : *tree, r.point_spacing_mm, o, r.spacing, obstacle_cloud,
