@@ -72,7 +72,7 @@ std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vect
   return out;
 }
 
-// The verdict of eq. 11–13 on one point p = pts[self] from its neighbours idx[0..got) (nearest
+// The verdict of eq. 11–13 on the point p of `pts` from its neighbours idx[0..got) (nearest
 // first; p among them), with the robust fit's floor anywhere in [floor_lo, floor_hi]: unknown where
 // the fit's path depends on where (fitLocalPlaneRobust's `stable`).
 BoundaryVerdict verdictOf(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& p, std::uint32_t* idx, std::size_t got,

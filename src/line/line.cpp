@@ -181,8 +181,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     }
     if (!hit) {
       Open n;
-      if (o_.neighbours) n.neighbours.emplace(*o_.neighbours);
-      if (o_.neighbours && o_.boundary && o_.index_block_points > 0) n.boundary.emplace(*o_.boundary, o_.neighbours->band);
+      startScanWork(n);
       n.y_first = y;
       n.x_min = a, n.x_max = b;
       n.track = ++tracks_;
@@ -270,8 +269,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       done.push_back(close(p, true));
       Open rest;
       rest.continued = true;
-      if (o_.neighbours) rest.neighbours.emplace(*o_.neighbours);
-      if (o_.neighbours && o_.boundary && o_.index_block_points > 0) rest.boundary.emplace(*o_.boundary, o_.neighbours->band);
+      startScanWork(rest);
       rest.track = ++tracks_;
       events_.push_back({LineEvent::Kind::started, rest.track, 0, counter, y, p.x_lo, p.x_hi, 0});
       rest.x_lo = p.x_lo, rest.x_hi = p.x_hi, rest.x_min = p.x_lo, rest.x_max = p.x_hi;
@@ -320,6 +318,12 @@ std::vector<std::pair<std::uint64_t, std::size_t>> LineSeparator::openTracks() c
   for (const auto& p : open_) out.emplace_back(p.track, p.cloud.size());
   std::sort(out.begin(), out.end());
   return out;
+}
+
+void LineSeparator::startScanWork(Open& part) const {
+  if (!o_.neighbours) return;
+  part.neighbours.emplace(*o_.neighbours);
+  if (o_.boundary && o_.index_block_points > 0) part.boundary.emplace(*o_.boundary, o_.neighbours->band);
 }
 
 LinePart LineSeparator::close(Open& p, bool split) {

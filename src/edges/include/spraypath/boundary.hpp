@@ -81,7 +81,6 @@ class ScanBoundary {
     return finished_on_ == points.data() && abandoned_.empty() && points.size() == size_;
   }
   [[nodiscard]] const std::string& abandoned() const noexcept { return abandoned_; }
-  [[nodiscard]] std::size_t found() const noexcept { return at_.size(); }  ///< verdicts found
   /// The verdicts for a plan of these points with `options` and spacing `spacing_mm`, one per
   /// point of the planned cloud: `planned_from[t]` is the index among these points of its point t
   /// (increasing; null: the very points). A verdict holds where all its neighbours are planned

@@ -181,6 +181,7 @@ class LineSeparator {
     std::optional<ScanBoundary> boundary;
   };
   LinePart close(Open& part, bool split);
+  void startScanWork(Open& part) const;  // the work done while a new track is scanned (neighbours, boundary)
 
   LineOptions o_;
   Eigen::Matrix4d sensor_to_base_;
