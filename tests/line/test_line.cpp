@@ -93,9 +93,9 @@ TEST(Line, SeparatesPartsAlongAndAcrossTheBelt) {
   EXPECT_NEAR(r.parts[0].max.y(), 210, 1e-6);
   EXPECT_EQ(r.parts[0].first_frame, 10);
   EXPECT_EQ(r.parts[0].last_frame, 210);
-  // Handed out as soon as the sensor has seen the belt right across it for end_on_belt_mm (3
-  // frames), not the gap: y_last + 3 frames; without that evidence, y_last + gap + 1 frame.
-  EXPECT_EQ(r.emitted_at[0], 210 + 3);
+  // Handed out as soon as the sensor has seen the belt right across it for end_on_belt_mm (1
+  // frame), not the gap: y_last + 1 frame; without that evidence, y_last + gap + 1 frame.
+  EXPECT_EQ(r.emitted_at[0], 210 + 1);
   sp::LineOptions wait = options();
   wait.end_on_belt_mm = 0;
   EXPECT_EQ(stream(shapes, 900, wait).emitted_at[0], 210 + 21);
@@ -109,7 +109,7 @@ TEST(Line, APartEndsOnBeltSeenRightAcrossItNotThroughAHoleOrInAShadow) {
       {[](double x, double y) { return x >= -200 && x <= 200 && y >= 10 && y <= 300 && std::hypot(x, y - 150) > 40; }, 20}};
   Streamed r = stream(plate, 400, options());
   ASSERT_EQ(r.parts.size(), 1u);
-  EXPECT_EQ(r.emitted_at[0], 303);
+  EXPECT_EQ(r.emitted_at[0], 301);
   // Two pieces 6 mm apart along the belt, the belt seen between them: two parts (one with the
   // gap alone).
   const std::vector<Shape> pieces{box(-200, 200, 10, 200), box(-150, 150, 207, 300)};
@@ -117,6 +117,9 @@ TEST(Line, APartEndsOnBeltSeenRightAcrossItNotThroughAHoleOrInAShadow) {
   sp::LineOptions wait = options();
   wait.end_on_belt_mm = 0;
   EXPECT_EQ(stream(pieces, 400, wait).parts.size(), 1u);
+  // One frame of belt right across (frame 201) is evidence enough: no material lies in that slice.
+  const std::vector<Shape> close_pieces{box(-200, 200, 10, 200), box(-150, 150, 202, 300)};
+  EXPECT_EQ(stream(close_pieces, 400, options()).parts.size(), 2u);
   // A shadow behind the part (no returns for 8 mm): no evidence until the belt shows again.
   sp::LineSeparator sep(options());
   std::int64_t at = -1;
@@ -127,7 +130,7 @@ TEST(Line, APartEndsOnBeltSeenRightAcrossItNotThroughAHoleOrInAShadow) {
         if (std::abs(x.x()) <= 220) x.y() = std::numeric_limits<double>::quiet_NaN();
     if (!sep.push(c, f).empty()) at = c;
   }
-  EXPECT_EQ(at, 311);
+  EXPECT_EQ(at, 309);
 }
 
 TEST(Line, AUShapedPartIsOnePart) {

@@ -67,8 +67,10 @@ struct LineOptions {
   /// points whose belt returns cover its whole width (no gap wider than 4 sample pitches, at
   /// least 1 mm); a frame with no returns there (a shadow) is no evidence. Ends a part sooner than
   /// gap_mm where the sensor shows the belt; pieces this far apart along the belt are then
-  /// separate parts. mm, >= 0 (0: off, gap_mm alone; line config separation.end_on_belt_mm).
-  double end_on_belt_mm = 3;
+  /// separate parts. One frame of the belt right across is the evidence (a part has no material
+  /// in that slice), so the default is one frame at 1 mm pitch. mm, >= 0 (0: off, gap_mm alone;
+  /// line config separation.end_on_belt_mm).
+  double end_on_belt_mm = 1;
   double side_gap_mm = 20;       ///< part points closer than this across the belt belong to one part, mm, > 0
   double max_length_mm = 3000;   ///< a part longer than this along the belt is cut here, with a warning, mm, > 0
   std::size_t min_points = 200;  ///< parts with fewer points are debris: dropped and counted, >= 1
