@@ -34,10 +34,13 @@ namespace {
 constexpr std::uint32_t kGone = ~std::uint32_t{0};  // a point matched away
 
 // The nearest of `pts` (sorted by y: a band across the slicing plane runs along y) to q: searched
-// outwards from q's y while a nearer point can still lie that far along y. Ties: the first.
-std::uint32_t nearestInBand(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q) {
+// outwards from q's y while a nearer point can still lie that far along y. Every one of `pts` lies
+// on the other side of the plane, at least `across` from q in x: a point dy from q along y is no
+// nearer than dy² + across² (across taken 1e-4 mm short, below any rounding). Ties: the first.
+std::uint32_t nearestInBand(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q, double across) {
   const auto at = static_cast<std::size_t>(
       std::lower_bound(pts.begin(), pts.end(), q.y(), [](const Eigen::Vector3f& p, float y) { return p.y() < y; }) - pts.begin());
+  const auto floor2 = static_cast<float>(std::pow(std::max(0.0, across - 1e-4), 2));
   float best = std::numeric_limits<float>::infinity();
   std::size_t who = 0;
   auto offer = [&](std::size_t t) {
@@ -46,12 +49,12 @@ std::uint32_t nearestInBand(const std::vector<Eigen::Vector3f>& pts, const Eigen
   };
   for (std::size_t t = at; t < pts.size(); ++t) {
     const float dy = pts[t].y() - q.y();
-    if (dy * dy > best) break;
+    if (dy * dy + floor2 > best) break;
     offer(t);
   }
   for (std::size_t t = at; t-- > 0;) {
     const float dy = q.y() - pts[t].y();
-    if (dy * dy > best) break;
+    if (dy * dy + floor2 > best) break;
     offer(t);
   }
   return static_cast<std::uint32_t>(who);
@@ -213,9 +216,9 @@ SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, 
     std::vector<std::uint32_t> nr(left.size(), kGone), nl(right.size(), kGone);
     for (int round = 0; round < 4 && !left.empty() && !right.empty(); ++round) {
       for (std::size_t i = 0; i < left.size(); ++i)
-        if (nr[i] == kGone) nr[i] = nearestInBand(right, left[i]);
+        if (nr[i] == kGone) nr[i] = nearestInBand(right, left[i], sj - left[i].x());
       for (std::size_t i = 0; i < right.size(); ++i)
-        if (nl[i] == kGone) nl[i] = nearestInBand(left, right[i]);
+        if (nl[i] == kGone) nl[i] = nearestInBand(left, right[i], right[i].x() - sj);
       std::vector<char> used_l(left.size(), 0), used_r(right.size(), 0);
       std::size_t found = 0;
       for (std::size_t i = 0; i < left.size(); ++i) {
