@@ -81,47 +81,54 @@ double Obstacles::distance(const Eigen::Vector3d& p, double cap) const {
   if (belt_) best = std::min(best, belt_->normal.dot(p) - belt_->offset);
   if (best <= 0) return best;
   const Eigen::Vector3d q = local(p);
-  // Blocks whose rectangle lies within `best` across, nearest lower bound first.
+  // Blocks in rings round the one under q (clamped to the map), nearest first, so that the best
+  // so far is small early: a block of ring r lies at least (r − 1) blocks from q across, so the
+  // rings stop there. A block is searched only where its bound (the gap across, and q's height
+  // above its highest cell) is nearer than the best so far. Within it, squared distances (the
+  // same minimum: the square root is monotone), and per row only the cells that can be nearer:
+  // dx² < best² − dy² − dz² (a relative slack of 1e-9 keeps every cell that rounding could make nearer).
   const double bs = cell_ * kBlock;
-  const int bi0 = std::max(0, static_cast<int>(std::floor((q.x() - best - x0_) / bs)));
-  const int bi1 = std::min(bx_ - 1, static_cast<int>(std::floor((q.x() + best - x0_) / bs)));
-  const int bj0 = std::max(0, static_cast<int>(std::floor((q.y() - best - y0_) / bs)));
-  const int bj1 = std::min(by_ - 1, static_cast<int>(std::floor((q.y() + best - y0_) / bs)));
-  struct Candidate {
-    double bound;
-    int bi, bj;
-  };
-  thread_local std::vector<Candidate> cand;  // reused: one query after another on each thread
-  cand.clear();
-  const double best2 = best * best;
-  for (int bj = bj0; bj <= bj1; ++bj) {
-    const double dy = gap(q.y(), y0_ + bj * bs, y0_ + (bj + 1) * bs);
-    if (dy * dy >= best2) continue;
-    for (int bi = bi0; bi <= bi1; ++bi) {
-      const float h = block_height_[static_cast<std::size_t>(bj) * bx_ + bi];
-      if (h == kEmpty) continue;
-      const double dx = gap(q.x(), x0_ + bi * bs, x0_ + (bi + 1) * bs);
-      const double dz = std::max(0.0, q.z() - h);
-      const double bound2 = dx * dx + dy * dy + dz * dz;
-      if (bound2 < best2) cand.push_back({std::sqrt(bound2), bi, bj});  // (a block farther than best cannot be nearer)
-    }
-  }
-  std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
-    return a.bound != b.bound ? a.bound < b.bound : (a.bj != b.bj ? a.bj < b.bj : a.bi < b.bi);
-  });
-  for (const Candidate& c : cand) {
-    if (c.bound >= best) break;
-    const int i1 = std::min(nx_, (c.bi + 1) * kBlock), j1 = std::min(ny_, (c.bj + 1) * kBlock);
-    for (int j = c.bj * kBlock; j < j1; ++j) {
+  const int ci = std::clamp(static_cast<int>(std::floor((q.x() - x0_) / bs)), 0, bx_ - 1);
+  const int cj = std::clamp(static_cast<int>(std::floor((q.y() - y0_) / bs)), 0, by_ - 1);
+  double best2 = best * best;
+  bool nearer = false;  // a cell nearer than the cap or the belt (else best stays as it was, bit for bit)
+  auto search = [&](int bi, int bj) {
+    const float bh = block_height_[static_cast<std::size_t>(bj) * bx_ + bi];
+    if (bh == kEmpty) return;
+    const double bdx = gap(q.x(), x0_ + bi * bs, x0_ + (bi + 1) * bs), bdy = gap(q.y(), y0_ + bj * bs, y0_ + (bj + 1) * bs);
+    const double dzb = std::max(0.0, q.z() - bh);
+    if (bdx * bdx + bdy * bdy + dzb * dzb >= best2) return;
+    const int i0 = bi * kBlock, i1 = std::min(nx_, (bi + 1) * kBlock), j1 = std::min(ny_, (bj + 1) * kBlock);
+    for (int j = bj * kBlock; j < j1; ++j) {
       const double dy = gap(q.y(), y0_ + j * cell_, y0_ + (j + 1) * cell_);
-      if (dy >= best) continue;
-      for (int i = c.bi * kBlock; i < i1; ++i) {
+      const double room = best2 * (1 + 1e-9) - dy * dy - dzb * dzb;
+      if (room <= 0) continue;
+      const double r = std::sqrt(room) + 1e-9 * cell_;
+      const int lo = std::max(i0, static_cast<int>(std::floor((q.x() - r - x0_) / cell_)));
+      const int hi = std::min(i1 - 1, static_cast<int>(std::floor((q.x() + r - x0_) / cell_)));
+      for (int i = lo; i <= hi; ++i) {
         const float h = height_[static_cast<std::size_t>(j) * nx_ + i];
         if (h == kEmpty) continue;
         const double dx = gap(q.x(), x0_ + i * cell_, x0_ + (i + 1) * cell_);
         const double dz = std::max(0.0, q.z() - h);
-        best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 < best2) best2 = d2, nearer = true;
       }
+    }
+    if (nearer) best = std::min(best, std::sqrt(best2));
+  };
+  const int rings = std::max({ci, bx_ - 1 - ci, cj, by_ - 1 - cj});
+  for (int r = 0; r <= rings; ++r) {
+    if (r >= 1 && (r - 1) * bs >= best) break;
+    const int bi0 = std::max(0, ci - r), bi1 = std::min(bx_ - 1, ci + r);
+    for (const int bj : {cj - r, cj + r}) {  // the ring's rows, then its columns between them
+      if (bj >= 0 && bj < by_)
+        for (int bi = bi0; bi <= bi1; ++bi) search(bi, bj);
+      if (r == 0) break;
+    }
+    for (const int bi : {ci - r, ci + r}) {
+      if (r == 0 || bi < 0 || bi >= bx_) continue;
+      for (int bj = std::max(0, cj - r + 1); bj <= std::min(by_ - 1, cj + r - 1); ++bj) search(bi, bj);
     }
   }
   return best;
