@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <exception>
 #include <limits>
 
 #include "spraypath/error.hpp"
@@ -420,48 +421,75 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   if (search) slice.interval_mm = search->interval_mm, slice.admissible_intervals_mm = search->windows;
   Raster raster;
   const std::size_t raster_rows = stages.size(), raster_diagnostics = log.diagnostics.size();  // the chosen raster's go here
-  // The configured layout; with auto the fixed default (the even rule at the configured
-  // interval), which placement by simulation replaces only by a layout whose film is no less even.
-  if (o.edges.mode != EdgeMode::only) {
-    raster = rasterPasses(fr, tree_v, spacing, o, o.slice, o.pose, o.effectiveMargin());
-    if (raster.slices == 0 && o.edges.mode == EdgeMode::off)
-      throw Error(ErrorKind::bad_input,
-                  fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
-                              "cloud without faces or with too few points cannot be sliced",
-                              cloud_v.size(), spacing));
-  }
-  std::vector<Pass>& surface_passes = raster.passes;
-  // Edge passes at the configured offset first; pass placement may add others (the outer pass
-  // nearer the rim or farther out).
   struct EdgeSet {
     double offset_mm = 0, tilt_deg = 0;
     std::vector<Pass> passes;
     std::vector<std::uint8_t> hole;  // per pass: 1 round a hole
   };
+  // Edge passes at the configured offset first; pass placement may add others (the outer pass
+  // nearer the rim or farther out).
   std::deque<EdgeSet> edge_sets(1);  // a deque: references to a set stay valid as others are added
-  const Eigen::Vector3d edge_start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
-                                                            : surface_passes.back().waypoints.back().position;
-  std::optional<EdgeGeometry> edge_geometry;  // the contours and the surface under them, found once
-  auto edgesAt = [&](double offset_mm, double tilt_deg) {
-    EdgeOptions eo = o.edges;
-    eo.offset_mm = offset_mm, eo.tilt_deg = tilt_deg;
-    if (!edge_geometry) {
-      std::optional<std::vector<BoundaryVerdict>> known;  // the verdicts found while scanning, where they hold
-      if (scanned.boundary) {
-        std::optional<std::vector<std::uint32_t>> from = scanned.from;
-        if (out.visible) {  // compose: visible point → planned point → scan point
-          for (auto& i : visible_from) i = from ? (*from)[i] : i;
-          from = std::move(visible_from);
-        }
-        known = scanned.boundary->known(*scanned.scan, spacing, eo.boundary, from ? &*from : nullptr);
-      }
-      edge_geometry = edgeGeometry(cloud_v, tree_v, fr.frame, spacing, o.spline, o.normals, eo, known ? &*known : nullptr);
-    }
-    return edgePasses(*edge_geometry, edge_start, o.pose, eo);
-  };
   edge_sets.front().offset_mm = o.edges.offset_mm.value_or(o.spray.acrossRadius() / 2);
   edge_sets.front().tilt_deg = o.edges.tilt_deg;
-  if (o.edges.mode != EdgeMode::off) {
+  auto edgeOptions = [&](double offset_mm, double tilt_deg) {
+    EdgeOptions eo = o.edges;
+    eo.offset_mm = offset_mm, eo.tilt_deg = tilt_deg;
+    return eo;
+  };
+  std::optional<EdgeGeometry> edge_geometry;  // the contours and the surface under them, found once
+  auto findEdgeGeometry = [&] {
+    const EdgeOptions eo = edgeOptions(edge_sets.front().offset_mm, edge_sets.front().tilt_deg);
+    std::optional<std::vector<BoundaryVerdict>> known;  // the verdicts found while scanning, where they hold
+    if (scanned.boundary) {
+      std::optional<std::vector<std::uint32_t>> from = scanned.from;
+      if (out.visible) {  // compose: visible point → planned point → scan point
+        for (auto& i : visible_from) i = from ? (*from)[i] : i;
+        from = std::move(visible_from);
+      }
+      known = scanned.boundary->known(*scanned.scan, spacing, eo.boundary, from ? &*from : nullptr);
+    }
+    edge_geometry = edgeGeometry(cloud_v, tree_v, fr.frame, spacing, o.spline, o.normals, eo, known ? &*known : nullptr);
+  };
+  // The configured layout; with auto the fixed default (the even rule at the configured
+  // interval), which placement by simulation replaces only by a layout whose film is no less even.
+  // The raster and the edge geometry do not depend on each other: with both, they are found side by
+  // side, one core each (the loops inside them then run on one thread: nested regions are inactive).
+  const bool raster_on = o.edges.mode != EdgeMode::only, edges_on = o.edges.mode != EdgeMode::off;
+  std::exception_ptr raster_error, edge_error;
+#pragma omp parallel sections num_threads(2) if (raster_on && edges_on)
+  {
+#pragma omp section
+    {
+      try {
+        if (raster_on) raster = rasterPasses(fr, tree_v, spacing, o, o.slice, o.pose, o.effectiveMargin());
+      } catch (...) {
+        raster_error = std::current_exception();
+      }
+    }
+#pragma omp section
+    {
+      try {
+        if (edges_on) findEdgeGeometry();
+      } catch (...) {
+        edge_error = std::current_exception();
+      }
+    }
+  }
+  if (raster_error) std::rethrow_exception(raster_error);
+  if (raster_on && raster.slices == 0 && !edges_on)
+    throw Error(ErrorKind::bad_input,
+                fmt::format("no slice met the surface ({} points, spacing {:.3f} mm): is this a surface scan? a point "
+                            "cloud without faces or with too few points cannot be sliced",
+                            cloud_v.size(), spacing));
+  if (edge_error) std::rethrow_exception(edge_error);
+  std::vector<Pass>& surface_passes = raster.passes;
+  const Eigen::Vector3d edge_start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
+                                                            : surface_passes.back().waypoints.back().position;
+  auto edgesAt = [&](double offset_mm, double tilt_deg) {
+    if (!edge_geometry) findEdgeGeometry();
+    return edgePasses(*edge_geometry, edge_start, o.pose, edgeOptions(offset_mm, tilt_deg));
+  };
+  if (edges_on) {
     EdgeResult er = edgesAt(edge_sets.front().offset_mm, edge_sets.front().tilt_deg);
     stages.insert(stages.end(), er.stages.begin(), er.stages.end());
     log.diagnostics.insert(log.diagnostics.end(), er.diagnostics.begin(), er.diagnostics.end());
