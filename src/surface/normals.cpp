@@ -24,13 +24,25 @@ void NormalOptions::validate() const {
 LocalPlane fitLocalPlane(const std::vector<Eigen::Vector3f>& pts, const std::uint32_t* idx, std::size_t got) {
   LocalPlane l;
   if (got == 0) return l;
-  for (std::size_t j = 0; j < got; ++j) l.centroid += pts[idx[j]].cast<double>();
-  l.centroid /= static_cast<double>(got);
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  // One pass: sums of d and d dᵀ, d taken from the first point (a neighbourhood is small, so the
+  // covariance S − s sᵀ / n loses nothing that matters in double).
+  const Eigen::Vector3f o = pts[idx[0]];
+  double sx = 0, sy = 0, sz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
   for (std::size_t j = 0; j < got; ++j) {
-    const Eigen::Vector3d d = pts[idx[j]].cast<double>() - l.centroid;
-    cov.noalias() += d * d.transpose();
+    const Eigen::Vector3f& p = pts[idx[j]];
+    const double x = static_cast<double>(p.x()) - o.x(), y = static_cast<double>(p.y()) - o.y(),
+                 z = static_cast<double>(p.z()) - o.z();
+    sx += x, sy += y, sz += z;
+    xx += x * x, xy += x * y, xz += x * z, yy += y * y, yz += y * z, zz += z * z;
   }
+  const double n = static_cast<double>(got);
+  const Eigen::Vector3d mean(sx / n, sy / n, sz / n);
+  l.centroid = o.cast<double>() + mean;
+  Eigen::Matrix3d cov;
+  cov << xx - sx * mean.x(), xy - sx * mean.y(), xz - sx * mean.z(),  //
+      0, yy - sy * mean.y(), yz - sy * mean.z(),                      //
+      0, 0, zz - sz * mean.z();
+  cov(1, 0) = cov(0, 1), cov(2, 0) = cov(0, 2), cov(2, 1) = cov(1, 2);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
   es.computeDirect(cov);
   l.normal = es.eigenvectors().col(0).normalized();
@@ -133,8 +145,13 @@ std::vector<SurfaceEstimate> estimateSurface(const KdTree& tree, const std::vect
       std::size_t got = 0;
       if (spacing > 0 && tree.radius(queries[q].cast<float>(), std::sqrt(max_d2), hits, false) >= 6) {
         auto nearer = [](const auto& a, const auto& b) { return a.second != b.second ? a.second < b.second : a.first < b.first; };
+        // The k nearest first, and of them the 8 nearest in order (the robust fit's contest takes
+        // its planes through those); the rest in no particular order.
         got = std::min(k, hits.size());
-        std::partial_sort(hits.begin(), hits.begin() + static_cast<std::ptrdiff_t>(got), hits.end(), nearer);
+        if (hits.size() > got)
+          std::nth_element(hits.begin(), hits.begin() + static_cast<std::ptrdiff_t>(got - 1), hits.end(), nearer);
+        std::partial_sort(hits.begin(), hits.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(8, got)),
+                          hits.begin() + static_cast<std::ptrdiff_t>(got), nearer);
         for (std::size_t j = 0; j < got; ++j) idx[j] = hits[j].first;
       } else {
         got = tree.knn(queries[q].cast<float>(), k, idx.data(), d2.data());
