@@ -31,7 +31,7 @@ void SliceOptions::validate() const {
 
 namespace {
 
-constexpr std::uint32_t kGone = ~std::uint32_t{0};  // a point matched away
+constexpr std::uint32_t kGone = ~std::uint32_t{0};  // a point matched away, or a nearest not yet searched
 
 // The nearest of `pts` (sorted by y: a band across the slicing plane runs along y) to q: searched
 // outwards from q's y while a nearer point can still lie that far along y. Every one of `pts` lies
@@ -212,13 +212,14 @@ SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, 
     auto& cut = r.cuts[j].points;
     const double max_pair2 = std::pow(o.pair_factor * spacing, 2);
     // A point's nearest on the other side stays its nearest while that one is left: only the
-    // points whose nearest was matched away are searched again.
-    std::vector<std::uint32_t> nr(left.size(), kGone), nl(right.size(), kGone);
+    // points whose nearest was matched away are searched again. A right point can be in a mutual
+    // pair only if it is some left point's nearest: only those right points are searched.
+    std::vector<std::uint32_t> nr(left.size(), kGone), nl(right.size(), kGone);  // kGone: not known
     for (int round = 0; round < 4 && !left.empty() && !right.empty(); ++round) {
       for (std::size_t i = 0; i < left.size(); ++i)
         if (nr[i] == kGone) nr[i] = nearestInBand(right, left[i], sj - left[i].x());
-      for (std::size_t i = 0; i < right.size(); ++i)
-        if (nl[i] == kGone) nl[i] = nearestInBand(left, right[i], right[i].x() - sj);
+      for (std::size_t i = 0; i < left.size(); ++i)
+        if (const std::uint32_t t = nr[i]; nl[t] == kGone) nl[t] = nearestInBand(left, right[t], right[t].x() - sj);
       std::vector<char> used_l(left.size(), 0), used_r(right.size(), 0);
       std::size_t found = 0;
       for (std::size_t i = 0; i < left.size(); ++i) {
@@ -242,7 +243,7 @@ SliceResult sliceCloud(const std::vector<Eigen::Vector3f>& pts, double spacing, 
           if (!used_other[i]) renumber[i] = at++;
         std::size_t k = 0;
         for (std::size_t i = 0; i < v.size(); ++i)
-          if (!used[i]) v[k] = v[i], nearest[k++] = renumber[nearest[i]];
+          if (!used[i]) v[k] = v[i], nearest[k++] = nearest[i] == kGone ? kGone : renumber[nearest[i]];
         v.resize(k), nearest.resize(k);
       };
       compact(left, nr, used_l, used_r);
