@@ -187,8 +187,8 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   if (o.robot) runsOnTheRobot(r, o, clear.obstacles);
 }
 
-// The share of (a stride sample of at most 20000 of) the part's points within `reach` of the surface
-// point of a waypoint that starts or ends a spraying segment. O(samples log waypoints).
+// The share of (a stride sample of at most 20000 of) the part's points within `reach` (strictly) of
+// the surface point of a waypoint that starts or ends a spraying segment. O(samples log waypoints).
 double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passes, double reach) {
   std::vector<Eigen::Vector3f> sprayed;
   for (const Pass* p : passes)
@@ -198,15 +198,12 @@ double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passe
   if (sprayed.empty() || cloud.empty()) return 0;
   const KdTree tree(sprayed);
   const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
-  const auto r2 = static_cast<float>(reach * reach);
   const auto all = static_cast<std::ptrdiff_t>((cloud.size() + stride - 1) / stride);
   std::size_t in = 0;
+  // Any sprayed point within reach will do: the search stops at the first (about one leaf).
 #pragma omp parallel for schedule(static) reduction(+ : in)
-  for (std::ptrdiff_t t = 0; t < all; ++t) {
-    std::uint32_t j = 0;
-    float d2 = 0;
-    in += tree.knn(cloud.points[static_cast<std::size_t>(t) * stride], 1, &j, &d2) == 1 && d2 <= r2;
-  }
+  for (std::ptrdiff_t t = 0; t < all; ++t)
+    in += tree.countWithin(cloud.points[static_cast<std::size_t>(t) * stride], static_cast<float>(reach), 1);
   return static_cast<double>(in) / static_cast<double>(all);
 }
 
