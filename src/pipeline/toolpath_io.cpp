@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 
@@ -19,6 +20,74 @@ using json = nlohmann::json;
 json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 std::string_view passKindName(PassKind k) { return k == PassKind::edge ? "edge" : "surface"; }
+
+// The passes array as nlohmann's dump(1) lays it out at depth 1 (keys in its sorted order,
+// numbers by its own shortest round-trip formatting): the same bytes, without building an object
+// per waypoint. The waypoints are most of a tool path file and most of the time its writing took
+// (in line mode the latency ends when the file is written).
+std::string passesJson(const std::vector<Pass>& passes) {
+  std::string out;
+  if (passes.empty()) return "[]";
+  auto num = [&](double v) {
+    if (!std::isfinite(v)) {
+      out += "null";
+      return;
+    }
+    std::array<char, 64> buf;
+    out.append(buf.data(), nlohmann::detail::to_chars(buf.data(), buf.data() + buf.size(), v));
+  };
+  auto flag = [&](std::string_view indent, std::string_view key, bool v) {
+    out.append(indent).append("\"").append(key).append("\": ").append(v ? "true" : "false").append(",\n");
+  };
+  auto numbers = [&](std::string_view key, std::initializer_list<double> v, bool last) {
+    out.append("     \"").append(key).append("\": [\n");
+    std::size_t i = 0;
+    for (const double x : v) {
+      out += "      ";
+      num(x);
+      out += ++i < v.size() ? ",\n" : "\n";
+    }
+    out += last ? "     ]\n" : "     ],\n";
+  };
+  std::size_t waypoints = 0;
+  for (const Pass& p : passes) waypoints += p.waypoints.size();
+  out.reserve(128 * passes.size() + 420 * waypoints);  // ~390 bytes a waypoint
+  out += "[\n";
+  for (std::size_t k = 0; k < passes.size(); ++k) {
+    const Pass& p = passes[k];
+    out += "  {\n";
+    flag("   ", "closed", p.closed);
+    flag("   ", "hole", p.hole);
+    out.append("   \"kind\": \"").append(passKindName(p.kind)).append("\",\n");
+    out.append("   \"part\": ").append(std::to_string(p.part)).append(",\n");
+    out += "   \"waypoints\": [";
+    if (p.waypoints.empty()) {
+      out += "]\n";
+    } else {
+      out += "\n";
+      for (std::size_t i = 0; i < p.waypoints.size(); ++i) {
+        const Waypoint& w = p.waypoints[i];
+        out += "    {\n";
+        numbers("normal", {w.normal.x(), w.normal.y(), w.normal.z()}, false);
+        flag("     ", "on_part", w.on_part);
+        numbers("orientation", {w.orientation.w(), w.orientation.x(), w.orientation.y(), w.orientation.z()}, false);
+        numbers("position", {w.position.x(), w.position.y(), w.position.z()}, false);
+        if (w.speed_mm_s > 0) {
+          out += "     \"speed_mm_s\": ";
+          num(w.speed_mm_s);
+          out += ",\n";
+        }
+        flag("     ", "spray", w.spray);
+        numbers("surface_point", {w.surface_point.x(), w.surface_point.y(), w.surface_point.z()}, true);
+        out += i + 1 < p.waypoints.size() ? "    },\n" : "    }\n";
+      }
+      out += "   ]\n";
+    }
+    out += k + 1 < passes.size() ? "  },\n" : "  }\n";
+  }
+  out += " ]";
+  return out;
+}
 
 json figuresJson(const CoatingFigures& f) {
   json j{{"points", f.points},
@@ -284,25 +353,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   }
   j["parts"] = std::move(parts);
   j["parts_found"] = plan.pieces;
-  json passes = json::array();
-  for (const Pass& p : plan.path.passes) {
-    json wps = json::array();
-    for (const Waypoint& w : p.waypoints) {
-      wps.push_back({{"position", vec(w.position)},
-                     {"surface_point", vec(w.surface_point)},
-                     {"normal", vec(w.normal)},
-                     {"orientation", {w.orientation.w(), w.orientation.x(), w.orientation.y(), w.orientation.z()}},
-                     {"spray", w.spray},
-                     {"on_part", w.on_part}});
-      if (w.speed_mm_s > 0) wps.back()["speed_mm_s"] = w.speed_mm_s;
-    }
-    passes.push_back({{"kind", passKindName(p.kind)},
-                      {"closed", p.closed},
-                      {"hole", p.hole},
-                      {"part", p.part},
-                      {"waypoints", std::move(wps)}});
-  }
-  j["passes"] = std::move(passes);
+  j["passes"] = json::array();  // written in place of this, below
   json stages = json::array();
   for (const auto& s : plan.path.stages) {
     json st = {{"name", s.name}, {"ms", s.ms}, {"in", s.in}, {"out", s.out}};
@@ -311,7 +362,13 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   }
   j["stages"] = std::move(stages);
   j["diagnostics"] = diagnosticsJson(plan.diagnostics);
-  return j.dump(1) + "\n";
+  std::string text = j.dump(1) + "\n";
+  const std::string_view slot = "\n \"passes\": []";  // the top level's key (deeper keys are indented more)
+  const std::size_t at = text.find(slot);
+  if (at == std::string::npos)
+    throw Error(ErrorKind::output, "tool path: internal error: no place for the passes in the document");
+  text.replace(at + slot.size() - 2, 2, passesJson(plan.path.passes));
+  return text;
 }
 
 std::string diagnosticsToJson(const Diagnostics& diagnostics) { return diagnosticsJson(diagnostics).dump(); }

@@ -45,6 +45,16 @@ TEST(ToolPathIo, JsonHasTheContractKeysAndReadsBack) {
   }
   EXPECT_TRUE(clearance);
 
+  // The passes are written without a document object per waypoint, laid out as the library
+  // lays out the rest: the text is the parsed document dumped again, byte for byte.
+  EXPECT_EQ(text, j.dump(1) + "\n");
+  sp::PlanResult odd = plan;  // a waypoint without a speed, a pass without waypoints, then no passes
+  odd.path.passes.front().waypoints.front().speed_mm_s = 0;
+  odd.path.passes.emplace_back();
+  for (int round = 0; round < 2; ++round, odd.path.passes.clear()) {
+    const std::string t = sp::toolPathToJson(odd, o, {"scan.ply", 1234, "mm"});
+    EXPECT_EQ(t, nlohmann::json::parse(t).dump(1) + "\n") << round;
+  }
   const auto d = sp::parseToolPath(text, "x.json");
   ASSERT_EQ(d.path.passes.size(), plan.path.passes.size());
   for (std::size_t p = 0; p < d.path.passes.size(); ++p) {
@@ -53,9 +63,12 @@ TEST(ToolPathIo, JsonHasTheContractKeysAndReadsBack) {
       const auto& a = d.path.passes[p].waypoints[i];
       const auto& b = plan.path.passes[p].waypoints[i];
       EXPECT_EQ(a.position, b.position);
+      EXPECT_EQ(a.surface_point, b.surface_point);
+      EXPECT_EQ(a.normal, b.normal);
       EXPECT_EQ(a.orientation.coeffs(), b.orientation.coeffs());
       EXPECT_EQ(a.spray, b.spray);
       EXPECT_EQ(a.on_part, b.on_part);
+      EXPECT_EQ(a.speed_mm_s, b.speed_mm_s);
     }
   }
   EXPECT_EQ(d.options.pose.standoff_mm, 110.0);
