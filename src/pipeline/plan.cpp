@@ -160,9 +160,11 @@ void runsOnTheRobot(PlanResult& r, const PlanOptions& o, const Obstacles& obstac
 }
 
 // The clearance stage: obstacles = the planned cloud and the belt.
-void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o) {
+// `built`: the obstacles already built for r.frame (a single part builds them beside its raster).
+void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o,
+            std::optional<Clearing> built) {
   const auto t0 = Clock::now();
-  const Clearing clear = clearing(cloud, background, r.frame, r.point_spacing_mm, o);
+  const Clearing clear = built ? std::move(*built) : clearing(cloud, background, r.frame, r.point_spacing_mm, o);
   const char* belt_note = clear.belt_note;
   r.clearance = secureToolPath(r.path, clear.obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
   const double clearance_ms = msSince(t0);
@@ -172,10 +174,10 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   r.path.stages.push_back(
       {"clearance", clearance_ms, c.motions, c.violations(),
        fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} tilted, {} cut, "
-                   "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}",
+                   "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}{}",
                    c.closest.clearance_mm, c.required_mm, toString(c.closest.role), c.closest.pass + 1, c.moved_waypoints,
                    c.tilted_waypoints, c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries,
-                   c.safe ? "" : ": UNSAFE")});
+                   built ? " (obstacle map built beside the raster)" : "", c.safe ? "" : ": UNSAFE")});
   if (!c.safe)
     r.diagnostics.push_back({"unsafe_path",
                              fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations(),
@@ -333,6 +335,7 @@ struct PartPlan {
   std::size_t slice_points = 0, boundary_points = 0;
   std::vector<EdgeContour> contours;
   std::optional<CoatingGeometry> geometry;  // of the visible part, when placement by simulation figured it
+  std::optional<Clearing> clearing;         // the obstacles for its frame, when asked for (a single part)
 };
 
 // Pose → slices → ordering → curves → normals → gun poses → edge passes → gun speed, for one part
@@ -349,7 +352,7 @@ struct ScanVerdicts {
 };
 PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, const PlanOptions& given,
                   const std::optional<SpacingResult>& search, const PointCloud& obstacle_cloud,
-                  const std::optional<Plane>& background, const ScanVerdicts& scanned, PartLog& log) {
+                  const std::optional<Plane>& background, const ScanVerdicts& scanned, bool build_obstacles, PartLog& log) {
   auto& stages = log.stages;
   PartPlan out;
   PlanOptions o = given;  // a part smaller than the spray gets its own (below)
@@ -449,11 +452,12 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   };
   // The configured layout; with auto the fixed default (the even rule at the configured
   // interval), which placement by simulation replaces only by a layout whose film is no less even.
-  // The raster and the edge geometry do not depend on each other: with both, they are found side by
-  // side, one core each (the loops inside them then run on one thread: nested regions are inactive).
+  // The raster, the edge geometry and the obstacle map (asked for by a single part, built for its
+  // frame) do not depend on one another: they are found side by side, two at a time, one core each
+  // (the loops inside them then run on one thread: nested regions are inactive).
   const bool raster_on = o.edges.mode != EdgeMode::only, edges_on = o.edges.mode != EdgeMode::off;
-  std::exception_ptr raster_error, edge_error;
-#pragma omp parallel sections num_threads(2) if (raster_on && edges_on)
+  std::exception_ptr raster_error, edge_error, obstacle_error;
+#pragma omp parallel sections num_threads(2) if (int{raster_on} + int{edges_on} + int{build_obstacles} >= 2)
   {
 #pragma omp section
     {
@@ -471,6 +475,14 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
         edge_error = std::current_exception();
       }
     }
+#pragma omp section
+    {
+      try {
+        if (build_obstacles) out.clearing.emplace(clearing(obstacle_cloud, background, fr.frame, spacing, o));
+      } catch (...) {
+        obstacle_error = std::current_exception();
+      }
+    }
   }
   if (raster_error) std::rethrow_exception(raster_error);
   if (raster_on && raster.slices == 0 && !edges_on)
@@ -479,6 +491,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                             "cloud without faces or with too few points cannot be sliced",
                             cloud_v.size(), spacing));
   if (edge_error) std::rethrow_exception(edge_error);
+  if (obstacle_error) std::rethrow_exception(obstacle_error);
   std::vector<Pass>& surface_passes = raster.passes;
   const Eigen::Vector3d edge_start = surface_passes.empty() ? fr.frame.centroid + fr.frame.axes.col(2) * o.pose.standoff_mm
                                                             : surface_passes.back().waypoints.back().position;
@@ -568,7 +581,9 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     // Each layout is scored as the clearance stage will leave it (waypoints moved back, tilted or
     // cut, edge passes left out), against the whole cloud and the belt; where the configured layout
     // needs no repair, the others are taken as they are (the final check runs on the one kept).
-    const Clearing clear = clearing(obstacle_cloud, background, fr.frame, spacing, o);
+    std::optional<Clearing> own;
+    const Clearing& clear =
+        out.clearing ? *out.clearing : own.emplace(clearing(obstacle_cloud, background, fr.frame, spacing, o));
     bool repairs = true;
     {
       ToolPath probe = base;
@@ -983,7 +998,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;
     try {
       planned.push_back(planPart(pc, several ? *part_tree : *tree, r.point_spacing_mm, o, r.spacing, obstacle_cloud,
-                                 pre.background_plane, several ? ScanVerdicts{} : scan_verdicts, log));
+                                 pre.background_plane, several ? ScanVerdicts{} : scan_verdicts, !several, log));
     } catch (const Error& e) {
       if (!several && parts.size() <= 1) throw;
       const Aabb box = boundingBox(pc.points);
@@ -1017,7 +1032,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   r.gun_speed_mm_s = planned.front().summary.gun_speed_mm_s;
   makeQuaternionsContinuous(r.path);
 
-  secure(r, obstacle_cloud, pre.background_plane, o);  // and the robot, when given
+  secure(r, obstacle_cloud, pre.background_plane, o, std::move(planned.front().clearing));  // and the robot, when given
 
   // Each chosen part's cloud as planned (what its gun can see), and all of them together.
   auto partCloud = [&](std::size_t c) -> const PointCloud& {
