@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
 
 namespace spraypath {
 
@@ -39,6 +41,22 @@ struct Mapped {
   std::uint32_t offset;
   [[nodiscard]] float worstDist() const { return inner.worstDist(); }
   bool addPoint(float d, std::uint32_t i) { return inner.addPoint(d, ids ? ids[i] : offset + i); }
+  [[nodiscard]] bool full() const { return inner.full(); }
+};
+
+// A result set that takes a view's points only, under the view's indices (KdTree over another's
+// blocks): a point the view leaves out is passed over, and the search goes on.
+constexpr std::uint32_t kNotHere = ~std::uint32_t{0};
+template <class Inner>
+struct Remapped {
+  Inner& inner;
+  const std::uint32_t* to_here;  // nullptr: the indices as they are
+  [[nodiscard]] float worstDist() const { return inner.worstDist(); }
+  bool addPoint(float d, std::uint32_t i) {
+    if (!to_here) return inner.addPoint(d, i);
+    const std::uint32_t j = to_here[i];
+    return j == kNotHere || inner.addPoint(d, j);
+  }
   [[nodiscard]] bool full() const { return inner.full(); }
 };
 
@@ -102,6 +120,30 @@ void KdBlock::shift(std::size_t offset) noexcept { impl_->begin += offset, impl_
 struct KdTree::Impl {
   const std::vector<Eigen::Vector3f>* source;
   std::vector<KdBlock> blocks;
+  // A view: the blocks of `base` (a tree that is no view), its indices mapped to this tree's.
+  const Impl* base = nullptr;
+  std::vector<std::uint32_t> to_here;  // base index → index here, kNotHere for a point not here
+  [[nodiscard]] const std::vector<KdBlock>& searched() const { return base ? base->blocks : blocks; }
+  [[nodiscard]] const std::uint32_t* map() const { return base ? to_here.data() : nullptr; }
+
+  Impl(const std::vector<Eigen::Vector3f>& pts, const Impl& over, const std::vector<std::uint32_t>& from)
+      : source(&pts), base(over.base ? over.base : &over) {
+    if (from.size() != pts.size()) throw std::invalid_argument("KdTree: a view needs one index for each of its points");
+    std::vector<std::uint32_t> over_here(over.source->size(), kNotHere);  // over's index → index here
+    for (std::size_t t = 0; t < from.size(); ++t) {
+      if (from[t] >= over_here.size() || over_here[from[t]] != kNotHere ||
+          std::memcmp(pts[t].data(), (*over.source)[from[t]].data(), sizeof(float) * 3) != 0)
+        throw std::invalid_argument("KdTree: a view's points must be distinct points of the tree it views");
+      over_here[from[t]] = static_cast<std::uint32_t>(t);
+    }
+    if (!over.base) {
+      to_here = std::move(over_here);
+    } else {  // a view of a view: from the base through over
+      to_here.assign(over.to_here.size(), kNotHere);
+      for (std::size_t b = 0; b < to_here.size(); ++b)
+        if (over.to_here[b] != kNotHere) to_here[b] = over_here[over.to_here[b]];
+    }
+  }
 
   // Spatial blocks over the whole cloud, built in parallel.
   explicit Impl(const std::vector<Eigen::Vector3f>& pts) : source(&pts) {
@@ -174,40 +216,51 @@ struct KdTree::Impl {
 KdTree::KdTree(const std::vector<Eigen::Vector3f>& points) : impl_(std::make_unique<Impl>(points)) {}
 KdTree::KdTree(const std::vector<Eigen::Vector3f>& points, std::vector<KdBlock> blocks)
     : impl_(std::make_unique<Impl>(points, std::move(blocks))) {}
+KdTree::KdTree(const std::vector<Eigen::Vector3f>& points, const KdTree& over, const std::vector<std::uint32_t>& from)
+    : impl_(std::make_unique<Impl>(points, *over.impl_, from)) {}
 KdTree::~KdTree() = default;
 KdTree::KdTree(KdTree&&) noexcept = default;
 KdTree& KdTree::operator=(KdTree&&) noexcept = default;
 
-std::size_t KdTree::knn(const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices, float* squared_distances) const {
-  const std::size_t n = impl_->source->size();
-  if (k == 0 || n == 0) return 0;
-  const auto& blocks = impl_->blocks;
+namespace {
+// The k nearest over `blocks` (nearest block first, each searched while it may hold a point nearer
+// than the k-th so far), indices through `to_here` when given; k no more than the points there.
+// `impl` opens a block (a friend's lambda: the blocks' insides are private).
+template <class Impl>
+std::size_t knnOver(const std::vector<KdBlock>& blocks, Impl impl, const Eigen::Vector3f& query, std::size_t k,
+                    std::uint32_t* indices, float* squared_distances, const std::uint32_t* to_here) {
+  if (k == 0) return 0;
+  nanoflann::KNNResultSet<float, std::uint32_t, std::size_t> inner(k);
+  inner.init(indices, squared_distances);
+  Remapped<decltype(inner)> found{inner, to_here};
   if (blocks.size() == 1) {
-    nanoflann::KNNResultSet<float, std::uint32_t, std::size_t> found(std::min(k, n));
-    found.init(indices, squared_distances);
-    blocks[0].impl_->search(found, query);
-    return found.size();
+    impl(blocks[0]).search(found, query);
+    return inner.size();
   }
-  return spraypath::knn(blocks, query, k, indices, squared_distances);
+  std::vector<std::pair<float, std::size_t>> order(blocks.size());
+  for (std::size_t i = 0; i < blocks.size(); ++i) order[i] = {impl(blocks[i]).distance2(query), i};
+  std::sort(order.begin(), order.end());
+  for (const auto& [d2, b] : order) {
+    if (inner.full() && d2 > inner.worstDist()) break;
+    impl(blocks[b]).search(found, query);
+  }
+  return inner.size();
+}
+}  // namespace
+
+std::size_t KdTree::knn(const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices, float* squared_distances) const {
+  return knnOver(
+      impl_->searched(), [](const KdBlock& b) -> const KdBlock::Impl& { return *b.impl_; }, query,
+      std::min(k, impl_->source->size()), indices, squared_distances, impl_->map());
 }
 
 std::size_t knn(const std::vector<KdBlock>& blocks, const Eigen::Vector3f& query, std::size_t k, std::uint32_t* indices,
                 float* squared_distances) {
   std::size_t n = 0;
   for (const auto& b : blocks) n += b.impl_->data.pts().size();
-  k = std::min(k, n);
-  if (k == 0) return 0;
-  nanoflann::KNNResultSet<float, std::uint32_t, std::size_t> found(k);
-  found.init(indices, squared_distances);
-  // The blocks nearest first, each searched while it may hold a point nearer than the k-th so far.
-  std::vector<std::pair<float, std::size_t>> order(blocks.size());
-  for (std::size_t i = 0; i < blocks.size(); ++i) order[i] = {blocks[i].impl_->distance2(query), i};
-  std::sort(order.begin(), order.end());
-  for (const auto& [d2, b] : order) {
-    if (found.full() && d2 > found.worstDist()) break;
-    blocks[b].impl_->search(found, query);
-  }
-  return found.size();
+  return knnOver(
+      blocks, [](const KdBlock& b) -> const KdBlock::Impl& { return *b.impl_; }, query, std::min(k, n), indices,
+      squared_distances, nullptr);
 }
 
 std::size_t KdTree::radius(const Eigen::Vector3f& query, float r, std::vector<std::pair<std::uint32_t, float>>& out,
@@ -215,8 +268,9 @@ std::size_t KdTree::radius(const Eigen::Vector3f& query, float r, std::vector<st
   out.clear();
   if (impl_->source->empty()) return 0;
   const float r2 = r * r;
-  nanoflann::RadiusResultSet<float, std::uint32_t> found(r2, out);
-  for (const auto& b : impl_->blocks)
+  nanoflann::RadiusResultSet<float, std::uint32_t> inner(r2, out);
+  Remapped<decltype(inner)> found{inner, impl_->map()};
+  for (const auto& b : impl_->searched())
     if (b.impl_->distance2(query) <= r2) b.impl_->search(found, query);
   if (sorted)
     std::sort(out.begin(), out.end(),
@@ -226,10 +280,11 @@ std::size_t KdTree::radius(const Eigen::Vector3f& query, float r, std::vector<st
 
 std::size_t KdTree::countWithin(const Eigen::Vector3f& query, float r, std::size_t at_most) const {
   if (at_most == 0 || impl_->source->empty()) return 0;
-  CountInside found{r * r, at_most};
-  for (const auto& b : impl_->blocks)
-    if (!found.full() && b.impl_->distance2(query) < found.r2) b.impl_->search(found, query);
-  return found.got;
+  CountInside inner{r * r, at_most};
+  Remapped<CountInside> found{inner, impl_->map()};
+  for (const auto& b : impl_->searched())
+    if (!inner.full() && b.impl_->distance2(query) < inner.r2) b.impl_->search(found, query);
+  return inner.got;
 }
 
 double medianSpacing(const KdTree& tree, std::size_t samples) {

@@ -190,3 +190,63 @@ TEST(KdTree, CountWithinMatchesBruteForceUpToItsCap) {
   const std::vector<Eigen::Vector3f> none;
   EXPECT_EQ(sp::KdTree(none).countWithin({0, 0, 0}, 1, 5), 0u);
 }
+
+TEST(KdTree, AViewOfAnotherTreeAnswersForItsOwnPointsAsBruteForce) {
+  // A cloud indexed in one tree (3,000 points) and in spatial blocks (200,000), then viewed on the
+  // points left after dropping every 7th and a ball of them (outliers, debris), and a view of that
+  // view on every other point left: knn, radius and countWithin answer for the view's points, under
+  // its indices, as brute force over those points does.
+  for (const std::size_t n : {std::size_t{3000}, std::size_t{200000}}) {
+    const auto pts = randomPoints(n, 11);
+    const sp::KdTree tree(pts);
+    std::vector<std::uint32_t> from;
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (i % 7 != 3 && (pts[i] - Eigen::Vector3f(20, 20, 0)).norm() > 15) from.push_back(i);
+    std::vector<Eigen::Vector3f> kept;
+    for (const auto i : from) kept.push_back(pts[i]);
+    const sp::KdTree view(kept, tree, from);
+    std::vector<std::uint32_t> from2;
+    std::vector<Eigen::Vector3f> kept2;
+    for (std::uint32_t t = 0; t < kept.size(); t += 2) from2.push_back(t), kept2.push_back(kept[t]);
+    const sp::KdTree view2(kept2, view, from2);
+    const float r = n > 10000 ? 3.0f : 12.0f;
+    for (const auto* v : {&view, &view2}) {
+      const auto& vp = v->points();
+      ASSERT_EQ(v->size(), vp.size());
+      std::vector<std::uint32_t> idx(10);
+      std::vector<float> d2(10);
+      std::vector<std::pair<std::uint32_t, float>> hits;
+      for (const auto& q : randomPoints(60, 12)) {
+        std::vector<std::pair<float, std::uint32_t>> all;
+        for (std::uint32_t i = 0; i < vp.size(); ++i) all.emplace_back((vp[i] - q).squaredNorm(), i);
+        std::sort(all.begin(), all.end());
+        ASSERT_EQ(v->knn(q, 10, idx.data(), d2.data()), 10u);
+        for (std::size_t j = 0; j < 10; ++j) {
+          EXPECT_NEAR(d2[j], all[j].first, 1e-3f);
+          EXPECT_NEAR((vp[idx[j]] - q).squaredNorm(), d2[j], 1e-3f);  // an index of the view's own points
+        }
+        v->radius(q, r, hits, false);
+        std::vector<std::uint32_t> got, want;
+        for (const auto& [i, d] : hits) got.push_back(i);
+        for (const auto& [d, i] : all)
+          if (d < r * r) want.push_back(i);
+        std::sort(got.begin(), got.end());
+        std::sort(want.begin(), want.end());
+        EXPECT_EQ(got, want);
+        const std::size_t strictly = want.size();
+        EXPECT_EQ(v->countWithin(q, r, 1000000), strictly);
+        EXPECT_EQ(v->countWithin(q, r, 2), std::min<std::size_t>(strictly, 2));
+      }
+      // Asking for more neighbours than the view holds gives them all.
+      if (vp.size() < 2000) {
+        std::vector<std::uint32_t> every(vp.size() + 5);
+        std::vector<float> dd(every.size());
+        EXPECT_EQ(v->knn({0, 0, 0}, every.size(), every.data(), dd.data()), vp.size());
+      }
+    }
+    EXPECT_THROW(sp::KdTree(kept, tree, std::vector<std::uint32_t>(kept.size(), 0)), std::invalid_argument);  // not distinct
+    std::vector<std::uint32_t> wrong = from;
+    std::swap(wrong[0], wrong[1]);  // not the same points
+    EXPECT_THROW(sp::KdTree(kept, tree, wrong), std::invalid_argument);
+  }
+}

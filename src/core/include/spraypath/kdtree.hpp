@@ -44,10 +44,18 @@ class KdTree {
   /// A temporary would be gone before the first query: rejected at compile time.
   explicit KdTree(std::vector<Eigen::Vector3f>&& points) = delete;
   KdTree(std::vector<Eigen::Vector3f>&& points, std::vector<KdBlock> blocks) = delete;
+  KdTree(std::vector<Eigen::Vector3f>&& points, const KdTree& over, const std::vector<std::uint32_t>& from) = delete;
   /// The index over `points` from blocks built earlier over disjoint ranges of it (the same
   /// points at the same indices); the ranges no block covers are indexed here. Queries give the
   /// same answers as KdTree(points).
   KdTree(const std::vector<Eigen::Vector3f>& points, std::vector<KdBlock> blocks);
+  /// A view of `over` for some of its points: `points[t]` is over's point `from[t]` (distinct).
+  /// Queries search over's blocks and pass over the points left out, answering for `points` (its
+  /// indices) as KdTree(points) does but for the order of equally distant points: a cloud that lost
+  /// a few points (outliers, debris) keeps its index instead of building another. `over` (and the
+  /// tree it views, if it is a view) must outlive this one. O(over's size). Throws
+  /// std::invalid_argument where `from` does not name distinct equal points.
+  KdTree(const std::vector<Eigen::Vector3f>& points, const KdTree& over, const std::vector<std::uint32_t>& from);
   ~KdTree();
   KdTree(const KdTree&) = delete;
   KdTree& operator=(const KdTree&) = delete;
