@@ -86,6 +86,7 @@ std::vector<bool> isolatedInliers(const PointCloud& cloud, const KdTree& tree, d
 struct Clearing {
   Obstacles obstacles;
   const char* belt_note;
+  double build_ms = 0;  // building the obstacle map took
 };
 Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& background, const PartFrame& frame, double spacing,
                   const PlanOptions& o) {
@@ -104,7 +105,9 @@ Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& backgroun
       belt_note = "unknown (the cloud reaches below z = 0)";
   }
   const Eigen::Vector3d up = belt ? belt->normal : e3;
-  return {Obstacles(cloud.points, up, belt, o.clearance.cellFor(spacing)), belt_note};
+  const auto t0 = Clock::now();
+  Obstacles obstacles(cloud.points, up, belt, o.clearance.cellFor(spacing));
+  return {std::move(obstacles), belt_note, msSince(t0)};
 }
 
 }  // namespace
@@ -161,10 +164,15 @@ void runsOnTheRobot(PlanResult& r, const PlanOptions& o, const Obstacles& obstac
 
 // The clearance stage: obstacles = the planned cloud and the belt.
 // `built`: the obstacles already built for r.frame (a single part builds them beside its raster).
+// The obstacle map's own stage row comes first.
 void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& background, const PlanOptions& o,
             std::optional<Clearing> built) {
-  const auto t0 = Clock::now();
+  const bool beside = built.has_value();
   const Clearing clear = built ? std::move(*built) : clearing(cloud, background, r.frame, r.point_spacing_mm, o);
+  r.path.stages.push_back({"obstacle map", clear.build_ms, cloud.size(), clear.obstacles.cells(),
+                           fmt::format("height map of {:.1f} mm cells{}", clear.obstacles.cell(),
+                                       beside ? ", built beside the raster and the edge geometry" : "")});
+  const auto t0 = Clock::now();
   const char* belt_note = clear.belt_note;
   r.clearance = secureToolPath(r.path, clear.obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
   const double clearance_ms = msSince(t0);
@@ -174,10 +182,10 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   r.path.stages.push_back(
       {"clearance", clearance_ms, c.motions, c.violations(),
        fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} tilted, {} cut, "
-                   "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}{}",
+                   "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}",
                    c.closest.clearance_mm, c.required_mm, toString(c.closest.role), c.closest.pass + 1, c.moved_waypoints,
                    c.tilted_waypoints, c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries,
-                   built ? " (obstacle map built beside the raster)" : "", c.safe ? "" : ": UNSAFE")});
+                   c.safe ? "" : ": UNSAFE")});
   if (!c.safe)
     r.diagnostics.push_back({"unsafe_path",
                              fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations(),
@@ -832,6 +840,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   const bool given_tree = cache.tree && !any_pre && &cache.tree->points() == &input.points;
   std::optional<KdTree> own;
   const KdTree* index = given_tree ? cache.tree : &own.emplace(kept->points);  // built once: spacing and normals share it
+  const KdTree& indexed = *index;  // over these points; what is dropped below keeps it, as a view
   // Neighbourhoods found while scanning: the same answers, where they apply.
   const ScanNeighbours* scanned =
       cache.neighbours && !any_pre && cache.neighbours->usableFor(input.points) ? cache.neighbours : nullptr;
@@ -949,18 +958,25 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   PointCloud planned_storage;
   std::optional<KdTree> planned_index;
   std::vector<std::uint32_t> all;  // the planned points in *kept, when not the whole
+  // Points of *kept in the indexed cloud, and a view of its index on some of them.
+  auto indexedAs = [&](const std::vector<std::uint32_t>& in_kept) {
+    if (!kept_from) return in_kept;
+    std::vector<std::uint32_t> from(in_kept.size());
+    for (std::size_t t = 0; t < from.size(); ++t) from[t] = (*kept_from)[in_kept[t]];
+    return from;
+  };
   const auto t_index = Clock::now();
   if (!whole) {
     for (auto k : chosen) all.insert(all.end(), parts[k].begin(), parts[k].end());
     std::sort(all.begin(), all.end());
     planned_storage = select(*kept, all);
-    if (!several) planned_index.emplace(planned_storage.points);
+    if (!several) planned_index.emplace(planned_storage.points, indexed, indexedAs(all));
   }
   const PointCloud& cloud = whole ? *kept : planned_storage;
-  if (whole && !index) index = &planned_index.emplace(kept->points);
-  if (planned_index)  // the index over the input no longer fits: points were dropped
+  if (whole && !index) index = &planned_index.emplace(kept->points, indexed, *kept_from);
+  if (planned_index)  // points were dropped: the index over the input, viewed on those left
     stages.push_back({"k-d index (planned points)", msSince(t_index), input.size(), cloud.size(),
-                      fmt::format("built again on the {} points planned", cloud.size())});
+                      fmt::format("the index viewed on the {} points planned", cloud.size())});
   // Boundary verdicts found while scanning, for a single planned part: its points in the scan.
   ScanVerdicts scan_verdicts;
   if (cache.boundary && !any_pre && !several && cache.boundary->usableFor(input.points)) {
@@ -990,9 +1006,10 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     PartLog log;
     if (several) {
       const auto t_part = Clock::now();
-      part_clouds.push_back(select(*kept, parts[chosen[c]])), part_tree.emplace(part_clouds.back().points);
+      part_clouds.push_back(select(*kept, parts[chosen[c]]));
+      part_tree.emplace(part_clouds.back().points, indexed, indexedAs(parts[chosen[c]]));
       log.stages.push_back({"k-d index (planned points)", msSince(t_part), kept->size(), part_clouds.back().size(),
-                            fmt::format("built on the part's {} points", part_clouds.back().size())});
+                            fmt::format("the index viewed on the part's {} points", part_clouds.back().size())});
     }
     const PointCloud& pc = several ? part_clouds.back() : cloud;
     const std::size_t number = parts.empty() ? 1 : chosen[c] + 1;

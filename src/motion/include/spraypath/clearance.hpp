@@ -57,7 +57,9 @@ class Obstacles {
   /// Distance from the box spanned by `a` and `b` (base frame, mm) along the obstacle axes (u1, u2,
   /// up: the frame of the height map) to the nearest obstacle; 0 when they meet. O(cells).
   [[nodiscard]] double boxDistance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const;
-  [[nodiscard]] double top() const noexcept { return top_; }  ///< highest point along up, mm
+  [[nodiscard]] double top() const noexcept { return top_; }    ///< highest point along up, mm
+  [[nodiscard]] double cell() const noexcept { return cell_; }  ///< the height map's cell, mm (the one asked for, or coarser)
+  [[nodiscard]] std::size_t cells() const noexcept { return height_.size(); }  ///< the height map's cells
   [[nodiscard]] const Eigen::Vector3d& up() const noexcept { return up_; }
   [[nodiscard]] const std::optional<Plane>& belt() const noexcept { return belt_; }
 
