@@ -40,9 +40,20 @@ VisibilityResult visibleFromAbove(const std::vector<Eigen::Vector3f>& aligned, d
   };
   std::vector<float> zmin(nx * ny, std::numeric_limits<float>::max()), zmax(nx * ny, std::numeric_limits<float>::lowest());
   std::vector<std::uint32_t> col(aligned.size());
-  for (std::size_t i = 0; i < aligned.size(); ++i) {
-    const std::size_t c = col[i] = static_cast<std::uint32_t>(column(aligned[i]));
-    zmin[c] = std::min(zmin[c], aligned[i].z()), zmax[c] = std::max(zmax[c], aligned[i].z());
+  // Each thread's column extremes of its share of the points, then the extremes of those.
+  const auto n = static_cast<std::ptrdiff_t>(aligned.size());
+#pragma omp parallel
+  {
+    std::vector<float> lo_z(zmin.size(), std::numeric_limits<float>::max()),
+        hi_z(zmax.size(), std::numeric_limits<float>::lowest());
+#pragma omp for schedule(static) nowait
+    for (std::ptrdiff_t k = 0; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const std::size_t c = col[i] = static_cast<std::uint32_t>(column(aligned[i]));
+      lo_z[c] = std::min(lo_z[c], aligned[i].z()), hi_z[c] = std::max(hi_z[c], aligned[i].z());
+    }
+#pragma omp critical(visibility_columns)
+    for (std::size_t c = 0; c < zmin.size(); ++c) zmin[c] = std::min(zmin[c], lo_z[c]), zmax[c] = std::max(zmax[c], hi_z[c]);
   }
   // Only the columns taller than the gap can hold two layers: their points, by column then height.
   std::vector<std::uint32_t> tall;
