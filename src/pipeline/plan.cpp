@@ -965,29 +965,31 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     for (std::size_t t = 0; t < from.size(); ++t) from[t] = (*kept_from)[in_kept[t]];
     return from;
   };
+  // Where points were dropped: planned point t is point (*planned_from)[t] of the indexed cloud
+  // (which is the input wherever there is no preprocessing), and its index is viewed on them.
+  std::optional<std::vector<std::uint32_t>> planned_from;
   const auto t_index = Clock::now();
   if (!whole) {
     for (auto k : chosen) all.insert(all.end(), parts[k].begin(), parts[k].end());
     std::sort(all.begin(), all.end());
     planned_storage = select(*kept, all);
-    if (!several) planned_index.emplace(planned_storage.points, indexed, indexedAs(all));
+    if (!several) planned_from = indexedAs(all);
+  } else if (kept_from) {
+    planned_from = *kept_from;
   }
   const PointCloud& cloud = whole ? *kept : planned_storage;
-  if (whole && !index) index = &planned_index.emplace(kept->points, indexed, *kept_from);
-  if (planned_index)  // points were dropped: the index over the input, viewed on those left
+  if (planned_from) {
+    index = &planned_index.emplace(cloud.points, indexed, *planned_from);
     stages.push_back({"k-d index (planned points)", msSince(t_index), input.size(), cloud.size(),
                       fmt::format("the index viewed on the {} points planned", cloud.size())});
+  }
   // Boundary verdicts found while scanning, for a single planned part: its points in the scan.
   ScanVerdicts scan_verdicts;
   if (cache.boundary && !any_pre && !several && cache.boundary->usableFor(input.points)) {
     scan_verdicts.boundary = cache.boundary, scan_verdicts.scan = &input.points;
-    scan_verdicts.from = std::move(kept_from);
-    if (!whole) {
-      for (auto& i : all) i = scan_verdicts.from ? (*scan_verdicts.from)[i] : i;
-      scan_verdicts.from = std::move(all);
-    }
+    scan_verdicts.from = std::move(planned_from);
   }
-  const KdTree* tree = whole ? index : planned_index ? &*planned_index : nullptr;  // null with several parts
+  const KdTree* tree = several ? nullptr : index;  // several parts plan on their own views, below
 
   if (o.auto_interval && o.edges.mode != EdgeMode::only) {
     t0 = Clock::now();
