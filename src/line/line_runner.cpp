@@ -1,6 +1,7 @@
 #include "spraypath/line_runner.hpp"
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -13,6 +14,7 @@
 #include <cstdio>
 #include <deque>
 #include <mutex>
+#include <latch>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -518,7 +520,6 @@ class Runner {
         log_(prepareOutput(c.output), echo),
         ring_(kRing, {std::numeric_limits<std::int64_t>::min(), Clock::time_point{}}) {
     if (c_.plan.auto_interval) search_ = optimiseInterval(c_.plan.spray, c_.plan.spacing);
-    warmUp();
   }
 
   LineSummary run() {
@@ -530,8 +531,22 @@ class Runner {
                                {"frame_pitch_mm", c_.line.scan.framePitch()},
                                {"gap_mm", c_.line.gap_mm},
                                {"plan", json::parse(planOptionsToJson(c_.plan))}});
+    // Every worker plans with the caller's threads: a thread that OpenMP did not start would plan
+    // with the program's default team size (`--threads` sets it for the calling thread only).
+    // Two workers on two cores are more OpenMP threads than cores, so libgomp's barriers wait
+    // without spinning: a part alone plans ~4 ms slower, but a part that ends while another is
+    // planning no longer waits for it (measured, BENCHMARKS.md "Two workers").
+    const int threads = omp_get_max_threads();
+    std::latch warmed(static_cast<std::ptrdiff_t>(c_.workers));
     std::vector<std::jthread> workers;
-    for (std::size_t i = 0; i < c_.workers; ++i) workers.emplace_back([this] { work(); });
+    for (std::size_t i = 0; i < c_.workers; ++i)
+      workers.emplace_back([this, threads, &warmed] {
+        omp_set_num_threads(threads);
+        warmUp();
+        warmed.count_down();
+        work();
+      });
+    warmed.wait();  // the stream is read once every worker is warm
     try {
       ingest();
     } catch (const std::exception& e) {  // not a fault of the stream: log it and shut down cleanly
@@ -588,9 +603,10 @@ class Runner {
  private:
   static constexpr std::size_t kRing = 1 << 16;  // arrival times of the last 65,536 frames
 
-  // One plan of a flat 600 × 500 mm plate (a 2 mm grid) before the first part, so that the first
-  // part's latency does not include starting the OpenMP threads and first use of the planner's
-  // code and memory (measured: the first part of a run took 96 ms to plan, the next ones 37-41 ms).
+  // One plan of a flat 600 × 500 mm plate (a 2 mm grid) in each worker before the first part, so
+  // that the first part's latency does not include starting that worker's OpenMP threads (each
+  // thread that starts a team has its own) and first use of the planner's code and memory
+  // (measured: the first part of a run took 96 ms to plan, the next ones 37-41 ms).
   void warmUp() {
     try {
       PointCloud plate;

@@ -46,8 +46,11 @@ struct LineConfig {
   /// (a part whose program cannot finish inside it is refused: part_too_long_for_window) and,
   /// with output.program.tracking "conveyor", the tracked programs (conveyor.hpp).
   std::optional<ConveyorOptions> conveyor;
-  std::size_t workers = 1;  ///< planning threads (each plan is itself parallel), 1–16
-  void validate() const;    ///< throws Error(usage)
+  /// Planning threads, 1–16, each planning with all the caller's OpenMP threads (omp_get_max_threads()
+  /// when runLine is called, `--threads`). Two: a part that ends while another is planning is
+  /// planned beside it instead of waiting (BENCHMARKS.md, "Two workers").
+  std::size_t workers = 2;
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// Parses a config file's JSON; relative paths are taken from `base_dir` (the file's folder).
