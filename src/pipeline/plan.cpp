@@ -463,7 +463,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   // The raster, the edge geometry and the obstacle map (asked for by a single part, built for its
   // frame) do not depend on one another: they are found side by side, two at a time, one core each
   // (the loops inside them then run on one thread: nested regions are inactive). Never more threads
-  // than the caller allows (`--threads 1`, a line worker's share).
+  // than the caller allows (`--threads 1`, OMP_NUM_THREADS=1).
   const int side_by_side = std::min(2, omp_get_max_threads());
   const bool raster_on = o.edges.mode != EdgeMode::only, edges_on = o.edges.mode != EdgeMode::off;
   std::exception_ptr raster_error, edge_error, obstacle_error;
