@@ -5,6 +5,7 @@ include(GoogleTest)
 add_executable(spraypath_tests
   core/test_kdtree.cpp
   core/test_diagnostic.cpp
+  core/test_stage.cpp
   io/test_io.cpp
   io/test_scan.cpp
   synth/test_synth.cpp

@@ -78,7 +78,7 @@ sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions
   sp::MeshSampling s = sp::sampleMesh(in.cloud.points, in.faces, mesh);
   s.cloud.sensor_origin = in.cloud.sensor_origin;
   if (stages)
-    stages->push_back({"mesh sampling", msSince(t0), in.faces.size(), s.cloud.size(),
+    stages->push_back({StageId::mesh_sampling, msSince(t0), in.faces.size(), s.cloud.size(),
                        fmt::format("faces sampled every {:.2f} mm ({:.0f} mm2{}){}", s.spacing_mm, s.area_mm2,
                                    s.spacing_mm > mesh.spacing_mm ? fmt::format(", coarser than {} mm for at most {} samples",
                                                                                 mesh.spacing_mm, mesh.max_points)
@@ -154,7 +154,7 @@ void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c
     sp::writeFileAtomic(png, std::string(bytes.begin(), bytes.end()));
   }
   if (!ply.empty() || !png.empty())
-    stages.push_back({"write film", msSince(t0), cloud.size(), cloud.size(),
+    stages.push_back({StageId::write_film, msSince(t0), cloud.size(), cloud.size(),
                       ply.empty()   ? png
                       : png.empty() ? ply
                                     : ply + ", " + png});
@@ -288,7 +288,7 @@ void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOption
   for (std::size_t i = 0; i < r.files.size(); ++i)
     sp::writeFileAtomic(i == 0 ? fs::path(output) : dir / r.files[i].name, r.files[i].text);
   stages.push_back(
-      {"robot program", msSince(t0), path.waypointCount(), r.motions,
+      {StageId::robot_program, msSince(t0), path.waypointCount(), r.motions,
        fmt::format("{} ({} file(s), {} module(s), {} gun switches{})", sp::toString(o.format), r.files.size(), r.modules,
                    r.gun_switches, r.configured ? ", configurations of " + o.robot->name : std::string())});
   if (!quiet)
@@ -320,7 +320,7 @@ void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thicknes
                                            block("robot", ""), block("brushes", "")},
                                           ro);
   sp::writeFileAtomic(output, html);
-  stages.push_back({"report", msSince(t0), cloud.size(), std::min(cloud.size(), ro.max_points),
+  stages.push_back({StageId::report, msSince(t0), cloud.size(), std::min(cloud.size(), ro.max_points),
                     fmt::format("{} ({:.1f} MB)", output, static_cast<double>(html.size()) / 1e6)});
 #else
   (void)cloud, (void)thickness, (void)path, (void)toolpath_json, (void)source, (void)max_points, (void)output, (void)stages;

@@ -46,13 +46,13 @@ void runAssemble(AssembleArgs a) {
   sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
   if (a.quiet) return;
   printStages(
-      {{"read", t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
+      {{StageId::read, t_read, data.samples.size() + data.garbled_lines, data.samples.size(),
         data.garbled_lines ? fmt::format("{} garbled lines skipped (first: line {})", data.garbled_lines, data.first_garbled_line)
                            : ""},
-       {"assemble", t_asm, r.samples, r.cloud.size(),
+       {StageId::assemble, t_asm, r.samples, r.cloud.size(),
         fmt::format("{} no return, {} out of range; frames {}..{}, {} mm/frame", r.no_return, r.out_of_range, r.first_frame,
                     r.last_frame, a.scan.framePitch())},
-       {"write", msSince(t2), r.cloud.size(), r.cloud.size(), a.output}});
+       {StageId::write, msSince(t2), r.cloud.size(), r.cloud.size(), a.output}});
 }
 
 }  // namespace

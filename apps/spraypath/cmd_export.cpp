@@ -23,7 +23,7 @@ void runExport(const ExportCommandArgs& a) {
   std::vector<sp::StageReport> stages;
   auto t0 = Clock::now();
   const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
-  stages.push_back({"read", msSince(t0), doc.path.waypointCount(), doc.path.waypointCount(), a.toolpath});
+  stages.push_back({StageId::read, msSince(t0), doc.path.waypointCount(), doc.path.waypointCount(), a.toolpath});
   if (doc.path.safe && !*doc.path.safe)
     throw sp::Error(sp::ErrorKind::unsafe, fmt::format("{}: the tool path failed its clearance check (\"safe\": false, see its "
                                                        "\"safety\" block): no robot program is written for it",
@@ -48,7 +48,7 @@ void runExport(const ExportCommandArgs& a) {
   const auto motions = sp::motionList(doc.path, doc.options.gun_speed_mm_s, o);
   const sp::ClearanceResult c = sp::checkMotions(obstacles, motions, doc.options.minClearance());
   stages.push_back(
-      {"clearance", msSince(t0), c.motions, c.violations(),
+      {StageId::clearance, msSince(t0), c.motions, c.violations(),
        fmt::format("min {:.1f} mm of {:.1f} required, against {}", c.closest.clearance_mm, c.required_mm, cloud_file)});
   if (!c.safe)
     throw sp::Error(sp::ErrorKind::unsafe,

@@ -85,7 +85,7 @@ void runPlan(const PlanArgs& a) {
   auto t0 = Clock::now();
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
   std::vector<sp::StageReport> first{
-      {"read", msSince(t0), in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))}};
+      {StageId::read, msSince(t0), in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))}};
   const sp::PointCloud surface = surfaceOf(in, po.mesh, &first);
   sp::PlanResult r = sp::plan(surface, po);
   r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
@@ -102,7 +102,7 @@ void runPlan(const PlanArgs& a) {
   const std::string doc = sp::toolPathToJson(r, o, {a.input, in.cloud.size(), units}, line);
   sp::writeFileAtomic(output, doc);
   if (!a.csv.empty()) sp::writeFileAtomic(a.csv, sp::toolPathToCsv(r.path));
-  r.path.stages.push_back({"write", msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
+  r.path.stages.push_back({StageId::write, msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
   if (r.coating && (!a.thickness_out.empty() || !a.png.empty())) {
     writeCoatingOutputs(r.planned_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
   }

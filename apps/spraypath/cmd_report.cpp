@@ -45,7 +45,7 @@ void runReport(const ReportArgs& a) {
     cloud = pre.enabled() ? sp::preprocess(surface, pre).cloud : surface;
   }
   sp::ToolPath path = doc.path;
-  stages.push_back({"read", msSince(t0), cloud.size(), cloud.size(), a.toolpath});
+  stages.push_back({StageId::read, msSince(t0), cloud.size(), cloud.size(), a.toolpath});
   writeReport(cloud, thickness, path, text, a.input, a.max_points, a.output, stages);
   if (!a.quiet) {
     printStages(stages);

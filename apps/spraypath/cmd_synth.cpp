@@ -98,10 +98,10 @@ void runSynth(SynthArgs a) {
   if (!a.profiles.empty()) sp::writeFileAtomic(a.profiles, sp::encodeProfiles(s.profiles));
   if (!a.truth.empty()) writeTruth(a.truth, part, s, a);
   if (a.quiet) return;
-  printStages({{"scan", t_scan, s.profiles.size(), s.cloud.size(),
+  printStages({{StageId::synthetic_scan, t_scan, s.profiles.size(), s.cloud.size(),
                 fmt::format("{}: {} part, {} belt, {} outliers, {} dropped", part.name, s.part_points, s.belt_points,
                             s.outlier_points, s.dropped)},
-               {"write", msSince(t1), s.cloud.size(), s.cloud.size(), a.output}});
+               {StageId::write, msSince(t1), s.cloud.size(), s.cloud.size(), a.output}});
   fmt::print("assemble the profiles with: --sensor-height {} --speed {} --rate {}\n", a.scanner.sensor_height_mm, a.speed,
              a.speed / a.scanner.frame_pitch_mm);
 }

@@ -79,7 +79,7 @@ void runSynthLine(SynthLineArgs a) {
     sp::writeFileAtomic(a.truth, j.dump(2) + "\n");
   }
   if (a.quiet) return;
-  printStages({{"synth-line", msSince(t0), g.parts().size(), samples,
+  printStages({{StageId::synthetic_stream, msSince(t0), g.parts().size(), samples,
                 fmt::format("{} parts, {} frames, pitch {} mm, {}", g.parts().size(), g.frames(), a.o.pitch_mm,
                             binary ? "binary frames" : "profile CSV")}});
 }

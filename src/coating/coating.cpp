@@ -298,7 +298,7 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
                                          r.off_surface_points),
                              {{"points", static_cast<double>(r.off_surface_points)}}});
   r.area_mm2 = pointAreas(fr, normals, spacing);
-  r.stages.push_back({"coating normals and areas", msSince(t0) - rim_ms, n, n, normal_note});
+  r.stages.push_back({StageId::coating_normals, msSince(t0) - rim_ms, n, n, normal_note});
 
   // The rim, and which points are interior: the boundary and its clusters as the edge stage finds
   // them with its default options.
@@ -349,7 +349,7 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
       }
     }
   }
-  r.stages.push_back({"coating rim", rim_ms + msSince(t0), b.tested, rim.size(),
+  r.stages.push_back({StageId::coating_rim, rim_ms + msSince(t0), b.tested, rim.size(),
                       fmt::format("interior beyond {:.1f} mm of the rim", r.interior_distance_mm)});
 
   // Walls: surface seen edge-on from the spray side. 90° exactly keeps every point (a normal
@@ -507,7 +507,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
   }
   r.pairs = pairs;
   r.occluded_pairs = occluded;
-  r.stages.push_back({"film thickness", msSince(t0), n, samples.size(),
+  r.stages.push_back({StageId::film_thickness, msSince(t0), n, samples.size(),
                       fmt::format("{} model, {} gun samples every {:.2f} mm, {} pairs{}", toString(model.kind), samples.size(),
                                   step, pairs, o.occlusion ? fmt::format(", {} occluded", occluded) : std::string())});
 
@@ -544,7 +544,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
         {"film_no_interior",
          fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty", r.interior_distance_mm),
          {{"interior_distance_mm", r.interior_distance_mm}}});
-  r.stages.push_back({"coating figures", msSince(t0), n, r.interior_figures.points,
+  r.stages.push_back({StageId::coating_figures, msSince(t0), n, r.interior_figures.points,
                       fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %{}", r.surface.mean_um, 100 * r.surface.cv,
                                   100 * r.interior_figures.cv,
                                   r.walls.points ? fmt::format(", {} wall point(s) apart", r.walls.points) : std::string())});

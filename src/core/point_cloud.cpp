@@ -48,14 +48,4 @@ void scale(PointCloud& cloud, double factor) {
   if (cloud.sensor_origin) *cloud.sensor_origin *= factor;
 }
 
-std::string stageTable(const std::vector<StageReport>& stages) {
-  std::string t = fmt::format("{:<12} {:>10} {:>10} {:>10}  {}\n", "stage", "ms", "in", "out", "note");
-  double total = 0;
-  for (const auto& s : stages) {
-    t += fmt::format("{:<12} {:>10.2f} {:>10} {:>10}  {}\n", s.name, s.ms, s.in, s.out, s.note);
-    total += s.ms;
-  }
-  return t + fmt::format("{:<12} {:>10.2f}\n", "total", total);
-}
-
 }  // namespace spraypath

@@ -125,7 +125,7 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
   auto t0 = Clock::now();
   const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary, known);
   r.boundary_points = b.indices.size();
-  r.stages.push_back({"boundary detection", msSince(t0), b.tested, b.indices.size(),
+  r.stages.push_back({StageId::boundary, msSince(t0), b.tested, b.indices.size(),
                       fmt::format("k = {}, gap > {:.1f}°{}", o.boundary.k, o.boundary.angle_threshold_deg,
                                   known ? fmt::format(" ({} of {} verdicts found while scanning)", b.known, b.tested) : "")});
 
@@ -139,7 +139,7 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
     edge_pts[i] = p + upf * (squash * upf.dot(p));
   }
   const ClusterResult cl = euclideanClusters(edge_pts, o.cluster_factor * spacing, o.min_cluster_points);
-  r.stages.push_back({"clustering", msSince(t0), edge_pts.size(), edge_pts.size() - cl.dropped_points,
+  r.stages.push_back({StageId::clustering, msSince(t0), edge_pts.size(), edge_pts.size() - cl.dropped_points,
                       fmt::format("{} clusters, {} noise clusters dropped", cl.clusters.size(), cl.dropped_clusters)});
 
   t0 = Clock::now();
@@ -160,7 +160,7 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
   if (!contours.empty()) contours[outer].outer = true;
   std::size_t ordered = 0;
   for (const auto& c : contours) ordered += c.contour.points.size();
-  r.stages.push_back({"edge point sorting", msSince(t0), edge_pts.size(), ordered,
+  r.stages.push_back({StageId::edge_sorting, msSince(t0), edge_pts.size(), ordered,
                       fmt::format("{} contours ({} closed)", contours.size(),
                                   std::count_if(contours.begin(), contours.end(), [](auto& c) { return c.contour.closed; }))});
 
@@ -180,14 +180,14 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
     resampled += curves.back().points.size();
   }
   r.stages.push_back(
-      {"edge curve fitting", msSince(t0), ordered, resampled,
+      {StageId::edge_fitting, msSince(t0), ordered, resampled,
        fmt::format("cubic B-spline (closed for loops), knots {} mm, step {} mm", o.knot_spacing_mm, spline.step_mm)});
 
   t0 = Clock::now();
   std::vector<Eigen::Vector3d> queries;
   for (const auto& c : curves) queries.insert(queries.end(), c.points.begin(), c.points.end());
   r.surface = estimateSurface(tree, queries, up, spacing, normals);
-  r.stages.push_back({"edge point normal", msSince(t0), queries.size(), r.surface.size(), "PCA on the original cloud"});
+  r.stages.push_back({StageId::edge_normals, msSince(t0), queries.size(), r.surface.size(), "PCA on the original cloud"});
   r.contours = std::move(contours), r.curves = std::move(curves);
   r.resampled = resampled;
   return r;
@@ -341,7 +341,7 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
   std::size_t wps = 0;
   for (const auto& p : r.passes) wps += p.waypoints.size();
   r.stages.push_back(
-      {"spray gun edge path", msSince(t0), g.resampled, wps,
+      {StageId::edge_gun_path, msSince(t0), g.resampled, wps,
        fmt::format("tilt {}°, offset {} mm (holes {} mm)", o.tilt_deg, o.offset_mm.value_or(0), o.hole_offset_mm)});
   for (std::size_t i = contours.size(); i-- > 0;)
     if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));

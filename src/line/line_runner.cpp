@@ -783,7 +783,7 @@ class Runner {
           const std::size_t left = p.neighbours->pendingPoints();
           p.neighbours->finish(p.cloud.points);
           rest =
-              StageReport{"neighbours (rest)", msBetween(t1, Clock::now()), p.cloud.size(), left,
+              StageReport{StageId::neighbours_rest, msBetween(t1, Clock::now()), p.cloud.size(), left,
                           p.neighbours->usable() ? fmt::format("{} of {} point(s) left at the part's end", left, p.cloud.size())
                                                  : fmt::format("not used: {}", p.neighbours->abandoned())};
         }
@@ -792,7 +792,7 @@ class Runner {
             p.cloud, c_.plan,
             {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr, p.boundary ? &*p.boundary : nullptr});
         if (rest) r.path.stages.insert(r.path.stages.begin(), *rest);
-        r.path.stages.insert(r.path.stages.begin(), {"k-d blocks (rest)", index_ms, p.cloud.size(), blocks,
+        r.path.stages.insert(r.path.stages.begin(), {StageId::index_blocks_rest, index_ms, p.cloud.size(), blocks,
                                                      fmt::format("{} block(s) built while scanning", blocks)});
         const double plan_ms = msBetween(t0, Clock::now());
         r.diagnostics.insert(r.diagnostics.begin(), p.diagnostics.begin(), p.diagnostics.end());

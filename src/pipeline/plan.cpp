@@ -169,7 +169,7 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
             std::optional<Clearing> built) {
   const bool beside = built.has_value();
   const Clearing clear = built ? std::move(*built) : clearing(cloud, background, r.frame, r.point_spacing_mm, o);
-  r.path.stages.push_back({"obstacle map", clear.build_ms, cloud.size(), clear.obstacles.cells(),
+  r.path.stages.push_back({StageId::obstacle_map, clear.build_ms, cloud.size(), clear.obstacles.cells(),
                            fmt::format("height map of {:.1f} mm cells{}", clear.obstacles.cell(),
                                        beside ? ", built beside the raster and the edge geometry" : "")});
   const auto t0 = Clock::now();
@@ -180,7 +180,7 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
   r.path.safe = c.safe;
   r.diagnostics.insert(r.diagnostics.end(), c.diagnostics.begin(), c.diagnostics.end());
   r.path.stages.push_back(
-      {"clearance", clearance_ms, c.motions, c.violations(),
+      {StageId::clearance, clearance_ms, c.motions, c.violations(),
        fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} tilted, {} cut, "
                    "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}",
                    c.closest.clearance_mm, c.required_mm, toString(c.closest.role), c.closest.pass + 1, c.moved_waypoints,
@@ -250,8 +250,8 @@ void gunPoses(Raster& r, const PoseOptions& given, double margin_mm) {
     waypoints += p.waypoints.size();
     if (!p.waypoints.empty()) r.passes.push_back(std::move(p));
   }
-  std::erase_if(r.stages, [](const StageReport& s) { return s.name == "spray gun surface path"; });
-  r.stages.push_back({"spray gun surface path", msSince(t0), in, waypoints,
+  std::erase_if(r.stages, [](const StageReport& s) { return s.id == StageId::surface_gun_path; });
+  r.stages.push_back({StageId::surface_gun_path, msSince(t0), in, waypoints,
                       fmt::format("standoff {} mm, axis smoothing σ {} mm, margin {} mm", pose.standoff_mm,
                                   pose.normal_smoothing_mm, pose.margin_mm)});
 }
@@ -262,7 +262,7 @@ Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing,
   auto t0 = Clock::now();
   const SliceResult sr = sliceCloud(fr.aligned, spacing, slice);
   r.interval_used_mm = sr.interval_used_mm, r.length_mm = sr.surface_length_mm, r.planes = sr.planes;
-  r.stages.push_back({"point cloud slice", msSince(t0), sr.band_points, sr.pairs,
+  r.stages.push_back({StageId::slice, msSince(t0), sr.band_points, sr.pairs,
                       fmt::format("{} planes, interval {:.3f} mm (a = {:.6g} mm), band ±{:.2f} mm", sr.planes,
                                   sr.interval_used_mm, slice.interval_mm, sr.band_half_mm)});
 
@@ -272,7 +272,7 @@ Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing,
   std::size_t segments = 0;
   for (const auto& s : ord.slices) segments += s.segments.size();
   r.stages.push_back(
-      {"sorting of data", msSince(t0), sr.pairs, ord.points, fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
+      {StageId::sorting, msSince(t0), sr.pairs, ord.points, fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
   if (ord.empty_planes)
     r.diagnostics.push_back({"empty_slicing_planes",
                              fmt::format("{} slicing plane(s) met no surface", ord.empty_planes),
@@ -305,7 +305,7 @@ Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing,
       resampled += c.points.size();
       curves[i].push_back(std::move(c));
     }
-  r.stages.push_back({"surface curve fitting", msSince(t0), ord.points, resampled,
+  r.stages.push_back({StageId::surface_fitting, msSince(t0), ord.points, resampled,
                       fmt::format("cubic B-spline, knots {} mm, step {} mm", o.spline.knot_spacing_mm, o.spline.step_mm)});
 
   // Normals from the original cloud (III.E), projecting the smoothed samples back on the surface.
@@ -315,7 +315,7 @@ Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing,
   for (const auto& pass : curves)
     for (const auto& c : pass) queries.insert(queries.end(), c.points.begin(), c.points.end());
   const std::vector<SurfaceEstimate> est = estimateSurface(tree_v, queries, fr.frame.axes.col(2), spacing, o.normals);
-  r.stages.push_back({"slice point normal", msSince(t0), queries.size(), est.size(),
+  r.stages.push_back({StageId::slice_normals, msSince(t0), queries.size(), est.size(),
                       fmt::format("PCA of k = {} within {:.1f} mm", o.normals.k, o.normals.radius_factor * spacing)});
 
   std::size_t at = 0;
@@ -395,7 +395,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
             {"layered_columns", static_cast<double>(vis.layered_columns)},
             {"cell_mm", vis.cell_mm}}});
     }
-    stages.push_back({"visibility", msSince(tv), cloud.size(), cloud.size() - vis.hidden,
+    stages.push_back({StageId::visibility, msSince(tv), cloud.size(), cloud.size() - vis.hidden,
                       fmt::format("{} hidden under another surface (gap > {:.1f} mm in columns of {:.1f} mm)", vis.hidden,
                                   vis.gap_mm, vis.cell_mm)});
   }
@@ -404,7 +404,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   out.summary.frame = fr.frame;
   out.summary.points = cloud_v.size();
   out.summary.centroid = fr.frame.centroid;
-  stages.push_back({"pose adjustment", pose_ms, cloud_v.size(), cloud_v.size(),
+  stages.push_back({StageId::pose, pose_ms, cloud_v.size(), cloud_v.size(),
                     fmt::format("extent {:.1f} × {:.1f} × {:.1f} mm{}", fr.aligned_box.extent().x(), fr.aligned_box.extent().y(),
                                 fr.aligned_box.extent().z(),
                                 fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
@@ -759,7 +759,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       raster = std::move(rasters[rep.chosen]);
       const PlacementScore& won = rep.scores[rep.chosen];
       const PlacementScore& first = rep.scores.front();
-      stages.push_back({"pass placement", msSince(tp), rep.candidates.size(), 1,
+      stages.push_back({StageId::pass_placement, msSince(tp), rep.candidates.size(), 1,
                         fmt::format("{} layouts on {} samples{}: {} (±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml); as configured "
                                     "±10 % {:.1f} %, CV {:.1f} %, {:.2f} ml",
                                     rep.candidates.size(), rows.samples.size(), film ? " with their speeds solved" : "",
@@ -779,7 +779,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
   const double speed = speedFor(raster);
   if (o.target_thickness_um > 0) {
     if (raster.interval_used_mm > 0) {
-      stages.push_back({"gun speed", 0.0, 0, 0,
+      stages.push_back({StageId::gun_speed, 0.0, 0, 0,
                         fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", speed, o.target_thickness_um,
                                     o.spray.deposition_rate_ml_min, raster.interval_used_mm)});
       if (speed < 10 || speed > 2000)
@@ -852,7 +852,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     throw Error(ErrorKind::bad_input, fmt::format("point spacing is zero: most of the {} points repeat another exactly (a mesh "
                                                   "stored as a triangle soup?): merge equal positions first",
                                                   kept->size()));
-  stages.push_back({"k-d index", msSince(t0), kept->size(), kept->size(),
+  stages.push_back({StageId::index, msSince(t0), kept->size(), kept->size(),
                     fmt::format("spacing {:.3f} mm{}{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "",
                                 scanned_spacing ? " (spacing measured while scanning)" : "")});
 
@@ -885,7 +885,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                 {"min_neighbors", static_cast<double>(o.outliers.min_neighbors)},
                                 {"radius_mm", radius}}});
     }
-    stages.push_back({"isolated points", msSince(t0), keep.size(), left,
+    stages.push_back({StageId::isolated_points, msSince(t0), keep.size(), left,
                       fmt::format("fewer than {} neighbours within {:.2f} mm dropped{}", o.outliers.min_neighbors, radius,
                                   isolated_while_scanning ? " (neighbours found while scanning)" : "")});
   }
@@ -930,7 +930,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                {{"pieces", static_cast<double>(dropped)},
                                 {"points", static_cast<double>(dropped_points)},
                                 {"debris_share", o.outliers.debris_share}}});
-    stages.push_back({"parts and debris", msSince(t0), kept->size(), kept->size() - dropped_points,
+    stages.push_back({StageId::parts_and_debris, msSince(t0), kept->size(), kept->size() - dropped_points,
                       fmt::format("{} part(s), {} debris piece(s) dropped (< {} points){}", r.pieces, dropped, least,
                                   pieces_while_scanning ? " (pairs found while scanning)" : "")});
   } else {
@@ -982,7 +982,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   const PointCloud& cloud = whole ? *kept : planned_storage;
   if (planned_from) {
     index = &planned_index.emplace(cloud.points, indexed, *planned_from);
-    stages.push_back({"k-d index (planned points)", msSince(t_index), input.size(), cloud.size(),
+    stages.push_back({StageId::planned_index, msSince(t_index), input.size(), cloud.size(),
                       fmt::format("the index viewed on the {} points planned", cloud.size())});
   }
   // Boundary verdicts found while scanning, for a single planned part: its points in the scan.
@@ -996,7 +996,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   if (o.auto_interval && o.edges.mode != EdgeMode::only) {
     t0 = Clock::now();
     r.spacing = cache.interval_search ? *cache.interval_search : optimiseInterval(o.spray, o.spacing);
-    stages.push_back({"spray parameter optimisation", msSince(t0), r.spacing->curve.size(), r.spacing->windows.size(),
+    stages.push_back({StageId::interval_search, msSince(t0), r.spacing->curve.size(), r.spacing->windows.size(),
                       fmt::format("interval <= {:.3f} mm (raster CV {:.2f} % <= {:.1f} %), {} admissible range(s){}",
                                   r.spacing->interval_mm, 100 * r.spacing->cv, 100 * o.spacing.tolerance,
                                   r.spacing->windows.size(), cache.interval_search ? ", searched once for the line" : "")});
@@ -1012,7 +1012,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
       const auto t_part = Clock::now();
       part_clouds.push_back(select(*kept, parts[chosen[c]]));
       part_tree.emplace(part_clouds.back().points, indexed, indexedAs(parts[chosen[c]]));
-      log.stages.push_back({"k-d index (planned points)", msSince(t_part), kept->size(), part_clouds.back().size(),
+      log.stages.push_back({StageId::planned_index, msSince(t_part), kept->size(), part_clouds.back().size(),
                             fmt::format("the index viewed on the part's {} points", part_clouds.back().size())});
     }
     const PointCloud& pc = several ? part_clouds.back() : cloud;
@@ -1081,7 +1081,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     if (!worst || s.coverage < worst->coverage) worst = &s;
   }
   r.coverage = worst->coverage;
-  stages.push_back({"coverage", msSince(t0), seen.size(), r.path.waypointCount(),
+  stages.push_back({StageId::coverage, msSince(t0), seen.size(), r.path.waypointCount(),
                     fmt::format("{:.1f} % of the {} within {:.1f} mm of a spraying pass", 100 * r.coverage,
                                 r.parts.size() > 1 ? fmt::format("least covered part ({})", worst->number) : "part", reach)});
   if (o.min_coverage > 0 && o.edges.mode != EdgeMode::only && r.path.safe.value_or(true) && r.coverage < o.min_coverage)
@@ -1123,7 +1123,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
                                    static_cast<std::size_t>(model.rate.nonZeros())};
       applySpeeds(r.path, model, opt.speeds);
       const SpeedResult& sr = opt.speeds;
-      stages.push_back({"film optimisation", msSince(t0), model.samples.size(), model.segments.size(),
+      stages.push_back({StageId::film_optimisation, msSince(t0), model.samples.size(), model.segments.size(),
                         fmt::format("gun speed of {} segments on {} samples ({} non-zeros): RMS off {:.2f} µm {:.2f} -> "
                                     "{:.2f} µm, {:.0f}-{:.0f} mm/s, {} sweeps",
                                     model.segments.size(), model.samples.size(), opt.nonzeros, sr.target_um, sr.rms_before_um,
@@ -1146,7 +1146,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   if (!resolved.empty()) {
     std::string note;
     for (const auto& v : resolved) note += fmt::format("{}{} {} -> {}", note.empty() ? "" : "; ", v.key, v.given, v.used);
-    stages.push_back({"options used", 0.0, 0, 0, note});
+    stages.push_back({StageId::options_used, 0.0, 0, 0, note});
   }
   own.reset(), planned_index.reset();  // nothing refers to the clouds any more
   if (any_hidden)

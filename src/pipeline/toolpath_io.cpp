@@ -356,8 +356,9 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
   j["passes"] = json::array();  // written in place of this, below
   json stages = json::array();
   for (const auto& s : plan.path.stages) {
-    json st = {{"name", s.name}, {"ms", s.ms}, {"in", s.in}, {"out", s.out}};
+    json st = {{"name", s.name()}, {"ms", s.ms}, {"in", s.in}, {"out", s.out}};
     if (!s.note.empty()) st["note"] = s.note;
+    if (s.beside) st["beside"] = true;
     stages.push_back(std::move(st));
   }
   j["stages"] = std::move(stages);
@@ -493,9 +494,17 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
     if (j.contains("safety") && j["safety"].contains("belt_plane") && !j["safety"]["belt_plane"].is_null())
       d.belt = Plane{v3(j["safety"]["belt_plane"].at("normal")), j["safety"]["belt_plane"].at("offset_mm").get<double>()};
     if (j.contains("stages"))
-      for (const auto& s : j["stages"])
-        d.path.stages.push_back(
-            {s.value("name", ""), s.value("ms", 0.0), count(s, "in", 0), count(s, "out", 0), s.value("note", "")});
+      for (const auto& s : j["stages"]) {
+        // A stage this version does not know keeps its name in the note.
+        const std::string name = s.value("name", ""), note = s.value("note", "");
+        const std::optional<StageId> id = parseStageName(name);
+        d.path.stages.push_back({.id = id.value_or(StageId::other),
+                                 .ms = s.value("ms", 0.0),
+                                 .in = count(s, "in", 0),
+                                 .out = count(s, "out", 0),
+                                 .note = id ? note : note.empty() ? name : name + ": " + note,
+                                 .beside = s.value("beside", false)});
+      }
     if (j.contains("diagnostics"))
       for (const auto& w : j["diagnostics"]) {
         Diagnostic& x = d.diagnostics.emplace_back();

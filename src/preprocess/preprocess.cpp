@@ -287,14 +287,14 @@ PreprocessResult preprocess(const PointCloud& input, const PreprocessOptions& o)
     if (!bg.plane) r.diagnostics.push_back({"background_not_found", bg.note, {}});
     r.background_plane = bg.plane;
     apply(bg.kept);
-    r.stages.push_back({"background", msSince(t0), in, cloud.size(), bg.note});
+    r.stages.push_back({StageId::background, msSince(t0), in, cloud.size(), bg.note});
     check("background", "every point lies on or below the background plane; check --background");
   }
   if (o.crop) {
     const auto t0 = Clock::now();
     const std::size_t in = cloud.size();
     apply(cropBox(cloud, *o.crop));
-    r.stages.push_back({"crop", msSince(t0), in, cloud.size(), ""});
+    r.stages.push_back({StageId::crop, msSince(t0), in, cloud.size(), ""});
     check("crop", "the crop box holds none of the points; check its limits and units");
   }
   if (o.voxel_mm > 0) {
@@ -304,26 +304,26 @@ PreprocessResult preprocess(const PointCloud& input, const PreprocessOptions& o)
     for (auto& s : v.source) s = r.source[s];
     cloud = std::move(v.cloud);
     r.source = std::move(v.source);
-    r.stages.push_back({"voxel", msSince(t0), in, cloud.size(), fmt::format("{} mm", o.voxel_mm)});
+    r.stages.push_back({StageId::voxel, msSince(t0), in, cloud.size(), fmt::format("{} mm", o.voxel_mm)});
   }
   if (o.sor || o.radius.radius_mm > 0) {
     auto t0 = Clock::now();
     const KdTree tree(cloud.points);
-    r.stages.push_back({"kdtree", msSince(t0), cloud.size(), cloud.size(), "built once, shared"});
+    r.stages.push_back({StageId::preprocess_index, msSince(t0), cloud.size(), cloud.size(), "built once, shared"});
     std::vector<bool> keep(cloud.size(), true);
     if (o.sor) {
       t0 = Clock::now();
       keep = statisticalInliers(cloud, tree, o.sor_options);
       const auto out = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
       r.stages.push_back(
-          {"sor", msSince(t0), cloud.size(), out, fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
+          {StageId::sor, msSince(t0), cloud.size(), out, fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
     }
     if (o.radius.radius_mm > 0) {
       t0 = Clock::now();
       const std::vector<bool> rk = radiusInliers(cloud, tree, o.radius);
       for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = keep[i] && rk[i];
       const auto out = static_cast<std::size_t>(std::count(rk.begin(), rk.end(), true));
-      r.stages.push_back({"radius", msSince(t0), cloud.size(), out,
+      r.stages.push_back({StageId::radius, msSince(t0), cloud.size(), out,
                           fmt::format("r = {} mm, min {}", o.radius.radius_mm, o.radius.min_neighbors)});
     }
     apply(indicesWhere(keep));

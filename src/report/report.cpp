@@ -153,7 +153,7 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
     }
   }
   json stages = json::array();
-  for (const auto& s : path.stages) stages.push_back({{"name", s.name}, {"ms", s.ms}, {"in", s.in}, {"out", s.out}});
+  for (const auto& s : path.stages) stages.push_back({{"name", s.name()}, {"ms", s.ms}, {"in", s.in}, {"out", s.out}});
   const double radius = std::max(1.0, 0.5 * static_cast<double>(ext.norm()));
   json data = {{"title", o.title},
                {"source", tables.source},

@@ -355,7 +355,7 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
                                          pj.joint_moves.size(), pj.joint_moves.front() + 1,
                                          toString(m[pj.joint_moves.front()].role), m[pj.joint_moves.front()].pass + 1),
                              {{"moves", static_cast<double>(pj.joint_moves.size())}}});
-  r.stages.push_back({"cycle time", std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), m.size(), np,
+  r.stages.push_back({StageId::cycle_time, std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), m.size(), np,
                       fmt::format("{:.2f} s home to home on {}, gun on {:.2f} s (planned {:.2f} s), {} slower gun-on move(s)",
                                   r.total_s, robot.name, r.gun_on_s, r.planned_gun_on_s, slow_count)});
   return r;

@@ -421,16 +421,15 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
     EXPECT_TRUE(p.neighbours->usableFor(p.cloud.points));
     const sp::PointCloud copy = p.cloud;
     EXPECT_FALSE(p.neighbours->usableFor(copy.points));
-    auto note = [](const sp::PlanResult& r, const std::string& stage) {
-      for (const auto& st : r.path.stages)
-        if (st.name == stage) return st.note;
-      return std::string();
+    auto note = [](const sp::PlanResult& r, sp::StageId stage) {
+      const sp::StageReport* row = sp::findStage(r.path.stages, stage);
+      return row ? row->note : std::string();
     };
-    EXPECT_NE(note(with, "isolated points").find("while scanning"), std::string::npos);
-    EXPECT_NE(note(with, "parts and debris").find("while scanning"), std::string::npos);
-    EXPECT_NE(note(with, "boundary detection").find("while scanning"), std::string::npos) << note(with, "boundary detection");
-    EXPECT_EQ(note(without, "isolated points").find("while scanning"), std::string::npos);
-    EXPECT_EQ(note(without, "boundary detection").find("while scanning"), std::string::npos);
+    EXPECT_NE(note(with, sp::StageId::isolated_points).find("while scanning"), std::string::npos);
+    EXPECT_NE(note(with, sp::StageId::parts_and_debris).find("while scanning"), std::string::npos);
+    EXPECT_NE(note(with, sp::StageId::boundary).find("while scanning"), std::string::npos) << note(with, sp::StageId::boundary);
+    EXPECT_EQ(note(without, sp::StageId::isolated_points).find("while scanning"), std::string::npos);
+    EXPECT_EQ(note(without, sp::StageId::boundary).find("while scanning"), std::string::npos);
     EXPECT_GT(with.boundary_points, 100u);
     EXPECT_EQ(with.boundary_points, without.boundary_points);
     EXPECT_EQ(with.point_spacing_mm, without.point_spacing_mm);

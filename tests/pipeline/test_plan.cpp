@@ -565,7 +565,7 @@ TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
   const auto top = facesUp(closed, -0.05f);  // top and walls
   const sp::MeshSampling all = sp::sampleMesh(closed.vertices, closed.faces), seen = sp::sampleMesh(closed.vertices, top);
   const sp::PlanResult a = sp::plan(all.cloud), t = sp::plan(seen.cloud);
-  const auto row = std::find_if(a.path.stages.begin(), a.path.stages.end(), [](const auto& s) { return s.name == "visibility"; });
+  const auto row = std::find_if(a.path.stages.begin(), a.path.stages.end(), [](const auto& s) { return s.id == sp::StageId::visibility; });
   ASSERT_NE(row, a.path.stages.end());
   // About the underside's 600 × 500 mm at 2 mm (one sample per voxel) is hidden.
   EXPECT_GT(static_cast<double>(row->in - row->out), 0.9 * 600 * 500 / 4);
@@ -661,7 +661,7 @@ TEST(Plan, ResolvedOptionsSayWhatWasGivenAndWhatWasUsed) {
   // The stage table has the row.
   bool row = false;
   for (const auto& st : s.plan.path.stages)
-    row = row || (st.name == "options used" && st.note.find("margin_mm auto -> 31.25") != std::string::npos);
+    row = row || (st.id == sp::StageId::options_used && st.note.find("margin_mm auto -> 31.25") != std::string::npos);
   EXPECT_TRUE(row);
 }
 

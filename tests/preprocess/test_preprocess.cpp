@@ -96,9 +96,7 @@ TEST(Sor, DropsInjectedOutliersAndKeepsThePart) {
   const Counts c = count(s.cloud, r.source);
   EXPECT_LE(c.keptShare(sp::PointLabel::outlier), 0.10) << "must drop >= 90 % of outliers";
   EXPECT_GE(c.keptShare(sp::PointLabel::part), 0.98) << "must drop <= 2 % of part points";
-  int trees = 0;
-  for (const auto& st : r.stages) trees += st.name == "kdtree";
-  EXPECT_EQ(trees, 1);
+  EXPECT_EQ(sp::findStages(r.stages, sp::StageId::preprocess_index).size(), 1u);
 }
 
 TEST(Sor, MatchesABruteForceReference) {

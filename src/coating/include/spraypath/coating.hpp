@@ -14,6 +14,7 @@
 #include "spraypath/kdtree.hpp"
 #include "spraypath/path.hpp"
 #include "spraypath/point_cloud.hpp"
+#include "spraypath/stage.hpp"
 #include "spraypath/spray_model.hpp"
 
 namespace spraypath {

@@ -1,6 +1,7 @@
 #pragma once
 /// \file point_cloud.hpp
-/// Plain data types shared by every stage: `PointCloud`, `Mesh`, `Aabb` and `StageReport`.
+/// Plain data types shared by every stage: `PointCloud`, `Mesh` and `Aabb` (the stage
+/// log is stage.hpp).
 /// Coordinates are millimetres in the base frame (x across the belt, y along it, z up) unless a
 /// function says otherwise. Points are float (12 bytes each); geometry is computed in double.
 
@@ -55,19 +56,6 @@ struct Aabb {
     return (p.array() >= min.array()).all() && (p.array() <= max.array()).all();
   }
 };
-
-/// One row of a stage table (the paper's Table I): what ran, how long, points in and out.
-struct StageReport {
-  std::string name;     ///< stage name, e.g. "voxel"
-  double ms = 0.0;      ///< wall time, milliseconds
-  std::size_t in = 0;   ///< items in (points)
-  std::size_t out = 0;  ///< items out
-  std::string note;     ///< extra detail for people (may be empty)
-};
-
-/// The stage table as the commands print it (the paper's Table I): a header, one row per stage
-/// (name, ms, in, out, note) and the total milliseconds; lines end in '\n'.
-[[nodiscard]] std::string stageTable(const std::vector<StageReport>& stages);
 
 /// Bounding box of a set of points. O(n).
 [[nodiscard]] Aabb boundingBox(const std::vector<Eigen::Vector3f>& points);

@@ -17,6 +17,7 @@
 #include "spraypath/normals.hpp"
 #include "spraypath/path.hpp"
 #include "spraypath/spline.hpp"
+#include "spraypath/stage.hpp"
 
 namespace spraypath {
 

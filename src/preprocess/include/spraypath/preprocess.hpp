@@ -13,6 +13,7 @@
 #include "spraypath/diagnostic.hpp"
 #include "spraypath/kdtree.hpp"
 #include "spraypath/point_cloud.hpp"
+#include "spraypath/stage.hpp"
 
 namespace spraypath {
 

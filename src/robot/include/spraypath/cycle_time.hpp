@@ -19,6 +19,7 @@
 #include "spraypath/feasibility.hpp"
 #include "spraypath/motion.hpp"
 #include "spraypath/robot_model.hpp"
+#include "spraypath/stage.hpp"
 
 namespace spraypath {
 

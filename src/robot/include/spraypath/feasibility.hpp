@@ -14,6 +14,7 @@
 #include "spraypath/kinematics.hpp"
 #include "spraypath/path.hpp"
 #include "spraypath/point_cloud.hpp"
+#include "spraypath/stage.hpp"
 #include "spraypath/robot_model.hpp"
 
 namespace spraypath {

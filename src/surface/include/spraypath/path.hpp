@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "spraypath/point_cloud.hpp"
+#include "spraypath/stage.hpp"
 
 namespace spraypath {
 
