@@ -134,7 +134,7 @@ add_executable(spraypath_cli apps/spraypath/main.cpp apps/spraypath/cli.cpp
   apps/spraypath/cmd_info.cpp apps/spraypath/cmd_assemble.cpp apps/spraypath/cmd_synth.cpp
   apps/spraypath/cmd_preprocess.cpp apps/spraypath/cmd_plan.cpp apps/spraypath/cmd_simulate.cpp
   apps/spraypath/cmd_export.cpp apps/spraypath/cmd_report.cpp apps/spraypath/cmd_synth_line.cpp
-  apps/spraypath/cmd_line.cpp apps/spraypath/cmd_replay.cpp)
+  apps/spraypath/cmd_line.cpp apps/spraypath/cmd_replay.cpp apps/spraypath/cmd_docs.cpp)
 # One command a file to read, one translation unit to build: CLI11 2.1 is header-only and costs
 # ~8 s a file (57 s for the tool with a precompiled header, 21 s as one unit on 2 cores).
 set_target_properties(spraypath_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)

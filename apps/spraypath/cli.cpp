@@ -110,7 +110,7 @@ void applySchemaFlags(const std::deque<SchemaFlag>& flags, sp::PlanOptions& o) {
 }
 
 void printDiagnostics(const sp::Diagnostics& diagnostics) {
-  for (const auto& d : diagnostics) fmt::print(stderr, "spraypath: warning: {} [{}]\n", d.message, d.code);
+  for (const auto& d : diagnostics) fmt::print(stderr, "spraypath: warning: {} [{}]\n", d.message, sp::toString(d.code));
 }
 
 void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {

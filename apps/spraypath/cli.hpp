@@ -45,6 +45,7 @@ Command addReportCommand(CLI::App& app);
 Command addSynthLineCommand(CLI::App& app);
 Command addLineCommand(CLI::App& app);
 Command addReplayCommand(CLI::App& app);
+Command addDocsCommand(CLI::App& app);
 
 /// Throws Error(usage) with `m`.
 [[noreturn]] void usageError(const std::string& m);

@@ -1,5 +1,5 @@
 // spraypath command-line tool: subcommands info, assemble, synth, preprocess, plan, simulate, export, report, synth-line,
-// line, replay (one cmd_*.cpp each).
+// line, replay, docs (one cmd_*.cpp each).
 // Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure, 5 unsafe path.
 #include <fmt/format.h>
 #include <omp.h>
@@ -40,7 +40,7 @@ int run(int argc, char** argv) {
   const std::vector<cli::Command> commands{
       cli::addInfoCommand(app),   cli::addAssembleCommand(app),  cli::addSynthCommand(app),   cli::addPreprocessCommand(app),
       cli::addPlanCommand(app),   cli::addSynthLineCommand(app), cli::addLineCommand(app),    cli::addReplayCommand(app),
-      cli::addReportCommand(app), cli::addExportCommand(app),    cli::addSimulateCommand(app)};
+      cli::addReportCommand(app), cli::addExportCommand(app),    cli::addSimulateCommand(app), cli::addDocsCommand(app)};
   for (CLI::App* sub : app.get_subcommands({}))
     sub->footer(
         "Global options, before or after the command: --threads N (worker threads), -q/--quiet (only warnings and errors)");

@@ -292,7 +292,7 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   }
   r.off_surface_points = static_cast<std::size_t>(std::count(r.on_surface.begin(), r.on_surface.end(), 0));
   if (r.off_surface_points)
-    r.diagnostics.push_back({"off_surface_points",
+    r.diagnostics.push_back({DiagnosticCode::off_surface_points,
                              fmt::format("{} point(s) lie off the surface their neighbours span (outliers the preprocessing "
                                          "kept): left out of the figures",
                                          r.off_surface_points),
@@ -327,7 +327,7 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
   const std::size_t ntiles = tiles.centre.size();
   if (rim.empty()) {
-    r.diagnostics.push_back({"film_no_rim", "no rim found on the coated surface: every point counts as interior", {}});
+    r.diagnostics.push_back({DiagnosticCode::film_no_rim, "no rim found on the coated surface: every point counts as interior", {}});
   } else {
     const KdTree rim_tree(rim);
     const float dist = static_cast<float>(r.interior_distance_mm), hd = tiles.half_diagonal;
@@ -521,13 +521,13 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
     if (r.thickness_um[i] <= 0 && facing[i]) bare += r.area_mm2[i];
   }
   if (r.surface.area_mm2 > 0 && bare / r.surface.area_mm2 > 0.01)
-    r.diagnostics.push_back({"bare_surface",
+    r.diagnostics.push_back({DiagnosticCode::bare_surface,
                              fmt::format("{:.1f} % of the surface gets no paint", 100 * bare / r.surface.area_mm2),
                              {{"share", bare / r.surface.area_mm2}, {"area_mm2", bare}}});
   const double all_area = r.surface.area_mm2 + r.walls.area_mm2;
   if (all_area > 0 && r.walls.area_mm2 > 0.01 * all_area)
     r.diagnostics.push_back(
-        {"walls",
+        {DiagnosticCode::walls,
          fmt::format("{:.1f} % of the part's surface ({:.0f} mm², {} points) is steeper than {:g}° to the spray side: walls a "
                      "path from one side cannot coat (mean film {:.1f} µm there, {:.0f} % under half the reference); left out "
                      "of the figures, plan them from another side",
@@ -541,7 +541,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
           {"below_half_share", r.walls.below_50pct}}});
   if (r.interior_figures.points == 0)
     r.diagnostics.push_back(
-        {"film_no_interior",
+        {DiagnosticCode::film_no_interior,
          fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty", r.interior_distance_mm),
          {{"interior_distance_mm", r.interior_distance_mm}}});
   r.stages.push_back({StageId::coating_figures, msSince(t0), n, r.interior_figures.points,

@@ -281,7 +281,7 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
         }
         if (kept_mm.empty()) {
           r.diagnostics.push_back(
-              {"edge_contour_left_out",
+              {DiagnosticCode::edge_contour_left_out,
                fmt::format("an edge contour of {:.0f} mm was left out: {}", contours[i].contour.length_mm, why),
                {{"length_mm", contours[i].contour.length_mm}}});
           left_out[i] = true;
@@ -289,7 +289,7 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
           double total = 0;
           for (double l : kept_mm) total += l;
           r.diagnostics.push_back(
-              {"edge_contour_partly_planned",
+              {DiagnosticCode::edge_contour_partly_planned,
                fmt::format("an edge contour of {:.0f} mm {}; its {} smooth stretch(es) of {:.0f} mm in all are "
                            "planned as open passes, the rest is left out",
                            contours[i].contour.length_mm, why.substr(3), kept_mm.size(), total),
@@ -301,7 +301,7 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
       }
       passes.push_back(gunPass({sc}, PassKind::edge, open));
       hole.push_back(contours[i].outer ? 0 : 1);
-      r.diagnostics.push_back({"edge_contour_open",
+      r.diagnostics.push_back({DiagnosticCode::edge_contour_open,
                                fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
                                            "gap in the rim): planned as an open pass without tilt",
                                            contours[i].contour.length_mm),
@@ -346,7 +346,7 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
   for (std::size_t i = contours.size(); i-- > 0;)
     if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));
   r.contours = std::move(contours);
-  if (r.passes.empty()) r.diagnostics.push_back({"no_edge_contour", "no edge contour found: no edge passes planned", {}});
+  if (r.passes.empty()) r.diagnostics.push_back({DiagnosticCode::no_edge_contour, "no edge contour found: no edge passes planned", {}});
   return r;
 }
 

@@ -348,7 +348,7 @@ LinePart LineSeparator::close(Open& p, bool split) {
   d.touches_side = fov_seen_ && (d.min.x() <= fov_lo_ + o_.edge_margin_mm || d.max.x() >= fov_hi_ - o_.edge_margin_mm);
   if (d.touches_side)
     d.diagnostics.push_back(
-        {"part_at_scan_side",
+        {DiagnosticCode::part_at_scan_side,
          fmt::format("the part reaches the scan's side edge (x {:.1f} to {:.1f} mm, scan {:.1f} to "
                      "{:.1f} mm): it may be cut off",
                      d.min.x(), d.max.x(), fov_lo_, fov_hi_),
@@ -356,12 +356,12 @@ LinePart LineSeparator::close(Open& p, bool split) {
   if (split) {
     ++stats_.splits;
     d.diagnostics.push_back(
-        {"part_cut_at_max_length",
+        {DiagnosticCode::part_cut_at_max_length,
          fmt::format("the part is longer than {} mm along the belt: cut here, the rest follows as the next part",
                      o_.max_length_mm),
          {{"max_length_mm", o_.max_length_mm}}});
   }
-  if (d.continued) d.diagnostics.push_back({"part_continued", "the rest of a part cut at the maximum length", {}});
+  if (d.continued) d.diagnostics.push_back({DiagnosticCode::part_continued, "the rest of a part cut at the maximum length", {}});
   return d;
 }
 

@@ -428,7 +428,7 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
     const double pass_number = static_cast<double>(p + 1), tilt_deg = here.max_tilt * 180 / std::numbers::pi;
     if (here.moved)
       diagnostics.push_back(
-          {"waypoints_backed_off",
+          {DiagnosticCode::waypoints_backed_off,
            fmt::format("clearance: pass {}: {} waypoint(s) moved back up to {:.1f} mm along the gun axis to keep "
                        "{:.0f} mm from the part (the film is thinner there)",
                        p + 1, here.moved, here.max_back, min_mm),
@@ -438,7 +438,7 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
             {"clearance_mm", min_mm}}});
     if (here.tilted)
       diagnostics.push_back(
-          {"waypoints_tilted",
+          {DiagnosticCode::waypoints_tilted,
            fmt::format("clearance: pass {}: {} waypoint(s) turned up to {:.0f}° about their aim point, away from the "
                        "part, to keep {:.0f} mm from it (ramped at {:g}°/mm along the pass)",
                        p + 1, here.tilted, tilt_deg, min_mm, o.tilt_rate_deg_per_mm),
@@ -448,7 +448,7 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
             {"clearance_mm", min_mm}}});
     if (here.cut)
       diagnostics.push_back(
-          {"waypoints_cut",
+          {DiagnosticCode::waypoints_cut,
            fmt::format("clearance: pass {}: {} waypoint(s) cut: no pose within {:.0f} mm back along the gun axis or "
                        "{:.0f}° of tilt keeps {:.0f} mm from the part",
                        p + 1, here.cut, o.max_backoff_mm, o.max_tilt_deg, min_mm),
@@ -561,7 +561,7 @@ std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std:
 }
 
 Diagnostic leftOut(std::size_t pass, double length_mm, double min_mm) {
-  return Diagnostic{"edge_pass_left_out",
+  return Diagnostic{DiagnosticCode::edge_pass_left_out,
                     fmt::format("clearance: edge pass {} ({:.0f} mm) left out: its approach, retract or path comes closer than "
                                 "{:.0f} mm to the part (its rim is not painted)",
                                 pass + 1, length_mm, min_mm),
@@ -632,7 +632,7 @@ ClearanceResult secureToolPath(ToolPath& path, const Obstacles& obs, double min_
   }
   if (trimmed + split > 0)
     diagnostics.push_back(
-        {"pass_ends_trimmed",
+        {DiagnosticCode::pass_ends_trimmed,
          fmt::format("clearance: {} waypoint(s) at pass ends dropped and {} pass(es) split where the moves to, "
                      "from or along them came closer than {:.0f} mm to the part (the film is missing there)",
                      trimmed, split, min_mm),

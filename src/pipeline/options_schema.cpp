@@ -416,6 +416,23 @@ void setPlanOption(PlanOptions& o, std::string_view key, std::string_view value_
   e.set(o, Value{v, name, e.spec.range});
 }
 
+std::string planOptionTableMarkdown() {
+  auto cell = [](std::string_view text) {  // a table cell: its pipes escaped
+    std::string out;
+    for (const char c : text) out += c == '|' ? std::string("\\|") : std::string(1, c);
+    return out;
+  };
+  const PlanOptions defaults;
+  std::string t = "| key | flag | default | accepts | meaning |\n|---|---|---|---|---|\n";
+  for (const Entry& e : table()) {
+    const PlanOptionSpec& s = e.spec;
+    const bool any = !std::isfinite(s.range.min) && !std::isfinite(s.range.max);
+    t += fmt::format("| `{}` | {} | `{}` | {} | {} |\n", s.key, s.flag.empty() ? "—" : cell(fmt::format("`{}`", s.flag)),
+                     cell(e.get(defaults).dump()), s.is_switch ? "true, false" : any ? "—" : cell(s.range.text()), cell(s.help));
+  }
+  return t;
+}
+
 std::string cliValueToJson(std::string_view text) {
   if (text == "true" || text == "false" || text == "null") return std::string(text);
   auto number = [](std::string_view t, json& out) {

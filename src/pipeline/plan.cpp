@@ -147,7 +147,7 @@ void runsOnTheRobot(PlanResult& r, const PlanOptions& o, const Obstacles& obstac
     if (!joints.complete) {
       r.robot_moves_problem = joints.problem;
       r.diagnostics.push_back(
-          {"robot_infeasible",
+          {DiagnosticCode::robot_infeasible,
            fmt::format("the program's moves leave {}'s reach or joint limits: {}", o.robot->name, joints.problem),
            {}});
     } else {
@@ -187,7 +187,7 @@ void secure(PlanResult& r, const PointCloud& cloud, const std::optional<Plane>& 
                    c.tilted_waypoints, c.cut_waypoints, c.dropped_passes, c.travel_height_mm, belt_note, c.queries,
                    c.safe ? "" : ": UNSAFE")});
   if (!c.safe)
-    r.diagnostics.push_back({"unsafe_path",
+    r.diagnostics.push_back({DiagnosticCode::unsafe_path,
                              fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", c.violations(),
                                          c.motions, c.required_mm, c.problems.empty() ? "" : " — first: " + c.problems.front()),
                              {{"violations", static_cast<double>(c.violations())},
@@ -274,18 +274,18 @@ Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing,
   r.stages.push_back(
       {StageId::sorting, msSince(t0), sr.pairs, ord.points, fmt::format("{} passes, {} segments", ord.slices.size(), segments)});
   if (ord.empty_planes)
-    r.diagnostics.push_back({"empty_slicing_planes",
+    r.diagnostics.push_back({DiagnosticCode::empty_slicing_planes,
                              fmt::format("{} slicing plane(s) met no surface", ord.empty_planes),
                              {{"planes", static_cast<double>(ord.empty_planes)}}});
   if (ord.dropped_segments)
     r.diagnostics.push_back(
-        {"slice_fragments_dropped",
+        {DiagnosticCode::slice_fragments_dropped,
          fmt::format("{} slice fragment(s) shorter than {} points dropped", ord.dropped_segments, o.slice.min_segment_points),
          {{"fragments", static_cast<double>(ord.dropped_segments)},
           {"min_points", static_cast<double>(o.slice.min_segment_points)}}});
   r.slices = ord.slices.size();
   if (ord.slices.empty())
-    r.diagnostics.push_back({"no_surface_passes", "no slicing plane met the surface: no surface passes", {}});
+    r.diagnostics.push_back({DiagnosticCode::no_surface_passes, "no slicing plane met the surface: no surface passes", {}});
 
   // Curve fitting per segment, in the base frame.
   t0 = Clock::now();
@@ -297,7 +297,7 @@ Raster rasterPasses(const FrameResult& fr, const KdTree& tree_v, double spacing,
       for (std::size_t k = 0; k < seg.size(); ++k) base[k] = fr.frame.toBase(seg[k]);
       ResampledCurve c = fitAndResample(base, o.spline);
       if (c.points.size() < 2) {
-        r.diagnostics.push_back({"segment_too_short",
+        r.diagnostics.push_back({DiagnosticCode::segment_too_short,
                                  fmt::format("a segment of pass {} is too short to fit and was skipped", i + 1),
                                  {{"pass", static_cast<double>(i + 1)}}});
         continue;
@@ -387,7 +387,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       fr = alignCloud(*part, o.frame);
       pose_ms += msSince(t0);
       log.diagnostics.push_back(
-          {"hidden_points",
+          {DiagnosticCode::hidden_points,
            fmt::format("{} point(s) under another surface (an underside or a fold: {} columns of {:.1f} mm hold "
                        "more than one layer) are not planned; they stay obstacles",
                        vis.hidden, vis.layered_columns, vis.cell_mm),
@@ -410,7 +410,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                                 fr.frame.in_plane_ambiguous ? ", in-plane axes ambiguous: slicing axis from base x" : "")});
   if (fr.frame.in_plane_ambiguous)
     log.diagnostics.push_back(
-        {"in_plane_axes_ambiguous", "the part is nearly isotropic in plane; the slicing axis follows the base x axis", {}});
+        {DiagnosticCode::in_plane_axes_ambiguous, "the part is nearly isotropic in plane; the slicing axis follows the base x axis", {}});
   // A part smaller than the footprint (both in-plane extents under 2 R): the raster alone, with
   // the full overspray margin, paints it; a ring of edge passes round it would lay most of the paint.
   const Eigen::Vector3f extent = fr.aligned_box.extent();
@@ -418,7 +418,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       std::max(extent.x(), extent.y()) < 2 * o.spray.acrossRadius()) {
     o.edges.mode = EdgeMode::off;
     log.diagnostics.push_back(
-        {"part_smaller_than_spray",
+        {DiagnosticCode::part_smaller_than_spray,
          fmt::format("the part ({:.0f} × {:.0f} mm) is smaller than the spray footprint (2 R = {:.0f} "
                      "mm): a minimal path, the raster with the full margin and no edge passes",
                      extent.x(), extent.y(), 2 * o.spray.acrossRadius()),
@@ -574,7 +574,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
     base.passes = assemble(raster, chosen);
     if (base.waypointCount() > o.placement.max_waypoints) {
       place = false;
-      log.diagnostics.push_back({"placement_skipped",
+      log.diagnostics.push_back({DiagnosticCode::placement_skipped,
                                  fmt::format("pass placement skipped: the configured path has {} waypoints (more than {}; is the "
                                              "part in the units it was scanned in?): planned as configured (auto: the default "
                                              "layout)",
@@ -660,7 +660,7 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
       evaluate(chosen, raster);
     } catch (const Error& e) {  // no film to figure (nothing sprays on the facing surface): planned as configured
       log.diagnostics.push_back(
-          {"placement_skipped",
+          {DiagnosticCode::placement_skipped,
            fmt::format("pass placement skipped: {}; planned as configured (auto: the default layout)", e.what()),
            {{"waypoints", static_cast<double>(base.waypointCount())},
             {"max_waypoints", static_cast<double>(o.placement.max_waypoints)}}});
@@ -783,14 +783,14 @@ PartPlan planPart(const PointCloud& cloud, const KdTree& tree, double spacing, c
                         fmt::format("{:.1f} mm/s for {} µm at {} ml/min and interval {:.3f} mm", speed, o.target_thickness_um,
                                     o.spray.deposition_rate_ml_min, raster.interval_used_mm)});
       if (speed < 10 || speed > 2000)
-        log.diagnostics.push_back({"gun_speed_out_of_range",
+        log.diagnostics.push_back({DiagnosticCode::gun_speed_out_of_range,
                                    fmt::format("the gun speed for {} µm is {:.1f} mm/s, outside 10-2000 mm/s: change the "
                                                "deposition rate or the target thickness",
                                                o.target_thickness_um, speed),
                                    {{"gun_speed_mm_s", speed}, {"target_thickness_um", o.target_thickness_um}}});
     } else {
       log.diagnostics.push_back(
-          {"target_thickness_ignored",
+          {DiagnosticCode::target_thickness_ignored,
            fmt::format("a target thickness needs surface passes to set the gun speed; it stays {} mm/s", o.gun_speed_mm_s),
            {{"gun_speed_mm_s", o.gun_speed_mm_s}, {"target_thickness_um", o.target_thickness_um}}});
     }
@@ -878,7 +878,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
       cleaned = select(*kept, *kept_from);
       kept = &cleaned;
       index = nullptr;  // indexes the points before; the planned cloud gets its own once debris is out too
-      r.diagnostics.push_back({"isolated_points_dropped",
+      r.diagnostics.push_back({DiagnosticCode::isolated_points_dropped,
                                fmt::format("{} isolated point(s) dropped as outliers (fewer than {} neighbours within {:.1f} mm)",
                                            keep.size() - left, o.outliers.min_neighbors, radius),
                                {{"points", static_cast<double>(keep.size() - left)},
@@ -923,7 +923,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     }
     r.pieces = o.outliers.separate_parts ? parts.size() : 1;
     if (dropped)
-      r.diagnostics.push_back({"debris_unplanned",
+      r.diagnostics.push_back({DiagnosticCode::debris_unplanned,
                                fmt::format("{} small piece(s) of {} point(s) in all (under {:.0f} % of the largest) left "
                                            "unplanned as debris; they stay obstacles for the clearance check",
                                            dropped, dropped_points, 100 * o.outliers.debris_share),
@@ -948,7 +948,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   }
   const bool whole = parts.empty() || (parts.size() == 1 && parts.front().size() == kept->size());
   if (!whole && chosen.size() < parts.size())
-    r.diagnostics.push_back({"one_part_planned",
+    r.diagnostics.push_back({DiagnosticCode::one_part_planned,
                              fmt::format("part {} of {} planned (--part); the other {} stay obstacles for the clearance check",
                                          o.part, parts.size(), parts.size() - 1),
                              {{"parts", static_cast<double>(parts.size())}},
@@ -1136,7 +1136,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
     const CoatingFigures& in = r.coating->interior_figures;
     if (in.points > 0 && !(in.cv <= o.film_cv_tolerance))  // no interior: the coating stage says so (film_no_interior)
       r.diagnostics.push_back(
-          {"film_uneven",
+          {DiagnosticCode::film_uneven,
            fmt::format("film: the predicted interior CV is {:.1f} %, above the {:.1f} % tolerance (mean {:.1f} µm, "
                        "min {:.1f} µm): the path does not coat this part evenly",
                        100 * in.cv, 100 * o.film_cv_tolerance, in.mean_um, in.min_um),

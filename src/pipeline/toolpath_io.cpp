@@ -111,7 +111,7 @@ json figuresJson(const CoatingFigures& f) {
 json diagnosticsJson(const Diagnostics& list) {
   json out = json::array();
   for (const Diagnostic& d : list)
-    out.push_back({{"code", d.code}, {"message", d.message}, {"figures", d.figures}, {"part", d.part}});
+    out.push_back({{"code", toString(d.code)}, {"message", d.message}, {"figures", d.figures}, {"part", d.part}});
   return out;
 }
 
@@ -508,14 +508,16 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
     if (j.contains("diagnostics"))
       for (const auto& w : j["diagnostics"]) {
         Diagnostic& x = d.diagnostics.emplace_back();
-        x.code = w.at("code").get<std::string>();
-        x.message = w.value("message", "");
+        const std::string code = w.at("code").get<std::string>();
+        const std::optional<DiagnosticCode> known = parseDiagnosticCode(code);  // another version's code: a warning that names it
+        x.code = known.value_or(DiagnosticCode::warning);
+        x.message = known ? w.value("message", "") : fmt::format("[{}] {}", code, w.value("message", ""));
         x.part = count(w, "part", 0);
         if (w.contains("figures"))
           for (const auto& [k, v] : w["figures"].items()) x.figures[k] = v.is_null() ? std::nan("") : v.get<double>();
       }
     else if (j.contains("warnings"))
-      for (const auto& w : j["warnings"]) d.diagnostics.push_back({"warning", w.get<std::string>()});
+      for (const auto& w : j["warnings"]) d.diagnostics.push_back({DiagnosticCode::warning, w.get<std::string>()});
   } catch (const json::exception& e) {
     bad(fmt::format("malformed tool path ({})", e.what()));
   } catch (const Error& e) {

@@ -284,7 +284,7 @@ PreprocessResult preprocess(const PointCloud& input, const PreprocessOptions& o)
     const auto t0 = Clock::now();
     const std::size_t in = cloud.size();
     BackgroundResult bg = removeBackground(cloud, o.background);
-    if (!bg.plane) r.diagnostics.push_back({"background_not_found", bg.note, {}});
+    if (!bg.plane) r.diagnostics.push_back({DiagnosticCode::background_not_found, bg.note, {}});
     r.background_plane = bg.plane;
     apply(bg.kept);
     r.stages.push_back({StageId::background, msSince(t0), in, cloud.size(), bg.note});

@@ -340,7 +340,7 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
   if (slow_count > 0) {
     const SlowMove& s = r.slow.front();
     r.diagnostics.push_back(
-        {"robot_speed_limited",
+        {DiagnosticCode::robot_speed_limited,
          fmt::format("{} gun-on move(s) run more than 1 % slower than planned, {:.2f} s gun on instead of {:.2f} s (the film is "
                      "thicker there); first: pass {} waypoint {}, {:.0f} of {:.0f} mm/s, limited by {}",
                      slow_count, r.gun_on_s, r.planned_gun_on_s, s.pass + 1, s.waypoint, s.mean_mm_s, s.planned_mm_s,
@@ -348,7 +348,7 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
          {{"moves", static_cast<double>(slow_count)}, {"gun_on_s", r.gun_on_s}, {"planned_gun_on_s", r.planned_gun_on_s}}});
   }
   if (!pj.joint_moves.empty())
-    r.diagnostics.push_back({"robot_joint_move",
+    r.diagnostics.push_back({DiagnosticCode::robot_joint_move,
                              fmt::format("{} gun-off move(s) run as joint moves (the wrist cannot follow the straight line, or "
                                          "the arm changes configuration), first motion {} ({} of pass {}); the gun stays no "
                                          "lower than the ends of each",

@@ -332,7 +332,7 @@ FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot
     } else {
       r.infeasible_waypoints += pj.infeasible.size();
       failed.push_back(p);
-      r.diagnostics.push_back({"robot_infeasible",
+      r.diagnostics.push_back({DiagnosticCode::robot_infeasible,
                                fmt::format("pass {}: {} of its {} waypoints cannot be reached by {} in one configuration ({})",
                                            p + 1, pj.infeasible.size(), pass.waypoints.size(), robot.name, pj.reason),
                                {{"pass", static_cast<double>(p + 1)}, {"waypoints", static_cast<double>(pj.infeasible.size())}}});
@@ -341,7 +341,7 @@ FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot
   }
   r.feasible = failed.empty();
   if (!turned.empty())
-    r.diagnostics.push_back({"robot_spin",
+    r.diagnostics.push_back({DiagnosticCode::robot_spin,
                              fmt::format("{} pass(es) run with the gun turned about its spray axis to stay within {}'s "
                                          "joint limits and away from the wrist singularity",
                                          turned.size(), robot.name),

@@ -680,3 +680,16 @@ TEST(Cli, SynthLineWritesProfilesAndTruth) {
   expectFailure("synth-line --names door,teapot -o " + (d / "x.csv").string(), 2, "teapot");
   expectFailure("synth-line --drop-frames 5 -o " + (d / "x.csv").string(), 2, "FROM-TO");
 }
+
+// The reference pages of docs/ hold the tables `spraypath docs` prints, made from the tool's own
+// tables: a key or a code added without its row fails here.
+TEST(Cli, DocsPagesHoldTheTablesTheToolPrints) {
+  for (const std::string topic : {"options", "diagnostics"}) {
+    const CliRun r = run("docs " + topic);
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_GT(std::count(r.out.begin(), r.out.end(), '\n'), 30) << topic;
+    const std::string page = slurp(std::filesystem::path(SPRAYPATH_SOURCE_DIR) / "docs" / (topic + ".md"));
+    EXPECT_NE(page.find(r.out), std::string::npos) << "docs/" << topic << ".md is not current: spraypath docs " << topic;
+  }
+  expectFailure("docs nothing", 2, "nothing");
+}

@@ -422,7 +422,7 @@ TEST(Coating, StrayPointsAreLeftOutOfTheFigures) {
   const sp::CoatingResult r = sp::simulateCoating(c, path, sp::SprayModel{}, options());
   EXPECT_EQ(r.off_surface_points, 5u);
   for (std::size_t k = 0; k < 5; ++k) EXPECT_EQ(r.on_surface[n / 7 * (k + 1) + 3], 0);
-  const sp::Diagnostic* off = sp::findDiagnostic(r.diagnostics, "off_surface_points");
+  const sp::Diagnostic* off = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::off_surface_points);
   ASSERT_NE(off, nullptr);
   EXPECT_EQ(off->figures.at("points"), 5);
   EXPECT_NE(off->message.find("5 point(s) lie off the surface"), std::string::npos);
@@ -484,7 +484,7 @@ TEST(Coating, WallsSeenEdgeOnAreFiguredApart) {
     }
     EXPECT_EQ(r.walls.reference_um, r.surface.reference_um);
     EXPECT_LT(r.walls.mean_um, 0.5 * r.surface.mean_um);  // seen edge-on: little paint
-    const sp::Diagnostic* walls = sp::findDiagnostic(r.diagnostics, "walls");
+    const sp::Diagnostic* walls = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::walls);
     ASSERT_NE(walls, nullptr);
     EXPECT_EQ(walls->figures.at("points"), static_cast<double>(r.walls.points));
     EXPECT_DOUBLE_EQ(walls->figures.at("share"), r.walls.area_mm2 / (r.walls.area_mm2 + r.surface.area_mm2));

@@ -239,8 +239,8 @@ TEST(Line, OverLongPartsAreSplitWithAWarning) {
   EXPECT_EQ(total, truthCount(shapes[0], 1300));  // nothing lost, nothing twice
   EXPECT_TRUE(r.parts[0].split && r.parts[1].split && !r.parts[2].split);
   EXPECT_TRUE(r.parts[1].continued && r.parts[2].continued);
-  EXPECT_EQ(sp::countDiagnostics(r.parts[0].diagnostics, "part_cut_at_max_length"), 1u);
-  EXPECT_EQ(sp::countDiagnostics(r.parts[1].diagnostics, "part_continued"), 1u);
+  EXPECT_EQ(sp::countDiagnostics(r.parts[0].diagnostics, sp::DiagnosticCode::part_cut_at_max_length), 1u);
+  EXPECT_EQ(sp::countDiagnostics(r.parts[1].diagnostics, sp::DiagnosticCode::part_continued), 1u);
   EXPECT_EQ(r.stats.splits, 2u);
 }
 
@@ -249,7 +249,7 @@ TEST(Line, SideEdgeDebrisAndBadSamples) {
   const Streamed r = stream(shapes, 400, options());
   ASSERT_EQ(r.parts.size(), 1u);
   EXPECT_TRUE(r.parts[0].touches_side);
-  const sp::Diagnostic* side = sp::findDiagnostic(r.parts[0].diagnostics, "part_at_scan_side");
+  const sp::Diagnostic* side = sp::findDiagnostic(r.parts[0].diagnostics, sp::DiagnosticCode::part_at_scan_side);
   ASSERT_NE(side, nullptr);
   EXPECT_EQ(side->figures.at("min_x_mm"), r.parts[0].min.x());
   EXPECT_EQ(r.stats.debris, 1u);
@@ -434,7 +434,7 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
     EXPECT_EQ(with.boundary_points, without.boundary_points);
     EXPECT_EQ(with.point_spacing_mm, without.point_spacing_mm);
     const auto dropped = std::find_if(without.diagnostics.begin(), without.diagnostics.end(),
-                                      [](const sp::Diagnostic& d) { return d.code == "isolated_points_dropped"; });
+                                      [](const sp::Diagnostic& d) { return d.code == sp::DiagnosticCode::isolated_points_dropped; });
     EXPECT_NE(dropped, without.diagnostics.end()) << "the reflections must be there to drop";
     ASSERT_EQ(with.path.passes.size(), without.path.passes.size());
     for (std::size_t k = 0; k < with.path.passes.size(); ++k) {

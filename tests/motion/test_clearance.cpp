@@ -197,8 +197,8 @@ TEST(Clearance, WaypointsTooCloseAreMovedBackOrCutAndSaidSo) {
   o.min_clearance_mm = 100;
   const sp::PlanResult r = sp::plan(c, o);
   EXPECT_GT(r.clearance.moved_waypoints + r.clearance.cut_waypoints, 0u);
-  EXPECT_GT(sp::countDiagnostics(r.diagnostics, "waypoints_backed_off") + sp::countDiagnostics(r.diagnostics, "waypoints_cut") +
-                sp::countDiagnostics(r.diagnostics, "waypoints_tilted"),
+  EXPECT_GT(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_backed_off) + sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_cut) +
+                sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_tilted),
             0u);
   EXPECT_LE(r.clearance.max_backoff_used_mm, o.clearance.max_backoff_mm + 1e-9);
   expectSafeOrUnsafe(r, c, "bowl");
@@ -237,7 +237,7 @@ TEST(Clearance, AnEdgePassWhoseApproachHitsThePartIsLeftOutASurfacePassNever) {
   EXPECT_EQ(r.dropped_passes, 1u);
   ASSERT_EQ(as_edge.passes.size(), 1u);
   EXPECT_EQ(as_edge.passes[0].kind, sp::PassKind::surface);
-  const sp::Diagnostic* left = sp::findDiagnostic(r.diagnostics, "edge_pass_left_out");
+  const sp::Diagnostic* left = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::edge_pass_left_out);
   ASSERT_NE(left, nullptr);
   EXPECT_EQ(left->figures.at("pass"), 2);
   EXPECT_EQ(left->figures.at("clearance_mm"), 55);
@@ -308,7 +308,7 @@ TEST(Clearance, APassIsSplitWhereAMoveAlongItDipsBetweenSafeWaypoints) {
   EXPECT_EQ(path.passes[1].waypoints.size(), 3u);
   EXPECT_FALSE(path.passes[0].waypoints.back().spray);  // the gun is off across the cut
   EXPECT_EQ(path.passes[0].kind, sp::PassKind::surface);
-  const sp::Diagnostic* trimmed = sp::findDiagnostic(res.diagnostics, "pass_ends_trimmed");
+  const sp::Diagnostic* trimmed = sp::findDiagnostic(res.diagnostics, sp::DiagnosticCode::pass_ends_trimmed);
   ASSERT_NE(trimmed, nullptr);
   EXPECT_EQ(trimmed->figures.at("passes_split"), 1);
 }

@@ -9,6 +9,7 @@
 #include <map>
 #include <numbers>
 #include <random>
+#include <set>
 
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
@@ -18,6 +19,7 @@
 #include "support/test_files.hpp"
 #include "spraypath/synth.hpp"
 #include "spraypath/toolpath_io.hpp"
+#include "support/diagnostics_check.hpp"
 #include "support/part_truth.hpp"
 
 namespace sp = spraypath;
@@ -304,8 +306,8 @@ TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
   ASSERT_TRUE(r.path.safe.value_or(false));
   // None dropped whole; at least three planned in stretches (the rest whole: since the rim's
   // mixed pixels stopped counting as boundary, two of them are open contours planned in one piece).
-  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, "edge_contour_left_out"), 0u);
-  EXPECT_GE(sp::countDiagnostics(r.diagnostics, "edge_contour_partly_planned"), 3u);
+  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::edge_contour_left_out), 0u);
+  EXPECT_GE(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::edge_contour_partly_planned), 3u);
   std::vector<std::vector<Eigen::Vector3d>> open;
   for (const auto& p : r.path.passes) {
     if (p.kind != sp::PassKind::edge || p.closed) continue;
@@ -570,10 +572,10 @@ TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
   // About the underside's 600 × 500 mm at 2 mm (one sample per voxel) is hidden.
   EXPECT_GT(static_cast<double>(row->in - row->out), 0.9 * 600 * 500 / 4);
   EXPECT_LT(static_cast<double>(row->in - row->out), 1.1 * 600 * 500 / 4);
-  const sp::Diagnostic* hidden = sp::findDiagnostic(a.diagnostics, "hidden_points");
+  const sp::Diagnostic* hidden = sp::findDiagnostic(a.diagnostics, sp::DiagnosticCode::hidden_points);
   ASSERT_NE(hidden, nullptr);
   EXPECT_EQ(hidden->figures.at("points"), static_cast<double>(row->in - row->out));
-  EXPECT_EQ(sp::findDiagnostic(t.diagnostics, "hidden_points"), nullptr);  // nothing under the top when only it is seen
+  EXPECT_EQ(sp::findDiagnostic(t.diagnostics, sp::DiagnosticCode::hidden_points), nullptr);  // nothing under the top when only it is seen
   EXPECT_TRUE(a.path.safe.value_or(false));
   const Eigen::Vector3d axis = t.frame.axes.col(0);
   const auto pa = planePositions(a, axis), pt = planePositions(t, axis);
@@ -600,7 +602,7 @@ TEST(Plan, APartSmallerThanTheSprayGetsAMinimalPath) {
   EXPECT_EQ(edge, 0u);
   EXPECT_TRUE(r.path.safe.value_or(false));
   EXPECT_GE(r.coverage, 0.99);
-  const sp::Diagnostic* small = sp::findDiagnostic(r.diagnostics, "part_smaller_than_spray");
+  const sp::Diagnostic* small = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::part_smaller_than_spray);
   ASSERT_NE(small, nullptr);
   EXPECT_EQ(small->figures.at("footprint_mm"), 2 * o.spray.acrossRadius());
   EXPECT_LT(std::max(small->figures.at("length_mm"), small->figures.at("width_mm")), 2 * o.spray.acrossRadius());
@@ -717,7 +719,7 @@ TEST(Plan, EachObjectOfACloudGetsItsOwnSafePasses) {
   const sp::PlanResult largest = sp::plan(both, o);
   ASSERT_EQ(largest.parts.size(), 1u);
   for (const auto& p : largest.path.passes) EXPECT_EQ(p.part, 1u);
-  const sp::Diagnostic* one = sp::findDiagnostic(largest.diagnostics, "one_part_planned");
+  const sp::Diagnostic* one = sp::findDiagnostic(largest.diagnostics, sp::DiagnosticCode::one_part_planned);
   ASSERT_NE(one, nullptr);
   EXPECT_EQ(one->part, 1u);
   EXPECT_EQ(one->figures.at("parts"), 2);
@@ -871,11 +873,38 @@ TEST(Plan, PlacementIsSkippedOnAPathOfTooManyWaypoints) {
   o.placement.max_waypoints = 100;
   const sp::PlanResult r = sp::plan(cloud, o);
   EXPECT_FALSE(r.parts.front().placement);
-  const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, "placement_skipped");
+  const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::placement_skipped);
   ASSERT_NE(d, nullptr);
   EXPECT_EQ(d->figures.at("waypoints"), static_cast<double>(r.path.waypointCount()));
   EXPECT_EQ(d->figures.at("max_waypoints"), 100.0);
   // The default layout: the even rule at the configured interval, as without auto.
   sp::PlanOptions fixed;
   EXPECT_EQ(sp::plan(cloud, fixed).interval_used_mm, r.interval_used_mm);
+}
+
+// Every diagnostic plans raise keeps to its code's entry in the table (only the figures it names),
+// on realistic scans and real files that raise many of them: outliers, debris and parts, hidden
+// surface, a small part, a gun speed out of range, clearance repairs, film figures.
+TEST(Plan, EveryDiagnosticKeepsToItsCodesEntry) {
+  std::set<sp::DiagnosticCode> seen;
+  auto check = [&](const sp::PlanResult& r) {
+    sp::test::expectDocumented(r.diagnostics, r.parts.size());
+    for (const auto& d : r.diagnostics) seen.insert(d.code);
+  };
+  sp::PlanOptions film;
+  film.simulate = true;
+  for (const char* name : {"door", "holes", "lshape", "dome"}) check(sp::plan(realisticScan(name, 25), film));
+  sp::PlanOptions fast = film;
+  fast.target_thickness_um = 0.5;  // a gun speed far outside 10-2000 mm/s
+  check(sp::plan(realisticScan("door", 10), fast));
+  for (const char* file : {"roscon_ring_with_holes_scan.ply", "rosi_kinect_table_with_boxes.pcd", "snp_fanuc_tabletop_box_scan.ply"}) {
+    SCOPED_TRACE(file);
+    const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / file, {sp::Units::m});
+    sp::PlanOptions o;
+    o.min_coverage = 0;
+    check(sp::plan(in.cloud, o));
+  }
+  EXPECT_GE(seen.size(), 8u) << "the plans above raise many codes";
+  EXPECT_TRUE(seen.count(sp::DiagnosticCode::isolated_points_dropped));
+  EXPECT_TRUE(seen.count(sp::DiagnosticCode::gun_speed_out_of_range));
 }

@@ -104,7 +104,7 @@ TEST(ToolPathIo, DiagnosticsRoundTripWithTheirFigures) {
     for (double y = 0; y <= 150; y += 2) plate.points.emplace_back(static_cast<float>(x), static_cast<float>(y), 10.0f);
   const sp::PlanOptions o;
   const sp::PlanResult r = sp::plan(plate, o);
-  const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, "part_smaller_than_spray");
+  const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::part_smaller_than_spray);
   ASSERT_NE(d, nullptr);
   EXPECT_NEAR(d->figures.at("length_mm"), 200, 1e-3);  // the plate's own size, its longer side first
   EXPECT_NEAR(d->figures.at("width_mm"), 150, 1e-3);
@@ -123,7 +123,7 @@ TEST(ToolPathIo, DiagnosticsRoundTripWithTheirFigures) {
   }
   const auto old = sp::parseToolPath(R"({"schema": "spraypath.toolpath/1", "passes": [], "warnings": ["a", "b"]})", "old.json");
   ASSERT_EQ(old.diagnostics.size(), 2u);
-  EXPECT_EQ(old.diagnostics[1].code, "warning");
+  EXPECT_EQ(old.diagnostics[1].code, sp::DiagnosticCode::warning);
   EXPECT_EQ(old.diagnostics[1].message, "b");
   EXPECT_THROW((void)sp::parseToolPath(R"({"schema": "spraypath.toolpath/1", "passes": [], "diagnostics": [{}]})", "x.json"),
                sp::Error);  // a diagnostic without its code
@@ -217,5 +217,5 @@ TEST(ToolPathIo, AFigureOverAnEmptySetIsNullNeverZero) {
   for (const char* k : {"mean_um", "cv", "min_um", "max_um", "within_10pct"}) EXPECT_TRUE(j["interior"][k].is_null()) << k;
   EXPECT_TRUE(j["surface"]["cv"].is_number());
   EXPECT_GT(j["surface"]["points"].get<std::size_t>(), 0u);
-  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, "film_no_interior"), 1u);  // said once, by the coating stage
+  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::film_no_interior), 1u);  // said once, by the coating stage
 }

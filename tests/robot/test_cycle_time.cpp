@@ -77,7 +77,7 @@ TEST(CycleTime, AStraightMoveFromRestToRestInClosedForm) {
   EXPECT_NEAR(capped.gun_on_s, 400.0 / 200 + 200.0 / 2000, 1e-9);
   ASSERT_FALSE(capped.slow.empty());
   EXPECT_EQ(capped.slow.front().limited_by, "TCP speed");
-  EXPECT_NE(sp::findDiagnostic(capped.diagnostics, "robot_speed_limited"), nullptr);
+  EXPECT_NE(sp::findDiagnostic(capped.diagnostics, sp::DiagnosticCode::robot_speed_limited), nullptr);
 }
 
 // A joint move: every joint on a trapezoid, the slowest one's time (here joint 1's 90° at

@@ -116,7 +116,7 @@ TEST(Feasibility, APartOutOfReachIsNamedPassByPass) {
   const sp::FeasibilityResult r = sp::checkFeasibility(path, robot);
   EXPECT_FALSE(r.feasible);
   EXPECT_EQ(r.infeasible_waypoints, path.waypointCount());
-  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, "robot_infeasible"), path.passes.size());
+  EXPECT_EQ(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::robot_infeasible), path.passes.size());
   EXPECT_NE(r.passes.front().reason.find("out of reach"), std::string::npos);
 }
 
@@ -131,7 +131,7 @@ TEST(Feasibility, TheGunTurnsAboutItsSprayAxisToStayInTheLimits) {
   const sp::FeasibilityResult fixed = sp::checkFeasibility(path, robot, none), free = sp::checkFeasibility(path, robot);
   EXPECT_FALSE(fixed.feasible);
   EXPECT_TRUE(free.feasible);
-  EXPECT_NE(sp::findDiagnostic(free.diagnostics, "robot_spin"), nullptr);
+  EXPECT_NE(sp::findDiagnostic(free.diagnostics, sp::DiagnosticCode::robot_spin), nullptr);
   bool turned = false;
   for (const auto& pj : free.passes) turned = turned || pj.spin_deg != 0;
   EXPECT_TRUE(turned);

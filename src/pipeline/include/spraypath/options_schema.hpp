@@ -53,6 +53,9 @@ struct PlanOptionSpec {
 /// depend on each other are checked together by PlanOptions::validate().
 void setPlanOption(PlanOptions& o, std::string_view key, std::string_view value_json, std::string_view name);
 
+/// The table as Markdown (key, flag, default, range, meaning), as docs/options.md holds it.
+[[nodiscard]] std::string planOptionTableMarkdown();
+
 /// Command-line text as JSON text: true, false or null as they are, a number, numbers separated by
 /// commas as a list, anything else as a string.
 [[nodiscard]] std::string cliValueToJson(std::string_view text);
