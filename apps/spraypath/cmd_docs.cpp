@@ -15,7 +15,9 @@ Command addDocsCommand(CLI::App& app) {
   c->add_option("topic", *topic, "options (every plan option: key, flag, default, range) or diagnostics (every code)")
       ->required()
       ->check(CLI::IsMember({"options", "diagnostics"}));
-  return {c, [topic](bool) { fmt::print("{}", *topic == "options" ? sp::planOptionTableMarkdown() : sp::diagnosticTableMarkdown()); }};
+  return {c, [topic](bool) {
+            fmt::print("{}", *topic == "options" ? sp::planOptionTableMarkdown() : sp::diagnosticTableMarkdown());
+          }};
 }
 
 }  // namespace spraypath::cli

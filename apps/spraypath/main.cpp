@@ -38,8 +38,8 @@ int run(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "print nothing but warnings and errors (line mode still writes its event log)");
   const std::vector<cli::Command> commands{
-      cli::addInfoCommand(app),   cli::addAssembleCommand(app),  cli::addSynthCommand(app),   cli::addPreprocessCommand(app),
-      cli::addPlanCommand(app),   cli::addSynthLineCommand(app), cli::addLineCommand(app),    cli::addReplayCommand(app),
+      cli::addInfoCommand(app),   cli::addAssembleCommand(app),  cli::addSynthCommand(app),    cli::addPreprocessCommand(app),
+      cli::addPlanCommand(app),   cli::addSynthLineCommand(app), cli::addLineCommand(app),     cli::addReplayCommand(app),
       cli::addReportCommand(app), cli::addExportCommand(app),    cli::addSimulateCommand(app), cli::addDocsCommand(app)};
   for (CLI::App* sub : app.get_subcommands({}))
     sub->footer(

@@ -327,7 +327,8 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
   const std::size_t ntiles = tiles.centre.size();
   if (rim.empty()) {
-    r.diagnostics.push_back({DiagnosticCode::film_no_rim, "no rim found on the coated surface: every point counts as interior", {}});
+    r.diagnostics.push_back(
+        {DiagnosticCode::film_no_rim, "no rim found on the coated surface: every point counts as interior", {}});
   } else {
     const KdTree rim_tree(rim);
     const float dist = static_cast<float>(r.interior_distance_mm), hd = tiles.half_diagonal;

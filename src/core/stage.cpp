@@ -123,7 +123,8 @@ std::string stageTable(const std::vector<StageReport>& stages, std::optional<dou
     t += note.empty() ? "\n" : fmt::format("  {}\n", note);
   }
   t += fmt::format("{:<{}}  {:>{}}", total_name, w_name, total, w_ms);
-  if (beside) t += wall_ms ? "     (|| ran side by side with other rows)" : "     (|| rows ran side by side: their times overlap)";
+  if (beside)
+    t += wall_ms ? "     (|| ran side by side with other rows)" : "     (|| rows ran side by side: their times overlap)";
   return t + "\n";
 }
 

@@ -346,7 +346,8 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
   for (std::size_t i = contours.size(); i-- > 0;)
     if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));
   r.contours = std::move(contours);
-  if (r.passes.empty()) r.diagnostics.push_back({DiagnosticCode::no_edge_contour, "no edge contour found: no edge passes planned", {}});
+  if (r.passes.empty())
+    r.diagnostics.push_back({DiagnosticCode::no_edge_contour, "no edge contour found: no edge passes planned", {}});
   return r;
 }
 

@@ -428,7 +428,11 @@ std::string planOptionTableMarkdown() {
     const PlanOptionSpec& s = e.spec;
     const bool any = !std::isfinite(s.range.min) && !std::isfinite(s.range.max);
     t += fmt::format("| `{}` | {} | `{}` | {} | {} |\n", s.key, s.flag.empty() ? "—" : cell(fmt::format("`{}`", s.flag)),
-                     cell(e.get(defaults).dump()), s.is_switch ? "true, false" : any ? "—" : cell(s.range.text()), cell(s.help));
+                     cell(e.get(defaults).dump()),
+                     s.is_switch ? "true, false"
+                     : any       ? "—"
+                                 : cell(s.range.text()),
+                     cell(s.help));
   }
   return t;
 }

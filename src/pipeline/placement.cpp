@@ -84,7 +84,7 @@ std::vector<PlacementCandidate> planeCandidates(double length_mm, std::size_t pl
     const bool extra = n > planes_now + 1;
     if (extra && !(best_cv <= tolerance && best_cv < least_cv - 1e-12)) continue;
     least_cv = std::min(least_cv, best_cv);
-    out.push_back({n, best, false, EdgeChoice::configured, -1, std::nullopt, std::nullopt, 0, -1});
+    out.push_back({.planes = n, .spacing_mm = best});
   }
   return out;
 }
@@ -141,6 +141,157 @@ bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const Pla
   if (!as_uniform || goal == PlacementGoal::uniformity) return false;
   if (std::abs(a.paint_ml - b.paint_ml) > o.equal_paint * std::max(a.paint_ml, b.paint_ml)) return a.paint_ml < b.paint_ml;
   return a.cycle_s < b.cycle_s;
+}
+
+namespace {
+
+// The search's state: the layouts scored so far and the best of them.
+class Search {
+ public:
+  Search(PlacementEvaluator& ev, const PlacementSetup& s, const SprayModel& spray, const PlacementOptions& o)
+      : ev_(ev),
+        s_(s),
+        spray_(spray),
+        o_(o),
+        goal_(s.optimise_film ? PlacementGoal::uniformity_then_paint : PlacementGoal::uniformity) {}
+
+  PlacementChoice run() {
+    add(s_.configured, ev_.scoreConfigured());
+    planeLayouts();
+    if (s_.optimise_film && s_.edge_passes) {
+      edgeVariants();
+      tiltedEdges();
+    }
+    if (s_.optimise_film) {
+      outerPlanes();
+      gunOffSoonerOverHoles();
+    }
+    if (!s_.layouts_repaired) keepASafeOne();
+    return std::move(c_);
+  }
+
+ private:
+  // A layout scored: kept when it beats the best so far (the first on a tie).
+  void add(const PlacementCandidate& candidate, const PlacementScore& score) {
+    c_.scores.push_back(score);
+    c_.candidates.push_back(candidate);
+    if (c_.scores.size() > 1 && betterPlacement(c_.scores.back(), c_.scores[c_.chosen], o_, goal_))
+      c_.chosen = c_.scores.size() - 1;
+  }
+  void tryOne(const PlacementCandidate& candidate) {
+    if (const std::optional<PlacementScore> score = ev_.score(candidate)) add(candidate, *score);
+  }
+  // The best of the layouts scored so far that `keep` keeps (the first on a tie).
+  template <class Keep>
+  std::optional<std::size_t> bestWhere(const Keep& keep) const {
+    std::optional<std::size_t> best;
+    for (std::size_t k = 0; k < c_.scores.size(); ++k)
+      if (keep(k) && (!best || betterPlacement(c_.scores[k], c_.scores[*best], o_, goal_))) best = k;
+    return best;
+  }
+
+  // Plane layouts, with the edge passes as configured; with auto the first was the fixed default,
+  // the rule of the admissible windows comes next.
+  void planeLayouts() {
+    if (s_.auto_interval) tryOne(PlacementCandidate{});
+    for (const PlacementCandidate& candidate :
+         planeCandidates(s_.raster_length_mm, s_.raster_planes, spray_, s_.spacing_tolerance))
+      tryOne(candidate);
+  }
+
+  // On the most even layout, the outer edge pass on the rim and a quarter of the spray radius off
+  // it; on that and on the two layouts that spray the least paint, without the hole passes, and
+  // without edge passes (margins R/2 and R).
+  void edgeVariants() {
+    std::vector<std::size_t> by_paint(c_.candidates.size());
+    for (std::size_t k = 0; k < by_paint.size(); ++k) by_paint[k] = k;
+    std::stable_sort(by_paint.begin(), by_paint.end(),
+                     [&](std::size_t x, std::size_t y) { return c_.scores[x].paint_ml < c_.scores[y].paint_ml; });
+    std::vector<std::size_t> bases{c_.chosen};
+    for (std::size_t k = 0; k < by_paint.size() && bases.size() < 3; ++k)
+      if (std::find(bases.begin(), bases.end(), by_paint[k]) == bases.end()) bases.push_back(by_paint[k]);
+    for (const std::size_t k : bases) {
+      PlacementCandidate variant = c_.candidates[k];
+      for (const double offset : {0.0, spray_.acrossRadius() / 4})
+        if (k == bases.front() && offset != s_.edge_offset_mm) {
+          PlacementCandidate nearer = variant;
+          nearer.edge_offset_mm = offset;
+          tryOne(nearer);
+        }
+      if (s_.hole_passes) {
+        variant.edges = EdgeChoice::outer_only;
+        tryOne(variant);
+      }
+      variant.edges = EdgeChoice::none;
+      if (s_.auto_margin) {
+        variant.margin_mm = spray_.alongRadius() / 2;
+        tryOne(variant);
+        variant.margin_mm = -1;
+      }
+      tryOne(variant);
+    }
+  }
+
+  // The edge passes of the best layout that keeps them, tilted outward over the rim (open passes
+  // are planned without tilt: where every one is open, a tilt changes nothing).
+  void tiltedEdges() {
+    const std::optional<std::size_t> with_edges =
+        bestWhere([&](std::size_t k) { return c_.candidates[k].edges != EdgeChoice::none; });
+    if (!with_edges || !ev_.hasClosedEdgePass(c_.candidates[*with_edges])) return;
+    for (const double tilt : o_.edge_tilts_deg)
+      if (tilt != s_.edge_tilt_deg) {
+        PlacementCandidate tilted = c_.candidates[*with_edges];
+        tilted.edge_tilt_deg = tilt;
+        tryOne(tilted);
+      }
+  }
+
+  // The best layout so far with its outer passes nearer to or farther from their neighbours.
+  void outerPlanes() {
+    const PlacementCandidate best = c_.candidates[c_.chosen];
+    if (best.planes < 3 || best.outer_spacing_mm != 0) return;
+    for (const double f : o_.outer_spacings) {
+      PlacementCandidate uneven = best;
+      uneven.outer_spacing_mm = f * best.spacing_mm;
+      tryOne(uneven);
+    }
+  }
+
+  // Where the best layout's passes cross a hole, the gun switched off nearer the hole's edges.
+  void gunOffSoonerOverHoles() {
+    const PlacementCandidate best = c_.candidates[c_.chosen];
+    if (best.gap_margin_share >= 0 || !ev_.crossesHole(c_.chosen)) return;
+    for (const double g : o_.gap_margin_shares)
+      if (g != s_.gap_margin_share) {
+        PlacementCandidate off_sooner = best;
+        off_sooner.gap_margin_share = g;
+        tryOne(off_sooner);
+      }
+  }
+
+  // Where the layouts were scored as they are (the configured one needed no repair), the one kept
+  // is checked as the clearance stage will: one it cannot make safe gives way to the best of the
+  // others, checked in turn (the configured one is known safe).
+  void keepASafeOne() {
+    while (c_.chosen > 0 && !ev_.staysSafe(c_.chosen)) {
+      c_.scores[c_.chosen].safe = false;
+      c_.chosen = *bestWhere([](std::size_t) { return true; });
+    }
+  }
+
+  PlacementEvaluator& ev_;
+  const PlacementSetup& s_;
+  const SprayModel& spray_;
+  const PlacementOptions& o_;
+  PlacementGoal goal_;
+  PlacementChoice c_;
+};
+
+}  // namespace
+
+PlacementChoice choosePlacement(PlacementEvaluator& evaluator, const PlacementSetup& setup, const SprayModel& spray,
+                                const PlacementOptions& options) {
+  return Search(evaluator, setup, spray, options).run();
 }
 
 }  // namespace spraypath

@@ -502,7 +502,9 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
                                  .ms = s.value("ms", 0.0),
                                  .in = count(s, "in", 0),
                                  .out = count(s, "out", 0),
-                                 .note = id ? note : note.empty() ? name : name + ": " + note,
+                                 .note = id             ? note
+                                         : note.empty() ? name
+                                                        : name + ": " + note,
                                  .beside = s.value("beside", false)});
       }
     if (j.contains("diagnostics"))

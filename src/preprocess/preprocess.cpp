@@ -315,8 +315,8 @@ PreprocessResult preprocess(const PointCloud& input, const PreprocessOptions& o)
       t0 = Clock::now();
       keep = statisticalInliers(cloud, tree, o.sor_options);
       const auto out = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
-      r.stages.push_back(
-          {StageId::sor, msSince(t0), cloud.size(), out, fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
+      r.stages.push_back({StageId::sor, msSince(t0), cloud.size(), out,
+                          fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
     }
     if (o.radius.radius_mm > 0) {
       t0 = Clock::now();

@@ -346,8 +346,8 @@ FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot
                                          "joint limits and away from the wrist singularity",
                                          turned.size(), robot.name),
                              {{"passes", static_cast<double>(turned.size())}}});
-  r.stages.push_back({StageId::robot_feasibility, std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), r.waypoints,
-                      r.waypoints - r.infeasible_waypoints,
+  r.stages.push_back({StageId::robot_feasibility, std::chrono::duration<double, std::milli>(Clock::now() - t0).count(),
+                      r.waypoints, r.waypoints - r.infeasible_waypoints,
                       fmt::format("{}: {} of {} passes feasible, wrist at least {:.1f}° from straight", robot.name,
                                   path.passes.size() - failed.size(), path.passes.size(), r.min_wrist_deg)});
   return r;

@@ -33,8 +33,7 @@ std::string sources() {
 
 TEST(Diagnostic, FindAndCountByCode) {
   using C = sp::DiagnosticCode;
-  const sp::Diagnostics list{
-      {C::walls, "first", {{"x", 1.0}}}, {C::film_no_rim, "second"}, {C::walls, "third", {}, 2}};
+  const sp::Diagnostics list{{C::walls, "first", {{"x", 1.0}}}, {C::film_no_rim, "second"}, {C::walls, "third", {}, 2}};
   ASSERT_NE(sp::findDiagnostic(list, C::walls), nullptr);
   EXPECT_EQ(sp::findDiagnostic(list, C::walls)->message, "first");
   EXPECT_EQ(sp::findDiagnostic(list, C::unsafe_path), nullptr);

@@ -433,8 +433,9 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
     EXPECT_GT(with.boundary_points, 100u);
     EXPECT_EQ(with.boundary_points, without.boundary_points);
     EXPECT_EQ(with.point_spacing_mm, without.point_spacing_mm);
-    const auto dropped = std::find_if(without.diagnostics.begin(), without.diagnostics.end(),
-                                      [](const sp::Diagnostic& d) { return d.code == sp::DiagnosticCode::isolated_points_dropped; });
+    const auto dropped = std::find_if(without.diagnostics.begin(), without.diagnostics.end(), [](const sp::Diagnostic& d) {
+      return d.code == sp::DiagnosticCode::isolated_points_dropped;
+    });
     EXPECT_NE(dropped, without.diagnostics.end()) << "the reflections must be there to drop";
     ASSERT_EQ(with.path.passes.size(), without.path.passes.size());
     for (std::size_t k = 0; k < with.path.passes.size(); ++k) {

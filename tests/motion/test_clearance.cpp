@@ -197,7 +197,8 @@ TEST(Clearance, WaypointsTooCloseAreMovedBackOrCutAndSaidSo) {
   o.min_clearance_mm = 100;
   const sp::PlanResult r = sp::plan(c, o);
   EXPECT_GT(r.clearance.moved_waypoints + r.clearance.cut_waypoints, 0u);
-  EXPECT_GT(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_backed_off) + sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_cut) +
+  EXPECT_GT(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_backed_off) +
+                sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_cut) +
                 sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::waypoints_tilted),
             0u);
   EXPECT_LE(r.clearance.max_backoff_used_mm, o.clearance.max_backoff_mm + 1e-9);

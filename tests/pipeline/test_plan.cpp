@@ -567,7 +567,8 @@ TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
   const auto top = facesUp(closed, -0.05f);  // top and walls
   const sp::MeshSampling all = sp::sampleMesh(closed.vertices, closed.faces), seen = sp::sampleMesh(closed.vertices, top);
   const sp::PlanResult a = sp::plan(all.cloud), t = sp::plan(seen.cloud);
-  const auto row = std::find_if(a.path.stages.begin(), a.path.stages.end(), [](const auto& s) { return s.id == sp::StageId::visibility; });
+  const auto row =
+      std::find_if(a.path.stages.begin(), a.path.stages.end(), [](const auto& s) { return s.id == sp::StageId::visibility; });
   ASSERT_NE(row, a.path.stages.end());
   // About the underside's 600 × 500 mm at 2 mm (one sample per voxel) is hidden.
   EXPECT_GT(static_cast<double>(row->in - row->out), 0.9 * 600 * 500 / 4);
@@ -575,7 +576,8 @@ TEST(Plan, TheUndersideOfAClosedMeshIsNotPlanned) {
   const sp::Diagnostic* hidden = sp::findDiagnostic(a.diagnostics, sp::DiagnosticCode::hidden_points);
   ASSERT_NE(hidden, nullptr);
   EXPECT_EQ(hidden->figures.at("points"), static_cast<double>(row->in - row->out));
-  EXPECT_EQ(sp::findDiagnostic(t.diagnostics, sp::DiagnosticCode::hidden_points), nullptr);  // nothing under the top when only it is seen
+  EXPECT_EQ(sp::findDiagnostic(t.diagnostics, sp::DiagnosticCode::hidden_points),
+            nullptr);  // nothing under the top when only it is seen
   EXPECT_TRUE(a.path.safe.value_or(false));
   const Eigen::Vector3d axis = t.frame.axes.col(0);
   const auto pa = planePositions(a, axis), pt = planePositions(t, axis);
@@ -756,7 +758,8 @@ TEST(Plan, APathThatReachesLittleOfThePartIsRefused) {
 TEST(Plan, OneAndTwoThreadsWriteTheSameToolPath) {
   // A curved panel with realistic outliers, its coordinates on a 0.25 mm lattice (equal neighbour
   // distances everywhere): planned on one thread and on two, the tool path JSON is byte for byte the same once
-  // the stage timings (the one field that differs from run to run) are zeroed.
+  // the stage timings (which differ from run to run) and their side-by-side marks (only two threads run
+  // stages side by side) are cleared.
   sp::ScannerOptions so;
   so.noise_mm = 0;
   so.yaw_deg = 0;
@@ -769,7 +772,7 @@ TEST(Plan, OneAndTwoThreadsWriteTheSameToolPath) {
     omp_set_num_threads(threads);
     sp::PlanResult r = sp::plan(scan.cloud, o);
     omp_set_num_threads(before);
-    for (auto& s : r.path.stages) s.ms = 0;
+    for (auto& s : r.path.stages) s.ms = 0, s.beside = false;
     return sp::toolPathToJson(r, o, {});
   };
   const std::string one = planned(1), two = planned(2);
@@ -897,7 +900,8 @@ TEST(Plan, EveryDiagnosticKeepsToItsCodesEntry) {
   sp::PlanOptions fast = film;
   fast.target_thickness_um = 0.5;  // a gun speed far outside 10-2000 mm/s
   check(sp::plan(realisticScan("door", 10), fast));
-  for (const char* file : {"roscon_ring_with_holes_scan.ply", "rosi_kinect_table_with_boxes.pcd", "snp_fanuc_tabletop_box_scan.ply"}) {
+  for (const char* file :
+       {"roscon_ring_with_holes_scan.ply", "rosi_kinect_table_with_boxes.pcd", "snp_fanuc_tabletop_box_scan.ply"}) {
     SCOPED_TRACE(file);
     const auto in = sp::readFile(std::filesystem::path(SPRAYPATH_SHARED_DATA) / file, {sp::Units::m});
     sp::PlanOptions o;

@@ -56,7 +56,8 @@ TEST(Report, SelfContainedWithThreeJsInside) {
   EXPECT_FALSE(data["travel"].empty());
   EXPECT_EQ(data["stages"].size(), r.path.stages.size());
   ASSERT_EQ(data["diagnostics"].size(), r.diagnostics.size());
-  for (std::size_t i = 0; i < r.diagnostics.size(); ++i) EXPECT_EQ(data["diagnostics"][i]["code"], sp::toString(r.diagnostics[i].code));
+  for (std::size_t i = 0; i < r.diagnostics.size(); ++i)
+    EXPECT_EQ(data["diagnostics"][i]["code"], sp::toString(r.diagnostics[i].code));
 }
 
 // `plan --report` with preprocessing and no simulation shows the cloud the plan ran on: the belt

@@ -1,10 +1,12 @@
 #pragma once
 /// \file placement.hpp
-/// Pass placement by simulation (issue 13, items 3-5): the number of raster passes and their
-/// spacing, whether the edge and hole passes stay and the overspray margin, chosen on the part
-/// itself by the film each choice lays there (film_optimisation.hpp's model on coarse samples),
-/// instead of by the flat-raster rule alone. The planner (plan.cpp) builds each candidate's path;
-/// this stage lists the candidates, scores a path's film and ranks two scores.
+/// Pass placement by simulation: the number of raster passes and their spacing, whether the edge
+/// and hole passes stay, the overspray margin, the edge passes' offset and tilt and where the gun
+/// switches off over a hole, chosen on the part itself by the film each choice lays there
+/// (film_optimisation.hpp's model on coarse samples) instead of by the flat-raster rule alone.
+/// This stage lists the candidates, scores a path's film, ranks two scores and runs the search
+/// (choosePlacement); the planner passes in a PlacementEvaluator that builds and scores each
+/// candidate's path on the part (plan_part.cpp).
 
 #include <cstddef>
 #include <optional>
@@ -63,7 +65,7 @@ enum class EdgeChoice {
 /// "configured", "outer only", "none".
 [[nodiscard]] const char* toString(EdgeChoice choice);
 
-/// One way to place the passes.
+/// One way to place the passes (a default-made one: the options' own rule, edge passes as configured).
 struct PlacementCandidate {
   std::size_t planes = 0;  ///< raster planes (SliceOptions::plane_count); 0: the options' own rule
   double spacing_mm = 0;   ///< with planes > 1: their spacing along the surface, mm
@@ -71,9 +73,9 @@ struct PlacementCandidate {
   EdgeChoice edges = EdgeChoice::configured;
   double margin_mm = -1;  ///< overspray margin of the raster, mm; < 0: the plan's own for its edge passes
   /// The outer edge pass's offset from the rim (EdgeOptions::offset_mm), mm; none: as configured.
-  std::optional<double> edge_offset_mm;
+  std::optional<double> edge_offset_mm{};
   /// The edge passes' tilt outward over the rim (EdgeOptions::tilt_deg), degrees; none: as configured.
-  std::optional<double> edge_tilt_deg;
+  std::optional<double> edge_tilt_deg{};
   /// With planes >= 3 and > 0: the end planes this far from their neighbours, mm
   /// (SliceOptions::outer_plane_spacing_mm); 0: evenly spaced.
   double outer_spacing_mm = 0;
@@ -129,5 +131,59 @@ enum class PlacementGoal {
 /// more than equal_paint, then (equal paint) a shorter cycle. Ties keep `b`.
 [[nodiscard]] bool betterPlacement(const PlacementScore& a, const PlacementScore& b, const PlacementOptions& options,
                                    PlacementGoal goal);
+
+/// What the search asks of the planner of one part: each layout's film as the clearance stage
+/// will leave it, and a few facts about the layouts it scored (the k-th layout is the k-th that
+/// score() or scoreConfigured() gave a score for, in order).
+class PlacementEvaluator {
+ public:
+  virtual ~PlacementEvaluator() = default;
+  /// The configured layout's score (the first scored). Throws Error where its film cannot be
+  /// figured (nothing sprays on the facing surface): then no layout is chosen by simulation.
+  virtual PlacementScore scoreConfigured() = 0;
+  /// `candidate`'s score; nullopt where its layout makes no passes or its film cannot be figured.
+  virtual std::optional<PlacementScore> score(const PlacementCandidate& candidate) = 0;
+  /// Whether the edge passes `candidate` keeps include a closed one (a tilt changes only those).
+  [[nodiscard]] virtual bool hasClosedEdgePass(const PlacementCandidate& candidate) = 0;
+  /// Whether a pass of the k-th layout scored crosses a hole (runs in several segments).
+  [[nodiscard]] virtual bool crossesHole(std::size_t k) const = 0;
+  /// Whether the clearance stage makes the k-th layout scored safe (asked only where the layouts
+  /// were scored as they are, unrepaired).
+  [[nodiscard]] virtual bool staysSafe(std::size_t k) = 0;
+};
+
+/// The part and its configured plan, as far as the search needs them.
+struct PlacementSetup {
+  PlacementCandidate configured;  ///< the layout as configured (auto interval: the even rule), scored first
+  bool auto_interval = false;     ///< try the rule of the admissible windows too
+  bool optimise_film = false;     ///< optimising the film: the edge, spacing and hole variants, paint in the goal
+  double raster_length_mm = 0;    ///< the configured raster's length along the slicing axis, on the surface
+  std::size_t raster_planes = 0;  ///< and its planes
+  bool edge_passes = false;       ///< the configured plan has edge passes
+  bool hole_passes = false;       ///< some of them go round a hole
+  double edge_offset_mm = 0;      ///< the configured outer edge pass's offset from the rim, mm
+  double edge_tilt_deg = 0;       ///< the configured edge tilt, degrees
+  double gap_margin_share = 0;    ///< the configured PoseOptions::gap_margin_share
+  bool auto_margin = true;        ///< the overspray margin is the planner's own (PlanOptions::margin_mm < 0)
+  /// Each layout was scored as the clearance stage will leave it; false: as they are, and the one
+  /// kept is checked (staysSafe) and gives way to the next best where it is not safe.
+  bool layouts_repaired = true;
+  double spacing_tolerance = 0.03;  ///< raster CV bound of the plane layouts (SpacingOptions::tolerance)
+};
+
+/// The layouts the search tried, the first as configured, their films, the one kept.
+struct PlacementChoice {
+  std::vector<PlacementCandidate> candidates;
+  std::vector<PlacementScore> scores;
+  std::size_t chosen = 0;
+};
+
+/// Pass placement by simulation: scores the configured layout, then the plane layouts
+/// (planeCandidates), and optimising the film the edge variants (the outer pass nearer the rim,
+/// no hole passes, no edge passes at two margins, tilted edge passes), the outer planes nearer or
+/// farther and the gun switched off sooner over a hole, each on the best layout so far; the best
+/// by betterPlacement (safe first) is kept. Throws what scoreConfigured throws. Deterministic.
+[[nodiscard]] PlacementChoice choosePlacement(PlacementEvaluator& evaluator, const PlacementSetup& setup, const SprayModel& spray,
+                                              const PlacementOptions& options);
 
 }  // namespace spraypath

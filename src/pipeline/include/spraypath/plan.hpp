@@ -142,12 +142,7 @@ struct PartSummary {
   double margin_used_mm = 0;         ///< its surface passes' overspray margin
   /// Pass placement by simulation (auto interval or optimise film; placement.hpp): the layouts
   /// tried on this part, the first as configured, their films at the screening samples, the one kept.
-  struct Placement {
-    std::vector<PlacementCandidate> candidates;
-    std::vector<PlacementScore> scores;
-    std::size_t chosen = 0;
-  };
-  std::optional<Placement> placement;
+  std::optional<PlacementChoice> placement;
 };
 
 /// A plan and what the stages saw.

@@ -1,0 +1,283 @@
+// Finishing a plan: the clearance stage over every motion, the robot (feasibility, the program's
+// moves, its cycle time), the coverage check, the film (simulated, optimised), the options used.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <limits>
+
+#include "plan_steps.hpp"
+#include "spraypath/error.hpp"
+
+namespace spraypath {
+
+JointMoveCheck jointMoveClearance(const Obstacles& obstacles, double min_clearance_mm) {
+  return [&obstacles, min_clearance_mm](const std::vector<Eigen::Isometry3d>& gun) {
+    std::vector<Motion> line;
+    for (const auto& t : gun) line.push_back({Motion::Kind::linear, Motion::Role::travel, t, 1, false, 0, 0});
+    const ClearanceResult c = checkMotions(obstacles, line, min_clearance_mm);
+    return c.safe ? std::string()
+                  : fmt::format("the gun would come {:.1f} mm from the part (at least {:.1f})", c.closest.clearance_mm,
+                                c.required_mm);
+  };
+}
+
+namespace detail {
+
+Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& background, const PartFrame& frame, double spacing,
+                  const PlanOptions& o) {
+  std::optional<Plane> belt = background;
+  const Eigen::Vector3d e3 = frame.axes.col(2);
+  const char* belt_note = "the background plane";
+  if (belt && belt->normal.dot(e3) < 0) belt = Plane{-belt->normal, -belt->offset};  // its normal towards the gun side
+  if (!belt && frame.facing_sensor) {
+    belt_note = "unknown (a scan in its sensor's frame)";
+  } else if (!belt) {
+    float lowest = std::numeric_limits<float>::max();
+    for (const auto& p : cloud.points) lowest = std::min(lowest, p.z());
+    if (lowest >= -1.0f)
+      belt = Plane{}, belt_note = "z = 0";
+    else
+      belt_note = "unknown (the cloud reaches below z = 0)";
+  }
+  const Eigen::Vector3d up = belt ? belt->normal : e3;
+  const Stopwatch clock;
+  Obstacles obstacles(cloud.points, up, belt, o.clearance.cellFor(spacing));
+  return {std::move(obstacles), belt_note, clock.ms()};
+}
+
+CoatingOptions coatingOptionsFor(const PlanOptions& o, double speed) {
+  CoatingOptions c = o.coating;
+  c.gun_speed_mm_s = speed;
+  c.standoff_mm = o.pose.standoff_mm;
+  if (c.target_thickness_um == 0) c.target_thickness_um = o.target_thickness_um;
+  if (o.brushes) c.flow_scale = {1, o.brushes->flowScale(BrushUse::edge), o.brushes->flowScale(BrushUse::hole_edge)};
+  return c;
+}
+
+// The obstacles are the planned cloud (less isolated points; debris and unplanned parts
+// included) and the belt; the first part's map, where it was built beside its raster.
+void checkClearance(PlanContext& c) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  PartPlan& first = c.planned.front();
+  const bool beside = first.clearing.has_value();
+  c.clearing =
+      beside ? std::move(first.clearing) : clearing(c.obstacleCloud(), c.pre.background_plane, r.frame, r.point_spacing_mm, o);
+  const Clearing& clear = *c.clearing;
+  StageReport& map_row = r.path.stages.emplace_back(
+      StageReport{StageId::obstacle_map, clear.build_ms, c.obstacleCloud().size(), clear.obstacles.cells(),
+                  fmt::format("height map of {:.1f} mm cells{}", clear.obstacles.cell(),
+                              beside ? ", built beside the raster and the edge geometry" : "")});
+  map_row.beside = beside && first.side_by_side;
+  StageTimer timer(r.path.stages, StageId::clearance);
+  r.clearance = secureToolPath(r.path, clear.obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
+  const ClearanceResult& cr = r.clearance;
+  r.path.safe = cr.safe;
+  r.diagnostics.insert(r.diagnostics.end(), cr.diagnostics.begin(), cr.diagnostics.end());
+  timer.done(cr.motions, cr.violations(),
+             fmt::format("min {:.1f} mm of {:.1f} required ({} move, pass {}), {} waypoints moved back, {} tilted, {} cut, "
+                         "{} edge passes left out, travel at {:.1f} mm, belt {}, {} queries{}",
+                         cr.closest.clearance_mm, cr.required_mm, toString(cr.closest.role), cr.closest.pass + 1,
+                         cr.moved_waypoints, cr.tilted_waypoints, cr.cut_waypoints, cr.dropped_passes, cr.travel_height_mm,
+                         clear.belt_note, cr.queries, cr.safe ? "" : ": UNSAFE"));
+  if (!cr.safe)
+    r.diagnostics.push_back(
+        {DiagnosticCode::unsafe_path,
+         fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part{}", cr.violations(), cr.motions,
+                     cr.required_mm, cr.problems.empty() ? "" : " — first: " + cr.problems.front()),
+         {{"violations", static_cast<double>(cr.violations())},
+          {"motions", static_cast<double>(cr.motions)},
+          {"required_clearance_mm", cr.required_mm},
+          {"closest_mm", cr.closest.clearance_mm}}});
+}
+
+namespace {
+
+// With every pass feasible: the joint values of the program's moves between the passes (a gun-off
+// move run as a joint move has its gun path checked against the scan, as every move is) and the
+// program's time on the robot.
+void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  const Stopwatch clock;
+  const std::vector<Motion> motions = motionList(r.path, r.gun_speed_mm_s, o.motion);
+  ProgramJoints joints = programJoints(motions, f, *o.robot, jointMoveClearance(c.clearing->obstacles, o.minClearance()));
+  if (!joints.complete) {
+    r.robot_moves_problem = joints.problem;
+    r.diagnostics.push_back(
+        {DiagnosticCode::robot_infeasible,
+         fmt::format("the program's moves leave {}'s reach or joint limits: {}", o.robot->name, joints.problem),
+         {}});
+    return;
+  }
+  CycleTimeResult ct = cycleTime(motions, joints, *o.robot, o.cycle);
+  ct.stages.front().ms = clock.ms();
+  r.path.stages.insert(r.path.stages.end(), ct.stages.begin(), ct.stages.end());
+  r.diagnostics.insert(r.diagnostics.end(), ct.diagnostics.begin(), ct.diagnostics.end());
+  r.cycle = std::move(ct);
+  r.program_joints = std::move(joints);
+}
+
+}  // namespace
+
+// Where every pass runs, the orientations the feasibility stage chose (turned about the spray
+// axis) go into the path, so the program takes the joint values checked here.
+void runOnRobot(PlanContext& c) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  FeasibilityOptions fo = o.feasibility;
+  const bool round = std::abs(o.spray.acrossRadius() - o.spray.alongRadius()) <= 1e-9 * o.spray.acrossRadius();
+  if (!round) fo.max_spin_deg = 0;  // an elliptical footprint turned would lay another film
+  FeasibilityResult f = checkFeasibility(r.path, *o.robot, fo);
+  if (f.feasible) {
+    for (const PassJoints& pj : f.passes)
+      for (std::size_t k = 0; k < pj.orientations.size(); ++k)
+        r.path.passes[pj.pass].waypoints[k].orientation = pj.orientations[k];
+    makeQuaternionsContinuous(r.path);
+  }
+  r.path.stages.insert(r.path.stages.end(), f.stages.begin(), f.stages.end());
+  r.diagnostics.insert(r.diagnostics.end(), f.diagnostics.begin(), f.diagnostics.end());
+  if (f.feasible) timeTheProgram(c, f);
+  r.robot = std::move(f);
+}
+
+namespace {
+
+// The share of (a stride sample of at most 20000 of) the part's points within `reach` (strictly) of
+// the surface point of a waypoint that starts or ends a spraying segment. O(samples log waypoints).
+double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passes, double reach) {
+  std::vector<Eigen::Vector3f> sprayed;
+  for (const Pass* p : passes)
+    for (std::size_t i = 0; i < p->waypoints.size(); ++i)
+      if (p->waypoints[i].spray || (i > 0 && p->waypoints[i - 1].spray))
+        sprayed.push_back(p->waypoints[i].surface_point.cast<float>());
+  if (sprayed.empty() || cloud.empty()) return 0;
+  const KdTree tree(sprayed);
+  const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
+  const auto all = static_cast<std::ptrdiff_t>((cloud.size() + stride - 1) / stride);
+  std::size_t in = 0;
+  // Any sprayed point within reach will do: the search stops at the first (about one leaf).
+#pragma omp parallel for schedule(static) reduction(+ : in)
+  for (std::ptrdiff_t t = 0; t < all; ++t)
+    in += tree.countWithin(cloud.points[static_cast<std::size_t>(t) * stride], static_cast<float>(reach), 1);
+  return static_cast<double>(in) / static_cast<double>(all);
+}
+
+// The k-th planned part's cloud as planned (what its gun can see).
+const PointCloud& partCloud(const PlanContext& c, std::size_t k) {
+  if (c.planned[k].visible) return *c.planned[k].visible;
+  return c.several() ? c.part_clouds[k] : *c.cloud;
+}
+
+}  // namespace
+
+// Each part's share within reach of its spraying passes; a path that leaves most of a part
+// unpainted is no path: it is refused instead of written. Also the cloud the film lies on.
+void checkCoverage(PlanContext& c) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  const bool any_hidden =
+      std::any_of(c.planned.begin(), c.planned.end(), [](const PartPlan& p) { return p.visible.has_value(); });
+  if (any_hidden && c.several())
+    for (std::size_t k = 0; k < c.chosen.size(); ++k)
+      c.visible_storage.points.insert(c.visible_storage.points.end(), partCloud(c, k).points.begin(),
+                                      partCloud(c, k).points.end());
+  c.seen = !any_hidden ? c.cloud : c.several() ? &c.visible_storage : &*c.planned.front().visible;
+  r.planned_points = c.seen->size();
+
+  StageTimer timer(r.path.stages, StageId::coverage);
+  const double reach = 0.7 * o.spray.acrossRadius();
+  const PartSummary* worst = nullptr;
+  for (std::size_t i = 0; i < r.parts.size(); ++i) {
+    PartSummary& s = r.parts[i];
+    std::vector<const Pass*> own_passes;
+    for (const auto& p : r.path.passes)
+      if (p.part == s.number) own_passes.push_back(&p);
+    s.coverage = coverageOf(partCloud(c, c.order[i]), own_passes, reach);
+    if (!worst || s.coverage < worst->coverage) worst = &s;
+  }
+  r.coverage = worst->coverage;
+  timer.done(c.seen->size(), r.path.waypointCount(),
+             fmt::format("{:.1f} % of the {} within {:.1f} mm of a spraying pass", 100 * r.coverage,
+                         r.parts.size() > 1 ? fmt::format("least covered part ({})", worst->number) : "part", reach));
+  if (o.min_coverage > 0 && o.edges.mode != EdgeMode::only && r.path.safe.value_or(true) && r.coverage < o.min_coverage)
+    throw Error(ErrorKind::bad_input,
+                fmt::format("the path reaches only {:.1f} % of {} ({} passes; {:.1f} % wanted, within {:.1f} mm of a spraying "
+                            "pass): the scan may be too sparse to slice (point spacing {:.1f} mm), or in other units "
+                            "(--input-units); --min-coverage 0 writes the path anyway",
+                            100 * r.coverage,
+                            r.parts.size() > 1 ? fmt::format("part {} of {}", worst->number, r.pieces) : std::string("the part"),
+                            worst->passes, 100 * o.min_coverage, reach, r.point_spacing_mm));
+}
+
+namespace {
+
+// Gun speeds from the film of this path on this part (the film at the planned speeds from the
+// model), applied to the path; what the solve did.
+PlanResult::Optimisation optimiseTheSpeeds(PlanContext& c, const CoatingGeometry& g, const CoatingOptions& co) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  StageTimer timer(r.path.stages, StageId::film_optimisation);
+  const FilmModel model = filmModel(*c.seen, g, r.path, o.spray, co, o.film_model);
+  SpeedOptions so = o.speeds;
+  if (so.target_um == 0) so.target_um = co.target_thickness_um;
+  const Eigen::VectorXd planned_film = model.film(model.dwell());
+  const std::vector<float> film(planned_film.data(), planned_film.data() + planned_film.size()),
+      area(model.area_mm2.begin(), model.area_mm2.end());
+  PlanResult::Optimisation opt{.speeds = optimiseSpeeds(model, r.path, r.gun_speed_mm_s, so),
+                               .surface_before = coatingFigures(film, area, {}, co.target_thickness_um),
+                               .interior_before = coatingFigures(film, area, model.interior, co.target_thickness_um),
+                               .samples = model.samples.size(),
+                               .segments = model.segments.size(),
+                               .nonzeros = static_cast<std::size_t>(model.rate.nonZeros())};
+  applySpeeds(r.path, model, opt.speeds);
+  const SpeedResult& sr = opt.speeds;
+  timer.done(model.samples.size(), model.segments.size(),
+             fmt::format("gun speed of {} segments on {} samples ({} non-zeros): RMS off {:.2f} µm {:.2f} -> "
+                         "{:.2f} µm, {:.0f}-{:.0f} mm/s, {} sweeps",
+                         model.segments.size(), model.samples.size(), opt.nonzeros, sr.target_um, sr.rms_before_um,
+                         sr.rms_after_um, sr.min_speed_used_mm_s, sr.max_speed_used_mm_s, sr.sweeps));
+  return opt;
+}
+
+}  // namespace
+
+void predictFilm(PlanContext& c) {
+  const PlanOptions& o = c.options;
+  if (!o.simulate && o.optimise != FilmOptimisation::film) return;
+  PlanResult& r = c.result;
+  const CoatingOptions co = coatingOptionsFor(o, r.gun_speed_mm_s);
+  // The surface the film lies on, shared by the film model and the simulation: the one pass
+  // placement figured on a single part (the same cloud) when the path's gun is on the same side.
+  std::optional<CoatingGeometry> g;
+  if (!c.several() && c.planned.front().geometry && c.planned.front().geometry->sameGunSide(r.path)) {
+    g = std::move(c.planned.front().geometry);
+  } else {
+    std::optional<KdTree> seen_index;  // the planning index where it covers exactly the film's cloud
+    const KdTree& si = c.seen == c.cloud && c.tree ? *c.tree : seen_index.emplace(c.seen->points);
+    g = coatingGeometry(*c.seen, si, r.point_spacing_mm, r.path, o.spray, co);
+  }
+  if (o.optimise == FilmOptimisation::film) r.optimisation = optimiseTheSpeeds(c, *g, co);
+  r.coating = simulateCoating(*c.seen, std::move(*g), r.path, o.spray, co);
+  r.path.stages.insert(r.path.stages.end(), r.coating->stages.begin(), r.coating->stages.end());
+  r.diagnostics.insert(r.diagnostics.end(), r.coating->diagnostics.begin(), r.coating->diagnostics.end());
+  const CoatingFigures& in = r.coating->interior_figures;
+  if (in.points > 0 && !(in.cv <= o.film_cv_tolerance))  // no interior: the coating stage says so (film_no_interior)
+    r.diagnostics.push_back(
+        {DiagnosticCode::film_uneven,
+         fmt::format("film: the predicted interior CV is {:.1f} %, above the {:.1f} % tolerance (mean {:.1f} µm, "
+                     "min {:.1f} µm): the path does not coat this part evenly",
+                     100 * in.cv, 100 * o.film_cv_tolerance, in.mean_um, in.min_um),
+         {{"interior_cv", in.cv}, {"cv_tolerance", o.film_cv_tolerance}, {"mean_um", in.mean_um}, {"min_um", in.min_um}}});
+}
+
+void reportOptionsUsed(PlanContext& c) {
+  const std::vector<ResolvedOption> resolved = resolvedOptions(c.result, c.options);
+  if (resolved.empty()) return;
+  std::string note;
+  for (const auto& v : resolved) note += fmt::format("{}{} {} -> {}", note.empty() ? "" : "; ", v.key, v.given, v.used);
+  c.result.path.stages.push_back({StageId::options_used, 0.0, 0, 0, note});
+}
+
+}  // namespace detail
+}  // namespace spraypath

@@ -1,0 +1,157 @@
+#pragma once
+// The planner's named steps (private to the pipeline module). plan() (plan.cpp) is their
+// composition over one context:
+//   prepare the cloud (plan_prepare.cpp): preprocessing, the index, isolated points, parts and
+//     debris, the planned points' view of the index, the interval search;
+//   plan each part (plan_part.cpp): pose and visibility, the raster (plan_raster.cpp) beside the
+//     edge geometry and the obstacle map, pass placement, pass assembly, the gun speed;
+//   finish (plan_finish.cpp): the clearance stage, the robot, coverage, the film, the options used.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "spraypath/kdtree.hpp"
+#include "spraypath/plan.hpp"
+
+namespace spraypath::detail {
+
+// The raster of one part for one plane layout: slices → ordering → curves → normals → gun poses,
+// with its own stage rows and diagnostics (only the chosen raster's reach the log).
+struct Raster {
+  std::vector<std::vector<SurfaceCurve>> curves;  // per pass, its segments on the surface
+  std::vector<Pass> passes;
+  double interval_used_mm = 0, length_mm = 0;
+  std::size_t planes = 0, slices = 0, slice_points = 0;
+  std::vector<StageReport> stages;
+  Diagnostics diagnostics;
+};
+
+// The raster of `aligned` (the part posed by its frame, indexed by `tree`) with `slice` planes, its
+// gun poses by `pose` at `margin_mm` past the rims. Throws what the stages throw.
+Raster rasterPasses(const FrameResult& aligned, const KdTree& tree, double spacing_mm, const PlanOptions& options,
+                    const SliceOptions& slice, const PoseOptions& pose, double margin_mm);
+
+// The raster's gun poses again, by `pose` at `margin_mm` past the rims (its stage row replaced).
+void gunPoses(Raster& raster, const PoseOptions& pose, double margin_mm);
+
+// What the gun must clear, for a part posed as `frame`: the cloud and the belt (the background
+// plane, else z = 0 when the cloud lies on it, as in the base frame of a scan from the line), and
+// how the belt was found.
+struct Clearing {
+  Obstacles obstacles;
+  const char* belt_note;
+  double build_ms = 0;  // building the obstacle map took
+};
+Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& background, const PartFrame& frame, double spacing_mm,
+                  const PlanOptions& options);
+
+// The simulation's options for a plan at `speed_mm_s`: the plan's standoff and target thickness.
+CoatingOptions coatingOptionsFor(const PlanOptions& options, double speed_mm_s);
+
+// Boundary verdicts found while the scan was made, and where the planned cloud's points lie in it.
+struct ScanVerdicts {
+  const ScanBoundary* boundary = nullptr;
+  const std::vector<Eigen::Vector3f>* scan = nullptr;
+  std::optional<std::vector<std::uint32_t>> from;  // planned point t is scan point from[t]; none: the very points
+};
+
+// When a part's obstacle map is built.
+enum class ObstacleMapBuild {
+  beside_the_raster,  // by the part's planner, beside its raster and edge geometry (a single part)
+  at_clearance,       // by the clearance stage (several parts: it needs the first part's frame)
+};
+
+// One part to plan, and what the whole plan shares with it.
+struct PartInput {
+  const PointCloud& cloud;  // the part's points
+  const KdTree& tree;       // their index
+  double spacing_mm = 0;
+  const PlanOptions& options;
+  const std::optional<SpacingResult>& interval_search;  // auto interval
+  const PointCloud& obstacle_cloud;                     // what the gun must clear
+  const std::optional<Plane>& background;               // the belt, when preprocessing found it
+  ScanVerdicts scanned;
+  ObstacleMapBuild obstacle_map = ObstacleMapBuild::at_clearance;
+};
+
+// What one part's planning made.
+struct PartPlan {
+  std::vector<Pass> passes;
+  std::optional<PointCloud> visible;  // the part less what the gun cannot see, when that was anything
+  PartSummary summary;
+  std::size_t slice_points = 0, boundary_points = 0;
+  std::vector<EdgeContour> contours;
+  std::optional<CoatingGeometry> geometry;  // of the visible part, when placement by simulation figured it
+  std::optional<Clearing> clearing;         // the obstacles for its frame, when built beside the raster
+  bool side_by_side = false;                // its raster, edge geometry and obstacle map ran side by side
+};
+
+// A part's stage rows and diagnostics.
+struct PartLog {
+  std::vector<StageReport> stages;
+  Diagnostics diagnostics;
+};
+
+// Pose → raster ∥ edge geometry ∥ obstacle map → edge passes → pass placement → assembly → gun
+// speed, for one part. Stage rows and diagnostics go to `log`. Throws Error(bad_input) where the
+// part has nothing to plan.
+PartPlan planPart(const PartInput& part, PartLog& log);
+
+// Everything plan() builds up, step by step.
+struct PlanContext {
+  const PointCloud& input;
+  const PlanOptions& options;
+  const PlanCache& cache;
+  PlanResult result{};
+
+  // Preparing the cloud.
+  PreprocessResult pre{};                                 // when preprocessing ran
+  bool preprocessed = false;                              // it did
+  const PointCloud* kept = nullptr;                       // the cloud planned from: after preprocessing, less isolated points
+  std::optional<KdTree> own_index{};                      // the index, where the cache held none
+  const KdTree* indexed = nullptr;                        // the index over the cloud before isolated points were dropped
+  const ScanNeighbours* neighbours = nullptr;             // found while scanning, where they apply
+  PointCloud cleaned{};                                   // *kept, when isolated points were dropped
+  std::optional<std::vector<std::uint32_t>> kept_from{};  // then: the kept points in the indexed cloud
+  bool isolated_while_scanning = false;
+  std::vector<std::vector<std::uint32_t>> parts{};  // the pieces that are parts (indices into *kept), largest first
+  std::vector<std::size_t> chosen{};                // those planned (indices into parts; [0] for the whole cloud)
+  bool whole = true;                                // the planned cloud is *kept
+  PointCloud planned_storage{};                     // the chosen parts' points, when not the whole
+  std::optional<KdTree> planned_index{};            // the index viewed on them (one part)
+  const PointCloud* cloud = nullptr;                // the planned cloud
+  const KdTree* tree = nullptr;                     // its index where one part is planned (null with several)
+  ScanVerdicts scan_verdicts{};
+
+  // Planning the parts.
+  std::vector<PartPlan> planned{};        // in the order of `chosen`
+  std::vector<PointCloud> part_clouds{};  // with several parts, each one's points
+  std::vector<std::size_t> order{};       // execution order: result.parts[i] is planned[order[i]]
+
+  // Finishing.
+  std::optional<Clearing> clearing{};  // the obstacle map of the first part's frame: the clearance stage's and the robot's
+  PointCloud visible_storage{};        // the visible points of several parts together
+  const PointCloud* seen = nullptr;    // what the film lies on: the planned cloud less what is hidden
+
+  [[nodiscard]] bool several() const { return chosen.size() > 1; }
+  [[nodiscard]] const PointCloud& obstacleCloud() const { return *kept; }  // debris and unplanned parts included
+};
+
+// plan_prepare.cpp: preparing the cloud, in this order.
+void preprocessCloud(PlanContext& c);     // preprocessing (the stages switched on)
+void indexCloud(PlanContext& c);          // the k-d index and the point spacing
+void dropIsolatedPoints(PlanContext& c);  // outliers in the air round the part
+void findParts(PlanContext& c);           // parts and debris; which parts are planned
+void viewPlannedPoints(PlanContext& c);   // the planned cloud, its index view, the scan's boundary verdicts
+void searchInterval(PlanContext& c);      // auto interval: the admissible intervals
+
+// plan_finish.cpp: finishing, in this order.
+void checkClearance(PlanContext& c);  // every motion against the scan and the belt (PlanResult::clearance)
+void runOnRobot(PlanContext& c);      // with a robot: feasibility, the program's moves and its cycle time
+void checkCoverage(PlanContext& c);   // a path that leaves most of a part unpainted is refused
+void predictFilm(PlanContext& c);     // simulate, optimise film
+void reportOptionsUsed(PlanContext& c);
+
+}  // namespace spraypath::detail
