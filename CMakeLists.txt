@@ -83,14 +83,14 @@ spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp s
   DEPENDS spraypath::surface spraypath::preprocess PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp
   DEPENDS spraypath::io spraypath::surface spraypath::motion PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/plan_prepare.cpp src/pipeline/plan_part.cpp
-          src/pipeline/plan_raster.cpp src/pipeline/plan_finish.cpp src/pipeline/placement.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp
-  DEPENDS spraypath::io spraypath::coating spraypath::motion spraypath::robot
-  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(export
   SOURCES src/export/export.cpp src/export/export_rapid.cpp src/export/export_krl.cpp src/export/export_fanuc.cpp
           src/export/export_urscript.cpp src/export/export_poses_yaml.cpp src/export/export_csv.cpp
   DEPENDS spraypath::motion spraypath::robot)
+spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/plan_prepare.cpp src/pipeline/plan_part.cpp
+          src/pipeline/plan_raster.cpp src/pipeline/plan_finish.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp
+  DEPENDS spraypath::io spraypath::coating spraypath::motion spraypath::robot spraypath::export
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(synth SOURCES src/synth/synth.cpp DEPENDS spraypath::io)
 spraypath_module(line SOURCES src/line/line.cpp src/line/line_runner.cpp src/line/line_source.cpp
   DEPENDS spraypath::pipeline spraypath::export PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)

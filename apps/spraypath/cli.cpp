@@ -279,16 +279,13 @@ sp::ExportOptions exportOptions(const ExportArgs& e, const std::string& output, 
   return o;
 }
 
-// Writes the program: the main file at `output`, the others (KRL .dat, split modules) beside it.
-void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOptions& o, const std::string& output,
-                  std::vector<sp::StageReport>& stages, bool quiet) {
-  const auto t0 = Clock::now();
-  const sp::ExportResult r = sp::exportProgram(path, speed, o);
+void writeProgram(const sp::ExportResult& r, const sp::ExportOptions& o, const std::string& output, std::size_t waypoints,
+                  const sp::Stopwatch& since, std::vector<sp::StageReport>& stages, bool quiet) {
   const fs::path dir = fs::path(output).parent_path();
   for (std::size_t i = 0; i < r.files.size(); ++i)
     sp::writeFileAtomic(i == 0 ? fs::path(output) : dir / r.files[i].name, r.files[i].text);
   stages.push_back(
-      {StageId::robot_program, msSince(t0), path.waypointCount(), r.motions,
+      {sp::StageId::robot_program, since.ms(), waypoints, r.motions,
        fmt::format("{} ({} file(s), {} module(s), {} gun switches{})", sp::toString(o.format), r.files.size(), r.modules,
                    r.gun_switches, r.configured ? ", configurations of " + o.robot->name : std::string())});
   if (!quiet)

@@ -109,9 +109,10 @@ std::optional<sp::ConveyorOptions> conveyorOf(const ExportArgs& e);
 std::optional<sp::BrushTable> brushesOf(const ExportArgs& e);
 /// The part's trigger: --encoder-at-first-frame, else `fallback`.
 std::optional<sp::PartTrigger> triggerOf(const ExportArgs& e, const std::optional<sp::PartTrigger>& fallback = std::nullopt);
-/// The main file at `output`, the others (KRL .dat, split modules) beside it.
-void writeProgram(const sp::ToolPath& path, double speed, const sp::ExportOptions& o, const std::string& output,
-                  std::vector<sp::StageReport>& stages, bool quiet);
+/// The program's main file at `output`, the others (KRL .dat, split modules) beside it; its stage
+/// row times it from `since` (its export) to written.
+void writeProgram(const sp::ExportResult& program, const sp::ExportOptions& o, const std::string& output, std::size_t waypoints,
+                  const sp::Stopwatch& since, std::vector<sp::StageReport>& stages, bool quiet);
 /// Throws Error(usage) saying how to get the HTML report when this build has none
 /// (SPRAYPATH_BUILD_REPORT=OFF); called before anything is written.
 void requireReport();

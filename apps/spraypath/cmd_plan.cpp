@@ -5,6 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
+
+#include "spraypath/delivery.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/robot_model.hpp"
@@ -55,9 +58,74 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   return o;
 }
 
+// The error a plan that may not be run ends the command with: its verdict's reason, what was
+// written and what to try.
+[[noreturn]] void refuse(const sp::PlanResult& r, const std::string& output) {
+  const char* tail = "";
+  switch (r.verdict) {
+    case sp::Verdict::unsafe:
+      tail = " with \"safe\": false";
+      break;
+    case sp::Verdict::moves_unreachable:
+    case sp::Verdict::unreachable:
+    case sp::Verdict::too_long_for_window:
+    case sp::Verdict::ok:
+      break;
+  }
+  const char* hint = r.verdict == sp::Verdict::moves_unreachable     ? " (try another --home, --clearance or robot base)"
+                     : r.verdict == sp::Verdict::too_long_for_window ? " (a longer window, a faster gun or a slower belt)"
+                                                                     : "";
+  throw sp::Error(sp::ErrorKind::unsafe,
+                  fmt::format("{}; {} written{} for diagnosis, no robot program{}", r.verdict_message, output, tail, hint));
+}
+
+// What the plan command was asked to write beside the tool path.
+struct PlanOutputs {
+  std::string output;                        // the tool path
+  std::optional<sp::ExportOptions> program;  // --format/--program
+  sp::DeliveryOptions delivery;
+};
+
+PlanOutputs planOutputs(const PlanArgs& a, sp::PlanOptions& po) {
+  PlanOutputs out;
+  out.output =
+      a.output.empty() ? (fs::path(a.input).parent_path() / fs::path(a.input).stem()).string() + ".toolpath.json" : a.output;
+  if (a.cmd->count("--export") && a.cmd->count("--format")) usageError("--export is the old name of --format: give one of them");
+  const bool program = !a.program.format.empty() || !a.program_out.empty();
+  if (program && (a.program.format.empty() || a.program_out.empty()))
+    usageError("--format FORMAT and --program FILE go together (the robot program)");
+  // On a line: the part's trigger and, with the conveyor, its start window.
+  out.delivery.conveyor = conveyorOf(a.program);
+  out.delivery.trigger = triggerOf(a.program);
+  if (out.delivery.conveyor && !out.delivery.trigger)
+    usageError("--conveyor needs the part's trigger: --encoder-at-first-frame MM");
+  if (program) {  // the plan checks (and times) the program's moves; with a robot: the configurations checked
+    out.program = exportOptions(a.program, a.program_out, po.robot, out.delivery.trigger);
+    po.motion = out.program->motion(), po.cycle.zone_mm = out.program->zone_mm;
+  }
+  out.delivery.motion = po.motion;
+  return out;
+}
+
+void printStagesAndFilm(const sp::PlanResult& r, const sp::PlanOptions& o, double wall_ms) {
+  fmt::print("{}", sp::stageTable(r.path.stages, wall_ms));
+  if (r.coating) printCoating(*r.coating, o.spray);
+  std::fflush(stdout);  // the warnings (stderr) come after it
+}
+
+void printClosingLine(const sp::PlanResult& r, const PlanArgs& a, const std::string& output) {
+  std::size_t edge = 0;
+  for (const auto& p : r.path.passes) edge += p.kind == sp::PassKind::edge;
+  fmt::print(
+      "{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm, gun {:.1f} mm/s; "
+      "tool path: {}{}\n",
+      r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points, r.interval_used_mm,
+      r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
+}
+
 void runPlan(const PlanArgs& a) {
   std::string units = "mm";
-  const sp::PlanOptions o = planOptions(a, units);
+  sp::PlanOptions o = planOptions(a, units);
   if (!a.report.empty()) requireReport();
   if (a.print_config) {
     auto j = nlohmann::json::parse(sp::planOptionsToJson(o));
@@ -66,107 +134,42 @@ void runPlan(const PlanArgs& a) {
     return;
   }
   if (a.input.empty()) usageError("plan needs an INPUT cloud (or --print-config)");
-  std::string output = a.output;
-  if (output.empty()) output = (fs::path(a.input).parent_path() / fs::path(a.input).stem()).string() + ".toolpath.json";
-  if (a.cmd->count("--export") && a.cmd->count("--format")) usageError("--export is the old name of --format: give one of them");
-  const bool program = !a.program.format.empty() || !a.program_out.empty();
-  if (program && (a.program.format.empty() || a.program_out.empty()))
-    usageError("--format FORMAT and --program FILE go together (the robot program)");
-  // On a line: the part's trigger and, with the conveyor, its start window.
-  const auto conveyor = conveyorOf(a.program);
-  const auto trigger = triggerOf(a.program);
-  if (conveyor && !trigger) usageError("--conveyor needs the part's trigger: --encoder-at-first-frame MM");
-  sp::PlanOptions po = o;
-  std::optional<sp::ExportOptions> eo;
-  if (program) {  // the plan checks (and times) the program's moves; with a robot: the configurations checked
-    eo = exportOptions(a.program, a.program_out, o.robot, trigger);
-    po.motion = eo->motion(), po.cycle.zone_mm = eo->zone_mm;
-  }
-  auto t0 = Clock::now();
+  sp::PlanOptions po = o;  // as planned: with the program's moves
+  PlanOutputs out = planOutputs(a, po);
+  const sp::Stopwatch wall;
+  std::vector<sp::StageReport> first;
+  sp::StageTimer reading(first, sp::StageId::read);
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
-  std::vector<sp::StageReport> first{
-      {StageId::read, msSince(t0), in.declared_points, in.cloud.size(), std::string(sp::toString(in.format))}};
+  reading.done(in.declared_points, in.cloud.size(), std::string(sp::toString(in.format)));
   const sp::PointCloud surface = surfaceOf(in, po.mesh, &first);
   sp::PlanResult r = sp::plan(surface, po);
   r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
-  t0 = Clock::now();
-  std::optional<sp::PartOnLine> line;
-  if (trigger) {
-    line = sp::PartOnLine{*trigger, conveyor, std::nullopt, ""};
-    if (conveyor) {  // the robot's cycle time, else the program's moves at their speeds
-      line->program_time_from = r.cycle ? "robot cycle time" : "path at its speeds";
-      line->window = sp::startWindow(
-          *conveyor, *trigger, r.cycle ? r.cycle->total_s : sp::motionTime(sp::motionList(r.path, r.gun_speed_mm_s, po.motion)));
-    }
-  }
-  const std::string doc = sp::toolPathToJson(r, o, {a.input, in.cloud.size(), units}, line);
-  sp::writeFileAtomic(output, doc);
+  sp::StageTimer writing(r.path.stages, sp::StageId::write);
+  out.delivery.source = {a.input, in.cloud.size(), units};
+  const sp::Delivery d = sp::deliver(r, o, out.delivery);  // the verdict of the start window too
+  sp::writeFileAtomic(out.output, d.toolpath_json);
   if (!a.csv.empty()) sp::writeFileAtomic(a.csv, sp::toolPathToCsv(r.path));
-  r.path.stages.push_back({StageId::write, msSince(t0), r.path.waypointCount(), r.path.waypointCount(), output});
-  if (r.coating && (!a.thickness_out.empty() || !a.png.empty())) {
+  writing.done(r.path.waypointCount(), r.path.waypointCount(), out.output);
+  if (r.coating && (!a.thickness_out.empty() || !a.png.empty()))
     writeCoatingOutputs(r.planned_cloud, *r.coating, r.path, a.thickness_out, a.png, r.path.stages);
-  }
-  const bool reachable = !r.robot || (r.robot->feasible && r.robot_moves_problem.empty());
-  const bool safe = (!r.path.safe || *r.path.safe) && reachable;
-  const bool in_window = !line || !line->window || line->window->fits;
-  if (eo && safe && in_window) {
-    if (eo->robot) eo->joints = r.program_joints;  // the joint values the plan checked, moves and all
-    writeProgram(r.path, r.gun_speed_mm_s, *eo, a.program_out, r.path.stages, a.quiet);
+  if (out.program) {  // only where the verdict lets the path run
+    const sp::Stopwatch exporting;
+    if (const std::optional<sp::ExportResult> x = sp::deliverProgram(r, *out.program))
+      writeProgram(*x, *out.program, a.program_out, r.path.waypointCount(), exporting, r.path.stages, a.quiet);
   }
   if (!a.report.empty()) {
     // The cloud the path was planned on: the input after the plan's preprocessing.
     const sp::PointCloud& planned = r.planned_cloud.empty() ? in.cloud : r.planned_cloud;
-    writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path, doc, a.input, 0, a.report,
-                r.path.stages);
+    writeReport(planned, r.coating ? r.coating->thickness_um : std::vector<float>{}, r.path, d.toolpath_json, a.input, 0,
+                a.report, r.path.stages);
   }
-  if (!reachable && r.robot->feasible)
-    throw sp::Error(sp::ErrorKind::unsafe,
-                    fmt::format("{} reaches every waypoint but cannot run the program's moves: {}; {} written for "
-                                "diagnosis, no robot program (try another --home, --clearance or robot base)",
-                                o.robot->name, r.robot_moves_problem, output));
-  if (!reachable) {
+  if (!r.usable()) {
     printDiagnostics(r.diagnostics);
-    std::string passes;
-    for (const auto& pj : r.robot->passes)
-      if (!pj.feasible) passes += fmt::format("{}{}", passes.empty() ? "" : ", ", pj.pass + 1);
-    throw sp::Error(sp::ErrorKind::unsafe,
-                    fmt::format("{} cannot run the path: {} of {} waypoints, on passes {}, are out of its reach, joint "
-                                "limits or one configuration (the JSON's robot block lists them); {} written for "
-                                "diagnosis, no robot program",
-                                o.robot->name, r.robot->infeasible_waypoints, r.robot->waypoints, passes, output));
+    refuse(r, out.output);
   }
-  if (!safe) {
-    printDiagnostics(r.diagnostics);
-    const auto& c = r.clearance;
-    throw sp::Error(
-        sp::ErrorKind::unsafe,
-        fmt::format("unsafe path: {} of {} motions come closer than {:.1f} mm to the part (closest {:.1f} mm, {} move "
-                    "of pass {}); {} written with \"safe\": false for diagnosis, no robot program",
-                    c.violations(), c.motions, c.required_mm, c.closest.clearance_mm, sp::toString(c.closest.role),
-                    c.closest.pass + 1, output));
-  }
-  if (!in_window) {
-    const sp::StartWindow& w = *line->window;
-    throw sp::Error(
-        sp::ErrorKind::unsafe,
-        fmt::format("the program takes {:.1f} s ({}): picked up at belt position {:.0f} mm, the part would be at {:.0f} "
-                    "mm when it ends, {:.0f} mm past the window's end at {:.0f} mm [part_too_long_for_window]; {} "
-                    "written for diagnosis, no robot program (a longer window, a faster gun or a slower belt)",
-                    w.program_s, line->program_time_from, w.pickup_belt_mm, w.finish_belt_mm, -w.slack_mm, w.end_belt_mm,
-                    output));
-  }
-  if (!a.quiet) {
-    printStages(r.path.stages);
-    if (r.coating) printCoating(*r.coating, o.spray);
-    std::size_t edge = 0;
-    for (const auto& p : r.path.passes) edge += p.kind == sp::PassKind::edge;
-    fmt::print(
-        "{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm, gun {:.1f} mm/s; "
-        "tool path: {}{}\n",
-        r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points, r.interval_used_mm,
-        r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
-  }
-  printDiagnostics(r.diagnostics);
+  if (!a.quiet) printStagesAndFilm(r, o, wall.ms());
+  printDiagnostics(r.diagnostics);  // before the closing line
+  if (!a.quiet) printClosingLine(r, a, out.output);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "spraypath/delivery.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
 #include "spraypath/toolpath_io.hpp"
@@ -767,147 +768,141 @@ class Runner {
     queue_.push({std::move(p), last});
   }
 
+  // A completed part planned with the work done while it was scanned: the index blocks built then
+  // and the rest, the neighbourhoods and boundary verdicts finished on its points. Their rows
+  // come first.
+  PlanResult planPart(LinePart& p) const {
+    const Stopwatch clock;
+    const std::size_t blocks = p.index_blocks.size();
+    const KdTree tree(p.cloud.points, std::move(p.index_blocks));  // the blocks built while scanning, and the rest
+    std::vector<StageReport> first{{StageId::index_blocks_rest, clock.ms(), p.cloud.size(), blocks,
+                                    fmt::format("{} block(s) built while scanning", blocks)}};
+    if (p.neighbours) {  // the neighbourhoods left at the part's end
+      StageTimer timer(first, StageId::neighbours_rest);
+      const std::size_t left = p.neighbours->pendingPoints();
+      p.neighbours->finish(p.cloud.points);
+      timer.done(p.cloud.size(), left,
+                 p.neighbours->usable() ? fmt::format("{} of {} point(s) left at the part's end", left, p.cloud.size())
+                                        : fmt::format("not used: {}", p.neighbours->abandoned()));
+    }
+    if (p.boundary) p.boundary->finish(p.cloud.points);
+    PlanResult r = plan(
+        p.cloud, c_.plan,
+        {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr, p.boundary ? &*p.boundary : nullptr});
+    r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
+    r.diagnostics.insert(r.diagnostics.begin(), p.diagnostics.begin(), p.diagnostics.end());
+    return r;
+  }
+
+  // The moves of the parts' programs.
+  [[nodiscard]] MotionOptions programMotion() const { return c_.output.program ? c_.output.program->motion() : c_.plan.motion; }
+
+  // The event of a part whose plan may not be run (its tool path written for diagnosis, no program).
+  void refused(const LinePart& p, const PlanResult& r, const PartOnLine& on_line, double plan_ms, const fs::path& dir,
+               const std::vector<std::string>& files) {
+    const std::lock_guard lock(m_);
+    ojson e{{"part", p.sequence}, {"ms", round3(plan_ms)}};
+    const char* event = "part_unsafe";
+    if (r.verdict == Verdict::unsafe) {
+      const ClearanceResult& c = r.clearance;
+      ++s_.unsafe;
+      e.update({{"points", p.cloud.size()},
+                {"required_clearance_mm", c.required_mm},
+                {"closest_mm", round3(c.closest.clearance_mm)},
+                {"violations", c.violations()},
+                {"problems", c.problems}});
+    } else if (r.verdict == Verdict::unreachable || r.verdict == Verdict::moves_unreachable) {
+      event = "part_unreachable";
+      ++s_.unreachable;
+      std::vector<std::size_t> passes;
+      for (const PassJoints& pj : r.robot->passes)
+        if (!pj.feasible) passes.push_back(pj.pass + 1);
+      e.update({{"points", p.cloud.size()},
+                {"robot", c_.plan.robot->name},
+                {"infeasible_passes", passes},
+                {"infeasible_waypoints", r.robot->infeasible_waypoints},
+                {"moves_problem", r.robot_moves_problem}});
+    } else {  // too long for the window: the part would leave the robot's reach
+      event = "part_too_long_for_window";
+      ++s_.too_long;
+      const StartWindow& w = *on_line.window;
+      e.update({{"program_s", round3(w.program_s)},
+                {"program_time_from", on_line.program_time_from},
+                {"pickup_counts", round3(w.pickup_belt_mm * c_.conveyor->counts_per_mm)},
+                {"finish_belt_mm", round3(w.finish_belt_mm)},
+                {"window_end_belt_mm", round3(w.end_belt_mm)},
+                {"short_by_mm", round3(-w.slack_mm)}});
+    }
+    e.update({{"folder", dir.string()}, {"files", files}});
+    log_.emit(event, e);
+  }
+
+  // A part's tool path delivered into its folder (the latency ends once it is written), then,
+  // where its verdict lets it run, its program and the other files; the part's event.
+  void deliverPart(const Job& job, PlanResult& r, double plan_ms, const Stopwatch& since_taken) {
+    const LinePart& p = job.part;
+    const std::string name = fmt::format("{:06d}", p.sequence);
+    const fs::path dir = c_.output.folder / name;
+    fs::create_directories(dir);
+    const PartTrigger trig{p.first_frame, p.first_belt_mm};
+    const Delivery d = deliver(r, c_.plan,
+                               {.source = {fmt::format("{} part {}", source_.describe(), p.sequence), p.cloud.size(), "mm"},
+                                .trigger = trig,
+                                .conveyor = c_.conveyor,
+                                .motion = programMotion()});
+    writeFileAtomic(dir / "toolpath.json", d.toolpath_json);
+    const auto written = Clock::now();  // the latency ends here: the robot can be given the path
+    const double write_ms = since_taken.ms() - plan_ms;
+    if (c_.output.csv) writeFileAtomic(dir / "toolpath.csv", toolPathToCsv(r.path));
+    std::vector<std::string> files{"toolpath.json"};
+    if (!r.usable()) return refused(p, r, *d.line, plan_ms, dir, files);
+    if (c_.output.program) {
+      ExportOptions e = *c_.output.program;
+      e.name = "part_" + name;
+      if (c_.output.track_conveyor) e.tracking = ConveyorTracking{*c_.conveyor, trig};
+      const std::optional<ExportResult> program = deliverProgram(r, e);
+      for (const auto& f : program->files) writeFileAtomic(dir / f.name, f.text), files.push_back(f.name);
+    }
+    if (c_.output.save_cloud) writeCloud(dir / "cloud.ply", p.cloud), files.push_back("cloud.ply");
+    const double latency = msBetween(job.last_arrival, written);
+    std::size_t edge = 0;
+    for (const auto& pass : r.path.passes) edge += pass.kind == PassKind::edge;
+    {
+      const std::lock_guard lock(m_);
+      ++s_.planned;
+      latencies_.emplace_back(p.sequence, latency);
+    }
+    const std::vector<Motion> motions =
+        c_.plan.brushes ? motionList(r.path, r.gun_speed_mm_s, programMotion()) : std::vector<Motion>{};
+    log_.emit("part_planned", {{"part", p.sequence},
+                               {"ms", round3(plan_ms)},
+                               {"latency_ms", round3(latency)},
+                               {"write_ms", round3(write_ms)},
+                               {"other_files_ms", round3(msBetween(written, Clock::now()))},
+                               {"points", p.cloud.size()},
+                               {"passes", r.path.passes.size()},
+                               {"surface_passes", r.path.passes.size() - edge},
+                               {"edge_passes", edge},
+                               {"waypoints", r.path.waypointCount()},
+                               {"interval_mm", round3(r.interval_used_mm)},
+                               {"touches_side", p.touches_side},
+                               {"cycle_time_s", r.cycle ? ojson(round3(r.cycle->total_s)) : ojson(nullptr)},
+                               {"gun_on_s", r.cycle ? ojson(round3(r.cycle->gun_on_s)) : ojson(nullptr)},
+                               {"start_window", window(*d.line)},
+                               {"brushes", brushes(r, motions)},
+                               {"diagnostics", ojson::parse(diagnosticsToJson(r.diagnostics))},
+                               {"folder", dir.string()},
+                               {"files", files},
+                               {"rss_mb", residentMb()}});
+  }
+
   void work() {
     while (auto job = queue_.pop()) {
       LinePart& p = job->part;
-      const std::string name = fmt::format("{:06d}", p.sequence);
-      const fs::path dir = c_.output.folder / name;
-      const auto t0 = Clock::now();
       try {
-        const std::size_t blocks = p.index_blocks.size();
-        const KdTree tree(p.cloud.points, std::move(p.index_blocks));  // the blocks built while scanning, and the rest
-        const double index_ms = msBetween(t0, Clock::now());
-        std::optional<StageReport> rest;  // the neighbourhoods left at the part's end
-        if (p.neighbours) {
-          const auto t1 = Clock::now();
-          const std::size_t left = p.neighbours->pendingPoints();
-          p.neighbours->finish(p.cloud.points);
-          rest =
-              StageReport{StageId::neighbours_rest, msBetween(t1, Clock::now()), p.cloud.size(), left,
-                          p.neighbours->usable() ? fmt::format("{} of {} point(s) left at the part's end", left, p.cloud.size())
-                                                 : fmt::format("not used: {}", p.neighbours->abandoned())};
-        }
-        if (p.boundary) p.boundary->finish(p.cloud.points);
-        PlanResult r = plan(
-            p.cloud, c_.plan,
-            {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr, p.boundary ? &*p.boundary : nullptr});
-        if (rest) r.path.stages.insert(r.path.stages.begin(), *rest);
-        r.path.stages.insert(r.path.stages.begin(), {StageId::index_blocks_rest, index_ms, p.cloud.size(), blocks,
-                                                     fmt::format("{} block(s) built while scanning", blocks)});
-        const double plan_ms = msBetween(t0, Clock::now());
-        r.diagnostics.insert(r.diagnostics.begin(), p.diagnostics.begin(), p.diagnostics.end());
-        fs::create_directories(dir);
-        const ToolPathSource src{fmt::format("{} part {}", source_.describe(), p.sequence), p.cloud.size(), "mm"};
-        const PartTrigger trig{p.first_frame, p.first_belt_mm};
-        PartOnLine on_line{trig, c_.conveyor, std::nullopt, ""};
-        // The program's motions, built once for the start window and the brushes where they need them.
-        std::vector<Motion> motions;
-        if ((c_.conveyor && !r.cycle) || c_.plan.brushes)
-          motions = motionList(r.path, r.gun_speed_mm_s, c_.output.program ? c_.output.program->motion() : c_.plan.motion);
-        if (c_.conveyor) {  // the start window: the robot's cycle time, else the program's moves at their speeds
-          const double program_s = r.cycle ? r.cycle->total_s : motionTime(motions);
-          on_line.program_time_from = r.cycle ? "robot cycle time" : "path at its speeds";
-          on_line.window = startWindow(*c_.conveyor, trig, program_s);
-        }
-        writeFileAtomic(dir / "toolpath.json", toolPathToJson(r, c_.plan, src, on_line));
-        const auto written = Clock::now();  // the latency ends here: the robot can be given the path
-        if (c_.output.csv) writeFileAtomic(dir / "toolpath.csv", toolPathToCsv(r.path));
-        std::vector<std::string> files{"toolpath.json"};
-        if (r.path.safe && !*r.path.safe) {  // no program: the path was written for diagnosis
-          const ClearanceResult& c = r.clearance;
-          {
-            const std::lock_guard lock(m_);
-            ++s_.unsafe;
-          }
-          log_.emit("part_unsafe", {{"part", p.sequence},
-                                    {"ms", round3(plan_ms)},
-                                    {"points", p.cloud.size()},
-                                    {"required_clearance_mm", c.required_mm},
-                                    {"closest_mm", round3(c.closest.clearance_mm)},
-                                    {"violations", c.violations()},
-                                    {"problems", c.problems},
-                                    {"folder", dir.string()},
-                                    {"files", files}});
-          ++finished_;
-          continue;
-        }
-        if (r.robot && (!r.robot->feasible || !r.robot_moves_problem.empty())) {  // the robot cannot run it: no program
-          {
-            const std::lock_guard lock(m_);
-            ++s_.unreachable;
-          }
-          std::vector<std::size_t> passes;
-          for (const PassJoints& pj : r.robot->passes)
-            if (!pj.feasible) passes.push_back(pj.pass + 1);
-          log_.emit("part_unreachable", {{"part", p.sequence},
-                                         {"ms", round3(plan_ms)},
-                                         {"points", p.cloud.size()},
-                                         {"robot", c_.plan.robot->name},
-                                         {"infeasible_passes", passes},
-                                         {"infeasible_waypoints", r.robot->infeasible_waypoints},
-                                         {"moves_problem", r.robot_moves_problem},
-                                         {"folder", dir.string()},
-                                         {"files", files}});
-          ++finished_;
-          continue;
-        }
-        if (on_line.window && !on_line.window->fits) {  // the part would leave the robot's reach: no program
-          const StartWindow& w = *on_line.window;
-          {
-            const std::lock_guard lock(m_);
-            ++s_.too_long;
-          }
-          log_.emit("part_too_long_for_window", {{"part", p.sequence},
-                                                 {"ms", round3(plan_ms)},
-                                                 {"program_s", round3(w.program_s)},
-                                                 {"program_time_from", on_line.program_time_from},
-                                                 {"pickup_counts", round3(w.pickup_belt_mm * c_.conveyor->counts_per_mm)},
-                                                 {"finish_belt_mm", round3(w.finish_belt_mm)},
-                                                 {"window_end_belt_mm", round3(w.end_belt_mm)},
-                                                 {"short_by_mm", round3(-w.slack_mm)},
-                                                 {"folder", dir.string()},
-                                                 {"files", files}});
-          ++finished_;
-          continue;
-        }
-        if (c_.output.program) {
-          ExportOptions e = *c_.output.program;
-          e.name = "part_" + name;
-          if (c_.output.track_conveyor) e.tracking = ConveyorTracking{*c_.conveyor, trig};
-          if (e.robot) e.joints = r.program_joints;  // the joint values the plan checked
-          const ExportResult x = exportProgram(r.path, r.gun_speed_mm_s, e);
-          for (const auto& f : x.files) writeFileAtomic(dir / f.name, f.text), files.push_back(f.name);
-        }
-        if (c_.output.save_cloud) writeCloud(dir / "cloud.ply", p.cloud), files.push_back("cloud.ply");
-        const auto done = Clock::now();
-        const double latency = msBetween(job->last_arrival, written);
-        std::size_t edge = 0;
-        for (const auto& pass : r.path.passes) edge += pass.kind == PassKind::edge;
-        {
-          const std::lock_guard lock(m_);
-          ++s_.planned;
-          latencies_.emplace_back(p.sequence, latency);
-        }
-        log_.emit("part_planned", {{"part", p.sequence},
-                                   {"ms", round3(plan_ms)},
-                                   {"latency_ms", round3(latency)},
-                                   {"write_ms", round3(msBetween(t0, written) - plan_ms)},
-                                   {"other_files_ms", round3(msBetween(written, done))},
-                                   {"points", p.cloud.size()},
-                                   {"passes", r.path.passes.size()},
-                                   {"surface_passes", r.path.passes.size() - edge},
-                                   {"edge_passes", edge},
-                                   {"waypoints", r.path.waypointCount()},
-                                   {"interval_mm", round3(r.interval_used_mm)},
-                                   {"touches_side", p.touches_side},
-                                   {"cycle_time_s", r.cycle ? ojson(round3(r.cycle->total_s)) : ojson(nullptr)},
-                                   {"gun_on_s", r.cycle ? ojson(round3(r.cycle->gun_on_s)) : ojson(nullptr)},
-                                   {"start_window", window(on_line)},
-                                   {"brushes", brushes(r, motions)},
-                                   {"diagnostics", ojson::parse(diagnosticsToJson(r.diagnostics))},
-                                   {"folder", dir.string()},
-                                   {"files", files},
-                                   {"rss_mb", residentMb()}});
+        const Stopwatch clock;
+        PlanResult r = planPart(p);
+        deliverPart(*job, r, clock.ms(), clock);
       } catch (const std::exception& e) {  // a part that cannot be planned or written never stops the line
         {
           const std::lock_guard lock(m_);

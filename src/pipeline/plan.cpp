@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -21,6 +22,19 @@ void OutlierOptions::validate() const {
 }
 
 std::string_view toString(FilmOptimisation mode) { return mode == FilmOptimisation::film ? "film" : "off"; }
+
+namespace {
+constexpr std::array<std::string_view, 5> kVerdictNames{"ok", "unsafe", "unreachable", "moves_unreachable",
+                                                        "too_long_for_window"};
+}  // namespace
+
+std::string_view toString(Verdict verdict) { return kVerdictNames.at(static_cast<std::size_t>(verdict)); }
+
+std::optional<Verdict> parseVerdict(std::string_view name) {
+  for (std::size_t k = 0; k < kVerdictNames.size(); ++k)
+    if (kVerdictNames[k] == name) return static_cast<Verdict>(k);
+  return std::nullopt;
+}
 
 void PlanOptions::validate() const {
   feasibility.validate();
@@ -192,6 +206,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   checkCoverage(c);
   predictFilm(c);
   reportOptionsUsed(c);
+  judge(c);
   keepPlannedCloud(c);
   return std::move(c.result);
 }

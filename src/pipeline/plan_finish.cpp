@@ -279,5 +279,30 @@ void reportOptionsUsed(PlanContext& c) {
   c.result.path.stages.push_back({StageId::options_used, 0.0, 0, 0, note});
 }
 
+void judge(PlanContext& c) {
+  PlanResult& r = c.result;
+  if (r.path.safe && !*r.path.safe) {
+    const ClearanceResult& cr = r.clearance;
+    r.verdict = Verdict::unsafe;
+    r.verdict_message = fmt::format(
+        "unsafe path: {} of {} motions come closer than {:.1f} mm to the part (closest {:.1f} mm, "
+        "{} move of pass {})",
+        cr.violations(), cr.motions, cr.required_mm, cr.closest.clearance_mm, toString(cr.closest.role), cr.closest.pass + 1);
+  } else if (r.robot && !r.robot->feasible) {
+    std::string passes;
+    for (const PassJoints& pj : r.robot->passes)
+      if (!pj.feasible) passes += fmt::format("{}{}", passes.empty() ? "" : ", ", pj.pass + 1);
+    r.verdict = Verdict::unreachable;
+    r.verdict_message = fmt::format(
+        "{} cannot run the path: {} of {} waypoints, on passes {}, are out of its reach, joint "
+        "limits or one configuration (the JSON's robot block lists them)",
+        c.options.robot->name, r.robot->infeasible_waypoints, r.robot->waypoints, passes);
+  } else if (r.robot && !r.robot_moves_problem.empty()) {
+    r.verdict = Verdict::moves_unreachable;
+    r.verdict_message = fmt::format("{} reaches every waypoint but cannot run the program's moves: {}", c.options.robot->name,
+                                    r.robot_moves_problem);
+  }
+}
+
 }  // namespace detail
 }  // namespace spraypath

@@ -153,5 +153,6 @@ void runOnRobot(PlanContext& c);      // with a robot: feasibility, the program'
 void checkCoverage(PlanContext& c);   // a path that leaves most of a part unpainted is refused
 void predictFilm(PlanContext& c);     // simulate, optimise film
 void reportOptionsUsed(PlanContext& c);
+void judge(PlanContext& c);  // the verdict: unsafe, unreachable, moves unreachable, or ok
 
 }  // namespace spraypath::detail

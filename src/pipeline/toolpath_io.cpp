@@ -239,6 +239,8 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
         {"nonzeros", op.nonzeros},
         {"before", {{"surface", figuresJson(op.surface_before)}, {"interior", figuresJson(op.interior_before)}}}};
   }
+  j["verdict"] = {{"status", toString(plan.verdict)},
+                  {"message", plan.verdict_message.empty() ? json(nullptr) : json(plan.verdict_message)}};
   if (plan.path.safe) {
     const ClearanceResult& c = plan.clearance;
     j["safe"] = *plan.path.safe;
@@ -490,6 +492,16 @@ ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
       d.path.passes.push_back(std::move(pass));
     }
     if (j.contains("safe")) d.path.safe = j["safe"].get<bool>();
+    if (j.contains("verdict")) {  // a file of an earlier version: an unsafe path's verdict is its "safe"
+      const std::string status = j["verdict"].at("status").get<std::string>();
+      const std::optional<Verdict> v = parseVerdict(status);
+      if (!v) bad(fmt::format("unknown verdict '{}'", status));
+      d.verdict = *v;
+      if (j["verdict"].contains("message") && j["verdict"]["message"].is_string())
+        d.verdict_message = j["verdict"]["message"].get<std::string>();
+    } else if (d.path.safe && !*d.path.safe) {
+      d.verdict = Verdict::unsafe, d.verdict_message = "the tool path failed its clearance check";
+    }
     if (j.contains("travel")) d.path.travel = TravelPlane{v3(j["travel"].at("up")), j["travel"].at("height_mm").get<double>()};
     if (j.contains("safety") && j["safety"].contains("belt_plane") && !j["safety"]["belt_plane"].is_null())
       d.belt = Plane{v3(j["safety"]["belt_plane"].at("normal")), j["safety"]["belt_plane"].at("offset_mm").get<double>()};

@@ -311,6 +311,11 @@ TEST(Cli, PlanWithARobotChecksItAndRefusesWhatItCannotRun) {
   EXPECT_FALSE(fs::exists(d / "b.mod"));
   j = nlohmann::json::parse(slurp(d / "b.json"));
   EXPECT_FALSE(j["robot"]["feasible"].get<bool>());
+  EXPECT_EQ(j["verdict"]["status"], "unreachable");
+  // The plan's verdict travels with its tool path: export writes no program for it either.
+  expectFailure("export " + (d / "b.json").string() + " -o " + (d / "b2.mod").string() + " --format rapid", 5,
+                "may not be run (unreachable");
+  EXPECT_FALSE(fs::exists(d / "b2.mod"));
   sp::writeFileAtomic(d / "bad.json", R"({"schema": "spraypath.robot/1", "kinematics": {"family": "scara"}})");
   expectFailure("plan " + door + " --robot " + (d / "bad.json").string() + " -o " + (d / "c.json").string(), 3, "'family'");
 }

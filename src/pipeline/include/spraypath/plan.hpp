@@ -145,8 +145,31 @@ struct PartSummary {
   std::optional<PlacementChoice> placement;
 };
 
+/// Whether a plan may be run, the way Ceres's Summary says whether a solution is usable. Only an
+/// ok plan gets a robot program; every other verdict comes with its tool path (for diagnosis),
+/// a message and exit code 5 on the command line.
+enum class Verdict {
+  ok,                   ///< every motion clear, and the robot (when given) runs the program
+  unsafe,               ///< some motion comes closer than the minimum clearance (path.safe false)
+  unreachable,          ///< the robot cannot reach some waypoints (reach, joint limits, one configuration, wrist)
+  moves_unreachable,    ///< the robot reaches every waypoint but cannot run the moves between them
+  too_long_for_window,  ///< on the conveyor, the program cannot finish inside the start window (delivery.hpp)
+};
+
+/// "ok", "unsafe", "unreachable", "moves_unreachable", "too_long_for_window".
+[[nodiscard]] std::string_view toString(Verdict verdict);
+
+/// The verdict of toString's name; nullopt for another name.
+[[nodiscard]] std::optional<Verdict> parseVerdict(std::string_view name);
+
 /// A plan and what the stages saw.
 struct PlanResult {
+  /// The plan's verdict (unsafe before unreachable before moves_unreachable; the start window's
+  /// is delivery's) and, when it is not ok, one line saying why.
+  Verdict verdict = Verdict::ok;
+  std::string verdict_message;
+  /// The path may be run: a robot program may be written for it.
+  [[nodiscard]] bool usable() const { return verdict == Verdict::ok; }
   ToolPath path;
   PartFrame frame;                       ///< the pose of the first planned part (the largest unless options.part chose another)
   std::vector<PartSummary> parts;        ///< the planned parts, in execution order
@@ -177,7 +200,8 @@ struct PlanResult {
   /// With it: the joint values of every motion of that program (what the exports carry).
   std::optional<ProgramJoints> program_joints;
   /// With a robot: where the program's moves (between the waypoints, and approach, retract,
-  /// travel, home) leave its reach or joint limits; empty when they do not. Such a path is not run.
+  /// travel, home) leave its reach or joint limits; empty when they do not (verdict
+  /// moves_unreachable).
   std::string robot_moves_problem;
   double coverage = 0;  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when

@@ -55,7 +55,9 @@ struct PartOnLine {
 /// A tool-path file read back.
 struct ToolPathDocument {
   ToolPath path;
-  PlanOptions options;  ///< from `parameters` (keys it does not know are ignored)
+  Verdict verdict = Verdict::ok;  ///< `verdict.status` (a file without one: unsafe where "safe" is false, else ok)
+  std::string verdict_message;    ///< `verdict.message`
+  PlanOptions options;            ///< from `parameters` (keys it does not know are ignored)
   ToolPathSource source;
   std::optional<PartTrigger> trigger;  ///< `trigger`: where the part's first profile was taken on the line
   double point_spacing_mm = 0;         ///< `parameters.point_spacing_mm` (0: not given)
