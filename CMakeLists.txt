@@ -61,7 +61,7 @@ function(spraypath_module name)
   set(SPRAYPATH_MODULES ${SPRAYPATH_MODULES} ${name} PARENT_SCOPE)
 endfunction()
 
-spraypath_module(core SOURCES src/core/point_cloud.cpp src/core/stage.cpp src/core/kdtree.cpp src/core/diagnostic.cpp
+spraypath_module(core SOURCES src/core/point_cloud.cpp src/core/stage.cpp src/core/threads.cpp src/core/kdtree.cpp src/core/diagnostic.cpp
   DEPENDS Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
 spraypath_module(io SOURCES src/io/io.cpp src/io/io_ply.cpp src/io/io_pcd.cpp src/io/io_text.cpp src/io/scan.cpp
   DEPENDS spraypath::core PRIVATE ${LZF_LIBRARY})

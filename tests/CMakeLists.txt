@@ -6,6 +6,7 @@ add_executable(spraypath_tests
   core/test_kdtree.cpp
   core/test_diagnostic.cpp
   core/test_stage.cpp
+  core/test_threads.cpp
   io/test_io.cpp
   io/test_scan.cpp
   synth/test_synth.cpp

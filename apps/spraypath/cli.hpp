@@ -28,10 +28,16 @@ namespace spraypath::cli {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-/// One command: its CLI11 subcommand, and what runs when it was parsed (with the global -q).
+/// The options every command takes, before or after its name.
+struct Globals {
+  bool quiet = false;  ///< -q: nothing but warnings and errors
+  int threads = 0;     ///< --threads: worker threads (0: all cores); plans take it as PlanOptions::threads
+};
+
+/// One command: its CLI11 subcommand, and what runs when it was parsed.
 struct Command {
   CLI::App* app = nullptr;
-  std::function<void(bool quiet)> run;
+  std::function<void(const Globals&)> run;
 };
 
 Command addInfoCommand(CLI::App& app);

@@ -71,8 +71,8 @@ Command addAssembleCommand(CLI::App& app) {
   c_asm->add_option("--min-range", as.scan.min_range_mm, "ranges below this are invalid, mm");
   c_asm->add_option("--max-range", as.scan.max_range_mm, "ranges above this are invalid, mm (0: none)");
   addCloudOutputOptions(c_asm, as.encoding, as.output_units);
-  return {c_asm, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_asm, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runAssemble(*holder);
           }};
 }

@@ -15,7 +15,7 @@ Command addDocsCommand(CLI::App& app) {
   c->add_option("topic", *topic, "options (every plan option: key, flag, default, range) or diagnostics (every code)")
       ->required()
       ->check(CLI::IsMember({"options", "diagnostics"}));
-  return {c, [topic](bool) {
+  return {c, [topic](const Globals&) {
             fmt::print("{}", *topic == "options" ? sp::planOptionTableMarkdown() : sp::diagnosticTableMarkdown());
           }};
 }

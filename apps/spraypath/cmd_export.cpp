@@ -109,8 +109,8 @@ Command addExportCommand(CLI::App& app) {
   c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")
       ->check(CLI::IsMember({"mm", "m"}));
   ex.cmd = c_exp;
-  return {c_exp, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_exp, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runExport(*holder);
           }};
 }

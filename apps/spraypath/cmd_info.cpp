@@ -43,7 +43,7 @@ Command addInfoCommand(CLI::App& app) {
   auto* c_info = app.add_subcommand("info", "print format, point count, bounding box and units of a cloud or mesh");
   c_info->add_option("file", info.input, "PLY, PCD, XYZ/CSV/TXT, STL or OBJ file")->required();
   c_info->add_option("--input-units", info.units, "units of the file: mm or m")->check(CLI::IsMember({"mm", "m"}));
-  return {c_info, [holder](bool) { runInfo(*holder); }};
+  return {c_info, [holder](const Globals&) { runInfo(*holder); }};
 }
 
 }  // namespace spraypath::cli

@@ -18,12 +18,14 @@ namespace {
 struct LineArgs {
   std::string config;
   bool quiet = false;
+  int threads = 0;  // --threads: each worker's planning threads (over the config's "threads")
 };
 
 // SIGINT and SIGTERM are blocked in every thread and taken by one waiting thread, which asks the
 // run to stop: the part in hand is finished, the log closed, and the exit code is 0.
 void runLineCommand(const LineArgs& a) {
-  const sp::LineConfig c = sp::parseLineConfig(sp::readAll(a.config), fs::path(a.config).parent_path());
+  sp::LineConfig c = sp::parseLineConfig(sp::readAll(a.config), fs::path(a.config).parent_path());
+  if (a.threads > 0) c.plan.threads = a.threads;
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
@@ -80,8 +82,8 @@ Command addLineCommand(CLI::App& app) {
       "line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
   c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")
       ->required();
-  return {c_line, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_line, [holder](const Globals& g) {
+            holder->quiet = g.quiet, holder->threads = g.threads;
             runLineCommand(*holder);
           }};
 }

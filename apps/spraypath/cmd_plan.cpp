@@ -21,6 +21,7 @@ struct PlanArgs {
   std::string input, output, csv, config, units = "mm";
   std::string thickness_out, png;
   bool quiet = false, print_config = false;
+  int threads = 0;                // --threads
   std::deque<SchemaFlag> schema;  // stable addresses: CLI11 writes into them
   ExportArgs program;
   std::string program_out, report, robot;
@@ -54,6 +55,7 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   if (!a.thickness_out.empty() || !a.png.empty()) o.simulate = true;
   if (!a.robot.empty()) o.robot = sp::readRobotModel(a.robot);
   o.brushes = brushesOf(a.program);  // the film at each brush's flow; the program switches them
+  o.threads = a.threads;
   o.validate();
   return o;
 }
@@ -198,8 +200,8 @@ Command addPlanCommand(CLI::App& app) {
       ->group("");
   c_plan->add_option("--program", pl.program_out, "with --format: the robot program file");
   c_plan->add_option("--report", pl.report, "write the self-contained HTML report (3-D view, stages, figures)");
-  return {c_plan, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_plan, [holder](const Globals& g) {
+            holder->quiet = g.quiet, holder->threads = g.threads;
             runPlan(*holder);
           }};
 }

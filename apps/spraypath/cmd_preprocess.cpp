@@ -61,8 +61,8 @@ Command addPreprocessCommand(CLI::App& app) {
   c_pre->add_option("--radius", pp.options.radius.radius_mm, "radius outlier removal radius, mm (0: off)")->default_val(0);
   c_pre->add_option("--radius-min", pp.options.radius.min_neighbors, "radius outlier removal: neighbours needed")->default_val(4);
   addCloudOutputOptions(c_pre, pp.encoding, pp.output_units);
-  return {c_pre, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_pre, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runPreprocess(*holder);
           }};
 }

@@ -67,8 +67,8 @@ Command addReplayCommand(CLI::App& app) {
   c_replay->add_option("--rate", rp_line.rate, "frames per second, by frame counter (default 500)");
   c_replay->add_option("--format", rp_line.format, "csv or binary (default: binary for .spf/.bin, else csv)")
       ->check(CLI::IsMember({"csv", "binary"}));
-  return {c_replay, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_replay, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runReplay(*holder);
           }};
 }

@@ -68,8 +68,8 @@ Command addReportCommand(CLI::App& app) {
   c_rep->add_option("--max-points", rp.max_points, "points shown, after voxel decimation (default 200000)");
   c_rep->add_option("--input-units", rp.units, "units of the input: mm or m (default: the tool path's)")
       ->check(CLI::IsMember({"mm", "m"}));
-  return {c_rep, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_rep, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runReport(*holder);
           }};
 }

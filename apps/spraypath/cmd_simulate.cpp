@@ -103,8 +103,8 @@ Command addSimulateCommand(CLI::App& app) {
                   "surface left out)");
   c_sim->add_option("--input-units", sm.units, "units of the input: mm or m (default: the tool path's)")
       ->check(CLI::IsMember({"mm", "m"}));
-  return {c_sim, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_sim, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runSimulate(*holder);
           }};
 }

@@ -133,8 +133,8 @@ Command addSynthCommand(CLI::App& app) {
   c_syn->add_option("--profiles", sy.profiles, "also write the raw profiles as CSV (frame,x,z)");
   c_syn->add_option("--truth", sy.truth, "folder for ground truth: part.json (rims, placement), labels.txt, mesh.ply");
   addCloudOutputOptions(c_syn, sy.encoding, sy.output_units);
-  return {c_syn, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_syn, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runSynth(*holder);
           }};
 }

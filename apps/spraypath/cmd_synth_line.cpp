@@ -104,8 +104,8 @@ Command addSynthLineCommand(CLI::App& app) {
   c_sl->add_option("--seed", sl.o.seed, "random seed")->default_val(1);
   c_sl->add_option("--format", sl.format, "csv or binary frames (default: binary for .spf/.bin, else csv)")
       ->check(CLI::IsMember({"csv", "binary"}));
-  return {c_sl, [holder](bool quiet) {
-            holder->quiet = quiet;
+  return {c_sl, [holder](const Globals& g) {
+            holder->quiet = g.quiet;
             runSynthLine(*holder);
           }};
 }

@@ -2,41 +2,54 @@
 // line, replay, docs (one cmd_*.cpp each).
 // Errors become one line on stderr and an exit code: 2 usage, 3 bad input, 4 output failure, 5 unsafe path.
 #include <fmt/format.h>
-#include <omp.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "cli.hpp"
+#include "spraypath/threads.hpp"
 
 namespace {
 
 // A plan touches tens of MB of fresh arrays, and on a virtual machine each first touch of a 4 KiB
-// page is a costly fault (a third of a 300 k-point plan's time, BENCHMARKS.md). glibc backs its
-// heap with transparent huge pages when a tunable read at start-up asks it to, so the tool runs
-// itself again once with that tunable, unless GLIBC_TUNABLES is set already (set it, even empty,
-// to keep glibc's default). Where exec fails the tool carries on as it is.
-void preferHugePages(char** argv) {
+// page is a costly fault. At start the tool asks for transparent huge pages for its heap, in the
+// process, for the main thread's allocations: blocks up to 32 MiB come from the heap rather than
+// a mapping each, the heap grows 256 MiB at a time and is never given back, and the first 256 MiB
+// are advised for huge pages (the kernel's THP mode "madvise"; "always" needs no advice, "never"
+// ignores it). Memory is used only where touched, 2 MiB at a time. Set SPRAYPATH_NO_HUGE_PAGES
+// to keep glibc's defaults (docs/cli.md, "Memory").
+void preferHugePages() {
 #ifdef __GLIBC__
-  if (std::getenv("GLIBC_TUNABLES")) return;
-  if (setenv("GLIBC_TUNABLES", "glibc.malloc.hugetlb=1", 1) == 0) execv("/proc/self/exe", argv);
-#else
-  (void)argv;
+  if (std::getenv("SPRAYPATH_NO_HUGE_PAGES")) return;
+  constexpr std::size_t kReserve = std::size_t{256} << 20, kHuge = std::size_t{2} << 20;
+  if (mallopt(M_MMAP_THRESHOLD, 32 << 20) != 1 || mallopt(M_TRIM_THRESHOLD, 1 << 30) != 1 ||
+      mallopt(M_TOP_PAD, static_cast<int>(kReserve)) != 1)
+    return;
+  const auto before = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  void* volatile probe = std::malloc(kHuge);  // the heap grows by the reserve now (volatile: the call stays)
+  std::free(probe);
+  const auto after = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  const std::uintptr_t start = (before + kHuge - 1) / kHuge * kHuge;
+  if (after > start) (void)madvise(reinterpret_cast<void*>(start), after - start, MADV_HUGEPAGE);
 #endif
 }
 
 int run(int argc, char** argv) {
   namespace cli = spraypath::cli;
-  preferHugePages(argv);
+  preferHugePages();
   CLI::App app{"spraypath: spray-painting robot paths from 3D scans of unknown workpieces"};
   app.require_subcommand(1);
   app.fallthrough();  // --threads and -q may also follow the subcommand
   app.set_version_flag("--version", "spraypath 0.1.0");
-  int threads = 0;
-  bool quiet = false;
-  app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
-  app.add_flag("-q,--quiet", quiet, "print nothing but warnings and errors (line mode still writes its event log)");
+  cli::Globals globals;
+  app.add_option("--threads", globals.threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+  app.add_flag("-q,--quiet", globals.quiet, "print nothing but warnings and errors (line mode still writes its event log)");
   const std::vector<cli::Command> commands{
       cli::addInfoCommand(app),   cli::addAssembleCommand(app),  cli::addSynthCommand(app),    cli::addPreprocessCommand(app),
       cli::addPlanCommand(app),   cli::addSynthLineCommand(app), cli::addLineCommand(app),     cli::addReplayCommand(app),
@@ -60,9 +73,9 @@ int run(int argc, char** argv) {
     return 2;
   }
   try {
-    if (threads > 0) omp_set_num_threads(threads);
+    const spraypath::ScopedThreads threads(globals.threads);  // the commands that do not plan, on this thread
     for (const cli::Command& c : commands)
-      if (c.app->parsed()) c.run(quiet);
+      if (c.app->parsed()) c.run(globals);
   } catch (const sp::Error& e) {
     fmt::print(stderr, "spraypath: error: {}\n", e.what());
     return e.exitCode();

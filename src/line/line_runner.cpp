@@ -1,7 +1,6 @@
 #include "spraypath/line_runner.hpp"
 
 #include <fmt/format.h>
-#include <omp.h>
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -355,6 +354,10 @@ LineConfig parseLineConfig(std::string_view text, const fs::path& base_dir) {
       const auto n = top.integer(k, v);
       if (n < 1) throw Error(ErrorKind::usage, "line config: 'workers' must be >= 1");
       c.workers = static_cast<std::size_t>(n);
+    } else if (k == "threads") {
+      const auto n = top.integer(k, v);
+      if (n < 0 || n > 1024) throw Error(ErrorKind::usage, "line config: 'threads' must be in [0, 1024] (0: all cores)");
+      c.plan.threads = static_cast<int>(n);
     } else
       return false;
     return true;
@@ -532,17 +535,14 @@ class Runner {
                                {"frame_pitch_mm", c_.line.scan.framePitch()},
                                {"gap_mm", c_.line.gap_mm},
                                {"plan", json::parse(planOptionsToJson(c_.plan))}});
-    // Every worker plans with the caller's threads: a thread that OpenMP did not start would plan
-    // with the program's default team size (`--threads` sets it for the calling thread only).
-    // Two workers on two cores are more OpenMP threads than cores, so libgomp's barriers wait
-    // without spinning: a part alone plans ~4 ms slower, but a part that ends while another is
-    // planning no longer waits for it (measured, BENCHMARKS.md "Two workers").
-    const int threads = omp_get_max_threads();
+    // Every worker plans with the plan's threads (PlanOptions::threads, applied by plan() on the
+    // worker's own thread). Two workers on two cores are more OpenMP threads than cores, so
+    // libgomp's barriers wait without spinning: a part alone plans ~4 ms slower, but a part that
+    // ends while another is planning no longer waits for it (measured, BENCHMARKS.md "Two workers").
     std::latch warmed(static_cast<std::ptrdiff_t>(c_.workers));
     std::vector<std::jthread> workers;
     for (std::size_t i = 0; i < c_.workers; ++i)
-      workers.emplace_back([this, threads, &warmed] {
-        omp_set_num_threads(threads);
+      workers.emplace_back([this, &warmed] {
         warmUp();
         warmed.count_down();
         work();

@@ -9,6 +9,7 @@
 
 #include "plan_steps.hpp"
 #include "spraypath/error.hpp"
+#include "spraypath/threads.hpp"
 
 namespace spraypath {
 
@@ -72,6 +73,7 @@ void PlanOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("minimum coverage must be in [0, 1], got {}", min_coverage));
   if (!(film_cv_tolerance > 0 && film_cv_tolerance <= 1))
     throw Error(ErrorKind::usage, fmt::format("film CV tolerance must be in (0, 1], got {}", film_cv_tolerance));
+  if (threads < 0 || threads > 1024) throw Error(ErrorKind::usage, fmt::format("threads must be in [0, 1024], got {}", threads));
 }
 
 namespace detail {
@@ -189,6 +191,7 @@ void keepPlannedCloud(PlanContext& c) {
 
 PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCache& cache) {
   o.validate();
+  const ScopedThreads threads(o.threads);  // every parallel stage below, on this thread
   PlanContext c{.input = input, .options = o, .cache = cache};
   // Prepare the cloud.
   preprocessCloud(c);

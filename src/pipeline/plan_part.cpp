@@ -1,7 +1,6 @@
 // One part planned: pose and visibility → raster ∥ edge geometry ∥ obstacle map → edge passes →
 // pass placement by simulation → pass assembly → gun speed.
 #include <fmt/format.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <deque>
@@ -9,6 +8,7 @@
 
 #include "plan_steps.hpp"
 #include "spraypath/error.hpp"
+#include "spraypath/threads.hpp"
 
 namespace spraypath::detail {
 
@@ -181,11 +181,11 @@ class PartPlanner final : public PlacementEvaluator {
   // The raster, the edge geometry and the obstacle map (asked for by a single part, built for its
   // frame) do not depend on one another: they are found side by side, two at a time, one core each
   // (the loops inside them then run on one thread: nested regions are inactive). Never more threads
-  // than the caller allows (`--threads 1`, OMP_NUM_THREADS=1).
+  // than the plan has (PlanOptions::threads).
   void findRasterEdgesAndObstacles() {
     const bool raster_on = o_.edges.mode != EdgeMode::only, edges_on = o_.edges.mode != EdgeMode::off;
     const bool obstacles_on = in_.obstacle_map == ObstacleMapBuild::beside_the_raster;
-    const int side_by_side = std::min(2, omp_get_max_threads());
+    const int side_by_side = std::min(2, availableThreads());
     std::exception_ptr raster_error, edge_error, obstacle_error;
     auto guarded = [](std::exception_ptr& error, const auto& work) {
       try {

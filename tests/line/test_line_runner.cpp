@@ -279,6 +279,34 @@ TEST(LineRunner, StopFinishesThePartsInHand) {
   EXPECT_FALSE(fs::exists(dir / "out" / "000002"));
 }
 
+// Every worker plans with the configured threads (a thread count set on the caller's thread would
+// not reach a worker): one thread runs no stage side by side, two run the raster beside the edges.
+TEST(LineRunner, WorkersPlanWithTheConfiguredThreads) {
+  const fs::path dir = scratch();
+  sp::LineStreamOptions so;
+  so.parts = 2;
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  so.names = {"door"};
+  sp::ScanOptions scan;
+  writeStream(so, dir / "line.spf", scan);
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    sp::LineConfig c = configFor(dir, scan);
+    c.output.folder = dir / fmt::format("out{}", threads);
+    c.plan.threads = threads;
+    const sp::LineSummary s = sp::runLine(c);
+    ASSERT_EQ(s.planned, 2u);
+    for (const char* part : {"000001", "000002"}) {
+      const json j = json::parse(sp::readAll(c.output.folder / part / "toolpath.json"));
+      bool beside = false;
+      for (const auto& st : j["stages"]) beside = beside || st.value("beside", false);
+      EXPECT_EQ(beside, threads == 2) << part;
+    }
+  }
+  EXPECT_EQ(sp::parseLineConfig(R"({"source": {"type": "stdin"}, "threads": 3})").plan.threads, 3);
+}
+
 // The command line: a config read from a file (paths relative to it), profiles from stdin in CSV,
 // a robot program per part; then SIGTERM during a real-time replay exits 0 with the log closed.
 TEST(LineRunner, CommandLineStdinProgramsAndSigterm) {
@@ -371,6 +399,7 @@ TEST(LineRunner, ConfigErrorsNameTheKey) {
   fails(R"({"source": {"type": "stdin"}, "output": {"program": {"zone_mm": 5}}})", "needs a format");
   fails(R"({"source": {"type": "stdin"}, "output": {"program": {"format": "val3"}}})", "val3");
   fails(R"({"source": {"type": "stdin"}, "workers": 0})", "workers");
+  fails(R"({"source": {"type": "stdin"}, "threads": -1})", "threads");
   fails("{not json", "not valid JSON");
   fails(R"({"workers": 1e999})", "not valid JSON");
   fails(R"({"source": {"type": "stdin"}, "separation": {"index_block_points": -1}})", "index_block_points");

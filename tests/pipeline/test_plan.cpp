@@ -766,16 +766,21 @@ TEST(Plan, OneAndTwoThreadsWriteTheSameToolPath) {
   so.air_outliers = 0.005;
   sp::SynthScan scan = sp::synthesize(sp::makePart("curved"), so);
   for (auto& p : scan.cloud.points) p = (p * 4).array().round().matrix() / 4;  // a 0.25 mm lattice
-  const sp::PlanOptions o;
-  auto planned = [&](int threads) {
-    const int before = omp_get_max_threads();
-    omp_set_num_threads(threads);
+  auto planned = [&](int threads, bool& beside) {
+    sp::PlanOptions o;
+    o.threads = threads;
     sp::PlanResult r = sp::plan(scan.cloud, o);
-    omp_set_num_threads(before);
-    for (auto& s : r.path.stages) s.ms = 0, s.beside = false;
+    beside = false;
+    for (auto& s : r.path.stages) beside = beside || s.beside, s.ms = 0, s.beside = false;
     return sp::toolPathToJson(r, o, {});
   };
-  const std::string one = planned(1), two = planned(2);
+  const int caller = omp_get_max_threads();
+  bool beside_one = true, beside_two = false;
+  const std::string one = planned(1, beside_one), two = planned(2, beside_two);
+  EXPECT_EQ(omp_get_max_threads(), caller) << "the plan gives the caller's thread count back";
+  // The option reaches the side-by-side stages: none on one thread, the raster beside the edges on two.
+  EXPECT_FALSE(beside_one);
+  EXPECT_TRUE(beside_two);
   ASSERT_FALSE(one.empty());
   EXPECT_TRUE(one == two) << "the tool paths differ from byte "
                           << std::distance(one.begin(), std::mismatch(one.begin(), one.end(), two.begin(), two.end()).first);

@@ -46,9 +46,9 @@ struct LineConfig {
   /// (a part whose program cannot finish inside it is refused: part_too_long_for_window) and,
   /// with output.program.tracking "conveyor", the tracked programs (conveyor.hpp).
   std::optional<ConveyorOptions> conveyor;
-  /// Planning threads, 1–16, each planning with all the caller's OpenMP threads (omp_get_max_threads()
-  /// when runLine is called, `--threads`). Two: a part that ends while another is planning is
-  /// planned beside it instead of waiting (BENCHMARKS.md, "Two workers").
+  /// Planning threads, 1–16, each planning with plan.threads threads (config "threads", `--threads`;
+  /// 0: all cores). Two: a part that ends while another is planning is planned beside it instead
+  /// of waiting (BENCHMARKS.md, "Two workers").
   std::size_t workers = 2;
   void validate() const;  ///< throws Error(usage)
 };

@@ -118,6 +118,11 @@ struct PlanOptions {
   FeasibilityOptions feasibility;
   /// With a robot: the program's cycle time (PlanResult::cycle); its zone is the program's.
   CycleTimeOptions cycle;
+  /// Threads the plan's parallel stages use, [0, 1024] (0: all the calling thread's OpenMP
+  /// threads, omp_get_max_threads()). Applied for the calling thread while it plans, so each line
+  /// worker plans with it. Never changes the path (the tool path is the same on any count).
+  /// Not in the configuration: it shapes no path (`--threads` on the command line).
+  int threads = 0;
   void validate() const;  ///< throws Error(usage)
   /// The minimum clearance actually used, mm.
   [[nodiscard]] double minClearance() const { return min_clearance_mm ? *min_clearance_mm : pose.standoff_mm / 2; }
