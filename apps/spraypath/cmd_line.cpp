@@ -19,6 +19,7 @@ struct LineArgs {
   std::string config;
   bool quiet = false;
   int threads = 0;  // --threads: each worker's planning threads (over the config's "threads")
+  bool print_config = false;
 };
 
 // SIGINT and SIGTERM are blocked in every thread and taken by one waiting thread, which asks the
@@ -26,6 +27,10 @@ struct LineArgs {
 void runLineCommand(const LineArgs& a) {
   sp::LineConfig c = sp::parseLineConfig(sp::readAll(a.config), fs::path(a.config).parent_path());
   if (a.threads > 0) c.plan.threads = a.threads;
+  if (a.print_config) {
+    fmt::print("{}\n", sp::lineConfigToJson(c));
+    return;
+  }
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
@@ -82,6 +87,8 @@ Command addLineCommand(CLI::App& app) {
       "line", "line mode: plan every part on the conveyor as it is scanned (profiles from a file, stdin or TCP)");
   c_line->add_option("--config", ln.config, "line config JSON: source, scan, separation, plan, output (README, Line mode)")
       ->required();
+  c_line->add_flag("--print-config", ln.print_config,
+                   "print the effective config (every key, defaults filled in; docs/line.md) and exit");
   return {c_line, [holder](const Globals& g) {
             holder->quiet = g.quiet, holder->threads = g.threads;
             runLineCommand(*holder);

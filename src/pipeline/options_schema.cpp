@@ -47,6 +47,22 @@ struct Value {
     return v.get<bool>();
   }
   [[nodiscard]] bool is(std::string_view word) const { return v.is_string() && v.get<std::string>() == word; }
+  [[nodiscard]] std::string text() const {
+    if (!v.is_string()) bad("a string");
+    return v.get<std::string>();
+  }
+  [[nodiscard]] std::vector<double> numbers(std::size_t n) const {
+    const std::string what =
+        fmt::format("an array of {} numbers{}", n,
+                    std::isfinite(range.min) || std::isfinite(range.max) ? ", each " + range.text() : std::string());
+    if (!v.is_array() || v.size() != n) bad(what);
+    std::vector<double> out;
+    for (const json& x : v) {
+      if (!x.is_number() || !range.contains(x.get<double>())) bad(what);
+      out.push_back(x.get<double>());
+    }
+    return out;
+  }
 };
 
 struct Entry {
@@ -376,6 +392,32 @@ const Entry& entry(std::string_view key) {
 }
 
 }  // namespace
+
+struct ConfigValue::Parsed {
+  nlohmann::json v;
+};
+
+ConfigValue::ConfigValue(std::string_view text, std::string name, OptionRange range)
+    : p_(std::make_unique<Parsed>()), name_(std::move(name)), range_(range) {
+  try {
+    p_->v = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception&) {
+    throw Error(ErrorKind::usage, fmt::format("{}: '{}' is not a value", name_, text));
+  }
+}
+ConfigValue::~ConfigValue() = default;
+bool ConfigValue::isNull() const { return p_->v.is_null(); }
+bool ConfigValue::isNumber() const { return p_->v.is_number(); }
+bool ConfigValue::isString() const { return p_->v.is_string(); }
+bool ConfigValue::is(std::string_view word) const { return Value{p_->v, name_, range_}.is(word); }
+double ConfigValue::number() const { return Value{p_->v, name_, range_}.num(); }
+int ConfigValue::integer() const { return Value{p_->v, name_, range_}.integer(); }
+std::size_t ConfigValue::count() const { return Value{p_->v, name_, range_}.count(); }
+bool ConfigValue::boolean() const { return Value{p_->v, name_, range_}.boolean(); }
+std::string ConfigValue::text() const { return Value{p_->v, name_, range_}.text(); }
+std::vector<double> ConfigValue::numbers(std::size_t n) const { return Value{p_->v, name_, range_}.numbers(n); }
+std::string ConfigValue::json() const { return p_->v.dump(); }
+void ConfigValue::bad(std::string_view what) const { Value{p_->v, name_, range_}.bad(what); }
 
 bool OptionRange::contains(double v) const {
   return std::isfinite(v) && (min_open ? v > min : v >= min) && (max_open ? v < max : v <= max);

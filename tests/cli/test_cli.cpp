@@ -689,7 +689,7 @@ TEST(Cli, SynthLineWritesProfilesAndTruth) {
 // The reference pages of docs/ hold the tables `spraypath docs` prints, made from the tool's own
 // tables: a key or a code added without its row fails here.
 TEST(Cli, DocsPagesHoldTheTablesTheToolPrints) {
-  for (const std::string topic : {"options", "diagnostics"}) {
+  for (const std::string topic : {"options", "line", "diagnostics"}) {
     const CliRun r = run("docs " + topic);
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_GT(std::count(r.out.begin(), r.out.end(), '\n'), 30) << topic;

@@ -4,6 +4,8 @@
 // a TCP sensor (garbage, a counter jump, a disconnect mid-part, a stall), a stop with parts in
 // hand, stdin and SIGTERM through the command line, and the config file's errors.
 #include <fmt/format.h>
+
+#include <set>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -277,6 +279,52 @@ TEST(LineRunner, StopFinishesThePartsInHand) {
   EXPECT_EQ(named(ev, "part_unfinished").size(), s.unfinished);
   EXPECT_TRUE(fs::exists(dir / "out" / "000001" / "toolpath.json"));
   EXPECT_FALSE(fs::exists(dir / "out" / "000002"));
+}
+
+// The line config's keys: every one documented with its block, read back from what the config
+// prints (--print-config), its range checked naming the key.
+TEST(LineRunner, ConfigKeysRoundTripThroughThePrintedConfig) {
+  std::set<std::string> seen;
+  for (const sp::LineConfigKey& k : sp::lineConfigKeys()) {
+    EXPECT_FALSE(k.spec.help.empty()) << k.spec.key;
+    EXPECT_TRUE(seen.insert(std::string(k.block) + "." + std::string(k.spec.key)).second) << k.spec.key << " twice";
+  }
+  EXPECT_GT(seen.size(), 50u);
+  const sp::LineConfig c = sp::parseLineConfig(
+      R"({"source": {"type": "tcp", "host": "10.0.0.2", "port": 7000, "reconnect_interval_s": 0.5},
+          "scan": {"pitch_mm_per_frame": 0.5, "extrinsic": [1,0,0,0, 0,-1,0,0, 0,0,-1,600, 0,0,0,1]},
+          "separation": {"gap_mm": 12, "neighbours_while_scanning": false, "index_block_points": 0},
+          "plan": {"standoff_mm": 150}, "workers": 1, "threads": 2,
+          "output": {"folder": "/o", "events": "-", "csv": true,
+                     "program": {"format": "fanuc-ls", "zone_mm": 0, "gun_output": 3, "home": [0, 0, 800, 180, 0, 0]}},
+          "conveyor": {"counts_per_mm": 4, "window_mm": [100, 900], "frame": [1, 2, 3, 0, 0, 90], "unit": 2}})",
+      "/base");
+  const std::string printed = sp::lineConfigToJson(c);
+  const sp::LineConfig back = sp::parseLineConfig(printed, "/elsewhere");
+  EXPECT_EQ(sp::lineConfigToJson(back), printed);
+  EXPECT_EQ(back.source.port, 7000);
+  EXPECT_FALSE(back.line.neighbours.has_value());
+  EXPECT_EQ(back.line.index_block_points, 0u);
+  EXPECT_EQ(back.plan.pose.standoff_mm, 150);
+  EXPECT_EQ(back.plan.threads, 2);
+  ASSERT_TRUE(back.output.program && back.output.program->home);
+  EXPECT_EQ(back.output.program->gun_output, "3");
+  EXPECT_EQ(back.output.program->home->z, 800);
+  EXPECT_EQ(back.output.events, "-");
+  ASSERT_TRUE(back.conveyor && back.conveyor->frame);
+  EXPECT_EQ(back.conveyor->unit, 2);
+  EXPECT_NEAR(back.conveyor->frame->translation().y(), 2, 1e-9);
+  ASSERT_TRUE(back.line.scan.extrinsic);
+  EXPECT_EQ((*back.line.scan.extrinsic)(2, 3), 600);
+  // A range error names the key; a conveyor file reads the same keys.
+  try {
+    (void)sp::parseLineConfig(R"({"source": {"type": "stdin"}, "conveyor": {"unit": 0}})");
+    ADD_FAILURE() << "unit 0 taken";
+  } catch (const sp::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("conveyor.unit"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(sp::conveyorOptionsFromJson(R"({"counts_per_mm": 4, "speed_mm_s": 80})").counts_per_mm, 4);
+  EXPECT_THROW((void)sp::conveyorOptionsFromJson(R"({"count_per_mm": 4})"), sp::Error);
 }
 
 // Every worker plans with the configured threads (a thread count set on the caller's thread would

@@ -9,6 +9,7 @@
 /// agree at every bound).
 
 #include <limits>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -43,6 +44,36 @@ struct PlanOptionSpec {
 
 /// The table, in the order of the pipeline.
 [[nodiscard]] const std::vector<PlanOptionSpec>& planOptionSpecs();
+
+/// A configuration value being read (JSON), with the name an error gives it (a key or a flag)
+/// and the range its key accepts: the checks every configuration reader makes (the plan options
+/// here, the line config in line_config.cpp), with one wording: "NAME must be WHAT, got VALUE".
+class ConfigValue {
+ public:
+  /// `json` is the value's JSON text; Error(usage) naming `name` where it is none.
+  ConfigValue(std::string_view json, std::string name, OptionRange range = {});
+  ~ConfigValue();
+  ConfigValue(const ConfigValue&) = delete;
+  ConfigValue& operator=(const ConfigValue&) = delete;
+  [[nodiscard]] bool isNull() const;
+  [[nodiscard]] bool isNumber() const;
+  [[nodiscard]] bool isString() const;
+  [[nodiscard]] bool is(std::string_view word) const;              ///< the string `word`
+  [[nodiscard]] double number() const;                             ///< a number in the range
+  [[nodiscard]] int integer() const;                               ///< an integer in the range (and |n| <= 10^9)
+  [[nodiscard]] std::size_t count() const;                         ///< an integer in a range that starts at 0 or above
+  [[nodiscard]] bool boolean() const;                              ///< true or false
+  [[nodiscard]] std::string text() const;                          ///< a string
+  [[nodiscard]] std::vector<double> numbers(std::size_t n) const;  ///< an array of `n` numbers, each in the range
+  [[nodiscard]] std::string json() const;                          ///< the value as JSON text
+  [[noreturn]] void bad(std::string_view what) const;              ///< Error(usage): "NAME must be WHAT, got VALUE"
+
+ private:
+  struct Parsed;
+  std::unique_ptr<Parsed> p_;
+  std::string name_;
+  OptionRange range_;
+};
 
 /// Option `key` of `o` as JSON text. Throws Error(usage) for an unknown key.
 [[nodiscard]] std::string planOptionValue(const PlanOptions& o, std::string_view key);
