@@ -77,7 +77,7 @@ spraypath_module(surface
 spraypath_module(edges SOURCES src/edges/boundary.cpp src/edges/contour.cpp src/edges/edges.cpp
   DEPENDS spraypath::surface spraypath::preprocess)
 spraypath_module(coating
-  SOURCES src/coating/spray_model.cpp src/coating/spacing.cpp src/coating/coating.cpp src/coating/heatmap.cpp src/coating/film_optimisation.cpp
+  SOURCES src/coating/spray_model.cpp src/coating/spacing.cpp src/coating/coating.cpp src/coating/coating_geometry.cpp src/coating/heatmap.cpp src/coating/film_optimisation.cpp
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
 spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp src/motion/conveyor.cpp src/motion/brush.cpp
   DEPENDS spraypath::surface spraypath::preprocess PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
@@ -88,7 +88,7 @@ spraypath_module(export
           src/export/export_urscript.cpp src/export/export_poses_yaml.cpp src/export/export_csv.cpp
   DEPENDS spraypath::motion spraypath::robot)
 spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/plan_prepare.cpp src/pipeline/plan_part.cpp
-          src/pipeline/plan_raster.cpp src/pipeline/plan_finish.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp
+          src/pipeline/plan_raster.cpp src/pipeline/plan_finish.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp src/pipeline/toolpath_read.cpp
   DEPENDS spraypath::io spraypath::coating spraypath::motion spraypath::robot spraypath::export
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(synth SOURCES src/synth/synth.cpp DEPENDS spraypath::io)

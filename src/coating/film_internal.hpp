@@ -14,6 +14,17 @@
 
 namespace spraypath::detail {
 
+/// Points bucketed into cubic tiles (counting sort over a dense grid).
+struct Tiles {
+  std::vector<std::uint32_t> order;     // point indices grouped by tile
+  std::vector<std::size_t> begin;       // tile t holds order[begin[t] .. begin[t+1])
+  std::vector<Eigen::Vector3f> centre;  // per non-empty tile
+  float half_diagonal = 0;
+};
+
+/// The points in tiles of about `size_hint` (larger where the box would need more than ~2 million). O(n).
+Tiles makeTiles(const std::vector<Eigen::Vector3f>& points, double size_hint);
+
 /// One gun pose of the integration: position, tool axes, time weight.
 struct GunSample {
   Eigen::Vector3f g, x, y, z;

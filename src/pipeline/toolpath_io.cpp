@@ -138,21 +138,10 @@ PlanOptions planOptionsFromJson(std::string_view text, const PlanOptions& base) 
   return o;
 }
 
-std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, const ToolPathSource& source,
-                           const std::optional<PartOnLine>& line) {
-  json j;
-  j["schema"] = "spraypath.toolpath/1";
-  j["units"] = "mm";
-  j["frame"] = "base";
-  j["source"] = {{"file", source.file}, {"points", source.points}, {"units", source.units}};
-  if (line) {  // where the part's first profile was taken: its tracked program's frame starts there
-    j["trigger"] = {{"frame", line->trigger.frame}, {"belt_mm", line->trigger.belt_mm}};
-    if (line->conveyor) {
-      const ConveyorOptions& c = *line->conveyor;
-      j["trigger"]["counts"] = line->trigger.belt_mm * c.counts_per_mm;
-      j["trigger"]["sync_counts"] = (line->trigger.belt_mm + c.sync_distance_mm) * c.counts_per_mm;
-    }
-  }
+namespace {
+
+// The brush table, and where each brush ran: its motions, gun-on length and time.
+void brushesBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
   if (options.brushes) {  // the table, and where each brush ran: its motions, gun-on length and time
     const BrushTable& t = *options.brushes;
     json table = json::array();
@@ -178,6 +167,19 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                        {"gun_on_s", r.gun_on_s}});
     j["brushes"] = {{"table", table}, {"uses", uses}, {"ran", ran}};
   }
+}
+
+// On a line: where the part's first profile was taken (its tracked program's frame starts there)
+// and, on the conveyor, where the program starts and ends on the belt.
+void lineBlocks(json& j, const std::optional<PartOnLine>& line) {
+  if (line) {
+    j["trigger"] = {{"frame", line->trigger.frame}, {"belt_mm", line->trigger.belt_mm}};
+    if (line->conveyor) {
+      const ConveyorOptions& c = *line->conveyor;
+      j["trigger"]["counts"] = line->trigger.belt_mm * c.counts_per_mm;
+      j["trigger"]["sync_counts"] = (line->trigger.belt_mm + c.sync_distance_mm) * c.counts_per_mm;
+    }
+  }
   if (line && line->window && line->conveyor) {
     const StartWindow& w = *line->window;
     const double k = line->conveyor->counts_per_mm;
@@ -192,6 +194,10 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                          {"slack_mm", w.slack_mm},
                          {"fits", w.fits}};
   }
+}
+
+// The options, what the plan used of them, and given vs used (numbers as numbers).
+void parametersBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
   j["parameters"] = json::parse(planOptionsToJson(options));
   j["parameters"]["margin_used_mm"] = plan.parts.empty() ? options.effectiveMargin() : plan.parts.front().margin_used_mm;
   j["parameters"]["path_interval_used_mm"] = plan.interval_used_mm;
@@ -222,7 +228,10 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                     {"windows_mm", std::move(windows)},
                     {"cv_curve", std::move(curve)}};
   }
-  if (plan.coating) j["coating"] = json::parse(coatingToJson(*plan.coating, options.spray));
+}
+
+// With optimise film: how the coating block's film came about.
+void optimisationBlock(json& j, const PlanResult& plan) {
   if (plan.optimisation) {  // the coating block is the optimised film; this one says how it came about
     const auto& op = *plan.optimisation;
     const SpeedResult& sr = op.speeds;
@@ -239,8 +248,10 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
         {"nonzeros", op.nonzeros},
         {"before", {{"surface", figuresJson(op.surface_before)}, {"interior", figuresJson(op.interior_before)}}}};
   }
-  j["verdict"] = {{"status", toString(plan.verdict)},
-                  {"message", plan.verdict_message.empty() ? json(nullptr) : json(plan.verdict_message)}};
+}
+
+// The clearance stage's verdict.
+void safetyBlock(json& j, const PlanResult& plan) {
   if (plan.path.safe) {
     const ClearanceResult& c = plan.clearance;
     j["safe"] = *plan.path.safe;
@@ -262,6 +273,10 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                    {"belt_plane", c.belt ? json{{"normal", vec(c.belt->normal)}, {"offset_mm", c.belt->offset}} : json(nullptr)},
                    {"problems", c.problems}};
   }
+}
+
+// The robot feasibility stage (--robot) and the program's time on the robot.
+void robotBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
   if (plan.robot) {  // the robot feasibility stage (--robot)
     const FeasibilityResult& f = *plan.robot;
     json passes = json::array();
@@ -311,11 +326,11 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                                   {"passes", std::move(per)}};
     }
   }
-  if (plan.path.travel) j["travel"] = {{"up", vec(plan.path.travel->up)}, {"height_mm", plan.path.travel->height_mm}};
-  j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
-                     {"slicing_axis", vec(plan.frame.axes.col(0))},
-                     {"pass_axis", vec(plan.frame.axes.col(1))},
-                     {"normal_axis", vec(plan.frame.axes.col(2))}};
+}
+
+// The planned parts in execution order ("part" on each pass refers to "number"), with the layouts
+// pass placement simulated.
+json partsBlock(const PlanResult& plan) {
   json parts = json::array();  // in execution order; "part" on each pass refers to "number"
   for (const PartSummary& s : plan.parts) {
     parts.push_back({{"number", s.number},
@@ -353,9 +368,10 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
     }
     parts.back()["placement"] = {{"chosen", s.placement->chosen}, {"candidates", std::move(tried)}};
   }
-  j["parts"] = std::move(parts);
-  j["parts_found"] = plan.pieces;
-  j["passes"] = json::array();  // written in place of this, below
+  return parts;
+}
+
+json stagesBlock(const PlanResult& plan) {
   json stages = json::array();
   for (const auto& s : plan.path.stages) {
     json st = {{"name", s.name()}, {"ms", s.ms}, {"in", s.in}, {"out", s.out}};
@@ -363,7 +379,36 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
     if (s.beside) st["beside"] = true;
     stages.push_back(std::move(st));
   }
-  j["stages"] = std::move(stages);
+  return stages;
+}
+
+}  // namespace
+
+std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, const ToolPathSource& source,
+                           const std::optional<PartOnLine>& line) {
+  json j;
+  j["schema"] = "spraypath.toolpath/1";
+  j["units"] = "mm";
+  j["frame"] = "base";
+  j["source"] = {{"file", source.file}, {"points", source.points}, {"units", source.units}};
+  lineBlocks(j, line);
+  brushesBlock(j, plan, options);
+  parametersBlock(j, plan, options);
+  if (plan.coating) j["coating"] = json::parse(coatingToJson(*plan.coating, options.spray));
+  optimisationBlock(j, plan);
+  j["verdict"] = {{"status", toString(plan.verdict)},
+                  {"message", plan.verdict_message.empty() ? json(nullptr) : json(plan.verdict_message)}};
+  safetyBlock(j, plan);
+  robotBlock(j, plan, options);
+  if (plan.path.travel) j["travel"] = {{"up", vec(plan.path.travel->up)}, {"height_mm", plan.path.travel->height_mm}};
+  j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
+                     {"slicing_axis", vec(plan.frame.axes.col(0))},
+                     {"pass_axis", vec(plan.frame.axes.col(1))},
+                     {"normal_axis", vec(plan.frame.axes.col(2))}};
+  j["parts"] = partsBlock(plan);
+  j["parts_found"] = plan.pieces;
+  j["passes"] = json::array();  // written in place of this, below
+  j["stages"] = stagesBlock(plan);
   j["diagnostics"] = diagnosticsJson(plan.diagnostics);
   std::string text = j.dump(1) + "\n";
   const std::string_view slot = "\n \"passes\": []";  // the top level's key (deeper keys are indented more)
@@ -413,138 +458,5 @@ std::string toolPathToCsv(const ToolPath& path) {
   }
   return out;
 }
-
-ToolPathDocument parseToolPath(std::string_view text, std::string_view name) {
-  auto bad = [&](const std::string& m) -> void { throw Error(ErrorKind::bad_input, fmt::format("{}: {}", name, m)); };
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {
-    bad(fmt::format("not valid JSON ({})", e.what()));
-  }
-  const auto schema = j.is_object() ? j.find("schema") : j.end();
-  if (!j.is_object() || schema == j.end() || !schema->is_string() || *schema != "spraypath.toolpath/1")
-    bad("not a spraypath.toolpath/1 file (schema key)");
-  // A count: a whole number >= 0 (a float such as 5e89 or a negative one is a malformed file, not a cast).
-  auto count = [&](const json& o, const char* key, std::size_t fallback) -> std::size_t {
-    const auto it = o.find(key);
-    if (it == o.end()) return fallback;
-    if (!it->is_number_unsigned()) bad(fmt::format("\"{}\" must be a whole number >= 0, got {}", key, it->dump()));
-    return it->get<std::size_t>();
-  };
-  ToolPathDocument d;
-  try {
-    if (j.contains("source")) {
-      d.source.file = j["source"].value("file", "");
-      d.source.points = count(j["source"], "points", 0);
-      d.source.units = j["source"].value("units", "mm");
-    }
-    std::optional<BrushTable> brushes;
-    if (j.contains("brushes")) {  // the table and its uses, as brushTableFromJson reads them
-      const json& b = j["brushes"];
-      if (!b.is_object() || !b.contains("table") || !b.contains("uses") || !b["uses"].is_object())
-        bad("\"brushes\" must be an object with \"table\" and \"uses\"");
-      json t{{"brushes", b["table"]}};
-      for (const auto& [use, name] : b["uses"].items())
-        if (name.is_string()) t[use] = name;
-      try {
-        brushes = brushTableFromJson(t.dump());
-      } catch (const Error& e) {
-        bad(e.what());
-      }
-    }
-    if (j.contains("trigger")) {
-      const json& t = j["trigger"];
-      if (!t.is_object() || !t.contains("belt_mm") || !t["belt_mm"].is_number())
-        bad("\"trigger\" must be an object with a number \"belt_mm\"");
-      d.trigger = PartTrigger{t.value("frame", std::int64_t{0}), t["belt_mm"].get<double>()};
-    }
-    if (j.contains("parameters")) {
-      json known = json::parse(planOptionsToJson(PlanOptions{}));
-      json given = json::object();
-      for (const auto& [k, v] : j["parameters"].items())
-        if (known.contains(k)) given[k] = v;
-      d.options = planOptionsFromJson(given.dump());
-      d.point_spacing_mm = j["parameters"].value("point_spacing_mm", 0.0);
-    }
-    d.options.brushes = brushes;
-    auto v3 = [](const json& a) { return Eigen::Vector3d(a.at(0).get<double>(), a.at(1).get<double>(), a.at(2).get<double>()); };
-    for (const auto& p : j.at("passes")) {
-      Pass pass;
-      pass.kind = p.value("kind", "surface") == "edge" ? PassKind::edge : PassKind::surface;
-      pass.closed = p.value("closed", false);
-      pass.hole = p.value("hole", false);
-      pass.part = count(p, "part", 1);
-      if (pass.part < 1) bad("a pass's \"part\" must be >= 1");
-      for (const auto& w : p.at("waypoints")) {
-        Waypoint wp;
-        wp.position = v3(w.at("position"));
-        wp.surface_point = v3(w.at("surface_point"));
-        wp.normal = v3(w.at("normal"));
-        const auto& q = w.at("orientation");
-        wp.orientation =
-            Eigen::Quaterniond(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(), q.at(3).get<double>());
-        wp.spray = w.value("spray", true);
-        wp.on_part = w.value("on_part", true);
-        wp.speed_mm_s = w.value("speed_mm_s", 0.0);
-        pass.waypoints.push_back(wp);
-      }
-      d.path.passes.push_back(std::move(pass));
-    }
-    if (j.contains("safe")) d.path.safe = j["safe"].get<bool>();
-    if (j.contains("verdict")) {  // a file of an earlier version: an unsafe path's verdict is its "safe"
-      const std::string status = j["verdict"].at("status").get<std::string>();
-      const std::optional<Verdict> v = parseVerdict(status);
-      if (!v) bad(fmt::format("unknown verdict '{}'", status));
-      d.verdict = *v;
-      if (j["verdict"].contains("message") && j["verdict"]["message"].is_string())
-        d.verdict_message = j["verdict"]["message"].get<std::string>();
-    } else if (d.path.safe && !*d.path.safe) {
-      d.verdict = Verdict::unsafe, d.verdict_message = "the tool path failed its clearance check";
-    }
-    if (j.contains("travel")) d.path.travel = TravelPlane{v3(j["travel"].at("up")), j["travel"].at("height_mm").get<double>()};
-    if (j.contains("safety") && j["safety"].contains("belt_plane") && !j["safety"]["belt_plane"].is_null())
-      d.belt = Plane{v3(j["safety"]["belt_plane"].at("normal")), j["safety"]["belt_plane"].at("offset_mm").get<double>()};
-    if (j.contains("stages"))
-      for (const auto& s : j["stages"]) {
-        // A stage this version does not know keeps its name in the note.
-        const std::string name = s.value("name", ""), note = s.value("note", "");
-        const std::optional<StageId> id = parseStageName(name);
-        d.path.stages.push_back({.id = id.value_or(StageId::other),
-                                 .ms = s.value("ms", 0.0),
-                                 .in = count(s, "in", 0),
-                                 .out = count(s, "out", 0),
-                                 .note = id             ? note
-                                         : note.empty() ? name
-                                                        : name + ": " + note,
-                                 .beside = s.value("beside", false)});
-      }
-    if (j.contains("diagnostics"))
-      for (const auto& w : j["diagnostics"]) {
-        Diagnostic& x = d.diagnostics.emplace_back();
-        const std::string code = w.at("code").get<std::string>();
-        const std::optional<DiagnosticCode> known = parseDiagnosticCode(code);  // another version's code: a warning that names it
-        x.code = known.value_or(DiagnosticCode::warning);
-        x.message = known ? w.value("message", "") : fmt::format("[{}] {}", code, w.value("message", ""));
-        x.part = count(w, "part", 0);
-        if (w.contains("figures"))
-          for (const auto& [k, v] : w["figures"].items()) x.figures[k] = v.is_null() ? std::nan("") : v.get<double>();
-      }
-    else if (j.contains("warnings"))
-      for (const auto& w : j["warnings"]) d.diagnostics.push_back({DiagnosticCode::warning, w.get<std::string>()});
-  } catch (const json::exception& e) {
-    bad(fmt::format("malformed tool path ({})", e.what()));
-  } catch (const Error& e) {
-    bad(fmt::format("invalid parameters ({})", e.what()));
-  }
-  for (std::size_t p = 0; p < d.path.passes.size(); ++p)
-    for (std::size_t i = 0; i < d.path.passes[p].waypoints.size(); ++i) {
-      const double v = d.path.passes[p].waypoints[i].speed_mm_s;
-      if (!(v >= 0) || !std::isfinite(v)) bad(fmt::format("pass {} waypoint {}: speed_mm_s {} is not a speed >= 0", p, i, v));
-    }
-  return d;
-}
-
-ToolPathDocument readToolPath(const std::filesystem::path& file) { return parseToolPath(readAll(file), file.string()); }
 
 }  // namespace spraypath
