@@ -193,122 +193,84 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
   return r;
 }
 
-EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const PoseOptions& pose, const EdgeOptions& o) {
-  o.validate();
-  EdgeResult r;
-  r.boundary_points = g.boundary_points;
-  r.stages = g.stages;
-  const auto t0 = Clock::now();
-  const PartFrame& frame = g.frame;
-  const double spacing = g.spacing_mm;
-  const std::vector<ResampledCurve>& curves = g.curves;
-  const std::vector<SurfaceEstimate>& est = g.surface;
-  std::vector<EdgeContour> contours = g.contours;
-  std::vector<Pass> passes;
-  std::vector<std::uint8_t> hole;  // per pass
-  std::vector<bool> left_out(curves.size(), false);
-  std::size_t at = 0;
-  for (std::size_t i = 0; i < curves.size(); ++i) {
-    const auto& c = curves[i];
-    SurfaceCurve sc;
-    std::vector<Eigen::Vector3d> outward;
-    const double off = contours[i].outer ? o.offset_mm.value_or(0) : o.hole_offset_mm;
-    for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
-      const Eigen::Vector3d n = est[at].normal;
-      Eigen::Vector3d m = c.tangents[k].cross(n);
-      m = m.norm() > 1e-9 ? Eigen::Vector3d(m.normalized()) : Eigen::Vector3d::Zero();
-      sc.points.push_back(est[at].point + off * m);
-      sc.normals.push_back(n);
-      outward.push_back(m);
-    }
-    if (contours[i].contour.closed) {
-      passes.push_back(gunLoop(sc, outward, o.tilt_deg * std::numbers::pi / 180, off <= 0, pose));
-      hole.push_back(contours[i].outer ? 0 : 1);
-    } else {
-      // Only a plausible rim becomes a pass: long, smooth and simple as the gun would follow it
-      // (offset outward, a tight concave bend folds back on itself).
-      ResampledCurve followed;
-      followed.points = sc.points;
-      for (std::size_t k = 0; k < sc.points.size(); ++k) {
-        const Eigen::Vector3d d = sc.points[std::min(k + 1, sc.points.size() - 1)] - sc.points[k > 0 ? k - 1 : 0];
-        followed.tangents.push_back(d.norm() > 1e-12 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::Zero());
-        if (k > 0) followed.length_mm += (sc.points[k] - sc.points[k - 1]).norm();
-      }
-      PoseOptions open = pose;
-      open.margin_mm = 0;
-      const std::string why = implausibleRim(followed, frame, o);
-      if (!why.empty()) {
-        // A ragged rim (a sparse or noisy scan) turns sharply here and there: its smooth stretches
-        // between are still rim. Each long enough, simple, and not running back along a stretch
-        // already kept (a back-and-forth paints one rim once) becomes an open pass.
-        const std::vector<char> sharp = sharpTurns(followed, frame, o);
-        std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) of smooth samples
-        for (std::size_t k = 0; k < sharp.size();) {
-          if (sharp[k]) {
-            ++k;
-            continue;
-          }
-          std::size_t e = k;
-          while (e < sharp.size() && !sharp[e]) ++e;
-          runs.emplace_back(k, e), k = e;
-        }
-        std::sort(runs.begin(), runs.end(), [](auto& a, auto& b) { return a.second - a.first > b.second - b.first; });
-        std::vector<Eigen::Vector3d> kept_pts;
-        std::vector<double> kept_mm;
-        const double near2 = std::pow(3 * spacing, 2);
-        for (const auto& [b0, e0] : runs) {
-          ResampledCurve piece;
-          piece.points.assign(followed.points.begin() + static_cast<std::ptrdiff_t>(b0),
-                              followed.points.begin() + static_cast<std::ptrdiff_t>(e0));
-          piece.tangents.assign(followed.tangents.begin() + static_cast<std::ptrdiff_t>(b0),
-                                followed.tangents.begin() + static_cast<std::ptrdiff_t>(e0));
-          for (std::size_t k = 1; k < piece.points.size(); ++k) piece.length_mm += (piece.points[k] - piece.points[k - 1]).norm();
-          if (!implausibleRim(piece, frame, o).empty()) continue;
-          std::size_t doubled = 0;
-          for (const auto& q : piece.points)
-            doubled += std::any_of(kept_pts.begin(), kept_pts.end(),
-                                   [&](const Eigen::Vector3d& k) { return (k - q).squaredNorm() < near2; });
-          if (2 * doubled > piece.points.size()) continue;
-          kept_pts.insert(kept_pts.end(), piece.points.begin(), piece.points.end());
-          kept_mm.push_back(piece.length_mm);
-          SurfaceCurve part;
-          part.points.assign(sc.points.begin() + static_cast<std::ptrdiff_t>(b0),
-                             sc.points.begin() + static_cast<std::ptrdiff_t>(e0));
-          part.normals.assign(sc.normals.begin() + static_cast<std::ptrdiff_t>(b0),
-                              sc.normals.begin() + static_cast<std::ptrdiff_t>(e0));
-          passes.push_back(gunPass({part}, PassKind::edge, open));
-          hole.push_back(contours[i].outer ? 0 : 1);
-        }
-        if (kept_mm.empty()) {
-          r.diagnostics.push_back(
-              {DiagnosticCode::edge_contour_left_out,
-               fmt::format("an edge contour of {:.0f} mm was left out: {}", contours[i].contour.length_mm, why),
-               {{"length_mm", contours[i].contour.length_mm}}});
-          left_out[i] = true;
-        } else {
-          double total = 0;
-          for (double l : kept_mm) total += l;
-          r.diagnostics.push_back(
-              {DiagnosticCode::edge_contour_partly_planned,
-               fmt::format("an edge contour of {:.0f} mm {}; its {} smooth stretch(es) of {:.0f} mm in all are "
-                           "planned as open passes, the rest is left out",
-                           contours[i].contour.length_mm, why.substr(3), kept_mm.size(), total),
-               {{"length_mm", contours[i].contour.length_mm},
-                {"stretches", static_cast<double>(kept_mm.size())},
-                {"planned_mm", total}}});
-        }
-        continue;
-      }
-      passes.push_back(gunPass({sc}, PassKind::edge, open));
-      hole.push_back(contours[i].outer ? 0 : 1);
-      r.diagnostics.push_back({DiagnosticCode::edge_contour_open,
-                               fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
-                                           "gap in the rim): planned as an open pass without tilt",
-                                           contours[i].contour.length_mm),
-                               {{"length_mm", contours[i].contour.length_mm}}});
-    }
+namespace {
+
+// A contour's curve on the surface moved `off` outward (along tangent × normal); `outward` gets the
+// outward direction at each sample. `at` is the curve's first sample in the geometry's surface.
+SurfaceCurve offsetCurve(const ResampledCurve& c, const std::vector<SurfaceEstimate>& est, std::size_t at, double off,
+                         std::vector<Eigen::Vector3d>& outward) {
+  SurfaceCurve sc;
+  for (std::size_t k = 0; k < c.points.size(); ++k, ++at) {
+    const Eigen::Vector3d n = est[at].normal;
+    Eigen::Vector3d m = c.tangents[k].cross(n);
+    m = m.norm() > 1e-9 ? Eigen::Vector3d(m.normalized()) : Eigen::Vector3d::Zero();
+    sc.points.push_back(est[at].point + off * m);
+    sc.normals.push_back(n);
+    outward.push_back(m);
   }
-  // Greedy order from `start`; each loop begins at its point nearest to where the gun is.
+  return sc;
+}
+
+// The curve as the gun would follow it (offset outward): its points, tangents and length.
+ResampledCurve followedCurve(const SurfaceCurve& sc) {
+  ResampledCurve followed;
+  followed.points = sc.points;
+  for (std::size_t k = 0; k < sc.points.size(); ++k) {
+    const Eigen::Vector3d d = sc.points[std::min(k + 1, sc.points.size() - 1)] - sc.points[k > 0 ? k - 1 : 0];
+    followed.tangents.push_back(d.norm() > 1e-12 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::Zero());
+    if (k > 0) followed.length_mm += (sc.points[k] - sc.points[k - 1]).norm();
+  }
+  return followed;
+}
+
+// A ragged rim (a sparse or noisy scan) turns sharply here and there: its smooth stretches between
+// are still rim. Each long enough, simple, and not running back along a stretch already kept (a
+// back-and-forth paints one rim once) becomes an open pass: its piece of `sc`, longest first;
+// `kept_mm` gets their lengths.
+std::vector<SurfaceCurve> smoothStretches(const ResampledCurve& followed, const SurfaceCurve& sc, const PartFrame& frame,
+                                          double spacing, const EdgeOptions& o, std::vector<double>& kept_mm) {
+  const std::vector<char> sharp = sharpTurns(followed, frame, o);
+  std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) of smooth samples
+  for (std::size_t k = 0; k < sharp.size();) {
+    if (sharp[k]) {
+      ++k;
+      continue;
+    }
+    std::size_t e = k;
+    while (e < sharp.size() && !sharp[e]) ++e;
+    runs.emplace_back(k, e), k = e;
+  }
+  std::sort(runs.begin(), runs.end(), [](auto& a, auto& b) { return a.second - a.first > b.second - b.first; });
+  std::vector<Eigen::Vector3d> kept_pts;
+  std::vector<SurfaceCurve> out;
+  const double near2 = std::pow(3 * spacing, 2);
+  for (const auto& [b0, e0] : runs) {
+    ResampledCurve piece;
+    piece.points.assign(followed.points.begin() + static_cast<std::ptrdiff_t>(b0),
+                        followed.points.begin() + static_cast<std::ptrdiff_t>(e0));
+    piece.tangents.assign(followed.tangents.begin() + static_cast<std::ptrdiff_t>(b0),
+                          followed.tangents.begin() + static_cast<std::ptrdiff_t>(e0));
+    for (std::size_t k = 1; k < piece.points.size(); ++k) piece.length_mm += (piece.points[k] - piece.points[k - 1]).norm();
+    if (!implausibleRim(piece, frame, o).empty()) continue;
+    std::size_t doubled = 0;
+    for (const auto& q : piece.points)
+      doubled +=
+          std::any_of(kept_pts.begin(), kept_pts.end(), [&](const Eigen::Vector3d& k) { return (k - q).squaredNorm() < near2; });
+    if (2 * doubled > piece.points.size()) continue;
+    kept_pts.insert(kept_pts.end(), piece.points.begin(), piece.points.end());
+    kept_mm.push_back(piece.length_mm);
+    SurfaceCurve part;
+    part.points.assign(sc.points.begin() + static_cast<std::ptrdiff_t>(b0), sc.points.begin() + static_cast<std::ptrdiff_t>(e0));
+    part.normals.assign(sc.normals.begin() + static_cast<std::ptrdiff_t>(b0),
+                        sc.normals.begin() + static_cast<std::ptrdiff_t>(e0));
+    out.push_back(std::move(part));
+  }
+  return out;
+}
+
+// The passes in greedy order from `start`, each loop beginning at its point nearest to where the
+// gun is; into r.passes and r.hole.
+void orderFrom(const Eigen::Vector3d& start, std::vector<Pass>& passes, const std::vector<std::uint8_t>& hole, EdgeResult& r) {
   Eigen::Vector3d here = start;
   std::vector<char> done(passes.size(), 0);
   for (std::size_t step = 0; step < passes.size(); ++step) {
@@ -338,6 +300,70 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
     r.passes.push_back(std::move(p));
     r.hole.push_back(hole[pick]);
   }
+}
+
+}  // namespace
+
+EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const PoseOptions& pose, const EdgeOptions& o) {
+  o.validate();
+  EdgeResult r;
+  r.boundary_points = g.boundary_points;
+  r.stages = g.stages;
+  const auto t0 = Clock::now();
+  std::vector<EdgeContour> contours = g.contours;
+  std::vector<Pass> passes;
+  std::vector<std::uint8_t> hole;  // per pass
+  std::vector<bool> left_out(g.curves.size(), false);
+  std::size_t at = 0;
+  PoseOptions open = pose;  // open passes run without margin
+  open.margin_mm = 0;
+  for (std::size_t i = 0; i < g.curves.size(); ++i) {
+    const EdgeContour& ci = contours[i];
+    const double off = ci.outer ? o.offset_mm.value_or(0) : o.hole_offset_mm;
+    std::vector<Eigen::Vector3d> outward;
+    const SurfaceCurve sc = offsetCurve(g.curves[i], g.surface, at, off, outward);
+    at += g.curves[i].points.size();
+    if (ci.contour.closed) {
+      passes.push_back(gunLoop(sc, outward, o.tilt_deg * std::numbers::pi / 180, off <= 0, pose));
+      hole.push_back(ci.outer ? 0 : 1);
+      continue;
+    }
+    // Only a plausible rim becomes a pass: long, smooth and simple as the gun would follow it
+    // (offset outward, a tight concave bend folds back on itself).
+    const ResampledCurve followed = followedCurve(sc);
+    const std::string why = implausibleRim(followed, g.frame, o);
+    if (why.empty()) {
+      passes.push_back(gunPass({sc}, PassKind::edge, open));
+      hole.push_back(ci.outer ? 0 : 1);
+      r.diagnostics.push_back({DiagnosticCode::edge_contour_open,
+                               fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
+                                           "gap in the rim): planned as an open pass without tilt",
+                                           ci.contour.length_mm),
+                               {{"length_mm", ci.contour.length_mm}}});
+      continue;
+    }
+    std::vector<double> kept_mm;
+    for (const SurfaceCurve& part : smoothStretches(followed, sc, g.frame, g.spacing_mm, o, kept_mm)) {
+      passes.push_back(gunPass({part}, PassKind::edge, open));
+      hole.push_back(ci.outer ? 0 : 1);
+    }
+    if (kept_mm.empty()) {
+      r.diagnostics.push_back({DiagnosticCode::edge_contour_left_out,
+                               fmt::format("an edge contour of {:.0f} mm was left out: {}", ci.contour.length_mm, why),
+                               {{"length_mm", ci.contour.length_mm}}});
+      left_out[i] = true;
+    } else {
+      double total = 0;
+      for (double l : kept_mm) total += l;
+      r.diagnostics.push_back(
+          {DiagnosticCode::edge_contour_partly_planned,
+           fmt::format("an edge contour of {:.0f} mm {}; its {} smooth stretch(es) of {:.0f} mm in all are "
+                       "planned as open passes, the rest is left out",
+                       ci.contour.length_mm, why.substr(3), kept_mm.size(), total),
+           {{"length_mm", ci.contour.length_mm}, {"stretches", static_cast<double>(kept_mm.size())}, {"planned_mm", total}}});
+    }
+  }
+  orderFrom(start, passes, hole, r);
   std::size_t wps = 0;
   for (const auto& p : r.passes) wps += p.waypoints.size();
   r.stages.push_back(

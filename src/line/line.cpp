@@ -109,28 +109,30 @@ LineSeparator::LineSeparator(const LineOptions& options) : o_(options) {
   sensor_to_base_ = o_.scan.sensorToBase();
 }
 
-std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vector<Eigen::Vector2d>& samples,
-                                          std::optional<double> encoder_mm) {
-  events_.clear();
+// Where the frame lies on the belt, and how much belt passed since the last one; false for a
+// repeated or late frame (positions would go back).
+bool LineSeparator::place(Frame& f, std::optional<double> encoder_mm) {
+  const std::int64_t counter = f.counter;
   ++stats_.frames;
-  if (last_counter_ && counter <= *last_counter_) {  // a repeated or late frame: positions would go back
+  if (last_counter_ && counter <= *last_counter_) {
     ++stats_.stale_frames;
-    return {};
+    return false;
   }
   if (last_counter_ && counter > *last_counter_ + 1) {
     stats_.dropped_frames += static_cast<std::uint64_t>(counter - *last_counter_ - 1);
     ++stats_.frame_jumps;
   }
-  const double y = encoder_mm ? *encoder_mm : static_cast<double>(counter) * o_.scan.framePitch();
+  f.y = encoder_mm ? *encoder_mm : static_cast<double>(counter) * o_.scan.framePitch();
   // Belt seen since the last frame: frames lost in a jump were not seen, so they count as one.
-  const double step = last_counter_ && counter == *last_counter_ + 1 ? std::abs(y - last_y_) : o_.scan.framePitch();
+  f.step = last_counter_ && counter == *last_counter_ + 1 ? std::abs(f.y - last_y_) : o_.scan.framePitch();
   last_counter_ = counter;
-  last_y_ = y;
+  last_y_ = f.y;
+  return true;
+}
 
-  // Eq. 1–2 for every valid sample; the belt goes, part points stay (sorted across the belt).
-  std::vector<Eigen::Vector3f> pts;
-  std::vector<double> belt_x;  // where this frame sees the belt, across it
-  std::size_t valid = 0;
+// Eq. 1–2 for every valid sample; the belt goes, part points stay (sorted across the belt, in
+// runs no wider apart than side_gap_mm).
+void LineSeparator::partPoints(Frame& f, const std::vector<Eigen::Vector2d>& samples) {
   const double max_range = o_.scan.max_range_mm > 0 ? o_.scan.max_range_mm : std::numeric_limits<double>::infinity();
   for (const auto& s : samples) {
     ++stats_.samples;
@@ -141,64 +143,66 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     const Eigen::Vector4d p = sensor_to_base_ * Eigen::Vector4d(s.x(), 0, s.y(), 1);
     if (!fov_seen_) fov_lo_ = fov_hi_ = p.x(), fov_seen_ = true;
     fov_lo_ = std::min(fov_lo_, p.x()), fov_hi_ = std::max(fov_hi_, p.x());
-    ++valid;
+    ++f.valid;
     if (p.z() <= o_.belt_height_mm + o_.belt_tolerance_mm) {
       ++stats_.belt_points;
-      if (o_.end_on_belt_mm > 0) belt_x.push_back(p.x());
+      if (o_.end_on_belt_mm > 0) f.belt_x.push_back(p.x());
       continue;
     }
-    pts.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y() + y), static_cast<float>(p.z()));
+    f.points.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y() + f.y), static_cast<float>(p.z()));
   }
-  std::sort(pts.begin(), pts.end(), [](const auto& a, const auto& b) { return a.x() < b.x(); });
-
-  // Runs of points across the belt, each matched to the open parts it overlaps (as they were
-  // before this frame); a run that meets two parts joins them.
-  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  std::sort(f.points.begin(), f.points.end(), [](const auto& a, const auto& b) { return a.x() < b.x(); });
+  std::sort(f.belt_x.begin(), f.belt_x.end());
+  const auto& pts = f.points;
   for (std::size_t i = 0; i < pts.size();) {
     std::size_t j = i + 1;
     while (j < pts.size() && pts[j].x() - pts[j - 1].x() <= o_.side_gap_mm) ++j;
-    runs.emplace_back(i, j);
+    f.runs.emplace_back(i, j);
     i = j;
   }
+}
+
+// Each run matched to the open parts it overlaps (as they were before this frame); a run that meets
+// two parts joins them; a run that meets none starts a track.
+void LineSeparator::matchRuns(Frame& f) {
   const std::size_t before = open_.size();
-  std::vector<std::size_t> owner(before);
-  for (std::size_t k = 0; k < before; ++k) owner[k] = k;
-  auto root = [&](std::size_t k) {
-    while (owner[k] != k) k = owner[k];
-    return k;
-  };
-  std::vector<std::size_t> run_part(runs.size());
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const double a = pts[runs[r].first].x(), b = pts[runs[r].second - 1].x();
+  f.owner.resize(before);
+  for (std::size_t k = 0; k < before; ++k) f.owner[k] = k;
+  f.run_part.resize(f.runs.size());
+  for (std::size_t r = 0; r < f.runs.size(); ++r) {
+    const double a = f.points[f.runs[r].first].x(), b = f.points[f.runs[r].second - 1].x();
     std::optional<std::size_t> hit;
     for (std::size_t k = 0; k < before; ++k) {
       if (a > open_[k].x_hi + o_.side_gap_mm || b < open_[k].x_lo - o_.side_gap_mm) continue;
-      const std::size_t rk = root(k);
+      const std::size_t rk = f.root(k);
       if (!hit)
         hit = rk;
       else if (rk != *hit)
-        owner[std::max(rk, *hit)] = std::min(rk, *hit), hit = std::min(rk, *hit);
+        f.owner[std::max(rk, *hit)] = std::min(rk, *hit), hit = std::min(rk, *hit);
     }
     if (!hit) {
       Open n;
       startScanWork(n);
-      n.y_first = y;
+      n.y_first = f.y;
       n.x_min = a, n.x_max = b;
       n.track = ++tracks_;
-      events_.push_back({LineEvent::Kind::started, n.track, 0, counter, y, a, b, 0});
+      events_.push_back({LineEvent::Kind::started, n.track, 0, f.counter, f.y, a, b, 0});
       open_.push_back(std::move(n));
-      owner.push_back(open_.size() - 1);
+      f.owner.push_back(open_.size() - 1);
       hit = open_.size() - 1;
     }
-    run_part[r] = *hit;
+    f.run_part[r] = *hit;
   }
-  // Joins (parts that turned out to be one), then this frame's points.
+}
+
+// Parts that turned out to be one: each joined into the one it was matched to.
+void LineSeparator::joinParts(const Frame& f, std::size_t before) {
   for (std::size_t k = before; k-- > 0;) {
-    const std::size_t rk = root(k);
+    const std::size_t rk = f.root(k);
     if (rk == k) continue;
     Open& into = open_[rk];
     Open& from = open_[k];
-    events_.push_back({LineEvent::Kind::joined, from.track, into.track, counter, y, 0, 0, 0});
+    events_.push_back({LineEvent::Kind::joined, from.track, into.track, f.counter, f.y, 0, 0, 0});
     into.cloud.points.insert(into.cloud.points.end(), from.cloud.points.begin(), from.cloud.points.end());
     into.frames.insert(into.frames.end(), from.frames.begin(), from.frames.end());
     into.y_first = std::min(into.y_first, from.y_first), into.y_last = std::max(into.y_last, from.y_last);
@@ -212,38 +216,49 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
     from.cloud.points.clear();
     from.frames.clear();
   }
-  std::vector<bool> touched(open_.size(), false);
+}
+
+// This frame's points into their parts, and the work done while scanning: a row each for the
+// neighbourhoods and boundary verdicts, and the next k-d block where enough points wait for one.
+void LineSeparator::addPoints(Frame& f) {
+  f.touched.assign(open_.size(), false);
   std::vector<std::size_t> size_before(open_.size());
   for (std::size_t k = 0; k < open_.size(); ++k) size_before[k] = open_[k].cloud.size();
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const std::size_t k = root(run_part[r]);
+  for (std::size_t r = 0; r < f.runs.size(); ++r) {
+    const std::size_t k = f.root(f.run_part[r]);
     Open& p = open_[k];
-    const double a = pts[runs[r].first].x(), b = pts[runs[r].second - 1].x();
-    if (!touched[k]) p.x_lo = a, p.x_hi = b, touched[k] = true;
+    const double a = f.points[f.runs[r].first].x(), b = f.points[f.runs[r].second - 1].x();
+    if (!f.touched[k]) p.x_lo = a, p.x_hi = b, f.touched[k] = true;
     p.x_lo = std::min(p.x_lo, a), p.x_hi = std::max(p.x_hi, b);
     p.x_min = std::min(p.x_min, a), p.x_max = std::max(p.x_max, b);
-    p.y_last = y;
+    p.y_last = f.y;
     p.quiet_mm = 0;
-    for (std::size_t i = runs[r].first; i < runs[r].second; ++i) p.cloud.points.push_back(pts[i]), p.frames.push_back(counter);
+    for (std::size_t i = f.runs[r].first; i < f.runs[r].second; ++i)
+      p.cloud.points.push_back(f.points[i]), p.frames.push_back(f.counter);
   }
   for (std::size_t k = 0; k < open_.size(); ++k) {  // this frame's points of each part: one row
     Open& p = open_[k];
-    if (!touched[k]) continue;
-    if (p.neighbours) p.neighbours->addRow(p.cloud.points, size_before[k], p.cloud.size(), y);
-    if (p.boundary) p.boundary->addRow(p.cloud.points, size_before[k], p.cloud.size(), y);
+    if (!f.touched[k]) continue;
+    if (p.neighbours) p.neighbours->addRow(p.cloud.points, size_before[k], p.cloud.size(), f.y);
+    if (p.boundary) p.boundary->addRow(p.cloud.points, size_before[k], p.cloud.size(), f.y);
   }
   if (o_.index_block_points > 0)
     for (std::size_t k = 0; k < open_.size(); ++k) {
       Open& p = open_[k];
-      if (!touched[k] || p.cloud.size() - p.indexed < o_.index_block_points) continue;
+      if (!f.touched[k] || p.cloud.size() - p.indexed < o_.index_block_points) continue;
       p.blocks.emplace_back(p.cloud.points, p.indexed, p.cloud.size());
       p.indexed = p.cloud.size();
       if (p.boundary) p.boundary->advance(p.cloud.points, p.blocks, p.neighbours ? p.neighbours->estimateMm() : 0);
     }
+}
+
+// The parts this frame completes (gap_mm of belt without their points, or end_on_belt_mm of belt
+// seen right across them) or cuts at max_length_mm (the rest goes on as a new track).
+std::vector<LinePart> LineSeparator::closeParts(const Frame& f) {
   // The belt right across a part's width: returns from x_min to x_max with no wider gap than
   // 4 sample pitches (at least 1 mm).
-  std::sort(belt_x.begin(), belt_x.end());
-  const double pitch = valid > 1 ? (fov_hi_ - fov_lo_) / static_cast<double>(valid - 1) : 1;
+  const auto& belt_x = f.belt_x;
+  const double pitch = f.valid > 1 ? (fov_hi_ - fov_lo_) / static_cast<double>(f.valid - 1) : 1;
   const double tol = std::max(1.0, 4 * pitch);
   auto beltAcross = [&](double lo, double hi) {
     auto it = std::lower_bound(belt_x.begin(), belt_x.end(), lo - tol);
@@ -255,11 +270,11 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
   std::vector<Open> keep;
   std::vector<LinePart> done;
   for (std::size_t k = 0; k < open_.size(); ++k) {
-    if (root(k) != k) continue;  // joined into another
+    if (f.root(k) != k) continue;  // joined into another
     Open& p = open_[k];
-    if (!touched[k]) {
-      p.quiet_mm += step;
-      p.clear_mm = o_.end_on_belt_mm > 0 && beltAcross(p.x_min, p.x_max) ? p.clear_mm + step : 0;
+    if (!f.touched[k]) {
+      p.quiet_mm += f.step;
+      p.clear_mm = o_.end_on_belt_mm > 0 && beltAcross(p.x_min, p.x_max) ? p.clear_mm + f.step : 0;
     } else {
       p.clear_mm = 0;
     }
@@ -271,24 +286,38 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       rest.continued = true;
       startScanWork(rest);
       rest.track = ++tracks_;
-      events_.push_back({LineEvent::Kind::started, rest.track, 0, counter, y, p.x_lo, p.x_hi, 0});
+      events_.push_back({LineEvent::Kind::started, rest.track, 0, f.counter, f.y, p.x_lo, p.x_hi, 0});
       rest.x_lo = p.x_lo, rest.x_hi = p.x_hi, rest.x_min = p.x_lo, rest.x_max = p.x_hi;
-      rest.y_first = rest.y_last = y;
+      rest.y_first = rest.y_last = f.y;
       keep.push_back(std::move(rest));
     } else {
       keep.push_back(std::move(p));
     }
   }
   open_ = std::move(keep);
+  return done;
+}
+
+std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vector<Eigen::Vector2d>& samples,
+                                          std::optional<double> encoder_mm) {
+  events_.clear();
+  Frame f;
+  f.counter = counter;
+  if (!place(f, encoder_mm)) return {};
+  partPoints(f, samples);
+  const std::size_t before = open_.size();
+  matchRuns(f);
+  joinParts(f, before);
+  addPoints(f);
   std::vector<LinePart> out;
-  for (auto& d : done)
-    if (d.cloud.size() >= o_.min_points) {
+  for (auto& d : closeParts(f))
+    if (d.cloud.size() >= o_.min_points) {  // too few points: debris, counted
       d.sequence = ++sequence_;
       ++stats_.parts;
       out.push_back(std::move(d));
     } else {
       ++stats_.debris;
-      events_.push_back({LineEvent::Kind::debris, d.track, 0, counter, y, 0, 0, d.cloud.size()});
+      events_.push_back({LineEvent::Kind::debris, d.track, 0, counter, f.y, 0, 0, d.cloud.size()});
     }
   return out;
 }

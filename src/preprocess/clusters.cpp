@@ -84,28 +84,20 @@ ClusterResult clustersOfLabels(const std::vector<std::uint32_t>& label_of, std::
   return r;
 }
 
-ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance, std::size_t min_points) {
-  if (!(distance > 0) || !std::isfinite(distance))
-    throw Error(ErrorKind::usage, fmt::format("cluster distance must be > 0 mm, got {}", distance));
+namespace {
+
+// A cell's key: its coordinates in cells of side `distance` from the box's corner, 21 bits each.
+std::uint64_t cellKey(std::int64_t x, std::int64_t y, std::int64_t z) {
+  return (static_cast<std::uint64_t>(z) << 42) | (static_cast<std::uint64_t>(y) << 21) | static_cast<std::uint64_t>(x);
+}
+
+// Occupied cells numbered in order of first point (an open-addressing hash of their keys): each
+// point's cell, and `keys` per cell. The table starts at a slot per 4 points (a cell holds several)
+// and doubles at half full.
+template <class KeyOf>
+std::vector<std::uint32_t> numberCells(const std::vector<Eigen::Vector3f>& points, const KeyOf& keyOf,
+                                       std::vector<std::uint64_t>& keys) {
   const std::size_t n = points.size();
-  if (n == 0) return {};
-  // Cells of side `distance`: two points closer than it lie in the same or in neighbouring cells.
-  const Aabb box = boundingBox(points);
-  const Eigen::Array3d lo = box.min.cast<double>().array();
-  const double inv = 1 / distance;
-  if ((((box.max - box.min).cast<double>().array() * inv) > 2e6).any())
-    throw Error(ErrorKind::usage, fmt::format("cluster distance {} mm is too small for a cloud spanning {:.0f} mm", distance,
-                                              box.extent().maxCoeff()));
-  auto key = [](std::int64_t x, std::int64_t y, std::int64_t z) {
-    return (static_cast<std::uint64_t>(z) << 42) | (static_cast<std::uint64_t>(y) << 21) | static_cast<std::uint64_t>(x);
-  };
-  auto keyOf = [&](const Eigen::Vector3f& p) {
-    const Eigen::Array3d c = ((p.cast<double>().array() - lo) * inv).floor();
-    return key(static_cast<std::int64_t>(c.x()), static_cast<std::int64_t>(c.y()), static_cast<std::int64_t>(c.z()));
-  };
-  // Occupied cells numbered in order of first point (an open-addressing hash of their keys), then
-  // the points counting-sorted by cell: `sorted` holds each cell's points together, in index order.
-  // The table starts at a slot per 4 points (a cell holds several) and doubles at half full.
   std::size_t slots = 64;
   int bits = 6;
   while (slots < n / 4) slots *= 2, ++bits;
@@ -118,7 +110,6 @@ ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, doub
     return h;
   };
   std::vector<std::uint32_t> cell_of(n);
-  std::vector<std::uint64_t> keys;  // per cell
   auto rehash = [&] {
     slots *= 2, ++bits;
     table_key.assign(slots, empty);
@@ -145,10 +136,24 @@ ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, doub
     }
     last = k;
   }
-  const std::size_t cells = keys.size();
-  table_key = {}, table_cell = {};
-  // Cells in key order (z, then y, then x): the cells of a neighbouring row are then found by
-  // pointers that only move forward, and the points lie in memory as the cells do.
+  return cell_of;
+}
+
+// The cells in key order (z, then y, then x), and the points counting-sorted by cell: `sorted`
+// holds each cell's points together, in index order.
+struct Cells {
+  std::vector<std::uint64_t> keys;   // per cell, increasing
+  std::vector<std::uint32_t> begin;  // cell c holds sorted[begin[c] .. begin[c + 1])
+  std::vector<std::uint32_t> at;     // position of point i in `sorted`
+  std::vector<Eigen::Vector3f> sorted;
+  std::size_t crowded = 0;  // the most points a cell holds
+};
+
+Cells inKeyOrder(const std::vector<Eigen::Vector3f>& points, std::vector<std::uint32_t> cell_of,
+                 std::vector<std::uint64_t> keys) {
+  const std::size_t n = points.size(), cells = keys.size();
+  // In key order the cells of a neighbouring row are found by pointers that only move forward, and
+  // the points lie in memory as the cells do.
   std::vector<std::pair<std::uint64_t, std::uint32_t>> by_key(cells);
   for (std::uint32_t c = 0; c < cells; ++c) by_key[c] = {keys[c], c};
   std::sort(by_key.begin(), by_key.end());
@@ -159,15 +164,26 @@ ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, doub
   for (std::size_t i = 0; i < n; ++i) ++begin[(cell_of[i] = rank[cell_of[i]]) + 1];
   std::size_t crowded = 0;
   for (std::size_t c = 0; c < cells; ++c) crowded = std::max<std::size_t>(crowded, begin[c + 1]), begin[c + 1] += begin[c];
-  if (crowded > 512) return grow(points, distance, min_points);
-  std::vector<std::uint32_t> at(n);  // position of point i in `sorted`
-  std::vector<Eigen::Vector3f> sorted(n);
+  Cells out;
+  out.crowded = crowded;
+  if (crowded > 512) return out;  // too many to join pairwise
+  out.at.resize(n);
+  out.sorted.resize(n);
   {
     std::vector<std::uint32_t> fill(begin.begin(), begin.end() - 1);
-    for (std::uint32_t i = 0; i < n; ++i) at[i] = fill[cell_of[i]]++, sorted[at[i]] = points[i];
+    for (std::uint32_t i = 0; i < n; ++i) out.at[i] = fill[cell_of[i]]++, out.sorted[out.at[i]] = points[i];
   }
+  out.keys = std::move(keys), out.begin = std::move(begin);
+  return out;
+}
+
+// Points of the same or neighbouring cells closer than the distance joined into components.
+void joinCloseCells(const Cells& g, double distance, Components& comp) {
+  const std::size_t cells = g.keys.size();
+  const auto& begin = g.begin;
+  const auto& sorted = g.sorted;
+  const auto& keys = g.keys;
   const auto d2 = static_cast<float>(distance * distance);
-  Components comp(n);  // over positions in `sorted`
   // Points of cells ca and cb closer than the distance are joined; when each cell is one component
   // already, the first such pair is all it takes.
   std::vector<char> whole(cells, 0);
@@ -208,7 +224,33 @@ ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, doub
       for (std::size_t t = q; t < cells && keys[t] <= base + 1; ++t) join(c, t);
     }
   }
-  return collect(comp, at, min_points);
+}
+
+}  // namespace
+
+ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance, std::size_t min_points) {
+  if (!(distance > 0) || !std::isfinite(distance))
+    throw Error(ErrorKind::usage, fmt::format("cluster distance must be > 0 mm, got {}", distance));
+  const std::size_t n = points.size();
+  if (n == 0) return {};
+  // Cells of side `distance`: two points closer than it lie in the same or in neighbouring cells.
+  const Aabb box = boundingBox(points);
+  const Eigen::Array3d lo = box.min.cast<double>().array();
+  const double inv = 1 / distance;
+  if ((((box.max - box.min).cast<double>().array() * inv) > 2e6).any())
+    throw Error(ErrorKind::usage, fmt::format("cluster distance {} mm is too small for a cloud spanning {:.0f} mm", distance,
+                                              box.extent().maxCoeff()));
+  auto keyOf = [&](const Eigen::Vector3f& p) {
+    const Eigen::Array3d c = ((p.cast<double>().array() - lo) * inv).floor();
+    return cellKey(static_cast<std::int64_t>(c.x()), static_cast<std::int64_t>(c.y()), static_cast<std::int64_t>(c.z()));
+  };
+  std::vector<std::uint64_t> keys;
+  std::vector<std::uint32_t> cell_of = numberCells(points, keyOf, keys);
+  const Cells cells = inKeyOrder(points, std::move(cell_of), std::move(keys));
+  if (cells.crowded > 512) return grow(points, distance, min_points);
+  Components comp(n);  // over positions in `sorted`
+  joinCloseCells(cells, distance, comp);
+  return collect(comp, cells.at, min_points);
 }
 
 }  // namespace spraypath

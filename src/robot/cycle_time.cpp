@@ -85,148 +85,189 @@ void CycleTimeOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("cycle time zone must be >= 0 mm, got {}", zone_mm));
 }
 
-ProgramJoints programJoints(const std::vector<Motion>& m, const FeasibilityResult& f, const RobotModel& robot,
-                            const JointMoveCheck& check) {
-  ProgramJoints out;
-  const std::size_t n = m.size();
-  out.joints.assign(n, {}), out.branch.assign(n, 0), out.via.assign(n, {});
-  std::vector<bool> have(n, false);
-  auto fail = [&](std::size_t k, const std::string& why) {
-    if (!out.problem.empty()) return;
-    if (m[k].role == Motion::Role::path)
-      out.problem = fmt::format("the move to waypoint {} of pass {}: {}", m[k].waypoint, m[k].pass + 1, why);
+namespace {
+
+// The joint values of a program's motions, motion by motion (programJoints).
+class JointPlanner {
+ public:
+  JointPlanner(const std::vector<Motion>& m, const FeasibilityResult& f, const RobotModel& robot, const JointMoveCheck& check)
+      : m_(m), f_(f), robot_(robot), check_(check), n_(m.size()), have_(m.size(), false) {
+    out_.joints.assign(n_, {}), out_.branch.assign(n_, 0), out_.via.assign(n_, {});
+  }
+
+  ProgramJoints run() {
+    pathJoints();
+    const auto first = std::find(have_.begin(), have_.end(), true);
+    if (first == have_.end()) {
+      if (out_.problem.empty()) out_.problem = "no waypoint has joint values";
+      return std::move(out_);
+    }
+    // Backward from the first waypoint, each motion next to the one after it.
+    for (auto k = static_cast<std::size_t>(first - have_.begin()); k-- > 0;) place(k, out_.joints[k + 1], out_.branch[k + 1]);
+    // Forward: each linear move followed on its start's configuration; its end, where the path does
+    // not fix it, next to the pass it leads into (an approach) or else to where the move arrives.
+    for (std::size_t k = 1; k < n_; ++k) forward(k);
+    out_.complete = out_.problem.empty();
+    return std::move(out_);
+  }
+
+ private:
+  void fail(std::size_t k, const std::string& why) {
+    if (!out_.problem.empty()) return;
+    if (m_[k].role == Motion::Role::path)
+      out_.problem = fmt::format("the move to waypoint {} of pass {}: {}", m_[k].waypoint, m_[k].pass + 1, why);
     else
-      out.problem = fmt::format("motion {} ({} of pass {}): {}", k + 1, toString(m[k].role), m[k].pass + 1, why);
-  };
-  for (std::size_t k = 0; k < n; ++k) {
-    if (m[k].role != Motion::Role::path) continue;
-    const auto it = std::find_if(f.passes.begin(), f.passes.end(), [&](const PassJoints& p) { return p.pass == m[k].pass; });
-    if (it == f.passes.end() || !it->feasible || m[k].waypoint >= it->joints.size()) {
-      fail(k, "its pass is not feasible");
-      continue;
+      out_.problem = fmt::format("motion {} ({} of pass {}): {}", k + 1, toString(m_[k].role), m_[k].pass + 1, why);
+  }
+
+  // The waypoints' joint values, as the feasibility stage solved them.
+  void pathJoints() {
+    for (std::size_t k = 0; k < n_; ++k) {
+      if (m_[k].role != Motion::Role::path) continue;
+      const auto it = std::find_if(f_.passes.begin(), f_.passes.end(), [&](const PassJoints& p) { return p.pass == m_[k].pass; });
+      if (it == f_.passes.end() || !it->feasible || m_[k].waypoint >= it->joints.size()) {
+        fail(k, "its pass is not feasible");
+        continue;
+      }
+      out_.joints[k] = it->joints[m_[k].waypoint], out_.branch[k] = it->branch, have_[k] = true;
+      const Eigen::Isometry3d at = robot_.tcpAt(out_.joints[k]);
+      if ((at.translation() - m_[k].pose.translation()).norm() > 1e-3 || turnAngle(at, m_[k].pose) > 1e-6)
+        fail(k, "its pose is not the one the feasibility stage solved (the path without the orientations it chose?)");
     }
-    out.joints[k] = it->joints[m[k].waypoint], out.branch[k] = it->branch, have[k] = true;
-    const Eigen::Isometry3d at = robot.tcpAt(out.joints[k]);
-    if ((at.translation() - m[k].pose.translation()).norm() > 1e-3 || turnAngle(at, m[k].pose) > 1e-6)
-      fail(k, "its pose is not the one the feasibility stage solved (the path without the orientations it chose?)");
   }
-  const auto first = std::find(have.begin(), have.end(), true);
-  if (first == have.end()) {
-    if (out.problem.empty()) out.problem = "no waypoint has joint values";
-    return out;
-  }
-  auto place = [&](std::size_t k, const Joints& near, std::uint8_t branch) {  // motion k next to `near`
+
+  // Motion k next to `near`, on `branch` where it can be.
+  void place(std::size_t k, const Joints& near, std::uint8_t branch) {
     std::string why;
-    if (!solveNear(robot, m[k].pose, near, branch, out.joints[k], out.branch[k], why)) fail(k, why);
-    have[k] = true;
-  };
-  for (auto k = static_cast<std::size_t>(first - have.begin()); k-- > 0;) place(k, out.joints[k + 1], out.branch[k + 1]);
-  // Forward: each linear move followed on its start's configuration; its end, where the path does
-  // not fix it, next to the pass it leads into (an approach) or else to where the move arrives.
-  const bool cyclic = n > 1 && m.back().role == Motion::Role::home && m.front().role == Motion::Role::home;
-  for (std::size_t k = 1; k < n; ++k) {
-    const bool linear = m[k].kind == Motion::Kind::linear;
-    Joints near = out.joints[k - 1];  // where the arm arrives
-    std::string unfollowed;           // why the straight line cannot be followed
-    if (linear) {
-      const std::size_t pieces = followPieces(m[k - 1].pose, m[k].pose);
-      for (std::size_t j = 1; j < pieces; ++j) {
-        Joints q{};
-        std::uint8_t b = 0;
-        std::string why;
-        const double t = static_cast<double>(j) / static_cast<double>(pieces);
-        bool ok =
-            solveNear(robot, between(m[k - 1].pose, m[k].pose, t), near, out.branch[k - 1], q, b, why) && b == out.branch[k - 1];
-        for (std::size_t i = 0; i < 6 && ok; ++i)
-          if (std::abs(q[i] - near[i]) > kMaxFollowStep) {  // it would have to pass its limit: the nearest turn within is far
-            ok = false;
-            why = fmt::format("joint {} would pass its limit ({:.1f}°)", i + 1,
-                              (std::abs(robot.joints[i].max_rad - near[i]) < std::abs(robot.joints[i].min_rad - near[i])
-                                   ? robot.joints[i].max_rad
-                                   : robot.joints[i].min_rad) /
-                                  kDeg);
-          }
-        if (!ok) {
-          unfollowed = fmt::format("{:.0f} % of the way along the linear move, {}", 100 * t, why);
-          out.via[k].clear(), near = out.joints[k - 1];
-          break;
+    if (!solveNear(robot_, m_[k].pose, near, branch, out_.joints[k], out_.branch[k], why)) fail(k, why);
+    have_[k] = true;
+  }
+
+  // The linear move k followed piece by piece on its start's configuration: the joint values on the
+  // way (out_.via[k]) and where it arrives (`near`); why it cannot be followed, empty where it can.
+  std::string followLine(std::size_t k, Joints& near) {
+    const std::size_t pieces = followPieces(m_[k - 1].pose, m_[k].pose);
+    for (std::size_t j = 1; j < pieces; ++j) {
+      Joints q{};
+      std::uint8_t b = 0;
+      std::string why;
+      const double t = static_cast<double>(j) / static_cast<double>(pieces);
+      bool ok = solveNear(robot_, between(m_[k - 1].pose, m_[k].pose, t), near, out_.branch[k - 1], q, b, why) &&
+                b == out_.branch[k - 1];
+      for (std::size_t i = 0; i < 6 && ok; ++i)
+        if (std::abs(q[i] - near[i]) > kMaxFollowStep) {  // it would have to pass its limit: the nearest turn within is far
+          ok = false;
+          why = fmt::format("joint {} would pass its limit ({:.1f}°)", i + 1,
+                            (std::abs(robot_.joints[i].max_rad - near[i]) < std::abs(robot_.joints[i].min_rad - near[i])
+                                 ? robot_.joints[i].max_rad
+                                 : robot_.joints[i].min_rad) /
+                                kDeg);
         }
-        out.via[k].push_back(q), near = q;
+      if (!ok) {
+        out_.via[k].clear(), near = out_.joints[k - 1];
+        return fmt::format("{:.0f} % of the way along the linear move, {}", 100 * t, why);
       }
+      out_.via[k].push_back(q), near = q;
     }
-    if (k + 1 == n && cyclic) {  // back home as it started: the programs declare home once
-      out.joints[k] = out.joints.front(), out.branch[k] = out.branch.front();
-    } else if (!have[k] && k + 1 < n && have[k + 1] && m[k + 1].role == Motion::Role::path) {
-      place(k, out.joints[k + 1], out.branch[k + 1]);  // an approach: on its pass's configuration
-    } else if (!have[k]) {
-      place(k, near, out.branch[k - 1]);
-    } else if (linear && m[k].role == Motion::Role::path && (m[k].waypoint == 0 || m[k - 1].role != Motion::Role::path)) {
-      // A pass's first waypoint: the stage chose each joint's turn without knowing where the arm
-      // comes from; the whole pass turns by whole turns of a joint to go on from there, where the
-      // joint's range allows.
-      std::size_t end = k;
-      while (end < n && m[end].role == Motion::Role::path && m[end].pass == m[k].pass) ++end;
-      for (std::size_t i = 0; i < 6; ++i) {
-        const double turns = std::round((near[i] - out.joints[k][i]) / (2 * kPi));
-        if (turns == 0) continue;
-        bool fits = true;
-        for (std::size_t j = k; j < end && fits; ++j) {
-          const double v = out.joints[j][i] + 2 * kPi * turns;
-          fits = v >= robot.joints[i].min_rad && v <= robot.joints[i].max_rad;
-        }
-        if (fits)
-          for (std::size_t j = k; j < end; ++j) out.joints[j][i] += 2 * kPi * turns;
+    return {};
+  }
+
+  // A pass's first waypoint: the stage chose each joint's turn without knowing where the arm comes
+  // from; the whole pass turns by whole turns of a joint to go on from `near`, where the joint's
+  // range allows.
+  void turnPassTowards(std::size_t k, const Joints& near) {
+    std::size_t end = k;
+    while (end < n_ && m_[end].role == Motion::Role::path && m_[end].pass == m_[k].pass) ++end;
+    for (std::size_t i = 0; i < 6; ++i) {
+      const double turns = std::round((near[i] - out_.joints[k][i]) / (2 * kPi));
+      if (turns == 0) continue;
+      bool fits = true;
+      for (std::size_t j = k; j < end && fits; ++j) {
+        const double v = out_.joints[j][i] + 2 * kPi * turns;
+        fits = v >= robot_.joints[i].min_rad && v <= robot_.joints[i].max_rad;
       }
+      if (fits)
+        for (std::size_t j = k; j < end; ++j) out_.joints[j][i] += 2 * kPi * turns;
     }
-    if (linear && unfollowed.empty())  // the move must arrive at its end's joint values
-      for (std::size_t i = 0; i < 6 && unfollowed.empty(); ++i)
-        if (std::abs(out.joints[k][i] - near[i]) > 0.5)
-          unfollowed = fmt::format("joint {} arrives {:.0f}° from the value its end needs (it would have to unwind)", i + 1,
-                                   std::abs(out.joints[k][i] - near[i]) / kDeg);
-    const bool reconfigures = linear && out.branch[k] != out.branch[k - 1];
-    if (reconfigures && unfollowed.empty()) unfollowed = "it changes the arm's configuration";
-    if (unfollowed.empty()) continue;
-    if (!linear || m[k].gun || m[k].role == Motion::Role::path) {  // a move of the pass itself stays straight
-      fail(k, unfollowed);
-      continue;
-    }
-    // A gun-off move the wrist cannot follow in a straight line runs as a joint move, where its
-    // gun path passes the check.
+  }
+
+  // A gun-off move the wrist cannot follow in a straight line runs as a joint move, where its gun
+  // path passes the check (else the gun may dip no lower than the move's ends).
+  void asJointMove(std::size_t k, const std::string& unfollowed) {
     std::vector<Eigen::Isometry3d> gun;
     for (int j = 0; j <= 32; ++j) {
       Joints q{};
-      for (std::size_t i = 0; i < 6; ++i) q[i] = out.joints[k - 1][i] + (out.joints[k][i] - out.joints[k - 1][i]) * j / 32.0;
-      gun.push_back(robot.tcpAt(q));
+      for (std::size_t i = 0; i < 6; ++i) q[i] = out_.joints[k - 1][i] + (out_.joints[k][i] - out_.joints[k - 1][i]) * j / 32.0;
+      gun.push_back(robot_.tcpAt(q));
     }
     std::string why;
-    if (check) {
-      why = check(gun);
+    if (check_) {
+      why = check_(gun);
     } else {
-      const double floor = std::min(m[k - 1].pose.translation().z(), m[k].pose.translation().z()) - 1e-6;
+      const double floor = std::min(m_[k - 1].pose.translation().z(), m_[k].pose.translation().z()) - 1e-6;
       double lowest = std::numeric_limits<double>::infinity();
       for (const auto& t : gun) lowest = std::min(lowest, t.translation().z());
       if (lowest < floor) why = fmt::format("the gun would dip {:.0f} mm below its ends", floor - lowest);
     }
     if (!why.empty()) fail(k, fmt::format("{}; as a joint move {}", unfollowed, why));
-    out.via[k].clear();
-    out.joint_moves.push_back(k);
+    out_.via[k].clear();
+    out_.joint_moves.push_back(k);
   }
-  out.complete = out.problem.empty();
-  return out;
+
+  void forward(std::size_t k) {
+    const bool cyclic = n_ > 1 && m_.back().role == Motion::Role::home && m_.front().role == Motion::Role::home;
+    const bool linear = m_[k].kind == Motion::Kind::linear;
+    Joints near = out_.joints[k - 1];                                       // where the arm arrives
+    std::string unfollowed = linear ? followLine(k, near) : std::string();  // why the straight line cannot be followed
+    if (k + 1 == n_ && cyclic) {  // back home as it started: the programs declare home once
+      out_.joints[k] = out_.joints.front(), out_.branch[k] = out_.branch.front();
+    } else if (!have_[k] && k + 1 < n_ && have_[k + 1] && m_[k + 1].role == Motion::Role::path) {
+      place(k, out_.joints[k + 1], out_.branch[k + 1]);  // an approach: on its pass's configuration
+    } else if (!have_[k]) {
+      place(k, near, out_.branch[k - 1]);
+    } else if (linear && m_[k].role == Motion::Role::path && (m_[k].waypoint == 0 || m_[k - 1].role != Motion::Role::path)) {
+      turnPassTowards(k, near);
+    }
+    if (linear && unfollowed.empty())  // the move must arrive at its end's joint values
+      for (std::size_t i = 0; i < 6 && unfollowed.empty(); ++i)
+        if (std::abs(out_.joints[k][i] - near[i]) > 0.5)
+          unfollowed = fmt::format("joint {} arrives {:.0f}° from the value its end needs (it would have to unwind)", i + 1,
+                                   std::abs(out_.joints[k][i] - near[i]) / kDeg);
+    const bool reconfigures = linear && out_.branch[k] != out_.branch[k - 1];
+    if (reconfigures && unfollowed.empty()) unfollowed = "it changes the arm's configuration";
+    if (unfollowed.empty()) return;
+    if (!linear || m_[k].gun || m_[k].role == Motion::Role::path)  // a move of the pass itself stays straight
+      fail(k, unfollowed);
+    else
+      asJointMove(k, unfollowed);
+  }
+
+  const std::vector<Motion>& m_;
+  const FeasibilityResult& f_;
+  const RobotModel& robot_;
+  const JointMoveCheck& check_;
+  std::size_t n_;
+  ProgramJoints out_;
+  std::vector<bool> have_;
+};
+
+}  // namespace
+
+ProgramJoints programJoints(const std::vector<Motion>& m, const FeasibilityResult& f, const RobotModel& robot,
+                            const JointMoveCheck& check) {
+  return JointPlanner(m, f, robot, check).run();
 }
 
-CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj, const RobotModel& robot,
-                          const CycleTimeOptions& o) {
-  o.validate();
-  robot.validate();
-  if (pj.joints.size() != m.size() || pj.via.size() != m.size())
-    throw Error(ErrorKind::usage, "cycle time: the joint values are not those of this motion list");
-  const auto t0 = Clock::now();
-  CycleTimeResult r;
+namespace {
+
+// The motions as profile pieces: a joint move whole (each joint from rest to rest), a linear
+// move in the pieces it is followed in, each capped by the TCP's and the joints' speeds;
+// `limiter` gets what caps each piece (a joint, -1 the TCP speed, -2 none).
+void profilePieces(const std::vector<Motion>& m, const ProgramJoints& pj, const RobotModel& robot, CycleTimeResult& r,
+                   std::vector<int>& limiter) {
   const double tcp_v = robot.max_tcp_speed_mm_s, tcp_a = robot.max_tcp_accel_mm_s2;
   std::vector<bool> as_joint(m.size(), false);  // gun-off moves the program runs as joint moves
   for (std::size_t k : pj.joint_moves) as_joint[k] = true;
-  std::vector<int> limiter;  // per piece: the joint whose speed caps it, -1 the TCP speed, -2 none
   auto jointMove = [&](std::size_t k, const Joints& a, const Joints& b, double length) {
     ProfilePiece p;
     p.motion = k, p.joint_move = true;
@@ -266,9 +307,12 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
       r.profile.push_back(p), limiter.push_back(lim);
     }
   }
-  // The speed at each piece boundary: at rest beside a joint move and at the ends, through a
-  // target no faster than its blend arc allows, then forward (accelerating) and backward
-  // (braking) within each piece's acceleration.
+}
+
+// The speed at each piece boundary: at rest beside a joint move and at the ends, through a target
+// no faster than its blend arc allows, then forward (accelerating) and backward (braking) within
+// each piece's acceleration.
+std::vector<double> boundarySpeeds(const std::vector<Motion>& m, const CycleTimeResult& r, const CycleTimeOptions& o) {
   const std::size_t np = r.profile.size();
   std::vector<double> v(np + 1, 0);  // v[j]: speed at the start of piece j
   for (std::size_t j = 1; j < np; ++j) {
@@ -293,6 +337,17 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
   for (std::size_t j = np; j-- > 0;)
     if (!r.profile[j].joint_move)
       v[j] = std::min(v[j], std::sqrt(v[j + 1] * v[j + 1] + 2 * r.profile[j].accel_mm_s2 * r.profile[j].length_mm));
+  return v;
+}
+
+// Per motion: its time, and the least cap of its pieces with what caps it.
+struct MotionTimes {
+  std::vector<double> motion_s, cap_min;
+  std::vector<int> motion_lim;
+};
+MotionTimes motionTimes(const std::vector<Motion>& m, const std::vector<double>& v, const std::vector<int>& limiter,
+                        CycleTimeResult& r) {
+  const std::size_t np = r.profile.size();
   std::vector<double> motion_s(m.size(), 0), cap_min(m.size(), std::numeric_limits<double>::infinity());
   std::vector<int> motion_lim(m.size(), -2);
   for (std::size_t j = 0; j < np; ++j) {
@@ -306,7 +361,15 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
     }
     motion_s[p.motion] += p.time_s;
   }
-  // Totals, passes, slow gun-on moves.
+  return {std::move(motion_s), std::move(cap_min), std::move(motion_lim)};
+}
+
+// The program's time, each pass's start and duration, its gun-on time against the planned, and
+// the gun-on moves that run slower than planned; how many did.
+std::size_t totals(const std::vector<Motion>& m, const MotionTimes& t, CycleTimeResult& r) {
+  const auto& motion_s = t.motion_s;
+  const auto& cap_min = t.cap_min;
+  const auto& motion_lim = t.motion_lim;
   double clock = 0;
   std::size_t slow_count = 0;
   for (std::size_t k = 1; k < m.size(); ++k) {
@@ -337,6 +400,10 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
     clock += motion_s[k];
   }
   r.total_s = clock;
+  return slow_count;
+}
+
+void timingDiagnostics(const std::vector<Motion>& m, const ProgramJoints& pj, std::size_t slow_count, CycleTimeResult& r) {
   if (slow_count > 0) {
     const SlowMove& s = r.slow.front();
     r.diagnostics.push_back(
@@ -355,7 +422,25 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
                                          pj.joint_moves.size(), pj.joint_moves.front() + 1,
                                          toString(m[pj.joint_moves.front()].role), m[pj.joint_moves.front()].pass + 1),
                              {{"moves", static_cast<double>(pj.joint_moves.size())}}});
-  r.stages.push_back({StageId::cycle_time, std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), m.size(), np,
+}
+
+}  // namespace
+
+CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj, const RobotModel& robot,
+                          const CycleTimeOptions& o) {
+  o.validate();
+  robot.validate();
+  if (pj.joints.size() != m.size() || pj.via.size() != m.size())
+    throw Error(ErrorKind::usage, "cycle time: the joint values are not those of this motion list");
+  const auto t0 = Clock::now();
+  CycleTimeResult r;
+  std::vector<int> limiter;
+  profilePieces(m, pj, robot, r, limiter);
+  const std::vector<double> v = boundarySpeeds(m, r, o);
+  const std::size_t slow_count = totals(m, motionTimes(m, v, limiter, r), r);
+  timingDiagnostics(m, pj, slow_count, r);
+  r.stages.push_back({StageId::cycle_time, std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), m.size(),
+                      r.profile.size(),
                       fmt::format("{:.2f} s home to home on {}, gun on {:.2f} s (planned {:.2f} s), {} slower gun-on move(s)",
                                   r.total_s, robot.name, r.gun_on_s, r.planned_gun_on_s, slow_count)});
   return r;

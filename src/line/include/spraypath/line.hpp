@@ -182,8 +182,30 @@ class LineSeparator {
     std::optional<ScanNeighbours> neighbours;
     std::optional<ScanBoundary> boundary;
   };
+  // One frame being separated: where it lies, its part points (sorted across the belt) in runs,
+  // where it saw the belt, and which open part each run belongs to (a union-find over open_).
+  struct Frame {
+    std::int64_t counter = 0;
+    double y = 0, step = 0;  // belt position, mm; belt seen since the last frame, mm
+    std::vector<Eigen::Vector3f> points;
+    std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) of points
+    std::vector<double> belt_x;                             // where it sees the belt, across it
+    std::size_t valid = 0;                                  // samples with a return
+    std::vector<std::size_t> owner, run_part;
+    std::vector<bool> touched;  // per open part: points in this frame
+    [[nodiscard]] std::size_t root(std::size_t k) const {
+      while (owner[k] != k) k = owner[k];
+      return k;
+    }
+  };
   LinePart close(Open& part, bool split);
   void startScanWork(Open& part) const;  // the work done while a new track is scanned (neighbours, boundary)
+  [[nodiscard]] bool place(Frame& f, std::optional<double> encoder_mm);  // false: a stale frame
+  void partPoints(Frame& f, const std::vector<Eigen::Vector2d>& samples);
+  void matchRuns(Frame& f);
+  void joinParts(const Frame& f, std::size_t before);
+  void addPoints(Frame& f);
+  std::vector<LinePart> closeParts(const Frame& f);
 
   LineOptions o_;
   Eigen::Matrix4d sensor_to_base_;
