@@ -68,17 +68,15 @@ void parseBackground(const std::string& text, sp::BackgroundOptions& bg) {
   }
 }
 
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
 // The cloud planned for what a reader read: a mesh's faces sampled (mesh_sampling.hpp) unless its
 // spacing is 0, else its points. The sampling's stage row goes to `stages` when given.
 sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages) {
   if (in.faces.empty() || mesh.spacing_mm == 0) return in.cloud;
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   sp::MeshSampling s = sp::sampleMesh(in.cloud.points, in.faces, mesh);
   s.cloud.sensor_origin = in.cloud.sensor_origin;
   if (stages)
-    stages->push_back({StageId::mesh_sampling, msSince(t0), in.faces.size(), s.cloud.size(),
+    stages->push_back({StageId::mesh_sampling, t0.ms(), in.faces.size(), s.cloud.size(),
                        fmt::format("faces sampled every {:.2f} mm ({:.0f} mm2{}){}", s.spacing_mm, s.area_mm2,
                                    s.spacing_mm > mesh.spacing_mm ? fmt::format(", coarser than {} mm for at most {} samples",
                                                                                 mesh.spacing_mm, mesh.max_points)
@@ -139,7 +137,7 @@ void printCoating(const sp::CoatingResult& c, const sp::SprayModel& m) {
 // Writes the cloud with its `thickness` property (µm) and, when asked, the PNG map.
 void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c, const sp::ToolPath& path,
                          const std::string& ply, const std::string& png, std::vector<sp::StageReport>& stages) {
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   if (!ply.empty()) {
     sp::PointCloud out = cloud;
     out.scalars.erase(std::remove_if(out.scalars.begin(), out.scalars.end(), [](const auto& f) { return f.name == "thickness"; }),
@@ -154,7 +152,7 @@ void writeCoatingOutputs(const sp::PointCloud& cloud, const sp::CoatingResult& c
     sp::writeFileAtomic(png, std::string(bytes.begin(), bytes.end()));
   }
   if (!ply.empty() || !png.empty())
-    stages.push_back({StageId::write_film, msSince(t0), cloud.size(), cloud.size(),
+    stages.push_back({StageId::write_film, t0.ms(), cloud.size(), cloud.size(),
                       ply.empty()   ? png
                       : png.empty() ? ply
                                     : ply + ", " + png});
@@ -306,7 +304,7 @@ void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thicknes
                  std::vector<sp::StageReport>& stages) {
   requireReport();
 #if SPRAYPATH_HAS_REPORT
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   sp::ReportOptions ro;
   if (max_points) ro.max_points = max_points;
   ro.title = "spraypath: " + fs::path(source).filename().string();
@@ -317,7 +315,7 @@ void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thicknes
                                            block("robot", ""), block("brushes", "")},
                                           ro);
   sp::writeFileAtomic(output, html);
-  stages.push_back({StageId::report, msSince(t0), cloud.size(), std::min(cloud.size(), ro.max_points),
+  stages.push_back({StageId::report, t0.ms(), cloud.size(), std::min(cloud.size(), ro.max_points),
                     fmt::format("{} ({:.1f} MB)", output, static_cast<double>(html.size()) / 1e6)});
 #else
   (void)cloud, (void)thickness, (void)path, (void)toolpath_json, (void)source, (void)max_points, (void)output, (void)stages;

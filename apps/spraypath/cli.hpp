@@ -3,7 +3,6 @@
 // each registering its flags on the app and returning what to run when it was the one given.
 #include <CLI/CLI.hpp>
 
-#include <chrono>
 #include <deque>
 #include <filesystem>
 #include <functional>
@@ -20,13 +19,13 @@
 #include "spraypath/options_schema.hpp"
 #include "spraypath/preprocess.hpp"
 #include "spraypath/spray_model.hpp"
+#include "spraypath/stage.hpp"
 
 namespace sp = spraypath;
 
 namespace spraypath::cli {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
 
 /// The options every command takes, before or after its name.
 struct Globals {
@@ -65,7 +64,6 @@ sp::WriteOptions outputOptions(const std::string& encoding, const std::string& u
 void addCloudOutputOptions(CLI::App* c, std::string& encoding, std::string& units);
 /// "auto", "none" or a plane height in mm, as --background takes it.
 void parseBackground(const std::string& text, sp::BackgroundOptions& bg);
-double msSince(Clock::time_point t0);
 /// The cloud planned for what a reader read: a mesh's faces sampled unless its spacing is 0.
 sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages);
 

@@ -32,17 +32,17 @@ void runAssemble(AssembleArgs a) {
     a.scan.extrinsic = T;
   }
   a.scan.validate();
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   const sp::ProfileData data = sp::readProfiles(a.input);
-  const double t_read = msSince(t0);
-  const auto t1 = Clock::now();
+  const double t_read = t0.ms();
+  const Stopwatch t1;
   const sp::AssembleResult r = sp::assemble(data.samples, a.scan);
-  const double t_asm = msSince(t1);
+  const double t_asm = t1.ms();
   if (r.cloud.empty())
     throw sp::Error(sp::ErrorKind::bad_input,
                     fmt::format("{}: no valid samples ({} samples, {} no return, {} out of range, {} garbled lines)", a.input,
                                 r.samples, r.no_return, r.out_of_range, data.garbled_lines));
-  const auto t2 = Clock::now();
+  const Stopwatch t2;
   sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
   if (a.quiet) return;
   printStages(
@@ -52,7 +52,7 @@ void runAssemble(AssembleArgs a) {
        {StageId::assemble, t_asm, r.samples, r.cloud.size(),
         fmt::format("{} no return, {} out of range; frames {}..{}, {} mm/frame", r.no_return, r.out_of_range, r.first_frame,
                     r.last_frame, a.scan.framePitch())},
-       {StageId::write, msSince(t2), r.cloud.size(), r.cloud.size(), a.output}});
+       {StageId::write, t2.ms(), r.cloud.size(), r.cloud.size(), a.output}});
 }
 
 }  // namespace

@@ -25,16 +25,16 @@ void runPreprocess(PreprocessArgs a) {
   a.options.validate();
   if (!sp::formatFromExtension(a.output))
     usageError(fmt::format("{}: cannot tell the output format from the extension; use .ply, .pcd or .xyz", a.output));
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const auto in = sp::readFile(a.input, {sp::parseUnits(a.units)});
-  std::vector<sp::StageReport> stages{{StageId::read, msSince(t0), in.declared_points, in.cloud.size(),
+  std::vector<sp::StageReport> stages{{StageId::read, t0.ms(), in.declared_points, in.cloud.size(),
                                        in.dropped_non_finite ? fmt::format("{} non-finite dropped", in.dropped_non_finite)
                                                              : std::string(sp::toString(in.format))}};
   sp::PreprocessResult r = sp::preprocess(in.cloud, a.options);
   stages.insert(stages.end(), r.stages.begin(), r.stages.end());
-  t0 = Clock::now();
+  t0 = Stopwatch();
   sp::writeCloud(a.output, r.cloud, outputOptions(a.encoding, a.output_units));
-  stages.push_back({StageId::write, msSince(t0), r.cloud.size(), r.cloud.size(), a.output});
+  stages.push_back({StageId::write, t0.ms(), r.cloud.size(), r.cloud.size(), a.output});
   if (!a.quiet) printStages(stages);
   printDiagnostics(r.diagnostics);
 }

@@ -32,13 +32,13 @@ void runReplay(const ReplayArgs& a) {
   sp::ByteSink sink(host, port);  // the listener may start after us: 10 s of tries
   sp::FrameDecoder dec(streamFormat(a.format, a.input));
   std::optional<std::int64_t> first;
-  Clock::time_point start;
+  std::chrono::steady_clock::time_point start;
   std::size_t sent = 0;
   std::string chunk(1 << 20, '\0');
   auto send = [&](const std::vector<sp::ProfileFrame>& frames) {
     for (const auto& f : frames) {
-      if (!first) first = f.counter, start = Clock::now();
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
+      if (!first) first = f.counter, start = std::chrono::steady_clock::now();
+      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                 std::chrono::duration<double>(static_cast<double>(f.counter - *first) / a.rate)));
       if (!sink.send(sp::encodeFrame(f)))
         throw sp::Error(sp::ErrorKind::output, fmt::format("{}: the listener closed the connection after {} frames", a.to, sent));
@@ -51,8 +51,8 @@ void runReplay(const ReplayArgs& a) {
   }
   send(dec.finish());
   if (!a.quiet)
-    fmt::print("replayed {} frames to {} at {} Hz in {:.1f} s ({} garbled skipped)\n", sent, a.to, a.rate, msSince(start) / 1000,
-               dec.garbled());
+    fmt::print("replayed {} frames to {} at {} Hz in {:.1f} s ({} garbled skipped)\n", sent, a.to, a.rate,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), dec.garbled());
 }
 
 }  // namespace

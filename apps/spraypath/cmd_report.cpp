@@ -23,7 +23,7 @@ struct ReportArgs {
 void runReport(const ReportArgs& a) {
   requireReport();
   std::vector<sp::StageReport> stages;
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const std::string text = sp::readAll(a.toolpath);
   const sp::ToolPathDocument doc = sp::parseToolPath(text, a.toolpath);
   sp::PointCloud cloud;
@@ -45,7 +45,7 @@ void runReport(const ReportArgs& a) {
     cloud = pre.enabled() ? sp::preprocess(surface, pre).cloud : surface;
   }
   sp::ToolPath path = doc.path;
-  stages.push_back({StageId::read, msSince(t0), cloud.size(), cloud.size(), a.toolpath});
+  stages.push_back({StageId::read, t0.ms(), cloud.size(), cloud.size(), a.toolpath});
   writeReport(cloud, thickness, path, text, a.input, a.max_points, a.output, stages);
   if (!a.quiet) {
     printStages(stages);

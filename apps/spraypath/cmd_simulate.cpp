@@ -22,7 +22,7 @@ struct SimulateArgs {
 
 void runSimulate(const SimulateArgs& a) {
   std::vector<sp::StageReport> stages;
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
   sp::PlanOptions o = doc.options;
   applySchemaFlags(a.spray, o);
@@ -44,17 +44,17 @@ void runSimulate(const SimulateArgs& a) {
       for (auto& w : p.waypoints) w.speed_mm_s = 0;  // the given speed everywhere
   const std::string units = a.given("--input-units") ? a.units : doc.source.units;
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
-  stages.push_back({StageId::read, msSince(t0), in.declared_points, in.cloud.size(), a.toolpath});
+  stages.push_back({StageId::read, t0.ms(), in.declared_points, in.cloud.size(), a.toolpath});
   // The film lies on the cloud the plan laid it on (its preprocessing, isolated points, debris and
   // hidden surface left out, and its point spacing), so the figures are the plan's.
   sp::PointCloud cloud = surfaceOf(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
   double spacing = 0;
   if (!a.no_preprocess) {
-    t0 = Clock::now();
+    t0 = Stopwatch();
     const std::size_t before = cloud.size();
     sp::FilmCloud fc = sp::filmCloud(cloud, o);
     cloud = std::move(fc.cloud), spacing = fc.spacing_mm;
-    stages.push_back({StageId::film_cloud, msSince(t0), before, cloud.size(),
+    stages.push_back({StageId::film_cloud, t0.ms(), before, cloud.size(),
                       fmt::format("the scan as the tool path's plan saw it (spacing {:.3f} mm)", spacing)});
   }
   sp::CoatingResult r;

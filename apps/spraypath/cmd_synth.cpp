@@ -73,7 +73,7 @@ void writeTruth(const fs::path& dir, const sp::PartModel& part, const sp::SynthS
   sp::writeMesh(dir / "mesh.ply", mesh);
 }
 void runSynth(SynthArgs a) {
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   sp::PartModel part;
   const auto names = sp::partNames();
   if (std::find(names.begin(), names.end(), a.part) == names.end() && fs::exists(a.part)) {  // a mesh file
@@ -89,8 +89,8 @@ void runSynth(SynthArgs a) {
   a.scanner.x_pitch_mm = a.pitch;
   a.scanner.frame_pitch_mm = a.rate > 0 ? a.speed / a.rate : a.pitch;
   const sp::SynthScan s = sp::synthesize(part, a.scanner);
-  const double t_scan = msSince(t0);
-  const auto t1 = Clock::now();
+  const double t_scan = t0.ms();
+  const Stopwatch t1;
   if (s.cloud.empty()) throw sp::Error(sp::ErrorKind::usage, "the simulated scan saw nothing: check --offset");
   sp::PointCloud out = s.cloud;
   out.labels.clear();  // a scan file carries geometry only; labels go to the truth folder
@@ -101,7 +101,7 @@ void runSynth(SynthArgs a) {
   printStages({{StageId::synthetic_scan, t_scan, s.profiles.size(), s.cloud.size(),
                 fmt::format("{}: {} part, {} belt, {} outliers, {} dropped", part.name, s.part_points, s.belt_points,
                             s.outlier_points, s.dropped)},
-               {StageId::write, msSince(t1), s.cloud.size(), s.cloud.size(), a.output}});
+               {StageId::write, t1.ms(), s.cloud.size(), s.cloud.size(), a.output}});
   fmt::print("assemble the profiles with: --sensor-height {} --speed {} --rate {}\n", a.scanner.sensor_height_mm, a.speed,
              a.speed / a.scanner.frame_pitch_mm);
 }

@@ -21,7 +21,7 @@ struct SynthLineArgs {
 };
 
 void runSynthLine(SynthLineArgs a) {
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   if (!a.names.empty()) {
     std::stringstream ss(a.names);
     for (std::string n; std::getline(ss, n, ',');) a.o.names.push_back(n);
@@ -79,7 +79,7 @@ void runSynthLine(SynthLineArgs a) {
     sp::writeFileAtomic(a.truth, j.dump(2) + "\n");
   }
   if (a.quiet) return;
-  printStages({{StageId::synthetic_stream, msSince(t0), g.parts().size(), samples,
+  printStages({{StageId::synthetic_stream, t0.ms(), g.parts().size(), samples,
                 fmt::format("{} parts, {} frames, pitch {} mm, {}", g.parts().size(), g.frames(), a.o.pitch_mm,
                             binary ? "binary frames" : "profile CSV")}});
 }

@@ -5,7 +5,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -84,8 +83,6 @@ using detail::GunSample;
 using detail::makeTiles;
 using detail::sampleGun;
 using detail::Tiles;
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 constexpr double kFixed = 1e12;  // fixed-point units per mm of film (occlusion mode sums exactly)
 
@@ -231,7 +228,7 @@ std::size_t depositOccluded(const Deposit& d, std::vector<float>& thickness, std
 // The film's figures over the facing surface, its interior and the walls, and what they show.
 void figuresOf(CoatingResult& r, const std::vector<std::uint8_t>& facing, const std::vector<std::uint8_t>& interior_on,
                const std::vector<std::uint8_t>& wall_on, const CoatingOptions& o) {
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   const std::size_t n = r.thickness_um.size();
   r.surface = coatingFigures(r.thickness_um, r.area_mm2, facing, o.target_thickness_um);
   r.interior_figures = coatingFigures(r.thickness_um, r.area_mm2, interior_on, o.target_thickness_um);
@@ -265,7 +262,7 @@ void figuresOf(CoatingResult& r, const std::vector<std::uint8_t>& facing, const 
         {DiagnosticCode::film_no_interior,
          fmt::format("no point is farther than {:.1f} mm from the rim: the interior figures are empty", r.interior_distance_mm),
          {{"interior_distance_mm", r.interior_distance_mm}}});
-  r.stages.push_back({StageId::coating_figures, msSince(t0), n, r.interior_figures.points,
+  r.stages.push_back({StageId::coating_figures, t0.ms(), n, r.interior_figures.points,
                       fmt::format("mean {:.2f} µm, CV {:.1f} %, interior CV {:.1f} %{}", r.surface.mean_um, 100 * r.surface.cv,
                                   100 * r.interior_figures.cv,
                                   r.walls.points ? fmt::format(", {} wall point(s) apart", r.walls.points) : std::string())});
@@ -306,7 +303,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
   const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
 
   // Thickness.
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   double flow_time = 0;  // the gun-on time weighed by each pass's brush flow: what left the gun
   const std::vector<GunSample> samples = sampleGun(path, step, o.gun_speed_mm_s, r.spray_time_s, o.flow_scale, &flow_time);
   if (samples.empty()) throw Error(ErrorKind::bad_input, "the tool path never switches the gun on: there is no film to simulate");
@@ -320,7 +317,7 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
   const Deposit d{cloud, normals, tiles, samples, foot, hf, hf * hf, static_cast<float>(h + depth), h, rho, rmax, spacing};
   r.thickness_um.assign(n, 0.f);
   r.pairs = o.occlusion ? depositOccluded(d, r.thickness_um, r.occluded_pairs) : depositUnoccluded(d, r.thickness_um);
-  r.stages.push_back({StageId::film_thickness, msSince(t0), n, samples.size(),
+  r.stages.push_back({StageId::film_thickness, t0.ms(), n, samples.size(),
                       fmt::format("{} model, {} gun samples every {:.2f} mm, {} pairs{}", toString(model.kind), samples.size(),
                                   step, r.pairs, o.occlusion ? fmt::format(", {} occluded", r.occluded_pairs) : std::string())});
   figuresOf(r, facing, interior_on, wall_on, o);

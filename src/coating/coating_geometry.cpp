@@ -6,7 +6,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -66,8 +65,6 @@ namespace {
 
 using detail::makeTiles;
 using detail::Tiles;
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 /// Per-point surface area: points binned in cells of the part's plane; each point of a cell stands
 /// for cell area / count, where a cell with fewer than half the points of its fullest neighbour is
@@ -271,7 +268,7 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   r.interior_distance_mm = o.interior_distance_mm < 0 ? model.maxRadius() / 2 : o.interior_distance_mm;
 
   // Normals (the cloud's, or PCA) and the part frame.
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const FrameResult fr = alignCloud(cloud);
   // Normals face the gun: the part axis turned towards the side the path's gun positions are on
   // (the PCA frame's sign follows the cloud's shape, which a coarse or lopsided cloud can flip).
@@ -281,10 +278,10 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   r.centroid = fr.frame.centroid, r.up = up;
   // The rim as the edge stage finds it with its default options: it bounds the interior, and its
   // normal cells get a normal per point (below).
-  const auto t_rim = Clock::now();
+  const Stopwatch t_rim;
   const EdgeOptions rim_options;
   const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, rim_options.boundary);
-  const double rim_ms = msSince(t_rim);
+  const double rim_ms = t_rim.ms();
   std::vector<Eigen::Vector3f> normals;
   std::string normal_note = "from the cloud";
   r.on_surface.assign(n, 1);
@@ -305,13 +302,13 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
                                          r.off_surface_points),
                              {{"points", static_cast<double>(r.off_surface_points)}}});
   r.area_mm2 = pointAreas(fr, normals, spacing);
-  r.stages.push_back({StageId::coating_normals, msSince(t0) - rim_ms, n, n, normal_note});
+  r.stages.push_back({StageId::coating_normals, t0.ms() - rim_ms, n, n, normal_note});
 
   // The rim, and which points are interior: the boundary and its clusters as the edge stage finds
   // them with its default options.
-  t0 = Clock::now();
+  t0 = Stopwatch();
   rimAndInterior(cloud, tree, spacing, b, r);
-  r.stages.push_back({StageId::coating_rim, rim_ms + msSince(t0), b.tested, r.rim_points,
+  r.stages.push_back({StageId::coating_rim, rim_ms + t0.ms(), b.tested, r.rim_points,
                       fmt::format("interior beyond {:.1f} mm of the rim", r.interior_distance_mm)});
 
   // Walls: surface seen edge-on from the spray side. 90° exactly keeps every point (a normal

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numbers>
 
@@ -44,8 +43,6 @@ void EdgeOptions::validate() const {
 }
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // Why an open contour (resampled, base frame) is not a plausible rim, or empty when it is: too
 // short, turning more than the limit within 10 mm of arc (zig-zag, back-and-forth), or crossing
@@ -122,14 +119,14 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
   EdgeGeometry r;
   r.frame = frame, r.spacing_mm = spacing;
   const Eigen::Vector3d up = frame.axes.col(2);
-  auto t0 = Clock::now();
+  Stopwatch t0;
   const BoundaryResult b = detectBoundary(cloud, tree, up, spacing, o.boundary, known);
   r.boundary_points = b.indices.size();
-  r.stages.push_back({StageId::boundary, msSince(t0), b.tested, b.indices.size(),
+  r.stages.push_back({StageId::boundary, t0.ms(), b.tested, b.indices.size(),
                       fmt::format("k = {}, gap > {:.1f}°{}", o.boundary.k, o.boundary.angle_threshold_deg,
                                   known ? fmt::format(" ({} of {} verdicts found while scanning)", b.known, b.tested) : "")});
 
-  t0 = Clock::now();
+  t0 = Stopwatch();
   // Clustered with their height along `up` scaled by height_weight, ordered as they are.
   const Eigen::Vector3f upf = up.cast<float>();
   const auto squash = static_cast<float>(o.height_weight - 1);
@@ -139,10 +136,10 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
     edge_pts[i] = p + upf * (squash * upf.dot(p));
   }
   const ClusterResult cl = euclideanClusters(edge_pts, o.cluster_factor * spacing, o.min_cluster_points);
-  r.stages.push_back({StageId::clustering, msSince(t0), edge_pts.size(), edge_pts.size() - cl.dropped_points,
+  r.stages.push_back({StageId::clustering, t0.ms(), edge_pts.size(), edge_pts.size() - cl.dropped_points,
                       fmt::format("{} clusters, {} noise clusters dropped", cl.clusters.size(), cl.dropped_clusters)});
 
-  t0 = Clock::now();
+  t0 = Stopwatch();
   std::vector<EdgeContour> contours;
   for (const auto& c : cl.clusters) {
     std::vector<Eigen::Vector3f> pts(c.size());
@@ -160,12 +157,12 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
   if (!contours.empty()) contours[outer].outer = true;
   std::size_t ordered = 0;
   for (const auto& c : contours) ordered += c.contour.points.size();
-  r.stages.push_back({StageId::edge_sorting, msSince(t0), edge_pts.size(), ordered,
+  r.stages.push_back({StageId::edge_sorting, t0.ms(), edge_pts.size(), ordered,
                       fmt::format("{} contours ({} closed)", contours.size(),
                                   std::count_if(contours.begin(), contours.end(), [](auto& c) { return c.contour.closed; }))});
 
   // Curve fitting, then material-on-the-left orientation (outer counter-clockwise seen from above).
-  t0 = Clock::now();
+  t0 = Stopwatch();
   std::vector<ResampledCurve> curves;
   std::size_t resampled = 0;
   SplineOptions fit = spline;
@@ -180,14 +177,14 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
     resampled += curves.back().points.size();
   }
   r.stages.push_back(
-      {StageId::edge_fitting, msSince(t0), ordered, resampled,
+      {StageId::edge_fitting, t0.ms(), ordered, resampled,
        fmt::format("cubic B-spline (closed for loops), knots {} mm, step {} mm", o.knot_spacing_mm, spline.step_mm)});
 
-  t0 = Clock::now();
+  t0 = Stopwatch();
   std::vector<Eigen::Vector3d> queries;
   for (const auto& c : curves) queries.insert(queries.end(), c.points.begin(), c.points.end());
   r.surface = estimateSurface(tree, queries, up, spacing, normals);
-  r.stages.push_back({StageId::edge_normals, msSince(t0), queries.size(), r.surface.size(), "PCA on the original cloud"});
+  r.stages.push_back({StageId::edge_normals, t0.ms(), queries.size(), r.surface.size(), "PCA on the original cloud"});
   r.contours = std::move(contours), r.curves = std::move(curves);
   r.resampled = resampled;
   return r;
@@ -309,7 +306,7 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
   EdgeResult r;
   r.boundary_points = g.boundary_points;
   r.stages = g.stages;
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   std::vector<EdgeContour> contours = g.contours;
   std::vector<Pass> passes;
   std::vector<std::uint8_t> hole;  // per pass
@@ -367,7 +364,7 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
   std::size_t wps = 0;
   for (const auto& p : r.passes) wps += p.waypoints.size();
   r.stages.push_back(
-      {StageId::edge_gun_path, msSince(t0), g.resampled, wps,
+      {StageId::edge_gun_path, t0.ms(), g.resampled, wps,
        fmt::format("tilt {}°, offset {} mm (holes {} mm)", o.tilt_deg, o.offset_mm.value_or(0), o.hole_offset_mm)});
   for (std::size_t i = contours.size(); i-- > 0;)
     if (left_out[i]) contours.erase(contours.begin() + static_cast<std::ptrdiff_t>(i));

@@ -5,7 +5,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <numbers>
-#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <random>
@@ -14,9 +13,6 @@
 
 namespace spraypath {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 [[noreturn]] void usage(const std::string& m) { throw Error(ErrorKind::usage, m); }
 
@@ -281,49 +277,49 @@ PreprocessResult preprocess(const PointCloud& input, const PreprocessOptions& o)
     if (cloud.empty()) throw Error(ErrorKind::bad_input, fmt::format("no points left after the {} stage: {}", stage, hint));
   };
   if (o.background.mode != BackgroundMode::none) {
-    const auto t0 = Clock::now();
+    const Stopwatch t0;
     const std::size_t in = cloud.size();
     BackgroundResult bg = removeBackground(cloud, o.background);
     if (!bg.plane) r.diagnostics.push_back({DiagnosticCode::background_not_found, bg.note, {}});
     r.background_plane = bg.plane;
     apply(bg.kept);
-    r.stages.push_back({StageId::background, msSince(t0), in, cloud.size(), bg.note});
+    r.stages.push_back({StageId::background, t0.ms(), in, cloud.size(), bg.note});
     check("background", "every point lies on or below the background plane; check --background");
   }
   if (o.crop) {
-    const auto t0 = Clock::now();
+    const Stopwatch t0;
     const std::size_t in = cloud.size();
     apply(cropBox(cloud, *o.crop));
-    r.stages.push_back({StageId::crop, msSince(t0), in, cloud.size(), ""});
+    r.stages.push_back({StageId::crop, t0.ms(), in, cloud.size(), ""});
     check("crop", "the crop box holds none of the points; check its limits and units");
   }
   if (o.voxel_mm > 0) {
-    const auto t0 = Clock::now();
+    const Stopwatch t0;
     const std::size_t in = cloud.size();
     VoxelResult v = voxelDownsample(cloud, o.voxel_mm);
     for (auto& s : v.source) s = r.source[s];
     cloud = std::move(v.cloud);
     r.source = std::move(v.source);
-    r.stages.push_back({StageId::voxel, msSince(t0), in, cloud.size(), fmt::format("{} mm", o.voxel_mm)});
+    r.stages.push_back({StageId::voxel, t0.ms(), in, cloud.size(), fmt::format("{} mm", o.voxel_mm)});
   }
   if (o.sor || o.radius.radius_mm > 0) {
-    auto t0 = Clock::now();
+    Stopwatch t0;
     const KdTree tree(cloud.points);
-    r.stages.push_back({StageId::preprocess_index, msSince(t0), cloud.size(), cloud.size(), "built once, shared"});
+    r.stages.push_back({StageId::preprocess_index, t0.ms(), cloud.size(), cloud.size(), "built once, shared"});
     std::vector<bool> keep(cloud.size(), true);
     if (o.sor) {
-      t0 = Clock::now();
+      t0 = Stopwatch();
       keep = statisticalInliers(cloud, tree, o.sor_options);
       const auto out = static_cast<std::size_t>(std::count(keep.begin(), keep.end(), true));
-      r.stages.push_back({StageId::sor, msSince(t0), cloud.size(), out,
-                          fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
+      r.stages.push_back(
+          {StageId::sor, t0.ms(), cloud.size(), out, fmt::format("k = {}, α = {}", o.sor_options.k, o.sor_options.std_ratio)});
     }
     if (o.radius.radius_mm > 0) {
-      t0 = Clock::now();
+      t0 = Stopwatch();
       const std::vector<bool> rk = radiusInliers(cloud, tree, o.radius);
       for (std::size_t i = 0; i < keep.size(); ++i) keep[i] = keep[i] && rk[i];
       const auto out = static_cast<std::size_t>(std::count(rk.begin(), rk.end(), true));
-      r.stages.push_back({StageId::radius, msSince(t0), cloud.size(), out,
+      r.stages.push_back({StageId::radius, t0.ms(), cloud.size(), out,
                           fmt::format("r = {} mm, min {}", o.radius.radius_mm, o.radius.min_neighbors)});
     }
     apply(indicesWhere(keep));

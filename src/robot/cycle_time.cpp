@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -17,7 +16,6 @@ namespace {
 constexpr double kPi = std::numbers::pi, kDeg = kPi / 180;
 constexpr double kFollowMm = 25, kFollowRad = 5 * kDeg;  // linear moves are followed this finely
 constexpr double kMaxFollowStep = 60 * kDeg;  // a joint jumping further between two of those points has wrapped within its limits
-using Clock = std::chrono::steady_clock;
 
 // The solution for `tcp` on `branch` (else on any: `got` says which) with each joint's turn
 // nearest `near`, the one nearest `near` of those; false where none lies within the limits (`why`
@@ -432,15 +430,14 @@ CycleTimeResult cycleTime(const std::vector<Motion>& m, const ProgramJoints& pj,
   robot.validate();
   if (pj.joints.size() != m.size() || pj.via.size() != m.size())
     throw Error(ErrorKind::usage, "cycle time: the joint values are not those of this motion list");
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   CycleTimeResult r;
   std::vector<int> limiter;
   profilePieces(m, pj, robot, r, limiter);
   const std::vector<double> v = boundarySpeeds(m, r, o);
   const std::size_t slow_count = totals(m, motionTimes(m, v, limiter, r), r);
   timingDiagnostics(m, pj, slow_count, r);
-  r.stages.push_back({StageId::cycle_time, std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), m.size(),
-                      r.profile.size(),
+  r.stages.push_back({StageId::cycle_time, t0.ms(), m.size(), r.profile.size(),
                       fmt::format("{:.2f} s home to home on {}, gun on {:.2f} s (planned {:.2f} s), {} slower gun-on move(s)",
                                   r.total_s, robot.name, r.gun_on_s, r.planned_gun_on_s, slow_count)});
   return r;

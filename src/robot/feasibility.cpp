@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -16,7 +15,6 @@ namespace spraypath {
 namespace {
 
 constexpr double kPi = std::numbers::pi, kDeg = kPi / 180;
-using Clock = std::chrono::steady_clock;
 
 // The model's wrist bend from straight (joints 4 and 6 aligned), rad, [0, π/2].
 double wristBend(const ArmKinematics& arm, const Joints& q) {
@@ -251,7 +249,7 @@ void FeasibilityOptions::validate() const {
 FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot, const FeasibilityOptions& o) {
   o.validate();
   robot.validate();
-  const auto t0 = Clock::now();
+  const Stopwatch t0;
   FeasibilityResult r;
   r.min_wrist_deg = 90;
   std::vector<double> spins{0};  // 0, then ±step, ±2 step, ... up to the largest turn
@@ -346,8 +344,7 @@ FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot
                                          "joint limits and away from the wrist singularity",
                                          turned.size(), robot.name),
                              {{"passes", static_cast<double>(turned.size())}}});
-  r.stages.push_back({StageId::robot_feasibility, std::chrono::duration<double, std::milli>(Clock::now() - t0).count(),
-                      r.waypoints, r.waypoints - r.infeasible_waypoints,
+  r.stages.push_back({StageId::robot_feasibility, t0.ms(), r.waypoints, r.waypoints - r.infeasible_waypoints,
                       fmt::format("{}: {} of {} passes feasible, wrist at least {:.1f}° from straight", robot.name,
                                   path.passes.size() - failed.size(), path.passes.size(), r.min_wrist_deg)});
   return r;
