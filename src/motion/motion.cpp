@@ -70,7 +70,13 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
   }
   const double v_travel = o.travel_speed_mm_s;
   std::vector<Motion> m;
-  m.push_back({Motion::Kind::joint, Motion::Role::home, home, v_travel, false, 0, 0});
+  m.push_back({.kind = Motion::Kind::joint,
+               .role = Motion::Role::home,
+               .pose = home,
+               .speed_mm_s = v_travel,
+               .gun = false,
+               .pass = 0,
+               .waypoint = 0});
   // A pose lifted along `up` onto the travel plane (the pose itself when it is above the plane).
   auto lifted = [&](const Eigen::Isometry3d& t) {
     Eigen::Isometry3d l = t;
@@ -85,21 +91,54 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
     Eigen::Isometry3d a = poseOf(ws.front().position, ws.front().orientation);
     a.translation() -= o.approach_mm * ws.front().sprayDirection();
     if (!path.travel) {
-      m.push_back({Motion::Kind::joint, Motion::Role::approach, a, v_travel, false, p, 0});
+      m.push_back({.kind = Motion::Kind::joint,
+                   .role = Motion::Role::approach,
+                   .pose = a,
+                   .speed_mm_s = v_travel,
+                   .gun = false,
+                   .pass = p,
+                   .waypoint = 0});
     } else {
       std::size_t k = 0;
       const Eigen::Isometry3d above = lifted(a);
       const bool descend = (above.translation() - a.translation()).norm() > 1e-9;  // the approach is below the plane
       auto differs = [&](const Eigen::Isometry3d& t) { return (t.translation() - m.back().pose.translation()).norm() > 1e-9; };
       if (first) {
-        if (descend) m.push_back({Motion::Kind::joint, Motion::Role::travel, above, v_travel, false, p, k++});
+        if (descend)
+          m.push_back({.kind = Motion::Kind::joint,
+                       .role = Motion::Role::travel,
+                       .pose = above,
+                       .speed_mm_s = v_travel,
+                       .gun = false,
+                       .pass = p,
+                       .waypoint = k++});
       } else {  // from the last retract: up to the plane, across on it, down in the approach
         const Eigen::Isometry3d rise = lifted(m.back().pose);
-        if (differs(rise)) m.push_back({Motion::Kind::linear, Motion::Role::travel, rise, v_travel, false, p, k++});
-        if (descend && differs(above)) m.push_back({Motion::Kind::linear, Motion::Role::travel, above, v_travel, false, p, k++});
+        if (differs(rise))
+          m.push_back({.kind = Motion::Kind::linear,
+                       .role = Motion::Role::travel,
+                       .pose = rise,
+                       .speed_mm_s = v_travel,
+                       .gun = false,
+                       .pass = p,
+                       .waypoint = k++});
+        if (descend && differs(above))
+          m.push_back({.kind = Motion::Kind::linear,
+                       .role = Motion::Role::travel,
+                       .pose = above,
+                       .speed_mm_s = v_travel,
+                       .gun = false,
+                       .pass = p,
+                       .waypoint = k++});
       }
       const bool joint = first && !descend;
-      m.push_back({joint ? Motion::Kind::joint : Motion::Kind::linear, Motion::Role::approach, a, v_travel, false, p, 0});
+      m.push_back({.kind = joint ? Motion::Kind::joint : Motion::Kind::linear,
+                   .role = Motion::Role::approach,
+                   .pose = a,
+                   .speed_mm_s = v_travel,
+                   .gun = false,
+                   .pass = p,
+                   .waypoint = 0});
     }
     first = false;
     for (std::size_t i = 0; i < ws.size(); ++i) {
@@ -107,18 +146,42 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
       double v = v_travel;
       if (i > 0)
         v = o.spray_speed_mm_s > 0 ? o.spray_speed_mm_s : ws[i - 1].speed_mm_s > 0 ? ws[i - 1].speed_mm_s : default_speed;
-      m.push_back({Motion::Kind::linear, Motion::Role::path, poseOf(ws[i].position, ws[i].orientation), v, gun, p, i});
+      m.push_back({.kind = Motion::Kind::linear,
+                   .role = Motion::Role::path,
+                   .pose = poseOf(ws[i].position, ws[i].orientation),
+                   .speed_mm_s = v,
+                   .gun = gun,
+                   .pass = p,
+                   .waypoint = i});
     }
     Eigen::Isometry3d r = poseOf(ws.back().position, ws.back().orientation);
     r.translation() -= o.approach_mm * ws.back().sprayDirection();
-    m.push_back({Motion::Kind::linear, Motion::Role::retract, r, v_travel, false, p, ws.size() - 1});
+    m.push_back({.kind = Motion::Kind::linear,
+                 .role = Motion::Role::retract,
+                 .pose = r,
+                 .speed_mm_s = v_travel,
+                 .gun = false,
+                 .pass = p,
+                 .waypoint = ws.size() - 1});
   }
   if (path.travel) {
     const Eigen::Isometry3d rise = lifted(m.back().pose);
     if ((rise.translation() - m.back().pose.translation()).norm() > 1e-9)
-      m.push_back({Motion::Kind::linear, Motion::Role::travel, rise, v_travel, false, path.passes.size(), 0});
+      m.push_back({.kind = Motion::Kind::linear,
+                   .role = Motion::Role::travel,
+                   .pose = rise,
+                   .speed_mm_s = v_travel,
+                   .gun = false,
+                   .pass = path.passes.size(),
+                   .waypoint = 0});
   }
-  m.push_back({Motion::Kind::joint, Motion::Role::home, home, v_travel, false, path.passes.size(), 0});
+  m.push_back({.kind = Motion::Kind::joint,
+               .role = Motion::Role::home,
+               .pose = home,
+               .speed_mm_s = v_travel,
+               .gun = false,
+               .pass = path.passes.size(),
+               .waypoint = 0});
   return m;
 }
 

@@ -6,7 +6,7 @@ namespace spraypath {
 
 PartOnLine placeOnLine(PlanResult& plan, const PartTrigger& trigger, const std::optional<ConveyorOptions>& conveyor,
                        const MotionOptions& motion) {
-  PartOnLine line{trigger, conveyor, std::nullopt, ""};
+  PartOnLine line{.trigger = trigger, .conveyor = conveyor};
   if (!conveyor || plan.path.waypointCount() == 0) return line;  // no program (every waypoint cut): no window
   // The robot's cycle time, else the program's moves at their speeds.
   line.program_time_from = plan.cycle ? "robot cycle time" : "path at its speeds";

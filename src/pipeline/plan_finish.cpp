@@ -13,7 +13,14 @@ namespace spraypath {
 JointMoveCheck jointMoveClearance(const Obstacles& obstacles, double min_clearance_mm) {
   return [&obstacles, min_clearance_mm](const std::vector<Eigen::Isometry3d>& gun) {
     std::vector<Motion> line;
-    for (const auto& t : gun) line.push_back({Motion::Kind::linear, Motion::Role::travel, t, 1, false, 0, 0});
+    for (const auto& t : gun)
+      line.push_back({.kind = Motion::Kind::linear,
+                      .role = Motion::Role::travel,
+                      .pose = t,
+                      .speed_mm_s = 1,
+                      .gun = false,
+                      .pass = 0,
+                      .waypoint = 0});
     const ClearanceResult c = checkMotions(obstacles, line, min_clearance_mm);
     return c.safe ? std::string()
                   : fmt::format("the gun would come {:.1f} mm from the part (at least {:.1f})", c.closest.clearance_mm,

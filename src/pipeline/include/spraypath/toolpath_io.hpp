@@ -22,10 +22,10 @@ struct ToolPathSource {
 /// A part on the line (line mode, `plan --encoder-at-first-frame`): the JSON's `trigger` and,
 /// with the conveyor, its encoder counts and `start_window` (conveyor.hpp).
 struct PartOnLine {
-  PartTrigger trigger;
-  std::optional<ConveyorOptions> conveyor;  ///< the conveyor the window was figured on
-  std::optional<StartWindow> window;
-  std::string program_time_from;  ///< what the window's program time is: "robot cycle time" or "path at its speeds"
+  PartTrigger trigger{};
+  std::optional<ConveyorOptions> conveyor{};  ///< the conveyor the window was figured on
+  std::optional<StartWindow> window{};
+  std::string program_time_from{};  ///< what the window's program time is: "robot cycle time" or "path at its speeds"
 };
 
 /// The planner options as a flat JSON object (every option that shapes a path), keys as in the
