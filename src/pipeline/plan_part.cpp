@@ -21,6 +21,19 @@ struct EdgeSet {
   std::vector<std::uint8_t> hole;  // per pass: 1 round a hole
 };
 
+// What placement by simulation works with: the surface and its samples, the obstacles, and
+// each layout scored with its raster (in the order the search saw them scored).
+struct Bench {
+  CoatingOptions coating;
+  CoatingGeometry geometry;
+  std::optional<Clearing> own;  // the obstacles, where the part's were not built beside its raster
+  const Clearing* clear = nullptr;
+  bool repairs = true;  // layouts are scored as the clearance stage leaves them
+  FilmSamples rows;
+  std::vector<PlacementCandidate> candidates;
+  std::vector<Raster> rasters;
+};
+
 class PartPlanner final : public PlacementEvaluator {
  public:
   PartPlanner(const PartInput& in, PartLog& log) : in_(in), o_(in.options), log_(log) {}
@@ -94,18 +107,6 @@ class PartPlanner final : public PlacementEvaluator {
   }
 
  private:
-  // What placement by simulation works with: the surface and its samples, the obstacles, and
-  // each layout scored with its raster (in the order the search saw them scored).
-  struct Bench {
-    CoatingOptions coating;
-    CoatingGeometry geometry;
-    std::optional<Clearing> own;  // the obstacles, where the part's were not built beside its raster
-    const Clearing* clear = nullptr;
-    bool repairs = true;  // layouts are scored as the clearance stage leaves them
-    FilmSamples rows;
-    std::vector<PlacementCandidate> candidates;
-    std::vector<Raster> rasters;
-  };
 
   // ---- the steps ---------------------------------------------------------------------------
 
