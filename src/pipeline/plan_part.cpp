@@ -107,7 +107,6 @@ class PartPlanner final : public PlacementEvaluator {
   }
 
  private:
-
   // ---- the steps ---------------------------------------------------------------------------
 
   // The pose; what the gun cannot see from its side (an underside, a fold) is not planned, and the
