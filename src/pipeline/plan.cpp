@@ -79,12 +79,28 @@ void PlanOptions::validate() const {
 namespace detail {
 namespace {
 
+// A part of several that cannot be planned (a fragment too small or too thin to slice) is skipped
+// with a diagnostic naming it, as debris is; it stays an obstacle.
+void skipPart(PlanContext& c, std::size_t number, const PointCloud& pc, const Error& e) {
+  const Aabb box = boundingBox(pc.points);
+  const Eigen::Vector3f mid = (box.min + box.max) / 2;
+  c.result.diagnostics.push_back(
+      {DiagnosticCode::part_skipped,
+       fmt::format("part {} of {} ({} points, centred at {:.0f}, {:.0f}, {:.0f} mm) is not planned: {}; it stays an obstacle for "
+                   "the clearance check (--part {} plans it alone)",
+                   number, c.parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what(), number),
+       {{"points", static_cast<double>(pc.size())}, {"x_mm", mid.x()}, {"y_mm", mid.y()}, {"z_mm", mid.z()}},
+       number});
+}
+
 // Each chosen part planned on its own: its cloud and index (the whole plan's where one part is
 // planned, else a view of the index on the part's points), its rows and diagnostics labelled.
 void planEachPart(PlanContext& c) {
   PlanResult& r = c.result;
   const PlanOptions& o = c.options;
   c.part_clouds.reserve(c.chosen.size());
+  std::vector<std::size_t> planned_parts;  // the chosen parts that could be planned
+  std::optional<Error> first_error;
   for (std::size_t k = 0; k < c.chosen.size(); ++k) {
     std::optional<KdTree> part_tree;
     PartLog log;
@@ -112,13 +128,20 @@ void planEachPart(PlanContext& c) {
                        .obstacle_map = c.several() ? ObstacleMapBuild::at_clearance : ObstacleMapBuild::beside_the_raster};
     try {
       c.planned.push_back(planPart(in, log));
+      planned_parts.push_back(c.chosen[k]);
     } catch (const Error& e) {
       if (!c.several() && c.parts.size() <= 1) throw;
-      const Aabb box = boundingBox(pc.points);
-      const Eigen::Vector3f mid = (box.min + box.max) / 2;
-      throw Error(e.kind(), fmt::format("part {} of {} ({} points, centred at {:.0f}, {:.0f}, {:.0f} mm): {}; --part N plans "
-                                        "one part only",
-                                        number, c.parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what()));
+      if (!c.several() || e.kind() != ErrorKind::bad_input) {
+        const Aabb box = boundingBox(pc.points);
+        const Eigen::Vector3f mid = (box.min + box.max) / 2;
+        throw Error(e.kind(), fmt::format("part {} of {} ({} points, centred at {:.0f}, {:.0f}, {:.0f} mm): {}; --part N plans "
+                                          "one part only",
+                                          number, c.parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what()));
+      }
+      skipPart(c, number, pc, e);
+      if (!first_error) first_error = e;
+      c.part_clouds.pop_back();
+      continue;
     }
     c.planned.back().summary.number = number;
     for (auto& p : c.planned.back().passes) p.part = number;
@@ -131,6 +154,10 @@ void planEachPart(PlanContext& c) {
       r.diagnostics.push_back(std::move(d));
     }
   }
+  if (c.planned.empty())
+    throw Error(ErrorKind::bad_input, fmt::format("none of the {} parts of the cloud could be planned; the first: {}",
+                                                  c.parts.size(), first_error->what()));
+  c.chosen = std::move(planned_parts);
 }
 
 // Parts in execution order: the first given, then always the nearest start to the last end.

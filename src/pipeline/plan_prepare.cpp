@@ -148,6 +148,7 @@ void findParts(PlanContext& c) {
       throw Error(ErrorKind::usage, fmt::format("part {} asked for, but the cloud has {} part(s)", o.part, c.parts.size()));
     c.chosen.push_back(o.part - 1);
   }
+  c.separately = c.chosen.size() > 1;
   c.whole = c.parts.empty() || (c.parts.size() == 1 && c.parts.front().size() == c.kept->size());
   if (!c.whole && c.chosen.size() < c.parts.size())
     c.result.diagnostics.push_back(

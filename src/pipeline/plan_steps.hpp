@@ -117,12 +117,13 @@ struct PlanContext {
   std::optional<std::vector<std::uint32_t>> kept_from{};  // then: the kept points in the indexed cloud
   bool isolated_while_scanning = false;
   std::vector<std::vector<std::uint32_t>> parts{};  // the pieces that are parts (indices into *kept), largest first
-  std::vector<std::size_t> chosen{};                // those planned (indices into parts; [0] for the whole cloud)
-  bool whole = true;                                // the planned cloud is *kept
-  PointCloud planned_storage{};                     // the chosen parts' points, when not the whole
-  std::optional<KdTree> planned_index{};            // the index viewed on them (one part)
-  const PointCloud* cloud = nullptr;                // the planned cloud
-  const KdTree* tree = nullptr;                     // its index where one part is planned (null with several)
+  std::vector<std::size_t> chosen{};      // those planned (indices into parts; [0] for the whole cloud); a part skipped goes
+  bool separately = false;                // several parts chosen: each is planned on its own cloud and index view
+  bool whole = true;                      // the planned cloud is *kept
+  PointCloud planned_storage{};           // the chosen parts' points, when not the whole
+  std::optional<KdTree> planned_index{};  // the index viewed on them (one part)
+  const PointCloud* cloud = nullptr;      // the planned cloud
+  const KdTree* tree = nullptr;           // its index where one part is planned (null with several)
   ScanVerdicts scan_verdicts{};
 
   // Planning the parts.
@@ -135,7 +136,7 @@ struct PlanContext {
   PointCloud visible_storage{};        // the visible points of several parts together
   const PointCloud* seen = nullptr;    // what the film lies on: the planned cloud less what is hidden
 
-  [[nodiscard]] bool several() const { return chosen.size() > 1; }
+  [[nodiscard]] bool several() const { return separately; }
   [[nodiscard]] const PointCloud& obstacleCloud() const { return *kept; }  // debris and unplanned parts included
 };
 

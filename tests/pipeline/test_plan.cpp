@@ -917,3 +917,33 @@ TEST(Plan, EveryDiagnosticKeepsToItsCodesEntry) {
   EXPECT_TRUE(seen.count(sp::DiagnosticCode::isolated_points_dropped));
   EXPECT_TRUE(seen.count(sp::DiagnosticCode::gun_speed_out_of_range));
 }
+
+// A part of several that cannot be planned (here a rod: a line of points, nothing to slice) is
+// skipped with a diagnostic naming it, and the others are planned as they are alone; asked for by
+// --part it still refuses.
+TEST(Plan, APartOfSeveralThatCannotBePlannedIsSkippedWithItsReason) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.offset = Eigen::Vector2d(0, 300);
+  const sp::SynthScan door = sp::synthesize(sp::makePart("door"), so);
+  sp::PointCloud both = door.cloud;
+  const std::size_t rod = 2000;  // more than the debris share of the door's points
+  for (std::size_t i = 0; i < rod; ++i) both.points.emplace_back(500.f + 0.2f * static_cast<float>(i), 800.f, 30.f);
+  both.labels.clear();
+  const sp::PlanResult r = sp::plan(both);
+  ASSERT_EQ(r.pieces, 2u);
+  ASSERT_EQ(r.parts.size(), 1u) << "the door planned, the rod skipped";
+  EXPECT_EQ(r.parts.front().number, 1u);
+  const sp::Diagnostic* skipped = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::part_skipped);
+  ASSERT_NE(skipped, nullptr);
+  EXPECT_EQ(skipped->part, 2u);
+  EXPECT_EQ(skipped->figures.at("points"), static_cast<double>(rod));
+  EXPECT_NEAR(skipped->figures.at("y_mm"), 800, 1);
+  EXPECT_TRUE(r.path.safe.value_or(false));
+  const sp::PlanResult alone = sp::plan(door.cloud);
+  EXPECT_EQ(r.path.passes.size(), alone.path.passes.size());
+  sp::PlanOptions only_rod;
+  only_rod.part = 2;
+  EXPECT_THROW((void)sp::plan(both, only_rod), sp::Error) << "--part asking for exactly that part refuses";
+}

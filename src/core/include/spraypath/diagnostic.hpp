@@ -26,6 +26,7 @@ enum class DiagnosticCode : std::uint8_t {
   isolated_points_dropped,
   debris_unplanned,
   one_part_planned,
+  part_skipped,
   hidden_points,
   in_plane_axes_ambiguous,
   part_smaller_than_spray,
