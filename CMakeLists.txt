@@ -64,7 +64,7 @@ endfunction()
 spraypath_module(core SOURCES src/core/point_cloud.cpp src/core/stage.cpp src/core/threads.cpp src/core/kdtree.cpp src/core/diagnostic.cpp
   DEPENDS Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann>)
 spraypath_module(io SOURCES src/io/io.cpp src/io/io_ply.cpp src/io/io_pcd.cpp src/io/io_text.cpp src/io/scan.cpp
-  DEPENDS spraypath::core PRIVATE ${LZF_LIBRARY})
+  DEPENDS spraypath::core PRIVATE ${LZF_LIBRARY} $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 target_include_directories(spraypath_io PRIVATE ${LZF_INCLUDE_DIR})
 spraypath_module(preprocess
   SOURCES src/preprocess/preprocess.cpp src/preprocess/clusters.cpp src/preprocess/visibility.cpp
@@ -91,7 +91,8 @@ spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/plan_prepar
           src/pipeline/plan_raster.cpp src/pipeline/plan_finish.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp src/pipeline/toolpath_read.cpp
   DEPENDS spraypath::io spraypath::coating spraypath::motion spraypath::robot spraypath::export
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-spraypath_module(synth SOURCES src/synth/synth.cpp src/synth/synth_scan.cpp src/synth/synth_line.cpp DEPENDS spraypath::io)
+spraypath_module(synth SOURCES src/synth/synth.cpp src/synth/synth_scan.cpp src/synth/synth_rig.cpp src/synth/synth_line.cpp
+  src/synth/raycast.cpp DEPENDS spraypath::io)
 spraypath_module(line SOURCES src/line/line.cpp src/line/line_config.cpp src/line/line_runner.cpp src/line/line_source.cpp
   DEPENDS spraypath::pipeline spraypath::export PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 

@@ -15,7 +15,7 @@ namespace spraypath::cli {
 namespace {
 
 struct SynthArgs {
-  std::string part, output, profiles, truth, offset, encoding, output_units = "mm";
+  std::string part, output, profiles, truth, offset, encoding, output_units = "mm", rig = "top";
   bool quiet = false;
   sp::ScannerOptions scanner;
   double pitch = 1.0;
@@ -68,9 +68,35 @@ void writeTruth(const fs::path& dir, const sp::PartModel& part, const sp::SynthS
   labels.reserve(s.cloud.size() * 2);
   for (auto l : s.cloud.labels) labels += static_cast<char>('0' + l), labels += '\n';
   sp::writeFileAtomic(dir / "labels.txt", labels);
-  sp::Mesh mesh = sp::tessellate(part, 5.0);
+  sp::Mesh mesh = part.solid ? *part.solid : sp::tessellate(part, 5.0);
   for (auto& v : mesh.vertices) v = (s.part_to_base * v.cast<double>()).cast<float>();
   sp::writeMesh(dir / "mesh.ply", mesh);
+  if (a.scanner.rig) sp::writeFileAtomic(dir / "rig.json", sp::scanRigToJson(*a.scanner.rig) + "\n");
+}
+
+// --rig: "top" (the one top sensor, on the part's analytic surface), "top+sides", or a rig file.
+std::optional<sp::ScanRig> rigOf(const SynthArgs& a) {
+  if (a.rig == "top") return std::nullopt;
+  if (a.rig == "top+sides") return sp::namedRig(a.rig, a.scanner.sensor_height_mm);
+  if (!fs::exists(a.rig)) usageError(fmt::format("--rig {}: expected top, top+sides or a rig file (JSON)", a.rig));
+  return sp::scanRigFromJson(sp::readAll(a.rig));
+}
+
+// --profiles FILE: the profiles as CSV; with a rig one file per sensor, FILE's stem + "." + its name.
+std::vector<std::string> writeProfiles(const SynthArgs& a, const sp::SynthScan& s) {
+  if (a.profiles.empty()) return {};
+  if (!a.scanner.rig) {
+    sp::writeFileAtomic(a.profiles, sp::encodeProfiles(s.profiles));
+    return {a.profiles};
+  }
+  std::vector<std::string> files;
+  const fs::path p(a.profiles);
+  for (std::size_t k = 0; k < s.rig_profiles.size(); ++k) {
+    const fs::path f = p.parent_path() / (p.stem().string() + "." + a.scanner.rig->sensors[k].name + p.extension().string());
+    sp::writeFileAtomic(f, sp::encodeProfiles(s.rig_profiles[k]));
+    files.push_back(f.string());
+  }
+  return files;
 }
 void runSynth(SynthArgs a) {
   const Stopwatch t0;
@@ -88,6 +114,7 @@ void runSynth(SynthArgs a) {
   }
   a.scanner.x_pitch_mm = a.pitch;
   a.scanner.frame_pitch_mm = a.rate > 0 ? a.speed / a.rate : a.pitch;
+  a.scanner.rig = rigOf(a);
   const sp::SynthScan s = sp::synthesize(part, a.scanner);
   const double t_scan = t0.ms();
   const Stopwatch t1;
@@ -95,13 +122,21 @@ void runSynth(SynthArgs a) {
   sp::PointCloud out = s.cloud;
   out.labels.clear();  // a scan file carries geometry only; labels go to the truth folder
   sp::writeCloud(a.output, out, outputOptions(a.encoding, a.output_units));
-  if (!a.profiles.empty()) sp::writeFileAtomic(a.profiles, sp::encodeProfiles(s.profiles));
+  const std::vector<std::string> profile_files = writeProfiles(a, s);
   if (!a.truth.empty()) writeTruth(a.truth, part, s, a);
   if (a.quiet) return;
   printStages({{StageId::synthetic_scan, t_scan, s.profiles.size(), s.cloud.size(),
                 fmt::format("{}: {} part, {} belt, {} outliers, {} dropped", part.name, s.part_points, s.belt_points,
                             s.outlier_points, s.dropped)},
                {StageId::write, t1.ms(), s.cloud.size(), s.cloud.size(), a.output}});
+  if (a.scanner.rig) {
+    std::string files;
+    for (const auto& f : profile_files) files += f + " ";
+    fmt::print("assemble the profiles with: spraypath assemble {}--rig {} --speed {} --rate {}\n",
+               files.empty() ? "PROFILES... " : files, a.truth.empty() ? "RIG.json" : (fs::path(a.truth) / "rig.json").string(),
+               a.speed, a.speed / a.scanner.frame_pitch_mm);
+    return;
+  }
   fmt::print("assemble the profiles with: --sensor-height {} --speed {} --rate {}\n", a.scanner.sensor_height_mm, a.speed,
              a.speed / a.scanner.frame_pitch_mm);
 }
@@ -112,7 +147,11 @@ Command addSynthCommand(CLI::App& app) {
   const auto holder = std::make_shared<SynthArgs>();
   SynthArgs& sy = *holder;
   auto* c_syn = app.add_subcommand("synth", "simulate a line-laser scan of a synthetic part or a mesh");
-  c_syn->add_option("part", sy.part, "door, holes, curved, raised, saddle, lshape, or a mesh file (PLY/STL/OBJ)")->required();
+  c_syn
+      ->add_option("part", sy.part,
+                   "door, holes, curved, raised, saddle, lshape, dome, box, tray, drawer_front, cylinder_up, or a mesh file "
+                   "(PLY/STL/OBJ)")
+      ->required();
   c_syn->add_option("-o,--output", sy.output, "scanned cloud (.ply, .pcd, .xyz)")->required();
   c_syn->add_option("--yaw", sy.scanner.yaw_deg, "part rotation on the belt, degrees");
   c_syn->add_option("--offset", sy.offset, "part centre X,Y on the belt, mm");
@@ -130,7 +169,11 @@ Command addSynthCommand(CLI::App& app) {
   c_syn->add_option("--margin", sy.scanner.margin_mm, "belt margin scanned around the part, mm")->default_val(30);
   c_syn->add_option("--seed", sy.scanner.seed, "random seed")->default_val(1);
   c_syn->add_option("--mesh-units", sy.mesh_units, "units of a mesh file: mm or m")->check(CLI::IsMember({"mm", "m"}));
-  c_syn->add_option("--profiles", sy.profiles, "also write the raw profiles as CSV (frame,x,z)");
+  c_syn->add_option("--rig", sy.rig,
+                    "the sensors: top (default: one looking straight down), top+sides (and one looking down at 45° from "
+                    "each side of the belt, each seeing the part with its own occlusion), or a rig file (JSON: docs/scan.md)");
+  c_syn->add_option("--profiles", sy.profiles,
+                    "also write the raw profiles as CSV (frame,x,z); with a rig one file per sensor, FILE's stem + .NAME");
   c_syn->add_option("--truth", sy.truth, "folder for ground truth: part.json (rims, placement), labels.txt, mesh.ply");
   addCloudOutputOptions(c_syn, sy.encoding, sy.output_units);
   return {c_syn, [holder](const Globals& g) {

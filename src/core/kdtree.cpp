@@ -296,6 +296,32 @@ double medianSpacing(const KdTree& tree, std::size_t samples) {
   });
 }
 
+double medianSpacingWithin(const KdTree& tree, const std::vector<float>& group, std::size_t samples) {
+  const std::size_t n = tree.size();
+  if (group.size() != n) throw std::invalid_argument("medianSpacingWithin: one group a point");
+  std::vector<float> ids(group.begin(), group.end());
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  double spacing = 0;
+  constexpr std::size_t k = 16;
+  for (const float id : ids) {
+    std::vector<std::uint32_t> members;
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (group[i] == id) members.push_back(i);
+    const double s = medianSpacing(members.size(), samples, [&](std::size_t at) {
+      const std::uint32_t i = members[at];
+      std::uint32_t idx[k];
+      float dd[k];
+      const std::size_t got = tree.knn(tree.points()[i], k, idx, dd);
+      for (std::size_t j = 0; j < got; ++j)
+        if (idx[j] != i && group[idx[j]] == id) return static_cast<double>(dd[j]);
+      return std::numeric_limits<double>::infinity();
+    });
+    if (std::isfinite(s)) spacing = std::max(spacing, s);
+  }
+  return spacing;
+}
+
 std::size_t KdTree::size() const noexcept { return impl_->source->size(); }
 const std::vector<Eigen::Vector3f>& KdTree::points() const noexcept { return *impl_->source; }
 

@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "io_internal.hpp"
 #include "spraypath/error.hpp"
@@ -122,6 +125,150 @@ AssembleResult assemble(const std::vector<ProfileSample>& samples, const ScanOpt
     any = true;
   }
   return r;
+}
+
+void RigSensor::validate() const {
+  auto bad = [&](const std::string& m) { throw Error(ErrorKind::usage, fmt::format("sensor '{}': {}", name, m)); };
+  if (name.empty()) throw Error(ErrorKind::usage, "a rig's sensor needs a name");
+  if (!extrinsic.allFinite()) bad("the extrinsic has non-finite entries");
+  const Eigen::Matrix3d R = extrinsic.topLeftCorner<3, 3>();
+  if ((R * R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-6 || extrinsic.row(3) != Eigen::RowVector4d(0, 0, 0, 1))
+    bad("the extrinsic must be a rigid transform: orthonormal rotation and last row 0 0 0 1");
+  if (!(min_range_mm >= 0)) bad(fmt::format("min_range_mm must be >= 0, got {}", min_range_mm));
+  if (!(max_range_mm >= 0)) bad(fmt::format("max_range_mm must be >= 0, got {}", max_range_mm));
+  if (max_range_mm > 0 && max_range_mm < min_range_mm) bad("max_range_mm is below min_range_mm");
+  if (!(fov_min_mm < fov_max_mm) || !std::isfinite(fov_min_mm) || !std::isfinite(fov_max_mm))
+    bad(fmt::format("fov_mm must be [min, max] with min < max, got [{}, {}]", fov_min_mm, fov_max_mm));
+}
+
+void ScanRig::validate() const {
+  if (sensors.empty()) throw Error(ErrorKind::usage, "a rig needs at least one sensor");
+  for (std::size_t k = 0; k < sensors.size(); ++k) {
+    sensors[k].validate();
+    for (std::size_t j = 0; j < k; ++j)
+      if (sensors[j].name == sensors[k].name)
+        throw Error(ErrorKind::usage, fmt::format("two sensors of the rig are named '{}'", sensors[k].name));
+  }
+}
+
+Eigen::Matrix4d poseMatrix(double x, double y, double z, double rx_deg, double ry_deg, double rz_deg) {
+  const double k = std::numbers::pi / 180;
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() =
+      (Eigen::AngleAxisd(rz_deg * k, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(ry_deg * k, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(rx_deg * k, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(x, y, z);
+  return T;
+}
+
+ScanRig namedRig(std::string_view name, double h) {
+  if (!(h > 0) || !std::isfinite(h)) throw Error(ErrorKind::usage, fmt::format("rig height must be > 0 mm, got {}", h));
+  ScanOptions top;
+  top.sensor_height_mm = h;
+  ScanRig rig{{RigSensor{.name = "top", .extrinsic = top.sensorToBase()}}};
+  if (name == "top") return rig;
+  if (name != "top+sides")
+    throw Error(ErrorKind::usage, fmt::format("unknown rig '{}': top, top+sides or a rig file (JSON)", name));
+  // A side sensor at (∓h, 0, h) looking down at 45° towards the belt's centre line: its z (the
+  // range) along (±1, 0, −1)/√2, its laser line along x = (±1, 0, 1)/√2 in the plane across the belt.
+  for (const int side : {-1, 1}) {
+    const double c = std::sqrt(0.5);
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    const Eigen::Vector3d z(-side * c, 0, -c), x(-side * c, 0, c);
+    T.block<3, 1>(0, 0) = x, T.block<3, 1>(0, 2) = z, T.block<3, 1>(0, 1) = z.cross(x);
+    T.topRightCorner<3, 1>() = Eigen::Vector3d(side * h, 0, h);
+    rig.sensors.push_back({.name = side < 0 ? "left" : "right", .extrinsic = T});
+  }
+  return rig;
+}
+
+ScanRig scanRigFromJson(std::string_view text) {
+  using nlohmann::json;
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    throw Error(ErrorKind::usage, fmt::format("rig file is not valid JSON: {}", e.what()));
+  }
+  auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, "rig file: " + m); };
+  if (!j.is_object() || !j.contains("sensors") || !j["sensors"].is_array()) bad("expected {\"sensors\": [...]}");
+  for (const auto& [k, v] : j.items())
+    if (k != "sensors") bad(fmt::format("unknown key '{}'", k));
+  auto numbers = [&](const json& v, std::size_t n, const std::string& key) {
+    if (!v.is_array() || v.size() != n || !std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number(); }))
+      bad(fmt::format("'{}' must be an array of {} numbers", key, n));
+    return v.get<std::vector<double>>();
+  };
+  ScanRig rig;
+  for (const json& s : j["sensors"]) {
+    if (!s.is_object()) bad("each sensor must be an object");
+    RigSensor r;
+    r.name = fmt::format("sensor{}", rig.sensors.size() + 1);
+    for (const auto& [k, v] : s.items()) {
+      if (k == "name") {
+        if (!v.is_string()) bad("'name' must be a string");
+        r.name = v.get<std::string>();
+      } else if (k == "extrinsic") {
+        const auto m = numbers(v, 16, k);
+        for (int i = 0; i < 16; ++i) r.extrinsic(i / 4, i % 4) = m[static_cast<std::size_t>(i)];
+      } else if (k == "pose") {
+        const auto p = numbers(v, 6, k);
+        r.extrinsic = poseMatrix(p[0], p[1], p[2], p[3], p[4], p[5]);
+      } else if (k == "min_range_mm" || k == "max_range_mm") {
+        if (!v.is_number()) bad(fmt::format("'{}' must be a number", k));
+        (k == "min_range_mm" ? r.min_range_mm : r.max_range_mm) = v.get<double>();
+      } else if (k == "fov_mm") {
+        const auto f = numbers(v, 2, k);
+        r.fov_min_mm = f[0], r.fov_max_mm = f[1];
+      } else {
+        bad(fmt::format("unknown sensor key '{}'", k));
+      }
+    }
+    rig.sensors.push_back(std::move(r));
+  }
+  rig.validate();
+  return rig;
+}
+
+std::string scanRigToJson(const ScanRig& rig) {
+  using nlohmann::ordered_json;
+  ordered_json sensors = ordered_json::array();
+  for (const RigSensor& s : rig.sensors) {
+    ordered_json m = ordered_json::array();
+    for (int i = 0; i < 16; ++i) m.push_back(s.extrinsic(i / 4, i % 4));
+    sensors.push_back({{"name", s.name},
+                       {"extrinsic", m},
+                       {"min_range_mm", s.min_range_mm},
+                       {"max_range_mm", s.max_range_mm},
+                       {"fov_mm", {s.fov_min_mm, s.fov_max_mm}}});
+  }
+  return ordered_json{{"sensors", sensors}}.dump(2);
+}
+
+AssembleResult assembleRig(const std::vector<std::vector<ProfileSample>>& profiles, const ScanRig& rig,
+                           const ScanOptions& options) {
+  rig.validate();
+  if (profiles.size() != rig.sensors.size())
+    throw Error(ErrorKind::usage,
+                fmt::format("the rig has {} sensors but {} profile sets were given", rig.sensors.size(), profiles.size()));
+  AssembleResult out;
+  ScalarField sensor{"sensor", {}};
+  for (std::size_t k = 0; k < profiles.size(); ++k) {
+    ScanOptions o = options;
+    o.extrinsic = rig.sensors[k].extrinsic;
+    o.min_range_mm = rig.sensors[k].min_range_mm, o.max_range_mm = rig.sensors[k].max_range_mm;
+    const AssembleResult a = assemble(profiles[k], o);
+    if (a.cloud.empty()) continue;
+    if (out.cloud.empty()) out.first_frame = a.first_frame, out.last_frame = a.last_frame;
+    out.first_frame = std::min(out.first_frame, a.first_frame), out.last_frame = std::max(out.last_frame, a.last_frame);
+    out.cloud.points.insert(out.cloud.points.end(), a.cloud.points.begin(), a.cloud.points.end());
+    sensor.values.insert(sensor.values.end(), a.cloud.size(), static_cast<float>(k));
+    out.no_return += a.no_return, out.out_of_range += a.out_of_range;
+  }
+  for (const auto& p : profiles) out.samples += p.size();
+  out.cloud.scalars.push_back(std::move(sensor));
+  return out;
 }
 
 }  // namespace spraypath

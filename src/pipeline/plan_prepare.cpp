@@ -11,6 +11,17 @@
 
 namespace spraypath::detail {
 
+namespace {
+// The points' sensors, where the cloud comes from several (a "sensor" scalar field of more than one value).
+const std::vector<float>* sensorOf(const PointCloud& cloud) {
+  for (const ScalarField& f : cloud.scalars)
+    if (f.name == "sensor" && f.values.size() == cloud.size() && !f.values.empty() &&
+        std::any_of(f.values.begin(), f.values.end(), [&](float v) { return v != f.values.front(); }))
+      return &f.values;
+  return nullptr;
+}
+}  // namespace
+
 void preprocessCloud(PlanContext& c) {
   c.preprocessed = c.options.preprocess.enabled();
   if (c.preprocessed) {
@@ -33,14 +44,18 @@ void indexCloud(PlanContext& c) {
   c.neighbours =
       c.cache.neighbours && !c.preprocessed && c.cache.neighbours->usableFor(c.input.points) ? c.cache.neighbours : nullptr;
   const std::optional<double> scanned_spacing = c.neighbours ? c.neighbours->medianSpacing() : std::nullopt;
-  r.point_spacing_mm = scanned_spacing ? *scanned_spacing : medianSpacing(*c.indexed);
+  const std::vector<float>* sensor = sensorOf(*c.kept);
+  r.point_spacing_mm = scanned_spacing ? *scanned_spacing
+                       : sensor        ? medianSpacingWithin(*c.indexed, *sensor)
+                                       : medianSpacing(*c.indexed);
   if (!(r.point_spacing_mm > 0))
     throw Error(ErrorKind::bad_input, fmt::format("point spacing is zero: most of the {} points repeat another exactly (a mesh "
                                                   "stored as a triangle soup?): merge equal positions first",
                                                   c.kept->size()));
   timer.done(c.kept->size(), c.kept->size(),
-             fmt::format("spacing {:.3f} mm{}{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "",
-                         scanned_spacing ? " (spacing measured while scanning)" : ""));
+             fmt::format("spacing {:.3f} mm{}{}{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "",
+                         scanned_spacing ? " (spacing measured while scanning)" : "",
+                         sensor && !scanned_spacing ? " (the sparsest sensor's own)" : ""));
 }
 
 // Isolated points (reflections and mixed pixels in the air round the part) would inflate the

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -92,7 +93,113 @@ struct RayGrid {
 
 }  // namespace
 
-std::vector<std::string> partNames() { return {"door", "holes", "curved", "raised", "saddle", "lshape", "dome"}; }
+std::vector<std::string> partNames() {
+  return {"door", "holes", "curved", "raised", "saddle", "lshape", "dome", "box", "tray", "drawer_front", "cylinder_up"};
+}
+
+namespace {
+
+// Closed solids for the parts with walls, faces counter-clockwise seen from outside.
+struct SolidBuilder {
+  Mesh m;
+  std::uint32_t vertex(double x, double y, double z) {
+    m.vertices.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+    return static_cast<std::uint32_t>(m.vertices.size() - 1);
+  }
+  void quad(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t d) {
+    m.faces.push_back({a, b, c});
+    m.faces.push_back({a, c, d});
+  }
+  // The 4 corners of a rectangle at height z, counter-clockwise seen from above.
+  std::array<std::uint32_t, 4> rect(double hu, double hv, double z) {
+    return {vertex(-hu, -hv, z), vertex(hu, -hv, z), vertex(hu, hv, z), vertex(-hu, hv, z)};
+  }
+  // The band between two rectangles of corners counter-clockwise seen from above (`outward`: its
+  // faces look away from the centre, else towards it), `lower` below `upper` or inside it.
+  void band(const std::array<std::uint32_t, 4>& lower, const std::array<std::uint32_t, 4>& upper, bool outward) {
+    for (int k = 0; k < 4; ++k) {
+      const int n = (k + 1) % 4;
+      if (outward)
+        quad(lower[k], lower[n], upper[n], upper[k]);
+      else
+        quad(lower[n], lower[k], upper[k], upper[n]);
+    }
+  }
+  void cap(const std::array<std::uint32_t, 4>& r, bool up) {
+    if (up)
+      quad(r[0], r[1], r[2], r[3]);
+    else
+      quad(r[3], r[2], r[1], r[0]);
+  }
+};
+
+Mesh boxSolid(double hu, double hv, double h) {
+  SolidBuilder b;
+  const auto bottom = b.rect(hu, hv, 0), top = b.rect(hu, hv, h);
+  b.band(bottom, top, true);
+  b.cap(top, true), b.cap(bottom, false);
+  return b.m;
+}
+
+// Outer rectangle 2hu × 2hv, walls `wall` thick and `h` high round a floor `floor` thick.
+Mesh traySolid(double hu, double hv, double h, double wall, double floor) {
+  SolidBuilder b;
+  const auto ob = b.rect(hu, hv, 0), ot = b.rect(hu, hv, h);
+  const auto it = b.rect(hu - wall, hv - wall, h), ib = b.rect(hu - wall, hv - wall, floor);
+  b.band(ob, ot, true);          // outer walls
+  for (int k = 0; k < 4; ++k) {  // the rim: a ring at the top, facing up
+    const int n = (k + 1) % 4;
+    b.quad(ot[k], ot[n], it[n], it[k]);
+  }
+  b.band(ib, it, false);  // inner walls, facing the cavity
+  b.cap(ib, true);        // the cavity's floor
+  b.cap(ob, false);
+  return b.m;
+}
+
+// A panel `thick` thick on top of returns `thick` thick reaching the belt: hollow underneath.
+Mesh drawerSolid(double hu, double hv, double h, double thick) {
+  SolidBuilder b;
+  const auto ob = b.rect(hu, hv, 0), ot = b.rect(hu, hv, h);
+  const auto ib = b.rect(hu - thick, hv - thick, 0), ic = b.rect(hu - thick, hv - thick, h - thick);
+  b.band(ob, ot, true);          // outer faces of the returns
+  b.cap(ot, true);               // the panel's face
+  for (int k = 0; k < 4; ++k) {  // the returns' ends on the belt, facing down
+    const int n = (k + 1) % 4;
+    b.quad(ob[n], ob[k], ib[k], ib[n]);
+  }
+  b.band(ib, ic, false);  // inner faces of the returns
+  b.cap(ic, false);       // the panel's underside, facing down into the hollow
+  return b.m;
+}
+
+Mesh cylinderSolid(double r, double h, int segments) {
+  SolidBuilder b;
+  std::vector<std::uint32_t> lo, hi;
+  for (int k = 0; k < segments; ++k) {
+    const double a = 2 * std::numbers::pi * k / segments;
+    lo.push_back(b.vertex(r * std::cos(a), r * std::sin(a), 0));
+    hi.push_back(b.vertex(r * std::cos(a), r * std::sin(a), h));
+  }
+  const std::uint32_t top = b.vertex(0, 0, h), bottom = b.vertex(0, 0, 0);
+  for (int k = 0; k < segments; ++k) {
+    const int n = (k + 1) % segments;
+    b.quad(lo[k], lo[n], hi[n], hi[k]);
+    b.m.faces.push_back({top, hi[k], hi[n]});
+    b.m.faces.push_back({bottom, lo[n], lo[k]});
+  }
+  return b.m;
+}
+
+// A part with walls: its solid, the top view cast on it, the rims of its top.
+PartModel wallPart(std::string name, const Mesh& solid, double top_mm, std::vector<Contour> rims) {
+  PartModel p = meshPart(solid, std::move(name));
+  p.height = [top_mm](double, double) { return top_mm; };
+  p.rims = std::move(rims);
+  return p;
+}
+
+}  // namespace
 
 PartModel makePart(std::string_view name) {
   const auto flat = [](double z) { return [z](double, double) { return z; }; };
@@ -156,6 +263,13 @@ PartModel makePart(std::string_view name) {
     return parametric("dome", 2 * r_rim, 2 * r_rim, [r_rim](double u, double v) { return u * u + v * v <= r_rim * r_rim; }, h, g,
                       {circle(Vec2(0, 0), r_rim)});
   }
+  if (name == "box") return wallPart("box", boxSolid(200, 150, 120), 120, {rectangle(-200, -150, 200, 150)});
+  if (name == "tray")
+    return wallPart("tray", traySolid(300, 200, 60, 15, 10), 60,
+                    {rectangle(-300, -200, 300, 200), rectangle(-285, -185, 285, 185)});
+  if (name == "drawer_front")
+    return wallPart("drawer_front", drawerSolid(250, 150, 40, 20), 40, {rectangle(-250, -150, 250, 150)});
+  if (name == "cylinder_up") return wallPart("cylinder_up", cylinderSolid(125, 200, 180), 200, {circle(Vec2(0, 0), 125)});
   std::string known;
   for (const auto& n : partNames()) known += (known.empty() ? "" : ", ") + n;
   throw Error(ErrorKind::usage, fmt::format("unknown part '{}': expected one of {} or a mesh file", name, known));
@@ -202,6 +316,10 @@ PartModel meshPart(const Mesh& mesh, std::string name) {
   p.min_uv = grid->lo;
   p.max_uv = grid->hi;
   p.surface = [grid](double u, double v) { return grid->cast(u, v); };
+  Mesh solid;  // recentred as the top view is
+  for (const auto& v : grid->v) solid.vertices.push_back(v.cast<float>());
+  solid.faces = mesh.faces;
+  p.solid = std::make_shared<const Mesh>(std::move(solid));
   return p;
 }
 

@@ -39,12 +39,7 @@ std::optional<SurfaceHit> surfaceAt(const PartModel& part, const Eigen::Isometry
   return h;
 }
 
-namespace {
-
-// The sample grid of a scan: columns i0..i1 across the belt, frames c0..c1 along it.
-struct Grid {
-  std::int64_t i0 = 0, i1 = 0, c0 = 0, c1 = 0;
-};
+namespace detail {
 
 // The part placed on the belt (its yaw, the offset: by default half a pitch off the sample grid,
 // so that no rim lies exactly on a row of samples, as rounding would then keep some of that row and
@@ -78,6 +73,12 @@ Grid placeOnBelt(const PartModel& part, const ScannerOptions& o, SynthScan& s) {
     throw Error(ErrorKind::usage, "the scan would be empty or larger than 4e8 samples: check pitch, offset and margin");
   return {i0, i1, c0, c1};
 }
+
+}  // namespace detail
+
+namespace {
+
+using detail::Grid;
 
 // One frame's samples, and the points and labels of those with a return.
 struct Row {
@@ -162,6 +163,10 @@ void gather(std::vector<Row>& rows, SynthScan& s) {
   }
 }
 
+}  // namespace
+
+namespace detail {
+
 // Realistic outliers round the part, a share of its points: returns in the air in its box grown by
 // 50 mm (60 %), streaks of mixed pixels below its rims (30 %), specular blobs on the belt beside it.
 void addAirOutliers(const ScannerOptions& o, SynthScan& s) {
@@ -235,17 +240,18 @@ void addRims(const PartModel& part, SynthScan& s) {
   }
 }
 
-}  // namespace
+}  // namespace detail
 
 SynthScan synthesize(const PartModel& part, const ScannerOptions& o) {
   o.validate();
   if (!part.surface) throw Error(ErrorKind::usage, "the part has no surface function");
+  if (o.rig) return detail::synthesizeRig(part, o);
   SynthScan s;
-  const Grid grid = placeOnBelt(part, o, s);
+  const Grid grid = detail::placeOnBelt(part, o, s);
   std::vector<Row> rows = scanRows(part, o, grid, s.part_to_base);
   gather(rows, s);
-  if (o.air_outliers > 0 && s.part_points > 0) addAirOutliers(o, s);
-  if (part.height) addRims(part, s);
+  if (o.air_outliers > 0 && s.part_points > 0) detail::addAirOutliers(o, s);
+  if (part.height) detail::addRims(part, s);
   return s;
 }
 

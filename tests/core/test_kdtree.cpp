@@ -250,3 +250,23 @@ TEST(KdTree, AViewOfAnotherTreeAnswersForItsOwnPointsAsBruteForce) {
     EXPECT_THROW(sp::KdTree(kept, tree, wrong), std::invalid_argument);
   }
 }
+
+// Three sensors' lattices at 1 mm interleaved 0.3 mm apart: the nearest neighbour of any point is
+// 0.3 mm away, each sensor's own is 1 mm; the spacing within sensors is the sparsest sensor's.
+TEST(KdTree, SpacingWithinSensorsIsEachLatticesOwn) {
+  std::vector<Eigen::Vector3f> pts;
+  std::vector<float> sensor;
+  for (int s = 0; s < 3; ++s)
+    for (int i = 0; i < 60; ++i)
+      for (int j = 0; j < 60; ++j) {
+        const float pitch = s == 2 ? 1.5f : 1.0f;  // the third sensor sees the surface sparser
+        pts.emplace_back(pitch * static_cast<float>(i) + 0.3f * static_cast<float>(s), pitch * static_cast<float>(j), 0.f);
+        sensor.push_back(static_cast<float>(s));
+      }
+  const sp::KdTree tree(pts);
+  EXPECT_LT(sp::medianSpacing(tree), 0.5) << "interleaved: any sensor's point is near";
+  EXPECT_NEAR(sp::medianSpacingWithin(tree, sensor), 1.5, 1e-5) << "the sparsest sensor's own lattice";
+  const std::vector<float> one(pts.size(), 0.f);
+  EXPECT_NEAR(sp::medianSpacingWithin(tree, one), sp::medianSpacing(tree), 1e-6) << "one sensor: the plain median";
+  EXPECT_THROW((void)sp::medianSpacingWithin(tree, std::vector<float>(3, 0.f)), std::invalid_argument);
+}

@@ -102,3 +102,52 @@ TEST(Assemble, SimulatorProfilesReassembleToTheSimulatorCloud) {
   for (std::size_t i = 0; i < r.cloud.size(); ++i) worst = std::max(worst, (r.cloud.points[i] - s.cloud.points[i]).norm());
   EXPECT_LE(worst, 1e-3f);
 }
+
+// A rig's profiles reassemble sensor by sensor to the simulator's cloud, through the rig file.
+TEST(Assemble, ARigsProfilesReassembleToTheSimulatorCloud) {
+  sp::ScannerOptions so;
+  so.yaw_deg = 31;
+  so.noise_mm = 0.1;
+  so.dropouts = 0.01;
+  so.x_pitch_mm = so.frame_pitch_mm = 3.0;
+  so.rig = sp::namedRig("top+sides", 600);
+  const auto s = sp::synthesize(sp::makePart("tray"), so);
+  const sp::ScanRig rig = sp::scanRigFromJson(sp::scanRigToJson(*so.rig));
+  ASSERT_EQ(rig.sensors.size(), 3u);
+  std::vector<std::vector<sp::ProfileSample>> profiles;
+  for (const auto& p : s.rig_profiles) profiles.push_back(sp::parseProfiles(sp::encodeProfiles(p)).samples);
+  const auto r = sp::assembleRig(profiles, rig, s.scan);
+  ASSERT_EQ(r.cloud.size(), s.cloud.size());
+  ASSERT_EQ(r.cloud.scalars.size(), 1u);
+  float worst = 0;
+  for (std::size_t i = 0; i < r.cloud.size(); ++i) {
+    worst = std::max(worst, (r.cloud.points[i] - s.cloud.points[i]).norm());
+    ASSERT_EQ(r.cloud.scalars[0].values[i], s.cloud.scalars[0].values[i]);
+  }
+  EXPECT_LE(worst, 1e-3f);
+  EXPECT_EQ(r.no_return, s.dropped);
+}
+
+// A named rig's side sensors look down at 45° and cross the belt's centre line on the belt; a rig
+// file gives poses or matrices, and refuses what is no rigid transform.
+TEST(Assemble, RigsNamedAndFromFiles) {
+  const sp::ScanRig rig = sp::namedRig("top+sides", 500);
+  ASSERT_EQ(rig.sensors.size(), 3u);
+  for (std::size_t k = 1; k < 3; ++k) {
+    const Eigen::Matrix4d& T = rig.sensors[k].extrinsic;
+    const Eigen::Vector3d o = T.block<3, 1>(0, 3), d = T.block<3, 1>(0, 2);
+    EXPECT_NEAR(d.z(), -std::sqrt(0.5), 1e-12);
+    const Eigen::Vector3d on_belt = o + (-o.z() / d.z()) * d;
+    EXPECT_NEAR(on_belt.x(), 0, 1e-9);
+    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+    EXPECT_NEAR(R.determinant(), 1, 1e-12);
+  }
+  const sp::ScanRig posed = sp::scanRigFromJson(
+      R"({"sensors": [{"name": "a", "pose": [0, 0, 600, 180, 0, 0]}, {"name": "b", "extrinsic": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], "max_range_mm": 900}]})");
+  EXPECT_NEAR(posed.sensors[0].extrinsic(2, 2), -1, 1e-12) << "RX 180: looking down";
+  EXPECT_EQ(posed.sensors[1].max_range_mm, 900);
+  EXPECT_THROW((void)sp::scanRigFromJson(R"({"sensors": [{"extrinsic": [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]}]})"), sp::Error);
+  EXPECT_THROW((void)sp::scanRigFromJson(R"({"sensors": [{"name": "a"}, {"name": "a"}]})"), sp::Error);
+  EXPECT_THROW((void)sp::scanRigFromJson(R"({"sensors": [{"name": "a", "colour": 1}]})"), sp::Error);
+  EXPECT_THROW((void)sp::namedRig("sides"), sp::Error);
+}

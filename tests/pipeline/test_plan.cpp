@@ -947,3 +947,23 @@ TEST(Plan, APartOfSeveralThatCannotBePlannedIsSkippedWithItsReason) {
   only_rod.part = 2;
   EXPECT_THROW((void)sp::plan(both, only_rod), sp::Error) << "--part asking for exactly that part refuses";
 }
+
+// A part scanned by a top sensor and two side sensors: their interleaved lattices make any point's
+// nearest neighbour far nearer than a sensor's pitch; sized from each sensor's own lattice the
+// neighbourhoods keep the walls, and the part stays one part.
+TEST(Plan, ARigsInterleavedLatticesKeepThePartWhole) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.air_outliers = 0.005;
+  so.yaw_deg = 20;
+  so.rig = sp::namedRig("top+sides", 600);
+  const sp::SynthScan s = sp::synthesize(sp::makePart("box"), so);
+  const sp::PlanResult r = sp::plan(s.cloud);
+  EXPECT_NEAR(r.point_spacing_mm, 2, 0.3) << "each sensor's own pitch";
+  EXPECT_EQ(r.pieces, 1u);
+  ASSERT_EQ(r.parts.size(), 1u);
+  const sp::Diagnostic* isolated = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::isolated_points_dropped);
+  ASSERT_NE(isolated, nullptr);
+  EXPECT_LT(isolated->figures.at("points"), 2.0 * static_cast<double>(s.outlier_points)) << "walls are not outliers";
+}

@@ -183,3 +183,82 @@ TEST(Synth, RejectsUnknownPartsAndBadOptions) {
   EXPECT_THROW((void)sp::synthesize(sp::makePart("door"), o), sp::Error);
   EXPECT_THROW((void)sp::meshPart(sp::Mesh{}, "empty"), sp::Error);
 }
+
+// The parts with walls: closed solids of the right volume; their top view where their top is.
+TEST(Synth, WallPartsAreClosedSolidsOfTheRightVolume) {
+  const double pi = std::numbers::pi;
+  const std::map<std::string, double> volume{{"box", 400.0 * 300 * 120},
+                                             {"tray", 600.0 * 400 * 60 - 570.0 * 370 * 50},
+                                             {"drawer_front", 500.0 * 300 * 40 - 460.0 * 260 * 20},
+                                             {"cylinder_up", pi * 125 * 125 * 200}};
+  for (const auto& [name, v] : volume) {
+    SCOPED_TRACE(name);
+    const auto part = sp::makePart(name);
+    ASSERT_TRUE(part.solid);
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> directed;
+    for (const auto& f : part.solid->faces)
+      for (int k = 0; k < 3; ++k) ++directed[{f[k], f[(k + 1) % 3]}];
+    for (const auto& [e, count] : directed) {
+      ASSERT_EQ(count, 1) << "edge used twice in the same direction";
+      ASSERT_EQ(directed.count({e.second, e.first}), 1u) << "open edge";
+    }
+    // A 180-gon's area is 0.02 % under the circle's.
+    EXPECT_NEAR(signedVolume(*part.solid), v, v * (name == "cylinder_up" ? 3e-4 : 1e-9));
+  }
+  auto top = [](const char* name, double u, double v) {
+    const auto hit = sp::makePart(name).surface(u, v);
+    return hit ? hit->z : -1.0;
+  };
+  EXPECT_NEAR(top("box", 0, 0), 120, 1e-9);
+  EXPECT_NEAR(top("tray", 292, 0), 60, 1e-9) << "the rim";
+  EXPECT_NEAR(top("tray", 0, 0), 10, 1e-9) << "the floor inside";
+  EXPECT_NEAR(top("drawer_front", 240, 140), 40, 1e-9);
+  EXPECT_NEAR(top("cylinder_up", 100, 0), 200, 1e-9);
+  EXPECT_EQ(top("cylinder_up", 100, 100), -1.0) << "outside the circle";
+}
+
+namespace {
+// Distance from p to the nearest face of a mesh (brute force).
+double toMesh(const sp::Mesh& m, const Eigen::Vector3d& p) {
+  double best = 1e300;
+  for (const auto& f : m.faces) {
+    const Eigen::Vector3d a = m.vertices[f[0]].cast<double>(), b = m.vertices[f[1]].cast<double>(),
+                          c = m.vertices[f[2]].cast<double>();
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    const Eigen::Vector3d q = p - n.dot(p - a) * n;  // on the face's plane
+    const Eigen::Vector3d w = (b - a).cross(q - a), u = (c - b).cross(q - b), t = (a - c).cross(q - c);
+    if (w.dot(n) >= 0 && u.dot(n) >= 0 && t.dot(n) >= 0) best = std::min(best, (p - q).norm());
+  }
+  return best;
+}
+}  // namespace
+
+// A rig of a top sensor and two looking in at 45°: every point on the box's surface, each side
+// sensor seeing the walls that face it and not the far ones, the top sensor no wall (edge-on).
+TEST(Synth, EachSensorOfARigSeesWhatFacesIt) {
+  sp::ScannerOptions o;
+  o.x_pitch_mm = o.frame_pitch_mm = 3;
+  o.noise_mm = 0.05;
+  o.rig = sp::namedRig("top+sides", 600);
+  const sp::PartModel box = sp::makePart("box");
+  const sp::SynthScan s = sp::synthesize(box, o);
+  ASSERT_EQ(s.rig_profiles.size(), 3u);
+  ASSERT_EQ(s.cloud.scalars.size(), 1u);
+  ASSERT_EQ(s.cloud.scalars[0].name, "sensor");
+  const auto& sensor = s.cloud.scalars[0].values;
+  const Eigen::Isometry3d inv = s.part_to_base.inverse();
+  std::map<int, std::map<std::string, int>> seen;  // sensor -> face -> points
+  for (std::size_t i = 0; i < s.cloud.size(); ++i) {
+    const Eigen::Vector3d l = inv * s.cloud.points[i].cast<double>();
+    ASSERT_LT(toMesh(*box.solid, l), 0.5) << "a point off the box's surface";
+    const std::string face = l.z() > 119 ? "top" : l.x() < -199 ? "-x" : l.x() > 199 ? "+x" : l.y() < -149 ? "-y" : "+y";
+    ++seen[static_cast<int>(sensor[i])][face];
+  }
+  EXPECT_GT(seen[0]["top"], 10000);
+  EXPECT_EQ(seen[0]["-x"] + seen[0]["+x"], 0) << "the top sensor sees the walls edge-on";
+  EXPECT_GT(seen[1]["-x"], 2500) << "the left sensor sees the wall facing it (100 frames, 28 samples up its 45° view)";
+  EXPECT_EQ(seen[1]["+x"], 0) << "and not the one beyond";
+  EXPECT_GT(seen[2]["+x"], 2500);
+  EXPECT_EQ(seen[2]["-x"], 0);
+  EXPECT_GT(seen[1]["top"], 5000) << "the side sensors see the top too";
+}

@@ -96,6 +96,14 @@ std::size_t knn(const std::vector<KdBlock>& blocks, const Eigen::Vector3f& query
 /// points of the tree (mm): plan()'s point spacing. 0 for fewer than 2 points. O(samples log n).
 [[nodiscard]] double medianSpacing(const KdTree& tree, std::size_t samples = 2000);
 
+/// The point spacing of a cloud merged from several sensors: `group[i]` is point i's sensor, and
+/// each sensor's median distance to its nearest neighbour of the same sensor is its own lattice's
+/// spacing; the largest of them is returned (interleaved lattices make the nearest neighbour of
+/// any sensor far nearer than any one sensor's pitch, and neighbourhoods sized from that drop
+/// what one sensor alone sees). Up to `samples` points a sensor; a point whose 16 nearest are all
+/// of other sensors is left out. `group` must have tree.size() entries. O(samples × groups log n).
+[[nodiscard]] double medianSpacingWithin(const KdTree& tree, const std::vector<float>& group, std::size_t samples = 2000);
+
 /// The same median from nearest-neighbour distances found another way: `nearest_squared(i)` is the
 /// squared distance from point i of n to its nearest other point (+inf where unknown). The same
 /// points are sampled; NaN when the median is unknown. O(samples).

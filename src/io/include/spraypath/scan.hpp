@@ -77,4 +77,46 @@ struct AssembleResult {
 /// T · (x, 0, z, 1) + (0, c · pitch, 0), with T = sensorToBase(). O(n), thread-safe.
 [[nodiscard]] AssembleResult assemble(const std::vector<ProfileSample>& samples, const ScanOptions& options = {});
 
+/// One line sensor of a rig: where it is, what it measures.
+struct RigSensor {
+  std::string name = "top";
+  /// Sensor to base (eq. 1's transform): a sample (x, z) lies at T · (x, 0, z, 1), before the belt's
+  /// travel; the sensor looks along its +z, its laser line along +x.
+  Eigen::Matrix4d extrinsic = Eigen::Matrix4d::Identity();
+  double min_range_mm = 0;  ///< nearer samples are out of range, mm, >= 0
+  double max_range_mm = 0;  ///< farther ones too, mm (0: no limit)
+  /// The laser line's extent along the sensor's x, mm (what a synthetic scan samples), min < max.
+  double fov_min_mm = -1000, fov_max_mm = 1000;
+  void validate() const;  ///< throws Error(usage) naming the sensor
+};
+
+/// Several line sensors on one encoder: frame c of every sensor lies at belt position c · pitch
+/// (ScanOptions's pitch, or speed / rate).
+struct ScanRig {
+  std::vector<RigSensor> sensors;
+  void validate() const;  ///< at least one sensor, names unique; throws Error(usage)
+};
+
+/// A named rig: "top" (one sensor `height_mm` above the belt looking straight down, eq. 1) or
+/// "top+sides" (that one and one looking down at 45° from each side of the belt, across it at
+/// `height_mm` from the belt's centre line, their lines crossing there). Error(usage) otherwise.
+[[nodiscard]] ScanRig namedRig(std::string_view name, double height_mm = 600);
+
+/// A rig file: {"sensors": [{"name", "extrinsic": 16 numbers row-major | "pose": [X, Y, Z, RX, RY,
+/// RZ] (mm, degrees, R = Rz·Ry·Rx), "min_range_mm", "max_range_mm", "fov_mm": [min, max]}, ...]}.
+/// Throws Error(usage) naming the key.
+[[nodiscard]] ScanRig scanRigFromJson(std::string_view json);
+
+/// The rig as a rig file's JSON (extrinsics as 16 numbers).
+[[nodiscard]] std::string scanRigToJson(const ScanRig& rig);
+
+/// The rigid transform of X, Y, Z (mm) and RX, RY, RZ (degrees), R = Rz(RZ)·Ry(RY)·Rx(RX).
+[[nodiscard]] Eigen::Matrix4d poseMatrix(double x, double y, double z, double rx_deg, double ry_deg, double rz_deg);
+
+/// Assembles each sensor's profiles (profiles[k] is rig.sensors[k]'s) with its extrinsic and range
+/// limits, on the encoder of `options` (its pitch, or speed / rate), into one cloud: every point's
+/// sensor in a scalar field "sensor" (its index in the rig). O(n).
+[[nodiscard]] AssembleResult assembleRig(const std::vector<std::vector<ProfileSample>>& profiles, const ScanRig& rig,
+                                         const ScanOptions& options);
+
 }  // namespace spraypath

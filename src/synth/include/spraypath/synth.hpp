@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <random>
 #include <string>
@@ -40,9 +41,13 @@ struct PartModel {
   std::vector<std::vector<Eigen::Vector2d>> rims;
   /// Local xy extent: [min u, max u] × [min v, max v].
   Eigen::Vector2d min_uv{0, 0}, max_uv{0, 0};
+  /// The part as a closed solid in its local frame, walls and all: what the sensors of a rig cast
+  /// their rays at (ScannerOptions::rig). Unset: the tessellation of the top surface as a slab.
+  std::shared_ptr<const Mesh> solid;
 };
 
-/// Names of the built-in parts: door, holes, curved, raised, saddle, lshape, dome.
+/// Names of the built-in parts: door, holes, curved, raised, saddle, lshape, dome, and the parts
+/// with walls box, tray, drawer_front, cylinder_up.
 [[nodiscard]] std::vector<std::string> partNames();
 
 /// A built-in parametric part (see partNames(); dimensions in README). Throws Error(usage) for an
@@ -54,10 +59,16 @@ struct PartModel {
 ///  - saddle: 500 × 450 chair back, z = 60 + u²/2000 − v²/1600
 ///  - lshape: 600 × 500 with the 300 × 250 quadrant (u > 0, v > 0) removed
 ///  - dome: a spherical cap Ø 470 mm rising 140 mm (sphere radius 267.3 mm) on a 10 mm base
+///  - box: 400 × 300 × 120 mm, a top and four walls
+///  - tray: 600 × 400 mm, 60 mm walls 15 mm thick round a floor 10 mm thick: outer and inner faces, the rim
+///  - drawer_front: a 500 × 300 × 20 mm panel 40 mm above the belt, with 40 mm returns (20 mm
+///    thick) on all four sides, hollow underneath
+///  - cylinder_up: Ø 250 × 200 mm standing on its end
 [[nodiscard]] PartModel makePart(std::string_view name);
 
 /// A part from a user mesh: centred in x and y, lowest vertex on the belt; the top surface is
-/// found by casting vertical rays (uniform-grid accelerated). Rims are not known (empty).
+/// found by casting vertical rays (uniform-grid accelerated), and the mesh so placed is its solid.
+/// Rims are not known (empty).
 /// Throws Error(bad_input) for a mesh without faces.
 [[nodiscard]] PartModel meshPart(const Mesh& mesh, std::string name);
 
@@ -83,14 +94,20 @@ struct ScannerOptions {
   double air_outliers = 0;
   bool background = false;  ///< return the belt (z = 0) around the part
   double margin_mm = 30;    ///< scanned belt margin around the part, mm, >= 0
-  std::uint64_t seed = 1;   ///< random seed; same seed, same scan
-  void validate() const;    ///< throws Error(usage)
+  /// The sensors (scan.hpp): each casts its rays at the part's solid (walls and all, each sensor
+  /// with its own occlusion) on the shared encoder; unset: the one top sensor of eq. 1 at
+  /// sensor_height_mm, scanned on the part's analytic top surface.
+  std::optional<ScanRig> rig;
+  std::uint64_t seed = 1;  ///< random seed; same seed, same scan
+  void validate() const;   ///< throws Error(usage)
 };
 
 /// A simulated scan with its ground truth, all in the base frame.
 struct SynthScan {
-  PointCloud cloud;                                               ///< valid samples, labels set (PointLabel)
-  std::vector<ProfileSample> profiles;                            ///< what the sensor sent (no-return samples as NaN)
+  PointCloud cloud;                     ///< valid samples, labels set (PointLabel); with a rig a "sensor" scalar field
+  std::vector<ProfileSample> profiles;  ///< what the sensor sent (no-return samples as NaN); with a rig the first sensor's
+  /// With a rig: what each of its sensors sent (ScannerOptions::rig's order); assembleRig makes the cloud of them.
+  std::vector<std::vector<ProfileSample>> rig_profiles;
   ScanOptions scan;                                               ///< settings that reassemble `profiles` into `cloud`
   Eigen::Isometry3d part_to_base{Eigen::Isometry3d::Identity()};  ///< local part frame → base
   std::vector<std::vector<Eigen::Vector3d>> rims;                 ///< true rims on the top surface, closed, base frame
