@@ -25,6 +25,7 @@ constexpr std::array kStageNames{
     "sor",
     "radius",
     "k-d index",
+    "sensor agreement",
     "isolated points",
     "parts and debris",
     "k-d index (planned points)",

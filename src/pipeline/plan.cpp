@@ -223,6 +223,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   // Prepare the cloud.
   preprocessCloud(c);
   indexCloud(c);
+  checkSensorAgreement(c);
   dropIsolatedPoints(c);
   findParts(c);
   viewPlannedPoints(c);

@@ -2,6 +2,8 @@
 // points, parts and debris, the planned points' view of the index, the interval search.
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 #include <cmath>
 
@@ -56,6 +58,65 @@ void indexCloud(PlanContext& c) {
              fmt::format("spacing {:.3f} mm{}{}{}", r.point_spacing_mm, given_tree ? " (index built while scanning)" : "",
                          scanned_spacing ? " (spacing measured while scanning)" : "",
                          sensor && !scanned_spacing ? " (the sparsest sensor's own)" : ""));
+}
+
+namespace {
+
+// The distance from point i to the plane its neighbours of one other sensor span (at least 4 of
+// them within `reach`), or nothing where no other sensor sees the surface there.
+std::optional<double> offOtherSensor(const KdTree& tree, const std::vector<float>& sensor, std::uint32_t i, double reach) {
+  constexpr std::size_t k = 24;
+  std::uint32_t idx[k];
+  float d2[k];
+  const std::size_t got = tree.knn(tree.points()[i], k, idx, d2);
+  const auto& pts = tree.points();
+  std::optional<float> other;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Vector3d> near;
+  for (std::size_t j = 0; j < got; ++j) {
+    if (sensor[idx[j]] == sensor[i] || d2[j] > reach * reach) continue;
+    if (!other) other = sensor[idx[j]];
+    if (sensor[idx[j]] != *other) continue;
+    near.push_back(pts[idx[j]].cast<double>());
+    mean += near.back();
+  }
+  if (near.size() < 4) return std::nullopt;
+  mean /= static_cast<double>(near.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& q : near) cov += (q - mean) * (q - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  return std::abs(es.eigenvectors().col(0).dot(pts[i].cast<double>() - mean));
+}
+
+}  // namespace
+
+// Where two sensors see the same surface, the distance from one's points to the surface the
+// other's span: their disagreement (p95); over 1 mm a miscalibrated rig, said so.
+void checkSensorAgreement(PlanContext& c) {
+  const std::vector<float>* sensor = sensorOf(*c.kept);
+  if (!sensor) return;
+  PlanResult& r = c.result;
+  StageTimer timer(r.path.stages, StageId::sensor_agreement);
+  const std::size_t n = c.kept->size(), stride = std::max<std::size_t>(1, n / 5000);
+  const double reach = 3 * r.point_spacing_mm;
+  std::vector<double> off;
+  for (std::size_t i = 0; i < n; i += stride)
+    if (const auto d = offOtherSensor(*c.indexed, *sensor, static_cast<std::uint32_t>(i), reach)) off.push_back(*d);
+  if (off.empty()) {
+    timer.done((n + stride - 1) / stride, 0, "no surface seen by two sensors");
+    return;
+  }
+  const auto at = off.begin() + static_cast<std::ptrdiff_t>(std::min(off.size() - 1, off.size() * 95 / 100));
+  std::nth_element(off.begin(), at, off.end());
+  const double p95 = *at;
+  timer.done((n + stride - 1) / stride, off.size(),
+             fmt::format("p95 {:.2f} mm off the surface another sensor sees, over {} points", p95, off.size()));
+  if (p95 > 1.0)
+    r.diagnostics.push_back({DiagnosticCode::sensors_disagree,
+                             fmt::format("the rig's sensors see the same surface {:.2f} mm apart (p95 over {} points, more than "
+                                         "1 mm): a sensor's extrinsic or the encoder is off; check the rig's calibration",
+                                         p95, off.size()),
+                             {{"p95_mm", p95}, {"points", static_cast<double>(off.size())}}});
 }
 
 // Isolated points (reflections and mixed pixels in the air round the part) would inflate the

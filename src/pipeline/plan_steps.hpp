@@ -141,12 +141,13 @@ struct PlanContext {
 };
 
 // plan_prepare.cpp: preparing the cloud, in this order.
-void preprocessCloud(PlanContext& c);     // preprocessing (the stages switched on)
-void indexCloud(PlanContext& c);          // the k-d index and the point spacing
-void dropIsolatedPoints(PlanContext& c);  // outliers in the air round the part
-void findParts(PlanContext& c);           // parts and debris; which parts are planned
-void viewPlannedPoints(PlanContext& c);   // the planned cloud, its index view, the scan's boundary verdicts
-void searchInterval(PlanContext& c);      // auto interval: the admissible intervals
+void preprocessCloud(PlanContext& c);       // preprocessing (the stages switched on)
+void indexCloud(PlanContext& c);            // the k-d index and the point spacing
+void checkSensorAgreement(PlanContext& c);  // a cloud from several sensors: how far apart they see one surface
+void dropIsolatedPoints(PlanContext& c);    // outliers in the air round the part
+void findParts(PlanContext& c);             // parts and debris; which parts are planned
+void viewPlannedPoints(PlanContext& c);     // the planned cloud, its index view, the scan's boundary verdicts
+void searchInterval(PlanContext& c);        // auto interval: the admissible intervals
 
 // plan_finish.cpp: finishing, in this order.
 void checkClearance(PlanContext& c);  // every motion against the scan and the belt (PlanResult::clearance)

@@ -967,3 +967,26 @@ TEST(Plan, ARigsInterleavedLatticesKeepThePartWhole) {
   ASSERT_NE(isolated, nullptr);
   EXPECT_LT(isolated->figures.at("points"), 2.0 * static_cast<double>(s.outlier_points)) << "walls are not outliers";
 }
+
+// Where two sensors see the same surface (the box's top, seen by all three) they agree to the
+// noise; one sensor 2 mm off (a miscalibrated extrinsic) is said so, with the figure.
+TEST(Plan, SensorsThatDisagreeOnOneSurfaceAreSaidSo) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.rig = sp::namedRig("top+sides", 600);
+  sp::SynthScan s = sp::synthesize(sp::makePart("box"), so);
+  sp::PlanOptions o;
+  o.min_coverage = 0;
+  const sp::PlanResult calibrated = sp::plan(s.cloud, o);
+  const sp::StageReport* row = sp::findStage(calibrated.path.stages, sp::StageId::sensor_agreement);
+  ASSERT_NE(row, nullptr);
+  EXPECT_GT(row->out, 1000u) << "points of the top seen by two sensors";
+  EXPECT_EQ(sp::findDiagnostic(calibrated.diagnostics, sp::DiagnosticCode::sensors_disagree), nullptr) << row->note;
+  for (std::size_t i = 0; i < s.cloud.size(); ++i)
+    if (s.cloud.scalars[0].values[i] == 2) s.cloud.points[i].z() += 2;
+  const sp::PlanResult off = sp::plan(s.cloud, o);
+  const sp::Diagnostic* d = sp::findDiagnostic(off.diagnostics, sp::DiagnosticCode::sensors_disagree);
+  ASSERT_NE(d, nullptr);
+  EXPECT_NEAR(d->figures.at("p95_mm"), 2, 0.5);
+}

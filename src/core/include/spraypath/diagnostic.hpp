@@ -23,6 +23,7 @@ namespace spraypath {
 /// Every diagnostic a stage can raise (diagnosticSpecs() documents each).
 enum class DiagnosticCode : std::uint8_t {
   background_not_found,
+  sensors_disagree,
   isolated_points_dropped,
   debris_unplanned,
   one_part_planned,

@@ -31,7 +31,8 @@ enum class StageId : std::uint8_t {
   preprocess_index,  ///< "kdtree": the index preprocessing builds for its outlier filters
   sor,
   radius,
-  index,  ///< "k-d index": the planner's index over the cloud
+  index,             ///< "k-d index": the planner's index over the cloud
+  sensor_agreement,  ///< where two sensors of a rig see the same surface, how far apart they see it
   isolated_points,
   parts_and_debris,
   planned_index,  ///< "k-d index (planned points)": the index viewed on the points planned
