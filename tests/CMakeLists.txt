@@ -16,6 +16,7 @@ add_executable(spraypath_tests
   preprocess/test_visibility.cpp
   preprocess/test_scan_neighbours.cpp
   surface/test_frame.cpp
+  surface/test_regions.cpp
   surface/test_slicing.cpp
   surface/test_spline.cpp
   surface/test_normals.cpp
@@ -35,6 +36,7 @@ add_executable(spraypath_tests
   robot/test_feasibility.cpp
   robot/test_cycle_time.cpp
   pipeline/test_plan.cpp
+  pipeline/test_plan_regions.cpp
   pipeline/test_placement.cpp
   pipeline/test_options_schema.cpp
   pipeline/test_toolpath_io.cpp

@@ -34,6 +34,7 @@ void CoatingOptions::validate() const {
   if (normal_k < 3 || normal_k > 256) bad(fmt::format("simulation normal k must be in [3, 256], got {}", normal_k));
   if (!(wall_angle_deg > 0 && wall_angle_deg <= 90))
     bad(fmt::format("wall angle must be in (0, 90] degrees, got {}", wall_angle_deg));
+  if (!up.allFinite()) bad("the part's up must be a finite vector (zero: from the cloud)");
 }
 
 CoatingFigures coatingFigures(const std::vector<float>& t, const std::vector<float>& area, const std::vector<std::uint8_t>& mask,

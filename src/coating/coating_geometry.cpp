@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <unordered_map>
 
 #include "film_internal.hpp"
 #include "spraypath/boundary.hpp"
@@ -17,6 +18,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/normals.hpp"
+#include "spraypath/regions.hpp"
 
 namespace spraypath {
 
@@ -98,6 +100,45 @@ std::vector<float> pointAreas(const FrameResult& fr, const std::vector<Eigen::Ve
   return area;
 }
 
+/// Per-point surface area in space (a surface seen from every side, all_round): points binned in
+/// cubes of four spacings, a plane of normal n crossing a cube of side a holds a² / (|nx| + |ny| +
+/// |nz|) of it, shared by the cube's points (a cube with fewer than half the points of its fullest
+/// neighbour is taken as partly empty, a rim, and shares by that half instead).
+std::vector<float> spaceAreas(const PointCloud& cloud, const std::vector<Eigen::Vector3f>& normals, double spacing) {
+  const Tiles cubes = makeTiles(cloud.points, 4 * spacing);
+  const double a = 2 * cubes.half_diagonal / std::sqrt(3.0);  // the cubes' side (larger for a huge box)
+  const Eigen::Vector3f low = boundingBox(cloud.points).min;
+  const std::size_t nc = cubes.centre.size();
+  std::unordered_map<std::uint64_t, std::uint32_t> at;  // a cube's grid position → its index
+  auto key = [&](const Eigen::Vector3f& c, int dx, int dy, int dz) {
+    const auto q = [&](int axis, int d) {
+      return static_cast<std::uint64_t>(std::lround((c[axis] - low[axis]) / a - 0.5) + d + 1) & 0x1fffff;
+    };
+    return (q(2, dz) << 42) | (q(1, dy) << 21) | q(0, dx);
+  };
+  for (std::size_t c = 0; c < nc; ++c) at.emplace(key(cubes.centre[c], 0, 0, 0), static_cast<std::uint32_t>(c));
+  std::vector<float> area(cloud.size(), 0);
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::size_t count = cubes.begin[c + 1] - cubes.begin[c];
+    std::size_t most = count;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = at.find(key(cubes.centre[c], dx, dy, dz));
+          if (it != at.end()) most = std::max(most, cubes.begin[it->second + 1] - cubes.begin[it->second]);
+        }
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    for (std::size_t k = cubes.begin[c]; k < cubes.begin[c + 1]; ++k) {
+      const Eigen::Vector3f& n = normals[cubes.order[k]];
+      sum += n.dot(sum) < 0 ? Eigen::Vector3f(-n) : n;
+    }
+    const float l1 = sum.norm() > 0 ? std::max(1.0f, sum.normalized().cwiseAbs().sum()) : 1.0f;
+    const float share = static_cast<float>(a * a) / l1 / std::max(static_cast<float>(count), 0.5f * static_cast<float>(most));
+    for (std::size_t k = cubes.begin[c]; k < cubes.begin[c + 1]; ++k) area[cubes.order[k]] = share;
+  }
+  return area;
+}
+
 /// A normal cell whose neighbours lie farther than this × the spacing (RMS) from their plane mixes
 /// faces; noise of a tenth of the spacing on a flat or gently curved surface stays well under it.
 constexpr double kMixedCellRms = 0.3;
@@ -133,6 +174,18 @@ Eigen::Vector3d gunSide(const ToolPath& path, const Eigen::Vector3d& centroid) {
   for (const auto& p : path.passes)
     for (const auto& w : p.waypoints) side += w.position - centroid;
   return side;
+}
+
+// Each pass's mean spray axis (the gun's z over its spraying waypoints), unit.
+std::vector<Eigen::Vector3f> sprayAxes(const ToolPath& path) {
+  std::vector<Eigen::Vector3f> axes;
+  for (const auto& p : path.passes) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const auto& w : p.waypoints)
+      if (w.spray) sum += w.orientation * Eigen::Vector3d::UnitZ();
+    if (sum.norm() > 0) axes.push_back(sum.normalized().cast<float>());
+  }
+  return axes;
 }
 
 }  // namespace
@@ -272,10 +325,10 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   const FrameResult fr = alignCloud(cloud);
   // Normals face the gun: the part axis turned towards the side the path's gun positions are on
   // (the PCA frame's sign follows the cloud's shape, which a coarse or lopsided cloud can flip).
-  const Eigen::Vector3d up = gunSide(path, fr.frame.centroid).dot(fr.frame.axes.col(2)) < 0
-                                 ? Eigen::Vector3d(-fr.frame.axes.col(2))
-                                 : fr.frame.axes.col(2);
+  Eigen::Vector3d up = gunSide(path, fr.frame.centroid).dot(fr.frame.axes.col(2)) < 0 ? Eigen::Vector3d(-fr.frame.axes.col(2))
+                                                                                      : fr.frame.axes.col(2);
   r.centroid = fr.frame.centroid, r.up = up;
+  if (o.up.norm() > 0) r.up = up = o.up.normalized();
   // The rim as the edge stage finds it with its default options: it bounds the interior, and its
   // normal cells get a normal per point (below).
   const Stopwatch t_rim;
@@ -293,6 +346,10 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
     }
   } else {
     normal_note = cellNormals(cloud, tree, up, spacing, b, o, normals, r);
+    if (o.all_round) {
+      faceFreeSide(cloud, up, spacing, o.wall_angle_deg, normals);
+      normal_note += ", walls facing their free side";
+    }
   }
   r.off_surface_points = static_cast<std::size_t>(std::count(r.on_surface.begin(), r.on_surface.end(), 0));
   if (r.off_surface_points)
@@ -301,7 +358,7 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
                                          "kept): left out of the figures",
                                          r.off_surface_points),
                              {{"points", static_cast<double>(r.off_surface_points)}}});
-  r.area_mm2 = pointAreas(fr, normals, spacing);
+  r.area_mm2 = o.all_round ? spaceAreas(cloud, normals, spacing) : pointAreas(fr, normals, spacing);
   r.stages.push_back({StageId::coating_normals, t0.ms() - rim_ms, n, n, normal_note});
 
   // The rim, and which points are interior: the boundary and its clusters as the edge stage finds
@@ -318,6 +375,12 @@ CoatingGeometry coatingGeometry(const PointCloud& cloud, const KdTree& tree, dou
   const Eigen::Vector3f upf = up.cast<float>();
   r.wall.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) r.wall[i] = std::abs(normals[i].dot(upf)) < min_facing ? 1 : 0;
+  if (o.all_round) {  // a wall some pass sprays at is surface like any other
+    const std::vector<Eigen::Vector3f> axes = sprayAxes(path);
+    for (std::size_t i = 0; i < n; ++i)
+      if (r.wall[i] && std::any_of(axes.begin(), axes.end(), [&](const Eigen::Vector3f& a) { return a.dot(normals[i]) < -0.5f; }))
+        r.wall[i] = 0;
+  }
   r.normals = std::move(normals);
   return r;
 }

@@ -30,6 +30,7 @@ constexpr std::array kStageNames{
     "parts and debris",
     "k-d index (planned points)",
     "spray parameter optimisation",
+    "spray regions",
     "visibility",
     "pose adjustment",
     "point cloud slice",

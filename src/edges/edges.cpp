@@ -220,6 +220,30 @@ ResampledCurve followedCurve(const SurfaceCurve& sc) {
   return followed;
 }
 
+// An open pass's ends without a hook: a sparse rim's last few samples can turn back within a few
+// millimetres (under the turn window's reach at an end). Within 10 mm of each end, the samples
+// before the last step that turns more than 135° from the step after next are dropped.
+void trimHooks(SurfaceCurve& sc) {
+  auto turnsBack = [&](std::size_t k) {  // step k → k+1 against step k+2 → k+3
+    const Eigen::Vector3d a = sc.points[k + 1] - sc.points[k], b = sc.points[k + 3] - sc.points[k + 2];
+    return a.norm() > 1e-9 && b.norm() > 1e-9 && a.normalized().dot(b.normalized()) < std::cos(135 * std::numbers::pi / 180);
+  };
+  for (int end = 0; end < 2; ++end) {
+    std::size_t cut = 0;  // samples to drop at this end
+    double along = 0;
+    for (std::size_t k = 0; k + 3 < sc.points.size() && along < 10; ++k) {
+      if (turnsBack(k)) cut = k + 2;
+      along += (sc.points[k + 1] - sc.points[k]).norm();
+    }
+    if (cut > 0 && cut + 2 <= sc.points.size()) {
+      sc.points.erase(sc.points.begin(), sc.points.begin() + static_cast<std::ptrdiff_t>(cut));
+      sc.normals.erase(sc.normals.begin(), sc.normals.begin() + static_cast<std::ptrdiff_t>(cut));
+    }
+    std::reverse(sc.points.begin(), sc.points.end());
+    std::reverse(sc.normals.begin(), sc.normals.end());
+  }
+}
+
 // A ragged rim (a sparse or noisy scan) turns sharply here and there: its smooth stretches between
 // are still rim. Each long enough, simple, and not running back along a stretch already kept (a
 // back-and-forth paints one rim once) becomes an open pass: its piece of `sc`, longest first;
@@ -330,7 +354,9 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
     const ResampledCurve followed = followedCurve(sc);
     const std::string why = implausibleRim(followed, g.frame, o);
     if (why.empty()) {
-      passes.push_back(gunPass({sc}, PassKind::edge, open));
+      SurfaceCurve trimmed = sc;
+      trimHooks(trimmed);
+      passes.push_back(gunPass({trimmed}, PassKind::edge, open));
       hole.push_back(ci.outer ? 0 : 1);
       r.diagnostics.push_back({DiagnosticCode::edge_contour_open,
                                fmt::format("an edge contour of {:.0f} mm is not closed (part cut by the scan's edge, or a "
@@ -340,7 +366,8 @@ EdgeResult edgePasses(const EdgeGeometry& g, const Eigen::Vector3d& start, const
       continue;
     }
     std::vector<double> kept_mm;
-    for (const SurfaceCurve& part : smoothStretches(followed, sc, g.frame, g.spacing_mm, o, kept_mm)) {
+    for (SurfaceCurve& part : smoothStretches(followed, sc, g.frame, g.spacing_mm, o, kept_mm)) {
+      trimHooks(part);
       passes.push_back(gunPass({part}, PassKind::edge, open));
       hole.push_back(ci.outer ? 0 : 1);
     }

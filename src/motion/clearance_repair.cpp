@@ -25,7 +25,7 @@ struct Repairs {
 // pass was cut there.
 Pass pieceOf(const Pass& from, std::vector<Waypoint>&& waypoints, bool closed, bool cut_after) {
   Pass q;
-  q.kind = from.kind, q.part = from.part, q.closed = closed, q.hole = from.hole;
+  q.kind = from.kind, q.part = from.part, q.region = from.region, q.closed = closed, q.hole = from.hole;
   q.waypoints = std::move(waypoints);
   if (cut_after) q.waypoints.back().spray = false;
   return q;

@@ -177,6 +177,21 @@ const std::vector<Entry>& table() {
             }},
       SPRAYPATH_NUMBER("visibility_gap_spacings", "", visibility.gap_spacings, ge(0),
                        "points under another surface by a gap of more than this many spacings are not planned (0: off)"),
+      Entry{{"regions", "--regions", false,
+             "which surface is planned: \"all\" (the top and every wall the scan shows, each from its own side) or "
+             "\"top\" (the top only, from one side; walls figured apart)"},
+            [](const PlanOptions& o) { return json(toString(o.regions)); },
+            [](PlanOptions& o, const Value& v) {
+              const auto mode = v.v.is_string() ? parseRegionMode(v.v.get<std::string>()) : std::nullopt;
+              if (!mode) v.bad("\"all\" or \"top\"");
+              o.regions = *mode;
+            }},
+      SPRAYPATH_NUMBER("region_wall_angle_deg", "", region.wall_angle_deg, in_oc(0, 90),
+                       "regions: surface turned more than this from the top's normal is a wall, deg"),
+      SPRAYPATH_NUMBER("region_group_angle_deg", "", region.group_angle_deg, in_oc(0, 90),
+                       "regions: wall surface within this of a region's first normal joins it, deg"),
+      SPRAYPATH_NUMBER("region_min_area_mm2", "", region.min_area_mm2, ge(0),
+                       "regions: a smaller wall region is not planned on its own (figured apart), mm²"),
       // Pose and slicing.
       Entry{{"pass_direction", "--pass-direction", false,
              "\"paper\" (passes across the longest extent), \"long\" (along it), or an angle in base xy, deg"},

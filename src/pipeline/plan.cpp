@@ -46,6 +46,7 @@ void PlanOptions::validate() const {
   mesh.validate();
   outliers.validate();
   visibility.validate();
+  region.validate();
   frame.validate();
   slice.validate();
   spline.validate();
@@ -93,65 +94,103 @@ void skipPart(PlanContext& c, std::size_t number, const PointCloud& pc, const Er
        number});
 }
 
-// Each chosen part planned on its own: its cloud and index (the whole plan's where one part is
-// planned, else a view of the index on the part's points), its rows and diagnostics labelled.
+// A unit's stage rows and diagnostics into the result, labelled where several parts are planned
+// ("part N: ") or the part is split into regions ("wall K: ").
+void takeLog(PlanContext& c, PartLog& log, std::size_t number, std::size_t region) {
+  PlanResult& r = c.result;
+  const std::string label = (c.separately ? fmt::format("part {}: ", number) : std::string()) +
+                            (region > 0 ? fmt::format("wall {}: ", region) : std::string());
+  for (auto& s : log.stages) s.note = label + s.note;
+  r.path.stages.insert(r.path.stages.end(), log.stages.begin(), log.stages.end());
+  for (auto& d : log.diagnostics) {
+    d.message = label + d.message;
+    d.part = number;
+    r.diagnostics.push_back(std::move(d));
+  }
+  log = {};
+}
+
+// The cloud and index of the k-th chosen part: the plan's where one part is planned, else its own
+// points and a view of the index on them (in `units`, which the part's plans refer to).
+std::pair<const PointCloud*, const KdTree*> partCloudAndIndex(PlanContext& c, std::size_t k, PartUnits& units, PartLog& log) {
+  if (!c.separately) return {c.cloud, c.tree};
+  StageTimer timer(log.stages, StageId::planned_index);
+  const std::vector<std::uint32_t>& part = c.parts[c.chosen[k]];
+  const PointCloud& pc = c.part_clouds.emplace_back(select(*c.kept, part));
+  std::vector<std::uint32_t> from = part;
+  if (c.kept_from)
+    for (auto& i : from) i = (*c.kept_from)[i];
+  const KdTree& tree = units.trees.emplace_back(pc.points, *c.indexed, from);
+  timer.done(c.kept->size(), pc.size(), fmt::format("the index viewed on the part's {} points", pc.size()));
+  return {&pc, &tree};
+}
+
+// A wall region that cannot be planned (too narrow or sparse to slice) is left unpainted from its
+// side, with a diagnostic.
+void skipWall(PartLog& log, const PlanUnit& unit, const Error& e) {
+  log.diagnostics.push_back(
+      {DiagnosticCode::wall_skipped,
+       fmt::format("the wall region of {:.0f} mm² ({} points, facing {:.2f}, {:.2f}, {:.2f}) is not planned from its side: {}",
+                   unit.area_mm2, unit.cloud->size(), unit.direction.x(), unit.direction.y(), unit.direction.z(), e.what()),
+       {{"area_mm2", unit.area_mm2},
+        {"points", static_cast<double>(unit.cloud->size())},
+        {"region", static_cast<double>(unit.region)}}});
+}
+
+// Each chosen part planned on its own (its cloud and index), each of its units (the whole part,
+// or its top and walls) in turn; rows and diagnostics labelled. A part of several that cannot be
+// planned is skipped (skipPart), a wall that cannot be is left out (skipWall).
 void planEachPart(PlanContext& c) {
   PlanResult& r = c.result;
-  const PlanOptions& o = c.options;
-  c.part_clouds.reserve(c.chosen.size());
   std::vector<std::size_t> planned_parts;  // the chosen parts that could be planned
   std::optional<Error> first_error;
   for (std::size_t k = 0; k < c.chosen.size(); ++k) {
-    std::optional<KdTree> part_tree;
     PartLog log;
     const std::size_t number = c.parts.empty() ? 1 : c.chosen[k] + 1;
-    if (c.several()) {
-      StageTimer timer(log.stages, StageId::planned_index);
-      const std::vector<std::uint32_t>& part = c.parts[c.chosen[k]];
-      c.part_clouds.push_back(select(*c.kept, part));
-      std::vector<std::uint32_t> from = part;
-      if (c.kept_from)
-        for (auto& i : from) i = (*c.kept_from)[i];
-      part_tree.emplace(c.part_clouds.back().points, *c.indexed, from);
-      timer.done(c.kept->size(), c.part_clouds.back().size(),
-                 fmt::format("the index viewed on the part's {} points", c.part_clouds.back().size()));
-    }
-    const PointCloud& pc = c.several() ? c.part_clouds.back() : *c.cloud;
-    const PartInput in{.cloud = pc,
-                       .tree = c.several() ? *part_tree : *c.tree,
-                       .spacing_mm = r.point_spacing_mm,
-                       .options = o,
-                       .interval_search = r.spacing,
-                       .obstacle_cloud = c.obstacleCloud(),
-                       .background = c.pre.background_plane,
-                       .scanned = c.several() ? ScanVerdicts{} : c.scan_verdicts,
-                       .obstacle_map = c.several() ? ObstacleMapBuild::at_clearance : ObstacleMapBuild::beside_the_raster};
+    PartUnits& units = c.units.emplace_back();
+    const auto [pc, tree] = partCloudAndIndex(c, k, units, log);
+    const std::size_t planned_before = c.planned.size();
     try {
-      c.planned.push_back(planPart(in, log));
+      splitIntoUnits(c, *pc, *tree, units, log);
+      std::optional<std::size_t> top;  // the part's top, once planned
+      for (const PlanUnit& unit : units.units) {
+        const bool alone = !c.separately && !units.split;  // the plan's one unit: the whole planned cloud
+        const PartInput in{.cloud = *unit.cloud,
+                           .tree = *unit.tree,
+                           .spacing_mm = unit.spacing_mm > 0 ? unit.spacing_mm : r.point_spacing_mm,
+                           .options = *unit.options,
+                           .interval_search = r.spacing,
+                           .obstacle_cloud = c.obstacleCloud(),
+                           .background = c.pre.background_plane,
+                           .scanned = alone ? c.scan_verdicts : ScanVerdicts{},
+                           .obstacle_map = alone ? ObstacleMapBuild::beside_the_raster : ObstacleMapBuild::at_clearance};
+        try {
+          PartPlan& p = c.planned.emplace_back(planPart(in, log));
+          p.cloud = unit.cloud;
+          if (unit.region > 0) matchTheTopsFilm(p, top ? &c.planned[*top] : nullptr, units.up, *unit.options, log);
+          if (unit.region == 0) top = c.planned.size() - 1;
+          p.summary.number = number, p.summary.region = unit.region;
+          p.summary.direction = unit.direction, p.summary.area_mm2 = unit.area_mm2;
+          for (auto& pass : p.passes) pass.part = number, pass.region = unit.region;
+        } catch (const Error& e) {
+          if (unit.region == 0 || e.kind() != ErrorKind::bad_input) throw;
+          skipWall(log, unit, e);
+        }
+        takeLog(c, log, number, unit.region);
+      }
       planned_parts.push_back(c.chosen[k]);
     } catch (const Error& e) {
-      if (!c.several() && c.parts.size() <= 1) throw;
-      if (!c.several() || e.kind() != ErrorKind::bad_input) {
-        const Aabb box = boundingBox(pc.points);
+      c.planned.resize(planned_before);
+      if (!c.separately && c.parts.size() <= 1) throw;
+      if (!c.separately || e.kind() != ErrorKind::bad_input) {
+        const Aabb box = boundingBox(pc->points);
         const Eigen::Vector3f mid = (box.min + box.max) / 2;
         throw Error(e.kind(), fmt::format("part {} of {} ({} points, centred at {:.0f}, {:.0f}, {:.0f} mm): {}; --part N plans "
                                           "one part only",
-                                          number, c.parts.size(), pc.size(), mid.x(), mid.y(), mid.z(), e.what()));
+                                          number, c.parts.size(), pc->size(), mid.x(), mid.y(), mid.z(), e.what()));
       }
-      skipPart(c, number, pc, e);
+      skipPart(c, number, *pc, e);
       if (!first_error) first_error = e;
-      c.part_clouds.pop_back();
-      continue;
-    }
-    c.planned.back().summary.number = number;
-    for (auto& p : c.planned.back().passes) p.part = number;
-    const std::string label = c.several() ? fmt::format("part {}: ", number) : "";
-    for (auto& s : log.stages) s.note = label + s.note;
-    r.path.stages.insert(r.path.stages.end(), log.stages.begin(), log.stages.end());
-    for (auto& d : log.diagnostics) {
-      d.message = label + d.message;
-      d.part = number;
-      r.diagnostics.push_back(std::move(d));
     }
   }
   if (c.planned.empty())

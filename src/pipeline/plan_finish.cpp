@@ -170,10 +170,19 @@ double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passe
   return static_cast<double>(in) / static_cast<double>(all);
 }
 
-// The k-th planned part's cloud as planned (what its gun can see).
+// The k-th planned unit's cloud as planned (what its gun can see).
 const PointCloud& partCloud(const PlanContext& c, std::size_t k) {
-  if (c.planned[k].visible) return *c.planned[k].visible;
-  return c.several() ? c.part_clouds[k] : *c.cloud;
+  return c.planned[k].visible ? *c.planned[k].visible : *c.planned[k].cloud;
+}
+
+// A wall whose passes reach too little of it is still written (its band is better than none), said so.
+void sayWallPartlyCovered(const PartSummary& s, double min_coverage, Diagnostics& out) {
+  out.push_back({DiagnosticCode::wall_partly_covered,
+                 fmt::format("part {}: wall {}: its passes reach {:.1f} % of its {:.0f} mm² ({:.1f} % wanted): a sparse or "
+                             "ragged wall; the rest is left to the top's overspray",
+                             s.number, s.region, 100 * s.coverage, s.area_mm2, 100 * min_coverage),
+                 {{"coverage", s.coverage}, {"area_mm2", s.area_mm2}, {"region", static_cast<double>(s.region)}},
+                 s.number});
 }
 
 }  // namespace
@@ -186,7 +195,7 @@ void checkCoverage(PlanContext& c) {
   const bool any_hidden =
       std::any_of(c.planned.begin(), c.planned.end(), [](const PartPlan& p) { return p.visible.has_value(); });
   if (any_hidden && c.several())
-    for (std::size_t k = 0; k < c.chosen.size(); ++k)
+    for (std::size_t k = 0; k < c.planned.size(); ++k)
       c.visible_storage.points.insert(c.visible_storage.points.end(), partCloud(c, k).points.begin(),
                                       partCloud(c, k).points.end());
   c.seen = !any_hidden ? c.cloud : c.several() ? &c.visible_storage : &*c.planned.front().visible;
@@ -199,10 +208,14 @@ void checkCoverage(PlanContext& c) {
     PartSummary& s = r.parts[i];
     std::vector<const Pass*> own_passes;
     for (const auto& p : r.path.passes)
-      if (p.part == s.number) own_passes.push_back(&p);
+      if (p.part == s.number && p.region == s.region) own_passes.push_back(&p);
     s.coverage = coverageOf(partCloud(c, c.order[i]), own_passes, reach);
-    if (!worst || s.coverage < worst->coverage) worst = &s;
+    if (s.region > 0 && s.coverage < o.min_coverage)
+      sayWallPartlyCovered(s, o.min_coverage, r.diagnostics);
+    else if (!worst || s.coverage < worst->coverage)
+      worst = &s;
   }
+  if (!worst) worst = &r.parts.front();  // walls only (a top too small to plan)
   r.coverage = worst->coverage;
   timer.done(c.seen->size(), r.path.waypointCount(),
              fmt::format("{:.1f} % of the {} within {:.1f} mm of a spraying pass", 100 * r.coverage,
@@ -253,7 +266,9 @@ void predictFilm(PlanContext& c) {
   const PlanOptions& o = c.options;
   if (!o.simulate && o.optimise != FilmOptimisation::film) return;
   PlanResult& r = c.result;
-  const CoatingOptions co = coatingOptionsFor(o, r.gun_speed_mm_s);
+  CoatingOptions co = coatingOptionsFor(o, r.gun_speed_mm_s);
+  const auto split = std::find_if(c.units.begin(), c.units.end(), [](const PartUnits& u) { return u.split; });
+  if (split != c.units.end()) co.all_round = true, co.up = split->up;  // walls painted from their sides
   // The surface the film lies on, shared by the film model and the simulation: the one pass
   // placement figured on a single part (the same cloud) when the path's gun is on the same side.
   std::optional<CoatingGeometry> g;

@@ -13,8 +13,6 @@
 
 namespace spraypath::detail {
 
-namespace {
-// The points' sensors, where the cloud comes from several (a "sensor" scalar field of more than one value).
 const std::vector<float>* sensorOf(const PointCloud& cloud) {
   for (const ScalarField& f : cloud.scalars)
     if (f.name == "sensor" && f.values.size() == cloud.size() && !f.values.empty() &&
@@ -22,7 +20,11 @@ const std::vector<float>* sensorOf(const PointCloud& cloud) {
       return &f.values;
   return nullptr;
 }
-}  // namespace
+
+double cloudSpacing(const PointCloud& cloud, const KdTree& tree) {
+  const std::vector<float>* sensor = sensorOf(cloud);
+  return sensor ? medianSpacingWithin(tree, *sensor) : medianSpacing(tree);
+}
 
 void preprocessCloud(PlanContext& c) {
   c.preprocessed = c.options.preprocess.enabled();
@@ -47,9 +49,7 @@ void indexCloud(PlanContext& c) {
       c.cache.neighbours && !c.preprocessed && c.cache.neighbours->usableFor(c.input.points) ? c.cache.neighbours : nullptr;
   const std::optional<double> scanned_spacing = c.neighbours ? c.neighbours->medianSpacing() : std::nullopt;
   const std::vector<float>* sensor = sensorOf(*c.kept);
-  r.point_spacing_mm = scanned_spacing ? *scanned_spacing
-                       : sensor        ? medianSpacingWithin(*c.indexed, *sensor)
-                                       : medianSpacing(*c.indexed);
+  r.point_spacing_mm = scanned_spacing ? *scanned_spacing : cloudSpacing(*c.kept, *c.indexed);
   if (!(r.point_spacing_mm > 0))
     throw Error(ErrorKind::bad_input, fmt::format("point spacing is zero: most of the {} points repeat another exactly (a mesh "
                                                   "stored as a triangle soup?): merge equal positions first",

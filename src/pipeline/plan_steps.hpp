@@ -8,6 +8,7 @@
 //   finish (plan_finish.cpp): the clearance stage, the robot, coverage, the film, the options used.
 
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -76,8 +77,9 @@ struct PartInput {
   ObstacleMapBuild obstacle_map = ObstacleMapBuild::at_clearance;
 };
 
-// What one part's planning made.
+// What one part's planning made (of a part split into spray regions: one region's).
 struct PartPlan {
+  const PointCloud* cloud = nullptr;  // the points it was planned on
   std::vector<Pass> passes;
   std::optional<PointCloud> visible;  // the part less what the gun cannot see, when that was anything
   PartSummary summary;
@@ -98,6 +100,43 @@ struct PartLog {
 // speed, for one part. Stage rows and diagnostics go to `log`. Throws Error(bad_input) where the
 // part has nothing to plan.
 PartPlan planPart(const PartInput& part, PartLog& log);
+
+// One planning unit of a part: the whole part, or one of its spray regions (the top, a wall), its
+// points, their index and the options it is planned with.
+struct PlanUnit {
+  const PointCloud* cloud = nullptr;
+  const KdTree* tree = nullptr;
+  const PlanOptions* options = nullptr;
+  double spacing_mm = 0;   // its point spacing (0: the plan's)
+  std::size_t region = 0;  // 0 the top or the whole part, k >= 1 the k-th wall
+  Eigen::Vector3d direction{Eigen::Vector3d::UnitZ()};
+  double area_mm2 = 0;
+};
+
+// A part's planning units and what they are made of (deques: the units point into them).
+struct PartUnits {
+  std::vector<PlanUnit> units;
+  bool split = false;                            // into regions: the top and walls (else one unit, the part as given)
+  Eigen::Vector3d up{Eigen::Vector3d::UnitZ()};  // the part's up, when split
+  std::deque<PointCloud> clouds;
+  std::deque<KdTree> trees;
+  std::deque<PlanOptions> options;
+};
+
+struct PlanContext;
+
+// plan_regions.cpp: the part (its points and index) as one unit, or split into its top and the
+// walls the scan shows (PlanOptions::regions all), each wall with its own pose and options, into
+// `units` (which must outlive them). Stage row and diagnostics (small walls, surface facing down)
+// go to `log`.
+void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& tree, PartUnits& units, PartLog& log);
+
+// plan_regions.cpp: a wall's gun speed (every waypoint of its passes) set so that its bands lay
+// the film the top's raster does (or the target thickness): the mean over the wall's height of
+// its bands' cross-profiles (SprayModel::crossProfile), against the top raster's Q / (v·a). The
+// top's plan is null when it was not planned (the configured speed and interval then). The speed
+// stays within the speed range of optimise film (SpeedOptions). A stage row to `log`.
+void matchTheTopsFilm(PartPlan& wall, const PartPlan* top, const Eigen::Vector3d& up, const PlanOptions& o, PartLog& log);
 
 // Everything plan() builds up, step by step.
 struct PlanContext {
@@ -127,18 +166,26 @@ struct PlanContext {
   ScanVerdicts scan_verdicts{};
 
   // Planning the parts.
-  std::vector<PartPlan> planned{};        // in the order of `chosen`
-  std::vector<PointCloud> part_clouds{};  // with several parts, each one's points
-  std::vector<std::size_t> order{};       // execution order: result.parts[i] is planned[order[i]]
+  std::vector<PartPlan> planned{};       // each planned unit: the parts in the order of `chosen`, each its regions
+  std::deque<PointCloud> part_clouds{};  // with several parts, each one's points
+  std::deque<PartUnits> units{};         // each part's units (the clouds its plans refer to)
+  std::vector<std::size_t> order{};      // execution order: result.parts[i] is planned[order[i]]
 
   // Finishing.
   std::optional<Clearing> clearing{};  // the obstacle map of the first part's frame: the clearance stage's and the robot's
   PointCloud visible_storage{};        // the visible points of several parts together
   const PointCloud* seen = nullptr;    // what the film lies on: the planned cloud less what is hidden
 
-  [[nodiscard]] bool several() const { return separately; }
+  // More than one unit planned (parts, regions): the film lies on their clouds together.
+  [[nodiscard]] bool several() const { return separately || planned.size() > 1; }
   [[nodiscard]] const PointCloud& obstacleCloud() const { return *kept; }  // debris and unplanned parts included
 };
+
+// plan_prepare.cpp: the cloud's "sensor" field where it holds more than one sensor (a rig's scan).
+const std::vector<float>* sensorOf(const PointCloud& cloud);
+// The median point spacing of `cloud` (indexed by `tree`): within each sensor's own points where
+// several sensors saw it (interleaved lattices look denser than any one is).
+double cloudSpacing(const PointCloud& cloud, const KdTree& tree);
 
 // plan_prepare.cpp: preparing the cloud, in this order.
 void preprocessCloud(PlanContext& c);       // preprocessing (the stages switched on)

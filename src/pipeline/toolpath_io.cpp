@@ -60,6 +60,7 @@ std::string passesJson(const std::vector<Pass>& passes) {
     flag("   ", "hole", p.hole);
     out.append("   \"kind\": \"").append(passKindName(p.kind)).append("\",\n");
     out.append("   \"part\": ").append(std::to_string(p.part)).append(",\n");
+    if (p.region > 0) out.append("   \"region\": ").append(std::to_string(p.region)).append(",\n");
     out += "   \"waypoints\": [";
     if (p.waypoints.empty()) {
       out += "]\n";
@@ -344,6 +345,11 @@ json partsBlock(const PlanResult& plan) {
                      {"coverage", s.coverage},
                      {"edges", toString(s.edges)},
                      {"margin_used_mm", s.margin_used_mm}});
+    if (s.area_mm2 > 0)  // a part split into spray regions: which one this is ("region" on its passes)
+      parts.back()["region"] = {{"number", s.region},
+                                {"kind", s.region == 0 ? "top" : "wall"},
+                                {"direction", vec(s.direction)},
+                                {"area_mm2", s.area_mm2}};
     if (!s.placement) continue;
     json tried = json::array();  // the layouts pass placement simulated, the first as configured
     for (std::size_t k = 0; k < s.placement->candidates.size(); ++k) {

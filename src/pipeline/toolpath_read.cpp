@@ -88,6 +88,7 @@ class DocumentReader {
     pass.hole = p.value("hole", false);
     pass.part = count(p, "part", 1);
     if (pass.part < 1) bad("a pass's \"part\" must be >= 1");
+    pass.region = count(p, "region", 0);
     for (const auto& w : p.at("waypoints")) {
       Waypoint wp;
       wp.position = v3(w.at("position"));

@@ -38,7 +38,9 @@ FrameResult alignCloud(const PointCloud& cloud, const FrameOptions& o) {
   f.eigenvalues = Eigen::Vector3d(ev(2), ev(1), ev(0));
   Eigen::Vector3d e3 = es.eigenvectors().col(0);
   if (e3.z() < 0 || (e3.z() == 0 && e3.x() < 0)) e3 = -e3;
-  if (cloud.sensor_origin && !boundingBox(cloud.points).contains(cloud.sensor_origin->cast<float>())) {
+  if (o.facing) {
+    if (e3.dot(*o.facing) < 0) e3 = -e3;
+  } else if (cloud.sensor_origin && !boundingBox(cloud.points).contains(cloud.sensor_origin->cast<float>())) {
     if (e3.dot(*cloud.sensor_origin - mean) < 0) e3 = -e3;
     f.facing_sensor = true;
   }
@@ -55,26 +57,32 @@ FrameResult alignCloud(const PointCloud& cloud, const FrameOptions& o) {
     return key < 0 ? Eigen::Vector3d(-v) : v;
   };
   Eigen::Vector3d e1 = Eigen::Vector3d::UnitX(), e2 = Eigen::Vector3d::UnitY();
-  switch (o.direction) {
-    case PassDirection::paper:
-      e1 = fixSign(major);
-      e2 = e3.cross(e1);
-      break;
-    case PassDirection::longest:
-      e2 = fixSign(major);
-      e1 = e2.cross(e3);
-      break;
-    case PassDirection::angle: {
-      const double a = o.angle_deg * std::numbers::pi / 180;
-      Eigen::Vector3d t(std::cos(a), std::sin(a), 0);
-      t -= e3 * e3.dot(t);
-      if (t.norm() < 1e-6)
-        throw Error(ErrorKind::usage, fmt::format("pass direction {}° is perpendicular to the part's surface", o.angle_deg));
-      e2 = t.normalized();
-      e1 = e2.cross(e3);
-      break;
+  const Eigen::Vector3d along = o.along ? Eigen::Vector3d(*o.along - e3 * e3.dot(*o.along)) : Eigen::Vector3d::Zero();
+  if (along.norm() > 1e-6) {
+    e2 = along.normalized();
+    e1 = e2.cross(e3);
+    f.in_plane_ambiguous = false;  // the passes' direction is given, not the eigenvector's
+  } else
+    switch (o.direction) {
+      case PassDirection::paper:
+        e1 = fixSign(major);
+        e2 = e3.cross(e1);
+        break;
+      case PassDirection::longest:
+        e2 = fixSign(major);
+        e1 = e2.cross(e3);
+        break;
+      case PassDirection::angle: {
+        const double a = o.angle_deg * std::numbers::pi / 180;
+        Eigen::Vector3d t(std::cos(a), std::sin(a), 0);
+        t -= e3 * e3.dot(t);
+        if (t.norm() < 1e-6)
+          throw Error(ErrorKind::usage, fmt::format("pass direction {}° is perpendicular to the part's surface", o.angle_deg));
+        e2 = t.normalized();
+        e1 = e2.cross(e3);
+        break;
+      }
     }
-  }
   f.axes.col(0) = e1.normalized();
   f.axes.col(1) = e3.cross(f.axes.col(0)).normalized();
   f.axes.col(2) = e3;

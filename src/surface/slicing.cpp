@@ -147,6 +147,15 @@ std::vector<double> planePositions(const std::vector<Eigen::Vector3f>& pts, doub
       break;
     }
   }
+  if (o.span_ends && o.admissible_intervals_mm.empty()) {
+    const double inset = std::min(2 * spacing, length / 4);
+    const double span = length - 2 * inset;
+    if (span > o.interval_mm / 2) {
+      n = 1 + std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(span / o.interval_mm - 1e-4)));
+      interval_used = span / static_cast<double>(n - 1);
+      first = inset;
+    }
+  }
   // Each plane's arc length from the first: j spacings, or with an outer spacing o the ends o from
   // their neighbours.
   const double outer = o.plane_count >= 3 ? o.outer_plane_spacing_mm : 0;

@@ -338,7 +338,8 @@ TEST(Cli, EveryPlanFlagSetsItsConfigurationKey) {
                                                                                  {"min_clearance_mm", {"40", 40.0}},
                                                                                  {"uniformity_tolerance", {"0.05", 0.05}},
                                                                                  {"min_coverage", {"0.5", 0.5}},
-                                                                                 {"optimise", {"film", "film"}}};
+                                                                                 {"optimise", {"film", "film"}},
+                                                                                 {"regions", {"top", "top"}}};
   std::size_t flags = 0;
   for (const auto& spec : sp::planOptionSpecs()) {
     if (spec.flag.empty()) continue;

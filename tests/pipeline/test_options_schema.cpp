@@ -19,12 +19,19 @@ using nlohmann::json;
 namespace {
 // A value other than the default for every key, valid for its kind and inside its range.
 json another(const std::string& key, const json& d, const sp::OptionRange& range) {
-  static const std::map<std::string, json> special = {{"background", "auto"},       {"part", 2},
-                                                      {"pass_direction", 30.0},     {"path_interval_mm", "auto"},
-                                                      {"slice_band", "paper"},      {"edges", "off"},
-                                                      {"edge_offset_mm", 12.5},     {"spray_model", "double-beta"},
-                                                      {"crop", {0, 0, 0, 1, 1, 1}}, {"spray_axes_mm", {100.0, 80.0}},
-                                                      {"min_clearance_mm", 40.0},   {"optimise", "film"}};
+  static const std::map<std::string, json> special = {{"background", "auto"},
+                                                      {"part", 2},
+                                                      {"pass_direction", 30.0},
+                                                      {"path_interval_mm", "auto"},
+                                                      {"slice_band", "paper"},
+                                                      {"edges", "off"},
+                                                      {"edge_offset_mm", 12.5},
+                                                      {"spray_model", "double-beta"},
+                                                      {"crop", {0, 0, 0, 1, 1, 1}},
+                                                      {"spray_axes_mm", {100.0, 80.0}},
+                                                      {"min_clearance_mm", 40.0},
+                                                      {"optimise", "film"},
+                                                      {"regions", "top"}};
   if (const auto it = special.find(key); it != special.end()) return it->second;
   if (d.is_boolean()) return !d.get<bool>();
   if (d.is_number_integer()) return d.get<long long>() + (range.contains(d.get<double>() + 1) ? 1 : -1);

@@ -304,10 +304,11 @@ TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
   o.simulate = true;
   const sp::PlanResult r = sp::plan(in.cloud, o);
   ASSERT_TRUE(r.path.safe.value_or(false));
-  // None dropped whole; at least three planned in stretches (the rest whole: since the rim's
-  // mixed pixels stopped counting as boundary, two of them are open contours planned in one piece).
+  // None dropped whole; at least two planned in stretches (the rest whole: since the rim's mixed
+  // pixels stopped counting as boundary, two of them are open contours planned in one piece; since
+  // the boxes' sides are walls of their own, their rims are the top's and fewer are ragged).
   EXPECT_EQ(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::edge_contour_left_out), 0u);
-  EXPECT_GE(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::edge_contour_partly_planned), 3u);
+  EXPECT_GE(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::edge_contour_partly_planned), 2u);
   std::vector<std::vector<Eigen::Vector3d>> open;
   for (const auto& p : r.path.passes) {
     if (p.kind != sp::PassKind::edge || p.closed) continue;
@@ -962,7 +963,8 @@ TEST(Plan, ARigsInterleavedLatticesKeepThePartWhole) {
   const sp::PlanResult r = sp::plan(s.cloud);
   EXPECT_NEAR(r.point_spacing_mm, 2, 0.3) << "each sensor's own pitch";
   EXPECT_EQ(r.pieces, 1u);
-  ASSERT_EQ(r.parts.size(), 1u);
+  ASSERT_FALSE(r.parts.empty());
+  for (const auto& part : r.parts) EXPECT_EQ(part.number, 1u) << "one part: its top and its walls";
   const sp::Diagnostic* isolated = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::isolated_points_dropped);
   ASSERT_NE(isolated, nullptr);
   EXPECT_LT(isolated->figures.at("points"), 2.0 * static_cast<double>(s.outlier_points)) << "walls are not outliers";

@@ -219,3 +219,29 @@ TEST(ToolPathIo, AFigureOverAnEmptySetIsNullNeverZero) {
   EXPECT_GT(j["surface"]["points"].get<std::size_t>(), 0u);
   EXPECT_EQ(sp::countDiagnostics(r.diagnostics, sp::DiagnosticCode::film_no_interior), 1u);  // said once, by the coating stage
 }
+
+// A part split into spray regions: each pass names its region, each part summary says which
+// region it is, its kind, direction and area; a pass of the top (or of a part not split) names none.
+TEST(ToolPathIo, RegionsOfAPartAreWrittenAndReadBack) {
+  const sp::PlanOptions o;
+  sp::PlanResult plan = smallPlan(o);
+  ASSERT_GE(plan.path.passes.size(), 2u);
+  plan.path.passes.back().region = 2;
+  sp::PartSummary wall = plan.parts.empty() ? sp::PartSummary{} : plan.parts.front();
+  if (!plan.parts.empty()) plan.parts.front().area_mm2 = 90000;  // the top
+  wall.number = plan.path.passes.back().part, wall.region = 2, wall.area_mm2 = 36000;
+  wall.direction = Eigen::Vector3d(0, -1, 0);
+  plan.parts.push_back(wall);
+  const std::string text = sp::toolPathToJson(plan, o, {"scan.ply", 1234, "mm"});
+  const auto j = nlohmann::json::parse(text);
+  EXPECT_FALSE(j["passes"][0].contains("region"));
+  EXPECT_EQ(j["passes"].back()["region"], 2);
+  const auto& w = j["parts"].back()["region"];
+  EXPECT_EQ(w["number"], 2);
+  EXPECT_EQ(w["kind"], "wall");
+  EXPECT_EQ(w["area_mm2"], 36000.0);
+  EXPECT_EQ(w["direction"][1], -1.0);
+  const auto d = sp::parseToolPath(text, "x.json");
+  EXPECT_EQ(d.path.passes.back().region, 2u);
+  EXPECT_EQ(d.path.passes.front().region, 0u);
+}

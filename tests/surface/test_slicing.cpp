@@ -165,3 +165,23 @@ TEST(Slicing, SmallestAdmissibleInterval) {
   EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 60), 70);
   EXPECT_DOUBLE_EQ(sp::smallestAdmissible(w, 81), -1);
 }
+
+// A wall's bands from end to end: the end planes two spacings in from its ends (where pairs are
+// still found), the rest evenly between, no two further apart than a; a wall of half an interval
+// or less gets one band in the middle.
+TEST(Slicing, SpanningTheEndsPutsAPlaneAtEachEnd) {
+  sp::SliceOptions o;
+  o.span_ends = true;
+  for (const double length : {117.0, 300.0}) {
+    const auto r = sp::sliceCloud(grid(length, 200, 1), 1.0, o);
+    const std::size_t n = 1 + static_cast<std::size_t>(std::ceil((length - 4) / o.interval_mm));
+    ASSERT_EQ(r.cuts.size(), n) << length;
+    EXPECT_NEAR(r.cuts.front().s, 2, 1e-9);
+    EXPECT_NEAR(r.cuts.back().s, length - 2, 1e-9);
+    EXPECT_LE(r.interval_used_mm, o.interval_mm);
+    for (const auto& cut : r.cuts) EXPECT_FALSE(cut.points.empty()) << "a band at " << cut.s << " finds the surface";
+  }
+  const auto low = sp::sliceCloud(grid(60, 200, 1), 1.0, o);
+  ASSERT_EQ(low.cuts.size(), 1u);
+  EXPECT_NEAR(low.cuts.front().s, 30, 1e-9);
+}

@@ -35,6 +35,13 @@ struct CoatingOptions {
   /// is left out of the surface and interior figures and reported as `walls`, deg, (0, 90] (90: no
   /// wall, every point counts).
   double wall_angle_deg = 75;
+  /// The path paints walls from their own sides (spray regions, regions.hpp): a wall's normals face
+  /// the side with no surface near it, its area is its own (not its footprint on the part's plane),
+  /// and only the walls no pass sprays at (within 60° of their normal) are figured apart as `walls`.
+  bool all_round = false;
+  /// The part's up (unit, base frame), where the caller knows it: the top's normals face it; zero:
+  /// the part's PCA axis turned towards the gun's side of the path.
+  Eigen::Vector3d up{Eigen::Vector3d::Zero()};
   /// Film per unit of dwell on surface, edge (outer rim) and hole-edge passes, relative to the
   /// spray model's deposition rate: their brushes' fluid flow over the surface brush's (brush.hpp), > 0.
   std::array<double, 3> flow_scale{1, 1, 1};

@@ -37,6 +37,7 @@ enum class StageId : std::uint8_t {
   parts_and_debris,
   planned_index,  ///< "k-d index (planned points)": the index viewed on the points planned
   interval_search,
+  spray_regions,  ///< "spray regions": a part's top and walls, each painted from its own side
   visibility,
   pose,
   slice,

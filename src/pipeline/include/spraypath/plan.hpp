@@ -21,6 +21,7 @@
 #include "spraypath/path.hpp"
 #include "spraypath/placement.hpp"
 #include "spraypath/preprocess.hpp"
+#include "spraypath/regions.hpp"
 #include "spraypath/scan_neighbours.hpp"
 #include "spraypath/slicing.hpp"
 #include "spraypath/spacing.hpp"
@@ -71,11 +72,15 @@ struct PlanOptions {
   std::size_t part = 0;
   FrameOptions frame;            ///< pass direction (paper by default)
   VisibilityOptions visibility;  ///< surface under another surface (an underside) is not planned (on by default)
-  SliceOptions slice;            ///< path interval 133.125 mm
-  SplineOptions spline;          ///< knots every 25 mm, resampled every 5 mm
-  NormalOptions normals;         ///< k = 150 within 7 spacings
-  PoseOptions pose;              ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
-  EdgeOptions edges;             ///< edge patch passes after the surface passes by default
+  /// Which surface is planned: `all` (the default) the top and, where the scan shows walls, each
+  /// wall region from its own side (regions.hpp); `top` the top only, from one side, as the paper.
+  RegionMode regions = RegionMode::all;
+  RegionOptions region;   ///< the split into spray regions (walls steeper than 75° to the top)
+  SliceOptions slice;     ///< path interval 133.125 mm
+  SplineOptions spline;   ///< knots every 25 mm, resampled every 5 mm
+  NormalOptions normals;  ///< k = 150 within 7 spacings
+  PoseOptions pose;       ///< standoff 110 mm; its margin_mm is replaced by `margin_mm` below
+  EdgeOptions edges;      ///< edge patch passes after the surface passes by default
   /// Overspray margin of the surface passes past the edge, mm; < 0: the spray footprint's extent
   /// along the pass when there are no edge passes, a quarter of it when there are (the edge passes
   /// paint the rim band; README, "Edge passes").
@@ -145,6 +150,11 @@ struct PartSummary {
   double coverage = 0;                                ///< share of it within reach of its spraying passes
   EdgeMode edges = EdgeMode::after;  ///< the edge mode it was planned with (off for a part smaller than the spray)
   double margin_used_mm = 0;         ///< its surface passes' overspray margin
+  /// Which spray region of the part this is (regions.hpp): 0 the top (or the whole part where no
+  /// wall was planned), k >= 1 its k-th wall region (Pass::region).
+  std::size_t region = 0;
+  Eigen::Vector3d direction{Eigen::Vector3d::UnitZ()};  ///< the way the region faces: the gun sprays against it
+  double area_mm2 = 0;                                  ///< the region's surface (0: not figured, the whole part)
   /// Pass placement by simulation (auto interval or optimise film; placement.hpp): the layouts
   /// tried on this part, the first as configured, their films at the screening samples, the one kept.
   std::optional<PlacementChoice> placement;

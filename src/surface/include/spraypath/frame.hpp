@@ -4,6 +4,7 @@
 /// cloud give an aligned frame in which the slicing planes are s = const.
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
 #include "spraypath/point_cloud.hpp"
@@ -20,7 +21,11 @@ enum class PassDirection {
 /// Options of the pose stage.
 struct FrameOptions {
   PassDirection direction = PassDirection::paper;
-  double angle_deg = 0;   ///< pass direction for PassDirection::angle, degrees, finite
+  double angle_deg = 0;  ///< pass direction for PassDirection::angle, degrees, finite
+  /// A spray region's pose (regions.hpp; set by the planner for a wall, not in the configuration):
+  /// e3 turned towards `facing` (unit, base frame) whatever the cloud's sensor origin, and the
+  /// passes along `along` projected on the part's plane instead of by `direction`.
+  std::optional<Eigen::Vector3d> facing, along;
   void validate() const;  ///< throws Error(usage)
 };
 

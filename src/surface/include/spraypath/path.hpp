@@ -33,8 +33,9 @@ enum class PassKind { surface, edge };
 struct Pass {
   PassKind kind = PassKind::surface;
   bool closed = false;
-  std::size_t part = 1;  ///< which part of the cloud it paints: 1 the largest (PlanResult::parts), >= 1
-  bool hole = false;     ///< an edge pass round a hole (not the outer rim)
+  std::size_t part = 1;    ///< which part of the cloud it paints: 1 the largest (PlanResult::parts), >= 1
+  bool hole = false;       ///< an edge pass round a hole (not the outer rim)
+  std::size_t region = 0;  ///< which spray region of its part: 0 the top, k >= 1 its k-th wall (PartSummary::region)
   std::vector<Waypoint> waypoints;
 };
 

@@ -40,6 +40,12 @@ struct SliceOptions {
   /// planes between plane_spacing_mm apart, the whole still centred): an outer pass nearer its
   /// neighbour (smaller) or nearer the part's end (larger). 0: even.
   double outer_plane_spacing_mm = 0;
+  /// Planes from end to end instead of a′/2 in from each (a wall painted from its side, whose
+  /// ends no other pass covers: a band at each end of its height keeps the film flat over it). The
+  /// end planes sit two point spacings in from the ends (where the intersection still finds
+  /// pairs), n = ⌈span/a⌉ + 1 planes evenly between; a span of a/2 or less gets one plane in the
+  /// middle. Ignored with plane_count > 0 or admissible intervals.
+  bool span_ends = false;
   void validate() const;  ///< throws Error(usage)
 };
 

@@ -1,0 +1,171 @@
+// A part with walls, scanned by a rig of a top and two side sensors, planned in spray regions
+// (PlanOptions::regions all): the top as ever and each wall from its own side, the walls' film
+// judged on the part's true solid (its faces sampled, the film simulated there), against the same
+// part planned from the top only. A part without walls plans as before.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include "spraypath/coating.hpp"
+#include "spraypath/kdtree.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/synth.hpp"
+
+namespace sp = spraypath;
+
+namespace {
+
+// The box scanned as a line would scan it: three sensors, noise, air outliers, turned on the belt.
+sp::SynthScan rigScannedBox(double yaw_deg) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.air_outliers = 0.005;
+  so.yaw_deg = yaw_deg;
+  so.rig = sp::namedRig("top+sides", 600);
+  return sp::synthesize(sp::makePart("box"), so);
+}
+
+// The film of a plan on the part's true faces (base frame): every face sampled about every 2 mm
+// with its own normal, the bottom and the foot under 10 mm (where the belt hides it) left out.
+struct TrueFilm {
+  sp::PointCloud samples;    // with normals
+  std::vector<double> area;  // each sample's share of its face, mm²
+  std::vector<double> um;    // the film there
+  // Area-weighted mean over the samples a predicate keeps, and the share within ±15 % of `about`
+  // (the mean itself when 0).
+  template <class Keep>
+  [[nodiscard]] std::pair<double, double> meanAndShare(Keep keep, double about = 0) const {
+    double a = 0, t = 0;
+    for (std::size_t i = 0; i < um.size(); ++i)
+      if (keep(i)) a += area[i], t += area[i] * um[i];
+    const double mean = t / a, ref = about > 0 ? about : mean;
+    double in = 0;
+    for (std::size_t i = 0; i < um.size(); ++i)
+      if (keep(i) && std::abs(um[i] - ref) <= 0.15 * ref) in += area[i];
+    return {mean, in / a};
+  }
+};
+
+TrueFilm filmOnTheSolid(const sp::SynthScan& s, const sp::PartModel& part, const sp::PlanResult& r, const sp::PlanOptions& o) {
+  TrueFilm f;
+  const sp::Mesh& m = *part.solid;
+  for (const auto& face : m.faces) {
+    const Eigen::Vector3d a = s.part_to_base * m.vertices[face[0]].cast<double>();
+    const Eigen::Vector3d b = s.part_to_base * m.vertices[face[1]].cast<double>();
+    const Eigen::Vector3d c = s.part_to_base * m.vertices[face[2]].cast<double>();
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    const double area = n.norm() / 2;
+    if (!(area > 0)) continue;
+    n.normalize();
+    const int k = std::max(1, static_cast<int>(std::ceil(std::sqrt(area) / 2.0 * 1.4)));
+    const double share = area / (k * (k + 1) / 2.0);
+    for (int i = 0; i < k; ++i)
+      for (int j = 0; i + j < k; ++j) {
+        const Eigen::Vector3d p = a + (i + 1.0 / 3) / k * (b - a) + (j + 1.0 / 3) / k * (c - a);
+        if (n.z() < -0.5 || p.z() < 10) continue;
+        f.samples.points.push_back(p.cast<float>());
+        f.samples.normals.push_back(n.cast<float>());
+        f.area.push_back(share);
+      }
+  }
+  sp::CoatingOptions co;
+  co.gun_speed_mm_s = o.gun_speed_mm_s;
+  co.standoff_mm = o.pose.standoff_mm;
+  co.wall_angle_deg = 90;  // every face is film, however steep
+  const sp::KdTree tree(f.samples.points);
+  const sp::CoatingResult film = sp::simulateCoating(f.samples, tree, sp::medianSpacing(tree), r.path, o.spray, co);
+  f.um.assign(film.thickness_um.begin(), film.thickness_um.end());
+  return f;
+}
+
+bool isTop(const TrueFilm& f, std::size_t i) { return f.samples.normals[i].z() > 0.7f; }
+bool isWall(const TrueFilm& f, std::size_t i) { return std::abs(f.samples.normals[i].z()) < 0.7f; }
+
+}  // namespace
+
+// Each of the box's four walls is a region of its own, planned from its side: its passes run
+// along it with the gun level and facing it, and on the true solid each wall gets the top's film
+// (within a fifth) and is as even as the top's raster makes the top; planned from the top alone
+// the walls get a fraction.
+TEST(PlanRegions, ABoxsWallsArePaintedFromTheirSides) {
+  const double yaw = 17;
+  const sp::SynthScan s = rigScannedBox(yaw);
+  const sp::PartModel box = sp::makePart("box");
+  const sp::PlanOptions all;
+  const sp::PlanResult r = sp::plan(s.cloud, all);
+  ASSERT_EQ(r.parts.size(), 5u) << "the top and four walls";
+  EXPECT_EQ(r.parts.front().region, 0u);
+  // The walls' outward normals in the base frame: the box's ±x, ±y turned by the yaw.
+  std::vector<Eigen::Vector3d> faces;
+  for (const double deg : {0.0, 90.0, 180.0, 270.0}) {
+    const double t = (deg + yaw) * std::numbers::pi / 180;
+    faces.emplace_back(std::cos(t), std::sin(t), 0);
+  }
+  std::map<std::size_t, Eigen::Vector3d> wall_direction;  // by region number: 1 to 4, in travel order
+  for (std::size_t k = 1; k < r.parts.size(); ++k) {
+    const sp::PartSummary& w = r.parts[k];
+    EXPECT_GE(w.region, 1u);
+    EXPECT_LE(w.region, 4u);
+    double best = -1;
+    for (const auto& n : faces) best = std::max(best, n.dot(w.direction));
+    EXPECT_GT(best, std::cos(5 * std::numbers::pi / 180)) << "wall " << k << " faces one of the box's sides";
+    EXPECT_GT(w.area_mm2, 0.6 * 300 * 120) << "a wall of 300 or 400 mm by 120 mm";
+    wall_direction[w.region] = w.direction;
+  }
+  EXPECT_EQ(wall_direction.size(), 4u) << "each wall once";
+  for (const sp::Pass& p : r.path.passes) {
+    if (p.region == 0) continue;
+    for (const sp::Waypoint& wp : p.waypoints) {
+      const Eigen::Vector3d axis = wp.orientation * Eigen::Vector3d::UnitZ();  // the gun sprays along its z
+      EXPECT_LT(axis.dot(wall_direction.at(p.region)), -0.8) << "the gun faces its wall";
+    }
+  }
+  EXPECT_TRUE(r.path.safe.value_or(false));
+
+  const TrueFilm f = filmOnTheSolid(s, box, r, all);
+  const auto [top_mean, top_share] = f.meanAndShare([&](std::size_t i) { return isTop(f, i); });
+  const auto [wall_mean, wall_share] = f.meanAndShare([&](std::size_t i) { return isWall(f, i); });
+  EXPECT_NEAR(wall_mean, top_mean, 0.25 * top_mean) << "the walls get the top's film";
+  EXPECT_GT(wall_share, 0.6) << "walls even within ±15 %";
+  EXPECT_GT(top_share, 0.9);
+  const double whole_share = f.meanAndShare([](std::size_t) { return true; }).second;
+
+  sp::PlanOptions top_only;
+  top_only.regions = sp::RegionMode::top;
+  const sp::PlanResult t = sp::plan(s.cloud, top_only);
+  ASSERT_EQ(t.parts.size(), 1u);
+  for (const sp::Pass& p : t.path.passes) EXPECT_EQ(p.region, 0u);
+  const TrueFilm g = filmOnTheSolid(s, box, t, top_only);
+  const double top_only_walls = g.meanAndShare([&](std::size_t i) { return isWall(g, i); }).first;
+  EXPECT_LT(top_only_walls, 0.3 * g.meanAndShare([&](std::size_t i) { return isTop(g, i); }).first)
+      << "from above the walls get overspray only";
+  EXPECT_GT(whole_share, g.meanAndShare([](std::size_t) { return true; }).second + 0.1);
+}
+
+// A part without walls (a door: its 20 mm edges are rims, not regions) plans the same passes in
+// either mode; nothing is said about walls.
+TEST(PlanRegions, APartWithoutWallsPlansAsFromTheTop) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.air_outliers = 0.005;
+  so.yaw_deg = 20;
+  const sp::SynthScan s = sp::synthesize(sp::makePart("door"), so);
+  sp::PlanOptions top_only;
+  top_only.regions = sp::RegionMode::top;
+  const sp::PlanResult a = sp::plan(s.cloud), t = sp::plan(s.cloud, top_only);
+  ASSERT_EQ(a.parts.size(), 1u);
+  ASSERT_EQ(a.path.passes.size(), t.path.passes.size());
+  for (std::size_t k = 0; k < a.path.passes.size(); ++k) {
+    ASSERT_EQ(a.path.passes[k].waypoints.size(), t.path.passes[k].waypoints.size());
+    for (std::size_t i = 0; i < a.path.passes[k].waypoints.size(); ++i)
+      EXPECT_EQ(a.path.passes[k].waypoints[i].position, t.path.passes[k].waypoints[i].position);
+  }
+  for (const auto& d : a.diagnostics) {
+    EXPECT_NE(d.code, sp::DiagnosticCode::walls_not_planned);
+    EXPECT_NE(d.code, sp::DiagnosticCode::wall_skipped);
+  }
+}
