@@ -178,12 +178,13 @@ const std::vector<Entry>& table() {
       SPRAYPATH_NUMBER("visibility_gap_spacings", "", visibility.gap_spacings, ge(0),
                        "points under another surface by a gap of more than this many spacings are not planned (0: off)"),
       Entry{{"regions", "--regions", false,
-             "which surface is planned: \"all\" (the top and every wall the scan shows, each from its own side) or "
-             "\"top\" (the top only, from one side; walls figured apart)"},
+             "which surface is planned: \"all\" (the top and every wall the scan shows, each from its own side), "
+             "\"top\" (the top only, from one side; walls figured apart) or \"auto\" (all for a scan with side "
+             "views, from a rig of several sensors; else top)"},
             [](const PlanOptions& o) { return json(toString(o.regions)); },
             [](PlanOptions& o, const Value& v) {
               const auto mode = v.v.is_string() ? parseRegionMode(v.v.get<std::string>()) : std::nullopt;
-              if (!mode) v.bad("\"all\" or \"top\"");
+              if (!mode) v.bad("\"all\", \"top\" or \"auto\"");
               o.regions = *mode;
             }},
       SPRAYPATH_NUMBER("region_wall_angle_deg", "", region.wall_angle_deg, in_oc(0, 90),

@@ -27,6 +27,14 @@ Eigen::Vector3d partUp(const PlanContext& c, const PointCloud& part) {
   return e3;
 }
 
+// A scan with side views: its "sensor" field names more than one sensor.
+bool seenFromSeveralSides(const PointCloud& part) {
+  const std::vector<float>* sensor = sensorOf(part);
+  if (!sensor || sensor->empty()) return false;
+  const float first = sensor->front();
+  return std::any_of(sensor->begin(), sensor->end(), [&](float s) { return s != first; });
+}
+
 // Share of the part's surface over which a leftover (small walls, surface facing down) is worth a
 // warning: below it, it is the rim's mixed pixels and noise of a part seen from above.
 constexpr double kWorthSaying = 0.01;
@@ -53,7 +61,7 @@ void sayWhatIsLeft(const RegionResult& rr, const RegionOptions& ro, double total
 
 void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& tree, PartUnits& u, PartLog& log) {
   const PlanOptions& o = c.options;
-  if (o.regions == RegionMode::top) {
+  if (o.regions == RegionMode::top || (o.regions == RegionMode::automatic && !seenFromSeveralSides(part))) {
     u.units.push_back({.cloud = &part, .tree = &tree, .options = &o});
     return;
   }

@@ -14,11 +14,12 @@
 
 namespace spraypath {
 
-std::string_view toString(RegionMode mode) { return mode == RegionMode::top ? "top" : "all"; }
+std::string_view toString(RegionMode mode) { return mode == RegionMode::top ? "top" : mode == RegionMode::all ? "all" : "auto"; }
 
 std::optional<RegionMode> parseRegionMode(std::string_view name) {
   if (name == "top") return RegionMode::top;
   if (name == "all") return RegionMode::all;
+  if (name == "auto") return RegionMode::automatic;
   return std::nullopt;
 }
 

@@ -94,7 +94,7 @@ TEST(PlanRegions, ABoxsWallsArePaintedFromTheirSides) {
   const double yaw = 17;
   const sp::SynthScan s = rigScannedBox(yaw);
   const sp::PartModel box = sp::makePart("box");
-  const sp::PlanOptions all;
+  const sp::PlanOptions all;  // regions auto: the rig's side views make it all
   const sp::PlanResult r = sp::plan(s.cloud, all);
   ASSERT_EQ(r.parts.size(), 5u) << "the top and four walls";
   EXPECT_EQ(r.parts.front().region, 0u);
@@ -168,4 +168,19 @@ TEST(PlanRegions, APartWithoutWallsPlansAsFromTheTop) {
     EXPECT_NE(d.code, sp::DiagnosticCode::walls_not_planned);
     EXPECT_NE(d.code, sp::DiagnosticCode::wall_skipped);
   }
+}
+
+// By default (regions auto) a scan from one sensor above is planned from the top only, as ever:
+// its view of walls is too oblique to plan them by; `all` asks for them anyway.
+TEST(PlanRegions, OneSensorsScanIsPlannedFromTheTopByDefault) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.noise_mm = 0.1;
+  so.yaw_deg = 17;
+  const sp::SynthScan s = sp::synthesize(sp::makePart("box"), so);
+  const sp::PlanResult r = sp::plan(s.cloud);
+  ASSERT_EQ(r.parts.size(), 1u);
+  EXPECT_EQ(r.parts.front().area_mm2, 0.0) << "not split";
+  for (const sp::Pass& p : r.path.passes) EXPECT_EQ(p.region, 0u);
+  EXPECT_EQ(sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::walls_not_planned), nullptr);
 }

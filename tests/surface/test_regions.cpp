@@ -135,6 +135,7 @@ TEST(Regions, WallNormalsAreTurnedToTheirFreeSide) {
 TEST(Regions, OptionsAndNames) {
   EXPECT_EQ(sp::parseRegionMode(sp::toString(sp::RegionMode::top)), sp::RegionMode::top);
   EXPECT_EQ(sp::parseRegionMode(sp::toString(sp::RegionMode::all)), sp::RegionMode::all);
+  EXPECT_EQ(sp::parseRegionMode(sp::toString(sp::RegionMode::automatic)), sp::RegionMode::automatic);
   EXPECT_FALSE(sp::parseRegionMode("walls").has_value());
   sp::RegionOptions o;
   EXPECT_NO_THROW(o.validate());

@@ -72,9 +72,10 @@ struct PlanOptions {
   std::size_t part = 0;
   FrameOptions frame;            ///< pass direction (paper by default)
   VisibilityOptions visibility;  ///< surface under another surface (an underside) is not planned (on by default)
-  /// Which surface is planned: `all` (the default) the top and, where the scan shows walls, each
-  /// wall region from its own side (regions.hpp); `top` the top only, from one side, as the paper.
-  RegionMode regions = RegionMode::all;
+  /// Which surface is planned: `all` the top and, where the scan shows walls, each wall region
+  /// from its own side (regions.hpp); `top` the top only, from one side, as the paper; `automatic`
+  /// (the default) all for a scan with side views (a rig of several sensors), else top.
+  RegionMode regions = RegionMode::automatic;
   RegionOptions region;   ///< the split into spray regions (walls steeper than 75° to the top)
   SliceOptions slice;     ///< path interval 133.125 mm
   SplineOptions spline;   ///< knots every 25 mm, resampled every 5 mm

@@ -22,8 +22,11 @@ namespace spraypath {
 enum class RegionMode {
   top,  ///< the top only, from one side (the paper's planner): walls are figured apart
   all,  ///< the top and every wall region large enough, each from its own side
+  /// all where the scan has side views (a rig: its cloud's "sensor" field holds several sensors),
+  /// top for a scan from one sensor (whose view of walls is too oblique to plan them by)
+  automatic,
 };
-[[nodiscard]] std::string_view toString(RegionMode mode);                        ///< "top", "all"
+[[nodiscard]] std::string_view toString(RegionMode mode);                        ///< "top", "all", "auto"
 [[nodiscard]] std::optional<RegionMode> parseRegionMode(std::string_view name);  ///< nullopt for another name
 
 /// Options of the region split.
