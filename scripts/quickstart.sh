@@ -8,7 +8,7 @@ cmake --preset release >/dev/null
 cmake --build --preset release -j"$(nproc)"
 mkdir -p out
 ./build/release/spraypath info samples/door_scan.ply
-./build/release/spraypath plan samples/door_scan.ply --background auto --sor --path-interval auto --simulate \
+./build/release/spraypath plan samples/door_scan.ply --background auto --sor --optimise film --simulate \
   -o out/door.toolpath.json --csv out/door.toolpath.csv --png out/door_film.png --thickness out/door_film.ply \
   --format rapid --program out/door.mod --report out/door_report.html
 echo "quickstart: tool path      out/door.toolpath.json (one row per waypoint in out/door.toolpath.csv)"

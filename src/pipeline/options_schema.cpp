@@ -409,7 +409,7 @@ const Entry& entry(std::string_view key) {
 
 }  // namespace
 
-struct ConfigValue::Parsed {
+struct ConfigValue::Parsed {  // NOLINT(bugprone-exception-escape): json's default constructor does not throw
   nlohmann::json v;
 };
 

@@ -13,6 +13,7 @@ namespace spraypath {
 JointMoveCheck jointMoveClearance(const Obstacles& obstacles, double min_clearance_mm) {
   return [&obstacles, min_clearance_mm](const std::vector<Eigen::Isometry3d>& gun) {
     std::vector<Motion> line;
+    line.reserve(gun.size());
     for (const auto& t : gun)
       line.push_back({.kind = Motion::Kind::linear,
                       .role = Motion::Role::travel,

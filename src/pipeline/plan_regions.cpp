@@ -16,7 +16,7 @@ namespace {
 // (towards its sensor, when it has one).
 Eigen::Vector3d partUp(const PlanContext& c, const PointCloud& part) {
   const FrameResult pca = alignCloud(part);
-  const Eigen::Vector3d e3 = pca.frame.axes.col(2);
+  Eigen::Vector3d e3 = pca.frame.axes.col(2);
   if (c.pre.background_plane) {
     const Eigen::Vector3d n = c.pre.background_plane->normal.normalized();
     return n.dot(e3) < 0 ? Eigen::Vector3d(-n) : n;

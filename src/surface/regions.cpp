@@ -110,8 +110,8 @@ class FreeSpace {
 
 // `n` turned to the free side of the surface at `p`; where the space does not tell, away from the
 // middle of the part across `up`.
-Eigen::Vector3d facingFreeSide(const FreeSpace& space, const Eigen::Vector3d& p, Eigen::Vector3d n, const Eigen::Vector3d& up,
-                               const Eigen::Vector3d& middle) {
+Eigen::Vector3d facingFreeSide(const FreeSpace& space, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
+                               const Eigen::Vector3d& up, const Eigen::Vector3d& middle) {
   int side = space.side(p, n);
   if (side == 0) {
     const Eigen::Vector3d away = p - middle;

@@ -1,6 +1,6 @@
 #pragma once
 /// \file film_optimisation.hpp
-/// Film-driven gun speeds (issue 13, first part): the film on decimated surface samples as a
+/// Film-driven gun speeds: the film on decimated surface samples as a
 /// linear function of the dwell time of every spraying segment (the same footprint, projection and
 /// incidence as simulateCoating: one source of truth, coating.cpp's detail::depositRate), and the
 /// dwell times solved by bounded least squares against a target film over the whole facing

@@ -1,6 +1,6 @@
 #pragma once
 /// \file cycle_time.hpp
-/// How long the robot takes to run the program (issue 15): the joint values of every motion of
+/// How long the robot takes to run the program: the joint values of every motion of
 /// the motion list (motion.hpp) on the configurations the feasibility stage chose, then the time
 /// of every motion under the robot's joint and TCP limits. Linear moves run at their programmed
 /// speed where the joints and the TCP allow it, blended at the zone (through a corner of a blend

@@ -1,6 +1,6 @@
 #pragma once
 /// \file feasibility.hpp
-/// Can the robot run the path (issue 15)? For every waypoint of every pass a joint solution inside
+/// Can the robot run the path? For every waypoint of every pass a joint solution inside
 /// the joint limits, on one configuration (IK branch) along the whole pass, away from the wrist
 /// and elbow singularities; the tool may turn about its own spray axis (a round spray does not change) to get
 /// there. Unreachable or infeasible waypoints are named by pass and index.

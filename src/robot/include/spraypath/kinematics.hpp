@@ -1,6 +1,6 @@
 #pragma once
 /// \file kinematics.hpp
-/// Closed-form kinematics of six-axis arms (issue 15): the OPW family (ortho-parallel base and a
+/// Closed-form kinematics of six-axis arms: the OPW family (ortho-parallel base and a
 /// spherical wrist, after Brandstötter, Angerer and Hofbaur 2014: most ABB, KUKA, FANUC and
 /// Yaskawa arms) and the Universal Robots family (its DH chain, solved in closed form). Forward
 /// and inverse kinematics of the flange frame (tool0) in the arm's own base frame; lengths in mm,
