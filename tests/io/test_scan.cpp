@@ -2,11 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 #include "spraypath/error.hpp"
 #include "spraypath/scan.hpp"
 #include "spraypath/synth.hpp"
+#include "support/test_files.hpp"
 
 namespace sp = spraypath;
 
@@ -150,4 +152,19 @@ TEST(Assemble, RigsNamedAndFromFiles) {
   EXPECT_THROW((void)sp::scanRigFromJson(R"({"sensors": [{"name": "a"}, {"name": "a"}]})"), sp::Error);
   EXPECT_THROW((void)sp::scanRigFromJson(R"({"sensors": [{"name": "a", "colour": 1}]})"), sp::Error);
   EXPECT_THROW((void)sp::namedRig("sides"), sp::Error);
+}
+
+// The rig file docs/scan.md shows is one the reader takes: two sensors, the first by its pose
+// (600 mm up, turned 180° about x: looking straight down), the second by its extrinsic.
+TEST(Scan, TheDocsRigFileReads) {
+  const std::string page = sp::testing::slurp(std::filesystem::path(SPRAYPATH_SOURCE_DIR) / "docs" / "scan.md");
+  const auto begin = page.find("```json\n"), end = page.find("```", begin + 8);
+  ASSERT_NE(begin, std::string::npos) << "docs/scan.md shows no rig file";
+  const sp::ScanRig rig = sp::scanRigFromJson(page.substr(begin + 8, end - begin - 8));
+  ASSERT_EQ(rig.sensors.size(), 2u);
+  EXPECT_EQ(rig.sensors[0].name, "top");
+  const Eigen::Vector3d down = rig.sensors[0].extrinsic.block<3, 3>(0, 0) * Eigen::Vector3d::UnitZ();
+  EXPECT_NEAR(down.z(), -1, 1e-9);
+  EXPECT_NEAR(rig.sensors[0].extrinsic(2, 3), 600, 1e-9);
+  EXPECT_EQ(rig.sensors[1].max_range_mm, 1500);
 }
