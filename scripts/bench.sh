@@ -56,7 +56,7 @@ field() { grep -o "\"$1\":[0-9.]*" <<<"$lat" | cut -d: -f2; }
   echo
   echo "| machine | \`nproc\` | commit | date |"
   echo "|---|---|---|---|"
-  echo "| $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(free -g | awk '/^Mem/ {print $2}') GiB | $(nproc) | $(git rev-parse --short HEAD)$(git diff --quiet || echo ' (with changes)') | $(date -u '+%Y-%m-%d %H:%M UTC') |"
+  echo "| $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(free -g | awk '/^Mem/ {print $2}') GiB | $(nproc) | $(git rev-parse --short HEAD)$(git diff --quiet -- . ':!BENCHMARKS.md' || echo ' (with changes)') | $(date -u '+%Y-%m-%d %H:%M UTC') |"
   echo
   echo "## Stages (Google Benchmark, median of 5 repetitions)"
   echo
@@ -79,5 +79,6 @@ field() { grep -o "\"$1\":[0-9.]*" <<<"$lat" | cut -d: -f2; }
   echo
   echo "Line-mode soak (200 or 1000 parts with outliers, side by side, memory): \`bash scripts/soak.sh\`,"
   echo "its figures in the dated notes."
-} >"$out"
+} >"$tmp/out.md"
+mv "$tmp/out.md" "$out"
 echo "bench: wrote $out"
