@@ -43,6 +43,62 @@ Eigen::Isometry3d poseOf(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) 
 }
 }  // namespace
 
+namespace {
+
+// The home pose: the given one, or the gun pointing down `up` 300 mm above the approach height over
+// the path's centre, tool x as near base x as the axis allows.
+Eigen::Isometry3d homePose(const MotionOptions& o, const Eigen::Vector3d& up, const Eigen::Vector3d& centre, double top) {
+  if (o.home) return *o.home;
+  Eigen::Matrix3d down;
+  down.col(2) = -up;
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(up) * up;
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitY().dot(up) * up;
+  down.col(0) = x.normalized();
+  down.col(1) = down.col(2).cross(down.col(0));
+  Eigen::Isometry3d home = Eigen::Isometry3d::Identity();
+  home.linear() = down;
+  home.translation() = centre + (top + o.approach_mm + 300 - up.dot(centre)) * up;
+  return home;
+}
+
+// A pose lifted along `up` onto the travel plane at `height` (the pose itself when it is above it).
+Eigen::Isometry3d lifted(const Eigen::Isometry3d& t, const Eigen::Vector3d& up, double height) {
+  Eigen::Isometry3d l = t;
+  const double h = up.dot(t.translation());
+  if (h < height) l.translation() += (height - h) * up;
+  return l;
+}
+
+// The moves to pass p's approach pose `a`: one joint move without a travel plane; with one, from
+// the last retract up to the plane, across it and down to the approach (the first pass: down from
+// home, or a joint move straight to an approach above the plane).
+void appendApproach(std::vector<Motion>& m, const ToolPath& path, const Eigen::Vector3d& up, const Eigen::Isometry3d& a,
+                    std::size_t p, bool first, double v_travel) {
+  auto move = [&](Motion::Kind kind, Motion::Role role, const Eigen::Isometry3d& pose, std::size_t waypoint) {
+    m.push_back(
+        {.kind = kind, .role = role, .pose = pose, .speed_mm_s = v_travel, .gun = false, .pass = p, .waypoint = waypoint});
+  };
+  if (!path.travel) {
+    move(Motion::Kind::joint, Motion::Role::approach, a, 0);
+    return;
+  }
+  const double height = path.travel->height_mm;
+  std::size_t k = 0;
+  const Eigen::Isometry3d above = lifted(a, up, height);
+  const bool descend = (above.translation() - a.translation()).norm() > 1e-9;  // the approach is below the plane
+  auto differs = [&](const Eigen::Isometry3d& t) { return (t.translation() - m.back().pose.translation()).norm() > 1e-9; };
+  if (first) {
+    if (descend) move(Motion::Kind::joint, Motion::Role::travel, above, k++);
+  } else {  // from the last retract: up to the plane, across on it, down in the approach
+    const Eigen::Isometry3d rise = lifted(m.back().pose, up, height);
+    if (differs(rise)) move(Motion::Kind::linear, Motion::Role::travel, rise, k++);
+    if (descend && differs(above)) move(Motion::Kind::linear, Motion::Role::travel, above, k++);
+  }
+  move(first && !descend ? Motion::Kind::joint : Motion::Kind::linear, Motion::Role::approach, a, 0);
+}
+
+}  // namespace
+
 std::vector<Motion> motionList(const ToolPath& path, double default_speed, const MotionOptions& o) {
   o.validate();
   if (!(default_speed > 0)) throw Error(ErrorKind::usage, "the tool path's gun speed must be > 0 mm/s");
@@ -54,20 +110,7 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
     for (const Waypoint& w : p.waypoints) centre += w.position, top = std::max(top, up.dot(w.position)), ++count;
   if (count == 0) throw Error(ErrorKind::bad_input, "the tool path has no waypoints: nothing to export");
   centre /= static_cast<double>(count);
-  Eigen::Isometry3d home;
-  if (o.home) {
-    home = *o.home;
-  } else {  // gun pointing down `up`, tool x as near base x as the axis allows
-    Eigen::Matrix3d down;
-    down.col(2) = -up;
-    Eigen::Vector3d x = Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitX().dot(up) * up;
-    if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitY().dot(up) * up;
-    down.col(0) = x.normalized();
-    down.col(1) = down.col(2).cross(down.col(0));
-    home = Eigen::Isometry3d::Identity();
-    home.linear() = down;
-    home.translation() = centre + (top + o.approach_mm + 300 - up.dot(centre)) * up;
-  }
+  const Eigen::Isometry3d home = homePose(o, up, centre, top);
   const double v_travel = o.travel_speed_mm_s;
   std::vector<Motion> m;
   m.push_back({.kind = Motion::Kind::joint,
@@ -77,69 +120,13 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
                .gun = false,
                .pass = 0,
                .waypoint = 0});
-  // A pose lifted along `up` onto the travel plane (the pose itself when it is above the plane).
-  auto lifted = [&](const Eigen::Isometry3d& t) {
-    Eigen::Isometry3d l = t;
-    const double h = up.dot(t.translation());
-    if (h < path.travel->height_mm) l.translation() += (path.travel->height_mm - h) * up;
-    return l;
-  };
   bool first = true;
   for (std::size_t p = 0; p < path.passes.size(); ++p) {
     const auto& ws = path.passes[p].waypoints;
     if (ws.empty()) continue;
     Eigen::Isometry3d a = poseOf(ws.front().position, ws.front().orientation);
     a.translation() -= o.approach_mm * ws.front().sprayDirection();
-    if (!path.travel) {
-      m.push_back({.kind = Motion::Kind::joint,
-                   .role = Motion::Role::approach,
-                   .pose = a,
-                   .speed_mm_s = v_travel,
-                   .gun = false,
-                   .pass = p,
-                   .waypoint = 0});
-    } else {
-      std::size_t k = 0;
-      const Eigen::Isometry3d above = lifted(a);
-      const bool descend = (above.translation() - a.translation()).norm() > 1e-9;  // the approach is below the plane
-      auto differs = [&](const Eigen::Isometry3d& t) { return (t.translation() - m.back().pose.translation()).norm() > 1e-9; };
-      if (first) {
-        if (descend)
-          m.push_back({.kind = Motion::Kind::joint,
-                       .role = Motion::Role::travel,
-                       .pose = above,
-                       .speed_mm_s = v_travel,
-                       .gun = false,
-                       .pass = p,
-                       .waypoint = k++});
-      } else {  // from the last retract: up to the plane, across on it, down in the approach
-        const Eigen::Isometry3d rise = lifted(m.back().pose);
-        if (differs(rise))
-          m.push_back({.kind = Motion::Kind::linear,
-                       .role = Motion::Role::travel,
-                       .pose = rise,
-                       .speed_mm_s = v_travel,
-                       .gun = false,
-                       .pass = p,
-                       .waypoint = k++});
-        if (descend && differs(above))
-          m.push_back({.kind = Motion::Kind::linear,
-                       .role = Motion::Role::travel,
-                       .pose = above,
-                       .speed_mm_s = v_travel,
-                       .gun = false,
-                       .pass = p,
-                       .waypoint = k++});
-      }
-      const bool joint = first && !descend;
-      m.push_back({.kind = joint ? Motion::Kind::joint : Motion::Kind::linear,
-                   .role = Motion::Role::approach,
-                   .pose = a,
-                   .speed_mm_s = v_travel,
-                   .gun = false,
-                   .pass = p,
-                   .waypoint = 0});
-    }
+    appendApproach(m, path, up, a, p, first, v_travel);
     first = false;
     for (std::size_t i = 0; i < ws.size(); ++i) {
       const bool gun = i > 0 && ws[i - 1].spray;
@@ -165,7 +152,7 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
                  .waypoint = ws.size() - 1});
   }
   if (path.travel) {
-    const Eigen::Isometry3d rise = lifted(m.back().pose);
+    const Eigen::Isometry3d rise = lifted(m.back().pose, up, path.travel->height_mm);
     if ((rise.translation() - m.back().pose.translation()).norm() > 1e-9)
       m.push_back({.kind = Motion::Kind::linear,
                    .role = Motion::Role::travel,
