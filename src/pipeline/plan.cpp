@@ -171,6 +171,7 @@ void planEachPart(PlanContext& c) {
           if (unit.region == 0) top = c.planned.size() - 1;
           p.summary.number = number, p.summary.region = unit.region;
           p.summary.direction = unit.direction, p.summary.area_mm2 = unit.area_mm2;
+          p.summary.unreachable_area_mm2 = unit.unreachable_area_mm2;
           for (auto& pass : p.passes) pass.part = number, pass.region = unit.region;
         } catch (const Error& e) {
           if (unit.region == 0 || e.kind() != ErrorKind::bad_input) throw;

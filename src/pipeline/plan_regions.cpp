@@ -111,7 +111,8 @@ void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& 
                        .spacing_mm = is_top ? 0.0 : cloudSpacing(cloud, *t),  // a wall seen at a slant is sparser
                        .region = is_top ? 0 : region,
                        .direction = r.direction,
-                       .area_mm2 = r.area_mm2});
+                       .area_mm2 = r.area_mm2,
+                       .unreachable_area_mm2 = is_top ? rr.unreachable_area_mm2 : 0.0});
   }
   timer.done(part.size(), u.units.size(),
              fmt::format("the top ({:.0f} mm²) and {} wall region(s) of {:.0f} mm² or more, each from its side",

@@ -111,6 +111,7 @@ struct PlanUnit {
   std::size_t region = 0;  // 0 the top or the whole part, k >= 1 the k-th wall
   Eigen::Vector3d direction{Eigen::Vector3d::UnitZ()};
   double area_mm2 = 0;
+  double unreachable_area_mm2 = 0;  // the top's: the part's surface facing down
 };
 
 // A part's planning units and what they are made of (deques: the units point into them).

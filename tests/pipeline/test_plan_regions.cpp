@@ -10,6 +10,7 @@
 
 #include "spraypath/coating.hpp"
 #include "spraypath/kdtree.hpp"
+#include "spraypath/mesh_sampling.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
 
@@ -183,4 +184,26 @@ TEST(PlanRegions, OneSensorsScanIsPlannedFromTheTopByDefault) {
   EXPECT_EQ(r.parts.front().area_mm2, 0.0) << "not split";
   for (const sp::Pass& p : r.path.passes) EXPECT_EQ(p.region, 0u);
   EXPECT_EQ(sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::walls_not_planned), nullptr);
+}
+
+// A closed solid sampled all round (a CAD mesh of the box): its top and four walls are planned,
+// its bottom, which no gun above the belt sees, is left out with its area.
+TEST(PlanRegions, AClosedSolidsBottomIsLeftOutWithItsArea) {
+  const sp::PartModel box = sp::makePart("box");
+  const sp::MeshSampling m = sp::sampleMesh(box.solid->vertices, box.solid->faces, {.spacing_mm = 3});
+  sp::PlanOptions o;
+  o.regions = sp::RegionMode::all;  // one cloud without sensors: all asks for the walls
+  const sp::PlanResult r = sp::plan(m.cloud, o);
+  ASSERT_EQ(r.parts.size(), 5u);
+  const sp::PartSummary* top = nullptr;
+  for (const auto& s : r.parts)
+    if (s.region == 0) top = &s;
+  ASSERT_NE(top, nullptr);
+  EXPECT_NEAR(top->unreachable_area_mm2, 400 * 300, 0.15 * 400 * 300);
+  const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::surface_unreachable);
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->figures.at("area_mm2"), top->unreachable_area_mm2);
+  for (const sp::Pass& p : r.path.passes)
+    for (const sp::Waypoint& w : p.waypoints) EXPECT_GT(w.position.z(), 0) << "no gun below the belt";
+  EXPECT_TRUE(r.path.safe.value_or(false));
 }

@@ -241,6 +241,11 @@ TEST(ToolPathIo, RegionsOfAPartAreWrittenAndReadBack) {
   EXPECT_EQ(w["kind"], "wall");
   EXPECT_EQ(w["area_mm2"], 36000.0);
   EXPECT_EQ(w["direction"][1], -1.0);
+  if (j["parts"].size() > 1) {
+    EXPECT_EQ(j["parts"][0]["region"]["kind"], "top");
+    EXPECT_TRUE(j["parts"][0]["region"].contains("unreachable_area_mm2")) << "the top says what no direction sees";
+  }
+  EXPECT_FALSE(w.contains("unreachable_area_mm2"));
   const auto d = sp::parseToolPath(text, "x.json");
   EXPECT_EQ(d.path.passes.back().region, 2u);
   EXPECT_EQ(d.path.passes.front().region, 0u);

@@ -156,6 +156,9 @@ struct PartSummary {
   std::size_t region = 0;
   Eigen::Vector3d direction{Eigen::Vector3d::UnitZ()};  ///< the way the region faces: the gun sprays against it
   double area_mm2 = 0;                                  ///< the region's surface (0: not figured, the whole part)
+  /// On the top of a part split into regions: the part's surface no allowed direction sees (it
+  /// faces down: an underside, a closed mesh's bottom), left out, mm² (surface_unreachable).
+  double unreachable_area_mm2 = 0;
   /// Pass placement by simulation (auto interval or optimise film; placement.hpp): the layouts
   /// tried on this part, the first as configured, their films at the screening samples, the one kept.
   std::optional<PlacementChoice> placement;
