@@ -113,13 +113,12 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
   const Eigen::Isometry3d home = homePose(o, up, centre, top);
   const double v_travel = o.travel_speed_mm_s;
   std::vector<Motion> m;
-  m.push_back({.kind = Motion::Kind::joint,
-               .role = Motion::Role::home,
-               .pose = home,
-               .speed_mm_s = v_travel,
-               .gun = false,
-               .pass = 0,
-               .waypoint = 0});
+  // A move with the gun off at the travel speed.
+  auto gunOff = [&](Motion::Kind kind, Motion::Role role, const Eigen::Isometry3d& pose, std::size_t pass, std::size_t waypoint) {
+    m.push_back(
+        {.kind = kind, .role = role, .pose = pose, .speed_mm_s = v_travel, .gun = false, .pass = pass, .waypoint = waypoint});
+  };
+  gunOff(Motion::Kind::joint, Motion::Role::home, home, 0, 0);
   bool first = true;
   for (std::size_t p = 0; p < path.passes.size(); ++p) {
     const auto& ws = path.passes[p].waypoints;
@@ -143,32 +142,14 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
     }
     Eigen::Isometry3d r = poseOf(ws.back().position, ws.back().orientation);
     r.translation() -= o.approach_mm * ws.back().sprayDirection();
-    m.push_back({.kind = Motion::Kind::linear,
-                 .role = Motion::Role::retract,
-                 .pose = r,
-                 .speed_mm_s = v_travel,
-                 .gun = false,
-                 .pass = p,
-                 .waypoint = ws.size() - 1});
+    gunOff(Motion::Kind::linear, Motion::Role::retract, r, p, ws.size() - 1);
   }
   if (path.travel) {
     const Eigen::Isometry3d rise = lifted(m.back().pose, up, path.travel->height_mm);
     if ((rise.translation() - m.back().pose.translation()).norm() > 1e-9)
-      m.push_back({.kind = Motion::Kind::linear,
-                   .role = Motion::Role::travel,
-                   .pose = rise,
-                   .speed_mm_s = v_travel,
-                   .gun = false,
-                   .pass = path.passes.size(),
-                   .waypoint = 0});
+      gunOff(Motion::Kind::linear, Motion::Role::travel, rise, path.passes.size(), 0);
   }
-  m.push_back({.kind = Motion::Kind::joint,
-               .role = Motion::Role::home,
-               .pose = home,
-               .speed_mm_s = v_travel,
-               .gun = false,
-               .pass = path.passes.size(),
-               .waypoint = 0});
+  gunOff(Motion::Kind::joint, Motion::Role::home, home, path.passes.size(), 0);
   return m;
 }
 
