@@ -339,4 +339,22 @@ CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, con
   return simulateCoating(cloud, tree, spacing, path, model, options);
 }
 
+std::vector<double> filmAt(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                           const ToolPath& path, const SprayModel& model, const CoatingOptions& o) {
+  o.validate();
+  if (normals.size() != points.size()) throw Error(ErrorKind::usage, "filmAt: one normal per point");
+  const double h = o.standoff_mm, depth = o.depth_mm < 0 ? h / 2 : o.depth_mm;
+  const double step = o.step_mm > 0 ? o.step_mm : std::min(model.acrossRadius(), model.alongRadius()) / 25;
+  double spray_time = 0;
+  const std::vector<GunSample> samples = sampleGun(path, step, o.gun_speed_mm_s, spray_time, o.flow_scale);
+  const Footprint foot(model);
+  const auto hf = static_cast<float>(h), dmax = static_cast<float>(h + depth);
+  std::vector<double> film(points.size(), 0.0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3f p = points[i].cast<float>(), n = normals[i].cast<float>();
+    for (const GunSample& g : samples) film[i] += 1000 * depositRate(foot, g, p, n, hf, dmax) * g.dt;
+  }
+  return film;
+}
+
 }  // namespace spraypath

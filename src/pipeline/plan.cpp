@@ -152,6 +152,7 @@ void planEachPart(PlanContext& c) {
     const std::size_t planned_before = c.planned.size();
     try {
       splitIntoUnits(c, *pc, *tree, units, log);
+      const std::optional<double> belt = units.split ? beltHeight(c, units.up) : std::nullopt;
       std::optional<std::size_t> top;  // the part's top, once planned
       for (const PlanUnit& unit : units.units) {
         const bool alone = !c.separately && !units.split;  // the plan's one unit: the whole planned cloud
@@ -167,7 +168,7 @@ void planEachPart(PlanContext& c) {
         try {
           PartPlan& p = c.planned.emplace_back(planPart(in, log));
           p.cloud = unit.cloud;
-          if (unit.region > 0) matchTheTopsFilm(p, top ? &c.planned[*top] : nullptr, units.up, *unit.options, log);
+          if (unit.region > 0) layTheWallsBands(p, top ? &c.planned[*top] : nullptr, units.up, belt, *unit.options, log);
           if (unit.region == 0) top = c.planned.size() - 1;
           p.summary.number = number, p.summary.region = unit.region;
           p.summary.direction = unit.direction, p.summary.area_mm2 = unit.area_mm2;

@@ -31,26 +31,26 @@ JointMoveCheck jointMoveClearance(const Obstacles& obstacles, double min_clearan
 
 namespace detail {
 
+Belt findBelt(const PointCloud& cloud, const std::optional<Plane>& background, const Eigen::Vector3d& e3, bool facing_sensor) {
+  Belt b{.plane = background, .note = "the background plane"};
+  if (b.plane && b.plane->normal.dot(e3) < 0)
+    b.plane = Plane{-b.plane->normal, -b.plane->offset};  // its normal towards the gun side
+  if (b.plane) return b;
+  if (facing_sensor) return {.plane = std::nullopt, .note = "unknown (a scan in its sensor's frame)"};
+  float lowest = std::numeric_limits<float>::max();
+  for (const auto& p : cloud.points) lowest = std::min(lowest, p.z());
+  if (lowest >= -1.0f) return {.plane = Plane{}, .note = "z = 0"};
+  return {.plane = std::nullopt, .note = "unknown (the cloud reaches below z = 0)"};
+}
+
 Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& background, const PartFrame& frame, double spacing,
                   const PlanOptions& o) {
-  std::optional<Plane> belt = background;
   const Eigen::Vector3d e3 = frame.axes.col(2);
-  const char* belt_note = "the background plane";
-  if (belt && belt->normal.dot(e3) < 0) belt = Plane{-belt->normal, -belt->offset};  // its normal towards the gun side
-  if (!belt && frame.facing_sensor) {
-    belt_note = "unknown (a scan in its sensor's frame)";
-  } else if (!belt) {
-    float lowest = std::numeric_limits<float>::max();
-    for (const auto& p : cloud.points) lowest = std::min(lowest, p.z());
-    if (lowest >= -1.0f)
-      belt = Plane{}, belt_note = "z = 0";
-    else
-      belt_note = "unknown (the cloud reaches below z = 0)";
-  }
-  const Eigen::Vector3d up = belt ? belt->normal : e3;
+  const Belt belt = findBelt(cloud, background, e3, frame.facing_sensor);
+  const Eigen::Vector3d up = belt.plane ? belt.plane->normal : e3;
   const Stopwatch clock;
-  Obstacles obstacles(cloud.points, up, belt, o.clearance.cellFor(spacing));
-  return {std::move(obstacles), belt_note, clock.ms()};
+  Obstacles obstacles(cloud.points, up, belt.plane, o.clearance.cellFor(spacing));
+  return {std::move(obstacles), belt.note, clock.ms()};
 }
 
 CoatingOptions coatingOptionsFor(const PlanOptions& o, double speed) {

@@ -98,9 +98,11 @@ void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& 
       t = &u.trees.emplace_back(cloud.points, tree, top);  // most of the part: its index viewed
     } else {
       t = &u.trees.emplace_back(cloud.points);
-      po.frame.along = up.cross(r.direction);                         // passes along the wall, bands over its height
-      po.edges.mode = EdgeMode::off;                                  // the top's edge passes paint its rim
-      po.slice.span_ends = true;                                      // no other pass paints its foot: a band at each end
+      po.frame.along = up.cross(r.direction);  // passes along the wall, bands over its height
+      po.edges.mode = EdgeMode::off;           // the top's edge passes paint its rim
+      po.slice.span_ends = true;               // no other pass paints its foot: a band at each end
+      if (o.margin_mm < 0)
+        po.margin_mm = o.spray.alongRadius() / 2;  // beyond its ends: half the fan (the next wall paints the corner)
       po.auto_interval = false, po.optimise = FilmOptimisation::off;  // no placement search; speeds below
       po.target_thickness_um = 0;
       ++region;
@@ -120,45 +122,10 @@ void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& 
                          o.region.min_area_mm2));
 }
 
-void matchTheTopsFilm(PartPlan& wall, const PartPlan* top, const Eigen::Vector3d& up, const PlanOptions& o, PartLog& log) {
-  const Eigen::Vector3d u = up.normalized();
-  // The wall's bands: the mean height of each spraying pass, passes at one height (a band split
-  // at a gap) counted once.
-  std::vector<double> bands;
-  for (const Pass& p : wall.passes) {
-    double sum = 0;
-    std::size_t n = 0;
-    for (const Waypoint& w : p.waypoints)
-      if (w.spray) sum += u.dot(w.surface_point), ++n;
-    if (n == 0) continue;
-    const double h = sum / static_cast<double>(n);
-    if (std::none_of(bands.begin(), bands.end(), [&](double b) { return std::abs(b - h) < o.slice.interval_mm / 4; }))
-      bands.push_back(h);
-  }
-  if (bands.empty()) return;
-  double lo = std::numeric_limits<double>::max(), hi = std::numeric_limits<double>::lowest();
-  for (const auto& p : wall.cloud->points) {
-    const double h = u.dot(p.cast<double>());
-    lo = std::min(lo, h), hi = std::max(hi, h);
-  }
-  // Film at 1 mm/s, averaged over the wall's height (1 mm steps).
-  const auto steps = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(hi - lo)));
-  double at_unit_speed = 0;
-  for (std::size_t k = 0; k <= steps; ++k) {
-    const double y = lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps);
-    for (const double b : bands) at_unit_speed += o.spray.crossProfile(y - b, 1.0);
-  }
-  at_unit_speed /= static_cast<double>(steps + 1);
-  const double wanted_mm = o.target_thickness_um > 0 ? o.target_thickness_um / 1000
-                           : top ? o.spray.rasterMeanThickness(top->summary.interval_used_mm, top->summary.gun_speed_mm_s)
-                                 : o.spray.rasterMeanThickness(o.slice.interval_mm, o.gun_speed_mm_s);
-  const double v = std::clamp(at_unit_speed / wanted_mm, o.speeds.min_speed_mm_s, o.speeds.max_speed_mm_s);
-  for (Pass& p : wall.passes)
-    for (Waypoint& w : p.waypoints) w.speed_mm_s = v;
-  wall.summary.gun_speed_mm_s = v;
-  log.stages.push_back({StageId::gun_speed, 0.0, wall.passes.size(), bands.size(),
-                        fmt::format("{:.1f} mm/s: {} band(s) over the wall's {:.0f} mm lay the {}'s {:.1f} µm", v, bands.size(),
-                                    hi - lo, o.target_thickness_um > 0 ? "target" : "top", 1000 * wanted_mm)});
+std::optional<double> beltHeight(const PlanContext& c, const Eigen::Vector3d& up) {
+  const Belt belt = findBelt(c.obstacleCloud(), c.pre.background_plane, up, false);
+  if (!belt.plane || belt.plane->normal.dot(up.normalized()) < 0.99) return std::nullopt;
+  return belt.plane->offset;
 }
 
 }  // namespace spraypath::detail

@@ -37,6 +37,15 @@ Raster rasterPasses(const FrameResult& aligned, const KdTree& tree, double spaci
 // The raster's gun poses again, by `pose` at `margin_mm` past the rims (its stage row replaced).
 void gunPoses(Raster& raster, const PoseOptions& pose, double margin_mm);
 
+// The belt: the background plane (its normal turned towards `e3`, the gun's side), else z = 0 when
+// the cloud lies on it (the base frame of a scan from the line) and is not in its sensor's frame;
+// and how it was found.
+struct Belt {
+  std::optional<Plane> plane;
+  const char* note;
+};
+Belt findBelt(const PointCloud& cloud, const std::optional<Plane>& background, const Eigen::Vector3d& e3, bool facing_sensor);
+
 // What the gun must clear, for a part posed as `frame`: the cloud and the belt (the background
 // plane, else z = 0 when the cloud lies on it, as in the base frame of a scan from the line), and
 // how the belt was found.
@@ -132,12 +141,20 @@ struct PlanContext;
 // go to `log`.
 void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& tree, PartUnits& units, PartLog& log);
 
-// plan_regions.cpp: a wall's gun speed (every waypoint of its passes) set so that its bands lay
-// the film the top's raster does (or the target thickness): the mean over the wall's height of
-// its bands' cross-profiles (SprayModel::crossProfile), against the top raster's Q / (v·a). The
-// top's plan is null when it was not planned (the configured speed and interval then). The speed
-// stays within the speed range of optimise film (SpeedOptions). A stage row to `log`.
-void matchTheTopsFilm(PartPlan& wall, const PartPlan* top, const Eigen::Vector3d& up, const PlanOptions& o, PartLog& log);
+// plan_regions.cpp: the belt's height along `up` (the part's, unit), where the belt is known and
+// square to it (findBelt over the cloud the gun must clear).
+std::optional<double> beltHeight(const PlanContext& c, const Eigen::Vector3d& up);
+
+// wall_bands.cpp: a wall's bands laid by the film model on a probe up the wall: one to a few
+// equally spaced bands (copies of the sliced ones moved up or down the wall), the lowest down to
+// half a footprint below its foot, the highest up to half a footprint above its top edge, each at
+// its own speed (within SpeedOptions), together with the top's film on the wall as flat as they
+// lay it, at the top raster's Q / (v·a) or the target thickness. A band below `belt_height` + the
+// minimum clearance + the repair margin is tilted about its aim point up to the clearance stage's
+// largest tilt; with no belt known none aims below the wall's foot. The top's plan is null when it
+// was not planned (the configured speed and interval then). A stage row to `log`.
+void layTheWallsBands(PartPlan& wall, const PartPlan* top, const Eigen::Vector3d& up, std::optional<double> belt_height,
+                      const PlanOptions& o, PartLog& log);
 
 // Everything plan() builds up, step by step.
 struct PlanContext {

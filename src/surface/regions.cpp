@@ -7,7 +7,6 @@
 #include <deque>
 #include <numbers>
 #include <unordered_map>
-#include <unordered_set>
 
 #include "spraypath/error.hpp"
 #include "spraypath/normals.hpp"
@@ -78,13 +77,19 @@ Cells cellsOf(const PointCloud& cloud, double size) {
 // The space round a cloud, in voxels of two spacings: which side of a surface is free (the side a
 // sensor saw it from, the outside of a closed mesh).
 class FreeSpace {
+  static constexpr double kMostVoxels = 1 << 28;  // 32 MiB of bits
+
  public:
   FreeSpace(const PointCloud& cloud, double spacing) : voxel_(2 * spacing) {
-    for (const auto& p : cloud.points) {
-      const auto c = cellOf(p, voxel_);
-      occupied_.insert(pack(c[0], c[1], c[2]));
-    }
-    reach_ = 1.5 * static_cast<double>(boundingBox(cloud.points).extent().norm()) + 10 * voxel_;
+    const Aabb box = boundingBox(cloud.points);
+    const Eigen::Vector3d e = box.extent().cast<double>() / voxel_ + Eigen::Vector3d::Constant(2);
+    if (const double voxels = e.prod(); voxels > kMostVoxels) voxel_ *= std::cbrt(voxels / kMostVoxels);  // a huge part: coarser
+    lo_ = cellOf(box.min, voxel_);
+    const auto hi = cellOf(box.max, voxel_);
+    for (std::size_t k = 0; k < 3; ++k) dims_[k] = hi[k] - lo_[k] + 1;
+    occupied_.assign(static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]), false);
+    for (const auto& p : cloud.points) occupied_[at(cellOf(p, voxel_))] = true;
+    reach_ = 1.5 * static_cast<double>(box.extent().norm()) + 10 * voxel_;
   }
 
   // Marching out from `p` along +n and −n at once (from three voxels off, clear of the surface's
@@ -100,12 +105,19 @@ class FreeSpace {
   }
 
  private:
+  // The voxel's bit in the cloud's box (a dense grid: the march looks up hundreds per wall cell).
+  [[nodiscard]] std::size_t at(const std::array<std::int64_t, 3>& c) const {
+    return static_cast<std::size_t>(((c[2] - lo_[2]) * dims_[1] + (c[1] - lo_[1])) * dims_[0] + (c[0] - lo_[0]));
+  }
   [[nodiscard]] bool occupied(const Eigen::Vector3d& q) const {
     const auto c = cellOf(q.cast<float>(), voxel_);
-    return occupied_.count(pack(c[0], c[1], c[2])) > 0;
+    for (std::size_t k = 0; k < 3; ++k)
+      if (c[k] < lo_[k] || c[k] >= lo_[k] + dims_[k]) return false;
+    return occupied_[at(c)];
   }
   double voxel_, reach_ = 0;
-  std::unordered_set<std::uint64_t> occupied_;
+  std::array<std::int64_t, 3> lo_{}, dims_{};
+  std::vector<bool> occupied_;  // per voxel of the box
 };
 
 // `n` turned to the free side of the surface at `p`; where the space does not tell, away from the
@@ -199,7 +211,8 @@ RegionResult sprayRegions(const PointCloud& cloud, const KdTree& tree, const Eig
   std::vector<char> wall(nc, 0);  // 1 wall, 2 facing down (an underside no gun above the belt sees)
   const FreeSpace space(cloud, spacing);
   const Eigen::Vector3d middle = centroidOf(cloud);
-  for (std::size_t c = 0; c < nc; ++c) {
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::size_t c = 0; c < nc; ++c) {  // each cell on its own: the march dominates the split
     if (est[c].normal.dot(up) >= cos_wall) continue;
     wall[c] = 1;
     est[c].normal = facingFreeSide(space, centres[c], est[c].normal, up, middle);

@@ -60,6 +60,27 @@ TEST(Coating, StraightPassGivesTheClosedFormCrossProfile) {
   }
 }
 
+// filmAt, for a few points rather than a cloud (a probe up a wall): the same closed form across
+// the pass, and nothing on a face turned away from the gun.
+TEST(Coating, FilmAtAFewPointsGivesTheClosedFormCrossProfile) {
+  const sp::SprayModel m;
+  sp::ToolPath path;
+  path.passes.push_back(straightPass(-400, 400, 0, kH));
+  // The pass sprays down (−z) at height kH over z = 0: points across it on that plane.
+  std::vector<Eigen::Vector3d> points, normals;
+  for (double y = -140; y <= 140; y += 10) points.emplace_back(0, y, 0), normals.emplace_back(0, 0, 1);
+  points.emplace_back(0, 0, 0), normals.emplace_back(0, 0, -1);  // faces away from the gun
+  const std::vector<double> um = sp::filmAt(points, normals, path, m, options());
+  ASSERT_EQ(um.size(), points.size());
+  const double peak = m.crossProfile(0, 300) * 1000;
+  for (std::size_t i = 0; i + 1 < points.size(); ++i) {
+    const double want = m.crossProfile(points[i].y(), 300) * 1000;
+    EXPECT_NEAR(um[i], want, std::max(0.01 * want, 0.002 * peak)) << "y " << points[i].y();
+  }
+  EXPECT_EQ(um.back(), 0.0);
+  EXPECT_THROW((void)sp::filmAt(points, {}, path, m, options()), sp::Error);
+}
+
 TEST(Coating, TwoPassesAddUp) {
   const sp::SprayModel m;
   const sp::PointCloud grid = planeGrid(-5, 5, -200, 300, 2);

@@ -88,9 +88,9 @@ bool isWall(const TrueFilm& f, std::size_t i) { return std::abs(f.samples.normal
 }  // namespace
 
 // Each of the box's four walls is a region of its own, planned from its side: its passes run
-// along it with the gun level and facing it, and on the true solid each wall gets the top's film
-// (within a fifth) and is as even as the top's raster makes the top; planned from the top alone
-// the walls get a fraction.
+// along it with the gun facing it, and on the true solid each wall gets the top's film (its mean
+// within 15 %), and nine tenths of the whole visible surface lies within ±15 % of its mean (the
+// acceptance of all-round parts); planned from the top alone the walls get a fraction.
 TEST(PlanRegions, ABoxsWallsArePaintedFromTheirSides) {
   const double yaw = 17;
   const sp::SynthScan s = rigScannedBox(yaw);
@@ -128,11 +128,15 @@ TEST(PlanRegions, ABoxsWallsArePaintedFromTheirSides) {
 
   const TrueFilm f = filmOnTheSolid(s, box, r, all);
   const auto [top_mean, top_share] = f.meanAndShare([&](std::size_t i) { return isTop(f, i); });
-  const auto [wall_mean, wall_share] = f.meanAndShare([&](std::size_t i) { return isWall(f, i); });
-  EXPECT_NEAR(wall_mean, top_mean, 0.25 * top_mean) << "the walls get the top's film";
-  EXPECT_GT(wall_share, 0.6) << "walls even within ±15 %";
+  for (const auto& n : faces) {
+    const auto [wall_mean, wall_share] =
+        f.meanAndShare([&](std::size_t i) { return isWall(f, i) && n.dot(f.samples.normals[i].cast<double>()) > 0.9; });
+    EXPECT_NEAR(wall_mean, top_mean, 0.15 * top_mean) << "the wall facing " << n.transpose() << " gets the top's film";
+    EXPECT_GT(wall_share, 0.8) << "the wall facing " << n.transpose() << " even within ±15 % of its mean";
+  }
   EXPECT_GT(top_share, 0.9);
   const double whole_share = f.meanAndShare([](std::size_t) { return true; }).second;
+  EXPECT_GE(whole_share, 0.9) << "the whole visible surface within ±15 % of its mean";
 
   sp::PlanOptions top_only;
   top_only.regions = sp::RegionMode::top;

@@ -102,6 +102,13 @@ struct CoatingResult {
 [[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,
                                             const CoatingOptions& options = {});
 
+/// The film (µm) `path` lays at each of a few `points` (mm, base frame; `normals` unit, outward):
+/// the same gun samples, footprint and reach as simulateCoating, no occlusion, every gun sample
+/// against every point (O(points × samples): for a probe of some tens of points, not a cloud).
+/// Throws Error(usage) for a normal count that differs from the points'.
+[[nodiscard]] std::vector<double> filmAt(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,
+                                         const ToolPath& path, const SprayModel& model, const CoatingOptions& options = {});
+
 /// Radius, in point spacings, within which CoatingGeometry::rim_neighbours counts.
 inline constexpr double kRimReach = 4;
 

@@ -1,0 +1,332 @@
+// A wall's bands: how many passes run along a wall, at which heights, tilted how far and at which
+// speeds, so that the wall gets the film the top does, flat from its foot to its top edge.
+//
+// The spray fan is wider than most walls are high (R = 125 mm against a 120 mm box wall): bands
+// inside the wall pile paint up at mid-height. The bands are therefore laid by the film model on a
+// probe up the wall and on across the top (points on its plane, then on the top's): every layout of one to a few equally
+// spaced bands, the lowest down to half a footprint below the foot, the highest up to half a
+// footprint above the top edge, is figured with the top's own film on the probe (its overspray
+// over the rim) and per-band speeds by least squares; the flattest wins, fewer bands where they
+// do nearly as well. A band below the lowest height the gun may take (the belt plus the minimum
+// clearance) is tilted about its aim point, up and away from the belt, as the clearance stage
+// would; the film model sees it tilted.
+#include <fmt/format.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+
+#include "plan_steps.hpp"
+#include "spraypath/coating.hpp"
+
+namespace spraypath::detail {
+namespace {
+
+constexpr double kProbeStepMm = 2;   // probe points up the wall
+constexpr double kLayoutStepMm = 5;  // band heights tried
+constexpr double kTieShare = 0.003;  // a layout this close (relative RMS) to the best does as well
+
+// The passes of one band (passes at one height: a band split at a gap is one band).
+struct Band {
+  double height = 0;  // mean aim height along up, mm
+  std::vector<std::size_t> passes;
+};
+
+std::vector<Band> bandsOf(const std::vector<Pass>& passes, const Eigen::Vector3d& up, double tolerance) {
+  std::vector<Band> bands;
+  for (std::size_t k = 0; k < passes.size(); ++k) {
+    double sum = 0;
+    std::size_t n = 0;
+    for (const Waypoint& w : passes[k].waypoints)
+      if (w.spray) sum += up.dot(w.surface_point), ++n;
+    if (n == 0) continue;
+    const double h = sum / static_cast<double>(n);
+    auto it = std::find_if(bands.begin(), bands.end(), [&](const Band& b) { return std::abs(b.height - h) < tolerance; });
+    if (it == bands.end()) it = bands.insert(bands.end(), Band{.height = h, .passes = {}});
+    it->passes.push_back(k);
+  }
+  std::sort(bands.begin(), bands.end(), [](const Band& a, const Band& b) { return a.height < b.height; });
+  return bands;
+}
+
+// The wall's extent along up, its few stray points off either end left out.
+std::pair<double, double> heightRange(const PointCloud& cloud, const Eigen::Vector3d& up) {
+  std::vector<double> h(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) h[i] = up.dot(cloud.points[i].cast<double>());
+  const std::size_t cut = h.size() / 500;
+  std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(cut), h.end());
+  const double lo = h[cut];
+  std::nth_element(h.begin(), h.end() - 1 - static_cast<std::ptrdiff_t>(cut), h.end());
+  return {lo, h[h.size() - 1 - cut]};
+}
+
+// The gun turned about its aim point towards up by the least angle that puts it at `lowest` or
+// higher (none needed: 0), at most `max_tilt`; nullopt when even that leaves it lower.
+std::optional<double> tiltToClear(const Eigen::Vector3d& aim, const Eigen::Vector3d& offset, const Eigen::Vector3d& up,
+                                  std::optional<double> lowest, double max_tilt) {
+  if (!lowest || up.dot(aim + offset) >= *lowest) return 0.0;
+  const Eigen::Vector3d k = offset.cross(up).normalized();
+  auto height = [&](double t) { return up.dot(aim + Eigen::AngleAxisd(t, k) * offset); };
+  if (height(max_tilt) < *lowest) return std::nullopt;
+  double a = 0, b = max_tilt;
+  for (int i = 0; i < 40; ++i) (height((a + b) / 2) < *lowest ? a : b) = (a + b) / 2;
+  return b;
+}
+
+// A probe up the wall and the film model on it.
+class WallProbe {
+ public:
+  // Up the wall from `lo` to `hi` through `at`; with `over_the_top` > 0 on across the top from the
+  // wall's top edge that far inwards (the bands' overspray lands there too).
+  WallProbe(const Waypoint& at, const Eigen::Vector3d& up, double lo, double hi, double over_the_top,
+            std::optional<double> lowest, const PlanOptions& o)
+      : up_(up), lowest_(lowest), o_(o) {
+    n_ = -at.sprayDirection();
+    rise_ = (up - up.dot(n_) * n_).normalized();
+    along_ = rise_.cross(n_);
+    at_ = at.surface_point, h0_ = up.dot(at_);
+    const auto steps = std::max<std::size_t>(2, static_cast<std::size_t>(std::ceil((hi - lo) / kProbeStepMm)));
+    for (std::size_t k = 0; k <= steps; ++k) {
+      points_.push_back(aimAt(lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(steps)));
+      normals_.push_back(n_);
+    }
+    const Eigen::Vector3d inwards = -(n_ - up.dot(n_) * up).normalized();
+    for (double d = kProbeStepMm; d <= over_the_top; d += kProbeStepMm) {
+      points_.push_back(aimAt(hi) + d * inwards);
+      normals_.push_back(up);
+      ++on_top_;
+    }
+  }
+  [[nodiscard]] Eigen::Vector3d aimAt(double height) const { return at_ + (height - h0_) / rise_.dot(up_) * rise_; }
+  [[nodiscard]] std::size_t size() const { return points_.size(); }
+  // The film wanted at probe point i where the top's passes lay `base` there: `wanted` up the
+  // wall; on the top no less than it has (the bands' overspray must not make it thicker still).
+  [[nodiscard]] double wantedAt(std::size_t i, double wanted, double base) const {
+    return i + on_top_ >= size() ? std::max(wanted, base) : wanted;
+  }
+  // The film `passes` lay on the probe, µm.
+  [[nodiscard]] std::vector<double> film(const std::vector<Pass>& passes, double speed) const {
+    ToolPath path;
+    path.passes = passes;
+    return filmAt(points_, normals_, path, o_.spray, coatingOptionsFor(o_, speed));
+  }
+  // The film at 1 mm/s of an endless band aimed at `height` (tilted where it must be), µm; empty
+  // where no tilt within the clearance stage's clears the belt.
+  [[nodiscard]] const std::vector<double>& band(double height) {
+    const auto key = static_cast<long>(std::lround(height * 8));
+    if (auto it = cache_.find(key); it != cache_.end()) return it->second;
+    std::vector<double>& u = cache_[key];
+    const Eigen::Vector3d aim = aimAt(height), offset = o_.pose.standoff_mm * n_;
+    const std::optional<double> tilt = tiltToClear(aim, offset, up_, lowest_, o_.clearance.max_tilt_deg * std::numbers::pi / 180);
+    if (!tilt) return u;
+    const Eigen::AngleAxisd turn(*tilt, offset.cross(up_).normalized());
+    const Eigen::Vector3d gun = aim + turn * offset, z = -(turn * n_);
+    Eigen::Matrix3d r;
+    r.col(0) = along_, r.col(2) = z, r.col(1) = z.cross(along_);
+    // As far along the pass as a point can get paint (the footprint at the deepest the film
+    // model paints, half the standoff behind the nominal plane) and a footprint more.
+    const double reach = 1.5 * o_.spray.maxRadius() + o_.pose.standoff_mm / 2 + o_.spray.maxRadius();
+    Pass p;
+    for (const double s : {-reach, reach})
+      p.waypoints.push_back({.position = gun + s * along_,
+                             .surface_point = aim + s * along_,
+                             .normal = n_,
+                             .orientation = Eigen::Quaterniond(r),
+                             .spray = true,
+                             .on_part = true,
+                             .speed_mm_s = 1});
+    u = film({p}, 1);
+    return u;
+  }
+
+ private:
+  Eigen::Vector3d up_, n_, rise_, along_, at_;
+  double h0_ = 0;
+  std::optional<double> lowest_;
+  const PlanOptions& o_;
+  std::vector<Eigen::Vector3d> points_, normals_;
+  std::size_t on_top_ = 0;  // the last this many points lie on the top
+  std::map<long, std::vector<double>> cache_;
+};
+
+// A layout: band heights (ascending), their speeds, and how flat it lays the film.
+struct Layout {
+  std::vector<double> heights, speeds;
+  double rms = std::numeric_limits<double>::infinity();  // relative to the wanted film
+  double mean_um = 0;
+  double overhang_mm = 0;  // aimed beyond the wall's ends, in all
+};
+
+// Per-band speeds for `heights` by least squares against `wanted` over the probe (with the top's
+// `base` film), within the speed range; nullopt for a band the fit does not want (a speed <= 0).
+std::optional<Layout> fitSpeeds(WallProbe& probe, const std::vector<double>& heights, const std::vector<double>& base,
+                                double wanted, const SpeedOptions& s) {
+  const auto rows = static_cast<Eigen::Index>(probe.size()), cols = static_cast<Eigen::Index>(heights.size());
+  Eigen::MatrixXd a(rows, cols);
+  Eigen::VectorXd b(rows);
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    const std::vector<double>& u = probe.band(heights[static_cast<std::size_t>(j)]);
+    if (u.empty()) return std::nullopt;
+    for (Eigen::Index i = 0; i < rows; ++i) a(i, j) = u[static_cast<std::size_t>(i)];
+  }
+  Eigen::VectorXd target(rows);
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    target(i) = probe.wantedAt(k, wanted, base[k]), b(i) = target(i) - base[k];
+  }
+  Eigen::VectorXd w = (a.transpose() * a).ldlt().solve(a.transpose() * b);  // 1 / speed
+  Layout l{.heights = heights, .speeds = {}};
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    if (!(w(j) > 0)) return std::nullopt;
+    const double v = std::clamp(1 / w(j), s.min_speed_mm_s, s.max_speed_mm_s);
+    w(j) = 1 / v, l.speeds.push_back(v);
+  }
+  const Eigen::VectorXd f = a * w - b;  // film − wanted
+  l.rms = std::sqrt(f.cwiseQuotient(target).squaredNorm() / static_cast<double>(rows));
+  l.mean_um = (target + f).mean();
+  return l;
+}
+
+// The flattest layout of one to `most` equally spaced bands within [lo − reach, hi + reach].
+std::optional<Layout> bestLayout(WallProbe& probe, double lo, double hi, double reach, std::size_t most,
+                                 const std::vector<double>& base, double wanted, const SpeedOptions& s) {
+  std::optional<Layout> best;
+  auto consider = [&](std::vector<double> heights) {
+    std::optional<Layout> l = fitSpeeds(probe, heights, base, wanted, s);
+    if (!l) return;
+    l->overhang_mm = std::max(0.0, lo - heights.front()) + std::max(0.0, heights.back() - hi);
+    const bool better = !best || l->rms < best->rms - kTieShare ||
+                        (l->rms < best->rms + kTieShare && (l->heights.size() < best->heights.size() ||
+                                                            (l->heights.size() == best->heights.size() && l->rms < best->rms)));
+    if (better) best = std::move(*l);
+  };
+  const auto steps = static_cast<int>(std::ceil((hi - lo + 2 * reach) / kLayoutStepMm));
+  auto at = [&](int k) { return lo - reach + kLayoutStepMm * k; };
+  for (int k = 0; k <= steps; ++k) consider({at(k)});
+  for (std::size_t n = 2; n <= most; ++n)
+    for (int first = 0; first <= steps; ++first)
+      for (int last = first + 1; last <= steps; ++last) {
+        std::vector<double> heights;
+        for (std::size_t j = 0; j < n; ++j)
+          heights.push_back(at(first) + (at(last) - at(first)) * static_cast<double>(j) / static_cast<double>(n - 1));
+        consider(std::move(heights));
+      }
+  return best;
+}
+
+// `l` with its bands moved one at a time, by 4, 2 and 1 mm, while that makes the film flatter.
+Layout refined(WallProbe& probe, Layout l, const std::vector<double>& base, double wanted, const SpeedOptions& s) {
+  for (const double step : {4.0, 2.0, 1.0})
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (std::size_t j = 0; j < l.heights.size(); ++j)
+        for (const double d : {-step, step}) {
+          std::vector<double> h = l.heights;
+          h[j] += d;
+          if ((j > 0 && h[j] <= h[j - 1]) || (j + 1 < h.size() && h[j] >= h[j + 1])) continue;
+          std::optional<Layout> m = fitSpeeds(probe, h, base, wanted, s);
+          if (m && m->rms < l.rms - 1e-5) m->overhang_mm = l.overhang_mm, l = std::move(*m), moved = true;
+        }
+    }
+  return l;
+}
+
+// `pass` run the other way: its waypoints reversed, each segment's gun state and speed kept with
+// it, the tool frame turned half about its axis (its x along the travel).
+void reverse(Pass& pass) {
+  auto& w = pass.waypoints;
+  std::reverse(w.begin(), w.end());
+  for (std::size_t i = 0; i + 1 < w.size(); ++i) w[i].spray = w[i + 1].spray, w[i].speed_mm_s = w[i + 1].speed_mm_s;
+  const Eigen::Quaterniond half(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()));
+  for (Waypoint& x : w) x.orientation = (x.orientation * half).normalized();
+}
+
+// A copy of `pass` aimed `dh` higher along up (each waypoint moved up its wall), tilted about its
+// aim point as far as the gun must to keep `lowest`, every segment at `speed`.
+Pass moved(const Pass& pass, double dh, const Eigen::Vector3d& up, std::optional<double> lowest, double max_tilt, double speed) {
+  Pass p = pass;
+  for (Waypoint& w : p.waypoints) {
+    const Eigen::Vector3d n = -w.sprayDirection();
+    const Eigen::Vector3d rise = (up - up.dot(n) * n).normalized();
+    const Eigen::Vector3d shift = dh / rise.dot(up) * rise;
+    w.surface_point += shift, w.position += shift;
+    const Eigen::Vector3d offset = w.position - w.surface_point;
+    const double tilt = tiltToClear(w.surface_point, offset, up, lowest, max_tilt).value_or(max_tilt);
+    if (tilt > 0) {
+      const Eigen::AngleAxisd turn(tilt, offset.cross(up).normalized());
+      w.position = w.surface_point + turn * offset;
+      w.orientation = (Eigen::Quaterniond(turn) * w.orientation).normalized();
+    }
+    w.speed_mm_s = speed;
+  }
+  return p;
+}
+
+}  // namespace
+
+void layTheWallsBands(PartPlan& wall, const PartPlan* top, const Eigen::Vector3d& up_in, std::optional<double> belt_height,
+                      const PlanOptions& o, PartLog& log) {
+  const Stopwatch clock;
+  const Eigen::Vector3d up = up_in.normalized();
+  const std::vector<Band> sliced = bandsOf(wall.passes, up, std::min(10.0, o.slice.interval_mm / 4));
+  if (sliced.empty()) return;
+  const auto [lo, hi] = heightRange(*wall.cloud, up);
+  const std::optional<double> lowest =
+      belt_height ? std::optional(*belt_height + o.minClearance() + o.clearance.repair_margin_mm) : std::optional(lo);
+  // The probe through the middle waypoint of the band nearest mid-height.
+  const Band& mid = *std::min_element(sliced.begin(), sliced.end(), [&](const Band& a, const Band& b) {
+    return std::abs(a.height - (lo + hi) / 2) < std::abs(b.height - (lo + hi) / 2);
+  });
+  const auto& ws = wall.passes[mid.passes.front()].waypoints;
+  WallProbe probe(ws[ws.size() / 2], up, lo, hi, top ? o.spray.acrossRadius() / 2 : 0.0, lowest, o);
+  const double top_speed = top ? top->summary.gun_speed_mm_s : o.gun_speed_mm_s;
+  const std::vector<double> base = top ? probe.film(top->passes, top_speed) : std::vector<double>(probe.size(), 0.0);
+  const double wanted_um = o.target_thickness_um > 0 ? o.target_thickness_um
+                           : top ? 1000 * o.spray.rasterMeanThickness(top->summary.interval_used_mm, top_speed)
+                                 : 1000 * o.spray.rasterMeanThickness(o.slice.interval_mm, o.gun_speed_mm_s);
+  const std::size_t most = 2 + static_cast<std::size_t>(std::ceil((hi - lo) / o.spray.acrossRadius()));
+  std::optional<Layout> best = bestLayout(probe, lo, hi, o.spray.acrossRadius() / 2, most, base, wanted_um, o.speeds);
+  if (best) best = refined(probe, std::move(*best), base, wanted_um, o.speeds);
+  if (!best) {  // no layout clears the belt: the bands as sliced, the clearance stage tilts them
+    std::vector<double> heights;
+    for (const Band& b : sliced) heights.push_back(b.height);
+    best = Layout{.heights = heights, .speeds = std::vector<double>(heights.size(), wall.summary.gun_speed_mm_s)};
+  }
+  // The bands top first, each from the sliced band nearest its height, every other one reversed.
+  std::vector<Pass> passes;
+  const double max_tilt = o.clearance.max_tilt_deg * std::numbers::pi / 180;
+  std::optional<Eigen::Vector3d> last_travel;
+  for (std::size_t j = best->heights.size(); j-- > 0;) {
+    const double h = best->heights[j];
+    const Band& from = *std::min_element(sliced.begin(), sliced.end(), [&](const Band& a, const Band& b) {
+      return std::abs(a.height - h) < std::abs(b.height - h);
+    });
+    std::vector<Pass> band;
+    for (const std::size_t k : from.passes)
+      band.push_back(moved(wall.passes[k], h - from.height, up, lowest, max_tilt, best->speeds[j]));
+    const Eigen::Vector3d travel = band.back().waypoints.back().position - band.front().waypoints.front().position;
+    if (last_travel && travel.dot(*last_travel) > 0) {
+      std::reverse(band.begin(), band.end());
+      for (Pass& p : band) reverse(p);
+    }
+    last_travel = band.back().waypoints.back().position - band.front().waypoints.front().position;
+    for (Pass& p : band) passes.push_back(std::move(p));
+  }
+  wall.passes = std::move(passes);
+  wall.summary.passes = wall.passes.size();
+  wall.summary.gun_speed_mm_s = best->speeds.front();
+  std::string at, speeds;
+  for (std::size_t j = 0; j < best->heights.size(); ++j)
+    at += fmt::format("{}{:.0f}", j ? ", " : "", best->heights[j] - lo),
+        speeds += fmt::format("{}{:.0f}", j ? ", " : "", best->speeds[j]);
+  log.stages.push_back({StageId::gun_speed, clock.ms(), sliced.size(), best->heights.size(),
+                        fmt::format("{} band(s) {} mm above the wall's foot (its {:.0f} mm), at {} mm/s: {:.1f} µm ± {:.1f} % "
+                                    "on its height, the {}'s {:.1f} µm",
+                                    best->heights.size(), at, hi - lo, speeds, best->mean_um, 100 * best->rms,
+                                    o.target_thickness_um > 0 ? "target" : "top", wanted_um)});
+}
+
+}  // namespace spraypath::detail
