@@ -168,7 +168,7 @@ void planEachPart(PlanContext& c) {
         try {
           PartPlan& p = c.planned.emplace_back(planPart(in, log));
           p.cloud = unit.cloud;
-          if (unit.region > 0) layTheWallsBands(p, top ? &c.planned[*top] : nullptr, units.up, belt, *unit.options, log);
+          if (unit.region > 0) layTheWallsBands(p, top ? &c.planned[*top] : nullptr, *pc, units.up, belt, *unit.options, log);
           if (unit.region == 0) top = c.planned.size() - 1;
           p.summary.number = number, p.summary.region = unit.region;
           p.summary.direction = unit.direction, p.summary.area_mm2 = unit.area_mm2;

@@ -161,7 +161,7 @@ struct Layout {
 };
 
 // Per-band speeds for `heights` by least squares against `wanted` over the probe (with the top's
-// `base` film), within the speed range; nullopt for a band the fit does not want (a speed <= 0).
+// `base` film), within the speed range; nullopt where a band cannot clear the belt.
 std::optional<Layout> fitSpeeds(WallProbe& probe, const std::vector<double>& heights, const std::vector<double>& base,
                                 double wanted, const SpeedOptions& s) {
   const auto rows = static_cast<Eigen::Index>(probe.size()), cols = static_cast<Eigen::Index>(heights.size());
@@ -179,9 +179,8 @@ std::optional<Layout> fitSpeeds(WallProbe& probe, const std::vector<double>& hei
   }
   Eigen::VectorXd w = (a.transpose() * a).ldlt().solve(a.transpose() * b);  // 1 / speed
   Layout l{.heights = heights, .speeds = {}};
-  for (Eigen::Index j = 0; j < cols; ++j) {
-    if (!(w(j) > 0)) return std::nullopt;
-    const double v = std::clamp(1 / w(j), s.min_speed_mm_s, s.max_speed_mm_s);
+  for (Eigen::Index j = 0; j < cols; ++j) {  // a band the fit does not want (w <= 0) goes at the fastest
+    const double v = w(j) > 0 ? std::clamp(1 / w(j), s.min_speed_mm_s, s.max_speed_mm_s) : s.max_speed_mm_s;
     w(j) = 1 / v, l.speeds.push_back(v);
   }
   const Eigen::VectorXd f = a * w - b;  // film − wanted
@@ -265,22 +264,43 @@ Pass moved(const Pass& pass, double dh, const Eigen::Vector3d& up, std::optional
   return p;
 }
 
+// The lowest the gun may run along `band`: the belt plus the minimum clearance (with no belt
+// known, the wall's foot `foot`), and above the part's own surface under the gun by the same
+// (a tray's floor under the gun at its inner walls); plus the clearance stage's repair margin.
+// The part's points are taken every fourth (its surface is sampled far finer than the clearance).
+double lowestGun(const PointCloud& part, const std::vector<Waypoint>& band, const Eigen::Vector3d& up, std::optional<double> belt,
+                 double foot, const PlanOptions& o) {
+  const double c = o.minClearance(), c2 = c * c;
+  double lowest = belt ? *belt + c : foot;
+  const std::size_t every = std::max<std::size_t>(1, band.size() / 16);
+  std::vector<Eigen::Vector3d> guns;
+  for (std::size_t k = 0; k < band.size(); k += every) guns.push_back(band[k].position);
+  for (std::size_t i = 0; i < part.size(); i += 4) {
+    const Eigen::Vector3d p = part.points[i].cast<double>();
+    for (const Eigen::Vector3d& g : guns) {
+      const Eigen::Vector3d v = p - g;
+      const double d2 = (v - v.dot(up) * up).squaredNorm();
+      if (d2 < c2) lowest = std::max(lowest, up.dot(p) + std::sqrt(c2 - d2));
+    }
+  }
+  return lowest + o.clearance.repair_margin_mm;
+}
+
 }  // namespace
 
-void layTheWallsBands(PartPlan& wall, const PartPlan* top, const Eigen::Vector3d& up_in, std::optional<double> belt_height,
-                      const PlanOptions& o, PartLog& log) {
+void layTheWallsBands(PartPlan& wall, const PartPlan* top, const PointCloud& part, const Eigen::Vector3d& up_in,
+                      std::optional<double> belt_height, const PlanOptions& o, PartLog& log) {
   const Stopwatch clock;
   const Eigen::Vector3d up = up_in.normalized();
   const std::vector<Band> sliced = bandsOf(wall.passes, up, std::min(10.0, o.slice.interval_mm / 4));
   if (sliced.empty()) return;
   const auto [lo, hi] = heightRange(*wall.cloud, up);
-  const std::optional<double> lowest =
-      belt_height ? std::optional(*belt_height + o.minClearance() + o.clearance.repair_margin_mm) : std::optional(lo);
   // The probe through the middle waypoint of the band nearest mid-height.
   const Band& mid = *std::min_element(sliced.begin(), sliced.end(), [&](const Band& a, const Band& b) {
     return std::abs(a.height - (lo + hi) / 2) < std::abs(b.height - (lo + hi) / 2);
   });
   const auto& ws = wall.passes[mid.passes.front()].waypoints;
+  const std::optional<double> lowest = lowestGun(part, ws, up, belt_height, lo, o);
   WallProbe probe(ws[ws.size() / 2], up, lo, hi, top ? o.spray.acrossRadius() / 2 : 0.0, lowest, o);
   const double top_speed = top ? top->summary.gun_speed_mm_s : o.gun_speed_mm_s;
   const std::vector<double> base = top ? probe.film(top->passes, top_speed) : std::vector<double>(probe.size(), 0.0);
