@@ -137,6 +137,16 @@ void skipWall(PartLog& log, const PlanUnit& unit, const Error& e) {
         {"region", static_cast<double>(unit.region)}}});
 }
 
+// The bands of a part's walls (planned[walls[i].first], with their options), against its top.
+void layWalls(PlanContext& c, const std::vector<std::pair<std::size_t, const PlanOptions*>>& walls,
+              std::optional<std::size_t> top, const PointCloud& part, const Eigen::Vector3d& up, PartLog& log) {
+  if (walls.empty()) return;
+  std::vector<PartPlan*> plans;
+  std::vector<const PlanOptions*> options;
+  for (const auto& [k, o] : walls) plans.push_back(&c.planned[k]), options.push_back(o);
+  layTheWallsBands(plans, options, top ? &c.planned[*top] : nullptr, part, up, beltHeight(c, up), log);
+}
+
 // Each chosen part planned on its own (its cloud and index), each of its units (the whole part,
 // or its top and walls) in turn; rows and diagnostics labelled. A part of several that cannot be
 // planned is skipped (skipPart), a wall that cannot be is left out (skipWall).
@@ -152,8 +162,8 @@ void planEachPart(PlanContext& c) {
     const std::size_t planned_before = c.planned.size();
     try {
       splitIntoUnits(c, *pc, *tree, units, log);
-      const std::optional<double> belt = units.split ? beltHeight(c, units.up) : std::nullopt;
-      std::optional<std::size_t> top;  // the part's top, once planned
+      std::optional<std::size_t> top;                                 // the part's top, once planned
+      std::vector<std::pair<std::size_t, const PlanOptions*>> walls;  // its walls planned, and their options
       for (const PlanUnit& unit : units.units) {
         const bool alone = !c.separately && !units.split;  // the plan's one unit: the whole planned cloud
         const PartInput in{.cloud = *unit.cloud,
@@ -168,7 +178,7 @@ void planEachPart(PlanContext& c) {
         try {
           PartPlan& p = c.planned.emplace_back(planPart(in, log));
           p.cloud = unit.cloud;
-          if (unit.region > 0) layTheWallsBands(p, top ? &c.planned[*top] : nullptr, *pc, units.up, belt, *unit.options, log);
+          if (unit.region > 0) walls.emplace_back(c.planned.size() - 1, unit.options);
           if (unit.region == 0) top = c.planned.size() - 1;
           p.summary.number = number, p.summary.region = unit.region;
           p.summary.direction = unit.direction, p.summary.area_mm2 = unit.area_mm2;
@@ -180,6 +190,8 @@ void planEachPart(PlanContext& c) {
         }
         takeLog(c, log, number, unit.region);
       }
+      layWalls(c, walls, top, *pc, units.up, log);
+      takeLog(c, log, number, 0);
       planned_parts.push_back(c.chosen[k]);
     } catch (const Error& e) {
       c.planned.resize(planned_before);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <numbers>
 
 #include "plan_steps.hpp"
 
@@ -98,11 +99,10 @@ void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& 
       t = &u.trees.emplace_back(cloud.points, tree, top);  // most of the part: its index viewed
     } else {
       t = &u.trees.emplace_back(cloud.points);
-      po.frame.along = up.cross(r.direction);  // passes along the wall, bands over its height
-      po.edges.mode = EdgeMode::off;           // the top's edge passes paint its rim
-      po.slice.span_ends = true;               // no other pass paints its foot: a band at each end
-      if (o.margin_mm < 0)
-        po.margin_mm = o.spray.alongRadius() / 2;  // beyond its ends: half the fan (the next wall paints the corner)
+      po.frame.along = up.cross(r.direction);                         // passes along the wall, bands over its height
+      po.edges.mode = EdgeMode::off;                                  // the top's edge passes paint its rim
+      po.slice.span_ends = true;                                      // no other pass paints its foot: a band at each end
+      if (o.margin_mm < 0) po.margin_mm = o.spray.alongRadius() / 2;  // half the fan past its ends
       po.auto_interval = false, po.optimise = FilmOptimisation::off;  // no placement search; speeds below
       po.target_thickness_um = 0;
       ++region;

@@ -145,17 +145,19 @@ void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& 
 // square to it (findBelt over the cloud the gun must clear).
 std::optional<double> beltHeight(const PlanContext& c, const Eigen::Vector3d& up);
 
-// wall_bands.cpp: a wall's bands laid by the film model on a probe up the wall: one to a few
-// equally spaced bands (copies of the sliced ones moved up or down the wall), the lowest down to
-// half a footprint below its foot, the highest up to half a footprint above its top edge, each at
-// its own speed (within SpeedOptions), together with the top's film on the wall as flat as they
-// lay it, at the top raster's Q / (v·a) or the target thickness. A band whose gun would run lower
-// than the minimum clearance (plus the repair margin) above `belt_height` or above the part's own
-// surface under it (`part`: a tray's floor) is tilted about its aim point up to the clearance
-// stage's largest tilt; with no belt known none aims below the wall's foot. The top's plan is null
-// when it was not planned (the configured speed and interval then). A stage row to `log`.
-void layTheWallsBands(PartPlan& wall, const PartPlan* top, const PointCloud& part, const Eigen::Vector3d& up,
-                      std::optional<double> belt_height, const PlanOptions& o, PartLog& log);
+// wall_bands.cpp: the bands of a part's walls laid by the film model on a probe up each wall:
+// one to a few equally spaced bands (copies of the sliced ones moved up or down the wall), the
+// lowest down to half a footprint below its foot, the highest up to half a footprint above its top
+// edge, each at its own speed (within SpeedOptions), together with the film the top and the other
+// walls lay there as flat as they lay it, at the top raster's Q / (v·a) or the target thickness
+// (twice round the walls: first with the others as sliced, then as laid). A band whose gun would
+// run lower than the minimum clearance (plus the repair margin) above `belt_height` or above the
+// part's own surface under it (`part`: a tray's floor) is tilted about its aim point up to the
+// clearance stage's largest tilt; with no belt known none aims below a wall's foot. `options`: each
+// wall's. The top's plan is null when it was not planned (the configured speed and interval then).
+// A stage row per wall to `log`.
+void layTheWallsBands(const std::vector<PartPlan*>& walls, const std::vector<const PlanOptions*>& options, const PartPlan* top,
+                      const PointCloud& part, const Eigen::Vector3d& up, std::optional<double> belt_height, PartLog& log);
 
 // Everything plan() builds up, step by step.
 struct PlanContext {

@@ -17,6 +17,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
+#include <tuple>
 #include <numbers>
 
 #include "plan_steps.hpp"
@@ -76,17 +78,55 @@ std::optional<double> tiltToClear(const Eigen::Vector3d& aim, const Eigen::Vecto
   return b;
 }
 
+// `pass` run the other way: its waypoints reversed, each segment's gun state and speed kept with
+// it, the tool frame turned half about its axis (its x along the travel).
+void reverse(Pass& pass) {
+  auto& w = pass.waypoints;
+  std::reverse(w.begin(), w.end());
+  for (std::size_t i = 0; i + 1 < w.size(); ++i) w[i].spray = w[i + 1].spray, w[i].speed_mm_s = w[i + 1].speed_mm_s;
+  const Eigen::Quaterniond half(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()));
+  for (Waypoint& x : w) x.orientation = (x.orientation * half).normalized();
+}
+
+// A copy of `pass` aimed `dh` higher along up (each waypoint moved up its wall), tilted about its
+// aim point as far as the gun must to keep `lowest`, every segment at `speed`.
+Pass moved(const Pass& pass, double dh, const Eigen::Vector3d& up, std::optional<double> lowest, double max_tilt, double speed) {
+  Pass p = pass;
+  for (Waypoint& w : p.waypoints) {
+    const Eigen::Vector3d n = -w.sprayDirection();
+    const Eigen::Vector3d rise = (up - up.dot(n) * n).normalized();
+    const Eigen::Vector3d shift = dh / rise.dot(up) * rise;
+    w.surface_point += shift, w.position += shift;
+    const Eigen::Vector3d offset = w.position - w.surface_point;
+    const double tilt = tiltToClear(w.surface_point, offset, up, lowest, max_tilt).value_or(max_tilt);
+    if (tilt > 0) {
+      const Eigen::AngleAxisd turn(tilt, offset.cross(up).normalized());
+      w.position = w.surface_point + turn * offset;
+      w.orientation = (Eigen::Quaterniond(turn) * w.orientation).normalized();
+    }
+    w.speed_mm_s = speed;
+  }
+  return p;
+}
+
+// The sliced band nearest `height`.
+const Band& nearestBand(const std::vector<Band>& sliced, double height) {
+  return *std::min_element(sliced.begin(), sliced.end(), [&](const Band& a, const Band& b) {
+    return std::abs(a.height - height) < std::abs(b.height - height);
+  });
+}
+
 // A probe up the wall and the film model on it.
 class WallProbe {
  public:
   // Up the wall from `lo` to `hi` through `at`; with `over_the_top` > 0 on across the top from the
   // wall's top edge that far inwards (the bands' overspray lands there too).
-  WallProbe(const Waypoint& at, const Eigen::Vector3d& up, double lo, double hi, double over_the_top,
-            std::optional<double> lowest, const PlanOptions& o)
-      : up_(up), lowest_(lowest), o_(o) {
+  // The bands to move are `sliced`, of `passes`.
+  WallProbe(std::vector<Pass> passes, std::vector<Band> sliced, const Waypoint& at, const Eigen::Vector3d& up, double lo,
+            double hi, double over_the_top, std::optional<double> lowest, const PlanOptions& o)
+      : passes_(std::move(passes)), sliced_(std::move(sliced)), up_(up), lowest_(lowest), o_(o) {
     n_ = -at.sprayDirection();
     rise_ = (up - up.dot(n_) * n_).normalized();
-    along_ = rise_.cross(n_);
     at_ = at.surface_point, h0_ = up.dot(at_);
     const auto steps = std::max<std::size_t>(2, static_cast<std::size_t>(std::ceil((hi - lo) / kProbeStepMm)));
     for (std::size_t k = 0; k <= steps; ++k) {
@@ -113,37 +153,29 @@ class WallProbe {
     path.passes = passes;
     return filmAt(points_, normals_, path, o_.spray, coatingOptionsFor(o_, speed));
   }
-  // The film at 1 mm/s of an endless band aimed at `height` (tilted where it must be), µm; empty
-  // where no tilt within the clearance stage's clears the belt.
+  // The film at 1 mm/s of a band aimed at `height`: the sliced band nearest it moved there along
+  // the wall (tilted where it must be; the wall's own curvature and ends in it), µm; empty where no
+  // tilt within the clearance stage's clears the belt.
   [[nodiscard]] const std::vector<double>& band(double height) {
     const auto key = static_cast<long>(std::lround(height * 8));
     if (auto it = cache_.find(key); it != cache_.end()) return it->second;
     std::vector<double>& u = cache_[key];
-    const Eigen::Vector3d aim = aimAt(height), offset = o_.pose.standoff_mm * n_;
-    const std::optional<double> tilt = tiltToClear(aim, offset, up_, lowest_, o_.clearance.max_tilt_deg * std::numbers::pi / 180);
-    if (!tilt) return u;
-    const Eigen::AngleAxisd turn(*tilt, offset.cross(up_).normalized());
-    const Eigen::Vector3d gun = aim + turn * offset, z = -(turn * n_);
-    Eigen::Matrix3d r;
-    r.col(0) = along_, r.col(2) = z, r.col(1) = z.cross(along_);
-    // As far along the pass as a point can get paint (the footprint at the deepest the film
-    // model paints, half the standoff behind the nominal plane) and a footprint more.
-    const double reach = 1.5 * o_.spray.maxRadius() + o_.pose.standoff_mm / 2 + o_.spray.maxRadius();
-    Pass p;
-    for (const double s : {-reach, reach})
-      p.waypoints.push_back({.position = gun + s * along_,
-                             .surface_point = aim + s * along_,
-                             .normal = n_,
-                             .orientation = Eigen::Quaterniond(r),
-                             .spray = true,
-                             .on_part = true,
-                             .speed_mm_s = 1});
-    u = film({p}, 1);
+    const double max_tilt = o_.clearance.max_tilt_deg * std::numbers::pi / 180;
+    if (!tiltToClear(aimAt(height), o_.pose.standoff_mm * n_, up_, lowest_, max_tilt)) return u;
+    const Band& from = nearestBand(sliced_, height);
+    std::vector<Pass> copies;
+    for (const std::size_t k : from.passes) copies.push_back(moved(passes_[k], height - from.height, up_, lowest_, max_tilt, 1));
+    u = film(copies, 1);
     return u;
   }
 
+  [[nodiscard]] const std::vector<Pass>& passes() const { return passes_; }
+  [[nodiscard]] const std::vector<Band>& sliced() const { return sliced_; }
+
  private:
-  Eigen::Vector3d up_, n_, rise_, along_, at_;
+  std::vector<Pass> passes_;
+  std::vector<Band> sliced_;
+  Eigen::Vector3d up_, n_, rise_, at_;
   double h0_ = 0;
   std::optional<double> lowest_;
   const PlanOptions& o_;
@@ -206,8 +238,8 @@ std::optional<Layout> bestLayout(WallProbe& probe, double lo, double hi, double 
   auto at = [&](int k) { return lo - reach + kLayoutStepMm * k; };
   for (int k = 0; k <= steps; ++k) consider({at(k)});
   for (std::size_t n = 2; n <= most; ++n)
-    for (int first = 0; first <= steps; ++first)
-      for (int last = first + 1; last <= steps; ++last) {
+    for (int first = 0; first <= steps / 2; ++first)  // the lowest band in the lower half, the highest in the upper
+      for (int last = std::max(first + 1, steps / 2); last <= steps; ++last) {
         std::vector<double> heights;
         for (std::size_t j = 0; j < n; ++j)
           heights.push_back(at(first) + (at(last) - at(first)) * static_cast<double>(j) / static_cast<double>(n - 1));
@@ -233,37 +265,6 @@ Layout refined(WallProbe& probe, Layout l, const std::vector<double>& base, doub
   return l;
 }
 
-// `pass` run the other way: its waypoints reversed, each segment's gun state and speed kept with
-// it, the tool frame turned half about its axis (its x along the travel).
-void reverse(Pass& pass) {
-  auto& w = pass.waypoints;
-  std::reverse(w.begin(), w.end());
-  for (std::size_t i = 0; i + 1 < w.size(); ++i) w[i].spray = w[i + 1].spray, w[i].speed_mm_s = w[i + 1].speed_mm_s;
-  const Eigen::Quaterniond half(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()));
-  for (Waypoint& x : w) x.orientation = (x.orientation * half).normalized();
-}
-
-// A copy of `pass` aimed `dh` higher along up (each waypoint moved up its wall), tilted about its
-// aim point as far as the gun must to keep `lowest`, every segment at `speed`.
-Pass moved(const Pass& pass, double dh, const Eigen::Vector3d& up, std::optional<double> lowest, double max_tilt, double speed) {
-  Pass p = pass;
-  for (Waypoint& w : p.waypoints) {
-    const Eigen::Vector3d n = -w.sprayDirection();
-    const Eigen::Vector3d rise = (up - up.dot(n) * n).normalized();
-    const Eigen::Vector3d shift = dh / rise.dot(up) * rise;
-    w.surface_point += shift, w.position += shift;
-    const Eigen::Vector3d offset = w.position - w.surface_point;
-    const double tilt = tiltToClear(w.surface_point, offset, up, lowest, max_tilt).value_or(max_tilt);
-    if (tilt > 0) {
-      const Eigen::AngleAxisd turn(tilt, offset.cross(up).normalized());
-      w.position = w.surface_point + turn * offset;
-      w.orientation = (Eigen::Quaterniond(turn) * w.orientation).normalized();
-    }
-    w.speed_mm_s = speed;
-  }
-  return p;
-}
-
 // The lowest the gun may run along `band`: the belt plus the minimum clearance (with no belt
 // known, the wall's foot `foot`), and above the part's own surface under the gun by the same
 // (a tray's floor under the gun at its inner walls); plus the clearance stage's repair margin.
@@ -286,67 +287,124 @@ double lowestGun(const PointCloud& part, const std::vector<Waypoint>& band, cons
   return lowest + o.clearance.repair_margin_mm;
 }
 
-}  // namespace
+// One wall to lay: its extent along up, the lowest its gun may run and the probe up it (which
+// holds its passes as sliced and keeps its band films from one round to the next).
+struct Wall {
+  double lo = 0, hi = 0;
+  std::optional<double> lowest;
+  std::unique_ptr<WallProbe> probe;  // null: no band to lay
+};
 
-void layTheWallsBands(PartPlan& wall, const PartPlan* top, const PointCloud& part, const Eigen::Vector3d& up_in,
-                      std::optional<double> belt_height, const PlanOptions& o, PartLog& log) {
-  const Stopwatch clock;
-  const Eigen::Vector3d up = up_in.normalized();
-  const std::vector<Band> sliced = bandsOf(wall.passes, up, std::min(10.0, o.slice.interval_mm / 4));
-  if (sliced.empty()) return;
-  const auto [lo, hi] = heightRange(*wall.cloud, up);
+Wall prepareWall(std::vector<Pass> sliced_passes, const PointCloud& cloud, bool top_beyond, const PointCloud& part,
+                 const Eigen::Vector3d& up, std::optional<double> belt_height, const PlanOptions& o) {
+  Wall w;
+  std::vector<Band> sliced = bandsOf(sliced_passes, up, std::min(10.0, o.slice.interval_mm / 4));
+  if (sliced.empty()) return w;
+  std::tie(w.lo, w.hi) = heightRange(cloud, up);
   // The probe through the middle waypoint of the band nearest mid-height.
-  const Band& mid = *std::min_element(sliced.begin(), sliced.end(), [&](const Band& a, const Band& b) {
-    return std::abs(a.height - (lo + hi) / 2) < std::abs(b.height - (lo + hi) / 2);
-  });
-  const auto& ws = wall.passes[mid.passes.front()].waypoints;
-  const std::optional<double> lowest = lowestGun(part, ws, up, belt_height, lo, o);
-  WallProbe probe(ws[ws.size() / 2], up, lo, hi, top ? o.spray.acrossRadius() / 2 : 0.0, lowest, o);
-  const double top_speed = top ? top->summary.gun_speed_mm_s : o.gun_speed_mm_s;
-  const std::vector<double> base = top ? probe.film(top->passes, top_speed) : std::vector<double>(probe.size(), 0.0);
-  const double wanted_um = o.target_thickness_um > 0 ? o.target_thickness_um
-                           : top ? 1000 * o.spray.rasterMeanThickness(top->summary.interval_used_mm, top_speed)
-                                 : 1000 * o.spray.rasterMeanThickness(o.slice.interval_mm, o.gun_speed_mm_s);
+  const Waypoint at = [&] {
+    const auto& ws = sliced_passes[nearestBand(sliced, (w.lo + w.hi) / 2).passes.front()].waypoints;
+    w.lowest = lowestGun(part, ws, up, belt_height, w.lo, o);
+    return ws[ws.size() / 2];
+  }();
+  w.probe = std::make_unique<WallProbe>(std::move(sliced_passes), std::move(sliced), at, up, w.lo, w.hi,
+                                        top_beyond ? o.spray.acrossRadius() / 2 : 0.0, w.lowest, o);
+  return w;
+}
+
+// The bands laid on one wall: its sliced bands moved, tilted and timed with the film of `others`
+// (the top's and the other walls' passes, at `others_speed` where they carry none) on the probe;
+// its passes, speed and stage row.
+struct LaidWall {
+  std::vector<Pass> passes;
+  double speed_mm_s = 0;  // the top band's
+  StageReport row;
+};
+LaidWall layWall(Wall& w, const std::vector<Pass>& others, double others_speed, double wanted_um, const Eigen::Vector3d& up,
+                 const PlanOptions& o) {
+  const Stopwatch clock;
+  if (!w.probe) return {.passes = {}, .speed_mm_s = 0, .row = {}};
+  WallProbe& probe = *w.probe;
+  const auto& sliced = probe.sliced();
+  const auto& sliced_passes = probe.passes();
+  const double lo = w.lo, hi = w.hi;
+  const std::optional<double> lowest = w.lowest;
+  const std::vector<double> base = others.empty() ? std::vector<double>(probe.size(), 0.0) : probe.film(others, others_speed);
   const std::size_t most = 2 + static_cast<std::size_t>(std::ceil((hi - lo) / o.spray.acrossRadius()));
   std::optional<Layout> best = bestLayout(probe, lo, hi, o.spray.acrossRadius() / 2, most, base, wanted_um, o.speeds);
   if (best) best = refined(probe, std::move(*best), base, wanted_um, o.speeds);
   if (!best) {  // no layout clears the belt: the bands as sliced, the clearance stage tilts them
     std::vector<double> heights;
     for (const Band& b : sliced) heights.push_back(b.height);
-    best = Layout{.heights = heights, .speeds = std::vector<double>(heights.size(), wall.summary.gun_speed_mm_s)};
+    best = Layout{.heights = heights, .speeds = std::vector<double>(heights.size(), o.gun_speed_mm_s)};
   }
   // The bands top first, each from the sliced band nearest its height, every other one reversed.
-  std::vector<Pass> passes;
+  LaidWall laid{.passes = {}, .speed_mm_s = best->speeds.back(), .row = {}};
   const double max_tilt = o.clearance.max_tilt_deg * std::numbers::pi / 180;
   std::optional<Eigen::Vector3d> last_travel;
   for (std::size_t j = best->heights.size(); j-- > 0;) {
     const double h = best->heights[j];
-    const Band& from = *std::min_element(sliced.begin(), sliced.end(), [&](const Band& a, const Band& b) {
-      return std::abs(a.height - h) < std::abs(b.height - h);
-    });
+    const Band& from = nearestBand(sliced, h);
     std::vector<Pass> band;
     for (const std::size_t k : from.passes)
-      band.push_back(moved(wall.passes[k], h - from.height, up, lowest, max_tilt, best->speeds[j]));
+      band.push_back(moved(sliced_passes[k], h - from.height, up, lowest, max_tilt, best->speeds[j]));
     const Eigen::Vector3d travel = band.back().waypoints.back().position - band.front().waypoints.front().position;
     if (last_travel && travel.dot(*last_travel) > 0) {
       std::reverse(band.begin(), band.end());
       for (Pass& p : band) reverse(p);
     }
     last_travel = band.back().waypoints.back().position - band.front().waypoints.front().position;
-    for (Pass& p : band) passes.push_back(std::move(p));
+    for (Pass& p : band) laid.passes.push_back(std::move(p));
   }
-  wall.passes = std::move(passes);
-  wall.summary.passes = wall.passes.size();
-  wall.summary.gun_speed_mm_s = best->speeds.front();
   std::string at, speeds;
   for (std::size_t j = 0; j < best->heights.size(); ++j)
     at += fmt::format("{}{:.0f}", j ? ", " : "", best->heights[j] - lo),
         speeds += fmt::format("{}{:.0f}", j ? ", " : "", best->speeds[j]);
-  log.stages.push_back({StageId::gun_speed, clock.ms(), sliced.size(), best->heights.size(),
-                        fmt::format("{} band(s) {} mm above the wall's foot (its {:.0f} mm), at {} mm/s: {:.1f} µm ± {:.1f} % "
-                                    "on its height, the {}'s {:.1f} µm",
-                                    best->heights.size(), at, hi - lo, speeds, best->mean_um, 100 * best->rms,
-                                    o.target_thickness_um > 0 ? "target" : "top", wanted_um)});
+  laid.row = {
+      StageId::gun_speed, clock.ms(), sliced.size(), best->heights.size(),
+      fmt::format("{} band(s) {} mm above the wall's foot (its {:.0f} mm), at {} mm/s: {:.1f} µm ± {:.1f} % on its height "
+                  "with the rest of the part's passes, the {}'s {:.1f} µm",
+                  best->heights.size(), at, hi - lo, speeds, best->mean_um, 100 * best->rms,
+                  o.target_thickness_um > 0 ? "target" : "top", wanted_um)};
+  return laid;
+}
+
+}  // namespace
+
+void layTheWallsBands(const std::vector<PartPlan*>& walls, const std::vector<const PlanOptions*>& options, const PartPlan* top,
+                      const PointCloud& part, const Eigen::Vector3d& up_in, std::optional<double> belt_height, PartLog& log) {
+  if (walls.empty()) return;
+  const Eigen::Vector3d up = up_in.normalized();
+  const PlanOptions& o = *options.front();
+  const double top_speed = top ? top->summary.gun_speed_mm_s : o.gun_speed_mm_s;
+  const double wanted_um = o.target_thickness_um > 0 ? o.target_thickness_um
+                           : top ? 1000 * o.spray.rasterMeanThickness(top->summary.interval_used_mm, top_speed)
+                                 : 1000 * o.spray.rasterMeanThickness(o.slice.interval_mm, o.gun_speed_mm_s);
+  // Each wall laid with the film of the top and of the other walls as they stand: first as
+  // sliced, then as laid (a curved wall's regions paint well into each other).
+  std::vector<Wall> prepared;
+  for (std::size_t k = 0; k < walls.size(); ++k)
+    prepared.push_back(prepareWall(walls[k]->passes, *walls[k]->cloud, top != nullptr, part, up, belt_height, *options[k]));
+  std::vector<LaidWall> laid(walls.size());
+  std::vector<double> ms(walls.size(), 0.0);
+  for (int round = 0; round < 2; ++round)
+    for (std::size_t k = 0; k < walls.size(); ++k) {
+      std::vector<Pass> others = top ? top->passes : std::vector<Pass>{};
+      for (std::size_t j = 0; j < walls.size(); ++j)
+        if (j != k) others.insert(others.end(), walls[j]->passes.begin(), walls[j]->passes.end());
+      laid[k] = layWall(prepared[k], others, top_speed, wanted_um, up, *options[k]);
+      if (prepared[k].probe) walls[k]->passes = laid[k].passes;
+      ms[k] += laid[k].row.ms;
+    }
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    PartPlan& w = *walls[k];
+    w.summary.passes = w.passes.size();
+    if (laid[k].speed_mm_s > 0) w.summary.gun_speed_mm_s = laid[k].speed_mm_s;
+    if (laid[k].row.note.empty()) continue;
+    laid[k].row.note = fmt::format("wall {}: {}", w.summary.region, laid[k].row.note);
+    laid[k].row.ms = ms[k];
+    log.stages.push_back(std::move(laid[k].row));
+  }
 }
 
 }  // namespace spraypath::detail

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <map>
 #include <numbers>
 #include <unordered_map>
 
@@ -180,6 +181,79 @@ void markUndersides(const Cells& cells, const Eigen::Vector3d& up, std::vector<c
     }
 }
 
+// The cells up to two cells off `c` (a wall seen at a slant is sparser than the top, its cells not
+// always touching), each passed to `f`.
+template <class F>
+void forNeighbours(const Cells& cells, std::size_t c, F f) {
+  const auto& a = cells.at[c];
+  for (std::int64_t dz = -2; dz <= 2; ++dz)
+    for (std::int64_t dy = -2; dy <= 2; ++dy)
+      for (std::int64_t dx = -2; dx <= 2; ++dx)
+        if (const auto it = cells.index.find(pack(a[0] + dx, a[1] + dy, a[2] + dz)); it != cells.index.end()) f(it->second);
+}
+
+// Wall cells (wall 1) grown into regions by direction: a cell joins its neighbour's region when
+// its normal lies within the group angle of the neighbour's and of the region's first cell's.
+// `region`: per cell its region (-1 none); returns each region's cells.
+std::vector<std::vector<std::size_t>> growWalls(const Cells& cells, const std::vector<SurfaceEstimate>& est,
+                                                const std::vector<char>& wall, double cos_group, std::vector<int>& region) {
+  std::vector<std::vector<std::size_t>> members;
+  for (std::size_t seed = 0; seed < cells.at.size(); ++seed) {
+    if (wall[seed] != 1 || region[seed] >= 0) continue;
+    const Eigen::Vector3d n0 = est[seed].normal;
+    const int k = static_cast<int>(members.size());
+    auto& m = members.emplace_back();
+    std::deque<std::size_t> open{seed};
+    region[seed] = k;
+    while (!open.empty()) {
+      const std::size_t c = open.front();
+      open.pop_front();
+      m.push_back(c);
+      forNeighbours(cells, c, [&](std::size_t d) {
+        if (wall[d] != 1 || region[d] >= 0 || est[d].normal.dot(est[c].normal) < cos_group || est[d].normal.dot(n0) < cos_group)
+          return;
+        region[d] = k;
+        open.push_back(d);
+      });
+    }
+  }
+  return members;
+}
+
+// A wall region too small to be planned on its own (a sliver the growing left between two others
+// on a curved wall, a box's rounded corner) joins the neighbouring region it touches most, where
+// their directions lie within `cos_merge` of each other; smallest first, so that slivers join the
+// large regions they lie beside. `members` and `region` are updated (a merged region left empty).
+template <class Area>
+void mergeSlivers(const Cells& cells, const std::vector<SurfaceEstimate>& est, std::vector<int>& region,
+                  std::vector<std::vector<std::size_t>>& members, Area area, double min_area, double cos_merge) {
+  std::vector<double> areas(members.size(), 0);
+  std::vector<Eigen::Vector3d> sums(members.size(), Eigen::Vector3d::Zero());
+  for (std::size_t k = 0; k < members.size(); ++k)
+    for (const std::size_t c : members[k]) areas[k] += area(c), sums[k] += est[c].normal;
+  std::vector<std::size_t> order(members.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return areas[a] < areas[b]; });
+  for (const std::size_t k : order) {
+    if (members[k].empty() || areas[k] >= min_area) continue;
+    std::map<int, std::size_t> touching;  // neighbouring region → cells of k beside it
+    for (const std::size_t c : members[k])
+      forNeighbours(cells, c, [&](std::size_t d) {
+        if (region[d] >= 0 && region[d] != static_cast<int>(k)) ++touching[region[d]];
+      });
+    int into = -1;
+    std::size_t most = 0;
+    for (const auto& [j, n] : touching)
+      if (n > most && sums[static_cast<std::size_t>(j)].normalized().dot(sums[k].normalized()) >= cos_merge) into = j, most = n;
+    if (into < 0) continue;
+    const auto j = static_cast<std::size_t>(into);
+    for (const std::size_t c : members[k]) region[c] = into;
+    members[j].insert(members[j].end(), members[k].begin(), members[k].end());
+    std::sort(members[j].begin(), members[j].end());
+    areas[j] += areas[k], sums[j] += sums[k], members[k].clear();
+  }
+}
+
 Eigen::Vector3d centroidOf(const PointCloud& cloud) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& p : cloud.points) centroid += p.cast<double>();
@@ -233,47 +307,27 @@ RegionResult sprayRegions(const PointCloud& cloud, const KdTree& tree, const Eig
     else if (!wall[c])
       top.points.insert(top.points.end(), cells.points[c].begin(), cells.points[c].end()), top.area_mm2 += cellArea(c);
   std::vector<int> region(nc, -1);
+  std::vector<std::vector<std::size_t>> members = growWalls(cells, est, wall, cos_group, region);
+  mergeSlivers(
+      cells, est, region, members, [&](std::size_t c) { return columnArea(cells, est, set, side, c); }, o.min_area_mm2,
+      std::cos(2 * o.group_angle_deg * kDeg));
   std::vector<SprayRegion> walls;
-  for (std::size_t seed = 0; seed < nc; ++seed) {
-    if (wall[seed] != 1 || region[seed] >= 0) continue;
-    const Eigen::Vector3d n0 = est[seed].normal;
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    if (members[k].empty()) continue;
+    for (const std::size_t c : members[k]) set[c] = static_cast<int>(walls.size()) + 1;
     SprayRegion w;
     w.kind = SprayRegion::Kind::wall;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    std::deque<std::size_t> open{seed};
-    region[seed] = static_cast<int>(walls.size());
-    std::vector<std::size_t> members;
-    while (!open.empty()) {
-      const std::size_t c = open.front();
-      open.pop_front();
-      members.push_back(c);
+    for (const std::size_t c : members[k]) {
       w.points.insert(w.points.end(), cells.points[c].begin(), cells.points[c].end());
       sum += est[c].normal * static_cast<double>(cells.points[c].size());
-      // Neighbours up to two cells off: a wall seen at a slant is sparser than the top, its cells
-      // not always touching.
-      const auto& a = cells.at[c];
-      for (std::int64_t dz = -2; dz <= 2; ++dz)
-        for (std::int64_t dy = -2; dy <= 2; ++dy)
-          for (std::int64_t dx = -2; dx <= 2; ++dx) {
-            const auto it = cells.index.find(pack(a[0] + dx, a[1] + dy, a[2] + dz));
-            if (it == cells.index.end()) continue;
-            const std::size_t d = it->second;
-            if (wall[d] != 1 || region[d] >= 0 || est[d].normal.dot(est[c].normal) < cos_group ||
-                est[d].normal.dot(n0) < cos_group)
-              continue;
-            region[d] = region[seed];
-            open.push_back(d);
-          }
     }
-    double area = 0;
-    for (const std::size_t c : members) set[c] = region[seed] + 1;
-    for (const std::size_t c : members) area += cellArea(c);
+    for (const std::size_t c : members[k]) w.area_mm2 += cellArea(c);
     std::sort(w.points.begin(), w.points.end());
     // Sprayed from its side or from above, never from below the belt: a wall that leans over is
     // sprayed level.
     w.direction = sum.normalized();
     if (w.direction.dot(up) < 0) w.direction = (w.direction - up * up.dot(w.direction)).normalized();
-    w.area_mm2 = area;
     walls.push_back(std::move(w));
   }
   std::stable_sort(walls.begin(), walls.end(),

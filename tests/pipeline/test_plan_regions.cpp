@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <string>
 
 #include "spraypath/coating.hpp"
 #include "spraypath/kdtree.hpp"
@@ -18,15 +19,15 @@ namespace sp = spraypath;
 
 namespace {
 
-// The box scanned as a line would scan it: three sensors, noise, air outliers, turned on the belt.
-sp::SynthScan rigScannedBox(double yaw_deg) {
+// A part scanned as a line would scan it: three sensors, noise, air outliers, turned on the belt.
+sp::SynthScan rigScanned(const std::string& part, double yaw_deg) {
   sp::ScannerOptions so;
   so.x_pitch_mm = so.frame_pitch_mm = 2;
   so.noise_mm = 0.1;
   so.air_outliers = 0.005;
   so.yaw_deg = yaw_deg;
   so.rig = sp::namedRig("top+sides", 600);
-  return sp::synthesize(sp::makePart("box"), so);
+  return sp::synthesize(sp::makePart(part), so);
 }
 
 // The film of a plan on the part's true faces (base frame): every face sampled about every 2 mm
@@ -93,7 +94,7 @@ bool isWall(const TrueFilm& f, std::size_t i) { return std::abs(f.samples.normal
 // acceptance of all-round parts); planned from the top alone the walls get a fraction.
 TEST(PlanRegions, ABoxsWallsArePaintedFromTheirSides) {
   const double yaw = 17;
-  const sp::SynthScan s = rigScannedBox(yaw);
+  const sp::SynthScan s = rigScanned("box", yaw);
   const sp::PartModel box = sp::makePart("box");
   const sp::PlanOptions all;  // regions auto: the rig's side views make it all
   const sp::PlanResult r = sp::plan(s.cloud, all);
@@ -148,6 +149,35 @@ TEST(PlanRegions, ABoxsWallsArePaintedFromTheirSides) {
   EXPECT_LT(top_only_walls, 0.3 * g.meanAndShare([&](std::size_t i) { return isTop(g, i); }).first)
       << "from above the walls get overspray only";
   EXPECT_GT(whole_share, g.meanAndShare([](std::size_t) { return true; }).second + 0.1);
+}
+
+// A standing cylinder's curved wall: its regions (each a sixth or so of the round, the slivers
+// between them merged in) cover the side, and their bands, laid on the curved wall itself with
+// the film the neighbouring regions' bands lay over it, give the side the top's film; every part
+// of the side gets at least half the mean.
+TEST(PlanRegions, AStandingCylindersWallIsPaintedAllRound) {
+  const sp::SynthScan s = rigScanned("cylinder_up", 17);
+  const sp::PartModel cylinder = sp::makePart("cylinder_up");
+  const sp::PlanOptions o;
+  const sp::PlanResult r = sp::plan(s.cloud, o);
+  ASSERT_GE(r.parts.size(), 4u) << "the top and the round wall in several regions";
+  double wall_area = 0;
+  for (const sp::PartSummary& p : r.parts)
+    if (p.region > 0) wall_area += p.area_mm2;
+  const double side_area = std::numbers::pi * 250 * 200;
+  EXPECT_NEAR(wall_area, side_area, 0.15 * side_area) << "the whole side (less its foot, which the belt hides)";
+  if (const sp::Diagnostic* d = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::walls_not_planned)) {
+    EXPECT_LT(d->figures.at("area_mm2"), 0.03 * side_area) << "slivers left over: at most 3 % of the side";
+  }
+  EXPECT_TRUE(r.path.safe.value_or(false));
+  const TrueFilm f = filmOnTheSolid(s, cylinder, r, o);
+  const double top_mean = f.meanAndShare([&](std::size_t i) { return isTop(f, i); }).first;
+  const double side_mean = f.meanAndShare([&](std::size_t i) { return isWall(f, i); }).first;
+  EXPECT_NEAR(side_mean, top_mean, 0.15 * top_mean) << "the side gets the top's film";
+  double side = 0, thin = 0;
+  for (std::size_t i = 0; i < f.um.size(); ++i)
+    if (isWall(f, i)) side += f.area[i], thin += f.um[i] < 0.5 * side_mean ? f.area[i] : 0;
+  EXPECT_LT(thin / side, 0.03) << "at most 3 % of the side under half the mean";
 }
 
 // A part without walls (a door: its 20 mm edges are rims, not regions) plans the same passes in
