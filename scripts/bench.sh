@@ -37,6 +37,7 @@ for pitch in 1 0.5; do
 done
 $B synth box --rig top+sides --noise 0.1 --outliers 0.005 --yaw 17 -o "$tmp/box.ply" >/dev/null
 row "plan, box seen by a rig of 3 sensors (top and 4 walls)" "$(timeit $B plan "$tmp/box.ply" -q -o "$tmp/box.json")"
+row "plan --regions top, the same box (its top only)" "$(timeit $B plan "$tmp/box.ply" -q --regions top -o "$tmp/box_top.json")"
 # Line mode: 8 doors (1 mm pitch) replayed from a file at 500 Hz; latency from each part's last
 # profile to its tool path written, from the run's line_finished event.
 $B synth-line -o "$tmp/doors.spf" --parts 8 --names door --side-by-side 0 >/dev/null

@@ -312,7 +312,7 @@ void writeReport(const sp::PointCloud& cloud, const std::vector<float>& thicknes
   auto block = [&](const char* key, const char* absent) { return j.contains(key) ? j[key].dump() : std::string(absent); };
   const std::string html = sp::reportHtml(cloud, thickness, path,
                                           {block("parameters", "{}"), block("coating", ""), source, block("diagnostics", "[]"),
-                                           block("robot", ""), block("brushes", "")},
+                                           block("robot", ""), block("brushes", ""), block("parts", "")},
                                           ro);
   sp::writeFileAtomic(output, html);
   stages.push_back({StageId::report, t0.ms(), cloud.size(), std::min(cloud.size(), ro.max_points),

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <unordered_map>
 
 #include "plan_steps.hpp"
 #include "spraypath/error.hpp"
@@ -263,6 +264,32 @@ PlanResult::Optimisation optimiseTheSpeeds(PlanContext& c, const CoatingGeometry
 
 }  // namespace
 
+// Each planned unit's share of the film (several units: regions, parts), against the target or the
+// whole surface's mean: its own points found in the film's cloud by their coordinates (every
+// unit's points are the film cloud's, as planned).
+void figureEachUnit(PlanContext& c) {
+  PlanResult& r = c.result;
+  if (!r.coating || c.planned.size() < 2) return;
+  struct Key {
+    std::size_t operator()(const Eigen::Vector3f& p) const {
+      std::size_t h = 0;
+      for (int k = 0; k < 3; ++k) h = h * 1000003u ^ std::hash<float>{}(p[k]);
+      return h;
+    }
+  };
+  std::unordered_map<Eigen::Vector3f, std::uint32_t, Key> at;
+  at.reserve(c.seen->size());
+  for (std::uint32_t i = 0; i < c.seen->size(); ++i) at.emplace(c.seen->points[i], i);
+  const CoatingResult& film = *r.coating;
+  for (std::size_t i = 0; i < c.order.size(); ++i) {
+    std::vector<std::uint8_t> mine(c.seen->size(), 0);
+    for (const auto& p : partCloud(c, c.order[i]).points)
+      if (const auto it = at.find(p); it != at.end()) mine[it->second] = film.on_surface[it->second];
+    r.parts[i].film = coatingFigures(film.thickness_um, film.area_mm2, mine,
+                                     c.options.target_thickness_um > 0 ? c.options.target_thickness_um : film.surface.mean_um);
+  }
+}
+
 void predictFilm(PlanContext& c) {
   const PlanOptions& o = c.options;
   if (!o.simulate && o.optimise != FilmOptimisation::film) return;
@@ -282,6 +309,7 @@ void predictFilm(PlanContext& c) {
   }
   if (o.optimise == FilmOptimisation::film) r.optimisation = optimiseTheSpeeds(c, *g, co);
   r.coating = simulateCoating(*c.seen, std::move(*g), r.path, o.spray, co);
+  figureEachUnit(c);
   r.path.stages.insert(r.path.stages.end(), r.coating->stages.begin(), r.coating->stages.end());
   r.diagnostics.insert(r.diagnostics.end(), r.coating->diagnostics.begin(), r.coating->diagnostics.end());
   const CoatingFigures& in = r.coating->interior_figures;

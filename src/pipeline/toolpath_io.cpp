@@ -351,6 +351,7 @@ json partsBlock(const PlanResult& plan) {
                                 {"direction", vec(s.direction)},
                                 {"area_mm2", s.area_mm2}};
     if (s.area_mm2 > 0 && s.region == 0) parts.back()["region"]["unreachable_area_mm2"] = s.unreachable_area_mm2;
+    if (s.film) parts.back()["film"] = figuresJson(*s.film);
     if (!s.placement) continue;
     json tried = json::array();  // the layouts pass placement simulated, the first as configured
     for (std::size_t k = 0; k < s.placement->candidates.size(); ++k) {

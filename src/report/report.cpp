@@ -136,7 +136,9 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
       spray.push_back(w.spray);
       standoff += (w.surface_point - w.position).norm(), ++count;
     }
-    passes.push_back({{"kind", p.kind == PassKind::edge ? "edge" : "surface"},
+    passes.push_back({{"kind", p.kind == PassKind::edge ? "edge"
+                               : p.region > 0           ? "wall"
+                                                        : "surface"},
                       {"positions", std::move(pos)},
                       {"directions", std::move(dir)},
                       {"spray", std::move(spray)}});
@@ -171,6 +173,7 @@ std::string reportHtml(const PointCloud& cloud, const std::vector<float>& thickn
                {"coating", std::move(coating)},
                {"robot", tables.robot_json.empty() ? json(nullptr) : json::parse(tables.robot_json)},
                {"brushes", tables.brushes_json.empty() ? json(nullptr) : json::parse(tables.brushes_json)},
+               {"parts", tables.parts_json.empty() ? json::array() : json::parse(tables.parts_json)},
                {"film", std::move(film)}};
   std::string payload = data.dump();
   for (std::size_t at = 0; (at = payload.find("</", at)) != std::string::npos; at += 3) payload.replace(at, 2, "<\\/");

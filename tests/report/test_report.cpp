@@ -41,7 +41,7 @@ TEST(Report, SelfContainedWithThreeJsInside) {
   const auto tp = nlohmann::json::parse(sp::toolPathToJson(r, o, {"holes.ply", cloud.size(), "mm"}));
   const std::string html =
       sp::reportHtml(r.planned_cloud, r.coating->thickness_um, r.path,
-                     {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply", tp["diagnostics"].dump(), "", ""});
+                     {tp["parameters"].dump(), tp["coating"].dump(), "holes.ply", tp["diagnostics"].dump(), "", "", ""});
   // Nothing is fetched at view time: no external scripts, styles, images or URLs.
   EXPECT_EQ(html.find("<script src"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
@@ -146,4 +146,41 @@ TEST(ReportBrowser, OpensWithoutConsoleErrorsAndShowsThePart) {
   const double share = static_cast<double>(drawn) / (static_cast<double>(view_w) * img.height);
   EXPECT_GE(share, 0.10) << "only " << 100 * share << " % of the view is drawn";
   RecordProperty("drawn_share", std::to_string(share));
+}
+
+// A part painted in spray regions: its wall passes are drawn apart from the top's, and the film
+// table has each region's own figures (the tool path's parts block).
+TEST(Report, ShowsSprayRegionsApart) {
+  sp::ScannerOptions so;
+  so.x_pitch_mm = so.frame_pitch_mm = 2;
+  so.rig = sp::namedRig("top+sides", 600);
+  so.yaw_deg = 17;  // turned on the belt: the side sensors see all four walls
+  const sp::PointCloud cloud = sp::synthesize(sp::makePart("box"), so).cloud;
+  sp::PlanOptions o;
+  o.simulate = true;
+  const sp::PlanResult r = sp::plan(cloud, o);
+  ASSERT_EQ(r.parts.size(), 5u) << "the top and four walls";
+  const auto tp = nlohmann::json::parse(sp::toolPathToJson(r, o, {"box.ply", cloud.size(), "mm"}));
+  const auto data = payload(sp::reportHtml(r.planned_cloud, r.coating->thickness_um, r.path,
+                                           {.parameters_json = tp["parameters"].dump(),
+                                            .coating_json = tp["coating"].dump(),
+                                            .source = "box.ply",
+                                            .diagnostics_json = tp["diagnostics"].dump(),
+                                            .robot_json = "",
+                                            .brushes_json = "",
+                                            .parts_json = tp["parts"].dump()}));
+  std::size_t wall_passes = 0, planned_wall_passes = 0;
+  for (const auto& p : data["passes"]) wall_passes += p["kind"] == "wall" ? 1 : 0;
+  for (const sp::Pass& p : r.path.passes) planned_wall_passes += p.region > 0 ? 1 : 0;
+  EXPECT_GT(wall_passes, 0u);
+  EXPECT_EQ(wall_passes, planned_wall_passes);
+  ASSERT_EQ(data["parts"].size(), 5u);
+  double area = 0;
+  for (const auto& p : data["parts"]) {
+    ASSERT_TRUE(p.contains("film")) << "each region's film";
+    EXPECT_GT(p["film"]["mean_um"].get<double>(), 0.5 * r.coating->surface.mean_um);
+    area += p["film"]["area_mm2"].get<double>();
+  }
+  EXPECT_NEAR(area, r.coating->surface.area_mm2 + r.coating->walls.area_mm2, 0.02 * r.coating->surface.area_mm2)
+      << "the regions share the surface out";
 }

@@ -159,6 +159,11 @@ struct PartSummary {
   /// On the top of a part split into regions: the part's surface no allowed direction sees (it
   /// faces down: an underside, a closed mesh's bottom), left out, mm² (surface_unreachable).
   double unreachable_area_mm2 = 0;
+  /// The simulated film over this one's own points (a region of a part split into them, or a part
+  /// of several), when the plan simulated it (PlanOptions::simulate, optimise film): the whole
+  /// path's film on its points, its shares against the target or else the whole surface's mean;
+  /// none for a plan of one unit (the coating's surface figures are its).
+  std::optional<CoatingFigures> film;
   /// Pass placement by simulation (auto interval or optimise film; placement.hpp): the layouts
   /// tried on this part, the first as configured, their films at the screening samples, the one kept.
   std::optional<PlacementChoice> placement;

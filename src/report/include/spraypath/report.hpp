@@ -30,6 +30,7 @@ struct ReportTables {
   std::string diagnostics_json;  ///< the tool path's `diagnostics` array, if any
   std::string robot_json;        ///< the tool path's `robot` block (feasibility, cycle time), if any
   std::string brushes_json;      ///< the tool path's `brushes` block (the table and where each ran), if any
+  std::string parts_json;        ///< the tool path's `parts` array (its spray regions and their film), if any
 };
 
 /// The report as one HTML document. `thickness_um` is empty or one value per cloud point (µm).
