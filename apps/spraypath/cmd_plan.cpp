@@ -116,13 +116,17 @@ void printStagesAndFilm(const sp::PlanResult& r, const sp::PlanOptions& o, doubl
 }
 
 void printClosingLine(const sp::PlanResult& r, const PlanArgs& a, const std::string& output) {
-  std::size_t edge = 0;
-  for (const auto& p : r.path.passes) edge += p.kind == sp::PassKind::edge;
+  std::size_t edge = 0, wall = 0;
+  for (const auto& p : r.path.passes) edge += p.kind == sp::PassKind::edge, wall += p.kind != sp::PassKind::edge && p.region > 0;
   fmt::print(
-      "{} passes ({} surface, {} edge), {} waypoints, {} slice points; interval {:.3f} mm, gun {:.1f} mm/s; "
-      "tool path: {}{}\n",
-      r.path.passes.size(), r.path.passes.size() - edge, edge, r.path.waypointCount(), r.slice_points, r.interval_used_mm,
-      r.gun_speed_mm_s, output, a.csv.empty() ? "" : ", csv: " + a.csv);
+      "{} passes ({} surface, {}{} edge), {} waypoints, {} slice points; interval {:.3f} mm, gun {:.1f} mm/s; "
+      "tool path: {}{}{}\n",
+      r.path.passes.size(), r.path.passes.size() - edge - wall, wall > 0 ? fmt::format("{} wall, ", wall) : "", edge,
+      r.path.waypointCount(), r.slice_points, r.interval_used_mm, r.gun_speed_mm_s, output,
+      a.csv.empty() ? "" : ", csv: " + a.csv,
+      r.unpainted_area_mm2 > 0
+          ? fmt::format("; {:.0f} mm² of wall left unpainted (out of the robot's reach)", r.unpainted_area_mm2)
+          : "");
 }
 
 void runPlan(const PlanArgs& a) {

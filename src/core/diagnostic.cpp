@@ -155,6 +155,12 @@ const std::vector<DiagnosticSpec>& table() {
        "robot feasibility (`--robot`, exit 5)",
        {"pass", "waypoints"},
        "the robot cannot run a pass (reach, joint limits, one configuration, wrist): no program is written"},
+      {C::region_unreachable,
+       "region_unreachable",
+       "robot feasibility (`--robot`)",
+       {"area_mm2", "region", "passes"},
+       "the robot cannot spray a wall region of the part (reach, joint limits, wrist): its passes are left out, its area "
+       "is the tool path's unpainted_area_mm2; the rest is planned, checked and written"},
       {C::robot_spin,
        "robot_spin",
        "robot feasibility (`--robot`)",

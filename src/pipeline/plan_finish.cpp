@@ -78,6 +78,13 @@ void checkClearance(PlanContext& c) {
                   fmt::format("height map of {:.1f} mm cells{}", clear.obstacles.cell(),
                               beside ? ", built beside the raster and the edge geometry" : "")});
   map_row.beside = beside && first.side_by_side;
+  secureThePath(c);
+}
+
+void secureThePath(PlanContext& c) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  const Clearing& clear = *c.clearing;
   StageTimer timer(r.path.stages, StageId::clearance);
   r.clearance = secureToolPath(r.path, clear.obstacles, o.minClearance(), r.gun_speed_mm_s, o.motion, o.clearance);
   const ClearanceResult& cr = r.clearance;
@@ -129,6 +136,37 @@ void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
 
 }  // namespace
 
+// The wall regions with a pass the robot cannot run (`f`): their passes out of the path, each named
+// (region_unreachable) with its area; whether there was any. A part's top is never left out: it
+// is the plan (robot_infeasible then refuses it).
+bool leaveOutUnreachableWalls(PlanContext& c, const FeasibilityResult& f) {
+  PlanResult& r = c.result;
+  std::vector<std::pair<std::size_t, std::size_t>> out;  // (part, region)
+  for (const PassJoints& pj : f.passes) {
+    const Pass& p = r.path.passes[pj.pass];
+    if (!pj.feasible && p.region > 0 && std::find(out.begin(), out.end(), std::pair(p.part, p.region)) == out.end())
+      out.emplace_back(p.part, p.region);
+  }
+  if (out.empty()) return false;
+  for (const auto& [part, region] : out) {
+    const auto left = std::erase_if(r.path.passes, [&](const Pass& p) { return p.part == part && p.region == region; });
+    for (PartSummary& s : r.parts)
+      if (s.number == part && s.region == region) {
+        s.unreachable_by_robot = true, s.passes = 0;
+        r.unpainted_area_mm2 += s.area_mm2;
+        r.diagnostics.push_back(
+            {DiagnosticCode::region_unreachable,
+             fmt::format("part {}: wall {} ({:.0f} mm², facing {:.2f}, {:.2f}, {:.2f}): {} cannot spray it; its {} pass(es) "
+                         "are left out and it stays unpainted (a robot base that reaches that side would paint it)",
+                         part, region, s.area_mm2, s.direction.x(), s.direction.y(), s.direction.z(), c.options.robot->name,
+                         left),
+             {{"area_mm2", s.area_mm2}, {"region", static_cast<double>(region)}, {"passes", static_cast<double>(left)}},
+             part});
+      }
+  }
+  return true;
+}
+
 // Where every pass runs, the orientations the feasibility stage chose (turned about the spray
 // axis) go into the path, so the program takes the joint values checked here.
 void runOnRobot(PlanContext& c) {
@@ -138,6 +176,12 @@ void runOnRobot(PlanContext& c) {
   const bool round = std::abs(o.spray.acrossRadius() - o.spray.alongRadius()) <= 1e-9 * o.spray.acrossRadius();
   if (!round) fo.max_spin_deg = 0;  // an elliptical footprint turned would lay another film
   FeasibilityResult f = checkFeasibility(r.path, *o.robot, fo);
+  // A wall the arm cannot spray is left out with its area; the rest is checked again, from the
+  // clearance stage on (the moves between the passes left change).
+  while (!f.feasible && leaveOutUnreachableWalls(c, f)) {
+    secureThePath(c);
+    f = checkFeasibility(r.path, *o.robot, fo);
+  }
   if (f.feasible) {
     for (const PassJoints& pj : f.passes)
       for (std::size_t k = 0; k < pj.orientations.size(); ++k)
@@ -212,10 +256,11 @@ void checkCoverage(PlanContext& c) {
     for (const auto& p : r.path.passes)
       if (p.part == s.number && p.region == s.region) own_passes.push_back(&p);
     s.coverage = coverageOf(partCloud(c, c.order[i]), own_passes, reach);
-    if (s.region > 0 && s.coverage < o.min_coverage)
-      sayWallPartlyCovered(s, o.min_coverage, r.diagnostics);
-    else if (!worst || s.coverage < worst->coverage)
+    if (s.region > 0 && s.coverage < o.min_coverage) {
+      if (!s.unreachable_by_robot) sayWallPartlyCovered(s, o.min_coverage, r.diagnostics);  // else region_unreachable said it
+    } else if (!worst || s.coverage < worst->coverage) {
       worst = &s;
+    }
   }
   if (!worst) worst = &r.parts.front();  // walls only (a top too small to plan)
   r.coverage = worst->coverage;

@@ -219,6 +219,7 @@ void searchInterval(PlanContext& c);        // auto interval: the admissible int
 
 // plan_finish.cpp: finishing, in this order.
 void checkClearance(PlanContext& c);  // every motion against the scan and the belt (PlanResult::clearance)
+void secureThePath(PlanContext& c);   // its second half: the path secured against the obstacle map built
 void runOnRobot(PlanContext& c);      // with a robot: feasibility, the program's moves and its cycle time
 void checkCoverage(PlanContext& c);   // a path that leaves most of a part unpainted is refused
 void predictFilm(PlanContext& c);     // simulate, optimise film

@@ -351,6 +351,7 @@ json partsBlock(const PlanResult& plan) {
                                 {"direction", vec(s.direction)},
                                 {"area_mm2", s.area_mm2}};
     if (s.area_mm2 > 0 && s.region == 0) parts.back()["region"]["unreachable_area_mm2"] = s.unreachable_area_mm2;
+    if (s.unreachable_by_robot) parts.back()["region"]["unreachable_by_robot"] = true;
     if (s.film) parts.back()["film"] = figuresJson(*s.film);
     if (!s.placement) continue;
     json tried = json::array();  // the layouts pass placement simulated, the first as configured
@@ -414,6 +415,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                      {"pass_axis", vec(plan.frame.axes.col(1))},
                      {"normal_axis", vec(plan.frame.axes.col(2))}};
   j["parts"] = partsBlock(plan);
+  if (plan.unpainted_area_mm2 > 0) j["unpainted_area_mm2"] = plan.unpainted_area_mm2;  // walls the robot cannot spray
   j["parts_found"] = plan.pieces;
   j["passes"] = json::array();  // written in place of this, below
   j["stages"] = stagesBlock(plan);

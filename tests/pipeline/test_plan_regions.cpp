@@ -4,7 +4,9 @@
 // part planned from the top only. A part without walls plans as before.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <numbers>
 #include <string>
@@ -13,6 +15,7 @@
 #include "spraypath/kdtree.hpp"
 #include "spraypath/mesh_sampling.hpp"
 #include "spraypath/plan.hpp"
+#include "spraypath/robot_model.hpp"
 #include "spraypath/synth.hpp"
 
 namespace sp = spraypath;
@@ -178,6 +181,45 @@ TEST(PlanRegions, AStandingCylindersWallIsPaintedAllRound) {
   for (std::size_t i = 0; i < f.um.size(); ++i)
     if (isWall(f, i)) side += f.area[i], thin += f.um[i] < 0.5 * side_mean ? f.area[i] : 0;
   EXPECT_LT(thin / side, 0.03) << "at most 3 % of the side under half the mean";
+}
+
+// With a robot, a wall it cannot spray (the bundled IRB 2400 on its bundled base beside the belt:
+// the box's walls facing away from it) is named with its area and left out, never silently: its
+// passes are gone, the rest of the part keeps its own and the arm reaches all of it, the tool path
+// says how much is left unpainted.
+TEST(PlanRegions, AWallTheRobotCannotSprayIsLeftOutWithItsArea) {
+  const sp::SynthScan s = rigScanned("box", 17);
+  sp::PlanOptions o;
+  o.robot = sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json");
+  const sp::PlanResult r = sp::plan(s.cloud, o);
+  ASSERT_NE(sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::region_unreachable), nullptr);
+  double left_out = 0;
+  std::size_t walls_kept = 0;
+  for (const sp::PartSummary& p : r.parts) {
+    if (p.region == 0) {
+      EXPECT_FALSE(p.unreachable_by_robot) << "the top is the plan: never left out";
+      continue;
+    }
+    const bool has_passes =
+        std::any_of(r.path.passes.begin(), r.path.passes.end(), [&](const sp::Pass& q) { return q.region == p.region; });
+    if (p.unreachable_by_robot) {
+      left_out += p.area_mm2;
+      EXPECT_FALSE(has_passes) << "wall " << p.region << " left out";
+      const Eigen::Vector3d from_base = p.centroid - o.robot->base.translation();
+      EXPECT_GT(p.direction.dot(from_base), 0) << "the wall left out faces away from the robot";
+    } else {
+      walls_kept += has_passes ? 1 : 0;
+    }
+  }
+  EXPECT_GT(left_out, 0.6 * 300 * 120);
+  EXPECT_EQ(r.unpainted_area_mm2, left_out);
+  double said = 0;  // one diagnostic per wall left out
+  for (const sp::Diagnostic& x : r.diagnostics)
+    if (x.code == sp::DiagnosticCode::region_unreachable) said += x.figures.at("area_mm2");
+  EXPECT_NEAR(said, left_out, 1e-6 * left_out);
+  EXPECT_GE(walls_kept, 2u) << "the walls it reaches keep their passes";
+  ASSERT_TRUE(r.robot.has_value());
+  for (const sp::PassJoints& pj : r.robot->passes) EXPECT_TRUE(pj.feasible) << "pass " << pj.pass << ": the rest it reaches";
 }
 
 // A part without walls (a door: its 20 mm edges are rims, not regions) plans the same passes in

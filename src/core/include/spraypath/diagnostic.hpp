@@ -52,6 +52,7 @@ enum class DiagnosticCode : std::uint8_t {
   pass_ends_trimmed,
   unsafe_path,
   robot_infeasible,
+  region_unreachable,
   robot_spin,
   robot_speed_limited,
   robot_joint_move,

@@ -164,6 +164,8 @@ struct PartSummary {
   /// path's film on its points, its shares against the target or else the whole surface's mean;
   /// none for a plan of one unit (the coating's surface figures are its).
   std::optional<CoatingFigures> film;
+  /// A wall region the robot cannot spray (PlanOptions::robot): its passes were left out.
+  bool unreachable_by_robot = false;
   /// Pass placement by simulation (auto interval or optimise film; placement.hpp): the layouts
   /// tried on this part, the first as configured, their films at the screening samples, the one kept.
   std::optional<PlacementChoice> placement;
@@ -218,6 +220,9 @@ struct PlanResult {
   /// The robot feasibility stage, when PlanOptions::robot is given (feasibility.hpp); where it
   /// holds, the path's waypoints carry the orientations it chose about the spray axis.
   std::optional<FeasibilityResult> robot;
+  /// With a robot: the area of the wall regions it cannot spray, left out of the path
+  /// (region_unreachable; PartSummary::unreachable_by_robot), mm²; 0 where it sprays them all.
+  double unpainted_area_mm2 = 0;
   /// With a robot whose passes are all feasible: the time of the whole program (motion list of
   /// PlanOptions::motion) on it, home to home (cycle_time.hpp).
   std::optional<CycleTimeResult> cycle;
