@@ -97,6 +97,7 @@ void splitIntoUnits(const PlanContext& c, const PointCloud& part, const KdTree& 
     const KdTree* t = nullptr;
     if (is_top) {
       t = &u.trees.emplace_back(cloud.points, tree, top);  // most of the part: its index viewed
+      po.edges.mode = EdgeMode::off;  // the walls' bands paint its rim from the side (and count its film there)
     } else {
       t = &u.trees.emplace_back(cloud.points);
       po.frame.along = up.cross(r.direction);                         // passes along the wall, bands over its height

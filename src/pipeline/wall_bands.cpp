@@ -334,8 +334,8 @@ LaidWall layWall(Wall& w, const std::vector<Pass>& others, double others_speed, 
   std::optional<Layout> best = bestLayout(probe, lo, hi, o.spray.acrossRadius() / 2, most, base, wanted_um, o.speeds);
   if (best) best = refined(probe, std::move(*best), base, wanted_um, o.speeds);
   if (!best) {  // no layout clears the belt: the bands as sliced, the clearance stage tilts them
-    std::vector<double> heights;
-    for (const Band& b : sliced) heights.push_back(b.height);
+    std::vector<double> heights(sliced.size());
+    std::transform(sliced.begin(), sliced.end(), heights.begin(), [](const Band& b) { return b.height; });
     best = Layout{.heights = heights, .speeds = std::vector<double>(heights.size(), o.gun_speed_mm_s)};
   }
   // The bands top first, each from the sliced band nearest its height, every other one reversed.

@@ -157,7 +157,7 @@ TEST(PlanRegions, ABoxsWallsArePaintedFromTheirSides) {
 // A standing cylinder's curved wall: its regions (each a sixth or so of the round, the slivers
 // between them merged in) cover the side, and their bands, laid on the curved wall itself with
 // the film the neighbouring regions' bands lay over it, give the side the top's film; every part
-// of the side gets at least half the mean.
+// of the side gets at least half the mean, nine tenths of the whole within ±15 % of it.
 TEST(PlanRegions, AStandingCylindersWallIsPaintedAllRound) {
   const sp::SynthScan s = rigScanned("cylinder_up", 17);
   const sp::PartModel cylinder = sp::makePart("cylinder_up");
@@ -181,6 +181,7 @@ TEST(PlanRegions, AStandingCylindersWallIsPaintedAllRound) {
   for (std::size_t i = 0; i < f.um.size(); ++i)
     if (isWall(f, i)) side += f.area[i], thin += f.um[i] < 0.5 * side_mean ? f.area[i] : 0;
   EXPECT_LT(thin / side, 0.03) << "at most 3 % of the side under half the mean";
+  EXPECT_GE(f.meanAndShare([](std::size_t) { return true; }).second, 0.9) << "the whole within ±15 % of its mean";
 }
 
 // With a robot, a wall it cannot spray (the bundled IRB 2400 on its bundled base beside the belt:
