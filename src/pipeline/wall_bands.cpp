@@ -3,13 +3,14 @@
 //
 // The spray fan is wider than most walls are high (R = 125 mm against a 120 mm box wall): bands
 // inside the wall pile paint up at mid-height. The bands are therefore laid by the film model on a
-// probe up the wall and on across the top (points on its plane, then on the top's): every layout of one to a few equally
-// spaced bands, the lowest down to half a footprint below the foot, the highest up to half a
-// footprint above the top edge, is figured with the top's own film on the probe (its overspray
-// over the rim) and per-band speeds by least squares; the flattest wins, fewer bands where they
-// do nearly as well. A band below the lowest height the gun may take (the belt plus the minimum
-// clearance) is tilted about its aim point, up and away from the belt, as the clearance stage
-// would; the film model sees it tilted.
+// probe up the wall and on across the top (points on its plane, then on the top's): every layout
+// of one to a few equally spaced bands, the lowest down to half a footprint below the foot, the
+// highest up to half a footprint above the top edge, each band the sliced one nearest it moved
+// along the wall, is figured with the film the top and the other walls lay on the probe and with
+// per-band speeds by least squares; the flattest wins, fewer bands where they do nearly as well.
+// A band whose gun would come within the minimum clearance of the belt or of the part under it is
+// tilted about its aim point, up and away, as the clearance stage would; the film model sees it
+// tilted.
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
@@ -18,8 +19,8 @@
 #include <cmath>
 #include <map>
 #include <memory>
-#include <tuple>
 #include <numbers>
+#include <tuple>
 
 #include "plan_steps.hpp"
 #include "spraypath/coating.hpp"
