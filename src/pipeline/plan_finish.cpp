@@ -148,7 +148,8 @@ bool leaveOutUnreachableWalls(PlanContext& c, const FeasibilityResult& f) {
       out.emplace_back(p.part, p.region);
   }
   if (out.empty()) return false;
-  for (const auto& [part, region] : out) {
+  for (const auto& wall : out) {
+    const std::size_t part = wall.first, region = wall.second;  // named: a lambda below takes them
     const auto left = std::erase_if(r.path.passes, [&](const Pass& p) { return p.part == part && p.region == region; });
     for (PartSummary& s : r.parts)
       if (s.number == part && s.region == region) {
