@@ -69,13 +69,13 @@ std::pair<double, double> heightRange(const PointCloud& cloud, const Eigen::Vect
 // The gun turned about its aim point towards up by the least angle that puts it at `lowest` or
 // higher (none needed: 0), at most `max_tilt`; nullopt when even that leaves it lower.
 std::optional<double> tiltToClear(const Eigen::Vector3d& aim, const Eigen::Vector3d& offset, const Eigen::Vector3d& up,
-                                  std::optional<double> lowest, double max_tilt) {
-  if (!lowest || up.dot(aim + offset) >= *lowest) return 0.0;
+                                  double lowest, double max_tilt) {
+  if (up.dot(aim + offset) >= lowest) return 0.0;
   const Eigen::Vector3d k = offset.cross(up).normalized();
   auto height = [&](double t) { return up.dot(aim + Eigen::AngleAxisd(t, k) * offset); };
-  if (height(max_tilt) < *lowest) return std::nullopt;
+  if (height(max_tilt) < lowest) return std::nullopt;
   double a = 0, b = max_tilt;
-  for (int i = 0; i < 40; ++i) (height((a + b) / 2) < *lowest ? a : b) = (a + b) / 2;
+  for (int i = 0; i < 40; ++i) (height((a + b) / 2) < lowest ? a : b) = (a + b) / 2;
   return b;
 }
 
@@ -91,7 +91,7 @@ void reverse(Pass& pass) {
 
 // A copy of `pass` aimed `dh` higher along up (each waypoint moved up its wall), tilted about its
 // aim point as far as the gun must to keep `lowest`, every segment at `speed`.
-Pass moved(const Pass& pass, double dh, const Eigen::Vector3d& up, std::optional<double> lowest, double max_tilt, double speed) {
+Pass moved(const Pass& pass, double dh, const Eigen::Vector3d& up, double lowest, double max_tilt, double speed) {
   Pass p = pass;
   for (Waypoint& w : p.waypoints) {
     const Eigen::Vector3d n = -w.sprayDirection();
@@ -117,6 +117,15 @@ const Band& nearestBand(const std::vector<Band>& sliced, double height) {
   });
 }
 
+// A band aimed at `height`: the passes of the sliced band nearest it (of `passes`) moved there.
+std::vector<Pass> bandAt(const std::vector<Pass>& passes, const std::vector<Band>& sliced, double height,
+                         const Eigen::Vector3d& up, double lowest, double max_tilt, double speed) {
+  const Band& from = nearestBand(sliced, height);
+  std::vector<Pass> band;
+  for (const std::size_t k : from.passes) band.push_back(moved(passes[k], height - from.height, up, lowest, max_tilt, speed));
+  return band;
+}
+
 // A probe up the wall and the film model on it.
 class WallProbe {
  public:
@@ -124,7 +133,7 @@ class WallProbe {
   // wall's top edge that far inwards (the bands' overspray lands there too).
   // The bands to move are `sliced`, of `passes`.
   WallProbe(std::vector<Pass> passes, std::vector<Band> sliced, const Waypoint& at, const Eigen::Vector3d& up, double lo,
-            double hi, double over_the_top, std::optional<double> lowest, const PlanOptions& o)
+            double hi, double over_the_top, double lowest, const PlanOptions& o)
       : passes_(std::move(passes)), sliced_(std::move(sliced)), up_(up), lowest_(lowest), o_(o) {
     n_ = -at.sprayDirection();
     rise_ = (up - up.dot(n_) * n_).normalized();
@@ -163,10 +172,7 @@ class WallProbe {
     std::vector<double>& u = cache_[key];
     const double max_tilt = o_.clearance.max_tilt_deg * std::numbers::pi / 180;
     if (!tiltToClear(aimAt(height), o_.pose.standoff_mm * n_, up_, lowest_, max_tilt)) return u;
-    const Band& from = nearestBand(sliced_, height);
-    std::vector<Pass> copies;
-    for (const std::size_t k : from.passes) copies.push_back(moved(passes_[k], height - from.height, up_, lowest_, max_tilt, 1));
-    u = film(copies, 1);
+    u = film(bandAt(passes_, sliced_, height, up_, lowest_, max_tilt, 1), 1);
     return u;
   }
 
@@ -177,8 +183,7 @@ class WallProbe {
   std::vector<Pass> passes_;
   std::vector<Band> sliced_;
   Eigen::Vector3d up_, n_, rise_, at_;
-  double h0_ = 0;
-  std::optional<double> lowest_;
+  double h0_ = 0, lowest_ = 0;
   const PlanOptions& o_;
   std::vector<Eigen::Vector3d> points_, normals_;
   std::size_t on_top_ = 0;  // the last this many points lie on the top
@@ -190,7 +195,6 @@ struct Layout {
   std::vector<double> heights, speeds;
   double rms = std::numeric_limits<double>::infinity();  // relative to the wanted film
   double mean_um = 0;
-  double overhang_mm = 0;  // aimed beyond the wall's ends, in all
 };
 
 // Per-band speeds for `heights` by least squares against `wanted` over the probe (with the top's
@@ -226,10 +230,9 @@ std::optional<Layout> fitSpeeds(WallProbe& probe, const std::vector<double>& hei
 std::optional<Layout> bestLayout(WallProbe& probe, double lo, double hi, double reach, std::size_t most,
                                  const std::vector<double>& base, double wanted, const SpeedOptions& s) {
   std::optional<Layout> best;
-  auto consider = [&](std::vector<double> heights) {
+  auto consider = [&](const std::vector<double>& heights) {
     std::optional<Layout> l = fitSpeeds(probe, heights, base, wanted, s);
     if (!l) return;
-    l->overhang_mm = std::max(0.0, lo - heights.front()) + std::max(0.0, heights.back() - hi);
     const bool better = !best || l->rms < best->rms - kTieShare ||
                         (l->rms < best->rms + kTieShare && (l->heights.size() < best->heights.size() ||
                                                             (l->heights.size() == best->heights.size() && l->rms < best->rms)));
@@ -244,7 +247,7 @@ std::optional<Layout> bestLayout(WallProbe& probe, double lo, double hi, double 
         std::vector<double> heights;
         for (std::size_t j = 0; j < n; ++j)
           heights.push_back(at(first) + (at(last) - at(first)) * static_cast<double>(j) / static_cast<double>(n - 1));
-        consider(std::move(heights));
+        consider(heights);
       }
   return best;
 }
@@ -260,7 +263,7 @@ Layout refined(WallProbe& probe, Layout l, const std::vector<double>& base, doub
           h[j] += d;
           if ((j > 0 && h[j] <= h[j - 1]) || (j + 1 < h.size() && h[j] >= h[j + 1])) continue;
           std::optional<Layout> m = fitSpeeds(probe, h, base, wanted, s);
-          if (m && m->rms < l.rms - 1e-5) m->overhang_mm = l.overhang_mm, l = std::move(*m), moved = true;
+          if (m && m->rms < l.rms - 1e-5) l = std::move(*m), moved = true;
         }
     }
   return l;
@@ -292,7 +295,7 @@ double lowestGun(const PointCloud& part, const std::vector<Waypoint>& band, cons
 // holds its passes as sliced and keeps its band films from one round to the next).
 struct Wall {
   double lo = 0, hi = 0;
-  std::optional<double> lowest;
+  double lowest = 0;
   std::unique_ptr<WallProbe> probe;  // null: no band to lay
 };
 
@@ -329,7 +332,7 @@ LaidWall layWall(Wall& w, const std::vector<Pass>& others, double others_speed, 
   const auto& sliced = probe.sliced();
   const auto& sliced_passes = probe.passes();
   const double lo = w.lo, hi = w.hi;
-  const std::optional<double> lowest = w.lowest;
+  const double lowest = w.lowest;
   const std::vector<double> base = others.empty() ? std::vector<double>(probe.size(), 0.0) : probe.film(others, others_speed);
   const std::size_t most = 2 + static_cast<std::size_t>(std::ceil((hi - lo) / o.spray.acrossRadius()));
   std::optional<Layout> best = bestLayout(probe, lo, hi, o.spray.acrossRadius() / 2, most, base, wanted_um, o.speeds);
@@ -345,10 +348,7 @@ LaidWall layWall(Wall& w, const std::vector<Pass>& others, double others_speed, 
   std::optional<Eigen::Vector3d> last_travel;
   for (std::size_t j = best->heights.size(); j-- > 0;) {
     const double h = best->heights[j];
-    const Band& from = nearestBand(sliced, h);
-    std::vector<Pass> band;
-    for (const std::size_t k : from.passes)
-      band.push_back(moved(sliced_passes[k], h - from.height, up, lowest, max_tilt, best->speeds[j]));
+    std::vector<Pass> band = bandAt(sliced_passes, sliced, h, up, lowest, max_tilt, best->speeds[j]);
     const Eigen::Vector3d travel = band.back().waypoints.back().position - band.front().waypoints.front().position;
     if (last_travel && travel.dot(*last_travel) > 0) {
       std::reverse(band.begin(), band.end());
