@@ -15,7 +15,7 @@ namespace spraypath::cli {
 namespace {
 
 struct SynthLineArgs {
-  std::string output, truth, names, dropped, format;
+  std::string output, truth, names, dropped, format, rig = "top";
   sp::LineStreamOptions o;
   bool quiet = false;
 };
@@ -35,34 +35,56 @@ void runSynthLine(SynthLineArgs a) {
       a.o.dropped_frames.emplace_back(static_cast<std::int64_t>(v[0]), static_cast<std::int64_t>(v[1]));
     }
   }
-  // Frame by frame into a temporary file beside the output, renamed at the end: a long stream
-  // (a 200-part soak is ~2.3 GB in binary) never sits in memory.
+  if (a.rig == "top+sides") {
+    a.o.rig = sp::namedRig(a.rig, a.o.sensor_height_mm);
+  } else if (a.rig != "top") {
+    if (!fs::exists(a.rig)) usageError(fmt::format("--rig {}: expected top, top+sides or a rig file (JSON)", a.rig));
+    a.o.rig = sp::scanRigFromJson(sp::readAll(a.rig));
+  }
+  // Frame by frame into temporary files beside the outputs, renamed at the end: a long stream
+  // (a 200-part soak is ~2.3 GB in binary) never sits in memory. A rig: one file per sensor.
   sp::LineGenerator g(a.o);
   const bool binary = streamFormat(a.format, a.output) == sp::FrameDecoder::Format::binary;
-  const fs::path tmp = a.output + ".part";
-  std::size_t samples = 0;
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot write {}", tmp.string()));
-    if (!binary) out << "frame,x,z\n";
-    sp::ProfileFrame f;
-    std::vector<sp::ProfileSample> rows;
-    while (g.next(f.counter, f.samples)) {
-      samples += f.samples.size();
-      if (binary) {
-        out << sp::encodeFrame(f);
-      } else {
-        rows.clear();
-        for (const auto& s : f.samples) rows.push_back({f.counter, s.x(), s.y()});
-        std::string text = sp::encodeProfiles(rows);
-        text.erase(0, text.find('\n') + 1);  // its header: written once above
-        out << text;
-      }
-    }
-    out.flush();
-    if (!out) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot write {} (disk full?)", tmp.string()));
+  std::vector<fs::path> files;
+  if (!a.o.rig) files.emplace_back(a.output);
+  for (const auto& s : a.o.rig ? a.o.rig->sensors : std::vector<sp::RigSensor>{}) {
+    const fs::path p(a.output);
+    files.push_back(p.parent_path() / (p.stem().string() + "." + s.name + p.extension().string()));
   }
-  fs::rename(tmp, a.output);
+  std::vector<std::ofstream> outs;
+  for (const auto& f : files) {
+    outs.emplace_back(f.string() + ".part", std::ios::binary);
+    if (!outs.back()) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot write {}.part", f.string()));
+    if (!binary) outs.back() << "frame,x,z\n";
+  }
+  std::size_t samples = 0;
+  std::vector<sp::ProfileSample> rows;
+  auto write = [&](std::ofstream& out, const sp::ProfileFrame& f) {
+    samples += f.samples.size();
+    if (binary) {
+      out << sp::encodeFrame(f);
+      return;
+    }
+    rows.clear();
+    for (const auto& s : f.samples) rows.push_back({f.counter, s.x(), s.y()});
+    std::string text = sp::encodeProfiles(rows);
+    text.erase(0, text.find('\n') + 1);  // its header: written once above
+    out << text;
+  };
+  sp::ProfileFrame f;
+  if (!a.o.rig) {
+    while (g.next(f.counter, f.samples)) write(outs[0], f);
+  } else {
+    std::vector<std::vector<Eigen::Vector2d>> per_sensor;
+    while (g.nextRig(f.counter, per_sensor))
+      for (std::size_t k = 0; k < outs.size(); ++k) f.samples = std::move(per_sensor[k]), write(outs[k], f);
+  }
+  for (std::size_t k = 0; k < outs.size(); ++k) {
+    outs[k].flush();
+    if (!outs[k]) throw sp::Error(sp::ErrorKind::output, fmt::format("cannot write {}.part (disk full?)", files[k].string()));
+    outs[k].close();
+    fs::rename(files[k].string() + ".part", files[k]);
+  }
   if (!a.truth.empty()) {
     nlohmann::json parts = nlohmann::json::array();
     for (const auto& p : g.parts())
@@ -76,12 +98,18 @@ void runSynthLine(SynthLineArgs a) {
                               {"sensor_height_mm", a.o.sensor_height_mm},
                               {"belt_width_mm", a.o.belt_width_mm},
                               {"parts", std::move(parts)}};
-    sp::writeFileAtomic(a.truth, j.dump(2) + "\n");
+    nlohmann::json truth = j;
+    if (a.o.rig) {  // the rig's sensors with their stream files: the line config's scan.sensors, sources to fill in
+      truth["rig"] = nlohmann::json::parse(sp::scanRigToJson(*a.o.rig));
+      for (std::size_t k = 0; k < files.size(); ++k) truth["rig"]["sensors"][k]["file"] = files[k].string();
+    }
+    sp::writeFileAtomic(a.truth, truth.dump(2) + "\n");
   }
   if (a.quiet) return;
   printStages({{StageId::synthetic_stream, t0.ms(), g.parts().size(), samples,
-                fmt::format("{} parts, {} frames, pitch {} mm, {}", g.parts().size(), g.frames(), a.o.pitch_mm,
-                            binary ? "binary frames" : "profile CSV")}});
+                fmt::format("{} parts, {} frames, pitch {} mm, {}{}", g.parts().size(), g.frames(), a.o.pitch_mm,
+                            binary ? "binary frames" : "profile CSV",
+                            a.o.rig ? fmt::format(", {} sensors, one file each", files.size()) : "")}});
 }
 
 }  // namespace
@@ -102,6 +130,12 @@ Command addSynthLineCommand(CLI::App& app) {
   c_sl->add_option("--noise", sl.o.noise_mm, "range noise sigma, mm")->default_val(0.1);
   c_sl->add_option("--drop-frames", sl.dropped, "frame counter ranges never sent, FROM-TO[,FROM-TO...]");
   c_sl->add_option("--seed", sl.o.seed, "random seed")->default_val(1);
+  c_sl->add_option("--rig", sl.rig,
+                   "the sensors: top (one looking down), top+sides (and one looking down at 45 deg from each side of the "
+                   "belt, each seeing the parts' walls with its own occlusion), or a rig file (JSON: docs/scan.md); a rig "
+                   "writes one file per sensor, OUTPUT's stem + .NAME")
+      ->default_val("top");
+  c_sl->add_option("--outliers", sl.o.outliers, "share of samples displaced 3-150 mm in range (mixed pixels, reflections)")->default_val(0);
   c_sl->add_option("--format", sl.format, "csv or binary frames (default: binary for .spf/.bin, else csv)")
       ->check(CLI::IsMember({"csv", "binary"}));
   return {c_sl, [holder](const Globals& g) {

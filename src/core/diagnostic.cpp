@@ -214,6 +214,12 @@ const std::vector<DiagnosticSpec>& table() {
        {"max_length_mm"},
        "the part is longer than the maximum length along the belt: cut, the rest follows as the next part"},
       {C::part_continued, "part_continued", "line mode", {}, "the rest of a part cut at the maximum length"},
+      {C::sensor_lost,
+       "sensor_lost",
+       "line mode",
+       {"sensor", "frames_missing", "frames"},
+       "a sensor of the rig sent nothing for part of this part (it stopped, or was given up on): the part is planned "
+       "from what the others saw; check the sensor's cable and the event log's sensor_lost"},
       {C::warning,
        "warning",
        "a tool-path file of an earlier version, or a code this version does not know",

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numeric>
 
 #include "spraypath/bytes.hpp"
 #include "spraypath/error.hpp"
@@ -85,6 +87,67 @@ std::vector<ProfileFrame> FrameDecoder::finish() {
   return out;
 }
 
+FrameMerger::FrameMerger(std::size_t sensors) : state_(sensors, State::waiting), last_(sensors), held_(sensors, 0) {
+  if (sensors == 0) throw Error(ErrorKind::usage, "line: a frame merger needs at least one sensor");
+}
+
+bool FrameMerger::add(std::size_t k, ProfileFrame frame) {
+  const bool was_lost = state_[k] == State::lost;
+  if (was_lost) state_[k] = State::waiting;
+  if ((last_[k] && frame.counter <= *last_[k]) || (passed_ && frame.counter <= *passed_)) {
+    ++stale_;  // repeated, or after the merge went on without it
+    last_[k] = std::max(last_[k].value_or(frame.counter), frame.counter);
+    return was_lost;
+  }
+  last_[k] = frame.counter;
+  auto at = std::lower_bound(frames_.begin(), frames_.end(), frame.counter,
+                             [](const auto& e, std::int64_t c) { return e.first < c; });
+  if (at == frames_.end() || at->first != frame.counter) {
+    RigFrame r;
+    r.counter = frame.counter;
+    r.samples.resize(state_.size());
+    at = frames_.insert(at, {frame.counter, std::move(r)});
+  }
+  RigFrame& r = at->second;
+  if (!r.encoder_mm) r.encoder_mm = frame.encoder_mm;
+  r.samples[k] = std::move(frame.samples);
+  ++held_[k];
+  return was_lost;
+}
+
+void FrameMerger::end(std::size_t k) { state_[k] = State::ended; }
+void FrameMerger::lose(std::size_t k) {
+  if (state_[k] == State::waiting) state_[k] = State::lost;
+}
+
+bool FrameMerger::starving(std::size_t k) const { return state_[k] == State::waiting && held_[k] == 0; }
+
+std::vector<RigFrame> FrameMerger::take(std::int64_t up_to) {
+  std::vector<RigFrame> out;
+  std::size_t n = 0;
+  while (n < frames_.size() && frames_[n].first <= up_to) ++n;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < state_.size(); ++k) held_[k] -= frames_[i].second.samples[k] ? 1 : 0;
+    out.push_back(std::move(frames_[i].second));
+  }
+  frames_.erase(frames_.begin(), frames_.begin() + static_cast<std::ptrdiff_t>(n));
+  if (!out.empty()) passed_ = out.back().counter;
+  return out;
+}
+
+std::vector<RigFrame> FrameMerger::ready() {
+  std::optional<std::int64_t> up_to;
+  for (std::size_t k = 0; k < state_.size(); ++k) {
+    if (state_[k] != State::waiting) continue;
+    if (!last_[k]) return {};  // it has not sent yet
+    up_to = std::min(up_to.value_or(*last_[k]), *last_[k]);
+  }
+  if (!up_to) return finish();  // nobody to wait for
+  return take(*up_to);
+}
+
+std::vector<RigFrame> FrameMerger::finish() { return take(std::numeric_limits<std::int64_t>::max()); }
+
 void LineOptions::validate() const {
   scan.validate();
   auto positive = [](double v, const char* what) {
@@ -102,11 +165,18 @@ void LineOptions::validate() const {
     throw Error(ErrorKind::usage, fmt::format("line: end_on_belt_mm must be >= 0 mm (0: off), got {}", end_on_belt_mm));
   if (neighbours) neighbours->validate();
   if (boundary) boundary->validate();
+  if (rig) rig->validate();
 }
 
 LineSeparator::LineSeparator(const LineOptions& options) : o_(options) {
   o_.validate();
-  sensor_to_base_ = o_.scan.sensorToBase();
+  auto limit = [](double max) { return max > 0 ? max : std::numeric_limits<double>::infinity(); };
+  if (!o_.rig) {
+    sensors_.push_back({o_.scan.sensorToBase(), o_.scan.min_range_mm, limit(o_.scan.max_range_mm)});
+    return;
+  }
+  for (const RigSensor& r : o_.rig->sensors) sensors_.push_back({r.extrinsic, r.min_range_mm, limit(r.max_range_mm)});
+  o_.neighbours.reset(), o_.boundary.reset();  // a row of ScanNeighbours is one sensor's profile
 }
 
 // Where the frame lies on the belt, and how much belt passed since the last one; false for a
@@ -130,28 +200,46 @@ bool LineSeparator::place(Frame& f, std::optional<double> encoder_mm) {
   return true;
 }
 
-// Eq. 1–2 for every valid sample; the belt goes, part points stay (sorted across the belt, in
-// runs no wider apart than side_gap_mm).
-void LineSeparator::partPoints(Frame& f, const std::vector<Eigen::Vector2d>& samples) {
-  const double max_range = o_.scan.max_range_mm > 0 ? o_.scan.max_range_mm : std::numeric_limits<double>::infinity();
+// Eq. 1–2 for every valid sample of one sensor; the belt goes, part points stay. The scan's side
+// edges and sample count (for the belt-across test) are the first sensor's.
+void LineSeparator::addSamples(Frame& f, const std::vector<Eigen::Vector2d>& samples, std::size_t sensor) {
+  const Sensor& sn = sensors_[sensor];
   for (const auto& s : samples) {
     ++stats_.samples;
-    if (!std::isfinite(s.x()) || !std::isfinite(s.y()) || !(s.y() > 0) || s.y() < o_.scan.min_range_mm || s.y() > max_range) {
+    if (!std::isfinite(s.x()) || !std::isfinite(s.y()) || !(s.y() > 0) || s.y() < sn.min_range || s.y() > sn.max_range) {
       ++stats_.no_return;
       continue;
     }
-    const Eigen::Vector4d p = sensor_to_base_ * Eigen::Vector4d(s.x(), 0, s.y(), 1);
-    if (!fov_seen_) fov_lo_ = fov_hi_ = p.x(), fov_seen_ = true;
-    fov_lo_ = std::min(fov_lo_, p.x()), fov_hi_ = std::max(fov_hi_, p.x());
-    ++f.valid;
+    const Eigen::Vector4d p = sn.to_base * Eigen::Vector4d(s.x(), 0, s.y(), 1);
+    if (sensor == 0) {
+      if (!fov_seen_) fov_lo_ = fov_hi_ = p.x(), fov_seen_ = true;
+      fov_lo_ = std::min(fov_lo_, p.x()), fov_hi_ = std::max(fov_hi_, p.x());
+      ++f.valid;
+    }
     if (p.z() <= o_.belt_height_mm + o_.belt_tolerance_mm) {
       ++stats_.belt_points;
       if (o_.end_on_belt_mm > 0) f.belt_x.push_back(p.x());
       continue;
     }
     f.points.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y() + f.y), static_cast<float>(p.z()));
+    if (o_.rig) f.sensor.push_back(static_cast<float>(sensor));
   }
-  std::sort(f.points.begin(), f.points.end(), [](const auto& a, const auto& b) { return a.x() < b.x(); });
+}
+
+// The part points sorted across the belt (with their sensors), in runs no wider apart than side_gap_mm.
+void LineSeparator::makeRuns(Frame& f) {
+  auto across = [&](std::size_t a, std::size_t b) { return f.points[a].x() < f.points[b].x(); };
+  if (f.sensor.empty()) {
+    std::sort(f.points.begin(), f.points.end(), [](const auto& a, const auto& b) { return a.x() < b.x(); });
+  } else {
+    std::vector<std::size_t> order(f.points.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), across);
+    std::vector<Eigen::Vector3f> points(order.size());
+    std::vector<float> sensor(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i) points[i] = f.points[order[i]], sensor[i] = f.sensor[order[i]];
+    f.points = std::move(points), f.sensor = std::move(sensor);
+  }
   std::sort(f.belt_x.begin(), f.belt_x.end());
   const auto& pts = f.points;
   for (std::size_t i = 0; i < pts.size();) {
@@ -186,7 +274,6 @@ void LineSeparator::matchRuns(Frame& f) {
       n.y_first = f.y;
       n.x_min = a, n.x_max = b;
       n.track = ++tracks_;
-      events_.push_back({LineEvent::Kind::started, n.track, 0, f.counter, f.y, a, b, 0});
       open_.push_back(std::move(n));
       f.owner.push_back(open_.size() - 1);
       hit = open_.size() - 1;
@@ -202,9 +289,14 @@ void LineSeparator::joinParts(const Frame& f, std::size_t before) {
     if (rk == k) continue;
     Open& into = open_[rk];
     Open& from = open_[k];
-    events_.push_back({LineEvent::Kind::joined, from.track, into.track, f.counter, f.y, 0, 0, 0});
+    if (from.started && !into.started) {  // the part goes on under the track it joined
+      into.started = true;
+      events_.push_back({LineEvent::Kind::started, into.track, 0, f.counter, f.y, into.x_min, into.x_max, into.cloud.size()});
+    }
+    if (from.started) events_.push_back({LineEvent::Kind::joined, from.track, into.track, f.counter, f.y, 0, 0, 0});
     into.cloud.points.insert(into.cloud.points.end(), from.cloud.points.begin(), from.cloud.points.end());
     into.frames.insert(into.frames.end(), from.frames.begin(), from.frames.end());
+    into.sensor.insert(into.sensor.end(), from.sensor.begin(), from.sensor.end());
     into.y_first = std::min(into.y_first, from.y_first), into.y_last = std::max(into.y_last, from.y_last);
     into.x_min = std::min(into.x_min, from.x_min), into.x_max = std::max(into.x_max, from.x_max);
     into.x_lo = std::min(into.x_lo, from.x_lo), into.x_hi = std::max(into.x_hi, from.x_hi);
@@ -215,6 +307,7 @@ void LineSeparator::joinParts(const Frame& f, std::size_t before) {
     from.blocks.clear();
     from.cloud.points.clear();
     from.frames.clear();
+    from.sensor.clear();
   }
 }
 
@@ -235,10 +328,15 @@ void LineSeparator::addPoints(Frame& f) {
     p.quiet_mm = 0;
     for (std::size_t i = f.runs[r].first; i < f.runs[r].second; ++i)
       p.cloud.points.push_back(f.points[i]), p.frames.push_back(f.counter);
+    if (!f.sensor.empty()) p.sensor.insert(p.sensor.end(), f.sensor.begin() + f.runs[r].first, f.sensor.begin() + f.runs[r].second);
   }
   for (std::size_t k = 0; k < open_.size(); ++k) {  // this frame's points of each part: one row
     Open& p = open_[k];
     if (!f.touched[k]) continue;
+    if (!p.started && p.cloud.size() >= o_.min_points) {
+      p.started = true;
+      events_.push_back({LineEvent::Kind::started, p.track, 0, f.counter, f.y, p.x_min, p.x_max, p.cloud.size()});
+    }
     if (p.neighbours) p.neighbours->addRow(p.cloud.points, size_before[k], p.cloud.size(), f.y);
     if (p.boundary) p.boundary->addRow(p.cloud.points, size_before[k], p.cloud.size(), f.y);
   }
@@ -286,7 +384,6 @@ std::vector<LinePart> LineSeparator::closeParts(const Frame& f) {
       rest.continued = true;
       startScanWork(rest);
       rest.track = ++tracks_;
-      events_.push_back({LineEvent::Kind::started, rest.track, 0, f.counter, f.y, p.x_lo, p.x_hi, 0});
       rest.x_lo = p.x_lo, rest.x_hi = p.x_hi, rest.x_min = p.x_lo, rest.x_max = p.x_hi;
       rest.y_first = rest.y_last = f.y;
       keep.push_back(std::move(rest));
@@ -304,7 +401,33 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
   Frame f;
   f.counter = counter;
   if (!place(f, encoder_mm)) return {};
-  partPoints(f, samples);
+  addSamples(f, samples, 0);
+  return separate(f);
+}
+
+std::vector<LinePart> LineSeparator::push(const RigFrame& frame) {
+  events_.clear();
+  if (frame.samples.size() != sensors_.size())
+    throw Error(ErrorKind::usage, fmt::format("line: a rig frame of {} sensors for a rig of {}", frame.samples.size(), sensors_.size()));
+  Frame f;
+  f.counter = frame.counter;
+  if (!place(f, frame.encoder_mm)) return {};
+  absent_.resize(sensors_.size());
+  for (std::size_t k = 0; k < sensors_.size(); ++k) {
+    if (frame.samples[k])
+      addSamples(f, *frame.samples[k], k);
+    else
+      absent_[k].push_back(f.counter);
+  }
+  auto out = separate(f);
+  if (open_.empty())
+    for (auto& a : absent_) a.clear();
+  return out;
+}
+
+// A placed frame's points into the parts on the belt; the parts it completes, debris counted.
+std::vector<LinePart> LineSeparator::separate(Frame& f) {
+  makeRuns(f);
   const std::size_t before = open_.size();
   matchRuns(f);
   joinParts(f, before);
@@ -317,7 +440,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
       out.push_back(std::move(d));
     } else {
       ++stats_.debris;
-      events_.push_back({LineEvent::Kind::debris, d.track, 0, counter, f.y, 0, 0, d.cloud.size()});
+      events_.push_back({LineEvent::Kind::debris, d.track, 0, f.counter, f.y, 0, 0, d.cloud.size()});
     }
   return out;
 }
@@ -353,6 +476,27 @@ void LineSeparator::startScanWork(Open& part) const {
   if (!o_.neighbours) return;
   part.neighbours.emplace(*o_.neighbours);
   if (o_.boundary && o_.index_block_points > 0) part.boundary.emplace(*o_.boundary, o_.neighbours->band);
+}
+
+// A rig's part: its points' sensors as the "sensor" field, and a diagnostic for every sensor
+// that sent nothing for some of its frames.
+void LineSeparator::rigSensors(Open& p, LinePart& d) const {
+  d.cloud.scalars.push_back({"sensor", std::move(p.sensor)});
+  const std::int64_t frames = d.last_frame - d.first_frame + 1;
+  for (std::size_t k = 0; k < absent_.size(); ++k) {
+    const auto& a = absent_[k];
+    const auto missing = std::upper_bound(a.begin(), a.end(), d.last_frame) - std::lower_bound(a.begin(), a.end(), d.first_frame);
+    if (missing == 0) continue;
+    const std::string& name = o_.rig->sensors[k].name;
+    d.diagnostics.push_back(
+        {DiagnosticCode::sensor_lost,
+         fmt::format("sensor '{}' sent nothing for {} of the part's {} frames: the part is planned from what the other "
+                     "sensors saw there",
+                     name, missing, frames),
+         {{"sensor", static_cast<double>(k + 1)},
+          {"frames_missing", static_cast<double>(missing)},
+          {"frames", static_cast<double>(frames)}}});
+  }
 }
 
 LinePart LineSeparator::close(Open& p, bool split) {
@@ -391,6 +535,7 @@ LinePart LineSeparator::close(Open& p, bool split) {
          {{"max_length_mm", o_.max_length_mm}}});
   }
   if (d.continued) d.diagnostics.push_back({DiagnosticCode::part_continued, "the rest of a part cut at the maximum length", {}});
+  if (o_.rig) rigSensors(p, d);
   return d;
 }
 

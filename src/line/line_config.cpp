@@ -17,7 +17,10 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 void LineConfig::validate() const {
-  source.validate();
+  if (sensor_sources.empty()) source.validate();
+  for (const SensorSource& s : sensor_sources) s.source.validate();
+  if (!sensor_sources.empty() && (!line.rig || line.rig->sensors.size() != sensor_sources.size()))
+    throw Error(ErrorKind::usage, "line: every sensor of scan.sensors needs its source");
   line.validate();
   plan.validate();
   if (output.program) output.program->validate();
@@ -36,7 +39,10 @@ void LineConfig::validate() const {
     throw Error(ErrorKind::usage, fmt::format("line: source.stall_timeout_s must be > 0, got {}", stall_timeout_s));
   if (workers < 1 || workers > 16)
     throw Error(ErrorKind::usage, fmt::format("line: workers must be in [1, 16], got {}", workers));
-  if (source.kind == SourceOptions::Kind::file && realtime && !(line.scan.rate_hz > 0))
+  const bool from_file = std::any_of(sensor_sources.begin(), sensor_sources.end(),
+                                     [](const SensorSource& s) { return s.source.kind == SourceOptions::Kind::file; }) ||
+                         (sensor_sources.empty() && source.kind == SourceOptions::Kind::file);
+  if (from_file && realtime && !(line.scan.rate_hz > 0))
     throw Error(ErrorKind::usage, "line: replaying a file in real time needs scan.rate_hz > 0");
 }
 
@@ -101,6 +107,10 @@ struct Entry {
     {block, {key, "", true, help}}, [](const LineConfig& c) { return json(at(c).member); },      \
         [](LineConfig& c, const ConfigValue& v, const fs::path&) { at(c).member = v.boolean(); } \
   }
+
+// scan.sensors: the rig (as a rig file has it) with each sensor's source block.
+json sensorsJson(const LineConfig& c);
+void readSensors(LineConfig& c, const ConfigValue& v, const fs::path& base);
 
 // The blocks' structs.
 LineConfig& top(LineConfig& c) { return c; }
@@ -197,6 +207,14 @@ const std::vector<Entry>& table() {
               for (int i = 0; i < 16; ++i) t(i / 4, i % 4) = m[static_cast<std::size_t>(i)];
               c.line.scan.extrinsic = t;
             }},
+      Entry{{"scan",
+             {"sensors", "", false,
+              "several line sensors on one encoder, merged by frame counter: [{name, pose [X,Y,Z,RX,RY,RZ] or extrinsic "
+              "(16), min_range_mm, max_range_mm, fov_mm, source: {type, path, format, host, port, listen, reconnect, "
+              "reconnect_interval_s}}, ...] (docs/line.md, \"A rig\"); null: the one sensor of this block",
+              finite()}},
+            [](const LineConfig& c) { return sensorsJson(c); },
+            [](LineConfig& c, const ConfigValue& v, const fs::path& base) { readSensors(c, v, base); }},
       // Part separation.
       LINE_NUMBER("separation", "belt_height_mm", separation, belt_height_mm, finite(),
                   "the belt's height in the base frame, mm"),
@@ -362,6 +380,45 @@ void readBlock(const json& j, std::string_view block, const std::string& where, 
                        e->key.spec.range),
            base);
   }
+}
+
+json sensorsJson(const LineConfig& c) {
+  if (c.sensor_sources.empty()) return nullptr;
+  json sensors = json::parse(scanRigToJson(*c.line.rig))["sensors"];
+  for (std::size_t k = 0; k < sensors.size(); ++k) {
+    LineConfig one;
+    one.source = c.sensor_sources[k].source, one.format = c.sensor_sources[k].format;
+    json& src = sensors[k]["source"] = json::object();
+    for (const Entry& e : table()) {
+      if (e.key.block != "source" || e.key.spec.key == "realtime" || e.key.spec.key == "stall_timeout_s") continue;
+      const json value = e.get(one);
+      if (!(value.is_string() && value.get<std::string>().empty())) src[std::string(e.key.spec.key)] = value;
+    }
+  }
+  return sensors;
+}
+
+void readSensors(LineConfig& c, const ConfigValue& v, const fs::path& base) {
+  c.sensor_sources.clear();
+  c.line.rig.reset();
+  if (v.isNull()) return;
+  json sensors = json::parse(v.json());
+  if (!sensors.is_array() || sensors.empty()) v.bad("an array of sensors, each with its source");
+  for (std::size_t k = 0; k < sensors.size(); ++k) {
+    json& s = sensors[k];
+    const std::string where = fmt::format("line config: 'scan.sensors[{}].source", k);
+    if (!s.is_object() || !s.contains("source"))
+      throw Error(ErrorKind::usage, fmt::format("line config: scan.sensors[{}] needs its source (a source block)", k));
+    for (const char* shared : {"realtime", "stall_timeout_s"})
+      if (s["source"].is_object() && s["source"].contains(shared))
+        throw Error(ErrorKind::usage,
+                    fmt::format("line config: scan.sensors[{}].source.{}: give it once, in the top-level source block", k, shared));
+    LineConfig one;
+    readBlock(s["source"], "source", where, one, base);
+    c.sensor_sources.push_back({one.source, one.format});
+    s.erase("source");
+  }
+  c.line.rig = scanRigFromJson(json{{"sensors", sensors}}.dump());
 }
 
 // The blocks' defaults, with a program and a conveyor, for the docs.

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <deque>
 #include <latch>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -160,23 +161,31 @@ class Runner {
   Runner(const LineConfig& c, std::stop_token stop, const std::function<void(const std::string&)>& echo)
       : c_(c),
         stop_(std::move(stop)),
-        source_(c.source),
         sep_(separation(c)),
-        decoder_(c.format),
         log_(prepareOutput(c.output), echo),
         ring_(kRing, {std::numeric_limits<std::int64_t>::min(), Clock::time_point{}}) {
+    if (c_.sensor_sources.empty()) streams_.push_back(std::make_unique<Stream>("", c.source, c.format));
+    for (std::size_t k = 0; k < c_.sensor_sources.size(); ++k)
+      streams_.push_back(
+          std::make_unique<Stream>(c_.line.rig->sensors[k].name, c_.sensor_sources[k].source, c_.sensor_sources[k].format));
     if (c_.plan.auto_interval) search_ = optimiseInterval(c_.plan.spray, c_.plan.spacing);
   }
 
   LineSummary run() {
-    log_.emit("line_started", {{"source", source_.describe()},
-                               {"format", c_.format == FrameDecoder::Format::csv ? "csv" : "binary"},
-                               {"realtime", c_.source.kind == SourceOptions::Kind::file && c_.realtime},
-                               {"folder", c_.output.folder.string()},
+    const bool one_format = std::all_of(streams_.begin(), streams_.end(), [&](const auto& st) { return st->format == streams_[0]->format; });
+    ojson started{{"source", sourceName()}, {"format", one_format ? formatName(streams_[0]->format) : "mixed"}};
+    if (c_.line.rig) {
+      started["sensors"] = ojson::array();
+      for (const auto& st : streams_)
+        started["sensors"].push_back({{"sensor", st->name}, {"source", st->source.describe()}, {"format", formatName(st->format)}});
+    }
+    started.update(ojson{{"realtime", replayed()},
+                         {"folder", c_.output.folder.string()},
                                {"workers", c_.workers},
                                {"frame_pitch_mm", c_.line.scan.framePitch()},
                                {"gap_mm", c_.line.gap_mm},
                                {"plan", json::parse(planOptionsToJson(c_.plan))}});
+    log_.emit("line_started", started);
     // Every worker plans with the plan's threads (PlanOptions::threads, applied by plan() on the
     // worker's own thread). Two workers on two cores are more OpenMP threads than cores, so
     // libgomp's barriers wait without spinning: a part alone plans ~4 ms slower, but a part that
@@ -191,7 +200,10 @@ class Runner {
       });
     warmed.wait();  // the stream is read once every worker is warm
     try {
-      ingest();
+      if (c_.line.rig)
+        ingestRig();
+      else
+        ingest();
     } catch (const std::exception& e) {  // not a fault of the stream: log it and shut down cleanly
       log_.emit("line_error", {{"error", e.what()}});
       s_.stopped = true;
@@ -212,12 +224,13 @@ class Runner {
     std::sort(latencies_.begin(), latencies_.end());
     for (const auto& l : latencies_) s_.latency_ms.push_back(l.second);
     s_.stats = sep_.stats();
-    s_.garbled = decoder_.garbled() + garbled_before_;
+    for (const auto& st : streams_) s_.garbled += st->garbled();
     std::vector<double> sorted = s_.latency_ms;
     std::sort(sorted.begin(), sorted.end());
     auto pct = [&](double q) {
       return sorted.empty() ? 0.0 : round3(sorted[static_cast<std::size_t>(std::ceil(q * sorted.size())) - 1]);
     };
+    debrisSummary();
     const auto& st = s_.stats;
     log_.emit("line_finished",
               {{"stopped", s_.stopped},
@@ -244,7 +257,8 @@ class Runner {
   }
 
  private:
-  static constexpr std::size_t kRing = 1 << 16;  // arrival times of the last 65,536 frames
+  static constexpr std::size_t kRing = 1 << 16;   // arrival times of the last 65,536 frames
+  static constexpr std::size_t kRigHeld = 4096;  // a rig: frames of one sensor held for the merge at most
 
   // One plan of a flat 600 × 500 mm plate (a 2 mm grid) in each worker before the first part, so
   // that the first part's latency does not include starting that worker's OpenMP threads (each
@@ -261,59 +275,167 @@ class Runner {
     }
   }
 
-  void ingest() {
-    std::string buf;
-    auto last_data = Clock::now();
+  // One sensor's byte stream: its source and decoder, and what it has sent.
+  struct Stream {
+    Stream(std::string sensor, const SourceOptions& o, FrameDecoder::Format f)
+        : name(std::move(sensor)), options(o), format(f), source(o), decoder(f) {}
+    std::string name;  // the rig's sensor ("" for the one sensor)
+    SourceOptions options;
+    FrameDecoder::Format format;
+    ByteSource source;
+    FrameDecoder decoder;
+    Clock::time_point last_data = Clock::now();
     bool stalled = false;
-    const bool pace = c_.source.kind == SourceOptions::Kind::file && c_.realtime;
-    while (!stop_.stop_requested()) {
-      buf.clear();
-      const ReadStatus st = source_.read(buf, std::chrono::milliseconds(50));
-      const auto now = Clock::now();
-      switch (st) {
-        case ReadStatus::data:
-          if (stalled) log_.emit("source_resumed", {{"stalled_s", round3(msBetween(last_data, now) / 1000)}});
-          stalled = false;
-          last_data = now;
-          frames(decoder_.feed(buf), pace);
-          break;
-        case ReadStatus::timeout:
-          if (!stalled && msBetween(last_data, now) > 1000 * c_.stall_timeout_s) {
-            stalled = true;
-            ++s_.stalls;
-            log_.emit("source_stalled",
-                      {{"source", source_.describe()}, {"no_data_s", round3(msBetween(last_data, now) / 1000)}});
-          }
-          break;
-        case ReadStatus::connected:
-          log_.emit("source_connected", {{"source", source_.describe()}});
-          last_data = now, stalled = false;
-          break;
-        case ReadStatus::disconnected:
-          ++s_.disconnects;
-          frames(decoder_.finish(), pace);  // what the peer sent before it went
-          garbled_before_ += decoder_.garbled();
-          decoder_ = FrameDecoder(c_.format);
-          log_.emit("source_disconnected", {{"source", source_.describe()}, {"reconnect", c_.source.reconnect}});
-          last_data = now;
-          break;
-        case ReadStatus::end:
-          frames(decoder_.finish(), pace);
-          log_.emit("source_ended", {{"source", source_.describe()}});
-          return;
-      }
+    std::size_t garbled_before = 0, garbled_logged = 0;
+    [[nodiscard]] std::size_t garbled() const { return decoder.garbled() + garbled_before; }
+  };
+
+  static const char* formatName(FrameDecoder::Format f) { return f == FrameDecoder::Format::csv ? "csv" : "binary"; }
+  [[nodiscard]] std::string sourceName() const {
+    return c_.line.rig ? fmt::format("a rig of {} sensors", streams_.size()) : streams_[0]->source.describe();
+  }
+  // Frames released at the recorded rate: every sensor replays a file.
+  [[nodiscard]] bool replayed() const {
+    return c_.realtime && std::all_of(streams_.begin(), streams_.end(),
+                                      [](const auto& st) { return st->options.kind == SourceOptions::Kind::file; });
+  }
+  // An event about a stream, naming its sensor where there is a rig.
+  void emit(const Stream& st, const char* event, ojson fields) {
+    if (!st.name.empty()) fields["sensor"] = st.name;
+    log_.emit(event, fields);
+  }
+
+  // One read of a stream (waiting up to 50 ms): what it says goes to the log, the frames it
+  // completes to `sink`. False at the end of the stream.
+  bool pump(Stream& st, const std::function<void(std::vector<ProfileFrame>)>& sink) {
+    std::string buf;
+    const ReadStatus status = st.source.read(buf, std::chrono::milliseconds(50));
+    const auto now = Clock::now();
+    switch (status) {
+      case ReadStatus::data:
+        if (st.stalled) emit(st, "source_resumed", {{"stalled_s", round3(msBetween(st.last_data, now) / 1000)}});
+        st.stalled = false;
+        st.last_data = now;
+        sink(decode(st, st.decoder.feed(buf)));
+        break;
+      case ReadStatus::timeout:
+        if (!st.stalled && msBetween(st.last_data, now) > 1000 * c_.stall_timeout_s) {
+          st.stalled = true;
+          countFault(s_.stalls);
+          emit(st, "source_stalled", {{"source", st.source.describe()}, {"no_data_s", round3(msBetween(st.last_data, now) / 1000)}});
+        }
+        break;
+      case ReadStatus::connected:
+        emit(st, "source_connected", {{"source", st.source.describe()}});
+        st.last_data = now, st.stalled = false;
+        break;
+      case ReadStatus::disconnected:
+        countFault(s_.disconnects);
+        sink(decode(st, st.decoder.finish()));  // what the peer sent before it went
+        st.garbled_before += st.decoder.garbled();
+        st.decoder = FrameDecoder(st.format);
+        emit(st, "source_disconnected", {{"source", st.source.describe()}, {"reconnect", st.options.reconnect}});
+        st.last_data = now;
+        break;
+      case ReadStatus::end:
+        sink(decode(st, st.decoder.finish()));
+        emit(st, "source_ended", {{"source", st.source.describe()}});
+        return false;
+    }
+    return true;
+  }
+
+  void countFault(std::uint64_t& counter) {
+    const std::lock_guard lock(m_);
+    ++counter;
+  }
+
+  // The frames a stream's bytes completed, after logging the garbled lines or frames among them.
+  std::vector<ProfileFrame> decode(Stream& st, std::vector<ProfileFrame> fs) {
+    const std::size_t garbled = st.garbled();
+    if (garbled > st.garbled_logged) {
+      emit(st, "garbled", {{"skipped", garbled - st.garbled_logged}, {"total", garbled}, {"what", st.format == FrameDecoder::Format::csv ? "lines" : "frames"}});
+      st.garbled_logged = garbled;
+    }
+    return fs;
+  }
+
+  // The one sensor: its frames separated as they are read.
+  void ingest() {
+    const bool pace = replayed();
+    while (!stop_.stop_requested() && pump(*streams_[0], [&](std::vector<ProfileFrame> fs) { frames(fs, pace); })) {
     }
   }
 
-  void frames(std::vector<ProfileFrame> fs, bool pace) {
-    const std::size_t garbled = decoder_.garbled() + garbled_before_;
-    if (garbled > garbled_logged_) {
-      log_.emit("garbled", {{"skipped", garbled - garbled_logged_},
-                            {"total", garbled},
-                            {"what", c_.format == FrameDecoder::Format::csv ? "lines" : "frames"}});
-      garbled_logged_ = garbled;
+  // A rig: every sensor read on its own thread into the merger; its merged frames separated here.
+  // A sensor that sends nothing for stall_timeout_s while the others send is given up on
+  // (sensor_lost) and planned around until it sends again (sensor_resumed).
+  void ingestRig() {
+    FrameMerger merger(streams_.size());
+    std::vector<Clock::time_point> last_frame(streams_.size(), Clock::now());
+    std::mutex mx;
+    std::condition_variable cv;
+    std::size_t ended = 0;
+    std::vector<std::jthread> readers;
+    for (std::size_t k = 0; k < streams_.size(); ++k)
+      readers.emplace_back([&, k] {
+        auto sink = [&](std::vector<ProfileFrame> fs) {
+          std::unique_lock lock(mx);
+          for (auto& f : fs) {
+            const std::int64_t counter = f.counter;
+            if (merger.add(k, std::move(f))) emit(*streams_[k], "sensor_resumed", {{"frame", counter}});
+            last_frame[k] = Clock::now();
+          }
+          cv.notify_all();
+          // Held back while the merge waits for the others (a file read far ahead of them).
+          cv.wait(lock, [&] { return merger.held(k) < kRigHeld || stop_.stop_requested() || merger.lost(k); });
+        };
+        while (!stop_.stop_requested() && pump(*streams_[k], sink)) {
+        }
+        const std::lock_guard lock(mx);
+        merger.end(k);
+        ++ended;
+        cv.notify_all();
+      });
+    const bool pace = replayed();
+    std::unique_lock lock(mx);
+    while (!stop_.stop_requested()) {
+      cv.wait_for(lock, std::chrono::milliseconds(20));
+      loseSilentSensors(merger, last_frame);
+      std::vector<RigFrame> ready = merger.ready();
+      const bool done = ended == streams_.size() && merger.held() == 0;
+      cv.notify_all();
+      lock.unlock();
+      frames(ready, pace);
+      lock.lock();
+      if (done) break;
     }
-    for (auto& f : fs) {
+    lock.unlock();
+    cv.notify_all();
+    readers.clear();
+  }
+
+  // Sensors the merge is waiting on that have sent nothing for stall_timeout_s while others have.
+  void loseSilentSensors(FrameMerger& merger, const std::vector<Clock::time_point>& last_frame) {
+    if (merger.held() == 0) return;
+    const auto now = Clock::now();
+    for (std::size_t k = 0; k < streams_.size(); ++k)
+      if (merger.starving(k) && msBetween(last_frame[k], now) > 1000 * c_.stall_timeout_s) {
+        merger.lose(k);
+        emit(*streams_[k], "sensor_lost",
+             {{"no_frames_s", round3(msBetween(last_frame[k], now) / 1000)},
+              {"what", "the parts on the belt are planned from the other sensors (their diagnostic sensor_lost) until it sends again"}});
+      }
+  }
+
+  std::vector<LinePart> separate(const ProfileFrame& f) { return sep_.push(f.counter, f.samples, f.encoder_mm); }
+  std::vector<LinePart> separate(const RigFrame& f) { return sep_.push(f); }
+
+  // Frames (of the one sensor, or merged from a rig) into the separator, at the recorded rate
+  // where a file is replayed in real time.
+  template <typename FrameT>
+  void frames(const std::vector<FrameT>& fs, bool pace) {
+    for (const auto& f : fs) {
       if (stop_.stop_requested()) return;
       if (pace) {
         if (!first_counter_) first_counter_ = f.counter, replay_start_ = Clock::now();
@@ -331,7 +453,7 @@ class Runner {
         log_.emit("frame_out_of_order", {{"frame", f.counter}, {"after", *last_counter_}});
       else
         last_counter_ = f.counter;
-      auto parts = sep_.push(f.counter, f.samples, f.encoder_mm);
+      auto parts = separate(f);
       trackEvents();
       for (auto& p : parts) complete(std::move(p), arrived);
     }
@@ -349,8 +471,11 @@ class Runner {
         case LineEvent::Kind::joined:
           log_.emit("parts_joined", {{"track", e.track}, {"into", e.into}, {"frame", e.frame}});
           break;
-        case LineEvent::Kind::debris:
-          log_.emit("debris", {{"track", e.track}, {"frame", e.frame}, {"points", e.points}});
+        case LineEvent::Kind::debris:  // counted, logged as one summary before the next part
+          if (debris_.tracks++ == 0) debris_.first_frame = e.frame;
+          debris_.last_frame = e.frame;
+          debris_.points += e.points;
+          debris_.largest = std::max(debris_.largest, e.points);
           break;
       }
     }
@@ -394,7 +519,18 @@ class Runner {
     return r.first == counter ? r.second : fallback;
   }
 
+  // The tracks dropped as debris since the last summary, in one line (none: no line).
+  void debrisSummary() {
+    if (debris_.tracks == 0) return;
+    log_.emit("debris", {{"tracks", debris_.tracks},
+                         {"points", debris_.points},
+                         {"largest", debris_.largest},
+                         {"frames", ojson::array({debris_.first_frame, debris_.last_frame})}});
+    debris_ = {};
+  }
+
   void complete(LinePart p, Clock::time_point now) {
+    debrisSummary();
     log_.emit("part_completed", {{"part", p.sequence},
                                  {"track", p.track},
                                  {"frames", ojson::array({p.first_frame, p.last_frame})},
@@ -488,7 +624,7 @@ class Runner {
     fs::create_directories(dir);
     const PartTrigger trig{p.first_frame, p.first_belt_mm};
     const Delivery d = deliver(r, c_.plan,
-                               {.source = {fmt::format("{} part {}", source_.describe(), p.sequence), p.cloud.size(), "mm"},
+                               {.source = {fmt::format("{} part {}", sourceName(), p.sequence), p.cloud.size(), "mm"},
                                 .trigger = trig,
                                 .conveyor = c_.conveyor,
                                 .motion = programMotion()});
@@ -558,16 +694,19 @@ class Runner {
 
   const LineConfig& c_;
   std::stop_token stop_;
-  ByteSource source_;
+  std::vector<std::unique_ptr<Stream>> streams_;  // one, or a rig's in its order
+  struct {
+    std::uint64_t tracks = 0;
+    std::size_t points = 0, largest = 0;
+    std::int64_t first_frame = 0, last_frame = 0;
+  } debris_;  // the debris since the last summary (ingestion thread)
   LineSeparator sep_;
-  FrameDecoder decoder_;
   EventLog log_;
   std::optional<SpacingResult> search_;
   JobQueue queue_;
   std::vector<std::pair<std::int64_t, Clock::time_point>> ring_;
   std::optional<std::int64_t> last_counter_, first_counter_;
   Clock::time_point replay_start_;
-  std::size_t garbled_before_ = 0, garbled_logged_ = 0;
   std::uint64_t queued_ = 0;
   std::atomic<std::uint64_t> finished_{0};
   std::mutex m_;  // s_.planned, s_.failed, latencies_ (workers)

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "raycast.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/synth.hpp"
 #include "synth_internal.hpp"
@@ -25,6 +26,8 @@ void LineStreamOptions::validate() const {
     bad(fmt::format("gaps must satisfy 0 < min ({}) <= max ({}) mm", gap_min_mm, gap_max_mm));
   if (!(side_by_side >= 0 && side_by_side <= 1)) bad("side_by_side must be a share in [0, 1]");
   if (!(noise_mm >= 0)) bad("noise must be >= 0 mm");
+  if (!(outliers >= 0 && outliers < 1)) bad("outliers must be a share in [0, 1)");
+  if (rig) rig->validate();
   for (const auto& n : names) (void)makePart(n);  // throws for an unknown name
 }
 
@@ -79,16 +82,107 @@ LineGenerator::LineGenerator(const LineStreamOptions& options) : o_(options), rn
   scan_.sensor_height_mm = o.sensor_height_mm;
   scan_.pitch_mm_per_frame = o.pitch_mm;
   frames_ = static_cast<std::int64_t>(std::ceil((y_end + 100) / o.pitch_mm));
+  if (o.rig) placeSolids();
+}
+
+// A rig's rays meet each part's solid (its own, or the slab under its top surface).
+void LineGenerator::placeSolids() {
+  std::vector<Eigen::AlignedBox3d> local;
+  for (const PartModel& m : models_) {
+    const Mesh mesh = m.solid ? *m.solid : tessellate(m, 2.0);
+    Eigen::AlignedBox3d box;
+    for (const auto& v : mesh.vertices) box.extend(v.cast<double>());
+    local.push_back(box);
+    solids_.push_back(std::make_shared<const detail::RayCaster>(mesh));
+  }
+  for (std::size_t k = 0; k < parts_.size(); ++k) {
+    Eigen::AlignedBox3d box;
+    for (int c = 0; c < 8; ++c)
+      box.extend(parts_[k].part_to_base * local[k % models_.size()].corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+    boxes_.push_back(box);
+  }
+}
+
+bool LineGenerator::dropped(std::int64_t c) const {
+  return std::any_of(o_.dropped_frames.begin(), o_.dropped_frames.end(),
+                     [c](const auto& r) { return c >= r.first && c < r.second; });
+}
+
+namespace {
+// The entry distance of the ray into the box, if it meets it before `t_max`.
+std::optional<double> entersBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max) {
+  double lo = 0, hi = t_max;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-12) {
+      if (o[a] < box.min()[a] || o[a] > box.max()[a]) return std::nullopt;
+      continue;
+    }
+    double t0 = (box.min()[a] - o[a]) / d[a], t1 = (box.max()[a] - o[a]) / d[a];
+    if (t0 > t1) std::swap(t0, t1);
+    lo = std::max(lo, t0), hi = std::min(hi, t1);
+    if (lo > hi) return std::nullopt;
+  }
+  return lo;
+}
+}  // namespace
+
+// One frame of one sensor of the rig: a sample every pitch along its line, the first solid its
+// ray meets, else the belt (within its width), with noise and outliers.
+void LineGenerator::rigSamples(std::int64_t c, std::size_t k, std::vector<Eigen::Vector2d>& samples) const {
+  const RigSensor& s = o_.rig->sensors[k];
+  const Eigen::Vector3d x_axis = s.extrinsic.block<3, 1>(0, 0), dir = s.extrinsic.block<3, 1>(0, 2);
+  const Eigen::Vector3d origin = s.extrinsic.block<3, 1>(0, 3) + Eigen::Vector3d(0, static_cast<double>(c) * o_.pitch_mm, 0);
+  const double max_range = s.max_range_mm > 0 ? s.max_range_mm : 1e6, half = o_.belt_width_mm / 2;
+  std::mt19937_64 rng(splitmix(o_.seed ^ splitmix(static_cast<std::uint64_t>(c)) ^ splitmix(0x5e45 + k)));
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  samples.clear();
+  const auto i0 = static_cast<std::int64_t>(std::ceil(s.fov_min_mm / o_.pitch_mm));
+  const auto i1 = static_cast<std::int64_t>(std::floor(s.fov_max_mm / o_.pitch_mm));
+  for (std::int64_t i = i0; i <= i1; ++i) {
+    const double x = static_cast<double>(i) * o_.pitch_mm;
+    const Eigen::Vector3d o = origin + x * x_axis;
+    const double t_belt = dir.z() < -1e-12 ? -o.z() / dir.z() : std::numeric_limits<double>::infinity();
+    double t = t_belt;
+    bool part = false;
+    for (std::size_t p = 0; p < parts_.size(); ++p) {
+      if (!entersBox(boxes_[p], o, dir, t)) continue;
+      const Eigen::Isometry3d to_part = parts_[p].part_to_base.inverse();
+      if (const auto hit = solids_[p % solids_.size()]->cast(to_part * o, to_part.linear() * dir, t)) t = hit->t, part = true;
+    }
+    const double r_out = uni(rng), r_mag = uni(rng), r_sign = uni(rng), r_noise = noise(rng);
+    const Eigen::Vector3d at = o + t * dir;
+    if (!part && (!std::isfinite(t) || std::abs(at.x()) > half)) {  // off the belt: no return
+      samples.emplace_back(x, std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
+    double range = t + o_.noise_mm * r_noise;
+    if (r_out < o_.outliers) range += (r_sign < 0.5 ? -1 : 1) * (3 + 147 * r_mag);
+    if (!(range > s.min_range_mm) || range > max_range) range = std::numeric_limits<double>::quiet_NaN();
+    samples.emplace_back(x, range);
+  }
+}
+
+bool LineGenerator::nextRig(std::int64_t& counter, std::vector<std::vector<Eigen::Vector2d>>& samples) {
+  if (!o_.rig) throw Error(ErrorKind::usage, "synth-line: nextRig() needs a rig (LineStreamOptions::rig)");
+  for (; at_ < frames_; ++at_) {
+    if (dropped(at_)) continue;
+    samples.resize(o_.rig->sensors.size());
+    for (std::size_t k = 0; k < samples.size(); ++k) rigSamples(at_, k, samples[k]);
+    counter = at_++;
+    return true;
+  }
+  return false;
 }
 
 bool LineGenerator::next(std::int64_t& counter, std::vector<Eigen::Vector2d>& samples) {
+  if (o_.rig) throw Error(ErrorKind::usage, "synth-line: a rig's frames come from nextRig()");
   const double half = o_.belt_width_mm / 2;
   const auto across = static_cast<int>(std::floor(o_.belt_width_mm / o_.pitch_mm));
   std::vector<std::size_t> here;
   for (; at_ < frames_; ++at_) {
     const std::int64_t c = at_;
-    bool dropped = false;
-    for (const auto& [from, to] : o_.dropped_frames) dropped |= c >= from && c < to;
+    const bool skip = dropped(c);
     const double y = static_cast<double>(c) * o_.pitch_mm;
     here.clear();
     for (std::size_t k = 0; k < parts_.size(); ++k)
@@ -103,10 +197,11 @@ bool LineGenerator::next(std::int64_t& counter, std::vector<Eigen::Vector2d>& sa
         const auto hit = surfaceAt(models_[k % models_.size()], q.part_to_base, x, y);
         if (hit) h = std::max(h, hit->z);
       }
-      const double n = o_.noise_mm > 0 ? o_.noise_mm * noise_(rng_) : 0;  // drawn for dropped frames too: same noise either way
-      if (!dropped) samples.emplace_back(x, o_.sensor_height_mm - h + n);
+      double n = o_.noise_mm > 0 ? o_.noise_mm * noise_(rng_) : 0;  // drawn for dropped frames too: same noise either way
+      if (o_.outliers > 0 && unit_(rng_) < o_.outliers) n += (unit_(rng_) < 0.5 ? -1 : 1) * (3 + 147 * unit_(rng_));
+      if (!skip) samples.emplace_back(x, o_.sensor_height_mm - h + n);
     }
-    if (dropped) continue;
+    if (skip) continue;
     counter = c;
     ++at_;
     return true;

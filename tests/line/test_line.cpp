@@ -174,9 +174,10 @@ TEST(Line, TrackEventsStartJoinAndDrop) {
   std::vector<std::uint64_t> started;
   std::size_t joined = 0, debris = 0;
   for (const auto& e : ev) {
-    if (e.kind == sp::LineEvent::Kind::started) {
+    if (e.kind == sp::LineEvent::Kind::started) {  // an arm of 101 points a frame holds 200 in its second
       started.push_back(e.track);
-      EXPECT_EQ(e.frame, e.x_lo_mm > 250 ? 100 : 0);
+      EXPECT_EQ(e.frame, 1);
+      EXPECT_EQ(e.points, 202u);
     }
     if (e.kind == sp::LineEvent::Kind::joined) {
       ++joined;
@@ -188,7 +189,7 @@ TEST(Line, TrackEventsStartJoinAndDrop) {
       EXPECT_EQ(e.points, 30u);
     }
   }
-  EXPECT_EQ(started.size(), 3u);
+  EXPECT_EQ(started.size(), 2u);  // the arms; the speck of 30 points never holds min_points
   EXPECT_EQ(joined, 1u);
   EXPECT_EQ(debris, 1u);
   EXPECT_EQ(sep.openTracks().size(), 0u);
@@ -498,4 +499,143 @@ TEST(Line, BoundaryVerdictsFoundWhileScanningAreThoseOfTheWholeCloud) {
     const sp::PointCloud copy = p.cloud;
     EXPECT_FALSE(p.boundary->known(copy.points, s, bo, &from).has_value());
   }
+}
+
+namespace {
+// A box scanned by the top and two side sensors, each sensor's frames as the line receives them.
+sp::SynthScan rigBox() {
+  sp::ScannerOptions so;
+  so.rig = sp::namedRig("top+sides", kH);
+  so.yaw_deg = 17, so.noise_mm = 0.1, so.outliers = 0.005, so.background = true, so.seed = 5;
+  return sp::synthesize(sp::makePart("box"), so);
+}
+std::vector<std::vector<sp::ProfileFrame>> framesOf(const sp::SynthScan& s) {
+  std::vector<std::vector<sp::ProfileFrame>> out;
+  for (const auto& profiles : s.rig_profiles) {
+    auto& frames = out.emplace_back();
+    for (const auto& p : profiles) {
+      if (frames.empty() || frames.back().counter != p.frame) frames.push_back({p.frame, std::nullopt, {}});
+      frames.back().samples.emplace_back(p.x, p.z);
+    }
+  }
+  return out;
+}
+sp::LineOptions rigOptions() {
+  sp::LineOptions o = options();
+  o.rig = sp::namedRig("top+sides", kH);
+  return o;
+}
+}  // namespace
+
+TEST(Line, ARigsSensorsMergedByCounterGiveThePartWithItsWalls) {
+  const sp::SynthScan s = rigBox();
+  const auto frames = framesOf(s);
+  // The part's own points per sensor (ground truth), above the belt's tolerance.
+  std::vector<std::size_t> truth(3, 0);
+  const auto& sensor = s.cloud.scalars.front().values;
+  ASSERT_EQ(s.cloud.scalars.front().name, "sensor");
+  for (std::size_t i = 0; i < s.cloud.size(); ++i)
+    if (s.cloud.labels[i] == static_cast<std::uint8_t>(sp::PointLabel::part) && s.cloud.points[i].z() > 3)
+      ++truth[static_cast<std::size_t>(sensor[i])];
+  EXPECT_GT(truth[1], 5000u);  // the side sensors see walls
+  EXPECT_GT(truth[2], 5000u);
+  // Two interleavings of arrival (sensor by sensor, frame by frame) give the same merged frames.
+  for (const bool by_sensor : {true, false}) {
+    sp::FrameMerger m(3);
+    sp::LineSeparator sep(rigOptions());
+    std::vector<sp::LinePart> parts;
+    auto drain = [&](std::vector<sp::RigFrame> rf) {
+      for (const auto& f : rf)
+        for (auto& p : sep.push(f)) parts.push_back(std::move(p));
+    };
+    const std::size_t n = frames[0].size();
+    for (const auto& f : frames) ASSERT_EQ(f.size(), n);
+    if (by_sensor) {
+      for (std::size_t k = 0; k < 3; ++k)
+        for (const auto& f : frames[k]) m.add(k, f), drain(m.ready());
+    } else {
+      for (std::size_t c = 0; c < n; ++c)
+        for (std::size_t k = 0; k < 3; ++k) m.add(k, frames[k][c]), drain(m.ready());
+    }
+    for (std::size_t k = 0; k < 3; ++k) m.end(k);
+    drain(m.finish());
+    for (auto& p : sep.finish()) parts.push_back(std::move(p));
+    ASSERT_EQ(parts.size(), 1u) << "by sensor " << by_sensor;
+    const sp::LinePart& p = parts[0];
+    ASSERT_EQ(p.cloud.scalars.size(), 1u);
+    ASSERT_EQ(p.cloud.scalars[0].values.size(), p.cloud.size());
+    std::vector<std::size_t> got(3, 0);
+    for (const float v : p.cloud.scalars[0].values) ++got[static_cast<std::size_t>(v)];
+    for (std::size_t k = 0; k < 3; ++k) {  // every true point, and at most the sensor's outliers beside them
+      EXPECT_GE(got[k], truth[k]) << "sensor " << k;
+      EXPECT_LE(got[k], truth[k] + truth[k] / 100) << "sensor " << k;
+    }
+    for (const auto& d : p.diagnostics)  // synth scans the part's box and 30 mm: the part is at the scan's side
+      EXPECT_EQ(d.code, sp::DiagnosticCode::part_at_scan_side) << d.message;
+    EXPECT_EQ(m.stale(), 0u);
+  }
+}
+
+TEST(Line, ASensorThatStopsSendingIsPlannedAroundWithADiagnostic) {
+  const sp::SynthScan s = rigBox();
+  const auto frames = framesOf(s);
+  const std::size_t n = frames[0].size();
+  // The left sensor sends nothing for 40 frames in the middle of the part; the merge waits for it
+  // 10 frames (what the runner's stall timeout does), then goes on without it; it comes back.
+  const std::size_t from = n / 2 - 20, to = n / 2 + 20;
+  sp::FrameMerger m(3);
+  sp::LineSeparator sep(rigOptions());
+  std::vector<sp::LinePart> parts;
+  std::size_t resumed = 0;
+  for (std::size_t c = 0; c < n; ++c) {
+    m.add(0, frames[0][c]), m.add(2, frames[2][c]);
+    if (c < from || c >= to) resumed += m.add(1, frames[1][c]) ? 1 : 0;
+    if (m.starving(1) && m.held() >= 10) m.lose(1);
+    for (const auto& f : m.ready())
+      for (auto& p : sep.push(f)) parts.push_back(std::move(p));
+  }
+  for (const auto& f : m.finish())
+    for (auto& p : sep.push(f)) parts.push_back(std::move(p));
+  for (auto& p : sep.finish()) parts.push_back(std::move(p));
+  EXPECT_EQ(resumed, 1u);
+  EXPECT_EQ(m.stale(), 0u);
+  ASSERT_EQ(parts.size(), 1u);  // one part, not two
+  std::vector<sp::Diagnostic> d;
+  for (const auto& x : parts[0].diagnostics)
+    if (x.code != sp::DiagnosticCode::part_at_scan_side) d.push_back(x);
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].code, sp::DiagnosticCode::sensor_lost);
+  EXPECT_EQ(d[0].figures.at("sensor"), 2);  // 1-based: the left one
+  EXPECT_EQ(d[0].figures.at("frames_missing"), static_cast<double>(to - from));
+  EXPECT_NE(d[0].message.find("'left'"), std::string::npos);
+}
+
+TEST(Line, AMergerHandsOutNothingBeforeEverySensorHasSentAndDropsWhatComesTooLate) {
+  sp::FrameMerger m(2);
+  auto f = [](std::int64_t c) { return sp::ProfileFrame{c, std::nullopt, {{0.0, 100.0}}}; };
+  m.add(0, f(1)), m.add(0, f(2));
+  EXPECT_TRUE(m.ready().empty());  // sensor 1 has not sent
+  EXPECT_TRUE(m.starving(1));
+  m.add(1, f(1));
+  auto r = m.ready();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].counter, 1);
+  EXPECT_TRUE(r[0].samples[0] && r[0].samples[1]);
+  m.lose(1);
+  r = m.ready();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].counter, 2);
+  EXPECT_FALSE(r[0].samples[1]);
+  EXPECT_TRUE(m.add(1, f(2)));  // back, but frame 2 was handed out without it
+  EXPECT_EQ(m.stale(), 1u);
+  EXPECT_FALSE(m.lost(1));
+  m.add(0, f(3)), m.add(1, f(3));
+  r = m.ready();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_TRUE(r[0].samples[1]);
+  m.end(1);
+  m.add(0, f(4));
+  EXPECT_EQ(m.ready().size(), 1u);  // an ended sensor is not waited for
+  sp::LineSeparator sep(rigOptions());
+  EXPECT_THROW((void)sep.push(sp::RigFrame{5, std::nullopt, {}}), sp::Error);
 }

@@ -118,8 +118,13 @@ TEST(LineRunner, TenMixedPartsMatchPlanOfEachPartsOwnCloud) {
   const auto completed = named(ev, "part_completed");
   ASSERT_EQ(completed.size(), 10u) << "parts lost or merged";
   EXPECT_EQ(named(ev, "part_planned").size(), 10u);
-  EXPECT_EQ(named(ev, "part_started").size(),
-            named(ev, "part_completed").size() + named(ev, "parts_joined").size() + named(ev, "debris").size());
+  // Only tracks that become parts are started; each ends completed or joined. Debris is one
+  // summary line before a part at most, counting what it dropped.
+  EXPECT_EQ(named(ev, "part_started").size(), named(ev, "part_completed").size() + named(ev, "parts_joined").size());
+  EXPECT_LE(named(ev, "debris").size(), completed.size() + 1);
+  std::uint64_t debris_tracks = 0;
+  for (const auto& d : named(ev, "debris")) debris_tracks += d["tracks"].get<std::uint64_t>();
+  EXPECT_EQ(debris_tracks, s.stats.debris);
 
   // Each part's own cloud, independently of the separator: the whole stream assembled (eq. 1-2),
   // the belt dropped, cut with the true box.
@@ -267,9 +272,10 @@ TEST(LineRunner, StopFinishesThePartsInHand) {
   c.realtime = true;
   c.line.scan.rate_hz = 1000;
   std::stop_source stop;
+  int started = 0;
   const sp::LineSummary s = sp::runLine(c, stop.get_token(), [&](const std::string& line) {
     const json e = json::parse(line);  // the second part comes under the sensor: the first is complete
-    if (e["event"] == "part_started" && e["track"] == 2) stop.request_stop();
+    if (e["event"] == "part_started" && ++started == 2) stop.request_stop();
   });
   EXPECT_TRUE(s.stopped);
   EXPECT_EQ(s.planned, 1u);  // the one completed part, planned after the stop
@@ -575,4 +581,88 @@ TEST(LineRunner, ConveyorTrackedProgramsAndTheStartWindow) {
   EXPECT_FALSE(fs::exists(dir / "short" / "000001" / "part_000001.mod"));
   EXPECT_TRUE(fs::exists(dir / "short" / "000001" / "toolpath.json"));  // kept for diagnosis
   EXPECT_EQ(sev.back()["too_long_for_window"], 2);
+}
+
+namespace {
+// A box and a standing cylinder on the belt, scanned by the top and two side sensors with
+// realistic outliers: one binary stream file per sensor, and the line config that reads them.
+json rigStream(const fs::path& dir) {
+  sp::LineStreamOptions so;
+  so.parts = 2;
+  so.names = {"box", "cylinder_up"};
+  so.pitch_mm = 2;  // keeps CI quick
+  so.belt_width_mm = 1000;
+  so.side_by_side = 0;
+  so.outliers = 0.005;
+  so.seed = 3;
+  so.rig = sp::namedRig("top+sides", 600);
+  sp::LineGenerator g(so);
+  std::vector<std::ofstream> out;
+  for (const auto& s : so.rig->sensors) out.emplace_back(dir / (s.name + ".spf"), std::ios::binary);
+  sp::ProfileFrame f;
+  std::vector<std::vector<Eigen::Vector2d>> samples;
+  while (g.nextRig(f.counter, samples))
+    for (std::size_t k = 0; k < out.size(); ++k) f.samples = samples[k], out[k] << sp::encodeFrame(f);
+  json sensors = json::parse(sp::scanRigToJson(*so.rig))["sensors"];
+  for (auto& s : sensors) s["source"] = {{"type", "file"}, {"path", s["name"].get<std::string>() + ".spf"}, {"format", "binary"}};
+  return {{"source", {{"realtime", false}}},
+          {"scan", {{"pitch_mm_per_frame", 2}, {"sensors", sensors}}},
+          {"output", {{"folder", (dir / "out").string()}}}};
+}
+}  // namespace
+
+// A rig's three streams merged by frame counter: each part planned with its walls, the printed
+// config read back the same.
+TEST(LineRunner, ARigsStreamsAreMergedAndEachPartGetsItsWalls) {
+  const fs::path dir = scratch();
+  const json cj = rigStream(dir);
+  const sp::LineConfig c = sp::parseLineConfig(cj.dump(), dir);
+  ASSERT_TRUE(c.line.rig);
+  ASSERT_EQ(c.sensor_sources.size(), 3u);
+  EXPECT_EQ(sp::lineConfigToJson(sp::parseLineConfig(sp::lineConfigToJson(c), dir)), sp::lineConfigToJson(c));
+  const sp::LineSummary s = sp::runLine(c);
+  EXPECT_EQ(s.planned, 2u);
+  EXPECT_EQ(s.failed + s.unsafe, 0u);
+  for (const char* part : {"000001", "000002"}) {
+    const json tp = json::parse(sp::readAll(dir / "out" / part / "toolpath.json"));
+    std::size_t walls = 0;
+    for (const auto& p : tp["parts"]) walls += p["region"]["kind"] == "wall";
+    EXPECT_GE(walls, 1u) << part;
+    for (const auto& d : tp["diagnostics"]) EXPECT_NE(d["code"], "sensor_lost") << part;
+  }
+  const auto ev = events(dir / "out" / "events.jsonl");
+  EXPECT_EQ(named(ev, "source_ended").size(), 3u);
+  EXPECT_TRUE(named(ev, "sensor_lost").empty());
+  const json started = named(ev, "line_started").at(0);
+  EXPECT_EQ(started["sensors"].size(), 3u);
+}
+
+// A sensor that never sends (a TCP listener nobody connects to) is given up on after the stall
+// timeout; the parts are planned from the other two, each with its sensor_lost diagnostic.
+TEST(LineRunner, ARigSensorThatNeverSendsIsLostAndThePartsArePlannedWithoutIt) {
+  const fs::path dir = scratch();
+  json cj = rigStream(dir);
+  cj["source"]["stall_timeout_s"] = 0.3;
+  cj["scan"]["sensors"][1]["source"] = {{"type", "tcp"}, {"host", "127.0.0.1"}, {"port", 0}, {"listen", true}};
+  const sp::LineConfig c = sp::parseLineConfig(cj.dump(), dir);
+  std::stop_source stop;
+  std::atomic<int> planned{0};
+  const sp::LineSummary s = sp::runLine(c, stop.get_token(), [&](const std::string& line) {
+    if (json::parse(line)["event"] == "part_planned" && ++planned == 2) stop.request_stop();
+  });
+  EXPECT_EQ(s.planned, 2u);
+  const auto ev = events(dir / "out" / "events.jsonl");
+  const auto lost = named(ev, "sensor_lost");
+  ASSERT_EQ(lost.size(), 1u);
+  EXPECT_EQ(lost[0]["sensor"], "left");
+  for (const char* part : {"000001", "000002"}) {
+    const json tp = json::parse(sp::readAll(dir / "out" / part / "toolpath.json"));
+    std::size_t n = 0;
+    for (const auto& d : tp["diagnostics"])
+      if (d["code"] == "sensor_lost") {
+        ++n;
+        EXPECT_EQ(d["figures"]["sensor"], 2) << part;
+      }
+    EXPECT_EQ(n, 1u) << part;
+  }
 }

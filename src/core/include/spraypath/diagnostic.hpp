@@ -66,6 +66,7 @@ enum class DiagnosticCode : std::uint8_t {
   part_at_scan_side,
   part_cut_at_max_length,
   part_continued,
+  sensor_lost,
   warning,
 };
 

@@ -89,7 +89,59 @@ struct LineOptions {
   /// the spacing estimate) and index_block_points. nullopt: off (line config
   /// separation.boundary_while_scanning false).
   std::optional<BoundaryOptions> boundary = BoundaryOptions{};
+  /// Several line sensors on the one encoder (line config scan.sensors): each sensor's extrinsic
+  /// and range limits replace `scan`'s (its pitch, speed and rate still give the belt travel);
+  /// frames come as RigFrame, a part's points carry their sensor in a "sensor" scalar field, and
+  /// the work while scanning (neighbours, boundary) is off: it reads one sensor's profile as one
+  /// row of an organised grid. nullopt: the one sensor of `scan`.
+  std::optional<ScanRig> rig;
   void validate() const;  ///< throws Error(usage)
+};
+
+/// One frame of every sensor of a rig at one encoder position (what FrameMerger hands out).
+struct RigFrame {
+  std::int64_t counter = 0;
+  std::optional<double> encoder_mm;  ///< the first sensor's that has one
+  /// Per sensor, in the rig's order: its samples, or nullopt where it sent no frame with this counter.
+  std::vector<std::optional<std::vector<Eigen::Vector2d>>> samples;
+};
+
+/// Merges the frame streams of a rig's sensors by frame counter (one encoder: frame c of every
+/// sensor is the same belt position). A frame is handed out once every sensor still waited for
+/// has sent it or a later one; a sensor whose stream ended, or that the caller gave up on (lose():
+/// it stopped sending while the others went on), is not waited for, and its frames that come
+/// after the merge has passed them are stale (counted, dropped). Deterministic: the same frames
+/// in the same per-sensor order give the same merged frames, whatever the interleaving. Not
+/// thread-safe.
+class FrameMerger {
+ public:
+  explicit FrameMerger(std::size_t sensors);
+  /// A frame of `sensor`, in that sensor's order. Returns true where the sensor had been lost
+  /// (it is waited for again from here on).
+  bool add(std::size_t sensor, ProfileFrame frame);
+  void end(std::size_t sensor);   ///< its stream ended: not waited for any more
+  void lose(std::size_t sensor);  ///< given up on: not waited for until it sends again
+  /// The frames every waited-for sensor has passed, in counter order.
+  [[nodiscard]] std::vector<RigFrame> ready();
+  /// Every frame held, in counter order (the end of the streams).
+  [[nodiscard]] std::vector<RigFrame> finish();
+  /// Waited for, with nothing held: the merge is waiting on it.
+  [[nodiscard]] bool starving(std::size_t sensor) const;
+  [[nodiscard]] bool lost(std::size_t sensor) const { return state_[sensor] == State::lost; }
+  [[nodiscard]] bool ended(std::size_t sensor) const { return state_[sensor] == State::ended; }
+  [[nodiscard]] std::size_t held(std::size_t sensor) const { return held_[sensor]; }  ///< its frames not handed out
+  [[nodiscard]] std::size_t held() const noexcept { return frames_.size(); }          ///< merged frames not handed out
+  [[nodiscard]] std::uint64_t stale() const noexcept { return stale_; }  ///< frames that came after the merge passed them
+
+ private:
+  enum class State { waiting, lost, ended };
+  std::vector<RigFrame> take(std::int64_t up_to);
+  std::vector<State> state_;
+  std::vector<std::optional<std::int64_t>> last_;  // per sensor: its latest counter
+  std::vector<std::size_t> held_;
+  std::vector<std::pair<std::int64_t, RigFrame>> frames_;  // sorted by counter
+  std::optional<std::int64_t> passed_;                     // the latest counter handed out
+  std::uint64_t stale_ = 0;
 };
 
 /// One part found on the belt.
@@ -117,16 +169,19 @@ struct LinePart {
 
 /// What happened to the groups on the belt during one push() or finish(), for the event log. A
 /// group is a track from its first points on: it ends completed (a LinePart with its track id),
-/// joined into another track, or dropped as debris.
+/// joined into another track, or dropped as debris. Only a track that holds min_points (a part,
+/// once it is complete) is `started`, in the frame it gets there; a `joined` track was started
+/// (one that joins before it holds min_points is just its points, in the track it joins), and
+/// a `debris` track never was. Every started track ends completed or joined.
 struct LineEvent {
   enum class Kind { started, joined, debris };
   Kind kind = Kind::started;
-  std::uint64_t track = 0;          ///< 1, 2, … in the order tracks start
+  std::uint64_t track = 0;          ///< 1, 2, … in the order tracks start (debris tracks too)
   std::uint64_t into = 0;           ///< joined: the track it became part of
   std::int64_t frame = 0;           ///< the frame counter it happened at
   double y_mm = 0;                  ///< belt position of that frame, mm
-  double x_lo_mm = 0, x_hi_mm = 0;  ///< started: across-belt extent of its first points, mm
-  std::size_t points = 0;           ///< debris: its points
+  double x_lo_mm = 0, x_hi_mm = 0;  ///< started: its across-belt extent so far, mm
+  std::size_t points = 0;           ///< started, debris: its points
 };
 
 /// Counters of a stream.
@@ -156,6 +211,10 @@ class LineSeparator {
   std::vector<LinePart> push(std::int64_t counter, const std::vector<Eigen::Vector2d>& samples,
                              std::optional<double> encoder_mm = std::nullopt);
 
+  /// One frame of every sensor of LineOptions::rig (a sensor without a frame there: its part of
+  /// the belt unseen; each part counts such frames for its `sensor_lost` diagnostic).
+  std::vector<LinePart> push(const RigFrame& frame);
+
   /// The end of the stream: every part still open is complete.
   std::vector<LinePart> finish();
 
@@ -181,6 +240,8 @@ class LineSeparator {
     std::size_t indexed = 0;
     std::optional<ScanNeighbours> neighbours;
     std::optional<ScanBoundary> boundary;
+    std::vector<float> sensor;  // a rig: per point, its sensor
+    bool started = false;       // holds min_points: its started event is out
   };
   // One frame being separated: where it lies, its part points (sorted across the belt) in runs,
   // where it saw the belt, and which open part each run belongs to (a union-find over open_).
@@ -188,6 +249,7 @@ class LineSeparator {
     std::int64_t counter = 0;
     double y = 0, step = 0;  // belt position, mm; belt seen since the last frame, mm
     std::vector<Eigen::Vector3f> points;
+    std::vector<float> sensor;                              // a rig: per point, its sensor
     std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) of points
     std::vector<double> belt_x;                             // where it sees the belt, across it
     std::size_t valid = 0;                                  // samples with a return
@@ -199,16 +261,25 @@ class LineSeparator {
     }
   };
   LinePart close(Open& part, bool split);
+  void rigSensors(Open& part, LinePart& done) const;  // after done's frames are set
   void startScanWork(Open& part) const;  // the work done while a new track is scanned (neighbours, boundary)
   [[nodiscard]] bool place(Frame& f, std::optional<double> encoder_mm);  // false: a stale frame
-  void partPoints(Frame& f, const std::vector<Eigen::Vector2d>& samples);
+  void addSamples(Frame& f, const std::vector<Eigen::Vector2d>& samples, std::size_t sensor);
+  void makeRuns(Frame& f);
+  std::vector<LinePart> separate(Frame& f);
   void matchRuns(Frame& f);
   void joinParts(const Frame& f, std::size_t before);
   void addPoints(Frame& f);
   std::vector<LinePart> closeParts(const Frame& f);
 
+  struct Sensor {
+    Eigen::Matrix4d to_base;
+    double min_range = 0, max_range = 0;  // max: infinity without a limit
+  };
   LineOptions o_;
-  Eigen::Matrix4d sensor_to_base_;
+  std::vector<Sensor> sensors_;  // the rig's, or the one of `scan`
+  // A rig: per sensor, the counters of the frames it sent nothing for, while parts are open.
+  std::vector<std::vector<std::int64_t>> absent_;
   LineStats stats_;
   std::vector<Open> open_;
   std::optional<std::int64_t> last_counter_;

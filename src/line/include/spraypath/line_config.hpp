@@ -32,10 +32,19 @@ struct LineOutputOptions {
   bool csv = false;             ///< also toolpath.csv (one row per waypoint)
 };
 
-/// The `spraypath line --config` file (docs/line.md).
-struct LineConfig {
+/// Where one sensor of a rig sends from (line config scan.sensors[].source).
+struct SensorSource {
   SourceOptions source;
   FrameDecoder::Format format = FrameDecoder::Format::csv;
+};
+
+/// The `spraypath line --config` file (docs/line.md).
+struct LineConfig {
+  SourceOptions source;  ///< the one sensor's (unused with sensor_sources)
+  FrameDecoder::Format format = FrameDecoder::Format::csv;
+  /// A rig (config scan.sensors; line.rig holds their geometry): each sensor's source, in the
+  /// rig's order, merged by frame counter (FrameMerger). Empty: the one sensor of `source`.
+  std::vector<SensorSource> sensor_sources;
   bool realtime =
       true;  ///< file: frames released at the recorded rate (line.scan.rate_hz, by frame counter); false: as fast as read
   double stall_timeout_s = 2;  ///< no bytes for this long is logged as a stall (once per stall), s, > 0

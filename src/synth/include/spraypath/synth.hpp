@@ -20,6 +20,10 @@
 
 namespace spraypath {
 
+namespace detail {
+class RayCaster;  // raycast.hpp, private to the synth module
+}
+
 /// Where a vertical ray at (u, v) meets the part's top surface.
 struct SurfaceHit {
   double z = 0;                                      ///< height above the belt, mm
@@ -129,8 +133,16 @@ struct LineStreamOptions {
   double side_by_side = 0.2;       ///< share of parts placed beside the previous one (60 mm apart) when they fit, [0, 1]
   double noise_mm = 0.1;           ///< range noise σ, mm, >= 0
   std::vector<std::pair<std::int64_t, std::int64_t>> dropped_frames;  ///< counter ranges [from, to) never sent
-  std::uint64_t seed = 1;                                             ///< same seed, same stream
-  void validate() const;                                              ///< throws Error(usage)
+  /// A rig's sensors (scan.hpp), each casting its rays at the parts' solids (walls and all, each
+  /// with its own occlusion) on the one encoder, every sample of its line (fov, at pitch_mm)
+  /// returning the belt where no part is; frames from LineGenerator::nextRig(). nullopt: the one
+  /// top sensor on the parts' analytic top surfaces (next()).
+  std::optional<ScanRig> rig;
+  /// Share of samples displaced 3–150 mm in range (mixed pixels, reflections), as synth's
+  /// ScannerOptions::outliers, [0, 1) (0 keeps the streams as recorded).
+  double outliers = 0;
+  std::uint64_t seed = 1;  ///< same seed, same stream
+  void validate() const;   ///< throws Error(usage)
 };
 
 /// One part of a stream, where it lies (ground truth).
@@ -156,7 +168,10 @@ class LineGenerator {
  public:
   explicit LineGenerator(const LineStreamOptions& options);
   /// The next frame that is sent (dropped counters are skipped); false after the last one.
+  /// Without a rig only.
   bool next(std::int64_t& counter, std::vector<Eigen::Vector2d>& samples);
+  /// With a rig: the next frame of every sensor (samples[k] the rig's sensor k's); false after the last.
+  bool nextRig(std::int64_t& counter, std::vector<std::vector<Eigen::Vector2d>>& samples);
   [[nodiscard]] const std::vector<PlacedPart>& parts() const noexcept { return parts_; }
   [[nodiscard]] const ScanOptions& scan() const noexcept { return scan_; }
   [[nodiscard]] std::int64_t frames() const noexcept { return frames_; }  ///< last counter + 1
@@ -169,6 +184,13 @@ class LineGenerator {
   std::int64_t frames_ = 0, at_ = 0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> noise_{0, 1};
+  std::uniform_real_distribution<double> unit_{0, 1};
+  // A rig: each model's solid for its rays, each placed part's box on the belt.
+  std::vector<std::shared_ptr<const detail::RayCaster>> solids_;
+  std::vector<Eigen::AlignedBox3d> boxes_;
+  void placeSolids();
+  [[nodiscard]] bool dropped(std::int64_t counter) const;
+  void rigSamples(std::int64_t counter, std::size_t sensor, std::vector<Eigen::Vector2d>& samples) const;
 };
 
 /// Places parts at random yaw, gap and across-belt position (some side by side) and scans them
