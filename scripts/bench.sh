@@ -47,7 +47,29 @@ cat >"$tmp/line.json" <<JSON
 JSON
 $B line --config "$tmp/line.json" -q
 lat=$(grep -o '"latency_ms":{[^}]*}' "$tmp/line/events.jsonl" | tail -1)
-field() { grep -o "\"$1\":[0-9.]*" <<<"$lat" | cut -d: -f2; }
+field() { grep -o "\"$1\":[0-9.]*" <<<"${2:-$lat}" | cut -d: -f2; }
+# The same with a rig of three sensors (top and two at 45 deg from the sides), 8 parts with walls
+# and 0.5 % outliers, one stream file per sensor replayed at 500 Hz: it keeps up where the run
+# takes the stream's own time plus the last part's latency.
+$B synth-line -o "$tmp/rig.spf" --rig top+sides --names box,tray,drawer_front,cylinder_up --parts 8 --outliers 0.005 \
+  --side-by-side 0 --truth "$tmp/rig.json" -q
+python3 - "$tmp" <<'PY'
+import json, sys
+tmp = sys.argv[1]
+truth = json.load(open(f"{tmp}/rig.json"))
+sensors = []
+for s in truth["rig"]["sensors"]:
+    s["source"] = {"type": "file", "path": s.pop("file"), "format": "binary"}
+    sensors.append(s)
+json.dump({"scan": {"pitch_mm_per_frame": 1, "rate_hz": 500, "sensors": sensors}, "output": {"folder": f"{tmp}/rigline"}},
+          open(f"{tmp}/rigline.json", "w"))
+print(truth["frames"], file=open(f"{tmp}/rigframes", "w"))
+PY
+s=$(date +%s%N)
+$B line --config "$tmp/rigline.json" -q
+rig_run_s=$(awk -v a="$s" -v b="$(date +%s%N)" 'BEGIN {printf "%.2f", (b - a) / 1e9}')
+rig_stream_s=$(awk '{printf "%.2f", $1 / 500}' "$tmp/rigframes")
+rig_lat=$(grep -o '"latency_ms":{[^}]*}' "$tmp/rigline/events.jsonl" | tail -1)
 {
   echo "# Benchmarks"
   echo
@@ -77,6 +99,12 @@ field() { grep -o "\"$1\":[0-9.]*" <<<"$lat" | cut -d: -f2; }
   echo "| parts | p50 | p99 | max |"
   echo "|---|---|---|---|"
   echo "| 8 | $(field p50) | $(field p99) | $(field max) |"
+  echo
+  echo "## Line mode with a rig (top and two side sensors, 8 parts with walls, 0.5 % outliers, replayed at 500 Hz)"
+  echo
+  echo "| parts | p50 ms | p99 ms | max ms | the stream, s | the run, s |"
+  echo "|---|---|---|---|---|---|"
+  echo "| 8 | $(field p50 "$rig_lat") | $(field p99 "$rig_lat") | $(field max "$rig_lat") | $rig_stream_s | $rig_run_s |"
   echo
   echo "Line-mode soak (200 or 1000 parts with outliers, side by side, memory): \`bash scripts/soak.sh\`,"
   echo "its figures in the dated notes."

@@ -64,7 +64,7 @@ void runLineCommand(const LineArgs& a) {
         fmt::print("line: {} ({}), parts into {}\n", j["source"].get<std::string>(), j["format"].get<std::string>(),
                    j["folder"].get<std::string>());
       else if (ev != "part_started" && ev != "part_completed" && ev != "parts_joined" && ev != "line_finished" &&
-               ev != "source_ended")
+               ev != "source_ended" && ev != "debris")
         fmt::print("{}\n", line);  // faults and stops, as logged
       std::fflush(stdout);
     };

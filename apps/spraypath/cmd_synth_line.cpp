@@ -135,7 +135,8 @@ Command addSynthLineCommand(CLI::App& app) {
                    "belt, each seeing the parts' walls with its own occlusion), or a rig file (JSON: docs/scan.md); a rig "
                    "writes one file per sensor, OUTPUT's stem + .NAME")
       ->default_val("top");
-  c_sl->add_option("--outliers", sl.o.outliers, "share of samples displaced 3-150 mm in range (mixed pixels, reflections)")->default_val(0);
+  c_sl->add_option("--outliers", sl.o.outliers, "share of samples displaced 3-150 mm in range (mixed pixels, reflections)")
+      ->default_val(0);
   c_sl->add_option("--format", sl.format, "csv or binary frames (default: binary for .spf/.bin, else csv)")
       ->check(CLI::IsMember({"csv", "binary"}));
   return {c_sl, [holder](const Globals& g) {

@@ -100,8 +100,8 @@ bool FrameMerger::add(std::size_t k, ProfileFrame frame) {
     return was_lost;
   }
   last_[k] = frame.counter;
-  auto at = std::lower_bound(frames_.begin(), frames_.end(), frame.counter,
-                             [](const auto& e, std::int64_t c) { return e.first < c; });
+  auto at =
+      std::lower_bound(frames_.begin(), frames_.end(), frame.counter, [](const auto& e, std::int64_t c) { return e.first < c; });
   if (at == frames_.end() || at->first != frame.counter) {
     RigFrame r;
     r.counter = frame.counter;
@@ -328,7 +328,8 @@ void LineSeparator::addPoints(Frame& f) {
     p.quiet_mm = 0;
     for (std::size_t i = f.runs[r].first; i < f.runs[r].second; ++i)
       p.cloud.points.push_back(f.points[i]), p.frames.push_back(f.counter);
-    if (!f.sensor.empty()) p.sensor.insert(p.sensor.end(), f.sensor.begin() + f.runs[r].first, f.sensor.begin() + f.runs[r].second);
+    if (!f.sensor.empty())
+      p.sensor.insert(p.sensor.end(), f.sensor.begin() + f.runs[r].first, f.sensor.begin() + f.runs[r].second);
   }
   for (std::size_t k = 0; k < open_.size(); ++k) {  // this frame's points of each part: one row
     Open& p = open_[k];
@@ -408,7 +409,8 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
 std::vector<LinePart> LineSeparator::push(const RigFrame& frame) {
   events_.clear();
   if (frame.samples.size() != sensors_.size())
-    throw Error(ErrorKind::usage, fmt::format("line: a rig frame of {} sensors for a rig of {}", frame.samples.size(), sensors_.size()));
+    throw Error(ErrorKind::usage,
+                fmt::format("line: a rig frame of {} sensors for a rig of {}", frame.samples.size(), sensors_.size()));
   Frame f;
   f.counter = frame.counter;
   if (!place(f, frame.encoder_mm)) return {};

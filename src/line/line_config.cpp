@@ -411,8 +411,9 @@ void readSensors(LineConfig& c, const ConfigValue& v, const fs::path& base) {
       throw Error(ErrorKind::usage, fmt::format("line config: scan.sensors[{}] needs its source (a source block)", k));
     for (const char* shared : {"realtime", "stall_timeout_s"})
       if (s["source"].is_object() && s["source"].contains(shared))
-        throw Error(ErrorKind::usage,
-                    fmt::format("line config: scan.sensors[{}].source.{}: give it once, in the top-level source block", k, shared));
+        throw Error(
+            ErrorKind::usage,
+            fmt::format("line config: scan.sensors[{}].source.{}: give it once, in the top-level source block", k, shared));
     LineConfig one;
     readBlock(s["source"], "source", where, one, base);
     c.sensor_sources.push_back({one.source, one.format});

@@ -172,19 +172,21 @@ class Runner {
   }
 
   LineSummary run() {
-    const bool one_format = std::all_of(streams_.begin(), streams_.end(), [&](const auto& st) { return st->format == streams_[0]->format; });
+    const bool one_format =
+        std::all_of(streams_.begin(), streams_.end(), [&](const auto& st) { return st->format == streams_[0]->format; });
     ojson started{{"source", sourceName()}, {"format", one_format ? formatName(streams_[0]->format) : "mixed"}};
     if (c_.line.rig) {
       started["sensors"] = ojson::array();
       for (const auto& st : streams_)
-        started["sensors"].push_back({{"sensor", st->name}, {"source", st->source.describe()}, {"format", formatName(st->format)}});
+        started["sensors"].push_back(
+            {{"sensor", st->name}, {"source", st->source.describe()}, {"format", formatName(st->format)}});
     }
     started.update(ojson{{"realtime", replayed()},
                          {"folder", c_.output.folder.string()},
-                               {"workers", c_.workers},
-                               {"frame_pitch_mm", c_.line.scan.framePitch()},
-                               {"gap_mm", c_.line.gap_mm},
-                               {"plan", json::parse(planOptionsToJson(c_.plan))}});
+                         {"workers", c_.workers},
+                         {"frame_pitch_mm", c_.line.scan.framePitch()},
+                         {"gap_mm", c_.line.gap_mm},
+                         {"plan", json::parse(planOptionsToJson(c_.plan))}});
     log_.emit("line_started", started);
     // Every worker plans with the plan's threads (PlanOptions::threads, applied by plan() on the
     // worker's own thread). Two workers on two cores are more OpenMP threads than cores, so
@@ -257,7 +259,7 @@ class Runner {
   }
 
  private:
-  static constexpr std::size_t kRing = 1 << 16;   // arrival times of the last 65,536 frames
+  static constexpr std::size_t kRing = 1 << 16;  // arrival times of the last 65,536 frames
   static constexpr std::size_t kRigHeld = 4096;  // a rig: frames of one sensor held for the merge at most
 
   // One plan of a flat 600 × 500 mm plate (a 2 mm grid) in each worker before the first part, so
@@ -322,7 +324,8 @@ class Runner {
         if (!st.stalled && msBetween(st.last_data, now) > 1000 * c_.stall_timeout_s) {
           st.stalled = true;
           countFault(s_.stalls);
-          emit(st, "source_stalled", {{"source", st.source.describe()}, {"no_data_s", round3(msBetween(st.last_data, now) / 1000)}});
+          emit(st, "source_stalled",
+               {{"source", st.source.describe()}, {"no_data_s", round3(msBetween(st.last_data, now) / 1000)}});
         }
         break;
       case ReadStatus::connected:
@@ -354,7 +357,10 @@ class Runner {
   std::vector<ProfileFrame> decode(Stream& st, std::vector<ProfileFrame> fs) {
     const std::size_t garbled = st.garbled();
     if (garbled > st.garbled_logged) {
-      emit(st, "garbled", {{"skipped", garbled - st.garbled_logged}, {"total", garbled}, {"what", st.format == FrameDecoder::Format::csv ? "lines" : "frames"}});
+      emit(st, "garbled",
+           {{"skipped", garbled - st.garbled_logged},
+            {"total", garbled},
+            {"what", st.format == FrameDecoder::Format::csv ? "lines" : "frames"}});
       st.garbled_logged = garbled;
     }
     return fs;
@@ -424,7 +430,8 @@ class Runner {
         merger.lose(k);
         emit(*streams_[k], "sensor_lost",
              {{"no_frames_s", round3(msBetween(last_frame[k], now) / 1000)},
-              {"what", "the parts on the belt are planned from the other sensors (their diagnostic sensor_lost) until it sends again"}});
+              {"what",
+               "the parts on the belt are planned from the other sensors (their diagnostic sensor_lost) until it sends again"}});
       }
   }
 

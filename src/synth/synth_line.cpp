@@ -110,7 +110,8 @@ bool LineGenerator::dropped(std::int64_t c) const {
 
 namespace {
 // The entry distance of the ray into the box, if it meets it before `t_max`.
-std::optional<double> entersBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max) {
+std::optional<double> entersBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                double t_max) {
   double lo = 0, hi = t_max;
   for (int a = 0; a < 3; ++a) {
     if (std::abs(d[a]) < 1e-12) {

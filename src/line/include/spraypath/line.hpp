@@ -262,7 +262,7 @@ class LineSeparator {
   };
   LinePart close(Open& part, bool split);
   void rigSensors(Open& part, LinePart& done) const;  // after done's frames are set
-  void startScanWork(Open& part) const;  // the work done while a new track is scanned (neighbours, boundary)
+  void startScanWork(Open& part) const;               // the work done while a new track is scanned (neighbours, boundary)
   [[nodiscard]] bool place(Frame& f, std::optional<double> encoder_mm);  // false: a stale frame
   void addSamples(Frame& f, const std::vector<Eigen::Vector2d>& samples, std::size_t sensor);
   void makeRuns(Frame& f);
