@@ -79,7 +79,7 @@ spraypath_module(edges SOURCES src/edges/boundary.cpp src/edges/contour.cpp src/
 spraypath_module(coating
   SOURCES src/coating/spray_model.cpp src/coating/spacing.cpp src/coating/coating.cpp src/coating/coating_geometry.cpp src/coating/heatmap.cpp src/coating/film_optimisation.cpp
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
-spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp src/motion/clearance_repair.cpp src/motion/conveyor.cpp src/motion/brush.cpp
+spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp src/motion/clearance_repair.cpp src/motion/conveyor.cpp src/motion/brush.cpp src/motion/zones.cpp
   DEPENDS spraypath::surface spraypath::preprocess PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp
   DEPENDS spraypath::io spraypath::surface spraypath::motion PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)

@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "spraypath/error.hpp"
 #include "spraypath/toolpath_io.hpp"
 #include "spraypath/plan.hpp"
@@ -19,6 +21,25 @@ struct SimulateArgs {
   CLI::App* cmd = nullptr;
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
+
+// The plan's keep-out and paint-only zones over the film's cloud: a point in a part-frame zone is
+// taken in the frame of the part whose centroid is nearest.
+std::vector<std::uint8_t> keptOutByTheZones(const sp::PointCloud& cloud, const sp::ToolPathDocument& doc,
+                                            const sp::PlanOptions& o) {
+  std::vector<const sp::PartFrame*> frames;
+  for (const auto& f : doc.part_frames)
+    if (f) frames.push_back(&*f);
+  std::vector<const sp::PartFrame*> per_point;
+  if (!frames.empty())
+    for (const auto& p : cloud.points) {
+      const auto nearest = std::min_element(frames.begin(), frames.end(), [&](const auto* a, const auto* b) {
+        return (a->centroid - p.cast<double>()).squaredNorm() < (b->centroid - p.cast<double>()).squaredNorm();
+      });
+      per_point.push_back(*nearest);
+    }
+  const double margin = 0;  // the surface is left out inside the zones themselves
+  return sp::keptOutMask(cloud.points, sp::ZoneMap(o.zones, margin), per_point);
+}
 
 void runSimulate(const SimulateArgs& a) {
   std::vector<sp::StageReport> stages;
@@ -57,12 +78,14 @@ void runSimulate(const SimulateArgs& a) {
     stages.push_back({StageId::film_cloud, t0.ms(), before, cloud.size(),
                       fmt::format("the scan as the tool path's plan saw it (spacing {:.3f} mm)", spacing)});
   }
+  std::vector<std::uint8_t> kept_out;  // the plan's zones left out of the figures, as the plan left them out
+  if (o.zones.any()) kept_out = keptOutByTheZones(cloud, doc, o);
   sp::CoatingResult r;
   if (spacing > 0) {
     const sp::KdTree tree(cloud.points);
-    r = sp::simulateCoating(cloud, tree, spacing, path, o.spray, c);
+    r = sp::simulateCoating(cloud, tree, spacing, path, o.spray, c, std::move(kept_out));
   } else {
-    r = sp::simulateCoating(cloud, path, o.spray, c);
+    r = sp::simulateCoating(cloud, path, o.spray, c, std::move(kept_out));
   }
   stages.insert(stages.end(), r.stages.begin(), r.stages.end());
   writeCoatingOutputs(cloud, r, path, a.output, a.png, stages);

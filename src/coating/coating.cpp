@@ -290,6 +290,9 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
   r.interior = std::move(geometry.interior);
   r.on_surface = std::move(geometry.on_surface);
   r.wall = std::move(geometry.wall);
+  r.kept_out = std::move(geometry.kept_out);
+  if (!r.kept_out.empty() && r.kept_out.size() != n)
+    throw Error(ErrorKind::usage, "simulateCoating: one kept-out flag per cloud point, or none");
   r.interior_distance_mm = geometry.interior_distance_mm;
   r.off_surface_points = geometry.off_surface_points;
   r.rim_points = geometry.rim_points;
@@ -297,9 +300,11 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
   r.diagnostics = std::move(geometry.diagnostics);
   std::vector<std::uint8_t> facing(n), interior_on(n), wall_on(n);
   for (std::size_t i = 0; i < n; ++i) {
-    facing[i] = r.on_surface[i] && !r.wall[i];
+    const bool counted = r.on_surface[i] && (r.kept_out.empty() || !r.kept_out[i]);
+    if (r.on_surface[i] && !counted) r.kept_out_area_mm2 += r.area_mm2[i];
+    facing[i] = counted && !r.wall[i];
     interior_on[i] = facing[i] && r.interior[i];
-    wall_on[i] = r.on_surface[i] && r.wall[i];
+    wall_on[i] = counted && r.wall[i];
   }
   const Tiles tiles = makeTiles(cloud.points, std::max(20.0, 8 * spacing));
 
@@ -322,21 +327,31 @@ CoatingResult simulateCoating(const PointCloud& cloud, CoatingGeometry geometry,
                       fmt::format("{} model, {} gun samples every {:.2f} mm, {} pairs{}", toString(model.kind), samples.size(),
                                   step, r.pairs, o.occlusion ? fmt::format(", {} occluded", r.occluded_pairs) : std::string())});
   figuresOf(r, facing, interior_on, wall_on, o);
+  if (r.kept_out_area_mm2 > 0) {
+    const auto points = static_cast<double>(std::count(r.kept_out.begin(), r.kept_out.end(), std::uint8_t{1}));
+    r.diagnostics.push_back({DiagnosticCode::zone_left_out,
+                             fmt::format("film: {:.0f} mm² of the surface ({:.0f} points) lies in keep-out zones or outside "
+                                         "the paint-only ones: left out of the film figures",
+                                         r.kept_out_area_mm2, points),
+                             {{"area_mm2", r.kept_out_area_mm2}, {"points", points}}});
+  }
   return r;
 }
 CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, double spacing, const ToolPath& path,
-                              const SprayModel& model, const CoatingOptions& o) {
-  return simulateCoating(cloud, coatingGeometry(cloud, tree, spacing, path, model, o), path, model, o);
+                              const SprayModel& model, const CoatingOptions& o, std::vector<std::uint8_t> kept_out) {
+  CoatingGeometry g = coatingGeometry(cloud, tree, spacing, path, model, o);
+  g.kept_out = std::move(kept_out);
+  return simulateCoating(cloud, std::move(g), path, model, o);
 }
 
 CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,
-                              const CoatingOptions& options) {
+                              const CoatingOptions& options, std::vector<std::uint8_t> kept_out) {
   if (cloud.empty()) throw Error(ErrorKind::bad_input, "the point cloud is empty: nothing to coat");
   const KdTree tree(cloud.points);
   const double spacing = medianSpacing(tree);
   if (!(spacing > 0))
     throw Error(ErrorKind::bad_input, "the point cloud has no distinct neighbours (spacing 0): nothing to coat");
-  return simulateCoating(cloud, tree, spacing, path, model, options);
+  return simulateCoating(cloud, tree, spacing, path, model, options, std::move(kept_out));
 }
 
 std::vector<double> filmAt(const std::vector<Eigen::Vector3d>& points, const std::vector<Eigen::Vector3d>& normals,

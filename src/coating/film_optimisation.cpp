@@ -68,7 +68,7 @@ FilmSamples filmSamples(const PointCloud& cloud, const CoatingGeometry& film, co
                                        static_cast<std::int64_t>(std::floor(q.z() / c))};
   };
   for (std::uint32_t i = 0; i < n; ++i) {
-    if (!film.on_surface[i] || film.wall[i]) continue;
+    if (!film.on_surface[i] || film.wall[i] || (!film.kept_out.empty() && film.kept_out[i])) continue;
     const Eigen::Vector3f& q = cloud.points[i];
     const auto [it, fresh] = cube.try_emplace(cubeKey(q), m.samples.size());
     if (fresh) m.samples.push_back(i), m.area_mm2.push_back(0), centroid.emplace_back(Eigen::Vector3d::Zero());

@@ -46,6 +46,7 @@ constexpr std::array kStageNames{
     "spray gun edge path",
     "pass placement",
     "gun speed",
+    "keep-out zones",
     "obstacle map",
     "clearance",
     "robot feasibility",

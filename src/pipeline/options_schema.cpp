@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
 
 namespace spraypath {
 
@@ -81,6 +82,20 @@ constexpr OptionRange in_oc(double a, double b) { return {a, b, true, false}; }
 constexpr OptionRange in_co(double a, double b) { return {a, b, false, true}; }
 constexpr OptionRange in_oo(double a, double b) { return {a, b, true, true}; }
 constexpr OptionRange finite() { return {}; }
+
+// keep_out / paint_only: the zones of that kind replaced by the value's (inline JSON, or a file's).
+void setZones(PlanOptions& o, const Value& v, Zone::Kind kind) {
+  const std::string what(v.name);
+  std::vector<Zone> given;
+  if (v.v.is_string()) {
+    given = zonesFromJson(readAll(v.v.get<std::string>()), kind, fmt::format("{} (file {})", what, v.v.get<std::string>()));
+  } else {
+    given = zonesFromJson(v.v.dump(), kind, what);
+  }
+  std::erase_if(o.zones.zones, [kind](const Zone& z) { return z.kind == kind; });
+  o.zones.zones.insert(o.zones.zones.end(), given.begin(), given.end());
+  std::stable_partition(o.zones.zones.begin(), o.zones.zones.end(), [](const Zone& z) { return z.kind == Zone::Kind::keep_out; });
+}
 
 // A plain number member: one line of the table.
 #define SPRAYPATH_NUMBER(key, flag, member, range, help)                                  \
@@ -391,6 +406,33 @@ const std::vector<Entry>& table() {
                        "approach and retract distance along the spray axis that the clearance check assumes, mm"),
       SPRAYPATH_NUMBER("travel_speed_mm_s", "", motion.travel_speed_mm_s, gt(0),
                        "approach, retract and travel speed of the motions checked, mm/s"),
+      // Keep-out and paint-only zones.
+      Entry{{"keep_out", "--keep-out", false,
+             "zones not to paint: a box [xmin, ymin, zmin, xmax, ymax, zmax] (base frame, mm), zone objects {name, box | "
+             "polygon + z_mm, frame base|part, obstacle} or a list of them, or a JSON file holding them; null: none "
+             "(docs/zones.md)"},
+            [](const PlanOptions& o) { return json::parse(zonesToJson(o.zones.zones, Zone::Kind::keep_out)); },
+            [](PlanOptions& o, const Value& v) { setZones(o, v, Zone::Kind::keep_out); }},
+      Entry{{"paint_only", "--paint-only", false,
+             "the only zones to paint, as keep_out (no obstacles); the gun is off outside them all; null: paint everywhere"},
+            [](const PlanOptions& o) { return json::parse(zonesToJson(o.zones.zones, Zone::Kind::paint_only)); },
+            [](PlanOptions& o, const Value& v) { setZones(o, v, Zone::Kind::paint_only); }},
+      Entry{{"keep_out_mask", "--keep-out-mask", false,
+             "a point cloud file (base frame, mm): the surface within keep_out_mask_radius_mm of its points is a keep-out; "
+             "null: none"},
+            [](const PlanOptions& o) { return o.zones.mask_file.empty() ? json(nullptr) : json(o.zones.mask_file); },
+            [](PlanOptions& o, const Value& v) {
+              o.zones.mask.clear(), o.zones.mask_file.clear();
+              if (v.v.is_null()) return;
+              o.zones.mask_file = v.text();
+              o.zones.mask = readFile(o.zones.mask_file).cloud.points;
+              if (o.zones.mask.empty()) v.bad("a point cloud file with points");
+            }},
+      SPRAYPATH_NUMBER("keep_out_mask_radius_mm", "", zones.mask_radius_mm, gt(0),
+                       "the mask's keep-out reaches this far from its points, mm"),
+      SPRAYPATH_NUMBER("zone_margin_mm", "--zone-margin", zones.margin_mm, finite(),
+                       "the gun is off while its aim point is this close to a keep-out or to leaving the paint-only zones, "
+                       "mm; < 0: where the film beside a pass falls to 10 % of its peak"),
   };
   return entries;
 }
@@ -497,6 +539,10 @@ std::string planOptionTableMarkdown() {
 
 std::string cliValueToJson(std::string_view text) {
   if (text == "true" || text == "false" || text == "null") return std::string(text);
+  if (!text.empty() && (text.front() == '{' || text.front() == '[')) {  // JSON as it is (a zone, a list)
+    const json given = json::parse(text, nullptr, false);
+    if (!given.is_discarded()) return given.dump();
+  }
   auto number = [](std::string_view t, json& out) {
     while (!t.empty() && t.front() == ' ') t.remove_prefix(1);
     while (!t.empty() && t.back() == ' ') t.remove_suffix(1);

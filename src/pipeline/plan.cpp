@@ -66,6 +66,7 @@ void PlanOptions::validate() const {
   if (min_clearance_mm && (!(*min_clearance_mm > 0) || !std::isfinite(*min_clearance_mm)))
     throw Error(ErrorKind::usage, fmt::format("minimum clearance must be > 0 mm, got {}", *min_clearance_mm));
   clearance.validate();
+  zones.validate();
   motion.validate();
   speeds.validate();
   film_model.validate();
@@ -284,7 +285,8 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   // Plan each part: pose, raster ∥ edges ∥ obstacle map, placement, pass assembly, speeds.
   planEachPart(c);
   assembleParts(c);
-  // Finish: clearance, robot, coverage, film, options used.
+  // Finish: zones, clearance, robot, coverage, film, options used.
+  keepOutOfTheZones(c);
   checkClearance(c);
   if (o.robot) runOnRobot(c);
   checkCoverage(c);

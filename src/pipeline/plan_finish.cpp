@@ -50,8 +50,51 @@ Clearing clearing(const PointCloud& cloud, const std::optional<Plane>& backgroun
   const Belt belt = findBelt(cloud, background, e3, frame.facing_sensor);
   const Eigen::Vector3d up = belt.plane ? belt.plane->normal : e3;
   const Stopwatch clock;
-  Obstacles obstacles(cloud.points, up, belt.plane, o.clearance.cellFor(spacing));
+  const double cell = o.clearance.cellFor(spacing);
+  std::vector<Eigen::Vector3f> fixtures = zoneObstaclePoints(o.zones, cell);  // keep-outs the robot must not enter
+  if (!fixtures.empty()) fixtures.insert(fixtures.end(), cloud.points.begin(), cloud.points.end());
+  Obstacles obstacles(fixtures.empty() ? cloud.points : fixtures, up, belt.plane, cell);
   return {std::move(obstacles), belt.note, clock.ms()};
+}
+
+namespace {
+
+// The gun is off this close to a keep-out: as given, or where the film beside a pass falls to
+// 10 % of its peak, (1 − y²/A²)^e = 0.1.
+double zoneMarginFor(const PlanOptions& o) {
+  if (o.zones.margin_mm >= 0) return o.zones.margin_mm;
+  const double e = o.spray.crossExponent(), a = o.spray.maxRadius();
+  return e > 0 ? a * std::sqrt(1 - std::pow(0.1, 1 / e)) : a;
+}
+
+}  // namespace
+
+void keepOutOfTheZones(PlanContext& c) {
+  const PlanOptions& o = c.options;
+  if (!o.zones.any()) return;
+  PlanResult& r = c.result;
+  StageTimer timer(r.path.stages, StageId::zones);
+  c.zones.emplace(o.zones, zoneMarginFor(o));
+  for (const PartSummary& s : r.parts) {
+    if (c.part_frames.size() < s.number) c.part_frames.resize(s.number);
+    if (s.region == 0) c.part_frames[s.number - 1] = s.frame;
+  }
+  std::vector<const PartFrame*> frames;
+  for (std::size_t n = 1; n <= c.part_frames.size(); ++n) frames.push_back(c.partFrame(n));
+  std::size_t waypoints = 0;
+  for (const auto& p : r.path.passes) waypoints += p.waypoints.size();
+  ZoneResult z = keepOutOfZones(r.path, *c.zones, frames);
+  for (PartSummary& s : r.parts)
+    s.passes = static_cast<std::size_t>(std::count_if(r.path.passes.begin(), r.path.passes.end(),
+                                                      [&](const Pass& p) { return p.part == s.number && p.region == s.region; }));
+  r.diagnostics.insert(r.diagnostics.end(), z.diagnostics.begin(), z.diagnostics.end());
+  timer.done(waypoints, z.waypoints_off,
+             fmt::format("{} zone(s){}, gun off within {:.1f} mm: {} segments off, {} pass(es) taken out", o.zones.zones.size(),
+                         o.zones.mask.empty() ? "" : " and a mask", c.zones->margin(), z.waypoints_off, z.passes_dropped));
+  if (r.path.passes.empty())
+    throw Error(ErrorKind::bad_input,
+                "the keep-out and paint-only zones leave nothing to paint: every pass runs within the zone margin "
+                "(zone_margin_mm) of a keep-out or outside the paint-only zones; check their frame and coordinates");
 }
 
 CoatingOptions coatingOptionsFor(const PlanOptions& o, double speed) {
@@ -198,23 +241,30 @@ void runOnRobot(PlanContext& c) {
 namespace {
 
 // The share of (a stride sample of at most 20000 of) the part's points within `reach` (strictly) of
-// the surface point of a waypoint that starts or ends a spraying segment. O(samples log waypoints).
-double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passes, double reach) {
+// the surface point of a waypoint that starts or ends a spraying segment, of those the zones leave
+// the gun on over. O(samples log waypoints).
+double coverageOf(const PointCloud& cloud, const std::vector<const Pass*>& passes, double reach, const ZoneMap* zones,
+                  const PartFrame* frame) {
   std::vector<Eigen::Vector3f> sprayed;
   for (const Pass* p : passes)
     for (std::size_t i = 0; i < p->waypoints.size(); ++i)
       if (p->waypoints[i].spray || (i > 0 && p->waypoints[i - 1].spray))
         sprayed.push_back(p->waypoints[i].surface_point.cast<float>());
-  if (sprayed.empty() || cloud.empty()) return 0;
+  if (cloud.empty()) return 0;
+  if (sprayed.empty()) sprayed.emplace_back(Eigen::Vector3f::Constant(1e18f));  // reaches nothing
   const KdTree tree(sprayed);
   const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
   const auto all = static_cast<std::ptrdiff_t>((cloud.size() + stride - 1) / stride);
-  std::size_t in = 0;
+  std::size_t in = 0, counted = 0;
   // Any sprayed point within reach will do: the search stops at the first (about one leaf).
-#pragma omp parallel for schedule(static) reduction(+ : in)
-  for (std::ptrdiff_t t = 0; t < all; ++t)
-    in += tree.countWithin(cloud.points[static_cast<std::size_t>(t) * stride], static_cast<float>(reach), 1);
-  return static_cast<double>(in) / static_cast<double>(all);
+#pragma omp parallel for schedule(static) reduction(+ : in, counted)
+  for (std::ptrdiff_t t = 0; t < all; ++t) {
+    const Eigen::Vector3f& p = cloud.points[static_cast<std::size_t>(t) * stride];
+    if (zones && zones->blocking(p.cast<double>(), frame)) continue;  // where the zones leave the gun off
+    ++counted;
+    in += tree.countWithin(p, static_cast<float>(reach), 1);
+  }
+  return counted > 0 ? static_cast<double>(in) / static_cast<double>(counted) : 1.0;
 }
 
 // The k-th planned unit's cloud as planned (what its gun can see).
@@ -256,7 +306,7 @@ void checkCoverage(PlanContext& c) {
     std::vector<const Pass*> own_passes;
     for (const auto& p : r.path.passes)
       if (p.part == s.number && p.region == s.region) own_passes.push_back(&p);
-    s.coverage = coverageOf(partCloud(c, c.order[i]), own_passes, reach);
+    s.coverage = coverageOf(partCloud(c, c.order[i]), own_passes, reach, c.zones ? &*c.zones : nullptr, c.partFrame(s.number));
     if (s.region > 0 && s.coverage < o.min_coverage) {
       if (!s.unreachable_by_robot) sayWallPartlyCovered(s, o.min_coverage, r.diagnostics);  // else region_unreachable said it
     } else if (!worst || s.coverage < worst->coverage) {
@@ -313,9 +363,12 @@ PlanResult::Optimisation optimiseTheSpeeds(PlanContext& c, const CoatingGeometry
 // Each planned unit's share of the film (several units: regions, parts), against the target or the
 // whole surface's mean: its own points found in the film's cloud by their coordinates (every
 // unit's points are the film cloud's, as planned).
-void figureEachUnit(PlanContext& c) {
-  PlanResult& r = c.result;
-  if (!r.coating || c.planned.size() < 2) return;
+namespace {
+
+// Each planned unit's points found in the film's cloud by their coordinates (every unit's points
+// are the film cloud's, as planned): calls `each(unit, film cloud index)`.
+template <typename Each>
+void forEachUnitPoint(const PlanContext& c, Each&& each) {
   struct Key {
     std::size_t operator()(const Eigen::Vector3f& p) const {
       std::size_t h = 0;
@@ -326,12 +379,36 @@ void figureEachUnit(PlanContext& c) {
   std::unordered_map<Eigen::Vector3f, std::uint32_t, Key> at;
   at.reserve(c.seen->size());
   for (std::uint32_t i = 0; i < c.seen->size(); ++i) at.emplace(c.seen->points[i], i);
-  const CoatingResult& film = *r.coating;
-  for (std::size_t i = 0; i < c.order.size(); ++i) {
-    std::vector<std::uint8_t> mine(c.seen->size(), 0);
+  for (std::size_t i = 0; i < c.order.size(); ++i)
     for (const auto& p : partCloud(c, c.order[i]).points)
-      if (const auto it = at.find(p); it != at.end()) mine[it->second] = film.on_surface[it->second];
-    r.parts[i].film = coatingFigures(film.thickness_um, film.area_mm2, mine,
+      if (const auto it = at.find(p); it != at.end()) each(i, it->second);
+}
+
+// With zones: the film cloud's points not to be painted, each against its part's frame.
+std::vector<std::uint8_t> keptOutPoints(const PlanContext& c) {
+  const PointCloud& cloud = *c.seen;
+  std::vector<const PartFrame*> frame(cloud.size(), nullptr);
+  const bool by_part = std::any_of(c.options.zones.zones.begin(), c.options.zones.zones.end(),
+                                   [](const Zone& z) { return z.frame == Zone::Frame::part; });
+  if (by_part)
+    forEachUnitPoint(c, [&](std::size_t unit, std::uint32_t i) { frame[i] = c.partFrame(c.result.parts[unit].number); });
+  return keptOutMask(cloud.points, *c.zones, frame);
+}
+
+}  // namespace
+
+void figureEachUnit(PlanContext& c) {
+  PlanResult& r = c.result;
+  if (!r.coating || c.planned.size() < 2) return;
+  const CoatingResult& film = *r.coating;
+  std::vector<std::vector<std::uint8_t>> mine(c.order.size());
+  forEachUnitPoint(c, [&](std::size_t unit, std::uint32_t i) {
+    if (mine[unit].empty()) mine[unit].assign(c.seen->size(), 0);
+    mine[unit][i] = film.on_surface[i] && (film.kept_out.empty() || !film.kept_out[i]);
+  });
+  for (std::size_t i = 0; i < c.order.size(); ++i) {
+    if (mine[i].empty()) mine[i].assign(c.seen->size(), 0);
+    r.parts[i].film = coatingFigures(film.thickness_um, film.area_mm2, mine[i],
                                      c.options.target_thickness_um > 0 ? c.options.target_thickness_um : film.surface.mean_um);
   }
 }
@@ -353,8 +430,10 @@ void predictFilm(PlanContext& c) {
     const KdTree& si = c.seen == c.cloud && c.tree ? *c.tree : seen_index.emplace(c.seen->points);
     g = coatingGeometry(*c.seen, si, r.point_spacing_mm, r.path, o.spray, co);
   }
+  if (c.zones) g->kept_out = keptOutPoints(c);
   if (o.optimise == FilmOptimisation::film) r.optimisation = optimiseTheSpeeds(c, *g, co);
   r.coating = simulateCoating(*c.seen, std::move(*g), r.path, o.spray, co);
+
   figureEachUnit(c);
   r.path.stages.insert(r.path.stages.end(), r.coating->stages.begin(), r.coating->stages.end());
   r.diagnostics.insert(r.diagnostics.end(), r.coating->diagnostics.begin(), r.coating->diagnostics.end());

@@ -193,6 +193,8 @@ struct PlanContext {
   std::vector<std::size_t> order{};      // execution order: result.parts[i] is planned[order[i]]
 
   // Finishing.
+  std::optional<ZoneMap> zones{};                       // with zones: where the gun must not paint
+  std::vector<std::optional<PartFrame>> part_frames{};  // each part's frame (by number - 1), for zones in the part's frame
   std::optional<Clearing> clearing{};  // the obstacle map of the first part's frame: the clearance stage's and the robot's
   PointCloud visible_storage{};        // the visible points of several parts together
   const PointCloud* seen = nullptr;    // what the film lies on: the planned cloud less what is hidden
@@ -200,6 +202,9 @@ struct PlanContext {
   // More than one unit planned (parts, regions): the film lies on their clouds together.
   [[nodiscard]] bool several() const { return separately || planned.size() > 1; }
   [[nodiscard]] const PointCloud& obstacleCloud() const { return *kept; }  // debris and unplanned parts included
+  [[nodiscard]] const PartFrame* partFrame(std::size_t number) const {     // part `number`'s (its top's) frame, if known
+    return number >= 1 && number <= part_frames.size() && part_frames[number - 1] ? &*part_frames[number - 1] : nullptr;
+  }
 };
 
 // plan_prepare.cpp: the cloud's "sensor" field where it holds more than one sensor (a rig's scan).
@@ -218,11 +223,12 @@ void viewPlannedPoints(PlanContext& c);     // the planned cloud, its index view
 void searchInterval(PlanContext& c);        // auto interval: the admissible intervals
 
 // plan_finish.cpp: finishing, in this order.
-void checkClearance(PlanContext& c);  // every motion against the scan and the belt (PlanResult::clearance)
-void secureThePath(PlanContext& c);   // its second half: the path secured against the obstacle map built
-void runOnRobot(PlanContext& c);      // with a robot: feasibility, the program's moves and its cycle time
-void checkCoverage(PlanContext& c);   // a path that leaves most of a part unpainted is refused
-void predictFilm(PlanContext& c);     // simulate, optimise film
+void keepOutOfTheZones(PlanContext& c);  // with zones: the gun off near keep-outs and outside paint-only zones
+void checkClearance(PlanContext& c);     // every motion against the scan and the belt (PlanResult::clearance)
+void secureThePath(PlanContext& c);      // its second half: the path secured against the obstacle map built
+void runOnRobot(PlanContext& c);         // with a robot: feasibility, the program's moves and its cycle time
+void checkCoverage(PlanContext& c);      // a path that leaves most of a part unpainted is refused
+void predictFilm(PlanContext& c);        // simulate, optimise film
 void reportOptionsUsed(PlanContext& c);
 void judge(PlanContext& c);  // the verdict: unsafe, unreachable, moves unreachable, or ok
 

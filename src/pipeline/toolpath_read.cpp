@@ -46,11 +46,13 @@ class DocumentReader {
     if (j_.contains("parameters")) {  // the keys this version knows
       const json known = json::parse(planOptionsToJson(PlanOptions{}));
       json given = json::object();
-      for (const auto& [k, v] : j_["parameters"].items())
-        if (known.contains(k)) given[k] = v;
+      for (const auto& [k, v] : j_["parameters"].items())  // a keep-out mask whose file is gone: the path is read without it
+        if (known.contains(k) && !(k == "keep_out_mask" && v.is_string() && !std::filesystem::exists(v.get<std::string>())))
+          given[k] = v;
       d.options = planOptionsFromJson(given.dump());
       d.point_spacing_mm = j_["parameters"].value("point_spacing_mm", 0.0);
     }
+    if (j_.contains("parts") && j_["parts"].is_array()) partFrames(d);
     d.options.brushes = brushes;
     for (const auto& p : j_.at("passes")) d.path.passes.push_back(pass(p));
     verdict(d);
@@ -103,6 +105,22 @@ class DocumentReader {
       pass.waypoints.push_back(wp);
     }
     return pass;
+  }
+
+  // Each part's top frame from `parts[]` (a wall region's entry has its own pose: not the part's).
+  void partFrames(ToolPathDocument& d) const {
+    for (const json& p : j_["parts"]) {
+      if (!p.contains("number") || !p.contains("centroid") || !p.contains("slicing_axis") || !p.contains("normal_axis")) continue;
+      if (p.contains("region") && p["region"].value("kind", "top") != "top") continue;
+      const auto n = p["number"].get<std::size_t>();
+      if (n < 1 || n > 100000) bad(fmt::format("part number {} out of range", n));
+      PartFrame f;
+      f.centroid = v3(p["centroid"]);
+      const Eigen::Vector3d e1 = v3(p["slicing_axis"]).normalized(), e3 = v3(p["normal_axis"]).normalized();
+      f.axes.col(0) = e1, f.axes.col(2) = e3, f.axes.col(1) = e3.cross(e1).normalized();
+      if (d.part_frames.size() < n) d.part_frames.resize(n);
+      d.part_frames[n - 1] = f;
+    }
   }
 
   // "safe" and the verdict (a file of an earlier version: an unsafe path's verdict is its "safe").

@@ -326,6 +326,9 @@ TEST(Cli, EveryPlanFlagSetsItsConfigurationKey) {
   const CliRun d = run("plan --print-config");
   ASSERT_EQ(d.code, 0) << d.err;
   const auto defaults = nlohmann::json::parse(d.out);
+  // A box on the command line reads back as the zone it is; a mask as its file.
+  const auto box = nlohmann::json::parse(R"([{"polygon": [[1, 2], [4, 2], [4, 5], [1, 5]], "z_mm": [3, 6], "frame": "base"}])");
+  const std::string mask = SPRAYPATH_SAMPLES "/door_scan.ply";
   const std::map<std::string, std::pair<std::string, nlohmann::json>> special = {{"background", {"auto", "auto"}},
                                                                                  {"part", {"2", 2}},
                                                                                  {"pass_direction", {"30", 30.0}},
@@ -339,7 +342,10 @@ TEST(Cli, EveryPlanFlagSetsItsConfigurationKey) {
                                                                                  {"uniformity_tolerance", {"0.05", 0.05}},
                                                                                  {"min_coverage", {"0.5", 0.5}},
                                                                                  {"optimise", {"film", "film"}},
-                                                                                 {"regions", {"top", "top"}}};
+                                                                                 {"regions", {"top", "top"}},
+                                                                                 {"keep_out", {"1,2,3,4,5,6", box}},
+                                                                                 {"paint_only", {"1,2,3,4,5,6", box}},
+                                                                                 {"keep_out_mask", {mask, mask}}};
   std::size_t flags = 0;
   for (const auto& spec : sp::planOptionSpecs()) {
     if (spec.flag.empty()) continue;

@@ -31,7 +31,12 @@ json another(const std::string& key, const json& d, const sp::OptionRange& range
                                                       {"spray_axes_mm", {100.0, 80.0}},
                                                       {"min_clearance_mm", 40.0},
                                                       {"optimise", "film"},
-                                                      {"regions", "top"}};
+                                                      {"regions", "top"},
+                                                      {"keep_out", json::parse(R"([{"polygon": [[0, 0], [1, 0], [1, 1], [0, 1]],
+                                                          "z_mm": [0, 1], "frame": "base", "obstacle": true}])")},
+                                                      {"paint_only", json::parse(R"([{"name": "face", "polygon": [[0, 0],
+                                                          [9, 0], [0, 9]], "z_mm": [-1, 1], "frame": "part"}])")},
+                                                      {"keep_out_mask", SPRAYPATH_SAMPLES "/door_scan.ply"}};
   if (const auto it = special.find(key); it != special.end()) return it->second;
   if (d.is_boolean()) return !d.get<bool>();
   if (d.is_number_integer()) return d.get<long long>() + (range.contains(d.get<double>() + 1) ? 1 : -1);

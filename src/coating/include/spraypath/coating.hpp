@@ -69,6 +69,8 @@ struct CoatingResult {
   std::vector<std::uint8_t> interior;    ///< per cloud point, 1 when farther than the interior distance from the rim
   std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
   std::vector<std::uint8_t> wall;        ///< per cloud point, 1 where the surface is steeper than the wall angle
+  std::vector<std::uint8_t> kept_out;    ///< per cloud point, 1 where not to be painted (CoatingGeometry::kept_out); empty: none
+  double kept_out_area_mm2 = 0;          ///< the surface left out of the figures as kept out
   CoatingFigures surface;                ///< over every point on the surface that faces the gun (no wall)
   CoatingFigures interior_figures;       ///< over interior points of that surface
   CoatingFigures walls;                  ///< over the walls (reference: the surface's)
@@ -94,13 +96,15 @@ struct CoatingResult {
 /// median spacing. Points are processed in tiles that share one range query into the gun samples'
 /// k-d tree; parallel over tiles, deterministic (each point sums its samples in one fixed order; with
 /// occlusion, parallel over samples with exact fixed-point sums). Throws Error(usage) for bad
-/// options, Error(bad_input) for an empty cloud or a path that never sprays.
+/// options, Error(bad_input) for an empty cloud or a path that never sprays. `kept_out`: per
+/// point, 1 where not to be painted (CoatingGeometry::kept_out; empty: none).
 [[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const KdTree& tree, double spacing_mm, const ToolPath& path,
-                                            const SprayModel& model, const CoatingOptions& options = {});
+                                            const SprayModel& model, const CoatingOptions& options = {},
+                                            std::vector<std::uint8_t> kept_out = {});
 
 /// As above, building the k-d tree and the spacing itself.
 [[nodiscard]] CoatingResult simulateCoating(const PointCloud& cloud, const ToolPath& path, const SprayModel& model,
-                                            const CoatingOptions& options = {});
+                                            const CoatingOptions& options = {}, std::vector<std::uint8_t> kept_out = {});
 
 /// The film (µm) `path` lays at each of a few `points` (mm, base frame; `normals` unit, outward):
 /// the same gun samples, footprint and reach as simulateCoating, no occlusion, every gun sample
@@ -120,8 +124,11 @@ struct CoatingGeometry {
   std::vector<std::uint8_t> on_surface;  ///< per cloud point, 0 for a stray point far off its neighbours' plane
   std::vector<std::uint8_t> interior;    ///< per cloud point, 1 when farther than the interior distance from the rim
   std::vector<std::uint8_t> wall;        ///< per cloud point, 1 where the surface is steeper than the wall angle
-  double spacing_mm = 0;                 ///< the cloud's median spacing it was computed with
-  double interior_distance_mm = 0;       ///< the distance used
+  /// Per cloud point, 1 where it is not to be painted (a keep-out or outside the paint-only zones,
+  /// zones.hpp): left out of the figures and of the film optimisation; empty: none. The caller sets it.
+  std::vector<std::uint8_t> kept_out;
+  double spacing_mm = 0;            ///< the cloud's median spacing it was computed with
+  double interior_distance_mm = 0;  ///< the distance used
   std::size_t off_surface_points = 0;
   std::size_t rim_points = 0;
   /// Cloud indices of the rim points (the edge stage's boundary clusters), in cluster order.

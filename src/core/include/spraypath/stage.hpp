@@ -53,6 +53,7 @@ enum class StageId : std::uint8_t {
   edge_gun_path,
   pass_placement,
   gun_speed,
+  zones,
   obstacle_map,
   clearance,
   robot_feasibility,

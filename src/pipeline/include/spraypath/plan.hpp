@@ -27,6 +27,7 @@
 #include "spraypath/spacing.hpp"
 #include "spraypath/spline.hpp"
 #include "spraypath/visibility.hpp"
+#include "spraypath/zones.hpp"
 
 namespace spraypath {
 
@@ -112,7 +113,10 @@ struct PlanOptions {
   /// Least distance from the gun tip to the part and the belt on every motion, mm, > 0; unset: half the standoff.
   std::optional<double> min_clearance_mm;
   ClearanceOptions clearance;  ///< repairs and the travel plane (clearance.hpp)
-  MotionOptions motion;        ///< the program's approach, travel and home moves that the clearance stage checks
+  /// Keep-out and paint-only zones and a keep-out mask (zones.hpp): the gun off near them, their
+  /// surface out of the film figures, obstacle zones in the clearance check. None by default.
+  ZoneOptions zones;
+  MotionOptions motion;  ///< the program's approach, travel and home moves that the clearance stage checks
   /// The robot that runs the program (`--robot`): when given, every pass is checked for reach,
   /// joint limits, one configuration and the wrist singularity after the clearance stage
   /// (PlanResult::robot). The tool turns about its spray axis only for a round spray.

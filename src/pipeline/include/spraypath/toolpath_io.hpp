@@ -62,6 +62,9 @@ struct ToolPathDocument {
   std::optional<PartTrigger> trigger;  ///< `trigger`: where the part's first profile was taken on the line
   double point_spacing_mm = 0;         ///< `parameters.point_spacing_mm` (0: not given)
   std::optional<Plane> belt;           ///< the belt plane the clearance stage checked against (`safety.belt_plane`)
+  /// Each part's frame (by number − 1; its top's, from `parts[]`: centroid, slicing_axis,
+  /// normal_axis), for keep-out zones in the part's frame; nullopt where the file has none.
+  std::vector<std::optional<PartFrame>> part_frames;
   /// `diagnostics` (a file of an earlier version with a `warnings` list of strings: each one with
   /// code "warning").
   Diagnostics diagnostics;
