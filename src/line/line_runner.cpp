@@ -369,7 +369,7 @@ class Runner {
   // The one sensor: its frames separated as they are read.
   void ingest() {
     const bool pace = replayed();
-    while (!stop_.stop_requested() && pump(*streams_[0], [&](std::vector<ProfileFrame> fs) { frames(fs, pace); })) {
+    while (!stop_.stop_requested() && pump(*streams_[0], [&](const std::vector<ProfileFrame>& fs) { frames(fs, pace); })) {
     }
   }
 
