@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "line_streams.hpp"
 #include "spraypath/delivery.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
@@ -25,6 +26,7 @@
 
 namespace spraypath {
 
+using detail::SensorStreams;
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 using ojson = nlohmann::ordered_json;
@@ -163,25 +165,14 @@ class Runner {
         stop_(std::move(stop)),
         sep_(separation(c)),
         log_(prepareOutput(c.output), echo),
+        streams_(c, [this](const char* event, const ojson& fields) { log_.emit(event, fields); }),
         ring_(kRing, {std::numeric_limits<std::int64_t>::min(), Clock::time_point{}}) {
-    if (c_.sensor_sources.empty()) streams_.push_back(std::make_unique<Stream>("", c.source, c.format));
-    for (std::size_t k = 0; k < c_.sensor_sources.size(); ++k)
-      streams_.push_back(
-          std::make_unique<Stream>(c_.line.rig->sensors[k].name, c_.sensor_sources[k].source, c_.sensor_sources[k].format));
     if (c_.plan.auto_interval) search_ = optimiseInterval(c_.plan.spray, c_.plan.spacing);
   }
 
   LineSummary run() {
-    const bool one_format =
-        std::all_of(streams_.begin(), streams_.end(), [&](const auto& st) { return st->format == streams_[0]->format; });
-    ojson started{{"source", sourceName()}, {"format", one_format ? formatName(streams_[0]->format) : "mixed"}};
-    if (c_.line.rig) {
-      started["sensors"] = ojson::array();
-      for (const auto& st : streams_)
-        started["sensors"].push_back(
-            {{"sensor", st->name}, {"source", st->source.describe()}, {"format", formatName(st->format)}});
-    }
-    started.update(ojson{{"realtime", replayed()},
+    ojson started = streams_.describe();
+    started.update(ojson{{"realtime", streams_.replayed()},
                          {"folder", c_.output.folder.string()},
                          {"workers", c_.workers},
                          {"frame_pitch_mm", c_.line.scan.framePitch()},
@@ -202,10 +193,10 @@ class Runner {
       });
     warmed.wait();  // the stream is read once every worker is warm
     try {
-      if (c_.line.rig)
-        ingestRig();
-      else
-        ingest();
+      const bool pace = streams_.replayed();
+      streams_.read(
+          stop_, [&](const std::vector<ProfileFrame>& fs) { frames(fs, pace); },
+          [&](const std::vector<RigFrame>& fs) { frames(fs, pace); });
     } catch (const std::exception& e) {  // not a fault of the stream: log it and shut down cleanly
       log_.emit("line_error", {{"error", e.what()}});
       s_.stopped = true;
@@ -226,7 +217,8 @@ class Runner {
     std::sort(latencies_.begin(), latencies_.end());
     for (const auto& l : latencies_) s_.latency_ms.push_back(l.second);
     s_.stats = sep_.stats();
-    for (const auto& st : streams_) s_.garbled += st->garbled();
+    s_.garbled = streams_.garbled();
+    s_.stalls = streams_.stalls(), s_.disconnects = streams_.disconnects();
     std::vector<double> sorted = s_.latency_ms;
     std::sort(sorted.begin(), sorted.end());
     auto pct = [&](double q) {
@@ -260,7 +252,6 @@ class Runner {
 
  private:
   static constexpr std::size_t kRing = 1 << 16;  // arrival times of the last 65,536 frames
-  static constexpr std::size_t kRigHeld = 4096;  // a rig: frames of one sensor held for the merge at most
 
   // One plan of a flat 600 × 500 mm plate (a 2 mm grid) in each worker before the first part, so
   // that the first part's latency does not include starting that worker's OpenMP threads (each
@@ -275,164 +266,6 @@ class Runner {
       (void)plan(plate, c_.plan, {search_ ? &*search_ : nullptr, &tree});
     } catch (const std::exception&) {  // options a plate cannot be planned with: the first part shows them
     }
-  }
-
-  // One sensor's byte stream: its source and decoder, and what it has sent.
-  struct Stream {
-    Stream(std::string sensor, const SourceOptions& o, FrameDecoder::Format f)
-        : name(std::move(sensor)), options(o), format(f), source(o), decoder(f) {}
-    std::string name;  // the rig's sensor ("" for the one sensor)
-    SourceOptions options;
-    FrameDecoder::Format format;
-    ByteSource source;
-    FrameDecoder decoder;
-    Clock::time_point last_data = Clock::now();
-    bool stalled = false;
-    std::size_t garbled_before = 0, garbled_logged = 0;
-    [[nodiscard]] std::size_t garbled() const { return decoder.garbled() + garbled_before; }
-  };
-
-  static const char* formatName(FrameDecoder::Format f) { return f == FrameDecoder::Format::csv ? "csv" : "binary"; }
-  [[nodiscard]] std::string sourceName() const {
-    return c_.line.rig ? fmt::format("a rig of {} sensors", streams_.size()) : streams_[0]->source.describe();
-  }
-  // Frames released at the recorded rate: every sensor replays a file.
-  [[nodiscard]] bool replayed() const {
-    return c_.realtime && std::all_of(streams_.begin(), streams_.end(),
-                                      [](const auto& st) { return st->options.kind == SourceOptions::Kind::file; });
-  }
-  // An event about a stream, naming its sensor where there is a rig.
-  void emit(const Stream& st, const char* event, ojson fields) {
-    if (!st.name.empty()) fields["sensor"] = st.name;
-    log_.emit(event, fields);
-  }
-
-  // One read of a stream (waiting up to 50 ms): what it says goes to the log, the frames it
-  // completes to `sink`. False at the end of the stream.
-  bool pump(Stream& st, const std::function<void(std::vector<ProfileFrame>)>& sink) {
-    std::string buf;
-    const ReadStatus status = st.source.read(buf, std::chrono::milliseconds(50));
-    const auto now = Clock::now();
-    switch (status) {
-      case ReadStatus::data:
-        if (st.stalled) emit(st, "source_resumed", {{"stalled_s", round3(msBetween(st.last_data, now) / 1000)}});
-        st.stalled = false;
-        st.last_data = now;
-        sink(decode(st, st.decoder.feed(buf)));
-        break;
-      case ReadStatus::timeout:
-        if (!st.stalled && msBetween(st.last_data, now) > 1000 * c_.stall_timeout_s) {
-          st.stalled = true;
-          countFault(s_.stalls);
-          emit(st, "source_stalled",
-               {{"source", st.source.describe()}, {"no_data_s", round3(msBetween(st.last_data, now) / 1000)}});
-        }
-        break;
-      case ReadStatus::connected:
-        emit(st, "source_connected", {{"source", st.source.describe()}});
-        st.last_data = now, st.stalled = false;
-        break;
-      case ReadStatus::disconnected:
-        countFault(s_.disconnects);
-        sink(decode(st, st.decoder.finish()));  // what the peer sent before it went
-        st.garbled_before += st.decoder.garbled();
-        st.decoder = FrameDecoder(st.format);
-        emit(st, "source_disconnected", {{"source", st.source.describe()}, {"reconnect", st.options.reconnect}});
-        st.last_data = now;
-        break;
-      case ReadStatus::end:
-        sink(decode(st, st.decoder.finish()));
-        emit(st, "source_ended", {{"source", st.source.describe()}});
-        return false;
-    }
-    return true;
-  }
-
-  void countFault(std::uint64_t& counter) {
-    const std::lock_guard lock(m_);
-    ++counter;
-  }
-
-  // The frames a stream's bytes completed, after logging the garbled lines or frames among them.
-  std::vector<ProfileFrame> decode(Stream& st, std::vector<ProfileFrame> fs) {
-    const std::size_t garbled = st.garbled();
-    if (garbled > st.garbled_logged) {
-      emit(st, "garbled",
-           {{"skipped", garbled - st.garbled_logged},
-            {"total", garbled},
-            {"what", st.format == FrameDecoder::Format::csv ? "lines" : "frames"}});
-      st.garbled_logged = garbled;
-    }
-    return fs;
-  }
-
-  // The one sensor: its frames separated as they are read.
-  void ingest() {
-    const bool pace = replayed();
-    while (!stop_.stop_requested() && pump(*streams_[0], [&](const std::vector<ProfileFrame>& fs) { frames(fs, pace); })) {
-    }
-  }
-
-  // A rig: every sensor read on its own thread into the merger; its merged frames separated here.
-  // A sensor that sends nothing for stall_timeout_s while the others send is given up on
-  // (sensor_lost) and planned around until it sends again (sensor_resumed).
-  void ingestRig() {
-    FrameMerger merger(streams_.size());
-    std::vector<Clock::time_point> last_frame(streams_.size(), Clock::now());
-    std::mutex mx;
-    std::condition_variable cv;
-    std::size_t ended = 0;
-    std::vector<std::jthread> readers;
-    for (std::size_t k = 0; k < streams_.size(); ++k)
-      readers.emplace_back([&, k] {
-        auto sink = [&](std::vector<ProfileFrame> fs) {
-          std::unique_lock lock(mx);
-          for (auto& f : fs) {
-            const std::int64_t counter = f.counter;
-            if (merger.add(k, std::move(f))) emit(*streams_[k], "sensor_resumed", {{"frame", counter}});
-            last_frame[k] = Clock::now();
-          }
-          cv.notify_all();
-          // Held back while the merge waits for the others (a file read far ahead of them).
-          cv.wait(lock, [&] { return merger.held(k) < kRigHeld || stop_.stop_requested() || merger.lost(k); });
-        };
-        while (!stop_.stop_requested() && pump(*streams_[k], sink)) {
-        }
-        const std::lock_guard lock(mx);
-        merger.end(k);
-        ++ended;
-        cv.notify_all();
-      });
-    const bool pace = replayed();
-    std::unique_lock lock(mx);
-    while (!stop_.stop_requested()) {
-      cv.wait_for(lock, std::chrono::milliseconds(20));
-      loseSilentSensors(merger, last_frame);
-      std::vector<RigFrame> ready = merger.ready();
-      const bool done = ended == streams_.size() && merger.held() == 0;
-      cv.notify_all();
-      lock.unlock();
-      frames(ready, pace);
-      lock.lock();
-      if (done) break;
-    }
-    lock.unlock();
-    cv.notify_all();
-    readers.clear();
-  }
-
-  // Sensors the merge is waiting on that have sent nothing for stall_timeout_s while others have.
-  void loseSilentSensors(FrameMerger& merger, const std::vector<Clock::time_point>& last_frame) {
-    if (merger.held() == 0) return;
-    const auto now = Clock::now();
-    for (std::size_t k = 0; k < streams_.size(); ++k)
-      if (merger.starving(k) && msBetween(last_frame[k], now) > 1000 * c_.stall_timeout_s) {
-        merger.lose(k);
-        emit(*streams_[k], "sensor_lost",
-             {{"no_frames_s", round3(msBetween(last_frame[k], now) / 1000)},
-              {"what",
-               "the parts on the belt are planned from the other sensors (their diagnostic sensor_lost) until it sends again"}});
-      }
   }
 
   std::vector<LinePart> separate(const ProfileFrame& f) { return sep_.push(f.counter, f.samples, f.encoder_mm); }
@@ -631,7 +464,7 @@ class Runner {
     fs::create_directories(dir);
     const PartTrigger trig{p.first_frame, p.first_belt_mm};
     const Delivery d = deliver(r, c_.plan,
-                               {.source = {fmt::format("{} part {}", sourceName(), p.sequence), p.cloud.size(), "mm"},
+                               {.source = {fmt::format("{} part {}", streams_.name(), p.sequence), p.cloud.size(), "mm"},
                                 .trigger = trig,
                                 .conveyor = c_.conveyor,
                                 .motion = programMotion()});
@@ -701,7 +534,6 @@ class Runner {
 
   const LineConfig& c_;
   std::stop_token stop_;
-  std::vector<std::unique_ptr<Stream>> streams_;  // one, or a rig's in its order
   struct {
     std::uint64_t tracks = 0;
     std::size_t points = 0, largest = 0;
@@ -709,6 +541,7 @@ class Runner {
   } debris_;  // the debris since the last summary (ingestion thread)
   LineSeparator sep_;
   EventLog log_;
+  SensorStreams streams_;
   std::optional<SpacingResult> search_;
   JobQueue queue_;
   std::vector<std::pair<std::int64_t, Clock::time_point>> ring_;
