@@ -85,47 +85,18 @@ LineGenerator::LineGenerator(const LineStreamOptions& options) : o_(options), rn
   if (o.rig) placeSolids();
 }
 
-// A rig's rays meet each part's solid (its own, or the slab under its top surface).
+// A rig's rays meet each part's solid (its own, or the slab under its top surface), cast in the
+// part's frame (each caster tests its own bounding box first).
 void LineGenerator::placeSolids() {
-  std::vector<Eigen::AlignedBox3d> local;
-  for (const PartModel& m : models_) {
-    const Mesh mesh = m.solid ? *m.solid : tessellate(m, 2.0);
-    Eigen::AlignedBox3d box;
-    for (const auto& v : mesh.vertices) box.extend(v.cast<double>());
-    local.push_back(box);
-    solids_.push_back(std::make_shared<const detail::RayCaster>(mesh));
-  }
-  for (std::size_t k = 0; k < parts_.size(); ++k) {
-    Eigen::AlignedBox3d box;
-    for (int c = 0; c < 8; ++c)
-      box.extend(parts_[k].part_to_base * local[k % models_.size()].corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
-    boxes_.push_back(box);
-  }
+  for (const PartModel& m : models_)
+    solids_.push_back(std::make_shared<const detail::RayCaster>(m.solid ? *m.solid : tessellate(m, 2.0)));
+  for (const PlacedPart& p : parts_) to_part_.push_back(p.part_to_base.inverse());
 }
 
 bool LineGenerator::dropped(std::int64_t c) const {
   return std::any_of(o_.dropped_frames.begin(), o_.dropped_frames.end(),
                      [c](const auto& r) { return c >= r.first && c < r.second; });
 }
-
-namespace {
-// The entry distance of the ray into the box, if it meets it before `t_max`.
-std::optional<double> entersBox(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                double t_max) {
-  double lo = 0, hi = t_max;
-  for (int a = 0; a < 3; ++a) {
-    if (std::abs(d[a]) < 1e-12) {
-      if (o[a] < box.min()[a] || o[a] > box.max()[a]) return std::nullopt;
-      continue;
-    }
-    double t0 = (box.min()[a] - o[a]) / d[a], t1 = (box.max()[a] - o[a]) / d[a];
-    if (t0 > t1) std::swap(t0, t1);
-    lo = std::max(lo, t0), hi = std::min(hi, t1);
-    if (lo > hi) return std::nullopt;
-  }
-  return lo;
-}
-}  // namespace
 
 // One frame of one sensor of the rig: a sample every pitch along its line, the first solid its
 // ray meets, else the belt (within its width), with noise and outliers.
@@ -147,8 +118,7 @@ void LineGenerator::rigSamples(std::int64_t c, std::size_t k, std::vector<Eigen:
     double t = t_belt;
     bool part = false;
     for (std::size_t p = 0; p < parts_.size(); ++p) {
-      if (!entersBox(boxes_[p], o, dir, t)) continue;
-      const Eigen::Isometry3d to_part = parts_[p].part_to_base.inverse();
+      const Eigen::Isometry3d& to_part = to_part_[p];
       if (const auto hit = solids_[p % solids_.size()]->cast(to_part * o, to_part.linear() * dir, t)) t = hit->t, part = true;
     }
     const double r_out = uni(rng), r_mag = uni(rng), r_sign = uni(rng), r_noise = noise(rng);

@@ -185,9 +185,9 @@ class LineGenerator {
   std::mt19937_64 rng_;
   std::normal_distribution<double> noise_{0, 1};
   std::uniform_real_distribution<double> unit_{0, 1};
-  // A rig: each model's solid for its rays, each placed part's box on the belt.
+  // A rig: each model's solid for its rays, each placed part's base-to-part transform.
   std::vector<std::shared_ptr<const detail::RayCaster>> solids_;
-  std::vector<Eigen::AlignedBox3d> boxes_;
+  std::vector<Eigen::Isometry3d> to_part_;
   void placeSolids();
   [[nodiscard]] bool dropped(std::int64_t counter) const;
   void rigSamples(std::int64_t counter, std::size_t sensor, std::vector<Eigen::Vector2d>& samples) const;
