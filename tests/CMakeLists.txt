@@ -31,6 +31,7 @@ add_executable(spraypath_tests
   coating/test_film_optimisation.cpp
   motion/test_clearance.cpp
   motion/test_conveyor.cpp
+  motion/test_motion.cpp
   motion/test_zones.cpp
   robot/test_kinematics.cpp
   robot/test_robot_model.cpp

@@ -182,6 +182,12 @@ const std::vector<DiagnosticSpec>& table() {
        "cycle time (`--robot`)",
        {"moves"},
        "gun-off moves run as joint moves (the wrist cannot follow the line, or a configuration change)"},
+      {C::robot_travel_by_home,
+       "robot_travel_by_home",
+       "cycle time (`--robot`)",
+       {"passes"},
+       "moves between passes the arm cannot make across the travel plane go by the home pose instead (the named passes: "
+       "`via_home` in the tool path); a robot base nearer the part makes them straight"},
       {C::placement_skipped,
        "placement_skipped",
        "pass placement (`auto`, `optimise film`)",

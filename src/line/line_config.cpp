@@ -291,7 +291,7 @@ const std::vector<Entry>& table() {
                   "approach, retract and moves between passes, mm/s"),
       LINE_NUMBER("output.program", "zone_mm", program, zone_mm, in(0, 200), "blending, mm (0: exact stops)"),
       LINE_NUMBER("output.program", "clearance_mm", program, clearance_mm, ge(0),
-                  "approach and retract distance back along the spray axis, mm"),
+                  "approach and retract distance (back along the spray axis, up for a gun turned over 60° from down), mm"),
       Entry{{"output.program", {"gun_output", "", false, "the gun signal: a RAPID name, or an output number (KRL, FANUC, UR)"}},
             [](const LineConfig& c) { return json(program(c).gun_output); },
             [](LineConfig& c, const ConfigValue& v, const fs::path&) { program(c).gun_output = signalOf(v); }},

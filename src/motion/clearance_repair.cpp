@@ -22,10 +22,11 @@ struct Repairs {
 };
 
 // A piece of `from` (its kind and part) as a pass of its own; the gun goes off at its end when the
-// pass was cut there.
-Pass pieceOf(const Pass& from, std::vector<Waypoint>&& waypoints, bool closed, bool cut_after) {
+// pass was cut there. The first piece is reached as `from` was (by home where it was).
+Pass pieceOf(const Pass& from, std::vector<Waypoint>&& waypoints, bool closed, bool cut_after, bool first_piece) {
   Pass q;
   q.kind = from.kind, q.part = from.part, q.region = from.region, q.closed = closed, q.hole = from.hole;
+  q.via_home = first_piece && from.via_home;
   q.waypoints = std::move(waypoints);
   if (cut_after) q.waypoints.back().spray = false;
   return q;
@@ -189,12 +190,14 @@ Repairs repairWaypoints(ToolPath& path, const Obstacles& obs, double min_mm, con
                        "{:.0f}° of tilt keeps {:.0f} mm from the part",
                        p + 1, here.cut, o.max_backoff_mm, o.max_tilt_deg, min_mm),
            {{"pass", pass_number}, {"waypoints", static_cast<double>(here.cut)}, {"clearance_mm", min_mm}}});
+    const std::size_t pieces_before = passes.size();
     for (auto& piece : pieces) {
       if (piece.size() < 2) {
         here.cut += piece.size();
         continue;
       }
-      passes.push_back(pieceOf(pass, std::move(piece), pass.closed && here.cut == 0, here.cut > 0));  // a cut piece ends gun off
+      passes.push_back(pieceOf(pass, std::move(piece), pass.closed && here.cut == 0, here.cut > 0,  // a cut piece ends gun off
+                               passes.size() == pieces_before));
     }
     total.moved += here.moved, total.cut += here.cut, total.tilted += here.tilted;
     total.max_back = std::max(total.max_back, here.max_back), total.max_tilt = std::max(total.max_tilt, here.max_tilt);
@@ -275,9 +278,10 @@ std::pair<std::size_t, std::size_t> trimAtUnsafeMoves(ToolPath& path, const std:
     dropped += first + (ws.size() - last);
     std::sort(cut_before[p].begin(), cut_before[p].end());
     std::vector<Waypoint> piece;
+    const std::size_t pieces_before = out.size();
     auto flush = [&](bool cut) {
       if (piece.size() >= 2) {
-        out.push_back(pieceOf(pass, std::move(piece), false, cut));  // the gun is off over the cut
+        out.push_back(pieceOf(pass, std::move(piece), false, cut, out.size() == pieces_before));  // the gun is off over the cut
       } else {
         dropped += piece.size();
       }

@@ -61,6 +61,13 @@ Eigen::Isometry3d homePose(const MotionOptions& o, const Eigen::Vector3d& up, co
   return home;
 }
 
+// The way the gun comes to a pass and leaves it: back along its spray axis, or up where the axis is
+// turned more than 60° from straight down (a wall's band: along the wall at its standoff, not out
+// into the cell where the arm may not reach).
+Eigen::Vector3d awayFrom(const Eigen::Vector3d& spray, const Eigen::Vector3d& up) {
+  return -spray.dot(up) >= 0.5 ? Eigen::Vector3d(-spray) : up;
+}
+
 // A pose lifted along `up` onto the travel plane at `height` (the pose itself when it is above it).
 Eigen::Isometry3d lifted(const Eigen::Isometry3d& t, const Eigen::Vector3d& up, double height) {
   Eigen::Isometry3d l = t;
@@ -70,10 +77,11 @@ Eigen::Isometry3d lifted(const Eigen::Isometry3d& t, const Eigen::Vector3d& up, 
 }
 
 // The moves to pass p's approach pose `a`: one joint move without a travel plane; with one, from
-// the last retract up to the plane, across it and down to the approach (the first pass: down from
+// the last retract up to the plane, across it (a pass marked via_home: a joint move to home and one
+// back down to above its approach) and down to the approach (the first pass: down from
 // home, or a joint move straight to an approach above the plane).
 void appendApproach(std::vector<Motion>& m, const ToolPath& path, const Eigen::Vector3d& up, const Eigen::Isometry3d& a,
-                    std::size_t p, bool first, double v_travel) {
+                    const Eigen::Isometry3d& home, std::size_t p, bool first, double v_travel) {
   auto move = [&](Motion::Kind kind, Motion::Role role, const Eigen::Isometry3d& pose, std::size_t waypoint) {
     m.push_back(
         {.kind = kind, .role = role, .pose = pose, .speed_mm_s = v_travel, .gun = false, .pass = p, .waypoint = waypoint});
@@ -89,12 +97,18 @@ void appendApproach(std::vector<Motion>& m, const ToolPath& path, const Eigen::V
   auto differs = [&](const Eigen::Isometry3d& t) { return (t.translation() - m.back().pose.translation()).norm() > 1e-9; };
   if (first) {
     if (descend) move(Motion::Kind::joint, Motion::Role::travel, above, k++);
-  } else {  // from the last retract: up to the plane, across on it, down in the approach
+  } else {  // from the last retract: up to the plane, across on it (or by home), down in the approach
     const Eigen::Isometry3d rise = lifted(m.back().pose, up, height);
     if (differs(rise)) move(Motion::Kind::linear, Motion::Role::travel, rise, k++);
-    if (descend && differs(above)) move(Motion::Kind::linear, Motion::Role::travel, above, k++);
+    if (path.passes[p].via_home) {
+      move(Motion::Kind::joint, Motion::Role::travel, home, k++);
+      if (descend) move(Motion::Kind::joint, Motion::Role::travel, above, k++);
+    } else if (descend && differs(above)) {
+      move(Motion::Kind::linear, Motion::Role::travel, above, k++);
+    }
   }
-  move(first && !descend ? Motion::Kind::joint : Motion::Kind::linear, Motion::Role::approach, a, 0);
+  const bool from_home = first || path.passes[p].via_home;
+  move(from_home && !descend ? Motion::Kind::joint : Motion::Kind::linear, Motion::Role::approach, a, 0);
 }
 
 }  // namespace
@@ -124,8 +138,8 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
     const auto& ws = path.passes[p].waypoints;
     if (ws.empty()) continue;
     Eigen::Isometry3d a = poseOf(ws.front().position, ws.front().orientation);
-    a.translation() -= o.approach_mm * ws.front().sprayDirection();
-    appendApproach(m, path, up, a, p, first, v_travel);
+    a.translation() += o.approach_mm * awayFrom(ws.front().sprayDirection(), up);
+    appendApproach(m, path, up, a, home, p, first, v_travel);
     first = false;
     for (std::size_t i = 0; i < ws.size(); ++i) {
       const bool gun = i > 0 && ws[i - 1].spray;
@@ -141,7 +155,7 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
                    .waypoint = i});
     }
     Eigen::Isometry3d r = poseOf(ws.back().position, ws.back().orientation);
-    r.translation() -= o.approach_mm * ws.back().sprayDirection();
+    r.translation() += o.approach_mm * awayFrom(ws.back().sprayDirection(), up);
     gunOff(Motion::Kind::linear, Motion::Role::retract, r, p, ws.size() - 1);
   }
   if (path.travel) {

@@ -403,7 +403,8 @@ const std::vector<Entry>& table() {
       SPRAYPATH_NUMBER("clearance_cell_mm", "", clearance.cell_mm, ge(0),
                        "the clearance height map's cell, mm (0: the point spacing within [1, 5])"),
       SPRAYPATH_NUMBER("approach_mm", "", motion.approach_mm, ge(0),
-                       "approach and retract distance along the spray axis that the clearance check assumes, mm"),
+                       "approach and retract distance that the clearance check assumes (back along the spray axis, up for a gun "
+                       "turned over 60° from down), mm"),
       SPRAYPATH_NUMBER("travel_speed_mm_s", "", motion.travel_speed_mm_s, gt(0),
                        "approach, retract and travel speed of the motions checked, mm/s"),
       // Keep-out and paint-only zones.

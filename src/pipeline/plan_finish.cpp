@@ -152,6 +152,47 @@ void secureThePath(PlanContext& c) {
 
 namespace {
 
+// The pass whose move from the pass before the arm cannot make across the travel plane (the first
+// problem of `j`, at a travel or approach move into a pass after the first that does not go by home
+// yet), or none.
+std::optional<std::size_t> passToTakeByHome(const std::vector<Motion>& m, const ProgramJoints& j, const ToolPath& path) {
+  if (!j.problem_motion) return std::nullopt;
+  const Motion& at = m[*j.problem_motion];
+  const auto first = std::find_if(m.begin(), m.end(), [](const Motion& x) { return x.role == Motion::Role::path; });
+  const bool between = at.role == Motion::Role::travel || at.role == Motion::Role::approach;
+  if (!between || at.pass >= path.passes.size() || at.pass == first->pass || path.passes[at.pass].via_home) return std::nullopt;
+  return at.pass;
+}
+
+// The program's joint values; a move between passes the arm cannot make across the travel plane
+// goes by home instead (the path marks the pass via_home; the clearance stage checks the new moves).
+ProgramJoints programJointsOnTheWayHome(PlanContext& c, const FeasibilityResult& f, std::vector<Motion>& motions) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  const JointMoveCheck check = jointMoveClearance(c.clearing->obstacles, o.minClearance());
+  motions = motionList(r.path, r.gun_speed_mm_s, o.motion);
+  ProgramJoints joints = programJoints(motions, f, *o.robot, check);
+  std::vector<std::size_t> by_home;
+  for (std::optional<std::size_t> p;
+       !joints.complete && by_home.size() < r.path.passes.size() && (p = passToTakeByHome(motions, joints, r.path));) {
+    r.path.passes[*p].via_home = true, by_home.push_back(*p);
+    secureThePath(c);
+    motions = motionList(r.path, r.gun_speed_mm_s, o.motion);
+    joints = programJoints(motions, f, *o.robot, check);
+  }
+  if (!by_home.empty()) {
+    std::string named;
+    for (const std::size_t p : by_home) named += fmt::format("{}{}", named.empty() ? "" : ", ", p + 1);
+    r.diagnostics.push_back(
+        {DiagnosticCode::robot_travel_by_home,
+         fmt::format("{} cannot make the move{} into pass{} {} straight across the travel plane; {} by the home pose",
+                     o.robot->name, by_home.size() > 1 ? "s" : "", by_home.size() > 1 ? "es" : "", named,
+                     by_home.size() > 1 ? "they go" : "it goes"),
+         {{"passes", static_cast<double>(by_home.size())}}});
+  }
+  return joints;
+}
+
 // With every pass feasible: the joint values of the program's moves between the passes (a gun-off
 // move run as a joint move has its gun path checked against the scan, as every move is) and the
 // program's time on the robot.
@@ -159,8 +200,8 @@ void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
   PlanResult& r = c.result;
   const PlanOptions& o = c.options;
   const Stopwatch clock;
-  const std::vector<Motion> motions = motionList(r.path, r.gun_speed_mm_s, o.motion);
-  ProgramJoints joints = programJoints(motions, f, *o.robot, jointMoveClearance(c.clearing->obstacles, o.minClearance()));
+  std::vector<Motion> motions;
+  ProgramJoints joints = programJointsOnTheWayHome(c, f, motions);
   if (!joints.complete) {
     r.robot_moves_problem = joints.problem;
     r.diagnostics.push_back(

@@ -61,6 +61,7 @@ std::string passesJson(const std::vector<Pass>& passes) {
     out.append("   \"kind\": \"").append(passKindName(p.kind)).append("\",\n");
     out.append("   \"part\": ").append(std::to_string(p.part)).append(",\n");
     if (p.region > 0) out.append("   \"region\": ").append(std::to_string(p.region)).append(",\n");
+    if (p.via_home) out += "   \"via_home\": true,\n";
     out += "   \"waypoints\": [";
     if (p.waypoints.empty()) {
       out += "]\n";

@@ -91,6 +91,7 @@ class DocumentReader {
     pass.part = count(p, "part", 1);
     if (pass.part < 1) bad("a pass's \"part\" must be >= 1");
     pass.region = count(p, "region", 0);
+    pass.via_home = p.value("via_home", false);
     for (const auto& w : p.at("waypoints")) {
       Waypoint wp;
       wp.position = v3(w.at("position"));

@@ -112,6 +112,7 @@ class JointPlanner {
  private:
   void fail(std::size_t k, const std::string& why) {
     if (!out_.problem.empty()) return;
+    out_.problem_motion = k;
     if (m_[k].role == Motion::Role::path)
       out_.problem = fmt::format("the move to waypoint {} of pass {}: {}", m_[k].waypoint, m_[k].pass + 1, why);
     else

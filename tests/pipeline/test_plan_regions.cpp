@@ -22,6 +22,20 @@ namespace sp = spraypath;
 
 namespace {
 
+// The robot runs the whole program (every move between the passes too) and it is timed: the time
+// home to home covers the gun-on time, and the moves into a pass that go by home are the ones the
+// path marks (robot_travel_by_home names as many).
+void expectRunAndTimed(const sp::PlanResult& r) {
+  ASSERT_TRUE(r.program_joints.has_value()) << r.robot_moves_problem;
+  EXPECT_TRUE(r.program_joints->complete) << r.program_joints->problem;
+  ASSERT_TRUE(r.cycle.has_value());
+  EXPECT_GT(r.cycle->gun_on_s, 0);
+  EXPECT_GT(r.cycle->total_s, r.cycle->gun_on_s);
+  const auto by_home = std::count_if(r.path.passes.begin(), r.path.passes.end(), [](const sp::Pass& p) { return p.via_home; });
+  const sp::Diagnostic* said = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::robot_travel_by_home);
+  EXPECT_EQ(said ? said->figures.at("passes") : 0.0, static_cast<double>(by_home));
+}
+
 // A part scanned as a line would scan it: three sensors, noise, air outliers, turned on the belt.
 sp::SynthScan rigScanned(const std::string& part, double yaw_deg) {
   sp::ScannerOptions so;
@@ -221,6 +235,23 @@ TEST(PlanRegions, AWallTheRobotCannotSprayIsLeftOutWithItsArea) {
   EXPECT_GE(walls_kept, 2u) << "the walls it reaches keep their passes";
   ASSERT_TRUE(r.robot.has_value());
   for (const sp::PassJoints& pj : r.robot->passes) EXPECT_TRUE(pj.feasible) << "pass " << pj.pass << ": the rest it reaches";
+  expectRunAndTimed(r);
+}
+
+// Placed where it reaches the whole box (0.2 m nearer the belt than its bundled base), the arm
+// paints every wall: nothing left out, the program runs and is timed.
+TEST(PlanRegions, AnArmPlacedWhereItReachesPaintsEveryWallOfTheBox) {
+  const sp::SynthScan s = rigScanned("box", 17);
+  sp::PlanOptions o;
+  o.robot = sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json");
+  o.robot->base.translation().x() += 200;
+  const sp::PlanResult r = sp::plan(s.cloud, o);
+  EXPECT_EQ(sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::region_unreachable), nullptr);
+  EXPECT_EQ(r.unpainted_area_mm2, 0.0);
+  std::size_t walls = 0;
+  for (const sp::PartSummary& p : r.parts) walls += p.region > 0 && p.passes > 0 ? 1 : 0;
+  EXPECT_EQ(walls, 4u) << "the box's four walls";
+  expectRunAndTimed(r);
 }
 
 // A part without walls (a door: its 20 mm edges are rims, not regions) plans the same passes in

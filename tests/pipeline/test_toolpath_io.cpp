@@ -227,6 +227,7 @@ TEST(ToolPathIo, RegionsOfAPartAreWrittenAndReadBack) {
   sp::PlanResult plan = smallPlan(o);
   ASSERT_GE(plan.path.passes.size(), 2u);
   plan.path.passes.back().region = 2;
+  plan.path.passes.back().via_home = true;
   sp::PartSummary wall = plan.parts.empty() ? sp::PartSummary{} : plan.parts.front();
   if (!plan.parts.empty()) plan.parts.front().area_mm2 = 90000;  // the top
   wall.number = plan.path.passes.back().part, wall.region = 2, wall.area_mm2 = 36000;
@@ -249,4 +250,8 @@ TEST(ToolPathIo, RegionsOfAPartAreWrittenAndReadBack) {
   const auto d = sp::parseToolPath(text, "x.json");
   EXPECT_EQ(d.path.passes.back().region, 2u);
   EXPECT_EQ(d.path.passes.front().region, 0u);
+  EXPECT_FALSE(j["passes"][0].contains("via_home"));
+  EXPECT_EQ(j["passes"].back()["via_home"], true);
+  EXPECT_TRUE(d.path.passes.back().via_home) << "a move by home is written and read back, so export makes the same moves";
+  EXPECT_FALSE(d.path.passes.front().via_home);
 }

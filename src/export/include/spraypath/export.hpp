@@ -46,7 +46,7 @@ struct ExportOptions {
   double travel_speed_mm_s = 500;  ///< approach, retract and moves between passes, mm/s, > 0
   double zone_mm = 5;          ///< blending (RAPID zone, KRL C_DIS, UR blend radius; FANUC CNT100 when > 0, FINE at 0), mm, >= 0
   std::string gun_output;      ///< gun signal: empty = doGun (RAPID), 1 ($OUT, DO[]), 0 (UR digital out)
-  double clearance_mm = 100;   ///< approach and retract distance back along the spray axis, mm, >= 0
+  double clearance_mm = 100;   ///< approach and retract distance (motion.hpp: back along the spray axis, or up), mm, >= 0
   std::optional<Frame6> home;  ///< home pose in the work frame; default: clearance + 300 mm above the path's centre, gun down
   std::string name = "spraypath";  ///< program / module name ([A-Za-z][A-Za-z0-9_]*)
   std::size_t max_targets = 0;     ///< targets per module (KRL, FANUC) before splitting; 0: the format's limit

@@ -32,7 +32,9 @@ struct Motion {
 
 /// What shapes the motions around the passes.
 struct MotionOptions {
-  double approach_mm = 100;        ///< approach and retract distance back along the spray axis, mm, >= 0
+  /// Approach and retract distance, mm, >= 0: back along the spray axis, or along the travel
+  /// plane's up where the axis is turned more than 60° from straight down (a wall's band).
+  double approach_mm = 100;
   double travel_speed_mm_s = 500;  ///< approach, retract, travel and home moves, mm/s, > 0
   double spray_speed_mm_s = 0;     ///< speed of every path move, mm/s, >= 0 (0: each waypoint's, else the default)
   /// Home pose (TCP in the work frame). Default: above the path's centre, gun pointing down the
@@ -47,8 +49,9 @@ struct MotionOptions {
 /// retract → … → home, the move between passes a joint move (the program this tool wrote before
 /// clearance checking; kept for tool paths read from old files). With one: the moves between
 /// passes are linear, first up along `travel.up` to the plane (when below it), across on the
-/// plane, down to the next approach; the joint moves to and from home run between home and points
-/// on the plane. The motion to waypoint i (i > 0) sprays when waypoint i − 1 does. O(waypoints).
+/// plane, down to the next approach (a pass marked `via_home`: from the plane a joint move to home
+/// and one back to the plane above its approach); the joint moves to and from home run between
+/// home and points on the plane. The motion to waypoint i (i > 0) sprays when waypoint i − 1 does. O(waypoints).
 /// Throws Error(usage) for bad options or speed, Error(bad_input) for a path without waypoints.
 [[nodiscard]] std::vector<Motion> motionList(const ToolPath& path, double default_speed_mm_s, const MotionOptions& options);
 

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,8 +31,9 @@ struct ProgramJoints {
   /// Per motion, the joint values at the points a linear move is followed at between its start
   /// and its target (none for a short move or a joint move).
   std::vector<std::vector<Joints>> via;
-  bool complete = false;  ///< every target and every move between them reached
-  std::string problem;    ///< where not: the first motion that is not, and why
+  bool complete = false;                      ///< every target and every move between them reached
+  std::string problem;                        ///< where not: the first motion that is not, and why
+  std::optional<std::size_t> problem_motion;  ///< that motion's index in the motion list
   /// Linear gun-off motions (approach, retract, travel) the program runs as joint moves: the
   /// wrist cannot follow their straight line within its limits (through the wrist singularity, a
   /// joint past its range), or the arm changes configuration there (no controller does that in a

@@ -36,6 +36,10 @@ struct Pass {
   std::size_t part = 1;    ///< which part of the cloud it paints: 1 the largest (PlanResult::parts), >= 1
   bool hole = false;       ///< an edge pass round a hole (not the outer rim)
   std::size_t region = 0;  ///< which spray region of its part: 0 the top, k >= 1 its k-th wall (PartSummary::region)
+  /// The move to it from the pass before goes by the home pose (up to the travel plane, a joint move
+  /// to home and one down to above its approach) instead of straight across the plane: set where the
+  /// robot cannot make the straight move (plan.hpp's robot check; motion.hpp).
+  bool via_home = false;
   std::vector<Waypoint> waypoints;
 };
 
