@@ -237,6 +237,12 @@ const std::vector<DiagnosticSpec>& table() {
        {"sensor", "frames_missing", "frames"},
        "a sensor of the rig sent nothing for part of this part (it stopped, or was given up on): the part is planned "
        "from what the others saw; check the sensor's cable and the event log's sensor_lost"},
+      {C::frames_missing_in_part,
+       "frames_missing_in_part",
+       "line mode",
+       {"frames", "from_mm", "to_mm"},
+       "frames the sensor never sent (a counter jump) while the part passed: the part stays one part and the belt "
+       "range between from_mm and to_mm is a hole in its scan; check the sensor's link (the event log's frames_dropped)"},
       {C::warning,
        "warning",
        "a tool-path file of an earlier version, or a code this version does not know",

@@ -188,11 +188,13 @@ bool LineSeparator::place(Frame& f, std::optional<double> encoder_mm) {
     ++stats_.stale_frames;
     return false;
   }
-  if (last_counter_ && counter > *last_counter_ + 1) {
+  const bool jump = last_counter_ && counter > *last_counter_ + 1;
+  if (jump) {
     stats_.dropped_frames += static_cast<std::uint64_t>(counter - *last_counter_ - 1);
     ++stats_.frame_jumps;
   }
   f.y = encoder_mm ? *encoder_mm : static_cast<double>(counter) * o_.scan.framePitch();
+  if (jump && !open_.empty()) gaps_.push_back({*last_counter_ + 1, counter - 1, last_y_, f.y});
   // Belt seen since the last frame: frames lost in a jump were not seen, so they count as one.
   f.step = last_counter_ && counter == *last_counter_ + 1 ? std::abs(f.y - last_y_) : o_.scan.framePitch();
   last_counter_ = counter;
@@ -403,7 +405,9 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
   f.counter = counter;
   if (!place(f, encoder_mm)) return {};
   addSamples(f, samples, 0);
-  return separate(f);
+  auto out = separate(f);
+  if (open_.empty()) gaps_.clear();
+  return out;
 }
 
 std::vector<LinePart> LineSeparator::push(const RigFrame& frame) {
@@ -422,8 +426,10 @@ std::vector<LinePart> LineSeparator::push(const RigFrame& frame) {
       absent_[k].push_back(f.counter);
   }
   auto out = separate(f);
-  if (open_.empty())
+  if (open_.empty()) {
     for (auto& a : absent_) a.clear();
+    gaps_.clear();
+  }
   return out;
 }
 
@@ -464,6 +470,7 @@ std::vector<LinePart> LineSeparator::finish() {
     out.push_back(std::move(d));
   }
   open_.clear();
+  gaps_.clear();
   return out;
 }
 
@@ -538,7 +545,23 @@ LinePart LineSeparator::close(Open& p, bool split) {
   }
   if (d.continued) d.diagnostics.push_back({DiagnosticCode::part_continued, "the rest of a part cut at the maximum length", {}});
   if (o_.rig) rigSensors(p, d);
+  sayGaps(d);
   return d;
+}
+
+// A diagnostic for every run of frames never sent inside the part's span: one part, with a hole in
+// its scan there.
+void LineSeparator::sayGaps(LinePart& d) const {
+  for (const Gap& g : gaps_) {
+    if (g.from <= d.first_frame || g.to >= d.last_frame) continue;
+    const auto frames = static_cast<double>(g.to - g.from + 1);
+    d.diagnostics.push_back(
+        {DiagnosticCode::frames_missing_in_part,
+         fmt::format("frames {} to {} ({}) never came while the part passed (belt {:.1f} to {:.1f} mm): it is planned as "
+                     "one part with a hole in its scan there",
+                     g.from, g.to, frames, g.from_mm, g.to_mm),
+         {{"frames", frames}, {"from_mm", g.from_mm}, {"to_mm", g.to_mm}}});
+  }
 }
 
 }  // namespace spraypath

@@ -222,6 +222,19 @@ TEST(Line, DroppedFramesKeepPositionsAndRepeatedFramesAreIgnored) {
   for (const auto& p : r.parts[0].cloud.points) {
     EXPECT_TRUE(p.y() < 120 || p.y() >= 130) << p.y();  // y from the counter, not from frames received
   }
+  // One part, the gap named with its belt range (the frames either side: 119 and 130 at 1 mm).
+  const sp::Diagnostic* gap = sp::findDiagnostic(r.parts[0].diagnostics, sp::DiagnosticCode::frames_missing_in_part);
+  ASSERT_NE(gap, nullptr);
+  EXPECT_EQ(gap->figures.at("frames"), 10.0);
+  EXPECT_NEAR(gap->figures.at("from_mm"), 119 * options().scan.framePitch(), 1e-9);
+  EXPECT_NEAR(gap->figures.at("to_mm"), 130 * options().scan.framePitch(), 1e-9);
+  // Frames lost on the belt between two parts, or before the first, are no part's.
+  const std::vector<Shape> two{box(-100, 100, 50, 150), box(-100, 100, 220, 300)};
+  const Streamed apart = stream(two, 360, options(), [](std::int64_t c) { return (c >= 170 && c < 180) || (c >= 10 && c < 20); });
+  ASSERT_EQ(apart.parts.size(), 2u) << "a gap where the belt was seen still separates parts";
+  for (const auto& p : apart.parts)
+    EXPECT_EQ(sp::findDiagnostic(p.diagnostics, sp::DiagnosticCode::frames_missing_in_part), nullptr);
+  EXPECT_EQ(apart.stats.frame_jumps, 2u);
   sp::LineSeparator sep(options());
   (void)sep.push(5, frame(shapes, 5));
   EXPECT_TRUE(sep.push(5, frame(shapes, 5)).empty());
@@ -302,6 +315,7 @@ TEST(Line, RecoversEveryPartOfAMixedSyntheticStream) {
   ASSERT_EQ(parts.size(), s.parts.size()) << "parts lost or merged";
   // Each found part lies in exactly one true part's box, and each true part is found once.
   std::vector<int> found(s.parts.size(), 0);
+  std::size_t spanned = 0;
   for (const auto& p : parts) {
     int hits = 0;
     for (std::size_t k = 0; k < s.parts.size(); ++k) {
@@ -311,7 +325,17 @@ TEST(Line, RecoversEveryPartOfAMixedSyntheticStream) {
     }
     EXPECT_EQ(hits, 1) << "part " << p.sequence;
     EXPECT_FALSE(p.touches_side) << p.sequence;
+    // The dropped frames (belt 600-612 mm) are named by the parts they fall inside, by no other.
+    const double y0 = 300 * so.pitch_mm, y1 = 305 * so.pitch_mm;
+    const bool spans = p.min.y() < y0 - so.pitch_mm && p.max.y() > y1 + so.pitch_mm;
+    const sp::Diagnostic* gap = sp::findDiagnostic(p.diagnostics, sp::DiagnosticCode::frames_missing_in_part);
+    EXPECT_EQ(gap != nullptr, spans) << "part " << p.sequence << " over " << p.min.y() << "-" << p.max.y() << " mm";
+    if (gap) {
+      EXPECT_EQ(gap->figures.at("frames"), 6.0);
+    }
+    spanned += spans ? 1 : 0;
   }
+  EXPECT_GE(spanned, 1u) << "the seed must drop frames inside a part";
   for (std::size_t k = 0; k < found.size(); ++k) EXPECT_EQ(found[k], 1) << s.parts[k].name << " " << k;
 }
 

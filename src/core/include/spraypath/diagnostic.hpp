@@ -70,6 +70,7 @@ enum class DiagnosticCode : std::uint8_t {
   part_cut_at_max_length,
   part_continued,
   sensor_lost,
+  frames_missing_in_part,
   warning,
 };
 

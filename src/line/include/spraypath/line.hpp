@@ -280,6 +280,14 @@ class LineSeparator {
   std::vector<Sensor> sensors_;  // the rig's, or the one of `scan`
   // A rig: per sensor, the counters of the frames it sent nothing for, while parts are open.
   std::vector<std::vector<std::int64_t>> absent_;
+  // The frames never sent (counter jumps: the first and last counter missing, the belt positions of
+  // the frames either side), while parts are open.
+  struct Gap {
+    std::int64_t from = 0, to = 0;
+    double from_mm = 0, to_mm = 0;
+  };
+  std::vector<Gap> gaps_;
+  void sayGaps(LinePart& d) const;
   LineStats stats_;
   std::vector<Open> open_;
   std::optional<std::int64_t> last_counter_;
