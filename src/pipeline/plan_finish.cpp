@@ -160,7 +160,8 @@ std::optional<std::size_t> passToTakeByHome(const std::vector<Motion>& m, const 
   const Motion& at = m[*j.problem_motion];
   const auto first = std::find_if(m.begin(), m.end(), [](const Motion& x) { return x.role == Motion::Role::path; });
   const bool between = at.role == Motion::Role::travel || at.role == Motion::Role::approach;
-  if (!between || at.pass >= path.passes.size() || at.pass == first->pass || path.passes[at.pass].via_home) return std::nullopt;
+  if (!between || first == m.end() || at.pass >= path.passes.size() || at.pass == first->pass || path.passes[at.pass].via_home)
+    return std::nullopt;
   return at.pass;
 }
 
