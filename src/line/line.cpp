@@ -405,9 +405,7 @@ std::vector<LinePart> LineSeparator::push(std::int64_t counter, const std::vecto
   f.counter = counter;
   if (!place(f, encoder_mm)) return {};
   addSamples(f, samples, 0);
-  auto out = separate(f);
-  if (open_.empty()) gaps_.clear();
-  return out;
+  return separate(f);
 }
 
 std::vector<LinePart> LineSeparator::push(const RigFrame& frame) {
@@ -425,12 +423,7 @@ std::vector<LinePart> LineSeparator::push(const RigFrame& frame) {
     else
       absent_[k].push_back(f.counter);
   }
-  auto out = separate(f);
-  if (open_.empty()) {
-    for (auto& a : absent_) a.clear();
-    gaps_.clear();
-  }
-  return out;
+  return separate(f);
 }
 
 // A placed frame's points into the parts on the belt; the parts it completes, debris counted.
@@ -450,7 +443,14 @@ std::vector<LinePart> LineSeparator::separate(Frame& f) {
       ++stats_.debris;
       events_.push_back({LineEvent::Kind::debris, d.track, 0, f.counter, f.y, 0, 0, d.cloud.size()});
     }
+  if (open_.empty()) forgetTheBelt();
   return out;
+}
+
+// With no part on the belt, the frames sensors missed so far are no part's.
+void LineSeparator::forgetTheBelt() {
+  for (auto& a : absent_) a.clear();
+  gaps_.clear();
 }
 
 std::vector<LinePart> LineSeparator::finish() {
@@ -470,7 +470,7 @@ std::vector<LinePart> LineSeparator::finish() {
     out.push_back(std::move(d));
   }
   open_.clear();
-  gaps_.clear();
+  forgetTheBelt();
   return out;
 }
 

@@ -288,6 +288,7 @@ class LineSeparator {
   };
   std::vector<Gap> gaps_;
   void sayGaps(LinePart& d) const;
+  void forgetTheBelt();
   LineStats stats_;
   std::vector<Open> open_;
   std::optional<std::int64_t> last_counter_;
