@@ -68,23 +68,6 @@ void parseBackground(const std::string& text, sp::BackgroundOptions& bg) {
   }
 }
 
-// The cloud planned for what a reader read: a mesh's faces sampled (mesh_sampling.hpp) unless its
-// spacing is 0, else its points. The sampling's stage row goes to `stages` when given.
-sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages) {
-  if (in.faces.empty() || mesh.spacing_mm == 0) return in.cloud;
-  const Stopwatch t0;
-  sp::MeshSampling s = sp::sampleMesh(in.cloud.points, in.faces, mesh);
-  s.cloud.sensor_origin = in.cloud.sensor_origin;
-  if (stages)
-    stages->push_back({StageId::mesh_sampling, t0.ms(), in.faces.size(), s.cloud.size(),
-                       fmt::format("faces sampled every {:.2f} mm ({:.0f} mm2{}){}", s.spacing_mm, s.area_mm2,
-                                   s.spacing_mm > mesh.spacing_mm ? fmt::format(", coarser than {} mm for at most {} samples",
-                                                                                mesh.spacing_mm, mesh.max_points)
-                                                                  : "",
-                                   s.degenerate_faces ? fmt::format(", {} faces without area", s.degenerate_faces) : "")});
-  return std::move(s.cloud);
-}
-
 // ---- flags of the plan options schema (plan, and the spray model in simulate) -------------------
 
 void addSchemaFlags(CLI::App* c, std::deque<SchemaFlag>& flags, bool (*wanted)(const sp::PlanOptionSpec&)) {
@@ -286,9 +269,14 @@ void writeProgram(const sp::ExportResult& r, const sp::ExportOptions& o, const s
       {sp::StageId::robot_program, since.ms(), waypoints, r.motions,
        fmt::format("{} ({} file(s), {} module(s), {} gun switches{})", sp::toString(o.format), r.files.size(), r.modules,
                    r.gun_switches, r.configured ? ", configurations of " + o.robot->name : std::string())});
-  if (!quiet)
-    fmt::print("robot program ({}): {}{}\n", sp::toString(o.format), output,
-               r.files.size() > 1 ? fmt::format(" and {} more file(s) beside it", r.files.size() - 1) : "");
+  if (quiet) return;
+  fmt::print("robot program ({}): {}{}\n", sp::toString(o.format), output,
+             r.files.size() > 1 ? fmt::format(" and {} more file(s) beside it", r.files.size() - 1) : "");
+  if (r.joints_as_checked)
+    fmt::print("joint values: as its plan checked them on {} ({})\n", o.robot->name, sp::robotFingerprint(*o.robot));
+  else if (r.configured)
+    fmt::print("joint values: checked afresh on {} ({}): {}\n", o.robot->name, sp::robotFingerprint(*o.robot),
+               r.checked_afresh_because);
 }
 
 void requireReport() {

@@ -64,8 +64,6 @@ sp::WriteOptions outputOptions(const std::string& encoding, const std::string& u
 void addCloudOutputOptions(CLI::App* c, std::string& encoding, std::string& units);
 /// "auto", "none" or a plane height in mm, as --background takes it.
 void parseBackground(const std::string& text, sp::BackgroundOptions& bg);
-/// The cloud planned for what a reader read: a mesh's faces sampled unless its spacing is 0.
-sp::PointCloud surfaceOf(const sp::ReadResult& in, const sp::MeshSamplingOptions& mesh, std::vector<sp::StageReport>* stages);
 
 /// A flag of the plan options schema (options_schema.hpp) and where CLI11 puts its value.
 struct SchemaFlag {

@@ -39,7 +39,7 @@ ProgramClearance programClearance(const ExportCommandArgs& a, const sp::ToolPath
   sp::StageTimer timer(stages, sp::StageId::clearance);
   const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
   const auto in = sp::readFile(cloud_file, {sp::parseUnits(units)});
-  const sp::PointCloud cloud = sp::clearanceObstacles(surfaceOf(in, doc.options.mesh, nullptr), doc.options);
+  const sp::PointCloud cloud = sp::clearanceObstacles(sp::surfaceToPlan(in, doc.options.mesh, nullptr), doc.options);
   const Eigen::Vector3d up = doc.path.travel ? doc.path.travel->up : Eigen::Vector3d::UnitZ();
   const double spacing = doc.point_spacing_mm > 0 ? doc.point_spacing_mm : sp::medianSpacing(sp::KdTree(cloud.points));
   ProgramClearance pc;
@@ -72,6 +72,7 @@ void runExport(const ExportCommandArgs& a) {
   sp::ExportOptions o = exportOptions(a.e, a.output, a.robot.empty() ? std::nullopt : std::optional(sp::readRobotModel(a.robot)),
                                       doc.trigger);  // tracked: from the part's trigger the plan wrote
   if (!o.brushes) o.brushes = doc.options.brushes;   // the brushes the plan ran with
+  if (o.robot) o.joints = doc.checked_joints;        // written as they are where they are this robot's, for these moves
   // The program's own verdict: its motions against the scan.
   const ProgramClearance pc = programClearance(a, doc, o, stages);
   const sp::ClearanceResult& c = pc.result;
@@ -105,7 +106,8 @@ Command addExportCommand(CLI::App& app) {
                     "the scan the path was planned on, for the clearance check (default: the tool path's source file)");
   c_exp->add_option("--robot", ex.robot,
                     "robot model (robots/*.json): every target carries the configuration of the joint values it is checked at "
-                    "(RAPID robconf, KRL S/T, FANUC CONFIG, URScript joint moves); a path it cannot run exits 5");
+                    "(RAPID robconf, KRL S/T, FANUC CONFIG, URScript joint moves): the joint values the plan checked where the "
+                    "path was planned with this robot (same fingerprint), else checked afresh; a path it cannot run exits 5");
   c_exp->add_option("--input-units", ex.units, "units of --cloud: mm or m (default: as the tool path says)")
       ->check(CLI::IsMember({"mm", "m"}));
   ex.cmd = c_exp;

@@ -147,7 +147,7 @@ void runPlan(const PlanArgs& a) {
   sp::StageTimer reading(first, sp::StageId::read);
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
   reading.done(in.declared_points, in.cloud.size(), std::string(sp::toString(in.format)));
-  const sp::PointCloud surface = surfaceOf(in, po.mesh, &first);
+  const sp::PointCloud surface = sp::surfaceToPlan(in, po.mesh, &first);
   sp::PlanResult r = sp::plan(surface, po);
   r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
   sp::StageTimer writing(r.path.stages, sp::StageId::write);

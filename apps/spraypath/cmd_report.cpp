@@ -41,7 +41,7 @@ void runReport(const ReportArgs& a) {
     const std::string units = a.cmd->count("--input-units") ? a.units : doc.source.units;
     const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
     const auto& pre = doc.options.preprocess;
-    const sp::PointCloud surface = surfaceOf(in, doc.options.mesh, nullptr);
+    const sp::PointCloud surface = sp::surfaceToPlan(in, doc.options.mesh, nullptr);
     cloud = pre.enabled() ? sp::preprocess(surface, pre).cloud : surface;
   }
   sp::ToolPath path = doc.path;

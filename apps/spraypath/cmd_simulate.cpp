@@ -68,7 +68,7 @@ void runSimulate(const SimulateArgs& a) {
   stages.push_back({StageId::read, t0.ms(), in.declared_points, in.cloud.size(), a.toolpath});
   // The film lies on the cloud the plan laid it on (its preprocessing, isolated points, debris and
   // hidden surface left out, and its point spacing), so the figures are the plan's.
-  sp::PointCloud cloud = surfaceOf(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
+  sp::PointCloud cloud = sp::surfaceToPlan(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
   double spacing = 0;
   if (!a.no_preprocess) {
     t0 = Stopwatch();

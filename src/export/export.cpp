@@ -115,12 +115,14 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
                 "the tool path failed its clearance check (\"safe\": false): no robot program is written for it");
   ExportOptions opt = o;
   std::optional<ProgramJoints> joints;
+  std::string checked_afresh;
   std::vector<Motion> m = motionList(path, default_speed, o);
   if (o.robot) {  // the joint values every target is checked at: the configuration the program carries
     opt.work_frame = Frame6::fromIsometry(o.robot->base.inverse());
     opt.tool_frame = Frame6::fromIsometry(o.robot->tool);
-    if (o.joints && o.joints->joints.size() == m.size()) {
-      joints = o.joints;
+    const std::string why = o.joints ? whyNotTheseJoints(m, *o.joints, *o.robot) : "no joint values given with the path";
+    if (why.empty()) {
+      joints = o.joints->joints;
     } else {
       FeasibilityOptions own;
       own.keep_orientations = true;
@@ -129,10 +131,12 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
         const auto bad = std::find_if(f.passes.begin(), f.passes.end(), [](const PassJoints& p) { return !p.feasible; });
         throw Error(ErrorKind::unsafe,
                     fmt::format("{} cannot run pass {} of this tool path with its orientations ({}): plan it with --robot for "
-                                "this robot; no program written",
-                                o.robot->name, bad->pass + 1, bad->reason));
+                                "this robot; no program written{}",
+                                o.robot->name, bad->pass + 1, bad->reason,
+                                o.joints ? fmt::format(" (the joint values its plan checked do not apply: {})", why) : ""));
       }
       joints = programJoints(m, f, *o.robot, o.joint_move_check);
+      checked_afresh = why;
     }
     if (!joints->complete)
       throw Error(ErrorKind::unsafe,
@@ -172,6 +176,8 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
       break;
   }
   r.configured = q != nullptr;
+  r.joints_as_checked = q != nullptr && checked_afresh.empty();
+  r.checked_afresh_because = checked_afresh;
   r.motions = m.size();
   int brush = 0;
   for (std::size_t k = 1; k < m.size(); ++k) {

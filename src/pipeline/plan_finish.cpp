@@ -216,7 +216,7 @@ void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
   r.path.stages.insert(r.path.stages.end(), ct.stages.begin(), ct.stages.end());
   r.diagnostics.insert(r.diagnostics.end(), ct.diagnostics.begin(), ct.diagnostics.end());
   r.cycle = std::move(ct);
-  r.program_joints = std::move(joints);
+  r.program_joints = CheckedJoints{o.robot->name, robotFingerprint(*o.robot), std::move(joints)};
 }
 
 }  // namespace

@@ -11,7 +11,24 @@
 #include "spraypath/clusters.hpp"
 #include "spraypath/error.hpp"
 
-namespace spraypath::detail {
+namespace spraypath {
+
+PointCloud surfaceToPlan(const ReadResult& in, const MeshSamplingOptions& mesh, std::vector<StageReport>* stages) {
+  if (in.faces.empty() || mesh.spacing_mm == 0) return in.cloud;
+  const Stopwatch t0;
+  MeshSampling s = sampleMesh(in.cloud.points, in.faces, mesh);
+  s.cloud.sensor_origin = in.cloud.sensor_origin;
+  if (stages)
+    stages->push_back({StageId::mesh_sampling, t0.ms(), in.faces.size(), s.cloud.size(),
+                       fmt::format("faces sampled every {:.2f} mm ({:.0f} mm2{}){}", s.spacing_mm, s.area_mm2,
+                                   s.spacing_mm > mesh.spacing_mm ? fmt::format(", coarser than {} mm for at most {} samples",
+                                                                                mesh.spacing_mm, mesh.max_points)
+                                                                  : "",
+                                   s.degenerate_faces ? fmt::format(", {} faces without area", s.degenerate_faces) : "")});
+  return std::move(s.cloud);
+}
+
+namespace detail {
 
 const std::vector<float>* sensorOf(const PointCloud& cloud) {
   for (const ScalarField& f : cloud.scalars)
@@ -277,4 +294,5 @@ void searchInterval(PlanContext& c) {
                          c.cache.interval_search ? ", searched once for the line" : ""));
 }
 
-}  // namespace spraypath::detail
+}  // namespace detail
+}  // namespace spraypath

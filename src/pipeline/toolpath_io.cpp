@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <numbers>
 
 #include "spraypath/error.hpp"
 #include "spraypath/options_schema.hpp"
@@ -277,6 +278,19 @@ void safetyBlock(json& j, const PlanResult& plan) {
   }
 }
 
+// The joint values the plan checked, per motion of the program, degrees (`robot.program`).
+json checkedJointsJson(const CheckedJoints& c) {
+  json q = json::array(), conf = json::array();
+  for (const Joints& j : c.joints.joints) {
+    json row = json::array();
+    for (double v : j) row.push_back(v * 180 / std::numbers::pi);
+    q.push_back(std::move(row));
+  }
+  for (std::uint8_t b : c.joints.branch) conf.push_back(b);
+  return {{"robot", c.robot},           {"fingerprint", c.fingerprint},     {"motions", c.joints.joints.size()},
+          {"joints_deg", std::move(q)}, {"configuration", std::move(conf)}, {"joint_moves", c.joints.joint_moves}};
+}
+
 // The robot feasibility stage (--robot) and the program's time on the robot.
 void robotBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
   if (plan.robot) {  // the robot feasibility stage (--robot)
@@ -296,13 +310,15 @@ void robotBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
                         {"reason", pj.reason}});
     }
     j["robot"] = {{"name", options.robot ? options.robot->name : std::string()},
+                  {"fingerprint", options.robot ? robotFingerprint(*options.robot) : std::string()},
                   {"feasible", f.feasible && plan.robot_moves_problem.empty()},
                   {"waypoints", f.waypoints},
                   {"infeasible_waypoints", f.infeasible_waypoints},
                   {"min_wrist_deg", f.min_wrist_deg},
                   {"moves_problem", plan.robot_moves_problem.empty() ? json(nullptr) : json(plan.robot_moves_problem)},
                   {"passes", std::move(passes)},
-                  {"cycle_time", nullptr}};
+                  {"cycle_time", nullptr},
+                  {"program", plan.program_joints ? checkedJointsJson(*plan.program_joints) : json(nullptr)}};
     if (plan.cycle) {  // the program's time on the robot
       const CycleTimeResult& c = *plan.cycle;
       json per = json::array(), slow = json::array();

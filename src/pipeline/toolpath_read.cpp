@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <numbers>
 
 #include "spraypath/error.hpp"
 #include "spraypath/io.hpp"
@@ -62,6 +63,8 @@ class DocumentReader {
     if (j_.contains("stages"))
       for (const auto& st : j_["stages"]) d.path.stages.push_back(stage(st));
     diagnostics(d);
+    if (j_.contains("robot") && j_["robot"].is_object() && j_["robot"].contains("program") && !j_["robot"]["program"].is_null())
+      d.checked_joints = checkedJoints(j_["robot"]["program"]);
   }
 
  private:
@@ -106,6 +109,34 @@ class DocumentReader {
       pass.waypoints.push_back(wp);
     }
     return pass;
+  }
+
+  // `robot.program`: one row of six joint values (degrees) and a configuration per motion.
+  [[nodiscard]] CheckedJoints checkedJoints(const json& p) const {
+    CheckedJoints c{p.at("robot").get<std::string>(), p.at("fingerprint").get<std::string>(), {}};
+    const std::size_t n = count(p, "motions", 0);
+    const json &q = p.at("joints_deg"), &conf = p.at("configuration");
+    if (!q.is_array() || !conf.is_array() || q.size() != n || conf.size() != n)
+      bad(fmt::format("\"robot.program\" must hold {} rows of \"joints_deg\" and of \"configuration\"", n));
+    for (const json& row : q) {
+      Joints& j = c.joints.joints.emplace_back();
+      if (!row.is_array() || row.size() != 6) bad("a \"robot.program.joints_deg\" row must hold 6 joint values");
+      for (std::size_t k = 0; k < 6; ++k) {
+        j[k] = row[k].get<double>() * std::numbers::pi / 180;
+        if (!std::isfinite(j[k])) bad("\"robot.program.joints_deg\" holds a value that is not a finite number");
+      }
+    }
+    for (const json& b : conf) {
+      if (!b.is_number_unsigned() || b.get<std::size_t>() > 7) bad("a \"robot.program.configuration\" must be 0 to 7");
+      c.joints.branch.push_back(b.get<std::uint8_t>());
+    }
+    for (const json& k : p.at("joint_moves")) {
+      c.joints.joint_moves.push_back(k.get<std::size_t>());
+      if (c.joints.joint_moves.back() >= n) bad("\"robot.program.joint_moves\" names a motion past its last");
+    }
+    c.joints.via.assign(n, {});
+    c.joints.complete = true;
+    return c;
   }
 
   // Each part's top frame from `parts[]` (a wall region's entry has its own pose: not the part's).

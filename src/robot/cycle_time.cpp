@@ -257,6 +257,32 @@ ProgramJoints programJoints(const std::vector<Motion>& m, const FeasibilityResul
   return JointPlanner(m, f, robot, check).run();
 }
 
+std::string whyNotTheseJoints(const std::vector<Motion>& m, const CheckedJoints& checked, const RobotModel& robot) {
+  if (checked.fingerprint != robotFingerprint(robot))
+    return fmt::format(
+        "they were checked on {} of fingerprint {}, this robot file's is {} (another robot, or another base, "
+        "tool or limits)",
+        checked.robot, checked.fingerprint, robotFingerprint(robot));
+  const ProgramJoints& pj = checked.joints;
+  if (!pj.complete) return "their check did not reach every motion";
+  if (pj.joints.size() != m.size() || pj.branch.size() != m.size())
+    return fmt::format("they are for {} motions, this program has {}", pj.joints.size(), m.size());
+  if (std::any_of(pj.joint_moves.begin(), pj.joint_moves.end(), [&m](std::size_t k) { return k >= m.size(); }))
+    return "a joint move they name is not a motion of this program";
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    if (!robot.withinLimits(pj.joints[k])) return fmt::format("motion {}'s joint values are past the robot's limits", k + 1);
+    const Eigen::Isometry3d at = robot.tcpAt(pj.joints[k]);
+    const double off_mm = (at.translation() - m[k].pose.translation()).norm();
+    const double off_deg = Eigen::AngleAxisd(at.linear().transpose() * m[k].pose.linear()).angle() / kDeg;
+    if (!(off_mm <= 0.01 && off_deg <= 0.01))
+      return fmt::format(
+          "motion {}'s joint values put the gun {:.3f} mm and {:.3f}° from its target (another home, approach "
+          "or path)",
+          k + 1, off_mm, off_deg);
+  }
+  return {};
+}
+
 namespace {
 
 // The motions as profile pieces: a joint move whole (each joint from rest to rest), a linear

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -148,6 +149,23 @@ RobotModel parseRobotModel(std::string_view text, std::string_view name) {
     throw Error(ErrorKind::bad_input, fmt::format("{}: {}", name, e.what()));
   }
   return m;
+}
+
+std::string robotFingerprint(const RobotModel& r) {
+  std::string text = r.name;
+  auto add = [&text](double v) { text += fmt::format(" {:.17g}", v); };
+  add(static_cast<double>(r.arm.kind));
+  for (double v : {r.arm.opw.a1, r.arm.opw.a2, r.arm.opw.b, r.arm.opw.c1, r.arm.opw.c2, r.arm.opw.c3, r.arm.opw.c4}) add(v);
+  for (int k = 0; k < 6; ++k) add(r.arm.opw.offsets[k]), add(r.arm.opw.signs[k]);
+  for (double v : {r.arm.ur.d1, r.arm.ur.a2, r.arm.ur.a3, r.arm.ur.d4, r.arm.ur.d5, r.arm.ur.d6}) add(v);
+  for (const JointLimits& j : r.joints) add(j.min_rad), add(j.max_rad), add(j.max_speed_rad_s), add(j.max_accel_rad_s2);
+  for (const Eigen::Isometry3d* t : {&r.base, &r.tool})
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 4; ++k) add(t->matrix()(i, k));
+  add(r.max_tcp_speed_mm_s), add(r.max_tcp_accel_mm_s2);
+  std::uint64_t h = 14695981039346656037ULL;  // FNV-1a, 64 bits
+  for (const char c : text) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
+  return fmt::format("fnv1a64:{:016x}", h);
 }
 
 RobotModel readRobotModel(const std::filesystem::path& path) { return parseRobotModel(readAll(path), path.string()); }

@@ -269,6 +269,68 @@ TEST(Cli, PlanWithBrushesFiguresTheFilmAtEachFlowAndSwitchesThem) {
   expectFailure("plan " + scan + " --brushes " + (d / "bad.json").string(), 2, "names brush 'flil'");
 }
 
+// Issue 36, item 1: the tool path keeps the joint values its plan checked, with the robot's
+// fingerprint, and `export --robot` with that robot writes exactly those: the program of `plan
+// --program` and of `plan` then `export` are byte-identical, and a value edited in the file (joint
+// 6 a whole turn on, the same pose) is what the export writes. Another robot file (its base moved)
+// is checked afresh, and the export says so; a copy laid out differently is the same robot.
+TEST(Cli, ExportWritesTheJointValuesItsPlanChecked) {
+  const fs::path d = scratch() / "checked_joints";
+  fs::remove_all(d);
+  fs::create_directories(d / "plan");
+  fs::create_directories(d / "export");
+  const std::string door = std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply";
+  const std::string robot = (fs::path(SPRAYPATH_SOURCE_DIR) / "robots" / "abb_irb2400_10.json").string();
+  const std::string json = (d / "a.json").string();
+  for (const char* f : {"csv", "rapid"}) {
+    const std::string name = std::string("door.") + (f == std::string("csv") ? "csv" : "mod");
+    CliRun r = run("plan " + door + " --robot " + robot + " -o " + json + " --format " + f + " --program " +
+                   (d / "plan" / name).string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    r = run("export " + json + " --robot " + robot + " --format " + f + " -o " + (d / "export" / name).string());
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("joint values: as its plan checked them on ABB IRB 2400/10 (fnv1a64:"), std::string::npos) << r.out;
+    EXPECT_EQ(slurp(d / "plan" / name), slurp(d / "export" / name)) << f;
+  }
+  auto j = nlohmann::json::parse(slurp(json));
+  const auto& program = j["robot"]["program"];
+  ASSERT_TRUE(program.is_object());
+  EXPECT_EQ(program["fingerprint"], j["robot"]["fingerprint"]);
+  const std::size_t motions = program["motions"].get<std::size_t>();
+  ASSERT_GT(motions, 2 * j["passes"].size());
+  EXPECT_EQ(program["joints_deg"].size(), motions);
+
+  // The same robot laid out otherwise: the same fingerprint. Joint 6 of motion 3 a turn on: written.
+  sp::writeFileAtomic(d / "same.json", nlohmann::json::parse(slurp(robot)).dump(7));
+  auto& q6 = j["robot"]["program"]["joints_deg"][3][5];
+  const double edited = q6.get<double>() + (q6.get<double>() > 0 ? -360 : 360);
+  q6 = edited;
+  sp::writeFileAtomic(d / "edited.json", j.dump());
+  CliRun r = run("export " + (d / "edited.json").string() + " --robot " + (d / "same.json").string() + " --format csv -o " +
+                 (d / "edited.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("as its plan checked them"), std::string::npos) << r.out;
+  std::istringstream rows(slurp(d / "edited.csv"));
+  std::string row;
+  for (int k = 0; k <= 4; ++k) std::getline(rows, row);  // the header, then motions 0 to 3
+  std::vector<std::string> cells;
+  for (std::istringstream cs(row); std::getline(cs, cells.emplace_back(), ',');) {
+  }
+  ASSERT_GE(cells.size(), 24u) << row;
+  EXPECT_EQ(cells[0], "3");
+  EXPECT_NEAR(std::stod(cells[22]), edited, 1e-5) << row;
+
+  // The base moved 20 mm: another robot; its joint values are checked afresh and reach the targets.
+  auto moved = nlohmann::json::parse(slurp(robot));
+  moved["base"]["position_mm"][0] = moved["base"]["position_mm"][0].get<double>() + 20;
+  sp::writeFileAtomic(d / "moved.json", moved.dump());
+  r = run("export " + json + " --robot " + (d / "moved.json").string() + " --format csv -o " + (d / "moved.csv").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("joint values: checked afresh on ABB IRB 2400/10"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("this robot file's is fnv1a64:"), std::string::npos) << r.out;
+  EXPECT_NE(slurp(d / "moved.csv"), slurp(d / "plan" / "door.csv"));
+}
+
 TEST(Cli, PlanWithARobotChecksItAndRefusesWhatItCannotRun) {
   const fs::path d = scratch() / "robot";
   fs::remove_all(d);

@@ -27,7 +27,7 @@ namespace {
 // path marks (robot_travel_by_home names as many).
 void expectRunAndTimed(const sp::PlanResult& r) {
   ASSERT_TRUE(r.program_joints.has_value()) << r.robot_moves_problem;
-  EXPECT_TRUE(r.program_joints->complete) << r.program_joints->problem;
+  EXPECT_TRUE(r.program_joints->joints.complete) << r.program_joints->joints.problem;
   ASSERT_TRUE(r.cycle.has_value());
   EXPECT_GT(r.cycle->gun_on_s, 0);
   EXPECT_GT(r.cycle->total_s, r.cycle->gun_on_s);

@@ -1,7 +1,9 @@
 // The tool-path file: JSON round trip, DESIGN.md's keys, CSV, and options as JSON.
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "spraypath/error.hpp"
 #include "spraypath/synth.hpp"
@@ -254,4 +256,53 @@ TEST(ToolPathIo, RegionsOfAPartAreWrittenAndReadBack) {
   EXPECT_EQ(j["passes"].back()["via_home"], true);
   EXPECT_TRUE(d.path.passes.back().via_home) << "a move by home is written and read back, so export makes the same moves";
   EXPECT_FALSE(d.path.passes.front().via_home);
+}
+
+// Issue 36, item 1: the joint values a plan checked on its robot travel in `robot.program` (degrees,
+// a configuration per motion, the motions run as joint moves, the robot's name and fingerprint)
+// and read back as they were, to a rounding of the degrees; a malformed block is a bad file.
+TEST(ToolPathIo, TheCheckedJointValuesReadBack) {
+  const sp::PlanOptions o;
+  sp::PlanResult plan = smallPlan(o);
+  plan.robot = sp::FeasibilityResult{};
+  sp::ProgramJoints pj;
+  pj.joints = {{0, 0.5, -0.25, 3.5, -1.2, 6.9}, {0.1, 0.2, 0.3, -0.4, 0.5, -6.6}, {1, 1, 1, 1, 1, 1}};
+  pj.branch = {4, 4, 0};
+  pj.joint_moves = {1};
+  pj.via.assign(3, {});
+  pj.complete = true;
+  plan.program_joints = sp::CheckedJoints{"arm", "fnv1a64:0123456789abcdef", pj};
+  const std::string text = sp::toolPathToJson(plan, o, {"scan.ply", 1234, "mm"});
+  const auto d = sp::parseToolPath(text, "x.json");
+  ASSERT_TRUE(d.checked_joints.has_value());
+  EXPECT_EQ(d.checked_joints->robot, "arm");
+  EXPECT_EQ(d.checked_joints->fingerprint, "fnv1a64:0123456789abcdef");
+  const sp::ProgramJoints& got = d.checked_joints->joints;
+  ASSERT_EQ(got.joints.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t i = 0; i < 6; ++i) EXPECT_NEAR(got.joints[k][i], pj.joints[k][i], 1e-14) << k << " " << i;
+  EXPECT_EQ(got.branch, pj.branch);
+  EXPECT_EQ(got.joint_moves, pj.joint_moves);
+  EXPECT_EQ(got.via.size(), 3u);
+  EXPECT_TRUE(got.complete);
+  const auto j = nlohmann::json::parse(text);
+  EXPECT_NEAR(j["robot"]["program"]["joints_deg"][0][1].get<double>(), 0.5 * 180 / std::numbers::pi, 1e-12);
+  EXPECT_TRUE(j["robot"]["program"]["joint_moves"] == nlohmann::json::array({1}));
+
+  auto broken = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& needle) {
+    auto b = j;
+    edit(b["robot"]["program"]);
+    try {
+      (void)sp::parseToolPath(b.dump(), "x.json");
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const sp::Error& e) {
+      EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  broken([](nlohmann::json& p) { p["joints_deg"][2].erase(5); }, "must hold 6 joint values");
+  broken([](nlohmann::json& p) { p["motions"] = 4; }, "must hold 4 rows");
+  broken([](nlohmann::json& p) { p["configuration"][0] = 9; }, "must be 0 to 7");
+  broken([](nlohmann::json& p) { p["joint_moves"][0] = 3; }, "names a motion past its last");
+  broken([](nlohmann::json& p) { p["joints_deg"][0][0] = "x"; }, "malformed");
 }

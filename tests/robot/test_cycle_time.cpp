@@ -136,3 +136,39 @@ TEST(CycleTime, ExactStopsTakeLongerThanBlends) {
   EXPECT_NEAR(s.total_s, sp::test::bruteForceTime(p.motions, robot, s, 0), 0.02 * s.total_s);
   EXPECT_THROW((void)sp::cycleTime(p.motions, p.joints, robot, sp::CycleTimeOptions{-1}), sp::Error);
 }
+
+// Issue 36, item 1: joint values checked on a robot are written as they are only for that robot
+// (the fingerprint of every number the checks use, not of the file's layout) and for motions
+// they reach; anything else says why.
+TEST(CycleTime, CheckedJointsApplyOnlyToTheirRobotAndTheirMotions) {
+  const sp::RobotModel robot = irb2400();
+  const Program p = program(robot, {down(-300, 300, 300), down(-300, 500, 300), down(-200, 500, 300)}, 300);
+  const sp::CheckedJoints checked{robot.name, sp::robotFingerprint(robot), p.joints};
+  EXPECT_EQ(sp::whyNotTheseJoints(p.motions, checked, robot), "");
+  EXPECT_EQ(checked.fingerprint.rfind("fnv1a64:", 0), 0u);
+  EXPECT_EQ(checked.fingerprint.size(), 8u + 16u);
+
+  sp::RobotModel renamed = robot;
+  renamed.source = "another drawing";  // not a number the checks use
+  EXPECT_EQ(sp::robotFingerprint(renamed), checked.fingerprint);
+  sp::RobotModel moved = robot;
+  moved.base.translation().x() += 1e-3;
+  EXPECT_NE(sp::robotFingerprint(moved), checked.fingerprint);
+  EXPECT_NE(sp::whyNotTheseJoints(p.motions, checked, moved).find("fingerprint"), std::string::npos);
+  sp::RobotModel slower = robot;
+  slower.joints[5].max_speed_rad_s *= 0.5;
+  EXPECT_NE(sp::robotFingerprint(slower), checked.fingerprint);
+
+  std::vector<sp::Motion> fewer(p.motions.begin(), p.motions.end() - 1);
+  EXPECT_NE(sp::whyNotTheseJoints(fewer, checked, robot).find("for 4 motions, this program has 3"), std::string::npos);
+  std::vector<sp::Motion> shifted = p.motions;
+  shifted[2].pose.translation().z() += 0.5;
+  EXPECT_NE(sp::whyNotTheseJoints(shifted, checked, robot).find("motion 3's joint values put the gun 0.500 mm"),
+            std::string::npos);
+  sp::CheckedJoints past = checked;
+  past.joints.joints[1][4] = 130 * kDeg;  // joint 5's limit is 120°
+  EXPECT_NE(sp::whyNotTheseJoints(p.motions, past, robot).find("motion 2's joint values are past"), std::string::npos);
+  sp::CheckedJoints partial = checked;
+  partial.joints.complete = false;
+  EXPECT_NE(sp::whyNotTheseJoints(p.motions, partial, robot), "");
+}

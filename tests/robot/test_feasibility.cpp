@@ -86,7 +86,7 @@ TEST(Feasibility, EveryWaypointOnOneConfigurationAPass) {
     ASSERT_TRUE(plan.robot_moves_problem.empty()) << plan.robot_moves_problem;
     ASSERT_TRUE(plan.program_joints && plan.cycle);
     const auto motions = sp::motionList(path, plan.gun_speed_mm_s, sp::MotionOptions{});
-    const sp::ProgramJoints& joints = *plan.program_joints;
+    const sp::ProgramJoints& joints = plan.program_joints->joints;
     ASSERT_TRUE(joints.complete) << joints.problem;
     ASSERT_EQ(joints.joints.size(), motions.size());
     for (std::size_t k : joints.joint_moves) EXPECT_FALSE(motions[k].gun) << "a joint move with the gun on, motion " << k;

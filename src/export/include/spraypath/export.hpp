@@ -56,9 +56,10 @@ struct ExportOptions {
   /// values for the joint moves; see README "Robot models"). The path must be one the robot runs
   /// with its own orientations (a plan with that robot turned them): else Error(unsafe).
   std::optional<RobotModel> robot;
-  /// With the robot: the joint values of every motion as a plan with it found them
-  /// (PlanResult::program_joints, for this path and these motion options); unset: found here.
-  std::optional<ProgramJoints> joints;
+  /// With the robot: the joint values a plan with it checked (the tool path's `robot.program`, or
+  /// PlanResult::program_joints). Written as they are where they are this robot's (fingerprint)
+  /// for these motions (whyNotTheseJoints); else, and where unset, found and checked here.
+  std::optional<CheckedJoints> joints;
   /// With the robot and no `joints`: the check of a gun-off move made a joint move (see
   /// programJoints; `spraypath export` checks it against the scan).
   JointMoveCheck joint_move_check;
@@ -96,6 +97,10 @@ struct ExportResult {
   std::size_t brush_switches = 0;  ///< brush changes (ExportOptions::brushes)
   std::size_t modules = 1;         ///< modules / sub-programs after splitting
   bool configured = false;         ///< the targets carry the robot's configuration (ExportOptions::robot)
+  bool joints_as_checked = false;  ///< configured with ExportOptions::joints as given (what the plan checked)
+  /// Configured with joint values found here: why not the ones given ("no joint values given
+  /// with the path", or whyNotTheseJoints' answer).
+  std::string checked_afresh_because;
 };
 
 /// Writes the program for `path` (default_speed_mm_s: the tool path's gun speed). Throws

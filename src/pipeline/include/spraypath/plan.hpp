@@ -16,6 +16,7 @@
 #include "spraypath/feasibility.hpp"
 #include "spraypath/film_optimisation.hpp"
 #include "spraypath/frame.hpp"
+#include "spraypath/io.hpp"
 #include "spraypath/mesh_sampling.hpp"
 #include "spraypath/normals.hpp"
 #include "spraypath/path.hpp"
@@ -230,8 +231,9 @@ struct PlanResult {
   /// With a robot whose passes are all feasible: the time of the whole program (motion list of
   /// PlanOptions::motion) on it, home to home (cycle_time.hpp).
   std::optional<CycleTimeResult> cycle;
-  /// With it: the joint values of every motion of that program (what the exports carry).
-  std::optional<ProgramJoints> program_joints;
+  /// With it: the joint values of every motion of that program and the robot they were checked
+  /// on (what the exports carry; the tool path's `robot.program`).
+  std::optional<CheckedJoints> program_joints;
   /// With a robot: where the program's moves (between the waypoints, and approach, retract,
   /// travel, home) leave its reach or joint limits; empty when they do not (verdict
   /// moves_unreachable).
@@ -305,6 +307,11 @@ struct FilmCloud {
 /// straight pieces between its samples, as the clearance stage checks every motion, at least
 /// `min_clearance_mm` from `obstacles` (kept by reference: it must outlive the check).
 [[nodiscard]] JointMoveCheck jointMoveClearance(const Obstacles& obstacles, double min_clearance_mm);
+
+/// The cloud planned for what a reader read: a mesh's faces sampled (mesh_sampling.hpp) unless its
+/// spacing is 0, else its points. The sampling's stage row goes to `stages` when given.
+[[nodiscard]] PointCloud surfaceToPlan(const ReadResult& in, const MeshSamplingOptions& mesh,
+                                       std::vector<StageReport>* stages = nullptr);
 
 /// plan() with what `cache` holds; the same result as without it.
 [[nodiscard]] PlanResult plan(const PointCloud& cloud, const PlanOptions& options, const PlanCache& cache);

@@ -68,6 +68,9 @@ struct ToolPathDocument {
   /// `diagnostics` (a file of an earlier version with a `warnings` list of strings: each one with
   /// code "warning").
   Diagnostics diagnostics;
+  /// `robot.program`: the joint values the plan checked on its robot, per motion of the program
+  /// it checked (`export --robot` with the same robot writes them as they are).
+  std::optional<CheckedJoints> checked_joints;
 };
 
 /// Reads a `spraypath.toolpath/1` file. Throws Error(bad_input) naming the file and the problem.

@@ -59,6 +59,21 @@ using JointMoveCheck = std::function<std::string(const std::vector<Eigen::Isomet
 [[nodiscard]] ProgramJoints programJoints(const std::vector<Motion>& motions, const FeasibilityResult& feasible,
                                           const RobotModel& robot, const JointMoveCheck& check = {});
 
+/// Joint values checked on one robot (a plan with `--robot`; the tool path's `robot.program`), with
+/// that robot's identity, so that a program written later carries exactly what was checked.
+struct CheckedJoints {
+  std::string robot;        ///< RobotModel::name
+  std::string fingerprint;  ///< robotFingerprint() of the model they were checked on
+  ProgramJoints joints;
+};
+
+/// Why `checked` are not the joint values of `motions` on `robot`, empty where they are: the same
+/// robot (by fingerprint), one set per motion, and every motion's target reached by its joint
+/// values within the robot's limits (forward kinematics within 0.01 mm and 0.01°). A program written for other motions
+/// (another home, approach or path) or another robot must be checked afresh. O(motions).
+[[nodiscard]] std::string whyNotTheseJoints(const std::vector<Motion>& motions, const CheckedJoints& checked,
+                                            const RobotModel& robot);
+
 /// Options of the cycle time.
 struct CycleTimeOptions {
   /// The blend at every linear target (the program's zone), mm, >= 0: 0 stops at every target.

@@ -47,6 +47,13 @@ struct RobotModel {
   [[nodiscard]] double turnNear(int joint, double q, double near) const;
 };
 
+/// The robot's identity: "fnv1a64:" and 16 hex digits, a hash (64-bit FNV-1a) of its name and of
+/// every number the checks use (kinematics, joint limits, base, tool, TCP limits, each to 17
+/// significant digits). Two files that differ only in layout or `source` give the same one; a
+/// moved base gives another. Not a cryptographic hash: it tells robot files apart, it does not
+/// authenticate them.
+[[nodiscard]] std::string robotFingerprint(const RobotModel& robot);
+
 /// Parses a spraypath.robot/1 document (mm and degrees; see robots/*.json). `name` labels errors.
 /// Throws Error(bad_input) naming the key that is missing or wrong.
 [[nodiscard]] RobotModel parseRobotModel(std::string_view json, std::string_view name);
