@@ -21,6 +21,7 @@ option(SPRAYPATH_BUILD_TESTS "Build the GoogleTest suite" ${SPRAYPATH_TOP_LEVEL}
 option(SPRAYPATH_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${SPRAYPATH_TOP_LEVEL})
 option(SPRAYPATH_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
 option(SPRAYPATH_SANITIZE "Build everything with AddressSanitizer + UBSan" OFF)
+option(SPRAYPATH_BUILD_PYTHON "Build the Python module (pybind11-dev, python3-dev, python3-numpy; docs/python.md)" ${SPRAYPATH_TOP_LEVEL})
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nanoflann REQUIRED)
@@ -174,4 +175,9 @@ if(SPRAYPATH_BUILD_BENCHMARKS)
 endif()
 if(SPRAYPATH_BUILD_FUZZERS)
   add_subdirectory(fuzz)
+endif()
+# The Python module (python/): its pytest files run under CTest with the rest. Off under the
+# sanitizers (an instrumented module would need an instrumented Python to load into).
+if(SPRAYPATH_BUILD_PYTHON AND NOT SPRAYPATH_SANITIZE)
+  add_subdirectory(python)
 endif()

@@ -65,6 +65,9 @@ json.dump({"scan": {"pitch_mm_per_frame": 1, "rate_hz": 500, "sensors": sensors}
           open(f"{tmp}/rigline.json", "w"))
 print(truth["frames"], file=open(f"{tmp}/rigframes", "w"))
 PY
+# The Python module: the 300 k door of BM_PlanDoor/1 planned from a float64 numpy array.
+$B synth door --yaw 30 --noise 0.1 -o "$tmp/door_py.ply" -q
+py_plan=$(PYTHONPATH=build/release/python /usr/bin/python3 bench/bench_python.py "$tmp/door_py.ply" 5)
 s=$(date +%s%N)
 $B line --config "$tmp/rigline.json" -q
 rig_run_s=$(awk -v a="$s" -v b="$(date +%s%N)" 'BEGIN {printf "%.2f", (b - a) / 1e9}')
@@ -105,6 +108,12 @@ rig_lat=$(grep -o '"latency_ms":{[^}]*}' "$tmp/rigline/events.jsonl" | tail -1)
   echo "| parts | p50 ms | p99 ms | max ms | the stream, s | the run, s |"
   echo "|---|---|---|---|---|---|"
   echo "| 8 | $(field p50 "$rig_lat") | $(field p99 "$rig_lat") | $(field max "$rig_lat") | $rig_stream_s | $rig_run_s |"
+  echo
+  echo "## Python (\`spraypath.plan\` from a float64 numpy array: the door of \`BM_PlanDoor/1\` above, the array's one copy included)"
+  echo
+  echo "| what | median |"
+  echo "|---|---|"
+  echo "| PointCloud(points) + plan(), 300 k points | $py_plan |"
   echo
   echo "Line-mode soak (200 or 1000 parts with outliers, side by side, memory): \`bash scripts/soak.sh\`,"
   echo "its figures in the dated notes."

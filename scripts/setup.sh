@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages spraypath builds with, skipping those already present, and
+# Installs the Debian 12 packages spraypath builds with (the Python module's pybind11, numpy, pytest
+# and matplotlib for its example among them), skipping those already present, and
 # three.js for the HTML report from the npm registry (report/package-lock.json pins it).
 # --browser also installs Debian's chromium, which the report's browser test drives headless;
 # --clang installs Clang (14 on Debian 12) with its sanitizer runtimes, libFuzzer and OpenMP (the asan preset builds
@@ -7,7 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 packages=(cmake make g++ pkg-config libeigen3-dev libnanoflann-dev libcli11-dev nlohmann-json3-dev libfmt-dev
-          liblzf-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev)
+          liblzf-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev
+          pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib)
 command -v npm >/dev/null || packages+=(nodejs npm)
 for flag in "$@"; do
   case "$flag" in

@@ -1,0 +1,349 @@
+// The Python module's native part, `spraypath._spraypath` (docs/python.md): clouds as numpy arrays
+// in and out, the plan, the tool-path document and the robot programs, each by the library's own
+// functions, so that what Python gets is what the command line writes. The Python package
+// (python/spraypath/__init__.py) gives it its keyword arguments and help.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstring>
+#include <type_traits>
+#include <optional>
+#include <string>
+
+#include "spraypath/delivery.hpp"
+#include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
+#include "spraypath/options_schema.hpp"
+#include "spraypath/plan.hpp"
+#include "spraypath/robot_model.hpp"
+#include "spraypath/toolpath_io.hpp"
+
+namespace py = pybind11;
+namespace sp = spraypath;
+
+namespace {
+
+// A cloud as Python holds it: what a reader read (or the arrays given), with where it came from
+// for the tool path's `source` block.
+struct Cloud {
+  sp::ReadResult in;
+  std::string file;                     // "" for arrays
+  std::string units = "mm";             // of the file
+  std::vector<sp::StageReport> stages;  // its reading, the first row of the plan's stage table
+};
+
+// A plan made here (result and the options it ran with) or read from a file; its document either way.
+struct Plan {
+  std::optional<sp::PlanResult> result;
+  sp::PlanOptions options;
+  std::optional<sp::ToolPathDocument> loaded;
+  sp::ToolPathSource source;  // of a plan made here
+  mutable std::string json;   // made when first asked for (the plan itself does not need it)
+  [[nodiscard]] const sp::ToolPath& path() const { return result ? result->path : loaded->path; }
+  [[nodiscard]] const std::string& document() const {
+    if (json.empty()) {
+      const py::gil_scoped_release free;
+      json = sp::toolPathToJson(*result, options, source);
+    }
+    return json;
+  }
+};
+
+[[noreturn]] void valueError(const std::string& m) { throw py::value_error(m); }
+
+// An (N, 3) array of any float dtype and layout read into `out` (one copy, no temporary); `what`
+// names it in errors. NaN and infinite values are refused.
+template <typename Scalar>
+void readRows(const py::array& a, const char* what, std::vector<Eigen::Matrix<Scalar, 3, 1>>& out) {
+  if (a.ndim() != 2 || a.shape(1) != 3)
+    valueError(fmt::format("{} must be an (N, 3) array, got shape {}", what,
+                           std::string(py::str(py::tuple(py::cast(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim())))))));
+  const auto n = static_cast<std::size_t>(a.shape(0));
+  const char* base = static_cast<const char*>(a.data());
+  const py::ssize_t s0 = a.strides(0), s1 = a.strides(1);
+  out.resize(n);
+  auto fill = [&](auto tag) {
+    using T = decltype(tag);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const T v = *reinterpret_cast<const T*>(base + static_cast<py::ssize_t>(i) * s0 + k * s1);
+        if constexpr (std::is_floating_point_v<T>)
+          if (!std::isfinite(v)) valueError(fmt::format("{} row {} holds a value that is not finite ({})", what, i, v));
+        out[i][k] = static_cast<Scalar>(v);
+      }
+  };
+  const py::dtype dt = a.dtype();
+  const auto is = [&dt](char kind, py::ssize_t size) { return dt.kind() == kind && dt.itemsize() == size; };
+  if constexpr (std::is_integral_v<Scalar>) {
+    if (is('i', 8))
+      fill(std::int64_t{});
+    else if (is('i', 4))
+      fill(std::int32_t{});
+    else if (is('u', 8))
+      fill(std::uint64_t{});
+    else if (is('u', 4))
+      fill(std::uint32_t{});
+    else
+      valueError(fmt::format("{} must hold integers, got dtype {}", what, std::string(py::str(py::handle(dt)))));
+  } else {
+    if (is('f', 8))
+      fill(double{});
+    else if (is('f', 4))
+      fill(float{});
+    else
+      valueError(fmt::format("{} must hold float32 or float64 values, got dtype {}", what, std::string(py::str(py::handle(dt)))));
+  }
+}
+
+Cloud cloudFromArrays(const py::array& points, const std::optional<py::array>& normals, const std::optional<py::array>& faces) {
+  Cloud c;
+  c.in.format = sp::FileFormat::xyz;
+  readRows(points, "points", c.in.cloud.points);
+  if (normals) {
+    readRows(*normals, "normals", c.in.cloud.normals);
+    if (c.in.cloud.normals.size() != c.in.cloud.points.size())
+      valueError(
+          fmt::format("normals must have one row per point ({}), got {}", c.in.cloud.points.size(), c.in.cloud.normals.size()));
+  }
+  if (faces) {
+    std::vector<Eigen::Matrix<std::int64_t, 3, 1>> f;
+    readRows(*faces, "faces", f);
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      for (int k = 0; k < 3; ++k)
+        if (f[i][k] < 0 || f[i][k] >= static_cast<std::int64_t>(c.in.cloud.size()))
+          valueError(fmt::format("faces row {} names vertex {}, not one of the {} points", i, f[i][k], c.in.cloud.size()));
+      c.in.faces.push_back(
+          {static_cast<std::uint32_t>(f[i][0]), static_cast<std::uint32_t>(f[i][1]), static_cast<std::uint32_t>(f[i][2])});
+    }
+  }
+  c.in.declared_points = c.in.cloud.size();
+  return c;
+}
+
+// A read-only (N, 3) view of `rows` that keeps `owner` alive.
+template <typename T>
+py::array view(const T* data, std::size_t n, const py::object& owner) {
+  py::array a(py::dtype::of<T>(), {static_cast<py::ssize_t>(n), py::ssize_t{3}},
+              {static_cast<py::ssize_t>(3 * sizeof(T)), static_cast<py::ssize_t>(sizeof(T))}, data, owner);
+  a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+
+// One pass as a dict of numpy arrays.
+py::dict passDict(const sp::Pass& p) {
+  const auto m = static_cast<py::ssize_t>(p.waypoints.size());
+  py::array_t<double> pos({m, py::ssize_t{3}}), sur({m, py::ssize_t{3}}), nor({m, py::ssize_t{3}}), ori({m, py::ssize_t{4}});
+  py::array_t<bool> spray(m);
+  py::array_t<double> speed(m);
+  auto P = pos.mutable_unchecked<2>(), S = sur.mutable_unchecked<2>(), N = nor.mutable_unchecked<2>(),
+       O = ori.mutable_unchecked<2>();
+  auto G = spray.mutable_unchecked<1>();
+  auto V = speed.mutable_unchecked<1>();
+  for (py::ssize_t i = 0; i < m; ++i) {
+    const sp::Waypoint& w = p.waypoints[static_cast<std::size_t>(i)];
+    for (int k = 0; k < 3; ++k) P(i, k) = w.position[k], S(i, k) = w.surface_point[k], N(i, k) = w.normal[k];
+    O(i, 0) = w.orientation.w(), O(i, 1) = w.orientation.x(), O(i, 2) = w.orientation.y(), O(i, 3) = w.orientation.z();
+    G(i) = w.spray, V(i) = w.speed_mm_s;
+  }
+  py::dict d;
+  d["kind"] = p.kind == sp::PassKind::edge ? "edge" : "surface";
+  d["part"] = p.part, d["region"] = p.region, d["closed"] = p.closed, d["hole"] = p.hole, d["via_home"] = p.via_home;
+  d["positions"] = pos, d["surface_points"] = sur, d["normals"] = nor, d["orientations"] = ori, d["spray"] = spray,
+  d["speeds"] = speed;
+  return d;
+}
+
+Plan planCloud(const Cloud& cloud, const std::string& options_json, const std::string& robot, int threads) {
+  Plan p;
+  p.source = {cloud.file, cloud.in.cloud.size(), cloud.units};
+  p.options = sp::planOptionsFromJson(options_json);
+  if (!robot.empty()) p.options.robot = sp::readRobotModel(robot);
+  p.options.threads = threads;
+  p.options.validate();
+  {
+    const py::gil_scoped_release free;
+    std::vector<sp::StageReport> first = cloud.stages;
+    const sp::PointCloud surface = sp::surfaceToPlan(cloud.in, p.options.mesh, &first);
+    p.result = sp::plan(surface, p.options);
+    p.result->path.stages.insert(p.result->path.stages.begin(), first.begin(), first.end());
+  }
+  return p;
+}
+
+Plan loadPlan(const std::string& file) {
+  Plan p;
+  p.json = sp::readAll(file);
+  p.loaded = sp::parseToolPath(p.json, file);
+  p.options = p.loaded->options;
+  return p;
+}
+
+// The frames and program options export() takes by keyword (its docstring lists them).
+sp::Frame6 frame6(const py::handle& v, const char* what) {
+  const auto f = v.cast<std::vector<double>>();
+  if (f.size() != 6) valueError(fmt::format("{} must be 6 numbers X, Y, Z, RX, RY, RZ (mm, degrees), got {}", what, f.size()));
+  return {f[0], f[1], f[2], f[3], f[4], f[5]};
+}
+
+py::dict exportPlan(const Plan& p, const std::string& format, const std::string& robot, const py::dict& kw) {
+  sp::ExportOptions o;
+  const auto f = sp::parseProgramFormat(format);
+  if (!f)
+    throw sp::Error(sp::ErrorKind::usage,
+                    fmt::format("format must be rapid, krl, urscript, fanuc-ls, poses-yaml or csv, got '{}'", format));
+  o.format = *f;
+  if (!robot.empty()) o.robot = sp::readRobotModel(robot);
+  // The moves the plan checked: its approach, travel speed and home (plan options), never others.
+  o.clearance_mm = p.options.motion.approach_mm, o.travel_speed_mm_s = p.options.motion.travel_speed_mm_s;
+  o.speed_mm_s = p.options.motion.spray_speed_mm_s;
+  if (p.options.motion.home) o.home = sp::Frame6::fromIsometry(*p.options.motion.home);
+  o.zone_mm = p.options.cycle.zone_mm;
+  o.brushes = p.options.brushes;
+  for (const auto& [key, value] : kw) {
+    const auto k = key.cast<std::string>();
+    if (k == "name")
+      o.name = value.cast<std::string>();
+    else if (k == "work_frame")
+      o.work_frame = frame6(value, "work_frame");
+    else if (k == "tool_frame")
+      o.tool_frame = frame6(value, "tool_frame");
+    else if (k == "gun_output")
+      o.gun_output = value.cast<std::string>();
+    else if (k == "max_targets")
+      o.max_targets = value.cast<std::size_t>();
+    else
+      throw sp::Error(sp::ErrorKind::usage,
+                      fmt::format("export() takes no option '{}' (name, work_frame, tool_frame, gun_output, max_targets; the "
+                                  "moves are the plan's: give approach_mm or travel_speed_mm_s to plan())",
+                                  k));
+  }
+  if (o.robot && (kw.contains("work_frame") || kw.contains("tool_frame")))
+    throw sp::Error(sp::ErrorKind::usage,
+                    "with a robot its base and tool are the work and tool frames: leave out work_frame "
+                    "and tool_frame");
+  o.validate();
+  const sp::Verdict verdict = p.result ? p.result->verdict : p.loaded->verdict;
+  if (verdict != sp::Verdict::ok)
+    throw sp::Error(sp::ErrorKind::unsafe,
+                    fmt::format("its plan may not be run ({}: {}): no robot program is written for it", sp::toString(verdict),
+                                p.result ? p.result->verdict_message : p.loaded->verdict_message));
+  if (o.robot && p.loaded) o.joints = p.loaded->checked_joints;  // a plan made here: deliverProgram gives them
+  const std::optional<sp::ExportResult> x =
+      p.result ? sp::deliverProgram(*p.result, o) : sp::gatedProgram(p.loaded->path, p.options.gun_speed_mm_s, verdict, o);
+  py::dict files;
+  for (const sp::ProgramFile& file : x->files) files[py::str(file.name)] = file.text;
+  return files;
+}
+
+// The options schema: one dict per option (key, default, range, help, flag).
+py::list optionSchema() {
+  const py::module_ json = py::module_::import("json");
+  const py::dict defaults = json.attr("loads")(sp::planOptionsToJson(sp::PlanOptions{}));
+  py::list out;
+  for (const sp::PlanOptionSpec& s : sp::planOptionSpecs()) {
+    py::dict d;
+    d["name"] = std::string(s.key), d["flag"] = std::string(s.flag), d["switch"] = s.is_switch;
+    d["help"] = std::string(s.help), d["range"] = s.range.text();
+    const py::str key(std::string(s.key));
+    d["default"] = defaults.contains(key) ? py::object(defaults[key]) : py::object(py::none());
+    out.append(d);
+  }
+  return out;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_spraypath, m) {
+  m.doc() = "spraypath's native part: use the package `spraypath` (docs/python.md)";
+  // Errors by kind, each a spraypath.Error with the command line's message (its exit code in .exit_code).
+  static py::object base = py::reinterpret_steal<py::object>(PyErr_NewException("spraypath.Error", PyExc_RuntimeError, nullptr));
+  auto kind = [&](const char* name, PyObject* also) {
+    py::tuple bases = also ? py::make_tuple(base, py::handle(also)) : py::make_tuple(base);
+    return py::reinterpret_steal<py::object>(PyErr_NewException(name, bases.ptr(), nullptr));
+  };
+  static py::object usage = kind("spraypath.UsageError", PyExc_ValueError), input = kind("spraypath.InputError", nullptr),
+                    output = kind("spraypath.OutputError", PyExc_OSError), unsafe = kind("spraypath.UnsafeError", nullptr);
+  m.attr("Error") = base, m.attr("UsageError") = usage, m.attr("InputError") = input, m.attr("OutputError") = output,
+  m.attr("UnsafeError") = unsafe;
+  py::register_exception_translator([](std::exception_ptr e) {
+    try {
+      if (e) std::rethrow_exception(e);
+    } catch (const sp::Error& x) {
+      const py::object& cls = x.kind() == sp::ErrorKind::usage       ? usage
+                              : x.kind() == sp::ErrorKind::bad_input ? input
+                              : x.kind() == sp::ErrorKind::output    ? output
+                                                                     : unsafe;
+      PyErr_SetString(cls.ptr(), x.what());
+    }
+  });
+
+  py::class_<Cloud>(m, "Cloud")
+      .def(py::init(&cloudFromArrays), py::arg("points"), py::arg("normals") = py::none(), py::arg("faces") = py::none())
+      .def("__len__", [](const Cloud& c) { return c.in.cloud.size(); })
+      .def_property_readonly("points",
+                             [](py::object self) {
+                               const Cloud& c = self.cast<const Cloud&>();
+                               return view(c.in.cloud.points.empty() ? nullptr : c.in.cloud.points.front().data(),
+                                           c.in.cloud.size(), self);
+                             })
+      .def_property_readonly("normals",
+                             [](py::object self) -> py::object {
+                               const Cloud& c = self.cast<const Cloud&>();
+                               if (!c.in.cloud.hasNormals()) return py::none();
+                               return view(c.in.cloud.normals.front().data(), c.in.cloud.normals.size(), self);
+                             })
+      .def_property_readonly("faces",
+                             [](py::object self) -> py::object {
+                               const Cloud& c = self.cast<const Cloud&>();
+                               if (c.in.faces.empty()) return py::none();
+                               return view(c.in.faces.front().data(), c.in.faces.size(), self);
+                             })
+      .def_property_readonly("file", [](const Cloud& c) { return c.file; })
+      .def_property_readonly("units", [](const Cloud& c) { return c.units; });
+  m.def(
+      "read",
+      [](const std::string& path, const std::string& units) {
+        Cloud c;
+        {
+          const py::gil_scoped_release free;
+          sp::StageTimer reading(c.stages, sp::StageId::read);
+          c.in = sp::readFile(path, {sp::parseUnits(units)});
+          reading.done(c.in.declared_points, c.in.cloud.size(), std::string(sp::toString(c.in.format)));
+        }
+        c.file = path, c.units = units;
+        return c;
+      },
+      py::arg("path"), py::arg("units") = "mm");
+
+  py::class_<Plan>(m, "PlanHandle")
+      .def_property_readonly("json", [](const Plan& p) { return p.document(); })
+      .def_property_readonly("passes",
+                             [](const Plan& p) {
+                               py::list out;
+                               for (const sp::Pass& pass : p.path().passes) out.append(passDict(pass));
+                               return out;
+                             })
+      .def_property_readonly("planned_points",
+                             [](const Plan& p) -> py::object {
+                               if (!p.result || p.result->planned_cloud.empty()) return py::none();
+                               const auto& pts = p.result->planned_cloud.points;
+                               py::array_t<float> a({static_cast<py::ssize_t>(pts.size()), py::ssize_t{3}});
+                               std::memcpy(a.mutable_data(), pts.front().data(), pts.size() * sizeof(Eigen::Vector3f));
+                               return a;
+                             })
+      .def_property_readonly("thickness_um", [](const Plan& p) -> py::object {
+        if (!p.result || !p.result->coating) return py::none();
+        const auto& t = p.result->coating->thickness_um;
+        py::array_t<float> a(static_cast<py::ssize_t>(t.size()));
+        std::copy(t.begin(), t.end(), a.mutable_data());
+        return a;
+      });
+  m.def("plan", &planCloud, py::arg("cloud"), py::arg("options_json"), py::arg("robot") = "", py::arg("threads") = 0);
+  m.def("load_plan", &loadPlan, py::arg("path"));
+  m.def("export", &exportPlan, py::arg("plan"), py::arg("format"), py::arg("robot") = "", py::arg("options") = py::dict());
+  m.def("options", &optionSchema);
+}
