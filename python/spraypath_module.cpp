@@ -20,6 +20,7 @@
 #include "spraypath/options_schema.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/robot_model.hpp"
+#include "spraypath/simulate.hpp"
 #include "spraypath/toolpath_io.hpp"
 
 namespace py = pybind11;
@@ -239,6 +240,59 @@ py::dict exportPlan(const Plan& p, const std::string& format, const std::string&
   return files;
 }
 
+// The film `p`'s tool path lays on `cloud` (spraypath simulate): `spray_json` the spray model's
+// keys of the schema, then the simulation's own (as simulate's flags).
+py::dict simulatePlan(const Cloud& cloud, const Plan& p, const std::string& spray_json, const py::dict& kw) {
+  const sp::ToolPathDocument doc = p.loaded ? *p.loaded : sp::parseToolPath(p.document(), "the plan");
+  sp::PlanOptions o = sp::planOptionsFromJson(spray_json, doc.options);
+  sp::CoatingOptions c = sp::planCoatingOptions(o);
+  c.target_thickness_um = o.target_thickness_um;
+  sp::SimulateOptions s;
+  for (const auto& [key, value] : kw) {
+    const auto k = key.cast<std::string>();
+    if (k == "gun_speed_mm_s")
+      s.gun_speed_mm_s = value.cast<double>();
+    else if (k == "standoff_mm")
+      c.standoff_mm = value.cast<double>();
+    else if (k == "target_thickness_um")
+      c.target_thickness_um = value.cast<double>();
+    else if (k == "step_mm")
+      c.step_mm = value.cast<double>();
+    else if (k == "depth_mm")
+      c.depth_mm = value.cast<double>();
+    else if (k == "interior_distance_mm")
+      c.interior_distance_mm = value.cast<double>();
+    else if (k == "wall_angle_deg")
+      c.wall_angle_deg = value.cast<double>();
+    else if (k == "occlusion")
+      c.occlusion = value.cast<bool>();
+    else if (k == "as_planned")
+      s.as_planned = value.cast<bool>();
+    else
+      throw sp::Error(sp::ErrorKind::usage,
+                      fmt::format("simulate() takes no option '{}' (the spray model's spray_* keys and deposition_rate_ml_min, "
+                                  "gun_speed_mm_s, standoff_mm, target_thickness_um, step_mm, depth_mm, interior_distance_mm, "
+                                  "wall_angle_deg, occlusion, as_planned)",
+                                  k));
+  }
+  std::optional<sp::SimulatedFilm> f;
+  std::string figures;
+  {
+    const py::gil_scoped_release free;
+    f = sp::simulateToolPath(cloud.in, doc, o, c, s);
+    figures = sp::coatingToJson(f->coating, o.spray);
+  }
+  const auto& t = f->coating.thickness_um;
+  py::array_t<float> thickness(static_cast<py::ssize_t>(t.size()));
+  std::copy(t.begin(), t.end(), thickness.mutable_data());
+  py::array_t<float> points({static_cast<py::ssize_t>(f->cloud.size()), py::ssize_t{3}});
+  if (!f->cloud.empty()) std::memcpy(points.mutable_data(), f->cloud.points.front().data(), f->cloud.size() * 3 * sizeof(float));
+  py::dict out;
+  out["points"] = points, out["thickness_um"] = thickness, out["figures"] = figures;
+  out["diagnostics"] = sp::diagnosticsToJson(f->coating.diagnostics);
+  return out;
+}
+
 // The options schema: one dict per option (key, default, range, help, flag).
 py::list optionSchema() {
   const py::module_ json = py::module_::import("json");
@@ -346,4 +400,5 @@ PYBIND11_MODULE(_spraypath, m) {
   m.def("load_plan", &loadPlan, py::arg("path"));
   m.def("export", &exportPlan, py::arg("plan"), py::arg("format"), py::arg("robot") = "", py::arg("options") = py::dict());
   m.def("options", &optionSchema);
+  m.def("simulate", &simulatePlan, py::arg("cloud"), py::arg("plan"), py::arg("spray_json"), py::arg("options"));
 }

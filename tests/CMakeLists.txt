@@ -43,6 +43,7 @@ add_executable(spraypath_tests
   pipeline/test_options_schema.cpp
   pipeline/test_toolpath_io.cpp
   pipeline/test_delivery.cpp
+  pipeline/test_simulate.cpp
   export/test_export.cpp
   line/test_line.cpp
   line/test_line_source.cpp

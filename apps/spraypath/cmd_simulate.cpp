@@ -8,6 +8,7 @@
 #include "spraypath/error.hpp"
 #include "spraypath/toolpath_io.hpp"
 #include "spraypath/plan.hpp"
+#include "spraypath/simulate.hpp"
 
 namespace spraypath::cli {
 
@@ -22,79 +23,36 @@ struct SimulateArgs {
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
 
-// The plan's keep-out and paint-only zones over the film's cloud: a point in a part-frame zone is
-// taken in the frame of the part whose centroid is nearest.
-std::vector<std::uint8_t> keptOutByTheZones(const sp::PointCloud& cloud, const sp::ToolPathDocument& doc,
-                                            const sp::PlanOptions& o) {
-  std::vector<const sp::PartFrame*> frames;
-  for (const auto& f : doc.part_frames)
-    if (f) frames.push_back(&*f);
-  std::vector<const sp::PartFrame*> per_point;
-  if (!frames.empty())
-    for (const auto& p : cloud.points) {
-      const auto nearest = std::min_element(frames.begin(), frames.end(), [&](const auto* a, const auto* b) {
-        return (a->centroid - p.cast<double>()).squaredNorm() < (b->centroid - p.cast<double>()).squaredNorm();
-      });
-      per_point.push_back(*nearest);
-    }
-  const double margin = 0;  // the surface is left out inside the zones themselves
-  return sp::keptOutMask(cloud.points, sp::ZoneMap(o.zones, margin), per_point);
-}
-
 void runSimulate(const SimulateArgs& a) {
   std::vector<sp::StageReport> stages;
-  Stopwatch t0;
+  const Stopwatch t0;
   const sp::ToolPathDocument doc = sp::readToolPath(a.toolpath);
   sp::PlanOptions o = doc.options;
   applySchemaFlags(a.spray, o);
-  sp::CoatingOptions c = o.coating;
-  c.gun_speed_mm_s = a.given("--gun-speed") ? a.gun_speed : o.gun_speed_mm_s;
-  c.standoff_mm = a.given("--standoff") ? a.standoff : o.pose.standoff_mm;
+  sp::CoatingOptions c = sp::planCoatingOptions(o);  // the brushes the plan ran: edge and hole passes at their fluid flow
   c.target_thickness_um = a.given("--target-thickness") ? a.target : o.target_thickness_um;
+  if (a.given("--standoff")) c.standoff_mm = a.standoff;
   if (a.given("--step")) c.step_mm = a.step;
   if (a.given("--depth")) c.depth_mm = a.depth;
   if (a.given("--interior-distance")) c.interior_distance_mm = a.interior;
   if (a.given("--wall-angle")) c.wall_angle_deg = a.wall_angle;
   if (a.given("--occlusion")) c.occlusion = a.occlusion;
-  if (o.brushes)  // the brushes the plan ran: edge and hole passes at their fluid flow
-    c.flow_scale = {1, o.brushes->flowScale(sp::BrushUse::edge), o.brushes->flowScale(sp::BrushUse::hole_edge)};
-  c.validate();
-  sp::ToolPath path = doc.path;
-  if (a.given("--gun-speed"))
-    for (auto& p : path.passes)
-      for (auto& w : p.waypoints) w.speed_mm_s = 0;  // the given speed everywhere
+  sp::SimulateOptions s;
+  s.as_planned = !a.no_preprocess;
+  if (a.given("--gun-speed")) s.gun_speed_mm_s = a.gun_speed;
   const std::string units = a.given("--input-units") ? a.units : doc.source.units;
   const auto in = sp::readFile(a.input, {sp::parseUnits(units)});
   stages.push_back({StageId::read, t0.ms(), in.declared_points, in.cloud.size(), a.toolpath});
-  // The film lies on the cloud the plan laid it on (its preprocessing, isolated points, debris and
-  // hidden surface left out, and its point spacing), so the figures are the plan's.
-  sp::PointCloud cloud = sp::surfaceToPlan(in, o.mesh, &stages);  // a mesh sampled as the plan sampled it
-  double spacing = 0;
-  if (!a.no_preprocess) {
-    t0 = Stopwatch();
-    const std::size_t before = cloud.size();
-    sp::FilmCloud fc = sp::filmCloud(cloud, o);
-    cloud = std::move(fc.cloud), spacing = fc.spacing_mm;
-    stages.push_back({StageId::film_cloud, t0.ms(), before, cloud.size(),
-                      fmt::format("the scan as the tool path's plan saw it (spacing {:.3f} mm)", spacing)});
-  }
-  std::vector<std::uint8_t> kept_out;  // the plan's zones left out of the figures, as the plan left them out
-  if (o.zones.any()) kept_out = keptOutByTheZones(cloud, doc, o);
-  sp::CoatingResult r;
-  if (spacing > 0) {
-    const sp::KdTree tree(cloud.points);
-    r = sp::simulateCoating(cloud, tree, spacing, path, o.spray, c, std::move(kept_out));
-  } else {
-    r = sp::simulateCoating(cloud, path, o.spray, c, std::move(kept_out));
-  }
-  stages.insert(stages.end(), r.stages.begin(), r.stages.end());
-  writeCoatingOutputs(cloud, r, path, a.output, a.png, stages);
-  if (!a.json.empty()) sp::writeFileAtomic(a.json, sp::coatingToJson(r, o.spray) + "\n");
+  // The film lies on the cloud the plan laid it on, so the figures are the plan's.
+  const sp::SimulatedFilm f = sp::simulateToolPath(in, doc, o, c, s);
+  stages.insert(stages.end(), f.stages.begin(), f.stages.end());
+  writeCoatingOutputs(f.cloud, f.coating, doc.path, a.output, a.png, stages);
+  if (!a.json.empty()) sp::writeFileAtomic(a.json, sp::coatingToJson(f.coating, o.spray) + "\n");
   if (!a.quiet) {
     printStages(stages);
-    printCoating(r, o.spray);
+    printCoating(f.coating, o.spray);
   }
-  printDiagnostics(r.diagnostics);
+  printDiagnostics(f.coating.diagnostics);
 }
 
 }  // namespace

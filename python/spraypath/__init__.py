@@ -23,7 +23,7 @@ from ._spraypath import Error, InputError, OutputError, UnsafeError, UsageError
 __all__ = [
     "Error", "UsageError", "InputError", "OutputError", "UnsafeError",
     "PointCloud", "Pass", "Diagnostic", "Plan",
-    "read", "plan", "load_plan", "export", "options",
+    "Film", "read", "plan", "load_plan", "simulate", "export", "options",
 ]
 
 
@@ -142,6 +142,10 @@ class Diagnostic(NamedTuple):
     part: int  #: 1-based part, 0 the whole scan
 
 
+def _diagnostics(items: List[dict]) -> List[Diagnostic]:
+    return [Diagnostic(d["code"], d.get("message", ""), d.get("figures", {}), d.get("part", 0)) for d in items]
+
+
 class Plan:
     """A tool path: made by :func:`plan` or read by :func:`load_plan`.
 
@@ -175,8 +179,7 @@ class Plan:
 
     @property
     def diagnostics(self) -> List[Diagnostic]:
-        return [Diagnostic(d["code"], d.get("message", ""), d.get("figures", {}), d.get("part", 0))
-                for d in self.document.get("diagnostics", [])]
+        return _diagnostics(self.document.get("diagnostics", []))
 
     @property
     def verdict(self) -> str:
@@ -254,6 +257,31 @@ def plan(cloud: PointCloud, *, robot: Optional[str] = None, threads: int = 0, **
 def load_plan(path: str) -> Plan:
     """Reads a ``spraypath.toolpath/1`` file (as ``spraypath plan`` or :meth:`Plan.save` wrote it)."""
     return Plan(_native.load_plan(str(path)))
+
+
+class Film(NamedTuple):
+    """The film a tool path lays on a scan (:func:`simulate`)."""
+
+    points: _np.ndarray        #: (N, 3) float32 mm: the scan as the plan saw it (or as given)
+    thickness_um: _np.ndarray  #: (N,) float32, µm
+    figures: dict              #: as the tool path's ``coating`` block: ``surface``, ``interior``, ``volumes``, ...
+    diagnostics: List[Diagnostic]
+
+
+def simulate(cloud: PointCloud, plan: Plan, **options: Any) -> Film:
+    """The film ``plan``'s tool path lays on ``cloud``, as ``spraypath simulate SCAN TOOLPATH`` gives
+    it: on the scan as the plan saw it (its preprocessing, isolated points, debris and hidden
+    surface left out), so its figures are those of ``plan(..., simulate=True)``.
+
+    Keywords: the spray model's options (``spray_*``, ``deposition_rate_ml_min``, as in
+    :func:`options`); ``gun_speed_mm_s`` (everywhere, every waypoint's own speed ignored),
+    ``standoff_mm``, ``target_thickness_um`` (the reference of the shares), ``step_mm``,
+    ``depth_mm``, ``interior_distance_mm``, ``wall_angle_deg``, ``occlusion`` (bool) and
+    ``as_planned`` (False: on the cloud as it is). The GIL is released while it simulates."""
+    spray = {k: v for k, v in options.items() if k.startswith("spray_") or k == "deposition_rate_ml_min"}
+    rest = {k: v for k, v in options.items() if k not in spray}
+    r = _native.simulate(cloud._cloud, plan._handle, _json.dumps(spray, default=_option_value), rest)
+    return Film(r["points"], r["thickness_um"], _json.loads(r["figures"]), _diagnostics(_json.loads(r["diagnostics"])))
 
 
 def export(plan: Plan, format: str, robot: Optional[str] = None, **options: Any) -> Dict[str, str]:
