@@ -14,7 +14,7 @@ endif()
 
 set(SPRAYPATH_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/spraypath)
 pybind11_add_module(spraypath_python MODULE spraypath_module.cpp)
-target_link_libraries(spraypath_python PRIVATE spraypath::pipeline spraypath_build_flags fmt::fmt)
+target_link_libraries(spraypath_python PRIVATE spraypath::pipeline spraypath::synth spraypath_build_flags fmt::fmt)
 set_target_properties(spraypath_python PROPERTIES OUTPUT_NAME _spraypath LIBRARY_OUTPUT_DIRECTORY ${SPRAYPATH_PYTHON_DIR})
 set(SPRAYPATH_PYTHON_FILES __init__.py __init__.pyi py.typed)
 foreach(f ${SPRAYPATH_PYTHON_FILES})

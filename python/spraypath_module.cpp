@@ -21,6 +21,7 @@
 #include "spraypath/plan.hpp"
 #include "spraypath/robot_model.hpp"
 #include "spraypath/simulate.hpp"
+#include "spraypath/synth.hpp"
 #include "spraypath/toolpath_io.hpp"
 
 namespace py = pybind11;
@@ -293,6 +294,89 @@ py::dict simulatePlan(const Cloud& cloud, const Plan& p, const std::string& spra
   return out;
 }
 
+// A 4×4 pose as numpy, and back (a (4, 4) array whose top-left 3×3 is a rotation).
+py::array_t<double> matrix(const Eigen::Isometry3d& t) {
+  py::array_t<double> a({py::ssize_t{4}, py::ssize_t{4}});
+  auto A = a.mutable_unchecked<2>();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) A(r, c) = t.matrix()(r, c);
+  return a;
+}
+Eigen::Isometry3d isometry(const py::array_t<double, py::array::forcecast>& a) {
+  if (a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4) valueError("a pose must be a (4, 4) array");
+  const auto A = a.unchecked<2>();
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = A(r, c);
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  if (!m.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
+    valueError("a pose's top-left 3×3 must be a rotation (orthonormal, determinant +1)");
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = R, t.translation() = m.topRightCorner<3, 1>();
+  return t;
+}
+sp::Joints joints(const py::array_t<double, py::array::forcecast>& q) {
+  if (q.ndim() != 1 || q.shape(0) != 6) valueError("joint values must be 6 numbers, radians");
+  sp::Joints j{};
+  for (int k = 0; k < 6; ++k) j[k] = q.at(k);
+  return j;
+}
+
+// The solutions for the TCP pose `tcp` (spraypath's base frame) within the joint limits: (K, 6)
+// radians and each one's configuration.
+py::tuple inverse(const sp::RobotModel& r, const py::array_t<double, py::array::forcecast>& tcp) {
+  std::vector<sp::IkSolution> within;
+  for (const sp::IkSolution& s : sp::inverseKinematics(r.arm, r.flangeFor(isometry(tcp))))
+    if (r.withinLimits(s.joints)) within.push_back(s);
+  py::array_t<double> q({static_cast<py::ssize_t>(within.size()), py::ssize_t{6}});
+  py::array_t<std::uint8_t> branch(static_cast<py::ssize_t>(within.size()));
+  auto Q = q.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < within.size(); ++i) {
+    for (int k = 0; k < 6; ++k) Q(static_cast<py::ssize_t>(i), k) = within[i].joints[k];
+    branch.mutable_at(static_cast<py::ssize_t>(i)) = within[i].branch;
+  }
+  return py::make_tuple(q, branch);
+}
+
+// A synthetic part scanned (spraypath synth): the cloud, and its ground truth as a dict.
+py::tuple synthesise(const std::string& part_name, const sp::ScannerOptions& scanner, const std::string& rig) {
+  sp::ScannerOptions o = scanner;
+  if (rig == "top+sides")
+    o.rig = sp::namedRig(rig, o.sensor_height_mm);
+  else if (rig != "top")
+    o.rig = sp::scanRigFromJson(sp::readAll(rig));
+  const sp::PartModel part = sp::makePart(part_name);
+  std::optional<sp::SynthScan> s;
+  {
+    const py::gil_scoped_release free;
+    s = sp::synthesize(part, o);
+  }
+  Cloud c;
+  c.in.cloud = s->cloud, c.in.declared_points = s->cloud.size();
+  py::array_t<std::uint8_t> labels(static_cast<py::ssize_t>(s->cloud.labels.size()));
+  std::copy(s->cloud.labels.begin(), s->cloud.labels.end(), labels.mutable_data());
+  py::list rims;
+  for (const auto& rim : s->rims) {
+    py::array_t<double> a({static_cast<py::ssize_t>(rim.size()), py::ssize_t{3}});
+    for (std::size_t i = 0; i < rim.size(); ++i)
+      for (int k = 0; k < 3; ++k) a.mutable_at(static_cast<py::ssize_t>(i), k) = rim[i][k];
+    rims.append(a);
+  }
+  Cloud mesh;
+  sp::Mesh m = part.solid ? *part.solid : sp::tessellate(part, 5.0);
+  for (auto& v : m.vertices) v = (s->part_to_base * v.cast<double>()).cast<float>();
+  mesh.in.cloud.points = std::move(m.vertices), mesh.in.faces = std::move(m.faces);
+  mesh.in.declared_points = mesh.in.cloud.size();
+  py::dict truth;
+  truth["part"] = part.name, truth["size_mm"] = py::make_tuple(part.length_mm, part.width_mm);
+  truth["thickness_mm"] = part.thickness_mm, truth["part_to_base"] = matrix(s->part_to_base);
+  truth["labels"] = labels, truth["rims"] = rims, truth["mesh"] = mesh;
+  truth["counts"] =
+      py::dict(py::arg("points") = s->cloud.size(), py::arg("part") = s->part_points, py::arg("belt") = s->belt_points,
+               py::arg("outlier") = s->outlier_points, py::arg("dropped") = s->dropped);
+  return py::make_tuple(std::move(c), truth);
+}
+
 // The options schema: one dict per option (key, default, range, help, flag).
 py::list optionSchema() {
   const py::module_ json = py::module_::import("json");
@@ -400,5 +484,55 @@ PYBIND11_MODULE(_spraypath, m) {
   m.def("load_plan", &loadPlan, py::arg("path"));
   m.def("export", &exportPlan, py::arg("plan"), py::arg("format"), py::arg("robot") = "", py::arg("options") = py::dict());
   m.def("options", &optionSchema);
+  m.def("part_names", &sp::partNames);
+
+  py::class_<sp::ScannerOptions>(m, "ScannerOptions")
+      .def(py::init<>())
+      .def_readwrite("yaw_deg", &sp::ScannerOptions::yaw_deg)
+      .def_property(
+          "offset_mm",
+          [](const sp::ScannerOptions& o) -> py::object {
+            return o.offset ? py::object(py::make_tuple(o.offset->x(), o.offset->y())) : py::object(py::none());
+          },
+          [](sp::ScannerOptions& o, const std::optional<std::pair<double, double>>& v) {
+            o.offset = v ? std::optional(Eigen::Vector2d(v->first, v->second)) : std::nullopt;
+          })
+      .def_readwrite("sensor_height_mm", &sp::ScannerOptions::sensor_height_mm)
+      .def_readwrite("x_pitch_mm", &sp::ScannerOptions::x_pitch_mm)
+      .def_readwrite("frame_pitch_mm", &sp::ScannerOptions::frame_pitch_mm)
+      .def_readwrite("noise_mm", &sp::ScannerOptions::noise_mm)
+      .def_readwrite("dropouts", &sp::ScannerOptions::dropouts)
+      .def_readwrite("range_outliers", &sp::ScannerOptions::outliers)
+      .def_readwrite("outliers", &sp::ScannerOptions::air_outliers)
+      .def_readwrite("background", &sp::ScannerOptions::background)
+      .def_readwrite("margin_mm", &sp::ScannerOptions::margin_mm)
+      .def_readwrite("seed", &sp::ScannerOptions::seed)
+      .def("validate", &sp::ScannerOptions::validate);
+  m.def("synth", &synthesise, py::arg("part"), py::arg("scanner"), py::arg("rig") = "top");
+
+  py::class_<sp::RobotModel>(m, "RobotModel")
+      .def_static(
+          "load", [](const std::string& path) { return sp::readRobotModel(path); }, py::arg("path"))
+      .def_readonly("name", &sp::RobotModel::name)
+      .def_readonly("source", &sp::RobotModel::source)
+      .def_property_readonly("fingerprint", &sp::robotFingerprint)
+      .def_property_readonly("base", [](const sp::RobotModel& r) { return matrix(r.base); })
+      .def_property_readonly("tool", [](const sp::RobotModel& r) { return matrix(r.tool); })
+      .def_property_readonly("joint_limits",
+                             [](const sp::RobotModel& r) {
+                               py::array_t<double> a({py::ssize_t{6}, py::ssize_t{2}});
+                               for (int k = 0; k < 6; ++k)
+                                 a.mutable_at(k, 0) = r.joints[k].min_rad, a.mutable_at(k, 1) = r.joints[k].max_rad;
+                               return a;
+                             })
+      .def(
+          "fk",
+          [](const sp::RobotModel& r, const py::array_t<double, py::array::forcecast>& q) { return matrix(r.tcpAt(joints(q))); },
+          py::arg("q"))
+      .def("ik", &inverse, py::arg("pose"))
+      .def(
+          "within_limits",
+          [](const sp::RobotModel& r, const py::array_t<double, py::array::forcecast>& q) { return r.withinLimits(joints(q)); },
+          py::arg("q"));
   m.def("simulate", &simulatePlan, py::arg("cloud"), py::arg("plan"), py::arg("spray_json"), py::arg("options"));
 }

@@ -13,7 +13,7 @@ programs are the library's own, so a plan made here is the one ``spraypath plan`
 from __future__ import annotations
 
 import json as _json
-from typing import Any, Dict, List, NamedTuple, Optional
+from typing import Any, Dict, List, NamedTuple, Optional, Tuple
 
 import numpy as _np
 
@@ -23,7 +23,7 @@ from ._spraypath import Error, InputError, OutputError, UnsafeError, UsageError
 __all__ = [
     "Error", "UsageError", "InputError", "OutputError", "UnsafeError",
     "PointCloud", "Pass", "Diagnostic", "Plan",
-    "Film", "read", "plan", "load_plan", "simulate", "export", "options",
+    "Film", "Robot", "Truth", "read", "plan", "load_plan", "simulate", "export", "options", "synth", "part_names",
 ]
 
 
@@ -296,6 +296,99 @@ def export(plan: Plan, format: str, robot: Optional[str] = None, **options: Any)
     raises UnsafeError."""
     files = _native.export(plan._handle, format, "" if robot is None else str(robot), options)
     return dict(files)
+
+
+class Robot:
+    """A robot model (robots/*.json, schema spraypath.robot/1): the arm that runs the program.
+
+    Joint values are radians, poses (4, 4) arrays in mm: ``fk(q)`` is the gun's TCP in
+    spraypath's base frame (x across the belt, y along it, z up), ``ik(pose)`` every solution
+    for it within the joint limits."""
+
+    def __init__(self, native: Any) -> None:
+        self._robot = native
+
+    @classmethod
+    def load(cls, path: str) -> "Robot":
+        return cls(_native.RobotModel.load(str(path)))
+
+    @property
+    def name(self) -> str:
+        return self._robot.name
+
+    @property
+    def fingerprint(self) -> str:
+        """The identity the tool path's ``robot`` block carries (docs/robots.md)."""
+        return self._robot.fingerprint
+
+    @property
+    def base(self) -> _np.ndarray:
+        """The arm's base frame in spraypath's base frame, (4, 4) mm."""
+        return self._robot.base
+
+    @property
+    def tool(self) -> _np.ndarray:
+        """The gun's TCP (z: the spray direction) in the flange frame, (4, 4) mm."""
+        return self._robot.tool
+
+    @property
+    def joint_limits(self) -> _np.ndarray:
+        """(6, 2): each joint's least and most value, radians."""
+        return self._robot.joint_limits
+
+    def fk(self, q: Any) -> _np.ndarray:
+        """The TCP pose at joint values ``q`` (6 radians), (4, 4) in spraypath's base frame."""
+        return self._robot.fk(_np.asarray(q, dtype=_np.float64))
+
+    def ik(self, pose: Any) -> Tuple[_np.ndarray, _np.ndarray]:
+        """Every solution for the TCP pose ``pose`` ((4, 4), spraypath's base frame) within the
+        joint limits: joint values (K, 6) radians and each one's configuration (K,) (the one the
+        tool path's ``robot.program.configuration`` names); K = 0 where it is out of reach."""
+        return self._robot.ik(_np.asarray(pose, dtype=_np.float64))
+
+    def within_limits(self, q: Any) -> bool:
+        return self._robot.within_limits(_np.asarray(q, dtype=_np.float64))
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, {self.fingerprint})"
+
+
+class Truth(NamedTuple):
+    """What :func:`synth` knows of the part it scanned."""
+
+    part: str
+    size_mm: Tuple[float, float]  #: length and width of its footprint
+    thickness_mm: float           #: its height
+    part_to_base: _np.ndarray     #: (4, 4): the part's own frame on the belt
+    labels: _np.ndarray           #: (N,) uint8 per point of the cloud: 0 part, 1 belt, 2 outlier
+    rims: List[_np.ndarray]       #: its top's true rims, each (K, 3) mm, closed
+    counts: dict                  #: points, part, belt, outlier, dropped
+    mesh: PointCloud              #: the part's surface as a mesh, in the base frame
+
+
+def part_names() -> List[str]:
+    """The built-in synthetic parts (door, holes, box, tray, ...)."""
+    return list(_native.part_names())
+
+
+def synth(part: str, *, yaw_deg: float = 0, offset_mm: Optional[Tuple[float, float]] = None, pitch_mm: float = 1,
+          sensor_height_mm: float = 600, noise_mm: float = 0, outliers: float = 0, range_outliers: float = 0,
+          dropouts: float = 0, background: bool = False, margin_mm: float = 30, seed: int = 1,
+          rig: str = "top") -> Tuple[PointCloud, Truth]:
+    """A built-in part (:func:`part_names`) scanned as ``spraypath synth`` scans it, with its
+    ground truth: the same flags by their names (``outliers``: the realistic ones round the part,
+    ``range_outliers``: samples displaced in range; ``pitch_mm`` across and along the belt;
+    ``rig``: "top", "top+sides" or a rig file)."""
+    o = _native.ScannerOptions()
+    o.yaw_deg, o.offset_mm, o.sensor_height_mm, o.noise_mm = yaw_deg, offset_mm, sensor_height_mm, noise_mm
+    o.x_pitch_mm = o.frame_pitch_mm = pitch_mm
+    o.outliers, o.range_outliers, o.dropouts, o.background = outliers, range_outliers, dropouts, background
+    o.margin_mm, o.seed = margin_mm, seed
+    o.validate()
+    cloud, t = _native.synth(part, o, str(rig))
+    truth = Truth(t["part"], tuple(t["size_mm"]), t["thickness_mm"], t["part_to_base"], t["labels"], list(t["rims"]),
+                  dict(t["counts"]), PointCloud._wrap(t["mesh"]))
+    return PointCloud._wrap(cloud), truth
 
 
 def options() -> List[dict]:
