@@ -393,32 +393,34 @@ py::list optionSchema() {
   return out;
 }
 
-}  // namespace
-
-PYBIND11_MODULE(_spraypath, m) {
-  m.doc() = "spraypath's native part: use the package `spraypath` (docs/python.md)";
-  // Errors by kind, each a spraypath.Error with the command line's message (its exit code in .exit_code).
-  static py::object base = py::reinterpret_steal<py::object>(PyErr_NewException("spraypath.Error", PyExc_RuntimeError, nullptr));
-  auto kind = [&](const char* name, PyObject* also) {
-    py::tuple bases = also ? py::make_tuple(base, py::handle(also)) : py::make_tuple(base);
+// spraypath.Error and its kinds, each with the command line's message; sp::Error becomes the one of
+// its kind (looked up in the module when one is thrown: nothing of Python's kept in statics).
+void bindErrors(py::module_& m) {
+  const auto base = py::reinterpret_steal<py::object>(PyErr_NewException("spraypath.Error", PyExc_RuntimeError, nullptr));
+  auto kind = [&base](const char* name, PyObject* also) {
+    const py::tuple bases = also ? py::make_tuple(base, py::handle(also)) : py::make_tuple(base);
     return py::reinterpret_steal<py::object>(PyErr_NewException(name, bases.ptr(), nullptr));
   };
-  static py::object usage = kind("spraypath.UsageError", PyExc_ValueError), input = kind("spraypath.InputError", nullptr),
-                    output = kind("spraypath.OutputError", PyExc_OSError), unsafe = kind("spraypath.UnsafeError", nullptr);
-  m.attr("Error") = base, m.attr("UsageError") = usage, m.attr("InputError") = input, m.attr("OutputError") = output,
-  m.attr("UnsafeError") = unsafe;
+  m.attr("Error") = base;
+  m.attr("UsageError") = kind("spraypath.UsageError", PyExc_ValueError);
+  m.attr("InputError") = kind("spraypath.InputError", nullptr);
+  m.attr("OutputError") = kind("spraypath.OutputError", PyExc_OSError);
+  m.attr("UnsafeError") = kind("spraypath.UnsafeError", nullptr);
   py::register_exception_translator([](std::exception_ptr e) {
     try {
       if (e) std::rethrow_exception(e);
     } catch (const sp::Error& x) {
-      const py::object& cls = x.kind() == sp::ErrorKind::usage       ? usage
-                              : x.kind() == sp::ErrorKind::bad_input ? input
-                              : x.kind() == sp::ErrorKind::output    ? output
-                                                                     : unsafe;
-      PyErr_SetString(cls.ptr(), x.what());
+      const char* name = x.kind() == sp::ErrorKind::usage       ? "UsageError"
+                         : x.kind() == sp::ErrorKind::bad_input ? "InputError"
+                         : x.kind() == sp::ErrorKind::output    ? "OutputError"
+                                                                : "UnsafeError";
+      PyErr_SetString(py::module_::import("spraypath._spraypath").attr(name).ptr(), x.what());
     }
   });
+}
 
+// Clouds: from arrays or a file, their views.
+void bindCloud(py::module_& m) {
   py::class_<Cloud>(m, "Cloud")
       .def(py::init(&cloudFromArrays), py::arg("points"), py::arg("normals") = py::none(), py::arg("faces") = py::none())
       .def("__len__", [](const Cloud& c) { return c.in.cloud.size(); })
@@ -456,7 +458,10 @@ PYBIND11_MODULE(_spraypath, m) {
         return c;
       },
       py::arg("path"), py::arg("units") = "mm");
+}
 
+// The plan, its document, its programs and its film; the options schema.
+void bindPlan(py::module_& m) {
   py::class_<Plan>(m, "PlanHandle")
       .def_property_readonly("json", [](const Plan& p) { return p.document(); })
       .def_property_readonly("passes",
@@ -486,6 +491,11 @@ PYBIND11_MODULE(_spraypath, m) {
   m.def("options", &optionSchema);
   m.def("part_names", &sp::partNames);
 
+  m.def("simulate", &simulatePlan, py::arg("cloud"), py::arg("plan"), py::arg("spray_json"), py::arg("options"));
+}
+
+// Synthetic parts and their scans.
+void bindSynth(py::module_& m) {
   py::class_<sp::ScannerOptions>(m, "ScannerOptions")
       .def(py::init<>())
       .def_readwrite("yaw_deg", &sp::ScannerOptions::yaw_deg)
@@ -509,7 +519,10 @@ PYBIND11_MODULE(_spraypath, m) {
       .def_readwrite("seed", &sp::ScannerOptions::seed)
       .def("validate", &sp::ScannerOptions::validate);
   m.def("synth", &synthesise, py::arg("part"), py::arg("scanner"), py::arg("rig") = "top");
+}
 
+// Robot models: identity, frames, limits, forward and inverse kinematics.
+void bindRobot(py::module_& m) {
   py::class_<sp::RobotModel>(m, "RobotModel")
       .def_static(
           "load", [](const std::string& path) { return sp::readRobotModel(path); }, py::arg("path"))
@@ -534,5 +547,14 @@ PYBIND11_MODULE(_spraypath, m) {
           "within_limits",
           [](const sp::RobotModel& r, const py::array_t<double, py::array::forcecast>& q) { return r.withinLimits(joints(q)); },
           py::arg("q"));
-  m.def("simulate", &simulatePlan, py::arg("cloud"), py::arg("plan"), py::arg("spray_json"), py::arg("options"));
+}
+}  // namespace
+
+PYBIND11_MODULE(_spraypath, m) {
+  m.doc() = "spraypath's native part: use the package `spraypath` (docs/python.md)";
+  bindErrors(m);
+  bindCloud(m);
+  bindPlan(m);
+  bindSynth(m);
+  bindRobot(m);
 }
