@@ -1,10 +1,11 @@
 # libFuzzer targets, one per reader and one per other input (tool path, line frames, line
-# config). clang only.
+# config, robot model, conveyor, brushes, scan rig, zones, plan configuration). clang only.
+# scripts/fuzz.sh SECONDS runs them all instrumented and minimises what they found into corpus/.
 #   CXX=clang++ cmake -B build/fuzz -DSPRAYPATH_BUILD_FUZZERS=ON -DSPRAYPATH_BUILD_TESTS=OFF \
 #         -DSPRAYPATH_BUILD_BENCHMARKS=OFF && cmake --build build/fuzz
 #   ./build/fuzz/fuzz/fuzz_ply -max_total_time=60 corpus_dir
 # The asan preset builds them too, over its sanitized library left uninstrumented for coverage
-# (SPRAYPATH_FUZZ_INSTRUMENT=OFF: the tests run at full speed), and CTest runs each of the ten
+# (SPRAYPATH_FUZZ_INSTRUMENT=OFF: the tests run at full speed), and CTest runs each of the sixteen
 # for SPRAYPATH_FUZZ_SECONDS (5 s in the preset) from its seeds in fuzz/corpus/.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SPRAYPATH_BUILD_FUZZERS needs clang (CXX=clang++)")
@@ -28,13 +29,14 @@ endfunction()
 foreach(reader ply pcd xyz stl obj profiles detect)
   spraypath_fuzzer(${reader} fuzz_readers.cpp FUZZ_READER_${reader})
 endforeach()
-foreach(input toolpath frames line_config)
+set(SPRAYPATH_FUZZ_INPUTS toolpath frames line_config robot conveyor brushes rig zones plan_config)
+foreach(input ${SPRAYPATH_FUZZ_INPUTS})
   spraypath_fuzzer(${input} fuzz_inputs.cpp FUZZ_INPUT_${input})
 endforeach()
 # CTest runs every target for SPRAYPATH_FUZZ_SECONDS from its seeds in fuzz/corpus/<target>/ (new
 # inputs go to the build folder, a crash to crash_<target>_*).
 if(SPRAYPATH_BUILD_TESTS)
-  foreach(target ply pcd xyz stl obj profiles detect toolpath frames line_config)
+  foreach(target ply pcd xyz stl obj profiles detect ${SPRAYPATH_FUZZ_INPUTS})
     set(found ${CMAKE_CURRENT_BINARY_DIR}/corpus_${target})
     file(MAKE_DIRECTORY ${found})
     add_test(NAME fuzz_${target}

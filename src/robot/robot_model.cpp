@@ -94,7 +94,7 @@ RobotModel parseRobotModel(std::string_view text, std::string_view name) {
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number no double holds (found by fuzz_robot)
     throw Error(ErrorKind::bad_input, fmt::format("{}: not JSON: {}", name, e.what()));
   }
   if (!j.is_object() || j.value("schema", "") != "spraypath.robot/1")

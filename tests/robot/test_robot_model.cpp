@@ -68,3 +68,15 @@ TEST(RobotModel, ErrorsNameTheKey) {
                 .find("joint 1 limits"),
             std::string::npos);
 }
+
+// What fuzz_robot found (its seed fuzz/corpus/robot/crash-2c75c258...): a number no double holds
+// aborted the reader; it is a bad file (exit 3) naming the file.
+TEST(RobotModel, ANumberNoDoubleHoldsIsABadFile) {
+  try {
+    (void)sp::parseRobotModel("1e895", "arm.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const sp::Error& e) {
+    EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("arm.json: not JSON"), std::string::npos) << e.what();
+  }
+}
