@@ -48,7 +48,10 @@ int main(int argc, char** argv) {
     else if (ev == "line_finished")
       finished = e;
   }
-  // Each found part must lie in exactly one true box (2 mm slack); each true part found once.
+  // Each found part must lie in exactly one true box, grown by 55 mm: the outliers a real sensor
+  // returns round a part (reflections within 50 mm, mixed pixels off its rims) travel with it.
+  // Each true part found once (a part split in two is found twice; two merged lie in neither box).
+  constexpr double kSlackMm = 55;
   std::vector<int> found(parts.size(), 0);
   std::size_t outside = 0, ambiguous = 0;
   for (const auto& [seq, e] : completed) {
@@ -57,8 +60,8 @@ int main(int argc, char** argv) {
     for (std::size_t k = 0; k < parts.size(); ++k) {
       const auto& lo = parts[k].at("min_mm");
       const auto& hi = parts[k].at("max_mm");
-      if (b[0] >= lo[0].get<double>() - 2 && b[2] <= hi[0].get<double>() + 2 && b[1] >= lo[1].get<double>() - 2 &&
-          b[3] <= hi[1].get<double>() + 2)
+      if (b[0] >= lo[0].get<double>() - kSlackMm && b[2] <= hi[0].get<double>() + kSlackMm &&
+          b[1] >= lo[1].get<double>() - kSlackMm && b[3] <= hi[1].get<double>() + kSlackMm)
         ++hits, ++found[k];
     }
     outside += hits == 0;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Line-mode soak run (not part of CI): PARTS mixed synthetic parts at 1 mm pitch on an 1800 mm
-# belt, streamed back to back over TCP on loopback at RATE frames/s by `spraypath replay` into
+# belt, with realistic outliers and dropouts, streamed back to back over TCP on loopback at RATE frames/s by `spraypath replay` into
 # `spraypath line`; then every part is checked against the stream's ground truth (none lost,
 # merged or extra) and latency p50/p99 and memory are printed.
 # Usage: bash scripts/soak.sh [PARTS=200] [RATE=500]   (builds the release preset first; needs
@@ -15,8 +15,11 @@ B=./build/release/spraypath
 work=${SOAK_DIR:-$(mktemp -d)}
 mkdir -p "$work"
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs); work folder $work"
-# A few frame-counter jumps, as a real sensor drops frames now and then.
+# What a real sensor sends: 0.5 % realistic outliers (reflections in the air round the parts,
+# mixed pixels off the rims, specular blobs on the belt), a dropout of 3-10 frames inside 5 % of
+# the parts and a few frame-counter jumps besides, 30 % of the parts side by side.
 $B synth-line -o "$work/soak.spf" --truth "$work/truth.json" --parts "$parts" --seed 7 \
+  --outliers 0.005 --dropout-parts 0.05 --side-by-side 0.3 \
   --drop-frames 5000-5004,40000-40010,90000-90002 | tail -2
 port=$((40000 + RANDOM % 20000))
 cat >"$work/soak.json" <<EOF

@@ -97,6 +97,7 @@ void runSynthLine(SynthLineArgs a) {
                               {"pitch_mm", a.o.pitch_mm},
                               {"sensor_height_mm", a.o.sensor_height_mm},
                               {"belt_width_mm", a.o.belt_width_mm},
+                              {"dropped_frames", g.droppedFrames()},
                               {"parts", std::move(parts)}};
     nlohmann::json truth = j;
     if (a.o.rig) {  // the rig's sensors with their stream files: the line config's scan.sensors, sources to fill in
@@ -135,7 +136,13 @@ Command addSynthLineCommand(CLI::App& app) {
                    "belt, each seeing the parts' walls with its own occlusion), or a rig file (JSON: docs/scan.md); a rig "
                    "writes one file per sensor, OUTPUT's stem + .NAME")
       ->default_val("top");
-  c_sl->add_option("--outliers", sl.o.outliers, "share of samples displaced 3-150 mm in range (mixed pixels, reflections)")
+  c_sl->add_option("--outliers", sl.o.air_outliers,
+                   "realistic outliers, a share of the parts' points, as synth's: reflections in the air round the parts, "
+                   "streaks of mixed pixels off the rims, specular blobs on the belt")
+      ->default_val(0);
+  c_sl->add_option("--range-outliers", sl.o.outliers, "share of samples displaced 3-150 mm in range")->default_val(0);
+  c_sl->add_option("--dropout-parts", sl.o.dropout_parts,
+                   "share of the parts whose scan loses 3-10 frames in its middle (a sensor dropout inside the part)")
       ->default_val(0);
   c_sl->add_option("--format", sl.format, "csv or binary frames (default: binary for .spf/.bin, else csv)")
       ->check(CLI::IsMember({"csv", "binary"}));

@@ -285,18 +285,12 @@ TEST(Line, EncoderPositionsReplaceTheCounter) {
   EXPECT_THROW(sp::LineSeparator{bad}, sp::Error);
 }
 
-TEST(Line, RecoversEveryPartOfAMixedSyntheticStream) {
-  sp::LineStreamOptions so;
-  so.parts = 10;
-  so.pitch_mm = 2;  // keeps the test quick; the separator does not care
-  so.side_by_side = 0.35;
-  so.seed = 4;
-  so.dropped_frames = {{300, 306}};
-  const sp::LineStream s = sp::synthesizeLine(so);
-  ASSERT_EQ(s.parts.size(), 10u);
-  std::size_t beside = 0;
-  for (std::size_t k = 1; k < s.parts.size(); ++k) beside += std::abs(s.parts[k].min.y() - s.parts[k - 1].min.y()) < 1e-6;
-  ASSERT_GE(beside, 1u) << "the seed must place two parts side by side";
+namespace {
+// Separates stream `s` (of options `so`) and checks that every true part comes out whole, once:
+// as many parts as there are, each found part within exactly one true part's box grown by
+// `slack_mm` (a part split in two is found twice, two merged lie in neither's box), and the frames
+// the sensor never sent named by exactly the parts they fall inside, with their count.
+void expectEveryPartWhole(const sp::LineStreamOptions& so, const sp::LineStream& s, double slack_mm) {
   sp::LineOptions o = options();
   o.scan = s.scan;
   o.side_gap_mm = 20;
@@ -311,32 +305,69 @@ TEST(Line, RecoversEveryPartOfAMixedSyntheticStream) {
     for (auto& p : sep.push(c, frame_samples)) parts.push_back(std::move(p));
   }
   for (auto& p : sep.finish()) parts.push_back(std::move(p));
-  EXPECT_EQ(sep.stats().dropped_frames, 6u);
-  ASSERT_EQ(parts.size(), s.parts.size()) << "parts lost or merged";
-  // Each found part lies in exactly one true part's box, and each true part is found once.
+  std::size_t dropped = 0;
+  for (const auto& [from, to] : s.dropped_frames) dropped += static_cast<std::size_t>(to - from);
+  EXPECT_EQ(sep.stats().dropped_frames, dropped);
+  ASSERT_EQ(parts.size(), s.parts.size()) << "parts lost, split or merged";
   std::vector<int> found(s.parts.size(), 0);
   std::size_t spanned = 0;
   for (const auto& p : parts) {
     int hits = 0;
     for (std::size_t k = 0; k < s.parts.size(); ++k) {
       const auto& t = s.parts[k];
-      if (p.min.x() >= t.min.x() - 2 && p.max.x() <= t.max.x() + 2 && p.min.y() >= t.min.y() - 2 && p.max.y() <= t.max.y() + 2)
+      if (p.min.x() >= t.min.x() - slack_mm && p.max.x() <= t.max.x() + slack_mm && p.min.y() >= t.min.y() - slack_mm &&
+          p.max.y() <= t.max.y() + slack_mm)
         ++hits, ++found[k];
     }
-    EXPECT_EQ(hits, 1) << "part " << p.sequence;
+    EXPECT_EQ(hits, 1) << "part " << p.sequence << " over " << p.min.transpose() << " to " << p.max.transpose();
     EXPECT_FALSE(p.touches_side) << p.sequence;
-    // The dropped frames (belt 600-612 mm) are named by the parts they fall inside, by no other.
-    const double y0 = 300 * so.pitch_mm, y1 = 305 * so.pitch_mm;
-    const bool spans = p.min.y() < y0 - so.pitch_mm && p.max.y() > y1 + so.pitch_mm;
-    const sp::Diagnostic* gap = sp::findDiagnostic(p.diagnostics, sp::DiagnosticCode::frames_missing_in_part);
-    EXPECT_EQ(gap != nullptr, spans) << "part " << p.sequence << " over " << p.min.y() << "-" << p.max.y() << " mm";
-    if (gap) {
-      EXPECT_EQ(gap->figures.at("frames"), 6.0);
+    double inside = 0;  // the frames dropped inside its belt range
+    for (const auto& [from, to] : s.dropped_frames) {
+      const double y0 = static_cast<double>(from) * so.pitch_mm, y1 = static_cast<double>(to - 1) * so.pitch_mm;
+      if (p.min.y() < y0 - so.pitch_mm && p.max.y() > y1 + so.pitch_mm) inside += static_cast<double>(to - from);
     }
-    spanned += spans ? 1 : 0;
+    const sp::Diagnostic* gap = sp::findDiagnostic(p.diagnostics, sp::DiagnosticCode::frames_missing_in_part);
+    EXPECT_EQ(gap != nullptr, inside > 0) << "part " << p.sequence << " over " << p.min.y() << "-" << p.max.y() << " mm";
+    if (gap) {
+      EXPECT_EQ(gap->figures.at("frames"), inside) << "part " << p.sequence;
+    }
+    spanned += inside > 0 ? 1 : 0;
   }
   EXPECT_GE(spanned, 1u) << "the seed must drop frames inside a part";
   for (std::size_t k = 0; k < found.size(); ++k) EXPECT_EQ(found[k], 1) << s.parts[k].name << " " << k;
+}
+}  // namespace
+
+TEST(Line, RecoversEveryPartOfAMixedSyntheticStream) {
+  sp::LineStreamOptions so;
+  so.parts = 10;
+  so.pitch_mm = 2;  // keeps the test quick; the separator does not care
+  so.side_by_side = 0.35;
+  so.seed = 4;
+  so.dropped_frames = {{300, 306}};
+  const sp::LineStream s = sp::synthesizeLine(so);
+  ASSERT_EQ(s.parts.size(), 10u);
+  std::size_t beside = 0;
+  for (std::size_t k = 1; k < s.parts.size(); ++k) beside += std::abs(s.parts[k].min.y() - s.parts[k - 1].min.y()) < 1e-6;
+  ASSERT_GE(beside, 1u) << "the seed must place two parts side by side";
+  expectEveryPartWhole(so, s, 2);
+}
+
+// Issue 35, item 2: the same with what a real sensor sends: 0.5 % realistic outliers (reflections
+// in the air round the parts, mixed pixels off the rims, specular blobs on the belt) and a dropout
+// of 3-10 frames inside a third of the parts, 30 % of them side by side.
+TEST(Line, RecoversEveryPartOfARealisticStream) {
+  sp::LineStreamOptions so;
+  so.parts = 10;
+  so.pitch_mm = 2;
+  so.side_by_side = 0.3;
+  so.seed = 4;
+  so.air_outliers = 0.005;
+  so.dropout_parts = 0.3;
+  const sp::LineStream s = sp::synthesizeLine(so);
+  ASSERT_GE(s.dropped_frames.size(), 2u) << "the seed must give dropouts";
+  // The outliers round a part (reflections within 50 mm, mixed pixels off its rims) travel with it.
+  expectEveryPartWhole(so, s, 55);
 }
 
 TEST(FrameDecoder, BinaryFramesInAnyChunkingWithGarbageBetween) {

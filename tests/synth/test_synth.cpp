@@ -262,3 +262,41 @@ TEST(Synth, EachSensorOfARigSeesWhatFacesIt) {
   EXPECT_EQ(seen[2]["-x"], 0);
   EXPECT_GT(seen[1]["top"], 5000) << "the side sensors see the top too";
 }
+
+// Issue 35, item 2: synth-line's realistic outliers. The same seed with and without them gives the
+// same layout and noise, so the samples that differ are exactly the outliers: about the share asked
+// for of the parts' samples, every one within a part's box grown by 80 mm (reflections within
+// 50 mm, blobs within 80 mm of it, streaks off its rims), none below the belt, and some of each
+// kind: in the air above a part's top, between belt and top beside a rim, just above the belt.
+TEST(SynthLine, RealisticOutliersLieWhereARealSensorPutsThem) {
+  sp::LineStreamOptions o;
+  o.parts = 3, o.pitch_mm = 2, o.side_by_side = 0, o.names = {"box", "door"}, o.seed = 11;
+  const sp::LineStream clean = sp::synthesizeLine(o);
+  o.air_outliers = 0.01;
+  const sp::LineStream noisy = sp::synthesizeLine(o);
+  ASSERT_EQ(clean.profiles.size(), noisy.profiles.size());
+  std::size_t on_parts = 0, changed = 0, air = 0, rim = 0, belt = 0;
+  for (std::size_t i = 0; i < clean.profiles.size(); ++i) {
+    const sp::ProfileSample &a = clean.profiles[i], &b = noisy.profiles[i];
+    ASSERT_EQ(a.frame, b.frame);
+    const double za = 600 - a.z, zb = 600 - b.z;
+    on_parts += za > 5;
+    if (a.z == b.z) continue;
+    ++changed;
+    const double x = b.x, y = static_cast<double>(b.frame) * o.pitch_mm;
+    bool near = false;
+    for (const auto& p : noisy.parts)
+      near = near || (x > p.min.x() - 80 && x < p.max.x() + 80 && y > p.min.y() - 80 && y < p.max.y() + 80);
+    EXPECT_TRUE(near) << "an outlier at " << x << ", " << y << " far from every part";
+    EXPECT_GT(zb, -0.5) << "below the belt at " << x << ", " << y;
+    air += zb > za + 1 && za > 5;          // above a part's top
+    rim += za < 5 && zb > 10;              // over the belt, well up: a reflection or a streak off a rim
+    belt += za < 5 && zb > 0.5 && zb < 9;  // a blob just above the belt
+  }
+  const double share = static_cast<double>(changed) / static_cast<double>(on_parts);
+  EXPECT_GT(share, 0.5 * o.air_outliers) << changed << " of " << on_parts;
+  EXPECT_LT(share, 3.0 * o.air_outliers) << changed << " of " << on_parts;
+  EXPECT_GT(air, 0u);
+  EXPECT_GT(rim, 0u);
+  EXPECT_GT(belt, 0u);
+}

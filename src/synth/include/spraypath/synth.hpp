@@ -141,6 +141,16 @@ struct LineStreamOptions {
   /// Share of samples displaced 3–150 mm in range (mixed pixels, reflections), as synth's
   /// ScannerOptions::outliers, [0, 1) (0 keeps the streams as recorded).
   double outliers = 0;
+  /// Realistic outliers as a share of the parts' points, [0, 1), as synth's
+  /// ScannerOptions::air_outliers: 60 % reflections in the air within each part's box grown by
+  /// 50 mm (any sample whose ray passes there), 30 % streaks of 3–8 mixed pixels falling off the
+  /// rims along the laser line, 10 % specular blobs of 5–30 points just above the belt beside the
+  /// parts. Drawn per frame from the seed (a dropped frame shifts nothing); 0 keeps the streams as
+  /// recorded.
+  double air_outliers = 0;
+  /// Share of the parts, [0, 1], whose scan loses 3–10 consecutive frames somewhere in their
+  /// middle (a sensor dropout inside the part), added to dropped_frames.
+  double dropout_parts = 0;
   std::uint64_t seed = 1;  ///< same seed, same stream
   void validate() const;   ///< throws Error(usage)
 };
@@ -159,6 +169,8 @@ struct LineStream {
   ScanOptions scan;               ///< settings that assemble the profiles (pitch, sensor height)
   std::vector<PlacedPart> parts;  ///< in belt order
   std::int64_t frames = 0;        ///< counter of the last frame + 1 (dropped ones included)
+  /// The counter ranges [from, to) never sent (LineGenerator::droppedFrames).
+  std::vector<std::pair<std::int64_t, std::int64_t>> dropped_frames;
 };
 
 /// The same stream one frame at a time, for streams too long to hold (a 200-part soak is ~290 M
@@ -175,6 +187,10 @@ class LineGenerator {
   [[nodiscard]] const std::vector<PlacedPart>& parts() const noexcept { return parts_; }
   [[nodiscard]] const ScanOptions& scan() const noexcept { return scan_; }
   [[nodiscard]] std::int64_t frames() const noexcept { return frames_; }  ///< last counter + 1
+  /// The counter ranges [from, to) never sent: the options' and the dropouts inside parts.
+  [[nodiscard]] const std::vector<std::pair<std::int64_t, std::int64_t>>& droppedFrames() const noexcept {
+    return o_.dropped_frames;
+  }
 
  private:
   LineStreamOptions o_;
@@ -188,7 +204,24 @@ class LineGenerator {
   // A rig: each model's solid for its rays, each placed part's base-to-part transform.
   std::vector<std::shared_ptr<const detail::RayCaster>> solids_;
   std::vector<Eigen::Isometry3d> to_part_;
+  // Realistic outliers: each part's top height, and the specular blobs on the belt (centre, radius, lift), mm.
+  struct Blob {
+    Eigen::Vector2d centre{0, 0};
+    double radius_mm = 0, lift_mm = 0;
+  };
+  std::vector<double> tops_;
+  std::vector<Blob> blobs_;
+  // One sample of a frame for the realistic outliers: its ray's origin, the range along it
+  // (NaN: no return) and what it hit (a part's index, -1 the belt).
+  struct RaySample {
+    Eigen::Vector3d origin;
+    double t;
+    int part;
+  };
   void placeSolids();
+  void placeOutliersAndDropouts();
+  void addRealisticOutliers(std::int64_t counter, std::uint64_t sensor, const Eigen::Vector3d& dir,
+                            std::vector<RaySample>& line) const;
   [[nodiscard]] bool dropped(std::int64_t counter) const;
   void rigSamples(std::int64_t counter, std::size_t sensor, std::vector<Eigen::Vector2d>& samples) const;
 };
