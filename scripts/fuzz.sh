@@ -22,6 +22,7 @@ fi
 cmake --build "$build" -j"$(nproc)" --target "${targets[@]/#/fuzz_}" >/dev/null
 run() {  # one target for $seconds: its log in build/fuzz/logs/<target>.log
   local t=$1
+  rm -rf "$build/crashes/$t"  # this run's findings only
   mkdir -p "$build/grown/$t" "$build/logs" "$build/crashes/$t"
   "$build/fuzz/fuzz_$t" "$build/grown/$t" "fuzz/corpus/$t" -max_total_time="$seconds" -max_len=8192 -timeout=10 \
     -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$build/crashes/$t/" >"$build/logs/$t.log" 2>&1 || true

@@ -343,6 +343,7 @@ void readVertexValues(const Element& e, const VertexLayout& l, Cursor& cur, Read
 // Any element but the vertices: the faces' polygons fanned into triangles, everything else skipped.
 void readOtherElement(const Element& e, Encoding encoding, Cursor& cur, std::string_view bytes, std::string_view name,
                       ReadResult& r) {
+  if (e.properties.empty()) return;  // its records hold nothing, however many (fuzz_detect: 5.7e16 of them hung the reader)
   const bool is_face = e.name == "face";
   int iface = -1;
   if (is_face) {

@@ -90,13 +90,11 @@ double RobotModel::turnNear(int joint, double q, double near) const {
   return best;
 }
 
-RobotModel parseRobotModel(std::string_view text, std::string_view name) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::exception& e) {  // a syntax error, or a number no double holds (found by fuzz_robot)
-    throw Error(ErrorKind::bad_input, fmt::format("{}: not JSON: {}", name, e.what()));
-  }
+namespace {
+
+// The model of a parsed spraypath.robot/1 document; json's own exceptions (a key of the wrong
+// type) are left to the caller.
+RobotModel modelOf(const json& j, std::string_view name) {
   if (!j.is_object() || j.value("schema", "") != "spraypath.robot/1")
     throw Error(ErrorKind::bad_input, fmt::format("{}: not a robot model (\"schema\": \"spraypath.robot/1\" expected)", name));
   RobotModel m;
@@ -149,6 +147,22 @@ RobotModel parseRobotModel(std::string_view text, std::string_view name) {
     throw Error(ErrorKind::bad_input, fmt::format("{}: {}", name, e.what()));
   }
   return m;
+}
+
+}  // namespace
+
+RobotModel parseRobotModel(std::string_view text, std::string_view name) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {  // a syntax error, or a number no double holds (found by fuzz_robot)
+    throw Error(ErrorKind::bad_input, fmt::format("{}: not JSON: {}", name, e.what()));
+  }
+  try {
+    return modelOf(j, name);
+  } catch (const json::exception& e) {  // a key of the wrong type (found by fuzz_robot: "schema" an array)
+    throw Error(ErrorKind::bad_input, fmt::format("{}: malformed robot model ({})", name, e.what()));
+  }
 }
 
 std::string robotFingerprint(const RobotModel& r) {

@@ -467,3 +467,14 @@ TEST(Ply, ScalarPropertiesRoundTripButColoursAreNotScalars) {
   EXPECT_EQ(r.cloud.scalars[0].name, "intensity");
   EXPECT_EQ(r.cloud.scalars[0].values, (std::vector<float>{100, 200}));
 }
+
+// What fuzz_detect found (fuzz/corpus/detect/timeout-585962...): an element without properties
+// declaring 5.7e16 records hung the PLY reader; such records hold nothing, so it reads at once.
+TEST(Ply, AnElementWithoutPropertiesHoldsNothingHoweverMany) {
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement junk 57277204286161988\nelement vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n1 2 3\n4 5 6\n";
+  const auto r = sp::readBuffer(text, "empty_element.ply");
+  ASSERT_EQ(r.cloud.size(), 2u);
+  EXPECT_EQ(r.cloud.points[1].z(), 6.0f);
+}

@@ -80,3 +80,18 @@ TEST(RobotModel, ANumberNoDoubleHoldsIsABadFile) {
     EXPECT_NE(std::string(e.what()).find("arm.json: not JSON"), std::string::npos) << e.what();
   }
 }
+
+// What fuzz_robot found next (fuzz/corpus/robot/crash-c4fb1a...): a key of the wrong type (a
+// second "schema", an array) aborted the reader; it is a bad file naming the file.
+TEST(RobotModel, AKeyOfTheWrongTypeIsABadFile) {
+  for (const char* text : {R"({"schema": ["spraypath.robot/1"]})", R"({"schema": "spraypath.robot/1", "name": 5})",
+                           R"({"schema": "spraypath.robot/1", "kinematics": {"family": ["opw"]}})"}) {
+    try {
+      (void)sp::parseRobotModel(text, "arm.json");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const sp::Error& e) {
+      EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input) << text;
+      EXPECT_NE(std::string(e.what()).find("arm.json: malformed robot model"), std::string::npos) << e.what();
+    }
+  }
+}
