@@ -117,7 +117,11 @@ RobotModel modelOf(const json& j, std::string_view name) {
     }
     if (k.contains("signs")) {
       const auto s = numbers<6>(k, "signs", where);
-      for (int i = 0; i < 6; ++i) p.signs[i] = static_cast<int>(s[i]);
+      for (int i = 0; i < 6; ++i) {  // checked before the cast: 7.8e58 is no int (found by fuzz_robot)
+        if (s[i] != 1 && s[i] != -1)
+          throw Error(ErrorKind::bad_input, fmt::format("{}: signs[{}] must be 1 or -1, got {}", where, i, s[i]));
+        p.signs[i] = s[i] > 0 ? 1 : -1;
+      }
     }
   } else if (family == "ur") {
     m.arm.kind = KinematicsKind::ur;

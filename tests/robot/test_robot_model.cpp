@@ -95,3 +95,17 @@ TEST(RobotModel, AKeyOfTheWrongTypeIsABadFile) {
     }
   }
 }
+
+// What CTest's fuzz_robot run found (fuzz/corpus/robot/crash-081bbd...): an OPW sign of 7.8e58 was
+// cast to int (undefined behaviour) before the model was validated; it is a bad file.
+TEST(RobotModel, ASignThatIsNotOneIsABadFile) {
+  auto j = std::string(R"({"schema": "spraypath.robot/1", "kinematics": {"family": "opw", "a1_mm": 100, "a2_mm": -135,
+    "b_mm": 0, "c1_mm": 615, "c2_mm": 705, "c3_mm": 755, "c4_mm": 85, "signs": [1, 1, 7.8e58, 1, 1, 1]}})");
+  try {
+    (void)sp::parseRobotModel(j, "arm.json");
+    ADD_FAILURE() << "accepted";
+  } catch (const sp::Error& e) {
+    EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("signs[2] must be 1 or -1"), std::string::npos) << e.what();
+  }
+}
