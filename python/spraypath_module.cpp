@@ -247,7 +247,6 @@ py::dict simulatePlan(const Cloud& cloud, const Plan& p, const std::string& spra
   const sp::ToolPathDocument doc = p.loaded ? *p.loaded : sp::parseToolPath(p.document(), "the plan");
   sp::PlanOptions o = sp::planOptionsFromJson(spray_json, doc.options);
   sp::CoatingOptions c = sp::planCoatingOptions(o);
-  c.target_thickness_um = o.target_thickness_um;
   sp::SimulateOptions s;
   for (const auto& [key, value] : kw) {
     const auto k = key.cast<std::string>();
@@ -351,10 +350,11 @@ py::tuple synthesise(const std::string& part_name, const sp::ScannerOptions& sca
     const py::gil_scoped_release free;
     s = sp::synthesize(part, o);
   }
-  Cloud c;
-  c.in.cloud = s->cloud, c.in.declared_points = s->cloud.size();
   py::array_t<std::uint8_t> labels(static_cast<py::ssize_t>(s->cloud.labels.size()));
   std::copy(s->cloud.labels.begin(), s->cloud.labels.end(), labels.mutable_data());
+  Cloud c;
+  c.in.declared_points = s->cloud.size();
+  c.in.cloud = std::move(s->cloud);
   py::list rims;
   for (const auto& rim : s->rims) {
     py::array_t<double> a({static_cast<py::ssize_t>(rim.size()), py::ssize_t{3}});
@@ -372,7 +372,7 @@ py::tuple synthesise(const std::string& part_name, const sp::ScannerOptions& sca
   truth["thickness_mm"] = part.thickness_mm, truth["part_to_base"] = matrix(s->part_to_base);
   truth["labels"] = labels, truth["rims"] = rims, truth["mesh"] = mesh;
   truth["counts"] =
-      py::dict(py::arg("points") = s->cloud.size(), py::arg("part") = s->part_points, py::arg("belt") = s->belt_points,
+      py::dict(py::arg("points") = c.in.cloud.size(), py::arg("part") = s->part_points, py::arg("belt") = s->belt_points,
                py::arg("outlier") = s->outlier_points, py::arg("dropped") = s->dropped);
   return py::make_tuple(std::move(c), truth);
 }

@@ -30,7 +30,7 @@ void runSimulate(const SimulateArgs& a) {
   sp::PlanOptions o = doc.options;
   applySchemaFlags(a.spray, o);
   sp::CoatingOptions c = sp::planCoatingOptions(o);  // the brushes the plan ran: edge and hole passes at their fluid flow
-  c.target_thickness_um = a.given("--target-thickness") ? a.target : o.target_thickness_um;
+  if (a.given("--target-thickness")) c.target_thickness_um = a.target;
   if (a.given("--standoff")) c.standoff_mm = a.standoff;
   if (a.given("--step")) c.step_mm = a.step;
   if (a.given("--depth")) c.depth_mm = a.depth;

@@ -123,6 +123,7 @@ void LineGenerator::placeOutliersAndDropouts() {
     }
   }
   std::sort(blobs_.begin(), blobs_.end(), [](const Blob& a, const Blob& b) { return a.centre.y() < b.centre.y(); });
+  for (const Blob& b : blobs_) blob_reach_mm_ = std::max(blob_reach_mm_, b.radius_mm);
 }
 
 // LineStreamOptions::air_outliers on one frame of one sensor (`line` in the order of its laser
@@ -160,12 +161,14 @@ void LineGenerator::addRealisticOutliers(std::int64_t c, std::uint64_t sensor, c
   // Reflections: a sample whose ray meets the belt or a part within a part's box grown by 50 mm
   // returns from a point of its ray in the air inside that box.
   const double y = line.front().origin.y();
+  std::vector<std::size_t> near;  // the parts this frame passes, found once for all its samples
+  for (std::size_t k = 0; k < parts_.size(); ++k)
+    if (y >= parts_[k].min.y() - grow - 200 && y <= parts_[k].max.y() + grow + 200) near.push_back(k);
   for (RaySample& s : line) {
     if (!std::isfinite(s.t)) continue;
     const Eigen::Vector3d at = s.origin + s.t * dir;
-    for (std::size_t k = 0; k < parts_.size(); ++k) {
+    for (std::size_t k : near) {
       const PlacedPart& p = parts_[k];
-      if (y < p.min.y() - grow - 200 || y > p.max.y() + grow + 200) continue;
       if (at.x() < p.min.x() - grow || at.x() > p.max.x() + grow || at.y() < p.min.y() - grow || at.y() > p.max.y() + grow)
         continue;
       if (u(rng) < 0.6 * air) {
@@ -176,8 +179,7 @@ void LineGenerator::addRealisticOutliers(std::int64_t c, std::uint64_t sensor, c
     }
   }
   // Blobs: the belt's samples within a blob return from just above the belt.
-  double reach = 0;
-  for (const Blob& b : blobs_) reach = std::max(reach, b.radius_mm);
+  const double reach = blob_reach_mm_;
   const auto first =
       std::lower_bound(blobs_.begin(), blobs_.end(), y - reach - 200, [](const Blob& b, double v) { return b.centre.y() < v; });
   for (RaySample& s : line) {

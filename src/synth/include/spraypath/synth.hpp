@@ -210,7 +210,8 @@ class LineGenerator {
     double radius_mm = 0, lift_mm = 0;
   };
   std::vector<double> tops_;
-  std::vector<Blob> blobs_;
+  std::vector<Blob> blobs_;   // by centre y
+  double blob_reach_mm_ = 0;  // the largest blob's radius
   // One sample of a frame for the realistic outliers: its ray's origin, the range along it
   // (NaN: no return) and what it hit (a part's index, -1 the belt).
   struct RaySample {
