@@ -29,8 +29,24 @@ void BoundaryOptions::validate() const {
 
 namespace {
 
+// Marks 2 (occupied) every empty cell of a W × H grid whose eight neighbours are all occupied (1).
+void fillMissingSamples(std::vector<std::uint8_t>& occupied, std::int64_t W, std::int64_t H) {
+  auto at = [&](std::int64_t x, std::int64_t y) { return occupied[static_cast<std::size_t>(y * W + x)]; };
+  for (std::int64_t y = 1; y + 1 < H; ++y)
+    for (std::int64_t x = 1; x + 1 < W; ++x) {
+      if (at(x, y) != 0) continue;
+      bool lone = true;
+      for (std::int64_t dy = -1; dy <= 1 && lone; ++dy)
+        for (std::int64_t dx = -1; dx <= 1 && lone; ++dx) lone = (dx == 0 && dy == 0) || at(x + dx, y + dy) == 1;
+      if (lone) occupied[static_cast<std::size_t>(y * W + x)] = 2;
+    }
+}
+
 // Points whose 2-D cell (in the plane ⟂ up, cell = 1.5 spacings) has an empty cell within two
-// cells: every boundary point is among them, while interior points of a dense scan are not.
+// cells: every boundary point is among them, while interior points of a dense scan are not. An
+// empty cell whose eight neighbours all hold points is one missing sample (a pixel an outlier took,
+// a point dropped as isolated): no gap of eq. 12 opens there, so it counts as occupied; without
+// that, 0.5 % outliers made a sixth of a 1.2 M-point door candidates.
 // A dense occupancy grid over the projected bounding box (at most 64 M cells; beyond that every
 // point is a candidate).
 std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vector3d& up, double spacing) {
@@ -56,6 +72,7 @@ std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vect
     at[i] = static_cast<std::uint32_t>(y * W + x);
     occupied[at[i]] = 1;
   }
+  fillMissingSamples(occupied, W, H);
   std::vector<std::uint8_t> near_empty(occupied.size(), 0);
 #pragma omp parallel for schedule(dynamic, 16)
   for (std::int64_t y = 2; y < H - 2; ++y)
@@ -229,6 +246,7 @@ void ScanBoundary::examine(const std::vector<Eigen::Vector3f>& points, const std
     std::int64_t x = 0, y = 0;
     if (cellOf(points[i], x, y)) occupied[static_cast<std::size_t>(y * W + x)] = 1;
   }
+  fillMissingSamples(occupied, W, H);
   const double threshold = o_.angle_threshold_deg * std::numbers::pi / 180;
   const double floor_lo = 0.25 * (s0_ / band_), floor_hi = 0.25 * (s0_ * band_);
   const auto k = static_cast<std::size_t>(o_.k) + 1;

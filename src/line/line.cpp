@@ -296,25 +296,73 @@ void LineSeparator::joinParts(const Frame& f, std::size_t before) {
       events_.push_back({LineEvent::Kind::started, into.track, 0, f.counter, f.y, into.x_min, into.x_max, into.cloud.size()});
     }
     if (from.started) events_.push_back({LineEvent::Kind::joined, from.track, into.track, f.counter, f.y, 0, 0, 0});
-    into.cloud.points.insert(into.cloud.points.end(), from.cloud.points.begin(), from.cloud.points.end());
-    into.frames.insert(into.frames.end(), from.frames.begin(), from.frames.end());
-    into.sensor.insert(into.sensor.end(), from.sensor.begin(), from.sensor.end());
+    merge(into, from);
     into.y_first = std::min(into.y_first, from.y_first), into.y_last = std::max(into.y_last, from.y_last);
     into.x_min = std::min(into.x_min, from.x_min), into.x_max = std::max(into.x_max, from.x_max);
     into.x_lo = std::min(into.x_lo, from.x_lo), into.x_hi = std::max(into.x_hi, from.x_hi);
-    for (auto& b : from.blocks) b.shift(into.cloud.size() - from.cloud.size()), into.blocks.push_back(std::move(b));
-    into.indexed = into.cloud.size();  // the two unindexed tails are left for KdTree to index
-    if (into.neighbours) into.neighbours->abandon("two tracks joined into one part");
-    if (into.boundary) into.boundary->abandon("two tracks joined into one part");
-    from.blocks.clear();
-    from.cloud.points.clear();
-    from.frames.clear();
-    from.sensor.clear();
+    from = Open{};
   }
 }
 
-// This frame's points into their parts, and the work done while scanning: a row each for the
-// neighbourhoods and boundary verdicts, and the next k-d block where enough points wait for one.
+// Two tracks' points and the work done on them while scanning as one track's, in `into`. The
+// larger one's work goes on: the smaller's points are appended as one late row where they lie
+// ahead of every point whose work is finished (the usual join: a few returns in the air or mixed
+// pixels beside a part, seen a frame or two before the part reached them). Otherwise both tracks'
+// rows are merged in belt order (a frame that holds points of both is one row: into's, then
+// from's) into a new cloud, and the work done again on it row by row as addPoints does it.
+void LineSeparator::merge(Open& into, Open& from) const {
+  if (from.cloud.size() > into.cloud.size()) {  // the track id stays into's; the points and their work are from's
+    std::swap(into.cloud, from.cloud), std::swap(into.frames, from.frames), std::swap(into.sensor, from.sensor);
+    std::swap(into.rows, from.rows), std::swap(into.blocks, from.blocks), std::swap(into.indexed, from.indexed);
+    std::swap(into.neighbours, from.neighbours), std::swap(into.boundary, from.boundary);
+  }
+  if (appendLate(into, from)) return;
+  Open m;
+  startScanWork(m);
+  const std::size_t n = into.cloud.size() + from.cloud.size();
+  m.cloud.points.reserve(n), m.frames.reserve(n), m.sensor.reserve(into.sensor.size() + from.sensor.size());
+  m.rows.reserve(into.rows.size() + from.rows.size());
+  auto append = [&m](const Open& p, const Open::Row& r) {
+    const auto b = static_cast<std::ptrdiff_t>(r.begin), e = static_cast<std::ptrdiff_t>(r.end);
+    m.cloud.points.insert(m.cloud.points.end(), p.cloud.points.begin() + b, p.cloud.points.begin() + e);
+    m.frames.insert(m.frames.end(), p.frames.begin() + b, p.frames.begin() + e);
+    if (!p.sensor.empty()) m.sensor.insert(m.sensor.end(), p.sensor.begin() + b, p.sensor.begin() + e);
+  };
+  std::size_t i = 0, j = 0;
+  while (i < into.rows.size() || j < from.rows.size()) {
+    const bool a = i < into.rows.size() && (j == from.rows.size() || into.rows[i].frame <= from.rows[j].frame);
+    const bool b = j < from.rows.size() && (i == into.rows.size() || from.rows[j].frame <= into.rows[i].frame);
+    const Open::Row& r = a ? into.rows[i] : from.rows[j];
+    const std::size_t begin = m.cloud.size();
+    if (a) append(into, into.rows[i++]);
+    if (b) append(from, from.rows[j++]);
+    scanRow(m, begin, r.frame, r.y);
+  }
+  into.cloud.points = std::move(m.cloud.points), into.frames = std::move(m.frames), into.sensor = std::move(m.sensor);
+  into.rows = std::move(m.rows), into.blocks = std::move(m.blocks), into.indexed = m.indexed;
+  into.neighbours = std::move(m.neighbours), into.boundary = std::move(m.boundary);
+}
+
+// `from`'s points appended to `into` as one row at the later of their last belt positions, where
+// into's work takes them (they reach back to no point whose work is finished) and `from` holds no
+// k-d block (its points go into into's next one); false, and nothing changed, otherwise.
+bool LineSeparator::appendLate(Open& into, Open& from) const {
+  if (!from.blocks.empty() || into.rows.empty() || from.rows.empty()) return false;
+  float y_lo = std::numeric_limits<float>::infinity();
+  for (const auto& p : from.cloud.points) y_lo = std::min(y_lo, p.y());
+  if ((into.neighbours && !into.neighbours->takes(y_lo)) || (into.boundary && !into.boundary->takes(y_lo))) return false;
+  const Open::Row& last = into.rows.back().y >= from.rows.back().y ? into.rows.back() : from.rows.back();
+  const std::int64_t frame = last.frame;
+  const double y = last.y;
+  const std::size_t begin = into.cloud.size();
+  into.cloud.points.insert(into.cloud.points.end(), from.cloud.points.begin(), from.cloud.points.end());
+  into.frames.insert(into.frames.end(), from.frames.begin(), from.frames.end());
+  into.sensor.insert(into.sensor.end(), from.sensor.begin(), from.sensor.end());
+  scanRow(into, begin, frame, y);
+  return true;
+}
+
+// This frame's points into their parts, and the work done while scanning on each part's row.
 void LineSeparator::addPoints(Frame& f) {
   f.touched.assign(open_.size(), false);
   std::vector<std::size_t> size_before(open_.size());
@@ -340,17 +388,21 @@ void LineSeparator::addPoints(Frame& f) {
       p.started = true;
       events_.push_back({LineEvent::Kind::started, p.track, 0, f.counter, f.y, p.x_min, p.x_max, p.cloud.size()});
     }
-    if (p.neighbours) p.neighbours->addRow(p.cloud.points, size_before[k], p.cloud.size(), f.y);
-    if (p.boundary) p.boundary->addRow(p.cloud.points, size_before[k], p.cloud.size(), f.y);
+    scanRow(p, size_before[k], f.counter, f.y);
   }
-  if (o_.index_block_points > 0)
-    for (std::size_t k = 0; k < open_.size(); ++k) {
-      Open& p = open_[k];
-      if (!f.touched[k] || p.cloud.size() - p.indexed < o_.index_block_points) continue;
-      p.blocks.emplace_back(p.cloud.points, p.indexed, p.cloud.size());
-      p.indexed = p.cloud.size();
-      if (p.boundary) p.boundary->advance(p.cloud.points, p.blocks, p.neighbours ? p.neighbours->estimateMm() : 0);
-    }
+}
+
+// The row of frame `frame` at belt position y, points [begin, end) of the part just appended: its
+// neighbourhoods and boundary verdicts, and the next k-d block where enough points wait for one.
+void LineSeparator::scanRow(Open& p, std::size_t begin, std::int64_t frame, double y) const {
+  const std::size_t end = p.cloud.size();
+  p.rows.push_back({frame, y, begin, end});
+  if (p.neighbours) p.neighbours->addRow(p.cloud.points, begin, end, y);
+  if (p.boundary) p.boundary->addRow(p.cloud.points, begin, end, y);
+  if (o_.index_block_points == 0 || end - p.indexed < o_.index_block_points) return;
+  p.blocks.emplace_back(p.cloud.points, p.indexed, end);
+  p.indexed = end;
+  if (p.boundary) p.boundary->advance(p.cloud.points, p.blocks, p.neighbours ? p.neighbours->estimateMm() : 0);
 }
 
 // The parts this frame completes (gap_mm of belt without their points, or end_on_belt_mm of belt

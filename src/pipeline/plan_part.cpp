@@ -125,7 +125,7 @@ class PartPlanner final : public PlacementEvaluator {
         visible_from_ = indicesWhere(vis.visible);
         out_.visible = select(in_.cloud, visible_from_);
         cloud_v_ = &*out_.visible;
-        tree_v_ = &visible_tree_.emplace(cloud_v_->points);
+        tree_v_ = &visible_tree_.emplace(cloud_v_->points, in_.tree, visible_from_);  // a view: a few points hidden
         const Stopwatch again;
         fr_ = alignCloud(*cloud_v_, o_.frame);
         pose_ms += again.ms();

@@ -57,6 +57,10 @@ void ScanNeighbours::abandon(std::string why) {
   rows_ = {}, row_of_ = {}, nearest2_ = {}, kth2_ = {}, kind_ = {}, paired_ = {}, parent_ = {}, candidates_ = {}, waiting_ = {};
 }
 
+bool ScanNeighbours::takes(float y_lo) const noexcept {
+  return !abandoned_.empty() || finished_ || static_cast<double>(y_lo) > done1_y_ + reach_ + kSlack;
+}
+
 void ScanNeighbours::addRow(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end, double belt_mm) {
   if (!abandoned_.empty() || begin == end) return;
   if (finished_) return abandon("a row came after the end");

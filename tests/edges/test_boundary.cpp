@@ -39,6 +39,35 @@ TEST(Boundary, ExactlyTheOutermostRowsOfAGrid) {
   EXPECT_THROW((void)sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, bad), sp::Error);
 }
 
+// Samples missing inside a grid (pixels outliers took, points dropped as isolated), apart from
+// each other, at every place in the prefilter's cells: no rim opens where one is missing, so the
+// prefilter tests no more points than on the whole grid, and finds what testing every point finds.
+TEST(Boundary, MissingSamplesAreNoRimAndNoCandidates) {
+  sp::PointCloud c, whole;
+  std::size_t missing = 0;
+  auto gone = [](int v) { return v == 10 || v == 21 || v == 29; };  // every remainder of 3 (cells of 1.5 spacings)
+  for (int x = 0; x < 60; ++x)
+    for (int y = 0; y < 40; ++y) {
+      whole.points.emplace_back(x, y, 0);
+      if ((gone(x) || x == 43) && gone(y)) {
+        ++missing;
+        continue;
+      }
+      c.points.emplace_back(x, y, 0);
+    }
+  ASSERT_EQ(missing, 12u);
+  const sp::KdTree tree(c.points);
+  sp::BoundaryOptions all;
+  all.prefilter = false;
+  const auto every = sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, all);
+  const auto some = sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0);
+  EXPECT_EQ(some.indices, every.indices);
+  EXPECT_EQ(every.indices.size(), 2u * (60 + 40) - 4) << "the rim, and no point beside a missing one";
+  const sp::KdTree whole_tree(whole.points);
+  const auto full = sp::detectBoundary(whole, whole_tree, Eigen::Vector3d::UnitZ(), 1.0);
+  EXPECT_EQ(some.tested, full.tested) << "a missing sample makes no candidates round it";
+}
+
 // Two streaks of mixed pixels hang below the edge of a grid (a point every 2.2 mm down the
 // sensor's line of sight, as a line scan leaves them): they are no rim. The points nearest the rim
 // are no boundary points, so the rim's cluster (the edge stage's, 3 spacings) holds no streak and

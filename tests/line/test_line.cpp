@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <functional>
 #include <random>
+#include <set>
 
 #include "spraypath/error.hpp"
 #include "spraypath/line.hpp"
@@ -193,11 +194,17 @@ TEST(Line, TrackEventsStartJoinAndDrop) {
   EXPECT_EQ(joined, 1u);
   EXPECT_EQ(debris, 1u);
   EXPECT_EQ(sep.openTracks().size(), 0u);
-  // Two tracks joined: the neighbourhoods found while scanning give way to plan()'s own work.
+  // Two tracks of blocks joined: their rows merged in belt order and the work found again on them,
+  // which answers as plan()'s own work on the joined cloud.
   ASSERT_TRUE(parts[0].neighbours.has_value());
   parts[0].neighbours->finish(parts[0].cloud.points);
-  EXPECT_FALSE(parts[0].neighbours->usable());
-  EXPECT_NE(parts[0].neighbours->abandoned().find("joined"), std::string::npos) << parts[0].neighbours->abandoned();
+  ASSERT_TRUE(parts[0].neighbours->usableFor(parts[0].cloud.points)) << parts[0].neighbours->abandoned();
+  {
+    const sp::KdTree brute(parts[0].cloud.points);
+    const double s = sp::medianSpacing(brute);
+    ASSERT_EQ(parts[0].neighbours->medianSpacing(), s);
+    EXPECT_EQ(parts[0].neighbours->inliers(4 * s, 4), sp::radiusInliers(parts[0].cloud, brute, {4 * s, 4}));
+  }
   // The blocks built before and after the join index the joined cloud: the same neighbours as brute force.
   const auto& pts = parts[0].cloud.points;
   EXPECT_GE(parts[0].index_blocks.size(), 4u);
@@ -423,7 +430,7 @@ TEST(FrameDecoder, CsvFramesEndWhereTheCounterChanges) {
 
 // Neighbourhoods found while each part was scanned: the plan of every part is the plan without
 // them, to the waypoint, on a stream with reflections in the air above the parts; the work left at
-// a part's end is a sliver, and a part made of two joined tracks falls back to plan()'s own work.
+// a part's end is a sliver.
 // Three parts at 2 mm pitch with reflections in the air round them, and `noise` more range
 // noise (sigma, mm), separated with the work done while scanning.
 std::vector<sp::LinePart> scannedWithReflections(double noise = 0) {
@@ -493,6 +500,65 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
       return d.code == sp::DiagnosticCode::isolated_points_dropped;
     });
     EXPECT_NE(dropped, without.diagnostics.end()) << "the reflections must be there to drop";
+    ASSERT_EQ(with.path.passes.size(), without.path.passes.size());
+    for (std::size_t k = 0; k < with.path.passes.size(); ++k) {
+      ASSERT_EQ(with.path.passes[k].waypoints.size(), without.path.passes[k].waypoints.size());
+      for (std::size_t w = 0; w < with.path.passes[k].waypoints.size(); ++w)
+        ASSERT_EQ(with.path.passes[k].waypoints[w].position, without.path.passes[k].waypoints[w].position);
+    }
+  }
+}
+
+// Returns in the air round a part and mixed pixels beside it start tracks of their own a frame or
+// two before the part reaches them, and join it: the work done on the part while scanning goes on
+// (every part's plan uses it, and is the plan without it to the waypoint), while the tracks that
+// joined before holding min_points are accounted for by no event.
+TEST(Line, TheWorkDoneWhileScanningSurvivesTracksJoiningAPart) {
+  sp::LineStreamOptions so;
+  so.parts = 3;
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  so.names = {"door", "holes", "lshape"};
+  so.seed = 5;
+  so.air_outliers = 0.005;
+  const sp::LineStream s = sp::synthesizeLine(so);
+  sp::LineOptions o = options();
+  o.scan = s.scan;
+  o.index_block_points = 8192;
+  sp::LineSeparator sep(o);
+  std::vector<sp::LinePart> parts;
+  std::set<std::uint64_t> seen;
+  std::vector<Eigen::Vector2d> samples;
+  for (std::size_t i = 0; i < s.profiles.size();) {
+    const std::int64_t c = s.profiles[i].frame;
+    samples.clear();
+    for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
+    for (auto& p : sep.push(c, samples)) parts.push_back(std::move(p));
+    for (const auto& e : sep.events()) seen.insert(e.track);
+  }
+  for (auto& p : sep.finish()) parts.push_back(std::move(p));
+  for (const auto& e : sep.events()) seen.insert(e.track);
+  ASSERT_EQ(parts.size(), 3u);
+  std::uint64_t tracks = 0;
+  for (const auto& p : parts) seen.insert(p.track), tracks = std::max(tracks, p.track);
+  for (const auto t : seen) tracks = std::max(tracks, t);
+  EXPECT_GE(tracks - seen.size(), 3u) << "the outliers must start tracks that join the parts";
+  for (auto& p : parts) {
+    ASSERT_TRUE(p.neighbours.has_value() && p.boundary.has_value());
+    p.neighbours->finish(p.cloud.points);
+    p.boundary->finish(p.cloud.points);
+    ASSERT_TRUE(p.neighbours->usableFor(p.cloud.points)) << p.neighbours->abandoned();
+    ASSERT_TRUE(p.boundary->usableFor(p.cloud.points)) << p.boundary->abandoned();
+    const sp::KdTree tree(p.cloud.points);
+    const sp::PlanOptions po;
+    const sp::PlanResult with = sp::plan(p.cloud, po, {nullptr, &tree, &*p.neighbours, &*p.boundary});
+    const sp::PlanResult without = sp::plan(p.cloud, po, {nullptr, &tree, nullptr});
+    for (const auto stage : {sp::StageId::isolated_points, sp::StageId::parts_and_debris, sp::StageId::boundary}) {
+      const sp::StageReport* row = sp::findStage(with.path.stages, stage);
+      ASSERT_NE(row, nullptr);
+      EXPECT_NE(row->note.find("while scanning"), std::string::npos) << row->note;
+    }
+    EXPECT_EQ(with.boundary_points, without.boundary_points);
     ASSERT_EQ(with.path.passes.size(), without.path.passes.size());
     for (std::size_t k = 0; k < with.path.passes.size(); ++k) {
       ASSERT_EQ(with.path.passes[k].waypoints.size(), without.path.passes[k].waypoints.size());

@@ -19,7 +19,9 @@ struct BoundaryOptions {
   int k = 20;                       ///< neighbours per point (the paper's k), [4, 256]
   double radius_mm = 0;             ///< > 0: neighbours within this radius instead of the k nearest, mm
   double angle_threshold_deg = 90;  ///< largest gap that still counts as interior, deg, (0, 360)
-  bool prefilter = true;            ///< test only points near an empty cell of a 2-D occupancy grid (same result, faster)
+  /// Test only points near an empty cell of a 2-D occupancy grid (same result, faster); an empty
+  /// cell between occupied ones all round (a missing sample: an outlier's pixel) counts as occupied.
+  bool prefilter = true;
   /// The tangent plane is fitted again without neighbours this many robust sigmas off it (as
   /// NormalOptions::inlier_sigmas); those (mixed pixels hanging below a rim) get no angle, and a
   /// point that is one of them is no boundary point. 0: one fit, every neighbour counts; [0, 20].
@@ -70,6 +72,10 @@ class ScanBoundary {
   /// The points [begin, end) of `points`, just appended, all of one profile at belt position
   /// `belt_mm` (nondecreasing). Gives up where a profile reaches back to points already examined.
   void addRow(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end, double belt_mm);
+  /// Whether a row whose lowest y is `y_lo` would be taken now (ScanNeighbours::takes).
+  [[nodiscard]] bool takes(float y_lo) const noexcept {
+    return !abandoned_.empty() || finished_on_ || static_cast<double>(y_lo) > done_y_ + reach_ + 1e-3;
+  }
   /// Examines the points whose neighbourhoods are now complete: `blocks` index points [0, e) of
   /// `points` in order, contiguous; `s0_mm` is the spacing estimate (0: not yet; then fixed).
   void advance(const std::vector<Eigen::Vector3f>& points, const std::vector<KdBlock>& blocks, double s0_mm);

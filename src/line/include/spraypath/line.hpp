@@ -160,10 +160,11 @@ struct LinePart {
   std::vector<KdBlock>
       index_blocks;  ///< with LineOptions::index_block_points: indexes of ranges of `cloud` (KdTree(cloud.points, blocks))
   /// With LineOptions::neighbours: the work done on `cloud` while it was scanned; finish() it, then
-  /// hand it to plan() (PlanCache::neighbours). Abandoned where two tracks joined.
+  /// hand it to plan() (PlanCache::neighbours). Where two tracks joined, done again on their rows
+  /// merged in belt order.
   std::optional<ScanNeighbours> neighbours;
   /// With LineOptions::boundary: boundary verdicts found while it was scanned; finish() it, then
-  /// hand it to plan() (PlanCache::boundary). Abandoned where two tracks joined.
+  /// hand it to plan() (PlanCache::boundary). Found again where two tracks joined, as `neighbours`.
   std::optional<ScanBoundary> boundary;
 };
 
@@ -242,6 +243,12 @@ class LineSeparator {
     std::optional<ScanBoundary> boundary;
     std::vector<float> sensor;  // a rig: per point, its sensor
     bool started = false;       // holds min_points: its started event is out
+    struct Row {
+      std::int64_t frame = 0;
+      double y = 0;                    // belt position, mm
+      std::size_t begin = 0, end = 0;  // its points in `cloud`
+    };
+    std::vector<Row> rows;  // one per frame with points, in belt order
   };
   // One frame being separated: where it lies, its part points (sorted across the belt) in runs,
   // where it saw the belt, and which open part each run belongs to (a union-find over open_).
@@ -269,7 +276,10 @@ class LineSeparator {
   std::vector<LinePart> separate(Frame& f);
   void matchRuns(Frame& f);
   void joinParts(const Frame& f, std::size_t before);
+  void merge(Open& into, Open& from) const;
+  [[nodiscard]] bool appendLate(Open& into, Open& from) const;
   void addPoints(Frame& f);
+  void scanRow(Open& part, std::size_t begin, std::int64_t frame, double y) const;
   std::vector<LinePart> closeParts(const Frame& f);
 
   struct Sensor {

@@ -51,6 +51,10 @@ class ScanNeighbours {
   /// neighbourhoods that are now complete. Gives up (abandoned()) when a row breaks the order the
   /// work relies on: the belt going back, a point reaching back to points already finished.
   void addRow(const std::vector<Eigen::Vector3f>& points, std::size_t begin, std::size_t end, double belt_mm);
+  /// Whether a row whose lowest y is `y_lo` would be taken now rather than abandon the work (it
+  /// would not reach back to points already finished): true once abandoned or finished, as a row
+  /// then changes nothing.
+  [[nodiscard]] bool takes(float y_lo) const noexcept;
   /// No more rows: finishes every point. O(points left).
   void finish(const std::vector<Eigen::Vector3f>& points);
   /// Gives up (another part's points were appended to this one, …); the answers are then none.
