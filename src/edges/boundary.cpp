@@ -93,8 +93,8 @@ std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vect
 // first; p among them), with the robust fit's floor anywhere in [floor_lo, floor_hi]: unknown where
 // the fit's path depends on where (fitLocalPlaneRobust's `stable`).
 BoundaryVerdict verdictOf(const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& p, std::uint32_t* idx, std::size_t got,
-                          double floor_lo, double floor_hi, double threshold, const BoundaryOptions& o,
-                          std::vector<double>& ang) {
+                          double floor_lo, double floor_hi, double threshold, const BoundaryOptions& o, std::vector<double>& ang,
+                          const std::vector<Eigen::Vector3d>& across = {}) {
   if (got < 4) return BoundaryVerdict::edge;  // isolated: nothing around it
   bool stable = true;
   const Eigen::Vector3d n = fitLocalPlaneRobust(pts, idx, got, o.inlier_sigmas, floor_lo, floor_hi, o.consensus, stable).normal;
@@ -108,11 +108,53 @@ BoundaryVerdict verdictOf(const std::vector<Eigen::Vector3f>& pts, const Eigen::
     if (d.squaredNorm() < 1e-18) continue;  // the point itself (or a duplicate)
     ang.push_back(std::atan2(v.dot(d), u.dot(d)));
   }
+  for (const Eigen::Vector3d& d : across) ang.push_back(std::atan2(v.dot(d), u.dot(d)));  // the surface under a scan gap
   if (ang.size() < 3) return BoundaryVerdict::edge;
   std::sort(ang.begin(), ang.end());
   double gap = ang.front() - ang.back() + 2 * std::numbers::pi;                           // eq. 13: the wrap-around gap
   for (std::size_t j = 1; j < ang.size(); ++j) gap = std::max(gap, ang[j] - ang[j - 1]);  // eq. 12
   return gap > threshold ? BoundaryVerdict::edge : BoundaryVerdict::interior;
+}
+
+}  // namespace
+
+namespace {
+
+// Points within this many spacings of a scan gap count the surface under it (acrossGaps).
+constexpr double kGapReach = 4;
+
+bool nearAGap(const Eigen::Vector3f& p, const std::vector<ScanGap>& gaps, double reach) {
+  return std::any_of(gaps.begin(), gaps.end(),
+                     [&](const ScanGap& g) { return p.y() >= g.from_mm - reach && p.y() <= g.to_mm + reach; });
+}
+
+// Directions from p to the surface under the scan gaps near it (within `reach`): to the gap's
+// middle at p's x and one spacing either side, where the tree has surface at both sides of the gap
+// there (a point within 1.5 spacings across the belt and along it of the frame before and after).
+std::vector<Eigen::Vector3d> acrossGaps(const KdTree& tree, const Eigen::Vector3f& p, const std::vector<ScanGap>& gaps,
+                                        double spacing, double reach) {
+  std::vector<Eigen::Vector3d> out;
+  const auto near = static_cast<float>(1.5 * spacing);
+  auto surfaceAt = [&](float x, double y) {
+    std::array<std::uint32_t, 4> idx{};
+    std::array<float, 4> d2{};
+    const Eigen::Vector3f q(x, static_cast<float>(y), p.z());
+    const std::size_t got = tree.knn(q, idx.size(), idx.data(), d2.data());
+    for (std::size_t j = 0; j < got; ++j) {
+      const Eigen::Vector3f& a = tree.points()[idx[j]];
+      if (std::abs(a.x() - q.x()) <= near && std::abs(a.y() - q.y()) <= near) return true;
+    }
+    return false;
+  };
+  for (const ScanGap& g : gaps) {
+    if (p.y() < g.from_mm - reach || p.y() > g.to_mm + reach) continue;
+    const double mid = (g.from_mm + g.to_mm) / 2;
+    for (int j = -1; j <= 1; ++j) {
+      const float x = p.x() + static_cast<float>(j * spacing);
+      if (surfaceAt(x, g.from_mm) && surfaceAt(x, g.to_mm)) out.emplace_back(j * spacing, mid - p.y(), 0.0);
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -157,7 +199,10 @@ BoundaryResult detectBoundary(const PointCloud& cloud, const KdTree& tree, const
       } else {
         got = tree.knn(p, k, idx.data(), d2.data());
       }
-      edge[t] = verdictOf(pts, p, idx.data(), got, 0.25 * spacing, 0.25 * spacing, threshold, o, ang) == BoundaryVerdict::edge;
+      const std::vector<Eigen::Vector3d> across =
+          o.scan_gaps.empty() ? std::vector<Eigen::Vector3d>{} : acrossGaps(tree, p, o.scan_gaps, spacing, kGapReach * spacing);
+      edge[t] =
+          verdictOf(pts, p, idx.data(), got, 0.25 * spacing, 0.25 * spacing, threshold, o, ang, across) == BoundaryVerdict::edge;
     }
   }
   r.known = reused;
@@ -305,6 +350,7 @@ std::optional<std::vector<BoundaryVerdict>> ScanBoundary::known(const std::vecto
     const std::uint32_t i = planned_from ? (*planned_from)[t] : static_cast<std::uint32_t>(t);
     while (e < at_.size() && at_[e] < i) ++e;
     if (e == at_.size() || at_[e] != i) continue;
+    if (nearAGap(points[i], o.scan_gaps, kGapReach * spacing)) continue;  // the scan's verdicts count no surface under a gap
     const auto nb = neighbours_.begin() + static_cast<std::ptrdiff_t>(e * k);
     if (!planned_from || std::all_of(nb, nb + static_cast<std::ptrdiff_t>(k), [&](std::uint32_t j) { return planned[j] != 0; }))
       out[t] = verdict_[e];

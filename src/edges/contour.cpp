@@ -21,6 +21,7 @@ void ContourOptions::validate() const {
     bad(fmt::format("contour link factor must be in [1.5, 20], got {}", link_factor));
   if (!(close_factor >= 1 && close_factor <= 50))
     bad(fmt::format("contour close factor must be in [1, 50], got {}", close_factor));
+  if (!(bridge_mm >= 0) || !std::isfinite(bridge_mm)) bad(fmt::format("contour bridge must be >= 0 mm, got {}", bridge_mm));
 }
 
 namespace {
@@ -85,7 +86,7 @@ Contour orderContour(const std::vector<Eigen::Vector3f>& pts, double spacing, co
   };
   std::vector<Edge> edges;
   std::vector<std::pair<std::uint32_t, float>> hits;
-  const auto link = static_cast<float>(o.link_factor * cell);
+  const auto link = static_cast<float>(std::max(o.link_factor * cell, o.bridge_mm));
   for (std::uint32_t i = 0; i < n; ++i) {
     tree.radius(thin[i], link, hits, false);
     for (const auto& [j, d2] : hits)
@@ -137,7 +138,8 @@ Contour orderContour(const std::vector<Eigen::Vector3f>& pts, double spacing, co
     if (v == a) break;
   }
   const double gap = (c.points.front() - c.points.back()).norm();
-  c.closed = c.points.size() > 4 && gap <= o.close_factor * cell && polylineLength(c.points, false) > 4 * gap;
+  c.closed =
+      c.points.size() > 4 && gap <= std::max(o.close_factor * cell, o.bridge_mm) && polylineLength(c.points, false) > 4 * gap;
   // 6. Two passes of a 3-point moving average (cyclic on loops) take out the jitter of cell
   //    centroids across a band several points wide; the ends of an open contour stay put.
   const std::size_t m = c.points.size();

@@ -135,16 +135,22 @@ EdgeGeometry edgeGeometry(const PointCloud& cloud, const KdTree& tree, const Par
     const Eigen::Vector3f& p = cloud.points[b.indices[i]];
     edge_pts[i] = p + upf * (squash * upf.dot(p));
   }
-  const ClusterResult cl = euclideanClusters(edge_pts, o.cluster_factor * spacing, o.min_cluster_points);
+  // A scan gap cuts a rim that runs across it: its pieces face each other over the gap.
+  const auto& gaps = o.boundary.scan_gaps;
+  ClusterResult cl = euclideanClusters(edge_pts, o.cluster_factor * spacing, gaps.empty() ? o.min_cluster_points : 1);
+  if (!gaps.empty()) cl = joinAcrossGaps(edge_pts, cl, gaps, o.cluster_factor * spacing, o.min_cluster_points);
   r.stages.push_back({StageId::clustering, t0.ms(), edge_pts.size(), edge_pts.size() - cl.dropped_points,
                       fmt::format("{} clusters, {} noise clusters dropped", cl.clusters.size(), cl.dropped_clusters)});
 
   t0 = Stopwatch();
+  ContourOptions contour = o.contour;  // a rim a scan gap cut links across it, even where it crosses the gap aslant
+  for (const ScanGap& g : gaps)
+    contour.bridge_mm = std::max(contour.bridge_mm, 2 * (g.to_mm - g.from_mm) + contour.thin_factor * spacing);
   std::vector<EdgeContour> contours;
   for (const auto& c : cl.clusters) {
     std::vector<Eigen::Vector3f> pts(c.size());
     for (std::size_t i = 0; i < c.size(); ++i) pts[i] = cloud.points[b.indices[c[i]]];
-    EdgeContour ec{orderContour(pts, spacing, o.contour), false, c.size()};
+    EdgeContour ec{orderContour(pts, spacing, contour), false, c.size()};
     if (ec.contour.length_mm < o.min_length_mm || ec.contour.points.size() < 3) continue;
     contours.push_back(std::move(ec));
   }

@@ -613,6 +613,7 @@ void LineSeparator::sayGaps(LinePart& d) const {
                      "one part with a hole in its scan there",
                      g.from, g.to, frames, g.from_mm, g.to_mm),
          {{"frames", frames}, {"from_mm", g.from_mm}, {"to_mm", g.to_mm}}});
+    d.scan_gaps.push_back({g.from_mm, g.to_mm});
   }
 }
 

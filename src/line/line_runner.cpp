@@ -404,8 +404,10 @@ class Runner {
                                         : fmt::format("not used: {}", p.neighbours->abandoned()));
     }
     if (p.boundary) p.boundary->finish(p.cloud.points);
+    std::optional<PlanOptions> with_gaps;  // the scan holes its dropouts left: one part across them
+    if (!p.scan_gaps.empty()) with_gaps.emplace(c_.plan).scan_gaps = p.scan_gaps;
     PlanResult r = plan(
-        p.cloud, c_.plan,
+        p.cloud, with_gaps ? *with_gaps : c_.plan,
         {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr, p.boundary ? &*p.boundary : nullptr});
     r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
     r.diagnostics.insert(r.diagnostics.begin(), p.diagnostics.begin(), p.diagnostics.end());

@@ -42,6 +42,10 @@ void PlanOptions::validate() const {
   cycle.validate();
   if (robot) robot->validate();
   if (brushes) brushes->validate();
+  for (const ScanGap& g : scan_gaps)
+    if (!std::isfinite(g.from_mm) || !std::isfinite(g.to_mm) || !(g.from_mm < g.to_mm))
+      throw Error(ErrorKind::usage,
+                  fmt::format("a scan gap must run from a belt position to a later one, got {} to {} mm", g.from_mm, g.to_mm));
   preprocess.validate();
   mesh.validate();
   outliers.validate();

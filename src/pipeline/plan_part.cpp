@@ -372,6 +372,7 @@ class PartPlanner final : public PlacementEvaluator {
   [[nodiscard]] EdgeOptions edgeOptions(double offset_mm, double tilt_deg) const {
     EdgeOptions eo = o_.edges;
     eo.offset_mm = offset_mm, eo.tilt_deg = tilt_deg;
+    eo.boundary.scan_gaps = o_.scan_gaps;  // the part's cloud is in the scan's frame: y along the belt
     return eo;
   }
 

@@ -183,6 +183,8 @@ void separatePieces(PlanContext& c) {
       c.isolated_while_scanning ? c.neighbours->pieces(oo.radius_spacings * r.point_spacing_mm, distance) : std::nullopt;
   const bool pieces_while_scanning = found.has_value();
   ClusterResult cl = found ? std::move(*found) : euclideanClusters(c.kept->points, distance, 1);
+  const std::size_t before_gaps = cl.clusters.size();
+  if (!c.options.scan_gaps.empty()) cl = joinAcrossGaps(c.kept->points, cl, c.options.scan_gaps, distance);
   const std::size_t least = std::max<std::size_t>(
       1, static_cast<std::size_t>(std::ceil(oo.debris_share * static_cast<double>(cl.clusters.front().size()))));
   std::size_t dropped = 0, dropped_points = 0;
@@ -211,9 +213,11 @@ void separatePieces(PlanContext& c) {
                              {{"pieces", static_cast<double>(dropped)},
                               {"points", static_cast<double>(dropped_points)},
                               {"debris_share", oo.debris_share}}});
+  const std::size_t bridged = before_gaps - cl.clusters.size();
   timer.done(c.kept->size(), c.kept->size() - dropped_points,
-             fmt::format("{} part(s), {} debris piece(s) dropped (< {} points){}", r.pieces, dropped, least,
-                         pieces_while_scanning ? " (pairs found while scanning)" : ""));
+             fmt::format("{} part(s), {} debris piece(s) dropped (< {} points){}{}", r.pieces, dropped, least,
+                         pieces_while_scanning ? " (pairs found while scanning)" : "",
+                         bridged ? fmt::format(", {} joined across a scan gap", bridged) : ""));
 }
 
 // Points of *kept in the indexed cloud.

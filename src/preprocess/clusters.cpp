@@ -253,4 +253,49 @@ ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, doub
   return collect(comp, cells.at, min_points);
 }
 
+ClusterResult joinAcrossGaps(const std::vector<Eigen::Vector3f>& points, const ClusterResult& clusters,
+                             const std::vector<ScanGap>& gaps, double distance, std::size_t min_points) {
+  constexpr auto none = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> of(points.size(), none);  // each point's cluster
+  for (std::uint32_t c = 0; c < clusters.clusters.size(); ++c)
+    for (const auto i : clusters.clusters[c]) of.at(i) = c;
+  Components comp(clusters.clusters.size());
+  const auto d = static_cast<float>(distance);
+  for (const ScanGap& g : gaps) {
+    const auto from = static_cast<float>(g.from_mm), to = static_cast<float>(g.to_mm), length = to - from;
+    // The points past the gap by their cell across the belt (cells of `distance`).
+    std::vector<std::pair<std::int64_t, std::uint32_t>> past;
+    std::vector<std::uint32_t> before;
+    for (std::uint32_t i = 0; i < points.size(); ++i) {
+      if (of[i] == none) continue;
+      const float y = points[i].y();
+      if (y >= from - 2 * d && y < from + length / 2) before.push_back(i);
+      if (y >= from + length / 2 && y <= to + 2 * d)
+        past.emplace_back(static_cast<std::int64_t>(std::floor(points[i].x() / d)), i);
+    }
+    std::sort(past.begin(), past.end());
+    for (const auto i : before) {
+      const Eigen::Vector3f& a = points[i];
+      const auto cx = static_cast<std::int64_t>(std::floor(a.x() / d));
+      auto it = std::lower_bound(past.begin(), past.end(), std::pair{cx - 1, std::uint32_t{0}});
+      for (; it != past.end() && it->first <= cx + 1; ++it) {
+        const Eigen::Vector3f& b = points[it->second];
+        const float dy = b.y() - a.y();
+        if (dy > length + d || std::abs(b.x() - a.x()) > d || std::abs(b.z() - a.z()) > d + dy) continue;
+        comp.unite(of[i], of[it->second]);
+      }
+    }
+  }
+  std::vector<std::uint32_t> label(points.size());
+  std::vector<std::uint32_t> kept;  // the points clustered, in index order
+  for (std::uint32_t i = 0; i < points.size(); ++i)
+    if (of[i] != none) label[kept.size()] = comp.find(of[i]), kept.push_back(i);
+  label.resize(kept.size());
+  ClusterResult joined = clustersOfLabels(label, clusters.clusters.size(), min_points);
+  for (auto& c : joined.clusters)
+    for (auto& i : c) i = kept[i];
+  joined.dropped_clusters += clusters.dropped_clusters, joined.dropped_points += clusters.dropped_points;
+  return joined;
+}
+
 }  // namespace spraypath

@@ -68,6 +68,32 @@ TEST(Boundary, MissingSamplesAreNoRimAndNoCandidates) {
   EXPECT_EQ(some.tested, full.tested) << "a missing sample makes no candidates round it";
 }
 
+// A grid with rows 18-22 never scanned (a sensor dropout: frames 17 and 23 either side): planned
+// with that scan gap, its boundary is its rim alone, and none along the gap; without it, the gap's
+// two sides are rims too.
+TEST(Boundary, AScanGapOpensNoRim) {
+  sp::PointCloud c;
+  for (int x = 0; x < 60; ++x)
+    for (int y = 0; y < 40; ++y)
+      if (y < 18 || y > 22) c.points.emplace_back(x, y, 0);
+  const sp::KdTree tree(c.points);
+  auto rimOnly = [&](const sp::BoundaryResult& r) {
+    std::size_t rim = 0;
+    for (auto i : r.indices) {
+      const auto& p = c.points[i];
+      rim += p.x() == 0 || p.y() == 0 || p.x() == 59 || p.y() == 39;
+    }
+    return rim == r.indices.size();
+  };
+  sp::BoundaryOptions o;
+  const auto without = sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, o);
+  EXPECT_FALSE(rimOnly(without));
+  o.scan_gaps = {{17, 23}};
+  const auto with = sp::detectBoundary(c, tree, Eigen::Vector3d::UnitZ(), 1.0, o);
+  EXPECT_TRUE(rimOnly(with));
+  EXPECT_EQ(with.indices.size(), 2u * (60 + 35) - 4) << "every rim point but the rows never scanned";
+}
+
 // Two streaks of mixed pixels hang below the edge of a grid (a point every 2.2 mm down the
 // sensor's line of sight, as a line scan leaves them): they are no rim. The points nearest the rim
 // are no boundary points, so the rim's cluster (the edge stage's, 3 spacings) holds no streak and

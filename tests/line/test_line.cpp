@@ -509,6 +509,82 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
   }
 }
 
+// Issue 35, item 1: a sensor dropout inside a part is a hole in its scan, not a cut. Three parts
+// with a dropout of 3-10 frames across each, separated as the line does and planned with their scan
+// gaps: one piece each, with the edge passes of the same stream scanned without the dropouts (a
+// closed pass round each rim, none along the gap) and its surface passes, none cut at the gap. Planned
+// without its gaps, each part is cut in two there.
+TEST(Line, ADropoutInsideAPartIsAScanHoleNotACut) {
+  sp::LineStreamOptions so;
+  so.parts = 3;
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  so.names = {"door", "curved", "holes"};
+  so.seed = 11;
+  auto separated = [&](const sp::LineStreamOptions& opts) {
+    const sp::LineStream s = sp::synthesizeLine(opts);
+    sp::LineOptions o = options();
+    o.scan = s.scan;
+    sp::LineSeparator sep(o);
+    std::vector<sp::LinePart> parts;
+    std::vector<Eigen::Vector2d> samples;
+    for (std::size_t i = 0; i < s.profiles.size();) {
+      const std::int64_t c = s.profiles[i].frame;
+      samples.clear();
+      for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
+      for (auto& p : sep.push(c, samples)) parts.push_back(std::move(p));
+    }
+    for (auto& p : sep.finish()) parts.push_back(std::move(p));
+    return parts;
+  };
+  const std::vector<sp::LinePart> whole = separated(so);
+  so.dropout_parts = 1;
+  std::vector<sp::LinePart> holed = separated(so);
+  ASSERT_EQ(whole.size(), 3u);
+  ASSERT_EQ(holed.size(), 3u);
+  auto edgePasses = [](const sp::PlanResult& r) {
+    std::vector<bool> closed;
+    for (const auto& pass : r.path.passes)
+      if (pass.kind == sp::PassKind::edge) closed.push_back(pass.closed);
+    return closed;
+  };
+  for (std::size_t k = 0; k < holed.size(); ++k) {
+    sp::LinePart& p = holed[k];
+    ASSERT_EQ(p.scan_gaps.size(), 1u) << "part " << p.sequence;
+    EXPECT_NE(sp::findDiagnostic(p.diagnostics, sp::DiagnosticCode::frames_missing_in_part), nullptr);
+    sp::PlanOptions po;
+    const sp::PlanResult cut = sp::plan(p.cloud, po);
+    EXPECT_EQ(cut.pieces, 2u) << "part " << p.sequence << ": without its gap the plan cuts it there";
+    po.scan_gaps = p.scan_gaps;
+    const sp::PlanResult r = sp::plan(p.cloud, po);
+    EXPECT_EQ(r.pieces, 1u) << "part " << p.sequence;
+    {  // the work done while scanning holds away from the gap: the same plan
+      ASSERT_TRUE(p.neighbours && p.boundary);
+      p.neighbours->finish(p.cloud.points);
+      p.boundary->finish(p.cloud.points);
+      const sp::KdTree tree(p.cloud.points);
+      const sp::PlanResult with = sp::plan(p.cloud, po, {nullptr, &tree, &*p.neighbours, &*p.boundary});
+      const sp::StageReport* row = sp::findStage(with.path.stages, sp::StageId::boundary);
+      ASSERT_NE(row, nullptr);
+      EXPECT_NE(row->note.find("while scanning"), std::string::npos) << row->note;
+      EXPECT_EQ(with.boundary_points, r.boundary_points) << "part " << p.sequence;
+      ASSERT_EQ(with.path.passes.size(), r.path.passes.size());
+      for (std::size_t j = 0; j < r.path.passes.size(); ++j) {
+        ASSERT_EQ(with.path.passes[j].waypoints.size(), r.path.passes[j].waypoints.size());
+        for (std::size_t w = 0; w < r.path.passes[j].waypoints.size(); ++w)
+          ASSERT_EQ(with.path.passes[j].waypoints[w].position, r.path.passes[j].waypoints[w].position);
+      }
+    }
+    const sp::PlanResult w = sp::plan(whole[k].cloud, sp::PlanOptions{});
+    EXPECT_EQ(edgePasses(r), edgePasses(w)) << "part " << p.sequence << ": the rims, and no pass along the gap";
+    auto surfacePasses = [](const sp::PlanResult& res) {
+      return std::count_if(res.path.passes.begin(), res.path.passes.end(),
+                           [](const sp::Pass& pass) { return pass.kind == sp::PassKind::surface; });
+    };
+    EXPECT_EQ(surfacePasses(r), surfacePasses(w)) << "part " << p.sequence << ": no pass cut at the gap";
+  }
+}
+
 // Returns in the air round a part and mixed pixels beside it start tracks of their own a frame or
 // two before the part reaches them, and join it: the work done on the part while scanning goes on
 // (every part's plan uses it, and is the plan without it to the waypoint), while the tracks that

@@ -154,7 +154,14 @@ TEST(LineRunner, TenMixedPartsMatchPlanOfEachPartsOwnCloud) {
     ASSERT_EQ(sh(fmt::format("{} plan {} -o {} --config {} -q", SPRAYPATH_CLI, own_file.string(), ref.string(),
                              (dir / "plan.json").string())),
               0);
-    const sp::ToolPathDocument want = sp::readToolPath(ref);
+    sp::ToolPathDocument want = sp::readToolPath(ref);
+    for (const auto& d : p["diagnostics"])  // frames dropped inside the part: one part with a hole in its scan there
+      if (d["code"] == "frames_missing_in_part") {
+        sp::PlanOptions po = c.plan;
+        po.scan_gaps.push_back({d["figures"]["from_mm"].get<double>(), d["figures"]["to_mm"].get<double>()});
+        want.path = sp::plan(own, po).path;
+        EXPECT_EQ(sp::plan(own, c.plan).pieces, 2u) << t.name << ": cut at the gap without it";
+      }
     const sp::ToolPathDocument got = sp::readToolPath(dir / "out" / seq / "toolpath.json");
     ASSERT_EQ(got.path.passes.size(), want.path.passes.size()) << t.name;
     for (std::size_t i = 0; i < want.path.passes.size(); ++i) {

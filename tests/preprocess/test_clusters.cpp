@@ -99,3 +99,29 @@ TEST(Clusters, GridAndCrowdedCloudsMatchBruteForceWithRealClustersAboveTheMinimu
   for (int i = 0; i < 300; ++i) crowded.emplace_back(u(rng), u(rng), 0);
   expectSameComponents(crowded, 5.0, 20);
 }
+
+// Two halves of a plate with the rows of a sensor dropout missing between them (8 mm at 1 mm
+// rows), and a strip beside the plate past the gap: the halves face each other across the gap and
+// are one; the strip, 20 mm off across the belt, stays apart, as do the halves for a gap elsewhere.
+TEST(Clusters, PiecesFacingEachOtherAcrossAScanGapAreOne) {
+  std::vector<Eigen::Vector3f> pts;
+  for (int y = 0; y < 48; ++y) {
+    if (y > 19 && y < 28) continue;  // frames 20-27 never came
+    for (int x = 0; x < 30; ++x) pts.emplace_back(x, y, 0.3f * static_cast<float>(y));
+  }
+  for (int y = 28; y < 40; ++y)
+    for (int x = 50; x < 55; ++x) pts.emplace_back(x, y, 0);
+  const sp::ClusterResult apart = sp::euclideanClusters(pts, 2.5);
+  ASSERT_EQ(apart.clusters.size(), 3u);
+  const sp::ClusterResult joined = sp::joinAcrossGaps(pts, apart, {{19, 28}}, 2.5);
+  ASSERT_EQ(joined.clusters.size(), 2u);
+  EXPECT_EQ(joined.clusters[0].size(), 40u * 30u) << "both halves of the plate";
+  EXPECT_EQ(joined.clusters[1].size(), 60u) << "the strip";
+  EXPECT_TRUE(std::is_sorted(joined.clusters[0].begin(), joined.clusters[0].end()));
+  EXPECT_EQ(sp::joinAcrossGaps(pts, apart, {{60, 68}}, 2.5).clusters, apart.clusters);
+  EXPECT_EQ(sp::joinAcrossGaps(pts, apart, {}, 2.5).clusters, apart.clusters);
+  const sp::ClusterResult big = sp::joinAcrossGaps(pts, apart, {{19, 28}}, 2.5, 100);
+  EXPECT_EQ(big.clusters.size(), 1u);
+  EXPECT_EQ(big.dropped_clusters, 1u);
+  EXPECT_EQ(big.dropped_points, 60u);
+}

@@ -46,6 +46,13 @@ struct Mesh {
   std::vector<std::array<std::uint32_t, 3>> faces;  ///< triangles
 };
 
+/// A band across the belt that a line scan holds no frames for (a sensor dropout, an encoder jump
+/// inside a part): the belt positions of the frames either side, along the cloud's y axis, mm
+/// (from_mm < to_mm). The surface goes on under it: a scan hole, not the part's rim.
+struct ScanGap {
+  double from_mm = 0, to_mm = 0;
+};
+
 /// Axis-aligned bounding box. An empty box has min > max.
 struct Aabb {
   Eigen::Vector3f min{Eigen::Vector3f::Constant(std::numeric_limits<float>::max())};

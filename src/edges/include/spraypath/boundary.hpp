@@ -30,6 +30,10 @@ struct BoundaryOptions {
   /// streak of mixed pixels below a rim, which tilts every fitted plane, is no rim. Stricter than
   /// the coating's 1 so that noise near the floor does not pick a triple's plane; 0: off, [0, 4].
   double consensus = 1.5;
+  /// Bands the scan holds no frames for (PlanOptions::scan_gaps): a point near one also counts the
+  /// surface across it, in every direction where the surface goes on at both sides of the gap (at
+  /// its x, one spacing either side), so the gap opens no rim and the part's own rim stays.
+  std::vector<ScanGap> scan_gaps;
   void validate() const;  ///< throws Error(usage)
 };
 

@@ -21,7 +21,10 @@ struct ContourOptions {
   double thin_factor = 4.0;   ///< points are merged on a grid of this × spacing before ordering (wider than the band), [1, 20]
   double link_factor = 3.0;   ///< graph edges up to this × the thinning cell, [1.5, 20]
   double close_factor = 4.0;  ///< ends closer than this × the cell make a closed loop, [1, 50]
-  void validate() const;      ///< throws Error(usage)
+  /// Links and a closing up to this long besides, mm, >= 0: where a scan gap cut the rim (the edge
+  /// stage sets it from PlanOptions::scan_gaps: twice the longest gap and a cell; 0 without).
+  double bridge_mm = 0;
+  void validate() const;  ///< throws Error(usage)
 };
 
 /// The paper's ordering (III.D): start at the first point, repeatedly take the unvisited point

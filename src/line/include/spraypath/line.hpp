@@ -157,6 +157,9 @@ struct LinePart {
   bool split = false;                    ///< cut at max_length: the rest follows as the next part
   bool continued = false;                ///< the rest of a part cut at max_length
   Diagnostics diagnostics;               ///< for the event log: part_at_scan_side, part_cut_at_max_length, part_continued
+  /// The runs of frames never sent while it passed (each with a frames_missing_in_part diagnostic),
+  /// for its plan (PlanOptions::scan_gaps): one part with a hole in its scan there.
+  std::vector<ScanGap> scan_gaps;
   std::vector<KdBlock>
       index_blocks;  ///< with LineOptions::index_block_points: indexes of ranges of `cloud` (KdTree(cloud.points, blocks))
   /// With LineOptions::neighbours: the work done on `cloud` while it was scanned; finish() it, then

@@ -126,6 +126,10 @@ struct PlanOptions {
   /// the surface brush's (the spray model's deposition rate is the surface brush's); the tool
   /// path's `brushes` block. Not in the flat options (line config "brushes", `--brushes FILE`).
   std::optional<BrushTable> brushes;
+  /// Bands across the belt the scan holds no frames for (line mode: each part's
+  /// frames_missing_in_part): pieces facing each other across one are one piece (joinAcrossGaps),
+  /// and no rim opens along it (BoundaryOptions::scan_gaps). Not in the flat options. None by default.
+  std::vector<ScanGap> scan_gaps;
   FeasibilityOptions feasibility;
   /// With a robot: the program's cycle time (PlanResult::cycle); its zone is the program's.
   CycleTimeOptions cycle;

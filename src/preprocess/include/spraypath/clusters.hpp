@@ -28,6 +28,16 @@ struct ClusterResult {
 [[nodiscard]] ClusterResult euclideanClusters(const std::vector<Eigen::Vector3f>& points, double distance_mm,
                                               std::size_t min_points = 1);
 
+/// `clusters` of `points` with those joined that face each other across a scan gap: a point of one
+/// within the gap's reach before it (y within 2·distance_mm of from_mm) and a point of the other
+/// past it (within 2·distance_mm of to_mm), no farther apart along y than the gap and distance_mm,
+/// across the belt no farther than distance_mm, in height no farther than distance_mm plus their
+/// distance along y (a slope up to 45°). What clustersOfLabels makes of the joined clusters, those
+/// under `min_points` dropped (added to the counts of those dropped before). A straight-down
+/// sensor's gap (its points' y is the belt position). O(n + points near the gaps).
+[[nodiscard]] ClusterResult joinAcrossGaps(const std::vector<Eigen::Vector3f>& points, const ClusterResult& clusters,
+                                           const std::vector<ScanGap>& gaps, double distance_mm, std::size_t min_points = 1);
+
 /// The clusters of points labelled by `label_of` (point i's component, any id below `labels`):
 /// what euclideanClusters makes of its components (each cluster's indices increasing, largest
 /// first, ties by lowest index, those under `min_points` dropped). Throws Error(usage) for a label
