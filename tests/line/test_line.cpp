@@ -509,6 +509,31 @@ TEST(Line, NeighbourhoodsFoundWhileScanningPlanAsWithout) {
   }
 }
 
+namespace {
+// The parts of a synthetic stream as a separator with options `o` hands them out; the tracks its
+// events name into `tracks` when given.
+std::vector<sp::LinePart> separateStream(const sp::LineStream& s, const sp::LineOptions& o,
+                                         std::set<std::uint64_t>* tracks = nullptr) {
+  sp::LineSeparator sep(o);
+  std::vector<sp::LinePart> parts;
+  std::vector<Eigen::Vector2d> samples;
+  auto note = [&] {
+    if (tracks)
+      for (const auto& e : sep.events()) tracks->insert(e.track);
+  };
+  for (std::size_t i = 0; i < s.profiles.size();) {
+    const std::int64_t c = s.profiles[i].frame;
+    samples.clear();
+    for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
+    for (auto& p : sep.push(c, samples)) parts.push_back(std::move(p));
+    note();
+  }
+  for (auto& p : sep.finish()) parts.push_back(std::move(p));
+  note();
+  return parts;
+}
+}  // namespace
+
 // Issue 35, item 1: a sensor dropout inside a part is a hole in its scan, not a cut. Three parts
 // with a dropout of 3-10 frames across each, separated as the line does and planned with their scan
 // gaps: one piece each, with the edge passes of the same stream scanned without the dropouts (a
@@ -525,17 +550,7 @@ TEST(Line, ADropoutInsideAPartIsAScanHoleNotACut) {
     const sp::LineStream s = sp::synthesizeLine(opts);
     sp::LineOptions o = options();
     o.scan = s.scan;
-    sp::LineSeparator sep(o);
-    std::vector<sp::LinePart> parts;
-    std::vector<Eigen::Vector2d> samples;
-    for (std::size_t i = 0; i < s.profiles.size();) {
-      const std::int64_t c = s.profiles[i].frame;
-      samples.clear();
-      for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
-      for (auto& p : sep.push(c, samples)) parts.push_back(std::move(p));
-    }
-    for (auto& p : sep.finish()) parts.push_back(std::move(p));
-    return parts;
+    return separateStream(s, o);
   };
   const std::vector<sp::LinePart> whole = separated(so);
   so.dropout_parts = 1;
@@ -601,19 +616,8 @@ TEST(Line, TheWorkDoneWhileScanningSurvivesTracksJoiningAPart) {
   sp::LineOptions o = options();
   o.scan = s.scan;
   o.index_block_points = 8192;
-  sp::LineSeparator sep(o);
-  std::vector<sp::LinePart> parts;
   std::set<std::uint64_t> seen;
-  std::vector<Eigen::Vector2d> samples;
-  for (std::size_t i = 0; i < s.profiles.size();) {
-    const std::int64_t c = s.profiles[i].frame;
-    samples.clear();
-    for (; i < s.profiles.size() && s.profiles[i].frame == c; ++i) samples.emplace_back(s.profiles[i].x, s.profiles[i].z);
-    for (auto& p : sep.push(c, samples)) parts.push_back(std::move(p));
-    for (const auto& e : sep.events()) seen.insert(e.track);
-  }
-  for (auto& p : sep.finish()) parts.push_back(std::move(p));
-  for (const auto& e : sep.events()) seen.insert(e.track);
+  std::vector<sp::LinePart> parts = separateStream(s, o, &seen);
   ASSERT_EQ(parts.size(), 3u);
   std::uint64_t tracks = 0;
   for (const auto& p : parts) seen.insert(p.track), tracks = std::max(tracks, p.track);
