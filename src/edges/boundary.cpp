@@ -45,8 +45,8 @@ void fillMissingSamples(std::vector<std::uint8_t>& occupied, std::int64_t W, std
 // Points whose 2-D cell (in the plane ⟂ up, cell = 1.5 spacings) has an empty cell within two
 // cells: every boundary point is among them, while interior points of a dense scan are not. An
 // empty cell whose eight neighbours all hold points is one missing sample (a pixel an outlier took,
-// a point dropped as isolated): no gap of eq. 12 opens there, so it counts as occupied; without
-// that, 0.5 % outliers made a sixth of a 1.2 M-point door candidates.
+// a point dropped as isolated): no gap of eq. 12 opens there, so it counts as occupied (in line
+// mode the cells round the outliers a plan dropped had made a third of its candidates).
 // A dense occupancy grid over the projected bounding box (at most 64 M cells; beyond that every
 // point is a candidate).
 std::vector<std::uint32_t> candidates(const PointCloud& cloud, const Eigen::Vector3d& up, double spacing) {
@@ -115,10 +115,6 @@ BoundaryVerdict verdictOf(const std::vector<Eigen::Vector3f>& pts, const Eigen::
   for (std::size_t j = 1; j < ang.size(); ++j) gap = std::max(gap, ang[j] - ang[j - 1]);  // eq. 12
   return gap > threshold ? BoundaryVerdict::edge : BoundaryVerdict::interior;
 }
-
-}  // namespace
-
-namespace {
 
 // Points within this many spacings of a scan gap count the surface under it (acrossGaps).
 constexpr double kGapReach = 4;
