@@ -7,146 +7,9 @@
 #include <limits>
 #include <numeric>
 
-#include "spraypath/bytes.hpp"
 #include "spraypath/error.hpp"
 
 namespace spraypath {
-
-namespace {
-constexpr std::string_view kMagic = "SPF1";
-constexpr std::size_t kHeader = 24;
-constexpr std::uint32_t kMaxSamples = 1'000'000;
-}  // namespace
-
-std::string encodeFrame(const ProfileFrame& f) {
-  if (f.samples.size() > kMaxSamples) throw Error(ErrorKind::usage, "a binary frame holds at most 1,000,000 samples");
-  std::string out(kMagic);
-  const bool swap = !detail::kHostLittle;
-  detail::store(out, static_cast<std::int64_t>(f.counter), swap);
-  detail::store(out, f.encoder_mm ? *f.encoder_mm : std::numeric_limits<double>::quiet_NaN(), swap);
-  detail::store(out, static_cast<std::uint32_t>(f.samples.size()), swap);
-  for (const auto& s : f.samples)
-    detail::store(out, static_cast<float>(s.x()), swap), detail::store(out, static_cast<float>(s.y()), swap);
-  return out;
-}
-
-std::vector<ProfileFrame> FrameDecoder::feed(std::string_view bytes) {
-  buffer_.append(bytes);
-  std::vector<ProfileFrame> out;
-  std::size_t at = 0;
-  if (format_ == Format::csv) {
-    for (std::size_t nl; (nl = buffer_.find('\n', at)) != std::string::npos; at = nl + 1) {
-      ProfileSample s;
-      const ProfileLine kind = parseProfileLine(std::string_view(buffer_).substr(at, nl - at), s);
-      if (kind == ProfileLine::garbled) garbled_ += first_line_ ? 0 : 1;  // a first non-numeric line is the header
-      if (kind != ProfileLine::blank) first_line_ = false;
-      if (kind != ProfileLine::sample) continue;
-      if (current_ && current_->counter != s.frame) out.push_back(std::move(*current_)), current_.reset();
-      if (!current_) current_ = ProfileFrame{s.frame, std::nullopt, {}};
-      current_->samples.emplace_back(s.x, s.z);
-    }
-  } else {
-    const bool swap = !detail::kHostLittle;
-    while (buffer_.size() - at >= kHeader) {
-      if (std::string_view(buffer_).substr(at, 4) != kMagic) {  // damaged: skip to the next magic
-        if (!resyncing_) ++garbled_, resyncing_ = true;
-        ++at;
-        continue;
-      }
-      const char* p = buffer_.data() + at + 4;
-      const auto n = detail::load<std::uint32_t>(p + 16, swap);
-      if (n > kMaxSamples) {
-        if (!resyncing_) ++garbled_, resyncing_ = true;
-        ++at;
-        continue;
-      }
-      if (buffer_.size() - at < kHeader + 8 * static_cast<std::size_t>(n)) break;  // wait for the rest
-      resyncing_ = false;
-      ProfileFrame f;
-      f.counter = detail::load<std::int64_t>(p, swap);
-      const double enc = detail::load<double>(p + 8, swap);
-      if (std::isfinite(enc)) f.encoder_mm = enc;
-      f.samples.reserve(n);
-      for (std::uint32_t i = 0; i < n; ++i) {
-        const char* q = buffer_.data() + at + kHeader + 8 * i;
-        f.samples.emplace_back(detail::load<float>(q, swap), detail::load<float>(q + 4, swap));
-      }
-      out.push_back(std::move(f));
-      at += kHeader + 8 * static_cast<std::size_t>(n);
-    }
-  }
-  buffer_.erase(0, at);
-  return out;
-}
-
-std::vector<ProfileFrame> FrameDecoder::finish() {
-  std::vector<ProfileFrame> out;
-  if (format_ == Format::csv && !buffer_.empty()) out = feed("\n");  // a last line without a newline
-  if (current_) out.push_back(std::move(*current_)), current_.reset();
-  if (!buffer_.empty()) ++garbled_, buffer_.clear();
-  return out;
-}
-
-FrameMerger::FrameMerger(std::size_t sensors) : state_(sensors, State::waiting), last_(sensors), held_(sensors, 0) {
-  if (sensors == 0) throw Error(ErrorKind::usage, "line: a frame merger needs at least one sensor");
-}
-
-bool FrameMerger::add(std::size_t k, ProfileFrame frame) {
-  const bool was_lost = state_[k] == State::lost;
-  if (was_lost) state_[k] = State::waiting;
-  if ((last_[k] && frame.counter <= *last_[k]) || (passed_ && frame.counter <= *passed_)) {
-    ++stale_;  // repeated, or after the merge went on without it
-    last_[k] = std::max(last_[k].value_or(frame.counter), frame.counter);
-    return was_lost;
-  }
-  last_[k] = frame.counter;
-  auto at =
-      std::lower_bound(frames_.begin(), frames_.end(), frame.counter, [](const auto& e, std::int64_t c) { return e.first < c; });
-  if (at == frames_.end() || at->first != frame.counter) {
-    RigFrame r;
-    r.counter = frame.counter;
-    r.samples.resize(state_.size());
-    at = frames_.insert(at, {frame.counter, std::move(r)});
-  }
-  RigFrame& r = at->second;
-  if (!r.encoder_mm) r.encoder_mm = frame.encoder_mm;
-  r.samples[k] = std::move(frame.samples);
-  ++held_[k];
-  return was_lost;
-}
-
-void FrameMerger::end(std::size_t k) { state_[k] = State::ended; }
-void FrameMerger::lose(std::size_t k) {
-  if (state_[k] == State::waiting) state_[k] = State::lost;
-}
-
-bool FrameMerger::starving(std::size_t k) const { return state_[k] == State::waiting && held_[k] == 0; }
-
-std::vector<RigFrame> FrameMerger::take(std::int64_t up_to) {
-  std::vector<RigFrame> out;
-  std::size_t n = 0;
-  while (n < frames_.size() && frames_[n].first <= up_to) ++n;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t k = 0; k < state_.size(); ++k) held_[k] -= frames_[i].second.samples[k] ? 1 : 0;
-    out.push_back(std::move(frames_[i].second));
-  }
-  frames_.erase(frames_.begin(), frames_.begin() + static_cast<std::ptrdiff_t>(n));
-  if (!out.empty()) passed_ = out.back().counter;
-  return out;
-}
-
-std::vector<RigFrame> FrameMerger::ready() {
-  std::optional<std::int64_t> up_to;
-  for (std::size_t k = 0; k < state_.size(); ++k) {
-    if (state_[k] != State::waiting) continue;
-    if (!last_[k]) return {};  // it has not sent yet
-    up_to = std::min(up_to.value_or(*last_[k]), *last_[k]);
-  }
-  if (!up_to) return finish();  // nobody to wait for
-  return take(*up_to);
-}
-
-std::vector<RigFrame> FrameMerger::finish() { return take(std::numeric_limits<std::int64_t>::max()); }
 
 void LineOptions::validate() const {
   scan.validate();
@@ -322,12 +185,7 @@ void LineSeparator::merge(Open& into, Open& from) const {
   const std::size_t n = into.cloud.size() + from.cloud.size();
   m.cloud.points.reserve(n), m.frames.reserve(n), m.sensor.reserve(into.sensor.size() + from.sensor.size());
   m.rows.reserve(into.rows.size() + from.rows.size());
-  auto append = [&m](const Open& p, const Open::Row& r) {
-    const auto b = static_cast<std::ptrdiff_t>(r.begin), e = static_cast<std::ptrdiff_t>(r.end);
-    m.cloud.points.insert(m.cloud.points.end(), p.cloud.points.begin() + b, p.cloud.points.begin() + e);
-    m.frames.insert(m.frames.end(), p.frames.begin() + b, p.frames.begin() + e);
-    if (!p.sensor.empty()) m.sensor.insert(m.sensor.end(), p.sensor.begin() + b, p.sensor.begin() + e);
-  };
+  auto append = [&m](const Open& p, const Open::Row& r) { appendPoints(m, p, r.begin, r.end); };
   std::size_t i = 0, j = 0;
   while (i < into.rows.size() || j < from.rows.size()) {
     const bool a = i < into.rows.size() && (j == from.rows.size() || into.rows[i].frame <= from.rows[j].frame);
@@ -351,15 +209,20 @@ bool LineSeparator::appendLate(Open& into, Open& from) const {
   float y_lo = std::numeric_limits<float>::infinity();
   for (const auto& p : from.cloud.points) y_lo = std::min(y_lo, p.y());
   if ((into.neighbours && !into.neighbours->takes(y_lo)) || (into.boundary && !into.boundary->takes(y_lo))) return false;
-  const Open::Row& last = into.rows.back().y >= from.rows.back().y ? into.rows.back() : from.rows.back();
-  const std::int64_t frame = last.frame;
-  const double y = last.y;
+  const Open::Row last =
+      into.rows.back().y >= from.rows.back().y ? into.rows.back() : from.rows.back();  // a copy: scanRow adds a row
   const std::size_t begin = into.cloud.size();
-  into.cloud.points.insert(into.cloud.points.end(), from.cloud.points.begin(), from.cloud.points.end());
-  into.frames.insert(into.frames.end(), from.frames.begin(), from.frames.end());
-  into.sensor.insert(into.sensor.end(), from.sensor.begin(), from.sensor.end());
-  scanRow(into, begin, frame, y);
+  appendPoints(into, from, 0, from.cloud.size());
+  scanRow(into, begin, last.frame, last.y);
   return true;
+}
+
+// Points [b, e) of `from` (with their frames and sensors) appended to `to`.
+void LineSeparator::appendPoints(Open& to, const Open& from, std::size_t b, std::size_t e) {
+  const auto bi = static_cast<std::ptrdiff_t>(b), ei = static_cast<std::ptrdiff_t>(e);
+  to.cloud.points.insert(to.cloud.points.end(), from.cloud.points.begin() + bi, from.cloud.points.begin() + ei);
+  to.frames.insert(to.frames.end(), from.frames.begin() + bi, from.frames.begin() + ei);
+  if (!from.sensor.empty()) to.sensor.insert(to.sensor.end(), from.sensor.begin() + bi, from.sensor.begin() + ei);
 }
 
 // This frame's points into their parts, and the work done while scanning on each part's row.

@@ -281,6 +281,7 @@ class LineSeparator {
   void joinParts(const Frame& f, std::size_t before);
   void merge(Open& into, Open& from) const;
   [[nodiscard]] bool appendLate(Open& into, Open& from) const;
+  static void appendPoints(Open& to, const Open& from, std::size_t b, std::size_t e);
   void addPoints(Frame& f);
   void scanRow(Open& part, std::size_t begin, std::int64_t frame, double y) const;
   std::vector<LinePart> closeParts(const Frame& f);
