@@ -94,7 +94,7 @@ spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/plan_prepar
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(synth SOURCES src/synth/synth.cpp src/synth/synth_scan.cpp src/synth/synth_rig.cpp src/synth/synth_line.cpp
   src/synth/raycast.cpp DEPENDS spraypath::io)
-spraypath_module(line SOURCES src/line/line.cpp src/line/line_frames.cpp src/line/line_config.cpp src/line/line_runner.cpp src/line/line_streams.cpp src/line/line_source.cpp
+spraypath_module(line SOURCES src/line/line.cpp src/line/line_frames.cpp src/line/line_config.cpp src/line/line_runner.cpp src/line/line_output.cpp src/line/line_streams.cpp src/line/line_source.cpp
   DEPENDS spraypath::pipeline spraypath::export PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 # The HTML report is the only part that needs three.js (npm); without it everything else builds

@@ -60,6 +60,9 @@ void runLineCommand(const LineArgs& a) {
       else if (ev == "part_failed")
         fmt::print(stderr, "spraypath: warning: part {} not planned: {}\n", j["part"].get<std::uint64_t>(),
                    j["error"].get<std::string>());
+      else if (ev == "part_not_written")
+        fmt::print(stderr, "spraypath: warning: part {} planned but not written (nothing of it is left in {}): {}\n",
+                   j["part"].get<std::uint64_t>(), j["folder"].get<std::string>(), j["error"].get<std::string>());
       else if (ev == "line_started")
         fmt::print("line: {} ({}), parts into {}\n", j["source"].get<std::string>(), j["format"].get<std::string>(),
                    j["folder"].get<std::string>());
@@ -72,10 +75,11 @@ void runLineCommand(const LineArgs& a) {
   signals.request_stop();
   if (!a.quiet)
     fmt::print(
-        "{} parts planned, {} unsafe and {} out of the robot's reach (no program), {} failed, {} unfinished; {} frames ({} "
-        "dropped), {} garbled; log: {}\n",
-        s.planned, s.unsafe, s.unreachable, s.failed, s.unfinished, s.stats.frames, s.stats.dropped_frames, s.garbled,
-        (c.output.events.empty() ? c.output.folder / "events.jsonl" : c.output.events).string());
+        "{} parts planned, {} unsafe and {} out of the robot's reach (no program), {} failed, {} not written, {} unfinished; {} "
+        "frames ({} dropped), {} garbled; log: {}{}\n",
+        s.planned, s.unsafe, s.unreachable, s.failed, s.not_written, s.unfinished, s.stats.frames, s.stats.dropped_frames,
+        s.garbled, (c.output.events.empty() ? c.output.folder / "events.jsonl" : c.output.events).string(),
+        s.events_lost ? fmt::format(" ({} lines of it on standard error only)", s.events_lost) : "");
 }
 
 }  // namespace

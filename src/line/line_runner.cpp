@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "line_output.hpp"
 #include "line_streams.hpp"
 #include "spraypath/delivery.hpp"
 #include "spraypath/error.hpp"
@@ -26,6 +27,8 @@
 
 namespace spraypath {
 
+using detail::EventLog;
+using detail::PartFolder;
 using detail::SensorStreams;
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -36,46 +39,6 @@ namespace {
 
 double msBetween(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 double round3(double v) { return std::round(v * 1000) / 1000; }
-
-// The JSON-lines log: one object per line, `t_ms` since the start and `event` first; written and
-// flushed under a lock so that lines from the ingestion and the workers never interleave.
-class EventLog {
- public:
-  EventLog(const fs::path& path, const std::function<void(const std::string&)>& echo) : echo_(echo), t0_(Clock::now()) {
-    if (path == "-") {
-      file_ = stdout;
-      return;
-    }
-    file_ = std::fopen(path.c_str(), "w");
-    if (!file_) throw Error(ErrorKind::output, fmt::format("line: cannot write the event log {}", path.string()));
-    own_ = true;
-  }
-  ~EventLog() {
-    if (own_) std::fclose(file_);
-  }
-  EventLog(const EventLog&) = delete;
-  EventLog& operator=(const EventLog&) = delete;
-
-  void emit(const char* event, const ojson& fields = ojson::object()) {
-    ojson j;
-    j["t_ms"] = round3(msBetween(t0_, Clock::now()));
-    j["event"] = event;
-    for (const auto& [k, v] : fields.items()) j[k] = v;
-    const std::string line = j.dump();
-    const std::lock_guard lock(m_);
-    std::fputs(line.c_str(), file_);
-    std::fputc('\n', file_);
-    std::fflush(file_);
-    if (echo_) echo_(line);
-  }
-
- private:
-  std::mutex m_;
-  std::FILE* file_ = nullptr;
-  bool own_ = false;
-  const std::function<void(const std::string&)>& echo_;
-  Clock::time_point t0_;
-};
 
 struct Job {
   LinePart part;
@@ -225,6 +188,7 @@ class Runner {
       return sorted.empty() ? 0.0 : round3(sorted[static_cast<std::size_t>(std::ceil(q * sorted.size())) - 1]);
     };
     debrisSummary();
+    s_.events_lost = log_.lost();
     const auto& st = s_.stats;
     log_.emit("line_finished",
               {{"stopped", s_.stopped},
@@ -236,6 +200,8 @@ class Runner {
                {"parts", st.parts},
                {"planned", s_.planned},
                {"failed", s_.failed},
+               {"not_written", s_.not_written},
+               {"events_lost", s_.events_lost},
                {"unsafe", s_.unsafe},
                {"unreachable", s_.unreachable},
                {"too_long_for_window", s_.too_long},
@@ -418,8 +384,7 @@ class Runner {
   [[nodiscard]] MotionOptions programMotion() const { return c_.output.program ? c_.output.program->motion() : c_.plan.motion; }
 
   // The event of a part whose plan may not be run (its tool path written for diagnosis, no program).
-  void refused(const LinePart& p, const PlanResult& r, const PartOnLine& on_line, double plan_ms, const fs::path& dir,
-               const std::vector<std::string>& files) {
+  void refused(const LinePart& p, const PlanResult& r, const PartOnLine& on_line, double plan_ms, const PartFolder& out) {
     const std::lock_guard lock(m_);
     ojson e{{"part", p.sequence}, {"ms", round3(plan_ms)}};
     const char* event = "part_unsafe";
@@ -453,37 +418,33 @@ class Runner {
                 {"window_end_belt_mm", round3(w.end_belt_mm)},
                 {"short_by_mm", round3(-w.slack_mm)}});
     }
-    e.update({{"folder", dir.string()}, {"files", files}});
+    e.update({{"folder", out.dir().string()}, {"files", out.files()}});
     log_.emit(event, e);
   }
 
   // A part's tool path delivered into its folder (the latency ends once it is written), then,
   // where its verdict lets it run, its program and the other files; the part's event.
-  void deliverPart(const Job& job, PlanResult& r, double plan_ms, const Stopwatch& since_taken) {
+  void deliverPart(const Job& job, PlanResult& r, double plan_ms, const Stopwatch& since_taken, PartFolder& out) {
     const LinePart& p = job.part;
-    const std::string name = fmt::format("{:06d}", p.sequence);
-    const fs::path dir = c_.output.folder / name;
-    fs::create_directories(dir);
     const PartTrigger trig{p.first_frame, p.first_belt_mm};
     const Delivery d = deliver(r, c_.plan,
                                {.source = {fmt::format("{} part {}", streams_.name(), p.sequence), p.cloud.size(), "mm"},
                                 .trigger = trig,
                                 .conveyor = c_.conveyor,
                                 .motion = programMotion()});
-    writeFileAtomic(dir / "toolpath.json", d.toolpath_json);
+    out.write("toolpath.json", d.toolpath_json);
     const auto written = Clock::now();  // the latency ends here: the robot can be given the path
     const double write_ms = since_taken.ms() - plan_ms;
-    if (c_.output.csv) writeFileAtomic(dir / "toolpath.csv", toolPathToCsv(r.path));
-    std::vector<std::string> files{"toolpath.json"};
-    if (!r.usable()) return refused(p, r, *d.line, plan_ms, dir, files);
+    if (c_.output.csv) out.write("toolpath.csv", toolPathToCsv(r.path));
+    if (!r.usable()) return refused(p, r, *d.line, plan_ms, out);
     if (c_.output.program) {
       ExportOptions e = *c_.output.program;
-      e.name = "part_" + name;
+      e.name = "part_" + out.dir().filename().string();
       if (c_.output.track_conveyor) e.tracking = ConveyorTracking{*c_.conveyor, trig};
       const std::optional<ExportResult> program = deliverProgram(r, e);
-      for (const auto& f : program->files) writeFileAtomic(dir / f.name, f.text), files.push_back(f.name);
+      for (const auto& f : program->files) out.write(f.name, f.text);
     }
-    if (c_.output.save_cloud) writeCloud(dir / "cloud.ply", p.cloud), files.push_back("cloud.ply");
+    if (c_.output.save_cloud) out.writeCloud("cloud.ply", p.cloud);
     const double latency = msBetween(job.last_arrival, written);
     std::size_t edge = 0;
     for (const auto& pass : r.path.passes) edge += pass.kind == PassKind::edge;
@@ -511,27 +472,52 @@ class Runner {
                                {"start_window", window(*d.line)},
                                {"brushes", brushes(r, motions)},
                                {"diagnostics", ojson::parse(diagnosticsToJson(r.diagnostics))},
-                               {"folder", dir.string()},
-                               {"files", files},
+                               {"folder", out.dir().string()},
+                               {"files", out.files()},
                                {"rss_mb", residentMb()}});
   }
 
   void work() {
     while (auto job = queue_.pop()) {
-      LinePart& p = job->part;
-      try {
-        const Stopwatch clock;
-        PlanResult r = planPart(p);
-        deliverPart(*job, r, clock.ms(), clock);
-      } catch (const std::exception& e) {  // a part that cannot be planned or written never stops the line
-        {
-          const std::lock_guard lock(m_);
-          ++s_.failed;
-        }
-        log_.emit("part_failed", {{"part", p.sequence}, {"points", p.cloud.size()}, {"error", e.what()}});
-      }
+      take(*job);
       ++finished_;
     }
+  }
+
+  // One part planned and delivered. A part that cannot be planned or written never stops the
+  // line: its event says why, and what was written of it is removed (a full disk, a folder in the way).
+  void take(Job& job) {
+    LinePart& p = job.part;
+    const Stopwatch clock;
+    std::optional<PlanResult> r;
+    try {
+      r = planPart(p);
+    } catch (const std::exception& e) {
+      count(s_.failed);
+      log_.emit("part_failed", {{"part", p.sequence}, {"points", p.cloud.size()}, {"error", e.what()}});
+      return;
+    }
+    const double plan_ms = clock.ms();
+    PartFolder out(c_.output.folder / fmt::format("{:06d}", p.sequence));
+    try {
+      deliverPart(job, *r, plan_ms, clock, out);
+    } catch (const std::exception& e) {
+      const std::vector<std::string> removed = out.files();
+      out.rollback();
+      count(s_.not_written);
+      log_.emit("part_not_written", {{"part", p.sequence},
+                                     {"points", p.cloud.size()},
+                                     {"ms", round3(plan_ms)},
+                                     {"passes", r->path.passes.size()},
+                                     {"error", e.what()},
+                                     {"folder", out.dir().string()},
+                                     {"removed", removed}});
+    }
+  }
+
+  void count(std::uint64_t& counter) {
+    const std::lock_guard lock(m_);
+    ++counter;
   }
 
   const LineConfig& c_;
@@ -551,7 +537,7 @@ class Runner {
   Clock::time_point replay_start_;
   std::uint64_t queued_ = 0;
   std::atomic<std::uint64_t> finished_{0};
-  std::mutex m_;  // s_.planned, s_.failed, latencies_ (workers)
+  std::mutex m_;  // s_.planned, s_.failed, s_.not_written, latencies_ (workers)
   std::vector<std::pair<std::uint64_t, double>> latencies_;
   LineSummary s_;
 };

@@ -294,6 +294,58 @@ TEST(LineRunner, StopFinishesThePartsInHand) {
   EXPECT_FALSE(fs::exists(dir / "out" / "000002"));
 }
 
+// The output going bad mid-run (a file where a part's folder goes, a folder where its program
+// goes: what a full or failing disk does to a write) costs only those parts: each is logged
+// part_not_written with the reason, nothing of it is left half written, and the line goes on.
+TEST(LineRunner, APartThatCannotBeWrittenIsLoggedRemovedAndTheLineGoesOn) {
+  const fs::path dir = scratch();
+  sp::LineStreamOptions so;
+  so.parts = 3;
+  so.names = {"door", "holes", "lshape"};
+  so.pitch_mm = 2;
+  so.side_by_side = 0;
+  sp::ScanOptions scan;
+  writeStream(so, dir / "line.spf", scan);
+  sp::LineConfig c = configFor(dir, scan);
+  c.output.program = sp::ExportOptions{};
+  c.output.program->format = sp::ProgramFormat::krl;
+  fs::create_directories(dir / "out" / "000003" / "part_000003.src");  // the third part's program cannot be written
+  std::ofstream(dir / "out" / "000002") << "a file where the second part's folder goes\n";
+  const sp::LineSummary s = sp::runLine(c);
+  EXPECT_EQ(s.planned, 1u);
+  EXPECT_EQ(s.not_written, 2u);
+  EXPECT_EQ(s.failed, 0u);
+  const auto ev = events(dir / "out" / "events.jsonl");
+  const auto lost = named(ev, "part_not_written");
+  ASSERT_EQ(lost.size(), 2u);
+  EXPECT_EQ(lost[0]["part"], 2);
+  EXPECT_NE(lost[0]["error"].get<std::string>().find("000002"), std::string::npos) << lost[0]["error"];
+  EXPECT_TRUE(lost[0]["removed"].empty());
+  EXPECT_EQ(lost[1]["part"], 3);
+  EXPECT_NE(lost[1]["error"].get<std::string>().find("part_000003.src"), std::string::npos) << lost[1]["error"];
+  EXPECT_EQ(lost[1]["removed"], json::array({"toolpath.json"}));
+  EXPECT_FALSE(fs::exists(dir / "out" / "000003" / "toolpath.json"));  // no tool path without its program
+  EXPECT_TRUE(fs::is_regular_file(dir / "out" / "000002"));            // what was in the way stays
+  EXPECT_TRUE(fs::exists(dir / "out" / "000001" / "part_000001.src"));
+  EXPECT_EQ(named(ev, "part_planned").size(), 1u);
+  EXPECT_EQ(ev.back()["not_written"], 2);
+
+  // The event log on a full disk (/dev/full: every write fails with ENOSPC): the parts are
+  // planned and written all the same, and every line of the log goes to standard error instead.
+  c.output.folder = dir / "full";
+  c.output.events = "/dev/full";
+  c.output.program.reset();
+  std::vector<std::string> echoed;
+  ::testing::internal::CaptureStderr();
+  const sp::LineSummary f = sp::runLine(c, {}, [&](const std::string& line) { echoed.push_back(line); });
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(f.planned, 3u);
+  EXPECT_TRUE(fs::exists(dir / "full" / "000003" / "toolpath.json"));
+  EXPECT_EQ(f.events_lost, echoed.size() - 1);  // line_finished is echoed after the count is taken
+  EXPECT_NE(err.find("cannot write the event log /dev/full (No space left on device)"), std::string::npos) << err;
+  for (const std::string& line : echoed) EXPECT_NE(err.find(line), std::string::npos) << line;
+}
+
 // The line config's keys: every one documented with its block, read back from what the config
 // prints (--print-config), its range checked naming the key.
 TEST(LineRunner, ConfigKeysRoundTripThroughThePrintedConfig) {
@@ -424,16 +476,27 @@ TEST(LineRunner, CommandLineStdinProgramsAndSigterm) {
   EXPECT_FALSE(fs::exists(dir / "robot" / "000002" / "part_000002.src"));
   EXPECT_EQ(robot_ev.back()["unreachable"], 1);
 
-  // SIGTERM in the middle of a real-time replay (the whole stream would take ~5 s at 250 Hz).
+  // SIGTERM in the middle of a real-time replay (the whole stream would take ~5 s at 250 Hz), as
+  // soon as the first part is complete, while it is being planned: that part is planned and
+  // written whole, a part on the belt is logged unfinished, and the line exits 0.
   std::ofstream(dir / "replay.json") << R"({"source": {"type": "file", "path": "line.csv", "format": "csv"},
     "scan": {"sensor_height_mm": 600, "pitch_mm_per_frame": 2, "rate_hz": 250},
-    "output": {"folder": "replay", "events": "replay.jsonl"}})";
-  const std::string cmd = fmt::format("{} line --config {} -q & pid=$!; sleep 1.5; kill -TERM $pid; wait $pid", SPRAYPATH_CLI,
-                                      (dir / "replay.json").string());
+    "output": {"folder": "replay", "events": "replay.jsonl", "program": {"format": "rapid"}}})";
+  const fs::path log = dir / "replay.jsonl";
+  const std::string cmd = fmt::format(
+      "{} line --config {} -q & pid=$!; for i in $(seq 1000); do grep -q part_completed {} 2>/dev/null && break; sleep 0.005; "
+      "done; kill -TERM $pid; wait $pid",
+      SPRAYPATH_CLI, (dir / "replay.json").string(), log.string());
   EXPECT_EQ(sh(cmd), 0);
-  const auto rev = events(dir / "replay.jsonl");
+  const auto rev = events(log);
   ASSERT_FALSE(rev.empty());
-  EXPECT_EQ(named(rev, "stop_requested").size(), 1u);
+  ASSERT_EQ(named(rev, "stop_requested").size(), 1u);
+  ASSERT_EQ(named(rev, "part_completed").size(), 1u);
+  EXPECT_EQ(named(rev, "part_planned").size(), 1u);  // finished after the stop, not dropped
+  EXPECT_EQ(named(rev, "part_unfinished").size(), named(rev, "stop_requested")[0]["unfinished"].get<std::size_t>());
+  EXPECT_EQ(sp::readToolPath(dir / "replay" / "000001" / "toolpath.json").path.passes.size(),
+            named(rev, "part_planned")[0]["passes"].get<std::size_t>());
+  EXPECT_TRUE(fs::exists(dir / "replay" / "000001" / "part_000001.mod"));
   EXPECT_EQ(rev.back()["event"], "line_finished");
   EXPECT_TRUE(rev.back()["stopped"].get<bool>());
 }

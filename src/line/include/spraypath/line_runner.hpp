@@ -24,7 +24,10 @@ struct LineSummary {
   LineStats stats;                ///< the separator's counters
   std::size_t garbled = 0;        ///< lines or frames skipped as garbled
   std::uint64_t planned = 0;      ///< parts with a tool path written
-  std::uint64_t failed = 0;       ///< parts the planner or the writer refused (logged with the reason)
+  std::uint64_t failed = 0;       ///< parts the planner refused (part_failed, with the reason)
+  std::uint64_t not_written = 0;  ///< parts planned whose files could not be written (part_not_written: a full disk, a folder in
+                                  ///< the way; what was written of them removed)
+  std::uint64_t events_lost = 0;  ///< event lines the log could not take (written to standard error instead)
   std::uint64_t unsafe = 0;       ///< parts whose path failed the clearance check (part_unsafe: no program)
   std::uint64_t unreachable = 0;  ///< parts the configured robot cannot run (part_unreachable: no program)
   std::uint64_t too_long = 0;     ///< parts whose program cannot finish inside the start window (part_too_long_for_window)
