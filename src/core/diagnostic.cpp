@@ -145,6 +145,12 @@ const std::vector<DiagnosticSpec>& table() {
        "clearance",
        {"waypoints", "passes_split", "clearance_mm"},
        "waypoints at pass ends dropped, or passes split, where the moves came too close (the film is missing there)"},
+      {C::axis_turn_fast,
+       "axis_turn_fast",
+       "clearance",
+       {"passes", "fastest_deg_per_mm", "bound_deg_per_mm"},
+       "the spray axis turns faster than `max_axis_turn_deg_per_mm` along these passes (a concave bend near the standoff "
+       "radius, or a clearance tilt): the wrist follows it slower there (the cycle time with `--robot` says how much)"},
       {C::zone_gun_off,
        "zone_gun_off",
        "zones",

@@ -73,6 +73,40 @@ std::optional<Eigen::Vector2d> findTilt(const Waypoint& w, const Obstacles& obs,
   return std::nullopt;
 }
 
+// The turns of the axis that the tilts ask for, bounded to the tilt rate per mm of the gun's
+// travel along each stretch of uncut waypoints (limitAxisTurn about their aim points, each axis
+// within max_tilt_deg of where it was); a waypoint turned so is kept only where it still clears.
+void boundTiltTurns(std::vector<Waypoint>& ws, const std::vector<std::uint8_t>& cut, const Obstacles& obs, double want,
+                    const ClearanceOptions& o) {
+  for (std::size_t from = 0; from < ws.size();) {
+    std::size_t to = from;
+    while (to < ws.size() && !cut[to]) ++to;
+    if (to - from > 1) {
+      std::vector<Eigen::Vector3d> aim, axis;
+      std::vector<double> reach;
+      for (std::size_t i = from; i < to; ++i) {
+        const Eigen::Vector3d z = ws[i].sprayDirection();
+        reach.push_back(std::max((ws[i].surface_point - ws[i].position).dot(z), 1.0));
+        aim.push_back(ws[i].position + reach.back() * z);
+        axis.push_back(-z);
+      }
+      std::vector<double> sorted = reach;
+      std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+      (void)limitAxisTurn(aim, axis, sorted[sorted.size() / 2], o.tilt_rate_deg_per_mm, o.max_tilt_deg);
+      for (std::size_t k = 0; k < axis.size(); ++k) {
+        Waypoint& w = ws[from + k];
+        const Eigen::Vector3d z = -axis[k];
+        if ((z - w.sprayDirection()).norm() < 1e-12) continue;
+        Waypoint turned = w;
+        turned.orientation = (Eigen::Quaterniond::FromTwoVectors(w.sprayDirection(), z) * w.orientation).normalized();
+        turned.position = aim[k] - reach[k] * z;
+        if (obs.distance(turned.position, want + 1) >= want) w = turned;
+      }
+    }
+    from = to + 1;
+  }
+}
+
 // One pass's waypoints closer than `want` move back along their gun axis (at most
 // max_backoff_mm), else turn about their aim point (at most max_tilt_deg, ramped in and out along
 // the pass), else are marked in `cut`.
@@ -108,13 +142,16 @@ Repairs repairPass(std::vector<Waypoint>& ws, std::vector<std::uint8_t>& cut, co
       cut[i] = 1, last = Eigen::Vector2d::Zero();
   }
   // 2. Ramp the tilts in and out along the pass: each waypoint takes the largest of its own tilt
-  // and its neighbours' less rate × the distance to them (a sweep each way), and keeps the
-  // direction of the one it took.
+  // and its neighbours' less the turn allowed over the distance to them (a sweep each way), and
+  // keeps the direction of the one it took. The rate is per mm of the gun's travel: a tilt
+  // turning back against the pass moves the gun (at standoff L) back by L per radian, so over a
+  // surface step ds the gun may travel as little as ds − L·dθ, and dθ ≤ rate·ds / (1 + rate·L).
   std::vector<Eigen::Vector2d> ramp = tilt;
   auto sweep = [&](std::size_t from, std::size_t to, int dir) {
     for (std::size_t i = from; i != to; i += static_cast<std::size_t>(dir)) {
       const std::size_t j = i - static_cast<std::size_t>(dir);
-      const double carried = ramp[j].norm() - rate * (ws[i].surface_point - ws[j].surface_point).norm();
+      const double standoff = (ws[i].position - ws[i].surface_point).norm();
+      const double carried = ramp[j].norm() - rate / (1 + rate * standoff) * (ws[i].surface_point - ws[j].surface_point).norm();
       if (carried > ramp[i].norm() && !cut[i]) ramp[i] = ramp[j].normalized() * carried;
     }
   };
@@ -132,6 +169,7 @@ Repairs repairPass(std::vector<Waypoint>& ws, std::vector<std::uint8_t>& cut, co
         cut[i] = 1;
     }  // else: safe untilted, so it stays so
   }
+  if (here.tilted > 0) boundTiltTurns(ws, cut, obs, want, o);
   return here;
 }
 

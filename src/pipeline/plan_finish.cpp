@@ -122,6 +122,25 @@ void checkClearance(PlanContext& c) {
                               beside ? ", built beside the raster and the edge geometry" : "")});
   map_row.beside = beside && first.side_by_side;
   secureThePath(c);
+  sayFastAxisTurns(c.result, c.options.pose.max_axis_turn_deg_per_mm);
+}
+
+void sayFastAxisTurns(PlanResult& r, double bound) {
+  if (bound <= 0) return;
+  std::vector<std::size_t> fast;
+  double fastest = 0;
+  for (std::size_t p = 0; p < r.path.passes.size(); ++p) {
+    const double turn = fastestAxisTurn(r.path.passes[p]);
+    if (turn > 1.05 * bound) fast.push_back(p), fastest = std::max(fastest, turn);
+  }
+  if (fast.empty()) return;
+  r.diagnostics.push_back(
+      {DiagnosticCode::axis_turn_fast,
+       fmt::format("the spray axis turns up to {:.2f}°/mm of gun travel along {} pass(es) (first: pass {}), faster than "
+                   "max_axis_turn_deg_per_mm = {}: smoothing it more would tilt the gun past max_axis_smoothing_deg; the "
+                   "wrist follows it slower there",
+                   fastest, fast.size(), fast.front() + 1, bound),
+       {{"passes", static_cast<double>(fast.size())}, {"fastest_deg_per_mm", fastest}, {"bound_deg_per_mm", bound}}});
 }
 
 void secureThePath(PlanContext& c) {

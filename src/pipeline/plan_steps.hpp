@@ -223,12 +223,13 @@ void viewPlannedPoints(PlanContext& c);     // the planned cloud, its index view
 void searchInterval(PlanContext& c);        // auto interval: the admissible intervals
 
 // plan_finish.cpp: finishing, in this order.
-void keepOutOfTheZones(PlanContext& c);  // with zones: the gun off near keep-outs and outside paint-only zones
-void checkClearance(PlanContext& c);     // every motion against the scan and the belt (PlanResult::clearance)
-void secureThePath(PlanContext& c);      // its second half: the path secured against the obstacle map built
-void runOnRobot(PlanContext& c);         // with a robot: feasibility, the program's moves and its cycle time
-void checkCoverage(PlanContext& c);      // a path that leaves most of a part unpainted is refused
-void predictFilm(PlanContext& c);        // simulate, optimise film
+void keepOutOfTheZones(PlanContext& c);              // with zones: the gun off near keep-outs and outside paint-only zones
+void checkClearance(PlanContext& c);                 // every motion against the scan and the belt (PlanResult::clearance)
+void secureThePath(PlanContext& c);                  // its second half: the path secured against the obstacle map built
+void sayFastAxisTurns(PlanResult& r, double bound);  // axis_turn_fast: passes whose final axes turn faster than the bound
+void runOnRobot(PlanContext& c);                     // with a robot: feasibility, the program's moves and its cycle time
+void checkCoverage(PlanContext& c);                  // a path that leaves most of a part unpainted is refused
+void predictFilm(PlanContext& c);                    // simulate, optimise film
 void reportOptionsUsed(PlanContext& c);
 void judge(PlanContext& c);  // the verdict: unsafe, unreachable, moves unreachable, or ok
 

@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numbers>
 
 #include "spraypath/error.hpp"
 
@@ -15,6 +18,120 @@ void PoseOptions::validate() const {
     bad(fmt::format("normal smoothing must be >= 0 mm, got {}", normal_smoothing_mm));
   if (!(margin_mm >= 0) || !std::isfinite(margin_mm)) bad(fmt::format("margin must be >= 0 mm, got {}", margin_mm));
   if (!(gap_margin_share >= 0 && gap_margin_share < 0.5)) bad("gap_margin_share must be in [0, 0.5)");
+  if (!(max_axis_turn_deg_per_mm >= 0) || !std::isfinite(max_axis_turn_deg_per_mm))
+    bad(fmt::format("the axis turn bound must be >= 0 deg/mm (0: none), got {}", max_axis_turn_deg_per_mm));
+  if (!(max_axis_smoothing_deg >= 0 && max_axis_smoothing_deg <= 45))
+    bad(fmt::format("max_axis_smoothing_deg must be in [0, 45], got {}", max_axis_smoothing_deg));
+}
+
+namespace {
+
+double degBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / std::numbers::pi;
+}
+
+// The turn per mm of gun travel from point i to point j.
+double turnRate(const std::vector<Eigen::Vector3d>& p, const std::vector<Eigen::Vector3d>& a, double standoff, std::size_t i,
+                std::size_t j) {
+  const double gun = ((p[j] + standoff * a[j]) - (p[i] + standoff * a[i])).norm();
+  return degBetween(a[i], a[j]) / std::max(gun, 1e-3);
+}
+
+}  // namespace
+
+AxisTurn limitAxisTurn(const std::vector<Eigen::Vector3d>& points, std::vector<Eigen::Vector3d>& axis, double standoff,
+                       double max_deg_per_mm, double max_change_deg, bool closed) {
+  AxisTurn t;
+  const auto n = static_cast<std::ptrdiff_t>(axis.size());
+  const std::ptrdiff_t steps = n < 2 ? 0 : (closed ? n : n - 1);
+  auto at = [&](std::ptrdiff_t k) { return static_cast<std::size_t>(closed ? ((k % n) + n) % n : k); };
+  auto rate = [&](std::ptrdiff_t i) { return turnRate(points, axis, standoff, at(i), at(i + 1)); };
+  auto fastest = [&](std::ptrdiff_t from, std::ptrdiff_t to) {  // over the steps from..to (clamped to the curve)
+    double w = 0;
+    if (!closed) from = std::max<std::ptrdiff_t>(from, 0), to = std::min(to, steps - 1);
+    for (std::ptrdiff_t i = from; i <= to; ++i) w = std::max(w, rate(i));
+    return w;
+  };
+  t.before_deg_per_mm = t.after_deg_per_mm = fastest(0, steps - 1);
+  if (max_deg_per_mm <= 0 || t.before_deg_per_mm <= max_deg_per_mm) return t;
+  const std::vector<Eigen::Vector3d> start = axis;
+  const double limit = max_change_deg * std::numbers::pi / 180;
+  std::vector<char> fast(static_cast<std::size_t>(steps), 0);
+  for (std::ptrdiff_t i = 0; i < steps; ++i) fast[static_cast<std::size_t>(i)] = rate(i) > max_deg_per_mm;
+  // Each stretch of fast steps, and `pad` points either side, leans its axes towards their common
+  // mean: by share w (a raised cosine over the pad), the least w of 0.05, 0.10, … that brings
+  // every step there within the bound, else the one that comes nearest; each axis at most `limit`
+  // from its own. That keeps the turn monotonic and smooth (no zigzag that a per-step bound would
+  // let through). The pads double where a stretch is still too fast.
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    axis = start;
+    for (std::ptrdiff_t i = 0; i < steps;) {
+      if (!fast[static_cast<std::size_t>(i)]) {
+        ++i;
+        continue;
+      }
+      std::ptrdiff_t j = i;
+      while (j + 1 < steps && fast[static_cast<std::size_t>(j + 1)]) ++j;
+      const std::ptrdiff_t pad = std::max<std::ptrdiff_t>(j - i + 2, 4) << attempt;
+      std::ptrdiff_t lo = i - pad, hi = j + 1 + pad;
+      if (closed && hi - lo + 1 >= n) lo = 0, hi = n - 1;
+      if (!closed) lo = std::max<std::ptrdiff_t>(lo, 0), hi = std::min(hi, n - 1);
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (std::ptrdiff_t k = lo; k <= hi; ++k) mean += start[at(k)];
+      if (mean.norm() < 1e-9) {
+        i = j + 1;
+        continue;
+      }
+      mean.normalize();
+      auto lean = [&](double w) {
+        for (std::ptrdiff_t k = lo; k <= hi; ++k) {
+          const double edge = k < i       ? double(k - lo + 1) / double(i - lo + 1)
+                              : k > j + 1 ? double(hi - k + 1) / double(hi - j)
+                                          : 1;
+          const double share = w * 0.5 * (1 - std::cos(std::numbers::pi * std::clamp(edge, 0.0, 1.0)));
+          const Eigen::Vector3d& a = start[at(k)];
+          const double off = std::atan2(a.cross(mean).norm(), a.dot(mean));
+          const double turn = std::min(share * off, limit);
+          axis[at(k)] =
+              off > 1e-12 ? Eigen::Vector3d(
+                                Eigen::Quaterniond::Identity().slerp(turn / off, Eigen::Quaterniond::FromTwoVectors(a, mean)) * a)
+                          : a;
+        }
+        return fastest(lo - 1, hi);
+      };
+      double best_w = 0, best = std::numeric_limits<double>::infinity();
+      for (int k = 1; k <= 20; ++k) {
+        const double got = lean(0.05 * k);
+        if (got < best - 1e-12) best = got, best_w = 0.05 * k;
+        if (got <= max_deg_per_mm) break;
+      }
+      (void)lean(best_w);
+      i = j + 1;
+    }
+    bool still = false;
+    for (std::ptrdiff_t s2 = 0; s2 < steps; ++s2)
+      if (rate(s2) > max_deg_per_mm * (1 + 1e-9)) still = true, fast[static_cast<std::size_t>(s2)] = 1;
+    if (!still) break;
+  }
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    const double d = degBetween(start[at(i)], axis[at(i)]);
+    t.changed += d > 1e-9;
+    t.max_change_deg = std::max(t.max_change_deg, d);
+  }
+  t.after_deg_per_mm = fastest(0, steps - 1);
+  return t;
+}
+
+double fastestAxisTurn(const Pass& pass) {
+  double w = 0;
+  for (std::size_t i = 1; i < pass.waypoints.size(); ++i) {
+    const Waypoint& a = pass.waypoints[i - 1];
+    const Waypoint& b = pass.waypoints[i];
+    if (!a.spray) continue;
+    const double turn = degBetween(a.orientation * Eigen::Vector3d::UnitZ(), b.orientation * Eigen::Vector3d::UnitZ());
+    w = std::max(w, turn / std::max((b.position - a.position).norm(), 1e-3));
+  }
+  return w;
 }
 
 namespace {
@@ -64,7 +181,8 @@ Pass gunPass(const std::vector<SurfaceCurve>& segments, PassKind kind, const Pos
     const SurfaceCurve& c = segments[k];
     const std::size_t n = c.points.size();
     if (n < 2 || c.normals.size() != n) continue;
-    const std::vector<Eigen::Vector3d> axis = smoothNormals(c, o.normal_smoothing_mm);
+    std::vector<Eigen::Vector3d> axis = smoothNormals(c, o.normal_smoothing_mm);
+    (void)limitAxisTurn(c.points, axis, o.standoff_mm, o.max_axis_turn_deg_per_mm, o.max_axis_smoothing_deg);
     auto gapTo = [&](std::size_t other, bool before) {
       if (other >= segments.size() || segments[other].points.empty()) return o.margin_mm;
       const Eigen::Vector3d& a = before ? segments[other].points.back() : segments[other].points.front();
@@ -130,11 +248,15 @@ Pass gunLoop(const SurfaceCurve& loop, const std::vector<Eigen::Vector3d>& outwa
     }
     axis[i] = sum.norm() > 1e-12 ? Eigen::Vector3d(sum.normalized()) : loop.normals[i];
   }
+  // Towards the gun: the axis tilted out over the rim; its turn bounded around the loop.
+  std::vector<Eigen::Vector3d> gun(n);
+  for (std::size_t i = 0; i < n; ++i) gun[i] = (std::cos(tilt_rad) * axis[i] + std::sin(tilt_rad) * outward[i]).normalized();
+  (void)limitAxisTurn(loop.points, gun, o.standoff_mm, o.max_axis_turn_deg_per_mm, o.max_axis_smoothing_deg, true);
   Eigen::Vector3d last_x = Eigen::Vector3d::UnitX();
   for (std::size_t k = 0; k <= n; ++k) {
     const std::size_t i = k % n;
     const Eigen::Vector3d travel = (loop.points[(i + 1) % n] - loop.points[(i + n - 1) % n]).normalized();
-    const Eigen::Vector3d spray = (std::cos(tilt_rad) * -axis[i] - std::sin(tilt_rad) * outward[i]).normalized();
+    const Eigen::Vector3d spray = -gun[i];
     Waypoint w;
     w.surface_point = loop.points[i];
     w.normal = loop.normals[i];

@@ -220,7 +220,9 @@ TEST(Edges, TiltOffsetAndModes) {
   std::vector<double> off;
   for (const auto& w : r.path.passes[0].waypoints) {
     const double tilt = std::acos(std::clamp(w.sprayDirection().dot(-w.normal), -1.0, 1.0)) * 180 / std::numbers::pi;
-    EXPECT_NEAR(tilt, 40, 2.0);
+    // Within 3°: at two corners of the offset outline the gun stays nearly in place while the
+    // axis swings (11°/mm unbounded), and the wrist bound (max_axis_turn_deg_per_mm) leans it by up to 2.4°.
+    EXPECT_NEAR(tilt, 40, 3.0);
     off.push_back(part_truth::rimDistance(s.scan, w.surface_point));
     EXPECT_NEAR(off.back(), 10, 4.0);  // moved outward by the offset (corners are rounded)
     EXPECT_FALSE(w.on_part);

@@ -319,7 +319,7 @@ TEST(Clearance, AWaypointBesideAWallTurnsAboutItsAimPointInsteadOfBeingCut) {
   // x = 70 sprays straight down 110 mm over the plate, 30 mm from the block's face: backing off
   // (up) cannot clear 55 mm, turning the gun away from the block about the spot it paints can:
   // sin θ · 110 >= 57 − 30 gives θ = 15° (5° steps). A second pass along x runs up to the block
-  // and ramps its tilt in at most tilt_rate_deg_per_mm.
+  // and ramps its tilt in at most tilt_rate_deg_per_mm per mm of the gun's travel.
   sp::PointCloud c = grid(-300, 300, -150, 150, 4, [](double, double) { return 0.0; });
   const sp::PointCloud block = grid(100, 200, -150, 150, 4, [](double, double) { return 200.0; });
   c.points.insert(c.points.end(), block.points.begin(), block.points.end());
@@ -368,8 +368,10 @@ TEST(Clearance, AWaypointBesideAWallTurnsAboutItsAimPointInsteadOfBeingCut) {
       const Eigen::Vector3d aim = given.passes[p].waypoints[i].surface_point;
       EXPECT_NEAR((w.position + 110 * w.sprayDirection() - aim).norm(), 0.0, 1e-6) << p << " " << i;
       EXPECT_LE(w.position.x(), given.passes[p].waypoints[i].position.x() + 1e-9);  // away from the block
-      if (i > 0) {
-        EXPECT_LE(std::abs(tilt_deg(w) - tilt_deg(ws[i - 1])), o.tilt_rate_deg_per_mm * 5 + 1e-6) << p << " " << i;
+      if (i > 0) {  // the axis turns no faster than tilt_rate_deg_per_mm per mm the gun moves
+        const double turn =
+            std::acos(std::clamp(w.sprayDirection().dot(ws[i - 1].sprayDirection()), -1.0, 1.0)) * 180 / std::numbers::pi;
+        EXPECT_LE(turn, o.tilt_rate_deg_per_mm * (w.position - ws[i - 1].position).norm() + 1e-6) << p << " " << i;
       }
     }
   }

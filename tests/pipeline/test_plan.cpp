@@ -338,6 +338,31 @@ TEST(Plan, ARaggedRimKeepsItsSmoothStretches) {
   EXPECT_LT(r.coating->surface.below_50pct, 0.05);
   EXPECT_GT(r.clearance.tilted_waypoints, 100u);
   EXPECT_GT(r.coating->walls.points, 0u);
+  // The wrist: the spray axis turns no faster than 1°/mm of the gun's travel along 99 % of the
+  // gun-on moves (measured by hand here; before the bound, 1.6°/mm, and 15°/mm where the
+  // clearance stage's tilts ramped in against the pass); the passes that still turn faster are
+  // the ones axis_turn_fast counts.
+  std::vector<double> rates;
+  std::size_t fast = 0;
+  for (const auto& p : r.path.passes) {
+    double worst = 0;
+    for (std::size_t i = 1; i < p.waypoints.size(); ++i) {
+      const sp::Waypoint& a = p.waypoints[i - 1];
+      const sp::Waypoint& b = p.waypoints[i];
+      if (!a.spray) continue;
+      const double turn = std::acos(std::clamp(a.sprayDirection().dot(b.sprayDirection()), -1.0, 1.0)) * 180 / std::numbers::pi;
+      rates.push_back(turn / std::max((b.position - a.position).norm(), 1e-3));
+      worst = std::max(worst, rates.back());
+    }
+    fast += worst > 1.05 * o.pose.max_axis_turn_deg_per_mm;
+  }
+  std::sort(rates.begin(), rates.end());
+  EXPECT_LE(rates[rates.size() * 99 / 100], o.pose.max_axis_turn_deg_per_mm);
+  const sp::Diagnostic* said = sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::axis_turn_fast);
+  ASSERT_EQ(said != nullptr, fast > 0);
+  if (said) {
+    EXPECT_EQ(said->figures.at("passes"), static_cast<double>(fast));
+  }
 }
 
 TEST(Plan, RunsOnTheRealSingleObjectScans) {

@@ -1,6 +1,7 @@
 // Gun poses (III.E): standoff, tool frame, margins, spray flags, axis smoothing, continuity.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -86,6 +87,58 @@ TEST(Path, AxisSmoothingIsGentlerThanTheLocalNormalsOnACrease) {
   // The waypoint normal stays the measured one.
   const auto p = sp::gunPass({c}, sp::PassKind::surface, smooth);
   EXPECT_NEAR(p.waypoints.front().normal.x(), -std::sin(a), 1e-12);
+}
+
+// A trough (a concave cylinder of radius R, its axis along y at height R) sprayed across: the
+// normals point at the axis, so the gun, 110 mm along them, moves on a circle of radius R − 110
+// while the axis turns 1 rad per R mm of surface: 57.3° per (R − 110) mm of gun travel.
+sp::SurfaceCurve trough(double radius, double half_deg) {
+  sp::SurfaceCurve c;
+  for (double a = -half_deg; a <= half_deg + 1e-9; a += 1) {
+    const double r = a * std::numbers::pi / 180;
+    c.points.emplace_back(radius * std::sin(r), 0, radius - radius * std::cos(r));
+    c.normals.emplace_back(-std::sin(r), 0, std::cos(r));
+  }
+  return c;
+}
+
+TEST(Path, TheSprayAxisTurnsNoFasterThanTheBoundInAConcaveBend) {
+  sp::PoseOptions o;
+  o.normal_smoothing_mm = 0;  // the trough's own normals
+  o.margin_mm = 0;
+  auto unbounded = o;
+  unbounded.max_axis_turn_deg_per_mm = 0;
+  // R = 150: 57.3° per 40 mm, 1.43°/mm; 1°/mm is reached within the 15° the smoothing may turn.
+  const sp::Pass free = sp::gunPass({trough(150, 40)}, sp::PassKind::surface, unbounded);
+  EXPECT_NEAR(sp::fastestAxisTurn(free), 180 / std::numbers::pi / 40, 0.01);
+  const sp::Pass bounded = sp::gunPass({trough(150, 40)}, sp::PassKind::surface, o);
+  EXPECT_LE(sp::fastestAxisTurn(bounded), 1.0 + 1e-9);
+  // Leaning, not zigzagging: the spray still turns one way all along (about y, from −x to +x).
+  for (std::size_t i = 1; i < bounded.waypoints.size(); ++i)
+    EXPECT_GT(bounded.waypoints[i].sprayDirection().x(), bounded.waypoints[i - 1].sprayDirection().x() - 1e-12) << i;
+  for (std::size_t i = 0; i < bounded.waypoints.size(); ++i) {
+    const sp::Waypoint& w = bounded.waypoints[i];
+    EXPECT_LE(deg(std::acos(std::clamp(-w.sprayDirection().dot(w.normal), -1.0, 1.0))), 15 + 1e-6) << i;
+    EXPECT_NEAR((w.position - w.surface_point).norm(), 110, 1e-9);                      // still at the standoff
+    EXPECT_NEAR((w.surface_point - free.waypoints[i].surface_point).norm(), 0, 1e-12);  // aimed at the same spots
+  }
+  // R = 111 over 160°: the gun stays within 1 mm of the trough's axis while its own axis turns
+  // 160° (57°/mm). Within 5° of each normal it still turns 150° while the gun, at most
+  // 110 sin 5° = 9.6 mm off that point, travels about 2 × 9.6 × 2.8 mm: not enough for 1°/mm.
+  // Slower than it was, every axis at most 5° from its normal.
+  const double before = sp::fastestAxisTurn(sp::gunPass({trough(111, 80)}, sp::PassKind::surface, unbounded));
+  std::vector<Eigen::Vector3d> axis = trough(111, 80).normals;
+  const sp::AxisTurn t = sp::limitAxisTurn(trough(111, 80).points, axis, 110, 1, 5);
+  EXPECT_NEAR(t.before_deg_per_mm, before, 1e-9);
+  EXPECT_GT(t.after_deg_per_mm, 1) << t.before_deg_per_mm << " " << t.max_change_deg << " " << t.changed;
+  EXPECT_LT(t.after_deg_per_mm, 0.5 * t.before_deg_per_mm);
+  EXPECT_LE(t.max_change_deg, 5 + 1e-9);
+  for (std::size_t i = 1; i < axis.size(); ++i) EXPECT_LT(axis[i].x(), axis[i - 1].x() + 1e-12) << i;  // one way
+  // A gentle bend (R = 400: 0.2°/mm) is left as it is.
+  std::vector<Eigen::Vector3d> gentle = trough(400, 10).normals;
+  const sp::AxisTurn g = sp::limitAxisTurn(trough(400, 10).points, gentle, 110, 1, 15);
+  EXPECT_EQ(g.changed, 0u);
+  EXPECT_EQ(gentle, trough(400, 10).normals);
 }
 
 TEST(Path, QuaternionSignsAreContinuous) {

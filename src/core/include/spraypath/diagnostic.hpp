@@ -50,6 +50,7 @@ enum class DiagnosticCode : std::uint8_t {
   waypoints_cut,
   edge_pass_left_out,
   pass_ends_trimmed,
+  axis_turn_fast,
   zone_gun_off,
   unsafe_path,
   robot_infeasible,

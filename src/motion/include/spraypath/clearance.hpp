@@ -34,9 +34,10 @@ struct ClearanceOptions {
   /// part), away from the obstacle, this far, deg, [0, 60] (0: never): the gun keeps painting the
   /// same spot from beside the wall it would hit.
   double max_tilt_deg = 30;
-  /// How fast that tilt may change along a pass, deg per mm of the pass (it ramps in and out over
-  /// the neighbouring waypoints: at 300 mm/s, 0.5°/mm turns the wrist at 150°/s), > 0.
-  double tilt_rate_deg_per_mm = 0.5;
+  /// How fast that tilt may change along a pass, deg per mm of the gun's travel (it ramps in and
+  /// out over the neighbouring waypoints: at 300 mm/s, 1°/mm turns the wrist at 300°/s; keep it
+  /// no faster than the pose stage's max_axis_turn_deg_per_mm), > 0.
+  double tilt_rate_deg_per_mm = 1;
   double cell_mm = 0;     ///< height-map cell, mm, >= 0 (0: the point spacing, within [1, 5] mm)
   void validate() const;  ///< throws Error(usage)
   /// The cell used for a cloud of median spacing `spacing_mm`, mm.

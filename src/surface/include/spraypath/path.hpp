@@ -77,8 +77,38 @@ struct PoseOptions {
   double normal_smoothing_mm = 15;  ///< σ of the Gaussian smoothing of normals along the pass, mm, >= 0 (0: off)
   double margin_mm = 125;           ///< overspray margin past the part's edge, mm, >= 0
   double gap_margin_share = 0.4;    ///< at an interior gap of width g the margin is at most this × g, [0, 0.5)
-  void validate() const;            ///< throws Error(usage)
+  /// The fastest the spray axis may turn along a pass, deg per mm of the gun's travel, >= 0 (0: no
+  /// bound). At the default gun speed (300 mm/s) 1°/mm asks the wrist for 300°/s. Where the
+  /// smoothed normals turn faster (a concave bend whose radius is near the standoff keeps the gun
+  /// in place while the axis turns), the axes are smoothed further (limitAxisTurn).
+  double max_axis_turn_deg_per_mm = 1;
+  /// The most that bound may turn an axis from its smoothed normal, deg, [0, 45]: a gun tilted by
+  /// θ lays cos θ of the film over a footprint 1/cos θ longer (15°: 3.4 % less, spread 3.5 % wider).
+  double max_axis_smoothing_deg = 15;
+  void validate() const;  ///< throws Error(usage)
 };
+
+/// What limitAxisTurn did to one curve's axes.
+struct AxisTurn {
+  double before_deg_per_mm = 0;  ///< the fastest turn before, deg per mm of gun travel
+  double after_deg_per_mm = 0;   ///< after: above the bound only where the smoothing limit stopped it
+  double max_change_deg = 0;     ///< the most an axis was turned
+  std::size_t changed = 0;       ///< axes turned
+};
+
+/// Bounds how fast the gun's axis turns along a curve: `axis[i]` (unit, from `points[i]` towards
+/// the gun, which stands `standoff_mm` along it) turns at most `max_deg_per_mm` per mm the gun
+/// moves between consecutive points (`closed`: the last point joins the first). Where it turns
+/// faster, the axes there are averaged with their neighbours ([1 2 1], repeated, the region
+/// growing with the turn), each kept within `max_change_deg` of its own start. O(n × rounds),
+/// at most 400 rounds.
+[[nodiscard]] AxisTurn limitAxisTurn(const std::vector<Eigen::Vector3d>& points, std::vector<Eigen::Vector3d>& axis,
+                                     double standoff_mm, double max_deg_per_mm, double max_change_deg, bool closed = false);
+
+/// The fastest turn of the spray axis between consecutive waypoints of `pass` with the gun on
+/// (where the film needs the gun's speed), deg per mm of gun travel (a turn in place counts over
+/// 0.001 mm); 0 where there is none.
+[[nodiscard]] double fastestAxisTurn(const Pass& pass);
 
 /// Builds one pass from its segments (in order): smoothed spray axis, gun positions at the
 /// standoff, tool orientation continuous along the pass (quaternion signs kept consistent), a
