@@ -82,7 +82,7 @@ spraypath_module(coating
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
 spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp src/motion/clearance_repair.cpp src/motion/conveyor.cpp src/motion/brush.cpp src/motion/zones.cpp
   DEPENDS spraypath::surface spraypath::preprocess PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp
+spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp src/robot/robot_placement.cpp
   DEPENDS spraypath::io spraypath::surface spraypath::motion PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(export
   SOURCES src/export/export.cpp src/export/export_rapid.cpp src/export/export_krl.cpp src/export/export_fanuc.cpp
@@ -137,7 +137,8 @@ add_executable(spraypath_cli apps/spraypath/main.cpp apps/spraypath/cli.cpp
   apps/spraypath/cmd_info.cpp apps/spraypath/cmd_assemble.cpp apps/spraypath/cmd_synth.cpp
   apps/spraypath/cmd_preprocess.cpp apps/spraypath/cmd_plan.cpp apps/spraypath/cmd_simulate.cpp
   apps/spraypath/cmd_export.cpp apps/spraypath/cmd_report.cpp apps/spraypath/cmd_synth_line.cpp
-  apps/spraypath/cmd_line.cpp apps/spraypath/cmd_replay.cpp apps/spraypath/cmd_docs.cpp)
+  apps/spraypath/cmd_line.cpp apps/spraypath/cmd_replay.cpp apps/spraypath/cmd_docs.cpp
+  apps/spraypath/cmd_robot.cpp)
 # One command a file to read, one translation unit to build: CLI11 2.1 is header-only and costs
 # ~8 s a file (57 s for the tool with a precompiled header, 21 s as one unit on 2 cores).
 set_target_properties(spraypath_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)

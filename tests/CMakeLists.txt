@@ -36,6 +36,7 @@ add_executable(spraypath_tests
   robot/test_kinematics.cpp
   robot/test_robot_model.cpp
   robot/test_feasibility.cpp
+  robot/test_robot_placement.cpp
   robot/test_cycle_time.cpp
   pipeline/test_plan.cpp
   pipeline/test_plan_regions.cpp

@@ -51,6 +51,7 @@ Command addSynthLineCommand(CLI::App& app);
 Command addLineCommand(CLI::App& app);
 Command addReplayCommand(CLI::App& app);
 Command addDocsCommand(CLI::App& app);
+Command addRobotCommand(CLI::App& app);
 
 /// Throws Error(usage) with `m`.
 [[noreturn]] void usageError(const std::string& m);

@@ -53,7 +53,8 @@ int run(int argc, char** argv) {
   const std::vector<cli::Command> commands{
       cli::addInfoCommand(app),   cli::addAssembleCommand(app),  cli::addSynthCommand(app),    cli::addPreprocessCommand(app),
       cli::addPlanCommand(app),   cli::addSynthLineCommand(app), cli::addLineCommand(app),     cli::addReplayCommand(app),
-      cli::addReportCommand(app), cli::addExportCommand(app),    cli::addSimulateCommand(app), cli::addDocsCommand(app)};
+      cli::addReportCommand(app), cli::addExportCommand(app),    cli::addSimulateCommand(app), cli::addDocsCommand(app),
+      cli::addRobotCommand(app)};
   for (CLI::App* sub : app.get_subcommands({}))
     sub->footer(
         "Global options, before or after the command: --threads N (worker threads), -q/--quiet (only warnings and errors)");

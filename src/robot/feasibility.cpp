@@ -38,19 +38,29 @@ struct Misfit {
 };
 
 // The joint values of solution `s` (each the turn nearest the previous waypoint's; at the first,
-// nearest `start`, else mid-range) into q, and whether they fit the limits, the step and the
-// wrist margin.
+// nearest `start`, else mid-range) into q, and whether they fit the limits, the step (`reach`
+// times the options' largest: waypoints far apart may turn a joint further) and the wrist margin.
 Misfit placeJoints(const RobotModel& robot, const IkSolution& s, const Joints* prev, const FeasibilityOptions& o, Joints& q,
-                   const Joints* start = nullptr) {
+                   const Joints* start = nullptr, double reach = 1) {
   for (int i = 0; i < 6; ++i) {
     const JointLimits& l = robot.joints[i];
     q[i] = robot.turnNear(i, s.joints[i], prev ? (*prev)[i] : start ? (*start)[i] : 0.5 * (l.min_rad + l.max_rad));
     if (std::isnan(q[i])) return {Misfit::limit, i};
-    if (prev && std::abs(q[i] - (*prev)[i]) > o.max_joint_step_deg * kDeg) return {Misfit::swing, i};
+    if (prev && std::abs(q[i] - (*prev)[i]) > reach * o.max_joint_step_deg * kDeg) return {Misfit::swing, i};
   }
   if (wristBend(robot.arm, q) < o.min_wrist_deg * kDeg) return {Misfit::wrist, 4};
   if (elbowBend(robot.arm, q) < o.min_elbow_deg * kDeg) return {Misfit::elbow, 2};
   return {};
+}
+
+// Per waypoint of `pass`, how many times max_joint_step_deg its joints may turn from the waypoint
+// before: 1 per 25 mm of TCP travel, at least 1 (a swing through a singularity turns a joint far
+// over a short move; a gun-off move across a gap 600 mm wide may turn the base 40° as it should).
+std::vector<double> stepReach(const Pass& pass) {
+  std::vector<double> r(pass.waypoints.size(), 1.0);
+  for (std::size_t k = 1; k < r.size(); ++k)
+    r[k] = std::max(1.0, (pass.waypoints[k].position - pass.waypoints[k - 1].position).norm() / 25);
+  return r;
 }
 
 // The solution on `branch` among a waypoint's, or none.
@@ -101,8 +111,10 @@ struct Try {
 
 // `start`: the joint values the arm comes from (the pass before's last), whose turns the first
 // waypoint's take.
+// `reach[k]`: how many times the largest step the joints may take from waypoint k − 1 to k
+// (stepReach; none: 1).
 Try walk(const RobotModel& robot, const std::vector<std::vector<IkSolution>>& sols, std::uint8_t branch,
-         const FeasibilityOptions& o, const Joints* start = nullptr) {
+         const FeasibilityOptions& o, const Joints* start = nullptr, const std::vector<double>* reach = nullptr) {
   Try t;
   t.joints.resize(sols.size());
   bool have_prev = false;
@@ -116,7 +128,7 @@ Try walk(const RobotModel& robot, const std::vector<std::vector<IkSolution>>& so
     } else if (!s) {
       why = fmt::format("not reachable in configuration {}", branch);
     } else {
-      const Misfit f = placeJoints(robot, *s, have_prev ? &prev : nullptr, o, q, start);
+      const Misfit f = placeJoints(robot, *s, have_prev ? &prev : nullptr, o, q, start, reach ? (*reach)[k] : 1.0);
       const int i = f.joint;
       if (f.kind == Misfit::limit)
         why = fmt::format("joint {} at {:.1f}° is outside [{:.1f}°, {:.1f}°]", i + 1, s->joints[i] / kDeg,
@@ -174,6 +186,7 @@ Varied varyTurns(const RobotModel& robot, const Pass& pass, const FeasibilityOpt
                  const Eigen::Vector3d* from) {
   Varied out;
   const std::size_t n = pass.waypoints.size();
+  const std::vector<double> reach = stepReach(pass);
   const auto m = static_cast<std::size_t>(std::max(1.0, std::round(360 / o.spin_step_deg)));
   if (n == 0 || o.max_spin_deg < 180 - 1e-9) return out;  // the full circle of turns is the grid
   const std::vector<Eigen::Quaterniond> held = heldOrientations(pass, 0, from);
@@ -197,7 +210,7 @@ Varied varyTurns(const RobotModel& robot, const Pass& pass, const FeasibilityOpt
     std::vector<Joints> q(n * m);
     auto solve = [&](std::size_t k, std::size_t j, const Joints* prev, Joints& got) {
       const IkSolution* c = onBranch(sols[k * m + j], b);
-      return c && placeJoints(robot, *c, prev, o, got, start).kind == Misfit::none;
+      return c && placeJoints(robot, *c, prev, o, got, start, reach[k]).kind == Misfit::none;
     };
     for (std::size_t j = 0; j < m; ++j)
       if (solve(0, j, nullptr, q[j])) {  // from where the arm comes: the joint travel to get there
@@ -270,6 +283,7 @@ FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot
     pj.pass = p;
     bool tried = false;
     std::vector<Eigen::Quaterniond> best_turned;
+    const std::vector<double> reach = stepReach(pass);
     FeasibilityOptions screen = o;  // waypoints 8 apart: no swing test between them
     screen.max_joint_step_deg = 1e9;
     for (const double spin : spins) {
@@ -301,7 +315,7 @@ FeasibilityResult checkFeasibility(const ToolPath& path, const RobotModel& robot
       }
       bool improved = false;
       for (std::uint8_t b = 0; b < 8; ++b) {
-        Try t = walk(robot, sols, b, o, last ? &*last : nullptr);
+        Try t = walk(robot, sols, b, o, last ? &*last : nullptr, &reach);
         if (!tried || better(t, b, best, pj.branch, preferred))
           best = std::move(t), pj.branch = b, pj.spin_deg = spin, tried = improved = true;
       }

@@ -75,8 +75,10 @@ TEST(Feasibility, EveryWaypointOnOneConfigurationAPass) {
           on_branch = on_branch || (d < 1e-6 && s.branch == pj.branch);
         }
         ASSERT_TRUE(on_branch) << "waypoint " << k;
+        // No joint turns more than max_joint_step_deg per 25 mm the TCP moves (this at least).
+        const double reach = k > 0 ? std::max(1.0, (w.position - pass.waypoints[k - 1].position).norm() / 25) : 1;
         for (int i = 0; i < 6 && k > 0; ++i)
-          ASSERT_LE(std::abs(pj.joints[k][i] - pj.joints[k - 1][i]), o.max_joint_step_deg * std::numbers::pi / 180);
+          ASSERT_LE(std::abs(pj.joints[k][i] - pj.joints[k - 1][i]), reach * o.max_joint_step_deg * std::numbers::pi / 180);
       }
     }
     // The whole program runs: every move between the passes within reach and the limits, no

@@ -33,8 +33,10 @@ struct FeasibilityOptions {
   /// The elbow keeps at least this from stretched (the wrist centre on the lower arm's line: the
   /// elbow singularity at the edge of the reach, where the TCP cannot move outward), deg, [0, 90).
   double min_elbow_deg = 5;
-  /// Largest change of any joint between consecutive waypoints, deg, > 0: a larger one is a swing
-  /// through a singularity, not a motion the controller can follow at the pass's speed.
+  /// Largest change of any joint between consecutive waypoints, deg per 25 mm of the TCP's travel
+  /// between them (this at least), > 0: a larger one is a swing through a singularity, not a
+  /// motion the controller can follow at the pass's speed (a gun-off move across a wide gap may
+  /// turn a joint further: the program's moves are followed along their line, cycle_time.hpp).
   double max_joint_step_deg = 30;
   /// Check the path's own orientations only, no turn about the spray axis (a path that a plan
   /// with the robot turned already: `spraypath export --robot`).
