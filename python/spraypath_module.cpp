@@ -20,6 +20,7 @@
 #include "spraypath/options_schema.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/robot_model.hpp"
+#include "spraypath/robot_placement.hpp"
 #include "spraypath/simulate.hpp"
 #include "spraypath/synth.hpp"
 #include "spraypath/toolpath_io.hpp"
@@ -521,6 +522,35 @@ void bindSynth(py::module_& m) {
   m.def("synth", &synthesise, py::arg("part"), py::arg("scanner"), py::arg("rig") = "top");
 }
 
+// robot place (robot_placement.hpp): the plans' paths and the envelope (empty: none, else L, W, H),
+// the search's settings; a dict of the placement, Error (unsafe) where none serves.
+py::dict place(const sp::RobotModel& robot, const std::vector<const Plan*>& plans, const std::vector<double>& envelope,
+               double envelope_y, int side, const std::vector<double>& across, const std::vector<double>& heights, double step,
+               double standoff) {
+  std::vector<sp::ToolPath> paths;
+  for (const Plan* p : plans) paths.push_back(p->path());
+  if (envelope.size() == 3) paths.push_back(sp::envelopePath(envelope[0], envelope[1], envelope[2], envelope_y, standoff));
+  if (paths.empty()) throw sp::Error(sp::ErrorKind::usage, "place: give plans or an envelope (L, W, H)");
+  sp::PlacementSearch s;
+  s.side = side;
+  if (across.size() == 2) s.across_min_mm = across[0], s.across_max_mm = across[1];
+  s.heights_mm = heights;
+  s.across_step_mm = s.along_step_mm = step;
+  sp::RobotPlacement got;
+  {
+    const py::gil_scoped_release free;
+    got = sp::placeRobot(paths, robot, s);
+  }
+  if (!got.found)
+    throw sp::Error(sp::ErrorKind::unsafe,
+                    fmt::format("no placement of {} runs every pass ({} tried): {}", robot.name, got.candidates, got.why_not));
+  py::dict d;
+  d["base"] = matrix(got.base);
+  d["joint_margin_deg"] = got.joint_margin_deg, d["wrist_deg"] = got.wrist_deg, d["margin_deg"] = got.margin_deg;
+  d["candidates"] = got.candidates, d["reaching"] = got.reaching;
+  return d;
+}
+
 // Robot models: identity, frames, limits, forward and inverse kinematics.
 void bindRobot(py::module_& m) {
   py::class_<sp::RobotModel>(m, "RobotModel")
@@ -546,7 +576,9 @@ void bindRobot(py::module_& m) {
       .def(
           "within_limits",
           [](const sp::RobotModel& r, const py::array_t<double, py::array::forcecast>& q) { return r.withinLimits(joints(q)); },
-          py::arg("q"));
+          py::arg("q"))
+      .def("place", &place, py::arg("plans"), py::arg("envelope"), py::arg("envelope_y"), py::arg("side"), py::arg("across"),
+           py::arg("heights"), py::arg("step"), py::arg("standoff"));
 }
 }  // namespace
 

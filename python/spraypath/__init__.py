@@ -13,7 +13,7 @@ programs are the library's own, so a plan made here is the one ``spraypath plan`
 from __future__ import annotations
 
 import json as _json
-from typing import Any, Dict, List, NamedTuple, Optional, Tuple
+from typing import Any, Dict, List, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as _np
 
@@ -348,6 +348,22 @@ class Robot:
 
     def within_limits(self, q: Any) -> bool:
         return self._robot.within_limits(_np.asarray(q, dtype=_np.float64))
+
+    def place(self, plans: Sequence["Plan"] = (), envelope: Optional[Tuple[float, float, float]] = None,
+              envelope_y: float = 0, side: str = "both", across: Tuple[float, float] = (400, 2000),
+              heights: Sequence[float] = (0, 250, 500), step: float = 100, standoff: float = 110) -> dict:
+        """Where to stand this robot beside the belt (``spraypath robot place``, docs/robots.md):
+        the base, facing the belt, from which it runs every pass of ``plans`` and of the part
+        ``envelope`` (L, W, H mm: a top raster over that box from ``envelope_y`` along the belt,
+        the gun ``standoff`` mm above it)
+        with the most margin to its joint limits and wrist singularity. Returns ``base`` ((4, 4)
+        mm), ``joint_margin_deg``, ``wrist_deg``, ``margin_deg``, ``candidates`` and ``reaching``;
+        raises :class:`UnsafeError` where no placement serves."""
+        sides = {"left": -1, "right": 1, "both": 0}
+        if side not in sides:
+            raise ValueError(f"side must be left, right or both, got {side!r}")
+        return self._robot.place([p._handle for p in plans], list(envelope or ()), float(envelope_y), sides[side],
+                                 [float(a) for a in across], [float(h) for h in heights], float(step), float(standoff))
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, {self.fingerprint})"

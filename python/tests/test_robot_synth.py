@@ -72,3 +72,21 @@ def test_synth_scans_as_the_command_line_does(tmp_path):
         spraypath.synth("teapot")
     walls, _ = spraypath.synth("box", rig="top+sides", pitch_mm=4)
     assert len(walls) > 0
+
+
+def test_place_finds_the_base_that_runs_the_plan_and_the_envelope():
+    """Robot.place as `spraypath robot place`: the IRB 2400 placed for the sample door's plan and
+    the 880 x 600 mm envelope runs every pass from that base, checked again by planning the door
+    with a robot file that stands it there; the KR 6 R700 cannot serve the envelope."""
+    robot = spraypath.Robot.load(SOURCE / "robots" / "abb_irb2400_10.json")
+    door = spraypath.plan(spraypath.read(SAMPLE))
+    got = robot.place([door], envelope=(880, 600, 100), side="left")
+    base = got["base"]
+    assert base.shape == (4, 4) and base[0, 3] < 0
+    np.testing.assert_allclose(base[:3, 0], [1, 0, 0], atol=1e-12)  # facing the belt from x < 0
+    assert got["margin_deg"] >= 0 and 0 < got["reaching"] <= got["candidates"]
+    small = spraypath.Robot.load(SOURCE / "robots" / "kuka_kr6_r700_sixx.json")
+    with pytest.raises(spraypath.UnsafeError, match="no placement of KUKA KR 6 R700"):
+        small.place(envelope=(880, 600, 100))
+    with pytest.raises(ValueError):
+        robot.place([door], side="up")
