@@ -1,10 +1,12 @@
 // The robot in the loop (issue 15): closed-form inverse kinematics of the IRB 2400, and the
-// feasibility stage on a planned door path (about 1,000 waypoints) in front of it, and its cycle time.
+// feasibility stage on a planned door path (about 1,000 waypoints) in front of it, its cycle time,
+// and the search for where to put the arm.
 #include <benchmark/benchmark.h>
 
 #include "spraypath/cycle_time.hpp"
 #include "spraypath/feasibility.hpp"
 #include "spraypath/plan.hpp"
+#include "spraypath/robot_placement.hpp"
 #include "spraypath/synth.hpp"
 
 namespace sp = spraypath;
@@ -61,3 +63,13 @@ static void BM_CycleTimeDoorProgram(benchmark::State& state) {
   state.counters["cycle_s"] = r.cycle ? r.cycle->total_s : 0;
 }
 BENCHMARK(BM_CycleTimeDoorProgram)->Unit(benchmark::kMillisecond);
+
+// Where to put the robot (robot place): the search's 918 candidate bases for the door path, with
+// the 880 × 600 mm envelope beside it.
+static void BM_PlaceRobotDoor(benchmark::State& state) {
+  const std::vector<sp::ToolPath> parts{doorPath(), sp::envelopePath(880, 600, 100, 0, 110)};
+  std::size_t tried = 0;
+  for (auto _ : state) tried = sp::placeRobot(parts, irb2400()).candidates;
+  state.counters["candidates"] = static_cast<double>(tried);
+}
+BENCHMARK(BM_PlaceRobotDoor)->Unit(benchmark::kMillisecond)->UseRealTime();
