@@ -23,6 +23,10 @@ void LineConfig::validate() const {
     throw Error(ErrorKind::usage, "line: every sensor of scan.sensors needs its source");
   line.validate();
   plan.validate();
+  if (!plan.scan_gaps.empty())
+    throw Error(ErrorKind::usage,
+                "line: plan.scan_gaps is each part's own (its frames_missing_in_part, found while scanning): leave it out of "
+                "the line config");
   if (output.program) output.program->validate();
   if (conveyor) conveyor->validate();
   if (output.track_conveyor && !conveyor)

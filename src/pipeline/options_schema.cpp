@@ -97,6 +97,39 @@ void setZones(PlanOptions& o, const Value& v, Zone::Kind kind) {
   std::stable_partition(o.zones.zones.begin(), o.zones.zones.end(), [](const Zone& z) { return z.kind == Zone::Kind::keep_out; });
 }
 
+// Scan gaps: [from, to] or a list of them (belt positions, mm), or "FROM,TO" as a flag gives it;
+// null or [] for none.
+void setScanGaps(PlanOptions& o, const Value& v) {
+  std::vector<ScanGap> gaps;
+  json list = v.v;
+  if (v.v.is_string()) {  // --scan-gap 120,130
+    const std::string t = v.v.get<std::string>();
+    const auto comma = t.find(',');
+    try {
+      list = json::array({std::stod(t.substr(0, comma)), std::stod(t.substr(comma + 1))});
+    } catch (const std::exception&) {
+      v.bad("FROM,TO (belt positions, mm) or a list of [from, to]");
+    }
+    if (comma == std::string::npos) v.bad("FROM,TO (belt positions, mm) or a list of [from, to]");
+  }
+  if (list.is_array() && list.size() == 2 && list[0].is_number()) list = json::array({list});
+  if (!list.is_null() && !list.is_array()) v.bad("a list of [from, to] belt positions, mm");
+  for (const json& g : list.is_null() ? json::array() : list) {
+    if (!g.is_array() || g.size() != 2 || !g[0].is_number() || !g[1].is_number())
+      v.bad("a list of [from, to] belt positions, mm");
+    gaps.push_back({g[0].get<double>(), g[1].get<double>()});
+    if (!(gaps.back().from_mm < gaps.back().to_mm) || !std::isfinite(gaps.back().to_mm - gaps.back().from_mm))
+      v.bad("gaps that run from a belt position to a later one");
+  }
+  o.scan_gaps = std::move(gaps);
+}
+
+json scanGapsJson(const PlanOptions& o) {
+  json out = json::array();
+  for (const ScanGap& g : o.scan_gaps) out.push_back({g.from_mm, g.to_mm});
+  return out;
+}
+
 // A plain number member: one line of the table.
 #define SPRAYPATH_NUMBER(key, flag, member, range, help)                                  \
   Entry {                                                                                 \
@@ -413,6 +446,12 @@ const std::vector<Entry>& table() {
       SPRAYPATH_NUMBER("travel_speed_mm_s", "", motion.travel_speed_mm_s, gt(0),
                        "approach, retract and travel speed of the motions checked, mm/s"),
       // Keep-out and paint-only zones.
+      Entry{{"scan_gaps", "--scan-gap", false,
+             "belt bands the scan holds no frames for, [from, to] mm along y or a list of them (line mode: a part's "
+             "frames_missing_in_part; the flag: FROM,TO): pieces facing each other across one are one part and no rim "
+             "opens along it; [] none"},
+            scanGapsJson,
+            setScanGaps},
       Entry{{"keep_out", "--keep-out", false,
              "zones not to paint: a box [xmin, ymin, zmin, xmax, ymax, zmax] (base frame, mm), zone objects {name, box | "
              "polygon + z_mm, frame base|part, obstacle} or a list of them, or a JSON file holding them; null: none "

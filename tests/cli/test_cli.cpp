@@ -391,23 +391,25 @@ TEST(Cli, EveryPlanFlagSetsItsConfigurationKey) {
   // A box on the command line reads back as the zone it is; a mask as its file.
   const auto box = nlohmann::json::parse(R"([{"polygon": [[1, 2], [4, 2], [4, 5], [1, 5]], "z_mm": [3, 6], "frame": "base"}])");
   const std::string mask = SPRAYPATH_SAMPLES "/door_scan.ply";
-  const std::map<std::string, std::pair<std::string, nlohmann::json>> special = {{"background", {"auto", "auto"}},
-                                                                                 {"part", {"2", 2}},
-                                                                                 {"pass_direction", {"30", 30.0}},
-                                                                                 {"path_interval_mm", {"auto", "auto"}},
-                                                                                 {"slice_band", {"paper", "paper"}},
-                                                                                 {"edges", {"off", "off"}},
-                                                                                 {"edge_offset_mm", {"12.5", 12.5}},
-                                                                                 {"spray_model", {"double-beta", "double-beta"}},
-                                                                                 {"spray_axes_mm", {"100,80", {100.0, 80.0}}},
-                                                                                 {"min_clearance_mm", {"40", 40.0}},
-                                                                                 {"uniformity_tolerance", {"0.05", 0.05}},
-                                                                                 {"min_coverage", {"0.5", 0.5}},
-                                                                                 {"optimise", {"film", "film"}},
-                                                                                 {"regions", {"top", "top"}},
-                                                                                 {"keep_out", {"1,2,3,4,5,6", box}},
-                                                                                 {"paint_only", {"1,2,3,4,5,6", box}},
-                                                                                 {"keep_out_mask", {mask, mask}}};
+  const std::map<std::string, std::pair<std::string, nlohmann::json>> special = {
+      {"background", {"auto", "auto"}},
+      {"part", {"2", 2}},
+      {"pass_direction", {"30", 30.0}},
+      {"path_interval_mm", {"auto", "auto"}},
+      {"slice_band", {"paper", "paper"}},
+      {"edges", {"off", "off"}},
+      {"edge_offset_mm", {"12.5", 12.5}},
+      {"spray_model", {"double-beta", "double-beta"}},
+      {"spray_axes_mm", {"100,80", {100.0, 80.0}}},
+      {"min_clearance_mm", {"40", 40.0}},
+      {"uniformity_tolerance", {"0.05", 0.05}},
+      {"min_coverage", {"0.5", 0.5}},
+      {"optimise", {"film", "film"}},
+      {"regions", {"top", "top"}},
+      {"keep_out", {"1,2,3,4,5,6", box}},
+      {"paint_only", {"1,2,3,4,5,6", box}},
+      {"keep_out_mask", {mask, mask}},
+      {"scan_gaps", {"120,130", nlohmann::json::parse("[[120.0, 130.0]]")}}};
   std::size_t flags = 0;
   for (const auto& spec : sp::planOptionSpecs()) {
     if (spec.flag.empty()) continue;

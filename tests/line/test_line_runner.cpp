@@ -520,6 +520,7 @@ TEST(LineRunner, ConfigErrorsNameTheKey) {
   fails(R"({"source": {"type": "stdin"}, "separation": {"gap_mm": "ten"}})", "separation.gap_mm");
   fails(R"({"source": {"type": "stdin"}, "separation": {"gap_mm": -1}})", "gap");
   fails(R"({"source": {"type": "stdin"}, "plan": {"standoff": 110}})", "standoff");
+  fails(R"({"source": {"type": "stdin"}, "plan": {"scan_gaps": [[10, 20]]}})", "each part's own");
   fails(R"({"source": {"type": "stdin"}, "output": {"program": {"zone_mm": 5}}})", "needs a format");
   fails(R"({"source": {"type": "stdin"}, "output": {"program": {"format": "val3"}}})", "val3");
   fails(R"({"source": {"type": "stdin"}, "workers": 0})", "workers");

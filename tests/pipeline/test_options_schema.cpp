@@ -36,7 +36,8 @@ json another(const std::string& key, const json& d, const sp::OptionRange& range
                                                           "z_mm": [0, 1], "frame": "base", "obstacle": true}])")},
                                                       {"paint_only", json::parse(R"([{"name": "face", "polygon": [[0, 0],
                                                           [9, 0], [0, 9]], "z_mm": [-1, 1], "frame": "part"}])")},
-                                                      {"keep_out_mask", SPRAYPATH_SAMPLES "/door_scan.ply"}};
+                                                      {"keep_out_mask", SPRAYPATH_SAMPLES "/door_scan.ply"},
+                                                      {"scan_gaps", json::parse("[[120.0, 130.0]]")}};
   if (const auto it = special.find(key); it != special.end()) return it->second;
   if (d.is_boolean()) return !d.get<bool>();
   if (d.is_number_integer()) return d.get<long long>() + (range.contains(d.get<double>() + 1) ? 1 : -1);

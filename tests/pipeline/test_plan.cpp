@@ -1,5 +1,6 @@
 // The surface planner on synthetic parts with known geometry (σ = 0.1 mm noise, 1 mm pitch,
 // random yaw): surface accuracy, normals, pass spacing, holes, yaw invariance, gun poses.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -18,6 +19,7 @@
 #include "spraypath/plan.hpp"
 #include "support/test_files.hpp"
 #include "spraypath/synth.hpp"
+#include "spraypath/options_schema.hpp"
 #include "spraypath/toolpath_io.hpp"
 #include "support/diagnostics_check.hpp"
 #include "support/part_truth.hpp"
@@ -1016,4 +1018,38 @@ TEST(Plan, SensorsThatDisagreeOnOneSurfaceAreSaidSo) {
   const sp::Diagnostic* d = sp::findDiagnostic(off.diagnostics, sp::DiagnosticCode::sensors_disagree);
   ASSERT_NE(d, nullptr);
   EXPECT_NEAR(d->figures.at("p95_mm"), 2, 0.5);
+}
+
+// An offline scan with frames missing across the part (a saved line part, a recorded stream): a
+// 4 mm band across the door holds no points. Planned as it is, the door is two parts, each with
+// its own rim along the cut; with the band given as a scan gap (`scan_gaps`, `--scan-gap`), one
+// part whose edge pass runs round the door only, as the whole door's does.
+TEST(Plan, AScanGapGivenOfflineKeepsThePartWhole) {
+  sp::PointCloud cloud = realisticScan("door", 0, 2);
+  float lo = 1e9f, hi = -1e9f, left = 1e9f, right = -1e9f;
+  for (const auto& p : cloud.points)
+    if (p.z() > 5)
+      lo = std::min(lo, p.y()), hi = std::max(hi, p.y()), left = std::min(left, p.x()), right = std::max(right, p.x());
+  const double mid = 0.5 * (lo + hi);
+  std::erase_if(cloud.points, [&](const Eigen::Vector3f& p) { return std::abs(p.y() - mid) < 2; });
+  cloud.labels.clear();
+  const sp::PlanResult cut = sp::plan(cloud);
+  EXPECT_EQ(cut.parts.size(), 2u);
+  sp::PlanOptions o;
+  sp::setPlanOption(o, "scan_gaps", fmt::format("[[{}, {}]]", mid - 3, mid + 3), "scan_gaps");
+  ASSERT_EQ(o.scan_gaps.size(), 1u);
+  const sp::PlanResult whole = sp::plan(cloud, o);
+  ASSERT_EQ(whole.parts.size(), 1u);
+  std::size_t edges = 0;
+  for (const sp::Pass& p : whole.path.passes) {
+    if (p.kind != sp::PassKind::edge) continue;
+    ++edges;
+    for (const sp::Waypoint& w : p.waypoints)  // round the door, never along the band: near it only at the door's sides
+      if (std::abs(w.surface_point.y() - mid) < 20) {
+        EXPECT_LT(std::min(std::abs(w.surface_point.x() - left), std::abs(w.surface_point.x() - right)), 30)
+            << w.surface_point.transpose();
+      }
+  }
+  EXPECT_EQ(edges, 1u);
+  EXPECT_NE(sp::planOptionsToJson(o).find("\"scan_gaps\""), std::string::npos);
 }

@@ -128,7 +128,8 @@ struct PlanOptions {
   std::optional<BrushTable> brushes;
   /// Bands across the belt the scan holds no frames for (line mode: each part's
   /// frames_missing_in_part): pieces facing each other across one are one piece (joinAcrossGaps),
-  /// and no rim opens along it (BoundaryOptions::scan_gaps). Not in the flat options. None by default.
+  /// and no rim opens along it (BoundaryOptions::scan_gaps). Flat option `scan_gaps` (`--scan-gap
+  /// FROM,TO`), so a part's tool path records them and re-planning its cloud gets them. None by default.
   std::vector<ScanGap> scan_gaps;
   FeasibilityOptions feasibility;
   /// With a robot: the program's cycle time (PlanResult::cycle); its zone is the program's.
