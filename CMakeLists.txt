@@ -89,7 +89,7 @@ spraypath_module(export
           src/export/export_urscript.cpp src/export/export_poses_yaml.cpp src/export/export_csv.cpp
   DEPENDS spraypath::motion spraypath::robot)
 spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/plan_prepare.cpp src/pipeline/plan_part.cpp
-          src/pipeline/plan_raster.cpp src/pipeline/plan_regions.cpp src/pipeline/wall_bands.cpp src/pipeline/plan_finish.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/simulate.cpp src/pipeline/options_schema.cpp src/pipeline/toolpath_io.cpp src/pipeline/toolpath_read.cpp
+          src/pipeline/plan_raster.cpp src/pipeline/plan_regions.cpp src/pipeline/wall_bands.cpp src/pipeline/plan_finish.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/simulate.cpp src/pipeline/options_schema.cpp src/pipeline/options_cli_text.cpp src/pipeline/toolpath_io.cpp src/pipeline/toolpath_read.cpp
   DEPENDS spraypath::io spraypath::coating spraypath::motion spraypath::robot spraypath::export
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(synth SOURCES src/synth/synth.cpp src/synth/synth_scan.cpp src/synth/synth_rig.cpp src/synth/synth_line.cpp

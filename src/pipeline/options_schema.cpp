@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 
 #include "spraypath/error.hpp"
@@ -97,29 +96,17 @@ void setZones(PlanOptions& o, const Value& v, Zone::Kind kind) {
   std::stable_partition(o.zones.zones.begin(), o.zones.zones.end(), [](const Zone& z) { return z.kind == Zone::Kind::keep_out; });
 }
 
-// Scan gaps: [from, to] or a list of them (belt positions, mm), or "FROM,TO" as a flag gives it;
+// Scan gaps: [from, to] or a list of them (belt positions, mm; the flag's FROM,TO is the first);
 // null or [] for none.
 void setScanGaps(PlanOptions& o, const Value& v) {
-  std::vector<ScanGap> gaps;
-  json list = v.v;
-  if (v.v.is_string()) {  // --scan-gap 120,130
-    const std::string t = v.v.get<std::string>();
-    const auto comma = t.find(',');
-    try {
-      list = json::array({std::stod(t.substr(0, comma)), std::stod(t.substr(comma + 1))});
-    } catch (const std::exception&) {
-      v.bad("FROM,TO (belt positions, mm) or a list of [from, to]");
-    }
-    if (comma == std::string::npos) v.bad("FROM,TO (belt positions, mm) or a list of [from, to]");
-  }
-  if (list.is_array() && list.size() == 2 && list[0].is_number()) list = json::array({list});
+  const json list = v.v.is_array() && v.v.size() == 2 && v.v[0].is_number() ? json::array({v.v}) : v.v;
   if (!list.is_null() && !list.is_array()) v.bad("a list of [from, to] belt positions, mm");
+  std::vector<ScanGap> gaps;
   for (const json& g : list.is_null() ? json::array() : list) {
-    if (!g.is_array() || g.size() != 2 || !g[0].is_number() || !g[1].is_number())
-      v.bad("a list of [from, to] belt positions, mm");
+    if (!g.is_array() || g.size() != 2 || !g[0].is_number() || !g[1].is_number() || !(g[0].get<double>() < g[1].get<double>()) ||
+        !std::isfinite(g[1].get<double>() - g[0].get<double>()))
+      v.bad("a list of [from, to] belt positions, mm, each to after from");
     gaps.push_back({g[0].get<double>(), g[1].get<double>()});
-    if (!(gaps.back().from_mm < gaps.back().to_mm) || !std::isfinite(gaps.back().to_mm - gaps.back().from_mm))
-      v.bad("gaps that run from a belt position to a later one");
   }
   o.scan_gaps = std::move(gaps);
 }
@@ -580,47 +567,6 @@ std::string planOptionTableMarkdown() {
                      cell(s.help));
   }
   return t;
-}
-
-std::string cliValueToJson(std::string_view text) {
-  if (text == "true" || text == "false" || text == "null") return std::string(text);
-  if (!text.empty() && (text.front() == '{' || text.front() == '[')) {  // JSON as it is (a zone, a list)
-    const json given = json::parse(text, nullptr, false);
-    if (!given.is_discarded()) return given.dump();
-  }
-  auto number = [](std::string_view t, json& out) {
-    while (!t.empty() && t.front() == ' ') t.remove_prefix(1);
-    while (!t.empty() && t.back() == ' ') t.remove_suffix(1);
-    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
-    if (t.empty()) return false;
-    long long i = 0;
-    if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), i); ec == std::errc() && p == t.data() + t.size()) {
-      out = i;
-      return true;
-    }
-    double d = 0;
-    if (auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), d);
-        ec == std::errc() && p == t.data() + t.size() && std::isfinite(d)) {
-      out = d;
-      return true;
-    }
-    return false;
-  };
-  json one;
-  if (number(text, one)) return one.dump();
-  if (text.find(',') != std::string_view::npos) {
-    json list = json::array();
-    std::size_t at = 0;
-    while (true) {
-      const std::size_t comma = text.find(',', at);
-      json x;
-      if (!number(text.substr(at, comma == std::string_view::npos ? std::string_view::npos : comma - at), x)) break;
-      list.push_back(x);
-      if (comma == std::string_view::npos) return list.dump();
-      at = comma + 1;
-    }
-  }
-  return json(std::string(text)).dump();
 }
 
 }  // namespace spraypath

@@ -1052,4 +1052,6 @@ TEST(Plan, AScanGapGivenOfflineKeepsThePartWhole) {
   }
   EXPECT_EQ(edges, 1u);
   EXPECT_NE(sp::planOptionsToJson(o).find("\"scan_gaps\""), std::string::npos);
+  EXPECT_THROW(sp::setPlanOption(o, "scan_gaps", "[[130, 120]]", "scan_gaps"), sp::Error);  // to before from
+  EXPECT_THROW(sp::setPlanOption(o, "scan_gaps", "\"120,130\"", "scan_gaps"), sp::Error);
 }
