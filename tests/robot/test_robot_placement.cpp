@@ -18,6 +18,15 @@ namespace fs = std::filesystem;
 
 namespace {
 sp::RobotModel bundled(const char* file) { return sp::readRobotModel(fs::path(SPRAYPATH_ROBOTS_DIR) / file); }
+
+// The search as shipped; under the sanitizers (some 10 times slower) a 200 mm grid at two heights,
+// 180 candidates instead of 918: the same code, a placement found for each arm all the same.
+sp::PlacementSearch search() {
+  sp::PlacementSearch s;
+  if (spraypath::testing::underSanitizer()) s.across_step_mm = s.along_step_mm = 200, s.heights_mm = {0, 250};
+  return s;
+}
+const char* searchFlags() { return spraypath::testing::underSanitizer() ? " --step 200 --heights 0,250" : ""; }
 }  // namespace
 
 TEST(RobotPlacement, EveryBundledArmPlansTheSampleDoorWhereItsFileStandsIt) {
@@ -35,7 +44,7 @@ TEST(RobotPlacement, EveryBundledArmPlansTheSampleDoorWhereItsFileStandsIt) {
   }
   const sp::RobotModel small = bundled("kuka_kr6_r700_sixx.json");
   EXPECT_NE(small.source.find("Serves parts up to 500 x 400 mm"), std::string::npos) << small.source;
-  const sp::RobotPlacement none = sp::placeRobot({sp::envelopePath(832, 794, 100, 0, 110)}, small);
+  const sp::RobotPlacement none = sp::placeRobot({sp::envelopePath(832, 794, 100, 0, 110)}, small, search());
   EXPECT_FALSE(none.found);
   EXPECT_NE(none.why_not.find("nearest at"), std::string::npos) << none.why_not;
 }
@@ -46,7 +55,7 @@ TEST(RobotPlacement, TheLargerArmsArePlacedForThe880By600Envelope) {
   for (const char* file : {"abb_irb2400_10.json", "fanuc_m20ia.json", "ur10e.json"}) {
     SCOPED_TRACE(file);
     sp::RobotModel robot = bundled(file);
-    const sp::RobotPlacement p = sp::placeRobot({envelope}, robot);
+    const sp::RobotPlacement p = sp::placeRobot({envelope}, robot, search());
     ASSERT_TRUE(p.found) << p.why_not;
     EXPECT_GT(p.reaching, 0u);
     EXPECT_GE(p.margin_deg, 0);
@@ -61,7 +70,7 @@ TEST(RobotPlacement, TheLargerArmsArePlacedForThe880By600Envelope) {
     EXPECT_NEAR(f.min_wrist_deg, p.wrist_deg, 1e-9);
   }
   // One side only, when asked.
-  sp::PlacementSearch right;
+  sp::PlacementSearch right = search();
   right.side = 1;
   const sp::RobotPlacement r = sp::placeRobot({envelope}, bundled("abb_irb2400_10.json"), right);
   ASSERT_TRUE(r.found);
@@ -71,8 +80,9 @@ TEST(RobotPlacement, TheLargerArmsArePlacedForThe880By600Envelope) {
 TEST(RobotPlacement, TheCommandWritesTheRobotFileWithThePlacementAndBadOptionsAreRefused) {
   const fs::path dir = spraypath::testing::scratchDir("spraypath_placement", true);
   const fs::path out = dir / "placed.json";
-  const std::string cmd = fmt::format("{} robot place {} --envelope 880,600,100 --side left -q -o {}", SPRAYPATH_CLI,
-                                      (fs::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json").string(), out.string());
+  const std::string cmd =
+      fmt::format("{} robot place {} --envelope 880,600,100 --side left -q -o {}{}", SPRAYPATH_CLI,
+                  (fs::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json").string(), out.string(), searchFlags());
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const sp::RobotModel placed = sp::readRobotModel(out);
   EXPECT_EQ(placed.name, "ABB IRB 2400/10");
@@ -81,8 +91,8 @@ TEST(RobotPlacement, TheCommandWritesTheRobotFileWithThePlacementAndBadOptionsAr
   again.base = placed.base;
   EXPECT_TRUE(sp::checkFeasibility(sp::envelopePath(880, 600, 100, 0, 110), again).feasible);
   // Nothing reaches: exit 5 with the nearest candidate's reason.
-  const std::string far = fmt::format("{} robot place {} --envelope 3000,3000,100 -q 2>/dev/null", SPRAYPATH_CLI,
-                                      (fs::path(SPRAYPATH_ROBOTS_DIR) / "kuka_kr6_r700_sixx.json").string());
+  const std::string far = fmt::format("{} robot place {} --envelope 3000,3000,100 -q{} 2>/dev/null", SPRAYPATH_CLI,
+                                      (fs::path(SPRAYPATH_ROBOTS_DIR) / "kuka_kr6_r700_sixx.json").string(), searchFlags());
   const int status = std::system(far.c_str());
   EXPECT_EQ(WEXITSTATUS(status), 5);
   sp::PlacementSearch bad;
