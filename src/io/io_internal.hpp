@@ -5,6 +5,7 @@
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <string>
 #include <string_view>
@@ -53,6 +54,10 @@ class LineReader {
   std::size_t pos_;
   std::size_t line_ = 0;
 };
+
+/// A point's label from a file's number: 0-255 as it is (a fraction cut off), one outside
+/// saturated, NaN 0 (casting such a number to a byte is undefined; a PCL label may be any uint32).
+inline std::uint8_t labelFrom(double v) { return v >= 255 ? 255 : v > 0 ? static_cast<std::uint8_t>(v) : 0; }
 
 inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
 

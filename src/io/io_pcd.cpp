@@ -188,7 +188,7 @@ void readAscii(const Header& h, LineReader& lines, std::string_view name, ReadRe
       if (!parseDouble(tok[k], v[k])) badInput(name, fmt::format("line {}: expected a number, found '{}'", lines.line(), tok[k]));
     r.cloud.points[p] = Eigen::Vector3d(v[first[h.ix]], v[first[h.iy]], v[first[h.iz]]).cast<float>();
     if (h.normals) r.cloud.normals[p] = Eigen::Vector3d(v[first[h.inx]], v[first[h.iny]], v[first[h.inz]]).cast<float>();
-    if (h.ilabel >= 0) r.cloud.labels[p] = static_cast<std::uint8_t>(v[first[h.ilabel]]);
+    if (h.ilabel >= 0) r.cloud.labels[p] = labelFrom(v[first[h.ilabel]]);
     ++p;
   }
   if (p < h.points) badInput(name, fmt::format("truncated: the header declares {} points but the file has {}", h.points, p));
@@ -253,7 +253,7 @@ void readBinary(const Header& h, const char* data, ReadResult& r) {
       r.cloud.normals[i] = Eigen::Vector3d(loadField(at(h.inx, i), fields[h.inx]), loadField(at(h.iny, i), fields[h.iny]),
                                            loadField(at(h.inz, i), fields[h.inz]))
                                .cast<float>();
-    if (h.ilabel >= 0) r.cloud.labels[i] = static_cast<std::uint8_t>(loadField(at(h.ilabel, i), fields[h.ilabel]));
+    if (h.ilabel >= 0) r.cloud.labels[i] = labelFrom(loadField(at(h.ilabel, i), fields[h.ilabel]));
   }
 }
 

@@ -312,7 +312,7 @@ void readVertexRecords(const Element& e, const VertexLayout& l, Cursor& cur, std
           Eigen::Vector3d(loadAs(rec + offset[inx], P[inx].type, swap), loadAs(rec + offset[iny], P[iny].type, swap),
                           loadAs(rec + offset[inz], P[inz].type, swap))
               .cast<float>();
-    if (ilabel >= 0) r.cloud.labels[v] = static_cast<std::uint8_t>(loadAs(rec + offset[ilabel], P[ilabel].type, swap));
+    if (ilabel >= 0) r.cloud.labels[v] = labelFrom(loadAs(rec + offset[ilabel], P[ilabel].type, swap));
     for (const auto& [pi, f] : extra)
       r.cloud.scalars[f].values[v] =
           static_cast<float>(loadAs(rec + offset[static_cast<std::size_t>(pi)], P[static_cast<std::size_t>(pi)].type, swap));
@@ -335,7 +335,7 @@ void readVertexValues(const Element& e, const VertexLayout& l, Cursor& cur, Read
     }
     r.cloud.points[v] = Eigen::Vector3d(values[l.ix], values[l.iy], values[l.iz]).cast<float>();
     if (l.normals) r.cloud.normals[v] = Eigen::Vector3d(values[l.inx], values[l.iny], values[l.inz]).cast<float>();
-    if (l.ilabel >= 0) r.cloud.labels[v] = static_cast<std::uint8_t>(values[l.ilabel]);
+    if (l.ilabel >= 0) r.cloud.labels[v] = labelFrom(values[l.ilabel]);
     for (const auto& [pi, f] : l.extra) r.cloud.scalars[f].values[v] = static_cast<float>(values[static_cast<std::size_t>(pi)]);
   }
 }

@@ -470,6 +470,21 @@ TEST(Ply, ScalarPropertiesRoundTripButColoursAreNotScalars) {
 
 // What fuzz_detect found (fuzz/corpus/detect/timeout-585962...): an element without properties
 // declaring 5.7e16 records hung the PLY reader; such records hold nothing, so it reads at once.
+// A label outside 0-255 (a float label of -60, one of 300, NaN: what fuzz_detect found; casting
+// them to a byte was undefined) is saturated; the points are read as they are.
+TEST(Ply, LabelsOutsideAByteAreSaturated) {
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float label\nend_header\n1 2 3 -60\n4 5 6 300\n7 8 9 nan\n1 1 1 7.9\n";
+  const auto r = sp::readBuffer(text, "labels.ply");
+  ASSERT_EQ(r.cloud.labels.size(), 4u);
+  EXPECT_EQ(r.cloud.labels[0], 0);
+  EXPECT_EQ(r.cloud.labels[1], 255);
+  EXPECT_EQ(r.cloud.labels[2], 0);
+  EXPECT_EQ(r.cloud.labels[3], 7);
+  EXPECT_EQ(r.cloud.points[2].z(), 9.0f);
+}
+
 TEST(Ply, AnElementWithoutPropertiesHoldsNothingHoweverMany) {
   const std::string text =
       "ply\nformat ascii 1.0\nelement junk 57277204286161988\nelement vertex 2\nproperty float x\nproperty float y\n"
