@@ -15,8 +15,9 @@ namespace spraypath::cli {
 namespace {
 
 struct PlaceArgs {
-  std::string robot, output, config, units = "mm", side = "both", envelope, across, heights;
+  std::string robot, output, config, units = "mm", side = "both";
   std::vector<std::string> parts;
+  std::vector<double> envelope, across, heights;  // L,W,H; MIN,MAX; H,... (CLI11 splits them at commas)
   double envelope_y = 0, step = 100;
   bool quiet = false;
   int threads = 0;
@@ -32,18 +33,8 @@ sp::ToolPath pathOf(const std::string& file, const sp::PlanOptions& o, const std
 sp::PlacementSearch searchOf(const PlaceArgs& a) {
   sp::PlacementSearch s;
   s.side = a.side == "left" ? -1 : a.side == "right" ? 1 : 0;
-  if (!a.across.empty()) {
-    const std::vector<double> v = parseList(a.across, 2, "--across");
-    s.across_min_mm = v[0], s.across_max_mm = v[1];
-  }
-  if (!a.heights.empty()) {
-    s.heights_mm.clear();
-    std::string rest = a.heights;
-    for (std::size_t at; !rest.empty(); rest = at == std::string::npos ? "" : rest.substr(at + 1)) {
-      at = rest.find(',');
-      s.heights_mm.push_back(parseList(rest.substr(0, at), 1, "--heights")[0]);
-    }
-  }
+  if (!a.across.empty()) s.across_min_mm = a.across[0], s.across_max_mm = a.across[1];
+  if (!a.heights.empty()) s.heights_mm = a.heights;
   s.across_step_mm = s.along_step_mm = a.step;
   return s;
 }
@@ -65,10 +56,8 @@ void runPlace(const PlaceArgs& a) {
   o.threads = a.threads;
   std::vector<sp::ToolPath> paths;
   for (const std::string& f : a.parts) paths.push_back(pathOf(f, o, a.units));
-  if (!a.envelope.empty()) {
-    const std::vector<double> box = parseList(a.envelope, 3, "--envelope");
-    paths.push_back(sp::envelopePath(box[0], box[1], box[2], a.envelope_y, o.pose.standoff_mm));
-  }
+  if (!a.envelope.empty())
+    paths.push_back(sp::envelopePath(a.envelope[0], a.envelope[1], a.envelope[2], a.envelope_y, o.pose.standoff_mm));
   if (paths.empty()) usageError("robot place: give at least one part (a scan or a tool path JSON) or --envelope L,W,H");
   const sp::PlacementSearch s = searchOf(a);
   const sp::ScopedThreads threads(a.threads);
@@ -102,16 +91,22 @@ Command addRobotCommand(CLI::App& app) {
   c_place->add_option("robot", pa.robot, "robot file (spraypath.robot/1, robots/*.json)")->required()->check(CLI::ExistingFile);
   c_place->add_option("parts", pa.parts, "parts: scans (planned with --config) or tool path JSON files")
       ->check(CLI::ExistingFile);
-  c_place->add_option("--envelope", pa.envelope,
-                      "a part envelope L,W,H mm (along × across the belt, top height) as a part too: its top raster");
+  c_place
+      ->add_option("--envelope", pa.envelope,
+                   "a part envelope L,W,H mm (along × across the belt, top height) as a part too: its top raster")
+      ->delimiter(',')
+      ->expected(3);
   c_place->add_option("--envelope-y", pa.envelope_y, "where the envelope starts along the belt, mm (default 0)");
   c_place->add_option("--config", pa.config, "plan options JSON for the scans (as `plan --config`)")->check(CLI::ExistingFile);
   c_place->add_option("--input-units", pa.units, "units of the scans: mm or m (default mm)")->check(CLI::IsMember({"mm", "m"}));
   c_place->add_option("--side", pa.side, "which side of the belt: left (x < 0), right (x > 0) or both (default)")
       ->check(CLI::IsMember({"left", "right", "both"}));
-  c_place->add_option("--across", pa.across,
-                      "nearest and farthest base distance from the belt's centre line, MIN,MAX mm (default 400,2000)");
-  c_place->add_option("--heights", pa.heights, "base heights to try, comma-separated mm (default 0,250,500)");
+  c_place
+      ->add_option("--across", pa.across,
+                   "nearest and farthest base distance from the belt's centre line, MIN,MAX mm (default 400,2000)")
+      ->delimiter(',')
+      ->expected(2);
+  c_place->add_option("--heights", pa.heights, "base heights to try, comma-separated mm (default 0,250,500)")->delimiter(',');
   c_place->add_option("--step", pa.step, "grid step across and along the belt, mm (default 100)")->check(CLI::PositiveNumber);
   c_place->add_option("-o,--output", pa.output, "write the robot file with the placement found as its base");
   return {c_robot, [holder, c_place](const Globals& g) {
