@@ -1,8 +1,9 @@
 // The robot in the loop (issue 15): closed-form inverse kinematics of the IRB 2400, and the
 // feasibility stage on a planned door path (about 1,000 waypoints) in front of it, its cycle time,
-// and the search for where to put the arm.
+// the search for where to put the arm, and the arm following the part on a moving belt.
 #include <benchmark/benchmark.h>
 
+#include "spraypath/belt_reach.hpp"
 #include "spraypath/cycle_time.hpp"
 #include "spraypath/feasibility.hpp"
 #include "spraypath/plan.hpp"
@@ -73,3 +74,16 @@ static void BM_PlaceRobotDoor(benchmark::State& state) {
   state.counters["candidates"] = static_cast<double>(tried);
 }
 BENCHMARK(BM_PlaceRobotDoor)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Conveyor tracking with the robot model (belt_reach.hpp): the door path followed on a belt at
+// 20 mm/s over a 2.1 m window (the robot's base relative to the part at the sync point), every
+// pickup screened, the program settled at the one chosen and its run of pickups followed out.
+static void BM_BeltReachDoor(benchmark::State& state) {
+  sp::ConveyorOptions c;
+  c.sync_distance_mm = 800, c.speed_mm_s = 20, c.window_start_mm = -600, c.window_end_mm = 1500;
+  const sp::MotionOptions motion;
+  std::size_t tried = 0;
+  for (auto _ : state) tried = sp::reachOnTheBelt(doorPath(), 300, motion, irb2400(), c, 0).pickups_tried;
+  state.counters["pickups"] = static_cast<double>(tried);
+}
+BENCHMARK(BM_BeltReachDoor)->Unit(benchmark::kMillisecond)->UseRealTime();

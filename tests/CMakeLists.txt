@@ -38,6 +38,7 @@ add_executable(spraypath_tests
   robot/test_feasibility.cpp
   robot/test_robot_placement.cpp
   robot/test_cycle_time.cpp
+  robot/test_belt_reach.cpp
   pipeline/test_plan.cpp
   pipeline/test_plan_regions.cpp
   pipeline/test_placement.cpp
@@ -54,6 +55,13 @@ if(SPRAYPATH_BUILD_REPORT)
   target_sources(spraypath_tests PRIVATE report/test_report.cpp)
 endif()
 target_include_directories(spraypath_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The suite's own code at -O1 in the dev build (GCC 12: test_plan.cpp 14.4 s instead of 18.5 s at
+# -O2): CI builds the suite twice on two cores. Not lower, and not in the sanitizer build: the
+# library's inline code instantiated in a test file is what the linker may keep (at -O0 with the
+# sanitizers the suite ran ten times slower). A precompiled header of GoogleTest, Eigen, json and
+# the planner's headers gained nothing either (a 276 MB .gch: test_diagnostic.cpp 7.8 s, 5.7 s
+# without).
+target_compile_options(spraypath_tests PRIVATE $<$<CONFIG:RelWithDebInfo>:-O1>)
 target_link_libraries(spraypath_tests PRIVATE spraypath GTest::gtest_main nlohmann_json::nlohmann_json spraypath_build_flags)
 target_compile_definitions(spraypath_tests PRIVATE
   SPRAYPATH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"

@@ -105,6 +105,11 @@ PlanOutputs planOutputs(const PlanArgs& a, sp::PlanOptions& po) {
     out.program = exportOptions(a.program, a.program_out, po.robot, out.delivery.trigger);
     po.motion = out.program->motion(), po.cycle.zone_mm = out.program->zone_mm;
   }
+  if (a.program.tracking == "conveyor" && po.robot) {  // the robot follows the part: checked on the moving belt
+    if (!out.delivery.conveyor) usageError("--tracking conveyor needs the line's conveyor: --conveyor FILE");
+    if (!out.delivery.trigger) usageError("--tracking conveyor needs the part's trigger: --encoder-at-first-frame MM");
+    po.tracking = sp::ConveyorTracking{*out.delivery.conveyor, *out.delivery.trigger};
+  }
   out.delivery.motion = po.motion;
   return out;
 }

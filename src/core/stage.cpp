@@ -51,6 +51,7 @@ constexpr std::array kStageNames{
     "clearance",
     "robot feasibility",
     "cycle time",
+    "belt reach",
     "coverage",
     "film optimisation",
     "film cloud",

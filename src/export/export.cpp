@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "export_writers.hpp"
+#include "spraypath/belt_reach.hpp"
 #include "spraypath/error.hpp"
 
 namespace spraypath {
@@ -88,9 +89,8 @@ void ExportOptions::validate() const {
                     format == ProgramFormat::rapid ? "a signal name" : "an output number", brush_output));
   if (tracking) {
     tracking->conveyor.validate();
-    if (robot)
-      bad("conveyor tracking with a robot model: the arm's reach and configurations along a moving belt are not checked; "
-          "leave out the robot model (the start window then uses the path's time at its speeds) or export static");
+    if (robot && !(tracking->conveyor.speed_mm_s > 0))
+      bad("conveyor tracking with a robot model follows the part in time: give the belt's speed (conveyor speed_mm_s > 0)");
     if (!std::isfinite(tracking->trigger.belt_mm)) bad("the part's trigger (belt position) must be a finite number");
   }
 }
@@ -109,6 +109,73 @@ std::vector<Motion> motionList(const ToolPath& path, double default_speed, const
   return motionList(path, default_speed, o.motion());
 }
 
+namespace {
+
+// Why the joint values checked with the path are not the program's: another robot or other
+// motions (whyNotTheseJoints), or checked on another belt (static against tracked, another trigger
+// or belt speed); empty where they are.
+std::string whyNotTheChecked(const std::vector<Motion>& m, const ExportOptions& o) {
+  if (!o.joints) return "no joint values given with the path";
+  const std::optional<BeltTiming>& belt = o.joints->belt;
+  if (belt && !o.tracking) return "they were checked on the moving belt (conveyor tracking); this program is static";
+  if (!belt && o.tracking) return "they were checked with the part standing still; this program follows it on the belt";
+  if (belt && (std::abs(belt->trigger_mm - o.tracking->trigger.belt_mm) > 1e-6 ||
+               std::abs(belt->speed_mm_s - o.tracking->conveyor.speed_mm_s) > 1e-6))
+    return fmt::format(
+        "they were checked for the trigger at {:.3f} mm and a belt at {:.1f} mm/s, this program's are {:.3f} mm "
+        "and {:.1f} mm/s",
+        belt->trigger_mm, belt->speed_mm_s, o.tracking->trigger.belt_mm, o.tracking->conveyor.speed_mm_s);
+  return whyNotTheseJoints(m, *o.joints, *o.robot);
+}
+
+[[noreturn]] void cannotRunPass(const FeasibilityResult& f, const ExportOptions& o, const std::string& why, const char* where) {
+  const auto bad = std::find_if(f.passes.begin(), f.passes.end(), [](const PassJoints& p) { return !p.feasible; });
+  throw Error(ErrorKind::unsafe,
+              fmt::format("{} cannot run pass {} of this tool path with its orientations{} ({}): plan it with --robot for "
+                          "this robot{}; no program written{}",
+                          o.robot->name, bad == f.passes.end() ? 0 : bad->pass + 1, where,
+                          bad == f.passes.end() ? "" : bad->reason, o.tracking ? " and --tracking conveyor" : "",
+                          o.joints ? fmt::format(" (the joint values its plan checked do not apply: {})", why) : ""));
+}
+
+// The joint values of the program's motions checked afresh on the robot (the path's orientations
+// kept): standing still, or on the moving belt at the pickup the belt check chooses.
+CheckedJoints checkAfresh(const ToolPath& path, double default_speed, const std::vector<Motion>& m, const ExportOptions& o,
+                          const std::string& why) {
+  FeasibilityOptions own;
+  own.keep_orientations = true;
+  if (o.tracking) {
+    BeltReachOptions bo;
+    bo.feasibility = own;
+    BeltReach b =
+        reachOnTheBelt(path, default_speed, o.motion(), *o.robot, o.tracking->conveyor, o.tracking->trigger.belt_mm, bo);
+    if (!b.reached && !b.feasibility.feasible) cannotRunPass(b.feasibility, o, why, " on the moving belt");
+    if (!b.reached)
+      throw Error(ErrorKind::unsafe,
+                  fmt::format("{} cannot follow the part on the belt: {}; no program written", o.robot->name, b.problem));
+    return {o.robot->name, robotFingerprint(*o.robot), std::move(*b.joints), std::move(b.timing)};
+  }
+  const FeasibilityResult f = checkFeasibility(path, *o.robot, own);
+  if (!f.feasible) cannotRunPass(f, o, why, "");
+  return {o.robot->name, robotFingerprint(*o.robot), programJoints(m, f, *o.robot, o.joint_move_check), std::nullopt};
+}
+
+// On the moving belt with the robot model: the work frame that puts the part, at the sync
+// point, where the robot file's base says (W = base⁻¹ moved by the sync distance along the part's
+// y), home where the check had it (over the part at the pickup: moved back by sync + trigger +
+// pickup along the belt, W carries it forward again), and the program's pickup the checked one.
+void onTheBeltAsChecked(const BeltTiming& t, const RobotModel& robot, ExportOptions& opt, std::vector<Motion>& m) {
+  const double sync = opt.tracking->conveyor.sync_distance_mm;
+  Eigen::Isometry3d w = robot.base.inverse();
+  w.translate(Eigen::Vector3d(0, sync, 0));
+  opt.work_frame = Frame6::fromIsometry(w);
+  for (Motion& mo : m)
+    if (mo.role == Motion::Role::home) mo.pose.pretranslate(Eigen::Vector3d(0, -(sync + t.trigger_mm + t.pickup_mm), 0));
+  opt.tracking->conveyor.window_start_mm = t.pickup_mm;
+}
+
+}  // namespace
+
 ExportResult exportProgram(const ToolPath& path, double default_speed, const ExportOptions& o) {
   if (path.safe && !*path.safe)
     throw Error(ErrorKind::unsafe,
@@ -120,35 +187,21 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
   if (o.robot) {  // the joint values every target is checked at: the configuration the program carries
     opt.work_frame = Frame6::fromIsometry(o.robot->base.inverse());
     opt.tool_frame = Frame6::fromIsometry(o.robot->tool);
-    const std::string why = o.joints ? whyNotTheseJoints(m, *o.joints, *o.robot) : "no joint values given with the path";
-    if (why.empty()) {
-      joints = o.joints->joints;
-    } else {
-      FeasibilityOptions own;
-      own.keep_orientations = true;
-      const FeasibilityResult f = checkFeasibility(path, *o.robot, own);
-      if (!f.feasible) {
-        const auto bad = std::find_if(f.passes.begin(), f.passes.end(), [](const PassJoints& p) { return !p.feasible; });
-        throw Error(ErrorKind::unsafe,
-                    fmt::format("{} cannot run pass {} of this tool path with its orientations ({}): plan it with --robot for "
-                                "this robot; no program written{}",
-                                o.robot->name, bad->pass + 1, bad->reason,
-                                o.joints ? fmt::format(" (the joint values its plan checked do not apply: {})", why) : ""));
-      }
-      joints = programJoints(m, f, *o.robot, o.joint_move_check);
-      checked_afresh = why;
-    }
+    checked_afresh = whyNotTheChecked(m, o);
+    const CheckedJoints checked = checked_afresh.empty() ? *o.joints : checkAfresh(path, default_speed, m, o, checked_afresh);
+    joints = checked.joints;
     if (!joints->complete)
       throw Error(ErrorKind::unsafe,
                   fmt::format("{} cannot run the program's moves: {}; no program written", o.robot->name, joints->problem));
     for (std::size_t k : joints->joint_moves) m[k].kind = Motion::Kind::joint;  // as the robot was checked to run them
+    if (checked.belt) onTheBeltAsChecked(*checked.belt, *o.robot, opt, m);
   }
   if (o.brushes) {  // every motion's brush, by its kind of segment
     const std::vector<int> b = motionBrushes(m, path, *o.brushes);
     for (std::size_t k = 0; k < m.size(); ++k) m[k].brush = b[k];
   }
   if (o.tracking) {  // every target but home in the part's frame, which the controller carries along the belt
-    (void)conveyorFrame(o.tracking->conveyor, o.work_frame.isometry());  // refuses a conveyor frame off the belt's line
+    (void)conveyorFrame(o.tracking->conveyor, opt.work_frame.isometry());  // refuses a conveyor frame off the belt's line
     const Eigen::Isometry3d to_part = toPartFrame(o.tracking->trigger);
     for (Motion& mo : m)
       if (mo.role != Motion::Role::home) mo.pose = to_part * mo.pose;

@@ -69,7 +69,9 @@ ExportResult writeUr(const std::vector<Motion>& m, const ProgramJoints* q, const
       const double after = (m[k + 1].pose.translation() - mo.pose.translation()).norm();
       blend = std::min(o.zone_mm, 0.45 * std::min(before, after));
     }
-    if (mo.kind == Motion::Kind::joint && q) {  // the joint values checked: the controller takes their configuration
+    // The joint values checked: the controller takes their configuration (on the moving belt they
+    // hold at one instant only: a tracked joint move goes to the pose, solved as the part moves).
+    if (mo.kind == Motion::Kind::joint && q && !tracked) {
       const Joints& j = q->joints[k];
       s += fmt::format("  movej([{},{},{},{},{},{}], a=1.4, v=1.05)\n", q9(j[0]), q9(j[1]), q9(j[2]), q9(j[3]), q9(j[4]),
                        q9(j[5]));

@@ -31,10 +31,6 @@ void LineConfig::validate() const {
   if (conveyor) conveyor->validate();
   if (output.track_conveyor && !conveyor)
     throw Error(ErrorKind::usage, "line: output.program.tracking \"conveyor\" needs the \"conveyor\" block (docs/conveyor.md)");
-  if (output.track_conveyor && plan.robot)
-    throw Error(ErrorKind::usage,
-                "line: conveyor-tracked programs with a robot model: the arm's reach along the moving belt is not checked; "
-                "leave out \"robot\" (the start window then uses the path's time at its speeds) or use static programs");
   if (conveyor && !(conveyor->speed_mm_s > 0))
     throw Error(ErrorKind::usage,
                 "line: the conveyor's start window needs the belt speed (conveyor.speed_mm_s or scan.speed_mm_s)");

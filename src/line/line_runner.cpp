@@ -370,10 +370,16 @@ class Runner {
                                         : fmt::format("not used: {}", p.neighbours->abandoned()));
     }
     if (p.boundary) p.boundary->finish(p.cloud.points);
-    std::optional<PlanOptions> with_gaps;  // the scan holes its dropouts left: one part across them
-    if (!p.scan_gaps.empty()) with_gaps.emplace(c_.plan).scan_gaps = p.scan_gaps;
+    // The part's own options: the scan holes its dropouts left (one part across them), and with
+    // the robot following it on the belt, its trigger.
+    std::optional<PlanOptions> own;
+    if (!p.scan_gaps.empty()) own.emplace(c_.plan).scan_gaps = p.scan_gaps;
+    if (c_.output.track_conveyor && c_.plan.robot) {
+      if (!own) own.emplace(c_.plan);
+      own->tracking = ConveyorTracking{*c_.conveyor, PartTrigger{p.first_frame, p.first_belt_mm}};
+    }
     PlanResult r = plan(
-        p.cloud, with_gaps ? *with_gaps : c_.plan,
+        p.cloud, own ? *own : c_.plan,
         {search_ ? &*search_ : nullptr, &tree, p.neighbours ? &*p.neighbours : nullptr, p.boundary ? &*p.boundary : nullptr});
     r.path.stages.insert(r.path.stages.begin(), first.begin(), first.end());
     r.diagnostics.insert(r.diagnostics.begin(), p.diagnostics.begin(), p.diagnostics.end());

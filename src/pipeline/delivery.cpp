@@ -11,7 +11,9 @@ PartOnLine placeOnLine(PlanResult& plan, const PartTrigger& trigger, const std::
   // The robot's cycle time, else the program's moves at their speeds.
   line.program_time_from = plan.cycle ? "robot cycle time" : "path at its speeds";
   const double program_s = plan.cycle ? plan.cycle->total_s : motionTime(motionList(plan.path, plan.gun_speed_mm_s, motion));
-  line.window = startWindow(*conveyor, trigger, program_s);
+  ConveyorOptions at = *conveyor;  // with the robot on the belt: the program starts at the pickup its check chose
+  if (plan.belt && plan.belt->reached) at.window_start_mm = plan.belt->pickup_mm;
+  line.window = startWindow(at, trigger, program_s);
   const StartWindow& w = *line.window;
   if (!w.fits && plan.usable()) {
     plan.verdict = Verdict::too_long_for_window;

@@ -41,6 +41,14 @@ void PlanOptions::validate() const {
   feasibility.validate();
   cycle.validate();
   if (robot) robot->validate();
+  if (tracking) {
+    tracking->conveyor.validate();
+    if (!robot) throw Error(ErrorKind::usage, "plan: tracking with the robot model needs the robot (PlanOptions::robot)");
+    if (!(tracking->conveyor.speed_mm_s > 0))
+      throw Error(ErrorKind::usage, "plan: following the part on the belt needs the belt speed (conveyor speed_mm_s > 0)");
+    if (!std::isfinite(tracking->trigger.belt_mm))
+      throw Error(ErrorKind::usage, "plan: the part's trigger (belt position) must be a finite number");
+  }
   if (brushes) brushes->validate();
   for (const ScanGap& g : scan_gaps)
     if (!std::isfinite(g.from_mm) || !std::isfinite(g.to_mm) || !(g.from_mm < g.to_mm))

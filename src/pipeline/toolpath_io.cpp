@@ -287,8 +287,25 @@ json checkedJointsJson(const CheckedJoints& c) {
     q.push_back(std::move(row));
   }
   for (std::uint8_t b : c.joints.branch) conf.push_back(b);
-  return {{"robot", c.robot},           {"fingerprint", c.fingerprint},     {"motions", c.joints.joints.size()},
-          {"joints_deg", std::move(q)}, {"configuration", std::move(conf)}, {"joint_moves", c.joints.joint_moves}};
+  json j = {{"robot", c.robot},           {"fingerprint", c.fingerprint},     {"motions", c.joints.joints.size()},
+            {"joints_deg", std::move(q)}, {"configuration", std::move(conf)}, {"joint_moves", c.joints.joint_moves}};
+  if (c.belt)  // on the moving belt: where the part was when each target was reached
+    j["belt"] = {{"speed_mm_s", c.belt->speed_mm_s},
+                 {"trigger_mm", c.belt->trigger_mm},
+                 {"pickup_mm", c.belt->pickup_mm},
+                 {"arrival_s", c.belt->arrival_s}};
+  return j;
+}
+
+// Conveyor tracking with the robot: the pickups on the moving belt (`robot.belt`).
+json beltJson(const PlanResult::OnTheBelt& b) {
+  return {{"reached", b.reached},
+          {"pickup_mm", b.pickup_mm},
+          {"serves_mm", b.reached ? json::array({b.from_mm, b.to_mm}) : json(nullptr)},
+          {"latest_pickup_mm", b.latest_pickup_mm},
+          {"pickups_tried", b.pickups_tried},
+          {"pickups_reached", b.pickups_reached},
+          {"problem", b.problem.empty() ? json(nullptr) : json(b.problem)}};
 }
 
 // The robot feasibility stage (--robot) and the program's time on the robot.
@@ -318,7 +335,8 @@ void robotBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
                   {"moves_problem", plan.robot_moves_problem.empty() ? json(nullptr) : json(plan.robot_moves_problem)},
                   {"passes", std::move(passes)},
                   {"cycle_time", nullptr},
-                  {"program", plan.program_joints ? checkedJointsJson(*plan.program_joints) : json(nullptr)}};
+                  {"program", plan.program_joints ? checkedJointsJson(*plan.program_joints) : json(nullptr)},
+                  {"belt", plan.belt ? beltJson(*plan.belt) : json(nullptr)}};
     if (plan.cycle) {  // the program's time on the robot
       const CycleTimeResult& c = *plan.cycle;
       json per = json::array(), slow = json::array();

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -113,7 +114,7 @@ class DocumentReader {
 
   // `robot.program`: one row of six joint values (degrees) and a configuration per motion.
   [[nodiscard]] CheckedJoints checkedJoints(const json& p) const {
-    CheckedJoints c{p.at("robot").get<std::string>(), p.at("fingerprint").get<std::string>(), {}};
+    CheckedJoints c{p.at("robot").get<std::string>(), p.at("fingerprint").get<std::string>(), {}, std::nullopt};
     const std::size_t n = count(p, "motions", 0);
     const json &q = p.at("joints_deg"), &conf = p.at("configuration");
     if (!q.is_array() || !conf.is_array() || q.size() != n || conf.size() != n)
@@ -136,6 +137,17 @@ class DocumentReader {
     }
     c.joints.via.assign(n, {});
     c.joints.complete = true;
+    if (p.contains("belt") && !p["belt"].is_null()) {  // checked on the moving belt
+      const json& b = p["belt"];
+      BeltTiming& t = c.belt.emplace();
+      t.speed_mm_s = b.at("speed_mm_s").get<double>();
+      t.trigger_mm = b.at("trigger_mm").get<double>();
+      t.pickup_mm = b.at("pickup_mm").get<double>();
+      t.arrival_s = b.at("arrival_s").get<std::vector<double>>();
+      if (t.arrival_s.size() != n || !(t.speed_mm_s > 0) || !std::isfinite(t.trigger_mm) || !std::isfinite(t.pickup_mm) ||
+          !std::all_of(t.arrival_s.begin(), t.arrival_s.end(), [](double v) { return std::isfinite(v); }))
+        bad(fmt::format("\"robot.program.belt\" must hold a belt speed > 0, finite trigger and pickup, and {} arrivals", n));
+    }
     return c;
   }
 

@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 
+#include "spraypath/belt_reach.hpp"
 #include "spraypath/error.hpp"
 
 namespace spraypath {
@@ -257,7 +258,13 @@ ProgramJoints programJoints(const std::vector<Motion>& m, const FeasibilityResul
   return JointPlanner(m, f, robot, check).run();
 }
 
-std::string whyNotTheseJoints(const std::vector<Motion>& m, const CheckedJoints& checked, const RobotModel& robot) {
+std::string whyNotTheseJoints(const std::vector<Motion>& motions, const CheckedJoints& checked, const RobotModel& robot) {
+  if (checked.belt && checked.belt->arrival_s.size() != motions.size())
+    return fmt::format("their belt timing is for {} motions, this program has {}", checked.belt->arrival_s.size(),
+                       motions.size());
+  std::vector<Motion> on_belt;  // on the moving belt: the targets where the robot meets them
+  if (checked.belt) on_belt = motionsOnTheBelt(motions, *checked.belt);
+  const std::vector<Motion>& m = checked.belt ? on_belt : motions;
   if (checked.fingerprint != robotFingerprint(robot))
     return fmt::format(
         "they were checked on {} of fingerprint {}, this robot file's is {} (another robot, or another base, "

@@ -7,6 +7,7 @@
 
 #include <set>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -344,6 +345,50 @@ TEST(LineRunner, APartThatCannotBeWrittenIsLoggedRemovedAndTheLineGoesOn) {
   EXPECT_EQ(f.events_lost, echoed.size() - 1);  // line_finished is echoed after the count is taken
   EXPECT_NE(err.find("cannot write the event log /dev/full (No space left on device)"), std::string::npos) << err;
   for (const std::string& line : echoed) EXPECT_NE(err.find(line), std::string::npos) << line;
+
+  // The event log full for a while, then writable again (the process's file size limit lowered to
+  // the log's size as part 1 is planned, raised two lines later): those two lines go to standard
+  // error, the next line written is event_log_resumed with their count, and the log stays one
+  // object per line. (A part whose files fall in that while is not written, and says so.)
+  c.output.folder = dir / "resumed";
+  c.output.events.clear();
+  const fs::path log = dir / "resumed" / "events.jsonl";
+  rlimit before{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &before), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);  // a write past the limit fails with EFBIG instead
+  std::vector<std::string> dropped;
+  int limited = -1;  // lines echoed since the limit was lowered; -1: not yet
+  ::testing::internal::CaptureStderr();
+  const sp::LineSummary rs = sp::runLine(c, {}, [&](const std::string& line) {
+    if (limited >= 0 && limited < 2 && ++limited > 0) dropped.push_back(line);
+    if (limited == 2) {
+      ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &before), 0);
+      limited = 3;
+    }
+    if (limited < 0 && line.find("\"part_planned\"") != std::string::npos) {
+      rlimit full = before;
+      full.rlim_cur = static_cast<rlim_t>(fs::file_size(log));
+      ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &full), 0);
+      limited = 0;
+    }
+  });
+  const std::string resumed_err = ::testing::internal::GetCapturedStderr();
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &before), 0);
+  std::signal(SIGXFSZ, old_handler);
+  ASSERT_EQ(dropped.size(), 2u);
+  EXPECT_EQ(rs.events_lost, 2u);
+  EXPECT_EQ(rs.planned + rs.not_written, 3u);
+  const auto rev = events(log);  // every line one whole object
+  const auto back = named(rev, "event_log_resumed");
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0]["lost"], 2);
+  const std::string text = sp::readAll(log);
+  for (const std::string& line : dropped) {
+    EXPECT_EQ(text.find(line), std::string::npos) << line;
+    EXPECT_NE(resumed_err.find(line), std::string::npos) << line;
+  }
+  EXPECT_NE(resumed_err.find("(File too large)"), std::string::npos) << resumed_err;
+  EXPECT_EQ(rev.back()["event"], "line_finished");
 }
 
 // The line config's keys: every one documented with its block, read back from what the config
@@ -422,21 +467,24 @@ TEST(LineRunner, WorkersPlanWithTheConfiguredThreads) {
 
 // The command line: a config read from a file (paths relative to it), profiles from stdin in CSV,
 // a robot program per part; then SIGTERM during a real-time replay exits 0 with the log closed.
-TEST(LineRunner, CommandLineStdinProgramsAndSigterm) {
-  const fs::path dir = scratch();
+// Two parts 1 m apart as the CSV a sensor bridge pipes in, `dir`/line.csv, with a garbled line.
+void writeTwoPartCsv(const fs::path& dir) {
   sp::LineStreamOptions so;
   so.parts = 2;
   so.pitch_mm = 2;
   so.side_by_side = 0;
   sp::LineGenerator g(so);
-  {
-    std::ofstream csv(dir / "line.csv");
-    csv << "frame,x,z\n";
-    sp::ProfileFrame f;
-    while (g.next(f.counter, f.samples))
-      for (const auto& x : f.samples) csv << f.counter << ',' << x.x() << ',' << x.y() << '\n';
-    csv << "this line is garbled\n";
-  }
+  std::ofstream csv(dir / "line.csv");
+  csv << "frame,x,z\n";
+  sp::ProfileFrame f;
+  while (g.next(f.counter, f.samples))
+    for (const auto& x : f.samples) csv << f.counter << ',' << x.x() << ',' << x.y() << '\n';
+  csv << "this line is garbled\n";
+}
+
+TEST(LineRunner, CommandLineStdinProgramsAndSigterm) {
+  const fs::path dir = scratch();
+  writeTwoPartCsv(dir);
   std::ofstream(dir / "line.json") << R"({"source": {"type": "stdin", "format": "csv"},
     "scan": {"sensor_height_mm": 600, "pitch_mm_per_frame": 2, "rate_hz": 250},
     "plan": {"step_mm": 10},
@@ -499,6 +547,35 @@ TEST(LineRunner, CommandLineStdinProgramsAndSigterm) {
   EXPECT_TRUE(fs::exists(dir / "replay" / "000001" / "part_000001.mod"));
   EXPECT_EQ(rev.back()["event"], "line_finished");
   EXPECT_TRUE(rev.back()["stopped"].get<bool>());
+}
+
+// Following the parts on the belt (conveyor tracking with the robot model): the robot's base is
+// relative to each part as it reaches the sync point, so both parts of the stream the static cell
+// above reached one of come within its reach; each program starts at the pickup its own check on
+// the moving belt chose.
+TEST(LineRunner, TrackedProgramsWithTheRobotFollowEachPart) {
+  const fs::path dir = scratch();
+  writeTwoPartCsv(dir);
+  std::ofstream(dir / "tracked.json") << R"({"source": {"type": "stdin", "format": "csv"},
+    "scan": {"sensor_height_mm": 600, "pitch_mm_per_frame": 2, "rate_hz": 250},
+    "conveyor": {"sync_distance_mm": 800, "counts_per_mm": 10, "speed_mm_s": 20, "window_mm": [-600, 700]},
+    "output": {"folder": "tracked", "program": {"format": "rapid", "tracking": "conveyor"}},
+    "robot": ")" + (fs::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json").string() +
+                                             R"("})";
+  ASSERT_EQ(
+      sh(fmt::format("{} line --config {} -q < {}", SPRAYPATH_CLI, (dir / "tracked.json").string(), (dir / "line.csv").string())),
+      0);
+  const auto tracked_ev = events(dir / "tracked" / "events.jsonl");
+  ASSERT_EQ(named(tracked_ev, "part_planned").size(), 2u);
+  EXPECT_EQ(tracked_ev.back()["unreachable"], 0);
+  for (const char* part : {"000001", "000002"}) {
+    const sp::ToolPathDocument doc = sp::readToolPath(dir / "tracked" / part / "toolpath.json");
+    ASSERT_TRUE(doc.checked_joints && doc.checked_joints->belt) << part;
+    const std::string mod = sp::readAll(dir / "tracked" / part / fmt::format("part_{}.mod", part));
+    EXPECT_NE(mod.find(fmt::format("WaitWObj wobjSpray\\RelDist:={:.6f};", doc.checked_joints->belt->pickup_mm)),
+              std::string::npos)
+        << part;
+  }
 }
 
 TEST(LineRunner, ConfigErrorsNameTheKey) {

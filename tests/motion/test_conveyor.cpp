@@ -2,18 +2,22 @@
 // controller model (the reader of tests/support/program_readers.hpp plus the tracking construct
 // parsed here) puts the gun, relative to the moving part, where the plan put it, within 0.1 mm
 // and 0.1°; and the start window.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <map>
 #include <numbers>
 #include <regex>
 
 #include "support/program_readers.hpp"
 #include "spraypath/conveyor.hpp"
+#include "spraypath/delivery.hpp"
 #include "spraypath/error.hpp"
 #include "spraypath/export.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
+#include "spraypath/toolpath_io.hpp"
 
 namespace sp = spraypath;
 namespace pr = program_readers;
@@ -22,17 +26,20 @@ namespace {
 
 constexpr double kTrigger = 1500;  // belt position of the part's first profile, mm
 
-// A door scanned 1.5 m down the belt (its first profile at y = 1500 mm), planned with defaults.
+// A door scanned 1.5 m down the belt (its first profile at y = 1500 mm).
+sp::PointCloud doorAtTheTrigger() {
+  sp::ScannerOptions so;
+  so.yaw_deg = 25, so.noise_mm = 0.1, so.x_pitch_mm = so.frame_pitch_mm = 3;
+  sp::PointCloud cloud = sp::synthesize(sp::makePart("door"), so).cloud;
+  float lo = cloud.points.front().y();
+  for (const auto& p : cloud.points) lo = std::min(lo, p.y());
+  for (auto& p : cloud.points) p.y() += static_cast<float>(kTrigger) - lo;
+  return cloud;
+}
+
+// That door planned with defaults.
 const sp::PlanResult& door() {
-  static const sp::PlanResult r = [] {
-    sp::ScannerOptions so;
-    so.yaw_deg = 25, so.noise_mm = 0.1, so.x_pitch_mm = so.frame_pitch_mm = 3;
-    sp::PointCloud cloud = sp::synthesize(sp::makePart("door"), so).cloud;
-    float lo = cloud.points.front().y();
-    for (const auto& p : cloud.points) lo = std::min(lo, p.y());
-    for (auto& p : cloud.points) p.y() += static_cast<float>(kTrigger) - lo;
-    return sp::plan(cloud, {});
-  }();
+  static const sp::PlanResult r = sp::plan(doorAtTheTrigger(), {});
   return r;
 }
 
@@ -302,7 +309,7 @@ TEST(Conveyor, CsvAndYamlGiveThePosesInThePartsFrame) {
   EXPECT_NE(yaml.find("trigger: {frame: 4321, belt_mm: 1500.000000, counts: 18750.000000}"), std::string::npos);
 }
 
-TEST(Conveyor, TrackingIsRefusedWithARobotModelAndBadOptions) {
+TEST(Conveyor, TrackingIsRefusedWithBadOptions) {
   sp::ExportOptions o = tracked(sp::ProgramFormat::rapid);
   auto refused = [&](const sp::ExportOptions& x, const char* what) {
     try {
@@ -324,7 +331,8 @@ TEST(Conveyor, TrackingIsRefusedWithARobotModelAndBadOptions) {
   refused(bad, "sync_distance_mm must be >= 0");
   bad = o;
   bad.robot = sp::RobotModel{};
-  refused(bad, "not checked");
+  bad.tracking->conveyor.speed_mm_s = 0;
+  refused(bad, "give the belt's speed");
 }
 
 TEST(Conveyor, StartWindowSaysWhenThePartIsPickedUpAndWhetherItFinishes) {
@@ -352,4 +360,117 @@ TEST(Conveyor, MotionTimeIsEveryMoveAtItsSpeed) {
   m[1].pose.translation() = Eigen::Vector3d(300, 400, 0), m[1].speed_mm_s = 250;   // 500 mm: 2 s
   m[2].pose.translation() = Eigen::Vector3d(300, 400, 100), m[2].speed_mm_s = 50;  // 100 mm: 2 s
   EXPECT_DOUBLE_EQ(sp::motionTime(m), 4);
+}
+
+namespace {
+
+// Issue 36, item 2: the door on the belt with the bundled IRB 2400, whose base is given relative
+// to the part when it reaches the sync point; the belt at 20 mm/s, the controller's conveyor base
+// frame calibrated somewhere along the line (x along the travel, which is the part's −y as the
+// robot sees it).
+struct OnTheBelt {
+  sp::RobotModel robot;
+  sp::PlanOptions plan;
+  sp::ExportOptions program;
+  sp::PlanResult result;
+};
+OnTheBelt onTheBelt(double window_start, double window_end) {
+  OnTheBelt b;
+  b.robot = sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json");
+  sp::ConveyorTracking t;
+  t.conveyor.sync_distance_mm = 800, t.conveyor.counts_per_mm = 12.5, t.conveyor.speed_mm_s = 20;
+  t.conveyor.window_start_mm = window_start, t.conveyor.window_end_mm = window_end;
+  Eigen::Isometry3d c = Eigen::Isometry3d::Identity();
+  c.linear() << 0, 1, 0, -1, 0, 0, 0, 0, 1;  // x = −y, y = x, z = z of the part's frame
+  c.translation() = Eigen::Vector3d(200, 300, -50);
+  t.conveyor.frame = b.robot.base.inverse() * c;
+  t.trigger = {4321, kTrigger};
+  b.program.format = sp::ProgramFormat::rapid;
+  b.program.robot = b.robot;
+  b.program.tracking = t;
+  b.plan.robot = b.robot;
+  b.plan.tracking = t;
+  b.plan.motion = b.program.motion();
+  b.result = sp::plan(doorAtTheTrigger(), b.plan);
+  return b;
+}
+
+}  // namespace
+
+TEST(Conveyor, WithTheRobotModelEveryTargetIsMetWhereTheBeltHasCarriedThePart) {
+  OnTheBelt b = onTheBelt(-600, 700);
+  const sp::PlanResult& r = b.result;
+  ASSERT_EQ(r.verdict, sp::Verdict::ok) << r.verdict_message;
+  ASSERT_TRUE(r.belt && r.belt->reached && r.program_joints && r.program_joints->belt && r.cycle);
+  const sp::BeltTiming& t = *r.program_joints->belt;
+  EXPECT_LE(r.belt->from_mm, r.belt->pickup_mm);
+  EXPECT_GE(r.belt->to_mm, r.belt->pickup_mm);
+  EXPECT_GE(r.belt->from_mm, -600);
+  EXPECT_LE(r.belt->to_mm, r.belt->latest_pickup_mm);
+  EXPECT_NEAR(t.arrival_s.back(), r.cycle->total_s, 0.01);
+  // The start window starts at the pickup the check chose, and fits.
+  const sp::Delivery d = sp::deliver(b.result, b.plan,
+                                     {.source = {"door", 0, "mm"},
+                                      .trigger = b.plan.tracking->trigger,
+                                      .conveyor = b.plan.tracking->conveyor,
+                                      .motion = b.plan.motion});
+  ASSERT_TRUE(d.line && d.line->window);
+  EXPECT_NEAR(d.line->window->pickup_belt_mm, kTrigger + 800 + r.belt->pickup_mm, 1e-9);
+  EXPECT_TRUE(d.line->window->fits);
+  // The RAPID program on the controller: a target in wobjSpray is at C·Tx(s)·U·target when the
+  // conveyor is at s; at each motion's arrival (s = pickup + speed × arrival) that is where the
+  // checked joint values put the gun (forward kinematics, in the robot base), home too.
+  const std::optional<sp::ExportResult> program = sp::deliverProgram(r, b.program);
+  ASSERT_TRUE(program && program->joints_as_checked) << (program ? program->checked_afresh_because : "no program");
+  const std::string text = program->files.front().text;
+  EXPECT_NE(text.find(fmt::format("WaitWObj wobjSpray\\RelDist:={:.6f};", r.belt->pickup_mm)), std::string::npos);
+  const Eigen::Isometry3d c = *b.program.tracking->conveyor.frame;
+  const Eigen::Isometry3d u = rapidFrame(text, "wobjSpray"), home = rapidFrame(text, "wobjHome");
+  const std::vector<pr::Parsed> moves = pr::readRapid(text);
+  const std::vector<sp::Joints>& q = r.program_joints->joints.joints;
+  ASSERT_EQ(moves.size(), q.size());
+  double worst_mm = 0, worst_deg = 0;
+  for (std::size_t k = 0; k < moves.size(); ++k) {
+    const bool tracked = moves[k].frame == "wobjSpray";
+    EXPECT_EQ(tracked, k > 0 && k + 1 < moves.size()) << k;
+    const double s = t.pickup_mm + t.speed_mm_s * t.arrival_s[k];
+    const Eigen::Isometry3d gun = tracked ? c * Eigen::Translation3d(s, 0, 0) * u * moves[k].pose : home * moves[k].pose;
+    const Eigen::Isometry3d arm = sp::forwardKinematics(b.robot.arm, q[k]) * b.robot.tool;
+    worst_mm = std::max(worst_mm, (gun.translation() - arm.translation()).norm());
+    worst_deg = std::max(worst_deg, Eigen::AngleAxisd(gun.linear().transpose() * arm.linear()).angle() * 180 / std::numbers::pi);
+  }
+  EXPECT_LT(worst_mm, 0.05);
+  EXPECT_LT(worst_deg, 0.05);
+  // Planned, then exported from its tool path with the same robot: the same program, byte for byte.
+  const sp::ToolPathDocument doc = sp::parseToolPath(d.toolpath_json, "door.toolpath.json");
+  ASSERT_TRUE(doc.checked_joints && doc.checked_joints->belt);
+  sp::ExportOptions again = b.program;
+  again.joints = doc.checked_joints;
+  const sp::ExportResult e = sp::exportProgram(doc.path, r.gun_speed_mm_s, again);
+  EXPECT_TRUE(e.joints_as_checked) << e.checked_afresh_because;
+  EXPECT_EQ(e.files.front().text, text);
+  // Another trigger is another belt: checked afresh, and said why.
+  again.tracking->trigger.belt_mm += 40;
+  const sp::ExportResult other = sp::exportProgram(doc.path, r.gun_speed_mm_s, again);
+  EXPECT_FALSE(other.joints_as_checked);
+  EXPECT_NE(other.checked_afresh_because.find("trigger"), std::string::npos) << other.checked_afresh_because;
+}
+
+TEST(Conveyor, WithTheRobotModelAWindowTooShortOrOutOfReachIsRefused) {
+  // The whole program would need the part to stay in reach for its cycle: 100 mm of window at
+  // 20 mm/s is 5 s.
+  OnTheBelt b = onTheBelt(0, 100);
+  const sp::PlanResult& r = b.result;
+  const sp::Delivery d = sp::deliver(b.result, b.plan,
+                                     {.source = {"door", 0, "mm"},
+                                      .trigger = b.plan.tracking->trigger,
+                                      .conveyor = b.plan.tracking->conveyor,
+                                      .motion = b.plan.motion});
+  EXPECT_EQ(r.verdict, sp::Verdict::too_long_for_window) << r.verdict_message;
+  EXPECT_FALSE(sp::deliverProgram(r, b.program).has_value());
+  // A window 3 m down the belt: the part never comes within the arm's reach.
+  const OnTheBelt far = onTheBelt(3000, 9000);
+  EXPECT_EQ(far.result.verdict, sp::Verdict::unreachable);
+  EXPECT_NE(far.result.verdict_message.find("on the moving belt: no pickup in [3000,"), std::string::npos)
+      << far.result.verdict_message;
 }

@@ -271,7 +271,7 @@ TEST(ToolPathIo, TheCheckedJointValuesReadBack) {
   pj.joint_moves = {1};
   pj.via.assign(3, {});
   pj.complete = true;
-  plan.program_joints = sp::CheckedJoints{"arm", "fnv1a64:0123456789abcdef", pj};
+  plan.program_joints = sp::CheckedJoints{"arm", "fnv1a64:0123456789abcdef", pj, std::nullopt};
   const std::string text = sp::toolPathToJson(plan, o, {"scan.ply", 1234, "mm"});
   const auto d = sp::parseToolPath(text, "x.json");
   ASSERT_TRUE(d.checked_joints.has_value());

@@ -143,7 +143,7 @@ TEST(CycleTime, ExactStopsTakeLongerThanBlends) {
 TEST(CycleTime, CheckedJointsApplyOnlyToTheirRobotAndTheirMotions) {
   const sp::RobotModel robot = irb2400();
   const Program p = program(robot, {down(-300, 300, 300), down(-300, 500, 300), down(-200, 500, 300)}, 300);
-  const sp::CheckedJoints checked{robot.name, sp::robotFingerprint(robot), p.joints};
+  const sp::CheckedJoints checked{robot.name, sp::robotFingerprint(robot), p.joints, std::nullopt};
   EXPECT_EQ(sp::whyNotTheseJoints(p.motions, checked, robot), "");
   EXPECT_EQ(checked.fingerprint.rfind("fnv1a64:", 0), 0u);
   EXPECT_EQ(checked.fingerprint.size(), 8u + 16u);

@@ -58,6 +58,7 @@ enum class StageId : std::uint8_t {
   clearance,
   robot_feasibility,
   cycle_time,
+  belt_reach,  ///< "belt reach": the robot follows the part on the moving belt (conveyor tracking with the robot model)
   coverage,
   film_optimisation,
   film_cloud,

@@ -36,7 +36,8 @@ struct Delivery {
 /// The part on the line: its trigger and, with the conveyor, the start window for the program's
 /// time (the robot's cycle time when the plan has one, else the moves by `motion` at their
 /// speeds; none for a path without waypoints); where an ok plan's program cannot finish inside
-/// the window its verdict becomes too_long_for_window, with the reason.
+/// the window its verdict becomes too_long_for_window, with the reason. With the robot on the
+/// belt (PlanResult::belt) the program starts at the pickup its check chose.
 [[nodiscard]] PartOnLine placeOnLine(PlanResult& plan, const PartTrigger& trigger, const std::optional<ConveyorOptions>& conveyor,
                                      const MotionOptions& motion);
 

@@ -7,10 +7,11 @@
 #include <optional>
 #include <string>
 
+#include "spraypath/belt_reach.hpp"
 #include "spraypath/brush.hpp"
 #include "spraypath/clearance.hpp"
 #include "spraypath/coating.hpp"
-
+#include "spraypath/conveyor.hpp"
 #include "spraypath/edges.hpp"
 #include "spraypath/cycle_time.hpp"
 #include "spraypath/feasibility.hpp"
@@ -132,6 +133,12 @@ struct PlanOptions {
   /// FROM,TO`), so a part's tool path records them and re-planning its cloud gets them. None by default.
   std::vector<ScanGap> scan_gaps;
   FeasibilityOptions feasibility;
+  /// With a robot: conveyor tracking (`plan --robot --tracking conveyor`, line mode with `robot`
+  /// and output.program.tracking "conveyor"): the robot follows the part on the moving belt, and
+  /// reach, configurations and cycle time are checked along the program in time at every pickup
+  /// the conveyor's window allows (belt_reach.hpp; PlanResult::belt). The robot file's base is then
+  /// its pose relative to the part when the part reaches the sync point. Not in the flat options.
+  std::optional<ConveyorTracking> tracking;
   /// With a robot: the program's cycle time (PlanResult::cycle); its zone is the program's.
   CycleTimeOptions cycle;
   /// Threads the plan's parallel stages use, [0, 1024] (0: all the calling thread's OpenMP
@@ -243,6 +250,16 @@ struct PlanResult {
   /// travel, home) leave its reach or joint limits; empty when they do not (verdict
   /// moves_unreachable).
   std::string robot_moves_problem;
+  /// With a robot and PlanOptions::tracking: the pickups on the moving belt (belt_reach.hpp).
+  struct OnTheBelt {
+    bool reached = false;           ///< some pickup inside the window reaches the whole program
+    double pickup_mm = 0;           ///< the pickup chosen (conveyor position where the program starts), mm
+    double from_mm = 0, to_mm = 0;  ///< the run of pickups around it that serve, mm
+    double latest_pickup_mm = 0;    ///< the last pickup from which the program ends inside the window, mm
+    std::size_t pickups_tried = 0, pickups_reached = 0;
+    std::string problem;  ///< where none reaches: why
+  };
+  std::optional<OnTheBelt> belt;
   double coverage = 0;  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).

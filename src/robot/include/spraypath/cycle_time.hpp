@@ -59,16 +59,30 @@ using JointMoveCheck = std::function<std::string(const std::vector<Eigen::Isomet
 [[nodiscard]] ProgramJoints programJoints(const std::vector<Motion>& motions, const FeasibilityResult& feasible,
                                           const RobotModel& robot, const JointMoveCheck& check = {});
 
+/// Where the part is while a program runs: what the joint values on the belt were checked at.
+struct BeltTiming {
+  double speed_mm_s = 0;  ///< belt speed, mm/s, > 0
+  double trigger_mm = 0;  ///< the part's trigger (PartTrigger::belt_mm): its frame is the base frame moved −trigger along y
+  double pickup_mm = 0;   ///< conveyor position (past the sync point) where the program starts, mm
+  std::vector<double> arrival_s;  ///< per motion, when the robot reaches its target, s from the program's start
+  /// The conveyor position of the part when the robot reaches motion k's target, mm.
+  [[nodiscard]] double conveyorAt(std::size_t k) const { return pickup_mm + speed_mm_s * arrival_s.at(k); }
+};
+
 /// Joint values checked on one robot (a plan with `--robot`; the tool path's `robot.program`), with
 /// that robot's identity, so that a program written later carries exactly what was checked.
 struct CheckedJoints {
   std::string robot;        ///< RobotModel::name
   std::string fingerprint;  ///< robotFingerprint() of the model they were checked on
   ProgramJoints joints;
+  /// With conveyor tracking (belt_reach.hpp): where the part was on the belt when each motion's
+  /// target was reached; the joint values are those of motionsOnTheBelt(motions, *belt).
+  std::optional<BeltTiming> belt;
 };
 
 /// Why `checked` are not the joint values of `motions` on `robot`, empty where they are: the same
-/// robot (by fingerprint), one set per motion, and every motion's target reached by its joint
+/// robot (by fingerprint), one set per motion (and one arrival per motion on the belt: then
+/// checked against the motions as the robot sees them there), and every motion's target reached by its joint
 /// values within the robot's limits (forward kinematics within 0.01 mm and 0.01°). A program written for other motions
 /// (another home, approach or path) or another robot must be checked afresh. O(motions).
 [[nodiscard]] std::string whyNotTheseJoints(const std::vector<Motion>& motions, const CheckedJoints& checked,

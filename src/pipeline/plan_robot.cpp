@@ -1,0 +1,181 @@
+// A plan's robot (PlanOptions::robot): feasibility, the moves between the passes, the program's
+// cycle time; with conveyor tracking (PlanOptions::tracking) all of them on the moving belt
+// (belt_reach.hpp).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "plan_steps.hpp"
+
+namespace spraypath::detail {
+
+namespace {
+
+// The feasibility stage's options for the plan: the tool turns about its spray axis only for a
+// round spray (an elliptical footprint turned would lay another film).
+FeasibilityOptions feasibilityFor(const PlanOptions& o) {
+  FeasibilityOptions fo = o.feasibility;
+  const bool round = std::abs(o.spray.acrossRadius() - o.spray.alongRadius()) <= 1e-9 * o.spray.acrossRadius();
+  if (!round) fo.max_spin_deg = 0;
+  return fo;
+}
+
+// With conveyor tracking: the whole program followed on the moving belt at every pickup the window
+// allows (belt_reach.hpp); the path takes the orientations checked at the pickup chosen, the
+// program its joint values and timing there. The walls the arm cannot spray are not left out
+// here: a pass out of reach at every pickup refuses the part (unreachable).
+void runOnTheBelt(PlanContext& c, const FeasibilityOptions& fo) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  BeltReachOptions bo;
+  bo.feasibility = fo, bo.cycle = o.cycle;
+  BeltReach b =
+      reachOnTheBelt(r.path, r.gun_speed_mm_s, o.motion, *o.robot, o.tracking->conveyor, o.tracking->trigger.belt_mm, bo);
+  r.path.stages.insert(r.path.stages.end(), b.feasibility.stages.begin(), b.feasibility.stages.end());
+  r.path.stages.insert(r.path.stages.end(), b.stages.begin(), b.stages.end());
+  r.diagnostics.insert(r.diagnostics.end(), b.diagnostics.begin(), b.diagnostics.end());
+  r.belt = PlanResult::OnTheBelt{b.reached,          b.timing.pickup_mm, b.from_mm,         b.to_mm,
+                                 b.latest_pickup_mm, b.pickups_tried,    b.pickups_reached, b.problem};
+  if (!b.reached) {
+    r.diagnostics.push_back({DiagnosticCode::robot_infeasible,
+                             fmt::format("{} cannot follow the part on the belt: {}", o.robot->name, b.problem),
+                             {{"pickups_tried", static_cast<double>(b.pickups_tried)}}});
+    if (b.feasibility.feasible) r.robot_moves_problem = b.problem;  // the passes reached, the moves between them not
+    r.robot = std::move(b.feasibility);
+    return;
+  }
+  r.path.passes = std::move(b.path.passes);
+  r.cycle = std::move(b.cycle);
+  r.program_joints = CheckedJoints{o.robot->name, robotFingerprint(*o.robot), std::move(*b.joints), std::move(b.timing)};
+  r.robot = std::move(b.feasibility);
+}
+
+// The pass whose move from the pass before the arm cannot make across the travel plane (the first
+// problem of `j`, at a travel or approach move into a pass after the first that does not go by home
+// yet), or none.
+std::optional<std::size_t> passToTakeByHome(const std::vector<Motion>& m, const ProgramJoints& j, const ToolPath& path) {
+  if (!j.problem_motion) return std::nullopt;
+  const Motion& at = m[*j.problem_motion];
+  const auto first = std::find_if(m.begin(), m.end(), [](const Motion& x) { return x.role == Motion::Role::path; });
+  const bool between = at.role == Motion::Role::travel || at.role == Motion::Role::approach;
+  if (!between || first == m.end() || at.pass >= path.passes.size() || at.pass == first->pass || path.passes[at.pass].via_home)
+    return std::nullopt;
+  return at.pass;
+}
+
+// The program's joint values; a move between passes the arm cannot make across the travel plane
+// goes by home instead (the path marks the pass via_home; the clearance stage checks the new moves).
+ProgramJoints programJointsOnTheWayHome(PlanContext& c, const FeasibilityResult& f, std::vector<Motion>& motions) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  const JointMoveCheck check = jointMoveClearance(c.clearing->obstacles, o.minClearance());
+  motions = motionList(r.path, r.gun_speed_mm_s, o.motion);
+  ProgramJoints joints = programJoints(motions, f, *o.robot, check);
+  std::vector<std::size_t> by_home;
+  for (std::optional<std::size_t> p;
+       !joints.complete && by_home.size() < r.path.passes.size() && (p = passToTakeByHome(motions, joints, r.path));) {
+    r.path.passes[*p].via_home = true, by_home.push_back(*p);
+    secureThePath(c);
+    motions = motionList(r.path, r.gun_speed_mm_s, o.motion);
+    joints = programJoints(motions, f, *o.robot, check);
+  }
+  if (!by_home.empty()) {
+    std::string named;
+    for (const std::size_t p : by_home) named += fmt::format("{}{}", named.empty() ? "" : ", ", p + 1);
+    r.diagnostics.push_back(
+        {DiagnosticCode::robot_travel_by_home,
+         fmt::format("{} cannot make the move{} into pass{} {} straight across the travel plane; {} by the home pose",
+                     o.robot->name, by_home.size() > 1 ? "s" : "", by_home.size() > 1 ? "es" : "", named,
+                     by_home.size() > 1 ? "they go" : "it goes"),
+         {{"passes", static_cast<double>(by_home.size())}}});
+  }
+  return joints;
+}
+
+// With every pass feasible: the joint values of the program's moves between the passes (a gun-off
+// move run as a joint move has its gun path checked against the scan, as every move is) and the
+// program's time on the robot.
+void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  const Stopwatch clock;
+  std::vector<Motion> motions;
+  ProgramJoints joints = programJointsOnTheWayHome(c, f, motions);
+  if (!joints.complete) {
+    r.robot_moves_problem = joints.problem;
+    r.diagnostics.push_back(
+        {DiagnosticCode::robot_infeasible,
+         fmt::format("the program's moves leave {}'s reach or joint limits: {}", o.robot->name, joints.problem),
+         {}});
+    return;
+  }
+  CycleTimeResult ct = cycleTime(motions, joints, *o.robot, o.cycle);
+  ct.stages.front().ms = clock.ms();
+  r.path.stages.insert(r.path.stages.end(), ct.stages.begin(), ct.stages.end());
+  r.diagnostics.insert(r.diagnostics.end(), ct.diagnostics.begin(), ct.diagnostics.end());
+  r.cycle = std::move(ct);
+  r.program_joints = CheckedJoints{o.robot->name, robotFingerprint(*o.robot), std::move(joints), std::nullopt};
+}
+
+}  // namespace
+
+// The wall regions with a pass the robot cannot run (`f`): their passes out of the path, each named
+// (region_unreachable) with its area; whether there was any. A part's top is never left out: it
+// is the plan (robot_infeasible then refuses it).
+bool leaveOutUnreachableWalls(PlanContext& c, const FeasibilityResult& f) {
+  PlanResult& r = c.result;
+  std::vector<std::pair<std::size_t, std::size_t>> out;  // (part, region)
+  for (const PassJoints& pj : f.passes) {
+    const Pass& p = r.path.passes[pj.pass];
+    if (!pj.feasible && p.region > 0 && std::find(out.begin(), out.end(), std::pair(p.part, p.region)) == out.end())
+      out.emplace_back(p.part, p.region);
+  }
+  if (out.empty()) return false;
+  for (const auto& wall : out) {
+    const std::size_t part = wall.first, region = wall.second;  // named: a lambda below takes them
+    const auto left = std::erase_if(r.path.passes, [&](const Pass& p) { return p.part == part && p.region == region; });
+    for (PartSummary& s : r.parts)
+      if (s.number == part && s.region == region) {
+        s.unreachable_by_robot = true, s.passes = 0;
+        r.unpainted_area_mm2 += s.area_mm2;
+        r.diagnostics.push_back(
+            {DiagnosticCode::region_unreachable,
+             fmt::format("part {}: wall {} ({:.0f} mm², facing {:.2f}, {:.2f}, {:.2f}): {} cannot spray it; its {} pass(es) "
+                         "are left out and it stays unpainted (a robot base that reaches that side would paint it)",
+                         part, region, s.area_mm2, s.direction.x(), s.direction.y(), s.direction.z(), c.options.robot->name,
+                         left),
+             {{"area_mm2", s.area_mm2}, {"region", static_cast<double>(region)}, {"passes", static_cast<double>(left)}},
+             part});
+      }
+  }
+  return true;
+}
+
+// Where every pass runs, the orientations the feasibility stage chose (turned about the spray
+// axis) go into the path, so the program takes the joint values checked here.
+void runOnRobot(PlanContext& c) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  if (o.tracking) return runOnTheBelt(c, feasibilityFor(o));
+  const FeasibilityOptions fo = feasibilityFor(o);
+  FeasibilityResult f = checkFeasibility(r.path, *o.robot, fo);
+  // A wall the arm cannot spray is left out with its area; the rest is checked again, from the
+  // clearance stage on (the moves between the passes left change).
+  while (!f.feasible && leaveOutUnreachableWalls(c, f)) {
+    secureThePath(c);
+    f = checkFeasibility(r.path, *o.robot, fo);
+  }
+  if (f.feasible) {
+    for (const PassJoints& pj : f.passes)
+      for (std::size_t k = 0; k < pj.orientations.size(); ++k)
+        r.path.passes[pj.pass].waypoints[k].orientation = pj.orientations[k];
+    makeQuaternionsContinuous(r.path);
+  }
+  r.path.stages.insert(r.path.stages.end(), f.stages.begin(), f.stages.end());
+  r.diagnostics.insert(r.diagnostics.end(), f.diagnostics.begin(), f.diagnostics.end());
+  if (f.feasible) timeTheProgram(c, f);
+  r.robot = std::move(f);
+}
+
+}  // namespace spraypath::detail
