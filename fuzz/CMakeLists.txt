@@ -6,7 +6,8 @@
 #   ./build/fuzz/fuzz/fuzz_ply -max_total_time=60 corpus_dir
 # The asan preset builds them too, over its sanitized library left uninstrumented for coverage
 # (SPRAYPATH_FUZZ_INSTRUMENT=OFF: the tests run at full speed), and CTest runs each of the sixteen
-# for SPRAYPATH_FUZZ_SECONDS (5 s in the preset) from its seeds in fuzz/corpus/.
+# for SPRAYPATH_FUZZ_SECONDS (2 s in the preset: its seeds in fuzz/corpus/ replayed and a moment
+# of fuzzing; scripts/fuzz.sh fuzzes by the hour).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SPRAYPATH_BUILD_FUZZERS needs clang (CXX=clang++)")
 endif()
