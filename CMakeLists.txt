@@ -82,7 +82,7 @@ spraypath_module(coating
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
 spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp src/motion/clearance_repair.cpp src/motion/conveyor.cpp src/motion/brush.cpp src/motion/zones.cpp
   DEPENDS spraypath::surface spraypath::preprocess PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp src/robot/belt_reach.cpp src/robot/robot_placement.cpp
+spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp src/robot/belt_reach.cpp src/robot/link_clearance.cpp src/robot/robot_placement.cpp
   DEPENDS spraypath::io spraypath::surface spraypath::motion PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(export
   SOURCES src/export/export.cpp src/export/export_rapid.cpp src/export/export_krl.cpp src/export/export_fanuc.cpp

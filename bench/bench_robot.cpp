@@ -1,11 +1,13 @@
 // The robot in the loop (issue 15): closed-form inverse kinematics of the IRB 2400, and the
-// feasibility stage on a planned door path (about 1,000 waypoints) in front of it, its cycle time,
-// the search for where to put the arm, and the arm following the part on a moving belt.
+// feasibility stage on a planned door path (about 1,000 waypoints) in front of it, its cycle time
+// and its links' clearance, the search for where to put the arm, and the arm following the part
+// on a moving belt.
 #include <benchmark/benchmark.h>
 
 #include "spraypath/belt_reach.hpp"
 #include "spraypath/cycle_time.hpp"
 #include "spraypath/feasibility.hpp"
+#include "spraypath/link_clearance.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/robot_placement.hpp"
 #include "spraypath/synth.hpp"
@@ -27,6 +29,24 @@ const sp::ToolPath& doorPath() {
   }();
   return path;
 }
+// The door planned with the IRB 2400: the scan, the plan and its options.
+struct DoorOnRobot {
+  sp::PointCloud cloud;
+  sp::PlanOptions options;
+  sp::PlanResult plan;
+};
+const DoorOnRobot& doorOnRobot() {
+  static const DoorOnRobot d = [] {
+    DoorOnRobot x;
+    x.options.robot = irb2400();
+    sp::ScannerOptions so;
+    so.noise_mm = 0.1, so.air_outliers = 0.005, so.yaw_deg = 11;
+    x.cloud = sp::synthesize(sp::makePart("door"), so).cloud;
+    x.plan = sp::plan(x.cloud, x.options);
+    return x;
+  }();
+  return d;
+}
 }  // namespace
 
 static void BM_InverseKinematics(benchmark::State& state) {
@@ -46,17 +66,9 @@ BENCHMARK(BM_FeasibilityDoorPath)->Unit(benchmark::kMillisecond);
 // The cycle time stage as the plan runs it: the program's motions, their joint values (every
 // linear gun-off move followed every 25 mm / 5°) and the time profile.
 static void BM_CycleTimeDoorProgram(benchmark::State& state) {
-  static const auto setup = [] {
-    sp::PlanOptions o;
-    o.robot = irb2400();
-    sp::ScannerOptions so;
-    so.noise_mm = 0.1, so.air_outliers = 0.005, so.yaw_deg = 11;
-    sp::PlanResult r = sp::plan(sp::synthesize(sp::makePart("door"), so).cloud, o);
-    return std::make_pair(std::move(r), o);
-  }();
-  const sp::PlanResult& r = setup.first;
+  const sp::PlanResult& r = doorOnRobot().plan;
   for (auto _ : state) {
-    const auto motions = sp::motionList(r.path, r.gun_speed_mm_s, setup.second.motion);
+    const auto motions = sp::motionList(r.path, r.gun_speed_mm_s, doorOnRobot().options.motion);
     const sp::ProgramJoints joints = sp::programJoints(motions, *r.robot, irb2400());
     benchmark::DoNotOptimize(sp::cycleTime(motions, joints, irb2400()));
   }
@@ -64,6 +76,20 @@ static void BM_CycleTimeDoorProgram(benchmark::State& state) {
   state.counters["cycle_s"] = r.cycle ? r.cycle->total_s : 0;
 }
 BENCHMARK(BM_CycleTimeDoorProgram)->Unit(benchmark::kMillisecond);
+
+// The link clearance stage on that program: the bundled arm's four capsules along every motion,
+// against the door's scan on a 2 mm height map and the belt.
+static void BM_LinkClearanceDoorProgram(benchmark::State& state) {
+  const DoorOnRobot& d = doorOnRobot();
+  const sp::Obstacles obstacles(d.cloud.points, Eigen::Vector3d::UnitZ(), d.plan.clearance.belt, 2);
+  const auto motions = sp::motionList(d.plan.path, d.plan.gun_speed_mm_s, d.options.motion);
+  sp::LinkClearanceResult l;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(l = sp::checkLinkClearance(motions, d.plan.program_joints->joints, irb2400(), obstacles));
+  state.counters["samples"] = static_cast<double>(l.samples);
+  state.counters["evaluations"] = static_cast<double>(l.evaluations);
+}
+BENCHMARK(BM_LinkClearanceDoorProgram)->Unit(benchmark::kMillisecond);
 
 // Where to put the robot (robot place): the search's 918 candidate bases for the door path, with
 // the 880 × 600 mm envelope beside it.

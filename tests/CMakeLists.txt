@@ -39,6 +39,7 @@ add_executable(spraypath_tests
   robot/test_robot_placement.cpp
   robot/test_cycle_time.cpp
   robot/test_belt_reach.cpp
+  robot/test_link_clearance.cpp
   pipeline/test_plan.cpp
   pipeline/test_plan_regions.cpp
   pipeline/test_placement.cpp

@@ -277,6 +277,11 @@ void writeProgram(const sp::ExportResult& r, const sp::ExportOptions& o, const s
   else if (r.configured)
     fmt::print("joint values: checked afresh on {} ({}): {}\n", o.robot->name, sp::robotFingerprint(*o.robot),
                r.checked_afresh_because);
+  if (r.links_checked)
+    fmt::print("links: {} clear, closest {:.1f} mm ({}), {:.1f} mm required\n", r.links_checked->links,
+               r.links_checked->closest.clearance_mm, r.links_checked->closest.link, r.links_checked->required_mm);
+  else if (r.configured && !r.joints_as_checked && !o.robot->links.empty())
+    fmt::print("links: not checked\n");
 }
 
 void requireReport() {

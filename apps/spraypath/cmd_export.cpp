@@ -78,6 +78,7 @@ void runExport(const ExportCommandArgs& a) {
   const sp::ClearanceResult& c = pc.result;
   // A gun-off move the robot runs as a joint move: its gun path checked against the same scan.
   o.joint_move_check = sp::jointMoveClearance(*pc.obstacles, doc.options.minClearance());
+  o.link_obstacles = pc.obstacles.get();  // and the robot's links, where its joint values are found here
   const sp::Stopwatch exporting;
   const std::optional<sp::ExportResult> x =
       sp::gatedProgram(doc.path, doc.options.gun_speed_mm_s, c.safe ? sp::Verdict::ok : sp::Verdict::unsafe, o);

@@ -171,8 +171,9 @@ const std::vector<DiagnosticSpec>& table() {
        "region_unreachable",
        "robot feasibility (`--robot`)",
        {"area_mm2", "region", "passes"},
-       "the robot cannot spray a wall region of the part (reach, joint limits, wrist): its passes are left out, its area "
-       "is the tool path's unpainted_area_mm2; the rest is planned, checked and written"},
+       "the robot cannot spray a wall region of the part (reach, joint limits, wrist, the moves into it, or an arm link "
+       "too close spraying it): its passes are left out, its area is the tool path's unpainted_area_mm2; the rest is "
+       "planned, checked and written"},
       {C::robot_spin,
        "robot_spin",
        "robot feasibility (`--robot`)",
@@ -194,6 +195,13 @@ const std::vector<DiagnosticSpec>& table() {
        {"passes"},
        "moves between passes the arm cannot make across the travel plane go by the home pose instead (the named passes: "
        "`via_home` in the tool path); a robot base nearer the part makes them straight"},
+      {C::link_too_close,
+       "link_too_close",
+       "link clearance (`--robot` with links, exit 5)",
+       {"motions", "closest_mm", "required_mm"},
+       "an arm link (a capsule of the robot file's `links`: the gun, wrist, upper or lower arm) comes closer to the part "
+       "or the belt than the file's `links.clearance_mm` on some motion: no program is written; the message names the "
+       "link and the first motion"},
       {C::placement_skipped,
        "placement_skipped",
        "pass placement (`auto`, `optimise film`)",

@@ -52,6 +52,7 @@ constexpr std::array kStageNames{
     "robot feasibility",
     "cycle time",
     "belt reach",
+    "link clearance",
     "coverage",
     "film optimisation",
     "film cloud",

@@ -160,6 +160,18 @@ CheckedJoints checkAfresh(const ToolPath& path, double default_speed, const std:
   return {o.robot->name, robotFingerprint(*o.robot), programJoints(m, f, *o.robot, o.joint_move_check), std::nullopt};
 }
 
+// The links of joint values checked afresh along the program `m`; Error(unsafe) where one comes
+// too close.
+LinkClearanceResult linksClear(const std::vector<Motion>& m, const CheckedJoints& checked, const RobotModel& robot,
+                               const Obstacles& obstacles) {
+  LinkClearanceResult l = checkLinkClearance(m, checked.joints, robot, obstacles, checked.belt);
+  if (!l.safe)
+    throw Error(ErrorKind::unsafe, fmt::format("{}'s links come closer than {:.1f} mm to the part or the belt on {} motions "
+                                               "(first: {}); no program written",
+                                               robot.name, l.required_mm, l.unsafe_motions.size(), l.problems.front()));
+  return l;
+}
+
 // On the moving belt with the robot model: the work frame that puts the part, at the sync
 // point, where the robot file's base says (W = base⁻¹ moved by the sync distance along the part's
 // y), home where the check had it (over the part at the pickup: moved back by sync + trigger +
@@ -182,6 +194,7 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
                 "the tool path failed its clearance check (\"safe\": false): no robot program is written for it");
   ExportOptions opt = o;
   std::optional<ProgramJoints> joints;
+  std::optional<LinkClearanceResult> links;
   std::string checked_afresh;
   std::vector<Motion> m = motionList(path, default_speed, o);
   if (o.robot) {  // the joint values every target is checked at: the configuration the program carries
@@ -193,6 +206,8 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
     if (!joints->complete)
       throw Error(ErrorKind::unsafe,
                   fmt::format("{} cannot run the program's moves: {}; no program written", o.robot->name, joints->problem));
+    if (!checked_afresh.empty() && o.link_obstacles && !o.robot->links.empty())
+      links = linksClear(m, checked, *o.robot, *o.link_obstacles);
     for (std::size_t k : joints->joint_moves) m[k].kind = Motion::Kind::joint;  // as the robot was checked to run them
     if (checked.belt) onTheBeltAsChecked(*checked.belt, *o.robot, opt, m);
   }
@@ -231,6 +246,7 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
   r.configured = q != nullptr;
   r.joints_as_checked = q != nullptr && checked_afresh.empty();
   r.checked_afresh_because = checked_afresh;
+  r.links_checked = std::move(links);
   r.motions = m.size();
   int brush = 0;
   for (std::size_t k = 1; k < m.size(); ++k) {

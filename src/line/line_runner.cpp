@@ -394,7 +394,16 @@ class Runner {
     const std::lock_guard lock(m_);
     ojson e{{"part", p.sequence}, {"ms", round3(plan_ms)}};
     const char* event = "part_unsafe";
-    if (r.verdict == Verdict::unsafe) {
+    if (r.verdict == Verdict::unsafe && r.links && !r.links->safe) {  // an arm link, not the gun
+      const LinkClearanceResult& l = *r.links;
+      ++s_.unsafe;
+      e.update({{"points", p.cloud.size()},
+                {"link", l.closest.link},
+                {"required_clearance_mm", l.required_mm},
+                {"closest_mm", round3(l.closest.clearance_mm)},
+                {"violations", l.unsafe_motions.size()},
+                {"problems", l.problems}});
+    } else if (r.verdict == Verdict::unsafe) {
       const ClearanceResult& c = r.clearance;
       ++s_.unsafe;
       e.update({{"points", p.cloud.size()},

@@ -409,6 +409,13 @@ void judge(PlanContext& c) {
     r.verdict = Verdict::moves_unreachable;
     r.verdict_message = fmt::format("{} reaches every waypoint but cannot run the program's moves: {}", c.options.robot->name,
                                     r.robot_moves_problem);
+  } else if (r.links && !r.links->safe) {
+    const LinkClearanceResult& l = *r.links;
+    r.verdict = Verdict::unsafe;
+    r.verdict_message = fmt::format(
+        "unsafe program: {}'s links come closer than {:.1f} mm to the part or the belt on {} "
+        "motions (closest: {})",
+        c.options.robot->name, l.required_mm, l.unsafe_motions.size(), l.problems.front());
   }
 }
 

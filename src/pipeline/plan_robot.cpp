@@ -21,10 +21,21 @@ FeasibilityOptions feasibilityFor(const PlanOptions& o) {
   return fo;
 }
 
+// The arm's links along the program the robot runs (`motions` at `joints`; with tracking, on the
+// belt at `belt`'s timing), against the clearance stage's obstacle map: PlanResult::links.
+void checkTheLinks(PlanContext& c, const std::vector<Motion>& motions, const ProgramJoints& joints,
+                   const std::optional<BeltTiming>& belt) {
+  PlanResult& r = c.result;
+  LinkClearanceResult links = checkLinkClearance(motions, joints, *c.options.robot, c.clearing->obstacles, belt);
+  r.path.stages.insert(r.path.stages.end(), links.stages.begin(), links.stages.end());
+  r.links = std::move(links);  // its diagnostics go in once the program is settled (runOnRobot)
+}
+
 // With conveyor tracking: the whole program followed on the moving belt at every pickup the window
 // allows (belt_reach.hpp); the path takes the orientations checked at the pickup chosen, the
-// program its joint values and timing there. The walls the arm cannot spray are not left out
-// here: a pass out of reach at every pickup refuses the part (unreachable).
+// program its joint values and timing there, and the links are checked along it. The walls the
+// arm cannot spray are not left out here: a pass out of reach at every pickup refuses the part
+// (unreachable), and so does a link too close (unsafe).
 void runOnTheBelt(PlanContext& c, const FeasibilityOptions& fo) {
   PlanResult& r = c.result;
   const PlanOptions& o = c.options;
@@ -47,6 +58,7 @@ void runOnTheBelt(PlanContext& c, const FeasibilityOptions& fo) {
   }
   r.path.passes = std::move(b.path.passes);
   r.cycle = std::move(b.cycle);
+  checkTheLinks(c, motionList(r.path, r.gun_speed_mm_s, o.motion), *b.joints, b.timing);
   r.program_joints = CheckedJoints{o.robot->name, robotFingerprint(*o.robot), std::move(*b.joints), std::move(b.timing)};
   r.robot = std::move(b.feasibility);
 }
@@ -104,6 +116,7 @@ void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
   ProgramJoints joints = programJointsOnTheWayHome(c, f, motions);
   if (!joints.complete) {
     r.robot_moves_problem = joints.problem;
+    if (joints.problem_motion) c.moves_problem_pass = motions[*joints.problem_motion].pass;
     r.diagnostics.push_back(
         {DiagnosticCode::robot_infeasible,
          fmt::format("the program's moves leave {}'s reach or joint limits: {}", o.robot->name, joints.problem),
@@ -115,23 +128,15 @@ void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
   r.path.stages.insert(r.path.stages.end(), ct.stages.begin(), ct.stages.end());
   r.diagnostics.insert(r.diagnostics.end(), ct.diagnostics.begin(), ct.diagnostics.end());
   r.cycle = std::move(ct);
+  checkTheLinks(c, motions, joints, std::nullopt);
   r.program_joints = CheckedJoints{o.robot->name, robotFingerprint(*o.robot), std::move(joints), std::nullopt};
 }
 
-}  // namespace
-
-// The wall regions with a pass the robot cannot run (`f`): their passes out of the path, each named
-// (region_unreachable) with its area; whether there was any. A part's top is never left out: it
-// is the plan (robot_infeasible then refuses it).
-bool leaveOutUnreachableWalls(PlanContext& c, const FeasibilityResult& f) {
+// The walls `out` (part, region) out of the path, each named (region_unreachable) with its area
+// and `why(part, region)` the robot cannot spray it.
+template <class Why>
+void leaveOutWalls(PlanContext& c, const std::vector<std::pair<std::size_t, std::size_t>>& out, Why&& why) {
   PlanResult& r = c.result;
-  std::vector<std::pair<std::size_t, std::size_t>> out;  // (part, region)
-  for (const PassJoints& pj : f.passes) {
-    const Pass& p = r.path.passes[pj.pass];
-    if (!pj.feasible && p.region > 0 && std::find(out.begin(), out.end(), std::pair(p.part, p.region)) == out.end())
-      out.emplace_back(p.part, p.region);
-  }
-  if (out.empty()) return false;
   for (const auto& wall : out) {
     const std::size_t part = wall.first, region = wall.second;  // named: a lambda below takes them
     const auto left = std::erase_if(r.path.passes, [&](const Pass& p) { return p.part == part && p.region == region; });
@@ -141,30 +146,69 @@ bool leaveOutUnreachableWalls(PlanContext& c, const FeasibilityResult& f) {
         r.unpainted_area_mm2 += s.area_mm2;
         r.diagnostics.push_back(
             {DiagnosticCode::region_unreachable,
-             fmt::format("part {}: wall {} ({:.0f} mm², facing {:.2f}, {:.2f}, {:.2f}): {} cannot spray it; its {} pass(es) "
-                         "are left out and it stays unpainted (a robot base that reaches that side would paint it)",
-                         part, region, s.area_mm2, s.direction.x(), s.direction.y(), s.direction.z(), c.options.robot->name,
-                         left),
+             fmt::format("part {}: wall {} ({:.0f} mm², facing {:.2f}, {:.2f}, {:.2f}): {}; its {} pass(es) are left out and "
+                         "it stays unpainted (a robot base that reaches that side would paint it)",
+                         part, region, s.area_mm2, s.direction.x(), s.direction.y(), s.direction.z(), why(part, region), left),
              {{"area_mm2", s.area_mm2}, {"region", static_cast<double>(region)}, {"passes", static_cast<double>(left)}},
              part});
       }
   }
-  return true;
 }
 
-// Where every pass runs, the orientations the feasibility stage chose (turned about the spray
-// axis) go into the path, so the program takes the joint values checked here.
-void runOnRobot(PlanContext& c) {
+// Adds the wall (part, region) of pass `pass` to `out` once; the top (region 0) never.
+void addWall(std::vector<std::pair<std::size_t, std::size_t>>& out, const ToolPath& path, std::size_t pass) {
+  if (pass >= path.passes.size() || path.passes[pass].region == 0) return;
+  const std::pair wall(path.passes[pass].part, path.passes[pass].region);
+  if (std::find(out.begin(), out.end(), wall) == out.end()) out.push_back(wall);
+}
+
+// The wall regions with a pass the robot cannot run (`f`): their passes out of the path; whether
+// there was any. A part's top is never left out: it is the plan (robot_infeasible then refuses it).
+bool leaveOutUnreachableWalls(PlanContext& c, const FeasibilityResult& f) {
+  std::vector<std::pair<std::size_t, std::size_t>> out;  // (part, region)
+  for (const PassJoints& pj : f.passes)
+    if (!pj.feasible) addWall(out, c.result.path, pj.pass);
+  leaveOutWalls(c, out, [&](std::size_t, std::size_t) { return fmt::format("{} cannot spray it", c.options.robot->name); });
+  return !out.empty();
+}
+
+// The wall regions the program cannot run: the one whose move (its own, or the travel into it)
+// leaves the arm's reach or joint limits, else those on whose moves an arm link comes too close,
+// each with why; none where the program runs. The top is never among them (the plan is then
+// refused: moves_unreachable, or unsafe by the links).
+std::vector<std::pair<std::pair<std::size_t, std::size_t>, std::string>> wallsTheProgramCannotRun(const PlanContext& c) {
+  const PlanResult& r = c.result;
+  std::vector<std::pair<std::pair<std::size_t, std::size_t>, std::string>> hit;
+  std::vector<std::pair<std::size_t, std::size_t>> walls;
+  if (!r.robot_moves_problem.empty() && c.moves_problem_pass) {
+    addWall(walls, r.path, *c.moves_problem_pass);
+    if (!walls.empty())
+      hit.emplace_back(walls.back(),
+                       fmt::format("{} cannot make the moves to spray it ({})", c.options.robot->name, r.robot_moves_problem));
+    return hit;
+  }
+  if (!r.links || r.links->safe) return hit;
+  for (const LinkSpot& s : r.links->unsafe_spots) {  // the first unsafe motion of each wall says why
+    const std::size_t before = walls.size();
+    addWall(walls, r.path, s.pass);
+    if (walls.size() > before)
+      hit.emplace_back(walls.back(), fmt::format("{}'s {} would come {:.1f} mm from the part or the belt spraying it (at least "
+                                                 "{:.1f})",
+                                                 c.options.robot->name, s.link, s.clearance_mm, r.links->required_mm));
+  }
+  return hit;
+}
+
+// Feasibility with the walls the arm cannot reach left out (the rest checked again, from the
+// clearance stage on: the moves between the passes left change), then, where every pass runs,
+// the orientations it chose (turned about the spray axis) into the path, and the program's
+// joint values, time and links.
+void runTheProgram(PlanContext& c, const FeasibilityOptions& fo) {
   PlanResult& r = c.result;
-  const PlanOptions& o = c.options;
-  if (o.tracking) return runOnTheBelt(c, feasibilityFor(o));
-  const FeasibilityOptions fo = feasibilityFor(o);
-  FeasibilityResult f = checkFeasibility(r.path, *o.robot, fo);
-  // A wall the arm cannot spray is left out with its area; the rest is checked again, from the
-  // clearance stage on (the moves between the passes left change).
+  FeasibilityResult f = checkFeasibility(r.path, *c.options.robot, fo);
   while (!f.feasible && leaveOutUnreachableWalls(c, f)) {
     secureThePath(c);
-    f = checkFeasibility(r.path, *o.robot, fo);
+    f = checkFeasibility(r.path, *c.options.robot, fo);
   }
   if (f.feasible) {
     for (const PassJoints& pj : f.passes)
@@ -176,6 +220,39 @@ void runOnRobot(PlanContext& c) {
   r.diagnostics.insert(r.diagnostics.end(), f.diagnostics.begin(), f.diagnostics.end());
   if (f.feasible) timeTheProgram(c, f);
   r.robot = std::move(f);
+}
+
+}  // namespace
+
+// The program on the robot; a wall whose moves it cannot run or on whose moves a link comes too
+// close is left out too, and the rest planned again from the clearance stage on (what the try
+// before said goes: the stage table keeps its rows). The verdict is the last try's.
+void runOnRobot(PlanContext& c) {
+  PlanResult& r = c.result;
+  const PlanOptions& o = c.options;
+  if (o.tracking) {
+    runOnTheBelt(c, feasibilityFor(o));
+  } else {
+    for (std::size_t said = r.diagnostics.size();; said = r.diagnostics.size()) {
+      r.links.reset(), r.cycle.reset(), r.program_joints.reset(), r.robot_moves_problem.clear(), c.moves_problem_pass.reset();
+      runTheProgram(c, feasibilityFor(o));
+      const auto hit = wallsTheProgramCannotRun(c);
+      if (hit.empty()) break;
+      // What this try said goes but for the walls it left out (they stay out); then the walls it
+      // cannot run go too, and the rest is checked again.
+      r.diagnostics.erase(std::remove_if(r.diagnostics.begin() + static_cast<std::ptrdiff_t>(said), r.diagnostics.end(),
+                                         [](const Diagnostic& d) { return d.code != DiagnosticCode::region_unreachable; }),
+                          r.diagnostics.end());
+      std::vector<std::pair<std::size_t, std::size_t>> walls;
+      walls.reserve(hit.size());
+      for (const auto& h : hit) walls.push_back(h.first);
+      leaveOutWalls(c, walls, [&](std::size_t part, std::size_t region) {
+        return std::find_if(hit.begin(), hit.end(), [&](const auto& h) { return h.first == std::pair(part, region); })->second;
+      });
+      secureThePath(c);
+    }
+  }
+  if (r.links) r.diagnostics.insert(r.diagnostics.end(), r.links->diagnostics.begin(), r.links->diagnostics.end());
 }
 
 }  // namespace spraypath::detail

@@ -196,8 +196,10 @@ struct PlanContext {
   std::optional<ZoneMap> zones{};                       // with zones: where the gun must not paint
   std::vector<std::optional<PartFrame>> part_frames{};  // each part's frame (by number - 1), for zones in the part's frame
   std::optional<Clearing> clearing{};  // the obstacle map of the first part's frame: the clearance stage's and the robot's
-  PointCloud visible_storage{};        // the visible points of several parts together
-  const PointCloud* seen = nullptr;    // what the film lies on: the planned cloud less what is hidden
+  std::optional<std::size_t>
+      moves_problem_pass{};          // with a robot: the pass of the first move it cannot run (robot_moves_problem)
+  PointCloud visible_storage{};      // the visible points of several parts together
+  const PointCloud* seen = nullptr;  // what the film lies on: the planned cloud less what is hidden
 
   // More than one unit planned (parts, regions): the film lies on their clouds together.
   [[nodiscard]] bool several() const { return separately || planned.size() > 1; }

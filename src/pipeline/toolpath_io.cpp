@@ -308,6 +308,26 @@ json beltJson(const PlanResult::OnTheBelt& b) {
           {"problem", b.problem.empty() ? json(nullptr) : json(b.problem)}};
 }
 
+// The arm's links along the program (`robot.links`): each link's closest approach.
+json linksJson(const LinkClearanceResult& l) {
+  auto spot = [](const LinkSpot& s) {
+    return json{{"link", s.link},           {"clearance_mm", s.clearance_mm},
+                {"farther", s.farther},     {"motion", s.motion},
+                {"role", toString(s.role)}, {"pass", s.pass},
+                {"waypoint", s.waypoint},   {"position_mm", {s.position.x(), s.position.y(), s.position.z()}}};
+  };
+  json per = json::array();
+  for (const LinkSpot& s : l.per_link) per.push_back(spot(s));
+  return {{"checked", l.checked},
+          {"safe", l.safe},
+          {"required_mm", l.required_mm},
+          {"samples", l.samples},
+          {"closest", l.checked ? spot(l.closest) : json(nullptr)},
+          {"per_link", std::move(per)},
+          {"unsafe_motions", l.unsafe_motions.size()},
+          {"problems", l.problems}};
+}
+
 // The robot feasibility stage (--robot) and the program's time on the robot.
 void robotBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
   if (plan.robot) {  // the robot feasibility stage (--robot)
@@ -336,7 +356,8 @@ void robotBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
                   {"passes", std::move(passes)},
                   {"cycle_time", nullptr},
                   {"program", plan.program_joints ? checkedJointsJson(*plan.program_joints) : json(nullptr)},
-                  {"belt", plan.belt ? beltJson(*plan.belt) : json(nullptr)}};
+                  {"belt", plan.belt ? beltJson(*plan.belt) : json(nullptr)},
+                  {"links", plan.links ? linksJson(*plan.links) : json(nullptr)}};
     if (plan.cycle) {  // the program's time on the robot
       const CycleTimeResult& c = *plan.cycle;
       json per = json::array(), slow = json::array();

@@ -51,6 +51,19 @@ Eigen::Isometry3d opwForward(const OpwParameters& p, const Joints& q) {
   return x;
 }
 
+// The OPW chain's points (chainPoints): the base, the shoulder and elbow on the plane that turns
+// with joint 1 (b across it), the wrist centre, the flange.
+std::vector<Eigen::Vector3d> opwChain(const OpwParameters& p, const Joints& q) {
+  Joints t;
+  for (int i = 0; i < 6; ++i) t[i] = p.signs[i] * q[i] - p.offsets[i];
+  const auto onThePlane = [&](double x, double z) {
+    return Eigen::Vector3d(x * std::cos(t[0]) - p.b * std::sin(t[0]), x * std::sin(t[0]) + p.b * std::cos(t[0]), z);
+  };
+  const Eigen::Isometry3d flange = opwForward(p, q);
+  return {Eigen::Vector3d::Zero(), onThePlane(p.a1, p.c1), onThePlane(p.a1 + p.c2 * std::sin(t[1]), p.c1 + p.c2 * std::cos(t[1])),
+          flange.translation() - p.c4 * flange.linear().col(2), flange.translation()};
+}
+
 ArmPosture opwPosture(const OpwParameters& p, const Joints& q) {
   Joints t;
   for (int i = 0; i < 6; ++i) t[i] = p.signs[i] * q[i] - p.offsets[i];
@@ -143,6 +156,15 @@ Eigen::Isometry3d urForward(const UrParameters& p, const Joints& q) {
   return t;
 }
 
+// The UR chain's points (chainPoints): the DH frames' origins, base to flange.
+std::vector<Eigen::Vector3d> urChain(const UrParameters& p, const Joints& q) {
+  const UrChain ch(p);
+  std::vector<Eigen::Vector3d> out{Eigen::Vector3d::Zero()};
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < 6; ++i) out.push_back((t = t * ch.link(i, q[i])).translation());
+  return out;
+}
+
 std::vector<IkSolution> urInverse(const UrParameters& p, const Eigen::Isometry3d& x, double hint) {
   std::vector<IkSolution> out;
   const UrChain ch(p);
@@ -215,6 +237,15 @@ std::string_view toString(KinematicsKind kind) { return kind == KinematicsKind::
 
 Eigen::Isometry3d forwardKinematics(const ArmKinematics& arm, const Joints& q) {
   return arm.kind == KinematicsKind::opw ? opwForward(arm.opw, q) : urForward(arm.ur, q);
+}
+
+std::vector<Eigen::Vector3d> chainPoints(const ArmKinematics& arm, const Joints& q) {
+  return arm.kind == KinematicsKind::opw ? opwChain(arm.opw, q) : urChain(arm.ur, q);
+}
+
+std::vector<std::string_view> chainPointNames(KinematicsKind kind) {
+  if (kind == KinematicsKind::opw) return {"base", "shoulder", "elbow", "wrist", "flange"};
+  return {"base", "shoulder", "elbow", "wrist1", "wrist2", "wrist3", "flange"};
 }
 
 std::vector<IkSolution> inverseKinematics(const ArmKinematics& arm, const Eigen::Isometry3d& flange, double wrist_hint,

@@ -1,7 +1,9 @@
 #include "spraypath/robot_model.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -53,6 +55,31 @@ Eigen::Isometry3d frame(const json& j, std::string_view where) {
   return t;
 }
 
+// The "links" block: {"clearance_mm": mm, "capsules": [{"name", "from", "to", "radius_mm"}]},
+// points named as RobotModel::pointNames.
+void readLinks(const json& j, RobotModel& m, std::string_view name) {
+  const std::string where = fmt::format("{}: links", name);
+  if (!j.is_object() || !j.contains("capsules") || !j.at("capsules").is_array())
+    throw Error(ErrorKind::bad_input, fmt::format("{}: must be an object with a 'capsules' array", where));
+  if (j.contains("clearance_mm")) m.link_clearance_mm = number(j, "clearance_mm", where);
+  const std::vector<std::string_view> names = m.pointNames();
+  auto pointOf = [&](const json& c, const char* key, const std::string& at) {
+    const std::string v = c.contains(key) && c.at(key).is_string() ? c.at(key).get<std::string>() : std::string();
+    const auto found = std::find(names.begin(), names.end(), v);
+    if (found == names.end())
+      throw Error(ErrorKind::bad_input, fmt::format("{}: '{}' must name a point of the {} arm's chain ({}), got \"{}\"", at, key,
+                                                    toString(m.arm.kind), fmt::join(names, ", "), v));
+    return static_cast<int>(found - names.begin());
+  };
+  for (std::size_t i = 0; i < j.at("capsules").size(); ++i) {
+    const json& c = j.at("capsules")[i];
+    const std::string at = fmt::format("{}: capsules[{}]", where, i);
+    if (!c.is_object()) throw Error(ErrorKind::bad_input, fmt::format("{}: must be an object", at));
+    m.links.push_back({c.value("name", fmt::format("link {}", i + 1)), pointOf(c, "from", at), pointOf(c, "to", at),
+                       number(c, "radius_mm", at)});
+  }
+}
+
 }  // namespace
 
 void RobotModel::validate() const {
@@ -71,6 +98,26 @@ void RobotModel::validate() const {
   if (!(max_tcp_speed_mm_s > 0) || !std::isfinite(max_tcp_speed_mm_s)) bad("TCP speed limit must be > 0 mm/s");
   if (!(max_tcp_accel_mm_s2 > 0) || !std::isfinite(max_tcp_accel_mm_s2)) bad("TCP acceleration limit must be > 0 mm/s²");
   if (!base.matrix().allFinite() || !tool.matrix().allFinite()) bad("base and tool frames must be finite");
+  const int points = static_cast<int>(pointNames().size());
+  for (const LinkCapsule& l : links) {
+    if (l.from < 0 || l.from >= points || l.to < 0 || l.to >= points || l.from == l.to)
+      bad(fmt::format("link '{}' must run between two different points of the chain", l.name));
+    if (!(l.radius_mm > 0) || !std::isfinite(l.radius_mm)) bad(fmt::format("link '{}' radius must be > 0 mm", l.name));
+  }
+  if (!(link_clearance_mm > 0) || !std::isfinite(link_clearance_mm)) bad("link clearance must be > 0 mm");
+}
+
+std::vector<std::string_view> RobotModel::pointNames() const {
+  std::vector<std::string_view> names = chainPointNames(arm.kind);
+  names.push_back("tcp");
+  return names;
+}
+
+std::vector<Eigen::Vector3d> RobotModel::pointsAt(const Joints& q) const {
+  std::vector<Eigen::Vector3d> points = chainPoints(arm, q);
+  for (Eigen::Vector3d& p : points) p = base * p;
+  points.push_back(tcpAt(q).translation());
+  return points;
 }
 
 bool RobotModel::withinLimits(const Joints& q) const {
@@ -145,6 +192,7 @@ RobotModel modelOf(const json& j, std::string_view name) {
     throw Error(ErrorKind::bad_input, fmt::format("{}: 'tcp' must give max_speed_mm_s and max_accel_mm_s2", name));
   m.max_tcp_speed_mm_s = number(j.at("tcp"), "max_speed_mm_s", fmt::format("{}: tcp", name));
   m.max_tcp_accel_mm_s2 = number(j.at("tcp"), "max_accel_mm_s2", fmt::format("{}: tcp", name));
+  if (j.contains("links")) readLinks(j.at("links"), m, name);
   try {
     m.validate();
   } catch (const Error& e) {
@@ -181,6 +229,8 @@ std::string robotFingerprint(const RobotModel& r) {
     for (int i = 0; i < 3; ++i)
       for (int k = 0; k < 4; ++k) add(t->matrix()(i, k));
   add(r.max_tcp_speed_mm_s), add(r.max_tcp_accel_mm_s2);
+  if (!r.links.empty()) add(r.link_clearance_mm);  // a file without links keeps the identity it had before they existed
+  for (const LinkCapsule& l : r.links) text += " " + l.name, add(l.from), add(l.to), add(l.radius_mm);
   std::uint64_t h = 14695981039346656037ULL;  // FNV-1a, 64 bits
   for (const char c : text) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ULL;
   return fmt::format("fnv1a64:{:016x}", h);

@@ -328,7 +328,18 @@ TEST(Cli, ExportWritesTheJointValuesItsPlanChecked) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("joint values: checked afresh on ABB IRB 2400/10"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("this robot file's is fnv1a64:"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("links: 4 clear, closest"), std::string::npos) << "and its links along them: " << r.out;
   EXPECT_NE(slurp(d / "moved.csv"), slurp(d / "plan" / "door.csv"));
+
+  // Its upper arm 1.5 m thick: the links checked afresh with the joints come into the part: exit 5, no program.
+  for (auto& c : moved["links"]["capsules"])
+    if (c["name"] == "upper arm") c["radius_mm"] = 1500;
+  sp::writeFileAtomic(d / "fat.json", moved.dump());
+  r = run("export " + json + " --robot " + (d / "fat.json").string() + " --format csv -o " + (d / "fat.csv").string());
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_NE(r.err.find("links come closer than 10.0 mm"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("upper arm"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(d / "fat.csv"));
 }
 
 TEST(Cli, PlanWithARobotChecksItAndRefusesWhatItCannotRun) {

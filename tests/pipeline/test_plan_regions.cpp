@@ -26,6 +26,7 @@ namespace {
 // home to home covers the gun-on time, and the moves into a pass that go by home are the ones the
 // path marks (robot_travel_by_home names as many).
 void expectRunAndTimed(const sp::PlanResult& r) {
+  EXPECT_EQ(r.verdict, sp::Verdict::ok) << r.verdict_message;
   ASSERT_TRUE(r.program_joints.has_value()) << r.robot_moves_problem;
   EXPECT_TRUE(r.program_joints->joints.complete) << r.program_joints->joints.problem;
   ASSERT_TRUE(r.cycle.has_value());
@@ -199,9 +200,11 @@ TEST(PlanRegions, AStandingCylindersWallIsPaintedAllRound) {
 }
 
 // With a robot, a wall it cannot spray (the bundled IRB 2400 on its bundled base beside the belt:
-// the box's walls facing away from it) is named with its area and left out, never silently: its
-// passes are gone, the rest of the part keeps its own and the arm reaches all of it, the tool path
-// says how much is left unpainted.
+// the box's walls facing away from it, out of reach; of those facing it, one its upper arm would
+// enter the box to spray, one it cannot make the approach to once that one is out) is named with
+// its area and why, and left out, never silently: its passes are gone, the rest of the part keeps
+// its own and the arm runs all of it with its links clear, the tool path says how much is left
+// unpainted.
 TEST(PlanRegions, AWallTheRobotCannotSprayIsLeftOutWithItsArea) {
   const sp::SynthScan s = rigScanned("box", 17);
   sp::PlanOptions o;
@@ -221,7 +224,16 @@ TEST(PlanRegions, AWallTheRobotCannotSprayIsLeftOutWithItsArea) {
       left_out += p.area_mm2;
       EXPECT_FALSE(has_passes) << "wall " << p.region << " left out";
       const Eigen::Vector3d from_base = p.centroid - o.robot->base.translation();
-      EXPECT_GT(p.direction.dot(from_base), 0) << "the wall left out faces away from the robot";
+      const auto said = std::find_if(r.diagnostics.begin(), r.diagnostics.end(), [&](const sp::Diagnostic& d) {
+        return d.code == sp::DiagnosticCode::region_unreachable && d.figures.at("region") == static_cast<double>(p.region);
+      });
+      ASSERT_NE(said, r.diagnostics.end()) << "wall " << p.region;
+      if (said->message.find("cannot spray it") != std::string::npos)
+        EXPECT_GT(p.direction.dot(from_base), 0) << "a wall out of reach faces away from the robot";
+      else  // one it faces, but sprays with a link in the box, or cannot make the moves to
+        EXPECT_TRUE(said->message.find("would come") != std::string::npos ||
+                    said->message.find("cannot make the moves") != std::string::npos)
+            << said->message;
     } else {
       walls_kept += has_passes ? 1 : 0;
     }
@@ -232,19 +244,26 @@ TEST(PlanRegions, AWallTheRobotCannotSprayIsLeftOutWithItsArea) {
   for (const sp::Diagnostic& x : r.diagnostics)
     if (x.code == sp::DiagnosticCode::region_unreachable) said += x.figures.at("area_mm2");
   EXPECT_NEAR(said, left_out, 1e-6 * left_out);
-  EXPECT_GE(walls_kept, 2u) << "the walls it reaches keep their passes";
+  EXPECT_GE(walls_kept, 1u) << "the walls it reaches keep their passes";
+  const auto by_links = std::count_if(r.diagnostics.begin(), r.diagnostics.end(), [](const sp::Diagnostic& d) {
+    return d.code == sp::DiagnosticCode::region_unreachable && d.message.find("'s upper arm would come") != std::string::npos;
+  });
+  EXPECT_EQ(by_links, 1) << "the wall its upper arm would enter the box to spray";
+  ASSERT_TRUE(r.links.has_value());
+  EXPECT_TRUE(r.links->safe) << "the rest with every link clear";
   ASSERT_TRUE(r.robot.has_value());
   for (const sp::PassJoints& pj : r.robot->passes) EXPECT_TRUE(pj.feasible) << "pass " << pj.pass << ": the rest it reaches";
   expectRunAndTimed(r);
 }
 
-// Placed where it reaches the whole box (0.2 m nearer the belt than its bundled base), the arm
-// paints every wall: nothing left out, the program runs and is timed.
+// Placed where it reaches the whole box with its links clear (0.3 m nearer the belt than its
+// bundled base, on a 250 mm riser; 0.2 m nearer on the floor its upper arm would enter the box over
+// two walls), the arm paints every wall: nothing left out, the program runs and is timed.
 TEST(PlanRegions, AnArmPlacedWhereItReachesPaintsEveryWallOfTheBox) {
   const sp::SynthScan s = rigScanned("box", 17);
   sp::PlanOptions o;
   o.robot = sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json");
-  o.robot->base.translation().x() += 200;
+  o.robot->base.translation() += Eigen::Vector3d(300, 0, 250);
   const sp::PlanResult r = sp::plan(s.cloud, o);
   EXPECT_EQ(sp::findDiagnostic(r.diagnostics, sp::DiagnosticCode::region_unreachable), nullptr);
   EXPECT_EQ(r.unpainted_area_mm2, 0.0);

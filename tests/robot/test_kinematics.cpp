@@ -124,3 +124,42 @@ TEST(Kinematics, WristSingularityUsesTheHint) {
   }
   EXPECT_TRUE(same);
 }
+
+// The chain's points against the arm's own geometry, at random joint values of every bundled arm:
+// the flange is the forward kinematics' own, the wrist centre c4 back along its axis (OPW), and
+// the distance between neighbours the published lengths (OPW: the shoulder at c1 over a1 and b
+// from the base axis, the lower arm c2, the upper arm hypot(a2, c3); UR: d1, |a2|, |a3|, d4, d5, d6).
+TEST(Kinematics, ChainPointsLieAtTheArmsPublishedLengths) {
+  for (const std::string file : kArms) {
+    SCOPED_TRACE(file);
+    const sp::RobotModel m = bundled(file);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-std::numbers::pi, std::numbers::pi);
+    const bool opw = m.arm.kind == sp::KinematicsKind::opw;
+    const auto& o = m.arm.opw;
+    const auto& d = m.arm.ur;
+    const std::vector<double> lengths =
+        opw ? std::vector<double>{std::hypot(std::hypot(o.a1, o.b), o.c1), o.c2, std::hypot(o.a2, o.c3), std::abs(o.c4)}
+            : std::vector<double>{d.d1, std::abs(d.a2), std::abs(d.a3), d.d4, d.d5, d.d6};
+    ASSERT_EQ(sp::chainPointNames(m.arm.kind).size(), lengths.size() + 1);
+    for (int k = 0; k < 200; ++k) {
+      sp::Joints q;
+      for (double& v : q) v = u(rng);
+      const std::vector<Eigen::Vector3d> p = sp::chainPoints(m.arm, q);
+      ASSERT_EQ(p.size(), lengths.size() + 1);
+      const Eigen::Isometry3d flange = sp::forwardKinematics(m.arm, q);
+      EXPECT_LT((p.back() - flange.translation()).norm(), 1e-9);
+      EXPECT_LT(p.front().norm(), 1e-12) << "the base";
+      for (std::size_t i = 0; i < lengths.size(); ++i) EXPECT_NEAR((p[i + 1] - p[i]).norm(), lengths[i], 1e-9) << i;
+      if (opw) {
+        EXPECT_NEAR(p[1].z(), o.c1, 1e-9) << "the shoulder turns with joint 1 at its height";
+      }
+    }
+    // In spraypath's frame, through the base and with the TCP last.
+    const sp::Joints q{0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
+    const std::vector<Eigen::Vector3d> at = m.pointsAt(q);
+    ASSERT_EQ(at.size(), m.pointNames().size());
+    EXPECT_LT((at.back() - m.tcpAt(q).translation()).norm(), 1e-9);
+    EXPECT_LT((at.front() - m.base.translation()).norm(), 1e-9);
+  }
+}

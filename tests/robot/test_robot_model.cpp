@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "spraypath/error.hpp"
+#include "spraypath/io.hpp"
 #include "spraypath/robot_model.hpp"
 
 namespace sp = spraypath;
@@ -108,4 +109,55 @@ TEST(RobotModel, ASignThatIsNotOneIsABadFile) {
     EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
     EXPECT_NE(std::string(e.what()).find("signs[2] must be 1 or -1"), std::string::npos) << e.what();
   }
+}
+
+// The arm's links: the bundled OPW arms ship four capsules between named points of their chain
+// (the UR10e none: its tubes stand off its DH chain by up to its shoulder offset, which a capsule
+// between two chain points cannot follow); a point the chain does not have, a radius that is not
+// positive and a link that starts where it ends are bad files naming the link; the links are part
+// of the robot's identity, and a file without them keeps the identity it had before they existed.
+TEST(RobotModel, LinksAreCapsulesBetweenNamedPointsOfTheChain) {
+  for (const char* file : {"abb_irb2400_10.json", "kuka_kr6_r700_sixx.json", "fanuc_m20ia.json"}) {
+    const sp::RobotModel m = sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / file);
+    ASSERT_EQ(m.links.size(), 4u) << file;
+    EXPECT_EQ(m.links[1].name, "upper arm");
+    EXPECT_EQ(m.pointNames()[m.links[1].from], "elbow");
+    EXPECT_EQ(m.pointNames()[m.links[1].to], "wrist");
+    EXPECT_EQ(m.pointNames()[m.links[3].to], "tcp");
+    EXPECT_EQ(m.link_clearance_mm, 10);
+  }
+  EXPECT_TRUE(sp::readRobotModel(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "ur10e.json").links.empty());
+
+  const std::string text = sp::readAll(std::filesystem::path(SPRAYPATH_ROBOTS_DIR) / "abb_irb2400_10.json");
+  auto with = [&](const std::string& capsule) {
+    std::string t = text;
+    const std::size_t at = t.find(R"({"name": "gun")");
+    t.replace(at, t.find('}', at) + 1 - at, capsule);
+    return t;
+  };
+  auto message = [&](const std::string& capsule) {
+    try {
+      (void)sp::parseRobotModel(with(capsule), "r.json");
+    } catch (const sp::Error& e) {
+      EXPECT_EQ(e.kind(), sp::ErrorKind::bad_input);
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(R"({"name": "gun", "from": "flange", "to": "nozzle", "radius_mm": 30})")
+                .find("'to' must name a point of the opw arm's chain (base, shoulder, elbow, wrist, flange, tcp)"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"name": "gun", "from": "flange", "to": "tcp", "radius_mm": 0})").find("link 'gun' radius"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"name": "gun", "from": "tcp", "to": "tcp", "radius_mm": 30})").find("link 'gun' must run"),
+            std::string::npos);
+
+  const sp::RobotModel m = sp::parseRobotModel(text, "a");
+  const sp::RobotModel thicker =
+      sp::parseRobotModel(with(R"({"name": "gun", "from": "flange", "to": "tcp", "radius_mm": 31})"), "b");
+  EXPECT_NE(sp::robotFingerprint(m), sp::robotFingerprint(thicker));
+  sp::RobotModel bare = m, bare_other_clearance = m;
+  bare.links.clear(), bare_other_clearance.links.clear(), bare_other_clearance.link_clearance_mm = 50;
+  EXPECT_EQ(sp::robotFingerprint(bare), sp::robotFingerprint(bare_other_clearance)) << "no links: nothing of them checked";
+  EXPECT_NE(sp::robotFingerprint(bare), sp::robotFingerprint(m));
 }

@@ -59,6 +59,7 @@ enum class DiagnosticCode : std::uint8_t {
   robot_speed_limited,
   robot_joint_move,
   robot_travel_by_home,
+  link_too_close,
   placement_skipped,
   off_surface_points,
   film_no_rim,

@@ -58,7 +58,8 @@ enum class StageId : std::uint8_t {
   clearance,
   robot_feasibility,
   cycle_time,
-  belt_reach,  ///< "belt reach": the robot follows the part on the moving belt (conveyor tracking with the robot model)
+  belt_reach,      ///< "belt reach": the robot follows the part on the moving belt (conveyor tracking with the robot model)
+  link_clearance,  ///< "link clearance": the arm's links (capsules) keep clear of the part and the belt along the program
   coverage,
   film_optimisation,
   film_cloud,

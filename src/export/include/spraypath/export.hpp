@@ -13,6 +13,7 @@
 #include "spraypath/brush.hpp"
 #include "spraypath/conveyor.hpp"
 #include "spraypath/cycle_time.hpp"
+#include "spraypath/link_clearance.hpp"
 #include "spraypath/motion.hpp"
 #include "spraypath/robot_model.hpp"
 #include "spraypath/path.hpp"
@@ -63,6 +64,10 @@ struct ExportOptions {
   /// With the robot and no `joints`: the check of a gun-off move made a joint move (see
   /// programJoints; `spraypath export` checks it against the scan).
   JointMoveCheck joint_move_check;
+  /// With the robot and joint values found here: the robot file's links are checked along the
+  /// program against these (link_clearance.hpp; `spraypath export` gives the scan's); a link too
+  /// close is Error(unsafe). None: the links are not checked (the plan checked its own robot's).
+  const Obstacles* link_obstacles = nullptr;
   /// Conveyor tracking (README "Conveyor tracking"): the program follows the part on the moving
   /// belt in its vendor's construct (RAPID conveyor work object with WaitWObj/DropWObj, KRL base
   /// linked to the conveyor, FANUC line-tracking programs, URScript track_conveyor_linear); every
@@ -101,6 +106,8 @@ struct ExportResult {
   /// Configured with joint values found here: why not the ones given ("no joint values given
   /// with the path", or whyNotTheseJoints' answer).
   std::string checked_afresh_because;
+  /// Those joint values' links (ExportOptions::link_obstacles given and the robot has links).
+  std::optional<LinkClearanceResult> links_checked;
 };
 
 /// Writes the program for `path` (default_speed_mm_s: the tool path's gun speed). Throws

@@ -18,6 +18,7 @@
 #include "spraypath/film_optimisation.hpp"
 #include "spraypath/frame.hpp"
 #include "spraypath/io.hpp"
+#include "spraypath/link_clearance.hpp"
 #include "spraypath/mesh_sampling.hpp"
 #include "spraypath/normals.hpp"
 #include "spraypath/path.hpp"
@@ -193,7 +194,7 @@ struct PartSummary {
 /// a message and exit code 5 on the command line.
 enum class Verdict {
   ok,                   ///< every motion clear, and the robot (when given) runs the program
-  unsafe,               ///< some motion comes closer than the minimum clearance (path.safe false)
+  unsafe,               ///< some motion comes closer than the minimum clearance (path.safe false), or an arm link does (links)
   unreachable,          ///< the robot cannot reach some waypoints (reach, joint limits, one configuration, wrist)
   moves_unreachable,    ///< the robot reaches every waypoint but cannot run the moves between them
   too_long_for_window,  ///< on the conveyor, the program cannot finish inside the start window (delivery.hpp)
@@ -246,6 +247,8 @@ struct PlanResult {
   /// With it: the joint values of every motion of that program and the robot they were checked
   /// on (what the exports carry; the tool path's `robot.program`).
   std::optional<CheckedJoints> program_joints;
+  /// With them: the arm's links along that program (link_clearance.hpp); not safe: verdict unsafe.
+  std::optional<LinkClearanceResult> links;
   /// With a robot: where the program's moves (between the waypoints, and approach, retract,
   /// travel, home) leave its reach or joint limits; empty when they do not (verdict
   /// moves_unreachable).

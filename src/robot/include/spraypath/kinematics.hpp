@@ -58,6 +58,15 @@ struct IkSolution {
 /// Flange pose (tool0) in the arm's base frame for the joint values. O(1).
 [[nodiscard]] Eigen::Isometry3d forwardKinematics(const ArmKinematics& arm, const Joints& q);
 
+/// Points along the arm's chain at joint values q, in its base frame, mm, named by
+/// chainPointNames: for an OPW arm the base, the shoulder (joint 2's axis), the elbow (joint 3's
+/// axis), the wrist centre and the flange; for a UR arm the origins of its DH frames: the base,
+/// the shoulder, the elbow, wrists 1, 2 and 3 (joints 4, 5, 6) and the flange. A link's capsule
+/// runs between two of them (RobotModel::links). O(1).
+[[nodiscard]] std::vector<Eigen::Vector3d> chainPoints(const ArmKinematics& arm, const Joints& q);
+/// The names of chainPoints' points, in its order.
+[[nodiscard]] std::vector<std::string_view> chainPointNames(KinematicsKind kind);
+
 /// Every solution (up to 8) whose forward kinematics reaches `flange` within `tolerance_mm` and
 /// 1e-6 rad, joint values in (−π, π]; none when the pose is out of reach. At a wrist singularity
 /// (joint 5 at 0 or π) joint 4 takes `wrist_hint` and joint 6 the rest. O(1).

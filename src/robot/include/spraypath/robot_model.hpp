@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "spraypath/kinematics.hpp"
 
@@ -19,6 +20,14 @@ struct JointLimits {
   double min_rad = 0, max_rad = 0;  ///< min < max; a span over 2π lets the joint turn more than once
   double max_speed_rad_s = 0;       ///< > 0
   double max_accel_rad_s2 = 0;      ///< > 0
+};
+
+/// One of the arm's links as a capsule, the link clearance stage's model of it (link_clearance.hpp):
+/// the segment between two points of the arm's chain (indices into RobotModel::pointNames) and a radius.
+struct LinkCapsule {
+  std::string name;      ///< e.g. "upper arm": diagnostics name it
+  int from = 0, to = 0;  ///< chain points (RobotModel::pointsAt), from != to
+  double radius_mm = 0;  ///< > 0
 };
 
 /// A robot: arm, limits, placement and tool.
@@ -33,7 +42,15 @@ struct RobotModel {
   Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
   double max_tcp_speed_mm_s = 0;   ///< > 0
   double max_tcp_accel_mm_s2 = 0;  ///< > 0
-  void validate() const;           ///< throws Error(usage) naming the field
+  /// The arm's links (the file's "links"): none, and the links are not checked.
+  std::vector<LinkCapsule> links;
+  double link_clearance_mm = 20;  ///< every link keeps this from the part and the belt, mm, > 0
+  void validate() const;          ///< throws Error(usage) naming the field
+
+  /// The names of pointsAt's points: chainPointNames, then "tcp".
+  [[nodiscard]] std::vector<std::string_view> pointNames() const;
+  /// The arm's chain points (chainPoints) at joint values q in spraypath's base frame, then the TCP, mm.
+  [[nodiscard]] std::vector<Eigen::Vector3d> pointsAt(const Joints& q) const;
 
   /// The flange pose (arm base frame) that puts the gun's TCP at `tcp` (spraypath base frame).
   [[nodiscard]] Eigen::Isometry3d flangeFor(const Eigen::Isometry3d& tcp) const { return base.inverse() * tcp * tool.inverse(); }
@@ -48,10 +65,10 @@ struct RobotModel {
 };
 
 /// The robot's identity: "fnv1a64:" and 16 hex digits, a hash (64-bit FNV-1a) of its name and of
-/// every number the checks use (kinematics, joint limits, base, tool, TCP limits, each to 17
-/// significant digits). Two files that differ only in layout or `source` give the same one; a
-/// moved base gives another. Not a cryptographic hash: it tells robot files apart, it does not
-/// authenticate them.
+/// every number the checks use (kinematics, joint limits, base, tool, TCP limits, and where it has
+/// links their names, points and radii and the link clearance, each number to 17 significant digits). Two files that differ only
+/// in layout or `source` give the same one; a moved base gives another. Not a cryptographic hash: it tells robot files apart, it
+/// does not authenticate them.
 [[nodiscard]] std::string robotFingerprint(const RobotModel& robot);
 
 /// Parses a spraypath.robot/1 document (mm and degrees; see robots/*.json). `name` labels errors.
