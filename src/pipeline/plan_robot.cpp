@@ -132,71 +132,70 @@ void timeTheProgram(PlanContext& c, const FeasibilityResult& f) {
   r.program_joints = CheckedJoints{o.robot->name, robotFingerprint(*o.robot), std::move(joints), std::nullopt};
 }
 
-// The walls `out` (part, region) out of the path, each named (region_unreachable) with its area
-// and `why(part, region)` the robot cannot spray it.
-template <class Why>
-void leaveOutWalls(PlanContext& c, const std::vector<std::pair<std::size_t, std::size_t>>& out, Why&& why) {
+// A wall region to leave out: (part, region), and why the robot cannot spray it.
+struct WallOut {
+  std::size_t part = 0, region = 0;
+  std::string why;
+};
+
+// Adds the wall of pass `pass` to `out` with `why`, once (the first why stands); the top (region
+// 0) never.
+void addWall(std::vector<WallOut>& out, const ToolPath& path, std::size_t pass, std::string why) {
+  if (pass >= path.passes.size() || path.passes[pass].region == 0) return;
+  const Pass& p = path.passes[pass];
+  if (std::none_of(out.begin(), out.end(), [&](const WallOut& w) { return w.part == p.part && w.region == p.region; }))
+    out.push_back({p.part, p.region, std::move(why)});
+}
+
+// The walls `out` out of the path, each named (region_unreachable) with its area and why.
+void leaveOutWalls(PlanContext& c, const std::vector<WallOut>& out) {
   PlanResult& r = c.result;
-  for (const auto& wall : out) {
-    const std::size_t part = wall.first, region = wall.second;  // named: a lambda below takes them
-    const auto left = std::erase_if(r.path.passes, [&](const Pass& p) { return p.part == part && p.region == region; });
+  for (const WallOut& w : out) {
+    const auto left = std::erase_if(r.path.passes, [&](const Pass& p) { return p.part == w.part && p.region == w.region; });
     for (PartSummary& s : r.parts)
-      if (s.number == part && s.region == region) {
+      if (s.number == w.part && s.region == w.region) {
         s.unreachable_by_robot = true, s.passes = 0;
         r.unpainted_area_mm2 += s.area_mm2;
         r.diagnostics.push_back(
             {DiagnosticCode::region_unreachable,
              fmt::format("part {}: wall {} ({:.0f} mm², facing {:.2f}, {:.2f}, {:.2f}): {}; its {} pass(es) are left out and "
                          "it stays unpainted (a robot base that reaches that side would paint it)",
-                         part, region, s.area_mm2, s.direction.x(), s.direction.y(), s.direction.z(), why(part, region), left),
-             {{"area_mm2", s.area_mm2}, {"region", static_cast<double>(region)}, {"passes", static_cast<double>(left)}},
-             part});
+                         w.part, w.region, s.area_mm2, s.direction.x(), s.direction.y(), s.direction.z(), w.why, left),
+             {{"area_mm2", s.area_mm2}, {"region", static_cast<double>(w.region)}, {"passes", static_cast<double>(left)}},
+             w.part});
       }
   }
-}
-
-// Adds the wall (part, region) of pass `pass` to `out` once; the top (region 0) never.
-void addWall(std::vector<std::pair<std::size_t, std::size_t>>& out, const ToolPath& path, std::size_t pass) {
-  if (pass >= path.passes.size() || path.passes[pass].region == 0) return;
-  const std::pair wall(path.passes[pass].part, path.passes[pass].region);
-  if (std::find(out.begin(), out.end(), wall) == out.end()) out.push_back(wall);
 }
 
 // The wall regions with a pass the robot cannot run (`f`): their passes out of the path; whether
 // there was any. A part's top is never left out: it is the plan (robot_infeasible then refuses it).
 bool leaveOutUnreachableWalls(PlanContext& c, const FeasibilityResult& f) {
-  std::vector<std::pair<std::size_t, std::size_t>> out;  // (part, region)
+  std::vector<WallOut> out;
   for (const PassJoints& pj : f.passes)
-    if (!pj.feasible) addWall(out, c.result.path, pj.pass);
-  leaveOutWalls(c, out, [&](std::size_t, std::size_t) { return fmt::format("{} cannot spray it", c.options.robot->name); });
+    if (!pj.feasible) addWall(out, c.result.path, pj.pass, fmt::format("{} cannot spray it", c.options.robot->name));
+  leaveOutWalls(c, out);
   return !out.empty();
 }
 
 // The wall regions the program cannot run: the one whose move (its own, or the travel into it)
-// leaves the arm's reach or joint limits, else those on whose moves an arm link comes too close,
-// each with why; none where the program runs. The top is never among them (the plan is then
-// refused: moves_unreachable, or unsafe by the links).
-std::vector<std::pair<std::pair<std::size_t, std::size_t>, std::string>> wallsTheProgramCannotRun(const PlanContext& c) {
+// leaves the arm's reach or joint limits, else those on whose moves an arm link comes too close
+// (the first unsafe motion of each says why); none where the program runs. The top is never among
+// them (the plan is then refused: moves_unreachable, or unsafe by the links).
+std::vector<WallOut> wallsTheProgramCannotRun(const PlanContext& c) {
   const PlanResult& r = c.result;
-  std::vector<std::pair<std::pair<std::size_t, std::size_t>, std::string>> hit;
-  std::vector<std::pair<std::size_t, std::size_t>> walls;
+  const std::string& robot = c.options.robot->name;
+  std::vector<WallOut> out;
   if (!r.robot_moves_problem.empty() && c.moves_problem_pass) {
-    addWall(walls, r.path, *c.moves_problem_pass);
-    if (!walls.empty())
-      hit.emplace_back(walls.back(),
-                       fmt::format("{} cannot make the moves to spray it ({})", c.options.robot->name, r.robot_moves_problem));
-    return hit;
+    addWall(out, r.path, *c.moves_problem_pass,
+            fmt::format("{} cannot make the moves to spray it ({})", robot, r.robot_moves_problem));
+    return out;
   }
-  if (!r.links || r.links->safe) return hit;
-  for (const LinkSpot& s : r.links->unsafe_spots) {  // the first unsafe motion of each wall says why
-    const std::size_t before = walls.size();
-    addWall(walls, r.path, s.pass);
-    if (walls.size() > before)
-      hit.emplace_back(walls.back(), fmt::format("{}'s {} would come {:.1f} mm from the part or the belt spraying it (at least "
-                                                 "{:.1f})",
-                                                 c.options.robot->name, s.link, s.clearance_mm, r.links->required_mm));
-  }
-  return hit;
+  if (!r.links || r.links->safe) return out;
+  for (const LinkSpot& s : r.links->unsafe_spots)
+    addWall(out, r.path, s.pass,
+            fmt::format("{}'s {} would come {:.1f} mm from the part or the belt spraying it (at least {:.1f})", robot, s.link,
+                        s.clearance_mm, r.links->required_mm));
+  return out;
 }
 
 // Feasibility with the walls the arm cannot reach left out (the rest checked again, from the
@@ -236,19 +235,14 @@ void runOnRobot(PlanContext& c) {
     for (std::size_t said = r.diagnostics.size();; said = r.diagnostics.size()) {
       r.links.reset(), r.cycle.reset(), r.program_joints.reset(), r.robot_moves_problem.clear(), c.moves_problem_pass.reset();
       runTheProgram(c, feasibilityFor(o));
-      const auto hit = wallsTheProgramCannotRun(c);
-      if (hit.empty()) break;
+      const std::vector<WallOut> out = wallsTheProgramCannotRun(c);
+      if (out.empty()) break;
       // What this try said goes but for the walls it left out (they stay out); then the walls it
       // cannot run go too, and the rest is checked again.
       r.diagnostics.erase(std::remove_if(r.diagnostics.begin() + static_cast<std::ptrdiff_t>(said), r.diagnostics.end(),
                                          [](const Diagnostic& d) { return d.code != DiagnosticCode::region_unreachable; }),
                           r.diagnostics.end());
-      std::vector<std::pair<std::size_t, std::size_t>> walls;
-      walls.reserve(hit.size());
-      for (const auto& h : hit) walls.push_back(h.first);
-      leaveOutWalls(c, walls, [&](std::size_t part, std::size_t region) {
-        return std::find_if(hit.begin(), hit.end(), [&](const auto& h) { return h.first == std::pair(part, region); })->second;
-      });
+      leaveOutWalls(c, out);
       secureThePath(c);
     }
   }
