@@ -82,14 +82,14 @@ spraypath_module(coating
   DEPENDS spraypath::edges PRIVATE PNG::PNG)
 spraypath_module(motion SOURCES src/motion/motion.cpp src/motion/clearance.cpp src/motion/clearance_repair.cpp src/motion/conveyor.cpp src/motion/brush.cpp src/motion/zones.cpp
   DEPENDS spraypath::surface spraypath::preprocess PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp src/robot/belt_reach.cpp src/robot/link_clearance.cpp src/robot/robot_placement.cpp
+spraypath_module(robot SOURCES src/robot/kinematics.cpp src/robot/robot_model.cpp src/robot/feasibility.cpp src/robot/cycle_time.cpp src/robot/belt_reach.cpp src/robot/link_clearance.cpp src/robot/cell_split.cpp src/robot/cell_zones.cpp src/robot/robot_placement.cpp
   DEPENDS spraypath::io spraypath::surface spraypath::motion PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(export
   SOURCES src/export/export.cpp src/export/export_rapid.cpp src/export/export_krl.cpp src/export/export_fanuc.cpp
           src/export/export_urscript.cpp src/export/export_poses_yaml.cpp src/export/export_csv.cpp
   DEPENDS spraypath::motion spraypath::robot)
 spraypath_module(pipeline SOURCES src/pipeline/plan.cpp src/pipeline/plan_prepare.cpp src/pipeline/plan_part.cpp
-          src/pipeline/plan_raster.cpp src/pipeline/plan_regions.cpp src/pipeline/wall_bands.cpp src/pipeline/plan_finish.cpp src/pipeline/plan_robot.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/simulate.cpp src/pipeline/options_schema.cpp src/pipeline/options_cli_text.cpp src/pipeline/toolpath_io.cpp src/pipeline/toolpath_read.cpp
+          src/pipeline/plan_raster.cpp src/pipeline/plan_regions.cpp src/pipeline/wall_bands.cpp src/pipeline/plan_finish.cpp src/pipeline/plan_robot.cpp src/pipeline/plan_cell.cpp src/pipeline/cell.cpp src/pipeline/placement.cpp src/pipeline/delivery.cpp src/pipeline/simulate.cpp src/pipeline/options_schema.cpp src/pipeline/options_cli_text.cpp src/pipeline/toolpath_io.cpp src/pipeline/toolpath_read.cpp
   DEPENDS spraypath::io spraypath::coating spraypath::motion spraypath::robot spraypath::export
   PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 spraypath_module(synth SOURCES src/synth/synth.cpp src/synth/synth_scan.cpp src/synth/synth_rig.cpp src/synth/synth_line.cpp

@@ -40,8 +40,11 @@ add_executable(spraypath_tests
   robot/test_cycle_time.cpp
   robot/test_belt_reach.cpp
   robot/test_link_clearance.cpp
+  robot/test_cell_split.cpp
+  robot/test_cell_zones.cpp
   pipeline/test_plan.cpp
   pipeline/test_plan_regions.cpp
+  pipeline/test_plan_cell.cpp
   pipeline/test_placement.cpp
   pipeline/test_options_schema.cpp
   pipeline/test_toolpath_io.cpp

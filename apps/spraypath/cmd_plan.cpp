@@ -24,7 +24,7 @@ struct PlanArgs {
   int threads = 0;                // --threads
   std::deque<SchemaFlag> schema;  // stable addresses: CLI11 writes into them
   ExportArgs program;
-  std::string program_out, report, robot;
+  std::string program_out, report, robot, cell;
   CLI::App* cmd = nullptr;
   [[nodiscard]] bool given(const char* flag) const { return cmd->count(flag) > 0; }
 };
@@ -54,6 +54,10 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
   applySchemaFlags(a.schema, o);  // the flags override the configuration
   if (!a.thickness_out.empty() || !a.png.empty()) o.simulate = true;
   if (!a.robot.empty()) o.robot = sp::readRobotModel(a.robot);
+  if (!a.cell.empty()) {
+    if (!a.robot.empty()) usageError("--cell names its robots: leave out --robot");
+    o.cell = sp::readCell(a.cell);
+  }
   o.brushes = brushesOf(a.program);  // the film at each brush's flow; the program switches them
   o.threads = a.threads;
   o.validate();
@@ -83,10 +87,32 @@ sp::PlanOptions planOptions(const PlanArgs& a, std::string& units) {
 
 // What the plan command was asked to write beside the tool path.
 struct PlanOutputs {
-  std::string output;                        // the tool path
-  std::optional<sp::ExportOptions> program;  // --format/--program
+  std::string output;                            // the tool path
+  std::optional<sp::ExportOptions> program;      // --format/--program
+  std::vector<sp::ExportOptions> cell_programs;  // --cell: each robot's, written beside the tool path
   sp::DeliveryOptions delivery;
 };
+
+// With --cell: each robot's program options (its format and name from the cell file, the moves
+// from the export flags, the same for both), and the plan's moves from them.
+std::vector<sp::ExportOptions> cellPrograms(const PlanArgs& a, sp::PlanOptions& po,
+                                            const std::optional<sp::PartTrigger>& trigger) {
+  if (!a.program.format.empty() || !a.program_out.empty())
+    usageError(
+        "with --cell each robot's program is written beside the tool path as the cell file names it: leave out "
+        "--format and --program");
+  if (a.program.tracking == "conveyor") usageError("--cell with --tracking conveyor is not supported yet");
+  std::vector<sp::ExportOptions> out;
+  for (const sp::CellRobot& robot : po.cell->robots) {
+    ExportArgs e = a.program;
+    e.format = std::string(sp::toString(robot.format));
+    sp::ExportOptions& o = out.emplace_back(exportOptions(e, robot.name, robot.robot, trigger));
+    o.interlock = sp::ExportOptions::Interlock{{}, {}, robot.progress_output, robot.progress_input};
+    o.validate();
+  }
+  po.motion = out.front().motion(), po.cycle.zone_mm = out.front().zone_mm;
+  return out;
+}
 
 PlanOutputs planOutputs(const PlanArgs& a, sp::PlanOptions& po) {
   PlanOutputs out;
@@ -101,6 +127,7 @@ PlanOutputs planOutputs(const PlanArgs& a, sp::PlanOptions& po) {
   out.delivery.trigger = triggerOf(a.program);
   if (out.delivery.conveyor && !out.delivery.trigger)
     usageError("--conveyor needs the part's trigger: --encoder-at-first-frame MM");
+  if (po.cell) out.cell_programs = cellPrograms(a, po, out.delivery.trigger);
   if (program) {  // the plan checks (and times) the program's moves; with a robot: the configurations checked
     out.program = exportOptions(a.program, a.program_out, po.robot, out.delivery.trigger);
     po.motion = out.program->motion(), po.cycle.zone_mm = out.program->zone_mm;
@@ -112,6 +139,29 @@ PlanOutputs planOutputs(const PlanArgs& a, sp::PlanOptions& po) {
   }
   out.delivery.motion = po.motion;
   return out;
+}
+
+// Each robot's program of a cell plan, beside the tool path: the joint values its side was checked
+// at, and the interlock's counts and waits.
+void writeCellPrograms(sp::PlanResult& r, const PlanOutputs& out, bool quiet) {
+  const fs::path dir = fs::path(out.output).parent_path();
+  for (std::size_t i = 0; i < 2; ++i) {
+    const sp::Stopwatch exporting;
+    const sp::PlanResult::CellRobotPlan& side = r.cell->robots[i];
+    sp::ExportOptions o = out.cell_programs[i];
+    o.joints = side.program_joints;
+    o.home = sp::Frame6::fromIsometry(side.home);  // the home its plan checked
+    if (r.cell->zones && !r.cell->zones->apart) {  // the blocks it counts and the waits, on the cell file's signals
+      for (const sp::CellBlock& b : r.cell->zones->robots[i].blocks) {
+        o.interlock->block_ends.push_back(b.last_motion);
+        if (b.after_other_blocks > 0) o.interlock->waits.emplace_back(b.first_motion, b.after_other_blocks);
+      }
+    } else {
+      o.interlock.reset();
+    }
+    const sp::ExportResult x = sp::exportProgram(side.path, r.gun_speed_mm_s, o);
+    writeProgram(x, o, (dir / x.files.front().name).string(), side.path.waypointCount(), exporting, r.path.stages, quiet);
+  }
 }
 
 void printStagesAndFilm(const sp::PlanResult& r, const sp::PlanOptions& o, double wall_ms) {
@@ -168,6 +218,7 @@ void runPlan(const PlanArgs& a) {
     if (const std::optional<sp::ExportResult> x = sp::deliverProgram(r, *out.program))
       writeProgram(*x, *out.program, a.program_out, r.path.waypointCount(), exporting, r.path.stages, a.quiet);
   }
+  if (r.cell && r.usable()) writeCellPrograms(r, out, a.quiet);
   if (!a.report.empty()) {
     // The cloud the path was planned on: the input after the plan's preprocessing.
     const sp::PointCloud& planned = r.planned_cloud.empty() ? in.cloud : r.planned_cloud;
@@ -208,6 +259,10 @@ Command addPlanCommand(CLI::App& app) {
       ->check(CLI::IsMember({"rapid", "krl", "urscript", "fanuc-ls", "poses-yaml", "csv"}))
       ->group("");
   c_plan->add_option("--program", pl.program_out, "with --format: the robot program file");
+  c_plan->add_option("--cell", pl.cell,
+                     "a two-robot cell file (spraypath.cell/1, docs/robots.md): the part shared between its robots, each "
+                     "robot's program (its format, its runs in the shared zone behind an interlock) written beside the tool "
+                     "path as NAME.EXT");
   c_plan->add_option("--report", pl.report, "write the self-contained HTML report (3-D view, stages, figures)");
   return {c_plan, [holder](const Globals& g) {
             holder->quiet = g.quiet, holder->threads = g.threads;

@@ -53,6 +53,8 @@ constexpr std::array kStageNames{
     "cycle time",
     "belt reach",
     "link clearance",
+    "cell split",
+    "cell zones",
     "coverage",
     "film optimisation",
     "film cloud",

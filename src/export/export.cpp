@@ -81,6 +81,16 @@ void ExportOptions::validate() const {
       !std::all_of(gun_output.begin(), gun_output.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
     bad(fmt::format("gun output for {} must be an output number, got '{}'", toString(format), gun_output));
   if (brushes) brushes->validate();
+  if (interlock) {
+    if (!std::is_sorted(interlock->block_ends.begin(), interlock->block_ends.end()) ||
+        !std::is_sorted(interlock->waits.begin(), interlock->waits.end()))
+      bad("interlock: block ends and waits must be in program order");
+    for (const std::string* x : {&interlock->output, &interlock->input})
+      if (!std::all_of(x->begin(), x->end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }) ||
+          ((format == ProgramFormat::krl || format == ProgramFormat::fanuc_ls || format == ProgramFormat::urscript) &&
+           !std::all_of(x->begin(), x->end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })))
+        bad(fmt::format("interlock: progress signal '{}' must be a signal name (RAPID) or an I/O number", *x));
+  }
   if (!brush_output.empty() && !std::all_of(brush_output.begin(), brush_output.end(), [&](char c) {
         return format == ProgramFormat::rapid ? std::isalnum(static_cast<unsigned char>(c)) || c == '_'
                                               : std::isdigit(static_cast<unsigned char>(c)) != 0;
@@ -197,10 +207,17 @@ ExportResult exportProgram(const ToolPath& path, double default_speed, const Exp
   std::optional<LinkClearanceResult> links;
   std::string checked_afresh;
   std::vector<Motion> m = motionList(path, default_speed, o);
+  if (o.interlock && ((!o.interlock->block_ends.empty() && o.interlock->block_ends.back() >= m.size()) ||
+                      (!o.interlock->waits.empty() && o.interlock->waits.back().first >= m.size())))
+    throw Error(ErrorKind::usage, fmt::format("interlock: its blocks or waits reach past the program's {} motions", m.size()));
   if (o.robot) {  // the joint values every target is checked at: the configuration the program carries
     opt.work_frame = Frame6::fromIsometry(o.robot->base.inverse());
     opt.tool_frame = Frame6::fromIsometry(o.robot->tool);
     checked_afresh = whyNotTheChecked(m, o);
+    if (o.interlock && !checked_afresh.empty())  // the shared zone was found for the motions the cell's plan timed
+      throw Error(ErrorKind::unsafe, fmt::format("the cell's interlock was found for the joint values its plan checked, and "
+                                                 "these are not them ({}): plan the cell again; no program written",
+                                                 checked_afresh));
     const CheckedJoints checked = checked_afresh.empty() ? *o.joints : checkAfresh(path, default_speed, m, o, checked_afresh);
     joints = checked.joints;
     if (!joints->complete)

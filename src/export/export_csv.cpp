@@ -11,7 +11,9 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ProgramJoints* joints,
   s += joints ? ",j1_deg,j2_deg,j3_deg,j4_deg,j5_deg,j6_deg,configuration" : "";
   // Tracked: home in the robot base, the rest in the part's frame (it moves with the belt), and the trigger.
   s += o.tracking ? ",frame,trigger_belt_mm" : "";
-  s += o.brushes ? ",brush\n" : "\n";  // the brush number the motion runs with
+  s += o.brushes ? ",brush" : "";  // the brush number the motion runs with
+  // A cell's interlock: before the motion wait for the other's count to reach this; after it, this one's count.
+  s += o.interlock ? ",wait_for_other_blocks,blocks_done\n" : "\n";
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Motion& mo = m[k];
     const bool tracked = o.tracking && mo.role != Motion::Role::home;
@@ -27,6 +29,7 @@ ExportResult writeCsv(const std::vector<Motion>& m, const ProgramJoints* joints,
     }
     if (o.tracking) s += fmt::format(",{},{}", tracked ? "part" : "robot_base", mm(o.tracking->trigger.belt_mm));
     if (o.brushes) s += fmt::format(",{}", mo.brush);
+    if (o.interlock) s += fmt::format(",{},{}", waitBefore(o, k), countAfter(o, k));
     s += "\n";
   }
   r.files.push_back({o.name + ".csv", std::move(s)});

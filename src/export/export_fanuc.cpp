@@ -54,8 +54,23 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ProgramJoints* q, co
   bool on = false;
   int brush = 0;
   const std::string go = o.brush_output.empty() ? "1" : o.brush_output;
-  std::vector<std::string> main_lines{"  UFRAME_NUM=1 ;", "  UTOOL_NUM=1 ;", fmt::format("  DO[{}]=OFF ;", out),
-                                      "J P[1] 100% FINE    ;"};
+  const std::pair<std::string, std::string> progress = progressSignals(o, "2", "2");
+  // The cell's interlock: the wait before motion k, the count after it.
+  auto wait = [&](std::vector<std::string>& lines, std::size_t k) {
+    if (const std::size_t n = waitBefore(o, k)) lines.push_back(fmt::format("  WAIT GI[{}]>={} ;", progress.second, n));
+  };
+  auto count = [&](std::vector<std::string>& lines, std::size_t k) {
+    if (const std::size_t n = countAfter(o, k)) lines.push_back(fmt::format("  GO[{}]={} ;", progress.first, n));
+  };
+  // Home at motion k (the first or the last).
+  auto home = [&](std::vector<std::string>& lines, std::size_t k) {
+    wait(lines, k);
+    lines.emplace_back("J P[1] 100% FINE    ;");
+    count(lines, k);
+  };
+  std::vector<std::string> main_lines{"  UFRAME_NUM=1 ;", "  UTOOL_NUM=1 ;", fmt::format("  DO[{}]=OFF ;", out)};
+  if (o.interlock) main_lines.push_back(fmt::format("  GO[{}]=0 ;", progress.first));
+  home(main_lines, 0);
   std::vector<ProgramFile> subs;
   const std::string base = upper(o.name);
   for (std::size_t s = 0; s < parts.size(); ++s) {
@@ -73,23 +88,25 @@ ExportResult writeFanuc(const std::vector<Motion>& m, const ProgramJoints* q, co
         on = mo.gun;
       }
       const bool last = k + 1 == parts[s].second;
+      wait(lines, k);
       if (mo.kind == Motion::Kind::joint)
         lines.push_back(fmt::format("J P[{}] 100% {}    ;", n, last ? "FINE" : term));
       else
         lines.push_back(
             fmt::format("L P[{}] {:.0f}mm/sec {}    ;", n, std::max(1.0, std::round(mo.speed_mm_s)), last ? "FINE" : term));
+      count(lines, k);
     }
     subs.push_back({name + ".ls", program(name, lines, positions, "spraypath part " + std::to_string(s + 1), track != nullptr)});
     main_lines.push_back(fmt::format("  CALL {} ;", name));
   }
   if (track) {  // the part at the pickup position: the tracking programs follow it from there
     main_lines.insert(
-        main_lines.begin() + 4,
+        std::find(main_lines.begin(), main_lines.end(), "J P[1] 100% FINE    ;") + 1,  // after the first home
         {fmt::format("  ! part: belt {} mm, sync at {} counts ;", mm(track->trigger.belt_mm),
                      mm((track->trigger.belt_mm + track->conveyor.sync_distance_mm) * track->conveyor.counts_per_mm)),
          fmt::format("  WAIT DI[{}]=ON ;", track->conveyor.part_input)});
   }
-  main_lines.push_back("J P[1] 100% FINE    ;");
+  home(main_lines, m.size() - 1);
   r.files.push_back({base + ".ls", program(base, main_lines, pos(1, 0), "spraypath", false)});
   for (auto& f : subs) r.files.push_back(std::move(f));
   return r;

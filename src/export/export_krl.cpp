@@ -35,9 +35,30 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ProgramJoints* q, cons
       o.brushes ? fmt::format("  SIGNAL GO_BRUSH $OUT[{}] TO $OUT[{}]\n", first, first + 7) : std::string();
   std::vector<ProgramFile> subs;
   std::string calls;
+  const std::pair<std::string, std::string> progress = progressSignals(o, "20", "20");
+  const int progress_out = o.interlock ? std::stoi(progress.first) : 0,
+            progress_in = o.interlock ? std::stoi(progress.second) : 0;
+  // The cell's interlock: the wait before motion k; the count as the robot passes motion k's
+  // target (a trigger at its end: an assignment would run ahead with the advance run).
+  auto wait = [&o](std::size_t k) {
+    const std::size_t n = waitBefore(o, k);
+    return n ? fmt::format("  WAIT FOR GI_OTHER>={}\n", n) : std::string();
+  };
+  auto count = [&o](std::size_t k) {
+    const std::size_t n = countAfter(o, k);
+    return n ? fmt::format("  TRIGGER WHEN DISTANCE=1 DELAY=0 DO GO_PROGRESS={}\n", n) : std::string();
+  };
+  const std::string progress_signals =
+      o.interlock ? fmt::format("  SIGNAL GO_PROGRESS $OUT[{}] TO $OUT[{}]\n  SIGNAL GI_OTHER $IN[{}] TO $IN[{}]\n", progress_out,
+                                progress_out + 7, progress_in, progress_in + 7)
+                  : std::string();
+  auto home = [&](std::size_t k) {
+    const std::size_t n = countAfter(o, k);
+    return wait(k) + "  PTP XHOME\n" + (n ? fmt::format("  WAIT SEC 0\n  GO_PROGRESS={}\n", n) : std::string());
+  };
   for (std::size_t s = 0; s < parts.size(); ++s) {
     const std::string name = fmt::format("{}_{}", o.name, s + 1);
-    std::string src = header("DEF", name + "()") + brush_signal, dat = header("DEFDAT", name + " PUBLIC");
+    std::string src = header("DEF", name + "()") + brush_signal + progress_signals, dat = header("DEFDAT", name + " PUBLIC");
     for (std::size_t k = parts[s].first; k < parts[s].second; ++k) {
       const Motion& mo = m[k];
       const std::string target = fmt::format("XP{}", k);
@@ -53,6 +74,7 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ProgramJoints* q, cons
         on = mo.gun;
       }
       const bool last = k + 1 == parts[s].second;
+      src += wait(k) + count(k);
       src += fmt::format("  {} {}{}\n", mo.kind == Motion::Kind::joint ? "PTP" : "LIN", target,
                          o.zone_mm > 0 && !last ? (mo.kind == Motion::Kind::joint ? " C_PTP" : " C_DIS") : "");
     }
@@ -70,6 +92,12 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ProgramJoints* q, cons
   src += fmt::format("  $BASE={}\n  $TOOL={}\n", kukaPos(o.work_frame.isometry()), kukaPos(o.tool_frame.isometry()));
   src += fmt::format("  $APO.CDIS={}\n  $APO.CPTP=50\n  $VEL.CP={:.9f}\n  $OUT[{}]=FALSE\n", mm(o.zone_mm),
                      o.travel_speed_mm_s / 1000, out);
+  if (o.interlock)
+    src += fmt::format(
+        "  ; cell interlock: GO_PROGRESS ($OUT[{}..{}]) counts the blocks (home, each pass with its moves) done,\n"
+        "  ; GI_OTHER ($IN[{}..{}]) is the other robot's count, waited on before a block that follows one of its\n"
+        "{}  GO_PROGRESS=0\n",
+        progress_out, progress_out + 7, progress_in, progress_in + 7, progress_signals);
   if (o.tracking) {  // wait for the part, then follow it: the base linked to the conveyor's moving frame
     const ConveyorTracking& t = *o.tracking;
     const int mach = t.conveyor.unit + 1;  // MACHINE_DEF[1] is the robot
@@ -80,11 +108,11 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ProgramJoints* q, cons
         t.conveyor.unit, mach, mm(t.trigger.belt_mm), mm(t.trigger.belt_mm * t.conveyor.counts_per_mm), t.trigger.frame,
         mm((t.trigger.belt_mm + t.conveyor.sync_distance_mm) * t.conveyor.counts_per_mm), t.conveyor.part_input,
         mm(t.conveyor.window_start_mm));
-    src += fmt::format("  PTP XHOME\n  WAIT FOR $IN[{}]\n  $BASE=EK(MACHINE_DEF[{}].ROOT,MACHINE_DEF[{}].MECH_TYPE,{})\n",
+    src += fmt::format("{}  WAIT FOR $IN[{}]\n  $BASE=EK(MACHINE_DEF[{}].ROOT,MACHINE_DEF[{}].MECH_TYPE,{})\n", home(0),
                        t.conveyor.part_input, mach, mach, kukaPos(trackedUserFrame(t.conveyor, o.work_frame.isometry())));
-    src += calls + fmt::format("  $BASE={}\n  PTP XHOME\nEND\n", kukaPos(o.work_frame.isometry()));
+    src += calls + fmt::format("  $BASE={}\n{}END\n", kukaPos(o.work_frame.isometry()), home(m.size() - 1));
   } else {
-    src += "  PTP XHOME\n" + calls + "  PTP XHOME\nEND\n";
+    src += home(0) + calls + home(m.size() - 1) + "END\n";
   }
   std::string dat = header("DEFDAT", o.name + " PUBLIC");
   dat += fmt::format("  DECL POS XHOME={}\nENDDAT\n", kukaPos(m.front().pose, q ? &q->joints.front() : nullptr, &o));

@@ -28,7 +28,11 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ProgramJoints* joints
                      pose(w.inverse() * at_sync));
   }
   s += "tool_frame: " + pose(w.inverse() * o.tool_frame.isometry()) + "}\n";
-  s += "home: " + pose(m.front().pose) + "}\npasses:\n";
+  s += "home: " + pose(m.front().pose) + "}\n";
+  if (o.interlock)  // each pass entry a block: its count as it is done, the count of the other's it waits for
+    s += fmt::format("interlock: {{progress_output: '{}', progress_input: '{}', blocks: {}}}\n", o.interlock->output,
+                     o.interlock->input, o.interlock->block_ends.size());
+  s += "passes:\n";
   const bool tr = o.tracking.has_value();
   std::size_t open = static_cast<std::size_t>(-1);  // the pass whose entry is open
   std::string back;                                 // travel after the last pass
@@ -38,6 +42,7 @@ ExportResult writeYaml(const std::vector<Motion>& m, const ProgramJoints* joints
     if (before_pass && mo.pass != open && mo.pass < m.back().pass) {
       open = mo.pass;
       s += fmt::format("  - index: {}\n", mo.pass);
+      if (const std::size_t n = waitBefore(o, k)) s += fmt::format("    wait_for_other_blocks: {}\n", n);  // a cell's interlock
       if (mo.role == Motion::Role::travel) s += "    travel:\n";
     }
     if (mo.role == Motion::Role::travel && mo.pass < m.back().pass) s += "      - " + pose(mo.pose, tr) + "}\n";

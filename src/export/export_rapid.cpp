@@ -70,9 +70,18 @@ Moves moves(const std::vector<Motion>& m, const ProgramJoints* q, const ExportOp
   bool on = false;
   int brush = 0;
   std::size_t pass = static_cast<std::size_t>(-1);
+  const std::pair<std::string, std::string> progress = progressSignals(o, "goProgress", "giProgress");
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Motion& mo = m[k];
     const std::string target = targetName(mo, k);
+    // The cell's interlock: the wait in main before the home move or the pass's call (a block
+    // starts at one); the count in main after the pass's call, or after the home move.
+    const bool opens = mo.role == Motion::Role::home || mo.pass != pass;
+    if (const std::size_t n = waitBefore(o, k))
+      (opens ? out.calls : out.procs) += fmt::format("    WaitUntil GInput({})>={};\n", progress.second, n);
+    const bool closes = k + 1 == m.size() || m[k + 1].role == Motion::Role::home || m[k + 1].pass != mo.pass;
+    const std::size_t count = countAfter(o, k);
+    const std::string counted = count ? fmt::format("    SetGO {},{};\n", progress.first, count) : std::string();
     if (!(mo.role == Motion::Role::home && k > 0))
       out.decl += fmt::format("  CONST robtarget {}:=[{},{},[9E+09,9E+09,9E+09,9E+09,9E+09,9E+09]];\n", target,
                               posq(mo.pose.translation(), quat(mo.pose)), q ? rapidConf(*o.robot, q->joints[k]) : "[0,0,0,0]");
@@ -82,6 +91,7 @@ Moves moves(const std::vector<Motion>& m, const ProgramJoints* q, const ExportOp
       out.calls += fmt::format("    MoveJ pHome,{},{},tSpray\\WObj:={};\n", v, track ? "fine" : "z50", home_wobj);
       if (track && k == 0)  // waits for the part on the conveyor to reach the pickup position
         out.calls += fmt::format("    WaitWObj wobjSpray\\RelDist:={};\n", mm(track->conveyor.window_start_mm));
+      out.calls += counted;
       continue;
     }
     if (mo.pass != pass) {
@@ -106,6 +116,7 @@ Moves moves(const std::vector<Motion>& m, const ProgramJoints* q, const ExportOp
     } else {
       out.procs += fmt::format("    {} {},{},{},tSpray\\WObj:=wobjSpray;\n", move, target, v, z);
     }
+    (closes ? out.calls : out.procs) += counted;  // as it passes the block's last target
   }
   if (pass != static_cast<std::size_t>(-1)) out.procs += "  ENDPROC\n";
   return out;
@@ -120,6 +131,13 @@ std::string header(const std::vector<Motion>& m, const ProgramJoints* q, const E
       "  ! gun signal {} switched by TriggL at the start of the move that begins a spraying segment.\n{}",
       m.size(), track ? "the part's frame (pHome: wobjHome, spraypath's base frame)" : "spraypath's base frame", gun,
       q ? fmt::format("  ! robconf: the configuration of the joint values checked on {}.\n", o.robot->name) : std::string());
+  if (o.interlock) {
+    const auto progress = progressSignals(o, "goProgress", "giProgress");
+    text += fmt::format(
+        "  ! cell interlock: {} counts the blocks (home, each pass with the moves into it) this robot has\n"
+        "  ! done; {} is the other robot's count, waited on before a block that must follow one of its.\n",
+        progress.first, progress.second);
+  }
   if (track)
     text += fmt::format(
         "  ! conveyor tracking (option Conveyor tracking, unit CNV{0}): the part's first profile was taken at belt position\n"
@@ -149,6 +167,7 @@ ExportResult writeRapid(const std::vector<Motion>& m, const ProgramJoints* q, co
   text += fmt::format("    TriggIO tgGunOn,0\\Start\\DOp:={},1;\n    TriggIO tgGunOff,0\\Start\\DOp:={},0;\n", gun, gun);
   for (int b : mv.brushes_used) text += fmt::format("    TriggIO tgBrush{0},0\\Start\\GOp:={1},{0};\n", b, go);
   text += fmt::format("    SetDO {},0;\n", gun);
+  if (o.interlock) text += fmt::format("    SetGO {},0;\n", progressSignals(o, "goProgress", "giProgress").first);
   text += mv.calls + "  ENDPROC\n" + mv.procs + "ENDMODULE\n";
   ExportResult r;
   r.files.push_back({o.name + ".mod", std::move(text)});

@@ -37,8 +37,17 @@ ExportResult writeUr(const std::vector<Motion>& m, const ProgramJoints* q, const
   bool on = false;
   int brush = 0;
   const std::string reg = o.brush_output.empty() ? "0" : o.brush_output;
+  const std::pair<std::string, std::string> progress = progressSignals(o, "1", "1");
+  if (o.interlock)
+    s += fmt::format(
+        "  # cell interlock: output integer register {} counts the blocks (home, each pass with its moves) done,\n"
+        "  # input integer register {} is the other robot's count, waited on before a block that follows one of its\n"
+        "  write_output_integer_register({}, 0)\n",
+        progress.first, progress.second, progress.first);
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Motion& mo = m[k];
+    if (const std::size_t n = waitBefore(o, k))
+      s += fmt::format("  while read_input_integer_register({}) < {}:\n    sync()\n  end\n", progress.second, n);
     const bool tracked = track && mo.role != Motion::Role::home;
     const Eigen::Isometry3d t = (tracked ? at_sync : w) * mo.pose;
     if (track && k + 1 == m.size()) s += "  stop_conveyor_tracking()\n";
@@ -83,6 +92,7 @@ ExportResult writeUr(const std::vector<Motion>& m, const ProgramJoints* q, const
       else
         s += fmt::format("  movel({}, a=1.2, v={}, r={})\n", pose, q9(mo.speed_mm_s / 1000), q9(blend / 1000));
     }
+    if (const std::size_t n = countAfter(o, k)) s += fmt::format("  write_output_integer_register({}, {})\n", progress.first, n);
   }
   s += fmt::format("  set_digital_out({}, False)\nend\n{}()\n", out, o.name);
   r.files.push_back({o.name + ".script", std::move(s)});

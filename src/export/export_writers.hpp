@@ -50,6 +50,26 @@ inline int brushSwitch(const Motion& m, int& now) {
   return now;
 }
 
+// The cell's interlock (ExportOptions::interlock): the other's count the program waits for before
+// motion k (0: none), and its own count once motion k is passed (0: motion k ends no block).
+inline std::size_t waitBefore(const ExportOptions& o, std::size_t k) {
+  if (!o.interlock) return 0;
+  const auto& w = o.interlock->waits;
+  const auto it = std::find_if(w.begin(), w.end(), [k](const std::pair<std::size_t, std::size_t>& x) { return x.first == k; });
+  return it == w.end() ? 0 : it->second;
+}
+inline std::size_t countAfter(const ExportOptions& o, std::size_t k) {
+  if (!o.interlock) return 0;
+  const auto& e = o.interlock->block_ends;
+  const auto it = std::find(e.begin(), e.end(), k);
+  return it == e.end() ? 0 : static_cast<std::size_t>(it - e.begin()) + 1;
+}
+// The progress output and input of ExportOptions::interlock, or the language's defaults.
+inline std::pair<std::string, std::string> progressSignals(const ExportOptions& o, const char* out, const char* in) {
+  if (!o.interlock) return {out, in};
+  return {o.interlock->output.empty() ? out : o.interlock->output, o.interlock->input.empty() ? in : o.interlock->input};
+}
+
 // The writers' `q`: the joint values of every motion on the robot (ExportOptions::robot), or null.
 
 // The quarter turn a joint value lies in (ABB's cf1, cf4, cf6): 0 for [0°, 90°), −1 for [−90°, 0°), …

@@ -41,6 +41,11 @@ void PlanOptions::validate() const {
   feasibility.validate();
   cycle.validate();
   if (robot) robot->validate();
+  if (cell) {
+    cell->validate();
+    if (robot) throw Error(ErrorKind::usage, "plan: a cell and a robot: the cell names its robots (give one of them)");
+    if (tracking) throw Error(ErrorKind::usage, "plan: a cell with conveyor tracking is not supported yet (plan it static)");
+  }
   if (tracking) {
     tracking->conveyor.validate();
     if (!robot) throw Error(ErrorKind::usage, "plan: tracking with the robot model needs the robot (PlanOptions::robot)");
@@ -301,6 +306,7 @@ PlanResult planWith(const PointCloud& input, const PlanOptions& o, const PlanCac
   keepOutOfTheZones(c);
   checkClearance(c);
   if (o.robot) runOnRobot(c);
+  if (o.cell) runOnCell(c);
   checkCoverage(c);
   predictFilm(c);
   reportOptionsUsed(c);

@@ -388,7 +388,10 @@ void reportOptionsUsed(PlanContext& c) {
 
 void judge(PlanContext& c) {
   PlanResult& r = c.result;
-  if (r.path.safe && !*r.path.safe) {
+  if (r.cell && r.cell->verdict != Verdict::ok) {  // a side's own verdict (plan_cell.cpp), or no split
+    r.verdict = r.cell->verdict;
+    r.verdict_message = r.cell->verdict_message;
+  } else if (r.path.safe && !*r.path.safe) {
     const ClearanceResult& cr = r.clearance;
     r.verdict = Verdict::unsafe;
     r.verdict_message = fmt::format(

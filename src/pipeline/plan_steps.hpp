@@ -230,8 +230,9 @@ void checkClearance(PlanContext& c);                 // every motion against the
 void secureThePath(PlanContext& c);                  // its second half: the path secured against the obstacle map built
 void sayFastAxisTurns(PlanResult& r, double bound);  // axis_turn_fast: passes whose final axes turn faster than the bound
 void runOnRobot(PlanContext& c);                     // with a robot: feasibility, the program's moves and its cycle time
-void checkCoverage(PlanContext& c);                  // a path that leaves most of a part unpainted is refused
-void predictFilm(PlanContext& c);                    // simulate, optimise film
+void runOnCell(PlanContext& c);      // with a cell: the split, each side on its robot, the shared zone (plan_cell.cpp)
+void checkCoverage(PlanContext& c);  // a path that leaves most of a part unpainted is refused
+void predictFilm(PlanContext& c);    // simulate, optimise film
 void reportOptionsUsed(PlanContext& c);
 void judge(PlanContext& c);  // the verdict: unsafe, unreachable, moves unreachable, or ok
 

@@ -385,6 +385,53 @@ void robotBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
   }
 }
 
+// A two-robot cell (`cell`): the split, each robot's side (its passes in the path's `passes`, the
+// first robot's first), program and interlock, and the cell's cycle.
+void cellBlock(json& j, const PlanResult& plan, const PlanOptions& options) {
+  if (!plan.cell || !options.cell) return;
+  const PlanResult::CellPlan& c = *plan.cell;
+  json robots = json::array();
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < 2; ++i) {
+    const PlanResult::CellRobotPlan& side = c.robots[i];
+    json blocks = json::array();
+    if (c.zones)
+      for (const CellBlock& b : c.zones->robots[i].blocks)
+        blocks.push_back({{"motions", {b.first_motion, b.last_motion}},
+                          {"start_s", b.start_s},
+                          {"end_s", b.end_s},
+                          {"after_other_blocks", b.after_other_blocks},
+                          {"wait_s", b.wait_s}});
+    robots.push_back({{"name", side.name},
+                      {"robot", options.cell->robots[i].robot.name},
+                      {"fingerprint", robotFingerprint(options.cell->robots[i].robot)},
+                      {"format", toString(options.cell->robots[i].format)},
+                      {"passes", {{"first", first}, {"count", side.path.passes.size()}}},
+                      {"order", side.order},
+                      {"verdict", toString(side.verdict)},
+                      {"verdict_message", side.verdict_message.empty() ? json(nullptr) : json(side.verdict_message)},
+                      {"program_s", side.cycle ? json(side.cycle->total_s) : json(nullptr)},
+                      {"finish_s", c.zones ? json(c.zones->robots[i].finish_s) : json(nullptr)},
+                      {"waits_s", c.zones ? json(c.zones->robots[i].waits_s) : json(nullptr)},
+                      {"blocks", std::move(blocks)},
+                      {"program", side.program_joints ? checkedJointsJson(*side.program_joints) : json(nullptr)},
+                      {"links", side.links ? linksJson(*side.links) : json(nullptr)}});
+    first += side.path.passes.size();
+  }
+  j["cell"] = {{"name", c.name},
+               {"axis", vec(c.axis)},
+               {"split_mm", c.split_mm},
+               {"loop_split_mm", c.loop_split_mm},
+               {"cut_passes", c.cut_passes},
+               {"verdict", toString(c.verdict)},
+               {"cycle_s", c.zones ? json(c.zones->cycle_s) : json(nullptr)},
+               {"apart", c.zones ? json(c.zones->apart) : json(nullptr)},
+               {"closest_mm", c.zones ? json(c.zones->closest_mm) : json(nullptr)},
+               {"clearance_mm", options.cell->clearance_mm},
+               {"conflicting_blocks", c.zones ? json(c.zones->conflicting_blocks) : json(nullptr)},
+               {"robots", std::move(robots)}};
+}
+
 // The planned parts in execution order ("part" on each pass refers to "number"), with the layouts
 // pass placement simulated.
 json partsBlock(const PlanResult& plan) {
@@ -465,6 +512,7 @@ std::string toolPathToJson(const PlanResult& plan, const PlanOptions& options, c
                   {"message", plan.verdict_message.empty() ? json(nullptr) : json(plan.verdict_message)}};
   safetyBlock(j, plan);
   robotBlock(j, plan, options);
+  cellBlock(j, plan, options);
   if (plan.path.travel) j["travel"] = {{"up", vec(plan.path.travel->up)}, {"height_mm", plan.path.travel->height_mm}};
   j["part_frame"] = {{"centroid", vec(plan.frame.centroid)},
                      {"slicing_axis", vec(plan.frame.axes.col(0))},

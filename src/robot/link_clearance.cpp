@@ -125,31 +125,6 @@ double shiftAt(const std::optional<BeltTiming>& belt, std::size_t k, double f) {
   return belt->trigger_mm + belt->pickup_mm + belt->speed_mm_s * (t0 + f * (t1 - t0));
 }
 
-// Visits the joint samples of the move to motion k's target (from motion k − 1's joint values by
-// the points it is followed at; the first motion: its target alone), no joint turning more than
-// `step` rad between two of them, each with the fraction of the move it lies at.
-template <class Visit>
-void samplesOf(const ProgramJoints& j, std::size_t k, double step, Visit&& visit) {
-  if (k == 0) return visit(j.joints[0], 0.0);
-  std::vector<const Joints*> chain{&j.joints[k - 1]};
-  if (k < j.via.size())
-    for (const Joints& v : j.via[k]) chain.push_back(&v);
-  chain.push_back(&j.joints[k]);
-  const double pieces = static_cast<double>(chain.size() - 1);
-  for (std::size_t i = 1; i < chain.size(); ++i) {
-    const Joints &a = *chain[i - 1], &b = *chain[i];
-    double turn = 0;
-    for (int n = 0; n < 6; ++n) turn = std::max(turn, std::abs(b[n] - a[n]));
-    const int parts = std::max(1, static_cast<int>(std::ceil(turn / step)));
-    for (int s = 1; s <= parts; ++s) {
-      const double f = static_cast<double>(s) / parts;
-      Joints q;
-      for (int n = 0; n < 6; ++n) q[n] = a[n] + f * (b[n] - a[n]);
-      visit(q, (static_cast<double>(i - 1) + f) / pieces);
-    }
-  }
-}
-
 std::string summary(const LinkClearanceResult& r, const RobotModel& robot) {
   if (!r.checked) return fmt::format("{} has no link geometry: links not checked", robot.name);
   return fmt::format("{} links, closest {:.1f} mm ({}, {} move of pass {}), {:.1f} mm required; {} samples, {} evaluated",
@@ -158,6 +133,29 @@ std::string summary(const LinkClearanceResult& r, const RobotModel& robot) {
 }
 
 }  // namespace
+
+std::vector<JointSample> jointSamples(const ProgramJoints& j, std::size_t k, double step) {
+  if (k == 0) return {{j.joints[0], 0.0}};
+  std::vector<const Joints*> chain{&j.joints[k - 1]};
+  if (k < j.via.size())
+    for (const Joints& v : j.via[k]) chain.push_back(&v);
+  chain.push_back(&j.joints[k]);
+  const double pieces = static_cast<double>(chain.size() - 1);
+  std::vector<JointSample> out;
+  for (std::size_t i = 1; i < chain.size(); ++i) {
+    const Joints &a = *chain[i - 1], &b = *chain[i];
+    double turn = 0;
+    for (int n = 0; n < 6; ++n) turn = std::max(turn, std::abs(b[n] - a[n]));
+    const int parts = std::max(1, static_cast<int>(std::ceil(turn / step)));
+    for (int s = 1; s <= parts; ++s) {
+      const double f = static_cast<double>(s) / parts;
+      JointSample& sample = out.emplace_back();
+      for (int n = 0; n < 6; ++n) sample.q[n] = a[n] + f * (b[n] - a[n]);
+      sample.fraction = (static_cast<double>(i - 1) + f) / pieces;
+    }
+  }
+  return out;
+}
 
 LinkClearanceResult checkLinkClearance(const std::vector<Motion>& motions, const ProgramJoints& joints, const RobotModel& robot,
                                        const Obstacles& obstacles, const std::optional<BeltTiming>& belt,
@@ -178,7 +176,7 @@ LinkClearanceResult checkLinkClearance(const std::vector<Motion>& motions, const
     LinkCheck check(motions, robot, obstacles, options, r);
     const double step = options.max_joint_step_deg * std::numbers::pi / 180;
     for (std::size_t k = 0; k < motions.size(); ++k)
-      samplesOf(joints, k, step, [&](const Joints& q, double f) { check.at(q, k, shiftAt(belt, k, f)); });
+      for (const JointSample& s : jointSamples(joints, k, step)) check.at(s.q, k, shiftAt(belt, k, s.fraction));
   }
   if (!r.safe)
     r.diagnostics.push_back(

@@ -780,3 +780,50 @@ TEST(Cli, DocsPagesHoldTheTablesTheToolPrints) {
   }
   expectFailure("docs nothing", 2, "nothing");
 }
+
+// plan --cell: each robot's program beside the tool path, every count one program waits for one
+// the other publishes, and the cell's figures in the tool path; --cell with --robot is a usage error.
+TEST(Cli, PlanWithACellWritesEachRobotsProgramWithTheirInterlock) {
+  const fs::path d = scratch() / "cell";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const std::string door = std::string(SPRAYPATH_SAMPLES) + "/door_scan.ply";
+  const std::string cell = (fs::path(SPRAYPATH_SOURCE_DIR) / "robots" / "cells" / "two_irb2400.json").string();
+  const std::string json = (d / "door.json").string();
+  CliRun r = run("plan " + door + " --cell " + cell + " -o " + json);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("robot program (rapid): " + (d / "left.mod").string()), std::string::npos) << r.out;
+  const std::string left = slurp(d / "left.mod"), right = slurp(d / "right.mod");
+  // Every wait names a count the other robot sets.
+  auto waitsAreSet = [](const std::string& waiter, const std::string& in, const std::string& setter, const std::string& out) {
+    std::size_t waits = 0;
+    const std::string w = "WaitUntil GInput(" + in + ")>=";
+    for (std::size_t at = waiter.find(w); at != std::string::npos; at = waiter.find(w, at + 1), ++waits) {
+      const std::string n = waiter.substr(at + w.size(), waiter.find(';', at) - at - w.size());
+      EXPECT_NE(setter.find("SetGO " + out + "," + n + ";"), std::string::npos) << n;
+    }
+    return waits;
+  };
+  const std::size_t waits =
+      waitsAreSet(left, "giRightDone", right, "goRightDone") + waitsAreSet(right, "giLeftDone", left, "goLeftDone");
+  auto j = nlohmann::json::parse(slurp(json));
+  ASSERT_TRUE(j["cell"].is_object());
+  const auto& c = j["cell"];
+  EXPECT_EQ(c["verdict"], "ok");
+  EXPECT_EQ(c["robots"].size(), 2u);
+  std::size_t passes = 0, waiting = 0;
+  double slower = 0;
+  for (const auto& robot : c["robots"]) {
+    passes += robot["passes"]["count"].get<std::size_t>();
+    slower = std::max(slower, robot["program_s"].get<double>());
+    EXPECT_NEAR(robot["finish_s"].get<double>(), robot["program_s"].get<double>() + robot["waits_s"].get<double>(), 1e-9);
+    for (const auto& b : robot["blocks"]) waiting += b["after_other_blocks"].get<std::size_t>() > 0;
+  }
+  EXPECT_EQ(passes, j["passes"].size());
+  EXPECT_EQ(waits, waiting) << "a wait in the programs for each block the cell says waits";
+  EXPECT_GE(c["cycle_s"].get<double>(), slower - 1e-9);
+  r = run("plan " + door + " --cell " + cell + " --robot " + (fs::path(SPRAYPATH_SOURCE_DIR) / "robots" / "ur10e.json").string() +
+          " -o " + json);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--cell names its robots"), std::string::npos) << r.err;
+}

@@ -1,6 +1,7 @@
 // Robot programs: every format parsed back by an independent reader (tests/program_readers.hpp)
 // gives every pose of the tool path within 1e-6 mm and 1e-6 rad, the gun switched exactly where
 // the tool path's spray flags say, approach and retract at the clearance, and a well-formed program.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -522,4 +523,60 @@ TEST(Export, EveryTargetCarriesTheConfigurationItWasCheckedIn) {
   far.base.translation() += Eigen::Vector3d(-2000, 0, 0);
   o.robot = far;
   EXPECT_THROW((void)sp::exportProgram(rp.plan.path, rp.plan.gun_speed_mm_s, o), sp::Error);
+}
+
+// A cell's interlock (ExportOptions::Interlock) on the door's path: the program counts its blocks
+// (home, each pass with the moves into it, the move home) and waits before pass 2 for the other
+// robot's count to reach 3, in every language, the count and the wait where the blocks meet.
+TEST(Export, TheCellInterlockCountsEachBlockAndWaitsWhereToldInEveryFormat) {
+  const auto& plan = planned("door");
+  ASSERT_GE(plan.path.passes.size(), 3u);
+  for (const auto f : {sp::ProgramFormat::rapid, sp::ProgramFormat::krl, sp::ProgramFormat::urscript, sp::ProgramFormat::fanuc_ls,
+                       sp::ProgramFormat::csv, sp::ProgramFormat::poses_yaml}) {
+    SCOPED_TRACE(std::string(sp::toString(f)));
+    sp::ExportOptions o = options(f);
+    const std::vector<sp::Motion> m = sp::motionList(plan.path, plan.gun_speed_mm_s, o);
+    sp::ExportOptions::Interlock lock;
+    std::size_t wait_at = 0;
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const bool ends = k + 1 == m.size() || m[k].role == sp::Motion::Role::home || m[k + 1].pass != m[k].pass ||
+                        m[k + 1].role == sp::Motion::Role::home;
+      if (ends) lock.block_ends.push_back(k);
+      if (k > 0 && m[k].pass == 1 && m[k - 1].pass == 0 && m[k].role != sp::Motion::Role::home) wait_at = k;
+    }
+    ASSERT_GT(wait_at, 0u);
+    lock.waits = {{wait_at, 3}};
+    o.interlock = lock;
+    const sp::ExportResult r = sp::exportProgram(plan.path, plan.gun_speed_mm_s, o);
+    std::string all;
+    for (const sp::ProgramFile& file : r.files) all += file.text;
+    const std::size_t blocks = lock.block_ends.size();
+    const std::string wait = f == sp::ProgramFormat::rapid      ? "WaitUntil GInput(giProgress)>=3;"
+                             : f == sp::ProgramFormat::krl      ? "WAIT FOR GI_OTHER>=3"
+                             : f == sp::ProgramFormat::urscript ? "while read_input_integer_register(1) < 3:"
+                             : f == sp::ProgramFormat::fanuc_ls ? "WAIT GI[2]>=3 ;"
+                             : f == sp::ProgramFormat::csv      ? ",3,"
+                                                                : "wait_for_other_blocks: 3";
+    EXPECT_NE(all.find(wait), std::string::npos);
+    auto count = [&](std::size_t n) {
+      switch (f) {
+        case sp::ProgramFormat::rapid:
+          return fmt::format("SetGO goProgress,{};", n);
+        case sp::ProgramFormat::krl:
+          return fmt::format("GO_PROGRESS={}\n", n);
+        case sp::ProgramFormat::urscript:
+          return fmt::format("write_output_integer_register(1, {})", n);
+        case sp::ProgramFormat::fanuc_ls:
+          return fmt::format("GO[2]={} ;", n);
+        default:
+          return std::string();
+      }
+    };
+    if (count(1).empty()) continue;
+    for (std::size_t n = 1; n <= blocks; ++n) EXPECT_NE(all.find(count(n)), std::string::npos) << n;
+    if (f == sp::ProgramFormat::rapid || f == sp::ProgramFormat::urscript) {  // one file, in program order
+      EXPECT_LT(all.find(count(2)), all.find(wait)) << "pass 1's block is done before the wait for pass 2's";
+      EXPECT_LT(all.find(wait), all.find(count(3)));
+    }
+  }
 }

@@ -60,6 +60,8 @@ enum class StageId : std::uint8_t {
   cycle_time,
   belt_reach,      ///< "belt reach": the robot follows the part on the moving belt (conveyor tracking with the robot model)
   link_clearance,  ///< "link clearance": the arm's links (capsules) keep clear of the part and the belt along the program
+  cell_split,      ///< "cell split": a two-robot cell's passes shared between its robots (cell_split.hpp)
+  cell_zones,  ///< "cell zones": where the two robots' arms could meet, and the interlocks that keep them apart (cell_zones.hpp)
   coverage,
   film_optimisation,
   film_cloud,

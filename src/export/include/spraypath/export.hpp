@@ -80,7 +80,19 @@ struct ExportOptions {
   /// brush_output; CSV and YAML a brush column. Unset: no brush statements.
   std::optional<BrushTable> brushes;
   std::string brush_output;  ///< empty: goBrush (RAPID), 9 (KRL: $OUT[9..16]), 1 (FANUC GO), 0 (UR register)
-  void validate() const;     ///< throws Error(usage)
+  /// A two-robot cell's interlock (cell_zones.hpp): the program counts its finished blocks on a
+  /// progress output (a group output or integer register, wired to the other robot's progress
+  /// input), set to 0 at its start and one more as it passes each block's last target; before a
+  /// block that must wait, it waits until the other robot's count reaches the number given. CSV
+  /// and YAML carry both numbers. Unset: no interlock.
+  struct Interlock {
+    std::vector<std::size_t> block_ends;                     ///< the last motion of each block, in order
+    std::vector<std::pair<std::size_t, std::size_t>> waits;  ///< (motion, n): before it, wait for the other's count >= n
+    /// Empty: goProgress/giProgress (RAPID), 20 (KRL: $OUT[20..27], $IN[20..27]), 2 (FANUC GO/GI), 1 (UR integer registers).
+    std::string output, input;
+  };
+  std::optional<Interlock> interlock;
+  void validate() const;  ///< throws Error(usage)
   /// The motion options these stand for (approach = clearance_mm, speeds, home).
   [[nodiscard]] MotionOptions motion() const;
 };

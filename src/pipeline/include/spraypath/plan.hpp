@@ -9,6 +9,9 @@
 
 #include "spraypath/belt_reach.hpp"
 #include "spraypath/brush.hpp"
+#include "spraypath/cell.hpp"
+#include "spraypath/cell_split.hpp"
+#include "spraypath/cell_zones.hpp"
 #include "spraypath/clearance.hpp"
 #include "spraypath/coating.hpp"
 #include "spraypath/conveyor.hpp"
@@ -142,6 +145,11 @@ struct PlanOptions {
   std::optional<ConveyorTracking> tracking;
   /// With a robot: the program's cycle time (PlanResult::cycle); its zone is the program's.
   CycleTimeOptions cycle;
+  /// Two robots sharing the part (`plan --cell FILE`; cell.hpp): the path is split between them
+  /// (cell_split.hpp), each side checked and timed on its robot as `robot` is, the shared zone
+  /// found and the cell's cycle timed with its interlocks (cell_zones.hpp; PlanResult::cell). Not
+  /// with `robot` or `tracking`. Not in the flat options.
+  std::optional<Cell> cell;
   /// Threads the plan's parallel stages use, [0, 1024] (0: all the calling thread's OpenMP
   /// threads, omp_get_max_threads()). Applied for the calling thread while it plans, so each line
   /// worker plans with it. Never changes the path (the tool path is the same on any count).
@@ -263,6 +271,37 @@ struct PlanResult {
     std::string problem;  ///< where none reaches: why
   };
   std::optional<OnTheBelt> belt;
+  /// One robot of a cell (PlanOptions::cell): its side of the path and its program as checked.
+  struct CellRobotPlan {
+    std::string name;  ///< CellRobot::name
+    ToolPath path;     ///< its passes as it runs them (its travel plane, via_home, orientations)
+    /// The order its side is run in, the one of the cell's shortest cycle: "as split" (the path's
+    /// order), "backwards", "by the plane first" or "by the plane last" (orderedFromThePlane).
+    std::string order;
+    /// Its program's home (PlanOptions::motion's, else above its side with the flange on its side
+    /// of the gun: homeFacingTheRobot); its program must be written with it.
+    Eigen::Isometry3d home = Eigen::Isometry3d::Identity();
+    Verdict verdict = Verdict::ok;
+    std::string verdict_message;
+    std::optional<FeasibilityResult> robot;       ///< as PlanResult::robot, for its side
+    std::optional<CycleTimeResult> cycle;         ///< as PlanResult::cycle
+    std::optional<CheckedJoints> program_joints;  ///< as PlanResult::program_joints: what its program carries
+    std::optional<LinkClearanceResult> links;     ///< as PlanResult::links
+  };
+  /// With a cell: the split, each robot's program and the shared zone. `path` holds both robots'
+  /// passes (the first robot's, then the second's) for the coverage and the film.
+  struct CellPlan {
+    std::string name;                                ///< Cell::name
+    Eigen::Vector3d axis{Eigen::Vector3d::UnitX()};  ///< CellSplit::axis
+    double split_mm = 0;                             ///< CellSplit::split_mm
+    double loop_split_mm = 0;                        ///< CellSplit::loop_split_mm
+    std::size_t cut_passes = 0;                      ///< CellSplit::cut_passes
+    std::array<CellRobotPlan, 2> robots;
+    std::optional<CellZonesResult> zones;  ///< where both robots run their sides
+    Verdict verdict = Verdict::ok;         ///< the cell's: not ok where a side cannot be run (or no split was found)
+    std::string verdict_message;
+  };
+  std::optional<CellPlan> cell;
   double coverage = 0;  ///< the least share of a part within reach of a spraying pass (see PlanOptions::min_coverage)
   /// The cloud the path was planned on (and the film lies on): the input after preprocessing, when
   /// preprocessing ran or simulate is on; empty otherwise (then it is the input).

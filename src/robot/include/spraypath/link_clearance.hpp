@@ -73,6 +73,17 @@ struct LinkClearanceResult {
   Diagnostics diagnostics;                  ///< link_too_close where it is not safe
 };
 
+/// A joint sample along a motion: the joint values and the fraction of the move they lie at.
+struct JointSample {
+  Joints q{};
+  double fraction = 0;
+};
+
+/// The joint samples of the move to motion k's target of `joints`: from motion k − 1's joint
+/// values by the points it is followed at (ProgramJoints::via) to motion k's, no joint turning
+/// more than `max_step_rad` between two of them (the first motion: its target alone). O(samples).
+[[nodiscard]] std::vector<JointSample> jointSamples(const ProgramJoints& joints, std::size_t k, double max_step_rad);
+
 /// Checks the links of `robot` along `motions` run at `joints` (programJoints of the same
 /// motions; with tracking `belt` the arrivals on the belt and the joint values on it) against
 /// `obstacles` (spraypath's base frame, the part's). A robot without links gives checked false.
