@@ -58,7 +58,8 @@ ExportResult writeKrl(const std::vector<Motion>& m, const ProgramJoints* q, cons
   };
   for (std::size_t s = 0; s < parts.size(); ++s) {
     const std::string name = fmt::format("{}_{}", o.name, s + 1);
-    std::string src = header("DEF", name + "()") + brush_signal + progress_signals, dat = header("DEFDAT", name + " PUBLIC");
+    std::string src = header("DEF", name + "()"), dat = header("DEFDAT", name + " PUBLIC");
+    src += brush_signal, src += progress_signals;
     for (std::size_t k = parts[s].first; k < parts[s].second; ++k) {
       const Motion& mo = m[k];
       const std::string target = fmt::format("XP{}", k);

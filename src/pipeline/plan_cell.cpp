@@ -118,7 +118,7 @@ std::pair<std::size_t, std::size_t> bestOrders(const Cell& cell, const std::arra
 void runOnCell(PlanContext& c) {
   PlanResult& r = c.result;
   const Cell& cell = *c.options.cell;
-  r.cell.emplace();
+  r.cell = PlanResult::CellPlan{};
   r.cell->name = cell.name;
   FeasibilityOptions fo = c.options.feasibility;
   CellSplit split = splitForCell(r.path, r.gun_speed_mm_s, c.options.motion, {&cell.robots[0].robot, &cell.robots[1].robot}, fo);

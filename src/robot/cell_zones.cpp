@@ -141,6 +141,7 @@ std::vector<double> endTimes(const CellProgram& p) {
 // The blocks of a program for the result, timed by its own motions' end times.
 std::vector<CellBlock> cellBlocks(const std::vector<Block>& blocks, const std::vector<double>& end) {
   std::vector<CellBlock> out;
+  out.reserve(blocks.size());
   for (const Block& b : blocks) out.push_back({b.first, b.last, b.first > 0 ? end[b.first - 1] : 0.0, end[b.last], 0, 0});
   return out;
 }
