@@ -60,6 +60,11 @@ Frame6 Frame6::fromIsometry(const Eigen::Isometry3d& pose) {
   return f;
 }
 
+bool validProgramName(std::string_view name) {
+  return !name.empty() && name.size() <= 24 && std::isalpha(static_cast<unsigned char>(name[0])) &&
+         std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+}
+
 void ExportOptions::validate() const {
   auto bad = [](const std::string& m) { throw Error(ErrorKind::usage, m); };
   for (const Frame6* f : {&work_frame, &tool_frame})
@@ -70,8 +75,7 @@ void ExportOptions::validate() const {
     bad(fmt::format("travel speed must be > 0 mm/s, got {}", travel_speed_mm_s));
   if (!(zone_mm >= 0 && zone_mm <= 200)) bad(fmt::format("zone must be in [0, 200] mm, got {}", zone_mm));
   if (!(clearance_mm >= 0) || !std::isfinite(clearance_mm)) bad(fmt::format("clearance must be >= 0 mm, got {}", clearance_mm));
-  if (name.empty() || name.size() > 24 || !std::isalpha(static_cast<unsigned char>(name[0])) ||
-      !std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }))
+  if (!validProgramName(name))
     bad(fmt::format("program name '{}' must be 1-24 letters, digits or _ and start with a letter (every controller accepts that)",
                     name));
   if (!gun_output.empty() && !std::all_of(gun_output.begin(), gun_output.end(),

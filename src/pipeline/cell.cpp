@@ -64,8 +64,7 @@ void Cell::validate() const {
     bad(fmt::format("cell: clearance_mm must be >= 0, got {}", clearance_mm));
   for (const CellRobot& r : robots) {
     const std::string& n = r.name;
-    if (n.empty() || n.size() > 24 || !std::isalpha(static_cast<unsigned char>(n[0])) ||
-        !std::all_of(n.begin(), n.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }))
+    if (!validProgramName(n))
       bad(fmt::format("cell: robot name '{}' must be 1-24 letters, digits or _ and start with a letter (its program's name)", n));
     for (const std::string* s : {&r.progress_output, &r.progress_input})
       if (!std::all_of(s->begin(), s->end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }))

@@ -97,6 +97,10 @@ struct ExportOptions {
   [[nodiscard]] MotionOptions motion() const;
 };
 
+/// Whether `name` is a program name every controller accepts: 1-24 letters, digits or _, a letter
+/// first (ExportOptions::name).
+[[nodiscard]] bool validProgramName(std::string_view name);
+
 /// The motion list with these options (motion.hpp): the same motions every writer writes.
 [[nodiscard]] std::vector<Motion> motionList(const ToolPath& path, double default_speed_mm_s, const ExportOptions& options);
 
