@@ -8,9 +8,12 @@ PartOnLine placeOnLine(PlanResult& plan, const PartTrigger& trigger, const std::
                        const MotionOptions& motion) {
   PartOnLine line{.trigger = trigger, .conveyor = conveyor};
   if (!conveyor || plan.path.waypointCount() == 0) return line;  // no program (every waypoint cut): no window
-  // The robot's cycle time, else the program's moves at their speeds.
-  line.program_time_from = plan.cycle ? "robot cycle time" : "path at its speeds";
-  const double program_s = plan.cycle ? plan.cycle->total_s : motionTime(motionList(plan.path, plan.gun_speed_mm_s, motion));
+  // The robot's cycle time (a cell's: its robots' later finish), else the program's moves at their speeds.
+  const bool cell = plan.cell && plan.cell->zones;
+  line.program_time_from = cell ? "cell cycle time" : plan.cycle ? "robot cycle time" : "path at its speeds";
+  const double program_s = cell         ? plan.cell->zones->cycle_s
+                           : plan.cycle ? plan.cycle->total_s
+                                        : motionTime(motionList(plan.path, plan.gun_speed_mm_s, motion));
   ConveyorOptions at = *conveyor;  // with the robot on the belt: the program starts at the pickup its check chose
   if (plan.belt && plan.belt->reached) at.window_start_mm = plan.belt->pickup_mm;
   line.window = startWindow(at, trigger, program_s);

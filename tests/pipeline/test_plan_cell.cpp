@@ -6,6 +6,7 @@
 
 #include <filesystem>
 
+#include "spraypath/delivery.hpp"
 #include "spraypath/plan.hpp"
 #include "spraypath/synth.hpp"
 
@@ -69,6 +70,17 @@ TEST(PlanCell, TheDoorIsSharedByTwoArmsEachRunningWhatItsPlanChecked) {
   const sp::CellZonesResult& z = *r.cell->zones;
   EXPECT_LT(z.cycle_s, 0.8 * alone.cycle->total_s) << "cell " << z.cycle_s << " s, one robot " << alone.cycle->total_s << " s";
   for (std::size_t i = 0; i < 2; ++i) EXPECT_NEAR(z.robots[i].finish_s, z.robots[i].program_s + z.robots[i].waits_s, 1e-9);
+
+  // On the conveyor the start window is timed by the cell's cycle (both robots done), not the
+  // path's moves: a window the cell needs more than 1 mm beyond is too short.
+  sp::PlanResult placed = r;
+  sp::ConveyorOptions belt;
+  belt.speed_mm_s = 100, belt.sync_distance_mm = 500, belt.window_start_mm = 0, belt.window_end_mm = 100 * z.cycle_s - 1;
+  const sp::PartOnLine line = sp::placeOnLine(placed, {0, 100}, belt, o.motion);
+  ASSERT_TRUE(line.window.has_value());
+  EXPECT_EQ(line.program_time_from, "cell cycle time");
+  EXPECT_NEAR(line.window->program_s, z.cycle_s, 1e-9);
+  EXPECT_EQ(placed.verdict, sp::Verdict::too_long_for_window);
 }
 
 TEST(PlanCell, ACellWhoseArmCannotReachItsSideIsRefused) {
