@@ -23,7 +23,7 @@ void CellZonesOptions::validate() const {
 namespace {
 
 using Box = Eigen::AlignedBox3d;
-constexpr double kBulgeMm = 1;  // the arc a link point follows between two joint samples strays less from their box
+constexpr double kBulgeMm = 1;  // the arc a link point follows between two joint samples strays less from their chord
 
 // One link along one motion: its segment at each joint sample, the radius grown by half the most
 // any end moves between two samples (every capsule between two samples lies within that of one of
